@@ -1,0 +1,44 @@
+//! CLI errors and their exit codes: 2 for bad input, 1 for any other failure.
+
+use grains::EngineError;
+use std::fmt;
+
+#[derive(Debug)]
+pub enum CliError {
+    BadInput(String),
+    Failure(String),
+}
+
+impl CliError {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::BadInput(_) => 2,
+            CliError::Failure(_) => 1,
+        }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CliError::BadInput(m) | CliError::Failure(m) => write!(f, "{m}"),
+        }
+    }
+}
+
+impl From<EngineError> for CliError {
+    fn from(e: EngineError) -> Self {
+        if e.is_bad_input() {
+            CliError::BadInput(e.to_string())
+        } else {
+            CliError::Failure(e.to_string())
+        }
+    }
+}
+
+pub type CliResult<T> = Result<T, CliError>;
+
+/// An I/O failure on `path`, as a failure (exit 1).
+pub fn io_failure(path: &std::path::Path, e: std::io::Error) -> CliError {
+    CliError::Failure(format!("{}: {e}", path.display()))
+}

@@ -1,0 +1,118 @@
+//! File policy: atomic writes (temporary name, fsync, rename), checkpoint and particle-CSV I/O.
+
+use crate::error::{io_failure, CliError, CliResult};
+use grains::particles::Disk;
+use grains::scene::init::ParticleRow;
+use grains::{Checkpoint, World};
+use std::io::Write;
+use std::path::Path;
+
+/// Writes `bytes` to `path` so that a crash leaves either the old file or the new one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    let mut f = std::fs::File::create(&tmp).map_err(|e| io_failure(&tmp, e))?;
+    f.write_all(bytes).map_err(|e| io_failure(&tmp, e))?;
+    f.sync_all().map_err(|e| io_failure(&tmp, e))?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(|e| io_failure(path, e))
+}
+
+pub fn create_dir(dir: &Path) -> CliResult<()> {
+    std::fs::create_dir_all(dir).map_err(|e| io_failure(dir, e))
+}
+
+pub fn read_checkpoint(path: &Path) -> CliResult<Checkpoint> {
+    let bytes =
+        std::fs::read(path).map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
+    Checkpoint::decode(&bytes).map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))
+}
+
+pub fn write_checkpoint(
+    path: &Path,
+    world: &World,
+    attachments: Vec<(String, Vec<u8>)>,
+) -> CliResult<()> {
+    write_atomic(path, &world.checkpoint(attachments).encode())
+}
+
+pub const CSV_HEADER: &str = "id,x,y,vx,vy,omega,radius,fixed";
+
+/// Particles as CSV, mobile then fixed, with `{:?}`-style shortest round-trip floats.
+pub fn particles_csv(world: &World) -> String {
+    let p = &world.particles;
+    let mut s = String::with_capacity(p.len() * 96);
+    s.push_str(CSV_HEADER);
+    s.push('\n');
+    for k in 0..p.len() {
+        let b = &p.bodies[k];
+        s.push_str(&format!(
+            "{},{:?},{:?},{:?},{:?},{:?},{:?},{}\n",
+            p.ids[k],
+            b.pos.x,
+            b.pos.y,
+            b.vel.x,
+            b.vel.y,
+            b.omega,
+            b.radius,
+            u8::from(p.is_fixed(k))
+        ));
+    }
+    s
+}
+
+/// Parses a particle CSV file; any malformed row is refused naming its line and field.
+pub fn parse_particles_csv(path: &Path, text: &str) -> CliResult<Vec<ParticleRow>> {
+    let bad =
+        |line: usize, m: String| CliError::BadInput(format!("{}:{line}: {m}", path.display()));
+    let mut lines = text.lines().enumerate();
+    match lines.next() {
+        Some((_, h)) if h.trim() == CSV_HEADER => {}
+        _ => return Err(bad(1, format!("header must be `{CSV_HEADER}`"))),
+    }
+    let names: Vec<&str> = CSV_HEADER.split(',').collect();
+    let mut rows = Vec::new();
+    for (k, raw) in lines {
+        let line = k + 1;
+        if raw.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = raw.split(',').map(str::trim).collect();
+        if fields.len() != names.len() {
+            return Err(bad(
+                line,
+                format!("expected {} fields, found {}", names.len(), fields.len()),
+            ));
+        }
+        let num = |i: usize| {
+            fields[i].parse::<f64>().map_err(|_| {
+                bad(
+                    line,
+                    format!("{} = `{}` is not a number", names[i], fields[i]),
+                )
+            })
+        };
+        let id = fields[0]
+            .parse::<u32>()
+            .map_err(|_| bad(line, format!("id = `{}` is not an integer >= 0", fields[0])))?;
+        let fixed = match fields[7] {
+            "0" => false,
+            "1" => true,
+            other => return Err(bad(line, format!("fixed = `{other}`: allowed 0 or 1"))),
+        };
+        rows.push(ParticleRow {
+            line,
+            id,
+            disk: Disk {
+                pos: glam::DVec2::new(num(1)?, num(2)?),
+                vel: glam::DVec2::new(num(3)?, num(4)?),
+                omega: num(5)?,
+                radius: num(6)?,
+            },
+            fixed,
+        });
+    }
+    Ok(rows)
+}

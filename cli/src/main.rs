@@ -1,0 +1,231 @@
+//! `grains`: the command-line front end. Commands, files, progress; no physics here.
+
+mod error;
+mod files;
+mod manifest;
+mod runner;
+
+use clap::{Args, Parser, Subcommand};
+use error::{CliError, CliResult};
+use grains::{SceneKind, SceneSpec, World};
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(
+    name = "grains",
+    version,
+    about = "Deterministic 2D DEM of frictional disks"
+)]
+struct Cli {
+    /// Worker threads (default: all cores). Never changes a bit of the results.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List the built-in scenes.
+    Scenes,
+    /// Scene specs.
+    Scene {
+        #[command(subcommand)]
+        action: SceneAction,
+    },
+    /// Run a scene from its preparation (or an init file) and write DIR/state.ckpt.
+    Run(RunArgs),
+    /// Continue a checkpoint bit for bit.
+    Resume(ResumeArgs),
+    /// Print the state digest of a checkpoint.
+    Digest { checkpoint: PathBuf },
+    /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
+    Export {
+        checkpoint: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum SceneAction {
+    /// Print a scene's full TOML with every default filled in.
+    Show {
+        name: String,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+}
+
+#[derive(Args)]
+struct Duration {
+    /// Number of steps to run.
+    #[arg(long, conflicts_with = "time")]
+    steps: Option<u64>,
+    /// Simulated time to run (rounded to whole steps).
+    #[arg(long)]
+    time: Option<f64>,
+}
+
+impl Duration {
+    fn steps(&self, dt: f64) -> CliResult<u64> {
+        match (self.steps, self.time) {
+            (Some(s), None) => Ok(s),
+            (None, Some(t)) if t.is_finite() && t >= 0.0 => Ok(libm_round(t / dt)),
+            (None, Some(t)) => Err(CliError::BadInput(format!(
+                "invalid --time = {t}: allowed a finite time >= 0"
+            ))),
+            _ => Err(CliError::BadInput("give --steps N or --time T".into())),
+        }
+    }
+}
+
+fn libm_round(x: f64) -> u64 {
+    x.round() as u64
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// Built-in scene name or a scene TOML file.
+    #[arg(long)]
+    scene: String,
+    /// Override a scene parameter (repeatable), e.g. --set theta=18.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Start from a particle CSV instead of the scene's preparation.
+    #[arg(long)]
+    init: Option<PathBuf>,
+    #[command(flatten)]
+    duration: Duration,
+    #[arg(long)]
+    out: PathBuf,
+    /// Wall seconds between periodic checkpoints.
+    #[arg(long, default_value_t = 60.0)]
+    checkpoint_every: f64,
+}
+
+#[derive(Args)]
+struct ResumeArgs {
+    checkpoint: PathBuf,
+    #[command(flatten)]
+    duration: Duration,
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 60.0)]
+    checkpoint_every: f64,
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = cli.threads {
+        if t == 0 {
+            eprintln!("error: invalid --threads = 0: allowed an integer >= 1");
+            std::process::exit(2);
+        }
+        pool = pool.num_threads(t);
+    }
+    let pool = pool.build().expect("thread pool starts");
+    let result = pool.install(|| dispatch(cli.command));
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(e.exit_code());
+    }
+}
+
+fn dispatch(command: Command) -> CliResult<()> {
+    match command {
+        Command::Scenes => {
+            for k in SceneKind::ALL {
+                println!("{:<10} {}", k.name(), k.description());
+            }
+            Ok(())
+        }
+        Command::Scene {
+            action: SceneAction::Show { name, set },
+        } => {
+            let spec = load_spec(&name, &set, None)?;
+            print!("{}", spec.to_toml());
+            Ok(())
+        }
+        Command::Run(a) => run(a),
+        Command::Resume(a) => resume(a),
+        Command::Digest { checkpoint } => {
+            let ck = files::read_checkpoint(&checkpoint)?;
+            println!("{}", grains::digest::state_digest(&ck.body.state));
+            Ok(())
+        }
+        Command::Export { checkpoint, out } => {
+            let ck = files::read_checkpoint(&checkpoint)?;
+            let world = World::restore(&ck)?;
+            files::write_atomic(&out, files::particles_csv(&world).as_bytes())
+        }
+    }
+}
+
+/// A built-in scene by name, or a TOML file, with `--set` and `--seed` applied in order.
+fn load_spec(scene: &str, set: &[String], seed: Option<u64>) -> CliResult<SceneSpec> {
+    let mut spec = if SceneKind::ALL.iter().any(|k| k.name() == scene) {
+        SceneSpec::builtin(scene)?
+    } else if Path::new(scene).is_file() {
+        let text = std::fs::read_to_string(scene)
+            .map_err(|e| CliError::BadInput(format!("{scene}: {e}")))?;
+        SceneSpec::from_toml(&text).map_err(|e| CliError::BadInput(format!("{scene}: {e}")))?
+    } else {
+        return Err(CliError::BadInput(format!(
+            "invalid --scene = {scene}: allowed box | incline | intruder | silo or a TOML file"
+        )));
+    };
+    for kv in set {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| CliError::BadInput(format!("invalid --set {kv}: allowed KEY=VALUE")))?;
+        spec.set(k.trim(), v.trim())?;
+    }
+    if let Some(s) = seed {
+        spec.seed = s;
+    }
+    Ok(spec)
+}
+
+fn finish_run(world: &World) {
+    println!("digest {}", world.digest());
+}
+
+fn run(a: RunArgs) -> CliResult<()> {
+    let spec = load_spec(&a.scene, &a.set, a.seed)?;
+    let mut world = match &a.init {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
+            let rows = files::parse_particles_csv(path, &text)?;
+            spec.world_from_rows(&rows)?
+        }
+        None => spec.build()?,
+    };
+    let steps = a.duration.steps(world.dt())?;
+    let plan = runner::RunPlan {
+        steps,
+        out: a.out,
+        checkpoint_every: a.checkpoint_every,
+    };
+    runner::run(&mut world, &plan)?;
+    finish_run(&world);
+    Ok(())
+}
+
+fn resume(a: ResumeArgs) -> CliResult<()> {
+    let ck = files::read_checkpoint(&a.checkpoint)?;
+    let mut world = World::restore(&ck)?;
+    let steps = a.duration.steps(world.dt())?;
+    let plan = runner::RunPlan {
+        steps,
+        out: a.out,
+        checkpoint_every: a.checkpoint_every,
+    };
+    runner::run(&mut world, &plan)?;
+    finish_run(&world);
+    Ok(())
+}

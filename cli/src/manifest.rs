@@ -1,0 +1,52 @@
+//! manifest.json: what was run, with what, and what came out. Host-specific facts (command
+//! line, threads, build profile) live here, never inside state or accumulator files.
+
+use grains::World;
+use serde_json::{json, Value};
+
+pub fn build_profile() -> &'static str {
+    if cfg!(debug_assertions) {
+        "debug"
+    } else {
+        "release"
+    }
+}
+
+/// Scene statistics of the current state plus the run's bookkeeping.
+pub fn run_manifest(world: &World, start_step: u64, start_discharged: u64, status: &str) -> Value {
+    let p = &world.particles;
+    let v = p.mean_velocity();
+    let steps_run = world.step - start_step;
+    let time_run = steps_run as f64 * world.dt();
+    let discharged = world.discharged - start_discharged;
+    let mut m = json!({
+        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "status": status,
+        "scene": world.spec.kind.name(),
+        "spec": serde_json::to_value(&world.spec).expect("spec serialises"),
+        "seed": world.spec.seed,
+        "steps": world.step,
+        "steps_this_run": steps_run,
+        "time": world.time(),
+        "dt": world.dt(),
+        "n_mobile": p.n_mobile,
+        "n_fixed": p.len() - p.n_mobile,
+        "kinetic_energy": p.kinetic_energy(),
+        "mean_velocity": [v.x, v.y],
+        "neighbor_rebuilds": world.nlist.rebuilds,
+        "digest": world.digest(),
+        "engine_version": grains::checkpoint::ENGINE_VERSION,
+        "build_profile": build_profile(),
+        "threads": rayon::current_num_threads(),
+    });
+    if world.domain.exit.is_some() {
+        m["discharged"] = json!(discharged);
+        m["discharged_total"] = json!(world.discharged);
+        m["discharge_rate"] = json!(if time_run > 0.0 {
+            discharged as f64 / time_run
+        } else {
+            0.0
+        });
+    }
+    m
+}

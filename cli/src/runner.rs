@@ -1,0 +1,142 @@
+//! The step loop of `run` and `resume`: progress, periodic checkpoints (so an interrupted run
+//! loses at most one interval), and fault handling (the last good state is written before the
+//! error is reported).
+
+use crate::error::{CliError, CliResult};
+use crate::files;
+use crate::manifest;
+use grains::checkpoint::{Body, Checkpoint, ENGINE_VERSION};
+use grains::{World, WorldState};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+pub struct RunPlan {
+    pub steps: u64,
+    pub out: PathBuf,
+    /// Wall seconds between periodic checkpoints.
+    pub checkpoint_every: f64,
+}
+
+/// Steps the world, writing DIR/state.ckpt and DIR/manifest.json at the end (and on faults).
+pub fn run(world: &mut World, plan: &RunPlan) -> CliResult<()> {
+    files::create_dir(&plan.out)?;
+    let ckpt = plan.out.join("state.ckpt");
+    let start_step = world.step;
+    let start_discharged = world.discharged;
+    let progress = Progress::new(plan.steps, world.dt(), world.particles.n_mobile);
+    let chunk = (2_000_000 / world.particles.len().max(1)).clamp(1, 2000) as u64;
+    let mut last_good = world.state();
+    let mut last_write = Instant::now();
+    let mut done = 0u64;
+    while done < plan.steps {
+        let n = chunk.min(plan.steps - done);
+        for _ in 0..n {
+            if let Err(e) = world.step() {
+                progress.finish();
+                let good = write_state(&ckpt, world, &last_good)?;
+                let mut m = manifest::run_manifest(&good, start_step, start_discharged, "fault");
+                m["fault"] = serde_json::json!(e.to_string());
+                write_manifest(&plan.out, &m)?;
+                return Err(CliError::Failure(format!(
+                    "{e}; the last good state (step {}) is in {}",
+                    last_good.step,
+                    ckpt.display()
+                )));
+            }
+        }
+        done += n;
+        last_good = world.state();
+        progress.update(done, world);
+        if last_write.elapsed().as_secs_f64() >= plan.checkpoint_every && done < plan.steps {
+            files::write_checkpoint(&ckpt, world, Vec::new())?;
+            last_write = Instant::now();
+        }
+    }
+    progress.finish();
+    files::write_checkpoint(&ckpt, world, Vec::new())?;
+    let m = manifest::run_manifest(world, start_step, start_discharged, "ok");
+    write_manifest(&plan.out, &m)
+}
+
+/// Writes `state` as the checkpoint at `path` and returns the world it describes.
+fn write_state(path: &Path, world: &World, state: &WorldState) -> CliResult<World> {
+    let ck = Checkpoint {
+        engine_version: ENGINE_VERSION.to_string(),
+        spec: world.spec.clone(),
+        body: Body {
+            state: state.clone(),
+            attachments: Vec::new(),
+        },
+    };
+    files::write_atomic(path, &ck.encode())?;
+    Ok(World::restore(&ck)?)
+}
+
+pub fn write_manifest(dir: &Path, m: &serde_json::Value) -> CliResult<()> {
+    let text = serde_json::to_string_pretty(m).expect("json serialises") + "\n";
+    files::write_atomic(&dir.join("manifest.json"), text.as_bytes())
+}
+
+/// A progress bar on a terminal; a plain line every minute otherwise.
+struct Progress {
+    bar: Option<ProgressBar>,
+    start: Instant,
+    last_log: std::cell::Cell<Instant>,
+    total: u64,
+    dt: f64,
+    n_mobile: usize,
+}
+
+impl Progress {
+    fn new(total: u64, dt: f64, n_mobile: usize) -> Progress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = ProgressBar::new(total);
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{bar:30} {pos}/{len} steps  t = {msg}  [{elapsed} elapsed, ETA {eta}]",
+                )
+                .expect("valid template"),
+            );
+            b.enable_steady_tick(Duration::from_millis(250));
+            b
+        });
+        Progress {
+            bar,
+            start: Instant::now(),
+            last_log: std::cell::Cell::new(Instant::now()),
+            total,
+            dt,
+            n_mobile,
+        }
+    }
+
+    fn update(&self, done: u64, world: &World) {
+        let secs = self.start.elapsed().as_secs_f64().max(1e-9);
+        let rate = done as f64 / secs;
+        let msg = format!(
+            "{:.3}  {:.0} steps/s  {:.3e} particle-steps/s",
+            world.time(),
+            rate,
+            rate * self.n_mobile as f64
+        );
+        if let Some(b) = &self.bar {
+            b.set_position(done);
+            b.set_message(msg);
+        } else if self.last_log.get().elapsed().as_secs() >= 60 {
+            self.last_log.set(Instant::now());
+            eprintln!(
+                "progress: {done}/{} steps, t = {msg}, sim time per wall s {:.3}",
+                self.total,
+                done as f64 * self.dt / secs
+            );
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! Versioned, self-checking checkpoint encoding (bytes in, bytes out; the CLI does the file I/O
+//! with write-to-temporary-then-rename).
+//!
+//! Layout: magic b"GRAINSCK" | format version u32 LE | engine version (u16 LE length + UTF-8) |
+//! scene spec TOML (u32 LE length + UTF-8) | body (u64 LE length + bincode, standard config) |
+//! blake3 of all preceding bytes (32). The body holds the `WorldState` and named attachments
+//! (e.g. a running coarse-graining accumulator) so that everything the next step reads is inside.
+
+use crate::error::EngineError;
+use crate::scene::SceneSpec;
+use crate::world::WorldState;
+use serde::{Deserialize, Serialize};
+
+pub const MAGIC: &[u8; 8] = b"GRAINSCK";
+pub const FORMAT_VERSION: u32 = 1;
+pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Body {
+    pub state: WorldState,
+    /// Extra named payloads that travel with the state (bincode-encoded by their owners).
+    pub attachments: Vec<(String, Vec<u8>)>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Checkpoint {
+    pub engine_version: String,
+    pub spec: SceneSpec,
+    pub body: Body,
+}
+
+fn config() -> bincode::config::Configuration {
+    bincode::config::standard()
+}
+
+impl Checkpoint {
+    pub fn attachment(&self, name: &str) -> Option<&[u8]> {
+        self.body
+            .attachments
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, b)| b.as_slice())
+    }
+
+    pub fn encode(&self) -> Vec<u8> {
+        let spec = self.spec.to_toml();
+        let body = bincode::serde::encode_to_vec(&self.body, config()).expect("state encodes");
+        let mut out = Vec::with_capacity(body.len() + spec.len() + 128);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        let ev = self.engine_version.as_bytes();
+        out.extend_from_slice(&(ev.len() as u16).to_le_bytes());
+        out.extend_from_slice(ev);
+        out.extend_from_slice(&(spec.len() as u32).to_le_bytes());
+        out.extend_from_slice(spec.as_bytes());
+        out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        out.extend_from_slice(&body);
+        let sum = blake3::hash(&out);
+        out.extend_from_slice(sum.as_bytes());
+        out
+    }
+
+    /// Decodes and verifies a checkpoint; every failure is one line saying what is wrong.
+    pub fn decode(bytes: &[u8]) -> Result<Checkpoint, EngineError> {
+        let err = |m: String| Err(EngineError::File(m));
+        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+            return err("not a grains checkpoint: wrong magic bytes (foreign file)".into());
+        }
+        let mut r = Reader {
+            bytes,
+            at: MAGIC.len(),
+        };
+        let version = u32::from_le_bytes(r.take::<4>()?);
+        if version > FORMAT_VERSION {
+            return err(format!(
+                "checkpoint format version {version} is newer than this build reads ({FORMAT_VERSION}): \
+                 upgrade grains"
+            ));
+        }
+        if version < FORMAT_VERSION {
+            return err(format!(
+                "checkpoint format version {version} is older than this build reads ({FORMAT_VERSION})"
+            ));
+        }
+        let ev_len = u16::from_le_bytes(r.take::<2>()?) as usize;
+        let ev = r.slice(ev_len)?;
+        let spec_len = u32::from_le_bytes(r.take::<4>()?) as usize;
+        let spec_bytes = r.slice(spec_len)?;
+        let body_len = u64::from_le_bytes(r.take::<8>()?);
+        let body_len = usize::try_from(body_len).map_err(|_| truncated())?;
+        let body_bytes = r.slice(body_len)?;
+        let payload_end = r.at;
+        let sum = r.slice(32)?;
+        if r.at != bytes.len() {
+            return err(format!(
+                "checkpoint is corrupt: {} unexpected bytes after the checksum",
+                bytes.len() - r.at
+            ));
+        }
+        if blake3::hash(&bytes[..payload_end]).as_bytes() != sum {
+            return err("checkpoint is corrupt: checksum mismatch".into());
+        }
+        let corrupt = |what: &str| EngineError::File(format!("checkpoint is corrupt: {what}"));
+        let engine_version = std::str::from_utf8(ev)
+            .map_err(|_| corrupt("engine version is not UTF-8"))?
+            .to_string();
+        let spec_text =
+            std::str::from_utf8(spec_bytes).map_err(|_| corrupt("scene spec is not UTF-8"))?;
+        let spec = SceneSpec::from_toml(spec_text).map_err(|e| {
+            EngineError::File(format!("checkpoint holds an invalid scene spec: {e}"))
+        })?;
+        let (body, used): (Body, usize) =
+            bincode::serde::decode_from_slice(body_bytes, config())
+                .map_err(|e| corrupt(&format!("state does not decode ({e})")))?;
+        if used != body_bytes.len() {
+            return Err(corrupt("state has trailing bytes"));
+        }
+        let p = &body.state.particles;
+        let n = p.bodies.len();
+        if p.loads.len() != n || p.ids.len() != n || p.mass.len() != n || p.n_mobile > n {
+            return Err(corrupt("particle arrays have inconsistent lengths"));
+        }
+        Ok(Checkpoint {
+            engine_version,
+            spec,
+            body,
+        })
+    }
+}
+
+fn truncated() -> EngineError {
+    EngineError::File("checkpoint is truncated".into())
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn slice(&mut self, n: usize) -> Result<&'a [u8], EngineError> {
+        let end = self.at.checked_add(n).ok_or_else(truncated)?;
+        if end > self.bytes.len() {
+            return Err(truncated());
+        }
+        let s = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], EngineError> {
+        Ok(self.slice(N)?.try_into().expect("length checked"))
+    }
+}

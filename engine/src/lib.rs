@@ -1,0 +1,55 @@
+//! grains: a bitwise-deterministic, fixed-timestep 2D soft-particle DEM engine.
+//!
+//! The engine is a pure function (scene spec, seed, steps) → state bits. Nothing else — thread
+//! count, build profile, CPU features, checkpoint/restart — may change a bit of the state.
+//! See `material` and `contact` for the force law, `forces` for the summation order, and
+//! `neighbors` for the pair order that defines it.
+
+pub mod checkpoint;
+pub mod contact;
+pub mod digest;
+pub mod domain;
+pub mod error;
+pub mod forces;
+pub mod integrator;
+pub mod material;
+pub mod neighbors;
+pub mod particles;
+pub mod rng;
+pub mod scene;
+pub mod world;
+
+pub use checkpoint::Checkpoint;
+pub use error::EngineError;
+pub use scene::{SceneKind, SceneSpec};
+pub use world::{World, WorldState};
+
+impl World {
+    /// Digest of the current state (64 hex characters).
+    pub fn digest(&self) -> String {
+        digest::state_digest(&self.state())
+    }
+
+    /// A checkpoint of the current state with the given attachments.
+    pub fn checkpoint(&self, attachments: Vec<(String, Vec<u8>)>) -> Checkpoint {
+        Checkpoint {
+            engine_version: checkpoint::ENGINE_VERSION.to_string(),
+            spec: self.spec.clone(),
+            body: checkpoint::Body {
+                state: self.state(),
+                attachments,
+            },
+        }
+    }
+
+    /// The world a checkpoint describes, ready to continue bit for bit.
+    pub fn restore(ck: &Checkpoint) -> Result<World, EngineError> {
+        let spec = ck.spec.clone();
+        World::from_state(
+            spec.clone(),
+            spec.domain(),
+            spec.gravity(),
+            ck.body.state.clone(),
+        )
+    }
+}

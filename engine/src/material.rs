@@ -1,0 +1,107 @@
+//! Contact parameters of the linear spring–dashpot law and everything derived from them:
+//! the damping ratio from the restitution, the collision time of a pair, the stable timestep.
+//!
+//! Conventions (see also `contact.rs`):
+//! - Normal force `F_n = k_n δ − c_n v_n` with `c_n = 2 ζ sqrt(m_eff k_n)`, i.e. the dashpot scales
+//!   with the pair's reduced mass (LAMMPS `gran/hooke` form `m_eff γ_n v_n`), so that every pair —
+//!   grain–grain of any sizes, grain–fixed-disk, grain–wall (`m_eff = m_grain`) — has the same
+//!   restitution `e`.
+//! - `ζ = −ln e / sqrt(π² + ln² e)` makes `e` exact when the contact ends at zero overlap, which is
+//!   the default (`clamp_attractive = false`: `F_n` may turn slightly attractive at the end of a
+//!   collision). With `clamp_attractive = true`, `F_n` is cut at zero and the measured restitution
+//!   is a little higher (0.9020 for nominal 0.9; Schwager & Pöschel 2007).
+//! - Tangential: no spring; a dashpot `c_t = tangential_damping · c_n` capped by `μ_p |F_n|`.
+
+use crate::error::EngineError;
+use serde::{Deserialize, Serialize};
+
+/// Material and contact-law parameters shared by every contact of a scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Normal spring stiffness k_n in m g / d.
+    pub kn: f64,
+    /// Normal coefficient of restitution e, in (0, 1].
+    pub restitution: f64,
+    /// Coulomb friction coefficient μ_p (≥ 0).
+    pub friction: f64,
+    /// Tangential dashpot coefficient as a fraction of the normal one, γ_t / γ_n (≥ 0).
+    pub tangential_damping: f64,
+    /// Cut the normal force at zero when the dashpot would make it attractive.
+    pub clamp_attractive: bool,
+    /// Areal density of the grains: the mass of a disk of diameter d = 1 is `density · π/4`.
+    pub density: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            kn: 1.0e6,
+            restitution: 0.9,
+            friction: 0.4,
+            tangential_damping: 0.5,
+            clamp_attractive: false,
+            density: 4.0 / std::f64::consts::PI,
+        }
+    }
+}
+
+impl Material {
+    pub fn validate(&self) -> Result<(), EngineError> {
+        let bad =
+            |field: &str, value: f64, allowed: &str| Err(EngineError::input(field, value, allowed));
+        if !(self.kn.is_finite() && self.kn > 0.0) {
+            return bad("kn", self.kn, "a finite stiffness > 0");
+        }
+        if !(self.restitution > 0.0 && self.restitution <= 1.0) {
+            return bad("restitution", self.restitution, "0 < e <= 1");
+        }
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return bad("friction", self.friction, "a finite mu_p >= 0");
+        }
+        if !(self.tangential_damping.is_finite() && self.tangential_damping >= 0.0) {
+            return bad(
+                "tangential_damping",
+                self.tangential_damping,
+                "a finite ratio >= 0",
+            );
+        }
+        if !(self.density.is_finite() && self.density > 0.0) {
+            return bad("density", self.density, "a finite areal density > 0");
+        }
+        Ok(())
+    }
+
+    /// Damping ratio ζ that gives restitution `e` for a contact ending at zero overlap.
+    pub fn damping_ratio(&self) -> f64 {
+        let ln_e = libm::log(self.restitution);
+        -ln_e / libm::sqrt(std::f64::consts::PI * std::f64::consts::PI + ln_e * ln_e)
+    }
+
+    /// Normal dashpot coefficient c_n (mass/time) of a pair with reduced mass `m_eff`.
+    pub fn normal_damping(&self, m_eff: f64) -> f64 {
+        2.0 * self.damping_ratio() * libm::sqrt(m_eff * self.kn)
+    }
+
+    /// Duration of a binary collision (contact ending at zero overlap) for reduced mass `m_eff`.
+    pub fn collision_time(&self, m_eff: f64) -> f64 {
+        let zeta = self.damping_ratio();
+        let omega0 = libm::sqrt(self.kn / m_eff);
+        std::f64::consts::PI / (omega0 * libm::sqrt(1.0 - zeta * zeta))
+    }
+
+    /// Mass of a disk of radius `r`.
+    pub fn disk_mass(&self, r: f64) -> f64 {
+        self.density * std::f64::consts::PI * r * r
+    }
+
+    /// Moment of inertia of a disk of mass `m` and radius `r` about its centre.
+    pub fn disk_inertia(m: f64, r: f64) -> f64 {
+        0.5 * m * r * r
+    }
+}
+
+/// Largest dt/t_c for which each integration scheme stays stable on a dense pile, with margin.
+/// The undamped central-difference limit is ω0 dt < 2, i.e. dt/t_c < 2/π ≈ 0.64; dense piles with
+/// many simultaneous contacts and rotation go unstable earlier, so the guard sits well below it.
+pub const MAX_DT_OVER_TC: f64 = 0.2;

@@ -1,0 +1,282 @@
+//! Verlet neighbour lists built with a cell grid, in a fixed order defined by the state alone.
+//!
+//! Pair list: a half list in CSR form by the lower index `i` (mobile only; `j > i` may be mobile
+//! or fixed, fixed–fixed pairs are never listed), candidates visited cell by cell in a fixed
+//! stencil order and, inside a cell, in index order. Each entry stores what the pair loop needs
+//! besides the two bodies: `j`, the periodic x shift of j, and the pair's dashpot coefficient.
+//! Wall list: for each mobile grain, the walls (and periodic images) within reach.
+//!
+//! The list is a pure function of the reference positions (positions at the last rebuild), so a
+//! checkpoint stores those and a restored world rebuilds exactly the same list and pair order.
+
+use crate::domain::Domain;
+use crate::material::Material;
+use crate::particles::Body;
+use glam::DVec2;
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct PairEntry {
+    pub j: u32,
+    pub shift: f64,
+    pub cn: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WallEntry {
+    pub wall: u32,
+    pub shift: f64,
+    pub cn: f64,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct NeighborList {
+    pub skin: f64,
+    /// Positions of all particles at the last rebuild (mobile ones are what the skin test reads).
+    pub ref_pos: Vec<DVec2>,
+    /// Number of rebuilds so far (bookkeeping; stored in checkpoints).
+    pub rebuilds: u64,
+    /// CSR over mobile i: pairs of i are `pairs[pair_start[i]..pair_start[i+1]]`.
+    pub pair_start: Vec<u32>,
+    pub pairs: Vec<PairEntry>,
+    /// Owner i of each pair (used by the parallel force path).
+    pub pair_owner: Vec<u32>,
+    /// CSR over all particles k: indices of the pairs where k is the second body, ascending.
+    pub as_j_start: Vec<u32>,
+    pub as_j_pairs: Vec<u32>,
+    pub wall_start: Vec<u32>,
+    pub wall_pairs: Vec<WallEntry>,
+    // Cell-grid scratch, reused between rebuilds (no allocation once warm).
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+/// Geometry of the cell grid for one rebuild.
+struct Grid {
+    nx: usize,
+    ny: usize,
+    inv_w: f64,
+    inv_h: f64,
+    y0: f64,
+}
+
+impl Grid {
+    #[inline]
+    fn cell(&self, p: DVec2) -> (usize, usize) {
+        let cx = ((p.x * self.inv_w) as isize).clamp(0, self.nx as isize - 1) as usize;
+        let cy = (((p.y - self.y0) * self.inv_h) as isize).clamp(0, self.ny as isize - 1) as usize;
+        (cx, cy)
+    }
+}
+
+impl NeighborList {
+    pub fn new(skin: f64) -> NeighborList {
+        NeighborList {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    /// Largest interaction range between two listed bodies.
+    pub fn cutoff(bodies: &[Body], skin: f64) -> f64 {
+        let r_max = bodies.iter().fold(0.0f64, |m, b| m.max(b.radius));
+        2.0 * r_max + skin
+    }
+
+    /// Makes the current positions the reference positions (call after wrapping them).
+    pub fn set_reference(&mut self, bodies: &[Body]) {
+        self.ref_pos.clear();
+        self.ref_pos.extend(bodies.iter().map(|b| b.pos));
+    }
+
+    /// Rebuilds every list from `self.ref_pos` (already wrapped into the period).
+    pub fn build(
+        &mut self,
+        bodies: &[Body],
+        n_mobile: usize,
+        domain: &Domain,
+        material: &Material,
+        with_gather: bool,
+    ) {
+        let refs = std::mem::take(&mut self.ref_pos);
+        self.build_lists(&refs, bodies, n_mobile, domain, material, with_gather);
+        self.ref_pos = refs;
+    }
+
+    fn build_lists(
+        &mut self,
+        ref_pos: &[DVec2],
+        bodies: &[Body],
+        n_mobile: usize,
+        domain: &Domain,
+        material: &Material,
+        with_gather: bool,
+    ) {
+        let n = bodies.len();
+        let cutoff = Self::cutoff(bodies, self.skin);
+        let nx = ((domain.length / cutoff) as usize).max(3);
+        let (y_min, y_max) = ref_pos.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+            (lo.min(p.y), hi.max(p.y))
+        });
+        let height = (y_max - y_min).max(cutoff);
+        // Bound the cell count by the particle count: clamped far-away cells only cost time.
+        let ny = ((height / cutoff) as usize).clamp(1, (4 * n / nx).max(1));
+        let grid = Grid {
+            nx,
+            ny,
+            inv_w: nx as f64 / domain.length,
+            inv_h: ny as f64 / height,
+            y0: y_min,
+        };
+        self.bin(ref_pos, &grid);
+
+        let mass_of = |b: &Body| 1.0 / b.inv_mass;
+        self.pair_start.clear();
+        self.pairs.clear();
+        self.pair_owner.clear();
+        let half = 0.5 * domain.length;
+        for i in 0..n_mobile {
+            self.pair_start.push(self.pairs.len() as u32);
+            let pi = ref_pos[i];
+            let ri = bodies[i].radius;
+            let mi = mass_of(&bodies[i]);
+            let (cx, cy) = grid.cell(pi);
+            for dy in -1isize..=1 {
+                let y = cy as isize + dy;
+                if y < 0 || y >= ny as isize {
+                    continue;
+                }
+                for dx in -1isize..=1 {
+                    let x = (cx as isize + dx).rem_euclid(nx as isize) as usize;
+                    let c = y as usize * nx + x;
+                    let items = &self.cell_items
+                        [self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
+                    for &k in items {
+                        let k = k as usize;
+                        if k <= i {
+                            continue;
+                        }
+                        let mut ddx = pi.x - ref_pos[k].x;
+                        let shift = if ddx > half {
+                            domain.length
+                        } else if ddx < -half {
+                            -domain.length
+                        } else {
+                            0.0
+                        };
+                        ddx -= shift;
+                        let ddy = pi.y - ref_pos[k].y;
+                        let reach = ri + bodies[k].radius + self.skin;
+                        if ddx * ddx + ddy * ddy < reach * reach {
+                            let m_eff = if k >= n_mobile {
+                                mi
+                            } else {
+                                let mk = mass_of(&bodies[k]);
+                                mi * mk / (mi + mk)
+                            };
+                            self.pairs.push(PairEntry {
+                                j: k as u32,
+                                shift,
+                                cn: material.normal_damping(m_eff),
+                            });
+                            self.pair_owner.push(i as u32);
+                        }
+                    }
+                }
+            }
+        }
+        self.pair_start.push(self.pairs.len() as u32);
+        self.build_walls(ref_pos, bodies, n_mobile, domain, material);
+        if with_gather {
+            self.build_gather(n);
+        }
+    }
+
+    /// Counting sort of all particles into cells, keeping index order inside each cell.
+    fn bin(&mut self, pos: &[DVec2], grid: &Grid) {
+        let cells = grid.nx * grid.ny;
+        self.cell_start.clear();
+        self.cell_start.resize(cells + 1, 0);
+        self.cell_of.clear();
+        for p in pos {
+            let (cx, cy) = grid.cell(*p);
+            let c = cy * grid.nx + cx;
+            self.cell_of.push(c as u32);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..cells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.cell_items.clear();
+        self.cell_items.resize(pos.len(), 0);
+        // cell_start[c] is used as a moving cursor, then restored.
+        for (k, &c) in self.cell_of.iter().enumerate() {
+            let slot = &mut self.cell_start[c as usize];
+            self.cell_items[*slot as usize] = k as u32;
+            *slot += 1;
+        }
+        for c in (1..=cells).rev() {
+            self.cell_start[c] = self.cell_start[c - 1];
+        }
+        self.cell_start[0] = 0;
+    }
+
+    fn build_walls(
+        &mut self,
+        ref_pos: &[DVec2],
+        bodies: &[Body],
+        n_mobile: usize,
+        domain: &Domain,
+        material: &Material,
+    ) {
+        self.wall_start.clear();
+        self.wall_pairs.clear();
+        for i in 0..n_mobile {
+            self.wall_start.push(self.wall_pairs.len() as u32);
+            let reach = bodies[i].radius + self.skin;
+            let cn = material.normal_damping(1.0 / bodies[i].inv_mass);
+            for (w, wall) in domain.walls.iter().enumerate() {
+                let shifts: &[f64] = if wall.needs_images() {
+                    &[0.0, -1.0, 1.0]
+                } else {
+                    &[0.0]
+                };
+                for &s in shifts {
+                    let shift = s * domain.length;
+                    let p = ref_pos[i] + DVec2::new(shift, 0.0);
+                    let (_, dist) = wall.normal_and_distance(p);
+                    if dist < reach {
+                        self.wall_pairs.push(WallEntry {
+                            wall: w as u32,
+                            shift,
+                            cn,
+                        });
+                    }
+                }
+            }
+        }
+        self.wall_start.push(self.wall_pairs.len() as u32);
+    }
+
+    /// Transposed pair list: for every particle, the pairs where it is j, in ascending pair order.
+    fn build_gather(&mut self, n: usize) {
+        self.as_j_start.clear();
+        self.as_j_start.resize(n + 1, 0);
+        for e in &self.pairs {
+            self.as_j_start[e.j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            self.as_j_start[k + 1] += self.as_j_start[k];
+        }
+        self.as_j_pairs.clear();
+        self.as_j_pairs.resize(self.pairs.len(), 0);
+        self.cell_of.clear();
+        self.cell_of.extend_from_slice(&self.as_j_start[..n]);
+        for (p, e) in self.pairs.iter().enumerate() {
+            let slot = &mut self.cell_of[e.j as usize];
+            self.as_j_pairs[*slot as usize] = p as u32;
+            *slot += 1;
+        }
+    }
+}

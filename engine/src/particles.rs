@@ -1,0 +1,128 @@
+//! Particle storage. The hot per-particle data the pair loop and the integrator touch every step
+//! are packed into one 64-byte `Body` (one cache line: a neighbour load is a single line fill);
+//! forces live in their own array; cold data (ids, masses) are separate arrays.
+//! Mobile grains occupy indices `0..n_mobile`, fixed disks (bumpy base) `n_mobile..len`.
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// Hot kinematic data of one disk. A fixed disk has zero velocity and zero inverse mass/inertia.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[repr(C, align(64))]
+pub struct Body {
+    pub pos: DVec2,
+    pub vel: DVec2,
+    pub omega: f64,
+    pub radius: f64,
+    pub inv_mass: f64,
+    pub inv_inertia: f64,
+}
+
+/// Force and torque accumulated on one disk during a force pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[repr(C)]
+pub struct Load {
+    pub force: DVec2,
+    pub torque: f64,
+}
+
+/// All disks of a world, in their current (state-defining) order.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Particles {
+    pub bodies: Vec<Body>,
+    /// Loads from the last force pass; part of the state (velocity Verlet's first half-kick uses them).
+    pub loads: Vec<Load>,
+    /// Stable identity of each disk, independent of its position in the arrays.
+    pub ids: Vec<u32>,
+    /// Mass of each disk (the fixed ones keep their disk mass for reference; they never move).
+    pub mass: Vec<f64>,
+    pub n_mobile: usize,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.bodies.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.bodies.is_empty()
+    }
+
+    pub fn is_fixed(&self, index: usize) -> bool {
+        index >= self.n_mobile
+    }
+
+    /// Builds the arrays from mobile and fixed disk lists; ids follow that order.
+    pub fn from_disks(mobile: &[Disk], fixed: &[Disk], density: f64) -> Particles {
+        let mut p = Particles::default();
+        for d in mobile.iter().chain(fixed) {
+            let m = density * std::f64::consts::PI * d.radius * d.radius;
+            let is_fixed = p.bodies.len() >= mobile.len();
+            let inertia = crate::material::Material::disk_inertia(m, d.radius);
+            p.bodies.push(Body {
+                pos: d.pos,
+                vel: if is_fixed { DVec2::ZERO } else { d.vel },
+                omega: if is_fixed { 0.0 } else { d.omega },
+                radius: d.radius,
+                inv_mass: if is_fixed { 0.0 } else { 1.0 / m },
+                inv_inertia: if is_fixed { 0.0 } else { 1.0 / inertia },
+            });
+            p.ids.push(p.ids.len() as u32);
+            p.mass.push(m);
+        }
+        p.loads = vec![Load::default(); p.bodies.len()];
+        p.n_mobile = mobile.len();
+        p
+    }
+
+    /// Total kinetic energy (translation + rotation) of the mobile disks, summed in index order.
+    pub fn kinetic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for (b, &m) in self.bodies[..self.n_mobile].iter().zip(&self.mass) {
+            let inertia = crate::material::Material::disk_inertia(m, b.radius);
+            e += 0.5 * m * b.vel.length_squared() + 0.5 * inertia * b.omega * b.omega;
+        }
+        e
+    }
+
+    /// Total linear momentum of the mobile disks, summed in index order.
+    pub fn momentum(&self) -> DVec2 {
+        let mut p = DVec2::ZERO;
+        for (b, &m) in self.bodies[..self.n_mobile].iter().zip(&self.mass) {
+            p += m * b.vel;
+        }
+        p
+    }
+
+    /// Mean velocity of the mobile disks (unweighted).
+    pub fn mean_velocity(&self) -> DVec2 {
+        if self.n_mobile == 0 {
+            return DVec2::ZERO;
+        }
+        let mut s = DVec2::ZERO;
+        for b in &self.bodies[..self.n_mobile] {
+            s += b.vel;
+        }
+        s / self.n_mobile as f64
+    }
+}
+
+/// A disk as given by a scene builder or an init file, before it becomes part of `Particles`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Disk {
+    pub pos: DVec2,
+    pub vel: DVec2,
+    pub omega: f64,
+    pub radius: f64,
+}
+
+impl Disk {
+    pub fn at_rest(pos: DVec2, radius: f64) -> Disk {
+        Disk {
+            pos,
+            vel: DVec2::ZERO,
+            omega: 0.0,
+            radius,
+        }
+    }
+}

@@ -1,0 +1,158 @@
+//! Starting a scene from a packing made elsewhere (`grains run --init FILE.csv`). The CLI parses
+//! the rows; this module validates the whole packing against the scene before anything runs.
+//! If the file has no fixed disks, the scene's own base (if it has one) is used.
+
+use crate::error::EngineError;
+use crate::particles::Disk;
+use crate::rng::Rng;
+use crate::scene::SceneSpec;
+use crate::world::World;
+use glam::DVec2;
+
+/// Overlap (in d) between two disks of an init file above which the file is refused.
+pub const INIT_OVERLAP_TOLERANCE: f64 = 0.01;
+
+/// One row of a particle CSV file (`id,x,y,vx,vy,omega,radius,fixed`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleRow {
+    /// Line number in the file (for error messages).
+    pub line: usize,
+    pub id: u32,
+    pub disk: Disk,
+    pub fixed: bool,
+}
+
+impl SceneSpec {
+    /// Validates `rows` against this scene and builds the world at step 0. `n` is taken from
+    /// the file (the spec's `n` is overwritten with the number of mobile rows).
+    pub fn world_from_rows(&self, rows: &[ParticleRow]) -> Result<World, EngineError> {
+        let mut spec = self.clone();
+        let mobile: Vec<&ParticleRow> = rows.iter().filter(|r| !r.fixed).collect();
+        if mobile.is_empty() {
+            return Err(EngineError::Scene(
+                "init file has no mobile grains (fixed = 0)".into(),
+            ));
+        }
+        spec.n = mobile.len() as u32;
+        spec.validate()?;
+        let domain = spec.domain();
+        let mut seen = std::collections::BTreeSet::new();
+        for r in rows {
+            let at = |m: String| {
+                EngineError::Scene(format!("init file line {} (id {}): {m}", r.line, r.id))
+            };
+            if !seen.insert(r.id) {
+                return Err(at("duplicate id".into()));
+            }
+            let d = &r.disk;
+            if !(d.radius.is_finite() && d.radius >= 0.05 && d.radius <= 10.0) {
+                return Err(at(format!(
+                    "radius {} outside the allowed 0.05 <= r <= 10 d",
+                    d.radius
+                )));
+            }
+            if !(d.pos.is_finite() && d.vel.is_finite() && d.omega.is_finite()) {
+                return Err(at(
+                    "position, velocity and omega must be finite numbers".into()
+                ));
+            }
+            if d.pos.y < domain.y_low || d.pos.y > domain.y_high {
+                return Err(at(format!(
+                    "y = {} outside the domain {} <= y <= {}",
+                    d.pos.y, domain.y_low, domain.y_high
+                )));
+            }
+            for (k, w) in domain.walls.iter().enumerate() {
+                let dist = [-domain.length, 0.0, domain.length]
+                    .iter()
+                    .map(|s| w.normal_and_distance(d.pos + DVec2::new(*s, 0.0)).1)
+                    .fold(f64::INFINITY, f64::min);
+                if !r.fixed && dist < d.radius - INIT_OVERLAP_TOLERANCE {
+                    return Err(at(format!("overlaps wall {k} by {:.4} d", d.radius - dist)));
+                }
+            }
+        }
+        let mut fixed: Vec<Disk> = rows.iter().filter(|r| r.fixed).map(|r| r.disk).collect();
+        if fixed.is_empty() {
+            fixed = spec.fixed_disks();
+        }
+        let mobile_disks: Vec<Disk> = mobile.iter().map(|r| r.disk).collect();
+        check_overlaps(rows, &mobile_disks, &fixed, domain.length)?;
+        let mut world = spec.world_from_disks(&mobile_disks, &fixed, Rng::new(spec.seed, 0))?;
+        // Keep the file's ids (mobile first, then fixed, in file order).
+        let ids: Vec<u32> = mobile
+            .iter()
+            .map(|r| r.id)
+            .chain(rows.iter().filter(|r| r.fixed).map(|r| r.id))
+            .collect();
+        if ids.len() == world.particles.len() {
+            world.particles.ids = ids;
+        }
+        Ok(world)
+    }
+}
+
+/// Refuses pairs overlapping by more than the tolerance (cell-sorted, O(N)).
+fn check_overlaps(
+    rows: &[ParticleRow],
+    mobile: &[Disk],
+    fixed: &[Disk],
+    length: f64,
+) -> Result<(), EngineError> {
+    let all: Vec<&Disk> = mobile.iter().chain(fixed).collect();
+    let r_max = all.iter().fold(0.0f64, |m, d| m.max(d.radius));
+    let cell = (2.0 * r_max).max(1e-9);
+    let nx = ((length / cell) as i64).max(1);
+    let key = |p: DVec2| {
+        let x = p.x - libm::floor(p.x / length) * length;
+        (
+            ((x / cell) as i64).min(nx - 1),
+            libm::floor(p.y / cell) as i64,
+        )
+    };
+    let mut cells: std::collections::BTreeMap<(i64, i64), Vec<usize>> = Default::default();
+    for (k, d) in all.iter().enumerate() {
+        cells.entry(key(d.pos)).or_default().push(k);
+    }
+    let line_of = |k: usize| -> String {
+        if k < mobile.len() {
+            let r = rows.iter().filter(|r| !r.fixed).nth(k).expect("mobile row");
+            format!("line {} (id {})", r.line, r.id)
+        } else {
+            rows.iter()
+                .filter(|r| r.fixed)
+                .nth(k - mobile.len())
+                .map_or_else(
+                    || format!("base disk {}", k - mobile.len()),
+                    |r| format!("line {} (id {})", r.line, r.id),
+                )
+        }
+    };
+    for (k, d) in all.iter().enumerate() {
+        let (cx, cy) = key(d.pos);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let c = ((cx + dx).rem_euclid(nx), cy + dy);
+                for &m in cells.get(&c).map(|v| v.as_slice()).unwrap_or(&[]) {
+                    if m <= k || (k >= mobile.len() && m >= mobile.len()) {
+                        continue;
+                    }
+                    let mut ddx = d.pos.x - all[m].pos.x;
+                    ddx -= length * libm::round(ddx / length);
+                    let dist = DVec2::new(ddx, d.pos.y - all[m].pos.y).length();
+                    let overlap = d.radius + all[m].radius - dist;
+                    if overlap > INIT_OVERLAP_TOLERANCE {
+                        return Err(EngineError::Scene(format!(
+                            "init file {} overlaps {} by {:.4} d (tolerance {} d)",
+                            line_of(k),
+                            line_of(m),
+                            overlap,
+                            INIT_OVERLAP_TOLERANCE
+                        )));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,402 @@
+//! Scene specifications (serde/TOML) and the builders that turn a spec and its seed into a
+//! `World`. `grains scene show NAME` prints a spec with every default filled in; `--set k=v`
+//! edits one field by its flat key (see `SceneSpec::set`).
+
+mod boxed;
+mod incline;
+pub mod init;
+pub mod packing;
+pub mod reinsertion;
+mod silo;
+
+use crate::domain::Domain;
+use crate::error::EngineError;
+use crate::integrator::Scheme;
+use crate::material::Material;
+use crate::particles::{Disk, Particles};
+use crate::rng::Rng;
+use crate::world::World;
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+pub use boxed::BoxGeometry;
+pub use incline::{InclineGeometry, IntruderGeometry};
+pub use silo::SiloGeometry;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SceneKind {
+    Box,
+    Incline,
+    Intruder,
+    Silo,
+}
+
+impl SceneKind {
+    pub const ALL: [SceneKind; 4] = [
+        SceneKind::Box,
+        SceneKind::Incline,
+        SceneKind::Intruder,
+        SceneKind::Silo,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SceneKind::Box => "box",
+            SceneKind::Incline => "incline",
+            SceneKind::Intruder => "intruder",
+            SceneKind::Silo => "silo",
+        }
+    }
+
+    pub fn description(self) -> &'static str {
+        match self {
+            SceneKind::Box => "settling pile on a flat floor, periodic in x (core tests)",
+            SceneKind::Incline => {
+                "layer flowing down a bumpy incline of fixed disks (paper Fig. 1a)"
+            }
+            SceneKind::Intruder => "bumpy incline with a fixed disk of radius 5 d (paper Fig. 1b)",
+            SceneKind::Silo => "planar silo with a centred orifice and reinsertion (paper Fig. 1c)",
+        }
+    }
+}
+
+/// Numerical settings shared by all scenes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsSpec {
+    /// Absolute timestep; 0 means "derive from dt_over_tc".
+    pub dt: f64,
+    /// dt / t_c, t_c the collision time of the lightest mobile pair (default 0.02 = t_c/50).
+    pub dt_over_tc: f64,
+    pub scheme: Scheme,
+    /// Verlet skin in d.
+    pub skin: f64,
+    /// Overlap (in d) above which the run stops with a fault.
+    pub max_overlap: f64,
+    /// Worlds with at least this many disks use the parallel force path (same bits either way).
+    pub parallel_threshold: u32,
+}
+
+impl Default for NumericsSpec {
+    fn default() -> Self {
+        NumericsSpec {
+            dt: 0.0,
+            dt_over_tc: 0.02,
+            scheme: Scheme::VelocityVerlet,
+            skin: 0.2,
+            max_overlap: 0.1,
+            parallel_threshold: 20_000,
+        }
+    }
+}
+
+/// A full scene: which geometry, its parameters, the grains, the material and the numerics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    pub kind: SceneKind,
+    pub seed: u64,
+    /// Number of mobile grains.
+    pub n: u32,
+    /// Half-width of the uniform diameter distribution: diameters in [1 − p, 1 + p] d.
+    pub polydispersity: f64,
+    pub numerics: NumericsSpec,
+    pub material: Material,
+    #[serde(rename = "box", default, skip_serializing_if = "Option::is_none")]
+    pub box_geometry: Option<BoxGeometry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub incline: Option<InclineGeometry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intruder: Option<IntruderGeometry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub silo: Option<SiloGeometry>,
+}
+
+/// Keys accepted by `--set`, with what each takes.
+pub const SET_KEYS: &[(&str, &str)] = &[
+    ("n", "number of mobile grains, integer >= 1"),
+    ("seed", "integer >= 0"),
+    ("dt", "absolute timestep > 0 (0 = from dt_over_tc)"),
+    ("dt_over_tc", "dt / t_c > 0"),
+    ("scheme", "velocity-verlet | symplectic-euler"),
+    ("skin", "Verlet skin in d, 0 < skin <= 1"),
+    ("max_overlap", "fault threshold in d, 0 < x < 1"),
+    ("parallel_threshold", "integer >= 0"),
+    ("kn", "normal stiffness > 0 (m g / d)"),
+    ("restitution", "0 < e <= 1"),
+    ("friction", "mu_p >= 0"),
+    ("tangential_damping", "gamma_t / gamma_n >= 0"),
+    ("clamp_attractive", "true | false"),
+    ("polydispersity", "0 <= p < 0.5"),
+    ("length", "box/incline/intruder: period in x, in d"),
+    (
+        "theta",
+        "incline/intruder: angle in degrees, 0 <= theta < 90",
+    ),
+    ("intruder_radius", "intruder: radius in d"),
+    (
+        "intruder_height",
+        "intruder: height of the centre above the base, in d",
+    ),
+    ("intruder_x", "intruder: x of the centre, in d"),
+    ("orifice", "silo: D_o in d, 6 < D_o < width"),
+    ("width", "silo: width in d"),
+    ("fill_height", "silo: fill height in d"),
+];
+
+impl SceneSpec {
+    /// The built-in scene called `name`, with every default.
+    pub fn builtin(name: &str) -> Result<SceneSpec, EngineError> {
+        let kind = SceneKind::ALL
+            .into_iter()
+            .find(|k| k.name() == name)
+            .ok_or_else(|| EngineError::input("scene", name, "box | incline | intruder | silo"))?;
+        let mut spec = SceneSpec {
+            kind,
+            seed: 1,
+            n: 0,
+            polydispersity: 0.1,
+            numerics: NumericsSpec::default(),
+            material: Material::default(),
+            box_geometry: None,
+            incline: None,
+            intruder: None,
+            silo: None,
+        };
+        match kind {
+            SceneKind::Box => {
+                spec.n = 600;
+                spec.box_geometry = Some(BoxGeometry::default());
+            }
+            SceneKind::Incline => {
+                spec.n = 1500;
+                spec.incline = Some(InclineGeometry::default());
+            }
+            SceneKind::Intruder => {
+                spec.n = 1500;
+                spec.incline = Some(InclineGeometry {
+                    theta: 19.5,
+                    ..InclineGeometry::default()
+                });
+                spec.intruder = Some(IntruderGeometry::default());
+            }
+            SceneKind::Silo => {
+                spec.n = 3000;
+                spec.silo = Some(SiloGeometry::default());
+            }
+        }
+        Ok(spec)
+    }
+
+    pub fn from_toml(text: &str) -> Result<SceneSpec, EngineError> {
+        let spec: SceneSpec = toml::from_str(text).map_err(|e| {
+            EngineError::Scene(format!("scene TOML: {}", e.to_string().replace('\n', " ")))
+        })?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a scene spec always serialises")
+    }
+
+    /// Sets one parameter by its flat `--set` key, validating the whole spec afterwards.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), EngineError> {
+        let allowed = SET_KEYS
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, a)| *a)
+            .ok_or_else(|| {
+                let keys: Vec<&str> = SET_KEYS.iter().map(|(k, _)| *k).collect();
+                EngineError::input("--set key", key, &keys.join(", "))
+            })?;
+        let bad = || EngineError::input(key, value, allowed);
+        let float = || value.parse::<f64>().map_err(|_| bad());
+        let int = || value.parse::<u64>().map_err(|_| bad());
+        let kind = self.kind;
+        let not_here = || {
+            EngineError::Scene(format!(
+                "--set {key}: scene {} has no parameter {key}",
+                kind.name()
+            ))
+        };
+        match key {
+            "n" => self.n = u32::try_from(int()?).map_err(|_| bad())?,
+            "seed" => self.seed = int()?,
+            "dt" => self.numerics.dt = float()?,
+            "dt_over_tc" => self.numerics.dt_over_tc = float()?,
+            "scheme" => self.numerics.scheme = Scheme::parse(value).ok_or_else(bad)?,
+            "skin" => self.numerics.skin = float()?,
+            "max_overlap" => self.numerics.max_overlap = float()?,
+            "parallel_threshold" => {
+                self.numerics.parallel_threshold = u32::try_from(int()?).map_err(|_| bad())?
+            }
+            "kn" => self.material.kn = float()?,
+            "restitution" => self.material.restitution = float()?,
+            "friction" => self.material.friction = float()?,
+            "tangential_damping" => self.material.tangential_damping = float()?,
+            "clamp_attractive" => {
+                self.material.clamp_attractive = value.parse().map_err(|_| bad())?
+            }
+            "polydispersity" => self.polydispersity = float()?,
+            "length" => {
+                if let Some(b) = self.box_geometry.as_mut() {
+                    b.length = float()?;
+                } else if let Some(g) = self.incline.as_mut() {
+                    g.length = float()?;
+                } else {
+                    return Err(not_here());
+                }
+            }
+            "theta" => self.incline.as_mut().ok_or_else(not_here)?.theta = float()?,
+            "intruder_radius" => self.intruder.as_mut().ok_or_else(not_here)?.radius = float()?,
+            "intruder_height" => self.intruder.as_mut().ok_or_else(not_here)?.height = float()?,
+            "intruder_x" => self.intruder.as_mut().ok_or_else(not_here)?.x = float()?,
+            "orifice" => self.silo.as_mut().ok_or_else(not_here)?.orifice = float()?,
+            "width" => self.silo.as_mut().ok_or_else(not_here)?.width = float()?,
+            "fill_height" => self.silo.as_mut().ok_or_else(not_here)?.fill_height = float()?,
+            _ => unreachable!("every SET_KEYS entry is handled"),
+        }
+        self.validate()
+    }
+
+    /// Checks every parameter against its allowed range.
+    pub fn validate(&self) -> Result<(), EngineError> {
+        self.material.validate()?;
+        if self.n == 0 {
+            return Err(EngineError::input("n", self.n, "n >= 1"));
+        }
+        if !(self.polydispersity >= 0.0 && self.polydispersity < 0.5) {
+            return Err(EngineError::input(
+                "polydispersity",
+                self.polydispersity,
+                "0 <= p < 0.5",
+            ));
+        }
+        let nu = &self.numerics;
+        if !(nu.dt.is_finite() && nu.dt >= 0.0) {
+            return Err(EngineError::input(
+                "dt",
+                nu.dt,
+                "dt >= 0 (0 = from dt_over_tc)",
+            ));
+        }
+        if !(nu.dt_over_tc.is_finite() && nu.dt_over_tc > 0.0) {
+            return Err(EngineError::input(
+                "dt_over_tc",
+                nu.dt_over_tc,
+                "dt / t_c > 0",
+            ));
+        }
+        if !(nu.skin.is_finite() && nu.skin > 0.0 && nu.skin <= 1.0) {
+            return Err(EngineError::input("skin", nu.skin, "0 < skin <= 1 (in d)"));
+        }
+        let tables = [
+            self.box_geometry.is_some(),
+            self.incline.is_some(),
+            self.intruder.is_some(),
+            self.silo.is_some(),
+        ];
+        let expected = match self.kind {
+            SceneKind::Box => [true, false, false, false],
+            SceneKind::Incline => [false, true, false, false],
+            SceneKind::Intruder => [false, true, true, false],
+            SceneKind::Silo => [false, false, false, true],
+        };
+        if tables != expected {
+            return Err(EngineError::Scene(format!(
+                "kind = \"{}\" needs exactly the table(s) [{}]",
+                self.kind.name(),
+                match self.kind {
+                    SceneKind::Box => "box",
+                    SceneKind::Incline => "incline",
+                    SceneKind::Intruder => "incline] and [intruder",
+                    SceneKind::Silo => "silo",
+                }
+            )));
+        }
+        match self.kind {
+            SceneKind::Box => self.box_geometry.as_ref().expect("checked").validate(self),
+            SceneKind::Incline => self.incline.as_ref().expect("checked").validate(self),
+            SceneKind::Intruder => {
+                self.incline.as_ref().expect("checked").validate(self)?;
+                self.intruder
+                    .as_ref()
+                    .expect("checked")
+                    .validate(self.incline.as_ref().expect("checked"))
+            }
+            SceneKind::Silo => self.silo.as_ref().expect("checked").validate(self),
+        }
+    }
+
+    /// The scene's domain (walls, period, exit): a pure function of the spec.
+    pub fn domain(&self) -> Domain {
+        match self.kind {
+            SceneKind::Box => self.box_geometry.as_ref().expect("validated").domain(self),
+            SceneKind::Incline | SceneKind::Intruder => incline::domain(self),
+            SceneKind::Silo => self.silo.as_ref().expect("validated").domain(self),
+        }
+    }
+
+    /// Gravity vector (g = 1) in the scene frame.
+    pub fn gravity(&self) -> DVec2 {
+        match self.kind {
+            SceneKind::Incline | SceneKind::Intruder => {
+                let theta = self.incline.as_ref().expect("validated").theta.to_radians();
+                DVec2::new(libm::sin(theta), -libm::cos(theta))
+            }
+            SceneKind::Box | SceneKind::Silo => DVec2::new(0.0, -1.0),
+        }
+    }
+
+    /// Runs the scene's preparation protocol from the seed and returns the world at step 0.
+    pub fn build(&self) -> Result<World, EngineError> {
+        self.validate()?;
+        let mut rng = Rng::new(self.seed, 0);
+        let (mobile, fixed) = match self.kind {
+            SceneKind::Box => self
+                .box_geometry
+                .as_ref()
+                .expect("validated")
+                .prepare(self, &mut rng)?,
+            SceneKind::Incline | SceneKind::Intruder => incline::prepare(self, &mut rng)?,
+            SceneKind::Silo => self
+                .silo
+                .as_ref()
+                .expect("validated")
+                .prepare(self, &mut rng)?,
+        };
+        self.world_from_disks(&mobile, &fixed, rng)
+    }
+
+    /// A world at step 0 from explicit disks (preparation output or an init file).
+    pub fn world_from_disks(
+        &self,
+        mobile: &[Disk],
+        fixed: &[Disk],
+        rng: Rng,
+    ) -> Result<World, EngineError> {
+        let particles = Particles::from_disks(mobile, fixed, self.material.density);
+        World::new(self.clone(), self.domain(), self.gravity(), particles, rng)
+    }
+
+    /// Base disks a scene always has (the bumpy base), for an init file that omits them.
+    pub fn fixed_disks(&self) -> Vec<Disk> {
+        match self.kind {
+            SceneKind::Incline | SceneKind::Intruder => {
+                incline::base_disks(self, &mut Rng::new(self.seed, 1))
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// Draws a diameter-distributed radius from the rng.
+    pub fn draw_radius(&self, rng: &mut Rng) -> f64 {
+        0.5 * rng.range(1.0 - self.polydispersity, 1.0 + self.polydispersity)
+    }
+
+    pub fn max_radius(&self) -> f64 {
+        0.5 * (1.0 + self.polydispersity)
+    }
+}

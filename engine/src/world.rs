@@ -1,0 +1,365 @@
+//! `World` = particles + domain + material + neighbour list + rng + clock, and `step()`.
+//! Everything the next step reads is either in `WorldState` (checkpointed) or a pure function
+//! of the scene spec (domain, material, dt) or of the state (the neighbour list, rebuilt from
+//! the stored reference positions).
+
+use crate::contact::ContactLaw;
+use crate::domain::Domain;
+use crate::error::EngineError;
+use crate::forces::{self, OverlapWatch, PairResult};
+use crate::integrator::{self, Scheme};
+use crate::material::{Material, MAX_DT_OVER_TC};
+use crate::neighbors::NeighborList;
+use crate::particles::{Body, Load, Particles};
+use crate::rng::{Rng, RngState};
+use crate::scene::SceneSpec;
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// The dynamic state: what a checkpoint stores besides the scene spec.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorldState {
+    pub step: u64,
+    pub particles: Particles,
+    pub ref_pos: Vec<DVec2>,
+    pub rebuilds: u64,
+    pub rng: RngState,
+    /// Grains that left through the exit and were reinserted, since step 0.
+    pub discharged: u64,
+}
+
+/// Derived, immutable numerics of a world.
+#[derive(Clone, Debug)]
+pub struct Numerics {
+    pub dt: f64,
+    /// Collision time of the smallest mobile pair (the dt reference).
+    pub tc_min: f64,
+    pub scheme: Scheme,
+    pub max_overlap: f64,
+    pub parallel: bool,
+}
+
+#[derive(Clone, Debug)]
+pub struct World {
+    pub spec: SceneSpec,
+    pub material: Material,
+    pub law: ContactLaw,
+    pub domain: Domain,
+    pub gravity: DVec2,
+    pub numerics: Numerics,
+    pub particles: Particles,
+    pub nlist: NeighborList,
+    pub rng: Rng,
+    pub step: u64,
+    pub discharged: u64,
+    pair_results: Vec<PairResult>,
+    pub last_watch: OverlapWatch,
+}
+
+impl World {
+    /// A world at step 0 from a spec and its initial particles (positions need not be wrapped).
+    pub fn new(
+        spec: SceneSpec,
+        domain: Domain,
+        gravity: DVec2,
+        particles: Particles,
+        rng: Rng,
+    ) -> Result<World, EngineError> {
+        let mut w = World::assemble(spec, domain, gravity, particles, rng, 0, 0)?;
+        w.wrap_positions();
+        w.nlist.set_reference(&w.particles.bodies);
+        w.rebuild();
+        w.compute_forces();
+        w.check_overlap(0)?;
+        Ok(w)
+    }
+
+    /// A world continuing exactly from a stored state.
+    pub fn from_state(
+        spec: SceneSpec,
+        domain: Domain,
+        gravity: DVec2,
+        state: WorldState,
+    ) -> Result<World, EngineError> {
+        if state.ref_pos.len() != state.particles.len() {
+            return Err(EngineError::File(
+                "checkpoint state is inconsistent: reference positions do not match particles"
+                    .into(),
+            ));
+        }
+        let mut w = World::assemble(
+            spec,
+            domain,
+            gravity,
+            state.particles,
+            Rng::from_state(&state.rng),
+            state.step,
+            state.discharged,
+        )?;
+        w.nlist.ref_pos = state.ref_pos;
+        w.rebuild();
+        w.nlist.rebuilds = state.rebuilds;
+        Ok(w)
+    }
+
+    fn assemble(
+        spec: SceneSpec,
+        domain: Domain,
+        gravity: DVec2,
+        particles: Particles,
+        rng: Rng,
+        step: u64,
+        discharged: u64,
+    ) -> Result<World, EngineError> {
+        let material = spec.material.clone();
+        material.validate()?;
+        let skin = spec.numerics.skin;
+        if !(skin.is_finite() && skin > 0.0 && skin <= 1.0) {
+            return Err(EngineError::input("skin", skin, "0 < skin <= 1 (in d)"));
+        }
+        domain.validate(NeighborList::cutoff(&particles.bodies, skin))?;
+        let numerics = resolve_numerics(&spec, &material, &particles)?;
+        Ok(World {
+            law: ContactLaw::new(&material),
+            material,
+            domain,
+            gravity,
+            numerics,
+            nlist: NeighborList::new(skin),
+            particles,
+            rng,
+            step,
+            discharged,
+            pair_results: Vec::new(),
+            last_watch: OverlapWatch::default(),
+            spec,
+        })
+    }
+
+    pub fn state(&self) -> WorldState {
+        WorldState {
+            step: self.step,
+            particles: self.particles.clone(),
+            ref_pos: self.nlist.ref_pos.clone(),
+            rebuilds: self.nlist.rebuilds,
+            rng: self.rng.state(),
+            discharged: self.discharged,
+        }
+    }
+
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.numerics.dt
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.numerics.dt
+    }
+
+    /// Advances one timestep. On a fault the state is left as it was found faulty; callers
+    /// that must keep the last good state keep a copy (see the CLI's run loop).
+    pub fn step(&mut self) -> Result<(), EngineError> {
+        let n_mobile = self.particles.n_mobile;
+        let dt = self.numerics.dt;
+        let scheme = self.numerics.scheme;
+        let parallel = self.numerics.parallel;
+        let disp2 = integrator::before_forces(
+            scheme,
+            &mut self.particles.bodies[..n_mobile],
+            &self.particles.loads[..n_mobile],
+            &self.nlist.ref_pos[..n_mobile],
+            self.gravity,
+            dt,
+            parallel,
+        );
+        let reinserted = self.reinsert_exited();
+        let half_skin = 0.5 * self.nlist.skin;
+        if reinserted || !(disp2 <= half_skin * half_skin) {
+            self.wrap_positions();
+            self.nlist.set_reference(&self.particles.bodies);
+            self.rebuild();
+            self.nlist.rebuilds += 1;
+        }
+        self.compute_forces();
+        integrator::after_forces(
+            scheme,
+            &mut self.particles.bodies[..n_mobile],
+            &self.particles.loads[..n_mobile],
+            self.gravity,
+            dt,
+            parallel,
+        );
+        self.step += 1;
+        self.check_faults()
+    }
+
+    /// Runs `steps` steps, stopping at the first fault.
+    pub fn run(&mut self, steps: u64) -> Result<(), EngineError> {
+        for _ in 0..steps {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Rebuilds the neighbour lists from the stored reference positions.
+    fn rebuild(&mut self) {
+        let n_mobile = self.particles.n_mobile;
+        self.nlist.build(
+            &self.particles.bodies,
+            n_mobile,
+            &self.domain,
+            &self.material,
+            self.numerics.parallel,
+        );
+    }
+
+    fn wrap_positions(&mut self) {
+        let n_mobile = self.particles.n_mobile;
+        for b in &mut self.particles.bodies[..n_mobile] {
+            b.pos.x = self.domain.wrap_x(b.pos.x);
+        }
+    }
+
+    fn compute_forces(&mut self) {
+        let p = &mut self.particles;
+        self.last_watch = if self.numerics.parallel {
+            forces::compute_parallel(
+                &p.bodies,
+                &mut p.loads,
+                &mut self.pair_results,
+                &self.nlist,
+                &self.domain,
+                &self.law,
+            )
+        } else {
+            forces::compute_serial(
+                &p.bodies,
+                &mut p.loads,
+                &self.nlist,
+                &self.domain,
+                &self.law,
+            )
+        };
+    }
+
+    /// Grains below the exit are put back at the top, at rest, at a free spot drawn from the rng.
+    fn reinsert_exited(&mut self) -> bool {
+        let Some(exit) = self.domain.exit.clone() else {
+            return false;
+        };
+        let mut any = false;
+        for i in 0..self.particles.n_mobile {
+            if self.particles.bodies[i].pos.y < exit.below_y {
+                let spot = crate::scene::reinsertion::free_spot(self, i, exit.insert_y);
+                let b = &mut self.particles.bodies[i];
+                b.pos = spot;
+                b.vel = DVec2::ZERO;
+                b.omega = 0.0;
+                self.particles.loads[i] = Load::default();
+                self.discharged += 1;
+                any = true;
+            }
+        }
+        any
+    }
+
+    fn check_faults(&self) -> Result<(), EngineError> {
+        let fault = |particle: usize, cause: String| EngineError::Fault {
+            step: self.step,
+            particle: self.particles.ids[particle],
+            cause,
+        };
+        for (i, b) in self.particles.bodies[..self.particles.n_mobile]
+            .iter()
+            .enumerate()
+        {
+            if !body_is_finite(b) {
+                return Err(fault(
+                    i,
+                    "position or velocity is not finite (NaN/inf): the timestep is too large or the \
+                     packing is broken"
+                        .into(),
+                ));
+            }
+            if b.pos.y < self.domain.y_low || b.pos.y > self.domain.y_high {
+                return Err(fault(
+                    i,
+                    format!(
+                        "escaped the domain at y = {:.4} (allowed {} <= y <= {})",
+                        b.pos.y, self.domain.y_low, self.domain.y_high
+                    ),
+                ));
+            }
+        }
+        self.check_overlap(self.step)
+    }
+
+    fn check_overlap(&self, step: u64) -> Result<(), EngineError> {
+        let w = self.last_watch;
+        if w.max_overlap > self.numerics.max_overlap {
+            return Err(EngineError::Fault {
+                step,
+                particle: self.particles.ids[w.particle],
+                cause: format!(
+                    "overlap {:.4} d exceeds the limit {} d (max_overlap): stiffness too low, \
+                     timestep too large, or grains placed inside each other",
+                    w.max_overlap, self.numerics.max_overlap
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+fn body_is_finite(b: &Body) -> bool {
+    b.pos.is_finite() && b.vel.is_finite() && b.omega.is_finite()
+}
+
+/// Collision time of the lightest mobile pair; dt from the spec, refused above the stable limit.
+fn resolve_numerics(
+    spec: &SceneSpec,
+    material: &Material,
+    particles: &Particles,
+) -> Result<Numerics, EngineError> {
+    let n_mobile = particles.n_mobile;
+    let m_min = particles.mass[..n_mobile]
+        .iter()
+        .fold(f64::INFINITY, |a, &m| a.min(m));
+    let m_eff = if n_mobile >= 2 { 0.5 * m_min } else { m_min };
+    let tc_min = material.collision_time(m_eff);
+    let n = &spec.numerics;
+    let dt = if n.dt > 0.0 {
+        n.dt
+    } else {
+        n.dt_over_tc * tc_min
+    };
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(EngineError::input("dt", dt, "a finite timestep > 0"));
+    }
+    if dt > MAX_DT_OVER_TC * tc_min {
+        return Err(EngineError::input(
+            if n.dt > 0.0 { "dt" } else { "dt_over_tc" },
+            if n.dt > 0.0 { dt } else { n.dt_over_tc },
+            &format!(
+                "dt <= {MAX_DT_OVER_TC} t_c = {:.4e} (t_c = {:.4e} for the lightest pair at kn = {}); \
+                 lower dt or dt_over_tc, or lower kn",
+                MAX_DT_OVER_TC * tc_min,
+                tc_min,
+                material.kn
+            ),
+        ));
+    }
+    if !(n.max_overlap > 0.0 && n.max_overlap < 1.0) {
+        return Err(EngineError::input(
+            "max_overlap",
+            n.max_overlap,
+            "0 < max_overlap < 1 (in d)",
+        ));
+    }
+    Ok(Numerics {
+        dt,
+        tc_min,
+        scheme: n.scheme,
+        max_overlap: n.max_overlap,
+        parallel: particles.len() >= n.parallel_threshold as usize,
+    })
+}
