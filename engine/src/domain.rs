@@ -99,7 +99,7 @@ impl Domain {
                 ),
             ));
         }
-        if !(self.y_low < self.y_high) {
+        if self.y_low.partial_cmp(&self.y_high) != Some(std::cmp::Ordering::Less) {
             return Err(EngineError::Scene(format!(
                 "escape bounds y_low = {} must lie below y_high = {}",
                 self.y_low, self.y_high

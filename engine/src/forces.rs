@@ -4,6 +4,7 @@
 //! - `S_j`   = sum, from +0.0 in ascending pair order, of the reactions of pairs where k is j,
 //! - `S_own` = sum, from +0.0 in ascending pair order, of the forces of pairs where k is i,
 //! - `S_wall`= sum, from +0.0 in wall-list order, of wall forces on k.
+//!
 //! The serial path scatters pair forces (pairs where k is j all precede k's own pairs, so the
 //! array slot holds exactly `S_j` when k's turn comes); the parallel path writes one result per
 //! pair, then gathers per particle. Adding +0.0 for a pair out of contact is an identity (a sum

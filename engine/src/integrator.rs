@@ -1,8 +1,12 @@
 //! Fixed-timestep integration schemes. Each is split into the pass before the force
 //! computation and the pass after it; both loops are per-particle and branch-light.
 //!
-//! - `VelocityVerlet` (default, 2nd order): half kick with the stored loads, drift, forces at the
-//!   new positions with half-step velocities in the dashpots (as LAMMPS `nve/sphere`), half kick.
+//! - `VelocityVerlet` (default, 2nd order also with velocity-dependent forces): half kick with the
+//!   stored loads, drift, forces at the new positions with the *predicted* end-of-step velocity
+//!   `v_n + dt a_n` in the dashpots (plain `nve/sphere` uses the half-step velocity, a first-order
+//!   lag of the damping that shows as a 1e-3 contact-time error at dt = t_c/50), then the final
+//!   half kick from the stored half-step velocity. For velocity-independent forces this is
+//!   exactly standard velocity Verlet.
 //! - `SymplecticEuler` (1st order, one pass): kick a full step with the stored loads, then drift.
 
 use crate::particles::{Body, Load};
@@ -41,26 +45,48 @@ fn kick(b: &mut Body, l: &Load, gravity: DVec2, h: f64) {
     b.omega += h * (l.torque * b.inv_inertia);
 }
 
+/// Half-step velocities kept between the two passes of velocity Verlet (scratch, not state).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HalfStep {
+    pub vel: DVec2,
+    pub omega: f64,
+}
+
 /// Pass before the force computation. Returns the largest squared displacement from `ref_pos`.
+#[allow(clippy::too_many_arguments)]
 pub fn before_forces(
     scheme: Scheme,
     bodies: &mut [Body],
     loads: &[Load],
+    half: &mut [HalfStep],
     ref_pos: &[DVec2],
     gravity: DVec2,
     dt: f64,
     parallel: bool,
 ) -> f64 {
-    let h = match scheme {
-        Scheme::VelocityVerlet => 0.5 * dt,
-        Scheme::SymplecticEuler => dt,
-    };
-    let pass = |bodies: &mut [Body], loads: &[Load], refs: &[DVec2]| {
+    let pass = |bodies: &mut [Body], loads: &[Load], half: &mut [HalfStep], refs: &[DVec2]| {
         let mut m = 0.0f64;
-        for ((b, l), r) in bodies.iter_mut().zip(loads).zip(refs) {
-            kick(b, l, gravity, h);
-            b.pos += dt * b.vel;
-            m = m.max((b.pos - *r).length_squared());
+        match scheme {
+            Scheme::VelocityVerlet => {
+                let h = 0.5 * dt;
+                for (((b, l), s), r) in bodies.iter_mut().zip(loads).zip(half).zip(refs) {
+                    let a = l.force * b.inv_mass + gravity;
+                    let alpha = l.torque * b.inv_inertia;
+                    s.vel = b.vel + h * a;
+                    s.omega = b.omega + h * alpha;
+                    b.pos += dt * s.vel;
+                    b.vel = s.vel + h * a;
+                    b.omega = s.omega + h * alpha;
+                    m = m.max((b.pos - *r).length_squared());
+                }
+            }
+            Scheme::SymplecticEuler => {
+                for ((b, l), r) in bodies.iter_mut().zip(loads).zip(refs) {
+                    kick(b, l, gravity, dt);
+                    b.pos += dt * b.vel;
+                    m = m.max((b.pos - *r).length_squared());
+                }
+            }
         }
         m
     };
@@ -68,11 +94,12 @@ pub fn before_forces(
         bodies
             .par_chunks_mut(CHUNK)
             .zip(loads.par_chunks(CHUNK))
+            .zip(half.par_chunks_mut(CHUNK))
             .zip(ref_pos.par_chunks(CHUNK))
-            .map(|((b, l), r)| pass(b, l, r))
+            .map(|(((b, l), s), r)| pass(b, l, s, r))
             .reduce(|| 0.0, f64::max)
     } else {
-        pass(bodies, loads, ref_pos)
+        pass(bodies, loads, half, ref_pos)
     }
 }
 
@@ -81,6 +108,7 @@ pub fn after_forces(
     scheme: Scheme,
     bodies: &mut [Body],
     loads: &[Load],
+    half: &[HalfStep],
     gravity: DVec2,
     dt: f64,
     parallel: bool,
@@ -89,17 +117,19 @@ pub fn after_forces(
         return;
     }
     let h = 0.5 * dt;
-    let pass = |bodies: &mut [Body], loads: &[Load]| {
-        for (b, l) in bodies.iter_mut().zip(loads) {
-            kick(b, l, gravity, h);
+    let pass = |bodies: &mut [Body], loads: &[Load], half: &[HalfStep]| {
+        for ((b, l), s) in bodies.iter_mut().zip(loads).zip(half) {
+            b.vel = s.vel + h * (l.force * b.inv_mass + gravity);
+            b.omega = s.omega + h * (l.torque * b.inv_inertia);
         }
     };
     if parallel {
         bodies
             .par_chunks_mut(CHUNK)
             .zip(loads.par_chunks(CHUNK))
-            .for_each(|(b, l)| pass(b, l));
+            .zip(half.par_chunks(CHUNK))
+            .for_each(|((b, l), s)| pass(b, l, s));
     } else {
-        pass(bodies, loads);
+        pass(bodies, loads, half);
     }
 }

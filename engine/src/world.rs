@@ -7,7 +7,7 @@ use crate::contact::ContactLaw;
 use crate::domain::Domain;
 use crate::error::EngineError;
 use crate::forces::{self, OverlapWatch, PairResult};
-use crate::integrator::{self, Scheme};
+use crate::integrator::{self, HalfStep, Scheme};
 use crate::material::{Material, MAX_DT_OVER_TC};
 use crate::neighbors::NeighborList;
 use crate::particles::{Body, Load, Particles};
@@ -53,6 +53,7 @@ pub struct World {
     pub step: u64,
     pub discharged: u64,
     pair_results: Vec<PairResult>,
+    half_step: Vec<HalfStep>,
     pub last_watch: OverlapWatch,
 }
 
@@ -131,6 +132,7 @@ impl World {
             step,
             discharged,
             pair_results: Vec::new(),
+            half_step: Vec::new(),
             last_watch: OverlapWatch::default(),
             spec,
         })
@@ -162,10 +164,12 @@ impl World {
         let dt = self.numerics.dt;
         let scheme = self.numerics.scheme;
         let parallel = self.numerics.parallel;
+        self.half_step.resize(n_mobile, HalfStep::default());
         let disp2 = integrator::before_forces(
             scheme,
             &mut self.particles.bodies[..n_mobile],
             &self.particles.loads[..n_mobile],
+            &mut self.half_step,
             &self.nlist.ref_pos[..n_mobile],
             self.gravity,
             dt,
@@ -173,7 +177,9 @@ impl World {
         );
         let reinserted = self.reinsert_exited();
         let half_skin = 0.5 * self.nlist.skin;
-        if reinserted || !(disp2 <= half_skin * half_skin) {
+        // NaN displacements also trigger a rebuild (and then the fault check).
+        let moved_far = disp2.is_nan() || disp2 > half_skin * half_skin;
+        if reinserted || moved_far {
             self.wrap_positions();
             self.nlist.set_reference(&self.particles.bodies);
             self.rebuild();
@@ -184,12 +190,38 @@ impl World {
             scheme,
             &mut self.particles.bodies[..n_mobile],
             &self.particles.loads[..n_mobile],
+            &self.half_step,
             self.gravity,
             dt,
             parallel,
         );
         self.step += 1;
         self.check_faults()
+    }
+
+    /// Elastic energy stored in the normal springs of all current contacts, ½ k_n δ².
+    pub fn elastic_energy(&self) -> f64 {
+        let b = &self.particles.bodies;
+        let nl = &self.nlist;
+        let mut e = 0.0;
+        for i in 0..self.particles.n_mobile {
+            for p in &nl.pairs[nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize] {
+                let d = b[i].pos - (b[p.j as usize].pos + DVec2::new(p.shift, 0.0));
+                let overlap = b[i].radius + b[p.j as usize].radius - d.length();
+                if overlap > 0.0 {
+                    e += 0.5 * self.material.kn * overlap * overlap;
+                }
+            }
+            for w in &nl.wall_pairs[nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize] {
+                let wall = &self.domain.walls[w.wall as usize];
+                let (_, dist) = wall.normal_and_distance(b[i].pos + DVec2::new(w.shift, 0.0));
+                let overlap = b[i].radius - dist;
+                if overlap > 0.0 {
+                    e += 0.5 * self.material.kn * overlap * overlap;
+                }
+            }
+        }
+        e
     }
 
     /// Runs `steps` steps, stopping at the first fault.
@@ -255,6 +287,7 @@ impl World {
                 b.vel = DVec2::ZERO;
                 b.omega = 0.0;
                 self.particles.loads[i] = Load::default();
+                self.half_step[i] = HalfStep::default();
                 self.discharged += 1;
                 any = true;
             }

@@ -1,0 +1,385 @@
+//! The CLI contract: names, outputs, exit codes, restart equality through files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn grains(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_grains"))
+        .args(args)
+        .output()
+        .expect("grains runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("grains-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn last_digest(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let out = String::from_utf8(o.stdout.clone()).unwrap();
+    let line = out.lines().last().expect("some output");
+    let hex = line
+        .strip_prefix("digest ")
+        .expect("last line is `digest <hex>`");
+    assert_eq!(hex.len(), 64);
+    hex.to_string()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn run_equals_run_plus_resume_for_one_and_two_threads() {
+    let d = tmp("resume");
+    let (full, half, rest) = (d.join("full"), d.join("half"), d.join("rest"));
+    let mut digests = Vec::new();
+    for threads in ["1", "2"] {
+        let a = grains(&[
+            "--threads",
+            threads,
+            "run",
+            "--scene",
+            "box",
+            "--steps",
+            "20000",
+            "--out",
+            s(&full),
+        ]);
+        let b = grains(&[
+            "--threads",
+            threads,
+            "run",
+            "--scene",
+            "box",
+            "--steps",
+            "10000",
+            "--out",
+            s(&half),
+        ]);
+        last_digest(&b);
+        let ck = half.join("state.ckpt");
+        let c = grains(&[
+            "--threads",
+            threads,
+            "resume",
+            s(&ck),
+            "--steps",
+            "10000",
+            "--out",
+            s(&rest),
+        ]);
+        let (da, dc) = (last_digest(&a), last_digest(&c));
+        assert_eq!(da, dc, "{threads} threads");
+        let dg = grains(&["digest", s(&full.join("state.ckpt"))]);
+        assert_eq!(String::from_utf8(dg.stdout).unwrap().trim(), da);
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(full.join("manifest.json")).unwrap())
+                .unwrap();
+        assert_eq!(manifest["digest"], da.as_str());
+        assert_eq!(manifest["steps"], 20000);
+        assert_eq!(manifest["n_mobile"], 600);
+        for key in [
+            "command",
+            "scene",
+            "seed",
+            "time",
+            "engine_version",
+            "build_profile",
+            "kinetic_energy",
+            "mean_velocity",
+        ] {
+            assert!(!manifest[key].is_null(), "manifest lacks {key}");
+        }
+        digests.push(da);
+    }
+    assert_eq!(digests[0], digests[1], "thread count changed the bits");
+}
+
+fn assert_bad_input(o: &Output, needle: &str) {
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8(o.stderr.clone()).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "`{needle}` not in: {err}");
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line_naming_the_field() {
+    let d = tmp("bad");
+    let out = s(&d);
+    assert_bad_input(
+        &grains(&[
+            "run",
+            "--scene",
+            "box",
+            "--set",
+            "nonsense=1",
+            "--steps",
+            "1",
+            "--out",
+            out,
+        ]),
+        "nonsense",
+    );
+    assert_bad_input(
+        &grains(&[
+            "run",
+            "--scene",
+            "box",
+            "--set",
+            "friction=-1",
+            "--steps",
+            "1",
+            "--out",
+            out,
+        ]),
+        "friction",
+    );
+    assert_bad_input(
+        &grains(&[
+            "run",
+            "--scene",
+            "box",
+            "--set",
+            "dt_over_tc=0.5",
+            "--steps",
+            "1",
+            "--out",
+            out,
+        ]),
+        "t_c",
+    );
+    assert_bad_input(
+        &grains(&[
+            "run",
+            "--scene",
+            "silo",
+            "--set",
+            "orifice=2",
+            "--steps",
+            "1",
+            "--out",
+            out,
+        ]),
+        "orifice",
+    );
+    assert_bad_input(
+        &grains(&[
+            "run",
+            "--scene",
+            "silo",
+            "--set",
+            "orifice=60",
+            "--steps",
+            "1",
+            "--out",
+            out,
+        ]),
+        "orifice",
+    );
+    assert_bad_input(
+        &grains(&[
+            "run", "--scene", "incline", "--set", "theta=90", "--steps", "1", "--out", out,
+        ]),
+        "theta",
+    );
+    assert_bad_input(
+        &grains(&["run", "--scene", "nowhere", "--steps", "1", "--out", out]),
+        "--scene",
+    );
+    let junk = d.join("junk.ckpt");
+    std::fs::write(&junk, b"GRAINSCK\x01\x00\x00\x00garbage").unwrap();
+    assert_bad_input(&grains(&["digest", s(&junk)]), "truncated");
+    std::fs::write(&junk, b"hello").unwrap();
+    assert_bad_input(
+        &grains(&["resume", s(&junk), "--steps", "1", "--out", out]),
+        "foreign",
+    );
+}
+
+#[test]
+fn scene_show_prints_a_spec_that_runs_to_the_same_digest() {
+    let d = tmp("show");
+    let shown = grains(&["scene", "show", "silo"]);
+    assert!(shown.status.success());
+    let file = d.join("silo.toml");
+    std::fs::write(&file, &shown.stdout).unwrap();
+    let a = grains(&[
+        "run",
+        "--scene",
+        "silo",
+        "--steps",
+        "200",
+        "--out",
+        s(&d.join("a")),
+    ]);
+    let b = grains(&[
+        "run",
+        "--scene",
+        s(&file),
+        "--steps",
+        "200",
+        "--out",
+        s(&d.join("b")),
+    ]);
+    assert_eq!(last_digest(&a), last_digest(&b));
+    let listed = String::from_utf8(grains(&["scenes"]).stdout).unwrap();
+    for name in ["box", "incline", "intruder", "silo"] {
+        assert!(
+            listed.lines().any(|l| l.starts_with(name)),
+            "{name} not listed"
+        );
+    }
+}
+
+#[test]
+fn export_then_init_restarts_from_the_same_particles() {
+    let d = tmp("export");
+    let a = grains(&[
+        "run",
+        "--scene",
+        "incline",
+        "--steps",
+        "500",
+        "--out",
+        s(&d.join("a")),
+    ]);
+    last_digest(&a);
+    let csv = d.join("p.csv");
+    let e = grains(&["export", s(&d.join("a/state.ckpt")), "--out", s(&csv)]);
+    assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("id,x,y,vx,vy,omega,radius,fixed\n"));
+    assert_eq!(text.lines().count(), 1 + 1500 + 20);
+    let b = grains(&[
+        "run",
+        "--scene",
+        "incline",
+        "--init",
+        s(&csv),
+        "--steps",
+        "10",
+        "--out",
+        s(&d.join("b")),
+    ]);
+    last_digest(&b);
+    // Re-exporting the step-0 world gives back the same particles.
+    let c = grains(&[
+        "run",
+        "--scene",
+        "incline",
+        "--init",
+        s(&csv),
+        "--steps",
+        "0",
+        "--out",
+        s(&d.join("c")),
+    ]);
+    last_digest(&c);
+    grains(&[
+        "export",
+        s(&d.join("c/state.ckpt")),
+        "--out",
+        s(&d.join("q.csv")),
+    ]);
+    assert_eq!(std::fs::read_to_string(d.join("q.csv")).unwrap(), text);
+    // A broken row is refused naming its line.
+    let broken = text.replacen(",0.5,1\n", ",-0.5,1\n", 1);
+    std::fs::write(&csv, broken).unwrap();
+    assert_bad_input(
+        &grains(&[
+            "run",
+            "--scene",
+            "incline",
+            "--init",
+            s(&csv),
+            "--steps",
+            "1",
+            "--out",
+            s(&d.join("x")),
+        ]),
+        "radius",
+    );
+    let overlapping = text.replacen("\n0,", "\n0,1e-3+", 0)
+        + "9999,1.0,30.0,0,0,0,0.5,0\n9998,1.2,30.0,0,0,0,0.5,0\n";
+    std::fs::write(&csv, overlapping).unwrap();
+    assert_bad_input(
+        &grains(&[
+            "run",
+            "--scene",
+            "incline",
+            "--init",
+            s(&csv),
+            "--steps",
+            "1",
+            "--out",
+            s(&d.join("x")),
+        ]),
+        "overlaps",
+    );
+}
+
+#[test]
+fn a_fault_stops_the_run_and_keeps_the_last_good_state() {
+    let d = tmp("fault");
+    let o = grains(&[
+        "run",
+        "--scene",
+        "box",
+        "--set",
+        "max_overlap=0.00001",
+        "--steps",
+        "40000",
+        "--out",
+        s(&d),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains("run stopped at step") && err.contains("particle") && err.contains("overlap"),
+        "{err}"
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["status"], "fault");
+    let good_step = manifest["steps"].as_u64().unwrap();
+    let dg = grains(&["digest", s(&d.join("state.ckpt"))]);
+    assert_eq!(
+        String::from_utf8(dg.stdout).unwrap().trim(),
+        manifest["digest"].as_str().unwrap()
+    );
+    // The saved state resumes (and faults again at the same step).
+    let r = grains(&[
+        "resume",
+        s(&d.join("state.ckpt")),
+        "--steps",
+        "40000",
+        "--out",
+        s(&d.join("again")),
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    let again = String::from_utf8(r.stderr).unwrap();
+    let step_of = |e: &str| {
+        e.split("step ")
+            .nth(1)
+            .unwrap()
+            .split(':')
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(step_of(&err), step_of(&again));
+    assert!(good_step < step_of(&err).parse::<u64>().unwrap());
+}

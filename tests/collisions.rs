@@ -1,0 +1,192 @@
+//! Binary collisions against the exact solution of the linear spring–dashpot law
+//! (reference.md §5): restitution and contact time, disk–disk and disk–wall.
+
+mod common;
+use common::*;
+use glam::DVec2;
+use grains::particles::Disk;
+use grains::World;
+
+struct Measured {
+    restitution: f64,
+    contact_time: f64,
+}
+
+/// Normal approach velocity (positive while approaching) and overlap of the collision.
+fn collide(mut w: World, approach: impl Fn(&World) -> (f64, f64)) -> Measured {
+    let dt = w.dt();
+    let (v_in, _) = approach(&w);
+    let mut t_start = None;
+    let mut t_end = None;
+    let mut prev_overlap = approach(&w).1;
+    for _ in 0..200_000 {
+        w.step().unwrap();
+        let (_, overlap) = approach(&w);
+        let t = w.time();
+        // Linear interpolation of the zero crossings of the overlap.
+        if t_start.is_none() && overlap > 0.0 {
+            t_start = Some(t - dt * overlap / (overlap - prev_overlap));
+        } else if t_start.is_some() && t_end.is_none() && overlap <= 0.0 {
+            t_end = Some(t - dt * overlap / (overlap - prev_overlap));
+        }
+        prev_overlap = overlap;
+        if t_end.is_some() && w.time() > t_end.unwrap() + 2.0 * dt {
+            break;
+        }
+    }
+    let (v_out, _) = approach(&w);
+    Measured {
+        restitution: -v_out / v_in,
+        contact_time: t_end.unwrap() - t_start.unwrap(),
+    }
+}
+
+/// Exact contact time and restitution for reduced mass `m_eff` (contact ends at δ = 0 unless
+/// the force is clamped, then at F_n = 0, reference.md §5.5).
+fn exact(spec: &grains::SceneSpec, m_eff: f64) -> (f64, f64) {
+    let m = &spec.material;
+    let zeta = m.damping_ratio();
+    let w0 = (m.kn / m_eff).sqrt();
+    let beta = zeta * w0;
+    let w = (w0 * w0 - beta * beta).sqrt();
+    if !m.clamp_attractive {
+        let tc = std::f64::consts::PI / w;
+        (tc, (-beta * tc).exp())
+    } else {
+        // Force zero: tan(w t) = -2 beta w / (w^2 - beta^2).
+        let tf = (std::f64::consts::PI - (2.0 * beta * w / (w * w - beta * beta)).atan()) / w;
+        // Velocity at tf of delta(t) = (v0/w) e^{-beta t} sin(w t), relative to v0.
+        let ratio = (-beta * tf).exp() * ((w * tf).cos() - beta / w * (w * tf).sin());
+        (tf, -ratio)
+    }
+}
+
+fn disk_disk(sets: &[(&str, &str)], v0: f64, r: f64) -> (Measured, (f64, f64)) {
+    let spec = spec_with(sets);
+    let a = Disk {
+        pos: DVec2::new(10.0, 0.0),
+        vel: DVec2::new(0.5 * v0, 0.0),
+        omega: 0.0,
+        radius: r,
+    };
+    let b = Disk {
+        pos: DVec2::new(10.0 + 2.0 * r + 0.01, 0.0),
+        vel: DVec2::new(-0.5 * v0, 0.0),
+        omega: 0.0,
+        radius: r,
+    };
+    let w = world(&spec, &[a, b], Vec::new(), DVec2::ZERO);
+    let m = w.particles.mass[0];
+    let measured = collide(w, |w| {
+        let (p, q) = (&w.particles.bodies[0], &w.particles.bodies[1]);
+        (p.vel.x - q.vel.x, p.radius + q.radius - (q.pos.x - p.pos.x))
+    });
+    (measured, exact(&spec, 0.5 * m))
+}
+
+fn disk_wall(sets: &[(&str, &str)], v0: f64) -> (Measured, (f64, f64)) {
+    let spec = spec_with(sets);
+    let a = Disk {
+        pos: DVec2::new(10.0, 0.51),
+        vel: DVec2::new(0.0, -v0),
+        omega: 0.0,
+        radius: 0.5,
+    };
+    let w = world(&spec, &[a], vec![floor()], DVec2::ZERO);
+    let m = w.particles.mass[0];
+    let measured = collide(w, |w| {
+        let p = &w.particles.bodies[0];
+        (-p.vel.y, p.radius - p.pos.y)
+    });
+    (measured, exact(&spec, m))
+}
+
+fn assert_close(what: &str, measured: f64, exact: f64, tol: f64) {
+    let err = (measured - exact).abs() / exact;
+    assert!(
+        err < tol,
+        "{what}: measured {measured}, exact {exact}, relative error {err:.3e} >= {tol:.1e}"
+    );
+}
+
+#[test]
+fn disk_disk_restitution_and_contact_time_match_exact_at_default_dt() {
+    for v0 in [0.1, 1.0, 10.0] {
+        let (m, (tc, e)) = disk_disk(&[], v0, 0.5);
+        assert_close("restitution", m.restitution, e, 1e-3);
+        assert_close("contact time", m.contact_time, tc, 1e-3);
+        assert!(
+            (e - 0.9).abs() < 1e-12,
+            "the dashpot is chosen so that e is exactly 0.9"
+        );
+    }
+}
+
+#[test]
+fn unequal_disks_have_the_same_restitution() {
+    for r in [0.45, 0.55] {
+        let (m, (_, e)) = disk_disk(&[], 1.0, r);
+        assert_close("restitution", m.restitution, e, 1e-3);
+        assert!((e - 0.9).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn disk_wall_restitution_and_contact_time_match_exact() {
+    for v0 in [0.1, 1.0, 10.0] {
+        let (m, (tc, e)) = disk_wall(&[], v0);
+        assert_close("restitution", m.restitution, e, 1e-3);
+        assert_close("contact time", m.contact_time, tc, 1e-3);
+    }
+}
+
+/// With the normal force cut at zero, e converges to the exact clamped value 0.9020 (reference.md
+/// §5.5) only at first order (the force has a kink where it is cut): ~2e-3 at t_c/50, ~3e-4 at t_c/200.
+#[test]
+fn clamped_normal_force_converges_to_the_schwager_poschel_restitution() {
+    let mut errors = Vec::new();
+    for ratio in ["0.02", "0.005"] {
+        let (m, (_, e)) = disk_disk(
+            &[("clamp_attractive", "true"), ("dt_over_tc", ratio)],
+            1.0,
+            0.5,
+        );
+        assert!((e - 0.9020).abs() < 1e-4, "exact clamped e = {e}");
+        errors.push((m.restitution - e).abs() / e);
+    }
+    assert!(
+        errors[0] < 2.5e-3,
+        "clamped e error at t_c/50: {:.3e}",
+        errors[0]
+    );
+    assert!(
+        errors[1] < 5e-4,
+        "clamped e error at t_c/200: {:.3e}",
+        errors[1]
+    );
+    assert!(
+        errors[1] < errors[0] / 3.0,
+        "clamped e error must shrink with dt: {errors:?}"
+    );
+}
+
+#[test]
+fn collision_errors_shrink_with_dt() {
+    let mut last = (f64::INFINITY, f64::INFINITY);
+    for ratio in ["0.05", "0.02", "0.01"] {
+        let (m, (tc, e)) = disk_disk(&[("dt_over_tc", ratio)], 1.0, 0.5);
+        let err = (
+            (m.restitution - e).abs() / e,
+            (m.contact_time - tc).abs() / tc,
+        );
+        eprintln!(
+            "dt = {ratio} t_c: restitution error {:.3e}, contact-time error {:.3e}",
+            err.0, err.1
+        );
+        assert!(
+            err.0 < last.0 && err.1 < last.1,
+            "errors must shrink with dt: {err:?} after {last:?}"
+        );
+        last = err;
+    }
+}

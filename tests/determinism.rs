@@ -1,0 +1,103 @@
+//! Bits that must not change: restart at any step, thread count, serial vs parallel force path,
+//! checkpoint re-serialisation.
+
+mod common;
+use common::round_trip;
+use grains::{SceneSpec, World};
+
+fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+/// A box pile whose bottom rows are already on the floor and colliding.
+fn settled_box(sets: &[(&str, &str)]) -> World {
+    let mut spec = SceneSpec::builtin("box").unwrap();
+    spec.set("n", "300").unwrap();
+    for (k, v) in sets {
+        spec.set(k, v).unwrap();
+    }
+    let mut w = spec.build().unwrap();
+    w.run(50_000).unwrap();
+    run_until_contact(&mut w);
+    w
+}
+
+/// Steps until some contact is active (collisions in a loose pile are intermittent).
+fn run_until_contact(w: &mut World) {
+    for _ in 0..5000 {
+        if w.elastic_energy() > 0.0 {
+            return;
+        }
+        w.step().unwrap();
+    }
+    panic!("the test system must be in contact");
+}
+
+#[test]
+fn restart_at_any_step_continues_bit_for_bit() {
+    let base = settled_box(&[]);
+    for n in [1u64, 2, 17, 250, 1001] {
+        let mut straight = base.clone();
+        straight.run(2 * n).unwrap();
+        let mut restarted = base.clone();
+        restarted.run(n).unwrap();
+        let mut restarted = round_trip(&restarted);
+        restarted.run(n).unwrap();
+        assert_eq!(
+            straight.digest(),
+            restarted.digest(),
+            "restart after {n} steps"
+        );
+    }
+}
+
+#[test]
+fn checkpoint_reserialises_byte_for_byte_at_every_step() {
+    let mut w = settled_box(&[]);
+    for _ in 0..40 {
+        w.step().unwrap();
+        let bytes = w.checkpoint(Vec::new()).encode();
+        let again = round_trip(&w).checkpoint(Vec::new()).encode();
+        assert_eq!(bytes, again, "step {}", w.step);
+    }
+}
+
+#[test]
+fn serial_and_parallel_force_paths_give_the_same_bits() {
+    let serial = settled_box(&[]);
+    let parallel = settled_box(&[("parallel_threshold", "0")]);
+    assert!(!serial.numerics.parallel && parallel.numerics.parallel);
+    let mut a = serial.clone();
+    a.run(3000).unwrap();
+    for threads in [1, 2, 8] {
+        let mut b = parallel.clone();
+        with_threads(threads, || b.run(3000).unwrap());
+        assert_eq!(a.particles, b.particles, "{threads} threads");
+    }
+}
+
+#[test]
+fn thread_count_does_not_change_a_large_run() {
+    let mut spec = SceneSpec::builtin("box").unwrap();
+    spec.set("n", "20000").unwrap();
+    spec.set("length", "400").unwrap();
+    let digests: Vec<String> = [1, 2, 8]
+        .into_iter()
+        .map(|threads| {
+            with_threads(threads, || {
+                let mut w = spec.build().unwrap();
+                assert!(w.numerics.parallel, "20000 disks take the parallel path");
+                w.run(2500).unwrap();
+                run_until_contact(&mut w);
+                w.run(100).unwrap();
+                w.digest()
+            })
+        })
+        .collect();
+    assert_eq!(digests[0], digests[1]);
+    assert_eq!(digests[0], digests[2]);
+}
