@@ -43,17 +43,19 @@ fn default_cases() -> Vec<Case> {
         steps,
         digest: String::new(),
     };
+    // Each case runs long enough for contacts (with the floor, the base, the intruder, the silo
+    // base and orifice edges, and between grains) to shape the bits.
     vec![
-        c("box", &[], 3000),
-        c("box", &["n=20000", "length=400"], 300),
-        c("incline", &[], 2000),
-        c("intruder", &[], 2000),
-        c("silo", &[], 2000),
+        c("box", &["n=300"], 60_000),
+        c("box", &["n=20000", "length=400"], 2500),
+        c("incline", &["n=200"], 40_000),
+        c("intruder", &["n=300"], 40_000),
         c(
             "silo",
             &["n=400", "fill_height=8", "orifice=10", "width=30"],
-            30000,
+            30_000,
         ),
+        c("incline", &["n=200", "scheme=symplectic-euler"], 40_000),
     ]
 }
 

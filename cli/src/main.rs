@@ -1,5 +1,6 @@
 //! `grains`: the command-line front end. Commands, files, progress; no physics here.
 
+mod bench;
 mod error;
 mod files;
 mod manifest;
@@ -39,6 +40,8 @@ enum Command {
     Resume(ResumeArgs),
     /// Print the state digest of a checkpoint.
     Digest { checkpoint: PathBuf },
+    /// Timed steps on a flowing state; last line `particle-steps/s <number>`.
+    Bench(BenchArgs),
     /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
     Export {
         checkpoint: PathBuf,
@@ -107,6 +110,24 @@ struct RunArgs {
 }
 
 #[derive(Args)]
+struct BenchArgs {
+    /// Built-in scene name or a scene TOML file (ignored with --from).
+    #[arg(long, default_value = "incline")]
+    scene: String,
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Start from this checkpoint instead of preparing the scene.
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// Simulated time to run before timing (default 20 from a fresh scene, 0 with --from).
+    #[arg(long)]
+    warmup_time: Option<f64>,
+    /// Timed steps.
+    #[arg(long, default_value_t = 100_000)]
+    steps: u64,
+}
+
+#[derive(Args)]
 struct ResumeArgs {
     checkpoint: PathBuf,
     #[command(flatten)]
@@ -152,6 +173,17 @@ fn dispatch(command: Command) -> CliResult<()> {
         }
         Command::Run(a) => run(a),
         Command::Resume(a) => resume(a),
+        Command::Bench(a) => {
+            let (mut world, default_warmup) = match &a.from {
+                Some(path) => (World::restore(&files::read_checkpoint(path)?)?, 0.0),
+                None => (load_spec(&a.scene, &a.set, None)?.build()?, 20.0),
+            };
+            let plan = bench::BenchPlan {
+                warmup_time: a.warmup_time.unwrap_or(default_warmup),
+                steps: a.steps,
+            };
+            bench::run(&mut world, &plan)
+        }
         Command::Digest { checkpoint } => {
             let ck = files::read_checkpoint(&checkpoint)?;
             println!("{}", grains::digest::state_digest(&ck.body.state));

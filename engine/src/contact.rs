@@ -58,10 +58,43 @@ pub fn pair_force(
         return None;
     }
     let r = r2.sqrt();
-    let n = DVec2::new(dx / r, dy / r);
+    // One division per contact: n = d * (1/r).
+    let inv_r = 1.0 / r;
+    let n = DVec2::new(dx * inv_r, dy * inv_r);
     let vrel = bi.vel - bj.vel;
     let rolling = bi.radius * bi.omega + bj.radius * bj.omega;
     Some(contact_response(n, rsum - r, vrel, rolling, cn, law))
+}
+
+/// Branch-free form of `pair_force` for the pair loop: the same bits for a pair in contact, and
+/// exactly +0.0 force (an identity when added to a running sum) for a pair out of contact. The
+/// contact test is data-dependent and unpredictable (about 1 contact per 2.6 listed pairs), so a
+/// select is cheaper than a branch.
+#[inline(always)]
+pub fn pair_force_masked(
+    bi: &Body,
+    bj: &Body,
+    shift: f64,
+    cn: f64,
+    law: &ContactLaw,
+) -> ContactForce {
+    let dx = bi.pos.x - (bj.pos.x + shift);
+    let dy = bi.pos.y - bj.pos.y;
+    let rsum = bi.radius + bj.radius;
+    let r2 = dx * dx + dy * dy;
+    let touching = r2 < rsum * rsum;
+    let r = r2.sqrt();
+    let inv_r = 1.0 / r;
+    let n = DVec2::new(dx * inv_r, dy * inv_r);
+    let vrel = bi.vel - bj.vel;
+    let rolling = bi.radius * bi.omega + bj.radius * bj.omega;
+    let c = contact_response(n, rsum - r, vrel, rolling, cn, law);
+    let keep = |x: f64| if touching { x } else { 0.0 };
+    ContactForce {
+        force: DVec2::new(keep(c.force.x), keep(c.force.y)),
+        ft: keep(c.ft),
+        overlap: c.overlap,
+    }
 }
 
 /// Force on a body from a wall whose surface normal at the contact is `n` (pointing to the body)
@@ -100,13 +133,16 @@ fn contact_response(
 ) -> ContactForce {
     let vn = vrel.x * n.x + vrel.y * n.y;
     let mut fn_ = law.kn * overlap - cn * vn;
-    if law.clamp_attractive {
-        fn_ = fn_.max(0.0);
+    if law.clamp_attractive && fn_ < 0.0 {
+        fn_ = 0.0;
     }
     // Tangent t = n rotated by +90°; contact-point sliding velocity of i relative to j along t.
     let vt = (vrel.y * n.x - vrel.x * n.y) - rolling;
     let cap = law.friction * fn_.abs();
-    let ft = (-(law.tangential_ratio * cn) * vt).max(-cap).min(cap);
+    // Coulomb cap written as plain compares (one minsd/maxsd each; NaN is caught as a fault).
+    let ft_dashpot = -(law.tangential_ratio * cn) * vt;
+    let ft_low = if ft_dashpot < cap { ft_dashpot } else { cap };
+    let ft = if ft_low > -cap { ft_low } else { -cap };
     ContactForce {
         force: DVec2::new(fn_ * n.x - ft * n.y, fn_ * n.y + ft * n.x),
         ft,

@@ -1,16 +1,16 @@
 //! The force pass, in one summation order that both paths reproduce exactly.
 //!
-//! For every particle k the total load is `(S_j + S_own) + S_wall`, where
-//! - `S_j`   = sum, from +0.0 in ascending pair order, of the reactions of pairs where k is j,
-//! - `S_own` = sum, from +0.0 in ascending pair order, of the forces of pairs where k is i,
-//! - `S_wall`= sum, from +0.0 in wall-list order, of wall forces on k.
+//! For every particle k the load is ONE running sum, started at +0.0, of its contributions in
+//! ascending pair order (first the pairs where k is j — they all precede k's own pairs, since
+//! j > i — then k's own pairs), followed by its wall contacts in wall-list order.
 //!
-//! The serial path scatters pair forces (pairs where k is j all precede k's own pairs, so the
-//! array slot holds exactly `S_j` when k's turn comes); the parallel path writes one result per
-//! pair, then gathers per particle. Adding +0.0 for a pair out of contact is an identity (a sum
-//! started at +0.0 is never −0.0), so the two paths give the same bits for any thread count.
+//! The serial path scatters pair reactions into the j slots (so when k's turn comes its slot
+//! holds the running sum of its as-j pairs) and continues the sum in a register over k's own
+//! pairs and walls. The parallel path writes one result per pair, then gathers per particle in
+//! the same order. Adding +0.0 for a pair out of contact is an identity (a sum started at +0.0
+//! is never −0.0), so both paths give the same bits for any thread count.
 
-use crate::contact::{pair_force, wall_force, ContactLaw};
+use crate::contact::{pair_force, pair_force_masked, wall_force, ContactLaw};
 use crate::domain::Domain;
 use crate::neighbors::NeighborList;
 use crate::particles::{Body, Load};
@@ -25,35 +25,57 @@ pub struct PairResult {
     pub torque_j: f64,
 }
 
-/// Largest overlap seen in a pass and the index of a particle that has it.
+/// Largest overlap seen in a force pass (max is exact and order-free, so any split agrees).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct OverlapWatch {
     pub max_overlap: f64,
-    pub particle: usize,
 }
 
 impl OverlapWatch {
     #[inline(always)]
-    fn see(&mut self, overlap: f64, particle: usize) {
-        if overlap > self.max_overlap {
-            self.max_overlap = overlap;
-            self.particle = particle;
-        }
+    fn see(&mut self, overlap: f64) {
+        self.max_overlap = if overlap > self.max_overlap {
+            overlap
+        } else {
+            self.max_overlap
+        };
     }
 
     fn merge(a: OverlapWatch, b: OverlapWatch) -> OverlapWatch {
-        // Ties resolved by the lower index so the result does not depend on the split.
-        if b.max_overlap > a.max_overlap
-            || (b.max_overlap == a.max_overlap && b.particle < a.particle)
-        {
-            b
-        } else {
-            a
-        }
+        let mut m = a;
+        m.see(b.max_overlap);
+        m
     }
 }
 
-/// Serial force pass (scatter). Writes `loads` for every particle, fixed ones included.
+/// The mobile particle with the largest overlap (slow path, only to name it in a fault).
+pub fn worst_overlap_particle(bodies: &[Body], nl: &NeighborList, domain: &Domain) -> (usize, f64) {
+    let mut worst = (0usize, f64::MIN);
+    let mut see = |k: usize, ov: f64| {
+        if ov > worst.1 {
+            worst = (k, ov);
+        }
+    };
+    for i in 0..nl.pair_start.len() - 1 {
+        let bi = &bodies[i];
+        for e in &nl.pairs[nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize] {
+            let bj = &bodies[e.j as usize];
+            let d = bi.pos - (bj.pos + DVec2::new(e.shift, 0.0));
+            see(i, bi.radius + bj.radius - d.length());
+        }
+        for e in &nl.wall_pairs[nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize] {
+            let (_, dist) = domain.walls[e.wall as usize]
+                .normal_and_distance(bi.pos + DVec2::new(e.shift, 0.0));
+            see(i, bi.radius - dist);
+        }
+    }
+    worst
+}
+
+/// Serial force pass (scatter): for each mobile i, its listed pairs in order, continuing i's
+/// running sum in registers and scattering the reactions to j; then i's walls. Writes `loads`
+/// for every particle, fixed ones included. (Measured alternatives — a flat loop over pairs, a
+/// branch-free kernel, a compacted contact list — were slower: docs/performance.md.)
 pub fn compute_serial(
     bodies: &[Body],
     loads: &mut [Load],
@@ -66,25 +88,22 @@ pub fn compute_serial(
     let n_mobile = nl.pair_start.len() - 1;
     for i in 0..n_mobile {
         let bi = bodies[i];
-        let mut own_f = DVec2::ZERO;
-        let mut own_t = 0.0;
+        let mut acc = loads[i];
         let range = nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize;
         for e in &nl.pairs[range] {
             let j = e.j as usize;
             let bj = &bodies[j];
             if let Some(c) = pair_force(&bi, bj, e.shift, e.cn, law) {
-                own_f += c.force;
-                own_t += -bi.radius * c.ft;
+                acc.force += c.force;
+                acc.torque += -bi.radius * c.ft;
                 let lj = &mut loads[j];
                 lj.force -= c.force;
                 lj.torque += -bj.radius * c.ft;
-                watch.see(c.overlap, i);
+                watch.see(c.overlap);
             }
         }
-        let (wall_f, wall_t) = wall_sum(&bi, i, nl, domain, law, &mut watch);
-        let li = &mut loads[i];
-        li.force = (li.force + own_f) + wall_f;
-        li.torque = (li.torque + own_t) + wall_t;
+        add_walls(&bi, i, &mut acc, nl, domain, law, &mut watch);
+        loads[i] = acc;
     }
     watch
 }
@@ -111,16 +130,12 @@ pub fn compute_parallel(
                 let e = nl.pairs[p];
                 let i = nl.pair_owner[p] as usize;
                 let (bi, bj) = (&bodies[i], &bodies[e.j as usize]);
-                *r = match pair_force(bi, bj, e.shift, e.cn, law) {
-                    Some(c) => {
-                        watch.see(c.overlap, i);
-                        PairResult {
-                            force: c.force,
-                            torque_i: -bi.radius * c.ft,
-                            torque_j: -bj.radius * c.ft,
-                        }
-                    }
-                    None => PairResult::default(),
+                let c = pair_force_masked(bi, bj, e.shift, e.cn, law);
+                watch.see(c.overlap);
+                *r = PairResult {
+                    force: c.force,
+                    torque_i: -bi.radius * c.ft,
+                    torque_j: -bj.radius * c.ft,
                 };
             }
             watch
@@ -135,33 +150,22 @@ pub fn compute_parallel(
             let mut watch = OverlapWatch::default();
             for (k, l) in out.iter_mut().enumerate() {
                 let idx = c * CHUNK + k;
-                let mut sj_f = DVec2::ZERO;
-                let mut sj_t = 0.0;
+                let mut acc = Load::default();
                 let js = nl.as_j_start[idx] as usize..nl.as_j_start[idx + 1] as usize;
                 for &p in &nl.as_j_pairs[js] {
                     let r = &results[p as usize];
-                    sj_f -= r.force;
-                    sj_t += r.torque_j;
+                    acc.force -= r.force;
+                    acc.torque += r.torque_j;
                 }
-                if idx >= n_mobile {
-                    *l = Load {
-                        force: sj_f,
-                        torque: sj_t,
-                    };
-                    continue;
+                if idx < n_mobile {
+                    let own = nl.pair_start[idx] as usize..nl.pair_start[idx + 1] as usize;
+                    for r in &results[own] {
+                        acc.force += r.force;
+                        acc.torque += r.torque_i;
+                    }
+                    add_walls(&bodies[idx], idx, &mut acc, nl, domain, law, &mut watch);
                 }
-                let mut own_f = DVec2::ZERO;
-                let mut own_t = 0.0;
-                let own = nl.pair_start[idx] as usize..nl.pair_start[idx + 1] as usize;
-                for r in &results[own] {
-                    own_f += r.force;
-                    own_t += r.torque_i;
-                }
-                let (wall_f, wall_t) = wall_sum(&bodies[idx], idx, nl, domain, law, &mut watch);
-                *l = Load {
-                    force: (sj_f + own_f) + wall_f,
-                    torque: (sj_t + own_t) + wall_t,
-                };
+                *l = acc;
             }
             watch
         })
@@ -169,27 +173,25 @@ pub fn compute_parallel(
     OverlapWatch::merge(pair_watch, load_watch)
 }
 
-/// Sum of wall forces on mobile particle `i`, from +0.0 in wall-list order.
+/// Adds the wall forces on mobile particle `i` to its running sum, in wall-list order.
 #[inline(always)]
-fn wall_sum(
+fn add_walls(
     b: &Body,
     i: usize,
+    acc: &mut Load,
     nl: &NeighborList,
     domain: &Domain,
     law: &ContactLaw,
     watch: &mut OverlapWatch,
-) -> (DVec2, f64) {
-    let mut f = DVec2::ZERO;
-    let mut t = 0.0;
+) {
     let range = nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize;
     for e in &nl.wall_pairs[range] {
         let wall = &domain.walls[e.wall as usize];
         let (n, dist) = wall.normal_and_distance(b.pos + DVec2::new(e.shift, 0.0));
         if let Some(c) = wall_force(b, n, dist, e.cn, law) {
-            f += c.force;
-            t += -b.radius * c.ft;
-            watch.see(c.overlap, i);
+            acc.force += c.force;
+            acc.torque += -b.radius * c.ft;
+            watch.see(c.overlap);
         }
     }
-    (f, t)
 }

@@ -52,7 +52,8 @@ pub struct HalfStep {
     pub omega: f64,
 }
 
-/// Pass before the force computation. Returns the largest squared displacement from `ref_pos`.
+/// Pass before the force computation. Returns whether some mobile grain has moved farther than
+/// `sqrt(limit_sq)` from its reference position (an OR, not a max: a one-cycle loop chain).
 #[allow(clippy::too_many_arguments)]
 pub fn before_forces(
     scheme: Scheme,
@@ -60,12 +61,13 @@ pub fn before_forces(
     loads: &[Load],
     half: &mut [HalfStep],
     ref_pos: &[DVec2],
+    limit_sq: f64,
     gravity: DVec2,
     dt: f64,
     parallel: bool,
-) -> f64 {
+) -> bool {
     let pass = |bodies: &mut [Body], loads: &[Load], half: &mut [HalfStep], refs: &[DVec2]| {
-        let mut m = 0.0f64;
+        let mut far = false;
         match scheme {
             Scheme::VelocityVerlet => {
                 let h = 0.5 * dt;
@@ -77,18 +79,18 @@ pub fn before_forces(
                     b.pos += dt * s.vel;
                     b.vel = s.vel + h * a;
                     b.omega = s.omega + h * alpha;
-                    m = m.max((b.pos - *r).length_squared());
+                    far |= (b.pos - *r).length_squared() > limit_sq;
                 }
             }
             Scheme::SymplecticEuler => {
                 for ((b, l), r) in bodies.iter_mut().zip(loads).zip(refs) {
                     kick(b, l, gravity, dt);
                     b.pos += dt * b.vel;
-                    m = m.max((b.pos - *r).length_squared());
+                    far |= (b.pos - *r).length_squared() > limit_sq;
                 }
             }
         }
-        m
+        far
     };
     if parallel {
         bodies
@@ -97,39 +99,55 @@ pub fn before_forces(
             .zip(half.par_chunks_mut(CHUNK))
             .zip(ref_pos.par_chunks(CHUNK))
             .map(|(((b, l), s), r)| pass(b, l, s, r))
-            .reduce(|| 0.0, f64::max)
+            .reduce(|| false, |x, y| x | y)
     } else {
         pass(bodies, loads, half, ref_pos)
     }
 }
 
-/// Pass after the force computation.
+/// Pass after the force computation (the final half kick of velocity Verlet). Returns whether
+/// every mobile body is finite and inside `y_low <= y <= y_high` (the fault check's fast path).
+#[allow(clippy::too_many_arguments)]
 pub fn after_forces(
     scheme: Scheme,
     bodies: &mut [Body],
     loads: &[Load],
     half: &[HalfStep],
+    (y_low, y_high): (f64, f64),
     gravity: DVec2,
     dt: f64,
     parallel: bool,
-) {
-    if scheme != Scheme::VelocityVerlet {
-        return;
-    }
+) -> bool {
     let h = 0.5 * dt;
+    // `!(a && b)` on comparisons is true for NaN too; `x * 0.0 == 0.0` fails for NaN and inf.
+    let healthy = move |b: &Body| {
+        b.pos.y >= y_low
+            && b.pos.y <= y_high
+            && (b.pos.x + b.vel.x + b.vel.y + b.omega) * 0.0 == 0.0
+    };
     let pass = |bodies: &mut [Body], loads: &[Load], half: &[HalfStep]| {
-        for ((b, l), s) in bodies.iter_mut().zip(loads).zip(half) {
-            b.vel = s.vel + h * (l.force * b.inv_mass + gravity);
-            b.omega = s.omega + h * (l.torque * b.inv_inertia);
+        let mut bad = false;
+        if scheme == Scheme::VelocityVerlet {
+            for ((b, l), s) in bodies.iter_mut().zip(loads).zip(half) {
+                b.vel = s.vel + h * (l.force * b.inv_mass + gravity);
+                b.omega = s.omega + h * (l.torque * b.inv_inertia);
+                bad |= !healthy(b);
+            }
+        } else {
+            for b in bodies.iter() {
+                bad |= !healthy(b);
+            }
         }
+        !bad
     };
     if parallel {
         bodies
             .par_chunks_mut(CHUNK)
             .zip(loads.par_chunks(CHUNK))
             .zip(half.par_chunks(CHUNK))
-            .for_each(|((b, l), s)| pass(b, l, s));
+            .map(|((b, l), s)| pass(b, l, s))
+            .reduce(|| true, |x, y| x & y)
     } else {
-        pass(bodies, loads, half);
+        pass(bodies, loads, half)
     }
 }

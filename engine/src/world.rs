@@ -28,6 +28,15 @@ pub struct WorldState {
     pub discharged: u64,
 }
 
+/// Phases of a step, in the order `step_observed` reports their ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    Integrate,
+    Neighbors,
+    Forces,
+    Other,
+}
+
 /// Derived, immutable numerics of a world.
 #[derive(Clone, Debug)]
 pub struct Numerics {
@@ -160,43 +169,60 @@ impl World {
     /// Advances one timestep. On a fault the state is left as it was found faulty; callers
     /// that must keep the last good state keep a copy (see the CLI's run loop).
     pub fn step(&mut self) -> Result<(), EngineError> {
+        self.step_observed(&mut |_| {})
+    }
+
+    /// `step()` that reports the end of each phase to `observe` (the CLI's bench takes wall
+    /// clock readings there; nothing it does can reach the state).
+    #[inline(always)]
+    pub fn step_observed(&mut self, observe: &mut impl FnMut(Phase)) -> Result<(), EngineError> {
         let n_mobile = self.particles.n_mobile;
         let dt = self.numerics.dt;
         let scheme = self.numerics.scheme;
         let parallel = self.numerics.parallel;
         self.half_step.resize(n_mobile, HalfStep::default());
-        let disp2 = integrator::before_forces(
+        let half_skin = 0.5 * self.nlist.skin;
+        let moved_far = integrator::before_forces(
             scheme,
             &mut self.particles.bodies[..n_mobile],
             &self.particles.loads[..n_mobile],
             &mut self.half_step,
             &self.nlist.ref_pos[..n_mobile],
+            half_skin * half_skin,
             self.gravity,
             dt,
             parallel,
         );
         let reinserted = self.reinsert_exited();
-        let half_skin = 0.5 * self.nlist.skin;
-        // NaN displacements also trigger a rebuild (and then the fault check).
-        let moved_far = disp2.is_nan() || disp2 > half_skin * half_skin;
+        observe(Phase::Integrate);
         if reinserted || moved_far {
             self.wrap_positions();
             self.nlist.set_reference(&self.particles.bodies);
             self.rebuild();
             self.nlist.rebuilds += 1;
         }
+        observe(Phase::Neighbors);
         self.compute_forces();
-        integrator::after_forces(
+        observe(Phase::Forces);
+        let health = integrator::after_forces(
             scheme,
             &mut self.particles.bodies[..n_mobile],
             &self.particles.loads[..n_mobile],
             &self.half_step,
+            (self.domain.y_low, self.domain.y_high),
             self.gravity,
             dt,
             parallel,
         );
+        observe(Phase::Integrate);
         self.step += 1;
-        self.check_faults()
+        let checked = if health {
+            self.check_overlap(self.step)
+        } else {
+            self.check_faults()
+        };
+        observe(Phase::Other);
+        checked
     }
 
     /// Elastic energy stored in the normal springs of all current contacts, ½ k_n δ².
@@ -295,6 +321,7 @@ impl World {
         any
     }
 
+    /// Finds and names the body that failed the health check (slow path).
     fn check_faults(&self) -> Result<(), EngineError> {
         let fault = |particle: usize, cause: String| EngineError::Fault {
             step: self.step,
@@ -329,13 +356,15 @@ impl World {
     fn check_overlap(&self, step: u64) -> Result<(), EngineError> {
         let w = self.last_watch;
         if w.max_overlap > self.numerics.max_overlap {
+            let (k, overlap) =
+                forces::worst_overlap_particle(&self.particles.bodies, &self.nlist, &self.domain);
             return Err(EngineError::Fault {
                 step,
-                particle: self.particles.ids[w.particle],
+                particle: self.particles.ids[k],
                 cause: format!(
-                    "overlap {:.4} d exceeds the limit {} d (max_overlap): stiffness too low, \
+                    "overlap {overlap:.4} d exceeds the limit {} d (max_overlap): stiffness too low, \
                      timestep too large, or grains placed inside each other",
-                    w.max_overlap, self.numerics.max_overlap
+                    self.numerics.max_overlap
                 ),
             });
         }
