@@ -2,12 +2,16 @@
 
 mod bench;
 mod error;
+mod fields_out;
 mod files;
 mod manifest;
 mod runner;
 
 use clap::{Args, Parser, Subcommand};
 use error::{CliError, CliResult};
+use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
+use grains::cg::filters::FilterOptions;
+use grains::cg::Averaging;
 use grains::{SceneKind, SceneSpec, World};
 use std::path::{Path, PathBuf};
 
@@ -40,6 +44,8 @@ enum Command {
     Resume(ResumeArgs),
     /// Print the state digest of a checkpoint.
     Digest { checkpoint: PathBuf },
+    /// Continuum fields (CSV + VTK) with errors from an accumulator file.
+    Fields(FieldsArgs),
     /// Timed steps on a flowing state; last line `particle-steps/s <number>`.
     Bench(BenchArgs),
     /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
@@ -107,6 +113,63 @@ struct RunArgs {
     /// Wall seconds between periodic checkpoints.
     #[arg(long, default_value_t = 60.0)]
     checkpoint_every: f64,
+    /// Write DIR/series.csv (time, kinetic energy, mean velocity, discharged) every this much
+    /// simulated time.
+    #[arg(long)]
+    series_every: Option<f64>,
+    #[command(flatten)]
+    averaging: AveragingArgs,
+}
+
+#[derive(Args)]
+struct AveragingArgs {
+    /// Simulated time to run before coarse-grained averaging starts.
+    #[arg(long, requires = "average")]
+    settle: Option<f64>,
+    /// Simulated time to average over; writes DIR/cg.acc.
+    #[arg(long)]
+    average: Option<f64>,
+    /// Simulated time between snapshots.
+    #[arg(long, default_value_t = 0.1)]
+    sample_every: f64,
+    /// Coarse-graining (box kernel) width w in d.
+    #[arg(long, default_value_t = 1.0)]
+    cg_width: f64,
+    /// Time blocks for the error estimate of a single run.
+    #[arg(long, default_value_t = 10)]
+    time_blocks: u64,
+}
+
+impl AveragingArgs {
+    fn plan(&self) -> Option<AveragingPlan> {
+        self.average.map(|average| AveragingPlan {
+            settle_time: self.settle.unwrap_or(0.0),
+            average_time: average,
+            sample_every: self.sample_every,
+            cg_width: self.cg_width,
+            time_blocks: self.time_blocks,
+        })
+    }
+}
+
+#[derive(Args)]
+struct FieldsArgs {
+    /// Accumulator file (cg.acc of a run, or a merged ensemble).
+    acc: PathBuf,
+    #[arg(long)]
+    out: PathBuf,
+    /// Apply the paper's filters (5 d from boundaries, 10 d below the surface, 1.5% error).
+    #[arg(long)]
+    paper_filters: bool,
+    /// Keep only cells at least this far from a boundary (d).
+    #[arg(long)]
+    boundary_distance: Option<f64>,
+    /// Keep only cells at least this far below the free surface (d).
+    #[arg(long)]
+    surface_distance: Option<f64>,
+    /// Keep only cells whose relative errors of mu, phi, I, f are at most this.
+    #[arg(long)]
+    max_relative_error: Option<f64>,
 }
 
 #[derive(Args)]
@@ -136,6 +199,21 @@ struct ResumeArgs {
     out: PathBuf,
     #[arg(long, default_value_t = 60.0)]
     checkpoint_every: f64,
+    #[arg(long)]
+    series_every: Option<f64>,
+    /// Start an averaging phase (only if the checkpoint carries none).
+    #[command(flatten)]
+    averaging: AveragingArgs,
+}
+
+fn series_stride(every: Option<f64>, dt: f64) -> CliResult<u64> {
+    match every {
+        None => Ok(0),
+        Some(t) if t.is_finite() && t > 0.0 => Ok(((t / dt).round() as u64).max(1)),
+        Some(t) => Err(CliError::BadInput(format!(
+            "invalid --series-every = {t}: allowed a time > 0"
+        ))),
+    }
 }
 
 fn main() {
@@ -173,6 +251,31 @@ fn dispatch(command: Command) -> CliResult<()> {
         }
         Command::Run(a) => run(a),
         Command::Resume(a) => resume(a),
+        Command::Fields(a) => {
+            let bytes = std::fs::read(&a.acc)
+                .map_err(|e| CliError::BadInput(format!("{}: {e}", a.acc.display())))?;
+            let acc = grains::cg::Accumulator::decode(&bytes)
+                .map_err(|e| CliError::BadInput(format!("{}: {e}", a.acc.display())))?;
+            let base = if a.paper_filters {
+                FilterOptions::PAPER
+            } else {
+                FilterOptions::default()
+            };
+            let opts = FilterOptions {
+                boundary_distance: a.boundary_distance.or(base.boundary_distance),
+                surface_distance: a.surface_distance.or(base.surface_distance),
+                max_relative_error: a.max_relative_error.or(base.max_relative_error),
+            };
+            let f = fields_out::write(&acc, &opts, &a.out)?;
+            println!(
+                "fields {} cells, {} samples in {} blocks -> {}",
+                f.grid.cells(),
+                f.samples,
+                f.blocks,
+                a.out.display()
+            );
+            Ok(())
+        }
         Command::Bench(a) => {
             let (mut world, default_warmup) = match &a.from {
                 Some(path) => (World::restore(&files::read_checkpoint(path)?)?, 0.0),
@@ -237,13 +340,24 @@ fn run(a: RunArgs) -> CliResult<()> {
         }
         None => spec.build()?,
     };
-    let steps = a.duration.steps(world.dt())?;
+    let averaging = match a.averaging.plan() {
+        Some(p) => Some(Averaging::new(&world, &p, None)?),
+        None => None,
+    };
+    let steps = match (
+        &averaging,
+        a.duration.steps.is_none() && a.duration.time.is_none(),
+    ) {
+        (Some(avg), true) => avg.remaining_steps(&world),
+        _ => a.duration.steps(world.dt())?,
+    };
     let plan = runner::RunPlan {
         steps,
         out: a.out,
         checkpoint_every: a.checkpoint_every,
+        series_stride: series_stride(a.series_every, world.dt())?,
     };
-    runner::run(&mut world, &plan)?;
+    runner::run(&mut world, &plan, averaging)?;
     finish_run(&world);
     Ok(())
 }
@@ -251,13 +365,30 @@ fn run(a: RunArgs) -> CliResult<()> {
 fn resume(a: ResumeArgs) -> CliResult<()> {
     let ck = files::read_checkpoint(&a.checkpoint)?;
     let mut world = World::restore(&ck)?;
-    let steps = a.duration.steps(world.dt())?;
+    let averaging = match (ck.attachment(ATTACHMENT), a.averaging.plan()) {
+        (Some(bytes), None) => Some(Averaging::decode(bytes)?),
+        (None, Some(p)) => Some(Averaging::new(&world, &p, None)?),
+        (None, None) => None,
+        (Some(_), Some(_)) => {
+            return Err(CliError::BadInput(
+                "the checkpoint is already averaging: resume it without --settle/--average".into(),
+            ))
+        }
+    };
+    let steps = match (
+        &averaging,
+        a.duration.steps.is_none() && a.duration.time.is_none(),
+    ) {
+        (Some(avg), true) => avg.remaining_steps(&world),
+        _ => a.duration.steps(world.dt())?,
+    };
     let plan = runner::RunPlan {
         steps,
         out: a.out,
         checkpoint_every: a.checkpoint_every,
+        series_stride: series_stride(a.series_every, world.dt())?,
     };
-    runner::run(&mut world, &plan)?;
+    runner::run(&mut world, &plan, averaging)?;
     finish_run(&world);
     Ok(())
 }

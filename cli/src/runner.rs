@@ -5,6 +5,8 @@
 use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::manifest;
+use grains::cg::averaging::ATTACHMENT;
+use grains::cg::Averaging;
 use grains::checkpoint::{Body, Checkpoint, ENGINE_VERSION};
 use grains::{World, WorldState};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -17,57 +19,145 @@ pub struct RunPlan {
     pub out: PathBuf,
     /// Wall seconds between periodic checkpoints.
     pub checkpoint_every: f64,
+    /// Write DIR/series.csv with one row every this many steps (0 = no series).
+    pub series_stride: u64,
 }
 
-/// Steps the world, writing DIR/state.ckpt and DIR/manifest.json at the end (and on faults).
-pub fn run(world: &mut World, plan: &RunPlan) -> CliResult<()> {
+const SERIES_HEADER: &str = "step,time,kinetic_energy,mean_vx,mean_vy,discharged";
+
+fn series_row(world: &World) -> String {
+    let v = world.particles.mean_velocity();
+    format!(
+        "{},{:?},{:?},{:?},{:?},{}\n",
+        world.step,
+        world.time(),
+        world.particles.kinetic_energy(),
+        v.x,
+        v.y,
+        world.discharged
+    )
+}
+
+/// Steps the world, writing DIR/state.ckpt and DIR/manifest.json at the end (and on faults);
+/// with an averaging schedule, samples after every step, carries the accumulator in every
+/// checkpoint, and writes DIR/cg.acc at the end.
+pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) -> CliResult<()> {
     files::create_dir(&plan.out)?;
     let ckpt = plan.out.join("state.ckpt");
     let start_step = world.step;
     let start_discharged = world.discharged;
     let progress = Progress::new(plan.steps, world.dt(), world.particles.n_mobile);
     let chunk = (2_000_000 / world.particles.len().max(1)).clamp(1, 2000) as u64;
-    let mut last_good = world.state();
+    let attachments = |a: &Option<Averaging>| -> Vec<(String, Vec<u8>)> {
+        a.iter()
+            .map(|a| (ATTACHMENT.to_string(), a.encode()))
+            .collect()
+    };
+    let mut last_good = (world.state(), attachments(&averaging));
     let mut last_write = Instant::now();
     let mut done = 0u64;
+    let mut series = Series::new(plan, world);
     while done < plan.steps {
         let n = chunk.min(plan.steps - done);
         for _ in 0..n {
             if let Err(e) = world.step() {
                 progress.finish();
-                let good = write_state(&ckpt, world, &last_good)?;
+                series.write()?;
+                let good = write_state(&ckpt, world, &last_good.0, last_good.1.clone())?;
                 let mut m = manifest::run_manifest(&good, start_step, start_discharged, "fault");
                 m["fault"] = serde_json::json!(e.to_string());
                 write_manifest(&plan.out, &m)?;
                 return Err(CliError::Failure(format!(
                     "{e}; the last good state (step {}) is in {}",
-                    last_good.step,
+                    last_good.0.step,
                     ckpt.display()
                 )));
             }
+            if let Some(a) = averaging.as_mut() {
+                a.observe(world);
+            }
+            series.observe(world);
         }
         done += n;
-        last_good = world.state();
+        last_good = (world.state(), attachments(&averaging));
         progress.update(done, world);
         if last_write.elapsed().as_secs_f64() >= plan.checkpoint_every && done < plan.steps {
-            files::write_checkpoint(&ckpt, world, Vec::new())?;
+            files::write_checkpoint(&ckpt, world, last_good.1.clone())?;
+            series.write()?;
             last_write = Instant::now();
         }
     }
     progress.finish();
-    files::write_checkpoint(&ckpt, world, Vec::new())?;
-    let m = manifest::run_manifest(world, start_step, start_discharged, "ok");
+    series.write()?;
+    files::write_checkpoint(&ckpt, world, attachments(&averaging))?;
+    let mut m = manifest::run_manifest(world, start_step, start_discharged, "ok");
+    if let Some(a) = &averaging {
+        let acc_path = plan.out.join("cg.acc");
+        files::write_atomic(&acc_path, &a.acc.encode())?;
+        let samples: u64 = a.acc.blocks.iter().map(|b| b.samples).sum();
+        m["cg"] = serde_json::json!({
+            "file": "cg.acc",
+            "samples": samples,
+            "blocks": a.acc.blocks.len(),
+            "averaging_complete": world.step >= a.end_step,
+            "settle_time": a.acc.header.settle_time,
+            "average_time": a.acc.header.average_time,
+            "sample_every": a.acc.header.sample_every,
+            "cg_width": a.acc.header.grid.dy,
+        });
+    }
     write_manifest(&plan.out, &m)
 }
 
+/// The optional DIR/series.csv time series.
+struct Series {
+    stride: u64,
+    text: String,
+    path: PathBuf,
+}
+
+impl Series {
+    fn new(plan: &RunPlan, world: &World) -> Series {
+        let mut text = String::new();
+        if plan.series_stride > 0 {
+            text.push_str(SERIES_HEADER);
+            text.push('\n');
+            text.push_str(&series_row(world));
+        }
+        Series {
+            stride: plan.series_stride,
+            text,
+            path: plan.out.join("series.csv"),
+        }
+    }
+
+    fn observe(&mut self, world: &World) {
+        if self.stride > 0 && world.step % self.stride == 0 {
+            self.text.push_str(&series_row(world));
+        }
+    }
+
+    fn write(&self) -> CliResult<()> {
+        if self.stride == 0 {
+            return Ok(());
+        }
+        files::write_atomic(&self.path, self.text.as_bytes())
+    }
+}
+
 /// Writes `state` as the checkpoint at `path` and returns the world it describes.
-fn write_state(path: &Path, world: &World, state: &WorldState) -> CliResult<World> {
+fn write_state(
+    path: &Path,
+    world: &World,
+    state: &WorldState,
+    attachments: Vec<(String, Vec<u8>)>,
+) -> CliResult<World> {
     let ck = Checkpoint {
         engine_version: ENGINE_VERSION.to_string(),
         spec: world.spec.clone(),
         body: Body {
             state: state.clone(),
-            attachments: Vec::new(),
+            attachments,
         },
     };
     files::write_atomic(path, &ck.encode())?;

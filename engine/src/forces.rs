@@ -195,3 +195,58 @@ fn add_walls(
         }
     }
 }
+
+/// One active contact, as the coarse-graining needs it.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactRecord {
+    pub i: usize,
+    /// Force on i.
+    pub force: DVec2,
+    /// Where the branch vector starts: j's (unwrapped) centre, or the contact point on a wall.
+    pub from: DVec2,
+    /// i's centre.
+    pub to: DVec2,
+    /// The other body is a fixed disk or a wall.
+    pub with_fixed: bool,
+}
+
+/// Calls `f` for every active contact, in pair order then wall order, evaluating the force law
+/// on the current state (positions and velocities at the step boundary).
+pub fn visit_contacts(
+    bodies: &[Body],
+    n_mobile: usize,
+    nl: &NeighborList,
+    domain: &Domain,
+    law: &ContactLaw,
+    mut f: impl FnMut(ContactRecord),
+) {
+    for i in 0..n_mobile {
+        let bi = &bodies[i];
+        for e in &nl.pairs[nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize] {
+            let j = e.j as usize;
+            let bj = &bodies[j];
+            if let Some(c) = pair_force(bi, bj, e.shift, e.cn, law) {
+                f(ContactRecord {
+                    i,
+                    force: c.force,
+                    from: bj.pos + DVec2::new(e.shift, 0.0),
+                    to: bi.pos,
+                    with_fixed: j >= n_mobile,
+                });
+            }
+        }
+        for e in &nl.wall_pairs[nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize] {
+            let p = bi.pos + DVec2::new(e.shift, 0.0);
+            let (n, dist) = domain.walls[e.wall as usize].normal_and_distance(p);
+            if let Some(c) = wall_force(bi, n, dist, e.cn, law) {
+                f(ContactRecord {
+                    i,
+                    force: c.force,
+                    from: bi.pos - n * dist,
+                    to: bi.pos,
+                    with_fixed: true,
+                });
+            }
+        }
+    }
+}

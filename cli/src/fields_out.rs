@@ -1,0 +1,88 @@
+//! `grains fields`: an accumulator to fields.csv (one row per cell, every field with its error)
+//! and fields.vti (VTK XML ImageData with the same fields as cell data, for ParaView).
+
+use crate::error::CliResult;
+use crate::files;
+use grains::cg::fields::{Fields, FIELD_NAMES, NF};
+use grains::cg::filters::{keep_mask, FilterOptions};
+use grains::cg::Accumulator;
+use grains::SceneSpec;
+use std::fmt::Write;
+use std::path::Path;
+
+pub fn write(acc: &Accumulator, opts: &FilterOptions, out: &Path) -> CliResult<Fields> {
+    let spec = SceneSpec::from_toml(&acc.header.spec_toml)?;
+    let fields = Fields::from_accumulator(acc, spec.material.density);
+    let keep = keep_mask(&fields, &spec, opts);
+    files::create_dir(out)?;
+    files::write_atomic(&out.join("fields.csv"), csv(&fields, &keep).as_bytes())?;
+    files::write_atomic(&out.join("fields.vti"), vti(&fields, &keep).as_bytes())?;
+    Ok(fields)
+}
+
+fn csv(f: &Fields, keep: &[bool]) -> String {
+    let mut s = String::from("x,y,samples,keep");
+    for name in FIELD_NAMES {
+        let _ = write!(s, ",{name},{name}_err");
+    }
+    s.push('\n');
+    let g = &f.grid;
+    for c in 0..g.cells() {
+        let (x, y) = g.center(c as u32 % g.nx, c as u32 / g.nx);
+        let _ = write!(s, "{x:?},{y:?},{},{}", f.samples, u8::from(keep[c]));
+        for k in 0..NF {
+            let _ = write!(s, ",{:?},{:?}", f.value[c * NF + k], f.error[c * NF + k]);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn vti(f: &Fields, keep: &[bool]) -> String {
+    let g = &f.grid;
+    let mut s = String::new();
+    let _ = writeln!(s, r#"<?xml version="1.0"?>"#);
+    let _ = writeln!(
+        s,
+        r#"<VTKFile type="ImageData" version="0.1" byte_order="LittleEndian">"#
+    );
+    let _ = writeln!(
+        s,
+        r#"<ImageData WholeExtent="0 {} 0 {} 0 0" Origin="0 {:?} 0" Spacing="{:?} {:?} 1">"#,
+        g.nx,
+        g.ny,
+        g.y0,
+        g.dx(),
+        g.dy
+    );
+    let _ = writeln!(s, r#"<Piece Extent="0 {} 0 {} 0 0"><CellData>"#, g.nx, g.ny);
+    let mut array = |name: &str, values: &mut dyn Iterator<Item = f64>| {
+        let _ = write!(
+            s,
+            r#"<DataArray type="Float64" Name="{name}" format="ascii">"#
+        );
+        for v in values {
+            // ParaView reads "nan"; keep one token per value.
+            let _ = write!(
+                s,
+                " {}",
+                if v.is_finite() {
+                    format!("{v:?}")
+                } else {
+                    "nan".into()
+                }
+            );
+        }
+        let _ = writeln!(s, "</DataArray>");
+    };
+    array("keep", &mut keep.iter().map(|&k| f64::from(u8::from(k))));
+    for (k, name) in FIELD_NAMES.iter().enumerate() {
+        array(name, &mut (0..g.cells()).map(|c| f.value[c * NF + k]));
+        array(
+            &format!("{name}_err"),
+            &mut (0..g.cells()).map(|c| f.error[c * NF + k]),
+        );
+    }
+    let _ = writeln!(s, "</CellData></Piece></ImageData></VTKFile>");
+    s
+}

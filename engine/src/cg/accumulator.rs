@@ -1,0 +1,276 @@
+//! Coarse-graining accumulators: plain per-cell sums over snapshots, kept per block (a replica
+//! of an ensemble, or a time block of a single run) so that every derived field has an error
+//! from the spread between blocks. Merging concatenates blocks in replica order — no float is
+//! added during a merge — so the merged bytes are the same for any shard layout or order.
+//!
+//! Per cell and snapshot, each mobile grain i contributes with weight `w_ic` = (area of i inside
+//! the cell) / (area of i) (exact box-kernel geometry), and each contact with the fraction of
+//! its branch vector inside the cell; see `Sum` for the list. Dividing by the cell area and the
+//! snapshot count gives densities; `fields` turns the sums into the continuum fields.
+
+use super::geometry::{disk_rect_area, split_segment};
+use super::grid::CgGrid;
+use crate::error::EngineError;
+use crate::forces::visit_contacts;
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+/// Index of each per-cell sum.
+#[derive(Clone, Copy, Debug)]
+#[repr(usize)]
+pub enum Sum {
+    /// Σ area of grains inside the cell.
+    Area,
+    /// Σ w (number).
+    Number,
+    /// Σ m w.
+    Mass,
+    /// Σ m w v (x, y).
+    MomX,
+    MomY,
+    /// Σ m w v⊗v (xx, xy, yy).
+    VvXX,
+    VvXY,
+    VvYY,
+    /// Σ m w v⊗δr, δr = position − cell centre (v_x δx, v_x δy, v_y δx, v_y δy).
+    VrXX,
+    VrXY,
+    VrYX,
+    VrYY,
+    /// Σ m w δr (x, y).
+    RX,
+    RY,
+    /// Σ m w δr⊗δr (xx, xy, yy).
+    RrXX,
+    RrXY,
+    RrYY,
+    /// Σ f ⊗ r_ij × (fraction of the branch in the cell): (f_x r_x, f_x r_y, f_y r_x, f_y r_y).
+    FrXX,
+    FrXY,
+    FrYX,
+    FrYY,
+}
+
+pub const SUMS: usize = 21;
+
+/// Sums of one block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Block {
+    /// Replica index (ensembles) or time-block index (single run).
+    pub index: u64,
+    pub samples: u64,
+    /// `cells × SUMS`, cell-major.
+    pub sums: Vec<f64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BlockKind {
+    Replica,
+    TimeBlock,
+}
+
+/// Identifies what was averaged; parts of one ensemble share it except for the replica range.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// blake3 of the ensemble's scene spec TOML (its seed = the ensemble seed).
+    pub spec_digest: String,
+    pub spec_toml: String,
+    pub ensemble_seed: u64,
+    pub grid: CgGrid,
+    pub kind: BlockKind,
+    pub settle_time: f64,
+    pub average_time: f64,
+    pub sample_every: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Accumulator {
+    pub header: Header,
+    /// Sorted by `index`, no duplicates.
+    pub blocks: Vec<Block>,
+}
+
+impl Block {
+    pub fn new(index: u64, grid: &CgGrid) -> Block {
+        Block {
+            index,
+            samples: 0,
+            sums: vec![0.0; grid.cells() * SUMS],
+        }
+    }
+
+    /// Adds one snapshot of `world`.
+    pub fn sample(&mut self, world: &World, grid: &CgGrid) {
+        self.samples += 1;
+        let nx = grid.nx as i64;
+        let (dx, dy) = (grid.dx(), grid.dy);
+        let p = &world.particles;
+        for (k, b) in p.bodies[..p.n_mobile].iter().enumerate() {
+            let (x, y, r) = (b.pos.x, b.pos.y, b.radius);
+            let m = p.mass[k];
+            let disk_area = std::f64::consts::PI * r * r;
+            let ix0 = libm::floor((x - r) / dx) as i64;
+            let ix1 = libm::floor((x + r) / dx) as i64;
+            let iy0 = (libm::floor((y - r - grid.y0) / dy) as i64).max(0);
+            let iy1 = (libm::floor((y + r - grid.y0) / dy) as i64).min(grid.ny as i64 - 1);
+            for iy in iy0..=iy1 {
+                let cy0 = grid.y0 + iy as f64 * dy;
+                for ix in ix0..=ix1 {
+                    let cx0 = ix as f64 * dx;
+                    let area = disk_rect_area(r, cx0 - x, cx0 + dx - x, cy0 - y, cy0 + dy - y);
+                    if area <= 0.0 {
+                        continue;
+                    }
+                    let w = area / disk_area;
+                    let (rx, ry) = (x - (cx0 + 0.5 * dx), y - (cy0 + 0.5 * dy));
+                    let cell = (iy * nx + ix.rem_euclid(nx)) as usize;
+                    let s = &mut self.sums[cell * SUMS..(cell + 1) * SUMS];
+                    let mw = m * w;
+                    let (vx, vy) = (b.vel.x, b.vel.y);
+                    s[Sum::Area as usize] += area;
+                    s[Sum::Number as usize] += w;
+                    s[Sum::Mass as usize] += mw;
+                    s[Sum::MomX as usize] += mw * vx;
+                    s[Sum::MomY as usize] += mw * vy;
+                    s[Sum::VvXX as usize] += mw * vx * vx;
+                    s[Sum::VvXY as usize] += mw * vx * vy;
+                    s[Sum::VvYY as usize] += mw * vy * vy;
+                    s[Sum::VrXX as usize] += mw * vx * rx;
+                    s[Sum::VrXY as usize] += mw * vx * ry;
+                    s[Sum::VrYX as usize] += mw * vy * rx;
+                    s[Sum::VrYY as usize] += mw * vy * ry;
+                    s[Sum::RX as usize] += mw * rx;
+                    s[Sum::RY as usize] += mw * ry;
+                    s[Sum::RrXX as usize] += mw * rx * rx;
+                    s[Sum::RrXY as usize] += mw * rx * ry;
+                    s[Sum::RrYY as usize] += mw * ry * ry;
+                }
+            }
+        }
+        let sums = &mut self.sums;
+        visit_contacts(
+            &p.bodies,
+            p.n_mobile,
+            &world.nlist,
+            &world.domain,
+            &world.law,
+            |c| {
+                let (rx, ry) = (c.to.x - c.from.x, c.to.y - c.from.y);
+                let (fx, fy) = (c.force.x, c.force.y);
+                split_segment(
+                    (c.from.x, c.from.y),
+                    (c.to.x, c.to.y),
+                    (0.0, dx, grid.y0, dy),
+                    |mid, frac| {
+                        if let Some((ix, iy)) = grid.cell_of(mid.0, mid.1) {
+                            let cell = (iy * grid.nx + ix) as usize;
+                            let s = &mut sums[cell * SUMS..(cell + 1) * SUMS];
+                            s[Sum::FrXX as usize] += fx * rx * frac;
+                            s[Sum::FrXY as usize] += fx * ry * frac;
+                            s[Sum::FrYX as usize] += fy * rx * frac;
+                            s[Sum::FrYY as usize] += fy * ry * frac;
+                        }
+                    },
+                );
+            },
+        );
+    }
+}
+
+const MAGIC: &[u8; 8] = b"GRAINSCG";
+const VERSION: u32 = 1;
+
+impl Accumulator {
+    /// Bytes of an accumulator part: magic, version, bincode body, blake3 of the preceding bytes.
+    /// No time stamps, hosts or paths: equal sums give equal bytes.
+    pub fn encode(&self) -> Vec<u8> {
+        let body =
+            bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes");
+        let mut out = Vec::with_capacity(body.len() + 52);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        out.extend_from_slice(&body);
+        let sum = blake3::hash(&out);
+        out.extend_from_slice(sum.as_bytes());
+        out
+    }
+
+    pub fn decode(bytes: &[u8]) -> Result<Accumulator, EngineError> {
+        let err = |m: &str| Err(EngineError::File(format!("accumulator file {m}")));
+        if bytes.len() < 8 || &bytes[..8] != MAGIC {
+            return err("has the wrong magic bytes (not a grains accumulator part)");
+        }
+        if bytes.len() < 20 {
+            return err("is truncated");
+        }
+        let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4"));
+        if version != VERSION {
+            return Err(EngineError::File(format!(
+                "accumulator file has format version {version}; this build reads {VERSION}"
+            )));
+        }
+        let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8"));
+        let end = 20usize.checked_add(usize::try_from(len).unwrap_or(usize::MAX));
+        let Some(end) = end.filter(|e| e.checked_add(32).is_some_and(|t| t == bytes.len())) else {
+            return if (len as u128) + 52 > bytes.len() as u128 {
+                err("is truncated")
+            } else {
+                err("is corrupt: trailing bytes")
+            };
+        };
+        if blake3::hash(&bytes[..end]).as_bytes() != &bytes[end..] {
+            return err("is corrupt: checksum mismatch");
+        }
+        let (acc, used): (Accumulator, usize) =
+            bincode::serde::decode_from_slice(&bytes[20..end], bincode::config::standard())
+                .map_err(|e| EngineError::File(format!("accumulator file is corrupt: {e}")))?;
+        if used != end - 20 {
+            return err("is corrupt: trailing bytes in the body");
+        }
+        let cells = acc.header.grid.cells();
+        if acc.blocks.iter().any(|b| b.sums.len() != cells * SUMS) {
+            return err("is corrupt: block size does not match its grid");
+        }
+        Ok(acc)
+    }
+
+    /// Merges parts of one ensemble. Refuses different ensembles and overlapping replicas;
+    /// returns the merged accumulator with blocks in index order.
+    pub fn merge(parts: Vec<Accumulator>) -> Result<Accumulator, EngineError> {
+        let mut parts = parts.into_iter();
+        let Some(mut merged) = parts.next() else {
+            return Err(EngineError::Scene("merge needs at least one part".into()));
+        };
+        for p in parts {
+            if p.header != merged.header {
+                return Err(EngineError::Scene(format!(
+                    "cannot merge parts of different ensembles (spec digest {} vs {}, or different \
+                     seed, grid or averaging settings)",
+                    &p.header.spec_digest[..12.min(p.header.spec_digest.len())],
+                    &merged.header.spec_digest[..12.min(merged.header.spec_digest.len())]
+                )));
+            }
+            merged.blocks.extend(p.blocks);
+        }
+        merged.blocks.sort_by_key(|b| b.index);
+        if let Some(w) = merged.blocks.windows(2).find(|w| w[0].index == w[1].index) {
+            return Err(EngineError::Scene(format!(
+                "replica {} appears in more than one part",
+                w[0].index
+            )));
+        }
+        Ok(merged)
+    }
+
+    /// Indices missing from 0..=max (for the merge report).
+    pub fn missing(&self, expected: u64) -> Vec<u64> {
+        let have: std::collections::BTreeSet<u64> = self.blocks.iter().map(|b| b.index).collect();
+        (0..expected).filter(|k| !have.contains(k)).collect()
+    }
+}
+
+/// blake3 hex of a spec's TOML, the identity of an ensemble in accumulator headers.
+pub fn spec_digest(spec_toml: &str) -> String {
+    blake3::hash(spec_toml.as_bytes()).to_hex().to_string()
+}

@@ -1,0 +1,127 @@
+//! The averaging phase of a run: which steps are sampled, into which block, and the running
+//! accumulator. It travels in checkpoints (attachment `cg`), so a resumed averaging run gives
+//! the same accumulator bits as one that never stopped.
+
+use super::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
+use super::grid::CgGrid;
+use crate::error::EngineError;
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+pub const ATTACHMENT: &str = "cg";
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Averaging {
+    /// First sampled step (the end of settling), and the end of averaging (exclusive).
+    pub first_step: u64,
+    pub end_step: u64,
+    /// Steps between snapshots.
+    pub stride: u64,
+    /// Time blocks of a single run (ignored for a replica, whose block is its index).
+    pub time_blocks: u64,
+    pub replica: Option<u64>,
+    pub acc: Accumulator,
+}
+
+/// What the user asks for, in simulated time.
+#[derive(Clone, Copy, Debug)]
+pub struct AveragingPlan {
+    pub settle_time: f64,
+    pub average_time: f64,
+    pub sample_every: f64,
+    pub cg_width: f64,
+    pub time_blocks: u64,
+}
+
+impl Averaging {
+    /// Starts an averaging schedule at the world's current step. `ensemble` is
+    /// (spec TOML of the ensemble, ensemble seed, replica index) for ensemble members.
+    pub fn new(
+        world: &World,
+        plan: &AveragingPlan,
+        ensemble: Option<(&str, u64, u64)>,
+    ) -> Result<Averaging, EngineError> {
+        let dt = world.dt();
+        let steps = |t: f64, field: &str| -> Result<u64, EngineError> {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(EngineError::input(field, t, "a finite time >= 0"));
+            }
+            Ok(libm::round(t / dt) as u64)
+        };
+        let settle = steps(plan.settle_time, "settle")?;
+        let average = steps(plan.average_time, "average")?;
+        let stride = steps(plan.sample_every, "sample_every")?.max(1);
+        if average < stride {
+            return Err(EngineError::input(
+                "average",
+                plan.average_time,
+                &format!("at least one sampling interval ({})", plan.sample_every),
+            ));
+        }
+        if plan.time_blocks == 0 {
+            return Err(EngineError::input("time_blocks", 0, ">= 1"));
+        }
+        let grid = CgGrid::for_scene(&world.spec, plan.cg_width)?;
+        let own_toml = world.spec.to_toml();
+        let (spec_toml, seed, replica, kind) = match ensemble {
+            Some((toml, seed, k)) => (toml.to_string(), seed, Some(k), BlockKind::Replica),
+            None => (own_toml, world.spec.seed, None, BlockKind::TimeBlock),
+        };
+        Ok(Averaging {
+            first_step: world.step + settle,
+            end_step: world.step + settle + average,
+            stride,
+            time_blocks: plan.time_blocks,
+            replica,
+            acc: Accumulator {
+                header: Header {
+                    spec_digest: spec_digest(&spec_toml),
+                    spec_toml,
+                    ensemble_seed: seed,
+                    grid,
+                    kind,
+                    settle_time: plan.settle_time,
+                    average_time: plan.average_time,
+                    sample_every: plan.sample_every,
+                },
+                blocks: Vec::new(),
+            },
+        })
+    }
+
+    /// Steps from the world's current step to the end of averaging.
+    pub fn remaining_steps(&self, world: &World) -> u64 {
+        self.end_step.saturating_sub(world.step)
+    }
+
+    /// Call after every step: samples the world when the schedule says so.
+    pub fn observe(&mut self, world: &World) {
+        let s = world.step;
+        if s < self.first_step || s >= self.end_step || (s - self.first_step) % self.stride != 0 {
+            return;
+        }
+        let index = match self.replica {
+            Some(k) => k,
+            None => (s - self.first_step) * self.time_blocks / (self.end_step - self.first_step),
+        };
+        let grid = self.acc.header.grid.clone();
+        if self.acc.blocks.last().is_none_or(|b| b.index != index) {
+            self.acc.blocks.push(Block::new(index, &grid));
+        }
+        self.acc
+            .blocks
+            .last_mut()
+            .expect("just pushed")
+            .sample(world, &grid);
+    }
+
+    pub fn encode(&self) -> Vec<u8> {
+        bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
+    }
+
+    pub fn decode(bytes: &[u8]) -> Result<Averaging, EngineError> {
+        bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+            .map(|(a, _)| a)
+            .map_err(|e| EngineError::File(format!("checkpoint averaging state is corrupt: {e}")))
+    }
+}

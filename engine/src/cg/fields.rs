@@ -1,0 +1,308 @@
+//! Continuum fields from accumulated sums (reference.md §6–7), each with a standard error from
+//! the spread of the per-block estimates (replicas, or time blocks of one run).
+//!
+//! Conventions: stress compressive positive; P = tr σ / 2; τ = |deviator| =
+//! sqrt(((σxx − σyy)/2)² + σ̄xy²) with σ̄xy the symmetric part; μ = τ/P; L_ab = ∂V_a/∂x_b by
+//! central differences; γ̇ = sqrt((Lxx − Lyy)² + (Lxy + Lyx)²); I = γ̇ d / sqrt(P/ρ_p);
+//! ψ = (|D'| − |Ω|)/(|D'| + |Ω|) of the traceless gradient, masked (NaN) where |D'| + |Ω| is
+//! below 5% of its median over the grid; ε = div V / γ̇; α = angle between the major principal
+//! axes of the stress deviator and of −D' (compression positive), in [0°, 90°];
+//! u = sqrt(tr σ_k / ρ) with both velocity components (the 2D convention; per component is
+//! u/√2), fluctuations taken about the locally linear mean velocity at the grain (no spurious
+//! box temperature); T = u/(γ̇ d); f = 1/(μ T); asymmetry = (σxy − σyx)/P.
+
+use super::accumulator::{Accumulator, Sum, SUMS};
+use super::grid::CgGrid;
+
+/// Names of the fields, in output order (CSV columns, each followed by `_err`).
+pub const FIELD_NAMES: [&str; 21] = [
+    "rho",
+    "phi",
+    "vx",
+    "vy",
+    "sxx",
+    "sxy",
+    "syx",
+    "syy",
+    "p",
+    "tau",
+    "mu",
+    "gamma_dot",
+    "inertial",
+    "psi",
+    "dilation",
+    "alpha_deg",
+    "u",
+    "t_scaled",
+    "fluidity",
+    "asymmetry",
+    "number",
+];
+pub const NF: usize = FIELD_NAMES.len();
+
+#[derive(Clone, Copy, Debug)]
+#[repr(usize)]
+pub enum F {
+    Rho,
+    Phi,
+    Vx,
+    Vy,
+    Sxx,
+    Sxy,
+    Syx,
+    Syy,
+    P,
+    Tau,
+    Mu,
+    GammaDot,
+    Inertial,
+    Psi,
+    Dilation,
+    AlphaDeg,
+    U,
+    TScaled,
+    Fluidity,
+    Asymmetry,
+    Number,
+}
+
+/// The fields on the grid: values and errors, `cells × NF` each, cell-major.
+#[derive(Clone, Debug)]
+pub struct Fields {
+    pub grid: CgGrid,
+    pub samples: u64,
+    pub blocks: usize,
+    pub value: Vec<f64>,
+    pub error: Vec<f64>,
+}
+
+impl Fields {
+    pub fn get(&self, cell: usize, f: F) -> f64 {
+        self.value[cell * NF + f as usize]
+    }
+
+    pub fn err(&self, cell: usize, f: F) -> f64 {
+        self.error[cell * NF + f as usize]
+    }
+
+    /// Fields from an accumulator: values from the summed blocks, errors from the block spread.
+    pub fn from_accumulator(acc: &Accumulator, density: f64) -> Fields {
+        let grid = &acc.header.grid;
+        let cells = grid.cells();
+        let mut total = vec![0.0; cells * SUMS];
+        let mut samples = 0;
+        for b in &acc.blocks {
+            samples += b.samples;
+            for (t, s) in total.iter_mut().zip(&b.sums) {
+                *t += s;
+            }
+        }
+        let value = derive(grid, &total, samples, density);
+        let nb = acc.blocks.len();
+        let mut error = vec![f64::NAN; cells * NF];
+        if nb >= 2 {
+            let per_block: Vec<Vec<f64>> = acc
+                .blocks
+                .iter()
+                .map(|b| derive(grid, &b.sums, b.samples, density))
+                .collect();
+            for k in 0..cells * NF {
+                let vals: Vec<f64> = per_block
+                    .iter()
+                    .map(|v| v[k])
+                    .filter(|x| x.is_finite())
+                    .collect();
+                if vals.len() >= 2 {
+                    let n = vals.len() as f64;
+                    let mean = vals.iter().sum::<f64>() / n;
+                    let var = vals.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+                    error[k] = (var / n).sqrt();
+                }
+            }
+        }
+        Fields {
+            grid: grid.clone(),
+            samples,
+            blocks: nb,
+            value,
+            error,
+        }
+    }
+}
+
+/// Principal-axis angle of a symmetric 2×2 tensor (radians, in (−π/2, π/2]).
+fn principal_angle(xx: f64, xy: f64, yy: f64) -> f64 {
+    0.5 * libm::atan2(2.0 * xy, xx - yy)
+}
+
+fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
+    let cells = grid.cells();
+    let (nx, ny) = (grid.nx as usize, grid.ny as usize);
+    let mut out = vec![f64::NAN; cells * NF];
+    if samples == 0 {
+        return out;
+    }
+    let norm = 1.0 / (samples as f64 * grid.cell_area());
+    let s = |c: usize, k: Sum| sums[c * SUMS + k as usize];
+    // Mean velocity first: the gradient needs the neighbours.
+    let vel: Vec<(f64, f64)> = (0..cells)
+        .map(|c| {
+            let m = s(c, Sum::Mass);
+            if m > 0.0 {
+                (s(c, Sum::MomX) / m, s(c, Sum::MomY) / m)
+            } else {
+                (f64::NAN, f64::NAN)
+            }
+        })
+        .collect();
+    let at = |ix: usize, iy: usize| vel[iy * nx + ix];
+    let grad = |ix: usize, iy: usize| -> [[f64; 2]; 2] {
+        // d/dx: periodic central difference (zero on a single-column grid).
+        let (ddx_x, ddx_y) = if nx == 1 {
+            (0.0, 0.0)
+        } else {
+            let (l, r) = (at((ix + nx - 1) % nx, iy), at((ix + 1) % nx, iy));
+            let h = 2.0 * grid.dx();
+            ((r.0 - l.0) / h, (r.1 - l.1) / h)
+        };
+        let (ddy_x, ddy_y) = if ny < 3 {
+            (f64::NAN, f64::NAN)
+        } else {
+            let (lo, hi, h) = if iy == 0 {
+                (at(ix, 0), at(ix, 1), grid.dy)
+            } else if iy == ny - 1 {
+                (at(ix, ny - 2), at(ix, ny - 1), grid.dy)
+            } else {
+                (at(ix, iy - 1), at(ix, iy + 1), 2.0 * grid.dy)
+            };
+            ((hi.0 - lo.0) / h, (hi.1 - lo.1) / h)
+        };
+        [[ddx_x, ddy_x], [ddx_y, ddy_y]]
+    };
+    let mut flow_norm = vec![f64::NAN; cells];
+    let mut grads = vec![[[f64::NAN; 2]; 2]; cells];
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let c = iy * nx + ix;
+            let g = grad(ix, iy);
+            grads[c] = g;
+            let tr = 0.5 * (g[0][0] + g[1][1]);
+            let (gxx, gyy) = (g[0][0] - tr, g[1][1] - tr);
+            let sxy = 0.5 * (g[0][1] + g[1][0]);
+            let w = 0.5 * (g[0][1] - g[1][0]);
+            let d_norm = (0.5 * (gxx * gxx + gyy * gyy + 2.0 * sxy * sxy)).sqrt();
+            let o_norm = (w * w).sqrt();
+            flow_norm[c] = d_norm + o_norm;
+        }
+    }
+    let mut finite: Vec<f64> = flow_norm
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .collect();
+    finite.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+    let floor = if finite.is_empty() {
+        f64::INFINITY
+    } else {
+        0.05 * finite[finite.len() / 2]
+    };
+    for c in 0..cells {
+        let o = &mut out[c * NF..(c + 1) * NF];
+        let mass = s(c, Sum::Mass);
+        o[F::Number as usize] = s(c, Sum::Number) * norm;
+        o[F::Phi as usize] = s(c, Sum::Area) * norm;
+        o[F::Rho as usize] = mass * norm;
+        if !(mass > 0.0) {
+            continue;
+        }
+        let (vx, vy) = vel[c];
+        o[F::Vx as usize] = vx;
+        o[F::Vy as usize] = vy;
+        let g = grads[c];
+        // Σ m w v'v'ᵀ with v' = v − V − G δr (about the locally linear mean at the grain).
+        let q = [
+            [s(c, Sum::VvXX), s(c, Sum::VvXY)],
+            [s(c, Sum::VvXY), s(c, Sum::VvYY)],
+        ];
+        let p = [s(c, Sum::MomX), s(c, Sum::MomY)];
+        let rv = [
+            [s(c, Sum::VrXX), s(c, Sum::VrXY)],
+            [s(c, Sum::VrYX), s(c, Sum::VrYY)],
+        ];
+        let m1 = [s(c, Sum::RX), s(c, Sum::RY)];
+        let m2 = [
+            [s(c, Sum::RrXX), s(c, Sum::RrXY)],
+            [s(c, Sum::RrXY), s(c, Sum::RrYY)],
+        ];
+        let v = [vx, vy];
+        let gf = if g.iter().flatten().all(|x| x.is_finite()) {
+            g
+        } else {
+            [[0.0; 2]; 2]
+        };
+        let mut kin = [[0.0; 2]; 2];
+        for a in 0..2 {
+            for b in 0..2 {
+                // Σ m w (v_a − V_a)(v_b − V_b)
+                let mut t = q[a][b] - p[a] * v[b] - v[a] * p[b] + mass * v[a] * v[b];
+                // − Σ m w (v_a − V_a)(G δr)_b − Σ m w (G δr)_a (v_b − V_b)
+                for k in 0..2 {
+                    t -= gf[b][k] * (rv[a][k] - v[a] * m1[k]);
+                    t -= gf[a][k] * (rv[b][k] - v[b] * m1[k]);
+                }
+                // + Σ m w (G δr)_a (G δr)_b
+                for k in 0..2 {
+                    for l in 0..2 {
+                        t += gf[a][k] * gf[b][l] * m2[k][l];
+                    }
+                }
+                kin[a][b] = t * norm;
+            }
+        }
+        let sxx = kin[0][0] + s(c, Sum::FrXX) * norm;
+        let sxy = kin[0][1] + s(c, Sum::FrXY) * norm;
+        let syx = kin[1][0] + s(c, Sum::FrYX) * norm;
+        let syy = kin[1][1] + s(c, Sum::FrYY) * norm;
+        o[F::Sxx as usize] = sxx;
+        o[F::Sxy as usize] = sxy;
+        o[F::Syx as usize] = syx;
+        o[F::Syy as usize] = syy;
+        let pressure = 0.5 * (sxx + syy);
+        let sym_xy = 0.5 * (sxy + syx);
+        let tau = (0.25 * (sxx - syy) * (sxx - syy) + sym_xy * sym_xy).sqrt();
+        o[F::P as usize] = pressure;
+        o[F::Tau as usize] = tau;
+        o[F::Mu as usize] = tau / pressure;
+        o[F::Asymmetry as usize] = (sxy - syx) / pressure;
+        let gamma_dot = {
+            let (a, b) = (g[0][0] - g[1][1], g[0][1] + g[1][0]);
+            (a * a + b * b).sqrt()
+        };
+        o[F::GammaDot as usize] = gamma_dot;
+        o[F::Inertial as usize] = gamma_dot / (pressure / density).sqrt();
+        o[F::Dilation as usize] = (g[0][0] + g[1][1]) / gamma_dot;
+        let tr = 0.5 * (g[0][0] + g[1][1]);
+        let (gxx, gyy) = (g[0][0] - tr, g[1][1] - tr);
+        let dxy = 0.5 * (g[0][1] + g[1][0]);
+        let w = 0.5 * (g[0][1] - g[1][0]);
+        let d_norm = (0.5 * (gxx * gxx + gyy * gyy + 2.0 * dxy * dxy)).sqrt();
+        let o_norm = w.abs();
+        if d_norm + o_norm >= floor {
+            o[F::Psi as usize] = (d_norm - o_norm) / (d_norm + o_norm);
+        }
+        // Coaxiality: stress deviator vs −D'.
+        let a_s = principal_angle(0.5 * (sxx - syy), sym_xy, -0.5 * (sxx - syy));
+        let a_d = principal_angle(-gxx, -dxy, -gyy);
+        let mut alpha = (a_s - a_d).abs().to_degrees() % 180.0;
+        if alpha > 90.0 {
+            alpha = 180.0 - alpha;
+        }
+        o[F::AlphaDeg as usize] = alpha;
+        let u = ((kin[0][0] + kin[1][1]) / (mass * norm)).max(0.0).sqrt();
+        o[F::U as usize] = u;
+        let t_scaled = u / gamma_dot;
+        o[F::TScaled as usize] = t_scaled;
+        o[F::Fluidity as usize] = 1.0 / (tau / pressure * t_scaled);
+    }
+    out
+}

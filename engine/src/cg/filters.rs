@@ -1,0 +1,99 @@
+//! The paper's data filters: distance from boundaries (walls, the bumpy base, the intruder),
+//! distance below the free surface, and a cap on relative errors.
+
+use super::fields::{Fields, F};
+use crate::scene::{SceneKind, SceneSpec};
+use glam::DVec2;
+
+/// Height of the top of the bumpy base (base centres lie in [0, 0.3] d, radius 0.5 d).
+const BASE_TOP: f64 = 0.8;
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FilterOptions {
+    /// Drop cells whose centre is closer than this to a boundary (paper: 5 d).
+    pub boundary_distance: Option<f64>,
+    /// Drop cells closer than this below the free surface (paper: 10 d).
+    pub surface_distance: Option<f64>,
+    /// Drop cells where the relative error of mu, phi, I or f exceeds this (paper: 0.015).
+    pub max_relative_error: Option<f64>,
+}
+
+impl FilterOptions {
+    pub const PAPER: FilterOptions = FilterOptions {
+        boundary_distance: Some(5.0),
+        surface_distance: Some(10.0),
+        max_relative_error: Some(0.015),
+    };
+}
+
+/// Distance from (x, y) to the nearest solid boundary of the scene.
+pub fn boundary_distance(spec: &SceneSpec, x: f64, y: f64) -> f64 {
+    let domain = spec.domain();
+    let p = DVec2::new(x, y);
+    let mut d = f64::INFINITY;
+    for w in &domain.walls {
+        for s in [-domain.length, 0.0, domain.length] {
+            d = d.min(w.normal_and_distance(p + DVec2::new(s, 0.0)).1);
+        }
+    }
+    if matches!(
+        spec.kind,
+        SceneKind::Incline | SceneKind::Intruder | SceneKind::Box
+    ) {
+        d = d.min(
+            y - if spec.kind == SceneKind::Box {
+                0.0
+            } else {
+                BASE_TOP
+            },
+        );
+    }
+    d
+}
+
+/// For each cell, whether it passes the filters.
+pub fn keep_mask(fields: &Fields, spec: &SceneSpec, opts: &FilterOptions) -> Vec<bool> {
+    let g = &fields.grid;
+    let (nx, ny) = (g.nx as usize, g.ny as usize);
+    // Free surface per column: the highest cell centre whose phi is at least half the
+    // column's largest phi (a free surface exists for the incline, intruder and silo tops).
+    let surface: Vec<f64> = (0..nx)
+        .map(|ix| {
+            let phis: Vec<f64> = (0..ny).map(|iy| fields.get(iy * nx + ix, F::Phi)).collect();
+            let max = phis
+                .iter()
+                .copied()
+                .filter(|x| x.is_finite())
+                .fold(0.0, f64::max);
+            (0..ny)
+                .rev()
+                .find(|&iy| phis[iy] >= 0.5 * max)
+                .map_or(f64::INFINITY, |iy| g.center(ix as u32, iy as u32).1)
+        })
+        .collect();
+    (0..g.cells())
+        .map(|c| {
+            let (ix, iy) = ((c % nx) as u32, (c / nx) as u32);
+            let (x, y) = g.center(ix, iy);
+            if let Some(b) = opts.boundary_distance {
+                if boundary_distance(spec, x, y) < b {
+                    return false;
+                }
+            }
+            if let Some(s) = opts.surface_distance {
+                if surface[ix as usize] - y < s {
+                    return false;
+                }
+            }
+            if let Some(cap) = opts.max_relative_error {
+                for f in [F::Mu, F::Phi, F::Inertial, F::Fluidity] {
+                    let (v, e) = (fields.get(c, f), fields.err(c, f));
+                    if !(v.is_finite() && e.is_finite() && (e / v).abs() <= cap) {
+                        return false;
+                    }
+                }
+            }
+            fields.get(c, F::Rho) > 0.0
+        })
+        .collect()
+}

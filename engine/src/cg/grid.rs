@@ -1,0 +1,91 @@
+//! The coarse-graining grid: cells of size w (Heaviside box kernel of width w on a grid of the
+//! same spacing), periodic in x over the scene's period; a single column for the incline (1D
+//! bins in y), 2D cells otherwise.
+
+use crate::error::EngineError;
+use crate::scene::{SceneKind, SceneSpec};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CgGrid {
+    pub period: f64,
+    pub nx: u32,
+    pub y0: f64,
+    pub ny: u32,
+    /// Cell height (= kernel width w); the cell width is period / nx.
+    pub dy: f64,
+}
+
+impl CgGrid {
+    /// The default grid of a scene for kernel width `w` (in d, 1..5).
+    pub fn for_scene(spec: &SceneSpec, w: f64) -> Result<CgGrid, EngineError> {
+        if !(w.is_finite() && (0.5..=5.0).contains(&w)) {
+            return Err(EngineError::input("cg_width", w, "0.5 <= w <= 5 d"));
+        }
+        let area = spec.n as f64
+            * std::f64::consts::FRAC_PI_4
+            * (1.0 + spec.polydispersity * spec.polydispersity / 3.0);
+        let (period, one_d, y0, top) = match spec.kind {
+            SceneKind::Box => {
+                let l = spec.box_geometry.as_ref().expect("validated").length;
+                (l, true, 0.0, area / (0.75 * l) + 5.0)
+            }
+            SceneKind::Incline => {
+                let l = spec.incline.as_ref().expect("validated").length;
+                (l, true, 0.0, area / (0.75 * l) + 5.0)
+            }
+            SceneKind::Intruder => {
+                let l = spec.incline.as_ref().expect("validated").length;
+                (l, false, 0.0, area / (0.75 * l) + 5.0)
+            }
+            SceneKind::Silo => {
+                let s = spec.silo.as_ref().expect("validated");
+                (s.width, false, -2.0, s.fill_height + 5.0)
+            }
+        };
+        let nx = if one_d {
+            1
+        } else {
+            libm::round(period / w).max(1.0) as u32
+        };
+        let ny = libm::ceil((top - y0) / w).max(1.0) as u32;
+        Ok(CgGrid {
+            period,
+            nx,
+            y0,
+            ny,
+            dy: w,
+        })
+    }
+
+    pub fn dx(&self) -> f64 {
+        self.period / self.nx as f64
+    }
+
+    pub fn cells(&self) -> usize {
+        (self.nx * self.ny) as usize
+    }
+
+    pub fn cell_area(&self) -> f64 {
+        self.dx() * self.dy
+    }
+
+    /// Centre of cell (ix, iy).
+    pub fn center(&self, ix: u32, iy: u32) -> (f64, f64) {
+        (
+            (ix as f64 + 0.5) * self.dx(),
+            self.y0 + (iy as f64 + 0.5) * self.dy,
+        )
+    }
+
+    /// Cell holding the point (x any real, wrapped into the period), or None outside in y.
+    pub fn cell_of(&self, x: f64, y: f64) -> Option<(u32, u32)> {
+        let iy = libm::floor((y - self.y0) / self.dy);
+        if iy < 0.0 || iy >= self.ny as f64 {
+            return None;
+        }
+        let xw = x - libm::floor(x / self.period) * self.period;
+        let ix = ((xw / self.dx()) as u32).min(self.nx - 1);
+        Some((ix, iy as u32))
+    }
+}
