@@ -27,9 +27,9 @@ fn csv(f: &Fields, keep: &[bool]) -> String {
     }
     s.push('\n');
     let g = &f.grid;
-    for c in 0..g.cells() {
+    for (c, &kept) in keep.iter().enumerate() {
         let (x, y) = g.center(c as u32 % g.nx, c as u32 / g.nx);
-        let _ = write!(s, "{x:?},{y:?},{},{}", f.samples, u8::from(keep[c]));
+        let _ = write!(s, "{x:?},{y:?},{},{}", f.samples, u8::from(kept));
         for k in 0..NF {
             let _ = write!(s, ",{:?},{:?}", f.value[c * NF + k], f.error[c * NF + k]);
         }

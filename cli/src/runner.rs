@@ -132,7 +132,7 @@ impl Series {
     }
 
     fn observe(&mut self, world: &World) {
-        if self.stride > 0 && world.step % self.stride == 0 {
+        if self.stride > 0 && world.step.is_multiple_of(self.stride) {
             self.text.push_str(&series_row(world));
         }
     }

@@ -383,3 +383,83 @@ fn a_fault_stops_the_run_and_keeps_the_last_good_state() {
     assert_eq!(step_of(&err), step_of(&again));
     assert!(good_step < step_of(&err).parse::<u64>().unwrap());
 }
+
+#[test]
+fn averaging_run_resumed_mid_window_gives_the_same_accumulator_bits() {
+    let d = tmp("avg");
+    let common = [
+        "run",
+        "--scene",
+        "box",
+        "--set",
+        "n=200",
+        "--settle",
+        "0.2",
+        "--average",
+        "0.4",
+        "--sample-every",
+        "0.05",
+    ];
+    let (da_dir, db_dir) = (d.join("a"), d.join("b"));
+    let mut straight = common.to_vec();
+    straight.extend(["--out", s(&da_dir)]);
+    let a = grains(&straight);
+    let da = last_digest(&a);
+    let mut first = common.to_vec();
+    // 9000 steps: inside the averaging window, between two snapshots.
+    first.extend(["--steps", "9000", "--out", s(&db_dir)]);
+    last_digest(&grains(&first));
+    let c = grains(&[
+        "resume",
+        s(&d.join("b/state.ckpt")),
+        "--out",
+        s(&d.join("c")),
+    ]);
+    assert_eq!(last_digest(&c), da);
+    let (acc_a, acc_c) = (
+        std::fs::read(d.join("a/cg.acc")).unwrap(),
+        std::fs::read(d.join("c/cg.acc")).unwrap(),
+    );
+    assert_eq!(
+        acc_a, acc_c,
+        "accumulator bits differ after a mid-window restart"
+    );
+    let f = grains(&["fields", s(&d.join("a/cg.acc")), "--out", s(&d.join("f"))]);
+    assert!(f.status.success(), "{}", String::from_utf8_lossy(&f.stderr));
+    let csv = std::fs::read_to_string(d.join("f/fields.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    for col in [
+        "x",
+        "y",
+        "samples",
+        "rho",
+        "phi",
+        "vx",
+        "vy",
+        "sxx",
+        "sxy",
+        "syx",
+        "syy",
+        "p",
+        "tau",
+        "mu",
+        "gamma_dot",
+        "inertial",
+        "psi",
+        "dilation",
+        "alpha_deg",
+        "u",
+        "t_scaled",
+        "fluidity",
+        "mu_err",
+        "phi_err",
+    ] {
+        assert!(
+            header.split(',').any(|h| h == col),
+            "fields.csv lacks {col}"
+        );
+    }
+    assert!(std::fs::read_to_string(d.join("f/fields.vti"))
+        .unwrap()
+        .contains("<ImageData"));
+}

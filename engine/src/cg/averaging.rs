@@ -97,7 +97,10 @@ impl Averaging {
     /// Call after every step: samples the world when the schedule says so.
     pub fn observe(&mut self, world: &World) {
         let s = world.step;
-        if s < self.first_step || s >= self.end_step || (s - self.first_step) % self.stride != 0 {
+        if s < self.first_step
+            || s >= self.end_step
+            || !(s - self.first_step).is_multiple_of(self.stride)
+        {
             return;
         }
         let index = match self.replica {

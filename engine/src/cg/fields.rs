@@ -135,6 +135,41 @@ fn principal_angle(xx: f64, xy: f64, yy: f64) -> f64 {
     0.5 * libm::atan2(2.0 * xy, xx - yy)
 }
 
+/// L_ab = ∂V_a/∂x_b at cell (ix, iy): periodic central differences in x (zero on a single
+/// column), central in y with one-sided differences at the top and bottom rows.
+fn gradient(grid: &CgGrid, vel: &[(f64, f64)], ix: usize, iy: usize) -> [[f64; 2]; 2] {
+    let (nx, ny) = (grid.nx as usize, grid.ny as usize);
+    let at = |ix: usize, iy: usize| vel[iy * nx + ix];
+    let (ddx_x, ddx_y) = if nx == 1 {
+        (0.0, 0.0)
+    } else {
+        let (l, r) = (at((ix + nx - 1) % nx, iy), at((ix + 1) % nx, iy));
+        let h = 2.0 * grid.dx();
+        ((r.0 - l.0) / h, (r.1 - l.1) / h)
+    };
+    // In y: central where both neighbours have grains, one-sided next to an empty cell or the
+    // grid's edge (free surface, base), NaN where neither neighbour has any.
+    let here = at(ix, iy);
+    let below = if iy > 0 {
+        at(ix, iy - 1)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    let above = if iy + 1 < ny {
+        at(ix, iy + 1)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    let (lo, hi, h) = match (below.0.is_finite(), above.0.is_finite()) {
+        (true, true) => (below, above, 2.0 * grid.dy),
+        (true, false) => (below, here, grid.dy),
+        (false, true) => (here, above, grid.dy),
+        (false, false) => ((f64::NAN, f64::NAN), (f64::NAN, f64::NAN), grid.dy),
+    };
+    let (ddy_x, ddy_y) = ((hi.0 - lo.0) / h, (hi.1 - lo.1) / h);
+    [[ddx_x, ddy_x], [ddx_y, ddy_y]]
+}
+
 fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
     let cells = grid.cells();
     let (nx, ny) = (grid.nx as usize, grid.ny as usize);
@@ -144,8 +179,12 @@ fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
     }
     let norm = 1.0 / (samples as f64 * grid.cell_area());
     let s = |c: usize, k: Sum| sums[c * SUMS + k as usize];
-    // Mean velocity first: the gradient needs the neighbours.
-    let vel: Vec<(f64, f64)> = (0..cells)
+    // Mean velocity at the cell centres and its gradient, solved together: the mass-weighted
+    // mean of a cell sits at its mass centroid, not its centre, so V_c = P/M − G (Σ m w δr)/M,
+    // with G from central differences of V_c. Fixed-point sweeps until nothing changes (a linear
+    // field is then reproduced exactly); capped, since a noisy field near an edge may converge
+    // slowly.
+    let mean: Vec<(f64, f64)> = (0..cells)
         .map(|c| {
             let m = s(c, Sum::Mass);
             if m > 0.0 {
@@ -155,37 +194,42 @@ fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
             }
         })
         .collect();
-    let at = |ix: usize, iy: usize| vel[iy * nx + ix];
-    let grad = |ix: usize, iy: usize| -> [[f64; 2]; 2] {
-        // d/dx: periodic central difference (zero on a single-column grid).
-        let (ddx_x, ddx_y) = if nx == 1 {
-            (0.0, 0.0)
-        } else {
-            let (l, r) = (at((ix + nx - 1) % nx, iy), at((ix + 1) % nx, iy));
-            let h = 2.0 * grid.dx();
-            ((r.0 - l.0) / h, (r.1 - l.1) / h)
-        };
-        let (ddy_x, ddy_y) = if ny < 3 {
-            (f64::NAN, f64::NAN)
-        } else {
-            let (lo, hi, h) = if iy == 0 {
-                (at(ix, 0), at(ix, 1), grid.dy)
-            } else if iy == ny - 1 {
-                (at(ix, ny - 2), at(ix, ny - 1), grid.dy)
-            } else {
-                (at(ix, iy - 1), at(ix, iy + 1), 2.0 * grid.dy)
-            };
-            ((hi.0 - lo.0) / h, (hi.1 - lo.1) / h)
-        };
-        [[ddx_x, ddy_x], [ddx_y, ddy_y]]
-    };
-    let mut flow_norm = vec![f64::NAN; cells];
+    let mut vel = mean.clone();
     let mut grads = vec![[[f64::NAN; 2]; 2]; cells];
+    for _sweep in 0..200 {
+        let mut change = 0.0f64;
+        for iy in 0..ny {
+            for ix in 0..nx {
+                grads[iy * nx + ix] = gradient(grid, &vel, ix, iy);
+            }
+        }
+        for c in 0..cells {
+            let m = s(c, Sum::Mass);
+            let g = grads[c];
+            if m > 0.0 && g.iter().flatten().all(|x| x.is_finite()) {
+                let (cx, cy) = (s(c, Sum::RX) / m, s(c, Sum::RY) / m);
+                let next = (
+                    mean[c].0 - g[0][0] * cx - g[0][1] * cy,
+                    mean[c].1 - g[1][0] * cx - g[1][1] * cy,
+                );
+                change = change.max((next.0 - vel[c].0).abs() + (next.1 - vel[c].1).abs());
+                vel[c] = next;
+            }
+        }
+        if change == 0.0 {
+            break;
+        }
+    }
+    for iy in 0..ny {
+        for ix in 0..nx {
+            grads[iy * nx + ix] = gradient(grid, &vel, ix, iy);
+        }
+    }
+    let mut flow_norm = vec![f64::NAN; cells];
     for iy in 0..ny {
         for ix in 0..nx {
             let c = iy * nx + ix;
-            let g = grad(ix, iy);
-            grads[c] = g;
+            let g = grads[c];
             let tr = 0.5 * (g[0][0] + g[1][1]);
             let (gxx, gyy) = (g[0][0] - tr, g[1][1] - tr);
             let sxy = 0.5 * (g[0][1] + g[1][0]);
@@ -212,7 +256,7 @@ fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
         o[F::Number as usize] = s(c, Sum::Number) * norm;
         o[F::Phi as usize] = s(c, Sum::Area) * norm;
         o[F::Rho as usize] = mass * norm;
-        if !(mass > 0.0) {
+        if mass.is_nan() || mass <= 0.0 {
             continue;
         }
         let (vx, vy) = vel[c];

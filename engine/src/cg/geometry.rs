@@ -114,7 +114,7 @@ mod tests {
         assert!((disk_rect_area(r, 0.0, 1.0, 0.0, 1.0) - 0.25 * PI * r * r).abs() < 1e-14);
         // A strip through the centre of half-width h: 2 (h sqrt(r²-h²) + r² asin(h/r)).
         let h = 0.2;
-        let exact = 2.0 * (h * (r * r - h * h).sqrt() + r * r * (h / r).asin());
+        let exact = 2.0 * (h * (r * r - h * h).sqrt() + r * r * libm::asin(h / r));
         assert!((disk_rect_area(r, -1.0, 1.0, -h, h) - exact).abs() < 1e-14);
         // Pieces of a grid add up to the whole disk.
         let mut total = 0.0;

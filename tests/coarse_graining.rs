@@ -1,0 +1,203 @@
+//! Coarse-graining against exact results: the static virial identity of a settled pile, the
+//! removal of the spurious box temperature in a uniform shear, the flow-type benchmarks and the
+//! hydrostatic pressure profile.
+
+mod common;
+use common::*;
+use glam::DVec2;
+use grains::cg::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header, Sum, SUMS};
+use grains::cg::fields::{Fields, F};
+use grains::cg::CgGrid;
+use grains::particles::Disk;
+use grains::SceneSpec;
+
+fn header(spec: &SceneSpec, grid: CgGrid) -> Header {
+    let toml = spec.to_toml();
+    Header {
+        spec_digest: spec_digest(&toml),
+        spec_toml: toml,
+        ensemble_seed: spec.seed,
+        grid,
+        kind: BlockKind::TimeBlock,
+        settle_time: 0.0,
+        average_time: 1.0,
+        sample_every: 1.0,
+    }
+}
+
+/// A pile settled on the floor: Σ over cells of σ_c,yy × cell area equals Σ m g y (the static
+/// virial identity, kernel-independent), and σ_yy follows the weight of the grains above.
+#[test]
+fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
+    let mut spec = SceneSpec::builtin("box").unwrap();
+    spec.set("n", "400").unwrap();
+    spec.set("length", "20").unwrap();
+    // Low restitution so that the pile comes to rest quickly.
+    spec.set("restitution", "0.3").unwrap();
+    let mut w = spec.build().unwrap();
+    // Settle: 15 time units, then check the pile is nearly at rest.
+    w.run((15.0 / w.dt()) as u64).unwrap();
+    let ke = w.particles.kinetic_energy();
+    let wh: f64 = (0..w.particles.n_mobile)
+        .map(|k| w.particles.mass[k] * w.particles.bodies[k].pos.y)
+        .sum();
+    assert!(ke < 1e-4 * wh, "pile not settled: KE {ke}");
+    let grid = CgGrid::for_scene(&spec, 1.0).unwrap();
+    let mut block = Block::new(0, &grid);
+    let mut direct = 0.0;
+    let mut weight_height = 0.0;
+    let snapshots = 20;
+    for _ in 0..snapshots {
+        w.run((0.05 / w.dt()) as u64).unwrap();
+        block.sample(&w, &grid);
+        grains::forces::visit_contacts(
+            &w.particles.bodies,
+            w.particles.n_mobile,
+            &w.nlist,
+            &w.domain,
+            &w.law,
+            |c| {
+                direct += c.force.y * (c.to.y - c.from.y);
+            },
+        );
+        weight_height += (0..w.particles.n_mobile)
+            .map(|k| w.particles.mass[k] * w.particles.bodies[k].pos.y)
+            .sum::<f64>();
+    }
+    let contact_virial: f64 = (0..grid.cells())
+        .map(|c| block.sums[c * SUMS + Sum::FrYY as usize])
+        .sum();
+    // Splitting branch vectors between cells loses nothing.
+    assert!(
+        (contact_virial - direct).abs() < 1e-11 * direct,
+        "split {contact_virial} vs direct {direct}"
+    );
+    // Static equilibrium: sum over contacts of f_y r_y = sum of m g y (time-averaged residual
+    // vibration of the pile leaves a few 1e-4).
+    let rel = (contact_virial - weight_height).abs() / weight_height;
+    assert!(
+        rel < 2e-3,
+        "virial {contact_virial} vs sum m g y {weight_height} (rel {rel:.2e})"
+    );
+    // Hydrostatics: sigma_yy at height y = weight per length of everything above.
+    let acc = Accumulator {
+        header: header(&spec, grid.clone()),
+        blocks: vec![block],
+    };
+    let f = Fields::from_accumulator(&acc, spec.material.density);
+    for iy in 3..10u32 {
+        let c = iy as usize;
+        let y = grid.center(0, iy).1;
+        let above: f64 = (0..w.particles.n_mobile)
+            .filter(|&k| w.particles.bodies[k].pos.y > y)
+            .map(|k| w.particles.mass[k])
+            .sum::<f64>()
+            / grid.period;
+        let syy = f.get(c, F::Syy);
+        // One snapshot of a granular pile: the cell average of the contact stress scatters by a
+        // few percent around the exact weight (force chains); 8% bounds it at w = d.
+        assert!(
+            (syy - above).abs() < 0.08 * above,
+            "y = {y}: sigma_yy {syy} vs weight above {above}"
+        );
+    }
+}
+
+/// Grains in a uniform shear v = (γ̇ y, 0) without fluctuations: the fluctuation velocity u must
+/// vanish (the box-mean would give the spurious γ̇ w / sqrt(12) per grain).
+#[test]
+fn uniform_shear_has_no_spurious_box_temperature() {
+    let spec = spec_with(&[("n", "1")]);
+    let rate = 0.5;
+    let mut disks = Vec::new();
+    for row in 0..24 {
+        for col in 0..26 {
+            let y = 2.0 + row as f64 * 0.55 + (col % 3) as f64 * 0.13;
+            disks.push(Disk {
+                pos: DVec2::new(0.25 + col as f64 * 1.5 + (row % 2) as f64 * 0.4, y),
+                vel: DVec2::new(rate * y, 0.0),
+                omega: 0.0,
+                radius: 0.12,
+            });
+        }
+    }
+    let w = world(&spec, &disks, Vec::new(), DVec2::ZERO);
+    let grid = CgGrid {
+        period: 40.0,
+        nx: 1,
+        y0: 0.0,
+        ny: 20,
+        dy: 1.0,
+    };
+    let mut block = Block::new(0, &grid);
+    block.sample(&w, &grid);
+    let acc = Accumulator {
+        header: header(&spec, grid.clone()),
+        blocks: vec![block],
+    };
+    let f = Fields::from_accumulator(&acc, spec.material.density);
+    for iy in 4..12 {
+        let (u, gd) = (f.get(iy, F::U), f.get(iy, F::GammaDot));
+        assert!((gd - rate).abs() < 1e-9, "cell {iy}: shear rate {gd}");
+        // u is the square root of a difference of large sums: rounding (~1e-15 of m v^2) leaves
+        // ~1e-7, six orders of magnitude below the box-mean artefact.
+        assert!(
+            u < 1e-6,
+            "cell {iy}: spurious fluctuation velocity {u} (box mean gives {:.3})",
+            rate / 12f64.sqrt()
+        );
+        assert!(f.get(iy, F::Psi).abs() < 1e-9, "simple shear has psi = 0");
+    }
+}
+
+/// Synthetic mean-velocity fields: shear ψ = 0, planar extension ψ = 1, rotation ψ = −1.
+#[test]
+fn flow_type_benchmarks() {
+    let spec = SceneSpec::builtin("silo").unwrap();
+    let grid = CgGrid {
+        period: 20.0,
+        nx: 20,
+        y0: 0.0,
+        ny: 20,
+        dy: 1.0,
+    };
+    for (field, expected) in [
+        (
+            (|_x: f64, y: f64| (y, 0.0)) as fn(f64, f64) -> (f64, f64),
+            0.0,
+        ),
+        (|x, y| (x, -y), 1.0),
+        (|x, y| (y, -x), -1.0),
+    ] {
+        let mut block = Block::new(0, &grid);
+        block.samples = 1;
+        for iy in 0..20u32 {
+            for ix in 0..20u32 {
+                let (x, y) = grid.center(ix, iy);
+                let (vx, vy) = field(x - 10.0, y - 10.0);
+                let s = &mut block.sums[((iy * 20 + ix) as usize) * SUMS..];
+                s[Sum::Mass as usize] = 1.0;
+                s[Sum::Area as usize] = 0.8;
+                s[Sum::MomX as usize] = vx;
+                s[Sum::MomY as usize] = vy;
+                s[Sum::VvXX as usize] = vx * vx;
+                s[Sum::VvXY as usize] = vx * vy;
+                s[Sum::VvYY as usize] = vy * vy;
+                s[Sum::FrXX as usize] = 1.0;
+                s[Sum::FrYY as usize] = 1.0;
+            }
+        }
+        let acc = Accumulator {
+            header: header(&spec, grid.clone()),
+            blocks: vec![block],
+        };
+        let f = Fields::from_accumulator(&acc, 1.0);
+        for (ix, iy) in [(5usize, 5usize), (10, 10), (14, 7)] {
+            let psi = f.get(iy * 20 + ix, F::Psi);
+            assert!(
+                (psi - expected).abs() < 1e-12,
+                "psi {psi}, expected {expected}"
+            );
+        }
+    }
+}
