@@ -1,6 +1,7 @@
 //! `grains`: the command-line front end. Commands, files, progress; no physics here.
 
 mod bench;
+mod ensemble;
 mod error;
 mod fields_out;
 mod files;
@@ -44,6 +45,17 @@ enum Command {
     Resume(ResumeArgs),
     /// Print the state digest of a checkpoint.
     Digest { checkpoint: PathBuf },
+    /// Run replicas in parallel (resumable, shardable); writes DIR/part-I-of-N.acc.
+    Ensemble(EnsembleArgs),
+    /// Merge accumulator parts (any order, any shard layout, same bytes).
+    Merge {
+        parts: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        /// Accept an ensemble with missing replicas (they are listed in the output).
+        #[arg(long)]
+        allow_missing: bool,
+    },
     /// Continuum fields (CSV + VTK) with errors from an accumulator file.
     Fields(FieldsArgs),
     /// Timed steps on a flowing state; last line `particle-steps/s <number>`.
@@ -153,6 +165,35 @@ impl AveragingArgs {
 }
 
 #[derive(Args)]
+struct EnsembleArgs {
+    #[arg(long)]
+    scene: String,
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    #[arg(long)]
+    replicas: u64,
+    /// Ensemble seed; replica k uses a seed derived from (seed, k).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Shard I/N of the replicas (default 1/1).
+    #[arg(long, default_value = "1/1")]
+    shard: String,
+    #[arg(long)]
+    out: PathBuf,
+    /// Wall seconds between a running replica's checkpoints.
+    #[arg(long, default_value_t = 60.0)]
+    checkpoint_every: f64,
+    #[arg(long, default_value_t = 0.0)]
+    settle: f64,
+    #[arg(long)]
+    average: f64,
+    #[arg(long, default_value_t = 0.1)]
+    sample_every: f64,
+    #[arg(long, default_value_t = 1.0)]
+    cg_width: f64,
+}
+
+#[derive(Args)]
 struct FieldsArgs {
     /// Accumulator file (cg.acc of a run, or a merged ensemble).
     acc: PathBuf,
@@ -251,6 +292,28 @@ fn dispatch(command: Command) -> CliResult<()> {
         }
         Command::Run(a) => run(a),
         Command::Resume(a) => resume(a),
+        Command::Ensemble(a) => {
+            let spec = load_spec(&a.scene, &a.set, a.seed)?;
+            ensemble::run(&ensemble::EnsemblePlan {
+                spec,
+                replicas: a.replicas,
+                shard: grains::ensemble::Shard::parse(&a.shard)?,
+                averaging: AveragingPlan {
+                    settle_time: a.settle,
+                    average_time: a.average,
+                    sample_every: a.sample_every,
+                    cg_width: a.cg_width,
+                    time_blocks: 1,
+                },
+                out: a.out,
+                checkpoint_every: a.checkpoint_every,
+            })
+        }
+        Command::Merge {
+            parts,
+            out,
+            allow_missing,
+        } => ensemble::merge(&parts, &out, allow_missing),
         Command::Fields(a) => {
             let bytes = std::fs::read(&a.acc)
                 .map_err(|e| CliError::BadInput(format!("{}: {e}", a.acc.display())))?;
@@ -341,7 +404,7 @@ fn run(a: RunArgs) -> CliResult<()> {
         None => spec.build()?,
     };
     let averaging = match a.averaging.plan() {
-        Some(p) => Some(Averaging::new(&world, &p, None)?),
+        Some(p) => Some(Averaging::new(&world, &p)?),
         None => None,
     };
     let steps = match (
@@ -367,7 +430,7 @@ fn resume(a: ResumeArgs) -> CliResult<()> {
     let mut world = World::restore(&ck)?;
     let averaging = match (ck.attachment(ATTACHMENT), a.averaging.plan()) {
         (Some(bytes), None) => Some(Averaging::decode(bytes)?),
-        (None, Some(p)) => Some(Averaging::new(&world, &p, None)?),
+        (None, Some(p)) => Some(Averaging::new(&world, &p)?),
         (None, None) => None,
         (Some(_), Some(_)) => {
             return Err(CliError::BadInput(

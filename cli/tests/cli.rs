@@ -463,3 +463,171 @@ fn averaging_run_resumed_mid_window_gives_the_same_accumulator_bits() {
         .unwrap()
         .contains("<ImageData"));
 }
+
+fn ensemble(dir: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "ensemble",
+        "--scene",
+        "box",
+        "--set",
+        "n=150",
+        "--replicas",
+        "4",
+        "--settle",
+        "0.1",
+        "--average",
+        "0.2",
+        "--sample-every",
+        "0.05",
+        "--out",
+        s(dir),
+    ];
+    args.extend_from_slice(extra);
+    let o = grains(&args);
+    assert!(
+        o.status.success(),
+        "ensemble failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+#[test]
+fn ensemble_merge_is_byte_identical_for_any_shard_layout_order_and_thread_count() {
+    let d = tmp("shards");
+    ensemble(&d.join("one"), &["--threads", "1"]);
+    let reference = std::fs::read(d.join("one/part-1-of-1.acc")).unwrap();
+    ensemble(&d.join("two-threads"), &["--threads", "2"]);
+    assert_eq!(
+        std::fs::read(d.join("two-threads/part-1-of-1.acc")).unwrap(),
+        reference,
+        "thread count changed the part"
+    );
+    for n in [2u32, 4] {
+        let mut parts = Vec::new();
+        for i in 1..=n {
+            let dir = d.join(format!("shards{n}"));
+            ensemble(&dir, &["--shard", &format!("{i}/{n}")]);
+            parts.push(dir.join(format!("part-{i}-of-{n}.acc")));
+        }
+        parts.reverse(); // merge in another order than written
+        let last = parts.len() - 1;
+        parts.swap(0, last);
+        let merged = d.join(format!("merged{n}.acc"));
+        let mut args = vec!["merge"];
+        args.extend(parts.iter().map(|p| s(p)));
+        args.extend(["--out", s(&merged)]);
+        let o = grains(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(std::fs::read(&merged).unwrap(), reference, "{n} shards");
+    }
+    // Refusals: overlap, missing, another ensemble.
+    let p1 = d.join("shards2/part-1-of-2.acc");
+    assert_bad_input(
+        &grains(&["merge", s(&p1), s(&p1), "--out", s(&d.join("x.acc"))]),
+        "appears in more than one part",
+    );
+    assert_bad_input(
+        &grains(&["merge", s(&p1), "--out", s(&d.join("x.acc"))]),
+        "missing replicas 2-3 of 4",
+    );
+    let o = grains(&[
+        "merge",
+        s(&p1),
+        "--allow-missing",
+        "--out",
+        s(&d.join("x.acc")),
+    ]);
+    assert!(
+        o.status.success() && String::from_utf8_lossy(&o.stdout).contains("missing replicas 2-3")
+    );
+    ensemble(&d.join("other"), &["--seed", "99", "--shard", "2/2"]);
+    assert_bad_input(
+        &grains(&[
+            "merge",
+            s(&p1),
+            s(&d.join("other/part-2-of-2.acc")),
+            "--out",
+            s(&d.join("x.acc")),
+        ]),
+        "different ensembles",
+    );
+}
+
+#[test]
+fn ensemble_killed_at_random_moments_resumes_to_the_same_bytes() {
+    let d = tmp("kill");
+    let args = |dir: &Path| -> Vec<String> {
+        [
+            "ensemble",
+            "--scene",
+            "box",
+            "--set",
+            "n=300",
+            "--replicas",
+            "4",
+            "--settle",
+            "0.5",
+            "--average",
+            "1.5",
+            "--sample-every",
+            "0.02",
+            "--checkpoint-every",
+            "0",
+            "--threads",
+            "2",
+            "--out",
+            s(dir),
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect()
+    };
+    let reference_dir = d.join("straight");
+    let o = Command::new(env!("CARGO_BIN_EXE_grains"))
+        .args(args(&reference_dir))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let reference = std::fs::read(reference_dir.join("part-1-of-1.acc")).unwrap();
+    let killed = d.join("killed");
+    let mut rng = 0x9e3779b97f4a7c15u64;
+    let mut kills = 0;
+    for _ in 0..4 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_grains"))
+            .args(args(&killed))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        std::thread::sleep(std::time::Duration::from_millis(100 + rng % 500));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap(); // SIGKILL
+            kills += 1;
+        }
+        child.wait().unwrap();
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_grains"))
+        .args(args(&killed))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        kills > 0,
+        "no kill landed mid-run; make the test ensemble longer"
+    );
+    assert_eq!(
+        std::fs::read(killed.join("part-1-of-1.acc")).unwrap(),
+        reference,
+        "bytes differ after {kills} kills"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(killed.join("replicas"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".tmp") || n.ends_with(".ckpt"))
+        .collect();
+    assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
+}

@@ -10,6 +10,7 @@ pub mod checkpoint;
 pub mod contact;
 pub mod digest;
 pub mod domain;
+pub mod ensemble;
 pub mod error;
 pub mod forces;
 pub mod integrator;

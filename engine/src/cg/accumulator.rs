@@ -65,7 +65,9 @@ pub struct Block {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BlockKind {
-    Replica,
+    /// Blocks are replicas 0..total of an ensemble.
+    Replica { total: u64 },
+    /// Blocks are time blocks of one run.
     TimeBlock,
 }
 
@@ -240,11 +242,11 @@ impl Accumulator {
     pub fn merge(parts: Vec<Accumulator>) -> Result<Accumulator, EngineError> {
         let mut parts = parts.into_iter();
         let Some(mut merged) = parts.next() else {
-            return Err(EngineError::Scene("merge needs at least one part".into()));
+            return Err(EngineError::File("merge needs at least one part".into()));
         };
         for p in parts {
             if p.header != merged.header {
-                return Err(EngineError::Scene(format!(
+                return Err(EngineError::File(format!(
                     "cannot merge parts of different ensembles (spec digest {} vs {}, or different \
                      seed, grid or averaging settings)",
                     &p.header.spec_digest[..12.min(p.header.spec_digest.len())],
@@ -255,18 +257,21 @@ impl Accumulator {
         }
         merged.blocks.sort_by_key(|b| b.index);
         if let Some(w) = merged.blocks.windows(2).find(|w| w[0].index == w[1].index) {
-            return Err(EngineError::Scene(format!(
-                "replica {} appears in more than one part",
+            return Err(EngineError::File(format!(
+                "cannot merge: replica {} appears in more than one part",
                 w[0].index
             )));
         }
         Ok(merged)
     }
 
-    /// Indices missing from 0..=max (for the merge report).
-    pub fn missing(&self, expected: u64) -> Vec<u64> {
+    /// Replicas of the ensemble that no block holds (empty for time-block accumulators).
+    pub fn missing(&self) -> Vec<u64> {
+        let BlockKind::Replica { total } = self.header.kind else {
+            return Vec::new();
+        };
         let have: std::collections::BTreeSet<u64> = self.blocks.iter().map(|b| b.index).collect();
-        (0..expected).filter(|k| !have.contains(k)).collect()
+        (0..total).filter(|k| !have.contains(k)).collect()
     }
 }
 

@@ -34,12 +34,28 @@ pub struct AveragingPlan {
 }
 
 impl Averaging {
-    /// Starts an averaging schedule at the world's current step. `ensemble` is
-    /// (spec TOML of the ensemble, ensemble seed, replica index) for ensemble members.
-    pub fn new(
+    /// Starts the averaging schedule of a single run at the world's current step (errors from
+    /// time blocks).
+    pub fn new(world: &World, plan: &AveragingPlan) -> Result<Averaging, EngineError> {
+        Averaging::start(world, plan, None)
+    }
+
+    /// Starts the averaging schedule of replica `k` of an ensemble of `total` replicas.
+    pub fn new_replica(
         world: &World,
         plan: &AveragingPlan,
-        ensemble: Option<(&str, u64, u64)>,
+        ensemble_toml: &str,
+        ensemble_seed: u64,
+        k: u64,
+        total: u64,
+    ) -> Result<Averaging, EngineError> {
+        Averaging::start(world, plan, Some((ensemble_toml, ensemble_seed, k, total)))
+    }
+
+    fn start(
+        world: &World,
+        plan: &AveragingPlan,
+        ensemble: Option<(&str, u64, u64, u64)>,
     ) -> Result<Averaging, EngineError> {
         let dt = world.dt();
         let steps = |t: f64, field: &str| -> Result<u64, EngineError> {
@@ -64,7 +80,12 @@ impl Averaging {
         let grid = CgGrid::for_scene(&world.spec, plan.cg_width)?;
         let own_toml = world.spec.to_toml();
         let (spec_toml, seed, replica, kind) = match ensemble {
-            Some((toml, seed, k)) => (toml.to_string(), seed, Some(k), BlockKind::Replica),
+            Some((toml, seed, k, total)) => (
+                toml.to_string(),
+                seed,
+                Some(k),
+                BlockKind::Replica { total },
+            ),
             None => (own_toml, world.spec.seed, None, BlockKind::TimeBlock),
         };
         Ok(Averaging {
@@ -116,6 +137,15 @@ impl Averaging {
             .last_mut()
             .expect("just pushed")
             .sample(world, &grid);
+    }
+
+    /// Steps the world `steps` times, sampling on schedule.
+    pub fn run(&mut self, world: &mut World, steps: u64) -> Result<(), EngineError> {
+        for _ in 0..steps {
+            world.step()?;
+            self.observe(world);
+        }
+        Ok(())
     }
 
     pub fn encode(&self) -> Vec<u8> {

@@ -1,0 +1,329 @@
+//! `grains ensemble` and `grains merge`: replicas in parallel (one per worker), each resumable
+//! from its own checkpoint, finished replicas kept as one-block accumulator files, and the
+//! shard's part written from them. Layout of DIR:
+//!   replicas/r000007.ckpt   replica 7 in progress (state + averaging, atomic writes)
+//!   replicas/r000007.acc    replica 7 finished (its accumulator block)
+//!   part-I-of-N.acc         the shard's blocks, merged; manifest.json: host-side facts
+
+use crate::error::{io_failure, CliError, CliResult};
+use crate::files;
+use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
+use grains::cg::{Accumulator, Averaging};
+use grains::ensemble::{start_replica, Shard};
+use grains::{SceneKind, SceneSpec, World};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub struct EnsemblePlan {
+    pub spec: SceneSpec,
+    pub replicas: u64,
+    pub shard: Shard,
+    pub averaging: AveragingPlan,
+    pub out: PathBuf,
+    pub checkpoint_every: f64,
+}
+
+/// What one replica cost in this invocation.
+#[derive(Clone, Copy, Default)]
+struct Cost {
+    steps: u64,
+    particle_steps: f64,
+    seconds: f64,
+    resumed: bool,
+}
+
+fn replica_paths(dir: &Path, k: u64) -> (PathBuf, PathBuf) {
+    (
+        dir.join(format!("r{k:06}.ckpt")),
+        dir.join(format!("r{k:06}.acc")),
+    )
+}
+
+/// A finished replica's accumulator, if it is there and belongs to this ensemble.
+fn finished(path: &Path, k: u64, digest: &str) -> Option<Accumulator> {
+    let acc = Accumulator::decode(&std::fs::read(path).ok()?).ok()?;
+    (acc.header.spec_digest == digest && acc.blocks.len() == 1 && acc.blocks[0].index == k)
+        .then_some(acc)
+}
+
+pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
+    if plan.replicas == 0 {
+        return Err(CliError::BadInput(
+            "invalid --replicas = 0: allowed an integer >= 1".into(),
+        ));
+    }
+    let dir = plan.out.join("replicas");
+    files::create_dir(&dir)?;
+    remove_stale_temporaries(&dir)?;
+    let ensemble_toml = plan.spec.to_toml();
+    let digest = grains::cg::accumulator::spec_digest(&ensemble_toml);
+    let range = plan.shard.replicas(plan.replicas);
+    let pending: Vec<u64> = range
+        .clone()
+        .filter(|&k| finished(&replica_paths(&dir, k).1, k, &digest).is_none())
+        .collect();
+    let done_before = (range.end - range.start) - pending.len() as u64;
+    eprintln!(
+        "ensemble: shard {}/{} = replicas {}..{} ({} already finished, {} to run) on {} threads",
+        plan.shard.index,
+        plan.shard.count,
+        range.start,
+        range.end,
+        done_before,
+        pending.len(),
+        rayon::current_num_threads()
+    );
+    let bars = std::io::stderr().is_terminal().then(MultiProgress::new);
+    let overall = bars.as_ref().map(|m| {
+        let b = m.add(ProgressBar::new(range.end - range.start));
+        b.set_style(
+            ProgressStyle::with_template(
+                "replicas {pos}/{len} {bar:30} [{elapsed}, ETA {eta}] {msg}",
+            )
+            .expect("template"),
+        );
+        b.set_position(done_before);
+        b
+    });
+    let start = Instant::now();
+    let costs: Vec<CliResult<Cost>> = pending
+        .par_iter()
+        .map(|&k| {
+            let cost = run_replica(plan, &dir, k, bars.as_ref());
+            if let Some(b) = &overall {
+                b.inc(1);
+            } else if let Ok(c) = &cost {
+                eprintln!(
+                    "replica {k} finished: {} steps, {:.3e} particle-steps/s",
+                    c.steps,
+                    c.particle_steps / c.seconds.max(1e-9)
+                );
+            }
+            cost
+        })
+        .collect();
+    let wall = start.elapsed().as_secs_f64();
+    if let Some(b) = &overall {
+        b.finish_and_clear();
+    }
+    let mut total = Cost::default();
+    for c in costs {
+        let c = c?;
+        total.steps += c.steps;
+        total.particle_steps += c.particle_steps;
+        total.seconds += c.seconds;
+        total.resumed |= c.resumed;
+    }
+    // The shard's part: its finished replicas, merged (blocks in replica order).
+    let parts: Vec<Accumulator> = range
+        .clone()
+        .map(|k| {
+            finished(&replica_paths(&dir, k).1, k, &digest)
+                .ok_or_else(|| CliError::Failure(format!("replica {k} did not finish")))
+        })
+        .collect::<CliResult<_>>()?;
+    let part = Accumulator::merge(parts)?;
+    let part_path = plan.out.join(plan.shard.part_name());
+    files::write_atomic(&part_path, &part.encode())?;
+    let per_replica_core_s = if pending.is_empty() {
+        f64::NAN
+    } else {
+        total.seconds / pending.len() as f64
+    };
+    let paper_replicas = match plan.spec.kind {
+        SceneKind::Incline => 20.0,
+        SceneKind::Intruder => 100.0,
+        SceneKind::Silo => 200.0,
+        SceneKind::Box => f64::NAN,
+    };
+    let manifest = serde_json::json!({
+        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "scene": plan.spec.kind.name(),
+        "spec": serde_json::to_value(&plan.spec).expect("spec serialises"),
+        "ensemble_seed": plan.spec.seed,
+        "replicas": plan.replicas,
+        "shard": format!("{}/{}", plan.shard.index, plan.shard.count),
+        "replica_range": [range.start, range.end],
+        "part": plan.shard.part_name(),
+        "spec_digest": digest,
+        "threads": rayon::current_num_threads(),
+        "this_invocation": {
+            "replicas_run": pending.len(),
+            "resumed_any": total.resumed,
+            "steps": total.steps,
+            "particle_steps": total.particle_steps,
+            "core_seconds": total.seconds,
+            "wall_seconds": wall,
+            "particle_steps_per_wall_second": total.particle_steps / wall.max(1e-9),
+        },
+        "paper_scale_estimate_core_hours": paper_replicas * per_replica_core_s / 3600.0,
+        "engine_version": grains::checkpoint::ENGINE_VERSION,
+        "build_profile": crate::manifest::build_profile(),
+    });
+    crate::runner::write_manifest(&plan.out, &manifest)?;
+    println!(
+        "replicas         {} (this shard {}..{}, {} run now)",
+        plan.replicas,
+        range.start,
+        range.end,
+        pending.len()
+    );
+    println!("particle-steps   {:.4e}", total.particle_steps);
+    println!("core-seconds     {:.1}", total.seconds);
+    if paper_replicas.is_finite() && per_replica_core_s.is_finite() {
+        println!(
+            "paper scale      {} replicas of these settings: about {:.1} core-hours",
+            paper_replicas,
+            paper_replicas * per_replica_core_s / 3600.0
+        );
+    }
+    println!(
+        "particle-steps/s {:.4e}",
+        total.particle_steps / wall.max(1e-9)
+    );
+    println!("part {}", part_path.display());
+    Ok(())
+}
+
+fn run_replica(
+    plan: &EnsemblePlan,
+    dir: &Path,
+    k: u64,
+    bars: Option<&MultiProgress>,
+) -> CliResult<Cost> {
+    let (ckpt, done) = replica_paths(dir, k);
+    let start = Instant::now();
+    let (mut world, mut averaging, resumed) = match std::fs::read(&ckpt) {
+        Ok(bytes) => {
+            let ck = grains::Checkpoint::decode(&bytes)
+                .map_err(|e| CliError::Failure(format!("{}: {e}", ckpt.display())))?;
+            let avg = ck
+                .attachment(ATTACHMENT)
+                .map(Averaging::decode)
+                .transpose()?
+                .ok_or_else(|| {
+                    CliError::Failure(format!("{}: no averaging state", ckpt.display()))
+                })?;
+            (World::restore(&ck)?, avg, true)
+        }
+        Err(_) => {
+            let (w, a) = start_replica(&plan.spec, plan.replicas, k, &plan.averaging)?;
+            (w, a, false)
+        }
+    };
+    let total_steps = averaging.end_step;
+    let bar = bars.map(|m| {
+        let b = m.add(ProgressBar::new(total_steps));
+        b.set_style(
+            ProgressStyle::with_template("  replica {prefix:>5} {bar:20} t = {msg}")
+                .expect("template"),
+        );
+        b.set_prefix(k.to_string());
+        b.set_position(world.step);
+        b
+    });
+    let first_step = world.step;
+    let chunk = 2000;
+    let mut last_write = Instant::now();
+    loop {
+        let left = averaging.remaining_steps(&world);
+        if left == 0 {
+            break;
+        }
+        averaging
+            .run(&mut world, left.min(chunk))
+            .map_err(|e| CliError::Failure(format!("replica {k}: {e}")))?;
+        if let Some(b) = &bar {
+            b.set_position(world.step);
+            b.set_message(format!("{:.2}", world.time()));
+        }
+        if last_write.elapsed().as_secs_f64() >= plan.checkpoint_every {
+            files::write_checkpoint(
+                &ckpt,
+                &world,
+                vec![(ATTACHMENT.to_string(), averaging.encode())],
+            )?;
+            last_write = Instant::now();
+        }
+    }
+    files::write_atomic(&done, &averaging.acc.encode())?;
+    if ckpt.exists() {
+        std::fs::remove_file(&ckpt).map_err(|e| io_failure(&ckpt, e))?;
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let steps = world.step - first_step;
+    Ok(Cost {
+        steps,
+        particle_steps: steps as f64 * world.particles.n_mobile as f64,
+        seconds: start.elapsed().as_secs_f64(),
+        resumed,
+    })
+}
+
+/// A kill during a write leaves `NAME.tmp`; the real file is intact, so drop the temporary.
+fn remove_stale_temporaries(dir: &Path) -> CliResult<()> {
+    for entry in std::fs::read_dir(dir).map_err(|e| io_failure(dir, e))? {
+        let path = entry.map_err(|e| io_failure(dir, e))?.path();
+        if path.extension().is_some_and(|e| e == "tmp") {
+            std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
+        }
+    }
+    Ok(())
+}
+
+/// `grains merge`: parts in any order and shard layout → the same bytes.
+pub fn merge(parts: &[PathBuf], out: &Path, allow_missing: bool) -> CliResult<()> {
+    let accs = parts
+        .iter()
+        .map(|p| {
+            let bytes = std::fs::read(p)
+                .map_err(|e| CliError::BadInput(format!("{}: {e}", p.display())))?;
+            Accumulator::decode(&bytes)
+                .map_err(|e| CliError::BadInput(format!("{}: {e}", p.display())))
+        })
+        .collect::<CliResult<Vec<_>>>()?;
+    let merged = Accumulator::merge(accs).map_err(|e| CliError::BadInput(e.to_string()))?;
+    let missing = merged.missing();
+    if !missing.is_empty() && !allow_missing {
+        return Err(CliError::BadInput(format!(
+            "missing replicas {} of {}: give every part, or --allow-missing",
+            compact(&missing),
+            merged.blocks.len() + missing.len()
+        )));
+    }
+    files::write_atomic(out, &merged.encode())?;
+    println!(
+        "merged {} replicas from {} parts -> {}",
+        merged.blocks.len(),
+        parts.len(),
+        out.display()
+    );
+    if !missing.is_empty() {
+        println!("missing replicas {}", compact(&missing));
+    }
+    Ok(())
+}
+
+/// "0-3,7,9-10".
+fn compact(ks: &[u64]) -> String {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < ks.len() {
+        let mut j = i;
+        while j + 1 < ks.len() && ks[j + 1] == ks[j] + 1 {
+            j += 1;
+        }
+        out.push(if i == j {
+            ks[i].to_string()
+        } else {
+            format!("{}-{}", ks[i], ks[j])
+        });
+        i = j + 1;
+    }
+    out.join(",")
+}

@@ -1,0 +1,71 @@
+//! Replica ensembles: seeds, shards, and the replica worlds. Replica k of an ensemble with seed
+//! S runs the ensemble's scene with seed `rng::replica_seed(S, k)`, whatever shard or thread
+//! runs it, so its bits — and its accumulator block — are the same everywhere.
+
+use crate::cg::averaging::{Averaging, AveragingPlan};
+use crate::error::EngineError;
+use crate::rng::replica_seed;
+use crate::scene::SceneSpec;
+use crate::world::World;
+use std::ops::Range;
+
+/// `--shard i/n` (1-based i): a contiguous block of replicas, floor((i−1)R/n)..floor(iR/n).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 1, count: 1 };
+
+    pub fn parse(s: &str) -> Result<Shard, EngineError> {
+        let bad = || EngineError::input("--shard", s, "I/N with 1 <= I <= N, e.g. 2/4");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (
+            i.trim().parse::<u64>().map_err(|_| bad())?,
+            n.trim().parse::<u64>().map_err(|_| bad())?,
+        );
+        if index == 0 || count == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    pub fn replicas(&self, total: u64) -> Range<u64> {
+        let lo = (self.index - 1) as u128 * total as u128 / self.count as u128;
+        let hi = self.index as u128 * total as u128 / self.count as u128;
+        lo as u64..hi as u64
+    }
+
+    /// `part-I-of-N.acc`.
+    pub fn part_name(&self) -> String {
+        format!("part-{}-of-{}.acc", self.index, self.count)
+    }
+}
+
+/// The spec of replica `k`: the ensemble spec with its derived seed.
+pub fn replica_spec(ensemble: &SceneSpec, k: u64) -> SceneSpec {
+    let mut spec = ensemble.clone();
+    spec.seed = replica_seed(ensemble.seed, k);
+    spec
+}
+
+/// Replica `k` at step 0 with its averaging schedule.
+pub fn start_replica(
+    ensemble: &SceneSpec,
+    replicas: u64,
+    k: u64,
+    plan: &AveragingPlan,
+) -> Result<(World, Averaging), EngineError> {
+    let world = replica_spec(ensemble, k).build()?;
+    let averaging = Averaging::new_replica(
+        &world,
+        plan,
+        &ensemble.to_toml(),
+        ensemble.seed,
+        k,
+        replicas,
+    )?;
+    Ok((world, averaging))
+}
