@@ -34,6 +34,8 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
     spec.set("length", "20").unwrap();
     // Low restitution so that the pile comes to rest quickly.
     spec.set("restitution", "0.3").unwrap();
+    // (a strongly damped normal dashpot makes the default tangential one too stiff for dt)
+    spec.set("tangential_damping", "1").unwrap();
     let mut w = spec.build().unwrap();
     // Settle: 15 time units, then check the pile is nearly at rest.
     w.run((15.0 / w.dt()) as u64).unwrap();

@@ -229,6 +229,9 @@ struct BenchArgs {
     /// Timed steps.
     #[arg(long, default_value_t = 100_000)]
     steps: u64,
+    /// Replicate the starting state this many times along x (incline/box), for size scaling.
+    #[arg(long, default_value_t = 1)]
+    tile: u32,
 }
 
 #[derive(Args)]
@@ -344,6 +347,9 @@ fn dispatch(command: Command) -> CliResult<()> {
                 Some(path) => (World::restore(&files::read_checkpoint(path)?)?, 0.0),
                 None => (load_spec(&a.scene, &a.set, None)?.build()?, 20.0),
             };
+            if a.tile > 1 {
+                world = world.tiled(a.tile)?;
+            }
             let plan = bench::BenchPlan {
                 warmup_time: a.warmup_time.unwrap_or(default_warmup),
                 steps: a.steps,

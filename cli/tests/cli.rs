@@ -603,7 +603,7 @@ fn ensemble_killed_at_random_moments_resumes_to_the_same_bytes() {
         rng ^= rng << 13;
         rng ^= rng >> 7;
         rng ^= rng << 17;
-        std::thread::sleep(std::time::Duration::from_millis(100 + rng % 500));
+        std::thread::sleep(std::time::Duration::from_millis(50 + rng % 400));
         if child.try_wait().unwrap().is_none() {
             child.kill().unwrap(); // SIGKILL
             kills += 1;

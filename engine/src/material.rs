@@ -11,6 +11,13 @@
 //!   collision). With `clamp_attractive = true`, `F_n` is cut at zero and the measured restitution
 //!   is a little higher (0.9020 for nominal 0.9; Schwager & Pöschel 2007).
 //! - Tangential: no spring; a dashpot `c_t = tangential_damping · c_n` capped by `μ_p |F_n|`.
+//!   Default `tangential_damping = 20`: the paper's "Coulomb friction with k_t = 0" is sliding
+//!   friction, and a stiff dashpot reaches the Coulomb cap at small slip speeds. With LAMMPS's
+//!   customary γ_t = γ_n/2 most contacts stay in the viscous regime: measured here, a 56 d layer
+//!   then still flows at 10° after 260 time units (mean speed ≈ 0.5) and still accelerates at 19°
+//!   after 1000; with 20 the 10° layer stops to a creep of ≈ 0.02 and 19° decelerates towards a
+//!   steady state. Without a tangential spring there is no true static friction: slow creep
+//!   below the angle of repose is a property of this contact model.
 
 use crate::error::EngineError;
 use serde::{Deserialize, Serialize};
@@ -39,7 +46,7 @@ impl Default for Material {
             kn: 1.0e6,
             restitution: 0.9,
             friction: 0.4,
-            tangential_damping: 0.5,
+            tangential_damping: 20.0,
             clamp_attractive: false,
             density: 4.0 / std::f64::consts::PI,
         }
@@ -99,6 +106,13 @@ impl Material {
     pub fn disk_inertia(m: f64, r: f64) -> f64 {
         0.5 * m * r * r
     }
+}
+
+/// Relaxation rate of the tangential dashpot for the lightest pair of disks (mass `m` each):
+/// the slip velocity of two disks decays at `c_t / m_t` with `1/m_t = 6/m` (translation and
+/// rotation of both, I = m r²/2). Explicit schemes need `dt · rate < 2`; the guard keeps it < 1.
+pub fn tangential_rate(material: &Material, m: f64) -> f64 {
+    material.tangential_damping * material.normal_damping(0.5 * m) * 6.0 / m
 }
 
 /// Largest dt/t_c for which each integration scheme stays stable on a dense pile, with margin.

@@ -410,6 +410,19 @@ fn resolve_numerics(
             ),
         ));
     }
+    let rate = crate::material::tangential_rate(material, m_min);
+    if dt * rate > 1.0 {
+        return Err(EngineError::input(
+            if n.dt > 0.0 { "dt" } else { "dt_over_tc" },
+            if n.dt > 0.0 { dt } else { n.dt_over_tc },
+            &format!(
+                "dt <= {:.4e} = 1 / (tangential dashpot rate {rate:.4e}) for tangential_damping = {}; \
+                 lower dt or tangential_damping",
+                1.0 / rate,
+                material.tangential_damping
+            ),
+        ));
+    }
     if !(n.max_overlap > 0.0 && n.max_overlap < 1.0) {
         return Err(EngineError::input(
             "max_overlap",

@@ -156,3 +156,46 @@ fn check_overlaps(
     }
     Ok(())
 }
+
+impl World {
+    /// This world's particles as init rows (mobile first, then fixed), the `--init` format.
+    pub fn rows(&self) -> Vec<ParticleRow> {
+        let p = &self.particles;
+        (0..p.len())
+            .map(|k| {
+                let b = &p.bodies[k];
+                ParticleRow {
+                    line: k + 2,
+                    id: p.ids[k],
+                    disk: Disk {
+                        pos: DVec2::new(self.domain.wrap_x(b.pos.x), b.pos.y),
+                        vel: b.vel,
+                        omega: b.omega,
+                        radius: b.radius,
+                    },
+                    fixed: p.is_fixed(k),
+                }
+            })
+            .collect()
+    }
+
+    /// A world `copies` times as wide, made of side-by-side copies of this one (a periodic state
+    /// tiles seamlessly): the benchmark's way to a large flowing system without a long warm-up.
+    pub fn tiled(&self, copies: u32) -> Result<World, EngineError> {
+        let mut spec = self.spec.clone();
+        let length = self.domain.length;
+        spec.set("length", &format!("{:?}", length * copies as f64))?;
+        let rows = self.rows();
+        let n = rows.len() as u32;
+        let mut tiled = Vec::with_capacity(rows.len() * copies as usize);
+        for c in 0..copies {
+            for r in &rows {
+                let mut t = *r;
+                t.id = r.id + c * n;
+                t.disk.pos.x += c as f64 * length;
+                tiled.push(t);
+            }
+        }
+        spec.world_from_rows(&tiled)
+    }
+}
