@@ -394,13 +394,37 @@ fn load_spec(scene: &str, set: &[String], seed: Option<u64>) -> CliResult<SceneS
     Ok(spec)
 }
 
-fn finish_run(world: &World) {
+/// The shared tail of `run` and `resume`: how many steps (the given duration, or to the end of
+/// averaging), the step loop with its files, and the `digest` line.
+fn execute(
+    mut world: World,
+    averaging: Option<Averaging>,
+    duration: &Duration,
+    out: PathBuf,
+    checkpoint_every: f64,
+    series_every: Option<f64>,
+) -> CliResult<()> {
+    let steps = match (
+        &averaging,
+        duration.steps.is_none() && duration.time.is_none(),
+    ) {
+        (Some(avg), true) => avg.remaining_steps(&world),
+        _ => duration.steps(world.dt())?,
+    };
+    let plan = runner::RunPlan {
+        steps,
+        out,
+        checkpoint_every,
+        series_stride: series_stride(series_every, world.dt())?,
+    };
+    runner::run(&mut world, &plan, averaging)?;
     println!("digest {}", world.digest());
+    Ok(())
 }
 
 fn run(a: RunArgs) -> CliResult<()> {
     let spec = load_spec(&a.scene, &a.set, a.seed)?;
-    let mut world = match &a.init {
+    let world = match &a.init {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
@@ -413,27 +437,19 @@ fn run(a: RunArgs) -> CliResult<()> {
         Some(p) => Some(Averaging::new(&world, &p)?),
         None => None,
     };
-    let steps = match (
-        &averaging,
-        a.duration.steps.is_none() && a.duration.time.is_none(),
-    ) {
-        (Some(avg), true) => avg.remaining_steps(&world),
-        _ => a.duration.steps(world.dt())?,
-    };
-    let plan = runner::RunPlan {
-        steps,
-        out: a.out,
-        checkpoint_every: a.checkpoint_every,
-        series_stride: series_stride(a.series_every, world.dt())?,
-    };
-    runner::run(&mut world, &plan, averaging)?;
-    finish_run(&world);
-    Ok(())
+    execute(
+        world,
+        averaging,
+        &a.duration,
+        a.out,
+        a.checkpoint_every,
+        a.series_every,
+    )
 }
 
 fn resume(a: ResumeArgs) -> CliResult<()> {
     let ck = files::read_checkpoint(&a.checkpoint)?;
-    let mut world = World::restore(&ck)?;
+    let world = World::restore(&ck)?;
     let averaging = match (ck.attachment(ATTACHMENT), a.averaging.plan()) {
         (Some(bytes), None) => Some(Averaging::decode(bytes)?),
         (None, Some(p)) => Some(Averaging::new(&world, &p)?),
@@ -444,20 +460,12 @@ fn resume(a: ResumeArgs) -> CliResult<()> {
             ))
         }
     };
-    let steps = match (
-        &averaging,
-        a.duration.steps.is_none() && a.duration.time.is_none(),
-    ) {
-        (Some(avg), true) => avg.remaining_steps(&world),
-        _ => a.duration.steps(world.dt())?,
-    };
-    let plan = runner::RunPlan {
-        steps,
-        out: a.out,
-        checkpoint_every: a.checkpoint_every,
-        series_stride: series_stride(a.series_every, world.dt())?,
-    };
-    runner::run(&mut world, &plan, averaging)?;
-    finish_run(&world);
-    Ok(())
+    execute(
+        world,
+        averaging,
+        &a.duration,
+        a.out,
+        a.checkpoint_every,
+        a.series_every,
+    )
 }

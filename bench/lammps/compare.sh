@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# grains vs LAMMPS (Debian's `lammps`, gran/hooke) on the same flowing incline state, one core,
+# measured back to back. Prints both rates and their ratio.
+#   bench/lammps/compare.sh [STEPS] [TIME_TO_FLOW]
+set -euo pipefail
+steps=${1:-100000}
+flow=${2:-20}
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+command -v lmp >/dev/null || { echo "skipped: lmp not found (apt-get install lammps)"; exit 0; }
+cargo build --release -p grains-cli --manifest-path "$root/Cargo.toml" >/dev/null 2>&1
+g="$root/target/release/grains"
+work=$(mktemp -d -t grains-lammps.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+"$g" --threads 1 run --scene incline --time "$flow" --out "$work/flow" >/dev/null
+"$g" export "$work/flow/state.ckpt" --out "$work/flow.csv"
+python3 "$here/csv2data.py" "$work/flow.csv" 25 "$work/flow.data"
+dt=$(python3 -c "import json;print(json.load(open('$work/flow/manifest.json'))['dt'])")
+n=$(python3 -c "import json;print(json.load(open('$work/flow/manifest.json'))['n_mobile'])")
+# gamma_n of the LAMMPS form (m_eff gamma_n v_n) for equal unit disks: 2 zeta omega0 (e = 0.9)
+gn=94.80
+gt=$(python3 -c "print($gn * 20.0)")
+lmp -in "$here/in.incline" -var DATA "$work/flow.data" -var DT "$dt" -var STEPS "$steps" \
+    -var THETA 19 -var GN "$gn" -var GT "$gt" -log "$work/lammps.log" -echo none >/dev/null
+lammps_steps=$(grep -o 'Performance: .*' "$work/lammps.log" | sed -E 's/.* ([0-9.]+) timesteps\/s.*/\1/')
+lammps=$(python3 -c "print($lammps_steps * $n)")
+ours=$("$g" --threads 1 bench --from "$work/flow/state.ckpt" --steps "$steps" | tail -1 | awk '{print $2}')
+python3 - "$lammps" "$ours" <<'PY'
+import sys
+l, g = float(sys.argv[1]), float(sys.argv[2])
+print(f"lammps particle-steps/s {l:.4e}")
+print(f"grains particle-steps/s {g:.4e}")
+print(f"ratio grains/lammps     {g / l:.2f}")
+PY
