@@ -1,7 +1,6 @@
 //! Scene invariants that are cheap to check: the silo keeps its grains and reinserts them at
 //! free spots; nothing enters the intruder; the bumpy base holds the layer.
 
-use glam::DVec2;
 use grains::domain::Wall;
 use grains::SceneSpec;
 
