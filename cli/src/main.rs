@@ -5,6 +5,7 @@ mod ensemble;
 mod error;
 mod fields_out;
 mod files;
+mod fit_cmd;
 mod manifest;
 mod runner;
 
@@ -58,6 +59,12 @@ enum Command {
     },
     /// Continuum fields (CSV + VTK) with errors from an accumulator file.
     Fields(FieldsArgs),
+    /// Fit mu(I) and phi(I) to the kept cells of fields files.
+    Fit {
+        fields: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Timed steps on a flowing state; last line `particle-steps/s <number>`.
     Bench(BenchArgs),
     /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
@@ -342,6 +349,7 @@ fn dispatch(command: Command) -> CliResult<()> {
             );
             Ok(())
         }
+        Command::Fit { fields, out } => fit_cmd::run(&fields, &out),
         Command::Bench(a) => {
             let (mut world, default_warmup) = match &a.from {
                 Some(path) => (World::restore(&files::read_checkpoint(path)?)?, 0.0),

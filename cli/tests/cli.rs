@@ -631,3 +631,46 @@ fn ensemble_killed_at_random_moments_resumes_to_the_same_bytes() {
         .collect();
     assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
 }
+
+#[test]
+fn fit_recovers_the_laws_from_a_fields_file_and_refuses_too_few_points() {
+    let d = tmp("fit");
+    let mut csv = String::from("x,y,samples,keep,phi,phi_err,mu,mu_err,inertial,inertial_err\n");
+    for k in 1..=30 {
+        let i = 0.01 * k as f64;
+        let mu = 0.25 + (0.65 - 0.25) / (1.0 + 0.3 / i) + if k % 2 == 0 { 0.001 } else { -0.001 };
+        let phi = 0.81 - 0.3 * i.powf(0.9) + if k % 3 == 0 { 0.0005 } else { -0.0005 };
+        csv.push_str(&format!("0,{k},10,1,{phi},0.001,{mu},0.002,{i},0.001\n"));
+    }
+    csv.push_str("0,99,10,0,0.1,0.001,9.0,0.002,0.5,0.001\n"); // not kept: must be ignored
+    std::fs::write(d.join("fields.csv"), &csv).unwrap();
+    let o = grains(&[
+        "fit",
+        s(&d.join("fields.csv")),
+        "--out",
+        s(&d.join("fits.json")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fits: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("fits.json")).unwrap()).unwrap();
+    let check = |model: &str, truth: [f64; 3]| {
+        let v = fits[model]["values"].as_array().unwrap();
+        let e = fits[model]["errors"].as_array().unwrap();
+        for k in 0..3 {
+            let (v, e) = (v[k].as_f64().unwrap(), e[k].as_f64().unwrap());
+            assert!(
+                (v - truth[k]).abs() < 5.0 * e + 1e-6,
+                "{model} parameter {k}: {v} ± {e}, truth {}",
+                truth[k]
+            );
+        }
+    };
+    check("mu_of_i", [0.25, 0.65, 0.3]);
+    check("phi_of_i", [0.81, 0.3, 0.9]);
+    let few: String = csv.lines().take(4).map(|l| format!("{l}\n")).collect();
+    std::fs::write(d.join("few.csv"), few).unwrap();
+    assert_bad_input(
+        &grains(&["fit", s(&d.join("few.csv")), "--out", s(&d.join("x.json"))]),
+        "at least 4",
+    );
+}

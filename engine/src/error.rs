@@ -21,6 +21,8 @@ pub enum EngineError {
     },
     /// A checkpoint or accumulator file that cannot be read.
     File(String),
+    /// An analysis that cannot give an answer from valid data (a fit that does not converge).
+    Analysis(String),
 }
 
 impl EngineError {
@@ -58,7 +60,7 @@ impl fmt::Display for EngineError {
                 f,
                 "run stopped at step {step}: particle {particle}: {cause}"
             ),
-            EngineError::File(msg) => write!(f, "{msg}"),
+            EngineError::File(msg) | EngineError::Analysis(msg) => write!(f, "{msg}"),
         }
     }
 }
