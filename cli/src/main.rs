@@ -1,11 +1,13 @@
 //! `grains`: the command-line front end. Commands, files, progress; no physics here.
 
+mod audit;
 mod bench;
 mod ensemble;
 mod error;
 mod fields_out;
 mod files;
 mod fit_cmd;
+mod fuzz;
 mod manifest;
 mod runner;
 
@@ -59,6 +61,25 @@ enum Command {
     },
     /// Continuum fields (CSV + VTK) with errors from an accumulator file.
     Fields(FieldsArgs),
+    /// Determinism audit: every variant of the golden jobs this machine can run; exit 0 only
+    /// if all match.
+    Audit {
+        /// Only these scenes (repeatable; default all).
+        #[arg(long)]
+        scene: Vec<String>,
+        /// Fewer restart rows.
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Bounded fuzz run of a decoder: checkpoint | accumulator | scene.
+    Fuzz {
+        #[arg(long)]
+        target: String,
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Fit mu(I) and phi(I) to the kept cells of fields files.
     Fit {
         fields: Vec<PathBuf>,
@@ -350,6 +371,12 @@ fn dispatch(command: Command) -> CliResult<()> {
             Ok(())
         }
         Command::Fit { fields, out } => fit_cmd::run(&fields, &out),
+        Command::Audit { scene, quick } => audit::run(&scene, quick),
+        Command::Fuzz {
+            target,
+            seconds,
+            seed,
+        } => fuzz::run(&target, seconds, seed),
         Command::Bench(a) => {
             let (mut world, default_warmup) = match &a.from {
                 Some(path) => (World::restore(&files::read_checkpoint(path)?)?, 0.0),

@@ -113,6 +113,9 @@ pub struct SceneSpec {
     pub silo: Option<SiloGeometry>,
 }
 
+/// Upper bound on the number of grains of a scene (about 1.5 GB of state and lists).
+pub const MAX_GRAINS: u32 = 10_000_000;
+
 /// Keys accepted by `--set`, with what each takes.
 pub const SET_KEYS: &[(&str, &str)] = &[
     ("n", "number of mobile grains, integer >= 1"),
@@ -264,8 +267,12 @@ impl SceneSpec {
     /// Checks every parameter against its allowed range.
     pub fn validate(&self) -> Result<(), EngineError> {
         self.material.validate()?;
-        if self.n == 0 {
-            return Err(EngineError::input("n", self.n, "n >= 1"));
+        if self.n == 0 || self.n > MAX_GRAINS {
+            return Err(EngineError::input(
+                "n",
+                self.n,
+                &format!("1 <= n <= {MAX_GRAINS}"),
+            ));
         }
         if !(self.polydispersity >= 0.0 && self.polydispersity < 0.5) {
             return Err(EngineError::input(

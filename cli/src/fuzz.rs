@@ -1,0 +1,172 @@
+//! `grains fuzz`: a bounded mutational fuzz run of the hostile-input decoders — the checkpoint
+//! decoder, the accumulator-part decoder and the scene TOML parser — from seeds made in-process
+//! (a real checkpoint, a real part, every built-in scene's TOML). Mutations: bit flips, random
+//! bytes, random 8-byte words (to hit length fields), truncations, splices; for TOML also value
+//! and line edits. Counts inputs, rejections and acceptances; any panic or an input taking over
+//! a second fails the run.
+
+use crate::error::{CliError, CliResult};
+use grains::cg::averaging::AveragingPlan;
+use grains::cg::{Accumulator, Averaging};
+use grains::rng::Rng;
+use grains::{Checkpoint, SceneKind, SceneSpec};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::{Duration, Instant};
+
+#[derive(Default)]
+struct Stats {
+    inputs: u64,
+    rejected: u64,
+    accepted: u64,
+    /// Accepted inputs that differ from every seed (a decoder that accepts damage).
+    accepted_changed: u64,
+    panics: u64,
+    slow: u64,
+}
+
+fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
+    let mut spec = SceneSpec::builtin("box")?;
+    spec.set("n", "30")?;
+    let mut w = spec.build()?;
+    Ok(match target {
+        "checkpoint" => {
+            w.run(50)?;
+            vec![w.checkpoint(Vec::new()).encode()]
+        }
+        "accumulator" => {
+            let plan = AveragingPlan {
+                settle_time: 0.0,
+                average_time: 0.01,
+                sample_every: 0.002,
+                cg_width: 1.0,
+                time_blocks: 2,
+            };
+            let mut a = Averaging::new(&w, &plan)?;
+            let left = a.remaining_steps(&w);
+            a.run(&mut w, left)?;
+            vec![a.acc.encode()]
+        }
+        "scene" => SceneKind::ALL
+            .iter()
+            .map(|k| SceneSpec::builtin(k.name()).map(|s| s.to_toml().into_bytes()))
+            .collect::<Result<_, _>>()?,
+        other => {
+            return Err(CliError::BadInput(format!(
+                "invalid --target = {other}: allowed checkpoint | accumulator | scene"
+            )))
+        }
+    })
+}
+
+fn mutate(rng: &mut Rng, seed: &[u8], pool: &[Vec<u8>], text: bool) -> Vec<u8> {
+    let mut b = seed.to_vec();
+    let edits = 1 + rng.next_u64() % 4;
+    for _ in 0..edits {
+        let len = b.len().max(1) as u64;
+        let at = (rng.next_u64() % len) as usize;
+        match rng.next_u64() % if text { 7 } else { 5 } {
+            0 if !b.is_empty() => b[at] ^= 1 << (rng.next_u64() % 8),
+            1 if !b.is_empty() => b[at] = rng.next_u64() as u8,
+            2 if b.len() >= 8 => {
+                let at = at.min(b.len() - 8);
+                b[at..at + 8].copy_from_slice(&rng.next_u64().to_le_bytes());
+            }
+            3 => b.truncate(at),
+            4 => {
+                let other = &pool[(rng.next_u64() % pool.len() as u64) as usize];
+                let from = (rng.next_u64() % other.len().max(1) as u64) as usize;
+                let tail: Vec<u8> = other[from..].to_vec();
+                b.truncate(at);
+                b.extend(tail);
+            }
+            5 => {
+                // Replace a number-like run with an extreme token.
+                let tokens: [&[u8]; 8] = [
+                    b"nan",
+                    b"inf",
+                    b"-1",
+                    b"1e308",
+                    b"0",
+                    b"18446744073709551616",
+                    b"\"x\"",
+                    b"[]",
+                ];
+                let t = tokens[(rng.next_u64() % 8) as usize];
+                let end = (at + 1 + (rng.next_u64() % 6) as usize).min(b.len());
+                b.splice(at..end, t.iter().copied());
+            }
+            _ => {
+                // Drop or duplicate a line.
+                let lines: Vec<&[u8]> = b.split(|&c| c == b'\n').collect();
+                let k = (rng.next_u64() % lines.len() as u64) as usize;
+                let mut out: Vec<u8> = Vec::new();
+                for (i, l) in lines.iter().enumerate() {
+                    if i == k && rng.next_u64() % 2 == 0 {
+                        continue;
+                    }
+                    out.extend_from_slice(l);
+                    out.push(b'\n');
+                    if i == k {
+                        out.extend_from_slice(l);
+                        out.push(b'\n');
+                    }
+                }
+                b = out;
+            }
+        }
+    }
+    b
+}
+
+fn decode(target: &str, bytes: &[u8]) -> bool {
+    match target {
+        "checkpoint" => Checkpoint::decode(bytes)
+            .and_then(|ck| grains::World::restore(&ck))
+            .is_ok(),
+        "accumulator" => Accumulator::decode(bytes).is_ok(),
+        // Parse and validate; build (the preparation) only for small scenes, so that a valid
+        // but huge scene (n = 10 million) does not turn the fuzz run into a benchmark.
+        _ => std::str::from_utf8(bytes).ok().is_some_and(|t| {
+            SceneSpec::from_toml(t).is_ok_and(|s| s.n > 5000 || s.build().is_ok())
+        }),
+    }
+}
+
+pub fn run(target: &str, seconds: f64, seed: u64) -> CliResult<()> {
+    let pool = seeds(target)?;
+    let mut rng = Rng::new(seed, 99);
+    let mut stats = Stats::default();
+    let start = Instant::now();
+    std::panic::set_hook(Box::new(|_| {}));
+    while start.elapsed().as_secs_f64() < seconds {
+        let base = &pool[(rng.next_u64() % pool.len() as u64) as usize];
+        let input = mutate(&mut rng, base, &pool, target == "scene");
+        let t = Instant::now();
+        let outcome = catch_unwind(AssertUnwindSafe(|| decode(target, &input)));
+        stats.inputs += 1;
+        if t.elapsed() > Duration::from_secs(1) {
+            stats.slow += 1;
+        }
+        match outcome {
+            Ok(true) => {
+                stats.accepted += 1;
+                stats.accepted_changed += u64::from(!pool.contains(&input));
+            }
+            Ok(false) => stats.rejected += 1,
+            Err(_) => stats.panics += 1,
+        }
+    }
+    let _ = std::panic::take_hook();
+    println!(
+        "fuzz {target}: {} inputs, {} rejected, {} accepted ({} differing from a seed), {} panics, {} over 1 s ({:.0} s)",
+        stats.inputs, stats.rejected, stats.accepted, stats.accepted_changed, stats.panics, stats.slow, seconds
+    );
+    let binary = target != "scene";
+    if stats.panics > 0 || stats.slow > 0 || (binary && stats.accepted_changed > 0) {
+        return Err(CliError::Failure(format!(
+            "fuzz {target}: {} panics, {} slow inputs",
+            stats.panics, stats.slow
+        )));
+    }
+    Ok(())
+}
