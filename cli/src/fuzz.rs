@@ -101,7 +101,7 @@ fn mutate(rng: &mut Rng, seed: &[u8], pool: &[Vec<u8>], text: bool) -> Vec<u8> {
                 let k = (rng.next_u64() % lines.len() as u64) as usize;
                 let mut out: Vec<u8> = Vec::new();
                 for (i, l) in lines.iter().enumerate() {
-                    if i == k && rng.next_u64() % 2 == 0 {
+                    if i == k && rng.next_u64().is_multiple_of(2) {
                         continue;
                     }
                     out.extend_from_slice(l);
