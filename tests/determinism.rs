@@ -69,7 +69,7 @@ fn checkpoint_reserialises_byte_for_byte_at_every_step() {
 #[test]
 fn serial_and_parallel_force_paths_give_the_same_bits() {
     let serial = settled_box(&[]);
-    let parallel = settled_box(&[("parallel_threshold", "0")]);
+    let parallel = settled_box(&[("parallel_threshold", "0"), ("parallel_min_threads", "1")]);
     assert!(!serial.numerics.parallel && parallel.numerics.parallel);
     let mut a = serial.clone();
     a.run(3000).unwrap();
@@ -85,6 +85,8 @@ fn thread_count_does_not_change_a_large_run() {
     let mut spec = SceneSpec::builtin("box").unwrap();
     spec.set("n", "20000").unwrap();
     spec.set("length", "400").unwrap();
+    // Take the parallel path whatever the thread count (by default it needs 4 threads).
+    spec.set("parallel_min_threads", "1").unwrap();
     let digests: Vec<String> = [1, 2, 8]
         .into_iter()
         .map(|threads| {

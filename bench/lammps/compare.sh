@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # grains vs LAMMPS (Debian's `lammps`, gran/hooke) on the same flowing incline state, one core,
 # measured back to back. Prints both rates and their ratio.
-#   bench/lammps/compare.sh [STEPS] [TIME_TO_FLOW]
+#   bench/lammps/compare.sh [STEPS] [TIME_TO_FLOW | FLOWING_STATE.ckpt]
+# A flowing state made here in TIME_TO_FLOW (default 20) time units is still collapsing; a
+# steady 19-degree state needs ~700 (grains run --scene incline --time 700 --out DIR).
 set -euo pipefail
 steps=${1:-100000}
 flow=${2:-20}
@@ -12,7 +14,12 @@ cargo build --release -p grains-cli --manifest-path "$root/Cargo.toml" >/dev/nul
 g="$root/target/release/grains"
 work=$(mktemp -d -t grains-lammps.XXXXXX)
 trap 'rm -rf "$work"' EXIT
-"$g" --threads 1 run --scene incline --time "$flow" --out "$work/flow" >/dev/null
+if [ -f "$flow" ]; then
+    mkdir -p "$work/flow"
+    "$g" --threads 1 resume "$flow" --steps 0 --out "$work/flow" >/dev/null
+else
+    "$g" --threads 1 run --scene incline --time "$flow" --out "$work/flow" >/dev/null
+fi
 "$g" export "$work/flow/state.ckpt" --out "$work/flow.csv"
 python3 "$here/csv2data.py" "$work/flow.csv" 25 "$work/flow.data"
 dt=$(python3 -c "import json;print(json.load(open('$work/flow/manifest.json'))['dt'])")

@@ -62,6 +62,24 @@ struct Grid {
 }
 
 impl Grid {
+    /// Cells at least one interaction range wide over the period and the occupied heights.
+    fn new(pos: &[DVec2], bodies: &[Body], skin: f64, domain: &Domain) -> Grid {
+        let n = pos.len();
+        let cutoff = NeighborList::cutoff(bodies, skin);
+        let nx = ((domain.length / cutoff) as usize).max(3);
+        let (y_min, y_max) = pos.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| (lo.min(p.y), hi.max(p.y)));
+        let height = (y_max - y_min).max(cutoff);
+        // Bound the cell count by the particle count: clamped far-away cells only cost time.
+        let ny = ((height / cutoff) as usize).clamp(1, (4 * n / nx).max(1));
+        Grid {
+            nx,
+            ny,
+            inv_w: nx as f64 / domain.length,
+            inv_h: ny as f64 / height,
+            y0: y_min,
+        }
+    }
+
     #[inline]
     fn cell(&self, p: DVec2) -> (usize, usize) {
         let cx = ((p.x * self.inv_w) as isize).clamp(0, self.nx as isize - 1) as usize;
@@ -114,21 +132,8 @@ impl NeighborList {
         with_gather: bool,
     ) {
         let n = bodies.len();
-        let cutoff = Self::cutoff(bodies, self.skin);
-        let nx = ((domain.length / cutoff) as usize).max(3);
-        let (y_min, y_max) = ref_pos.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
-            (lo.min(p.y), hi.max(p.y))
-        });
-        let height = (y_max - y_min).max(cutoff);
-        // Bound the cell count by the particle count: clamped far-away cells only cost time.
-        let ny = ((height / cutoff) as usize).clamp(1, (4 * n / nx).max(1));
-        let grid = Grid {
-            nx,
-            ny,
-            inv_w: nx as f64 / domain.length,
-            inv_h: ny as f64 / height,
-            y0: y_min,
-        };
+        let grid = Grid::new(ref_pos, bodies, self.skin, domain);
+        let (nx, ny) = (grid.nx, grid.ny);
         self.bin(ref_pos, &grid);
 
         let mass_of = |b: &Body| 1.0 / b.inv_mass;

@@ -435,6 +435,7 @@ fn resolve_numerics(
         tc_min,
         scheme: n.scheme,
         max_overlap: n.max_overlap,
-        parallel: particles.len() >= n.parallel_threshold as usize,
+        parallel: particles.len() >= n.parallel_threshold as usize
+            && rayon::current_num_threads() >= n.parallel_min_threads as usize,
     })
 }

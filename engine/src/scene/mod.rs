@@ -74,8 +74,17 @@ pub struct NumericsSpec {
     pub skin: f64,
     /// Overlap (in d) above which the run stops with a fault.
     pub max_overlap: f64,
-    /// Worlds with at least this many disks use the parallel force path (same bits either way).
+    /// Worlds with at least this many disks use the parallel force path when the thread pool
+    /// has at least `parallel_min_threads` threads (same bits either way: a speed choice only).
     pub parallel_threshold: u32,
+    /// Measured on 2 cores, the parallel (pair results + gather) path is slower than the serial
+    /// one with 2 threads, so it is only taken from this many threads on.
+    #[serde(default = "default_parallel_min_threads")]
+    pub parallel_min_threads: u32,
+}
+
+fn default_parallel_min_threads() -> u32 {
+    4
 }
 
 impl Default for NumericsSpec {
@@ -87,6 +96,7 @@ impl Default for NumericsSpec {
             skin: 0.2,
             max_overlap: 0.1,
             parallel_threshold: 20_000,
+            parallel_min_threads: default_parallel_min_threads(),
         }
     }
 }
@@ -126,6 +136,7 @@ pub const SET_KEYS: &[(&str, &str)] = &[
     ("skin", "Verlet skin in d, 0 < skin <= 1"),
     ("max_overlap", "fault threshold in d, 0 < x < 1"),
     ("parallel_threshold", "integer >= 0"),
+    ("parallel_min_threads", "integer >= 1"),
     ("kn", "normal stiffness > 0 (m g / d)"),
     ("restitution", "0 < e <= 1"),
     ("friction", "mu_p >= 0"),
@@ -234,6 +245,9 @@ impl SceneSpec {
             "max_overlap" => self.numerics.max_overlap = float()?,
             "parallel_threshold" => {
                 self.numerics.parallel_threshold = u32::try_from(int()?).map_err(|_| bad())?
+            }
+            "parallel_min_threads" => {
+                self.numerics.parallel_min_threads = u32::try_from(int()?).map_err(|_| bad())?.max(1)
             }
             "kn" => self.material.kn = float()?,
             "restitution" => self.material.restitution = float()?,
