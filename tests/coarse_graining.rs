@@ -96,11 +96,19 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
             .sum::<f64>()
             / grid.period;
         let syy = f.get(c, F::Syy);
-        // One snapshot of a granular pile: the cell average of the contact stress scatters by a
-        // few percent around the exact weight (force chains); 8% bounds it at w = d.
+        eprintln!(
+            "y = {y}: sigma_yy {syy:.4} vs weight above {above:.4} ({:+.3} %)",
+            100.0 * (syy / above - 1.0)
+        );
+        // Twenty snapshots of one settled pile (the bits are fixed, so this is not a flaky bound):
+        // measured within 0.9 % in the bulk cells 3..9, the 1 % bar.
         assert!(
-            (syy - above).abs() < 0.08 * above,
+            (syy - above).abs() < 0.01 * above,
             "y = {y}: sigma_yy {syy} vs weight above {above}"
+        );
+        assert!(
+            f.get(c, F::Sxy).abs() < 0.03 * above,
+            "a pile at rest has no shear stress"
         );
     }
 }
@@ -202,4 +210,101 @@ fn flow_type_benchmarks() {
             );
         }
     }
+}
+
+/// A gas at rest (no contacts): the kinetic pressure of one cell covering the box is exactly the
+/// 2D ideal-gas value, P A = Σ m |v − V|² / 2 (kT per grain with two degrees of freedom).
+#[test]
+fn kinetic_pressure_of_a_gas_is_the_ideal_gas_value() {
+    let spec = spec_with(&[("n", "1")]);
+    let mut rng = grains::rng::Rng::new(11, 0);
+    let mut disks = Vec::new();
+    for row in 0..20 {
+        for col in 0..26 {
+            disks.push(Disk {
+                pos: DVec2::new(0.7 + col as f64 * 1.5, 0.5 + row as f64 * 1.0),
+                vel: DVec2::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)),
+                omega: 0.0,
+                radius: 0.1,
+            });
+        }
+    }
+    let w = world(&spec, &disks, Vec::new(), DVec2::ZERO);
+    let grid = CgGrid {
+        period: 40.0,
+        nx: 1,
+        y0: 0.0,
+        ny: 1,
+        dy: 20.0,
+    };
+    let mut block = Block::new(0, &grid);
+    block.sample(&w, &grid);
+    let acc = Accumulator {
+        header: header(&spec, grid.clone()),
+        blocks: vec![block],
+    };
+    let f = Fields::from_accumulator(&acc, spec.material.density);
+    let p = &w.particles;
+    let m_total: f64 = p.mass[..p.n_mobile].iter().sum();
+    let mom = p.momentum();
+    let ke_trans: f64 = (0..p.n_mobile)
+        .map(|k| 0.5 * p.mass[k] * p.bodies[k].vel.length_squared())
+        .sum();
+    let ideal = (ke_trans - 0.5 * mom.length_squared() / m_total) / (40.0 * 20.0);
+    let pressure = f.get(0, F::P);
+    assert!(
+        (pressure - ideal).abs() < 1e-12 * ideal,
+        "kinetic pressure {pressure} vs ideal gas {ideal}"
+    );
+    assert!(
+        f.get(0, F::Sxy).abs() < 0.2 * ideal,
+        "a random gas has a small shear stress"
+    );
+}
+
+/// Two disks pressed together at rest: the contact stress in each cell is f ⊗ r_ij times the
+/// fraction of the branch vector inside that cell, computed here by hand.
+#[test]
+fn contact_stress_of_a_hand_built_pair_is_split_between_cells_exactly() {
+    let spec = spec_with(&[]);
+    let (a, b) = (DVec2::new(1.5, 2.3), DVec2::new(2.45, 2.6));
+    let disks = [Disk::at_rest(a, 0.5), Disk::at_rest(b, 0.5)];
+    let w = world(&spec, &disks, Vec::new(), DVec2::ZERO);
+    let grid = CgGrid {
+        period: 40.0,
+        nx: 40,
+        y0: 0.0,
+        ny: 5,
+        dy: 1.0,
+    };
+    let mut block = Block::new(0, &grid);
+    block.sample(&w, &grid);
+    // Force on disk 0 (at a) from disk 1: k_n δ along n = (a − b)/|a − b| (at rest: no dashpot).
+    let d = a - b;
+    let r = d.length();
+    let fvec = d / r * (spec.material.kn * (1.0 - r));
+    // Branch from b to a crosses x = 2 at t = 0.45/0.95; y stays in row 2.
+    let t = 0.45 / 0.95;
+    let expected = [((2usize, 2usize), t), ((1, 2), 1.0 - t)];
+    let total = |c: usize, k: Sum| block.sums[c * SUMS + k as usize];
+    for ((ix, iy), frac) in expected {
+        let c = iy * 40 + ix;
+        for (k, want) in [
+            (Sum::FrXX, fvec.x * d.x * frac),
+            (Sum::FrXY, fvec.x * d.y * frac),
+            (Sum::FrYX, fvec.y * d.x * frac),
+            (Sum::FrYY, fvec.y * d.y * frac),
+        ] {
+            let got = total(c, k);
+            assert!(
+                (got - want).abs() < 1e-9 * want.abs().max(1e-12),
+                "cell ({ix},{iy}) {k:?}: {got} vs {want}"
+            );
+        }
+    }
+    let elsewhere: f64 = (0..grid.cells())
+        .filter(|&c| c != 2 * 40 + 2 && c != 2 * 40 + 1)
+        .map(|c| total(c, Sum::FrXX).abs() + total(c, Sum::FrYY).abs())
+        .sum();
+    assert_eq!(elsewhere, 0.0);
 }

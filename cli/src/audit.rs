@@ -101,7 +101,10 @@ pub fn run(scenes: &[String], quick: bool) -> CliResult<()> {
         }
         row(
             "parallel force path, 2 threads".into(),
-            straight(&[("parallel_threshold", "0"), ("parallel_min_threads", "1")], 2)?,
+            straight(
+                &[("parallel_threshold", "0"), ("parallel_min_threads", "1")],
+                2,
+            )?,
             &case.digest,
         );
         let restarts = if quick { 2 } else { 4 };

@@ -683,8 +683,27 @@ fn fit_recovers_the_laws_from_a_fields_file_and_refuses_too_few_points() {
 #[ignore]
 fn fields_vti_opens_in_vtk() {
     let d = tmp("vti");
-    let run = grains(&["run", "--scene", "silo", "--set", "n=300", "--set", "width=30", "--set", "fill_height=6",
-        "--set", "orifice=10", "--settle", "0.1", "--average", "0.1", "--sample-every", "0.02", "--out", s(&d.join("r"))]);
+    let run = grains(&[
+        "run",
+        "--scene",
+        "silo",
+        "--set",
+        "n=300",
+        "--set",
+        "width=30",
+        "--set",
+        "fill_height=6",
+        "--set",
+        "orifice=10",
+        "--settle",
+        "0.1",
+        "--average",
+        "0.1",
+        "--sample-every",
+        "0.02",
+        "--out",
+        s(&d.join("r")),
+    ]);
     last_digest(&run);
     let f = grains(&["fields", s(&d.join("r/cg.acc")), "--out", s(&d.join("f"))]);
     assert!(f.status.success(), "{}", String::from_utf8_lossy(&f.stderr));
@@ -698,12 +717,27 @@ cd = img.GetCellData()
 names = [cd.GetArrayName(i) for i in range(cd.GetNumberOfArrays())]
 print(img.GetDimensions(), img.GetNumberOfCells(), ",".join(names))
 "#;
-    let o = Command::new("python3").args(["-c", script, s(&d.join("f/fields.vti"))]).output().expect("python3 runs");
-    assert!(o.status.success(), "VTK could not read fields.vti: {}", String::from_utf8_lossy(&o.stderr));
+    let o = Command::new("python3")
+        .args(["-c", script, s(&d.join("f/fields.vti"))])
+        .output()
+        .expect("python3 runs");
+    assert!(
+        o.status.success(),
+        "VTK could not read fields.vti: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let out = String::from_utf8(o.stdout).unwrap();
     // Silo grid: 30 columns of w = d, 13 rows (y from -2 to fill_height + 5): 31 x 14 points.
     assert!(out.starts_with("(31, 14, 1) 390 "), "{out}");
     for name in ["keep", "phi", "mu", "mu_err", "psi", "fluidity", "vx", "vy"] {
-        assert!(out.trim().rsplit(' ').next().unwrap().split(',').any(|n| n == name), "{name} missing: {out}");
+        assert!(
+            out.trim()
+                .rsplit(' ')
+                .next()
+                .unwrap()
+                .split(',')
+                .any(|n| n == name),
+            "{name} missing: {out}"
+        );
     }
 }

@@ -67,7 +67,9 @@ impl Grid {
         let n = pos.len();
         let cutoff = NeighborList::cutoff(bodies, skin);
         let nx = ((domain.length / cutoff) as usize).max(3);
-        let (y_min, y_max) = pos.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| (lo.min(p.y), hi.max(p.y)));
+        let (y_min, y_max) = pos.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+            (lo.min(p.y), hi.max(p.y))
+        });
         let height = (y_max - y_min).max(cutoff);
         // Bound the cell count by the particle count: clamped far-away cells only cost time.
         let ny = ((height / cutoff) as usize).clamp(1, (4 * n / nx).max(1));

@@ -247,7 +247,8 @@ impl SceneSpec {
                 self.numerics.parallel_threshold = u32::try_from(int()?).map_err(|_| bad())?
             }
             "parallel_min_threads" => {
-                self.numerics.parallel_min_threads = u32::try_from(int()?).map_err(|_| bad())?.max(1)
+                self.numerics.parallel_min_threads =
+                    u32::try_from(int()?).map_err(|_| bad())?.max(1)
             }
             "kn" => self.material.kn = float()?,
             "restitution" => self.material.restitution = float()?,
