@@ -3,46 +3,11 @@
 
 mod common;
 use common::*;
-use glam::DVec2;
-use grains::particles::Disk;
-use grains::World;
 
-struct Measured {
-    restitution: f64,
-    contact_time: f64,
-}
+use grains::study::collision::{self, Collision};
 
-/// Normal approach velocity (positive while approaching) and overlap of the collision.
-fn collide(mut w: World, approach: impl Fn(&World) -> (f64, f64)) -> Measured {
-    let dt = w.dt();
-    let (v_in, _) = approach(&w);
-    let mut t_start = None;
-    let mut t_end = None;
-    let mut prev_overlap = approach(&w).1;
-    for _ in 0..200_000 {
-        w.step().unwrap();
-        let (_, overlap) = approach(&w);
-        let t = w.time();
-        // Linear interpolation of the zero crossings of the overlap.
-        if t_start.is_none() && overlap > 0.0 {
-            t_start = Some(t - dt * overlap / (overlap - prev_overlap));
-        } else if t_start.is_some() && t_end.is_none() && overlap <= 0.0 {
-            t_end = Some(t - dt * overlap / (overlap - prev_overlap));
-        }
-        prev_overlap = overlap;
-        if t_end.is_some() && w.time() > t_end.unwrap() + 2.0 * dt {
-            break;
-        }
-    }
-    let (v_out, _) = approach(&w);
-    Measured {
-        restitution: -v_out / v_in,
-        contact_time: t_end.unwrap() - t_start.unwrap(),
-    }
-}
-
-/// Exact contact time and restitution for reduced mass `m_eff` (contact ends at δ = 0 unless
-/// the force is clamped, then at F_n = 0, reference.md §5.5).
+/// Exact contact time and restitution (reference.md §5.2; with the force clamped at zero, the
+/// contact ends at F_n = 0, §5.5) — written here independently of the engine's own formula.
 fn exact(spec: &grains::SceneSpec, m_eff: f64) -> (f64, f64) {
     let m = &spec.material;
     let zeta = m.damping_ratio();
@@ -53,52 +18,29 @@ fn exact(spec: &grains::SceneSpec, m_eff: f64) -> (f64, f64) {
         let tc = std::f64::consts::PI / w;
         (tc, (-beta * tc).exp())
     } else {
-        // Force zero: tan(w t) = -2 beta w / (w^2 - beta^2).
         let tf = (std::f64::consts::PI - (2.0 * beta * w / (w * w - beta * beta)).atan()) / w;
-        // Velocity at tf of delta(t) = (v0/w) e^{-beta t} sin(w t), relative to v0.
         let ratio = (-beta * tf).exp() * ((w * tf).cos() - beta / w * (w * tf).sin());
         (tf, -ratio)
     }
 }
 
-fn disk_disk(sets: &[(&str, &str)], v0: f64, r: f64) -> (Measured, (f64, f64)) {
+fn disk_disk(sets: &[(&str, &str)], v0: f64, r: f64) -> (Collision, (f64, f64)) {
     let spec = spec_with(sets);
-    let a = Disk {
-        pos: DVec2::new(10.0, 0.0),
-        vel: DVec2::new(0.5 * v0, 0.0),
-        omega: 0.0,
-        radius: r,
-    };
-    let b = Disk {
-        pos: DVec2::new(10.0 + 2.0 * r + 0.01, 0.0),
-        vel: DVec2::new(-0.5 * v0, 0.0),
-        omega: 0.0,
-        radius: r,
-    };
-    let w = world(&spec, &[a, b], Vec::new(), DVec2::ZERO);
-    let m = w.particles.mass[0];
-    let measured = collide(w, |w| {
-        let (p, q) = (&w.particles.bodies[0], &w.particles.bodies[1]);
-        (p.vel.x - q.vel.x, p.radius + q.radius - (q.pos.x - p.pos.x))
-    });
-    (measured, exact(&spec, 0.5 * m))
+    let c = collision::disk_disk(&spec, v0, r).unwrap();
+    let ex = exact(&spec, c.m_eff);
+    let engine_exact = collision::exact(&spec, c.m_eff);
+    if !spec.material.clamp_attractive {
+        assert!(
+            (engine_exact.0 - ex.0).abs() < 1e-12 * ex.0 && (engine_exact.1 - ex.1).abs() < 1e-12
+        );
+    }
+    (c, ex)
 }
 
-fn disk_wall(sets: &[(&str, &str)], v0: f64) -> (Measured, (f64, f64)) {
+fn disk_wall(sets: &[(&str, &str)], v0: f64) -> (Collision, (f64, f64)) {
     let spec = spec_with(sets);
-    let a = Disk {
-        pos: DVec2::new(10.0, 0.51),
-        vel: DVec2::new(0.0, -v0),
-        omega: 0.0,
-        radius: 0.5,
-    };
-    let w = world(&spec, &[a], vec![floor()], DVec2::ZERO);
-    let m = w.particles.mass[0];
-    let measured = collide(w, |w| {
-        let p = &w.particles.bodies[0];
-        (-p.vel.y, p.radius - p.pos.y)
-    });
-    (measured, exact(&spec, m))
+    let c = collision::disk_wall(&spec, v0).unwrap();
+    (c, exact(&spec, c.m_eff))
 }
 
 fn assert_close(what: &str, measured: f64, exact: f64, tol: f64) {

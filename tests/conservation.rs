@@ -3,9 +3,7 @@
 mod common;
 use common::*;
 use glam::DVec2;
-use grains::domain::Wall;
 use grains::particles::Disk;
-use grains::rng::Rng;
 
 /// A disk launched sliding (no spin) on a flat floor ends rolling at 2/3 of its speed
 /// (angular momentum about the contact point, with I = m r^2 / 2).
@@ -44,29 +42,9 @@ fn sliding_disk_ends_rolling_at_two_thirds_speed() {
 fn elastic_gas_conserves_energy_and_momentum() {
     let mut drift = Vec::new();
     for ratio in ["0.04", "0.02", "0.01"] {
-        let spec = spec_with(&[
-            ("restitution", "1"),
-            ("friction", "0"),
-            ("dt_over_tc", ratio),
-        ]);
-        let mut rng = Rng::new(5, 0);
-        let mut disks = Vec::new();
-        for row in 0..10 {
-            for col in 0..25 {
-                disks.push(Disk {
-                    pos: DVec2::new(0.8 + col as f64 * 1.6, 1.0 + row as f64 * 1.6),
-                    vel: DVec2::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)),
-                    omega: rng.range(-1.0, 1.0),
-                    radius: 0.5 * rng.range(0.9, 1.1),
-                });
-            }
-        }
-        let ceiling = Wall::Line {
-            point: DVec2::new(0.0, 17.0),
-            normal: DVec2::NEG_Y,
-        };
-        let mut w = world(&spec, &disks, vec![floor(), ceiling], DVec2::ZERO);
-        let energy = |w: &grains::World| w.particles.kinetic_energy() + w.elastic_energy();
+        let spec = spec_with(&[("dt_over_tc", ratio)]);
+        let mut w = grains::study::gas::elastic_gas(&spec).unwrap();
+        let energy = grains::study::gas::energy;
         let e0 = energy(&w);
         let px0 = w.particles.momentum().x;
         let steps = (20.0 / w.dt()) as u64;

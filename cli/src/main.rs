@@ -10,6 +10,7 @@ mod fit_cmd;
 mod fuzz;
 mod manifest;
 mod runner;
+mod study;
 
 use clap::{Args, Parser, Subcommand};
 use error::{CliError, CliResult};
@@ -29,6 +30,10 @@ struct Cli {
     /// Worker threads (default: all cores). Never changes a bit of the results.
     #[arg(long, global = true)]
     threads: Option<usize>,
+    /// Numerics profile applied before any --set: fast (k_n 1e5, t_c/20) | paper (k_n 1e6,
+    /// t_c/50, the default). See docs/accuracy.md.
+    #[arg(long, global = true)]
+    profile: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -80,6 +85,11 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Accuracy against cost, and stability limits of the timestep.
+    Study {
+        #[command(subcommand)]
+        which: StudyKind,
+    },
     /// Fit mu(I) and phi(I) to the kept cells of fields files.
     Fit {
         fields: Vec<PathBuf>,
@@ -91,6 +101,30 @@ enum Command {
     /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
     Export {
         checkpoint: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum StudyKind {
+    /// Sweep t_c/dt, kn and scheme; cost and errors (collision, gas, steady incline flow).
+    Accuracy {
+        /// A steady incline checkpoint to start every setting from (default: the shipped
+        /// golden/steady/incline19.ckpt, digest-checked).
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Two settings on a small incline: checks the pipeline, not the numbers.
+        #[arg(long)]
+        quick: bool,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Largest stable dt/t_c per scheme for a dense pile and a high-speed impact.
+    Stability {
+        /// Coarse bisection (30 %): checks the pipeline.
+        #[arg(long)]
+        quick: bool,
         #[arg(long)]
         out: PathBuf,
     },
@@ -299,14 +333,15 @@ fn main() {
         pool = pool.num_threads(t);
     }
     let pool = pool.build().expect("thread pool starts");
-    let result = pool.install(|| dispatch(cli.command));
+    let profile = cli.profile;
+    let result = pool.install(|| dispatch(cli.command, profile.as_deref()));
     if let Err(e) = result {
         eprintln!("error: {e}");
         std::process::exit(e.exit_code());
     }
 }
 
-fn dispatch(command: Command) -> CliResult<()> {
+fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
     match command {
         Command::Scenes => {
             for k in SceneKind::ALL {
@@ -317,14 +352,14 @@ fn dispatch(command: Command) -> CliResult<()> {
         Command::Scene {
             action: SceneAction::Show { name, set },
         } => {
-            let spec = load_spec(&name, &set, None)?;
+            let spec = load_spec(&name, profile, &set, None)?;
             print!("{}", spec.to_toml());
             Ok(())
         }
-        Command::Run(a) => run(a),
+        Command::Run(a) => run(a, profile),
         Command::Resume(a) => resume(a),
         Command::Ensemble(a) => {
-            let spec = load_spec(&a.scene, &a.set, a.seed)?;
+            let spec = load_spec(&a.scene, profile, &a.set, a.seed)?;
             ensemble::run(&ensemble::EnsemblePlan {
                 spec,
                 replicas: a.replicas,
@@ -371,6 +406,12 @@ fn dispatch(command: Command) -> CliResult<()> {
             Ok(())
         }
         Command::Fit { fields, out } => fit_cmd::run(&fields, &out),
+        Command::Study {
+            which: StudyKind::Accuracy { from, quick, out },
+        } => study::accuracy(from.as_deref(), quick, &out),
+        Command::Study {
+            which: StudyKind::Stability { quick, out },
+        } => study::stability(quick, &out),
         Command::Audit { scene, quick } => audit::run(&scene, quick),
         Command::Fuzz {
             target,
@@ -380,7 +421,7 @@ fn dispatch(command: Command) -> CliResult<()> {
         Command::Bench(a) => {
             let (mut world, default_warmup) = match &a.from {
                 Some(path) => (World::restore(&files::read_checkpoint(path)?)?, 0.0),
-                None => (load_spec(&a.scene, &a.set, None)?.build()?, 20.0),
+                None => (load_spec(&a.scene, profile, &a.set, None)?.build()?, 20.0),
             };
             if a.tile > 1 {
                 world = world.tiled(a.tile)?;
@@ -405,7 +446,12 @@ fn dispatch(command: Command) -> CliResult<()> {
 }
 
 /// A built-in scene by name, or a TOML file, with `--set` and `--seed` applied in order.
-fn load_spec(scene: &str, set: &[String], seed: Option<u64>) -> CliResult<SceneSpec> {
+fn load_spec(
+    scene: &str,
+    profile: Option<&str>,
+    set: &[String],
+    seed: Option<u64>,
+) -> CliResult<SceneSpec> {
     let mut spec = if SceneKind::ALL.iter().any(|k| k.name() == scene) {
         SceneSpec::builtin(scene)?
     } else if Path::new(scene).is_file() {
@@ -417,6 +463,9 @@ fn load_spec(scene: &str, set: &[String], seed: Option<u64>) -> CliResult<SceneS
             "invalid --scene = {scene}: allowed box | incline | intruder | silo or a TOML file"
         )));
     };
+    if let Some(p) = profile {
+        spec.apply_profile(p)?;
+    }
     for kv in set {
         let (k, v) = kv
             .split_once('=')
@@ -457,8 +506,8 @@ fn execute(
     Ok(())
 }
 
-fn run(a: RunArgs) -> CliResult<()> {
-    let spec = load_spec(&a.scene, &a.set, a.seed)?;
+fn run(a: RunArgs, profile: Option<&str>) -> CliResult<()> {
+    let spec = load_spec(&a.scene, profile, &a.set, a.seed)?;
     let world = match &a.init {
         Some(path) => {
             let text = std::fs::read_to_string(path)

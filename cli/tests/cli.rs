@@ -741,3 +741,28 @@ print(img.GetDimensions(), img.GetNumberOfCells(), ",".join(names))
         );
     }
 }
+
+/// The pipelines of both studies (not their numbers): tables and charts are written.
+#[test]
+fn study_quick_pipelines_write_tables_and_charts() {
+    let d = tmp("study");
+    let a = grains(&["study", "accuracy", "--quick", "--out", s(&d.join("acc"))]);
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let csv = std::fs::read_to_string(d.join("acc/accuracy.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 5, "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.contains(",ok,")), "{csv}");
+    assert!(std::fs::read_to_string(d.join("acc/accuracy.svg"))
+        .unwrap()
+        .contains("<svg"));
+    let st = grains(&["study", "stability", "--quick", "--out", s(&d.join("st"))]);
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let table = std::fs::read_to_string(d.join("st/stability.csv")).unwrap();
+    assert_eq!(table.lines().count(), 1 + 4);
+    assert!(std::fs::read_to_string(d.join("st/stability.svg"))
+        .unwrap()
+        .contains("<svg"));
+}

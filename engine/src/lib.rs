@@ -20,6 +20,7 @@ pub mod particles;
 pub mod rheology;
 pub mod rng;
 pub mod scene;
+pub mod study;
 pub mod world;
 
 pub use checkpoint::Checkpoint;

@@ -108,14 +108,8 @@ impl Material {
     }
 }
 
-/// Relaxation rate of the tangential dashpot for the lightest pair of disks (mass `m` each):
-/// the slip velocity of two disks decays at `c_t / m_t` with `1/m_t = 6/m` (translation and
-/// rotation of both, I = m r²/2). Explicit schemes need `dt · rate < 2`; the guard keeps it < 1.
-pub fn tangential_rate(material: &Material, m: f64) -> f64 {
-    material.tangential_damping * material.normal_damping(0.5 * m) * 6.0 / m
-}
-
-/// Largest dt/t_c for which each integration scheme stays stable on a dense pile, with margin.
-/// The undamped central-difference limit is ω0 dt < 2, i.e. dt/t_c < 2/π ≈ 0.64; dense piles with
-/// many simultaneous contacts and rotation go unstable earlier, so the guard sits well below it.
+/// Largest dt/t_c the engine accepts. Measured (`grains study stability`, default material with
+/// the stiff tangential dashpot): velocity Verlet is stable up to 0.40 t_c on a dense settled
+/// pile and 0.38 t_c for an impact at 20 sqrt(gd); symplectic Euler 0.44 and 0.37. The guard
+/// keeps a factor of about 2 below the smallest of these.
 pub const MAX_DT_OVER_TC: f64 = 0.2;

@@ -397,29 +397,17 @@ fn resolve_numerics(
     if !(dt.is_finite() && dt > 0.0) {
         return Err(EngineError::input("dt", dt, "a finite timestep > 0"));
     }
-    if dt > MAX_DT_OVER_TC * tc_min {
+    if n.dt_guard && dt > MAX_DT_OVER_TC * tc_min {
         return Err(EngineError::input(
             if n.dt > 0.0 { "dt" } else { "dt_over_tc" },
             if n.dt > 0.0 { dt } else { n.dt_over_tc },
             &format!(
-                "dt <= {MAX_DT_OVER_TC} t_c = {:.4e} (t_c = {:.4e} for the lightest pair at kn = {}); \
-                 lower dt or dt_over_tc, or lower kn",
+                "dt <= {MAX_DT_OVER_TC} t_c = {:.4e} (t_c = {:.4e} for the lightest pair at kn = {}; \
+                 measured stability limit about 0.37 t_c, `grains study stability`); lower dt or \
+                 dt_over_tc",
                 MAX_DT_OVER_TC * tc_min,
                 tc_min,
                 material.kn
-            ),
-        ));
-    }
-    let rate = crate::material::tangential_rate(material, m_min);
-    if dt * rate > 1.0 {
-        return Err(EngineError::input(
-            if n.dt > 0.0 { "dt" } else { "dt_over_tc" },
-            if n.dt > 0.0 { dt } else { n.dt_over_tc },
-            &format!(
-                "dt <= {:.4e} = 1 / (tangential dashpot rate {rate:.4e}) for tangential_damping = {}; \
-                 lower dt or tangential_damping",
-                1.0 / rate,
-                material.tangential_damping
             ),
         ));
     }

@@ -81,6 +81,14 @@ pub struct NumericsSpec {
     /// one with 2 threads, so it is only taken from this many threads on.
     #[serde(default = "default_parallel_min_threads")]
     pub parallel_min_threads: u32,
+    /// Refuse a dt above the stable limit (turned off only by `grains study stability`, which
+    /// measures that limit; the fault checks still stop a run that blows up).
+    #[serde(default = "default_true")]
+    pub dt_guard: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 fn default_parallel_min_threads() -> u32 {
@@ -97,6 +105,7 @@ impl Default for NumericsSpec {
             max_overlap: 0.1,
             parallel_threshold: 20_000,
             parallel_min_threads: default_parallel_min_threads(),
+            dt_guard: true,
         }
     }
 }
@@ -137,6 +146,10 @@ pub const SET_KEYS: &[(&str, &str)] = &[
     ("max_overlap", "fault threshold in d, 0 < x < 1"),
     ("parallel_threshold", "integer >= 0"),
     ("parallel_min_threads", "integer >= 1"),
+    (
+        "dt_guard",
+        "true | false (false only to measure stability limits)",
+    ),
     ("kn", "normal stiffness > 0 (m g / d)"),
     ("restitution", "0 < e <= 1"),
     ("friction", "mu_p >= 0"),
@@ -215,6 +228,22 @@ impl SceneSpec {
         toml::to_string(self).expect("a scene spec always serialises")
     }
 
+    /// Applies a numerics profile: `paper` = the paper's settings (k_n = 1e6 m g/d, dt = t_c/50,
+    /// velocity Verlet); `fast` = the cheapest settings found by `grains study accuracy` to keep
+    /// the incline observables within their scatter (k_n = 1e5, dt = t_c/20, velocity Verlet;
+    /// docs/accuracy.md), about 3.6 times cheaper per simulated time.
+    pub fn apply_profile(&mut self, profile: &str) -> Result<(), EngineError> {
+        let (kn, dt_over_tc) = match profile {
+            "paper" => ("1e6", "0.02"),
+            "fast" => ("1e5", "0.05"),
+            other => return Err(EngineError::input("--profile", other, "fast | paper")),
+        };
+        self.set("kn", kn)?;
+        self.set("dt", "0")?;
+        self.set("dt_over_tc", dt_over_tc)?;
+        self.set("scheme", "velocity-verlet")
+    }
+
     /// Sets one parameter by its flat `--set` key, validating the whole spec afterwards.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), EngineError> {
         let allowed = SET_KEYS
@@ -257,6 +286,7 @@ impl SceneSpec {
             "clamp_attractive" => {
                 self.material.clamp_attractive = value.parse().map_err(|_| bad())?
             }
+            "dt_guard" => self.numerics.dt_guard = value.parse().map_err(|_| bad())?,
             "polydispersity" => self.polydispersity = float()?,
             "length" => {
                 if let Some(b) = self.box_geometry.as_mut() {

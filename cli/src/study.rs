@@ -1,0 +1,414 @@
+//! `grains study accuracy|stability`: what each choice of stiffness, timestep and scheme costs
+//! and what it breaks. Writes CSV tables and SVG charts (error against cost, log axes).
+
+use crate::error::{CliError, CliResult};
+use crate::files;
+use grains::integrator::Scheme;
+use grains::study::flow::{incline_metrics, FlowMetrics};
+use grains::study::stability::{self, Scenario};
+use grains::study::{collision, gas};
+use grains::{SceneSpec, World};
+use plotters::prelude::*;
+use rayon::prelude::*;
+use std::fmt::Write;
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Setting {
+    scheme: Scheme,
+    kn: f64,
+    /// t_c / dt.
+    ratio: f64,
+}
+
+impl Setting {
+    fn spec(&self, base: &SceneSpec) -> CliResult<SceneSpec> {
+        let mut s = base.clone();
+        s.set("scheme", self.scheme.name())?;
+        s.set("kn", &format!("{:?}", self.kn))?;
+        s.set("dt", "0")?;
+        s.set("dt_over_tc", &format!("{:?}", 1.0 / self.ratio))?;
+        // The study looks for failures: let the faults, not the guard, say where they are.
+        s.set("dt_guard", "false")?;
+        Ok(s)
+    }
+}
+
+struct Outcome {
+    setting: Setting,
+    status: String,
+    wall_per_time: f64,
+    rate: f64,
+    restitution_err: f64,
+    contact_time_err: f64,
+    gas_err_per_time: f64,
+    flow: Option<FlowMetrics>,
+}
+
+const DEFAULT: Setting = Setting {
+    scheme: Scheme::VelocityVerlet,
+    kn: 1.0e6,
+    ratio: 50.0,
+};
+const REFERENCE: Setting = Setting {
+    scheme: Scheme::VelocityVerlet,
+    kn: 1.0e6,
+    ratio: 200.0,
+};
+
+/// The shipped steady 19° incline (golden/README.md) and its digest.
+const STEADY: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../golden/steady/incline19.ckpt"
+);
+const STEADY_DIGEST: &str = "e93a61651503593e8227778dbd887c3b938c629873265b8056f2a665643bc34d";
+
+pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
+    files::create_dir(out)?;
+    let shipped = Path::new(STEADY);
+    let from = from.or((!quick && shipped.exists()).then_some(shipped));
+    let start: World = match from {
+        Some(p) => {
+            let ck = files::read_checkpoint(p)?;
+            let digest = grains::digest::state_digest(&ck.body.state);
+            if p == shipped && digest != STEADY_DIGEST {
+                return Err(CliError::Failure(format!(
+                    "{}: digest {digest} is not the shipped steady state {STEADY_DIGEST}; regenerate it (golden/README.md)",
+                    p.display()
+                )));
+            }
+            World::restore(&ck)?
+        }
+        None if quick => {
+            let mut spec = SceneSpec::builtin("incline")?;
+            spec.set("n", "300")?;
+            let mut w = spec.build()?;
+            w.run((2.0 / w.dt()).round() as u64)?;
+            w
+        }
+        None => {
+            return Err(CliError::BadInput(
+                "give --from STEADY.ckpt (a steady incline, e.g. `grains run --scene incline --time 700 --out DIR`), or --quick".into(),
+            ))
+        }
+    };
+    let rows = start.rows();
+    let (settle, average, sample) = if quick {
+        (0.2, 0.3, 0.05)
+    } else {
+        (10.0, 20.0, 0.2)
+    };
+    let (kns, ratios): (Vec<f64>, Vec<f64>) = if quick {
+        (vec![1.0e6], vec![20.0, 50.0])
+    } else {
+        (
+            vec![1.0e4, 1.0e5, 1.0e6],
+            vec![5.0, 10.0, 20.0, 50.0, 100.0, 200.0],
+        )
+    };
+    let mut settings = vec![REFERENCE];
+    for scheme in Scheme::ALL {
+        for &kn in &kns {
+            for &ratio in &ratios {
+                let s = Setting { scheme, kn, ratio };
+                if s != REFERENCE {
+                    settings.push(s);
+                }
+            }
+        }
+    }
+    eprintln!(
+        "accuracy study: {} settings, settle {settle} + average {average} time units each",
+        settings.len()
+    );
+    let outcomes: Vec<Outcome> = settings
+        .par_iter()
+        .map(|s| evaluate(*s, &start.spec, &rows, settle, average, sample))
+        .collect();
+    let reference = outcomes[0].flow.ok_or_else(|| {
+        CliError::Failure(format!("the reference run failed: {}", outcomes[0].status))
+    })?;
+    let mut csv = String::from(
+        "scheme,kn,tc_over_dt,status,wall_s_per_time,particle_steps_per_s,restitution_err,contact_time_err,\
+         gas_energy_err_per_time,v_flow,v_flow_err,phi,phi_err,mu,mu_err,v_rel_err,phi_abs_err,mu_abs_err,within_noise\n",
+    );
+    for o in &outcomes {
+        let s = o.setting;
+        let _ = write!(
+            csv,
+            "{},{:?},{:?},{},{:?},{:?},{:?},{:?},{:?}",
+            s.scheme.name(),
+            s.kn,
+            s.ratio,
+            o.status,
+            o.wall_per_time,
+            o.rate,
+            o.restitution_err,
+            o.contact_time_err,
+            o.gas_err_per_time
+        );
+        match &o.flow {
+            Some(f) => {
+                let (dv, dp, dm) = errors(f, &reference);
+                let noise = |a: f64, b: f64| 2.0 * (a * a + b * b).sqrt();
+                let within = (f.velocity.value - reference.velocity.value).abs()
+                    <= noise(f.velocity.error, reference.velocity.error)
+                    && dp <= noise(f.phi.error, reference.phi.error)
+                    && dm <= noise(f.mu.error, reference.mu.error);
+                let _ = writeln!(
+                    csv,
+                    ",{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{}",
+                    f.velocity.value,
+                    f.velocity.error,
+                    f.phi.value,
+                    f.phi.error,
+                    f.mu.value,
+                    f.mu.error,
+                    dv,
+                    dp,
+                    dm,
+                    within
+                );
+            }
+            None => csv.push_str(",,,,,,,,,,false\n"),
+        }
+    }
+    files::write_atomic(&out.join("accuracy.csv"), csv.as_bytes())?;
+    accuracy_chart(&outcomes, &reference, &out.join("accuracy.svg"))?;
+    println!("reference (VV, kn 1e6, t_c/200): v = {:.4} ± {:.4}, phi = {:.4} ± {:.4}, mu = {:.4} ± {:.4}",
+        reference.velocity.value, reference.velocity.error, reference.phi.value, reference.phi.error, reference.mu.value, reference.mu.error);
+    println!(
+        "wrote {} and accuracy.svg",
+        out.join("accuracy.csv").display()
+    );
+    Ok(())
+}
+
+fn errors(f: &FlowMetrics, r: &FlowMetrics) -> (f64, f64, f64) {
+    (
+        (f.velocity.value - r.velocity.value).abs() / r.velocity.value.abs(),
+        (f.phi.value - r.phi.value).abs(),
+        (f.mu.value - r.mu.value).abs(),
+    )
+}
+
+fn evaluate(
+    s: Setting,
+    base: &SceneSpec,
+    rows: &[grains::scene::init::ParticleRow],
+    settle: f64,
+    average: f64,
+    sample: f64,
+) -> Outcome {
+    let mut o = Outcome {
+        setting: s,
+        status: "ok".into(),
+        wall_per_time: f64::NAN,
+        rate: f64::NAN,
+        restitution_err: f64::NAN,
+        contact_time_err: f64::NAN,
+        gas_err_per_time: f64::NAN,
+        flow: None,
+    };
+    let spec = match s.spec(base) {
+        Ok(spec) => spec,
+        Err(e) => {
+            o.status = format!("refused: {e}").replace(',', ";");
+            return o;
+        }
+    };
+    if let Ok(c) = collision::disk_disk(&spec, 1.0, 0.5) {
+        let (tc, e) = collision::exact(&spec, c.m_eff);
+        o.restitution_err = (c.restitution - e).abs() / e;
+        o.contact_time_err = (c.contact_time - tc).abs() / tc;
+    }
+    if let Ok(mut g) = gas::elastic_gas(&spec) {
+        if let Ok(err) = gas::worst_energy_error(&mut g, 2.0) {
+            o.gas_err_per_time = err / 2.0;
+        }
+    }
+    let t0 = Instant::now();
+    let result = spec
+        .world_from_rows(rows)
+        .and_then(|w| incline_metrics(w, settle, average, sample));
+    let wall = t0.elapsed().as_secs_f64();
+    match result {
+        Ok(f) => {
+            o.wall_per_time = wall / (settle + average);
+            o.rate = f.particle_steps / wall;
+            o.flow = Some(f);
+        }
+        Err(e) => o.status = format!("fails: {e}").replace(',', ";"),
+    }
+    o
+}
+
+fn plot_err(e: impl std::fmt::Display) -> CliError {
+    CliError::Failure(format!("chart: {e}"))
+}
+
+fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, path: &Path) -> CliResult<()> {
+    let pts: Vec<(Setting, f64, f64)> = outcomes
+        .iter()
+        .filter_map(|o| {
+            o.flow.map(|f| {
+                (
+                    o.setting,
+                    o.wall_per_time,
+                    errors(&f, reference).0.max(1e-4),
+                )
+            })
+        })
+        .filter(|p| p.0 != REFERENCE)
+        .collect();
+    if pts.is_empty() {
+        return Ok(());
+    }
+    let (xmin, xmax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(p.1), b.max(p.1))
+    });
+    let ymax = pts.iter().fold(1e-3f64, |a, p| a.max(p.2));
+    let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Accuracy against cost: steady incline flow velocity vs reference (VV, kn 1e6, t_c/200)", ("sans-serif", 18))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((xmin * 0.7..xmax * 1.4).log_scale(), (1e-4f64..ymax * 2.0).log_scale())
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("wall seconds per simulated time unit (incline, 1500 grains)")
+        .y_desc("relative error of the bulk flow velocity")
+        .draw()
+        .map_err(plot_err)?;
+    let palette = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
+    let mut k = 0;
+    for scheme in Scheme::ALL {
+        for kn in [1.0e4, 1.0e5, 1.0e6] {
+            let mut series: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.0.scheme == scheme && p.0.kn == kn)
+                .map(|p| (p.1, p.2))
+                .collect();
+            if series.is_empty() {
+                continue;
+            }
+            series.sort_by(|a, b| a.0.partial_cmp(&b.0).expect("finite"));
+            let color = palette[k % palette.len()];
+            k += 1;
+            chart
+                .draw_series(LineSeries::new(series.clone(), color.stroke_width(2)))
+                .map_err(plot_err)?
+                .label(format!("{} kn={kn:e}", scheme.name()))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            chart
+                .draw_series(series.iter().map(|p| Circle::new(*p, 3, color.filled())))
+                .map_err(plot_err)?;
+        }
+    }
+    // Pareto front: no other point is both cheaper and more accurate.
+    let mut front: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|p| (p.1, p.2))
+        .filter(|a| !pts.iter().any(|b| b.1 < a.0 && b.2 < a.1))
+        .collect();
+    front.sort_by(|a, b| a.0.partial_cmp(&b.0).expect("finite"));
+    chart
+        .draw_series(LineSeries::new(front, BLACK.stroke_width(1)))
+        .map_err(plot_err)?
+        .label("Pareto front")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    if let Some(d) = pts.iter().find(|p| p.0 == DEFAULT) {
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (d.1, d.2),
+                9,
+                BLACK.stroke_width(2),
+            )))
+            .map_err(plot_err)?
+            .label("default (VV, kn 1e6, t_c/50)")
+            .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)
+}
+
+pub fn stability(quick: bool, out: &Path) -> CliResult<()> {
+    files::create_dir(out)?;
+    let pile = stability::settled_pile()?;
+    let cases: Vec<(Scheme, Scenario)> = Scheme::ALL
+        .iter()
+        .flat_map(|&s| [(s, Scenario::DensePile), (s, Scenario::Impact)])
+        .collect();
+    let tolerance = if quick { 1.3 } else { 1.01 };
+    let limits: Vec<f64> = cases
+        .par_iter()
+        .map(|&(s, c)| stability::limit(&pile, s, c, tolerance))
+        .collect();
+    let mut csv = String::from("scheme,scenario,max_stable_dt_over_tc,max_stable_tc_over_dt\n");
+    for ((s, c), l) in cases.iter().zip(&limits) {
+        let _ = writeln!(csv, "{},{},{:.4},{:.2}", s.name(), c.name(), l, 1.0 / l);
+        println!(
+            "{:<18} {:<24} dt/t_c <= {:.4}  (t_c/dt >= {:.1})",
+            s.name(),
+            c.name(),
+            l,
+            1.0 / l
+        );
+    }
+    files::write_atomic(&out.join("stability.csv"), csv.as_bytes())?;
+    let path = out.join("stability.svg");
+    let root = SVGBackend::new(&path, (800, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let ymax = limits.iter().fold(0.1f64, |a, &b| a.max(b)) * 1.2;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Largest stable dt / t_c per scheme and scenario",
+            ("sans-serif", 18),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0..cases.len(), 0.0..ymax)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_labels(cases.len())
+        .x_label_formatter(&|k| {
+            cases
+                .get(*k)
+                .map(|(s, c)| {
+                    format!(
+                        "{} / {}",
+                        s.name(),
+                        if *c == Scenario::DensePile {
+                            "pile"
+                        } else {
+                            "impact"
+                        }
+                    )
+                })
+                .unwrap_or_default()
+        })
+        .y_desc("max stable dt / t_c")
+        .draw()
+        .map_err(plot_err)?;
+    chart
+        .draw_series(
+            limits
+                .iter()
+                .enumerate()
+                .map(|(k, &l)| Rectangle::new([(k, 0.0), (k + 1, l)], BLUE.mix(0.5).filled())),
+        )
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}

@@ -1,0 +1,84 @@
+//! Steady-flow observables of an incline state under given numerics: re-equilibrate, then
+//! average with the coarse-graining (time blocks give the errors) and report the bulk mean
+//! velocity, φ and μ (cells 5 d above the base to 10 d below the surface).
+
+use crate::cg::averaging::{Averaging, AveragingPlan};
+use crate::cg::fields::{Fields, F};
+use crate::cg::filters::{keep_mask, FilterOptions};
+use crate::error::EngineError;
+use crate::world::World;
+
+/// A bulk value and its standard error.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Estimate {
+    pub value: f64,
+    pub error: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FlowMetrics {
+    pub velocity: Estimate,
+    pub phi: Estimate,
+    pub mu: Estimate,
+    pub inertial: Estimate,
+    pub steps: u64,
+    pub particle_steps: f64,
+}
+
+fn bulk(fields: &Fields, keep: &[bool], f: F) -> Estimate {
+    let cells: Vec<usize> = (0..keep.len())
+        .filter(|&c| keep[c] && fields.get(c, f).is_finite())
+        .collect();
+    let n = cells.len().max(1) as f64;
+    let value = cells.iter().map(|&c| fields.get(c, f)).sum::<f64>() / n;
+    // Cells of one run are correlated through the shared time blocks: add errors linearly
+    // (an upper bound) rather than in quadrature.
+    let error = cells
+        .iter()
+        .map(|&c| fields.err(c, f))
+        .filter(|e| e.is_finite())
+        .sum::<f64>()
+        / n;
+    Estimate { value, error }
+}
+
+/// Runs `world` for `settle + average` time units and measures the bulk observables.
+pub fn incline_metrics(
+    mut world: World,
+    settle: f64,
+    average: f64,
+    sample_every: f64,
+) -> Result<FlowMetrics, EngineError> {
+    let plan = AveragingPlan {
+        settle_time: settle,
+        average_time: average,
+        sample_every,
+        cg_width: 1.0,
+        time_blocks: 5,
+    };
+    let mut avg = Averaging::new(&world, &plan)?;
+    let start = world.step;
+    let steps = avg.remaining_steps(&world);
+    avg.run(&mut world, steps)?;
+    let fields = Fields::from_accumulator(&avg.acc, world.material.density);
+    let opts = FilterOptions {
+        boundary_distance: Some(5.0),
+        surface_distance: Some(10.0),
+        max_relative_error: None,
+    };
+    let keep = keep_mask(&fields, &world.spec, &opts);
+    if !keep.iter().any(|&k| k) {
+        return Err(EngineError::Analysis(
+            "no bulk cells left after the filters".into(),
+        ));
+    }
+    let done = world.step - start;
+    Ok(FlowMetrics {
+        velocity: bulk(&fields, &keep, F::Vx),
+        phi: bulk(&fields, &keep, F::Phi),
+        mu: bulk(&fields, &keep, F::Mu),
+        inertial: bulk(&fields, &keep, F::Inertial),
+        steps: done,
+        particle_steps: done as f64 * world.particles.n_mobile as f64,
+    })
+}
