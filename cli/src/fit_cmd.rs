@@ -69,29 +69,51 @@ pub fn run(fields: &[PathBuf], out: &Path) -> CliResult<()> {
             sigma: r[4],
         })
         .collect();
-    let mu_fit = fit_mu_of_i(&mu)?;
-    let phi_fit = fit_phi_of_i(&phi)?;
-    let report = serde_json::json!({
+    // Fit both laws; too few points is bad input (exit 2) for both. A law that does not
+    // converge is reported in the JSON and makes the command fail (exit 1) after writing it.
+    let results = [
+        ("mu_of_i", fit_mu_of_i(&mu)),
+        ("phi_of_i", fit_phi_of_i(&phi)),
+    ];
+    if let Some((_, Err(e))) = results
+        .iter()
+        .find(|(_, r)| matches!(r, Err(e) if e.is_bad_input()))
+    {
+        return Err(CliError::BadInput(e.to_string()));
+    }
+    let mut report = serde_json::json!({
         "sources": fields.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-        "mu_of_i": mu_fit,
-        "phi_of_i": phi_fit,
         "note": "parameter errors scaled by sqrt(chi2_reduced); errors in I not propagated",
     });
+    let mut failures = Vec::new();
+    for (key, r) in &results {
+        match r {
+            Ok(f) => {
+                report[*key] = serde_json::to_value(f).expect("json");
+                let params: Vec<String> = (0..3)
+                    .map(|k| format!("{} = {:.4} ± {:.4}", f.names[k], f.values[k], f.errors[k]))
+                    .collect();
+                println!(
+                    "{}: {} (chi2_red {:.2}, {} points)",
+                    f.model,
+                    params.join(", "),
+                    f.chi2_reduced,
+                    f.points
+                );
+            }
+            Err(e) => {
+                report[*key] = serde_json::json!({ "error": e.to_string() });
+                failures.push(e.to_string());
+            }
+        }
+    }
     files::write_atomic(
         out,
         (serde_json::to_string_pretty(&report).expect("json") + "\n").as_bytes(),
     )?;
-    for f in [&mu_fit, &phi_fit] {
-        let params: Vec<String> = (0..3)
-            .map(|k| format!("{} = {:.4} ± {:.4}", f.names[k], f.values[k], f.errors[k]))
-            .collect();
-        println!(
-            "{}: {} (chi2_red {:.2}, {} points)",
-            f.model,
-            params.join(", "),
-            f.chi2_reduced,
-            f.points
-        );
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Failure(failures.join("; ")))
     }
-    Ok(())
 }

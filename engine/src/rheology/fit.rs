@@ -85,12 +85,16 @@ impl LeastSquaresProblem<f64, Dyn, U3> for Problem<'_> {
     }
 }
 
+/// Physical range of each parameter: a fit that ends outside it has not found the law.
+type Ranges = [(f64, f64); 3];
+
 fn fit(
     points: &[Point],
     model: Model,
     start: Vector3<f64>,
     name: &str,
     names: [&str; 3],
+    ranges: Ranges,
 ) -> Result<FitResult, EngineError> {
     let usable: Vec<Point> = points
         .iter()
@@ -106,11 +110,13 @@ fn fit(
             "at least 4 cells with finite I > 0, value and error (loosen the filters or average longer)",
         ));
     }
-    let (problem, report) = LevenbergMarquardt::new().minimize(Problem {
-        points: &usable,
-        model,
-        p: start,
-    });
+    let (problem, report) = LevenbergMarquardt::new()
+        .with_patience(2000)
+        .minimize(Problem {
+            points: &usable,
+            model,
+            p: start,
+        });
     if !report.termination.was_successful() {
         return Err(EngineError::Analysis(format!(
             "{name} fit did not converge ({:?}): the points do not constrain the model (one flow \
@@ -125,14 +131,30 @@ fn fit(
     let cov = (jac.transpose() * &jac).try_inverse().ok_or_else(|| {
         EngineError::Analysis(format!("{name} fit is degenerate (singular normal matrix)"))
     })?;
-    Ok(FitResult {
+    let result = FitResult {
         model: name.to_string(),
         names: names.iter().map(|s| s.to_string()).collect(),
         values: problem.p.iter().copied().collect(),
         errors: (0..3).map(|k| (cov[(k, k)] * chi2_red).sqrt()).collect(),
         chi2_reduced: chi2_red,
         points: usable.len(),
-    })
+    };
+    // A converged minimum can still leave a parameter undetermined (e.g. φ(I) over a narrow
+    // range of I: the exponent runs to 0 while φ_m and b diverge together). Say so.
+    if let Some(k) = (0..3).find(|&k| {
+        let v = result.values[k];
+        !(result.errors[k].is_finite()
+            && result.errors[k] < v.abs()
+            && v > ranges[k].0
+            && v < ranges[k].1)
+    }) {
+        return Err(EngineError::Analysis(format!(
+            "{name} fit leaves {} undetermined or unphysical ({} ± {}): the data span too little \
+             of the curve — fit several cases together",
+            names[k], result.values[k], result.errors[k]
+        )));
+    }
+    Ok(result)
 }
 
 /// Fits μ(I) to points (x = I, y = μ, sigma = error of μ).
@@ -155,6 +177,7 @@ pub fn fit_mu_of_i(points: &[Point]) -> Result<FitResult, EngineError> {
         Vector3::new(lo, hi + 0.1, median.max(1e-3)),
         "mu(I)",
         ["mu_s", "mu_m", "I0"],
+        [(0.0, 5.0), (0.0, 5.0), (0.0, 100.0)],
     )
 }
 
@@ -167,6 +190,7 @@ pub fn fit_phi_of_i(points: &[Point]) -> Result<FitResult, EngineError> {
         Vector3::new(hi + 0.01, 0.3, 1.0),
         "phi(I)",
         ["phi_m", "b", "n"],
+        [(0.0, 1.0), (0.0, 100.0), (0.05, 10.0)],
     )
 }
 
