@@ -182,6 +182,13 @@ struct RunArgs {
     init: Option<PathBuf>,
     #[command(flatten)]
     duration: Duration,
+    #[command(flatten)]
+    output: OutputArgs,
+}
+
+/// Where a run writes and what it records, shared by `run` and `resume`.
+#[derive(Args)]
+struct OutputArgs {
     #[arg(long)]
     out: PathBuf,
     /// Wall seconds between periodic checkpoints.
@@ -191,6 +198,7 @@ struct RunArgs {
     /// simulated time.
     #[arg(long)]
     series_every: Option<f64>,
+    /// Averaging (for `resume`: only if the checkpoint carries none).
     #[command(flatten)]
     averaging: AveragingArgs,
 }
@@ -301,15 +309,8 @@ struct ResumeArgs {
     checkpoint: PathBuf,
     #[command(flatten)]
     duration: Duration,
-    #[arg(long)]
-    out: PathBuf,
-    #[arg(long, default_value_t = 60.0)]
-    checkpoint_every: f64,
-    #[arg(long)]
-    series_every: Option<f64>,
-    /// Start an averaging phase (only if the checkpoint carries none).
     #[command(flatten)]
-    averaging: AveragingArgs,
+    output: OutputArgs,
 }
 
 fn series_stride(every: Option<f64>, dt: f64) -> CliResult<u64> {
@@ -484,9 +485,7 @@ fn execute(
     mut world: World,
     averaging: Option<Averaging>,
     duration: &Duration,
-    out: PathBuf,
-    checkpoint_every: f64,
-    series_every: Option<f64>,
+    output: OutputArgs,
 ) -> CliResult<()> {
     let steps = match (
         &averaging,
@@ -497,9 +496,9 @@ fn execute(
     };
     let plan = runner::RunPlan {
         steps,
-        out,
-        checkpoint_every,
-        series_stride: series_stride(series_every, world.dt())?,
+        series_stride: series_stride(output.series_every, world.dt())?,
+        out: output.out,
+        checkpoint_every: output.checkpoint_every,
     };
     runner::run(&mut world, &plan, averaging)?;
     println!("digest {}", world.digest());
@@ -517,24 +516,17 @@ fn run(a: RunArgs, profile: Option<&str>) -> CliResult<()> {
         }
         None => spec.build()?,
     };
-    let averaging = match a.averaging.plan() {
+    let averaging = match a.output.averaging.plan() {
         Some(p) => Some(Averaging::new(&world, &p)?),
         None => None,
     };
-    execute(
-        world,
-        averaging,
-        &a.duration,
-        a.out,
-        a.checkpoint_every,
-        a.series_every,
-    )
+    execute(world, averaging, &a.duration, a.output)
 }
 
 fn resume(a: ResumeArgs) -> CliResult<()> {
     let ck = files::read_checkpoint(&a.checkpoint)?;
     let world = World::restore(&ck)?;
-    let averaging = match (ck.attachment(ATTACHMENT), a.averaging.plan()) {
+    let averaging = match (ck.attachment(ATTACHMENT), a.output.averaging.plan()) {
         (Some(bytes), None) => Some(Averaging::decode(bytes)?),
         (None, Some(p)) => Some(Averaging::new(&world, &p)?),
         (None, None) => None,
@@ -544,12 +536,5 @@ fn resume(a: ResumeArgs) -> CliResult<()> {
             ))
         }
     };
-    execute(
-        world,
-        averaging,
-        &a.duration,
-        a.out,
-        a.checkpoint_every,
-        a.series_every,
-    )
+    execute(world, averaging, &a.duration, a.output)
 }

@@ -213,35 +213,34 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn recovers_known_mu_parameters() {
-        let truth = Vector3::new(0.26, 0.6, 0.3);
-        let f = fit_mu_of_i(&synthetic(mu_model, truth, 0.002)).unwrap();
+    fn assert_recovers(f: &FitResult, truth: Vector3<f64>) {
         for k in 0..3 {
+            let (v, e) = (f.values[k], f.errors[k]);
             assert!(
-                (f.values[k] - truth[k]).abs() < 4.0 * f.errors[k] + 1e-9,
-                "{} = {} ± {}",
-                f.names[k],
-                f.values[k],
-                f.errors[k]
+                (v - truth[k]).abs() < 4.0 * e + 1e-9,
+                "{} = {v} ± {e}",
+                f.names[k]
             );
         }
         assert!(f.chi2_reduced < 2.0);
     }
 
     #[test]
+    fn recovers_known_mu_parameters() {
+        let truth = Vector3::new(0.26, 0.6, 0.3);
+        assert_recovers(
+            &fit_mu_of_i(&synthetic(mu_model, truth, 0.002)).unwrap(),
+            truth,
+        );
+    }
+
+    #[test]
     fn recovers_known_phi_parameters() {
         let truth = Vector3::new(0.82, 0.35, 0.9);
-        let f = fit_phi_of_i(&synthetic(phi_model, truth, 0.001)).unwrap();
-        for k in 0..3 {
-            assert!(
-                (f.values[k] - truth[k]).abs() < 4.0 * f.errors[k] + 1e-9,
-                "{} = {} ± {}",
-                f.names[k],
-                f.values[k],
-                f.errors[k]
-            );
-        }
+        assert_recovers(
+            &fit_phi_of_i(&synthetic(phi_model, truth, 0.001)).unwrap(),
+            truth,
+        );
     }
 
     #[test]
