@@ -131,7 +131,8 @@ pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
     })?;
     let mut csv = String::from(
         "scheme,kn,tc_over_dt,status,wall_s_per_time,particle_steps_per_s,restitution_err,contact_time_err,\
-         gas_energy_err_per_time,v_flow,v_flow_err,phi,phi_err,mu,mu_err,v_rel_err,phi_abs_err,mu_abs_err,within_noise\n",
+         gas_energy_err_per_time,v_flow,v_flow_err,phi,phi_err,mu,mu_err,inertial,inertial_err,fluidity,fluidity_err,\
+         v_rel_err,phi_abs_err,mu_abs_err,inertial_rel_err,fluidity_rel_err,within_noise\n",
     );
     for o in &outcomes {
         let s = o.setting;
@@ -152,32 +153,48 @@ pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
             Some(f) => {
                 let (dv, dp, dm) = errors(f, &reference);
                 let noise = |a: f64, b: f64| 2.0 * (a * a + b * b).sqrt();
+                let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+                let (di, df) = (
+                    rel(f.inertial.value, reference.inertial.value),
+                    rel(f.fluidity.value, reference.fluidity.value),
+                );
                 let within = (f.velocity.value - reference.velocity.value).abs()
                     <= noise(f.velocity.error, reference.velocity.error)
                     && dp <= noise(f.phi.error, reference.phi.error)
-                    && dm <= noise(f.mu.error, reference.mu.error);
-                let _ = writeln!(
-                    csv,
-                    ",{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{}",
+                    && dm <= noise(f.mu.error, reference.mu.error)
+                    && (f.inertial.value - reference.inertial.value).abs()
+                        <= noise(f.inertial.error, reference.inertial.error)
+                    && (f.fluidity.value - reference.fluidity.value).abs()
+                        <= noise(f.fluidity.error, reference.fluidity.error);
+                let values = [
                     f.velocity.value,
                     f.velocity.error,
                     f.phi.value,
                     f.phi.error,
                     f.mu.value,
                     f.mu.error,
+                    f.inertial.value,
+                    f.inertial.error,
+                    f.fluidity.value,
+                    f.fluidity.error,
                     dv,
                     dp,
                     dm,
-                    within
-                );
+                    di,
+                    df,
+                ];
+                for v in values {
+                    let _ = write!(csv, ",{v:?}");
+                }
+                let _ = writeln!(csv, ",{within}");
             }
-            None => csv.push_str(",,,,,,,,,,false\n"),
+            None => csv.push_str(",,,,,,,,,,,,,,,,false\n"),
         }
     }
     files::write_atomic(&out.join("accuracy.csv"), csv.as_bytes())?;
     accuracy_chart(&outcomes, &reference, &out.join("accuracy.svg"))?;
-    println!("reference (VV, kn 1e6, t_c/200): v = {:.4} ± {:.4}, phi = {:.4} ± {:.4}, mu = {:.4} ± {:.4}",
-        reference.velocity.value, reference.velocity.error, reference.phi.value, reference.phi.error, reference.mu.value, reference.mu.error);
+    println!("reference (VV, kn 1e6, t_c/200): v = {:.4} ± {:.4}, phi = {:.4} ± {:.4}, mu = {:.4} ± {:.4}, I = {:.4} ± {:.4}, f = {:.3} ± {:.3}",
+        reference.velocity.value, reference.velocity.error, reference.phi.value, reference.phi.error, reference.mu.value, reference.mu.error, reference.inertial.value, reference.inertial.error, reference.fluidity.value, reference.fluidity.error);
     println!(
         "wrote {} and accuracy.svg",
         out.join("accuracy.csv").display()

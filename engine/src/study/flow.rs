@@ -21,6 +21,7 @@ pub struct FlowMetrics {
     pub phi: Estimate,
     pub mu: Estimate,
     pub inertial: Estimate,
+    pub fluidity: Estimate,
     pub steps: u64,
     pub particle_steps: f64,
 }
@@ -78,6 +79,7 @@ pub fn incline_metrics(
         phi: bulk(&fields, &keep, F::Phi),
         mu: bulk(&fields, &keep, F::Mu),
         inertial: bulk(&fields, &keep, F::Inertial),
+        fluidity: bulk(&fields, &keep, F::Fluidity),
         steps: done,
         particle_steps: done as f64 * world.particles.n_mobile as f64,
     })
