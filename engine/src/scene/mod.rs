@@ -231,7 +231,7 @@ impl SceneSpec {
     /// Applies a numerics profile: `paper` = the paper's settings (k_n = 1e6 m g/d, dt = t_c/50,
     /// velocity Verlet); `fast` = the cheapest settings found by `grains study accuracy` to keep
     /// the incline observables within their scatter (k_n = 1e5, dt = t_c/20, velocity Verlet;
-    /// docs/accuracy.md), about 3.6 times cheaper per simulated time.
+    /// docs/accuracy.md), about 3.5 times cheaper per simulated time.
     pub fn apply_profile(&mut self, profile: &str) -> Result<(), EngineError> {
         let (kn, dt_over_tc) = match profile {
             "paper" => ("1e6", "0.02"),
