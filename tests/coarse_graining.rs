@@ -25,6 +25,17 @@ fn header(spec: &SceneSpec, grid: CgGrid) -> Header {
     }
 }
 
+/// The fields of one snapshot of `w` on `grid`.
+fn one_snapshot_fields(spec: &SceneSpec, w: &grains::World, grid: &CgGrid) -> Fields {
+    let mut block = Block::new(0, grid);
+    block.sample(w, grid);
+    let acc = Accumulator {
+        header: header(spec, grid.clone()),
+        blocks: vec![block],
+    };
+    Fields::from_accumulator(&acc, spec.material.density)
+}
+
 /// A pile settled on the floor: Σ over cells of σ_c,yy × cell area equals Σ m g y (the static
 /// virial identity, kernel-independent), and σ_yy follows the weight of the grains above.
 #[test]
@@ -139,13 +150,7 @@ fn uniform_shear_has_no_spurious_box_temperature() {
         ny: 20,
         dy: 1.0,
     };
-    let mut block = Block::new(0, &grid);
-    block.sample(&w, &grid);
-    let acc = Accumulator {
-        header: header(&spec, grid.clone()),
-        blocks: vec![block],
-    };
-    let f = Fields::from_accumulator(&acc, spec.material.density);
+    let f = one_snapshot_fields(&spec, &w, &grid);
     for iy in 4..12 {
         let (u, gd) = (f.get(iy, F::U), f.get(iy, F::GammaDot));
         assert!((gd - rate).abs() < 1e-9, "cell {iy}: shear rate {gd}");
@@ -237,13 +242,7 @@ fn kinetic_pressure_of_a_gas_is_the_ideal_gas_value() {
         ny: 1,
         dy: 20.0,
     };
-    let mut block = Block::new(0, &grid);
-    block.sample(&w, &grid);
-    let acc = Accumulator {
-        header: header(&spec, grid.clone()),
-        blocks: vec![block],
-    };
-    let f = Fields::from_accumulator(&acc, spec.material.density);
+    let f = one_snapshot_fields(&spec, &w, &grid);
     let p = &w.particles;
     let m_total: f64 = p.mass[..p.n_mobile].iter().sum();
     let mom = p.momentum();
