@@ -9,6 +9,7 @@ mod files;
 mod fit_cmd;
 mod fuzz;
 mod manifest;
+mod render;
 mod runner;
 mod study;
 
@@ -98,6 +99,15 @@ enum Command {
     },
     /// Timed steps on a flowing state; last line `particle-steps/s <number>`.
     Bench(BenchArgs),
+    /// Draw a checkpoint's particles to scale as SVG (the paper's Fig. 1).
+    Render {
+        checkpoint: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// speed | id | kind
+        #[arg(long, default_value = "speed")]
+        color: String,
+    },
     /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
     Export {
         checkpoint: PathBuf,
@@ -437,6 +447,19 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
             let ck = files::read_checkpoint(&checkpoint)?;
             println!("{}", grains::digest::state_digest(&ck.body.state));
             Ok(())
+        }
+        Command::Render {
+            checkpoint,
+            out,
+            color,
+        } => {
+            if !["speed", "id", "kind"].contains(&color.as_str()) {
+                return Err(CliError::BadInput(format!(
+                    "invalid --color = {color}: allowed speed | id | kind"
+                )));
+            }
+            let world = World::restore(&files::read_checkpoint(&checkpoint)?)?;
+            render::render(&world, &color, &out)
         }
         Command::Export { checkpoint, out } => {
             let ck = files::read_checkpoint(&checkpoint)?;

@@ -766,3 +766,34 @@ fn study_quick_pipelines_write_tables_and_charts() {
         .unwrap()
         .contains("<svg"));
 }
+
+#[test]
+fn render_draws_every_disk_as_svg() {
+    let d = tmp("render");
+    last_digest(&grains(&[
+        "run",
+        "--scene",
+        "intruder",
+        "--set",
+        "n=200",
+        "--steps",
+        "100",
+        "--out",
+        s(&d.join("r")),
+    ]));
+    let out = d.join("snap.svg");
+    let o = grains(&["render", s(&d.join("r/state.ckpt")), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(&out).unwrap();
+    // 200 grains + 20 base disks + the intruder + the gravity arrow head.
+    assert_eq!(svg.matches("<circle").count(), 200 + 20 + 1 + 1);
+    assert_bad_input(
+        &grains(&[
+            "render",
+            s(&d.join("r/state.ckpt")),
+            "--out",
+            s(&d.join("x.png")),
+        ]),
+        "svg",
+    );
+}
