@@ -89,10 +89,13 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
         b
     });
     let start = Instant::now();
+    // Shared by the replicas for the overall bar: simulated time and particle-steps done.
+    let shared = Totals::default();
+    let totals = Some((&shared, overall.as_ref(), start));
     let costs: Vec<CliResult<Cost>> = pending
         .par_iter()
         .map(|&k| {
-            let cost = run_replica(plan, &dir, k, bars.as_ref());
+            let cost = run_replica(plan, &dir, k, bars.as_ref(), totals);
             if let Some(b) = &overall {
                 b.inc(1);
             } else if let Ok(c) = &cost {
@@ -188,11 +191,22 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     Ok(())
 }
 
+/// Progress totals over all replicas of this invocation (for the overall bar only).
+#[derive(Default)]
+struct Totals {
+    /// Simulated time in units of 1e-6.
+    micro_time: std::sync::atomic::AtomicU64,
+    particle_steps: std::sync::atomic::AtomicU64,
+}
+
+type SharedProgress<'a> = Option<(&'a Totals, Option<&'a ProgressBar>, Instant)>;
+
 fn run_replica(
     plan: &EnsemblePlan,
     dir: &Path,
     k: u64,
     bars: Option<&MultiProgress>,
+    totals: SharedProgress<'_>,
 ) -> CliResult<Cost> {
     let (ckpt, done) = replica_paths(dir, k);
     let start = Instant::now();
@@ -233,9 +247,25 @@ fn run_replica(
         if left == 0 {
             break;
         }
+        let n = left.min(chunk);
         averaging
-            .run(&mut world, left.min(chunk))
+            .run(&mut world, n)
             .map_err(|e| CliError::Failure(format!("replica {k}: {e}")))?;
+        if let Some((t, Some(overall), since)) = totals {
+            use std::sync::atomic::Ordering::Relaxed;
+            let sim = t
+                .micro_time
+                .fetch_add((n as f64 * world.dt() * 1e6) as u64, Relaxed);
+            let ps = t
+                .particle_steps
+                .fetch_add(n * world.particles.n_mobile as u64, Relaxed);
+            let secs = since.elapsed().as_secs_f64().max(1e-9);
+            overall.set_message(format!(
+                "simulated {:.1} time units, {:.3e} particle-steps/s",
+                sim as f64 * 1e-6,
+                ps as f64 / secs
+            ));
+        }
         if let Some(b) = &bar {
             b.set_position(world.step);
             b.set_message(format!("{:.2}", world.time()));
