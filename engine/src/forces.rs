@@ -74,7 +74,8 @@ pub fn worst_overlap_particle(bodies: &[Body], nl: &NeighborList, domain: &Domai
 
 /// Serial force pass (scatter): for each mobile i, its listed pairs in order, continuing i's
 /// running sum in registers and scattering the reactions to j; then i's walls. Writes `loads`
-/// for every particle, fixed ones included. (Measured alternatives — a flat loop over pairs, a
+/// for every particle, fixed ones included; the mobile loads must arrive zeroed (the first
+/// integration pass zeroes each one as it reads it). (Measured alternatives — a flat loop over pairs, a
 /// branch-free kernel, a compacted contact list — were slower: docs/performance.md.)
 pub fn compute_serial(
     bodies: &[Body],
@@ -83,9 +84,9 @@ pub fn compute_serial(
     domain: &Domain,
     law: &ContactLaw,
 ) -> OverlapWatch {
-    loads.fill(Load::default());
-    let mut watch = OverlapWatch::default();
     let n_mobile = nl.pair_start.len() - 1;
+    loads[n_mobile..].fill(Load::default());
+    let mut watch = OverlapWatch::default();
     for i in 0..n_mobile {
         let bi = bodies[i];
         let mut acc = loads[i];

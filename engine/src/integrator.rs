@@ -54,11 +54,12 @@ pub struct HalfStep {
 
 /// Pass before the force computation. Returns whether some mobile grain has moved farther than
 /// `sqrt(limit_sq)` from its reference position (an OR, not a max: a one-cycle loop chain).
+/// Each load is zeroed once read, ready for the force pass's sums (no separate memset pass).
 #[allow(clippy::too_many_arguments)]
 pub fn before_forces(
     scheme: Scheme,
     bodies: &mut [Body],
-    loads: &[Load],
+    loads: &mut [Load],
     half: &mut [HalfStep],
     ref_pos: &[DVec2],
     limit_sq: f64,
@@ -66,7 +67,7 @@ pub fn before_forces(
     dt: f64,
     parallel: bool,
 ) -> bool {
-    let pass = |bodies: &mut [Body], loads: &[Load], half: &mut [HalfStep], refs: &[DVec2]| {
+    let pass = |bodies: &mut [Body], loads: &mut [Load], half: &mut [HalfStep], refs: &[DVec2]| {
         let mut far = false;
         match scheme {
             Scheme::VelocityVerlet => {
@@ -74,6 +75,7 @@ pub fn before_forces(
                 for (((b, l), s), r) in bodies.iter_mut().zip(loads).zip(half).zip(refs) {
                     let a = l.force * b.inv_mass + gravity;
                     let alpha = l.torque * b.inv_inertia;
+                    *l = Load::default();
                     s.vel = b.vel + h * a;
                     s.omega = b.omega + h * alpha;
                     b.pos += dt * s.vel;
@@ -85,6 +87,7 @@ pub fn before_forces(
             Scheme::SymplecticEuler => {
                 for ((b, l), r) in bodies.iter_mut().zip(loads).zip(refs) {
                     kick(b, l, gravity, dt);
+                    *l = Load::default();
                     b.pos += dt * b.vel;
                     far |= (b.pos - *r).length_squared() > limit_sq;
                 }
@@ -95,7 +98,7 @@ pub fn before_forces(
     if parallel {
         bodies
             .par_chunks_mut(CHUNK)
-            .zip(loads.par_chunks(CHUNK))
+            .zip(loads.par_chunks_mut(CHUNK))
             .zip(half.par_chunks_mut(CHUNK))
             .zip(ref_pos.par_chunks(CHUNK))
             .map(|(((b, l), s), r)| pass(b, l, s, r))

@@ -185,7 +185,7 @@ impl World {
         let moved_far = integrator::before_forces(
             scheme,
             &mut self.particles.bodies[..n_mobile],
-            &self.particles.loads[..n_mobile],
+            &mut self.particles.loads[..n_mobile],
             &mut self.half_step,
             &self.nlist.ref_pos[..n_mobile],
             half_skin * half_skin,
