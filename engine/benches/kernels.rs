@@ -60,3 +60,41 @@ fn neighbour_rebuild(bencher: divan::Bencher) {
             )
         });
 }
+
+/// The two velocity-Verlet passes around the force computation (no forces in between).
+#[divan::bench]
+fn integration_passes(bencher: divan::Bencher) {
+    let w = steady();
+    let n = w.particles.n_mobile;
+    let mut bodies = w.particles.bodies.clone();
+    let mut loads = w.particles.loads.clone();
+    let mut half = vec![grains::integrator::HalfStep::default(); n];
+    let refs = w.nlist.ref_pos.clone();
+    let scheme = grains::integrator::Scheme::VelocityVerlet;
+    bencher
+        .counter(divan::counter::ItemsCount::new(n))
+        .bench_local(|| {
+            let far = grains::integrator::before_forces(
+                scheme,
+                &mut bodies[..n],
+                &mut loads[..n],
+                &mut half,
+                &refs[..n],
+                1e9,
+                w.gravity,
+                w.dt(),
+                false,
+            );
+            let ok = grains::integrator::after_forces(
+                scheme,
+                &mut bodies[..n],
+                &loads[..n],
+                &half,
+                (-1e9, 1e9),
+                w.gravity,
+                w.dt(),
+                false,
+            );
+            (far, ok)
+        });
+}
