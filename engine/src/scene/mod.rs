@@ -101,7 +101,7 @@ impl Default for NumericsSpec {
             dt: 0.0,
             dt_over_tc: 0.02,
             scheme: Scheme::VelocityVerlet,
-            skin: 0.2,
+            skin: 0.4,
             max_overlap: 0.1,
             parallel_threshold: 20_000,
             parallel_min_threads: default_parallel_min_threads(),
