@@ -298,8 +298,8 @@ fn export_then_init_restarts_from_the_same_particles() {
     // A broken row is refused naming its line.
     let broken = text.replacen(",0.5,1\n", ",-0.5,1\n", 1);
     std::fs::write(&csv, broken).unwrap();
-    assert_bad_input(
-        &grains(&[
+    let run_init = || {
+        grains(&[
             "run",
             "--scene",
             "incline",
@@ -309,26 +309,12 @@ fn export_then_init_restarts_from_the_same_particles() {
             "1",
             "--out",
             s(&d.join("x")),
-        ]),
-        "radius",
-    );
-    let overlapping = text.replacen("\n0,", "\n0,1e-3+", 0)
-        + "9999,1.0,30.0,0,0,0,0.5,0\n9998,1.2,30.0,0,0,0,0.5,0\n";
+        ])
+    };
+    assert_bad_input(&run_init(), "radius");
+    let overlapping = text.clone() + "9999,1.0,30.0,0,0,0,0.5,0\n9998,1.2,30.0,0,0,0,0.5,0\n";
     std::fs::write(&csv, overlapping).unwrap();
-    assert_bad_input(
-        &grains(&[
-            "run",
-            "--scene",
-            "incline",
-            "--init",
-            s(&csv),
-            "--steps",
-            "1",
-            "--out",
-            s(&d.join("x")),
-        ]),
-        "overlaps",
-    );
+    assert_bad_input(&run_init(), "overlaps");
 }
 
 #[test]

@@ -66,10 +66,10 @@ pub fn pair_force(
     Some(contact_response(n, rsum - r, vrel, rolling, cn, law))
 }
 
-/// Branch-free form of `pair_force` for the pair loop: the same bits for a pair in contact, and
-/// exactly +0.0 force (an identity when added to a running sum) for a pair out of contact. The
-/// contact test is data-dependent and unpredictable (about 1 contact per 2.6 listed pairs), so a
-/// select is cheaper than a branch.
+/// Branch-free form of `pair_force` for the parallel path, which writes one result per listed
+/// pair: the same bits for a pair in contact, and exactly +0.0 force (an identity when added to
+/// a running sum) for a pair out of contact. (The serial loop keeps the branch: measured faster,
+/// docs/performance.md.)
 #[inline(always)]
 pub fn pair_force_masked(
     bi: &Body,

@@ -301,13 +301,14 @@ impl World {
 
     /// Grains below the exit are put back at the top, at rest, at a free spot drawn from the rng.
     fn reinsert_exited(&mut self) -> bool {
-        let Some(exit) = self.domain.exit.clone() else {
+        let Some((below_y, insert_y)) = self.domain.exit.as_ref().map(|e| (e.below_y, e.insert_y))
+        else {
             return false;
         };
         let mut any = false;
         for i in 0..self.particles.n_mobile {
-            if self.particles.bodies[i].pos.y < exit.below_y {
-                let spot = crate::scene::reinsertion::free_spot(self, i, exit.insert_y);
+            if self.particles.bodies[i].pos.y < below_y {
+                let spot = crate::scene::reinsertion::free_spot(self, i, insert_y);
                 let b = &mut self.particles.bodies[i];
                 b.pos = spot;
                 b.vel = DVec2::ZERO;
