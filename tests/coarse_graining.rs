@@ -27,7 +27,7 @@ fn header(spec: &SceneSpec, grid: CgGrid) -> Header {
 
 /// The fields of one snapshot of `w` on `grid`.
 fn one_snapshot_fields(spec: &SceneSpec, w: &grains::World, grid: &CgGrid) -> Fields {
-    let mut block = Block::new(0, grid);
+    let mut block = Block::new(0, grid, 0.0, None);
     block.sample(w, grid);
     let acc = Accumulator {
         header: header(spec, grid.clone()),
@@ -56,7 +56,7 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
         .sum();
     assert!(ke < 1e-4 * wh, "pile not settled: KE {ke}");
     let grid = CgGrid::for_scene(&spec, 1.0).unwrap();
-    let mut block = Block::new(0, &grid);
+    let mut block = Block::new(0, &grid, 0.0, None);
     let mut direct = 0.0;
     let mut weight_height = 0.0;
     let snapshots = 20;
@@ -184,7 +184,7 @@ fn flow_type_benchmarks() {
         (|x, y| (x, -y), 1.0),
         (|x, y| (y, -x), -1.0),
     ] {
-        let mut block = Block::new(0, &grid);
+        let mut block = Block::new(0, &grid, 0.0, None);
         block.samples = 1;
         for iy in 0..20u32 {
             for ix in 0..20u32 {
@@ -276,7 +276,7 @@ fn contact_stress_of_a_hand_built_pair_is_split_between_cells_exactly() {
         ny: 5,
         dy: 1.0,
     };
-    let mut block = Block::new(0, &grid);
+    let mut block = Block::new(0, &grid, 0.0, None);
     block.sample(&w, &grid);
     // Force on disk 0 (at a) from disk 1: k_n δ along n = (a − b)/|a − b| (at rest: no dashpot).
     let d = a - b;

@@ -149,6 +149,7 @@ pub fn run(scenes: &[String], quick: bool) -> CliResult<()> {
             sample_every: 0.02,
             cg_width: 1.0,
             time_blocks: 4,
+            steady: None,
         };
         let job = format!("{scene} n=150 averaging");
         let averaged = |restart_at: Option<u64>| -> CliResult<Vec<u8>> {
@@ -186,6 +187,7 @@ pub fn run(scenes: &[String], quick: bool) -> CliResult<()> {
                     k,
                     &AveragingPlan {
                         time_blocks: 1,
+                        steady: None,
                         ..plan
                     },
                 )?;

@@ -24,6 +24,8 @@ pub struct EnsemblePlan {
     pub averaging: AveragingPlan,
     pub out: PathBuf,
     pub checkpoint_every: f64,
+    /// Keep the end state of the shard's first replica as DIR/end-state.ckpt (for snapshots).
+    pub keep_end_state: bool,
 }
 
 /// What one replica cost in this invocation.
@@ -278,6 +280,9 @@ fn run_replica(
             )?;
             last_write = Instant::now();
         }
+    }
+    if plan.keep_end_state && k == plan.shard.replicas(plan.replicas).start {
+        files::write_checkpoint(&plan.out.join("end-state.ckpt"), &world, Vec::new())?;
     }
     files::write_atomic(&done, &averaging.acc.encode())?;
     if ckpt.exists() {

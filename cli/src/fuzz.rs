@@ -40,6 +40,7 @@ fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
                 sample_every: 0.002,
                 cg_width: 1.0,
                 time_blocks: 2,
+                steady: None,
             };
             let mut a = Averaging::new(&w, &plan)?;
             let left = a.remaining_steps(&w);

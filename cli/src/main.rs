@@ -5,11 +5,13 @@ mod bench;
 mod ensemble;
 mod error;
 mod fields_out;
+mod figures;
 mod files;
 mod fit_cmd;
 mod fuzz;
 mod manifest;
 mod render;
+mod reproduce;
 mod runner;
 mod study;
 
@@ -17,6 +19,7 @@ use clap::{Args, Parser, Subcommand};
 use error::{CliError, CliResult};
 use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
 use grains::cg::filters::FilterOptions;
+use grains::cg::steady::SteadyCriterion;
 use grains::cg::Averaging;
 use grains::{SceneKind, SceneSpec, World};
 use std::path::{Path, PathBuf};
@@ -99,7 +102,7 @@ enum Command {
     },
     /// Timed steps on a flowing state; last line `particle-steps/s <number>`.
     Bench(BenchArgs),
-    /// Draw a checkpoint's particles to scale as SVG (the paper's Fig. 1).
+    /// Draw a checkpoint's particles to scale as SVG or PNG (the paper's Fig. 1).
     Render {
         checkpoint: PathBuf,
         #[arg(long)]
@@ -108,6 +111,10 @@ enum Command {
         #[arg(long, default_value = "speed")]
         color: String,
     },
+    /// The paper's study end to end: runs, fields, fits, figures and report.md/html in DIR.
+    /// --profile quick (default; about 15 minutes on 2 cores) | paper (the paper's replica
+    /// counts; prints its cost estimate first; resumable and shardable).
+    Reproduce(ReproduceArgs),
     /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
     Export {
         checkpoint: PathBuf,
@@ -211,6 +218,36 @@ struct OutputArgs {
     /// Averaging (for `resume`: only if the checkpoint carries none).
     #[command(flatten)]
     averaging: AveragingArgs,
+    #[command(flatten)]
+    steady: SteadyArgs,
+}
+
+#[derive(Args)]
+struct SteadyArgs {
+    /// Stop as soon as the flow is steady (the duration is then the most it may run; exit 1
+    /// if it is not steady by then): the kinetic energy per grain, averaged over windows, has
+    /// its last --steady-windows means within --steady-tolerance of their mean and no drift.
+    #[arg(long)]
+    until_steady: bool,
+    /// Window length in simulated time.
+    #[arg(long, default_value_t = 50.0)]
+    steady_window: f64,
+    #[arg(long, default_value_t = 3)]
+    steady_windows: u32,
+    /// Relative tolerance.
+    #[arg(long, default_value_t = 0.03)]
+    steady_tolerance: f64,
+}
+
+impl SteadyArgs {
+    fn criterion(&self) -> Option<SteadyCriterion> {
+        self.until_steady.then_some(SteadyCriterion {
+            window: self.steady_window,
+            windows: self.steady_windows,
+            tolerance: self.steady_tolerance,
+            max_settle: 0.0,
+        })
+    }
 }
 
 #[derive(Args)]
@@ -240,6 +277,7 @@ impl AveragingArgs {
             sample_every: self.sample_every,
             cg_width: self.cg_width,
             time_blocks: self.time_blocks,
+            steady: None,
         })
     }
 }
@@ -315,6 +353,29 @@ struct BenchArgs {
 }
 
 #[derive(Args)]
+struct ReproduceArgs {
+    #[arg(long, default_value = "runs/reproduce")]
+    out: PathBuf,
+    /// Run only shard I/N of every case's replicas (paper profile); merge by running again
+    /// without --shard once every part is in DIR.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Make the quick profile's steady checkpoints (in --steady-dir) instead of reproducing.
+    #[arg(long)]
+    make_steady: bool,
+    /// Directory of the quick profile's steady checkpoints (default: golden/steady/quick of
+    /// the checkout this binary was built from).
+    #[arg(long)]
+    steady_dir: Option<PathBuf>,
+    /// Analyse the finished runs in DIR again (fields, fits, figures, report) without running.
+    #[arg(long)]
+    analyse_only: bool,
+    /// Wall seconds between a running case's checkpoints.
+    #[arg(long, default_value_t = 60.0)]
+    checkpoint_every: f64,
+}
+
+#[derive(Args)]
 struct ResumeArgs {
     checkpoint: PathBuf,
     #[command(flatten)]
@@ -368,6 +429,15 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
             Ok(())
         }
         Command::Run(a) => run(a, profile),
+        Command::Reproduce(a) => reproduce::run(&reproduce::ReproducePlan {
+            profile: grains::reproduce::Profile::parse(profile.unwrap_or("quick"))?,
+            out: a.out,
+            shard: a.shard,
+            make_steady: a.make_steady,
+            steady_dir: a.steady_dir,
+            analyse_only: a.analyse_only,
+            checkpoint_every: a.checkpoint_every,
+        }),
         Command::Resume(a) => resume(a),
         Command::Ensemble(a) => {
             let spec = load_spec(&a.scene, profile, &a.set, a.seed)?;
@@ -381,9 +451,11 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
                     sample_every: a.sample_every,
                     cg_width: a.cg_width,
                     time_blocks: 1,
+                    steady: None,
                 },
                 out: a.out,
                 checkpoint_every: a.checkpoint_every,
+                keep_end_state: false,
             })
         }
         Command::Merge {
@@ -453,11 +525,6 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
             out,
             color,
         } => {
-            if !["speed", "id", "kind"].contains(&color.as_str()) {
-                return Err(CliError::BadInput(format!(
-                    "invalid --color = {color}: allowed speed | id | kind"
-                )));
-            }
             let world = World::restore(&files::read_checkpoint(&checkpoint)?)?;
             render::render(&world, &color, &out)
         }
@@ -520,6 +587,8 @@ fn execute(
     let plan = runner::RunPlan {
         steps,
         series_stride: series_stride(output.series_every, world.dt())?,
+        until_steady: output.steady.criterion(),
+        stop_after_averaging: false,
         out: output.out,
         checkpoint_every: output.checkpoint_every,
     };

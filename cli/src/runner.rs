@@ -6,6 +6,7 @@ use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::manifest;
 use grains::cg::averaging::ATTACHMENT;
+use grains::cg::steady::{SteadyCriterion, SteadyDetector, Verdict};
 use grains::cg::Averaging;
 use grains::checkpoint::{Body, Checkpoint, ENGINE_VERSION};
 use grains::{World, WorldState};
@@ -21,6 +22,42 @@ pub struct RunPlan {
     pub checkpoint_every: f64,
     /// Write DIR/series.csv with one row every this many steps (0 = no series).
     pub series_stride: u64,
+    /// Stop as soon as the flow meets this steady-state criterion (`steps` is then the most
+    /// the run may take; not meeting it by then is a failure, after the state is written).
+    pub until_steady: Option<SteadyCriterion>,
+    /// End the run as soon as the averaging window is complete (`steps` is then an upper
+    /// bound: with steady-state detection the window's end is known only once it starts).
+    pub stop_after_averaging: bool,
+}
+
+/// The `--until-steady` watch: kinetic energy per grain sampled every 0.1 time units.
+struct SteadyWatch {
+    detector: SteadyDetector,
+    stride: u64,
+}
+
+impl SteadyWatch {
+    fn new(c: &SteadyCriterion, world: &World, steps: u64) -> CliResult<SteadyWatch> {
+        let criterion = SteadyCriterion {
+            max_settle: steps as f64 * world.dt(),
+            ..*c
+        };
+        Ok(SteadyWatch {
+            detector: SteadyDetector::new(&criterion, world.dt(), world.step, 0)?,
+            stride: ((0.1 / world.dt()).round() as u64).max(1),
+        })
+    }
+
+    fn observe(&mut self, world: &World) -> Verdict {
+        let since = world.step - self.detector.start_step;
+        let window_end = since.is_multiple_of(self.detector.window_steps);
+        if !(since.is_multiple_of(self.stride) || window_end) {
+            return Verdict::Settling;
+        }
+        let n = world.particles.n_mobile.max(1) as f64;
+        self.detector
+            .sample(world.step, world.particles.kinetic_energy() / n, window_end)
+    }
 }
 
 const SERIES_HEADER: &str = "step,time,kinetic_energy,mean_vx,mean_vy,discharged";
@@ -57,7 +94,13 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
     let mut last_write = Instant::now();
     let mut done = 0u64;
     let mut series = Series::new(plan, world);
-    while done < plan.steps {
+    let mut watch = plan
+        .until_steady
+        .as_ref()
+        .map(|c| SteadyWatch::new(c, world, plan.steps))
+        .transpose()?;
+    let mut steady_at = None;
+    'outer: while done < plan.steps {
         let n = chunk.min(plan.steps - done);
         for _ in 0..n {
             if let Err(e) = world.step() {
@@ -75,8 +118,18 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
             }
             if let Some(a) = averaging.as_mut() {
                 a.observe(world);
+                if plan.stop_after_averaging && a.remaining_steps(world) == 0 {
+                    series.observe(world);
+                    break 'outer;
+                }
             }
             series.observe(world);
+            if let Some(w) = watch.as_mut() {
+                if w.observe(world) == Verdict::Steady {
+                    steady_at = Some(world.time());
+                    break 'outer;
+                }
+            }
         }
         done += n;
         last_good = (world.state(), attachments(&averaging));
@@ -106,7 +159,32 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
             "cg_width": a.acc.header.grid.dy,
         });
     }
-    write_manifest(&plan.out, &m)
+    if let Some(w) = &watch {
+        m["steady"] = serde_json::json!({
+            "criterion": "kinetic energy per grain, window means: the last K within tolerance \
+                          of their mean and first-to-last drift within tolerance",
+            "window": w.detector.window_steps as f64 * world.dt(),
+            "windows": w.detector.windows,
+            "tolerance": w.detector.tolerance,
+            "steady_at_time": steady_at,
+            "last_window_means": w.detector.history,
+        });
+    }
+    write_manifest(&plan.out, &m)?;
+    match (&watch, steady_at) {
+        (Some(w), None) => Err(CliError::Failure(format!(
+            "the flow did not become steady within the run (last window means of the kinetic \
+             energy per grain: {:?}); the state is in {}: resume it with --until-steady, or \
+             loosen --steady-tolerance",
+            w.detector.history,
+            ckpt.display()
+        ))),
+        (Some(_), Some(t)) => {
+            eprintln!("steady at t = {t:.2}");
+            Ok(())
+        }
+        _ => Ok(()),
+    }
 }
 
 /// The optional DIR/series.csv time series.

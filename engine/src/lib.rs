@@ -17,6 +17,7 @@ pub mod integrator;
 pub mod material;
 pub mod neighbors;
 pub mod particles;
+pub mod reproduce;
 pub mod rheology;
 pub mod rng;
 pub mod scene;

@@ -59,6 +59,10 @@ pub struct Block {
     /// Replica index (ensembles) or time-block index (single run).
     pub index: u64,
     pub samples: u64,
+    /// Simulated time at which this block's averaging began (the end of settling).
+    pub settled_at: f64,
+    /// Whether the flow met the steady-state criterion before averaging (None: fixed settle).
+    pub steady: Option<bool>,
     /// `cells × SUMS`, cell-major.
     pub sums: Vec<f64>,
 }
@@ -93,10 +97,12 @@ pub struct Accumulator {
 }
 
 impl Block {
-    pub fn new(index: u64, grid: &CgGrid) -> Block {
+    pub fn new(index: u64, grid: &CgGrid, settled_at: f64, steady: Option<bool>) -> Block {
         Block {
             index,
             samples: 0,
+            settled_at,
+            steady,
             sums: vec![0.0; grid.cells() * SUMS],
         }
     }
@@ -180,7 +186,8 @@ impl Block {
 }
 
 const MAGIC: &[u8; 8] = b"GRAINSCG";
-const VERSION: u32 = 1;
+/// 2: blocks record when averaging began and whether the flow was steady.
+const VERSION: u32 = 2;
 
 impl Accumulator {
     /// Bytes of an accumulator part: magic, version, bincode body, blake3 of the preceding bytes.

@@ -4,6 +4,7 @@
 
 use super::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
 use super::grid::CgGrid;
+use super::steady::{SteadyCriterion, SteadyDetector, Verdict};
 use crate::error::EngineError;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
@@ -20,6 +21,13 @@ pub struct Averaging {
     /// Time blocks of a single run (ignored for a replica, whose block is its index).
     pub time_blocks: u64,
     pub replica: Option<u64>,
+    /// Length of the averaging window in steps.
+    pub average_steps: u64,
+    /// While settling with steady-state detection: the detector (`first_step`/`end_step` are
+    /// then upper bounds, fixed when it decides).
+    pub detector: Option<SteadyDetector>,
+    /// Whether the flow met the steady criterion (None: a fixed settle time, no detection).
+    pub steady: Option<bool>,
     pub acc: Accumulator,
 }
 
@@ -31,6 +39,8 @@ pub struct AveragingPlan {
     pub sample_every: f64,
     pub cg_width: f64,
     pub time_blocks: u64,
+    /// Detect steady flow after `settle_time` (then a minimum) instead of a fixed settle.
+    pub steady: Option<SteadyCriterion>,
 }
 
 impl Averaging {
@@ -78,6 +88,16 @@ impl Averaging {
             return Err(EngineError::input("time_blocks", 0, ">= 1"));
         }
         let grid = CgGrid::for_scene(&world.spec, plan.cg_width)?;
+        let detector = plan
+            .steady
+            .as_ref()
+            .map(|c| SteadyDetector::new(c, dt, world.step, settle))
+            .transpose()?;
+        // With detection the window's position is an upper bound until the detector decides.
+        let settle_bound = match &detector {
+            Some(d) => d.deadline_step - world.step + d.window_steps,
+            None => settle,
+        };
         let own_toml = world.spec.to_toml();
         let (spec_toml, seed, replica, kind) = match ensemble {
             Some((toml, seed, k, total)) => (
@@ -89,11 +109,14 @@ impl Averaging {
             None => (own_toml, world.spec.seed, None, BlockKind::TimeBlock),
         };
         Ok(Averaging {
-            first_step: world.step + settle,
-            end_step: world.step + settle + average,
+            first_step: world.step + settle_bound,
+            end_step: world.step + settle_bound + average,
             stride,
             time_blocks: plan.time_blocks,
             replica,
+            average_steps: average,
+            steady: detector.as_ref().map(|_| false),
+            detector,
             acc: Accumulator {
                 header: Header {
                     spec_digest: spec_digest(&spec_toml),
@@ -111,6 +134,7 @@ impl Averaging {
     }
 
     /// Steps from the world's current step to the end of averaging.
+    /// (An upper bound while the steady-state detector has not decided.)
     pub fn remaining_steps(&self, world: &World) -> u64 {
         self.end_step.saturating_sub(world.step)
     }
@@ -118,6 +142,23 @@ impl Averaging {
     /// Call after every step: samples the world when the schedule says so.
     pub fn observe(&mut self, world: &World) {
         let s = world.step;
+        if let Some(d) = self.detector.as_mut() {
+            let since = s - d.start_step;
+            let window_end = since.is_multiple_of(d.window_steps);
+            if !(since.is_multiple_of(self.stride) || window_end) {
+                return;
+            }
+            let n = world.particles.n_mobile.max(1) as f64;
+            match d.sample(s, world.particles.kinetic_energy() / n, window_end) {
+                Verdict::Settling => return,
+                verdict => {
+                    self.steady = Some(verdict == Verdict::Steady);
+                    self.detector = None;
+                    self.first_step = s;
+                    self.end_step = s + self.average_steps;
+                }
+            }
+        }
         if s < self.first_step
             || s >= self.end_step
             || !(s - self.first_step).is_multiple_of(self.stride)
@@ -130,7 +171,10 @@ impl Averaging {
         };
         let grid = self.acc.header.grid.clone();
         if self.acc.blocks.last().is_none_or(|b| b.index != index) {
-            self.acc.blocks.push(Block::new(index, &grid));
+            let settled_at = self.first_step as f64 * world.dt();
+            self.acc
+                .blocks
+                .push(Block::new(index, &grid, settled_at, self.steady));
         }
         self.acc
             .blocks

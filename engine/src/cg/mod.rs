@@ -7,6 +7,7 @@ pub mod fields;
 pub mod filters;
 pub mod geometry;
 pub mod grid;
+pub mod steady;
 
 pub use accumulator::{Accumulator, Block, BlockKind, Header};
 pub use averaging::Averaging;

@@ -26,7 +26,8 @@ pub struct FlowMetrics {
     pub particle_steps: f64,
 }
 
-fn bulk(fields: &Fields, keep: &[bool], f: F) -> Estimate {
+/// Mean of field `f` over the kept cells, with the mean error (errors added linearly).
+pub fn bulk(fields: &Fields, keep: &[bool], f: F) -> Estimate {
     let cells: Vec<usize> = (0..keep.len())
         .filter(|&c| keep[c] && fields.get(c, f).is_finite())
         .collect();
@@ -56,6 +57,7 @@ pub fn incline_metrics(
         sample_every,
         cg_width: 1.0,
         time_blocks: 5,
+        steady: None,
     };
     let mut avg = Averaging::new(&world, &plan)?;
     let start = world.step;

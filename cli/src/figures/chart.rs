@@ -1,0 +1,237 @@
+//! Scatter charts with error bars, fitted curves, a legend, an optional inset and a text box:
+//! Figs. 3 and 4, the Beverloo and Bagnold charts. A log x axis is drawn as log10 of the data
+//! with the tick labels written back in data units.
+
+use super::{e, Figure};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+#[derive(Clone)]
+pub struct Series {
+    pub label: String,
+    pub color: RGBColor,
+    /// (x, y, y error; NaN for none)
+    pub points: Vec<(f64, f64, f64)>,
+    pub size: u32,
+}
+
+#[derive(Clone)]
+pub struct Curve {
+    pub label: String,
+    pub color: RGBColor,
+    pub points: Vec<(f64, f64)>,
+    pub dashed: bool,
+}
+
+#[derive(Clone, Default)]
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub log_x: bool,
+    pub series: Vec<Series>,
+    pub curves: Vec<Curve>,
+    /// Lines of a text box (fit parameters).
+    pub notes: Vec<String>,
+    pub legend: bool,
+    /// Legend in the lower right instead of the upper right.
+    pub legend_lower: bool,
+}
+
+pub struct Chart {
+    pub main: Panel,
+    pub inset: Option<Panel>,
+    /// Printed under the title of the main panel (the profile).
+    pub caption: String,
+    /// The inset in the upper right (default upper left).
+    pub inset_right: bool,
+}
+
+impl Panel {
+    fn tx(&self, x: f64) -> f64 {
+        if self.log_x {
+            x.log10()
+        } else {
+            x
+        }
+    }
+
+    fn ranges(&self) -> ((f64, f64), (f64, f64)) {
+        let mut xs = Vec::new();
+        let mut ys = Vec::new();
+        for s in &self.series {
+            for &(x, y, _) in &s.points {
+                if x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) {
+                    xs.push(self.tx(x));
+                    ys.push(y);
+                }
+            }
+        }
+        for c in &self.curves {
+            for &(x, y) in &c.points {
+                if x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) {
+                    xs.push(self.tx(x));
+                    ys.push(y);
+                }
+            }
+        }
+        let span = |v: &[f64]| {
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(*x), b.max(*x))
+                });
+            if !(lo.is_finite() && hi.is_finite()) {
+                (0.0, 1.0)
+            } else if hi - lo < 1e-12 {
+                (lo - 0.5, hi + 0.5)
+            } else {
+                let pad = 0.06 * (hi - lo);
+                (lo - pad, hi + pad)
+            }
+        };
+        (span(&xs), span(&ys))
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        caption: &str,
+        font: u32,
+    ) -> Result<(), String> {
+        let ((x0, x1), (y0, y1)) = self.ranges();
+        let title = if caption.is_empty() {
+            self.title.clone()
+        } else {
+            format!("{} — {caption}", self.title)
+        };
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, ("sans-serif", font + 2))
+            .margin(10)
+            .x_label_area_size(font * 3)
+            .y_label_area_size(font * 4)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(e)?;
+        let log_x = self.log_x;
+        let fmt_x = move |v: &f64| {
+            if log_x {
+                format!("{:.3}", 10f64.powf(*v))
+            } else {
+                format!("{v:.3}")
+            }
+        };
+        chart
+            .configure_mesh()
+            .light_line_style(WHITE)
+            .x_desc(self.x_label.as_str())
+            .y_desc(self.y_label.as_str())
+            .x_label_formatter(&fmt_x)
+            .label_style(("sans-serif", font))
+            .axis_desc_style(("sans-serif", font + 1))
+            .draw()
+            .map_err(e)?;
+        for s in &self.series {
+            let color = s.color;
+            let pts: Vec<(f64, f64, f64)> = s
+                .points
+                .iter()
+                .filter(|(x, y, _)| x.is_finite() && y.is_finite() && (!log_x || *x > 0.0))
+                .map(|&(x, y, err)| (self.tx(x), y, err))
+                .collect();
+            chart
+                .draw_series(pts.iter().filter(|p| p.2.is_finite() && p.2 > 0.0).map(
+                    |&(x, y, err)| {
+                        ErrorBar::new_vertical(x, y - err, y, y + err, color.mix(0.5), 3)
+                    },
+                ))
+                .map_err(e)?;
+            let size = s.size;
+            let drawn = chart
+                .draw_series(
+                    pts.iter()
+                        .map(|&(x, y, _)| Circle::new((x, y), size, color.filled())),
+                )
+                .map_err(e)?;
+            if !s.label.is_empty() {
+                drawn
+                    .label(s.label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
+            }
+        }
+        for c in &self.curves {
+            let color = c.color;
+            let pts: Vec<(f64, f64)> = c
+                .points
+                .iter()
+                .filter(|(x, y)| x.is_finite() && y.is_finite() && (!log_x || *x > 0.0))
+                .map(|&(x, y)| (self.tx(x), y))
+                .collect();
+            let style = color.stroke_width(2);
+            let drawn = if c.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                    .map_err(e)?
+            } else {
+                chart.draw_series(LineSeries::new(pts, style)).map_err(e)?
+            };
+            if !c.label.is_empty() {
+                drawn.label(c.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            }
+        }
+        if self.legend {
+            chart
+                .configure_series_labels()
+                .position(if self.legend_lower {
+                    SeriesLabelPosition::LowerRight
+                } else {
+                    SeriesLabelPosition::UpperRight
+                })
+                .label_font(("sans-serif", font))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(e)?;
+        }
+        if !self.notes.is_empty() {
+            let (w, h) = area.dim_in_pixel();
+            let line = (font + 4) as i32;
+            let top = h as i32 - line * self.notes.len() as i32 - (font * 3) as i32 - 12;
+            let left = (font * 4) as i32 + 16;
+            let _ = w;
+            for (k, text) in self.notes.iter().enumerate() {
+                area.draw(&Text::new(
+                    text.clone(),
+                    (left, top + k as i32 * line),
+                    ("sans-serif", font).into_font().color(&BLACK),
+                ))
+                .map_err(e)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Figure for Chart {
+    fn size(&self) -> (u32, u32) {
+        (1000, 720)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(e)?;
+        self.main.draw(root, &self.caption, 15)?;
+        if let Some(inset) = &self.inset {
+            // Upper-left corner, inside the main axes.
+            let x = if self.inset_right {
+                1000 - 360 - 25
+            } else {
+                95
+            };
+            let area = root.clone().shrink((x, 45), (360, 260));
+            area.fill(&WHITE.mix(0.95)).map_err(e)?;
+            inset.draw(&area, "", 11)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,120 @@
+//! Figures as SVG and PNG from one drawing routine: each figure implements `Figure` (drawing on
+//! any plotters backend), `save` writes both files. Text in the PNGs uses DejaVu Sans, embedded
+//! in the binary, so a fresh machine without fonts draws the same labels.
+
+pub mod chart;
+pub mod map;
+pub mod snapshot;
+
+use crate::error::{CliError, CliResult};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+pub trait Figure {
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Any plotters error as text (the backends' error types differ).
+pub fn e<T: std::fmt::Display>(x: T) -> String {
+    x.to_string()
+}
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        for style in [
+            FontStyle::Normal,
+            FontStyle::Bold,
+            FontStyle::Italic,
+            FontStyle::Oblique,
+        ] {
+            let bytes = match style {
+                FontStyle::Bold => dejavu::sans::bold(),
+                FontStyle::Italic | FontStyle::Oblique => dejavu::sans::oblique(),
+                FontStyle::Normal => dejavu::sans::regular(),
+            };
+            // The embedded font always parses; if it ever did not, text would be missing
+            // from the PNGs only (the SVGs name the font family instead).
+            let _ = plotters::style::register_font("sans-serif", style, bytes);
+        }
+    });
+}
+
+/// Writes the figure to `path` (.svg or .png).
+pub fn save_as(fig: &impl Figure, path: &Path) -> CliResult<()> {
+    register_font();
+    let fail = |m: String| CliError::Failure(format!("{}: {m}", path.display()));
+    match path.extension().and_then(|x| x.to_str()) {
+        Some("svg") => {
+            let root = SVGBackend::new(path, fig.size()).into_drawing_area();
+            fig.draw(&root).map_err(fail)?;
+            root.present().map_err(|x| fail(x.to_string()))
+        }
+        Some("png") => {
+            let root = BitMapBackend::new(path, fig.size()).into_drawing_area();
+            fig.draw(&root).map_err(fail)?;
+            root.present().map_err(|x| fail(x.to_string()))
+        }
+        _ => Err(CliError::BadInput(format!(
+            "invalid --out = {}: allowed a .svg or .png file",
+            path.display()
+        ))),
+    }
+}
+
+/// Writes `base.svg` and `base.png`.
+pub fn save(fig: &impl Figure, base: &Path) -> CliResult<Vec<PathBuf>> {
+    // Not `with_extension`: names such as `fig1a-incline-19.5` hold a dot of their own.
+    let out: Vec<PathBuf> = ["svg", "png"]
+        .iter()
+        .map(|x| PathBuf::from(format!("{}.{x}", base.display())))
+        .collect();
+    for p in &out {
+        save_as(fig, p)?;
+    }
+    Ok(out)
+}
+
+/// A perceptually ordered blue → yellow ramp (viridis-like) for t in [0, 1].
+pub fn ramp(t: f64) -> RGBColor {
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let stops = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let s = t * (stops.len() - 1) as f64;
+    let k = (s as usize).min(stops.len() - 2);
+    let u = s - k as f64;
+    let (a, b) = (stops[k], stops[k + 1]);
+    RGBColor(
+        (a.0 + (b.0 - a.0) * u) as u8,
+        (a.1 + (b.1 - a.1) * u) as u8,
+        (a.2 + (b.2 - a.2) * u) as u8,
+    )
+}
+
+/// Blue → white → red for t in [0, 1] (0.5 white): signed quantities such as ψ.
+pub fn diverging(t: f64) -> RGBColor {
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    if t < 0.5 {
+        let u = t / 0.5;
+        RGBColor((40.0 + 215.0 * u) as u8, (80.0 + 175.0 * u) as u8, 255)
+    } else {
+        let u = (t - 0.5) / 0.5;
+        RGBColor(255, (255.0 - 175.0 * u) as u8, (255.0 - 215.0 * u) as u8)
+    }
+}

@@ -1,0 +1,148 @@
+//! Fig. 1: a snapshot of the particles drawn to scale: mobile grains coloured (by speed, id or
+//! kind), fixed disks and walls grey, the axes in units of d and an arrow for gravity.
+
+use super::{e, ramp, Figure};
+use grains::domain::Wall;
+use grains::World;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+pub struct Snapshot<'a> {
+    pub world: &'a World,
+    /// speed | id | kind
+    pub color: String,
+    /// Appended to the caption (e.g. the profile).
+    pub note: String,
+}
+
+pub const COLORS: [&str; 3] = ["speed", "id", "kind"];
+
+impl Snapshot<'_> {
+    /// (scale in pixels per d, y range)
+    fn layout(&self) -> (f64, f64, f64) {
+        let p = &self.world.particles;
+        let length = self.world.domain.length;
+        let (ymin, ymax) = p
+            .bodies
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
+                (a.min(q.pos.y - q.radius), b.max(q.pos.y + q.radius))
+            });
+        let (ymin, ymax) = (ymin.min(0.0) - 1.0, ymax + 1.0);
+        let scale = (900.0 / length).min(900.0 / (ymax - ymin)).max(2.0);
+        (scale, ymin, ymax)
+    }
+}
+
+impl Figure for Snapshot<'_> {
+    fn size(&self) -> (u32, u32) {
+        let (scale, ymin, ymax) = self.layout();
+        (
+            (self.world.domain.length * scale) as u32 + 90,
+            ((ymax - ymin) * scale) as u32 + 80,
+        )
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(e)?;
+        let (scale, ymin, ymax) = self.layout();
+        let color = self.color.as_str();
+        let p = &self.world.particles;
+        let length = self.world.domain.length;
+        let speed_max = p.bodies[..p.n_mobile]
+            .iter()
+            .fold(1e-12f64, |m, b| m.max(b.vel.length()));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "{} at t = {:.2} (colour: {color}; max speed {speed_max:.3} √(gd)){}",
+                    self.world.spec.kind.name(),
+                    self.world.time(),
+                    self.note
+                ),
+                ("sans-serif", 16),
+            )
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(40)
+            .build_cartesian_2d(0.0..length, ymin..ymax)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x / d")
+            .y_desc("y / d")
+            .draw()
+            .map_err(e)?;
+        let px = |r: f64| ((r * scale).round() as i32).max(1);
+        for k in 0..p.len() {
+            let b = &p.bodies[k];
+            let x = self.world.domain.wrap_x(b.pos.x);
+            let fill = if p.is_fixed(k) {
+                RGBColor(120, 120, 120)
+            } else {
+                match color {
+                    "id" => ramp((p.ids[k] as f64 * 0.618_033_988_75).fract()),
+                    "kind" => RGBColor(70, 130, 180),
+                    _ => ramp(b.vel.length() / speed_max),
+                }
+            };
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (x, b.pos.y),
+                    px(b.radius),
+                    fill.filled(),
+                )))
+                .map_err(e)?;
+        }
+        for wall in &self.world.domain.walls {
+            match wall {
+                Wall::Circle { center, radius } => {
+                    chart
+                        .draw_series(std::iter::once(Circle::new(
+                            (center.x, center.y),
+                            px(*radius),
+                            RGBColor(80, 80, 80).filled(),
+                        )))
+                        .map_err(e)?;
+                }
+                Wall::Segment { a, b } => {
+                    for s in [-length, 0.0, length] {
+                        chart
+                            .draw_series(LineSeries::new(
+                                vec![(a.x + s, a.y), (b.x + s, b.y)],
+                                BLACK.stroke_width(3),
+                            ))
+                            .map_err(e)?;
+                    }
+                }
+                Wall::Line { point, .. } => {
+                    chart
+                        .draw_series(LineSeries::new(
+                            vec![(0.0, point.y), (length, point.y)],
+                            BLACK.stroke_width(3),
+                        ))
+                        .map_err(e)?;
+                }
+            }
+        }
+        // Gravity arrow in the top-left corner, 4 d long.
+        let g = self.world.gravity.normalize_or_zero();
+        let start = (0.1 * length, ymax - 0.1 * (ymax - ymin));
+        let end = (start.0 + 4.0 * g.x, start.1 + 4.0 * g.y);
+        chart
+            .draw_series(LineSeries::new(vec![start, end], RED.stroke_width(3)))
+            .map_err(e)?;
+        chart
+            .draw_series(std::iter::once(Circle::new(end, 4, RED.filled())))
+            .map_err(e)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                "g",
+                (start.0 + 0.5, start.1 + 0.5),
+                ("sans-serif", 14),
+            )))
+            .map_err(e)?;
+        Ok(())
+    }
+}

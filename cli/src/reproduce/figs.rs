@@ -1,0 +1,547 @@
+//! The reproduction's figures (SVG + PNG each) from the analysed cases: Fig. 1 snapshots,
+//! Fig. 2 streamlines over ψ, Fig. 3 μ(I) and φ(I) with fits, Fig. 4 fluidity, S1/S2 maps of
+//! ε and α, and the two charts beyond the paper (Beverloo, Bagnold profiles).
+
+use crate::error::CliResult;
+use crate::figures::chart::{Chart, Curve, Panel, Series};
+use crate::figures::map::FieldMap;
+use crate::figures::snapshot::Snapshot;
+use crate::figures::{diverging, ramp, save};
+use crate::files;
+use grains::cg::fields::F;
+use grains::cg::filters::{keep_mask, FilterOptions};
+use grains::reproduce::analysis::{Beverloo, CaseResult, CellPoint, GeometryFits};
+use grains::reproduce::streamlines::VelocityGrid;
+use grains::reproduce::Profile;
+use grains::rheology::FitResult;
+use grains::{SceneKind, World};
+use plotters::style::RGBColor;
+use std::path::{Path, PathBuf};
+
+/// One figure of the report: its name, caption and files.
+pub struct FigureFile {
+    pub name: String,
+    pub caption: String,
+    pub files: Vec<PathBuf>,
+}
+
+pub struct Inputs<'a> {
+    pub profile: Profile,
+    pub cases: &'a [CaseResult],
+    pub fits: &'a [GeometryFits],
+    pub beverloo: Option<Beverloo>,
+    /// A state to draw per case (same order as `cases`).
+    pub snapshots: &'a [Option<PathBuf>],
+}
+
+/// Colour of a case: a family per geometry, darker for larger θ or D_o.
+fn case_color(cases: &[CaseResult], k: usize) -> RGBColor {
+    let g = cases[k].case.geometry;
+    let same: Vec<usize> = (0..cases.len())
+        .filter(|&j| cases[j].case.geometry == g)
+        .collect();
+    let rank = same.iter().position(|&j| j == k).unwrap_or(0) as f64;
+    let t = if same.len() > 1 {
+        rank / (same.len() - 1) as f64
+    } else {
+        1.0
+    };
+    let (light, dark) = match g {
+        SceneKind::Incline => ((150.0, 190.0, 240.0), (10.0, 40.0, 140.0)),
+        SceneKind::Intruder => ((150.0, 220.0, 150.0), (10.0, 110.0, 30.0)),
+        _ => ((250.0, 190.0, 120.0), (170.0, 20.0, 20.0)),
+    };
+    let mix = |a: f64, b: f64| (a + (b - a) * t) as u8;
+    RGBColor(
+        mix(light.0, dark.0),
+        mix(light.1, dark.1),
+        mix(light.2, dark.2),
+    )
+}
+
+fn geometry_color(g: SceneKind) -> RGBColor {
+    match g {
+        SceneKind::Incline => RGBColor(10, 40, 140),
+        SceneKind::Intruder => RGBColor(10, 110, 30),
+        _ => RGBColor(170, 20, 20),
+    }
+}
+
+/// The case to show for a geometry: the preferred parameter, else the largest one.
+fn pick(cases: &[CaseResult], g: SceneKind, preferred: f64) -> Option<usize> {
+    let of: Vec<usize> = (0..cases.len())
+        .filter(|&k| cases[k].case.geometry == g)
+        .collect();
+    of.iter()
+        .copied()
+        .find(|&k| cases[k].case.parameter == preferred)
+        .or_else(|| of.last().copied())
+}
+
+fn series_of(
+    cases: &[CaseResult],
+    x: impl Fn(&CellPoint) -> f64,
+    y: impl Fn(&CellPoint) -> (f64, f64),
+) -> Vec<Series> {
+    let mut labelled = Vec::new();
+    (0..cases.len())
+        .map(|k| {
+            let g = cases[k].case.geometry;
+            let label = if labelled.contains(&g) {
+                String::new()
+            } else {
+                labelled.push(g);
+                format!(
+                    "{} ({})",
+                    g.name(),
+                    cases
+                        .iter()
+                        .filter(|c| c.case.geometry == g)
+                        .map(|c| c.case.parameter.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            };
+            Series {
+                label,
+                color: case_color(cases, k),
+                points: cases[k]
+                    .points
+                    .iter()
+                    .map(|p| {
+                        let (v, err) = y(p);
+                        (x(p), v, err)
+                    })
+                    .collect(),
+                size: 2,
+            }
+        })
+        .collect()
+}
+
+fn i_range(cases: &[CaseResult], g: SceneKind) -> Option<(f64, f64)> {
+    let (lo, hi) = cases
+        .iter()
+        .filter(|c| c.case.geometry == g)
+        .flat_map(|c| c.points.iter())
+        .map(|p| p.inertial.value)
+        .filter(|i| i.is_finite() && *i > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(a, b), i| (a.min(i), b.max(i)));
+    (lo.is_finite() && hi > lo).then_some((lo, hi))
+}
+
+fn model_curve(fit: &FitResult, range: (f64, f64), mu: bool) -> Vec<(f64, f64)> {
+    let (lo, hi) = range;
+    (0..=60)
+        .map(|k| {
+            let i = lo * (hi / lo).powf(k as f64 / 60.0);
+            let v = &fit.values;
+            let y = if mu {
+                v[0] + (v[1] - v[0]) / (1.0 + v[2] / i)
+            } else {
+                v[0] - v[1] * i.powf(v[2])
+            };
+            (i, y)
+        })
+        .collect()
+}
+
+fn fit_note(g: &str, fit: &Result<FitResult, String>) -> String {
+    match fit {
+        Ok(f) => {
+            let params: Vec<String> = f
+                .names
+                .iter()
+                .zip(f.values.iter().zip(&f.errors))
+                .map(|(n, (v, e))| format!("{n} = {v:.4} ± {e:.4}"))
+                .collect();
+            format!("{g}: {}  (χ²_red {:.2})", params.join(", "), f.chi2_reduced)
+        }
+        Err(e) => format!("{g}: no fit ({})", e.chars().take(60).collect::<String>()),
+    }
+}
+
+fn fit_curves(inputs: &Inputs, mu: bool) -> (Vec<Curve>, Vec<String>) {
+    let mut curves = Vec::new();
+    let mut notes = Vec::new();
+    for f in inputs.fits.iter().filter(|f| f.name != "all") {
+        let g = match f.name.as_str() {
+            "incline" => SceneKind::Incline,
+            "intruder" => SceneKind::Intruder,
+            _ => SceneKind::Silo,
+        };
+        let fit = if mu { &f.mu } else { &f.phi };
+        notes.push(fit_note(&f.name, fit));
+        if let (Ok(r), Some(range)) = (fit, i_range(inputs.cases, g)) {
+            curves.push(Curve {
+                label: format!("{} fit", f.name),
+                color: geometry_color(g),
+                points: model_curve(r, range, mu),
+                dashed: g == SceneKind::Incline,
+            });
+        }
+    }
+    (curves, notes)
+}
+
+pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
+    files::create_dir(dir)?;
+    let caption = inputs.profile.caption().to_string();
+    let cases = inputs.cases;
+    let mut out = Vec::new();
+    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
+        out.push(FigureFile {
+            name: name.to_string(),
+            caption: text,
+            files,
+        })
+    };
+
+    // Fig. 1: snapshots.
+    for (g, preferred, tag) in [
+        (SceneKind::Incline, 19.5, "a"),
+        (SceneKind::Intruder, 19.5, "b"),
+        (SceneKind::Silo, 20.0, "c"),
+    ] {
+        let Some(k) = pick(cases, g, preferred) else {
+            continue;
+        };
+        let Some(path) = inputs.snapshots[k].as_ref().filter(|p| p.exists()) else {
+            continue;
+        };
+        let world = World::restore(&files::read_checkpoint(path)?)?;
+        let fig = Snapshot {
+            world: &world,
+            color: "speed".into(),
+            note: format!(" — {}", inputs.profile.name()),
+        };
+        let name = format!("fig1{tag}-{}", cases[k].case.name);
+        let files = save(&fig, &dir.join(&name))?;
+        push(&name, format!("Fig. 1{tag}: snapshot of {} ({}), coloured by speed; fixed bodies grey; the arrow is gravity. {caption}", cases[k].case.name, cases[k].case.label()), files);
+    }
+
+    // Fig. 2 and S1/S2: maps for the silo (D_o = 20 d) and the intruder (19.5°).
+    for (g, preferred, tag) in [
+        (SceneKind::Silo, 20.0, "a"),
+        (SceneKind::Intruder, 19.5, "b"),
+    ] {
+        let Some(k) = pick(cases, g, preferred) else {
+            continue;
+        };
+        let c = &cases[k];
+        let grid = c.fields.grid.clone();
+        let n = grid.cells();
+        let value = |f: F| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    if c.fields.get(i, F::Rho) > 0.0 {
+                        c.fields.get(i, f)
+                    } else {
+                        f64::NAN
+                    }
+                })
+                .collect()
+        };
+        let (vx, vy) = (value(F::Vx), value(F::Vy));
+        let field = VelocityGrid {
+            grid: &grid,
+            vx: &vx,
+            vy: &vy,
+        };
+        let (y_window, seeds): ((f64, f64), Vec<(f64, f64)>) = match g {
+            SceneKind::Silo => {
+                let top = c.spec.silo.as_ref().map_or(40.0, |s| s.fill_height);
+                let seeds = (0..)
+                    .map(|j| 1.5 + 3.0 * j as f64)
+                    .take_while(|x| *x < grid.period)
+                    .map(|x| (x, top - 6.0))
+                    .collect();
+                ((grid.y0, top + 2.0), seeds)
+            }
+            _ => {
+                let seeds = (0..)
+                    .map(|j| 1.0 + 1.5 * j as f64)
+                    .take_while(|y| *y < 20.0)
+                    .map(|y| (0.25, y))
+                    .collect();
+                (
+                    (0.0, 20.0_f64.min(grid.y0 + grid.ny as f64 * grid.dy)),
+                    seeds,
+                )
+            }
+        };
+        let streamlines: Vec<Vec<(f64, f64)>> = seeds
+            .iter()
+            .map(|s| field.trace(*s, 0.25, 2 * (grid.period as usize + 80) * 4, 1e-3))
+            .collect();
+        let circles: Vec<(f64, f64, f64)> = c
+            .spec
+            .intruder
+            .as_ref()
+            .map(|i| (i.x, i.height, i.radius))
+            .into_iter()
+            .collect();
+        // S1/S2 show the region the rheology uses (5 d from boundaries, 10 d below the surface).
+        let region = keep_mask(
+            &c.fields,
+            &c.spec,
+            &FilterOptions {
+                max_relative_error: None,
+                ..FilterOptions::PAPER
+            },
+        );
+        let masked = |f: F| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    if region[i] {
+                        c.fields.get(i, f)
+                    } else {
+                        f64::NAN
+                    }
+                })
+                .collect()
+        };
+        let maps = [
+            ("fig2", "ψ", value(F::Psi), (-1.0, 1.0), diverging as fn(f64) -> RGBColor, streamlines.clone(), "Fig. 2: streamlines over the flow-type parameter ψ (1 extension, 0 shear, −1 rotation)"),
+            ("figS1", "ε = ∇·v/γ̇", masked(F::Dilation), (-0.1, 0.1), diverging, Vec::new(), "Fig. S1: scaled dilation rate ε = ∇·v/γ̇ in the rheology region"),
+            ("figS2", "α (degrees)", masked(F::AlphaDeg), (0.0, 20.0), ramp, Vec::new(), "Fig. S2: angle α between the principal directions of σ and D in the rheology region"),
+        ];
+        for (fig, bar, values, range, colormap, lines, text) in maps {
+            let name = format!("{fig}{tag}-{}", c.case.name);
+            let map = FieldMap {
+                title: format!("{} {}", c.case.name, bar),
+                caption: caption.clone(),
+                grid: grid.clone(),
+                values,
+                range,
+                colormap,
+                colorbar_label: bar.to_string(),
+                streamlines: lines,
+                circles: circles.clone(),
+                y_window,
+            };
+            let files = save(&map, &dir.join(&name))?;
+            push(
+                &name,
+                format!("{text}; {} ({}). {caption}", c.case.name, c.case.label()),
+                files,
+            );
+        }
+    }
+
+    // Fig. 3a: μ vs I with fits, inset μ vs ψ.
+    let (curves, notes) = fit_curves(inputs, true);
+    let mu_psi: Vec<CaseResult> = cases
+        .iter()
+        .filter(|c| c.case.geometry != SceneKind::Incline)
+        .cloned()
+        .collect();
+    let fig = Chart {
+        main: Panel {
+            title: "Fig. 3a: μ vs I".into(),
+            x_label: "inertial number I (log scale)".into(),
+            y_label: "μ = |τ|/P".into(),
+            log_x: true,
+            series: series_of(cases, |p| p.inertial.value, |p| (p.mu.value, p.mu.error)),
+            curves,
+            notes,
+            legend: true,
+            legend_lower: true,
+        },
+        inset: Some(Panel {
+            title: "inset: μ vs ψ".into(),
+            x_label: "ψ".into(),
+            y_label: "μ".into(),
+            series: series_of(&mu_psi, |p| p.psi, |p| (p.mu.value, f64::NAN)),
+            ..Panel::default()
+        }),
+        caption: caption.clone(),
+        inset_right: false,
+    };
+    push("fig3a-mu-I", format!("Fig. 3a: μ against I in the kept cells of every case (5 d from boundaries, 10 d below the surface, relative errors ≤ 1.5%), with the μ(I) fit per geometry; inset: μ against ψ (silo and intruder). {caption}"), save(&fig, &dir.join("fig3a-mu-I"))?);
+
+    // Fig. 3b: φ vs I with fits.
+    let (curves, notes) = fit_curves(inputs, false);
+    let fig = Chart {
+        main: Panel {
+            title: "Fig. 3b: φ vs I".into(),
+            x_label: "inertial number I (log scale)".into(),
+            y_label: "solid fraction φ".into(),
+            log_x: true,
+            series: series_of(cases, |p| p.inertial.value, |p| (p.phi.value, p.phi.error)),
+            curves,
+            notes,
+            legend: true,
+            legend_lower: false,
+        },
+        inset: None,
+        caption: caption.clone(),
+        inset_right: false,
+    };
+    push(
+        "fig3b-phi-I",
+        format!("Fig. 3b: φ against I with the φ(I) = φ_m − b Iⁿ fit per geometry. {caption}"),
+        save(&fig, &dir.join("fig3b-phi-I"))?,
+    );
+
+    // Fig. 4: f vs φ, inset f vs I.
+    let fig = Chart {
+        main: Panel {
+            title: "Fig. 4: f = 1/(μT) vs φ".into(),
+            x_label: "solid fraction φ".into(),
+            y_label: "scaled fluidity f = 1/(μT), T = u/(γ̇d)".into(),
+            series: series_of(
+                cases,
+                |p| p.phi.value,
+                |p| (p.fluidity.value, p.fluidity.error),
+            ),
+            legend: true,
+            legend_lower: true,
+            ..Panel::default()
+        },
+        inset: Some(Panel {
+            title: "inset: f vs I".into(),
+            x_label: "I (log)".into(),
+            y_label: "f".into(),
+            log_x: true,
+            series: series_of(
+                cases,
+                |p| p.inertial.value,
+                |p| (p.fluidity.value, f64::NAN),
+            ),
+            ..Panel::default()
+        }),
+        caption: caption.clone(),
+        inset_right: true,
+    };
+    push(
+        "fig4-fluidity",
+        format!(
+            "Fig. 4: scaled granular fluidity f = 1/(μT) against φ; inset: against I. {caption}"
+        ),
+        save(&fig, &dir.join("fig4-fluidity"))?,
+    );
+
+    // Beyond the paper: Beverloo.
+    let silo: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.case.geometry == SceneKind::Silo)
+        .collect();
+    if silo.iter().any(|c| c.discharge.is_some()) {
+        let points: Vec<(f64, f64, f64)> = silo
+            .iter()
+            .filter_map(|c| c.discharge.map(|w| (c.case.parameter, w.value, w.error)))
+            .collect();
+        let mut curves = Vec::new();
+        let mut notes = Vec::new();
+        if let Some(b) = inputs.beverloo {
+            let (lo, hi) = points.iter().fold((f64::INFINITY, 0.0f64), |(a, z), p| {
+                (a.min(p.0), z.max(p.0))
+            });
+            curves.push(Curve {
+                label: "Beverloo C (D_o − k d)^{3/2}".into(),
+                color: RGBColor(0, 0, 0),
+                points: (0..=40)
+                    .map(|j| {
+                        let d = lo + (hi - lo) * j as f64 / 40.0;
+                        (d, b.c.value * (d - b.k.value).max(0.0).powf(1.5))
+                    })
+                    .collect(),
+                dashed: true,
+            });
+            notes.push(format!(
+                "k = {:.2} ± {:.2} d, C = {:.3} ± {:.3} grains/(√(d/g) d^1.5), χ²_red {:.2}",
+                b.k.value, b.k.error, b.c.value, b.c.error, b.chi2_reduced
+            ));
+        }
+        let fig = Chart {
+            main: Panel {
+                title: "Silo discharge rate vs orifice".into(),
+                x_label: "orifice D_o / d".into(),
+                y_label: "discharge rate (grains per √(d/g))".into(),
+                series: vec![Series {
+                    label: "mass flux through the bulk".into(),
+                    color: RGBColor(170, 20, 20),
+                    points,
+                    size: 5,
+                }],
+                curves,
+                notes,
+                legend: true,
+                legend_lower: true,
+                ..Panel::default()
+            },
+            inset: None,
+            caption: caption.clone(),
+            inset_right: false,
+        };
+        push("beverloo", format!("Beyond the paper: silo discharge rate (the steady mass flux through horizontal lines of the bulk, in grains per √(d/g)) against D_o with Beverloo's law. {caption}"), save(&fig, &dir.join("beverloo"))?);
+    }
+
+    // Beyond the paper: incline velocity profiles with Bagnold fits.
+    let incline: Vec<usize> = (0..cases.len())
+        .filter(|&k| cases[k].case.geometry == SceneKind::Incline)
+        .collect();
+    if !incline.is_empty() {
+        let mut series = Vec::new();
+        let mut curves = Vec::new();
+        let mut notes = Vec::new();
+        for &k in &incline {
+            let c = &cases[k];
+            let Some(p) = &c.profile else { continue };
+            let color = case_color(cases, k);
+            series.push(Series {
+                label: c.case.label(),
+                color,
+                points: p
+                    .y
+                    .iter()
+                    .zip(&p.vx)
+                    .map(|(y, v)| (*v, *y, f64::NAN))
+                    .collect(),
+                size: 2,
+            });
+            if let Some(fit) = &p.fit {
+                let h = p.surface - 0.8;
+                curves.push(Curve {
+                    label: String::new(),
+                    color,
+                    points: p
+                        .y
+                        .iter()
+                        .map(|y| {
+                            let depth = (h - (y - 0.8)).max(0.0);
+                            (
+                                fit.values[0] + fit.values[1] * (h.powf(1.5) - depth.powf(1.5)),
+                                *y,
+                            )
+                        })
+                        .collect(),
+                    dashed: true,
+                });
+                notes.push(format!(
+                    "{}°: v_base = {:.2}, A = {:.4}, ⟨v⟩/v_surface = {:.3}",
+                    c.case.parameter, fit.values[0], fit.values[1], p.mean_over_surface
+                ));
+            }
+        }
+        let fig = Chart {
+            main: Panel {
+                title: "Incline velocity profiles".into(),
+                x_label: "v_x / √(gd)".into(),
+                y_label: "height y / d".into(),
+                series,
+                curves,
+                notes,
+                legend: true,
+                legend_lower: true,
+                ..Panel::default()
+            },
+            inset: None,
+            caption: caption.clone(),
+            inset_right: false,
+        };
+        push("incline-profiles", format!("Beyond the paper: incline velocity profiles v_x(y) with Bagnold fits v_b + A (H^{{3/2}} − (H − y)^{{3/2}}) (dashed; Bagnold without slip has ⟨v⟩/v_surface = 3/5). {caption}"), save(&fig, &dir.join("incline-profiles"))?);
+    }
+    Ok(out)
+}

@@ -1,0 +1,158 @@
+//! `grains reproduce --profile quick|paper [--out DIR] [--shard i/n]`: the paper's study end to
+//! end — the cases' runs (resumable; shardable for the ensemble profiles), their fields, the
+//! fits, the figures, and a report that checks each of the paper's claims against the data.
+//! Layout of DIR: cases/NAME/ (runs), fields/NAME/fields.{csv,vti}, figures/*.{svg,png},
+//! fits.json, manifest.json, report.md, report.html.
+
+pub mod cost;
+pub mod figs;
+pub mod report;
+pub mod runs;
+pub mod steady_set;
+mod summary;
+
+use crate::error::{CliError, CliResult};
+use crate::files;
+use grains::cg::filters::FilterOptions;
+use grains::ensemble::Shard;
+use grains::reproduce::analysis::{analyse_case, fit_beverloo, fit_points, CaseResult};
+use grains::reproduce::claims;
+use grains::reproduce::{cases, Case, Profile, Start};
+use grains::SceneKind;
+use std::path::PathBuf;
+use std::time::Instant;
+
+pub struct ReproducePlan {
+    pub profile: Profile,
+    pub out: PathBuf,
+    pub shard: Option<String>,
+    pub make_steady: bool,
+    pub steady_dir: Option<PathBuf>,
+    /// Only analyse what is in DIR (no runs).
+    pub analyse_only: bool,
+    pub checkpoint_every: f64,
+}
+
+/// The filters of a profile: the paper's, except the tiny test profile (whose few cells never
+/// reach 1.5% errors) keeps the geometric filters only, scaled to its small scenes.
+fn filters(profile: Profile) -> FilterOptions {
+    match profile {
+        Profile::Tiny => FilterOptions {
+            boundary_distance: Some(1.0),
+            surface_distance: Some(2.0),
+            max_relative_error: None,
+        },
+        _ => FilterOptions::PAPER,
+    }
+}
+
+pub fn run(plan: &ReproducePlan) -> CliResult<()> {
+    let steady_dir = plan
+        .steady_dir
+        .clone()
+        .unwrap_or_else(steady_set::default_dir);
+    if plan.make_steady {
+        let quick: Vec<Case> = cases(Profile::Quick)
+            .into_iter()
+            .filter(|c| c.start == Start::Steady)
+            .collect();
+        return steady_set::make(&quick, &steady_dir);
+    }
+    let shard = match &plan.shard {
+        None => Shard::WHOLE,
+        Some(s) if plan.profile == Profile::Quick => {
+            return Err(CliError::BadInput(format!(
+                "invalid --shard = {s} with --profile quick: the quick profile is one run per \
+                 case from a shipped steady state; shard the paper profile"
+            )))
+        }
+        Some(s) => Shard::parse(s)?,
+    };
+    let all = cases(plan.profile);
+    println!("reproduce: {}", plan.profile.caption());
+    cost::print_plan(&all, plan.profile, &steady_dir)?;
+    files::create_dir(&plan.out)?;
+    let start = Instant::now();
+    let runs = if plan.analyse_only {
+        runs::collect_existing(&all, plan.profile, &plan.out, &steady_dir)?
+    } else {
+        runs::run_all(
+            &all,
+            &runs::RunOptions {
+                profile: plan.profile,
+                out: &plan.out,
+                shard,
+                steady_dir: &steady_dir,
+                checkpoint_every: plan.checkpoint_every,
+            },
+        )?
+    };
+    let run_seconds = start.elapsed().as_secs_f64();
+    let missing: Vec<&str> = all
+        .iter()
+        .zip(&runs)
+        .filter(|(_, r)| r.is_none())
+        .map(|(c, _)| c.name.as_str())
+        .collect();
+    if !missing.is_empty() {
+        println!(
+            "runs of shard {}/{} done; not analysed yet (parts missing): {}",
+            shard.index,
+            shard.count,
+            missing.join(", ")
+        );
+        return Ok(());
+    }
+    let runs: Vec<runs::CaseRun> = runs.into_iter().map(|r| r.expect("checked")).collect();
+    let opts = filters(plan.profile);
+    let mut results: Vec<CaseResult> = Vec::new();
+    for (case, run) in all.iter().zip(&runs) {
+        results.push(analyse_case(case, &run.acc, &opts)?);
+        crate::fields_out::write(&run.acc, &opts, &plan.out.join("fields").join(&case.name))?;
+    }
+    let mut fits = Vec::new();
+    for g in claims::GEOMETRIES {
+        let pts: Vec<_> = results
+            .iter()
+            .filter(|r| r.case.geometry == g && r.steady_blocks > 0)
+            .flat_map(|r| r.points.iter())
+            .collect();
+        fits.push(fit_points(g.name(), &pts));
+    }
+    let pooled: Vec<_> = results.iter().flat_map(|r| r.points.iter()).collect();
+    fits.push(fit_points("all", &pooled));
+    let silo: Vec<(f64, grains::study::flow::Estimate)> = results
+        .iter()
+        .filter(|r| r.case.geometry == SceneKind::Silo)
+        .filter_map(|r| r.discharge.map(|w| (r.case.parameter, w)))
+        .collect();
+    let beverloo = fit_beverloo(&silo);
+    let verdicts = claims::check(&results, &fits);
+    let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
+    let figures = figs::make_all(
+        &plan.out.join("figures"),
+        &figs::Inputs {
+            profile: plan.profile,
+            cases: &results,
+            fits: &fits,
+            beverloo,
+            snapshots: &snapshots,
+        },
+    )?;
+    summary::write_all(&summary::Summary {
+        profile: plan.profile,
+        out: &plan.out,
+        results: &results,
+        runs: &runs,
+        fits: &fits,
+        beverloo,
+        claims: &verdicts,
+        figures: &figures,
+        run_seconds,
+    })?;
+    for c in &verdicts {
+        println!("{:<18} {:<14} {}", c.id, c.verdict.word(), c.evidence);
+    }
+    println!("report {}", plan.out.join("report.md").display());
+    Ok(())
+}

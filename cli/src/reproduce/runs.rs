@@ -1,0 +1,237 @@
+//! The simulation half of `reproduce`: each case in DIR/cases/NAME/, resumable.
+//! - quick (from a shipped steady state): one run with time blocks; DIR/cases/NAME/state.ckpt
+//!   carries the averaging while it runs, cg.acc is written when it ends.
+//! - paper, tiny (from scratch): an ensemble per case (`grains ensemble` underneath, so the
+//!   same replicas/, part-I-of-N.acc files and merge); a complete set of parts found in the
+//!   case directory (e.g. copied from the shards' machines) is merged and used as it is.
+
+use super::steady_set::{self, Manifest};
+use crate::ensemble::{self, EnsemblePlan};
+use crate::error::{CliError, CliResult};
+use crate::runner::{self, RunPlan};
+use grains::cg::averaging::ATTACHMENT;
+use grains::cg::{Accumulator, Averaging};
+use grains::ensemble::Shard;
+use grains::reproduce::{Case, Profile, Start};
+use grains::World;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+pub fn case_dir(out: &Path, case: &Case) -> PathBuf {
+    out.join("cases").join(&case.name)
+}
+
+/// What the analysis reads of a finished case.
+pub struct CaseRun {
+    pub acc: Accumulator,
+    /// A state to draw (the run's end state, or the first replica's).
+    pub snapshot: Option<PathBuf>,
+    /// Digest of the steady checkpoint a quick case started from.
+    pub start_digest: Option<String>,
+}
+
+pub struct RunOptions<'a> {
+    pub profile: Profile,
+    pub out: &'a Path,
+    pub shard: Shard,
+    pub steady_dir: &'a Path,
+    pub checkpoint_every: f64,
+}
+
+/// Runs (or resumes) every case; returns the finished ones in case order (None: this
+/// invocation ran only a shard of it, or its parts are incomplete).
+pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRun>>> {
+    let quick: Vec<&Case> = cases.iter().filter(|c| c.start == Start::Steady).collect();
+    let manifest = if quick.is_empty() {
+        Manifest::default()
+    } else {
+        steady_set::shipped()?
+    };
+    // Quick cases are single runs: run them side by side, one per worker.
+    let quick_runs: Vec<CliResult<CaseRun>> = quick
+        .par_iter()
+        .map(|c| run_from_steady(c, opts, &manifest))
+        .collect();
+    let mut quick_runs = quick_runs.into_iter();
+    let mut out = Vec::new();
+    for case in cases {
+        out.push(match case.start {
+            Start::Steady => Some(quick_runs.next().expect("one per quick case")?),
+            // Ensembles parallelise over their replicas; cases one after the other.
+            Start::Scratch => run_ensemble(case, opts)?,
+        });
+    }
+    Ok(out)
+}
+
+fn finished_acc(path: &Path, spec_toml: &str) -> Option<Accumulator> {
+    let acc = Accumulator::decode(&std::fs::read(path).ok()?).ok()?;
+    (acc.header.spec_toml == spec_toml).then_some(acc)
+}
+
+fn run_from_steady(case: &Case, opts: &RunOptions, manifest: &Manifest) -> CliResult<CaseRun> {
+    let dir = case_dir(opts.out, case);
+    let (start, entry) = steady_set::load(case, opts.steady_dir, manifest)?;
+    let spec_toml = start.spec.to_toml();
+    let acc_path = dir.join("cg.acc");
+    let ckpt = dir.join("state.ckpt");
+    let done = |acc| CaseRun {
+        acc,
+        snapshot: Some(ckpt.clone()),
+        start_digest: Some(entry.digest.clone()),
+    };
+    if let Some(acc) = finished_acc(&acc_path, &spec_toml) {
+        eprintln!("{}: finished before, kept", case.name);
+        return Ok(done(acc));
+    }
+    let resumed = std::fs::read(&ckpt)
+        .ok()
+        .and_then(|b| grains::Checkpoint::decode(&b).ok());
+    let (mut world, averaging) = match resumed {
+        Some(ck) if ck.spec == start.spec && ck.attachment(ATTACHMENT).is_some() => {
+            let avg = Averaging::decode(ck.attachment(ATTACHMENT).expect("checked"))?;
+            eprintln!(
+                "{}: resuming at t = {:.1}",
+                case.name,
+                ck.body.state.step as f64 * start.dt()
+            );
+            (World::restore(&ck)?, avg)
+        }
+        _ => {
+            let avg = Averaging::new(&start, &case.averaging)?;
+            (start, avg)
+        }
+    };
+    let plan = RunPlan {
+        steps: averaging.remaining_steps(&world),
+        out: dir.clone(),
+        checkpoint_every: opts.checkpoint_every,
+        series_stride: 0,
+        until_steady: None,
+        stop_after_averaging: true,
+    };
+    runner::run(&mut world, &plan, Some(averaging))
+        .map_err(|e| CliError::Failure(format!("{}: {e}", case.name)))?;
+    let acc = finished_acc(&acc_path, &spec_toml)
+        .ok_or_else(|| CliError::Failure(format!("{}: the run wrote no accumulator", case.name)))?;
+    Ok(done(acc))
+}
+
+/// Every `part-*.acc` in the case directory, merged, if they cover all replicas.
+fn complete_parts(dir: &Path, spec_toml: &str) -> CliResult<Option<Accumulator>> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(None);
+    };
+    let mut names: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("part-") && n.ends_with(".acc"))
+        })
+        .collect();
+    names.sort();
+    let parts: Vec<Accumulator> = names
+        .iter()
+        .filter_map(|p| finished_acc(p, spec_toml))
+        .collect();
+    if parts.is_empty() {
+        return Ok(None);
+    }
+    // Parts of different shard layouts may overlap: keep each replica once, from any part.
+    let mut blocks: Vec<grains::cg::Block> = parts.iter().flat_map(|p| p.blocks.clone()).collect();
+    blocks.sort_by_key(|b| b.index);
+    blocks.dedup_by_key(|b| b.index);
+    let merged = Accumulator {
+        header: parts[0].header.clone(),
+        blocks,
+    };
+    Ok(merged.missing().is_empty().then_some(merged))
+}
+
+fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
+    let dir = case_dir(opts.out, case);
+    let spec = case.spec(opts.profile)?;
+    let spec_toml = spec.to_toml();
+    let snapshot = Some(dir.join("end-state.ckpt"));
+    if let Some(acc) = complete_parts(&dir, &spec_toml)? {
+        eprintln!(
+            "{}: all {} replicas finished before, kept",
+            case.name, case.replicas
+        );
+        return Ok(Some(CaseRun {
+            acc,
+            snapshot,
+            start_digest: None,
+        }));
+    }
+    eprintln!(
+        "{}: {} replicas, shard {}/{}",
+        case.name, case.replicas, opts.shard.index, opts.shard.count
+    );
+    ensemble::run(&EnsemblePlan {
+        spec,
+        replicas: case.replicas,
+        shard: opts.shard,
+        averaging: case.averaging,
+        out: dir.clone(),
+        checkpoint_every: opts.checkpoint_every,
+        keep_end_state: true,
+    })?;
+    let acc = complete_parts(&dir, &spec_toml)?;
+    if acc.is_none() {
+        eprintln!(
+            "{}: shard {}/{} done; the case is analysed once every shard's part is in {}",
+            case.name,
+            opts.shard.index,
+            opts.shard.count,
+            dir.display()
+        );
+    }
+    Ok(acc.map(|acc| CaseRun {
+        acc,
+        snapshot,
+        start_digest: None,
+    }))
+}
+
+/// The finished cases already in DIR, without running anything (`--analyse-only`).
+pub fn collect_existing(
+    cases: &[Case],
+    profile: Profile,
+    out: &Path,
+    steady_dir: &Path,
+) -> CliResult<Vec<Option<CaseRun>>> {
+    let manifest = if profile == Profile::Quick {
+        steady_set::shipped()?
+    } else {
+        Manifest::default()
+    };
+    cases
+        .iter()
+        .map(|case| {
+            let dir = case_dir(out, case);
+            let spec_toml = case.spec(profile)?.to_toml();
+            Ok(match case.start {
+                Start::Steady => finished_acc(&dir.join("cg.acc"), &spec_toml).map(|acc| CaseRun {
+                    acc,
+                    snapshot: Some(dir.join("state.ckpt")),
+                    start_digest: manifest
+                        .checkpoint
+                        .iter()
+                        .find(|e| e.case == case.name)
+                        .map(|e| e.digest.clone()),
+                }),
+                Start::Scratch => complete_parts(&dir, &spec_toml)?.map(|acc| CaseRun {
+                    acc,
+                    snapshot: Some(dir.join("end-state.ckpt")),
+                    start_digest: None,
+                }),
+            })
+        })
+        .collect::<CliResult<Vec<_>>>()
+        .map(|v| {
+            let _ = steady_dir;
+            v
+        })
+}

@@ -1,0 +1,275 @@
+//! The reproduction's text outputs: fits.json, manifest.json (every digest), and the report
+//! (verdicts, fitted parameters, per-case tables, figures), all from the analysed data.
+
+use super::figs::FigureFile;
+use super::report::{self, Block};
+use super::runs::CaseRun;
+use crate::error::CliResult;
+use crate::files;
+use grains::reproduce::analysis::{Beverloo, CaseResult, GeometryFits};
+use grains::reproduce::claims::Claim;
+use grains::reproduce::Profile;
+use grains::rheology::FitResult;
+use grains::study::flow::Estimate;
+use grains::SceneKind;
+use serde_json::{json, Value};
+use std::path::Path;
+
+pub struct Summary<'a> {
+    pub profile: Profile,
+    pub out: &'a Path,
+    pub results: &'a [CaseResult],
+    pub runs: &'a [CaseRun],
+    pub fits: &'a [GeometryFits],
+    pub beverloo: Option<Beverloo>,
+    pub claims: &'a [Claim],
+    pub figures: &'a [FigureFile],
+    pub run_seconds: f64,
+}
+
+fn est(e: Estimate) -> Value {
+    json!({ "value": e.value, "error": e.error })
+}
+
+fn fit_json(f: &Result<FitResult, String>) -> Value {
+    match f {
+        Ok(r) => serde_json::to_value(r).expect("fit serialises"),
+        Err(e) => json!({ "error": e }),
+    }
+}
+
+fn pm(e: Estimate, digits: usize) -> String {
+    if e.error.is_finite() {
+        format!("{:.*} ± {:.*}", digits, e.value, digits, e.error)
+    } else {
+        format!("{:.*}", digits, e.value)
+    }
+}
+
+pub fn write_all(s: &Summary) -> CliResult<()> {
+    let fits = json!({
+        "profile": s.profile.name(),
+        "caption": s.profile.caption(),
+        "geometries": s.fits.iter().map(|f| json!({
+            "name": f.name,
+            "cells": f.points,
+            "mu_of_i": fit_json(&f.mu),
+            "phi_of_i": fit_json(&f.phi),
+        })).collect::<Vec<_>>(),
+        "beverloo": s.beverloo.map(|b| json!({
+            "model": "W = C (D_o - k)^1.5, W in grains per sqrt(d/g)",
+            "C": est(b.c), "k": est(b.k), "chi2_reduced": b.chi2_reduced,
+        })),
+        "bagnold": s.results.iter().filter_map(|r| r.profile.as_ref().map(|p| json!({
+            "case": r.case.name,
+            "model": "v_x = v_b + A (H^1.5 - (H - y')^1.5)",
+            "surface": p.surface,
+            "v_b": p.fit.map(|f| json!({"value": f.values[0], "error": f.errors[0]})),
+            "A": p.fit.map(|f| json!({"value": f.values[1], "error": f.errors[1]})),
+            "chi2_reduced": p.fit.map(|f| f.chi2_reduced),
+            "mean_over_surface_velocity": p.mean_over_surface,
+        }))).collect::<Vec<_>>(),
+        "cases": s.results.iter().map(|r| json!({
+            "case": r.case.name,
+            "kept_cells": r.points.len(),
+            "blocks": r.blocks,
+            "steady_blocks": r.steady_blocks,
+            "mu": est(r.mu), "phi": est(r.phi), "inertial": est(r.inertial),
+            "fluidity": est(r.fluidity), "stress_ratio": est(r.stress_ratio),
+            "discharge": r.discharge.map(est),
+        })).collect::<Vec<_>>(),
+        "claims": s.claims.iter().map(|c| json!({
+            "id": c.id, "claim": c.claim, "criterion": c.criterion,
+            "verdict": c.verdict.word(), "evidence": c.evidence,
+        })).collect::<Vec<_>>(),
+    });
+    let text = serde_json::to_string_pretty(&fits).expect("json") + "\n";
+    files::write_atomic(&s.out.join("fits.json"), text.as_bytes())?;
+
+    let manifest = json!({
+        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "profile": s.profile.name(),
+        "engine_version": grains::checkpoint::ENGINE_VERSION,
+        "build_profile": crate::manifest::build_profile(),
+        "threads": rayon::current_num_threads(),
+        "run_wall_seconds_this_invocation": s.run_seconds,
+        "cases": s.results.iter().zip(s.runs).map(|(r, run)| json!({
+            "case": r.case.name,
+            "spec_digest": run.acc.header.spec_digest,
+            "accumulator_blake3": blake3::hash(&run.acc.encode()).to_hex().to_string(),
+            "steady_start_digest": run.start_digest,
+            "replicas_or_blocks": r.blocks,
+            "settled_at": run.acc.blocks.iter().map(|b| b.settled_at).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "figures": s.figures.iter().map(|f| json!({
+            "name": f.name,
+            "files": f.files.iter().map(|p| p.strip_prefix(s.out).unwrap_or(p).display().to_string()).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+    });
+    let text = serde_json::to_string_pretty(&manifest).expect("json") + "\n";
+    files::write_atomic(&s.out.join("manifest.json"), text.as_bytes())?;
+    report::write(&blocks(s), s.out)
+}
+
+fn blocks(s: &Summary) -> Vec<Block> {
+    let mut b = vec![
+        Block::Title("grains: reproduction of Bhateja & Khakhar's 2D rheology study".into()),
+        Block::Para(format!("{}. Every number below is computed from the runs in this directory (fits.json holds them all; manifest.json the digests).", s.profile.caption())),
+        Block::Heading("Verdicts on the paper's claims".into()),
+        Block::Table {
+            head: vec!["claim".into(), "verdict".into(), "criterion".into(), "evidence".into()],
+            rows: s.claims.iter().map(|c| vec![c.claim.to_string(), c.verdict.word().to_string(), c.criterion.clone(), c.evidence.clone()]).collect(),
+        },
+        Block::Heading("Fitted laws".into()),
+        Block::Para("μ(I) = μ_s + (μ_m − μ_s)/(1 + I₀/I) and φ(I) = φ_m − b Iⁿ, weighted by the cells' errors; parameter errors scaled by √χ²_red. `all` pools every geometry.".into()),
+    ];
+    let params = |f: &Result<FitResult, String>| match f {
+        Ok(r) => {
+            r.names
+                .iter()
+                .zip(r.values.iter().zip(&r.errors))
+                .map(|(n, (v, e))| format!("{n} = {v:.4} ± {e:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+                + &format!(" (χ²_red {:.2})", r.chi2_reduced)
+        }
+        Err(e) => format!("no fit: {e}"),
+    };
+    b.push(Block::Table {
+        head: vec!["data".into(), "cells".into(), "μ(I)".into(), "φ(I)".into()],
+        rows: s
+            .fits
+            .iter()
+            .map(|f| {
+                vec![
+                    f.name.clone(),
+                    f.points.to_string(),
+                    params(&f.mu),
+                    params(&f.phi),
+                ]
+            })
+            .collect(),
+    });
+    b.push(Block::Heading(
+        "Per case (kept cells: the paper's filters)".into(),
+    ));
+    b.push(Block::Table {
+        head: [
+            "case",
+            "steady blocks",
+            "kept cells",
+            "μ",
+            "φ",
+            "I",
+            "f",
+            "−σxy/σyy",
+            "tan θ",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: s
+            .results
+            .iter()
+            .map(|r| {
+                let tan = match r.case.geometry {
+                    SceneKind::Silo => "".to_string(),
+                    _ => format!("{:.4}", r.case.parameter.to_radians().tan()),
+                };
+                vec![
+                    r.case.name.clone(),
+                    format!("{}/{}", r.steady_blocks, r.blocks),
+                    r.points.len().to_string(),
+                    pm(r.mu, 4),
+                    pm(r.phi, 4),
+                    pm(r.inertial, 4),
+                    pm(r.fluidity, 3),
+                    pm(r.stress_ratio, 4),
+                    tan,
+                ]
+            })
+            .collect(),
+    });
+    let silo: Vec<&CaseResult> = s.results.iter().filter(|r| r.discharge.is_some()).collect();
+    if !silo.is_empty() {
+        b.push(Block::Heading("Silo discharge (beyond the paper)".into()));
+        let mut text = "Rate = steady mass flux through horizontal lines of the bulk (5 d above the base to 10 d below the fill), in grains per √(d/g).".to_string();
+        if let Some(bv) = s.beverloo {
+            text += &format!(
+                " Beverloo fit W = C (D_o − k d)^{{3/2}}: k = {} d, C = {} (χ²_red {:.2}).",
+                pm(bv.k, 2),
+                pm(bv.c, 3),
+                bv.chi2_reduced
+            );
+        }
+        b.push(Block::Para(text));
+        b.push(Block::Table {
+            head: vec!["case".into(), "discharge rate".into()],
+            rows: silo
+                .iter()
+                .map(|r| vec![r.case.name.clone(), pm(r.discharge.expect("filtered"), 2)])
+                .collect(),
+        });
+    }
+    let inclines: Vec<&CaseResult> = s.results.iter().filter(|r| r.profile.is_some()).collect();
+    if !inclines.is_empty() {
+        b.push(Block::Heading(
+            "Incline velocity profiles (beyond the paper)".into(),
+        ));
+        b.push(Block::Para("Bagnold fit v_x = v_b + A (H^{3/2} − (H − y')^{3/2}) below the top 2 d; Bagnold without slip has ⟨v⟩/v_surface = 3/5.".into()));
+        b.push(Block::Table {
+            head: [
+                "case",
+                "surface height",
+                "v_b",
+                "A",
+                "χ²_red",
+                "⟨v⟩/v_surface",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: inclines
+                .iter()
+                .map(|r| {
+                    let p = r.profile.as_ref().expect("filtered");
+                    let (vb, a, chi) = match p.fit {
+                        Some(f) => (
+                            format!("{:.3} ± {:.3}", f.values[0], f.errors[0]),
+                            format!("{:.5} ± {:.5}", f.values[1], f.errors[1]),
+                            format!("{:.2}", f.chi2_reduced),
+                        ),
+                        None => ("no fit".into(), String::new(), String::new()),
+                    };
+                    vec![
+                        r.case.name.clone(),
+                        format!("{:.1}", p.surface),
+                        vb,
+                        a,
+                        chi,
+                        format!("{:.3}", p.mean_over_surface),
+                    ]
+                })
+                .collect(),
+        });
+    }
+    b.push(Block::Heading("Figures".into()));
+    for f in s.figures {
+        let rel = |ext: &str| {
+            f.files
+                .iter()
+                .find(|p| p.extension().is_some_and(|e| e == ext))
+                .map(|p| p.strip_prefix(s.out).unwrap_or(p).display().to_string())
+                .unwrap_or_default()
+        };
+        b.push(Block::Figure {
+            caption: f.caption.clone(),
+            svg: rel("svg"),
+            png: rel("png"),
+        });
+    }
+    b.push(Block::Heading("Reproducing this report".into()));
+    b.push(Block::Code(format!(
+        "{}\n# fields per case: fields/NAME/fields.csv and fields.vti; runs: cases/NAME/",
+        std::env::args().collect::<Vec<_>>().join(" ")
+    )));
+    b
+}

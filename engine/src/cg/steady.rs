@@ -1,0 +1,184 @@
+//! Steady-state detection before averaging. A flow started from rest takes a time that depends
+//! on the scene and the angle to become steady (an incline at 19° needs several hundred time
+//! units), so a fixed settle time either wastes work or averages a transient. The criterion:
+//!
+//! the kinetic energy per mobile grain, averaged over consecutive windows of `window` time
+//! units, is steady once the last `windows` window means all lie within `tolerance` (relative)
+//! of their mean and the first and last of them differ by less than `tolerance` (no drift).
+//!
+//! It is checked only at window ends after the minimum settle time; a run that has not met it
+//! by `max_settle` starts averaging anyway and its block is marked not steady, which the
+//! reports show. The detector's state travels in the averaging attachment of checkpoints, so a
+//! resumed run detects steadiness at the same step as one that never stopped.
+
+use crate::error::EngineError;
+use serde::{Deserialize, Serialize};
+
+/// The user's criterion, in simulated time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SteadyCriterion {
+    pub window: f64,
+    pub windows: u32,
+    pub tolerance: f64,
+    pub max_settle: f64,
+}
+
+/// The detector's state (all in steps; plain sums in sampling order).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SteadyDetector {
+    pub window_steps: u64,
+    pub windows: u32,
+    pub tolerance: f64,
+    /// The step the first window starts at.
+    pub start_step: u64,
+    /// Steps at which detection may first succeed, and at which it gives up.
+    pub earliest_step: u64,
+    pub deadline_step: u64,
+    /// The window being filled: Σ kinetic energy per grain and the number of samples.
+    pub window_sum: f64,
+    pub window_samples: u64,
+    /// Means of the finished windows, oldest first (only the last `windows` are kept).
+    pub history: Vec<f64>,
+}
+
+/// What the detector says after a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    Settling,
+    Steady,
+    /// The deadline passed without the criterion being met.
+    GaveUp,
+}
+
+impl SteadyCriterion {
+    pub fn validate(&self) -> Result<(), EngineError> {
+        if !(self.window.is_finite() && self.window > 0.0) {
+            return Err(EngineError::input("steady_window", self.window, "> 0"));
+        }
+        if self.windows < 2 {
+            return Err(EngineError::input("steady_windows", self.windows, ">= 2"));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(EngineError::input(
+                "steady_tolerance",
+                self.tolerance,
+                "in (0, 1)",
+            ));
+        }
+        if !(self.max_settle.is_finite() && self.max_settle >= 0.0) {
+            return Err(EngineError::input(
+                "max_settle",
+                self.max_settle,
+                "a finite time >= settle",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl SteadyDetector {
+    /// A detector whose windows start at `start_step`.
+    pub fn new(
+        c: &SteadyCriterion,
+        dt: f64,
+        start_step: u64,
+        min_settle_steps: u64,
+    ) -> Result<SteadyDetector, EngineError> {
+        c.validate()?;
+        let window_steps = (libm::round(c.window / dt) as u64).max(1);
+        let max_steps = libm::round(c.max_settle / dt) as u64;
+        if max_steps < min_settle_steps {
+            return Err(EngineError::input(
+                "max_settle",
+                c.max_settle,
+                "a time >= settle",
+            ));
+        }
+        Ok(SteadyDetector {
+            window_steps,
+            windows: c.windows,
+            tolerance: c.tolerance,
+            start_step,
+            earliest_step: start_step + min_settle_steps,
+            deadline_step: start_step + max_steps,
+            window_sum: 0.0,
+            window_samples: 0,
+            history: Vec::new(),
+        })
+    }
+
+    /// Adds one sample (kinetic energy per grain) taken at `step`; `window_end` says whether
+    /// this step closes a window.
+    pub fn sample(&mut self, step: u64, energy_per_grain: f64, window_end: bool) -> Verdict {
+        self.window_sum += energy_per_grain;
+        self.window_samples += 1;
+        if !window_end {
+            return Verdict::Settling;
+        }
+        self.history
+            .push(self.window_sum / self.window_samples as f64);
+        self.window_sum = 0.0;
+        self.window_samples = 0;
+        let keep = self.windows as usize;
+        if self.history.len() > keep {
+            self.history.remove(0);
+        }
+        if step >= self.earliest_step && is_steady(&self.history, keep, self.tolerance) {
+            Verdict::Steady
+        } else if step >= self.deadline_step {
+            Verdict::GaveUp
+        } else {
+            Verdict::Settling
+        }
+    }
+}
+
+/// The criterion on the last `windows` window means.
+pub fn is_steady(history: &[f64], windows: usize, tolerance: f64) -> bool {
+    if history.len() < windows || windows < 2 {
+        return false;
+    }
+    let last = &history[history.len() - windows..];
+    let mean = last.iter().sum::<f64>() / windows as f64;
+    if !(mean.is_finite() && mean > 0.0) {
+        return false;
+    }
+    let spread_ok = last.iter().all(|m| (m - mean).abs() <= tolerance * mean);
+    let drift_ok = (last[windows - 1] - last[0]).abs() <= tolerance * mean;
+    spread_ok && drift_ok
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_drifting_series_is_not_steady_and_a_flat_one_is() {
+        assert!(!is_steady(&[1.0, 1.05, 1.10], 3, 0.03));
+        assert!(is_steady(&[1.0, 1.01, 0.995], 3, 0.03));
+        assert!(!is_steady(&[1.0, 1.0], 3, 0.03), "too few windows");
+        assert!(
+            !is_steady(&[0.0, 0.0, 0.0], 3, 0.03),
+            "a heap at rest has no steady flow"
+        );
+    }
+
+    #[test]
+    fn detector_waits_for_the_minimum_and_gives_up_at_the_deadline() {
+        let c = SteadyCriterion {
+            window: 1.0,
+            windows: 2,
+            tolerance: 0.05,
+            max_settle: 5.0,
+        };
+        let mut d = SteadyDetector::new(&c, 1.0, 0, 3).unwrap();
+        // Flat from the start, but steadiness may not be declared before step 3.
+        assert_eq!(d.sample(1, 1.0, true), Verdict::Settling);
+        assert_eq!(d.sample(2, 1.0, true), Verdict::Settling);
+        assert_eq!(d.sample(3, 1.0, true), Verdict::Steady);
+        let mut d = SteadyDetector::new(&c, 1.0, 0, 0).unwrap();
+        let verdicts: Vec<Verdict> = (1..=5).map(|s| d.sample(s, s as f64, true)).collect();
+        assert_eq!(verdicts[4], Verdict::GaveUp);
+        assert!(verdicts[..4].iter().all(|v| *v == Verdict::Settling));
+    }
+}

@@ -1,0 +1,381 @@
+//! From each case's accumulated fields to what the figures and the report use: the filtered
+//! cells (the paper's filters), bulk values per case, the incline's velocity profile with its
+//! Bagnold fit, the silo's discharge rate, and the per-geometry fits of μ(I) and φ(I).
+
+use super::plan::Case;
+use crate::cg::fields::{Fields, F};
+use crate::cg::filters::{keep_mask, FilterOptions};
+use crate::cg::Accumulator;
+use crate::rheology::linear::{fit_linear, LinearFit};
+use crate::rheology::{fit_mu_of_i, fit_phi_of_i, FitResult, Point};
+use crate::scene::{SceneKind, SceneSpec};
+use crate::study::flow::{bulk, Estimate};
+
+/// One kept cell: position and the rheological quantities with errors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellPoint {
+    pub x: f64,
+    pub y: f64,
+    pub inertial: Estimate,
+    pub mu: Estimate,
+    pub phi: Estimate,
+    pub fluidity: Estimate,
+    pub psi: f64,
+    pub dilation: f64,
+    pub alpha_deg: f64,
+}
+
+/// Incline velocity profile v_x(y) and its Bagnold fit
+/// v_x = v_b + A (H^{3/2} − (H − y')^{3/2}), y' = y − base, H = surface − base.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Profile {
+    pub y: Vec<f64>,
+    pub vx: Vec<f64>,
+    pub vx_err: Vec<f64>,
+    pub surface: f64,
+    pub fit: Option<LinearFit>,
+    /// Depth-averaged over surface velocity of the data (Bagnold without slip: 3/5).
+    pub mean_over_surface: f64,
+}
+
+/// What the report says about one case.
+#[derive(Clone, Debug)]
+pub struct CaseResult {
+    pub case: Case,
+    pub spec: SceneSpec,
+    pub fields: Fields,
+    pub keep: Vec<bool>,
+    pub points: Vec<CellPoint>,
+    pub mu: Estimate,
+    pub phi: Estimate,
+    pub inertial: Estimate,
+    pub fluidity: Estimate,
+    /// −σxy/σyy in the kept cells (incline: tan θ exactly in steady flow).
+    pub stress_ratio: Estimate,
+    /// Blocks (replicas or time blocks) and how many of them met the steady criterion.
+    pub blocks: usize,
+    pub steady_blocks: usize,
+    /// Silo: grains discharged per unit time (from the mass flux through horizontal lines).
+    pub discharge: Option<Estimate>,
+    pub profile: Option<Profile>,
+}
+
+/// Top of the bumpy base (base disk centres in [0, 0.3] d, radius 0.5 d).
+const BASE_TOP: f64 = 0.8;
+
+pub fn analyse_case(
+    case: &Case,
+    acc: &Accumulator,
+    filters: &FilterOptions,
+) -> Result<CaseResult, crate::EngineError> {
+    let spec = SceneSpec::from_toml(&acc.header.spec_toml)?;
+    let fields = Fields::from_accumulator(acc, spec.material.density);
+    let keep = keep_mask(&fields, &spec, filters);
+    let g = &fields.grid;
+    let nx = g.nx as usize;
+    let points: Vec<CellPoint> = (0..g.cells())
+        .filter(|&c| keep[c])
+        .map(|c| {
+            let (x, y) = g.center((c % nx) as u32, (c / nx) as u32);
+            let est = |f: F| Estimate {
+                value: fields.get(c, f),
+                error: fields.err(c, f),
+            };
+            CellPoint {
+                x,
+                y,
+                inertial: est(F::Inertial),
+                mu: est(F::Mu),
+                phi: est(F::Phi),
+                fluidity: est(F::Fluidity),
+                psi: fields.get(c, F::Psi),
+                dilation: fields.get(c, F::Dilation),
+                alpha_deg: fields.get(c, F::AlphaDeg),
+            }
+        })
+        .filter(|p| p.inertial.value.is_finite() && p.mu.value.is_finite())
+        .collect();
+    let ratio = stress_ratio(&fields, &keep);
+    let steady_blocks = acc
+        .blocks
+        .iter()
+        .filter(|b| b.steady.unwrap_or(true))
+        .count();
+    let profile = (case.geometry == SceneKind::Incline).then(|| incline_profile(&fields));
+    let discharge = (case.geometry == SceneKind::Silo).then(|| discharge_rate(&fields, &spec));
+    Ok(CaseResult {
+        case: case.clone(),
+        mu: bulk(&fields, &keep, F::Mu),
+        phi: bulk(&fields, &keep, F::Phi),
+        inertial: bulk(&fields, &keep, F::Inertial),
+        fluidity: bulk(&fields, &keep, F::Fluidity),
+        stress_ratio: ratio,
+        blocks: acc.blocks.len(),
+        steady_blocks,
+        discharge,
+        profile,
+        spec,
+        fields,
+        keep,
+        points,
+    })
+}
+
+/// Mean of −σxy/σyy over the kept cells (error: the errors' mean, as `bulk`).
+fn stress_ratio(fields: &Fields, keep: &[bool]) -> Estimate {
+    let cells: Vec<usize> = (0..keep.len())
+        .filter(|&c| keep[c] && fields.get(c, F::Syy) > 0.0)
+        .collect();
+    let n = cells.len().max(1) as f64;
+    let mut value = 0.0;
+    let mut error = 0.0;
+    for &c in &cells {
+        let (sxy, syy) = (
+            0.5 * (fields.get(c, F::Sxy) + fields.get(c, F::Syx)),
+            fields.get(c, F::Syy),
+        );
+        let r = -sxy / syy;
+        value += r;
+        let (esxy, esyy) = (fields.err(c, F::Sxy), fields.err(c, F::Syy));
+        let (a, b) = (esxy / sxy, esyy / syy);
+        let e = r.abs() * (a * a + b * b).sqrt();
+        if e.is_finite() {
+            error += e;
+        }
+    }
+    Estimate {
+        value: value / n,
+        error: error / n,
+    }
+}
+
+/// The free-surface height: the highest cell centre (of the first column) whose φ is at least
+/// half the largest φ.
+fn surface_height(fields: &Fields) -> f64 {
+    let g = &fields.grid;
+    let nx = g.nx as usize;
+    let phis: Vec<f64> = (0..g.ny as usize)
+        .map(|iy| fields.get(iy * nx, F::Phi))
+        .collect();
+    let max = phis
+        .iter()
+        .copied()
+        .filter(|p| p.is_finite())
+        .fold(0.0, f64::max);
+    (0..g.ny as usize)
+        .rev()
+        .find(|&iy| phis[iy] >= 0.5 * max)
+        .map_or(0.0, |iy| g.center(0, iy as u32).1)
+}
+
+fn incline_profile(fields: &Fields) -> Profile {
+    let g = &fields.grid;
+    let surface = surface_height(fields);
+    let (mut y, mut vx, mut vx_err) = (Vec::new(), Vec::new(), Vec::new());
+    for iy in 0..g.ny {
+        let c = iy as usize * g.nx as usize;
+        let yc = g.center(0, iy).1;
+        if yc > BASE_TOP && yc <= surface && fields.get(c, F::Rho) > 0.0 {
+            y.push(yc);
+            vx.push(fields.get(c, F::Vx));
+            vx_err.push(fields.err(c, F::Vx));
+        }
+    }
+    // Bagnold: linear in (v_b, A) for the measured surface height; fitted away from the
+    // surface layer (2 d), where the density falls and the profile is not Bagnold's.
+    let h = surface - BASE_TOP;
+    let rows: Vec<([f64; 2], f64, f64)> = y
+        .iter()
+        .zip(&vx)
+        .zip(&vx_err)
+        .filter(|((yc, _), _)| **yc < surface - 2.0)
+        .map(|((yc, v), e)| {
+            let depth = (h - (yc - BASE_TOP)).max(0.0);
+            let basis = h * libm::sqrt(h) - depth * libm::sqrt(depth);
+            (
+                [1.0, basis],
+                *v,
+                if e.is_finite() && *e > 0.0 { *e } else { 1.0 },
+            )
+        })
+        .collect();
+    let fit = fit_linear(&rows).ok();
+    let mean = vx.iter().sum::<f64>() / vx.len().max(1) as f64;
+    let top = vx.last().copied().unwrap_or(f64::NAN);
+    Profile {
+        mean_over_surface: mean / top,
+        y,
+        vx,
+        vx_err,
+        surface,
+        fit,
+    }
+}
+
+/// Grains per unit time through horizontal lines of the silo's bulk (from 5 d above the base
+/// to 10 d below the fill): in steady discharge with reinsertion every line carries the same
+/// flux, so their mean is the discharge rate; the error is the mean of the lines' errors.
+fn discharge_rate(fields: &Fields, spec: &SceneSpec) -> Estimate {
+    let g = &fields.grid;
+    let silo = spec.silo.as_ref().expect("a silo case");
+    let delta = spec.polydispersity;
+    // Mass of a grain of mean size (diameters uniform in [1 − δ, 1 + δ]): ⟨D²⟩ = 1 + δ²/3.
+    let grain_mass = 1.0 + delta * delta / 3.0;
+    let nx = g.nx as usize;
+    let (mut sum, mut err, mut lines) = (0.0, 0.0, 0usize);
+    for iy in 0..g.ny {
+        let yc = g.center(0, iy).1;
+        if yc < 5.0 || yc > silo.fill_height - 10.0 {
+            continue;
+        }
+        let (mut flux, mut var) = (0.0, 0.0);
+        for ix in 0..nx {
+            let c = iy as usize * nx + ix;
+            let rho = fields.get(c, F::Rho);
+            if rho > 0.0 {
+                flux += -rho * fields.get(c, F::Vy) * g.dx();
+                let e = rho * fields.err(c, F::Vy) * g.dx();
+                if e.is_finite() {
+                    var += e * e;
+                }
+            }
+        }
+        sum += flux / grain_mass;
+        err += var.sqrt() / grain_mass;
+        lines += 1;
+    }
+    let n = lines.max(1) as f64;
+    Estimate {
+        value: sum / n,
+        error: err / n,
+    }
+}
+
+/// The fits of one geometry (or of all data pooled).
+#[derive(Clone, Debug)]
+pub struct GeometryFits {
+    pub name: String,
+    pub points: usize,
+    pub mu: Result<FitResult, String>,
+    pub phi: Result<FitResult, String>,
+}
+
+pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
+    let mu: Vec<Point> = points
+        .iter()
+        .map(|p| Point {
+            x: p.inertial.value,
+            y: p.mu.value,
+            sigma: p.mu.error,
+        })
+        .collect();
+    let phi: Vec<Point> = points
+        .iter()
+        .map(|p| Point {
+            x: p.inertial.value,
+            y: p.phi.value,
+            sigma: p.phi.error,
+        })
+        .collect();
+    GeometryFits {
+        name: name.to_string(),
+        points: points.len(),
+        mu: fit_mu_of_i(&sanitize(mu)).map_err(|e| e.to_string()),
+        phi: fit_phi_of_i(&sanitize(phi)).map_err(|e| e.to_string()),
+    }
+}
+
+/// Points with a missing error (a single block) get the median error of the others, so one
+/// bad cell cannot dominate a weighted fit.
+fn sanitize(mut pts: Vec<Point>) -> Vec<Point> {
+    let mut errs: Vec<f64> = pts
+        .iter()
+        .map(|p| p.sigma)
+        .filter(|s| s.is_finite() && *s > 0.0)
+        .collect();
+    errs.sort_by(f64::total_cmp);
+    let fallback = errs.get(errs.len() / 2).copied().unwrap_or(1.0);
+    for p in &mut pts {
+        if !(p.sigma.is_finite() && p.sigma > 0.0) {
+            p.sigma = fallback;
+        }
+    }
+    pts.retain(|p| p.x.is_finite() && p.x > 0.0 && p.y.is_finite());
+    pts
+}
+
+/// Beverloo's law W = C (D − k)^{3/2}: k by golden-section search on the weighted residual,
+/// C linear for each k; errors from the linearised fit at the optimum.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Beverloo {
+    pub c: Estimate,
+    pub k: Estimate,
+    pub chi2_reduced: f64,
+}
+
+pub fn fit_beverloo(data: &[(f64, Estimate)]) -> Option<Beverloo> {
+    if data.len() < 3 {
+        return None;
+    }
+    let d_min = data.iter().map(|(d, _)| *d).fold(f64::INFINITY, f64::min);
+    let sigma = |e: &Estimate| {
+        if e.error.is_finite() && e.error > 0.0 {
+            e.error
+        } else {
+            1.0
+        }
+    };
+    let solve_c = |k: f64| -> (f64, f64) {
+        let (mut num, mut den) = (0.0, 0.0);
+        for (d, w) in data {
+            let g = libm::pow(d - k, 1.5);
+            let s2 = sigma(w) * sigma(w);
+            num += g * w.value / s2;
+            den += g * g / s2;
+        }
+        let c = num / den;
+        let chi2: f64 = data
+            .iter()
+            .map(|(d, w)| {
+                let r = (w.value - c * libm::pow(d - k, 1.5)) / sigma(w);
+                r * r
+            })
+            .sum();
+        (c, chi2)
+    };
+    let (mut a, mut b) = (-5.0f64, d_min - 0.5);
+    let phi = 0.5 * (libm::sqrt(5.0) - 1.0);
+    for _ in 0..100 {
+        let (x1, x2) = (b - phi * (b - a), a + phi * (b - a));
+        if solve_c(x1).1 < solve_c(x2).1 {
+            b = x2;
+        } else {
+            a = x1;
+        }
+    }
+    let k = 0.5 * (a + b);
+    let (c, chi2) = solve_c(k);
+    let dof = (data.len() - 2) as f64;
+    // Linearised errors: Jacobian of the model in (C, k) at the optimum.
+    let rows: Vec<([f64; 2], f64, f64)> = data
+        .iter()
+        .map(|(d, w)| {
+            let g = libm::pow(d - k, 1.5);
+            let dg = -1.5 * libm::sqrt(d - k) * c;
+            ([g, dg], w.value, sigma(w))
+        })
+        .collect();
+    let lin = fit_linear(&rows).ok()?;
+    let scale = (chi2 / dof).max(1e-300).sqrt();
+    Some(Beverloo {
+        c: Estimate {
+            value: c,
+            error: lin.errors_unscaled[0] * scale,
+        },
+        k: Estimate {
+            value: k,
+            error: lin.errors_unscaled[1] * scale,
+        },
+        chi2_reduced: chi2 / dof,
+    })
+}

@@ -1,0 +1,9 @@
+//! The paper's study end to end: the case plan per profile, the analysis of each case's fields
+//! (filtered points, bulk values, discharge, profiles) and the verdict on each claim.
+
+pub mod analysis;
+pub mod claims;
+pub mod plan;
+pub mod streamlines;
+
+pub use plan::{cases, Case, Profile, Start};

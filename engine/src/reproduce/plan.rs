@@ -1,0 +1,259 @@
+//! What `grains reproduce` runs: the paper's cases (incline 13.5–19.5°, intruder 18/19/19.5°,
+//! silo D_o = 10–30 d) and, per profile, how many replicas, how long they settle (with
+//! steady-state detection) and how long they average.
+//!
+//! - `paper`: the paper's replica counts (20, 100, 200) and numerics (k_n = 1e6, t_c/50), every
+//!   replica from its own loose preparation; an ensemble per case (resumable, shardable).
+//! - `quick`: the fast numerics (k_n = 1e5, t_c/20; docs/accuracy.md), one long run per case
+//!   from a steady checkpoint that ships in `golden/steady/quick/` (made by
+//!   `grains reproduce --profile quick --make-steady`), errors from time blocks.
+//! - `tiny`: small scenes and a few time units, for the pipeline's tests; its numbers mean
+//!   nothing physically and every output says so.
+
+use crate::cg::averaging::AveragingPlan;
+use crate::cg::steady::SteadyCriterion;
+use crate::error::EngineError;
+use crate::scene::{SceneKind, SceneSpec};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Profile {
+    Tiny,
+    Quick,
+    Paper,
+}
+
+impl Profile {
+    pub fn parse(s: &str) -> Result<Profile, EngineError> {
+        match s {
+            "tiny" => Ok(Profile::Tiny),
+            "quick" => Ok(Profile::Quick),
+            "paper" => Ok(Profile::Paper),
+            other => Err(EngineError::input(
+                "--profile",
+                other,
+                "quick | paper (tiny: the pipeline test)",
+            )),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Profile::Tiny => "tiny",
+            Profile::Quick => "quick",
+            Profile::Paper => "paper",
+        }
+    }
+
+    /// The numerics profile of `SceneSpec::apply_profile`.
+    pub fn numerics(self) -> &'static str {
+        match self {
+            Profile::Paper => "paper",
+            Profile::Quick | Profile::Tiny => "fast",
+        }
+    }
+
+    /// A one-line caption every figure and the report carry.
+    pub fn caption(self) -> &'static str {
+        match self {
+            Profile::Paper => "paper profile (k_n = 1e6, dt = t_c/50, the paper's replica counts)",
+            Profile::Quick => {
+                "QUICK profile (k_n = 1e5, dt = t_c/20, one time-blocked run per case)"
+            }
+            Profile::Tiny => "TINY test profile: tiny scenes, meaningless numbers",
+        }
+    }
+}
+
+/// How a case's runs begin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// Every replica from its own preparation (an ensemble).
+    Scratch,
+    /// One run from the shipped steady checkpoint of the case (time blocks give the errors).
+    Steady,
+}
+
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// `incline-19.5`, `intruder-18`, `silo-20`: file and directory names.
+    pub name: String,
+    pub geometry: SceneKind,
+    /// θ in degrees (incline, intruder) or D_o in d (silo).
+    pub parameter: f64,
+    /// `--set` overrides on the built-in scene after the numerics profile.
+    pub sets: Vec<(String, String)>,
+    pub replicas: u64,
+    pub start: Start,
+    pub averaging: AveragingPlan,
+}
+
+impl Case {
+    pub fn spec(&self, profile: Profile) -> Result<SceneSpec, EngineError> {
+        let mut spec = SceneSpec::builtin(self.geometry.name())?;
+        spec.apply_profile(profile.numerics())?;
+        for (k, v) in &self.sets {
+            spec.set(k, v)?;
+        }
+        Ok(spec)
+    }
+
+    /// θ or D_o with its unit, for legends.
+    pub fn label(&self) -> String {
+        match self.geometry {
+            SceneKind::Silo => format!("D_o = {} d", self.parameter),
+            _ => format!("θ = {}°", self.parameter),
+        }
+    }
+
+    /// The steady criterion used when the steady checkpoints are made (`--make-steady`), with
+    /// its longest allowed run.
+    pub fn steady_generation(&self) -> SteadyCriterion {
+        match self.geometry {
+            SceneKind::Silo => SteadyCriterion {
+                window: 10.0,
+                windows: 3,
+                tolerance: 0.03,
+                max_settle: 300.0,
+            },
+            _ => SteadyCriterion {
+                window: 50.0,
+                windows: 3,
+                tolerance: 0.03,
+                max_settle: 2500.0,
+            },
+        }
+    }
+}
+
+pub const INCLINE_ANGLES: [f64; 7] = [13.5, 14.5, 15.5, 16.5, 17.5, 18.5, 19.5];
+pub const INTRUDER_ANGLES: [f64; 3] = [18.0, 19.0, 19.5];
+pub const ORIFICES: [f64; 5] = [10.0, 15.0, 20.0, 25.0, 30.0];
+
+fn fmt(x: f64) -> String {
+    // 19.5 → "19.5", 18 → "18"
+    format!("{x}")
+}
+
+/// The cases of a profile, in report order (incline, intruder, silo).
+pub fn cases(profile: Profile) -> Vec<Case> {
+    let mut out = Vec::new();
+    let geometries: [(SceneKind, &[f64], &str); 3] = [
+        (SceneKind::Incline, &INCLINE_ANGLES, "theta"),
+        (SceneKind::Intruder, &INTRUDER_ANGLES, "theta"),
+        (SceneKind::Silo, &ORIFICES, "orifice"),
+    ];
+    for (geometry, params, key) in geometries {
+        // The tiny silo is 20 d wide: its one orifice is 8 d.
+        let tiny = [if geometry == SceneKind::Silo {
+            8.0
+        } else {
+            params[params.len() - 1]
+        }];
+        let params: &[f64] = if profile == Profile::Tiny {
+            &tiny
+        } else {
+            params
+        };
+        for &p in params {
+            let mut sets = if profile == Profile::Tiny {
+                tiny_scene(geometry)
+            } else {
+                Vec::new()
+            };
+            sets.push((key.to_string(), fmt(p)));
+            out.push(Case {
+                name: format!("{}-{}", geometry.name(), fmt(p)),
+                geometry,
+                parameter: p,
+                sets,
+                replicas: replicas(profile, geometry),
+                start: if profile == Profile::Quick {
+                    Start::Steady
+                } else {
+                    Start::Scratch
+                },
+                averaging: averaging(profile, geometry),
+            });
+        }
+    }
+    out
+}
+
+/// Small versions of the scenes for the tiny profile.
+fn tiny_scene(geometry: SceneKind) -> Vec<(String, String)> {
+    let kv = |k: &str, v: &str| (k.to_string(), v.to_string());
+    match geometry {
+        SceneKind::Silo => vec![
+            kv("orifice", "8"),
+            kv("n", "260"),
+            kv("width", "20"),
+            kv("fill_height", "14"),
+        ],
+        SceneKind::Intruder => vec![
+            kv("n", "360"),
+            kv("length", "18"),
+            kv("intruder_radius", "2"),
+            kv("intruder_height", "4"),
+            kv("intruder_x", "9"),
+        ],
+        _ => vec![kv("n", "300"), kv("length", "10")],
+    }
+}
+
+fn replicas(profile: Profile, geometry: SceneKind) -> u64 {
+    match (profile, geometry) {
+        (Profile::Quick, _) => 1,
+        (Profile::Tiny, _) => 2,
+        (Profile::Paper, SceneKind::Incline) => 20,
+        (Profile::Paper, SceneKind::Intruder) => 100,
+        (Profile::Paper, _) => 200,
+    }
+}
+
+fn averaging(profile: Profile, geometry: SceneKind) -> AveragingPlan {
+    let silo = geometry == SceneKind::Silo;
+    // (minimum settle, steady window, windows, tolerance, maximum settle, average, blocks)
+    let (settle, window, windows, tolerance, max_settle, average, blocks) = match profile {
+        // From a steady checkpoint: the detector re-checks steadiness on short windows.
+        Profile::Quick if silo => (0.0, 10.0, 3, 0.05, 100.0, 300.0, 10),
+        Profile::Quick => (0.0, 20.0, 3, 0.05, 200.0, 800.0, 10),
+        Profile::Paper if silo => (20.0, 10.0, 3, 0.03, 300.0, 100.0, 1),
+        Profile::Paper => (300.0, 50.0, 3, 0.03, 2500.0, 200.0, 1),
+        Profile::Tiny => (1.0, 0.5, 2, 0.9, 3.0, 2.0, 1),
+    };
+    AveragingPlan {
+        settle_time: settle,
+        average_time: average,
+        sample_every: 0.1,
+        cg_width: 1.0,
+        time_blocks: blocks,
+        steady: Some(SteadyCriterion {
+            window,
+            windows,
+            tolerance,
+            max_settle,
+        }),
+    }
+}
+
+/// File name of a case's shipped steady checkpoint.
+pub fn steady_file(case: &Case) -> String {
+    format!("{}.ckpt", case.name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_case_builds_a_valid_spec() {
+        for profile in [Profile::Tiny, Profile::Quick, Profile::Paper] {
+            for case in cases(profile) {
+                case.spec(profile)
+                    .unwrap_or_else(|e| panic!("{} {}: {e}", profile.name(), case.name));
+            }
+        }
+        assert_eq!(cases(Profile::Paper).len(), 15);
+        assert_eq!(cases(Profile::Tiny).len(), 3);
+    }
+}
