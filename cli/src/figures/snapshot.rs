@@ -52,7 +52,7 @@ impl Figure for Snapshot<'_> {
         let speed_max = p.bodies[..p.n_mobile]
             .iter()
             .fold(1e-12f64, |m, b| m.max(b.vel.length()));
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 format!(
                     "{} at t = {:.2} (colour: {color}; max speed {speed_max:.3} √(gd)){}",

@@ -2,7 +2,6 @@
 //! (minimum to maximum: steady-state detection decides), averaging time and grains, and the
 //! core-hours these take at the particle-step rate measured here and now on a flowing state.
 
-use super::steady_set;
 use crate::error::CliResult;
 use grains::reproduce::{Case, Profile, Start};
 use grains::World;
@@ -91,6 +90,5 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
         lo_total / threads,
         hi_total / threads
     );
-    let _ = steady_set::default_dir;
     Ok(())
 }

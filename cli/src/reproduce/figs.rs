@@ -213,7 +213,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
         let fig = Snapshot {
             world: &world,
             color: "speed".into(),
-            note: format!(" — {}", inputs.profile.name()),
+            note: format!(" — {}", inputs.profile.tag()),
         };
         let name = format!("fig1{tag}-{}", cases[k].case.name);
         let files = save(&fig, &dir.join(&name))?;
@@ -270,9 +270,18 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
                 )
             }
         };
+        // Lines end where the flow stagnates: below 2% of the median speed.
+        let mut speeds: Vec<f64> = vx
+            .iter()
+            .zip(&vy)
+            .map(|(a, b)| a.hypot(*b))
+            .filter(|s| s.is_finite())
+            .collect();
+        speeds.sort_by(f64::total_cmp);
+        let stagnant = 0.02 * speeds.get(speeds.len() / 2).copied().unwrap_or(0.0);
         let streamlines: Vec<Vec<(f64, f64)>> = seeds
             .iter()
-            .map(|s| field.trace(*s, 0.25, 2 * (grid.period as usize + 80) * 4, 1e-3))
+            .map(|s| field.trace(*s, 0.25, 2 * (grid.period as usize + 80) * 4, stagnant))
             .collect();
         let circles: Vec<(f64, f64, f64)> = c
             .spec

@@ -74,7 +74,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     files::create_dir(&plan.out)?;
     let start = Instant::now();
     let runs = if plan.analyse_only {
-        runs::collect_existing(&all, plan.profile, &plan.out, &steady_dir)?
+        runs::collect_existing(&all, plan.profile, &plan.out)?
     } else {
         runs::run_all(
             &all,

@@ -47,10 +47,16 @@ pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRu
     } else {
         steady_set::shipped()?
     };
+    // Every shipped start is verified before anything runs, so a bad file fails in seconds.
+    let starts: Vec<(World, steady_set::Entry)> = quick
+        .iter()
+        .map(|c| steady_set::load(c, opts.steady_dir, &manifest))
+        .collect::<CliResult<_>>()?;
     // Quick cases are single runs: run them side by side, one per worker.
     let quick_runs: Vec<CliResult<CaseRun>> = quick
         .par_iter()
-        .map(|c| run_from_steady(c, opts, &manifest))
+        .zip(starts)
+        .map(|(c, (world, entry))| run_from_steady(c, opts, world, entry))
         .collect();
     let mut quick_runs = quick_runs.into_iter();
     let mut out = Vec::new();
@@ -69,9 +75,13 @@ fn finished_acc(path: &Path, spec_toml: &str) -> Option<Accumulator> {
     (acc.header.spec_toml == spec_toml).then_some(acc)
 }
 
-fn run_from_steady(case: &Case, opts: &RunOptions, manifest: &Manifest) -> CliResult<CaseRun> {
+fn run_from_steady(
+    case: &Case,
+    opts: &RunOptions,
+    start: World,
+    entry: steady_set::Entry,
+) -> CliResult<CaseRun> {
     let dir = case_dir(opts.out, case);
-    let (start, entry) = steady_set::load(case, opts.steady_dir, manifest)?;
     let spec_toml = start.spec.to_toml();
     let acc_path = dir.join("cg.acc");
     let ckpt = dir.join("state.ckpt");
@@ -200,7 +210,6 @@ pub fn collect_existing(
     cases: &[Case],
     profile: Profile,
     out: &Path,
-    steady_dir: &Path,
 ) -> CliResult<Vec<Option<CaseRun>>> {
     let manifest = if profile == Profile::Quick {
         steady_set::shipped()?
@@ -229,9 +238,5 @@ pub fn collect_existing(
                 }),
             })
         })
-        .collect::<CliResult<Vec<_>>>()
-        .map(|v| {
-            let _ = steady_dir;
-            v
-        })
+        .collect()
 }

@@ -423,7 +423,7 @@ fn isochoric_coaxial(cases: &[CaseResult]) -> Claim {
 
 fn bulk_incline(cases: &[CaseResult]) -> Claim {
     let mut parts = Vec::new();
-    let (mut ok, mut bad) = (0, 0);
+    let (mut ok, mut bad, mut vague) = (0, 0, 0);
     for c in cases
         .iter()
         .filter(|c| c.case.geometry == SceneKind::Incline)
@@ -444,7 +444,9 @@ fn bulk_incline(cases: &[CaseResult]) -> Claim {
             "{}°: −σxy/σyy = {:.4} ± {:.4}, μ = {:.4}, tan θ = {:.4}{steady}",
             c.case.parameter, c.stress_ratio.value, c.stress_ratio.error, c.mu.value, tan
         ));
-        if dev.abs() <= tol {
+        if 2.0 * c.stress_ratio.error > 0.05 * tan {
+            vague += 1;
+        } else if dev.abs() <= tol {
             ok += 1;
         } else {
             bad += 1;
@@ -453,12 +455,12 @@ fn bulk_incline(cases: &[CaseResult]) -> Claim {
     Claim {
         id: "bulk_incline",
         claim: "in the bulk of the incline, μ = tan θ",
-        criterion:
-            "bulk −σxy/σyy within 3% + 2σ of tan θ at every angle (μ = |τ|/P is listed beside it)"
-                .into(),
+        criterion: "bulk −σxy/σyy within 3% + 2σ of tan θ at every angle, each measured to better \
+                    than 5% (μ = |τ|/P is listed beside it)"
+            .into(),
         verdict: if bad > 0 {
             Verdict::Disagrees
-        } else if ok > 0 {
+        } else if ok > 0 && vague == 0 {
             Verdict::Agrees
         } else {
             Verdict::Undecided

@@ -52,6 +52,15 @@ impl Profile {
         }
     }
 
+    /// A short tag for narrow figures.
+    pub fn tag(self) -> &'static str {
+        match self {
+            Profile::Paper => "paper profile",
+            Profile::Quick => "QUICK profile",
+            Profile::Tiny => "TINY test profile",
+        }
+    }
+
     /// A one-line caption every figure and the report carry.
     pub fn caption(self) -> &'static str {
         match self {

@@ -1,0 +1,246 @@
+//! `grains reproduce` on the tiny profile (seconds): the files, the figure count, the fit
+//! plumbing, bit-identical reruns, and that the report's numbers come from the data (change
+//! the data, the report changes with it). Also: the quick profile's shipped steady
+//! checkpoints match their compiled-in digests, and a tampered one is refused before any run.
+
+use grains::cg::accumulator::Sum;
+use grains::cg::Accumulator;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn grains(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_grains"))
+        .args(args)
+        .output()
+        .expect("grains runs")
+}
+
+fn ok(o: Output) -> String {
+    assert!(
+        o.status.success(),
+        "failed: {}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("grains-repro-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+const FIGURES: [&str; 14] = [
+    "fig1a-incline-19.5",
+    "fig1b-intruder-19.5",
+    "fig1c-silo-8",
+    "fig2a-silo-8",
+    "fig2b-intruder-19.5",
+    "figS1a-silo-8",
+    "figS1b-intruder-19.5",
+    "figS2a-silo-8",
+    "figS2b-intruder-19.5",
+    "fig3a-mu-I",
+    "fig3b-phi-I",
+    "fig4-fluidity",
+    "beverloo",
+    "incline-profiles",
+];
+
+#[test]
+fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
+    let dir = tmp("tiny");
+    let out = ok(grains(&[
+        "--threads",
+        "2",
+        "reproduce",
+        "--profile",
+        "tiny",
+        "--out",
+        s(&dir),
+    ]));
+    assert!(
+        out.contains("estimated cost"),
+        "the plan and its cost come first: {out}"
+    );
+    for f in ["report.md", "report.html", "fits.json", "manifest.json"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    for case in ["incline-19.5", "intruder-19.5", "silo-8"] {
+        for f in ["fields.csv", "fields.vti"] {
+            assert!(
+                dir.join("fields").join(case).join(f).is_file(),
+                "{case}/{f}"
+            );
+        }
+    }
+    let figures: Vec<String> = std::fs::read_dir(dir.join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(figures.len(), 2 * FIGURES.len(), "{figures:?}");
+    for f in FIGURES {
+        for ext in ["svg", "png"] {
+            let p = dir.join("figures").join(format!("{f}.{ext}"));
+            let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            assert!(bytes.len() > 1000, "{} is nearly empty", p.display());
+            if ext == "png" {
+                assert_eq!(&bytes[1..4], b"PNG");
+            }
+        }
+        let svg = read(&dir.join("figures").join(format!("{f}.svg")));
+        assert!(
+            svg.contains("TINY"),
+            "{f} does not say which profile made it"
+        );
+    }
+    let report = read(&dir.join("report.md"));
+    let html = read(&dir.join("report.html"));
+    for f in FIGURES {
+        assert!(
+            report.contains(&format!("figures/{f}.png")),
+            "report.md lacks {f}"
+        );
+    }
+    assert_eq!(
+        html.matches("<svg").count(),
+        FIGURES.len(),
+        "every figure inline in the html"
+    );
+    // Fit plumbing: every geometry and the pooled data, both laws, a value or a stated error.
+    let fits: serde_json::Value = serde_json::from_str(&read(&dir.join("fits.json"))).unwrap();
+    let geometries = fits["geometries"].as_array().unwrap();
+    let names: Vec<&str> = geometries
+        .iter()
+        .map(|g| g["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["incline", "intruder", "silo", "all"]);
+    for g in geometries {
+        for law in ["mu_of_i", "phi_of_i"] {
+            let f = &g[law];
+            assert!(
+                f["values"].as_array().is_some_and(|v| v.len() == 3) || f["error"].is_string(),
+                "{law}: {f}"
+            );
+        }
+    }
+    assert_eq!(fits["claims"].as_array().unwrap().len(), 7);
+    for c in fits["claims"].as_array().unwrap() {
+        assert!(
+            report.contains(c["evidence"].as_str().unwrap()),
+            "claim evidence in the report"
+        );
+    }
+
+    // The same command again (finished runs are kept) analyses to the same bytes.
+    let before = read(&dir.join("fits.json"));
+    ok(grains(&[
+        "reproduce",
+        "--profile",
+        "tiny",
+        "--out",
+        s(&dir),
+    ]));
+    assert_eq!(read(&dir.join("fits.json")), before);
+
+    // Change the data: raise the incline's contact shear stress by half in every replica.
+    let part = dir.join("cases/incline-19.5/part-1-of-1.acc");
+    let mut acc = Accumulator::decode(&std::fs::read(&part).unwrap()).unwrap();
+    let cells = acc.header.grid.cells();
+    for b in &mut acc.blocks {
+        for c in 0..cells {
+            for k in [Sum::FrXY as usize, Sum::FrYX as usize] {
+                b.sums[c * grains::cg::accumulator::SUMS + k] *= 1.5;
+            }
+        }
+    }
+    std::fs::write(&part, acc.encode()).unwrap();
+    ok(grains(&[
+        "reproduce",
+        "--profile",
+        "tiny",
+        "--out",
+        s(&dir),
+        "--analyse-only",
+    ]));
+    let after: serde_json::Value = serde_json::from_str(&read(&dir.join("fits.json"))).unwrap();
+    let mu = |v: &serde_json::Value| v["cases"][0]["mu"]["value"].as_f64().unwrap();
+    assert_eq!(after["cases"][0]["case"], "incline-19.5");
+    assert!((mu(&after) - mu(&fits)).abs() > 1e-3, "μ follows the data");
+    let new_report = read(&dir.join("report.md"));
+    assert_ne!(new_report, report);
+    assert!(
+        new_report.contains(&format!("{:.4}", mu(&after))),
+        "the report prints the new bulk μ {:.4}",
+        mu(&after)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn shipped() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/steady/quick")
+}
+
+#[test]
+fn shipped_steady_checkpoints_match_their_digests() {
+    let manifest: toml::Value = read(&shipped().join("manifest.toml")).parse().unwrap();
+    let entries = manifest["checkpoint"].as_array().expect("entries");
+    assert_eq!(entries.len(), 15, "every quick case has a steady start");
+    for e in entries {
+        let file = shipped().join(e["file"].as_str().unwrap());
+        let out = ok(grains(&["digest", s(&file)]));
+        assert_eq!(
+            out.trim().trim_start_matches("digest "),
+            e["digest"].as_str().unwrap(),
+            "{}",
+            file.display()
+        );
+    }
+}
+
+#[test]
+fn a_tampered_steady_checkpoint_is_refused_before_any_run() {
+    let dir = tmp("tampered");
+    let steady = dir.join("steady");
+    std::fs::create_dir_all(&steady).unwrap();
+    for e in std::fs::read_dir(shipped()).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, steady.join(p.file_name().unwrap())).unwrap();
+    }
+    // Replace one case's state by another's: a valid checkpoint, the wrong digest.
+    std::fs::copy(
+        steady.join("incline-18.5.ckpt"),
+        steady.join("incline-19.5.ckpt"),
+    )
+    .unwrap();
+    let o = grains(&[
+        "reproduce",
+        "--profile",
+        "quick",
+        "--steady-dir",
+        s(&steady),
+        "--out",
+        s(&dir.join("out")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("incline-19.5.ckpt") && err.contains("digest"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("out/cases/incline-14.5/state.ckpt").exists(),
+        "nothing ran"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
