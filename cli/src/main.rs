@@ -370,6 +370,9 @@ struct ReproduceArgs {
     /// Analyse the finished runs in DIR again (fields, fits, figures, report) without running.
     #[arg(long)]
     analyse_only: bool,
+    /// Print the plan and its cost (measured here on a flowing state per scene), then stop.
+    #[arg(long)]
+    plan_only: bool,
     /// Wall seconds between a running case's checkpoints.
     #[arg(long, default_value_t = 60.0)]
     checkpoint_every: f64,
@@ -436,6 +439,7 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
             make_steady: a.make_steady,
             steady_dir: a.steady_dir,
             analyse_only: a.analyse_only,
+            plan_only: a.plan_only,
             checkpoint_every: a.checkpoint_every,
         }),
         Command::Resume(a) => resume(a),

@@ -29,16 +29,18 @@ fn step(bencher: divan::Bencher) {
 #[divan::bench]
 fn force_pass(bencher: divan::Bencher) {
     let w = steady();
+    let mut bodies = w.particles.bodies.clone();
     let mut loads = w.particles.loads.clone();
     bencher
         .counter(divan::counter::ItemsCount::new(w.particles.n_mobile))
         .bench_local(|| {
             grains::forces::compute_serial(
-                &w.particles.bodies,
+                &mut bodies,
                 &mut loads,
                 &w.nlist,
                 &w.domain,
                 &w.law,
+                None,
             )
         });
 }
@@ -61,7 +63,8 @@ fn neighbour_rebuild(bencher: divan::Bencher) {
         });
 }
 
-/// The two velocity-Verlet passes around the force computation (no forces in between).
+/// The first velocity-Verlet pass and the separate final-kick pass of the parallel path (the
+/// serial step fuses the final kick into the force pass).
 #[divan::bench]
 fn integration_passes(bencher: divan::Bencher) {
     let w = steady();
@@ -85,14 +88,18 @@ fn integration_passes(bencher: divan::Bencher) {
                 w.dt(),
                 false,
             );
-            let ok = grains::integrator::after_forces(
+            let kick = grains::integrator::FinalKick {
                 scheme,
+                gravity: w.gravity,
+                dt: w.dt(),
+                y_low: -1e9,
+                y_high: 1e9,
+            };
+            let ok = grains::integrator::after_forces(
+                &kick,
                 &mut bodies[..n],
                 &loads[..n],
                 &half,
-                (-1e9, 1e9),
-                w.gravity,
-                w.dt(),
                 false,
             );
             (far, ok)

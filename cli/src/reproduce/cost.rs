@@ -3,53 +3,59 @@
 //! core-hours these take at the particle-step rate measured here and now on a flowing state.
 
 use crate::error::CliResult;
+use grains::reproduce::plan::steady_file;
 use grains::reproduce::{Case, Profile, Start};
 use grains::World;
 use std::path::Path;
 use std::time::Instant;
 
-/// Particle-steps per second of one core on a flowing incline of this profile's numerics.
-fn measured_rate(profile: Profile, steady_dir: &Path) -> CliResult<f64> {
-    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/steady/incline19.ckpt");
-    let quick = steady_dir.join("incline-19.5.ckpt");
-    let from = match profile {
-        Profile::Paper => golden,
-        _ => quick,
+/// Particle-steps per second of one core on a flowing state of `case`'s geometry under its
+/// profile's numerics: the case's quick steady state (its grains, placed into the profile's
+/// spec), else its fresh preparation after a short settle (dilute, so optimistic: said).
+fn measured_rate(case: &Case, profile: Profile, steady_dir: &Path) -> CliResult<(f64, bool)> {
+    let spec = case.spec(profile)?;
+    let steady = crate::files::read_checkpoint(&steady_dir.join(steady_file(case)))
+        .ok()
+        .and_then(|ck| World::restore(&ck).ok())
+        .and_then(|w| spec.world_from_rows(&w.rows()).ok());
+    let flowing = steady.is_some();
+    let mut world = match steady {
+        Some(w) => w,
+        None => spec.build()?,
     };
-    let mut world = match crate::files::read_checkpoint(&from) {
-        Ok(ck) => World::restore(&ck)?,
-        Err(_) => {
-            // No flowing state at hand: a fresh incline after a short settle (dilute, so the
-            // estimate is optimistic; said below).
-            let mut spec = grains::SceneSpec::builtin("incline")?;
-            spec.apply_profile(profile.numerics())?;
-            let mut w = spec.build()?;
-            for _ in 0..2000 {
-                w.step()?;
-            }
-            w
-        }
-    };
-    let steps = 3000;
+    // Let the state adapt to the profile's stiffness before timing.
+    for _ in 0..if flowing { 500 } else { 3000 } {
+        world.step()?;
+    }
+    let steps = 2000;
     let t = Instant::now();
     for _ in 0..steps {
         world.step()?;
     }
-    Ok(steps as f64 * world.particles.n_mobile as f64 / t.elapsed().as_secs_f64().max(1e-9))
+    let rate = steps as f64 * world.particles.n_mobile as f64 / t.elapsed().as_secs_f64().max(1e-9);
+    Ok((rate, flowing))
 }
 
 pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliResult<()> {
-    let rate = measured_rate(profile, steady_dir)?;
     let threads = rayon::current_num_threads() as f64;
-    println!("measured rate {rate:.3e} particle-steps/s per core ({threads} threads)");
     println!(
-        "{:<16} {:>8} {:>16} {:>9} {:>6} {:>14}",
-        "case", "replicas", "settle (min-max)", "average", "grains", "core-hours"
+        "{:<16} {:>8} {:>16} {:>9} {:>6} {:>10} {:>14}",
+        "case", "replicas", "settle (min-max)", "average", "grains", "rate/core", "core-hours"
     );
+    // One measured rate per geometry (on its first case).
+    let mut rates: Vec<(grains::SceneKind, f64, bool)> = Vec::new();
     let (mut lo_total, mut hi_total) = (0.0, 0.0);
     let mut per_scene: Vec<(String, f64, f64)> = Vec::new();
     for c in cases {
         let spec = c.spec(profile)?;
+        let rate = match rates.iter().find(|r| r.0 == c.geometry) {
+            Some(r) => r.1,
+            None => {
+                let (rate, flowing) = measured_rate(c, profile, steady_dir)?;
+                rates.push((c.geometry, rate, flowing));
+                rate
+            }
+        };
         let dt = spec.build()?.dt();
         let a = &c.averaging;
         let (min, max) = match (c.start, a.steady) {
@@ -72,18 +78,27 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
             None => per_scene.push((scene, lo, hi)),
         }
         println!(
-            "{:<16} {:>8} {:>16} {:>9} {:>6} {:>6.2}-{:<7.2}",
+            "{:<16} {:>8} {:>16} {:>9} {:>6} {:>10.3e} {:>6.2}-{:<7.2}",
             c.name,
             c.replicas,
             format!("{min}-{max}"),
             a.average_time,
             spec.n,
+            rate,
             lo,
             hi
         );
     }
     for (scene, lo, hi) in &per_scene {
         println!("  {scene:<10} {lo:.2}-{hi:.2} core-hours");
+    }
+    for (g, _, flowing) in &rates {
+        if !flowing {
+            println!(
+                "  ({}: rate measured on a fresh, dilute preparation: optimistic)",
+                g.name()
+            );
+        }
     }
     println!(
         "estimated cost: {lo_total:.2}-{hi_total:.2} core-hours, {:.2}-{:.2} hours on {threads} threads",

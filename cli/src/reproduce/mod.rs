@@ -30,6 +30,8 @@ pub struct ReproducePlan {
     pub steady_dir: Option<PathBuf>,
     /// Only analyse what is in DIR (no runs).
     pub analyse_only: bool,
+    /// Print the plan and its measured cost, then stop.
+    pub plan_only: bool,
     pub checkpoint_every: f64,
 }
 
@@ -71,6 +73,9 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     let all = cases(plan.profile);
     println!("reproduce: {}", plan.profile.caption());
     cost::print_plan(&all, plan.profile, &steady_dir)?;
+    if plan.plan_only {
+        return Ok(());
+    }
     files::create_dir(&plan.out)?;
     let start = Instant::now();
     let runs = if plan.analyse_only {
@@ -107,7 +112,12 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     let opts = filters(plan.profile);
     let mut results: Vec<CaseResult> = Vec::new();
     for (case, run) in all.iter().zip(&runs) {
-        results.push(analyse_case(case, &run.acc, &opts)?);
+        let mut result = analyse_case(case, &run.acc, &opts)?;
+        if run.start_steady == Some(false) {
+            // Its shipped start never met the criterion: no block of it counts as steady.
+            result.steady_blocks = 0;
+        }
+        results.push(result);
         crate::fields_out::write(&run.acc, &opts, &plan.out.join("fields").join(&case.name))?;
     }
     let mut fits = Vec::new();

@@ -28,6 +28,8 @@ pub struct CaseRun {
     pub snapshot: Option<PathBuf>,
     /// Digest of the steady checkpoint a quick case started from.
     pub start_digest: Option<String>,
+    /// Whether that checkpoint met the steady criterion when it was made (None: no such start).
+    pub start_steady: Option<bool>,
 }
 
 pub struct RunOptions<'a> {
@@ -89,6 +91,7 @@ fn run_from_steady(
         acc,
         snapshot: Some(ckpt.clone()),
         start_digest: Some(entry.digest.clone()),
+        start_steady: Some(entry.steady_at.is_some()),
     };
     if let Some(acc) = finished_acc(&acc_path, &spec_toml) {
         eprintln!("{}: finished before, kept", case.name);
@@ -173,6 +176,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
             acc,
             snapshot,
             start_digest: None,
+            start_steady: None,
         }));
     }
     eprintln!(
@@ -202,6 +206,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
         acc,
         snapshot,
         start_digest: None,
+        start_steady: None,
     }))
 }
 
@@ -222,19 +227,20 @@ pub fn collect_existing(
             let dir = case_dir(out, case);
             let spec_toml = case.spec(profile)?.to_toml();
             Ok(match case.start {
-                Start::Steady => finished_acc(&dir.join("cg.acc"), &spec_toml).map(|acc| CaseRun {
-                    acc,
-                    snapshot: Some(dir.join("state.ckpt")),
-                    start_digest: manifest
-                        .checkpoint
-                        .iter()
-                        .find(|e| e.case == case.name)
-                        .map(|e| e.digest.clone()),
-                }),
+                Start::Steady => {
+                    let entry = manifest.checkpoint.iter().find(|e| e.case == case.name);
+                    finished_acc(&dir.join("cg.acc"), &spec_toml).map(|acc| CaseRun {
+                        acc,
+                        snapshot: Some(dir.join("state.ckpt")),
+                        start_digest: entry.map(|e| e.digest.clone()),
+                        start_steady: entry.map(|e| e.steady_at.is_some()),
+                    })
+                }
                 Start::Scratch => complete_parts(&dir, &spec_toml)?.map(|acc| CaseRun {
                     acc,
                     snapshot: Some(dir.join("end-state.ckpt")),
                     start_digest: None,
+                    start_steady: None,
                 }),
             })
         })

@@ -121,7 +121,7 @@ pub fn make(cases: &[Case], out: &Path) -> CliResult<()> {
     };
     let text = format!(
         "# Steady checkpoints of the quick profile. Made by\n#   grains reproduce --profile quick \
-         --make-steady --out golden/steady/quick\n# (each entry's `command` makes that one \
+         --make-steady --steady-dir golden/steady/quick\n# (each entry's `command` makes that one \
          alone; the run directories *.run/ hold their series.csv and are not kept).\n\n{}",
         toml::to_string(&manifest).expect("manifest serialises")
     );
