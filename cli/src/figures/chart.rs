@@ -34,8 +34,16 @@ pub struct Panel {
     /// Lines of a text box (fit parameters).
     pub notes: Vec<String>,
     pub legend: bool,
-    /// Legend in the lower right instead of the upper right.
-    pub legend_lower: bool,
+    pub legend_at: Corner,
+}
+
+#[derive(Clone, Copy, Default, PartialEq, Eq)]
+pub enum Corner {
+    #[default]
+    UpperRight,
+    LowerRight,
+    LowerLeft,
+    UpperLeft,
 }
 
 pub struct Chart {
@@ -93,6 +101,31 @@ impl Panel {
         (span(&xs), span(&ys))
     }
 
+    /// Height of the text strip under the axes that holds the notes.
+    fn notes_height(&self, font: u32) -> u32 {
+        if self.notes.is_empty() {
+            0
+        } else {
+            (font + 5) * self.notes.len() as u32 + 8
+        }
+    }
+
+    fn draw_notes<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        font: u32,
+    ) -> Result<(), String> {
+        for (k, text) in self.notes.iter().enumerate() {
+            area.draw(&Text::new(
+                text.clone(),
+                ((font * 4) as i32, 4 + k as i32 * (font + 5) as i32),
+                ("sans-serif", font).into_font().color(&BLACK),
+            ))
+            .map_err(e)?;
+        }
+        Ok(())
+    }
+
     fn draw<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
@@ -105,8 +138,10 @@ impl Panel {
         } else {
             format!("{} — {caption}", self.title)
         };
+        // Long titles (the profile caption) shrink to fit the width.
+        let size = super::fit_font(&title, area.dim_in_pixel().0, font + 2);
         let mut chart = ChartBuilder::on(area)
-            .caption(title, ("sans-serif", font + 2))
+            .caption(title, ("sans-serif", size))
             .margin(10)
             .x_label_area_size(font * 3)
             .y_label_area_size(font * 4)
@@ -183,10 +218,11 @@ impl Panel {
         if self.legend {
             chart
                 .configure_series_labels()
-                .position(if self.legend_lower {
-                    SeriesLabelPosition::LowerRight
-                } else {
-                    SeriesLabelPosition::UpperRight
+                .position(match self.legend_at {
+                    Corner::UpperRight => SeriesLabelPosition::UpperRight,
+                    Corner::LowerRight => SeriesLabelPosition::LowerRight,
+                    Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+                    Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
                 })
                 .label_font(("sans-serif", font))
                 .background_style(WHITE.mix(0.85))
@@ -194,33 +230,21 @@ impl Panel {
                 .draw()
                 .map_err(e)?;
         }
-        if !self.notes.is_empty() {
-            let (w, h) = area.dim_in_pixel();
-            let line = (font + 4) as i32;
-            let top = h as i32 - line * self.notes.len() as i32 - (font * 3) as i32 - 12;
-            let left = (font * 4) as i32 + 16;
-            let _ = w;
-            for (k, text) in self.notes.iter().enumerate() {
-                area.draw(&Text::new(
-                    text.clone(),
-                    (left, top + k as i32 * line),
-                    ("sans-serif", font).into_font().color(&BLACK),
-                ))
-                .map_err(e)?;
-            }
-        }
         Ok(())
     }
 }
 
 impl Figure for Chart {
     fn size(&self) -> (u32, u32) {
-        (1000, 720)
+        (1000, 720 + self.main.notes_height(15))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(e)?;
-        self.main.draw(root, &self.caption, 15)?;
+        let (_, h) = root.dim_in_pixel();
+        let (plot, notes) = root.split_vertically(h - self.main.notes_height(15));
+        self.main.draw(&plot, &self.caption, 15)?;
+        self.main.draw_notes(&notes, 15)?;
         if let Some(inset) = &self.inset {
             // Upper-left corner, inside the main axes.
             let x = if self.inset_right {

@@ -34,11 +34,10 @@ impl Figure for FieldMap {
         let (w, _) = root.dim_in_pixel();
         let (left, bar) = root.split_horizontally(w - 130);
         let g = &self.grid;
+        let title = format!("{} — {}", self.title, self.caption);
+        let size = super::fit_font(&title, left.dim_in_pixel().0, 15);
         let mut chart = ChartBuilder::on(&left)
-            .caption(
-                format!("{} — {}", self.title, self.caption),
-                ("sans-serif", 15),
-            )
+            .caption(title, ("sans-serif", size))
             .margin(10)
             .x_label_area_size(40)
             .y_label_area_size(50)

@@ -43,6 +43,12 @@ fn register_font() {
     });
 }
 
+/// A font size at most `max` at which `text` fits in `width` pixels (about 0.53 em a glyph).
+pub fn fit_font(text: &str, width: u32, max: u32) -> u32 {
+    max.min((1.9 * width as f64 / text.chars().count().max(1) as f64) as u32)
+        .max(8)
+}
+
 /// Writes the figure to `path` (.svg or .png).
 pub fn save_as(fig: &impl Figure, path: &Path) -> CliResult<()> {
     register_font();

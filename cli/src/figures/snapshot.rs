@@ -52,16 +52,15 @@ impl Figure for Snapshot<'_> {
         let speed_max = p.bodies[..p.n_mobile]
             .iter()
             .fold(1e-12f64, |m, b| m.max(b.vel.length()));
+        let title = format!(
+            "{} at t = {:.2} (colour: {color}; max speed {speed_max:.3} √(gd)){}",
+            self.world.spec.kind.name(),
+            self.world.time(),
+            self.note
+        );
+        let size = super::fit_font(&title, root.dim_in_pixel().0, 16);
         let mut chart = ChartBuilder::on(root)
-            .caption(
-                format!(
-                    "{} at t = {:.2} (colour: {color}; max speed {speed_max:.3} √(gd)){}",
-                    self.world.spec.kind.name(),
-                    self.world.time(),
-                    self.note
-                ),
-                ("sans-serif", 16),
-            )
+            .caption(title, ("sans-serif", size))
             .margin(10)
             .x_label_area_size(30)
             .y_label_area_size(40)

@@ -3,7 +3,7 @@
 //! ε and α, and the two charts beyond the paper (Beverloo, Bagnold profiles).
 
 use crate::error::CliResult;
-use crate::figures::chart::{Chart, Curve, Panel, Series};
+use crate::figures::chart::{Chart, Corner, Curve, Panel, Series};
 use crate::figures::map::FieldMap;
 use crate::figures::snapshot::Snapshot;
 use crate::figures::{diverging, ramp, save};
@@ -32,6 +32,23 @@ pub struct Inputs<'a> {
     pub beverloo: Option<Beverloo>,
     /// A state to draw per case (same order as `cases`).
     pub snapshots: &'a [Option<PathBuf>],
+    /// The filters the kept cells passed.
+    pub filters: FilterOptions,
+}
+
+/// The filters in words, for captions.
+fn filter_words(f: &FilterOptions) -> String {
+    let mut parts = Vec::new();
+    if let Some(b) = f.boundary_distance {
+        parts.push(format!("{b} d from boundaries"));
+    }
+    if let Some(s) = f.surface_distance {
+        parts.push(format!("{s} d below the surface"));
+    }
+    if let Some(e) = f.max_relative_error {
+        parts.push(format!("relative errors ≤ {}%", 100.0 * e));
+    }
+    parts.join(", ")
 }
 
 /// Colour of a case: a family per geometry, darker for larger θ or D_o.
@@ -355,7 +372,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
             curves,
             notes,
             legend: true,
-            legend_lower: true,
+            legend_at: Corner::LowerRight,
         },
         inset: Some(Panel {
             title: "inset: μ vs ψ".into(),
@@ -367,7 +384,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
         caption: caption.clone(),
         inset_right: false,
     };
-    push("fig3a-mu-I", format!("Fig. 3a: μ against I in the kept cells of every case (5 d from boundaries, 10 d below the surface, relative errors ≤ 1.5%), with the μ(I) fit per geometry; inset: μ against ψ (silo and intruder). {caption}"), save(&fig, &dir.join("fig3a-mu-I"))?);
+    push("fig3a-mu-I", format!("Fig. 3a: μ against I in the kept cells of every case ({}), with the μ(I) fit per geometry; inset: μ against ψ (silo and intruder). {caption}", filter_words(&inputs.filters)), save(&fig, &dir.join("fig3a-mu-I"))?);
 
     // Fig. 3b: φ vs I with fits.
     let (curves, notes) = fit_curves(inputs, false);
@@ -381,7 +398,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
             curves,
             notes,
             legend: true,
-            legend_lower: false,
+            legend_at: Corner::UpperRight,
         },
         inset: None,
         caption: caption.clone(),
@@ -405,7 +422,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
                 |p| (p.fluidity.value, p.fluidity.error),
             ),
             legend: true,
-            legend_lower: true,
+            legend_at: Corner::LowerLeft,
             ..Panel::default()
         },
         inset: Some(Panel {
@@ -421,7 +438,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
             ..Panel::default()
         }),
         caption: caption.clone(),
-        inset_right: true,
+        inset_right: false,
     };
     push(
         "fig4-fluidity",
@@ -477,7 +494,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
                 curves,
                 notes,
                 legend: true,
-                legend_lower: true,
+                legend_at: Corner::LowerRight,
                 ..Panel::default()
             },
             inset: None,
@@ -543,7 +560,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
                 curves,
                 notes,
                 legend: true,
-                legend_lower: true,
+                legend_at: Corner::UpperLeft,
                 ..Panel::default()
             },
             inset: None,

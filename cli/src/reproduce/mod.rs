@@ -35,10 +35,15 @@ pub struct ReproducePlan {
     pub checkpoint_every: f64,
 }
 
-/// The filters of a profile: the paper's, except the tiny test profile (whose few cells never
-/// reach 1.5% errors) keeps the geometric filters only, scaled to its small scenes.
+/// The filters of a profile: the paper's; the quick profile's single runs rarely reach 1.5%
+/// errors, so it caps them at 5% (its caption says so); the tiny test profile keeps the
+/// geometric filters only, scaled to its small scenes.
 fn filters(profile: Profile) -> FilterOptions {
     match profile {
+        Profile::Quick => FilterOptions {
+            max_relative_error: Some(0.05),
+            ..FilterOptions::PAPER
+        },
         Profile::Tiny => FilterOptions {
             boundary_distance: Some(1.0),
             surface_distance: Some(2.0),
@@ -147,6 +152,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
             fits: &fits,
             beverloo,
             snapshots: &snapshots,
+            filters: opts,
         },
     )?;
     summary::write_all(&summary::Summary {

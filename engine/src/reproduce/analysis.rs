@@ -214,7 +214,8 @@ fn incline_profile(fields: &Fields) -> Profile {
 
 /// Grains per unit time through horizontal lines of the silo's bulk (from 5 d above the base
 /// to 10 d below the fill): in steady discharge with reinsertion every line carries the same
-/// flux, so their mean is the discharge rate; the error is the mean of the lines' errors.
+/// flux, so their mean is the discharge rate; the error is the median of the lines' errors
+/// (robust to a line crossing a nearly empty cell, whose velocity error is meaningless).
 fn discharge_rate(fields: &Fields, spec: &SceneSpec) -> Estimate {
     let g = &fields.grid;
     let silo = spec.silo.as_ref().expect("a silo case");
@@ -222,7 +223,7 @@ fn discharge_rate(fields: &Fields, spec: &SceneSpec) -> Estimate {
     // Mass of a grain of mean size (diameters uniform in [1 − δ, 1 + δ]): ⟨D²⟩ = 1 + δ²/3.
     let grain_mass = 1.0 + delta * delta / 3.0;
     let nx = g.nx as usize;
-    let (mut sum, mut err, mut lines) = (0.0, 0.0, 0usize);
+    let (mut sum, mut errs) = (0.0, Vec::new());
     for iy in 0..g.ny {
         let yc = g.center(0, iy).1;
         if yc < 5.0 || yc > silo.fill_height - 10.0 {
@@ -241,13 +242,13 @@ fn discharge_rate(fields: &Fields, spec: &SceneSpec) -> Estimate {
             }
         }
         sum += flux / grain_mass;
-        err += var.sqrt() / grain_mass;
-        lines += 1;
+        errs.push(var.sqrt() / grain_mass);
     }
-    let n = lines.max(1) as f64;
+    let n = errs.len().max(1) as f64;
+    errs.sort_by(f64::total_cmp);
     Estimate {
         value: sum / n,
-        error: err / n,
+        error: errs.get(errs.len() / 2).copied().unwrap_or(f64::NAN),
     }
 }
 

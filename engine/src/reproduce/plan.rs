@@ -6,7 +6,8 @@
 //!   replica from its own loose preparation; an ensemble per case (resumable, shardable).
 //! - `quick`: the fast numerics (k_n = 1e5, t_c/20; docs/accuracy.md), one long run per case
 //!   from a steady checkpoint that ships in `golden/steady/quick/` (made by
-//!   `grains reproduce --profile quick --make-steady`), errors from time blocks.
+//!   `grains reproduce --profile quick --make-steady`), errors from time blocks, 2 d cells for
+//!   the 2D scenes and the paper's filters with the error cap at 5% instead of 1.5%.
 //! - `tiny`: small scenes and a few time units, for the pipeline's tests; its numbers mean
 //!   nothing physically and every output says so.
 
@@ -66,7 +67,8 @@ impl Profile {
         match self {
             Profile::Paper => "paper profile (k_n = 1e6, dt = t_c/50, the paper's replica counts)",
             Profile::Quick => {
-                "QUICK profile (k_n = 1e5, dt = t_c/20, one time-blocked run per case)"
+                "QUICK profile (k_n = 1e5, dt = t_c/20, one time-blocked run per case, 2 d cells \
+                 in 2D, relative errors up to 5%)"
             }
             Profile::Tiny => "TINY test profile: tiny scenes, meaningless numbers",
         }
@@ -224,17 +226,25 @@ fn averaging(profile: Profile, geometry: SceneKind) -> AveragingPlan {
     // (minimum settle, steady window, windows, tolerance, maximum settle, average, blocks)
     let (settle, window, windows, tolerance, max_settle, average, blocks) = match profile {
         // From a steady checkpoint: the detector re-checks steadiness on short windows.
-        Profile::Quick if silo => (0.0, 10.0, 3, 0.05, 100.0, 300.0, 10),
-        Profile::Quick => (0.0, 20.0, 3, 0.05, 200.0, 800.0, 10),
+        Profile::Quick if silo => (0.0, 10.0, 3, 0.05, 100.0, 250.0, 10),
+        Profile::Quick => (0.0, 20.0, 3, 0.05, 200.0, 500.0, 10),
         Profile::Paper if silo => (20.0, 10.0, 3, 0.03, 300.0, 100.0, 1),
         Profile::Paper => (300.0, 50.0, 3, 0.03, 2500.0, 200.0, 1),
         Profile::Tiny => (1.0, 0.5, 2, 0.9, 3.0, 2.0, 1),
+    };
+    // The paper's kernel width is w = d (its results do not change for w in 1..5 d). The quick
+    // profile's single runs leave 1 d cells of the 2D scenes at 5–10% errors, so it uses
+    // w = 2 d there (the incline's cells are 1 d bins across the whole period anyway).
+    let cg_width = if profile == Profile::Quick && geometry != SceneKind::Incline {
+        2.0
+    } else {
+        1.0
     };
     AveragingPlan {
         settle_time: settle,
         average_time: average,
         sample_every: 0.1,
-        cg_width: 1.0,
+        cg_width,
         time_blocks: blocks,
         steady: Some(SteadyCriterion {
             window,
