@@ -9,7 +9,7 @@ use super::steady_set::{self, Manifest};
 use crate::ensemble::{self, EnsemblePlan};
 use crate::error::{CliError, CliResult};
 use crate::runner::{self, RunPlan};
-use grains::cg::averaging::ATTACHMENT;
+use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
 use grains::cg::{Accumulator, Averaging};
 use grains::ensemble::Shard;
 use grains::reproduce::{Case, Profile, Start};
@@ -72,9 +72,21 @@ pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRu
     Ok(out)
 }
 
-fn finished_acc(path: &Path, spec_toml: &str) -> Option<Accumulator> {
+/// A finished accumulator at `path` for this spec and averaging plan (a file from other
+/// settings — another kernel width or averaging time — is not reused).
+fn finished_acc(path: &Path, spec_toml: &str, plan: &AveragingPlan) -> Option<Accumulator> {
     let acc = Accumulator::decode(&std::fs::read(path).ok()?).ok()?;
-    (acc.header.spec_toml == spec_toml).then_some(acc)
+    same_settings(&acc.header, spec_toml, plan).then_some(acc)
+}
+
+/// Whether an accumulator header was made by this spec and averaging plan.
+fn same_settings(h: &grains::cg::Header, spec_toml: &str, plan: &AveragingPlan) -> bool {
+    let grid = grains::SceneSpec::from_toml(spec_toml)
+        .and_then(|spec| grains::cg::CgGrid::for_scene(&spec, plan.cg_width));
+    h.spec_toml == spec_toml
+        && grid.is_ok_and(|g| g == h.grid)
+        && h.average_time == plan.average_time
+        && h.sample_every == plan.sample_every
 }
 
 fn run_from_steady(
@@ -93,16 +105,24 @@ fn run_from_steady(
         start_digest: Some(entry.digest.clone()),
         start_steady: Some(entry.steady_at.is_some()),
     };
-    if let Some(acc) = finished_acc(&acc_path, &spec_toml) {
+    if let Some(acc) = finished_acc(&acc_path, &spec_toml, &case.averaging) {
         eprintln!("{}: finished before, kept", case.name);
         return Ok(done(acc));
     }
     let resumed = std::fs::read(&ckpt)
         .ok()
         .and_then(|b| grains::Checkpoint::decode(&b).ok());
-    let (mut world, averaging) = match resumed {
-        Some(ck) if ck.spec == start.spec && ck.attachment(ATTACHMENT).is_some() => {
-            let avg = Averaging::decode(ck.attachment(ATTACHMENT).expect("checked"))?;
+    // Resume only an unfinished averaging of these settings (a leftover end state of other
+    // settings starts over from the steady state).
+    let resumable = resumed.and_then(|ck| {
+        let avg = Averaging::decode(ck.attachment(ATTACHMENT)?).ok()?;
+        (ck.spec == start.spec
+            && same_settings(&avg.acc.header, &spec_toml, &case.averaging)
+            && avg.remaining_steps(&World::restore(&ck).ok()?) > 0)
+            .then_some((ck, avg))
+    });
+    let (mut world, averaging) = match resumable {
+        Some((ck, avg)) => {
             eprintln!(
                 "{}: resuming at t = {:.1}",
                 case.name,
@@ -125,13 +145,17 @@ fn run_from_steady(
     };
     runner::run(&mut world, &plan, Some(averaging))
         .map_err(|e| CliError::Failure(format!("{}: {e}", case.name)))?;
-    let acc = finished_acc(&acc_path, &spec_toml)
+    let acc = finished_acc(&acc_path, &spec_toml, &case.averaging)
         .ok_or_else(|| CliError::Failure(format!("{}: the run wrote no accumulator", case.name)))?;
     Ok(done(acc))
 }
 
 /// Every `part-*.acc` in the case directory, merged, if they cover all replicas.
-fn complete_parts(dir: &Path, spec_toml: &str) -> CliResult<Option<Accumulator>> {
+fn complete_parts(
+    dir: &Path,
+    spec_toml: &str,
+    plan: &AveragingPlan,
+) -> CliResult<Option<Accumulator>> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Ok(None);
     };
@@ -146,7 +170,7 @@ fn complete_parts(dir: &Path, spec_toml: &str) -> CliResult<Option<Accumulator>>
     names.sort();
     let parts: Vec<Accumulator> = names
         .iter()
-        .filter_map(|p| finished_acc(p, spec_toml))
+        .filter_map(|p| finished_acc(p, spec_toml, plan))
         .collect();
     if parts.is_empty() {
         return Ok(None);
@@ -167,7 +191,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
     let spec = case.spec(opts.profile)?;
     let spec_toml = spec.to_toml();
     let snapshot = Some(dir.join("end-state.ckpt"));
-    if let Some(acc) = complete_parts(&dir, &spec_toml)? {
+    if let Some(acc) = complete_parts(&dir, &spec_toml, &case.averaging)? {
         eprintln!(
             "{}: all {} replicas finished before, kept",
             case.name, case.replicas
@@ -192,7 +216,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
         checkpoint_every: opts.checkpoint_every,
         keep_end_state: true,
     })?;
-    let acc = complete_parts(&dir, &spec_toml)?;
+    let acc = complete_parts(&dir, &spec_toml, &case.averaging)?;
     if acc.is_none() {
         eprintln!(
             "{}: shard {}/{} done; the case is analysed once every shard's part is in {}",
@@ -229,14 +253,14 @@ pub fn collect_existing(
             Ok(match case.start {
                 Start::Steady => {
                     let entry = manifest.checkpoint.iter().find(|e| e.case == case.name);
-                    finished_acc(&dir.join("cg.acc"), &spec_toml).map(|acc| CaseRun {
+                    finished_acc(&dir.join("cg.acc"), &spec_toml, &case.averaging).map(|acc| CaseRun {
                         acc,
                         snapshot: Some(dir.join("state.ckpt")),
                         start_digest: entry.map(|e| e.digest.clone()),
                         start_steady: entry.map(|e| e.steady_at.is_some()),
                     })
                 }
-                Start::Scratch => complete_parts(&dir, &spec_toml)?.map(|acc| CaseRun {
+                Start::Scratch => complete_parts(&dir, &spec_toml, &case.averaging)?.map(|acc| CaseRun {
                     acc,
                     snapshot: Some(dir.join("end-state.ckpt")),
                     start_digest: None,

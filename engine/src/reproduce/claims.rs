@@ -31,6 +31,9 @@ pub struct Claim {
     pub evidence: String,
 }
 
+/// Shared bins a collapse measure needs before it decides anything.
+const MIN_BINS: usize = 3;
+
 pub const GEOMETRIES: [SceneKind; 3] = [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo];
 
 fn points_of(cases: &[CaseResult], g: SceneKind) -> Vec<&CellPoint> {
@@ -330,9 +333,9 @@ fn phi_collapses(groups: &[Vec<&CellPoint>]) -> Claim {
         claim: "φ(I) collapses onto one curve for all geometries",
         criterion: "between-geometry spread of φ at equal I ≤ 10% of φ's range".into(),
         verdict: match d {
-            Some((d, _)) if d <= 0.10 => Verdict::Agrees,
-            Some(_) => Verdict::Disagrees,
-            None => Verdict::Undecided,
+            Some((d, n)) if n >= MIN_BINS && d <= 0.10 => Verdict::Agrees,
+            Some((_, n)) if n >= MIN_BINS => Verdict::Disagrees,
+            _ => Verdict::Undecided,
         },
         evidence,
     }
@@ -353,16 +356,18 @@ fn fluidity_collapses(groups: &[Vec<&CellPoint>]) -> Claim {
         pct(f_phi),
         pct(f_i)
     );
-    let verdict = match (mu_i, f_phi, f_i) {
-        (Some((m, _)), Some((a, _)), Some((b, _))) if a < m && b < m => Verdict::Agrees,
-        (Some((m, _)), Some((a, _)), Some((b, _))) if a >= m && b >= m => Verdict::Disagrees,
-        (Some(_), Some(_), Some(_)) => Verdict::Undecided,
+    // A spread over fewer than 3 shared bins says little: no verdict from it.
+    let enough = |d: Option<(f64, usize)>| d.filter(|(_, n)| *n >= MIN_BINS).map(|(v, _)| v);
+    let verdict = match (enough(mu_i), enough(f_phi), enough(f_i)) {
+        (Some(m), Some(a), Some(b)) if a < m && b < m => Verdict::Agrees,
+        (Some(m), Some(a), Some(b)) if a >= m && b >= m => Verdict::Disagrees,
         _ => Verdict::Undecided,
     };
     Claim {
         id: "fluidity_collapses",
         claim: "f = 1/(μT) collapses better than μ(I), both against φ and against I",
-        criterion: "the spread of f vs φ and of f vs I both below that of μ vs I (same measure)"
+        criterion: "the spread of f vs φ and of f vs I both below that of μ vs I (same measure, each \
+                    over at least 3 shared bins)"
             .into(),
         verdict,
         evidence,

@@ -7,7 +7,7 @@
 //! - `quick`: the fast numerics (k_n = 1e5, t_c/20; docs/accuracy.md), one long run per case
 //!   from a steady checkpoint that ships in `golden/steady/quick/` (made by
 //!   `grains reproduce --profile quick --make-steady`), errors from time blocks, 2 d cells for
-//!   the 2D scenes and the paper's filters with the error cap at 5% instead of 1.5%.
+//!   the silo and the paper's filters with the error cap at 5% instead of 1.5%.
 //! - `tiny`: small scenes and a few time units, for the pipeline's tests; its numbers mean
 //!   nothing physically and every output says so.
 
@@ -67,8 +67,8 @@ impl Profile {
         match self {
             Profile::Paper => "paper profile (k_n = 1e6, dt = t_c/50, the paper's replica counts)",
             Profile::Quick => {
-                "QUICK profile (k_n = 1e5, dt = t_c/20, one time-blocked run per case, 2 d cells \
-                 in 2D, relative errors up to 5%)"
+                "QUICK profile (k_n = 1e5, dt = t_c/20, one time-blocked run per case, 2 d silo \
+                 cells, relative errors up to 5%)"
             }
             Profile::Tiny => "TINY test profile: tiny scenes, meaningless numbers",
         }
@@ -233,9 +233,9 @@ fn averaging(profile: Profile, geometry: SceneKind) -> AveragingPlan {
         Profile::Tiny => (1.0, 0.5, 2, 0.9, 3.0, 2.0, 1),
     };
     // The paper's kernel width is w = d (its results do not change for w in 1..5 d). The quick
-    // profile's single runs leave 1 d cells of the 2D scenes at 5–10% errors, so it uses
-    // w = 2 d there (the incline's cells are 1 d bins across the whole period anyway).
-    let cg_width = if profile == Profile::Quick && geometry != SceneKind::Incline {
+    // profile's single silo runs leave 1 d cells at 6–12% errors in μ (measured), so it uses
+    // w = 2 d for the silo; the intruder's 1 d cells mostly pass the 5% cap.
+    let cg_width = if profile == Profile::Quick && silo {
         2.0
     } else {
         1.0
