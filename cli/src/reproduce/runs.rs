@@ -253,19 +253,23 @@ pub fn collect_existing(
             Ok(match case.start {
                 Start::Steady => {
                     let entry = manifest.checkpoint.iter().find(|e| e.case == case.name);
-                    finished_acc(&dir.join("cg.acc"), &spec_toml, &case.averaging).map(|acc| CaseRun {
-                        acc,
-                        snapshot: Some(dir.join("state.ckpt")),
-                        start_digest: entry.map(|e| e.digest.clone()),
-                        start_steady: entry.map(|e| e.steady_at.is_some()),
+                    finished_acc(&dir.join("cg.acc"), &spec_toml, &case.averaging).map(|acc| {
+                        CaseRun {
+                            acc,
+                            snapshot: Some(dir.join("state.ckpt")),
+                            start_digest: entry.map(|e| e.digest.clone()),
+                            start_steady: entry.map(|e| e.steady_at.is_some()),
+                        }
                     })
                 }
-                Start::Scratch => complete_parts(&dir, &spec_toml, &case.averaging)?.map(|acc| CaseRun {
-                    acc,
-                    snapshot: Some(dir.join("end-state.ckpt")),
-                    start_digest: None,
-                    start_steady: None,
-                }),
+                Start::Scratch => {
+                    complete_parts(&dir, &spec_toml, &case.averaging)?.map(|acc| CaseRun {
+                        acc,
+                        snapshot: Some(dir.join("end-state.ckpt")),
+                        start_digest: None,
+                        start_steady: None,
+                    })
+                }
             })
         })
         .collect()

@@ -171,19 +171,25 @@ fn blocks(s: &Summary) -> Vec<Block> {
             .results
             .iter()
             .map(|r| {
-                let tan = match r.case.geometry {
-                    SceneKind::Silo => "".to_string(),
-                    _ => format!("{:.4}", r.case.parameter.to_radians().tan()),
+                // −σxy/σyy = tan θ is the incline's identity; in the silo it means nothing.
+                let (ratio, tan) = match r.case.geometry {
+                    SceneKind::Silo => (String::new(), String::new()),
+                    _ => (
+                        pm(r.stress_ratio, 4),
+                        format!("{:.4}", r.case.parameter.to_radians().tan()),
+                    ),
                 };
+                let none = r.points.is_empty();
+                let show = |e: Estimate, d: usize| if none { "—".to_string() } else { pm(e, d) };
                 vec![
                     r.case.name.clone(),
                     format!("{}/{}", r.steady_blocks, r.blocks),
                     r.points.len().to_string(),
-                    pm(r.mu, 4),
-                    pm(r.phi, 4),
-                    pm(r.inertial, 4),
-                    pm(r.fluidity, 3),
-                    pm(r.stress_ratio, 4),
+                    show(r.mu, 4),
+                    show(r.phi, 4),
+                    show(r.inertial, 4),
+                    show(r.fluidity, 3),
+                    if none { "—".to_string() } else { ratio },
                     tan,
                 ]
             })

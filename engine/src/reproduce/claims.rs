@@ -366,9 +366,10 @@ fn fluidity_collapses(groups: &[Vec<&CellPoint>]) -> Claim {
     Claim {
         id: "fluidity_collapses",
         claim: "f = 1/(μT) collapses better than μ(I), both against φ and against I",
-        criterion: "the spread of f vs φ and of f vs I both below that of μ vs I (same measure, each \
+        criterion:
+            "the spread of f vs φ and of f vs I both below that of μ vs I (same measure, each \
                     over at least 3 shared bins)"
-            .into(),
+                .into(),
         verdict,
         evidence,
     }
