@@ -29,18 +29,16 @@ fn step(bencher: divan::Bencher) {
 #[divan::bench]
 fn force_pass(bencher: divan::Bencher) {
     let w = steady();
-    let mut bodies = w.particles.bodies.clone();
     let mut loads = w.particles.loads.clone();
     bencher
         .counter(divan::counter::ItemsCount::new(w.particles.n_mobile))
         .bench_local(|| {
             grains::forces::compute_serial(
-                &mut bodies,
+                &w.particles.bodies,
                 &mut loads,
                 &w.nlist,
                 &w.domain,
                 &w.law,
-                None,
             )
         });
 }
@@ -63,8 +61,7 @@ fn neighbour_rebuild(bencher: divan::Bencher) {
         });
 }
 
-/// The first velocity-Verlet pass and the separate final-kick pass of the parallel path (the
-/// serial step fuses the final kick into the force pass).
+/// The two velocity-Verlet passes around the force computation (no forces in between).
 #[divan::bench]
 fn integration_passes(bencher: divan::Bencher) {
     let w = steady();
@@ -88,18 +85,14 @@ fn integration_passes(bencher: divan::Bencher) {
                 w.dt(),
                 false,
             );
-            let kick = grains::integrator::FinalKick {
-                scheme,
-                gravity: w.gravity,
-                dt: w.dt(),
-                y_low: -1e9,
-                y_high: 1e9,
-            };
             let ok = grains::integrator::after_forces(
-                &kick,
+                scheme,
                 &mut bodies[..n],
                 &loads[..n],
                 &half,
+                (-1e9, 1e9),
+                w.gravity,
+                w.dt(),
                 false,
             );
             (far, ok)

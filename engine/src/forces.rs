@@ -12,7 +12,6 @@
 
 use crate::contact::{pair_force, pair_force_masked, wall_force, ContactLaw};
 use crate::domain::Domain;
-use crate::integrator::{FinalKick, HalfStep};
 use crate::neighbors::NeighborList;
 use crate::particles::{Body, Load};
 use glam::DVec2;
@@ -78,24 +77,16 @@ pub fn worst_overlap_particle(bodies: &[Body], nl: &NeighborList, domain: &Domai
 /// for every particle, fixed ones included; the mobile loads must arrive zeroed (the first
 /// integration pass zeroes each one as it reads it). (Measured alternatives — a flat loop over pairs, a
 /// branch-free kernel, a compacted contact list — were slower: docs/performance.md.)
-///
-/// With `kick`, body i also gets the end of its step (`FinalKick`) as soon as its load is
-/// final — after its own pairs and walls, since every pair that scatters into i (as j) has an
-/// owner below i — and nothing later in the pass reads body i again; this saves the separate
-/// after-force pass and changes no bit. Returns the overlap watch and whether every kicked
-/// body is healthy.
 pub fn compute_serial(
-    bodies: &mut [Body],
+    bodies: &[Body],
     loads: &mut [Load],
     nl: &NeighborList,
     domain: &Domain,
     law: &ContactLaw,
-    kick: Option<(&FinalKick, &[HalfStep])>,
-) -> (OverlapWatch, bool) {
+) -> OverlapWatch {
     let n_mobile = nl.pair_start.len() - 1;
     loads[n_mobile..].fill(Load::default());
     let mut watch = OverlapWatch::default();
-    let mut bad = false;
     for i in 0..n_mobile {
         let bi = bodies[i];
         let mut acc = loads[i];
@@ -114,11 +105,8 @@ pub fn compute_serial(
         }
         add_walls(&bi, i, &mut acc, nl, domain, law, &mut watch);
         loads[i] = acc;
-        if let Some((k, half)) = kick {
-            bad |= !k.apply(&mut bodies[i], &acc, &half[i]);
-        }
     }
-    (watch, !bad)
+    watch
 }
 
 /// Parallel force pass (pair results, then per-particle gather). Same bits as `compute_serial`.

@@ -108,48 +108,38 @@ pub fn before_forces(
     }
 }
 
-/// The end of a step for one mobile body once its load is final: velocity Verlet's final half
-/// kick from the stored half-step velocity, and the fault check's fast path (finite, inside
-/// `y_low <= y <= y_high`). The serial force pass applies it to each body as soon as its load
-/// is complete (`forces::compute_serial`), the parallel path in `after_forces`: same bits.
-#[derive(Clone, Copy, Debug)]
-pub struct FinalKick {
-    pub scheme: Scheme,
-    pub gravity: DVec2,
-    pub dt: f64,
-    pub y_low: f64,
-    pub y_high: f64,
-}
-
-impl FinalKick {
-    /// Applies the kick; returns whether the body is healthy.
-    #[inline(always)]
-    pub fn apply(&self, b: &mut Body, l: &Load, s: &HalfStep) -> bool {
-        if self.scheme == Scheme::VelocityVerlet {
-            let h = 0.5 * self.dt;
-            b.vel = s.vel + h * (l.force * b.inv_mass + self.gravity);
-            b.omega = s.omega + h * (l.torque * b.inv_inertia);
-        }
-        // `!(a && b)` on comparisons is true for NaN too; `x * 0.0 == 0.0` fails for NaN and inf.
-        b.pos.y >= self.y_low
-            && b.pos.y <= self.y_high
-            && (b.pos.x + b.vel.x + b.vel.y + b.omega) * 0.0 == 0.0
-    }
-}
-
-/// Pass after the force computation of the parallel path (`FinalKick` for every mobile body).
-/// Returns whether every mobile body is healthy.
+/// Pass after the force computation (the final half kick of velocity Verlet). Returns whether
+/// every mobile body is finite and inside `y_low <= y <= y_high` (the fault check's fast path).
+#[allow(clippy::too_many_arguments)]
 pub fn after_forces(
-    kick: &FinalKick,
+    scheme: Scheme,
     bodies: &mut [Body],
     loads: &[Load],
     half: &[HalfStep],
+    (y_low, y_high): (f64, f64),
+    gravity: DVec2,
+    dt: f64,
     parallel: bool,
 ) -> bool {
+    let h = 0.5 * dt;
+    // `!(a && b)` on comparisons is true for NaN too; `x * 0.0 == 0.0` fails for NaN and inf.
+    let healthy = move |b: &Body| {
+        b.pos.y >= y_low
+            && b.pos.y <= y_high
+            && (b.pos.x + b.vel.x + b.vel.y + b.omega) * 0.0 == 0.0
+    };
     let pass = |bodies: &mut [Body], loads: &[Load], half: &[HalfStep]| {
         let mut bad = false;
-        for ((b, l), s) in bodies.iter_mut().zip(loads).zip(half) {
-            bad |= !kick.apply(b, l, s);
+        if scheme == Scheme::VelocityVerlet {
+            for ((b, l), s) in bodies.iter_mut().zip(loads).zip(half) {
+                b.vel = s.vel + h * (l.force * b.inv_mass + gravity);
+                b.omega = s.omega + h * (l.torque * b.inv_inertia);
+                bad |= !healthy(b);
+            }
+        } else {
+            for b in bodies.iter() {
+                bad |= !healthy(b);
+            }
         }
         !bad
     };

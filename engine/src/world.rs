@@ -7,7 +7,7 @@ use crate::contact::ContactLaw;
 use crate::domain::Domain;
 use crate::error::EngineError;
 use crate::forces::{self, OverlapWatch, PairResult};
-use crate::integrator::{self, FinalKick, HalfStep, Scheme};
+use crate::integrator::{self, HalfStep, Scheme};
 use crate::material::{Material, MAX_DT_OVER_TC};
 use crate::neighbors::NeighborList;
 use crate::particles::{Body, Load, Particles};
@@ -202,15 +202,19 @@ impl World {
             self.nlist.rebuilds += 1;
         }
         observe(Phase::Neighbors);
-        let kick = FinalKick {
-            scheme,
-            gravity: self.gravity,
-            dt,
-            y_low: self.domain.y_low,
-            y_high: self.domain.y_high,
-        };
-        let health = self.force_pass(Some(&kick));
+        self.compute_forces();
         observe(Phase::Forces);
+        let health = integrator::after_forces(
+            scheme,
+            &mut self.particles.bodies[..n_mobile],
+            &self.particles.loads[..n_mobile],
+            &self.half_step,
+            (self.domain.y_low, self.domain.y_high),
+            self.gravity,
+            dt,
+            parallel,
+        );
+        observe(Phase::Integrate);
         self.step += 1;
         let checked = if health {
             self.check_overlap(self.step)
@@ -273,46 +277,26 @@ impl World {
         }
     }
 
-    /// The loads of the current state (no kick: a new world's first force pass).
     fn compute_forces(&mut self) {
-        self.force_pass(None);
-    }
-
-    /// The force pass and, with `kick`, the end of the step (final kick and health check):
-    /// fused in the serial path, a separate parallel pass otherwise. Returns the health.
-    fn force_pass(&mut self, kick: Option<&FinalKick>) -> bool {
         let p = &mut self.particles;
-        let n_mobile = p.n_mobile;
-        if self.numerics.parallel {
-            self.last_watch = forces::compute_parallel(
+        self.last_watch = if self.numerics.parallel {
+            forces::compute_parallel(
                 &p.bodies,
                 &mut p.loads,
                 &mut self.pair_results,
                 &self.nlist,
                 &self.domain,
                 &self.law,
-            );
-            kick.is_none_or(|k| {
-                integrator::after_forces(
-                    k,
-                    &mut p.bodies[..n_mobile],
-                    &p.loads[..n_mobile],
-                    &self.half_step,
-                    true,
-                )
-            })
+            )
         } else {
-            let (watch, health) = forces::compute_serial(
-                &mut p.bodies,
+            forces::compute_serial(
+                &p.bodies,
                 &mut p.loads,
                 &self.nlist,
                 &self.domain,
                 &self.law,
-                kick.map(|k| (k, &self.half_step[..])),
-            );
-            self.last_watch = watch;
-            health
-        }
+            )
+        };
     }
 
     /// Grains below the exit are put back at the top, at rest, at a free spot drawn from the rng.
