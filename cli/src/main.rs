@@ -399,6 +399,7 @@ fn series_stride(every: Option<f64>, dt: f64) -> CliResult<u64> {
 
 fn main() {
     let cli = Cli::parse();
+    figures::register_font();
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = cli.threads {
         if t == 0 {

@@ -754,7 +754,7 @@ fn study_quick_pipelines_write_tables_and_charts() {
 }
 
 #[test]
-fn render_draws_every_disk_as_svg() {
+fn render_draws_every_disk_as_svg_and_png() {
     let d = tmp("render");
     last_digest(&grains(&[
         "run",
@@ -773,13 +773,18 @@ fn render_draws_every_disk_as_svg() {
     let svg = std::fs::read_to_string(&out).unwrap();
     // 200 grains + 20 base disks + the intruder + the gravity arrow head.
     assert_eq!(svg.matches("<circle").count(), 200 + 20 + 1 + 1);
+    // The same drawing as PNG (text from the embedded font).
+    let png = d.join("snap.png");
+    let o = grains(&["render", s(&d.join("r/state.ckpt")), "--out", s(&png)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
     assert_bad_input(
         &grains(&[
             "render",
             s(&d.join("r/state.ckpt")),
             "--out",
-            s(&d.join("x.png")),
+            s(&d.join("x.gif")),
         ]),
-        "svg",
+        ".svg or .png",
     );
 }

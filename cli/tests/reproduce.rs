@@ -193,7 +193,7 @@ fn shipped() -> PathBuf {
 
 #[test]
 fn shipped_steady_checkpoints_match_their_digests() {
-    let manifest: toml::Value = read(&shipped().join("manifest.toml")).parse().unwrap();
+    let manifest: toml::Table = toml::from_str(&read(&shipped().join("manifest.toml"))).unwrap();
     let entries = manifest["checkpoint"].as_array().expect("entries");
     assert_eq!(entries.len(), 15, "every quick case has a steady start");
     for e in entries {
@@ -243,4 +243,43 @@ fn a_tampered_steady_checkpoint_is_refused_before_any_run() {
         "nothing ran"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sharded_tiny_profile_merges_to_the_same_fits_as_one_run() {
+    let whole = tmp("whole");
+    ok(grains(&[
+        "reproduce",
+        "--profile",
+        "tiny",
+        "--out",
+        s(&whole),
+    ]));
+    let sharded = tmp("sharded");
+    for shard in ["1/2", "2/2"] {
+        let out = ok(grains(&[
+            "reproduce",
+            "--profile",
+            "tiny",
+            "--shard",
+            shard,
+            "--out",
+            s(&sharded),
+        ]));
+        assert!(
+            !sharded.join("fits.json").exists() || shard == "2/2",
+            "{out}"
+        );
+    }
+    // Both shards' parts are in DIR: the plain command merges and analyses without running.
+    let o = grains(&["reproduce", "--profile", "tiny", "--out", s(&sharded)]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    ok(o);
+    assert!(err.contains("replicas finished before, kept"), "{err}");
+    assert_eq!(
+        read(&sharded.join("fits.json")),
+        read(&whole.join("fits.json"))
+    );
+    let _ = std::fs::remove_dir_all(&whole);
+    let _ = std::fs::remove_dir_all(&sharded);
 }

@@ -22,7 +22,9 @@ pub fn e<T: std::fmt::Display>(x: T) -> String {
     x.to_string()
 }
 
-fn register_font() {
+/// Registers the embedded font for plotters' text (every chart needs it, SVG ones too, for
+/// text metrics). Called once at start-up and before every figure.
+pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         for style in [
