@@ -215,6 +215,10 @@ struct OutputArgs {
     /// simulated time.
     #[arg(long)]
     series_every: Option<f64>,
+    /// Write DIR/frames/frame-STEP.png (a snapshot coloured by speed) every this much simulated
+    /// time: the frames of an animation (e.g. `ffmpeg -pattern_type glob -i 'frames/*.png'`).
+    #[arg(long)]
+    frames: Option<f64>,
     /// Averaging (for `resume`: only if the checkpoint carries none).
     #[command(flatten)]
     averaging: AveragingArgs,
@@ -387,12 +391,13 @@ struct ResumeArgs {
     output: OutputArgs,
 }
 
-fn series_stride(every: Option<f64>, dt: f64) -> CliResult<u64> {
+/// Steps between records of an `--every`-style option (0 = none).
+fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> {
     match every {
         None => Ok(0),
         Some(t) if t.is_finite() && t > 0.0 => Ok(((t / dt).round() as u64).max(1)),
         Some(t) => Err(CliError::BadInput(format!(
-            "invalid --series-every = {t}: allowed a time > 0"
+            "invalid {flag} = {t}: allowed a time > 0"
         ))),
     }
 }
@@ -591,7 +596,8 @@ fn execute(
     };
     let plan = runner::RunPlan {
         steps,
-        series_stride: series_stride(output.series_every, world.dt())?,
+        series_stride: series_stride(output.series_every, world.dt(), "--series-every")?,
+        frame_stride: series_stride(output.frames, world.dt(), "--frames")?,
         until_steady: output.steady.criterion(),
         stop_after_averaging: false,
         out: output.out,

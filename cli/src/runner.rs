@@ -25,6 +25,8 @@ pub struct RunPlan {
     /// Stop as soon as the flow meets this steady-state criterion (`steps` is then the most
     /// the run may take; not meeting it by then is a failure, after the state is written).
     pub until_steady: Option<SteadyCriterion>,
+    /// Write DIR/frames/frame-STEP.png every this many steps (0 = none): an animation's frames.
+    pub frame_stride: u64,
     /// End the run as soon as the averaging window is complete (`steps` is then an upper
     /// bound: with steady-state detection the window's end is known only once it starts).
     pub stop_after_averaging: bool,
@@ -124,6 +126,9 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
                 }
             }
             series.observe(world);
+            if plan.frame_stride > 0 && world.step.is_multiple_of(plan.frame_stride) {
+                write_frame(&plan.out, world)?;
+            }
             if let Some(w) = watch.as_mut() {
                 if w.observe(world) == Verdict::Steady {
                     steady_at = Some(world.time());
@@ -185,6 +190,19 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
         }
         _ => Ok(()),
     }
+}
+
+/// One animation frame: the snapshot figure of the current state, named by its step so that
+/// a resumed run continues the numbering.
+fn write_frame(dir: &Path, world: &World) -> CliResult<()> {
+    let frames = dir.join("frames");
+    files::create_dir(&frames)?;
+    let fig = crate::figures::snapshot::Snapshot {
+        world,
+        color: "speed".into(),
+        note: String::new(),
+    };
+    crate::figures::save_as(&fig, &frames.join(format!("frame-{:010}.png", world.step)))
 }
 
 /// The optional DIR/series.csv time series.

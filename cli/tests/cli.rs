@@ -788,3 +788,44 @@ fn render_draws_every_disk_as_svg_and_png() {
         ".svg or .png",
     );
 }
+
+#[test]
+fn run_with_frames_writes_one_png_per_interval() {
+    let d = tmp("frames");
+    let o = grains(&[
+        "run",
+        "--scene",
+        "box",
+        "--set",
+        "n=100",
+        "--time",
+        "0.45",
+        "--frames",
+        "0.1",
+        "--out",
+        s(&d),
+    ]);
+    last_digest(&o);
+    let mut frames: Vec<String> = std::fs::read_dir(d.join("frames"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    frames.sort();
+    assert_eq!(frames.len(), 4, "{frames:?}");
+    assert!(frames
+        .iter()
+        .all(|f| f.starts_with("frame-") && f.ends_with(".png")));
+    assert_bad_input(
+        &grains(&[
+            "run",
+            "--scene",
+            "box",
+            "--time",
+            "0.1",
+            "--frames=-1",
+            "--out",
+            s(&d),
+        ]),
+        "--frames",
+    );
+}

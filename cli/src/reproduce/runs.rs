@@ -140,6 +140,7 @@ fn run_from_steady(
         out: dir.clone(),
         checkpoint_every: opts.checkpoint_every,
         series_stride: 0,
+        frame_stride: 0,
         until_steady: None,
         stop_after_averaging: true,
     };

@@ -80,6 +80,7 @@ pub fn make(cases: &[Case], out: &Path) -> CliResult<()> {
                 out: work.clone(),
                 checkpoint_every: 60.0,
                 series_stride: ((1.0 / world.dt()).round() as u64).max(1),
+                frame_stride: 0,
                 until_steady: Some(c),
                 stop_after_averaging: false,
             };
