@@ -36,6 +36,13 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// `grains reproduce --profile tiny --out DIR EXTRA...`
+fn tiny(dir: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["reproduce", "--profile", "tiny", "--out", s(dir)];
+    args.extend_from_slice(extra);
+    grains(&args)
+}
+
 fn read(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
@@ -60,15 +67,7 @@ const FIGURES: [&str; 14] = [
 #[test]
 fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
     let dir = tmp("tiny");
-    let out = ok(grains(&[
-        "--threads",
-        "2",
-        "reproduce",
-        "--profile",
-        "tiny",
-        "--out",
-        s(&dir),
-    ]));
+    let out = ok(tiny(&dir, &["--threads", "2"]));
     assert!(
         out.contains("estimated cost"),
         "the plan and its cost come first: {out}"
@@ -144,13 +143,7 @@ fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
 
     // The same command again (finished runs are kept) analyses to the same bytes.
     let before = read(&dir.join("fits.json"));
-    ok(grains(&[
-        "reproduce",
-        "--profile",
-        "tiny",
-        "--out",
-        s(&dir),
-    ]));
+    ok(tiny(&dir, &[]));
     assert_eq!(read(&dir.join("fits.json")), before);
 
     // Change the data: raise the incline's contact shear stress by half in every replica.
@@ -165,14 +158,7 @@ fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
         }
     }
     std::fs::write(&part, acc.encode()).unwrap();
-    ok(grains(&[
-        "reproduce",
-        "--profile",
-        "tiny",
-        "--out",
-        s(&dir),
-        "--analyse-only",
-    ]));
+    ok(tiny(&dir, &["--analyse-only"]));
     let after: serde_json::Value = serde_json::from_str(&read(&dir.join("fits.json"))).unwrap();
     let mu = |v: &serde_json::Value| v["cases"][0]["mu"]["value"].as_f64().unwrap();
     assert_eq!(after["cases"][0]["case"], "incline-19.5");
@@ -248,31 +234,17 @@ fn a_tampered_steady_checkpoint_is_refused_before_any_run() {
 #[test]
 fn sharded_tiny_profile_merges_to_the_same_fits_as_one_run() {
     let whole = tmp("whole");
-    ok(grains(&[
-        "reproduce",
-        "--profile",
-        "tiny",
-        "--out",
-        s(&whole),
-    ]));
+    ok(tiny(&whole, &[]));
     let sharded = tmp("sharded");
     for shard in ["1/2", "2/2"] {
-        let out = ok(grains(&[
-            "reproduce",
-            "--profile",
-            "tiny",
-            "--shard",
-            shard,
-            "--out",
-            s(&sharded),
-        ]));
+        let out = ok(tiny(&sharded, &["--shard", shard]));
         assert!(
             !sharded.join("fits.json").exists() || shard == "2/2",
             "{out}"
         );
     }
     // Both shards' parts are in DIR: the plain command merges and analyses without running.
-    let o = grains(&["reproduce", "--profile", "tiny", "--out", s(&sharded)]);
+    let o = tiny(&sharded, &[]);
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     ok(o);
     assert!(err.contains("replicas finished before, kept"), "{err}");

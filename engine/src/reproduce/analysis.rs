@@ -262,22 +262,18 @@ pub struct GeometryFits {
 }
 
 pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
-    let mu: Vec<Point> = points
-        .iter()
-        .map(|p| Point {
-            x: p.inertial.value,
-            y: p.mu.value,
-            sigma: p.mu.error,
-        })
-        .collect();
-    let phi: Vec<Point> = points
-        .iter()
-        .map(|p| Point {
-            x: p.inertial.value,
-            y: p.phi.value,
-            sigma: p.phi.error,
-        })
-        .collect();
+    // (x = I, y = the quantity, sigma = its error)
+    let against_i = |y: fn(&CellPoint) -> Estimate| -> Vec<Point> {
+        points
+            .iter()
+            .map(|p| Point {
+                x: p.inertial.value,
+                y: y(p).value,
+                sigma: y(p).error,
+            })
+            .collect()
+    };
+    let (mu, phi) = (against_i(|p| p.mu), against_i(|p| p.phi));
     GeometryFits {
         name: name.to_string(),
         points: points.len(),

@@ -382,18 +382,10 @@ fn isochoric_coaxial(cases: &[CaseResult]) -> Claim {
         let Some(c) = cases.iter().find(|c| c.case.name == name) else {
             continue;
         };
-        let eps: Vec<f64> = c
-            .points
-            .iter()
-            .map(|p| p.dilation)
-            .filter(|v| v.is_finite())
-            .collect();
-        let alpha: Vec<f64> = c
-            .points
-            .iter()
-            .map(|p| p.alpha_deg)
-            .filter(|v| v.is_finite())
-            .collect();
+        let finite = |f: fn(&CellPoint) -> f64| -> Vec<f64> {
+            c.points.iter().map(f).filter(|v| v.is_finite()).collect()
+        };
+        let (eps, alpha) = (finite(|p| p.dilation), finite(|p| p.alpha_deg));
         if eps.is_empty() || alpha.is_empty() {
             continue;
         }
