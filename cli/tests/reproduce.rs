@@ -135,9 +135,11 @@ fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
     }
     assert_eq!(fits["claims"].as_array().unwrap().len(), 7);
     for c in fits["claims"].as_array().unwrap() {
+        // (report.md escapes the `|` of |ε| inside its table cells)
+        let evidence = c["evidence"].as_str().unwrap().replace('|', "\\|");
         assert!(
-            report.contains(c["evidence"].as_str().unwrap()),
-            "claim evidence in the report"
+            report.contains(&evidence),
+            "claim evidence in the report: {evidence}"
         );
     }
 

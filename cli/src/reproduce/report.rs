@@ -43,14 +43,21 @@ pub fn markdown(blocks: &[Block]) -> String {
                 let _ = writeln!(s, "{t}\n");
             }
             Block::Table { head, rows } => {
-                let _ = writeln!(s, "| {} |", head.join(" | "));
+                // A `|` inside a cell (|ε|, |τ|/P) would end the cell: escape it.
+                let cells = |r: &[String]| {
+                    r.iter()
+                        .map(|c| c.replace('|', "\\|").replace('\n', " "))
+                        .collect::<Vec<_>>()
+                        .join(" | ")
+                };
+                let _ = writeln!(s, "| {} |", cells(head));
                 let _ = writeln!(
                     s,
                     "|{}|",
                     head.iter().map(|_| "---").collect::<Vec<_>>().join("|")
                 );
                 for r in rows {
-                    let _ = writeln!(s, "| {} |", r.join(" | ").replace('\n', " "));
+                    let _ = writeln!(s, "| {} |", cells(r));
                 }
                 s.push('\n');
             }
