@@ -161,9 +161,8 @@ impl NeighborList {
                         [self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
                     for &k in items {
                         let k = k as usize;
-                        if k <= i {
-                            continue;
-                        }
+                        // One rarely taken branch per candidate (index order and reach
+                        // together) instead of an unpredictable `k <= i` skip first.
                         let mut ddx = pi.x - ref_pos[k].x;
                         let shift = if ddx > half {
                             domain.length
@@ -175,7 +174,7 @@ impl NeighborList {
                         ddx -= shift;
                         let ddy = pi.y - ref_pos[k].y;
                         let reach = ri + bodies[k].radius + self.skin;
-                        if ddx * ddx + ddy * ddy < reach * reach {
+                        if (k > i) & (ddx * ddx + ddy * ddy < reach * reach) {
                             let m_eff = if k >= n_mobile {
                                 mi
                             } else {
