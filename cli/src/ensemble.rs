@@ -63,6 +63,14 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     let ensemble_toml = plan.spec.to_toml();
     let digest = grains::cg::accumulator::spec_digest(&ensemble_toml);
     let range = plan.shard.replicas(plan.replicas);
+    if range.is_empty() {
+        // More shards than replicas: this one has nothing to run and no part to write.
+        eprintln!(
+            "ensemble: shard {}/{} holds no replicas ({} in all): nothing to do",
+            plan.shard.index, plan.shard.count, plan.replicas
+        );
+        return Ok(());
+    }
     let pending: Vec<u64> = range
         .clone()
         .filter(|&k| finished(&replica_paths(&dir, k).1, k, &digest).is_none())

@@ -234,14 +234,15 @@ fn a_tampered_steady_checkpoint_is_refused_before_any_run() {
 }
 
 #[test]
-fn sharded_tiny_profile_merges_to_the_same_fits_as_one_run() {
+fn sharded_tiny_profile_merges_to_the_same_fits_as_one_run_even_with_an_empty_shard() {
     let whole = tmp("whole");
     ok(tiny(&whole, &[]));
     let sharded = tmp("sharded");
-    for shard in ["1/2", "2/2"] {
+    // Three shards of two replicas: the first holds none and must simply do nothing.
+    for shard in ["1/3", "2/3", "3/3"] {
         let out = ok(tiny(&sharded, &["--shard", shard]));
         assert!(
-            !sharded.join("fits.json").exists() || shard == "2/2",
+            !sharded.join("fits.json").exists() || shard == "3/3",
             "{out}"
         );
     }
