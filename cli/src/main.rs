@@ -19,7 +19,7 @@ use clap::{Args, Parser, Subcommand};
 use error::{CliError, CliResult};
 use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
 use grains::cg::filters::FilterOptions;
-use grains::cg::steady::SteadyCriterion;
+use grains::cg::steady::{SteadyCriterion, SteadyDetector};
 use grains::cg::Averaging;
 use grains::{SceneKind, SceneSpec, World};
 use std::path::{Path, PathBuf};
@@ -584,6 +584,7 @@ fn load_spec(
 fn execute(
     mut world: World,
     averaging: Option<Averaging>,
+    steady_restored: Option<SteadyDetector>,
     duration: &Duration,
     output: OutputArgs,
 ) -> CliResult<()> {
@@ -599,6 +600,7 @@ fn execute(
         series_stride: series_stride(output.series_every, world.dt(), "--series-every")?,
         frame_stride: series_stride(output.frames, world.dt(), "--frames")?,
         until_steady: output.steady.criterion(),
+        steady_restored,
         stop_after_averaging: false,
         out: output.out,
         checkpoint_every: output.checkpoint_every,
@@ -623,7 +625,7 @@ fn run(a: RunArgs, profile: Option<&str>) -> CliResult<()> {
         Some(p) => Some(Averaging::new(&world, &p)?),
         None => None,
     };
-    execute(world, averaging, &a.duration, a.output)
+    execute(world, averaging, None, &a.duration, a.output)
 }
 
 fn resume(a: ResumeArgs) -> CliResult<()> {
@@ -639,5 +641,10 @@ fn resume(a: ResumeArgs) -> CliResult<()> {
             ))
         }
     };
-    execute(world, averaging, &a.duration, a.output)
+    // A run stopped before its `--until-steady` detector decided continues its windows.
+    let restored = ck
+        .attachment(grains::cg::steady::ATTACHMENT)
+        .map(SteadyDetector::decode)
+        .transpose()?;
+    execute(world, averaging, restored, &a.duration, a.output)
 }

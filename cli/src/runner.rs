@@ -6,7 +6,7 @@ use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::manifest;
 use grains::cg::averaging::ATTACHMENT;
-use grains::cg::steady::{SteadyCriterion, SteadyDetector, Verdict};
+use grains::cg::steady::{self, SteadyCriterion, SteadyDetector, Verdict};
 use grains::cg::Averaging;
 use grains::checkpoint::{Body, Checkpoint, ENGINE_VERSION};
 use grains::{World, WorldState};
@@ -25,6 +25,8 @@ pub struct RunPlan {
     /// Stop as soon as the flow meets this steady-state criterion (`steps` is then the most
     /// the run may take; not meeting it by then is a failure, after the state is written).
     pub until_steady: Option<SteadyCriterion>,
+    /// The detector a resumed checkpoint carried (its windows so far), if any.
+    pub steady_restored: Option<SteadyDetector>,
     /// Write DIR/frames/frame-STEP.png every this many steps (0 = none): an animation's frames.
     pub frame_stride: u64,
     /// End the run as soon as the averaging window is complete (`steps` is then an upper
@@ -32,34 +34,31 @@ pub struct RunPlan {
     pub stop_after_averaging: bool,
 }
 
-/// The `--until-steady` watch: kinetic energy per grain sampled every 0.1 time units.
-struct SteadyWatch {
-    detector: SteadyDetector,
-    stride: u64,
-}
-
-impl SteadyWatch {
-    fn new(c: &SteadyCriterion, world: &World, steps: u64) -> CliResult<SteadyWatch> {
-        let criterion = SteadyCriterion {
-            max_settle: steps as f64 * world.dt(),
-            ..*c
-        };
-        Ok(SteadyWatch {
-            detector: SteadyDetector::new(&criterion, world.dt(), world.step, 0)?,
-            stride: ((0.1 / world.dt()).round() as u64).max(1),
-        })
+/// The `--until-steady` detector of a run, sampling every 0.1 time units: the one a resumed
+/// checkpoint carries if it follows the same criterion, else a new one; it may run `steps`.
+fn steady_watch(
+    c: &SteadyCriterion,
+    restored: Option<SteadyDetector>,
+    world: &World,
+    steps: u64,
+) -> CliResult<SteadyDetector> {
+    let deadline = world.step + steps;
+    if let Some(mut d) = restored.filter(|d| d.follows(c, world.dt())) {
+        d.deadline_step = deadline;
+        return Ok(d);
     }
-
-    fn observe(&mut self, world: &World) -> Verdict {
-        let since = world.step - self.detector.start_step;
-        let window_end = since.is_multiple_of(self.detector.window_steps);
-        if !(since.is_multiple_of(self.stride) || window_end) {
-            return Verdict::Settling;
-        }
-        let n = world.particles.n_mobile.max(1) as f64;
-        self.detector
-            .sample(world.step, world.particles.kinetic_energy() / n, window_end)
-    }
+    let criterion = SteadyCriterion {
+        max_settle: steps as f64 * world.dt(),
+        ..*c
+    };
+    let stride = ((0.1 / world.dt()).round() as u64).max(1);
+    Ok(SteadyDetector::new(
+        &criterion,
+        world.dt(),
+        world.step,
+        0,
+        stride,
+    )?)
 }
 
 const SERIES_HEADER: &str = "step,time,kinetic_energy,mean_vx,mean_vy,discharged";
@@ -87,20 +86,24 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
     let start_discharged = world.discharged;
     let progress = Progress::new(plan.steps, world.dt(), world.particles.n_mobile);
     let chunk = (2_000_000 / world.particles.len().max(1)).clamp(1, 2000) as u64;
-    let attachments = |a: &Option<Averaging>| -> Vec<(String, Vec<u8>)> {
-        a.iter()
-            .map(|a| (ATTACHMENT.to_string(), a.encode()))
-            .collect()
-    };
-    let mut last_good = (world.state(), attachments(&averaging));
-    let mut last_write = Instant::now();
-    let mut done = 0u64;
-    let mut series = Series::new(plan, world);
     let mut watch = plan
         .until_steady
         .as_ref()
-        .map(|c| SteadyWatch::new(c, world, plan.steps))
+        .map(|c| steady_watch(c, plan.steady_restored.clone(), world, plan.steps))
         .transpose()?;
+    // Everything the run's next step reads besides the world: the averaging and the detector.
+    let attachments =
+        |a: &Option<Averaging>, w: &Option<SteadyDetector>| -> Vec<(String, Vec<u8>)> {
+            let averaging = a.iter().map(|a| (ATTACHMENT.to_string(), a.encode()));
+            let steady = w
+                .iter()
+                .map(|d| (steady::ATTACHMENT.to_string(), d.encode()));
+            averaging.chain(steady).collect()
+        };
+    let mut last_good = (world.state(), attachments(&averaging, &watch));
+    let mut last_write = Instant::now();
+    let mut done = 0u64;
+    let mut series = Series::new(plan, world);
     let mut steady_at = None;
     'outer: while done < plan.steps {
         let n = chunk.min(plan.steps - done);
@@ -137,7 +140,7 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
             }
         }
         done += n;
-        last_good = (world.state(), attachments(&averaging));
+        last_good = (world.state(), attachments(&averaging, &watch));
         progress.update(done, world);
         if last_write.elapsed().as_secs_f64() >= plan.checkpoint_every && done < plan.steps {
             files::write_checkpoint(&ckpt, world, last_good.1.clone())?;
@@ -147,7 +150,7 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
     }
     progress.finish();
     series.write()?;
-    files::write_checkpoint(&ckpt, world, attachments(&averaging))?;
+    files::write_checkpoint(&ckpt, world, attachments(&averaging, &watch))?;
     let mut m = manifest::run_manifest(world, start_step, start_discharged, "ok");
     if let Some(a) = &averaging {
         let acc_path = plan.out.join("cg.acc");
@@ -168,11 +171,11 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
         m["steady"] = serde_json::json!({
             "criterion": "kinetic energy per grain, window means: the last K within tolerance \
                           of their mean and first-to-last drift within tolerance",
-            "window": w.detector.window_steps as f64 * world.dt(),
-            "windows": w.detector.windows,
-            "tolerance": w.detector.tolerance,
+            "window": w.window_steps as f64 * world.dt(),
+            "windows": w.windows,
+            "tolerance": w.tolerance,
             "steady_at_time": steady_at,
-            "last_window_means": w.detector.history,
+            "last_window_means": w.history,
         });
     }
     write_manifest(&plan.out, &m)?;
@@ -181,7 +184,7 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
             "the flow did not become steady within the run (last window means of the kinetic \
              energy per grain: {:?}); the state is in {}: resume it with --until-steady, or \
              loosen --steady-tolerance",
-            w.detector.history,
+            w.history,
             ckpt.display()
         ))),
         (Some(_), Some(t)) => {

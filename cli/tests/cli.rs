@@ -829,3 +829,45 @@ fn run_with_frames_writes_one_png_per_interval() {
         "--frames",
     );
 }
+
+#[test]
+fn until_steady_resumed_mid_window_stops_at_the_same_step() {
+    let d = tmp("steady");
+    let base = [
+        "--profile",
+        "fast",
+        "run",
+        "--scene",
+        "incline",
+        "--set",
+        "n=300",
+        "--set",
+        "length=10",
+    ];
+    let watch = [
+        "--until-steady",
+        "--steady-window",
+        "1",
+        "--steady-windows",
+        "3",
+        "--steady-tolerance",
+        "0.5",
+    ];
+    let run = |time: &str, out: &Path| {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend(watch);
+        args.extend(["--time", time, "--out", s(out)]);
+        grains(&args)
+    };
+    let whole = last_digest(&run("20", &d.join("a")));
+    // Stopped after 1.5 time units, before the criterion can hold: exit 1, state written with
+    // the detector's windows so far; resuming continues them.
+    let o = run("1.5", &d.join("b"));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("did not become steady"));
+    let (ckpt, out) = (d.join("b/state.ckpt"), d.join("c"));
+    let mut args = vec!["resume", s(&ckpt)];
+    args.extend(watch);
+    args.extend(["--time", "18.5", "--out", s(&out)]);
+    assert_eq!(last_digest(&grains(&args)), whole);
+}

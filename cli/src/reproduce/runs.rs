@@ -142,6 +142,7 @@ fn run_from_steady(
         series_stride: 0,
         frame_stride: 0,
         until_steady: None,
+        steady_restored: None,
         stop_after_averaging: true,
     };
     runner::run(&mut world, &plan, Some(averaging))

@@ -82,6 +82,7 @@ pub fn make(cases: &[Case], out: &Path) -> CliResult<()> {
                 series_stride: ((1.0 / world.dt()).round() as u64).max(1),
                 frame_stride: 0,
                 until_steady: Some(c),
+                steady_restored: None,
                 stop_after_averaging: false,
             };
             let outcome = runner::run(&mut world, &plan, None);

@@ -91,7 +91,7 @@ impl Averaging {
         let detector = plan
             .steady
             .as_ref()
-            .map(|c| SteadyDetector::new(c, dt, world.step, settle))
+            .map(|c| SteadyDetector::new(c, dt, world.step, settle, stride))
             .transpose()?;
         // With detection the window's position is an upper bound until the detector decides.
         let settle_bound = match &detector {
@@ -143,13 +143,7 @@ impl Averaging {
     pub fn observe(&mut self, world: &World) {
         let s = world.step;
         if let Some(d) = self.detector.as_mut() {
-            let since = s - d.start_step;
-            let window_end = since.is_multiple_of(d.window_steps);
-            if !(since.is_multiple_of(self.stride) || window_end) {
-                return;
-            }
-            let n = world.particles.n_mobile.max(1) as f64;
-            match d.sample(s, world.particles.kinetic_energy() / n, window_end) {
+            match d.observe(world) {
                 Verdict::Settling => return,
                 verdict => {
                     self.steady = Some(verdict == Verdict::Steady);

@@ -12,6 +12,7 @@
 //! resumed run detects steadiness at the same step as one that never stopped.
 
 use crate::error::EngineError;
+use crate::world::World;
 use serde::{Deserialize, Serialize};
 
 /// The user's criterion, in simulated time.
@@ -31,6 +32,8 @@ pub struct SteadyDetector {
     pub tolerance: f64,
     /// The step the first window starts at.
     pub start_step: u64,
+    /// Steps between samples of the kinetic energy (window ends are always sampled).
+    pub sample_stride: u64,
     /// Steps at which detection may first succeed, and at which it gives up.
     pub earliest_step: u64,
     pub deadline_step: u64,
@@ -40,6 +43,10 @@ pub struct SteadyDetector {
     /// Means of the finished windows, oldest first (only the last `windows` are kept).
     pub history: Vec<f64>,
 }
+
+/// Checkpoint attachment of a run's `--until-steady` detector (the averaging's own detector
+/// travels inside the averaging attachment).
+pub const ATTACHMENT: &str = "steady";
 
 /// What the detector says after a sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -83,6 +90,7 @@ impl SteadyDetector {
         dt: f64,
         start_step: u64,
         min_settle_steps: u64,
+        sample_stride: u64,
     ) -> Result<SteadyDetector, EngineError> {
         c.validate()?;
         let window_steps = (libm::round(c.window / dt) as u64).max(1);
@@ -99,12 +107,44 @@ impl SteadyDetector {
             windows: c.windows,
             tolerance: c.tolerance,
             start_step,
+            sample_stride: sample_stride.max(1),
             earliest_step: start_step + min_settle_steps,
             deadline_step: start_step + max_steps,
             window_sum: 0.0,
             window_samples: 0,
             history: Vec::new(),
         })
+    }
+
+    /// Whether this detector applies `c` (window, count and tolerance; `max_settle` aside).
+    pub fn follows(&self, c: &SteadyCriterion, dt: f64) -> bool {
+        self.window_steps == (libm::round(c.window / dt) as u64).max(1)
+            && self.windows == c.windows
+            && self.tolerance == c.tolerance
+    }
+
+    pub fn encode(&self) -> Vec<u8> {
+        bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
+    }
+
+    pub fn decode(bytes: &[u8]) -> Result<SteadyDetector, EngineError> {
+        bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+            .map(|(d, _)| d)
+            .map_err(|e| {
+                EngineError::File(format!("checkpoint steady-state detector is corrupt: {e}"))
+            })
+    }
+
+    /// Call after every step: samples the world's kinetic energy per mobile grain on the
+    /// detector's schedule and says whether the flow is steady yet.
+    pub fn observe(&mut self, world: &World) -> Verdict {
+        let since = world.step - self.start_step;
+        let window_end = since.is_multiple_of(self.window_steps);
+        if !(since.is_multiple_of(self.sample_stride) || window_end) {
+            return Verdict::Settling;
+        }
+        let n = world.particles.n_mobile.max(1) as f64;
+        self.sample(world.step, world.particles.kinetic_energy() / n, window_end)
     }
 
     /// Adds one sample (kinetic energy per grain) taken at `step`; `window_end` says whether
@@ -171,12 +211,12 @@ mod tests {
             tolerance: 0.05,
             max_settle: 5.0,
         };
-        let mut d = SteadyDetector::new(&c, 1.0, 0, 3).unwrap();
+        let mut d = SteadyDetector::new(&c, 1.0, 0, 3, 1).unwrap();
         // Flat from the start, but steadiness may not be declared before step 3.
         assert_eq!(d.sample(1, 1.0, true), Verdict::Settling);
         assert_eq!(d.sample(2, 1.0, true), Verdict::Settling);
         assert_eq!(d.sample(3, 1.0, true), Verdict::Steady);
-        let mut d = SteadyDetector::new(&c, 1.0, 0, 0).unwrap();
+        let mut d = SteadyDetector::new(&c, 1.0, 0, 0, 1).unwrap();
         let verdicts: Vec<Verdict> = (1..=5).map(|s| d.sample(s, s as f64, true)).collect();
         assert_eq!(verdicts[4], Verdict::GaveUp);
         assert!(verdicts[..4].iter().all(|v| *v == Verdict::Settling));
