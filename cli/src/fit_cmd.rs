@@ -53,22 +53,17 @@ pub fn run(fields: &[PathBuf], out: &Path) -> CliResult<()> {
     for f in fields {
         rows.extend(read_points(f)?);
     }
-    let mu: Vec<Point> = rows
-        .iter()
-        .map(|r| Point {
-            x: r[0],
-            y: r[1],
-            sigma: r[2],
-        })
-        .collect();
-    let phi: Vec<Point> = rows
-        .iter()
-        .map(|r| Point {
-            x: r[0],
-            y: r[3],
-            sigma: r[4],
-        })
-        .collect();
+    // Rows are (I, μ, σ_μ, φ, σ_φ): the points of a law are (I, value k, error k + 1).
+    let against_i = |k: usize| -> Vec<Point> {
+        rows.iter()
+            .map(|r| Point {
+                x: r[0],
+                y: r[k],
+                sigma: r[k + 1],
+            })
+            .collect()
+    };
+    let (mu, phi) = (against_i(1), against_i(3));
     // Fit both laws; too few points is bad input (exit 2) for both. A law that does not
     // converge is reported in the JSON and makes the command fail (exit 1) after writing it.
     let results = [

@@ -147,18 +147,12 @@ fn i_range(cases: &[CaseResult], g: SceneKind) -> Option<(f64, f64)> {
     (lo.is_finite() && hi > lo).then_some((lo, hi))
 }
 
-fn model_curve(fit: &FitResult, range: (f64, f64), mu: bool) -> Vec<(f64, f64)> {
-    let (lo, hi) = range;
+/// The fitted law over `range` (log-spaced).
+fn model_curve(fit: &FitResult, (lo, hi): (f64, f64)) -> Vec<(f64, f64)> {
     (0..=60)
         .map(|k| {
             let i = lo * (hi / lo).powf(k as f64 / 60.0);
-            let v = &fit.values;
-            let y = if mu {
-                v[0] + (v[1] - v[0]) / (1.0 + v[2] / i)
-            } else {
-                v[0] - v[1] * i.powf(v[2])
-            };
-            (i, y)
+            (i, fit.value_at(i))
         })
         .collect()
 }
@@ -193,7 +187,7 @@ fn fit_curves(inputs: &Inputs, mu: bool) -> (Vec<Curve>, Vec<String>) {
             curves.push(Curve {
                 label: format!("{} fit", f.name),
                 color: geometry_color(g),
-                points: model_curve(r, range, mu),
+                points: model_curve(r, range),
                 dashed: g == SceneKind::Incline,
             });
         }
@@ -470,7 +464,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
                 points: (0..=40)
                     .map(|j| {
                         let d = lo + (hi - lo) * j as f64 / 40.0;
-                        (d, b.c.value * (d - b.k.value).max(0.0).powf(1.5))
+                        (d, b.rate(d))
                     })
                     .collect(),
                 dashed: true,
@@ -528,20 +522,13 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
                 size: 2,
             });
             if let Some(fit) = &p.fit {
-                let h = p.surface - 0.8;
                 curves.push(Curve {
                     label: String::new(),
                     color,
                     points: p
                         .y
                         .iter()
-                        .map(|y| {
-                            let depth = (h - (y - 0.8)).max(0.0);
-                            (
-                                fit.values[0] + fit.values[1] * (h.powf(1.5) - depth.powf(1.5)),
-                                *y,
-                            )
-                        })
+                        .filter_map(|y| p.fitted_at(*y).map(|v| (v, *y)))
                         .collect(),
                     dashed: true,
                 });

@@ -177,14 +177,8 @@ fn complete_parts(
     if parts.is_empty() {
         return Ok(None);
     }
-    // Parts of different shard layouts may overlap: keep each replica once, from any part.
-    let mut blocks: Vec<grains::cg::Block> = parts.iter().flat_map(|p| p.blocks.clone()).collect();
-    blocks.sort_by_key(|b| b.index);
-    blocks.dedup_by_key(|b| b.index);
-    let merged = Accumulator {
-        header: parts[0].header.clone(),
-        blocks,
-    };
+    // Parts of different shard layouts may overlap (e.g. 1/2 and 1/1 left in one DIR).
+    let merged = Accumulator::merge_overlapping(parts)?;
     Ok(merged.missing().is_empty().then_some(merged))
 }
 

@@ -247,6 +247,17 @@ impl Accumulator {
     /// Merges parts of one ensemble. Refuses different ensembles and overlapping replicas;
     /// returns the merged accumulator with blocks in index order.
     pub fn merge(parts: Vec<Accumulator>) -> Result<Accumulator, EngineError> {
+        Accumulator::merge_with(parts, false)
+    }
+
+    /// As `merge`, but parts of different shard layouts may overlap: a replica held by more
+    /// than one part is kept once, provided every copy is the same bits (they are, for one
+    /// ensemble; a difference means a corrupt or foreign part and is refused).
+    pub fn merge_overlapping(parts: Vec<Accumulator>) -> Result<Accumulator, EngineError> {
+        Accumulator::merge_with(parts, true)
+    }
+
+    fn merge_with(parts: Vec<Accumulator>, overlap: bool) -> Result<Accumulator, EngineError> {
         let mut parts = parts.into_iter();
         let Some(mut merged) = parts.next() else {
             return Err(EngineError::File("merge needs at least one part".into()));
@@ -263,6 +274,19 @@ impl Accumulator {
             merged.blocks.extend(p.blocks);
         }
         merged.blocks.sort_by_key(|b| b.index);
+        if overlap {
+            if let Some(w) = merged
+                .blocks
+                .windows(2)
+                .find(|w| w[0].index == w[1].index && w[0] != w[1])
+            {
+                return Err(EngineError::File(format!(
+                    "cannot merge: two parts hold different data for replica {}",
+                    w[0].index
+                )));
+            }
+            merged.blocks.dedup_by_key(|b| b.index);
+        }
         if let Some(w) = merged.blocks.windows(2).find(|w| w[0].index == w[1].index) {
             return Err(EngineError::File(format!(
                 "cannot merge: replica {} appears in more than one part",
@@ -285,4 +309,53 @@ impl Accumulator {
 /// blake3 hex of a spec's TOML, the identity of an ensemble in accumulator headers.
 pub fn spec_digest(spec_toml: &str) -> String {
     blake3::hash(spec_toml.as_bytes()).to_hex().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn part(indices: &[(u64, f64)]) -> Accumulator {
+        let grid = CgGrid {
+            period: 1.0,
+            nx: 1,
+            y0: 0.0,
+            ny: 1,
+            dy: 1.0,
+        };
+        Accumulator {
+            header: Header {
+                spec_digest: spec_digest("x"),
+                spec_toml: "x".into(),
+                ensemble_seed: 1,
+                grid: grid.clone(),
+                kind: BlockKind::Replica { total: 3 },
+                settle_time: 0.0,
+                average_time: 1.0,
+                sample_every: 0.1,
+            },
+            blocks: indices
+                .iter()
+                .map(|&(k, v)| {
+                    let mut b = Block::new(k, &grid, 0.0, None);
+                    b.sums[0] = v;
+                    b
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn overlapping_parts_merge_once_only_when_their_copies_agree() {
+        let (a, b) = (part(&[(0, 1.0), (1, 2.0)]), part(&[(1, 2.0), (2, 3.0)]));
+        assert!(Accumulator::merge(vec![a.clone(), b.clone()]).is_err());
+        let m = Accumulator::merge_overlapping(vec![b, a.clone()]).unwrap();
+        assert_eq!(
+            m.blocks.iter().map(|b| b.index).collect::<Vec<_>>(),
+            [0, 1, 2]
+        );
+        assert!(m.missing().is_empty());
+        let foreign = part(&[(1, 9.0)]);
+        assert!(Accumulator::merge_overlapping(vec![a, foreign]).is_err());
+    }
 }

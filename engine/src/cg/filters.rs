@@ -6,7 +6,7 @@ use crate::scene::{SceneKind, SceneSpec};
 use glam::DVec2;
 
 /// Height of the top of the bumpy base (base centres lie in [0, 0.3] d, radius 0.5 d).
-const BASE_TOP: f64 = 0.8;
+pub const BASE_TOP: f64 = 0.8;
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FilterOptions {
@@ -51,13 +51,13 @@ pub fn boundary_distance(spec: &SceneSpec, x: f64, y: f64) -> f64 {
     d
 }
 
-/// For each cell, whether it passes the filters.
-pub fn keep_mask(fields: &Fields, spec: &SceneSpec, opts: &FilterOptions) -> Vec<bool> {
+/// The free surface per column: the highest cell centre whose φ is at least half the column's
+/// largest φ (a free surface exists for the incline, intruder and silo tops); +∞ for an
+/// empty column.
+pub fn surface_heights(fields: &Fields) -> Vec<f64> {
     let g = &fields.grid;
     let (nx, ny) = (g.nx as usize, g.ny as usize);
-    // Free surface per column: the highest cell centre whose phi is at least half the
-    // column's largest phi (a free surface exists for the incline, intruder and silo tops).
-    let surface: Vec<f64> = (0..nx)
+    (0..nx)
         .map(|ix| {
             let phis: Vec<f64> = (0..ny).map(|iy| fields.get(iy * nx + ix, F::Phi)).collect();
             let max = phis
@@ -70,7 +70,14 @@ pub fn keep_mask(fields: &Fields, spec: &SceneSpec, opts: &FilterOptions) -> Vec
                 .find(|&iy| phis[iy] >= 0.5 * max)
                 .map_or(f64::INFINITY, |iy| g.center(ix as u32, iy as u32).1)
         })
-        .collect();
+        .collect()
+}
+
+/// For each cell, whether it passes the filters.
+pub fn keep_mask(fields: &Fields, spec: &SceneSpec, opts: &FilterOptions) -> Vec<bool> {
+    let g = &fields.grid;
+    let nx = g.nx as usize;
+    let surface = surface_heights(fields);
     (0..g.cells())
         .map(|c| {
             let (ix, iy) = ((c % nx) as u32, (c / nx) as u32);

@@ -4,7 +4,7 @@
 
 use super::plan::Case;
 use crate::cg::fields::{Fields, F};
-use crate::cg::filters::{keep_mask, FilterOptions};
+use crate::cg::filters::{keep_mask, surface_heights, FilterOptions, BASE_TOP};
 use crate::cg::Accumulator;
 use crate::rheology::linear::{fit_linear, LinearFit};
 use crate::rheology::{fit_mu_of_i, fit_phi_of_i, FitResult, Point};
@@ -59,9 +59,6 @@ pub struct CaseResult {
     pub discharge: Option<Estimate>,
     pub profile: Option<Profile>,
 }
-
-/// Top of the bumpy base (base disk centres in [0, 0.3] d, radius 0.5 d).
-const BASE_TOP: f64 = 0.8;
 
 pub fn analyse_case(
     case: &Case,
@@ -149,28 +146,33 @@ fn stress_ratio(fields: &Fields, keep: &[bool]) -> Estimate {
     }
 }
 
-/// The free-surface height: the highest cell centre (of the first column) whose φ is at least
-/// half the largest φ.
-fn surface_height(fields: &Fields) -> f64 {
-    let g = &fields.grid;
-    let nx = g.nx as usize;
-    let phis: Vec<f64> = (0..g.ny as usize)
-        .map(|iy| fields.get(iy * nx, F::Phi))
-        .collect();
-    let max = phis
-        .iter()
-        .copied()
-        .filter(|p| p.is_finite())
-        .fold(0.0, f64::max);
-    (0..g.ny as usize)
-        .rev()
-        .find(|&iy| phis[iy] >= 0.5 * max)
-        .map_or(0.0, |iy| g.center(0, iy as u32).1)
+/// H^{3/2} − (H − y')^{3/2} with y' = y − base and H = surface − base: the shape of Bagnold's
+/// profile (the fit's second basis function).
+fn bagnold_basis(surface: f64, y: f64) -> f64 {
+    let h = surface - BASE_TOP;
+    let depth = (h - (y - BASE_TOP)).max(0.0);
+    h * libm::sqrt(h) - depth * libm::sqrt(depth)
+}
+
+impl Profile {
+    /// The fitted Bagnold profile at height `y` (None without a fit).
+    pub fn fitted_at(&self, y: f64) -> Option<f64> {
+        self.fit
+            .map(|f| f.values[0] + f.values[1] * bagnold_basis(self.surface, y))
+    }
+}
+
+impl Beverloo {
+    /// The fitted discharge rate at orifice `d` (grains per √(d/g)).
+    pub fn rate(&self, d: f64) -> f64 {
+        self.c.value * libm::pow((d - self.k.value).max(0.0), 1.5)
+    }
 }
 
 fn incline_profile(fields: &Fields) -> Profile {
     let g = &fields.grid;
-    let surface = surface_height(fields);
+    // The incline's grid is one column of 1 d bins.
+    let surface = surface_heights(fields)[0];
     let (mut y, mut vx, mut vx_err) = (Vec::new(), Vec::new(), Vec::new());
     for iy in 0..g.ny {
         let c = iy as usize * g.nx as usize;
@@ -183,20 +185,14 @@ fn incline_profile(fields: &Fields) -> Profile {
     }
     // Bagnold: linear in (v_b, A) for the measured surface height; fitted away from the
     // surface layer (2 d), where the density falls and the profile is not Bagnold's.
-    let h = surface - BASE_TOP;
     let rows: Vec<([f64; 2], f64, f64)> = y
         .iter()
         .zip(&vx)
         .zip(&vx_err)
         .filter(|((yc, _), _)| **yc < surface - 2.0)
         .map(|((yc, v), e)| {
-            let depth = (h - (yc - BASE_TOP)).max(0.0);
-            let basis = h * libm::sqrt(h) - depth * libm::sqrt(depth);
-            (
-                [1.0, basis],
-                *v,
-                if e.is_finite() && *e > 0.0 { *e } else { 1.0 },
-            )
+            let sigma = if e.is_finite() && *e > 0.0 { *e } else { 1.0 };
+            ([1.0, bagnold_basis(surface, *yc)], *v, sigma)
         })
         .collect();
     let fit = fit_linear(&rows).ok();

@@ -151,11 +151,6 @@ fn pearson(xy: &[(f64, f64)]) -> Option<f64> {
     r.is_finite().then_some(r)
 }
 
-fn mu_model(fit: &crate::rheology::FitResult, i: f64) -> f64 {
-    let (ms, mm, i0) = (fit.values[0], fit.values[1], fit.values[2]);
-    ms + (mm - ms) / (1.0 + i0 / i)
-}
-
 /// Every claim, in the report's order.
 pub fn check(cases: &[CaseResult], fits: &[GeometryFits]) -> Vec<Claim> {
     let groups: Vec<Vec<&CellPoint>> = GEOMETRIES.iter().map(|g| points_of(cases, *g)).collect();
@@ -291,7 +286,7 @@ fn mu_not_psi(cases: &[CaseResult], fits: &[GeometryFits]) -> Claim {
         };
         for p in &c.points {
             if p.psi.is_finite() {
-                xy.push((p.psi, p.mu.value - mu_model(fit, p.inertial.value)));
+                xy.push((p.psi, p.mu.value - fit.value_at(p.inertial.value)));
                 raw.push((p.psi, p.mu.value));
             }
         }

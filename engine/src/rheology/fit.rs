@@ -27,6 +27,22 @@ pub struct FitResult {
     pub points: usize,
 }
 
+impl FitResult {
+    /// The fitted law at `x` (NaN for a model this module does not define).
+    pub fn value_at(&self, x: f64) -> f64 {
+        let model: Model = match self.model.as_str() {
+            MU_OF_I => mu_model,
+            PHI_OF_I => phi_model,
+            _ => return f64::NAN,
+        };
+        let p = Vector3::new(self.values[0], self.values[1], self.values[2]);
+        model(x, &p).0
+    }
+}
+
+const MU_OF_I: &str = "mu(I)";
+const PHI_OF_I: &str = "phi(I)";
+
 /// A 3-parameter model: value and gradient with respect to the parameters.
 type Model = fn(f64, &Vector3<f64>) -> (f64, [f64; 3]);
 
@@ -175,7 +191,7 @@ pub fn fit_mu_of_i(points: &[Point]) -> Result<FitResult, EngineError> {
         points,
         mu_model,
         Vector3::new(lo, hi + 0.1, median.max(1e-3)),
-        "mu(I)",
+        MU_OF_I,
         ["mu_s", "mu_m", "I0"],
         [(0.0, 5.0), (0.0, 5.0), (0.0, 100.0)],
     )
@@ -188,7 +204,7 @@ pub fn fit_phi_of_i(points: &[Point]) -> Result<FitResult, EngineError> {
         points,
         phi_model,
         Vector3::new(hi + 0.01, 0.3, 1.0),
-        "phi(I)",
+        PHI_OF_I,
         ["phi_m", "b", "n"],
         [(0.0, 1.0), (0.0, 100.0), (0.05, 10.0)],
     )
