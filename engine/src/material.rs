@@ -87,7 +87,15 @@ impl Material {
 
     /// Normal dashpot coefficient c_n (mass/time) of a pair with reduced mass `m_eff`.
     pub fn normal_damping(&self, m_eff: f64) -> f64 {
-        2.0 * self.damping_ratio() * libm::sqrt(m_eff * self.kn)
+        self.dashpot().coefficient(m_eff)
+    }
+
+    /// The damping law with ζ evaluated once (the neighbour rebuild's per-pair form).
+    pub fn dashpot(&self) -> Dashpot {
+        Dashpot {
+            two_zeta: 2.0 * self.damping_ratio(),
+            kn: self.kn,
+        }
     }
 
     /// Duration of a binary collision (contact ending at zero overlap) for reduced mass `m_eff`.
@@ -105,6 +113,22 @@ impl Material {
     /// Moment of inertia of a disk of mass `m` and radius `r` about its centre.
     pub fn disk_inertia(m: f64, r: f64) -> f64 {
         0.5 * m * r * r
+    }
+}
+
+/// c_n = 2 ζ sqrt(m_eff k_n) with 2 ζ precomputed (the same bits: the product was always
+/// evaluated as (2 ζ) · sqrt).
+#[derive(Clone, Copy, Debug)]
+pub struct Dashpot {
+    two_zeta: f64,
+    kn: f64,
+}
+
+impl Dashpot {
+    #[inline(always)]
+    pub fn coefficient(&self, m_eff: f64) -> f64 {
+        // IEEE sqrt is exactly rounded: std and libm give the same bits.
+        self.two_zeta * (m_eff * self.kn).sqrt()
     }
 }
 

@@ -10,7 +10,7 @@
 //! checkpoint stores those and a restored world rebuilds exactly the same list and pair order.
 
 use crate::domain::Domain;
-use crate::material::Material;
+use crate::material::{Dashpot, Material};
 use crate::particles::Body;
 use glam::DVec2;
 
@@ -48,8 +48,73 @@ pub struct NeighborList {
     pub wall_pairs: Vec<WallEntry>,
     // Cell-grid scratch, reused between rebuilds (no allocation once warm).
     cell_start: Vec<u32>,
-    cell_items: Vec<u32>,
+    cell_data: Vec<CellItem>,
     cell_of: Vec<u32>,
+}
+
+/// What the candidate scan of one rebuild shares across all particles.
+struct Scan {
+    n_mobile: usize,
+    half_length: f64,
+    length: f64,
+    skin: f64,
+    dashpot: Dashpot,
+}
+
+impl Scan {
+    /// Appends i's pairs with the candidates of one run of cells, in their order.
+    #[inline(never)]
+    fn run(
+        &self,
+        i: usize,
+        pi: DVec2,
+        bodies: &[Body],
+        candidates: &[CellItem],
+        pairs: &mut Vec<PairEntry>,
+        owners: &mut Vec<u32>,
+    ) {
+        let mass_of = |b: &Body| 1.0 / b.inv_mass;
+        let ri = bodies[i].radius;
+        for c in candidates {
+            let k = c.index as usize;
+            let mut ddx = pi.x - c.pos.x;
+            let shift = if ddx > self.half_length {
+                self.length
+            } else if ddx < -self.half_length {
+                -self.length
+            } else {
+                0.0
+            };
+            ddx -= shift;
+            let ddy = pi.y - c.pos.y;
+            let reach = ri + c.radius + self.skin;
+            // One rarely taken branch per candidate (index order and reach together) instead
+            // of an unpredictable `k <= i` skip first.
+            if (k > i) & (ddx * ddx + ddy * ddy < reach * reach) {
+                let mi = mass_of(&bodies[i]);
+                let m_eff = if k >= self.n_mobile {
+                    mi
+                } else {
+                    let mk = mass_of(&bodies[k]);
+                    mi * mk / (mi + mk)
+                };
+                pairs.push(PairEntry {
+                    j: k as u32,
+                    shift,
+                    cn: self.dashpot.coefficient(m_eff),
+                });
+                owners.push(i as u32);
+            }
+        }
+    }
+}
+
+/// One particle in the cell-ordered copy the rebuild's candidate loop reads sequentially.
+#[derive(Clone, Copy, Debug, Default)]
+struct CellItem {
+    pos: DVec2,
+    radius: f64,
+    index: u32,
 }
 
 /// Geometry of the cell grid for one rebuild.
@@ -136,59 +201,42 @@ impl NeighborList {
         let n = bodies.len();
         let grid = Grid::new(ref_pos, bodies, self.skin, domain);
         let (nx, ny) = (grid.nx, grid.ny);
-        self.bin(ref_pos, &grid);
+        self.bin(ref_pos, bodies, &grid);
 
-        let mass_of = |b: &Body| 1.0 / b.inv_mass;
+        let scan = Scan {
+            n_mobile,
+            half_length: 0.5 * domain.length,
+            length: domain.length,
+            skin: self.skin,
+            dashpot: material.dashpot(),
+        };
         self.pair_start.clear();
         self.pairs.clear();
         self.pair_owner.clear();
-        let half = 0.5 * domain.length;
-        for i in 0..n_mobile {
+        for (i, &pi) in ref_pos[..n_mobile].iter().enumerate() {
             self.pair_start.push(self.pairs.len() as u32);
-            let pi = ref_pos[i];
-            let ri = bodies[i].radius;
-            let mi = mass_of(&bodies[i]);
             let (cx, cy) = grid.cell(pi);
-            for dy in -1isize..=1 {
-                let y = cy as isize + dy;
-                if y < 0 || y >= ny as isize {
-                    continue;
-                }
-                for dx in -1isize..=1 {
-                    let x = (cx as isize + dx).rem_euclid(nx as isize) as usize;
-                    let c = y as usize * nx + x;
-                    let items = &self.cell_items
-                        [self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
-                    for &k in items {
-                        let k = k as usize;
-                        // One rarely taken branch per candidate (index order and reach
-                        // together) instead of an unpredictable `k <= i` skip first.
-                        let mut ddx = pi.x - ref_pos[k].x;
-                        let shift = if ddx > half {
-                            domain.length
-                        } else if ddx < -half {
-                            -domain.length
-                        } else {
-                            0.0
-                        };
-                        ddx -= shift;
-                        let ddy = pi.y - ref_pos[k].y;
-                        let reach = ri + bodies[k].radius + self.skin;
-                        if (k > i) & (ddx * ddx + ddy * ddy < reach * reach) {
-                            let m_eff = if k >= n_mobile {
-                                mi
-                            } else {
-                                let mk = mass_of(&bodies[k]);
-                                mi * mk / (mi + mk)
-                            };
-                            self.pairs.push(PairEntry {
-                                j: k as u32,
-                                shift,
-                                cn: material.normal_damping(m_eff),
-                            });
-                            self.pair_owner.push(i as u32);
-                        }
-                    }
+            for y in cy.saturating_sub(1)..(cy + 2).min(ny) {
+                // The three cells x-1, x, x+1 of a row, in that order: one contiguous run of
+                // the cell-ordered items, or two where the stencil wraps around the period.
+                let row = y * nx;
+                let s = &self.cell_start;
+                let runs = if cx == 0 {
+                    [(s[row + nx - 1], s[row + nx]), (s[row], s[row + 2])]
+                } else if cx == nx - 1 {
+                    [(s[row + nx - 2], s[row + nx]), (s[row], s[row + 1])]
+                } else {
+                    [(s[row + cx - 1], s[row + cx + 2]), (0, 0)]
+                };
+                for (from, to) in runs {
+                    scan.run(
+                        i,
+                        pi,
+                        bodies,
+                        &self.cell_data[from as usize..to as usize],
+                        &mut self.pairs,
+                        &mut self.pair_owner,
+                    );
                 }
             }
         }
@@ -199,8 +247,9 @@ impl NeighborList {
         }
     }
 
-    /// Counting sort of all particles into cells, keeping index order inside each cell.
-    fn bin(&mut self, pos: &[DVec2], grid: &Grid) {
+    /// Counting sort of all particles into cells, keeping index order inside each cell, with
+    /// each one's position and radius copied alongside (the candidate loop reads them in order).
+    fn bin(&mut self, pos: &[DVec2], bodies: &[Body], grid: &Grid) {
         let cells = grid.nx * grid.ny;
         self.cell_start.clear();
         self.cell_start.resize(cells + 1, 0);
@@ -214,12 +263,16 @@ impl NeighborList {
         for c in 0..cells {
             self.cell_start[c + 1] += self.cell_start[c];
         }
-        self.cell_items.clear();
-        self.cell_items.resize(pos.len(), 0);
+        self.cell_data.clear();
+        self.cell_data.resize(pos.len(), CellItem::default());
         // cell_start[c] is used as a moving cursor, then restored.
         for (k, &c) in self.cell_of.iter().enumerate() {
             let slot = &mut self.cell_start[c as usize];
-            self.cell_items[*slot as usize] = k as u32;
+            self.cell_data[*slot as usize] = CellItem {
+                pos: pos[k],
+                radius: bodies[k].radius,
+                index: k as u32,
+            };
             *slot += 1;
         }
         for c in (1..=cells).rev() {
@@ -283,6 +336,98 @@ impl NeighborList {
             let slot = &mut self.cell_of[e.j as usize];
             self.as_j_pairs[*slot as usize] = p as u32;
             *slot += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// A loose polydisperse layer in a strip with grains on both periodic edges, a few fixed.
+    fn layer(length: f64, n: usize, n_fixed: usize) -> (Vec<Body>, Domain) {
+        let mut rng = Rng::new(7, 0);
+        let bodies = (0..n + n_fixed)
+            .map(|k| {
+                let radius = rng.range(0.4, 0.6);
+                // Every fifth grain hugs an edge of the period, where the stencil wraps.
+                let x = match k % 5 {
+                    0 => rng.range(0.0, 0.3),
+                    1 => rng.range(length - 0.3, length),
+                    _ => rng.range(0.0, length),
+                };
+                let mobile = k < n;
+                Body {
+                    pos: DVec2::new(x, rng.range(0.0, 12.0)),
+                    radius,
+                    inv_mass: if mobile { 1.0 / (radius * radius) } else { 0.0 },
+                    ..Body::default()
+                }
+            })
+            .collect();
+        let domain = Domain {
+            length,
+            y_low: -10.0,
+            y_high: 30.0,
+            walls: Vec::new(),
+            exit: None,
+        };
+        (bodies, domain)
+    }
+
+    /// The cell-grid list holds exactly the pairs a brute-force search finds (j > i, within
+    /// r_i + r_j + skin, nearest periodic image), each once, with its shift and dashpot.
+    #[test]
+    fn list_matches_brute_force() {
+        let material = Material::default();
+        for (length, skin) in [(9.0, 0.2), (13.7, 0.4), (25.0, 0.05)] {
+            let (n, n_fixed) = (300, 20);
+            let (bodies, domain) = layer(length, n, n_fixed);
+            let mut nl = NeighborList::new(skin);
+            nl.set_reference(&bodies);
+            nl.build(&bodies, n, &domain, &material, true);
+            let mut total = 0;
+            for i in 0..n {
+                let mut found: Vec<(u32, f64, f64)> = nl.pairs
+                    [nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize]
+                    .iter()
+                    .map(|e| (e.j, e.shift, e.cn))
+                    .collect();
+                found.sort_by_key(|e| e.0);
+                let mut expected = Vec::new();
+                for (k, bk) in bodies.iter().enumerate().skip(i + 1) {
+                    let mut dx = bodies[i].pos.x - bk.pos.x;
+                    let shift = if dx > 0.5 * length {
+                        length
+                    } else if dx < -0.5 * length {
+                        -length
+                    } else {
+                        0.0
+                    };
+                    dx -= shift;
+                    let dy = bodies[i].pos.y - bk.pos.y;
+                    let reach = bodies[i].radius + bk.radius + skin;
+                    if dx * dx + dy * dy < reach * reach {
+                        let mi = 1.0 / bodies[i].inv_mass;
+                        let m_eff = if k >= n {
+                            mi
+                        } else {
+                            let mk = 1.0 / bk.inv_mass;
+                            mi * mk / (mi + mk)
+                        };
+                        expected.push((k as u32, shift, material.normal_damping(m_eff)));
+                    }
+                }
+                assert_eq!(
+                    found, expected,
+                    "pairs of {i} (length {length}, skin {skin})"
+                );
+                total += expected.len();
+            }
+            assert!(total > n, "a dense enough layer to test: {total} pairs");
+            // The transposed list used by the parallel path covers every pair once.
+            assert_eq!(nl.as_j_pairs.len(), nl.pairs.len());
         }
     }
 }
