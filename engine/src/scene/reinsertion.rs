@@ -27,13 +27,15 @@ pub fn free_spot(world: &mut World, i: usize, insert_y: f64) -> DVec2 {
 fn is_free(world: &World, i: usize, p: DVec2, r: f64) -> bool {
     let length = world.domain.length;
     let disks_clear = world.particles.bodies.iter().enumerate().all(|(k, b)| {
-        if k == i {
+        let dy = p.y - b.pos.y;
+        let reach = r + b.radius;
+        // Far in y is clear whatever dx is (dx² + dy² >= dy² holds after rounding too): the
+        // periodic dx, with its division, only for the few grains level with the spot.
+        if k == i || dy * dy >= reach * reach {
             return true;
         }
         let mut dx = p.x - b.pos.x;
         dx -= length * libm::round(dx / length);
-        let dy = p.y - b.pos.y;
-        let reach = r + b.radius;
         dx * dx + dy * dy >= reach * reach
     });
     let walls_clear = world.domain.walls.iter().all(|w| {
