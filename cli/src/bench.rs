@@ -39,7 +39,20 @@ pub fn run(world: &mut World, plan: &BenchPlan) -> CliResult<()> {
     println!("mobile grains    {}", world.particles.n_mobile);
     println!("threads          {}", rayon::current_num_threads());
     println!("parallel path    {}", world.numerics.parallel);
+    let mut contacts = 0usize;
+    grains::forces::visit_contacts(
+        &world.particles.bodies,
+        world.particles.n_mobile,
+        &world.nlist,
+        &world.domain,
+        &world.law,
+        |_| contacts += 1,
+    );
     println!("listed pairs     {:.2} per grain", pairs / n);
+    println!(
+        "contacts         {:.2} per grain (last step)",
+        contacts as f64 / n
+    );
     println!(
         "rebuild every    {:.1} steps",
         plan.steps as f64 / (world.nlist.rebuilds - rebuilds0).max(1) as f64

@@ -1,14 +1,19 @@
 //! Micro-benchmarks of the two hot kernels on the shipped steady 19° incline (1500 grains):
 //! the force pass and the neighbour-list rebuild. `cargo bench -p grains`; not part of the tests.
+//! `GRAINS_BENCH_STATE=PATH.ckpt` measures on another state (e.g. a dense silo).
 
 use grains::{Checkpoint, World};
 
 fn steady() -> World {
-    let bytes = std::fs::read(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../golden/steady/incline19.ckpt"
-    ))
-    .expect("shipped checkpoint");
+    // GRAINS_BENCH_STATE: another checkpoint to measure on (default the shipped 19° state).
+    let path = std::env::var("GRAINS_BENCH_STATE").unwrap_or_else(|_| {
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../golden/steady/incline19.ckpt"
+        )
+        .to_string()
+    });
+    let bytes = std::fs::read(&path).expect("readable checkpoint");
     World::restore(&Checkpoint::decode(&bytes).expect("valid checkpoint")).expect("restores")
 }
 
