@@ -69,6 +69,16 @@ pub fn run(world: &mut World, plan: &BenchPlan) -> CliResult<()> {
         "sim time per wall second {:.4}",
         plan.steps as f64 * world.dt() / total
     );
+    if let Some(kib) = resident_kib() {
+        println!("resident memory  {:.1} MB", kib as f64 * 1024.0 / 1e6);
+    }
     println!("particle-steps/s {:.4e}", plan.steps as f64 * n / total);
     Ok(())
+}
+
+/// The process's resident set now (Linux `/proc/self/status` VmRSS, in KiB), None elsewhere.
+fn resident_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }

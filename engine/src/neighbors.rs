@@ -39,7 +39,7 @@ pub struct NeighborList {
     /// CSR over mobile i: pairs of i are `pairs[pair_start[i]..pair_start[i+1]]`.
     pub pair_start: Vec<u32>,
     pub pairs: Vec<PairEntry>,
-    /// Owner i of each pair (used by the parallel force path).
+    /// Owner i of each pair (built for the parallel force path only).
     pub pair_owner: Vec<u32>,
     /// CSR over all particles k: indices of the pairs where k is the second body, ascending.
     pub as_j_start: Vec<u32>,
@@ -71,7 +71,6 @@ impl Scan {
         bodies: &[Body],
         candidates: &[CellItem],
         pairs: &mut Vec<PairEntry>,
-        owners: &mut Vec<u32>,
     ) {
         let mass_of = |b: &Body| 1.0 / b.inv_mass;
         let ri = bodies[i].radius;
@@ -103,7 +102,6 @@ impl Scan {
                     shift,
                     cn: self.dashpot.coefficient(m_eff),
                 });
-                owners.push(i as u32);
             }
         }
     }
@@ -212,7 +210,6 @@ impl NeighborList {
         };
         self.pair_start.clear();
         self.pairs.clear();
-        self.pair_owner.clear();
         for (i, &pi) in ref_pos[..n_mobile].iter().enumerate() {
             self.pair_start.push(self.pairs.len() as u32);
             let (cx, cy) = grid.cell(pi);
@@ -235,7 +232,6 @@ impl NeighborList {
                         bodies,
                         &self.cell_data[from as usize..to as usize],
                         &mut self.pairs,
-                        &mut self.pair_owner,
                     );
                 }
             }
@@ -318,8 +314,14 @@ impl NeighborList {
         self.wall_start.push(self.wall_pairs.len() as u32);
     }
 
-    /// Transposed pair list: for every particle, the pairs where it is j, in ascending pair order.
+    /// What the parallel force path reads besides the pairs: each pair's owner i and the
+    /// transposed list (for every particle, the pairs where it is j, in ascending pair order).
     fn build_gather(&mut self, n: usize) {
+        self.pair_owner.clear();
+        for (i, w) in self.pair_start.windows(2).enumerate() {
+            self.pair_owner
+                .extend(std::iter::repeat_n(i as u32, (w[1] - w[0]) as usize));
+        }
         self.as_j_start.clear();
         self.as_j_start.resize(n + 1, 0);
         for e in &self.pairs {
@@ -426,8 +428,23 @@ mod tests {
                 total += expected.len();
             }
             assert!(total > n, "a dense enough layer to test: {total} pairs");
-            // The transposed list used by the parallel path covers every pair once.
-            assert_eq!(nl.as_j_pairs.len(), nl.pairs.len());
+            // What the parallel path reads: each pair's owner, and the transposed list
+            // (every pair once, under its j, ascending).
+            for i in 0..n {
+                let own = nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize;
+                assert!(nl.pair_owner[own].iter().all(|&o| o as usize == i));
+            }
+            assert_eq!(nl.pair_owner.len(), nl.pairs.len());
+            let mut seen = vec![false; nl.pairs.len()];
+            for k in 0..bodies.len() {
+                let js = &nl.as_j_pairs[nl.as_j_start[k] as usize..nl.as_j_start[k + 1] as usize];
+                assert!(js.windows(2).all(|w| w[0] < w[1]));
+                for &p in js {
+                    assert_eq!(nl.pairs[p as usize].j as usize, k);
+                    seen[p as usize] = true;
+                }
+            }
+            assert!(seen.iter().all(|&s| s));
         }
     }
 }
