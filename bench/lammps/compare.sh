@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # grains vs LAMMPS (Debian's `lammps`, gran/hooke) on the same flowing incline state, one core,
 # measured back to back. Prints both rates and their ratio.
-#   bench/lammps/compare.sh [STEPS] [TIME_TO_FLOW | FLOWING_STATE.ckpt]
+#   [ROUNDS=3] bench/lammps/compare.sh [STEPS] [TIME_TO_FLOW | FLOWING_STATE.ckpt]
 # A flowing state made here in TIME_TO_FLOW (default 20) time units is still collapsing; a
 # steady 19-degree state needs ~700 (grains run --scene incline --time 700 --out DIR).
 set -euo pipefail
@@ -27,15 +27,24 @@ n=$(python3 -c "import json;print(json.load(open('$work/flow/manifest.json'))['n
 # gamma_n of the LAMMPS form (m_eff gamma_n v_n) for equal unit disks: 2 zeta omega0 (e = 0.9)
 gn=94.80
 gt=$(python3 -c "print($gn * 20.0)")
-lmp -in "$here/in.incline" -var DATA "$work/flow.data" -var DT "$dt" -var STEPS "$steps" \
-    -var THETA 19 -var GN "$gn" -var GT "$gt" -log "$work/lammps.log" -echo none >/dev/null
-lammps_steps=$(grep -o 'Performance: .*' "$work/lammps.log" | sed -E 's/.* ([0-9.]+) timesteps\/s.*/\1/')
-lammps=$(python3 -c "print($lammps_steps * $n)")
-ours=$("$g" --threads 1 bench --from "$work/flow/state.ckpt" --steps "$steps" | tail -1 | awk '{print $2}')
-python3 - "$lammps" "$ours" <<'PY'
-import sys
-l, g = float(sys.argv[1]), float(sys.argv[2])
-print(f"lammps particle-steps/s {l:.4e}")
-print(f"grains particle-steps/s {g:.4e}")
-print(f"ratio grains/lammps     {g / l:.2f}")
+# ROUNDS alternating pairs (LAMMPS then grains), so that a drift of the machine's speed within
+# the sitting shows up in every pair instead of in one side; the ratio reported is the median.
+rounds=${ROUNDS:-3}
+pairs=()
+for ((r = 1; r <= rounds; r++)); do
+    lmp -in "$here/in.incline" -var DATA "$work/flow.data" -var DT "$dt" -var STEPS "$steps" \
+        -var THETA 19 -var GN "$gn" -var GT "$gt" -log "$work/lammps.log" -echo none >/dev/null
+    lammps_steps=$(grep -o 'Performance: .*' "$work/lammps.log" | sed -E 's/.* ([0-9.]+) timesteps\/s.*/\1/')
+    lammps=$(python3 -c "print($lammps_steps * $n)")
+    ours=$("$g" --threads 1 bench --from "$work/flow/state.ckpt" --steps "$steps" | tail -1 | awk '{print $2}')
+    pairs+=("$lammps:$ours")
+done
+python3 - "${pairs[@]}" <<'PY'
+import statistics, sys
+ratios = []
+for k, pair in enumerate(sys.argv[1:], 1):
+    l, g = map(float, pair.split(":"))
+    ratios.append(g / l)
+    print(f"round {k}: lammps {l:.4e}  grains {g:.4e}  particle-steps/s  ratio {g / l:.2f}")
+print(f"median ratio grains/lammps {statistics.median(ratios):.2f}")
 PY

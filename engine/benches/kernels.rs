@@ -1,18 +1,16 @@
-//! Micro-benchmarks of the two hot kernels on the shipped steady 19° incline (1500 grains):
-//! the force pass and the neighbour-list rebuild. `cargo bench -p grains`; not part of the tests.
+//! Micro-benchmarks of the hot kernels on the shipped steady 19° incline (1500 grains): one
+//! step, the force pass, the neighbour-list rebuild and the integration passes. `cargo bench -p grains`; not part of the tests.
 //! `GRAINS_BENCH_STATE=PATH.ckpt` measures on another state (e.g. a dense silo).
 
 use grains::{Checkpoint, World};
 
 fn steady() -> World {
-    // GRAINS_BENCH_STATE: another checkpoint to measure on (default the shipped 19° state).
-    let path = std::env::var("GRAINS_BENCH_STATE").unwrap_or_else(|_| {
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../golden/steady/incline19.ckpt"
-        )
-        .to_string()
-    });
+    // GRAINS_BENCH_STATE: another checkpoint to measure on (default the shipped 19° state); a
+    // relative path is taken from the workspace root (cargo runs benches in engine/).
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let path = std::env::var("GRAINS_BENCH_STATE")
+        .map(|p| root.join(p))
+        .unwrap_or_else(|_| root.join("golden/steady/incline19.ckpt"));
     let bytes = std::fs::read(&path).expect("readable checkpoint");
     World::restore(&Checkpoint::decode(&bytes).expect("valid checkpoint")).expect("restores")
 }
