@@ -87,8 +87,8 @@ impl Scan {
             ddx -= shift;
             let ddy = pi.y - c.pos.y;
             let reach = ri + c.radius + self.skin;
-            // One rarely taken branch per candidate (index order and reach together) instead
-            // of an unpredictable `k <= i` skip first.
+            // Index order and reach in one condition (measured 1.2x over a `k <= i` skip first,
+            // though the compiler may still test `k > i` first; a select did not help).
             if (k > i) & (ddx * ddx + ddy * ddy < reach * reach) {
                 let mi = mass_of(&bodies[i]);
                 let m_eff = if k >= self.n_mobile {
