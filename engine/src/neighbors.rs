@@ -383,7 +383,8 @@ mod tests {
     #[test]
     fn list_matches_brute_force() {
         let material = Material::default();
-        for (length, skin) in [(9.0, 0.2), (13.7, 0.4), (25.0, 0.05)] {
+        // 4.5 d gives the smallest grid (three cells across the period, all wrapping).
+        for (length, skin) in [(4.5, 0.2), (9.0, 0.2), (13.7, 0.4), (25.0, 0.05)] {
             let (n, n_fixed) = (300, 20);
             let (bodies, domain) = layer(length, n, n_fixed);
             let mut nl = NeighborList::new(skin);
