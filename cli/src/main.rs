@@ -340,6 +340,8 @@ struct BenchArgs {
     /// Built-in scene name or a scene TOML file (ignored with --from).
     #[arg(long, default_value = "incline")]
     scene: String,
+    /// Override a scene parameter (repeatable); with --from only skin, parallel_threshold and
+    /// parallel_min_threads.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// Start from this checkpoint instead of preparing the scene.
@@ -513,7 +515,28 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
         } => fuzz::run(&target, seconds, seed),
         Command::Bench(a) => {
             let (mut world, default_warmup) = match &a.from {
-                Some(path) => (World::restore(&files::read_checkpoint(path)?)?, 0.0),
+                Some(path) => {
+                    let mut ck = files::read_checkpoint(path)?;
+                    if profile.is_some() {
+                        return Err(CliError::BadInput(
+                            "--profile cannot change a restored state (--from): the checkpoint \
+                             carries its numerics"
+                                .into(),
+                        ));
+                    }
+                    for kv in &a.set {
+                        let (k, v) = split_set(kv)?;
+                        if !BENCH_FROM_KEYS.contains(&k) {
+                            return Err(CliError::BadInput(format!(
+                                "--set {k} cannot change a restored state (--from); allowed \
+                                 there: {}",
+                                BENCH_FROM_KEYS.join(", ")
+                            )));
+                        }
+                        ck.spec.set(k, v)?;
+                    }
+                    (World::restore(&ck)?, 0.0)
+                }
                 None => (load_spec(&a.scene, profile, &a.set, None)?.build()?, 20.0),
             };
             if a.tile > 1 {
@@ -546,6 +569,17 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
     }
 }
 
+/// The settings `bench --from` may change on a restored state: the neighbour skin and the
+/// force-path choice (the state stays valid; the path choice changes no bit).
+const BENCH_FROM_KEYS: [&str; 3] = ["skin", "parallel_threshold", "parallel_min_threads"];
+
+/// One `--set KEY=VALUE`, trimmed.
+fn split_set(kv: &str) -> CliResult<(&str, &str)> {
+    kv.split_once('=')
+        .map(|(k, v)| (k.trim(), v.trim()))
+        .ok_or_else(|| CliError::BadInput(format!("invalid --set {kv}: allowed KEY=VALUE")))
+}
+
 /// A built-in scene by name, or a TOML file, with `--set` and `--seed` applied in order.
 fn load_spec(
     scene: &str,
@@ -568,10 +602,8 @@ fn load_spec(
         spec.apply_profile(p)?;
     }
     for kv in set {
-        let (k, v) = kv
-            .split_once('=')
-            .ok_or_else(|| CliError::BadInput(format!("invalid --set {kv}: allowed KEY=VALUE")))?;
-        spec.set(k.trim(), v.trim())?;
+        let (k, v) = split_set(kv)?;
+        spec.set(k, v)?;
     }
     if let Some(s) = seed {
         spec.seed = s;
