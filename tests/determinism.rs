@@ -103,3 +103,74 @@ fn thread_count_does_not_change_a_large_run() {
     assert_eq!(digests[0], digests[1]);
     assert_eq!(digests[0], digests[2]);
 }
+
+/// The parallel pass's blocks reproduce the serial bits however the particles are numbered:
+/// here the grains are shuffled, so most pairs cross blocks in both directions, and the block
+/// size runs from one particle to all of them.
+#[test]
+fn parallel_blocks_give_the_serial_bits_for_any_block_size() {
+    use grains::forces::{compute_parallel_blocks, compute_serial, visit_contacts};
+    use grains::particles::Load;
+    let mut spec = SceneSpec::builtin("incline").unwrap();
+    spec.apply_profile("fast").unwrap();
+    spec.set("n", "400").unwrap();
+    let mut w = spec.build().unwrap();
+    // Ten time units: the layer has fallen onto the base and packed.
+    w.run((10.0 / w.dt()) as u64).unwrap();
+    // Shuffle the mobile grains (a fixed LCG: the test is deterministic).
+    let n = w.particles.n_mobile;
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    for k in (1..n).rev() {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        order.swap(k, (state >> 33) as usize % (k + 1));
+    }
+    let p = &mut w.particles;
+    let bodies: Vec<_> = order.iter().map(|&o| p.bodies[o]).collect();
+    p.bodies[..n].copy_from_slice(&bodies);
+    w.nlist.set_reference(&w.particles.bodies);
+    w.nlist
+        .build(&w.particles.bodies, n, &w.domain, &w.material, true);
+    let mut contacts = 0;
+    visit_contacts(&w.particles.bodies, n, &w.nlist, &w.domain, &w.law, |_| {
+        contacts += 1
+    });
+    assert!(contacts > n / 2, "a packed layer: {contacts} contacts");
+    let bits = |l: &[Load]| -> Vec<[u64; 3]> {
+        l.iter()
+            .map(|l| [l.force.x.to_bits(), l.force.y.to_bits(), l.torque.to_bits()])
+            .collect()
+    };
+    let len = w.particles.len();
+    let mut serial = vec![Load::default(); len];
+    let serial_watch = compute_serial(
+        &w.particles.bodies,
+        &mut serial,
+        &w.nlist,
+        &w.domain,
+        &w.law,
+    );
+    for block in [1, 7, 64, 100, 4096] {
+        for threads in [1, 2] {
+            let mut parallel = vec![Load::default(); len];
+            let watch = with_threads(threads, || {
+                compute_parallel_blocks(
+                    &w.particles.bodies,
+                    &mut parallel,
+                    &w.nlist,
+                    &w.domain,
+                    &w.law,
+                    block,
+                )
+            });
+            assert_eq!(
+                bits(&serial),
+                bits(&parallel),
+                "block {block}, {threads} threads"
+            );
+            assert_eq!(serial_watch, watch);
+        }
+    }
+}

@@ -66,37 +66,6 @@ pub fn pair_force(
     Some(contact_response(n, rsum - r, vrel, rolling, cn, law))
 }
 
-/// Branch-free form of `pair_force` for the parallel path, which writes one result per listed
-/// pair: the same bits for a pair in contact, and exactly +0.0 force (an identity when added to
-/// a running sum) for a pair out of contact. (The serial loop keeps the branch: measured faster,
-/// docs/performance.md.)
-#[inline(always)]
-pub fn pair_force_masked(
-    bi: &Body,
-    bj: &Body,
-    shift: f64,
-    cn: f64,
-    law: &ContactLaw,
-) -> ContactForce {
-    let dx = bi.pos.x - (bj.pos.x + shift);
-    let dy = bi.pos.y - bj.pos.y;
-    let rsum = bi.radius + bj.radius;
-    let r2 = dx * dx + dy * dy;
-    let touching = r2 < rsum * rsum;
-    let r = r2.sqrt();
-    let inv_r = 1.0 / r;
-    let n = DVec2::new(dx * inv_r, dy * inv_r);
-    let vrel = bi.vel - bj.vel;
-    let rolling = bi.radius * bi.omega + bj.radius * bj.omega;
-    let c = contact_response(n, rsum - r, vrel, rolling, cn, law);
-    let keep = |x: f64| if touching { x } else { 0.0 };
-    ContactForce {
-        force: DVec2::new(keep(c.force.x), keep(c.force.y)),
-        ft: keep(c.ft),
-        overlap: c.overlap,
-    }
-}
-
 /// Force on a body from a wall whose surface normal at the contact is `n` (pointing to the body)
 /// and whose surface lies `dist` from the body's centre, or `None` if they do not touch.
 #[inline(always)]

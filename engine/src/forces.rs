@@ -6,24 +6,17 @@
 //!
 //! The serial path scatters pair reactions into the j slots (so when k's turn comes its slot
 //! holds the running sum of its as-j pairs) and continues the sum in a register over k's own
-//! pairs and walls. The parallel path writes one result per pair, then gathers per particle in
-//! the same order. Adding +0.0 for a pair out of contact is an identity (a sum started at +0.0
-//! is never −0.0), so both paths give the same bits for any thread count.
+//! pairs and walls. The parallel path splits the particles into blocks that each write only
+//! their own slots: a block gathers the as-j pairs owned by earlier blocks (re-evaluating them),
+//! then runs the same scatter within itself, so every particle sees the same sequence of
+//! additions for any block size and thread count.
 
-use crate::contact::{pair_force, pair_force_masked, wall_force, ContactLaw};
+use crate::contact::{pair_force, wall_force, ContactLaw};
 use crate::domain::Domain;
 use crate::neighbors::NeighborList;
 use crate::particles::{Body, Load};
 use glam::DVec2;
 use rayon::prelude::*;
-
-/// Per-pair result of the parallel path: force on i, torques on i and on j.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PairResult {
-    pub force: DVec2,
-    pub torque_i: f64,
-    pub torque_j: f64,
-}
 
 /// Largest overlap seen in a force pass (max is exact and order-free, so any split agrees).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -109,69 +102,85 @@ pub fn compute_serial(
     watch
 }
 
-/// Parallel force pass (pair results, then per-particle gather). Same bits as `compute_serial`.
+/// Parallel force pass over blocks of consecutive particles, each block writing only its own
+/// loads. A block first gathers, for each of its particles, the as-j pairs whose i lies in an
+/// earlier block (re-evaluated: a pair's force is a pure function of the two bodies, so these
+/// are the bits the serial pass scattered), then runs the serial scatter over its own i,
+/// scattering only into its own slots; a pair reaching into a later block is re-evaluated
+/// there. Per particle that is the serial pass's running sum in the same order (earlier blocks'
+/// pairs precede the block's own in pair order), so the bits do not depend on the block size or
+/// the thread count. Pairs within a block are evaluated once, pairs across blocks twice.
 pub fn compute_parallel(
     bodies: &[Body],
     loads: &mut [Load],
-    pair_results: &mut Vec<PairResult>,
     nl: &NeighborList,
     domain: &Domain,
     law: &ContactLaw,
 ) -> OverlapWatch {
-    const CHUNK: usize = 2048;
-    pair_results.resize(nl.pairs.len(), PairResult::default());
-    let pair_watch = pair_results
-        .par_chunks_mut(CHUNK)
-        .enumerate()
-        .map(|(c, out)| {
-            let mut watch = OverlapWatch::default();
-            let base = c * CHUNK;
-            for (k, r) in out.iter_mut().enumerate() {
-                let p = base + k;
-                let e = nl.pairs[p];
-                let i = nl.pair_owner[p] as usize;
-                let (bi, bj) = (&bodies[i], &bodies[e.j as usize]);
-                let c = pair_force_masked(bi, bj, e.shift, e.cn, law);
-                watch.see(c.overlap);
-                *r = PairResult {
-                    force: c.force,
-                    torque_i: -bi.radius * c.ft,
-                    torque_j: -bj.radius * c.ft,
-                };
-            }
-            watch
-        })
-        .reduce(OverlapWatch::default, OverlapWatch::merge);
+    compute_parallel_blocks(bodies, loads, nl, domain, law, PARALLEL_BLOCK)
+}
+
+/// Particles per block of the parallel pass (a speed setting only: any size gives the same bits).
+pub const PARALLEL_BLOCK: usize = 4096;
+
+/// `compute_parallel` with a given block size (exposed so that tests can take many blocks).
+pub fn compute_parallel_blocks(
+    bodies: &[Body],
+    loads: &mut [Load],
+    nl: &NeighborList,
+    domain: &Domain,
+    law: &ContactLaw,
+    block: usize,
+) -> OverlapWatch {
     let n_mobile = nl.pair_start.len() - 1;
-    let results = &pair_results[..];
-    let load_watch = loads
-        .par_chunks_mut(CHUNK)
+    loads
+        .par_chunks_mut(block)
         .enumerate()
         .map(|(c, out)| {
+            let lo = c * block;
+            let hi = lo + out.len();
             let mut watch = OverlapWatch::default();
-            for (k, l) in out.iter_mut().enumerate() {
-                let idx = c * CHUNK + k;
+            for (slot, k) in out.iter_mut().zip(lo..hi) {
+                let bk = &bodies[k];
                 let mut acc = Load::default();
-                let js = nl.as_j_start[idx] as usize..nl.as_j_start[idx + 1] as usize;
+                let js = nl.as_j_start[k] as usize..nl.as_j_start[k + 1] as usize;
                 for &p in &nl.as_j_pairs[js] {
-                    let r = &results[p as usize];
-                    acc.force -= r.force;
-                    acc.torque += r.torque_j;
-                }
-                if idx < n_mobile {
-                    let own = nl.pair_start[idx] as usize..nl.pair_start[idx + 1] as usize;
-                    for r in &results[own] {
-                        acc.force += r.force;
-                        acc.torque += r.torque_i;
+                    let i = nl.pair_owner[p as usize] as usize;
+                    if i >= lo {
+                        break; // ascending: the rest come from this block's own scatter
                     }
-                    add_walls(&bodies[idx], idx, &mut acc, nl, domain, law, &mut watch);
+                    let e = &nl.pairs[p as usize];
+                    if let Some(f) = pair_force(&bodies[i], bk, e.shift, e.cn, law) {
+                        acc.force -= f.force;
+                        acc.torque += -bk.radius * f.ft;
+                        watch.see(f.overlap);
+                    }
                 }
-                *l = acc;
+                *slot = acc;
+            }
+            for i in lo..hi.min(n_mobile) {
+                let bi = bodies[i];
+                let mut acc = out[i - lo];
+                for e in &nl.pairs[nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize] {
+                    let j = e.j as usize;
+                    let bj = &bodies[j];
+                    if let Some(f) = pair_force(&bi, bj, e.shift, e.cn, law) {
+                        acc.force += f.force;
+                        acc.torque += -bi.radius * f.ft;
+                        watch.see(f.overlap);
+                        if j < hi {
+                            let lj = &mut out[j - lo];
+                            lj.force -= f.force;
+                            lj.torque += -bj.radius * f.ft;
+                        }
+                    }
+                }
+                add_walls(&bi, i, &mut acc, nl, domain, law, &mut watch);
+                out[i - lo] = acc;
             }
             watch
         })
-        .reduce(OverlapWatch::default, OverlapWatch::merge);
-    OverlapWatch::merge(pair_watch, load_watch)
+        .reduce(OverlapWatch::default, OverlapWatch::merge)
 }
 
 /// Adds the wall forces on mobile particle `i` to its running sum, in wall-list order.

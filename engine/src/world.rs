@@ -6,7 +6,7 @@
 use crate::contact::ContactLaw;
 use crate::domain::Domain;
 use crate::error::EngineError;
-use crate::forces::{self, OverlapWatch, PairResult};
+use crate::forces::{self, OverlapWatch};
 use crate::integrator::{self, HalfStep, Scheme};
 use crate::material::{Material, MAX_DT_OVER_TC};
 use crate::neighbors::NeighborList;
@@ -61,7 +61,6 @@ pub struct World {
     pub rng: Rng,
     pub step: u64,
     pub discharged: u64,
-    pair_results: Vec<PairResult>,
     half_step: Vec<HalfStep>,
     pub last_watch: OverlapWatch,
 }
@@ -140,7 +139,6 @@ impl World {
             rng,
             step,
             discharged,
-            pair_results: Vec::new(),
             half_step: Vec::new(),
             last_watch: OverlapWatch::default(),
             spec,
@@ -283,7 +281,6 @@ impl World {
             forces::compute_parallel(
                 &p.bodies,
                 &mut p.loads,
-                &mut self.pair_results,
                 &self.nlist,
                 &self.domain,
                 &self.law,

@@ -77,8 +77,9 @@ pub struct NumericsSpec {
     /// Worlds with at least this many disks use the parallel force path when the thread pool
     /// has at least `parallel_min_threads` threads (same bits either way: a speed choice only).
     pub parallel_threshold: u32,
-    /// Measured on 2 cores, the parallel (pair results + gather) path is slower than the serial
-    /// one with 2 threads, so it is only taken from this many threads on.
+    /// Measured on 2 cores, the block-parallel path with 2 threads is 0.7x serial at 1e4 grains,
+    /// even at 2e4 and 1.2–1.8x at 1e5–1e6 (docs/performance.md); the default stays 4 because
+    /// this setting is part of the spec that shipped checkpoints and ensemble digests carry.
     #[serde(default = "default_parallel_min_threads")]
     pub parallel_min_threads: u32,
     /// Refuse a dt above the stable limit (turned off only by `grains study stability`, which
