@@ -871,3 +871,46 @@ fn until_steady_resumed_mid_window_stops_at_the_same_step() {
     args.extend(["--time", "18.5", "--out", s(&out)]);
     assert_eq!(last_digest(&grains(&args)), whole);
 }
+
+/// `bench --from` changes only what leaves the restored state valid (the skin, the force-path
+/// choice) and refuses, in one line naming the allowed keys, anything else.
+#[test]
+fn bench_from_a_checkpoint_takes_only_the_settings_a_restored_state_allows() {
+    let state = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../golden/steady/incline19.ckpt"
+    );
+    assert_bad_input(
+        &grains(&[
+            "bench", "--from", state, "--set", "theta=20", "--steps", "5",
+        ]),
+        "allowed there: skin, parallel_threshold, parallel_min_threads",
+    );
+    assert_bad_input(
+        &grains(&[
+            "--profile",
+            "fast",
+            "bench",
+            "--from",
+            state,
+            "--steps",
+            "5",
+        ]),
+        "--profile",
+    );
+    let listed = |extra: &[&str]| -> f64 {
+        let mut args = vec!["--threads", "1", "bench", "--from", state, "--steps", "5"];
+        args.extend_from_slice(extra);
+        let o = grains(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = String::from_utf8(o.stdout).unwrap();
+        let line = out.lines().find(|l| l.starts_with("listed pairs")).unwrap();
+        line.split_whitespace().nth(2).unwrap().parse().unwrap()
+    };
+    let stored = listed(&[]);
+    let wider = listed(&["--set", "skin=0.6"]);
+    assert!(
+        wider > stored + 0.5,
+        "skin 0.6 lists more pairs: {wider} vs {stored}"
+    );
+}
