@@ -237,7 +237,7 @@ impl NeighborList {
             }
         }
         self.pair_start.push(self.pairs.len() as u32);
-        self.build_walls(ref_pos, bodies, n_mobile, domain, material);
+        self.build_walls(ref_pos, bodies, n_mobile, domain, &scan.dashpot);
         if with_gather {
             self.build_gather(n);
         }
@@ -283,14 +283,14 @@ impl NeighborList {
         bodies: &[Body],
         n_mobile: usize,
         domain: &Domain,
-        material: &Material,
+        dashpot: &Dashpot,
     ) {
         self.wall_start.clear();
         self.wall_pairs.clear();
         for i in 0..n_mobile {
             self.wall_start.push(self.wall_pairs.len() as u32);
             let reach = bodies[i].radius + self.skin;
-            let cn = material.normal_damping(1.0 / bodies[i].inv_mass);
+            let cn = dashpot.coefficient(1.0 / bodies[i].inv_mass);
             for (w, wall) in domain.walls.iter().enumerate() {
                 let shifts: &[f64] = if wall.needs_images() {
                     &[0.0, -1.0, 1.0]
