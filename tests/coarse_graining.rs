@@ -12,7 +12,7 @@ use grains::particles::Disk;
 use grains::SceneSpec;
 
 fn header(spec: &SceneSpec, grid: CgGrid) -> Header {
-    let toml = spec.to_toml();
+    let toml = spec.identity_toml();
     Header {
         spec_digest: spec_digest(&toml),
         spec_toml: toml,
@@ -22,6 +22,8 @@ fn header(spec: &SceneSpec, grid: CgGrid) -> Header {
         settle_time: 0.0,
         average_time: 1.0,
         sample_every: 1.0,
+        time_blocks: 1,
+        steady: None,
     }
 }
 
@@ -45,8 +47,6 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
     spec.set("length", "20").unwrap();
     // Low restitution so that the pile comes to rest quickly.
     spec.set("restitution", "0.3").unwrap();
-    // (a strongly damped normal dashpot makes the default tangential one too stiff for dt)
-    spec.set("tangential_damping", "1").unwrap();
     let mut w = spec.build().unwrap();
     // Settle: 15 time units, then check the pile is nearly at rest.
     w.run((15.0 / w.dt()) as u64).unwrap();

@@ -132,3 +132,60 @@ fn collision_errors_shrink_with_dt() {
         last = err;
     }
 }
+
+/// The friction law of scene format 2: a grain sliding on a floor under its own weight (at rest
+/// in the normal direction, the Coulomb cap far away) loses its slip v − rω at exactly
+/// λ = 3 γ_t (1/m + r²/I = 3/m for a disk), whatever k_n; and with the cap binding, it
+/// decelerates at μ_p g while sliding.
+#[test]
+fn slip_relaxes_at_three_gamma_t_and_slides_at_the_coulomb_cap() {
+    use glam::DVec2;
+    use grains::particles::Disk;
+    let slip_after = |sets: &[(&str, &str)], t: f64| -> (f64, f64, f64, f64) {
+        let spec = spec_with(sets);
+        let m = spec.material.disk_mass(0.5);
+        let rest = 0.5 - m / spec.material.kn;
+        let mut disk = Disk::at_rest(DVec2::new(5.0, rest), 0.5);
+        disk.vel = DVec2::new(0.01, 0.0);
+        let mut w = world(&spec, &[disk], vec![floor()], DVec2::new(0.0, -1.0));
+        let steps = (t / w.dt()).round() as u64;
+        w.run(steps).unwrap();
+        let b = &w.particles.bodies[0];
+        // Contact-point velocity of a disk on a floor: v + r ω (ω counter-clockwise).
+        (
+            b.vel.x + 0.5 * b.omega,
+            w.time(),
+            spec.material.gamma_t,
+            w.dt(),
+        )
+    };
+    // The explicit update is exact only as dt → 0: the error shrinks with dt (at least first
+    // order: a quarter of the step gives under a third of the error) and stays a small
+    // fraction of λ dt.
+    for kn in ["1e5", "1e6"] {
+        for gamma in ["10", "100"] {
+            let error = |ratio: &str| {
+                let sets = [
+                    ("kn", kn),
+                    ("gamma_t", gamma),
+                    ("friction", "10"),
+                    ("dt_over_tc", ratio),
+                ];
+                let (slip, t, g, dt) = slip_after(&sets, 0.005);
+                let exact = 0.01 * (-3.0 * g * t).exp();
+                ((slip - exact).abs() / exact, 3.0 * g * dt)
+            };
+            let (coarse, lambda_dt) = error("0.02");
+            let (fine, _) = error("0.005");
+            assert!(
+                coarse < 0.1 * lambda_dt && fine < coarse / 3.0,
+                "kn {kn}, gamma_t {gamma}: relative error {coarse:.2e} at λdt = {lambda_dt:.3}, \
+                 {fine:.2e} at dt/4"
+            );
+        }
+    }
+    // Cap binding (γ_t large, μ_p small): sliding at the cap decelerates the centre at μ_p g
+    // and spins the disk up at 2 μ_p g / r, so the slip falls at 3 μ_p g until it stops.
+    let (slip, t, _, _) = slip_after(&[("gamma_t", "1000"), ("friction", "0.1")], 0.01);
+    assert_close("slip at the cap", slip, 0.01 - 3.0 * 0.1 * t, 2e-3);
+}

@@ -85,8 +85,10 @@ fn thread_count_does_not_change_a_large_run() {
     let mut spec = SceneSpec::builtin("box").unwrap();
     spec.set("n", "20000").unwrap();
     spec.set("length", "400").unwrap();
-    // Take the parallel path whatever the thread count (by default it needs 4 threads).
+    // Take the parallel path whatever the thread count (by default it needs 2 threads and
+    // 50 000 grains).
     spec.set("parallel_min_threads", "1").unwrap();
+    spec.set("parallel_threshold", "20000").unwrap();
     let digests: Vec<String> = [1, 2, 8]
         .into_iter()
         .map(|threads| {
@@ -131,8 +133,7 @@ fn parallel_blocks_give_the_serial_bits_for_any_block_size() {
     let bodies: Vec<_> = order.iter().map(|&o| p.bodies[o]).collect();
     p.bodies[..n].copy_from_slice(&bodies);
     w.nlist.set_reference(&w.particles.bodies);
-    w.nlist
-        .build(&w.particles.bodies, n, &w.domain, &w.material, true);
+    w.nlist.build(&w.particles.bodies, n, &w.domain, true);
     let mut contacts = 0;
     visit_contacts(&w.particles.bodies, n, &w.nlist, &w.domain, &w.law, |_| {
         contacts += 1

@@ -60,7 +60,7 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     let dir = plan.out.join("replicas");
     files::create_dir(&dir)?;
     remove_stale_temporaries(&dir)?;
-    let ensemble_toml = plan.spec.to_toml();
+    let ensemble_toml = plan.spec.identity_toml();
     let digest = grains::cg::accumulator::spec_digest(&ensemble_toml);
     let range = plan.shard.replicas(plan.replicas);
     if range.is_empty() {

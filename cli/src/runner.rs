@@ -169,22 +169,25 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
     }
     if let Some(w) = &watch {
         m["steady"] = serde_json::json!({
-            "criterion": "kinetic energy per grain, window means: the last K within tolerance \
-                          of their mean and first-to-last drift within tolerance",
+            "criterion": "kinetic energy per grain and mean speed, window means: for both, the \
+                          last K within tolerance of their mean and first-to-last drift within \
+                          tolerance",
             "window": w.window_steps as f64 * world.dt(),
             "windows": w.windows,
             "tolerance": w.tolerance,
             "steady_at_time": steady_at,
             "last_window_means": w.history,
+            "last_window_mean_speeds": w.speed_history,
         });
     }
     write_manifest(&plan.out, &m)?;
     match (&watch, steady_at) {
         (Some(w), None) => Err(CliError::Failure(format!(
             "the flow did not become steady within the run (last window means of the kinetic \
-             energy per grain: {:?}); the state is in {}: resume it with --until-steady, or \
-             loosen --steady-tolerance",
+             energy per grain: {:?}, of the mean speed: {:?}); the state is in {}: resume it \
+             with --until-steady, or loosen --steady-tolerance",
             w.history,
+            w.speed_history,
             ckpt.display()
         ))),
         (Some(_), Some(t)) => {

@@ -53,15 +53,7 @@ fn neighbour_rebuild(bencher: divan::Bencher) {
     let mut nl = w.nlist.clone();
     bencher
         .counter(divan::counter::ItemsCount::new(w.particles.n_mobile))
-        .bench_local(|| {
-            nl.build(
-                &w.particles.bodies,
-                w.particles.n_mobile,
-                &w.domain,
-                &w.material,
-                false,
-            )
-        });
+        .bench_local(|| nl.build(&w.particles.bodies, w.particles.n_mobile, &w.domain, false));
 }
 
 /// The two velocity-Verlet passes around the force computation (no forces in between).

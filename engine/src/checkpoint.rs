@@ -12,7 +12,9 @@ use crate::world::WorldState;
 use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"GRAINSCK";
-pub const FORMAT_VERSION: u32 = 1;
+/// 2: scene format 2 inside (friction law `gamma_t`), pair entries by sqrt(m_eff). Format 1
+/// files were made under the old friction law and cannot continue under this one.
+pub const FORMAT_VERSION: u32 = 2;
 pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,7 +81,10 @@ impl Checkpoint {
         }
         if version < FORMAT_VERSION {
             return err(format!(
-                "checkpoint format version {version} is older than this build reads ({FORMAT_VERSION})"
+                "checkpoint format version {version} is older than this build reads \
+                 ({FORMAT_VERSION}): it was made under the format-1 friction law (c_t = \
+                 tangential_damping · c_n), which this build no longer runs; make the state anew \
+                 (`grains export` of an older build and `--init` keep the positions)"
             ));
         }
         let ev_len = u16::from_le_bytes(r.take::<2>()?) as usize;

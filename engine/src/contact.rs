@@ -4,7 +4,9 @@
 //! normal relative velocity, positive when separating, `c_n` per pair from `Material`), optionally
 //! cut at zero; no tangential spring: a tangential dashpot `−c_t v_t` capped at `μ_p |F_n|`, with
 //! v_t the sliding velocity of the contact point (rotation included). A wall is a body of
-//! infinite mass at rest.
+//! infinite mass at rest. Both dashpots follow from the pair's reduced mass, which the
+//! neighbour lists store as `root_mass = sqrt(m_eff)`: c_n = 2ζ sqrt(k_n) · root_mass and
+//! c_t = γ_t · root_mass² (`Material::normal_damping`, `Material::tangential_damping`).
 
 use crate::material::Material;
 use crate::particles::Body;
@@ -15,8 +17,10 @@ use glam::DVec2;
 pub struct ContactLaw {
     pub kn: f64,
     pub friction: f64,
-    /// c_t / c_n.
-    pub tangential_ratio: f64,
+    /// 2 ζ sqrt(k_n): c_n per sqrt(m_eff).
+    pub normal_damping_per_root_mass: f64,
+    /// γ_t: c_t per m_eff.
+    pub gamma_t: f64,
     pub clamp_attractive: bool,
 }
 
@@ -25,7 +29,8 @@ impl ContactLaw {
         ContactLaw {
             kn: m.kn,
             friction: m.friction,
-            tangential_ratio: m.tangential_damping,
+            normal_damping_per_root_mass: m.normal_damping_per_root_mass(),
+            gamma_t: m.gamma_t,
             clamp_attractive: m.clamp_attractive,
         }
     }
@@ -41,13 +46,13 @@ pub struct ContactForce {
 }
 
 /// Force between body i and body j (j's x shifted by the periodic image `shift`), or `None`
-/// if they do not touch. `cn` is the pair's normal dashpot coefficient.
+/// if they do not touch. `root_mass` is sqrt of the pair's reduced mass.
 #[inline(always)]
 pub fn pair_force(
     bi: &Body,
     bj: &Body,
     shift: f64,
-    cn: f64,
+    root_mass: f64,
     law: &ContactLaw,
 ) -> Option<ContactForce> {
     let dx = bi.pos.x - (bj.pos.x + shift);
@@ -63,7 +68,7 @@ pub fn pair_force(
     let n = DVec2::new(dx * inv_r, dy * inv_r);
     let vrel = bi.vel - bj.vel;
     let rolling = bi.radius * bi.omega + bj.radius * bj.omega;
-    Some(contact_response(n, rsum - r, vrel, rolling, cn, law))
+    Some(contact_response(n, rsum - r, vrel, rolling, root_mass, law))
 }
 
 /// Force on a body from a wall whose surface normal at the contact is `n` (pointing to the body)
@@ -73,7 +78,7 @@ pub fn wall_force(
     b: &Body,
     n: DVec2,
     dist: f64,
-    cn: f64,
+    root_mass: f64,
     law: &ContactLaw,
 ) -> Option<ContactForce> {
     if dist >= b.radius {
@@ -84,7 +89,7 @@ pub fn wall_force(
         b.radius - dist,
         b.vel,
         b.radius * b.omega,
-        cn,
+        root_mass,
         law,
     ))
 }
@@ -97,10 +102,11 @@ fn contact_response(
     overlap: f64,
     vrel: DVec2,
     rolling: f64,
-    cn: f64,
+    root_mass: f64,
     law: &ContactLaw,
 ) -> ContactForce {
     let vn = vrel.x * n.x + vrel.y * n.y;
+    let cn = law.normal_damping_per_root_mass * root_mass;
     let mut fn_ = law.kn * overlap - cn * vn;
     if law.clamp_attractive && fn_ < 0.0 {
         fn_ = 0.0;
@@ -109,7 +115,8 @@ fn contact_response(
     let vt = (vrel.y * n.x - vrel.x * n.y) - rolling;
     let cap = law.friction * fn_.abs();
     // Coulomb cap written as plain compares (one minsd/maxsd each; NaN is caught as a fault).
-    let ft_dashpot = -(law.tangential_ratio * cn) * vt;
+    let ct = law.gamma_t * (root_mass * root_mass);
+    let ft_dashpot = -ct * vt;
     let ft_low = if ft_dashpot < cap { ft_dashpot } else { cap };
     let ft = if ft_low > -cap { ft_low } else { -cap };
     ContactForce {

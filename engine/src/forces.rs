@@ -87,7 +87,7 @@ pub fn compute_serial(
         for e in &nl.pairs[range] {
             let j = e.j as usize;
             let bj = &bodies[j];
-            if let Some(c) = pair_force(&bi, bj, e.shift, e.cn, law) {
+            if let Some(c) = pair_force(&bi, bj, e.shift, e.root_mass, law) {
                 acc.force += c.force;
                 acc.torque += -bi.radius * c.ft;
                 let lj = &mut loads[j];
@@ -150,7 +150,7 @@ pub fn compute_parallel_blocks(
                         break; // ascending: the rest come from this block's own scatter
                     }
                     let e = &nl.pairs[p as usize];
-                    if let Some(f) = pair_force(&bodies[i], bk, e.shift, e.cn, law) {
+                    if let Some(f) = pair_force(&bodies[i], bk, e.shift, e.root_mass, law) {
                         acc.force -= f.force;
                         acc.torque += -bk.radius * f.ft;
                         watch.see(f.overlap);
@@ -167,7 +167,7 @@ pub fn compute_parallel_blocks(
                 for e in &nl.pairs[nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize] {
                     let j = e.j as usize;
                     let bj = &bodies[j];
-                    if let Some(f) = pair_force(&bi, bj, e.shift, e.cn, law) {
+                    if let Some(f) = pair_force(&bi, bj, e.shift, e.root_mass, law) {
                         acc.force += f.force;
                         acc.torque += -bi.radius * f.ft;
                         watch.see(f.overlap);
@@ -201,7 +201,7 @@ fn add_walls(
     for e in &nl.wall_pairs[range] {
         let wall = &domain.walls[e.wall as usize];
         let (n, dist) = wall.normal_and_distance(b.pos + DVec2::new(e.shift, 0.0));
-        if let Some(c) = wall_force(b, n, dist, e.cn, law) {
+        if let Some(c) = wall_force(b, n, dist, e.root_mass, law) {
             acc.force += c.force;
             acc.torque += -b.radius * c.ft;
             watch.see(c.overlap);
@@ -238,7 +238,7 @@ pub fn visit_contacts(
         for e in &nl.pairs[nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize] {
             let j = e.j as usize;
             let bj = &bodies[j];
-            if let Some(c) = pair_force(bi, bj, e.shift, e.cn, law) {
+            if let Some(c) = pair_force(bi, bj, e.shift, e.root_mass, law) {
                 f(ContactRecord {
                     i,
                     force: c.force,
@@ -251,7 +251,7 @@ pub fn visit_contacts(
         for e in &nl.wall_pairs[nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize] {
             let p = bi.pos + DVec2::new(e.shift, 0.0);
             let (n, dist) = domain.walls[e.wall as usize].normal_and_distance(p);
-            if let Some(c) = wall_force(bi, n, dist, e.cn, law) {
+            if let Some(c) = wall_force(bi, n, dist, e.root_mass, law) {
                 f(ContactRecord {
                     i,
                     force: c.force,

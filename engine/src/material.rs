@@ -10,14 +10,16 @@
 //!   the default (`clamp_attractive = false`: `F_n` may turn slightly attractive at the end of a
 //!   collision). With `clamp_attractive = true`, `F_n` is cut at zero and the measured restitution
 //!   is a little higher (0.9020 for nominal 0.9; Schwager & Pöschel 2007).
-//! - Tangential: no spring; a dashpot `c_t = tangential_damping · c_n` capped by `μ_p |F_n|`.
-//!   Default `tangential_damping = 20`: the paper's "Coulomb friction with k_t = 0" is sliding
-//!   friction, and a stiff dashpot reaches the Coulomb cap at small slip speeds. With LAMMPS's
-//!   customary γ_t = γ_n/2 most contacts stay in the viscous regime: measured here, a 56 d layer
-//!   then still flows at 10° after 260 time units (mean speed ≈ 0.5) and still accelerates at 19°
-//!   after 1000; with 20 the 10° layer stops to a creep of ≈ 0.02 and 19° decelerates towards a
-//!   steady state. Without a tangential spring there is no true static friction: slow creep
-//!   below the angle of repose is a property of this contact model.
+//! - Tangential (scene format 2): no spring (the paper's k_t = 0); a dashpot `c_t = γ_t m_eff`
+//!   capped by Coulomb `μ_p |F_n|`, γ_t an absolute rate in sqrt(g/d). It does not depend on k_n
+//!   or dt, so the `fast` and `paper` numerics share one friction law (format 1 had
+//!   `c_t = 20 c_n ∝ sqrt(k_n)`: the fast profile's friction was 3.2x weaker than the paper
+//!   profile's). The law is a regularised Coulomb friction: a contact slides at the cap once its
+//!   slip speed exceeds `μ_p |F_n| / c_t`. For disks (I = m r²/2) the slip velocity of any pair
+//!   relaxes under the dashpot at exactly `λ = 3 γ_t` (1/m_slip = 1/m_i + 1/m_j + r_i²/I_i +
+//!   r_j²/I_j = 3/m_eff; grain–wall: 3/m), whatever the sizes. γ_t is chosen by
+//!   `grains study calibrate` (docs/calibration.md). Without a tangential spring there is no
+//!   true static friction: slow creep below the angle of repose is a property of this model.
 
 use crate::error::EngineError;
 use serde::{Deserialize, Serialize};
@@ -32,8 +34,8 @@ pub struct Material {
     pub restitution: f64,
     /// Coulomb friction coefficient μ_p (≥ 0).
     pub friction: f64,
-    /// Tangential dashpot coefficient as a fraction of the normal one, γ_t / γ_n (≥ 0).
-    pub tangential_damping: f64,
+    /// Tangential dashpot per unit reduced mass γ_t in sqrt(g/d): c_t = γ_t m_eff (≥ 0).
+    pub gamma_t: f64,
     /// Cut the normal force at zero when the dashpot would make it attractive.
     pub clamp_attractive: bool,
     /// Areal density of the grains: the mass of a disk of diameter d = 1 is `density · π/4`.
@@ -46,7 +48,7 @@ impl Default for Material {
             kn: 1.0e6,
             restitution: 0.9,
             friction: 0.4,
-            tangential_damping: 20.0,
+            gamma_t: DEFAULT_GAMMA_T,
             clamp_attractive: false,
             density: 4.0 / std::f64::consts::PI,
         }
@@ -66,15 +68,19 @@ impl Material {
         if !(self.friction.is_finite() && self.friction >= 0.0) {
             return bad("friction", self.friction, "a finite mu_p >= 0");
         }
-        if !(self.tangential_damping.is_finite() && self.tangential_damping >= 0.0) {
+        if !(self.gamma_t.is_finite() && self.gamma_t >= 0.0) {
             return bad(
-                "tangential_damping",
-                self.tangential_damping,
-                "a finite ratio >= 0",
+                "gamma_t",
+                self.gamma_t,
+                "a finite rate >= 0 in sqrt(g/d) (c_t = gamma_t m_eff)",
             );
         }
-        if !(self.density.is_finite() && self.density > 0.0) {
-            return bad("density", self.density, "a finite areal density > 0");
+        if !(self.density.is_finite() && self.density > 0.0 && self.density <= 1.0e6) {
+            return bad(
+                "density",
+                self.density,
+                "0 < density <= 1e6 (areal, m per d^2)",
+            );
         }
         Ok(())
     }
@@ -85,17 +91,26 @@ impl Material {
         -ln_e / libm::sqrt(std::f64::consts::PI * std::f64::consts::PI + ln_e * ln_e)
     }
 
-    /// Normal dashpot coefficient c_n (mass/time) of a pair with reduced mass `m_eff`.
+    /// Normal dashpot coefficient c_n (mass/time) of a pair with reduced mass `m_eff`, evaluated
+    /// as the force pass does: (2 ζ sqrt(k_n)) · sqrt(m_eff).
     pub fn normal_damping(&self, m_eff: f64) -> f64 {
-        self.dashpot().coefficient(m_eff)
+        self.normal_damping_per_root_mass() * m_eff.sqrt()
     }
 
-    /// The damping law with ζ evaluated once (the neighbour rebuild's per-pair form).
-    pub fn dashpot(&self) -> Dashpot {
-        Dashpot {
-            two_zeta: 2.0 * self.damping_ratio(),
-            kn: self.kn,
-        }
+    /// 2 ζ sqrt(k_n): c_n per sqrt(m_eff) (the neighbour lists store sqrt(m_eff) per pair).
+    pub fn normal_damping_per_root_mass(&self) -> f64 {
+        2.0 * self.damping_ratio() * self.kn.sqrt()
+    }
+
+    /// Tangential dashpot coefficient c_t = γ_t m_eff of a pair with reduced mass `m_eff`.
+    pub fn tangential_damping(&self, m_eff: f64) -> f64 {
+        self.gamma_t * m_eff
+    }
+
+    /// Rate λ = 3 γ_t at which the tangential dashpot relaxes the slip velocity of any disk pair
+    /// (or grain–wall contact) below the Coulomb cap; an explicit step needs λ dt below 2.
+    pub fn slip_relaxation_rate(&self) -> f64 {
+        3.0 * self.gamma_t
     }
 
     /// Duration of a binary collision (contact ending at zero overlap) for reduced mass `m_eff`.
@@ -116,24 +131,19 @@ impl Material {
     }
 }
 
-/// c_n = 2 ζ sqrt(m_eff k_n) with 2 ζ precomputed (the same bits: the product was always
-/// evaluated as (2 ζ) · sqrt).
-#[derive(Clone, Copy, Debug)]
-pub struct Dashpot {
-    two_zeta: f64,
-    kn: f64,
-}
-
-impl Dashpot {
-    #[inline(always)]
-    pub fn coefficient(&self, m_eff: f64) -> f64 {
-        // IEEE sqrt is exactly rounded: std and libm give the same bits.
-        self.two_zeta * (m_eff * self.kn).sqrt()
-    }
-}
-
 /// Largest dt/t_c the engine accepts. Measured (`grains study stability`, default material with
 /// the stiff tangential dashpot): velocity Verlet is stable up to 0.40 t_c on a dense settled
 /// pile and 0.38 t_c for an impact at 20 sqrt(gd); symplectic Euler 0.44 and 0.37. The guard
 /// keeps a factor of about 2 below the smallest of these.
 pub const MAX_DT_OVER_TC: f64 = 0.2;
+
+/// Largest λ dt the engine accepts for the tangential dashpot (λ = 3 γ_t). The explicit update
+/// of a slip relaxing at rate λ multiplies it by (1 − λ dt) per step: it overshoots (the friction
+/// force flips sign every step) above 1 and diverges above 2. The guard keeps it below 1 and
+/// names gamma_t and dt when it binds: with the fast numerics (dt = t_c/20 = 3.16e-4 at k_n =
+/// 1e5) it allows γ_t up to 1054, with the paper's (dt = t_c/50 = 4.0e-5) up to 8300.
+pub const MAX_SLIP_RELAXATION_DT: f64 = 1.0;
+
+/// The default γ_t (sqrt(g/d)): the setting of `grains study calibrate` closest to the paper's
+/// statement that θ = 13.5–19.5° flows steadily (docs/calibration.md).
+pub const DEFAULT_GAMMA_T: f64 = 100.0;

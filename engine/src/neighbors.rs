@@ -3,14 +3,14 @@
 //! Pair list: a half list in CSR form by the lower index `i` (mobile only; `j > i` may be mobile
 //! or fixed, fixed–fixed pairs are never listed), candidates visited cell by cell in a fixed
 //! stencil order and, inside a cell, in index order. Each entry stores what the pair loop needs
-//! besides the two bodies: `j`, the periodic x shift of j, and the pair's dashpot coefficient.
+//! besides the two bodies: `j`, the periodic x shift of j, and sqrt of the pair's reduced mass
+//! (both dashpots follow from it: `contact.rs`).
 //! Wall list: for each mobile grain, the walls (and periodic images) within reach.
 //!
 //! The list is a pure function of the reference positions (positions at the last rebuild), so a
 //! checkpoint stores those and a restored world rebuilds exactly the same list and pair order.
 
 use crate::domain::Domain;
-use crate::material::{Dashpot, Material};
 use crate::particles::Body;
 use glam::DVec2;
 
@@ -19,14 +19,16 @@ use glam::DVec2;
 pub struct PairEntry {
     pub j: u32,
     pub shift: f64,
-    pub cn: f64,
+    /// sqrt(m_eff) of the pair.
+    pub root_mass: f64,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WallEntry {
     pub wall: u32,
     pub shift: f64,
-    pub cn: f64,
+    /// sqrt of the grain's mass (a wall's reduced mass is the grain's).
+    pub root_mass: f64,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -58,7 +60,6 @@ struct Scan {
     half_length: f64,
     length: f64,
     skin: f64,
-    dashpot: Dashpot,
 }
 
 impl Scan {
@@ -100,7 +101,7 @@ impl Scan {
                 pairs.push(PairEntry {
                     j: k as u32,
                     shift,
-                    cn: self.dashpot.coefficient(m_eff),
+                    root_mass: m_eff.sqrt(),
                 });
             }
         }
@@ -174,16 +175,9 @@ impl NeighborList {
     }
 
     /// Rebuilds every list from `self.ref_pos` (already wrapped into the period).
-    pub fn build(
-        &mut self,
-        bodies: &[Body],
-        n_mobile: usize,
-        domain: &Domain,
-        material: &Material,
-        with_gather: bool,
-    ) {
+    pub fn build(&mut self, bodies: &[Body], n_mobile: usize, domain: &Domain, with_gather: bool) {
         let refs = std::mem::take(&mut self.ref_pos);
-        self.build_lists(&refs, bodies, n_mobile, domain, material, with_gather);
+        self.build_lists(&refs, bodies, n_mobile, domain, with_gather);
         self.ref_pos = refs;
     }
 
@@ -193,7 +187,6 @@ impl NeighborList {
         bodies: &[Body],
         n_mobile: usize,
         domain: &Domain,
-        material: &Material,
         with_gather: bool,
     ) {
         let n = bodies.len();
@@ -206,7 +199,6 @@ impl NeighborList {
             half_length: 0.5 * domain.length,
             length: domain.length,
             skin: self.skin,
-            dashpot: material.dashpot(),
         };
         self.pair_start.clear();
         self.pairs.clear();
@@ -237,7 +229,7 @@ impl NeighborList {
             }
         }
         self.pair_start.push(self.pairs.len() as u32);
-        self.build_walls(ref_pos, bodies, n_mobile, domain, &scan.dashpot);
+        self.build_walls(ref_pos, bodies, n_mobile, domain);
         if with_gather {
             self.build_gather(n);
         }
@@ -283,14 +275,13 @@ impl NeighborList {
         bodies: &[Body],
         n_mobile: usize,
         domain: &Domain,
-        dashpot: &Dashpot,
     ) {
         self.wall_start.clear();
         self.wall_pairs.clear();
         for i in 0..n_mobile {
             self.wall_start.push(self.wall_pairs.len() as u32);
             let reach = bodies[i].radius + self.skin;
-            let cn = dashpot.coefficient(1.0 / bodies[i].inv_mass);
+            let root_mass = (1.0 / bodies[i].inv_mass).sqrt();
             for (w, wall) in domain.walls.iter().enumerate() {
                 let shifts: &[f64] = if wall.needs_images() {
                     &[0.0, -1.0, 1.0]
@@ -305,7 +296,7 @@ impl NeighborList {
                         self.wall_pairs.push(WallEntry {
                             wall: w as u32,
                             shift,
-                            cn,
+                            root_mass,
                         });
                     }
                 }
@@ -382,20 +373,19 @@ mod tests {
     /// r_i + r_j + skin, nearest periodic image), each once, with its shift and dashpot.
     #[test]
     fn list_matches_brute_force() {
-        let material = Material::default();
         // 4.5 d gives the smallest grid (three cells across the period, all wrapping).
         for (length, skin) in [(4.5, 0.2), (9.0, 0.2), (13.7, 0.4), (25.0, 0.05)] {
             let (n, n_fixed) = (300, 20);
             let (bodies, domain) = layer(length, n, n_fixed);
             let mut nl = NeighborList::new(skin);
             nl.set_reference(&bodies);
-            nl.build(&bodies, n, &domain, &material, true);
+            nl.build(&bodies, n, &domain, true);
             let mut total = 0;
             for i in 0..n {
                 let mut found: Vec<(u32, f64, f64)> = nl.pairs
                     [nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize]
                     .iter()
-                    .map(|e| (e.j, e.shift, e.cn))
+                    .map(|e| (e.j, e.shift, e.root_mass))
                     .collect();
                 found.sort_by_key(|e| e.0);
                 let mut expected = Vec::new();
@@ -419,7 +409,7 @@ mod tests {
                             let mk = 1.0 / bk.inv_mass;
                             mi * mk / (mi + mk)
                         };
-                        expected.push((k as u32, shift, material.normal_damping(m_eff)));
+                        expected.push((k as u32, shift, m_eff.sqrt()));
                     }
                 }
                 assert_eq!(

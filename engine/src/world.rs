@@ -8,7 +8,7 @@ use crate::domain::Domain;
 use crate::error::EngineError;
 use crate::forces::{self, OverlapWatch};
 use crate::integrator::{self, HalfStep, Scheme};
-use crate::material::{Material, MAX_DT_OVER_TC};
+use crate::material::{Material, MAX_DT_OVER_TC, MAX_SLIP_RELAXATION_DT};
 use crate::neighbors::NeighborList;
 use crate::particles::{Body, Load, Particles};
 use crate::rng::{Rng, RngState};
@@ -263,7 +263,6 @@ impl World {
             &self.particles.bodies,
             n_mobile,
             &self.domain,
-            &self.material,
             self.numerics.parallel,
         );
     }
@@ -406,6 +405,19 @@ fn resolve_numerics(
                 MAX_DT_OVER_TC * tc_min,
                 tc_min,
                 material.kn
+            ),
+        ));
+    }
+    let slip = material.slip_relaxation_rate() * dt;
+    if n.dt_guard && slip > MAX_SLIP_RELAXATION_DT {
+        return Err(EngineError::input(
+            "gamma_t",
+            material.gamma_t,
+            &format!(
+                "gamma_t <= {:.4e} at dt = {dt:.4e}: the tangential dashpot relaxes the slip at \
+                 rate 3 gamma_t, and the explicit step needs 3 gamma_t dt <= {MAX_SLIP_RELAXATION_DT} \
+                 (it overshoots above 1, diverges above 2; here {slip:.3}); lower gamma_t or dt",
+                MAX_SLIP_RELAXATION_DT / (3.0 * dt)
             ),
         ));
     }

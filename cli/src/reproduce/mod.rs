@@ -6,6 +6,7 @@
 
 pub mod cost;
 pub mod figs;
+mod model_choices;
 pub mod report;
 pub mod runs;
 pub mod steady_set;

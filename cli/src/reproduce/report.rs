@@ -79,7 +79,7 @@ pub fn html(blocks: &[Block], dir: &Path) -> String {
          table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #bbb;padding:3px 6px}\
          figure{margin:1.5em 0}figure svg{max-width:100%;height:auto}\
          figcaption{font-style:italic}pre{background:#f4f4f4;padding:.6em;overflow-x:auto}\
-         .agrees{background:#d9f2d9}.disagrees{background:#f8d7d7}.undecided{background:#f3ecc8}</style>\n\
+         .agrees{background:#d9f2d9}.disagrees{background:#f8d7d7}.undecided{background:#f3ecc8}.calibrated{background:#dde6f5}</style>\n\
          </head><body>\n",
     );
     for b in blocks {
@@ -106,6 +106,7 @@ pub fn html(blocks: &[Block], dir: &Path) -> String {
                             "agrees" => " class=\"agrees\"",
                             "disagrees" => " class=\"disagrees\"",
                             "cannot decide" => " class=\"undecided\"",
+                            "calibrated" => " class=\"calibrated\"",
                             _ => "",
                         };
                         let _ = write!(s, "<td{class}>{}</td>", escape(cell));

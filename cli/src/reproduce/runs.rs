@@ -96,7 +96,7 @@ fn run_from_steady(
     entry: steady_set::Entry,
 ) -> CliResult<CaseRun> {
     let dir = case_dir(opts.out, case);
-    let spec_toml = start.spec.to_toml();
+    let spec_toml = start.spec.identity_toml();
     let acc_path = dir.join("cg.acc");
     let ckpt = dir.join("state.ckpt");
     let done = |acc| CaseRun {
@@ -116,7 +116,7 @@ fn run_from_steady(
     // settings starts over from the steady state).
     let resumable = resumed.and_then(|ck| {
         let avg = Averaging::decode(ck.attachment(ATTACHMENT)?).ok()?;
-        (ck.spec == start.spec
+        (ck.spec.same_identity(&start.spec)
             && same_settings(&avg.acc.header, &spec_toml, &case.averaging)
             && avg.remaining_steps(&World::restore(&ck).ok()?) > 0)
             .then_some((ck, avg))
@@ -185,7 +185,7 @@ fn complete_parts(
 fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
     let dir = case_dir(opts.out, case);
     let spec = case.spec(opts.profile)?;
-    let spec_toml = spec.to_toml();
+    let spec_toml = spec.identity_toml();
     let snapshot = Some(dir.join("end-state.ckpt"));
     if let Some(acc) = complete_parts(&dir, &spec_toml, &case.averaging)? {
         eprintln!(
@@ -245,7 +245,7 @@ pub fn collect_existing(
         .iter()
         .map(|case| {
             let dir = case_dir(out, case);
-            let spec_toml = case.spec(profile)?.to_toml();
+            let spec_toml = case.spec(profile)?.identity_toml();
             Ok(match case.start {
                 Start::Steady => {
                     let entry = manifest.checkpoint.iter().find(|e| e.case == case.name);

@@ -163,7 +163,7 @@ pub fn load(case: &Case, dir: &Path, manifest: &Manifest) -> CliResult<(World, E
         )));
     }
     let expected = case.spec(Profile::Quick)?;
-    if world.spec != expected {
+    if !world.spec.same_identity(&expected) {
         return Err(CliError::Failure(format!(
             "{}: its scene spec is not the quick profile's {} case",
             path.display(),

@@ -120,9 +120,12 @@ fn blocks(s: &Summary) -> Vec<Block> {
             head: vec!["claim".into(), "verdict".into(), "criterion".into(), "evidence".into()],
             rows: s.claims.iter().map(|c| vec![c.claim.to_string(), c.verdict.word().to_string(), c.criterion.clone(), c.evidence.clone()]).collect(),
         },
+    ];
+    b.extend(super::model_choices::blocks(s.profile, s.fits));
+    b.extend([
         Block::Heading("Fitted laws".into()),
         Block::Para("μ(I) = μ_s + (μ_m − μ_s)/(1 + I₀/I) and φ(I) = φ_m − b Iⁿ, weighted by the cells' errors; parameter errors scaled by √χ²_red. `all` pools every geometry.".into()),
-    ];
+    ]);
     let params = |f: &Result<FitResult, String>| match f {
         Ok(r) => {
             r.names
@@ -195,6 +198,7 @@ fn blocks(s: &Summary) -> Vec<Block> {
             })
             .collect(),
     });
+    b.push(Block::Para(exclusions(s.results)));
     let silo: Vec<&CaseResult> = s.results.iter().filter(|r| r.discharge.is_some()).collect();
     if !silo.is_empty() {
         b.push(Block::Heading("Silo discharge (beyond the paper)".into()));
@@ -278,4 +282,42 @@ fn blocks(s: &Summary) -> Vec<Block> {
         std::env::args().collect::<Vec<_>>().join(" ")
     )));
     b
+}
+
+/// What was left out of the averages and fits, and why.
+fn exclusions(results: &[CaseResult]) -> String {
+    let mut parts: Vec<String> = results
+        .iter()
+        .filter(|r| r.steady_blocks < r.blocks)
+        .map(|r| {
+            if r.steady_blocks == 0 {
+                format!(
+                    "{}: all {} blocks dropped (the flow never met the steady criterion), no cell kept",
+                    r.case.name, r.blocks
+                )
+            } else {
+                format!(
+                    "{}: {} of {} blocks dropped (not steady)",
+                    r.case.name,
+                    r.blocks - r.steady_blocks,
+                    r.blocks
+                )
+            }
+        })
+        .collect();
+    parts.extend(
+        results
+            .iter()
+            .filter(|r| r.steady_blocks > 0 && r.points.is_empty())
+            .map(|r| format!("{}: steady, but no cell passes the filters", r.case.name)),
+    );
+    let head = "Exclusions: only blocks that met the steady criterion (kinetic energy and mean \
+                speed) are averaged; cells within 5 d of a boundary (the silo: of the base line, \
+                over the orifice too) or 10 d of the free surface, or with a relative error above \
+                the cap, are not kept.";
+    if parts.is_empty() {
+        format!("{head} Every case's blocks were steady.")
+    } else {
+        format!("{head} Dropped: {}.", parts.join("; "))
+    }
 }

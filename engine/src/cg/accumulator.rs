@@ -10,6 +10,7 @@
 
 use super::geometry::{disk_rect_area, split_segment};
 use super::grid::CgGrid;
+use super::steady::SteadyCriterion;
 use crate::error::EngineError;
 use crate::forces::visit_contacts;
 use crate::world::World;
@@ -87,6 +88,10 @@ pub struct Header {
     pub settle_time: f64,
     pub average_time: f64,
     pub sample_every: f64,
+    /// Time blocks of a single run (1 for an ensemble's replica parts).
+    pub time_blocks: u64,
+    /// The steady-state detection before averaging, if any.
+    pub steady: Option<SteadyCriterion>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -187,7 +192,9 @@ impl Block {
 
 const MAGIC: &[u8; 8] = b"GRAINSCG";
 /// 2: blocks record when averaging began and whether the flow was steady.
-const VERSION: u32 = 2;
+/// 3: headers carry the spec identity of scene format 2 (friction law `gamma_t`), the time-block
+/// count and the steady criterion (every setting that changes a part's bytes).
+const VERSION: u32 = 3;
 
 impl Accumulator {
     /// Bytes of an accumulator part: magic, version, bincode body, blake3 of the preceding bytes.
@@ -216,7 +223,8 @@ impl Accumulator {
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4"));
         if version != VERSION {
             return Err(EngineError::File(format!(
-                "accumulator file has format version {version}; this build reads {VERSION}"
+                "accumulator file has format version {version}; this build reads {VERSION} \
+                 (parts of version 2 were averaged under the format-1 friction law: run them anew)"
             )));
         }
         let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8"));
@@ -333,6 +341,8 @@ mod tests {
                 settle_time: 0.0,
                 average_time: 1.0,
                 sample_every: 0.1,
+                time_blocks: 1,
+                steady: None,
             },
             blocks: indices
                 .iter()

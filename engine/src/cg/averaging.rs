@@ -98,7 +98,7 @@ impl Averaging {
             Some(d) => d.deadline_step - world.step + d.window_steps,
             None => settle,
         };
-        let own_toml = world.spec.to_toml();
+        let own_toml = world.spec.identity_toml();
         let (spec_toml, seed, replica, kind) = match ensemble {
             Some((toml, seed, k, total)) => (
                 toml.to_string(),
@@ -127,6 +127,12 @@ impl Averaging {
                     settle_time: plan.settle_time,
                     average_time: plan.average_time,
                     sample_every: plan.sample_every,
+                    time_blocks: if ensemble.is_some() {
+                        1
+                    } else {
+                        plan.time_blocks
+                    },
+                    steady: plan.steady,
                 },
                 blocks: Vec::new(),
             },

@@ -36,19 +36,14 @@ pub fn boundary_distance(spec: &SceneSpec, x: f64, y: f64) -> f64 {
             d = d.min(w.normal_and_distance(p + DVec2::new(s, 0.0)).1);
         }
     }
-    if matches!(
-        spec.kind,
-        SceneKind::Incline | SceneKind::Intruder | SceneKind::Box
-    ) {
-        d = d.min(
-            y - if spec.kind == SceneKind::Box {
-                0.0
-            } else {
-                BASE_TOP
-            },
-        );
-    }
-    d
+    // Distance above the base line, everywhere: the paper drops every point within 5 d of the
+    // base (for the silo, over the orifice too, where the distance to the base *segment* alone
+    // kept the fast, low-pressure cells of the opening and below it).
+    let base_line = match spec.kind {
+        SceneKind::Box | SceneKind::Silo => 0.0,
+        SceneKind::Incline | SceneKind::Intruder => BASE_TOP,
+    };
+    d.min(y - base_line)
 }
 
 /// The free surface per column: the highest cell centre whose φ is at least half the column's
@@ -103,4 +98,23 @@ pub fn keep_mask(fields: &Fields, spec: &SceneSpec, opts: &FilterOptions) -> Vec
             fields.get(c, F::Rho) > 0.0
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_silo_cell_over_the_orifice_or_below_the_base_is_within_the_boundary_band() {
+        let spec = SceneSpec::builtin("silo").unwrap();
+        let s = spec.silo.as_ref().unwrap();
+        let centre = s.width / 2.0;
+        // Over the middle of the orifice, 3 d above the base line: far from the segment's ends
+        // for the big orifices, yet within 5 d of the base line.
+        assert!(boundary_distance(&spec, centre, 3.0) < 5.0);
+        // Below the base line (the grid starts at -2 d): negative distance, dropped.
+        assert!(boundary_distance(&spec, centre, -1.0) < 0.0);
+        // 8 d above the base, over the orifice: kept by the boundary filter.
+        assert!(boundary_distance(&spec, centre, 8.0) >= 5.0);
+    }
 }

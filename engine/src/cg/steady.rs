@@ -2,9 +2,12 @@
 //! on the scene and the angle to become steady (an incline at 19° needs several hundred time
 //! units), so a fixed settle time either wastes work or averages a transient. The criterion:
 //!
-//! the kinetic energy per mobile grain, averaged over consecutive windows of `window` time
-//! units, is steady once the last `windows` window means all lie within `tolerance` (relative)
-//! of their mean and the first and last of them differ by less than `tolerance` (no drift).
+//! the kinetic energy per mobile grain and the mean grain speed |⟨v⟩|, each averaged over
+//! consecutive windows of `window` time units, are steady once, for both, the last `windows`
+//! window means all lie within `tolerance` (relative) of their mean and the first and last of
+//! them differ by less than `tolerance` (no drift). The energy alone passed a layer creeping
+//! towards a stop slowly enough (its energy is dominated by fluctuations); the mean speed is the
+//! flow's own test: constant velocity on an incline, constant discharge in the silo.
 //!
 //! It is checked only at window ends after the minimum settle time; a run that has not met it
 //! by `max_settle` starts averaging anyway and its block is marked not steady, which the
@@ -16,7 +19,7 @@ use crate::world::World;
 use serde::{Deserialize, Serialize};
 
 /// The user's criterion, in simulated time.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SteadyCriterion {
     pub window: f64,
     pub windows: u32,
@@ -37,11 +40,13 @@ pub struct SteadyDetector {
     /// Steps at which detection may first succeed, and at which it gives up.
     pub earliest_step: u64,
     pub deadline_step: u64,
-    /// The window being filled: Σ kinetic energy per grain and the number of samples.
+    /// The window being filled: Σ kinetic energy per grain, Σ mean speed, the number of samples.
     pub window_sum: f64,
+    pub speed_sum: f64,
     pub window_samples: u64,
     /// Means of the finished windows, oldest first (only the last `windows` are kept).
     pub history: Vec<f64>,
+    pub speed_history: Vec<f64>,
 }
 
 /// Checkpoint attachment of a run's `--until-steady` detector (the averaging's own detector
@@ -111,8 +116,10 @@ impl SteadyDetector {
             earliest_step: start_step + min_settle_steps,
             deadline_step: start_step + max_steps,
             window_sum: 0.0,
+            speed_sum: 0.0,
             window_samples: 0,
             history: Vec::new(),
+            speed_history: Vec::new(),
         })
     }
 
@@ -135,8 +142,8 @@ impl SteadyDetector {
             })
     }
 
-    /// Call after every step: samples the world's kinetic energy per mobile grain on the
-    /// detector's schedule and says whether the flow is steady yet.
+    /// Call after every step: samples the world's kinetic energy per mobile grain and mean
+    /// speed on the detector's schedule and says whether the flow is steady yet.
     pub fn observe(&mut self, world: &World) -> Verdict {
         let since = world.step - self.start_step;
         let window_end = since.is_multiple_of(self.window_steps);
@@ -144,26 +151,46 @@ impl SteadyDetector {
             return Verdict::Settling;
         }
         let n = world.particles.n_mobile.max(1) as f64;
-        self.sample(world.step, world.particles.kinetic_energy() / n, window_end)
+        let speed = world.particles.mean_velocity().length();
+        self.sample(
+            world.step,
+            world.particles.kinetic_energy() / n,
+            speed,
+            window_end,
+        )
     }
 
-    /// Adds one sample (kinetic energy per grain) taken at `step`; `window_end` says whether
-    /// this step closes a window.
-    pub fn sample(&mut self, step: u64, energy_per_grain: f64, window_end: bool) -> Verdict {
+    /// Adds one sample (kinetic energy per grain, mean speed) taken at `step`; `window_end`
+    /// says whether this step closes a window.
+    pub fn sample(
+        &mut self,
+        step: u64,
+        energy_per_grain: f64,
+        mean_speed: f64,
+        window_end: bool,
+    ) -> Verdict {
         self.window_sum += energy_per_grain;
+        self.speed_sum += mean_speed;
         self.window_samples += 1;
         if !window_end {
             return Verdict::Settling;
         }
-        self.history
-            .push(self.window_sum / self.window_samples as f64);
+        let samples = self.window_samples as f64;
+        self.history.push(self.window_sum / samples);
+        self.speed_history.push(self.speed_sum / samples);
         self.window_sum = 0.0;
+        self.speed_sum = 0.0;
         self.window_samples = 0;
         let keep = self.windows as usize;
-        if self.history.len() > keep {
-            self.history.remove(0);
+        for h in [&mut self.history, &mut self.speed_history] {
+            if h.len() > keep {
+                h.remove(0);
+            }
         }
-        if step >= self.earliest_step && is_steady(&self.history, keep, self.tolerance) {
+        if step >= self.earliest_step
+            && is_steady(&self.history, keep, self.tolerance)
+            && is_steady(&self.speed_history, keep, self.tolerance)
+        {
             Verdict::Steady
         } else if step >= self.deadline_step {
             Verdict::GaveUp
@@ -213,12 +240,29 @@ mod tests {
         };
         let mut d = SteadyDetector::new(&c, 1.0, 0, 3, 1).unwrap();
         // Flat from the start, but steadiness may not be declared before step 3.
-        assert_eq!(d.sample(1, 1.0, true), Verdict::Settling);
-        assert_eq!(d.sample(2, 1.0, true), Verdict::Settling);
-        assert_eq!(d.sample(3, 1.0, true), Verdict::Steady);
+        assert_eq!(d.sample(1, 1.0, 1.0, true), Verdict::Settling);
+        assert_eq!(d.sample(2, 1.0, 1.0, true), Verdict::Settling);
+        assert_eq!(d.sample(3, 1.0, 1.0, true), Verdict::Steady);
         let mut d = SteadyDetector::new(&c, 1.0, 0, 0, 1).unwrap();
-        let verdicts: Vec<Verdict> = (1..=5).map(|s| d.sample(s, s as f64, true)).collect();
+        let verdicts: Vec<Verdict> = (1..=5).map(|s| d.sample(s, s as f64, 1.0, true)).collect();
         assert_eq!(verdicts[4], Verdict::GaveUp);
         assert!(verdicts[..4].iter().all(|v| *v == Verdict::Settling));
+    }
+
+    #[test]
+    fn a_layer_slowing_down_at_constant_energy_is_not_steady() {
+        let c = SteadyCriterion {
+            window: 1.0,
+            windows: 3,
+            tolerance: 0.03,
+            max_settle: 10.0,
+        };
+        let mut d = SteadyDetector::new(&c, 1.0, 0, 0, 1).unwrap();
+        // Flat energy, mean speed falling 10 % a window: settling until the deadline.
+        let verdicts: Vec<Verdict> = (1..=10)
+            .map(|s| d.sample(s, 1.0, libm::pow(0.9, s as f64), true))
+            .collect();
+        assert!(verdicts[..9].iter().all(|v| *v == Verdict::Settling));
+        assert_eq!(verdicts[9], Verdict::GaveUp);
     }
 }

@@ -66,8 +66,30 @@ pub fn analyse_case(
     filters: &FilterOptions,
 ) -> Result<CaseResult, crate::EngineError> {
     let spec = SceneSpec::from_toml(&acc.header.spec_toml)?;
-    let fields = Fields::from_accumulator(acc, spec.material.density);
-    let keep = keep_mask(&fields, &spec, filters);
+    // Only blocks that met the steady criterion are averaged (a block of a fixed settle time,
+    // `steady: None`, counts as steady). With none, the fields still come from every block (for
+    // the maps), but no cell is kept.
+    let steady: Vec<_> = acc
+        .blocks
+        .iter()
+        .filter(|b| b.steady.unwrap_or(true))
+        .cloned()
+        .collect();
+    let steady_blocks = steady.len();
+    let used = Accumulator {
+        header: acc.header.clone(),
+        blocks: if steady.is_empty() {
+            acc.blocks.clone()
+        } else {
+            steady
+        },
+    };
+    let fields = Fields::from_accumulator(&used, spec.material.density);
+    let keep = if steady_blocks == 0 {
+        vec![false; fields.grid.cells()]
+    } else {
+        keep_mask(&fields, &spec, filters)
+    };
     let g = &fields.grid;
     let nx = g.nx as usize;
     let points: Vec<CellPoint> = (0..g.cells())
@@ -93,11 +115,6 @@ pub fn analyse_case(
         .filter(|p| p.inertial.value.is_finite() && p.mu.value.is_finite())
         .collect();
     let ratio = stress_ratio(&fields, &keep);
-    let steady_blocks = acc
-        .blocks
-        .iter()
-        .filter(|b| b.steady.unwrap_or(true))
-        .count();
     let profile = (case.geometry == SceneKind::Incline).then(|| incline_profile(&fields));
     let discharge = (case.geometry == SceneKind::Silo).then(|| discharge_rate(&fields, &spec));
     Ok(CaseResult {
@@ -371,4 +388,70 @@ pub fn fit_beverloo(data: &[(f64, Estimate)]) -> Option<Beverloo> {
         },
         chi2_reduced: chi2 / dof,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cg::accumulator::Block;
+    use crate::cg::averaging::{Averaging, AveragingPlan};
+    use crate::reproduce::plan::{cases, Profile};
+    use crate::world::World;
+
+    /// A block that did not meet the steady criterion is not averaged: the case's fields are
+    /// those of its steady blocks alone, and a case with no steady block keeps no cell.
+    #[test]
+    fn a_non_steady_block_is_not_averaged() {
+        let case = cases(Profile::Tiny)
+            .into_iter()
+            .find(|c| c.geometry == SceneKind::Incline)
+            .unwrap();
+        let mut world = case.spec(Profile::Tiny).unwrap().build().unwrap();
+        let plan = AveragingPlan {
+            settle_time: 0.0,
+            average_time: 1.0,
+            sample_every: 0.1,
+            cg_width: 1.0,
+            time_blocks: 1,
+            steady: None,
+        };
+        let header = Averaging::new(&world, &plan).unwrap().acc.header;
+        let grid = header.grid.clone();
+        let block = |index: u64, steady: bool, world: &mut World| {
+            world.run(2000).unwrap();
+            let mut b = Block::new(index, &grid, 0.0, Some(steady));
+            b.sample(world, &grid);
+            b
+        };
+        let a = block(0, true, &mut world);
+        let b = block(1, true, &mut world);
+        let transient = block(2, false, &mut world);
+        let acc = |blocks: Vec<Block>| Accumulator {
+            header: header.clone(),
+            blocks,
+        };
+        let opts = FilterOptions::default();
+        let steady_only = analyse_case(&case, &acc(vec![a.clone(), b.clone()]), &opts).unwrap();
+        let with_transient =
+            analyse_case(&case, &acc(vec![a.clone(), b, transient.clone()]), &opts).unwrap();
+        assert_eq!(with_transient.steady_blocks, 2);
+        assert_eq!(with_transient.blocks, 3);
+        assert_eq!(
+            with_transient
+                .fields
+                .value
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>(),
+            steady_only
+                .fields
+                .value
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+        );
+        let none = analyse_case(&case, &acc(vec![transient]), &opts).unwrap();
+        assert_eq!(none.steady_blocks, 0);
+        assert!(none.points.is_empty() && !none.keep.iter().any(|&k| k));
+    }
 }

@@ -10,6 +10,9 @@ pub enum Verdict {
     Agrees,
     Disagrees,
     Undecided,
+    /// The claim holds, but a model setting was chosen to make it hold (`grains study
+    /// calibrate`): it is not a test of the model.
+    Calibrated,
 }
 
 impl Verdict {
@@ -18,6 +21,7 @@ impl Verdict {
             Verdict::Agrees => "agrees",
             Verdict::Disagrees => "disagrees",
             Verdict::Undecided => "cannot decide",
+            Verdict::Calibrated => "calibrated",
         }
     }
 }
@@ -156,6 +160,7 @@ pub fn check(cases: &[CaseResult], fits: &[GeometryFits]) -> Vec<Claim> {
     let groups: Vec<Vec<&CellPoint>> = GEOMETRIES.iter().map(|g| points_of(cases, *g)).collect();
     let fit_of = |g: SceneKind| fits.iter().find(|f| f.name == g.name());
     vec![
+        steady_window(cases),
         mu_of_i_per_geometry(&GEOMETRIES.map(fit_of)),
         curves_differ(&groups),
         mu_not_psi(cases, fits),
@@ -164,6 +169,52 @@ pub fn check(cases: &[CaseResult], fits: &[GeometryFits]) -> Vec<Claim> {
         isochoric_coaxial(cases),
         bulk_incline(cases),
     ]
+}
+
+/// Kept cells a steady incline angle needs to count as fully developed here.
+pub const MIN_KEPT_CELLS: usize = 10;
+
+/// The paper's θ = 13.5–19.5° window of steady, fully developed incline flow. The friction law's
+/// γ_t was chosen to make it hold, so where it holds the verdict is `Calibrated`; where it does
+/// not, the calibration failed and the verdict says so.
+fn steady_window(cases: &[CaseResult]) -> Claim {
+    let inclines: Vec<&CaseResult> = cases
+        .iter()
+        .filter(|c| c.case.geometry == SceneKind::Incline)
+        .collect();
+    let holds = |c: &CaseResult| {
+        c.blocks > 0 && c.steady_blocks == c.blocks && c.points.len() >= MIN_KEPT_CELLS
+    };
+    let parts: Vec<String> = inclines
+        .iter()
+        .map(|c| {
+            format!(
+                "{}: {}/{} steady blocks, {} kept cells{}",
+                c.case.name,
+                c.steady_blocks,
+                c.blocks,
+                c.points.len(),
+                if holds(c) { "" } else { " (fails)" }
+            )
+        })
+        .collect();
+    Claim {
+        id: "steady_window",
+        claim: "the incline flows steadily and fully developed for θ = 13.5–19.5°",
+        criterion: format!(
+            "every incline angle: all blocks steady (kinetic energy and mean speed) and at least \
+             {MIN_KEPT_CELLS} cells kept by the paper's filters; gamma_t was chosen for this \
+             (grains study calibrate), so a pass is 'calibrated', not a test"
+        ),
+        verdict: if inclines.is_empty() {
+            Verdict::Undecided
+        } else if inclines.iter().all(|c| holds(c)) {
+            Verdict::Calibrated
+        } else {
+            Verdict::Disagrees
+        },
+        evidence: parts.join("; "),
+    }
 }
 
 fn mu_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {

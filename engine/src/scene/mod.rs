@@ -78,8 +78,8 @@ pub struct NumericsSpec {
     /// has at least `parallel_min_threads` threads (same bits either way: a speed choice only).
     pub parallel_threshold: u32,
     /// Measured on 2 cores, the block-parallel path with 2 threads is 0.7x serial at 1e4 grains,
-    /// even at 2e4 and 1.2–1.8x at 1e5–1e6 (docs/performance.md); the default stays 4 because
-    /// this setting is part of the spec that shipped checkpoints and ensemble digests carry.
+    /// even at 2e4 and 1.2–1.8x at 1e5–1e6 (docs/performance.md): hence 2 threads from 5e4
+    /// grains. Speed only: outside the spec identity (`SceneSpec::identity`).
     #[serde(default = "default_parallel_min_threads")]
     pub parallel_min_threads: u32,
     /// Refuse a dt above the stable limit (turned off only by `grains study stability`, which
@@ -93,7 +93,7 @@ fn default_true() -> bool {
 }
 
 fn default_parallel_min_threads() -> u32 {
-    4
+    2
 }
 
 impl Default for NumericsSpec {
@@ -104,17 +104,25 @@ impl Default for NumericsSpec {
             scheme: Scheme::VelocityVerlet,
             skin: 0.4,
             max_overlap: 0.1,
-            parallel_threshold: 20_000,
+            parallel_threshold: 50_000,
             parallel_min_threads: default_parallel_min_threads(),
             dt_guard: true,
         }
     }
 }
 
+/// The scene-file format this build reads and writes (the `version` key). 2: the friction law
+/// `c_t = gamma_t m_eff` (format 1 had `tangential_damping`, c_t = ratio · c_n, which changed
+/// with k_n), speed-only settings outside the spec identity, partial files filled from the
+/// built-in defaults of their kind.
+pub const SCENE_FORMAT: u32 = 2;
+
 /// A full scene: which geometry, its parameters, the grains, the material and the numerics.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneSpec {
+    /// Scene-file format (`SCENE_FORMAT`); files of another version are refused with a message.
+    pub version: u32,
     pub kind: SceneKind,
     pub seed: u64,
     /// Number of mobile grains.
@@ -154,7 +162,10 @@ pub const SET_KEYS: &[(&str, &str)] = &[
     ("kn", "normal stiffness > 0 (m g / d)"),
     ("restitution", "0 < e <= 1"),
     ("friction", "mu_p >= 0"),
-    ("tangential_damping", "gamma_t / gamma_n >= 0"),
+    (
+        "gamma_t",
+        "tangential dashpot rate >= 0 in sqrt(g/d), c_t = gamma_t m_eff (3 gamma_t dt <= 1)",
+    ),
     ("clamp_attractive", "true | false"),
     ("polydispersity", "0 <= p < 0.5"),
     ("length", "box/incline/intruder: period in x, in d"),
@@ -181,6 +192,7 @@ impl SceneSpec {
             .find(|k| k.name() == name)
             .ok_or_else(|| EngineError::input("scene", name, "box | incline | intruder | silo"))?;
         let mut spec = SceneSpec {
+            version: SCENE_FORMAT,
             kind,
             seed: 1,
             n: 0,
@@ -217,9 +229,35 @@ impl SceneSpec {
         Ok(spec)
     }
 
+    /// Parses a scene file: `version` must be `SCENE_FORMAT`; `kind` is required and every other
+    /// key may be left out (it then takes the built-in default of that kind, which `grains
+    /// scene show` prints); unknown keys are refused.
     pub fn from_toml(text: &str) -> Result<SceneSpec, EngineError> {
-        let spec: SceneSpec = toml::from_str(text).map_err(|e| {
-            EngineError::Scene(format!("scene TOML: {}", e.to_string().replace('\n', " ")))
+        let mut table: toml::Table = text.parse().map_err(|e| toml_error(text, &e))?;
+        check_version(&table)?;
+        let kind = match table.get("kind") {
+            Some(toml::Value::String(k)) => k.clone(),
+            _ => {
+                return Err(EngineError::Scene(
+                    "scene TOML: missing `kind` (box | incline | intruder | silo)".into(),
+                ))
+            }
+        };
+        let defaults = SceneSpec::builtin(&kind)?;
+        let mut merged: toml::Table = toml::Table::try_from(&defaults)
+            .map_err(|e| EngineError::Scene(format!("scene defaults: {e}")))?;
+        if let Some(material) = table.get("material").and_then(|m| m.as_table()) {
+            if material.contains_key("tangential_damping") {
+                return Err(EngineError::Scene(
+                    "scene TOML: material.tangential_damping (c_t as a multiple of c_n, format 1) \
+                     was replaced by gamma_t (c_t = gamma_t m_eff, absolute, sqrt(g/d))"
+                        .into(),
+                ));
+            }
+        }
+        merge_into(&mut merged, std::mem::take(&mut table));
+        let spec: SceneSpec = merged.try_into().map_err(|e: toml::de::Error| {
+            EngineError::Scene(format!("scene TOML: {}", e.message()))
         })?;
         spec.validate()?;
         Ok(spec)
@@ -227,6 +265,30 @@ impl SceneSpec {
 
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a scene spec always serialises")
+    }
+
+    /// The spec with every setting that cannot change a bit of a run reset to its default:
+    /// `parallel_threshold` and `parallel_min_threads` (the block-parallel force pass gives the
+    /// serial pass's bits for any block size and thread count: `forces.rs` tests) and `dt_guard`
+    /// (it only refuses). Two specs with the same identity give the same bits; the shipped
+    /// states' check, accumulator headers and ensemble digests use it.
+    pub fn identity(&self) -> SceneSpec {
+        let d = NumericsSpec::default();
+        let mut s = self.clone();
+        s.numerics.parallel_threshold = d.parallel_threshold;
+        s.numerics.parallel_min_threads = d.parallel_min_threads;
+        s.numerics.dt_guard = d.dt_guard;
+        s
+    }
+
+    /// TOML of `identity()`: what digests of a spec are taken over.
+    pub fn identity_toml(&self) -> String {
+        self.identity().to_toml()
+    }
+
+    /// Whether two specs give the same bits (they differ at most in speed-only settings).
+    pub fn same_identity(&self, other: &SceneSpec) -> bool {
+        self.identity() == other.identity()
     }
 
     /// Applies a numerics profile: `paper` = the paper's settings (k_n = 1e6 m g/d, dt = t_c/50,
@@ -283,7 +345,7 @@ impl SceneSpec {
             "kn" => self.material.kn = float()?,
             "restitution" => self.material.restitution = float()?,
             "friction" => self.material.friction = float()?,
-            "tangential_damping" => self.material.tangential_damping = float()?,
+            "gamma_t" => self.material.gamma_t = float()?,
             "clamp_attractive" => {
                 self.material.clamp_attractive = value.parse().map_err(|_| bad())?
             }
@@ -392,6 +454,11 @@ impl SceneSpec {
         }
     }
 
+    /// θ in degrees of an incline or intruder scene.
+    pub fn incline_angle(&self) -> Option<f64> {
+        self.incline.as_ref().map(|g| g.theta)
+    }
+
     /// Gravity vector (g = 1) in the scene frame.
     pub fn gravity(&self) -> DVec2 {
         match self.kind {
@@ -451,5 +518,131 @@ impl SceneSpec {
 
     pub fn max_radius(&self) -> f64 {
         0.5 * (1.0 + self.polydispersity)
+    }
+}
+
+/// The `version` key: present and equal to `SCENE_FORMAT`, or a message saying what to do.
+fn check_version(table: &toml::Table) -> Result<(), EngineError> {
+    let show = "`grains scene show KIND` prints a current file";
+    match table.get("version") {
+        None => Err(EngineError::Scene(format!(
+            "scene TOML: missing `version` (this build reads scene format {SCENE_FORMAT}; a file \
+             without it predates format 2 and its friction law; {show})"
+        ))),
+        Some(toml::Value::Integer(v)) if *v == SCENE_FORMAT as i64 => Ok(()),
+        Some(toml::Value::Integer(v)) if *v < SCENE_FORMAT as i64 => {
+            Err(EngineError::Scene(format!(
+                "scene TOML: version = {v} is older than this build's scene format {SCENE_FORMAT} \
+             (format 2 replaced material.tangential_damping by gamma_t, a friction law that no \
+             longer changes with kn); rewrite it from {show}"
+            )))
+        }
+        Some(v) => Err(EngineError::Scene(format!(
+            "scene TOML: version = {v} is not a scene format this build reads (only \
+             {SCENE_FORMAT}); upgrade grains or {show}"
+        ))),
+    }
+}
+
+/// Overlays `user` on `base`: tables merge key by key, any other value replaces.
+fn merge_into(base: &mut toml::Table, user: toml::Table) {
+    for (k, v) in user {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(u)) => merge_into(b, u),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// A TOML syntax error on one line, with its line and column.
+fn toml_error(text: &str, e: &toml::de::Error) -> EngineError {
+    let at = e
+        .span()
+        .map(|span| {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!(" at line {line}, column {col}")
+        })
+        .unwrap_or_default();
+    EngineError::Scene(format!("scene TOML{at}: {}", e.message().trim()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene_error(text: &str) -> String {
+        SceneSpec::from_toml(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn a_partial_file_takes_the_defaults_of_its_kind() {
+        let spec = SceneSpec::from_toml(
+            "version = 2\nkind = \"incline\"\n[incline]\ntheta = 14.5\n[material]\ngamma_t = 30.0\n",
+        )
+        .unwrap();
+        let mut expected = SceneSpec::builtin("incline").unwrap();
+        expected.set("theta", "14.5").unwrap();
+        expected.set("gamma_t", "30").unwrap();
+        assert_eq!(spec, expected);
+        // A full file round-trips.
+        let full = SceneSpec::builtin("silo").unwrap();
+        assert_eq!(SceneSpec::from_toml(&full.to_toml()).unwrap(), full);
+    }
+
+    #[test]
+    fn files_of_another_format_are_refused_with_what_changed() {
+        let missing = scene_error("kind = \"box\"\n");
+        assert!(missing.contains("missing `version`"), "{missing}");
+        let old = scene_error("version = 1\nkind = \"box\"\n");
+        assert!(old.contains("older") && old.contains("gamma_t"), "{old}");
+        let newer = scene_error("version = 3\nkind = \"box\"\n");
+        assert!(newer.contains("upgrade grains"), "{newer}");
+        let law =
+            scene_error("version = 2\nkind = \"box\"\n[material]\ntangential_damping = 20.0\n");
+        assert!(law.contains("replaced by gamma_t"), "{law}");
+        let unknown = scene_error("version = 2\nkind = \"box\"\nnumber = 3\n");
+        assert!(unknown.contains("number"), "{unknown}");
+    }
+
+    #[test]
+    fn a_toml_syntax_error_names_its_line_and_column_on_one_line() {
+        let e = scene_error("version = 2\nkind = \"box\"\nn = = 3\n");
+        assert!(e.contains("line 3, column"), "{e}");
+        assert!(!e.contains('\n'), "{e}");
+    }
+
+    #[test]
+    fn speed_only_settings_are_outside_the_identity() {
+        let a = SceneSpec::builtin("incline").unwrap();
+        let mut b = a.clone();
+        b.set("parallel_min_threads", "8").unwrap();
+        b.set("parallel_threshold", "0").unwrap();
+        b.set("dt_guard", "false").unwrap();
+        assert!(a.same_identity(&b) && a != b);
+        assert_eq!(a.identity_toml(), b.identity_toml());
+        let mut c = a.clone();
+        c.set("skin", "0.3").unwrap();
+        assert!(
+            !a.same_identity(&c),
+            "the skin changes the pair order, so the bits"
+        );
+    }
+
+    #[test]
+    fn the_dt_guard_names_gamma_t_when_the_friction_dashpot_binds() {
+        let mut spec = SceneSpec::builtin("incline").unwrap();
+        spec.apply_profile("fast").unwrap();
+        spec.set("gamma_t", "1000").unwrap();
+        assert!(spec.build().is_ok(), "3 gamma_t dt = 0.95 is allowed");
+        spec.set("gamma_t", "1100").unwrap();
+        let e = spec.build().unwrap_err().to_string();
+        assert!(
+            e.contains("gamma_t") && e.contains("3 gamma_t dt <= 1"),
+            "{e}"
+        );
     }
 }

@@ -9,7 +9,7 @@ use crate::error::EngineError;
 use crate::world::World;
 
 /// A bulk value and its standard error.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Estimate {
     pub value: f64,
     pub error: f64,

@@ -1,6 +1,7 @@
 //! Measurements behind `grains study accuracy|stability`: analytic binary collisions, elastic-gas
 //! energy drift, steady-flow observables against a reference, and stability limits of dt.
 
+pub mod calibrate;
 pub mod collision;
 pub mod flow;
 pub mod gas;

@@ -1,0 +1,197 @@
+//! The report's "Model choices the paper leaves open": every setting the paper does not state,
+//! the value used, how it was chosen, and how far the headline numbers move across the range
+//! scanned (from the shipped calibration study, docs/calibration/calibrate.json).
+
+use super::report::Block;
+use grains::material::DEFAULT_GAMMA_T;
+use grains::reproduce::analysis::GeometryFits;
+use grains::reproduce::Profile;
+use grains::study::calibrate::CalibrationScan;
+use grains::SceneSpec;
+
+/// The calibration study behind the default γ_t (`grains study calibrate`, docs/calibration.md).
+const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/calibrate.json");
+
+pub fn shipped_scan() -> Option<CalibrationScan> {
+    serde_json::from_str(SHIPPED_SCAN).ok()
+}
+
+/// Range "a – b" of the finite values, or "—".
+fn range(values: impl Iterator<Item = f64>, digits: usize) -> String {
+    let v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return "—".into();
+    }
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    format!("{lo:.digits$} – {hi:.digits$}")
+}
+
+fn friction_row(scan: Option<&CalibrationScan>) -> Vec<String> {
+    let (how, effect) = match scan {
+        Some(s) => {
+            let steady: Vec<String> = s
+                .settings
+                .iter()
+                .map(|x| {
+                    let n = x.angles.iter().filter(|a| a.1).count();
+                    format!("{}: {n}/{} steady", x.gamma_t, x.angles.len())
+                })
+                .collect();
+            let mu_s = range(
+                s.settings
+                    .iter()
+                    .filter_map(|x| x.fit.as_ref().map(|f| f.values[0])),
+                3,
+            );
+            let phi = range(s.settings.iter().filter_map(|x| x.phi), 3);
+            (
+                format!(
+                    "`grains study calibrate` ({} numerics, runs up to {} t): scanned γ_t = {} \
+                     ({}); chosen: {}",
+                    s.numerics,
+                    s.plan.max_time,
+                    s.settings
+                        .iter()
+                        .map(|x| x.gamma_t.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    steady.join("; "),
+                    s.chosen_reason.clone().unwrap_or_default()
+                ),
+                format!("incline μ_s {mu_s}, bulk φ {phi} over the scanned settings with a fit"),
+            )
+        }
+        None => (
+            "calibration scan missing from this build".into(),
+            "—".into(),
+        ),
+    };
+    vec![
+        "tangential (friction) law".into(),
+        "\"Coulomb friction\", k_t = 0".into(),
+        format!(
+            "dashpot c_t = γ_t m_eff capped by μ_p |F_n|, γ_t = {DEFAULT_GAMMA_T} √(g/d), the same \
+             for every k_n and dt"
+        ),
+        how,
+        effect,
+    ]
+}
+
+/// The incline fit against what a friction law that lets 13.5–19.5° flow steadily must give:
+/// μ_s below the bulk μ = |τ|/P of a 13.5° layer (≈ 1.04 tan 13.5° = 0.250) and μ_m above
+/// tan 19.5° (less 0.02).
+fn window_check(fits: &[GeometryFits]) -> String {
+    let bound_s = 0.250;
+    let bound_m = 19.5f64.to_radians().tan() - 0.02;
+    match fits.iter().find(|f| f.name == "incline").map(|f| &f.mu) {
+        Some(Ok(r)) => {
+            let (ms, mm) = (r.values[0], r.values[1]);
+            format!(
+                "Incline fit against the window: μ_s = {ms:.4} ± {:.4} ({} the 0.250 a layer \
+                 flowing at 13.5° needs) and μ_m = {mm:.4} ± {:.4} ({} tan 19.5° − 0.02 = \
+                 {bound_m:.4}).",
+                r.errors[0],
+                if ms <= bound_s {
+                    "at or below"
+                } else {
+                    "ABOVE"
+                },
+                r.errors[1],
+                if mm >= bound_m {
+                    "at or above"
+                } else {
+                    "BELOW"
+                },
+            )
+        }
+        Some(Err(e)) => format!("Incline fit against the window: no fit ({e})."),
+        None => "Incline fit against the window: no incline data.".into(),
+    }
+}
+
+pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
+    let scan = shipped_scan();
+    let spec = |name: &str| SceneSpec::builtin(name).expect("built-in scene");
+    let intruder = spec("intruder");
+    let i = intruder.intruder.as_ref().expect("an intruder scene");
+    let silo_width = if profile == Profile::Quick { 2 } else { 1 };
+    let rows = vec![
+        friction_row(scan.as_ref()),
+        vec![
+            "bumpy base".into(),
+            "randomly placed immovable particles of size d".into(),
+            "round(L/1.25) fixed disks of d, spacings U[1.05, 1.45] d rescaled to the period \
+             (each within [1.0, 1.5] d), heights U[0, 0.3] d"
+                .into(),
+            "by hand: no gap a grain fits through, no regular pockets".into(),
+            "not scanned".into(),
+        ],
+        vec![
+            "intruder placement".into(),
+            "radius 5 d (height not stated)".into(),
+            format!("centre {} d above the base line, x = {} d", i.height, i.x),
+            "by hand (the height scan is open work)".into(),
+            "not scanned; with this height the grains below it stagnate (docs/physics.md)".into(),
+        ],
+        vec![
+            "layer height".into(),
+            "56 d, N = 1500, L = 25 d".into(),
+            "N = 1500 on L = 25 d (≈ 56–60 d after dilation)".into(),
+            "from the paper's N and L".into(),
+            "—".into(),
+        ],
+        vec![
+            "preparation".into(),
+            "each run from a different initial configuration".into(),
+            match profile {
+                Profile::Quick => "one run per case from a steady state shipped in \
+                                   golden/steady/quick (made from a loose lattice released under \
+                                   gravity)"
+                    .into(),
+                _ => "every replica from its own loose lattice released under gravity".into(),
+            },
+            "by hand".into(),
+            "—".into(),
+        ],
+        vec![
+            "kernel width w".into(),
+            "w = d; results unchanged for w = 1–5 d".into(),
+            format!("incline and intruder 1 d; silo {silo_width} d"),
+            "the paper's w; the quick silo 2 d so single runs reach 5 % errors".into(),
+            "not scanned here".into(),
+        ],
+        vec![
+            "steady criterion".into(),
+            "not stated".into(),
+            "kinetic energy per grain and mean speed over 3 windows each within the tolerance \
+             and without drift"
+                .into(),
+            "by hand; the speed test added because energy alone passed a creeping layer".into(),
+            "—".into(),
+        ],
+    ];
+    vec![
+        Block::Heading("Model choices the paper leaves open".into()),
+        Block::Para(
+            "Each setting the paper does not state, the value these runs use, how it was chosen, \
+             and how far the headline numbers move across the range scanned. A claim whose \
+             quantity chose a setting is marked 'calibrated' in the verdict table."
+                .into(),
+        ),
+        Block::Table {
+            head: [
+                "choice",
+                "paper",
+                "used here",
+                "how chosen",
+                "effect across the scan",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows,
+        },
+        Block::Para(window_check(fits)),
+    ]
+}
