@@ -48,8 +48,10 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
     // Low restitution so that the pile comes to rest quickly.
     spec.set("restitution", "0.3").unwrap();
     let mut w = spec.build().unwrap();
-    // Settle: 15 time units, then check the pile is nearly at rest.
-    w.run((15.0 / w.dt()) as u64).unwrap();
+    // Settle: 30 time units, then check the pile is nearly at rest. (Format 2's friction,
+    // γ_t = 100, is far weaker at e = 0.3 than format 1's 20 c_n was, so the pile takes longer
+    // to come to rest: after 15 time units σ_yy still exceeded the weight above by 1.03 %.)
+    w.run((30.0 / w.dt()) as u64).unwrap();
     let ke = w.particles.kinetic_energy();
     let wh: f64 = (0..w.particles.n_mobile)
         .map(|k| w.particles.mass[k] * w.particles.bodies[k].pos.y)
@@ -112,7 +114,7 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
             100.0 * (syy / above - 1.0)
         );
         // Twenty snapshots of one settled pile (the bits are fixed, so this is not a flaky bound):
-        // measured within 0.9 % in the bulk cells 3..9, the 1 % bar.
+        // measured within 0.94 % in the bulk cells 3..9 (format 2), the 1 % bar.
         assert!(
             (syy - above).abs() < 0.01 * above,
             "y = {y}: sigma_yy {syy} vs weight above {above}"

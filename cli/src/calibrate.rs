@@ -147,6 +147,7 @@ fn run_jobs(
     let total = jobs.len();
     let finished = std::sync::atomic::AtomicUsize::new(0);
     jobs.par_iter()
+        .with_max_len(1)
         .map(|job| {
             let spec = spec_for(numerics, job.gamma_t, job.theta)?;
             let (record, fault) = if a.analyse_only {

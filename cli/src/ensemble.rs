@@ -104,6 +104,7 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     let totals = Some((&shared, overall.as_ref(), start));
     let costs: Vec<CliResult<Cost>> = pending
         .par_iter()
+        .with_max_len(1)
         .map(|&k| {
             let cost = run_replica(plan, &dir, k, bars.as_ref(), totals);
             if let Some(b) = &overall {

@@ -60,6 +60,7 @@ pub fn run(fields: &[PathBuf], out: &Path) -> CliResult<()> {
                 x: r[0],
                 y: r[k],
                 sigma: r[k + 1],
+                sigma_x: 0.0,
             })
             .collect()
     };

@@ -418,6 +418,10 @@ struct ReproduceArgs {
     /// Wall seconds between a running case's checkpoints.
     #[arg(long, default_value_t = 60.0)]
     checkpoint_every: f64,
+    /// Compare the verdicts with those of a stored fits.json (e.g. golden/expected/quick/fits.json)
+    /// and exit 1 naming every claim whose verdict changed (for a lab's CI).
+    #[arg(long)]
+    check: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -485,6 +489,7 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
             analyse_only: a.analyse_only,
             plan_only: a.plan_only,
             checkpoint_every: a.checkpoint_every,
+            check: a.check,
         }),
         Command::Resume(a) => resume(a),
         Command::Ensemble(a) => {

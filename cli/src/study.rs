@@ -62,7 +62,7 @@ const STEADY: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../golden/steady/incline19.ckpt"
 );
-const STEADY_DIGEST: &str = "e93a61651503593e8227778dbd887c3b938c629873265b8056f2a665643bc34d";
+const STEADY_DIGEST: &str = "fdd57c7d0a4687b7612f68403401ebf86f4cbb962dd379a622fe30099a1c9177";
 
 pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
     files::create_dir(out)?;

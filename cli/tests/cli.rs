@@ -200,8 +200,11 @@ fn bad_input_exits_2_with_one_line_naming_the_field() {
         "--scene",
     );
     let junk = d.join("junk.ckpt");
-    std::fs::write(&junk, b"GRAINSCK\x01\x00\x00\x00garbage").unwrap();
+    std::fs::write(&junk, b"GRAINSCK\x02\x00\x00\x00garbage").unwrap();
     assert_bad_input(&grains(&["digest", s(&junk)]), "truncated");
+    // A format-1 file (the old friction law) is refused with what changed.
+    std::fs::write(&junk, b"GRAINSCK\x01\x00\x00\x00garbage").unwrap();
+    assert_bad_input(&grains(&["digest", s(&junk)]), "format-1 friction law");
     std::fs::write(&junk, b"hello").unwrap();
     assert_bad_input(
         &grains(&["resume", s(&junk), "--steps", "1", "--out", out]),
@@ -908,9 +911,10 @@ fn bench_from_a_checkpoint_takes_only_the_settings_a_restored_state_allows() {
         line.split_whitespace().nth(2).unwrap().parse().unwrap()
     };
     let stored = listed(&[]);
-    let wider = listed(&["--set", "skin=0.6"]);
+    let narrower = listed(&["--set", "skin=0.1"]);
+    let wider = listed(&["--set", "skin=0.8"]);
     assert!(
-        wider > stored + 0.5,
-        "skin 0.6 lists more pairs: {wider} vs {stored}"
+        narrower < stored - 0.3 && wider > stored + 0.3,
+        "skin 0.1 / stored 0.4 / 0.8 list {narrower} / {stored} / {wider} pairs per grain"
     );
 }

@@ -133,8 +133,34 @@ fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
             );
         }
     }
-    assert_eq!(fits["claims"].as_array().unwrap().len(), 7);
-    for c in fits["claims"].as_array().unwrap() {
+    let claims = fits["claims"].as_array().unwrap();
+    assert!(claims.len() >= 11, "{} claims", claims.len());
+    for c in claims {
+        let verdict = c["verdict"].as_str().unwrap();
+        assert!(
+            ["agrees", "disagrees", "cannot decide", "calibrated"].contains(&verdict),
+            "{verdict}"
+        );
+        assert!(!c["criterion"].as_str().unwrap().is_empty());
+    }
+    // The silo's kept cells all lie the boundary distance (tiny profile: 1 d) above the base
+    // line, over the orifice too.
+    let silo = read(&dir.join("fields/silo-8/fields.csv"));
+    let head: Vec<&str> = silo.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (y, keep) = (col("y"), col("keep"));
+    let kept: Vec<f64> = silo
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[keep] == "1")
+        .map(|r| r[y].parse().unwrap())
+        .collect();
+    assert!(
+        !kept.is_empty() && kept.iter().all(|&y| y >= 1.0),
+        "{kept:?}"
+    );
+    for c in claims {
         // (report.md escapes the `|` of |ε| inside its table cells)
         let evidence = c["evidence"].as_str().unwrap().replace('|', "\\|");
         assert!(

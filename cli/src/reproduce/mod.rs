@@ -16,7 +16,9 @@ use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::cg::filters::FilterOptions;
 use grains::ensemble::Shard;
-use grains::reproduce::analysis::{analyse_case, fit_beverloo, fit_points, CaseResult};
+use grains::reproduce::analysis::{
+    analyse_case, fit_beverloo, fit_points, jackknife_errors, CaseResult,
+};
 use grains::reproduce::claims;
 use grains::reproduce::{cases, Case, Profile, Start};
 use grains::SceneKind;
@@ -34,6 +36,8 @@ pub struct ReproducePlan {
     /// Print the plan and its measured cost, then stop.
     pub plan_only: bool,
     pub checkpoint_every: f64,
+    /// A stored fits.json whose verdicts this run must reproduce.
+    pub check: Option<PathBuf>,
 }
 
 /// The filters of a profile: the paper's; the quick profile's single runs rarely reach 1.5%
@@ -120,20 +124,32 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     for (case, run) in all.iter().zip(&runs) {
         let mut result = analyse_case(case, &run.acc, &opts)?;
         if run.start_steady == Some(false) {
-            // Its shipped start never met the criterion: no block of it counts as steady.
+            // Its shipped start never met the criterion: no block of it counts as steady, and
+            // nothing of it is averaged.
             result.steady_blocks = 0;
+            result.points.clear();
+            result.keep.iter_mut().for_each(|k| *k = false);
         }
         results.push(result);
         crate::fields_out::write(&run.acc, &opts, &plan.out.join("fields").join(&case.name))?;
     }
     let mut fits = Vec::new();
+    let pairs: Vec<(&Case, &grains::cg::Accumulator)> =
+        all.iter().zip(runs.iter().map(|r| &r.acc)).collect();
     for g in claims::GEOMETRIES {
         let pts: Vec<_> = results
             .iter()
             .filter(|r| r.case.geometry == g && r.steady_blocks > 0)
             .flat_map(|r| r.points.iter())
             .collect();
-        fits.push(fit_points(g.name(), &pts));
+        let mut f = fit_points(g.name(), &pts);
+        let of_g: Vec<_> = pairs
+            .iter()
+            .copied()
+            .filter(|(c, _)| c.geometry == g)
+            .collect();
+        f.jackknife = jackknife_errors(g.name(), &of_g, &opts);
+        fits.push(f);
     }
     let pooled: Vec<_> = results.iter().flat_map(|r| r.points.iter()).collect();
     fits.push(fit_points("all", &pooled));
@@ -171,5 +187,54 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         println!("{:<18} {:<14} {}", c.id, c.verdict.word(), c.evidence);
     }
     println!("report {}", plan.out.join("report.md").display());
-    Ok(())
+    match &plan.check {
+        Some(expected) => check_verdicts(&verdicts, expected),
+        None => Ok(()),
+    }
+}
+
+/// Compares the verdicts with a stored fits.json: every claim there must have the same verdict
+/// here (claims new in this build are listed but do not fail the check).
+fn check_verdicts(verdicts: &[claims::Claim], expected: &std::path::Path) -> CliResult<()> {
+    let text = std::fs::read_to_string(expected)
+        .map_err(|e| CliError::BadInput(format!("--check {}: {e}", expected.display())))?;
+    let stored: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+        CliError::BadInput(format!(
+            "--check {}: not a fits.json ({e})",
+            expected.display()
+        ))
+    })?;
+    let Some(claims) = stored["claims"].as_array() else {
+        return Err(CliError::BadInput(format!(
+            "--check {}: no \"claims\" list (not a fits.json)",
+            expected.display()
+        )));
+    };
+    let mut changed = Vec::new();
+    for c in claims {
+        let (id, was) = (
+            c["id"].as_str().unwrap_or(""),
+            c["verdict"].as_str().unwrap_or(""),
+        );
+        match verdicts.iter().find(|v| v.id == id) {
+            Some(v) if v.verdict.word() == was => {}
+            Some(v) => changed.push(format!("{id}: {was} -> {}", v.verdict.word())),
+            None => changed.push(format!("{id}: {was} -> (claim no longer checked)")),
+        }
+    }
+    if changed.is_empty() {
+        println!(
+            "check: all {} stored verdicts reproduced ({})",
+            claims.len(),
+            expected.display()
+        );
+        Ok(())
+    } else {
+        Err(CliError::Failure(format!(
+            "check: {} verdict(s) changed against {}: {}",
+            changed.len(),
+            expected.display(),
+            changed.join("; ")
+        )))
+    }
 }

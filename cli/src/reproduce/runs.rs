@@ -58,6 +58,9 @@ pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRu
     let quick_runs: Vec<CliResult<CaseRun>> = quick
         .par_iter()
         .zip(starts)
+        // One case per job: rayon would otherwise run neighbouring cases of one split
+        // sequentially on one thread (measured: 13.5 and 14.5 ran one after the other).
+        .with_max_len(1)
         .map(|(c, (world, entry))| run_from_steady(c, opts, world, entry))
         .collect();
     let mut quick_runs = quick_runs.into_iter();

@@ -70,6 +70,7 @@ pub fn make(cases: &[Case], out: &Path) -> CliResult<()> {
     files::create_dir(out)?;
     let entries: Vec<CliResult<Entry>> = cases
         .par_iter()
+        .with_max_len(1)
         .map(|case| {
             let spec = case.spec(Profile::Quick)?;
             let mut world = spec.build()?;

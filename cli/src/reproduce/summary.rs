@@ -55,6 +55,10 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "cells": f.points,
             "mu_of_i": fit_json(&f.mu),
             "phi_of_i": fit_json(&f.phi),
+            "jackknife_errors": f.jackknife.as_ref().map(|(m, p)| json!({
+                "mu_of_i": m, "phi_of_i": p,
+                "method": "delete-one-block jackknife over the cases' time blocks or replicas",
+            })),
         })).collect::<Vec<_>>(),
         "beverloo": s.beverloo.map(|b| json!({
             "model": "W = C (D_o - k)^1.5, W in grains per sqrt(d/g)",
@@ -124,7 +128,7 @@ fn blocks(s: &Summary) -> Vec<Block> {
     b.extend(super::model_choices::blocks(s.profile, s.fits));
     b.extend([
         Block::Heading("Fitted laws".into()),
-        Block::Para("μ(I) = μ_s + (μ_m − μ_s)/(1 + I₀/I) and φ(I) = φ_m − b Iⁿ, weighted by the cells' errors; parameter errors scaled by √χ²_red. `all` pools every geometry.".into()),
+        Block::Para("μ(I) = μ_s + (μ_m − μ_s)/(1 + I₀/I) and φ(I) = φ_m − b Iⁿ, weighted by the cells' effective variance σ² = σ_y² + (dy/dI)² σ_I²; formal parameter errors scaled by √χ²_red treat cells as independent. The jackknife column leaves out one block (time block or replica) of every case at a time and refits: it includes the correlation of neighbouring cells. `all` pools every geometry.".into()),
     ]);
     let params = |f: &Result<FitResult, String>| match f {
         Ok(r) => {
@@ -138,8 +142,21 @@ fn blocks(s: &Summary) -> Vec<Block> {
         }
         Err(e) => format!("no fit: {e}"),
     };
+    let jack = |f: &GeometryFits| match &f.jackknife {
+        Some((m, p)) => format!(
+            "μ_s ± {:.4}, μ_m ± {:.4}, I₀ ± {:.4}; φ_m ± {:.4}, b ± {:.4}, n ± {:.4}",
+            m[0], m[1], m[2], p[0], p[1], p[2]
+        ),
+        None => "—".into(),
+    };
     b.push(Block::Table {
-        head: vec!["data".into(), "cells".into(), "μ(I)".into(), "φ(I)".into()],
+        head: vec![
+            "data".into(),
+            "cells".into(),
+            "μ(I)".into(),
+            "φ(I)".into(),
+            "jackknife errors".into(),
+        ],
         rows: s
             .fits
             .iter()
@@ -149,6 +166,7 @@ fn blocks(s: &Summary) -> Vec<Block> {
                     f.points.to_string(),
                     params(&f.mu),
                     params(&f.phi),
+                    jack(f),
                 ]
             })
             .collect(),

@@ -23,6 +23,9 @@ pub struct CellPoint {
     pub psi: f64,
     pub dilation: f64,
     pub alpha_deg: f64,
+    pub gamma_dot: f64,
+    /// (σxy − σyx)/P.
+    pub asymmetry: Estimate,
 }
 
 /// Incline velocity profile v_x(y) and its Bagnold fit
@@ -110,6 +113,8 @@ pub fn analyse_case(
                 psi: fields.get(c, F::Psi),
                 dilation: fields.get(c, F::Dilation),
                 alpha_deg: fields.get(c, F::AlphaDeg),
+                gamma_dot: fields.get(c, F::GammaDot),
+                asymmetry: est(F::Asymmetry),
             }
         })
         .filter(|p| p.inertial.value.is_finite() && p.mu.value.is_finite())
@@ -272,6 +277,8 @@ pub struct GeometryFits {
     pub points: usize,
     pub mu: Result<FitResult, String>,
     pub phi: Result<FitResult, String>,
+    /// Jackknife errors over blocks of (μ_s, μ_m, I₀) and (φ_m, b, n), when measured.
+    pub jackknife: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
@@ -283,6 +290,7 @@ pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
                 x: p.inertial.value,
                 y: y(p).value,
                 sigma: y(p).error,
+                sigma_x: p.inertial.error,
             })
             .collect()
     };
@@ -292,7 +300,57 @@ pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
         points: points.len(),
         mu: fit_mu_of_i(&sanitize(mu)).map_err(|e| e.to_string()),
         phi: fit_phi_of_i(&sanitize(phi)).map_err(|e| e.to_string()),
+        jackknife: None,
     }
+}
+
+/// Parameter errors of the μ(I) and φ(I) fits of `cases` (one geometry, or all pooled) from a
+/// delete-one-block jackknife: block k of every case (a time block of a single run, or replica
+/// k) is left out together, the fields, filters and fits redone, and the spread of the
+/// parameters gives σ² = (B − 1)/B Σ (θ_k − θ̄)². Neighbouring cells of one run are correlated,
+/// so the formal errors (cells independent) are too small; this one is not (blocks are
+/// independent to the extent that they are longer than the flow's correlation time). None with
+/// fewer than 3 blocks or when any leave-one-out fit fails.
+pub fn jackknife_errors(
+    name: &str,
+    cases: &[(&Case, &Accumulator)],
+    filters: &FilterOptions,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let blocks = cases.iter().map(|(_, a)| a.blocks.len()).min()?;
+    if blocks < 3 {
+        return None;
+    }
+    let mut mu = Vec::new();
+    let mut phi = Vec::new();
+    for k in 0..blocks {
+        let mut results = Vec::new();
+        for (case, acc) in cases {
+            let mut held_out = (*acc).clone();
+            held_out.blocks.remove(k);
+            let r = analyse_case(case, &held_out, filters).ok()?;
+            if r.steady_blocks > 0 {
+                results.push(r);
+            }
+        }
+        let points: Vec<&CellPoint> = results.iter().flat_map(|r| r.points.iter()).collect();
+        let fits = fit_points(name, &points);
+        mu.push(fits.mu.ok()?.values);
+        phi.push(fits.phi.ok()?.values);
+    }
+    let spread = |samples: &[Vec<f64>]| -> Vec<f64> {
+        let n = samples.len() as f64;
+        (0..3)
+            .map(|j| {
+                let mean = samples.iter().map(|s| s[j]).sum::<f64>() / n;
+                let ss = samples
+                    .iter()
+                    .map(|s| (s[j] - mean) * (s[j] - mean))
+                    .sum::<f64>();
+                ((n - 1.0) / n * ss).sqrt()
+            })
+            .collect()
+    };
+    Some((spread(&mu), spread(&phi)))
 }
 
 /// Points with a missing error (a single block) get the median error of the others, so one

@@ -1,9 +1,15 @@
-//! The paper's claims, each checked against the data with a stated, numeric criterion. A claim
-//! is `Agrees`, `Disagrees`, or `Undecided` (too few points, overlapping errors, a failed fit);
-//! the evidence string carries the numbers the verdict rests on.
+//! The paper's claims, each checked against the data with a stated, numeric criterion that
+//! compares a difference with its error. A claim is `Agrees`, `Disagrees`, `Undecided` (too few
+//! points, overlapping errors, a failed fit) or `Calibrated` (it holds because a model setting
+//! was chosen to make it hold); the evidence string carries the numbers the verdict rests on.
+//! Each criterion is a pure function of a few inputs, tested on data built to agree, to
+//! disagree and to be undecidable (`tests` below and in `claims_flow`).
 
 use super::analysis::{CaseResult, CellPoint, GeometryFits};
+use super::claims_flow as flow;
+use super::collapse::{against, describe, log_spread, smaller, Comparison, Spread, MIN_BINS};
 use crate::scene::SceneKind;
+use crate::study::flow::Estimate;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Verdict {
@@ -35,9 +41,6 @@ pub struct Claim {
     pub evidence: String,
 }
 
-/// Shared bins a collapse measure needs before it decides anything.
-const MIN_BINS: usize = 3;
-
 pub const GEOMETRIES: [SceneKind; 3] = [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo];
 
 fn points_of(cases: &[CaseResult], g: SceneKind) -> Vec<&CellPoint> {
@@ -46,95 +49,6 @@ fn points_of(cases: &[CaseResult], g: SceneKind) -> Vec<&CellPoint> {
         .filter(|c| c.case.geometry == g && c.steady_blocks > 0)
         .flat_map(|c| c.points.iter())
         .collect()
-}
-
-/// Mean and standard error of `y` over points whose I lies within a factor 1.25 of `i`.
-fn local_mean(
-    points: &[&CellPoint],
-    i: f64,
-    y: impl Fn(&CellPoint) -> f64,
-) -> Option<(f64, f64, usize)> {
-    let vals: Vec<f64> = points
-        .iter()
-        .filter(|p| p.inertial.value >= i / 1.25 && p.inertial.value <= i * 1.25)
-        .map(|p| y(p))
-        .filter(|v| v.is_finite())
-        .collect();
-    if vals.len() < 3 {
-        return None;
-    }
-    let n = vals.len() as f64;
-    let mean = vals.iter().sum::<f64>() / n;
-    let var = vals.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
-    Some((mean, (var / n).sqrt(), vals.len()))
-}
-
-/// The geometries' discrepancy in `y(x)`: over log-spaced bins of x shared by at least two
-/// geometries (≥ 3 points each), the spread (max − min) of the per-geometry bin means, as a
-/// fraction of the range of y over all points; the mean over bins, and the number of bins.
-pub fn discrepancy(
-    groups: &[Vec<&CellPoint>],
-    x: impl Fn(&CellPoint) -> f64,
-    y: impl Fn(&CellPoint) -> f64,
-    log_x: bool,
-) -> Option<(f64, usize)> {
-    let all: Vec<(f64, f64)> = groups
-        .iter()
-        .flat_map(|g| g.iter().map(|p| (x(p), y(p))))
-        .filter(|(a, b)| a.is_finite() && b.is_finite() && (!log_x || *a > 0.0))
-        .collect();
-    if all.is_empty() {
-        return None;
-    }
-    let tx = |v: f64| if log_x { libm::log(v) } else { v };
-    let (lo, hi) = all
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(tx(p.0)), b.max(tx(p.0)))
-        });
-    let (ylo, yhi) = all
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.1), b.max(p.1))
-        });
-    let range = yhi - ylo;
-    if !(hi > lo && range > 0.0) {
-        return None;
-    }
-    const BINS: usize = 12;
-    let width = (hi - lo) / BINS as f64;
-    let mut spreads = Vec::new();
-    for b in 0..BINS {
-        let (a, z) = (lo + b as f64 * width, lo + (b + 1) as f64 * width);
-        let means: Vec<f64> = groups
-            .iter()
-            .filter_map(|g| {
-                let v: Vec<f64> = g
-                    .iter()
-                    .filter(|p| {
-                        let t = tx(x(p));
-                        t >= a && (t < z || (b == BINS - 1 && t <= z)) && y(p).is_finite()
-                    })
-                    .map(|p| y(p))
-                    .collect();
-                (v.len() >= 3).then(|| v.iter().sum::<f64>() / v.len() as f64)
-            })
-            .collect();
-        if means.len() >= 2 {
-            let (mn, mx) = means
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), m| {
-                    (a.min(*m), b.max(*m))
-                });
-            spreads.push((mx - mn) / range);
-        }
-    }
-    (!spreads.is_empty()).then(|| {
-        (
-            spreads.iter().sum::<f64>() / spreads.len() as f64,
-            spreads.len(),
-        )
-    })
 }
 
 fn pearson(xy: &[(f64, f64)]) -> Option<f64> {
@@ -159,41 +73,115 @@ fn pearson(xy: &[(f64, f64)]) -> Option<f64> {
 pub fn check(cases: &[CaseResult], fits: &[GeometryFits]) -> Vec<Claim> {
     let groups: Vec<Vec<&CellPoint>> = GEOMETRIES.iter().map(|g| points_of(cases, *g)).collect();
     let fit_of = |g: SceneKind| fits.iter().find(|f| f.name == g.name());
+    let spread = |x: fn(&CellPoint) -> f64, y: fn(&CellPoint) -> f64, log_x: bool| {
+        log_spread(&groups, x, y, log_x)
+    };
+    let mu_i = spread(|p| p.inertial.value, |p| p.mu.value, true);
+    let phi_i = spread(|p| p.inertial.value, |p| p.phi.value, true);
+    let f_phi = spread(|p| p.phi.value, |p| p.fluidity.value, false);
+    let f_i = spread(|p| p.inertial.value, |p| p.fluidity.value, true);
+    let silos: Vec<Vec<&CellPoint>> = cases
+        .iter()
+        .filter(|c| c.case.geometry == SceneKind::Silo && c.steady_blocks > 0)
+        .map(|c| c.points.iter().collect())
+        .collect();
+    let silo_mu = log_spread(&silos, |p| p.inertial.value, |p| p.mu.value, true);
+    let [incline, intruder, silo] = [0, 1, 2].map(|k| groups[k].as_slice());
     vec![
-        steady_window(cases),
+        steady_window(&incline_cases(cases)),
         mu_of_i_per_geometry(&GEOMETRIES.map(fit_of)),
-        curves_differ(&groups),
+        curves_differ(incline, silo),
+        intruder_between(incline, intruder, silo),
+        silo_collapse(silo_mu),
         mu_not_psi(cases, fits),
-        phi_collapses(&groups),
-        fluidity_collapses(&groups),
+        phi_collapses(phi_i),
+        f_of_phi_collapses(f_phi),
+        f_of_i_better_than_phi(f_i, f_phi),
+        f_better_than_mu(f_phi, mu_i),
+        flow::extensional(
+            "intruder_extensional",
+            "the flow just above the intruder is extensional (ψ ≈ 1)",
+            &format!(
+                "the cells of intruder 19.5° within {} d above its surface (upper half)",
+                flow::INTRUDER_BAND
+            ),
+            &flow::intruder_band(cases),
+        ),
+        flow::extensional(
+            "silo_exit_extensional",
+            "the silo flow is extensional (ψ ≈ 1) near the exit along the centreline",
+            &format!(
+                "the cells of silo D_o = 20 d within {} d of the centreline and {} d above the base",
+                flow::EXIT_HALF_WIDTH,
+                flow::EXIT_HEIGHT
+            ),
+            &flow::silo_exit(cases),
+        ),
+        flow::rotational_regions(&flow::silo_all(cases)),
+        flow::no_stagnant(&flow::silo_speeds(cases)),
+        flow::shear_ranges(
+            &flow::gamma_dots(cases, SceneKind::Incline),
+            &flow::gamma_dots(cases, SceneKind::Silo),
+        ),
+        flow::symmetric_stress(
+            &GEOMETRIES
+                .iter()
+                .map(|g| (g.name(), flow::asymmetries(cases, *g)))
+                .collect::<Vec<_>>(),
+        ),
         isochoric_coaxial(cases),
-        bulk_incline(cases),
+        bulk_incline(&incline_cases(cases)),
+        kernel_width(),
     ]
 }
 
 /// Kept cells a steady incline angle needs to count as fully developed here.
 pub const MIN_KEPT_CELLS: usize = 10;
 
+/// What the steady-window and bulk-incline criteria read of an incline case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InclineCase {
+    pub name: String,
+    pub theta: f64,
+    pub blocks: usize,
+    pub steady_blocks: usize,
+    pub kept_cells: usize,
+    pub stress_ratio: Estimate,
+    pub mu: Estimate,
+}
+
+fn incline_cases(cases: &[CaseResult]) -> Vec<InclineCase> {
+    cases
+        .iter()
+        .filter(|c| c.case.geometry == SceneKind::Incline)
+        .map(|c| InclineCase {
+            name: c.case.name.clone(),
+            theta: c.case.parameter,
+            blocks: c.blocks,
+            steady_blocks: c.steady_blocks,
+            kept_cells: c.points.len(),
+            stress_ratio: c.stress_ratio,
+            mu: c.mu,
+        })
+        .collect()
+}
+
 /// The paper's θ = 13.5–19.5° window of steady, fully developed incline flow. The friction law's
 /// γ_t was chosen to make it hold, so where it holds the verdict is `Calibrated`; where it does
 /// not, the calibration failed and the verdict says so.
-fn steady_window(cases: &[CaseResult]) -> Claim {
-    let inclines: Vec<&CaseResult> = cases
-        .iter()
-        .filter(|c| c.case.geometry == SceneKind::Incline)
-        .collect();
-    let holds = |c: &CaseResult| {
-        c.blocks > 0 && c.steady_blocks == c.blocks && c.points.len() >= MIN_KEPT_CELLS
+pub fn steady_window(inclines: &[InclineCase]) -> Claim {
+    let holds = |c: &InclineCase| {
+        c.blocks > 0 && c.steady_blocks == c.blocks && c.kept_cells >= MIN_KEPT_CELLS
     };
     let parts: Vec<String> = inclines
         .iter()
         .map(|c| {
             format!(
                 "{}: {}/{} steady blocks, {} kept cells{}",
-                c.case.name,
+                c.name,
                 c.steady_blocks,
                 c.blocks,
-                c.points.len(),
+                c.kept_cells,
                 if holds(c) { "" } else { " (fails)" }
             )
         })
@@ -208,7 +196,7 @@ fn steady_window(cases: &[CaseResult]) -> Claim {
         ),
         verdict: if inclines.is_empty() {
             Verdict::Undecided
-        } else if inclines.iter().all(|c| holds(c)) {
+        } else if inclines.iter().all(holds) {
             Verdict::Calibrated
         } else {
             Verdict::Disagrees
@@ -255,68 +243,288 @@ fn mu_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
     }
 }
 
-fn curves_differ(groups: &[Vec<&CellPoint>]) -> Claim {
-    let criterion =
-        "at an I inside every geometry's range, local means of μ ordered silo > intruder > \
-                     incline, silo − incline beyond 2σ"
-            .to_string();
-    let claim = "the three μ(I) curves differ: silo above incline, intruder between";
-    // I*: the geometric middle of the overlap of the three I ranges.
-    let range = |g: &Vec<&CellPoint>| {
+/// Relative spread (in ln units) under which data "collapse onto one curve", per quantity.
+pub const PHI_COLLAPSE: f64 = 0.01;
+pub const F_COLLAPSE: f64 = 0.10;
+pub const SILO_MU_COLLAPSE: f64 = 0.05;
+/// A difference of μ between geometries too small to call the curves different.
+pub const MU_DIFFERENCE: f64 = 0.01;
+
+/// (mean μ, error) of two groups in one shared bin of I.
+type BinPair = ((f64, f64), (f64, f64));
+
+/// Per bin of the I range two groups share (≥ 3 cells each): mean μ of each and its error.
+fn paired_bins(a: &[&CellPoint], b: &[&CellPoint]) -> Vec<BinPair> {
+    let range = |g: &[&CellPoint]| {
         g.iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-                (a.min(p.inertial.value), b.max(p.inertial.value))
+            .map(|p| p.inertial.value)
+            .filter(|i| i.is_finite() && *i > 0.0)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), i| {
+                (l.min(i), h.max(i))
             })
     };
-    let (lo, hi) = groups
-        .iter()
-        .map(range)
-        .fold((0.0f64, f64::INFINITY), |(a, b), (l, h)| {
-            (a.max(l), b.min(h))
-        });
-    let undecided = |evidence: String| Claim {
-        id: "curves_differ",
-        claim,
-        criterion: criterion.clone(),
-        verdict: Verdict::Undecided,
-        evidence,
-    };
+    let ((la, ha), (lb, hb)) = (range(a), range(b));
+    let (lo, hi) = (la.max(lb), ha.min(hb));
     if !(lo > 0.0 && hi > lo) {
-        return undecided(format!(
-            "the geometries' I ranges do not overlap (common range {lo:.4}..{hi:.4})"
-        ));
+        return Vec::new();
     }
-    let i_star = libm::sqrt(lo * hi);
-    let m: Vec<Option<(f64, f64, usize)>> = groups
-        .iter()
-        .map(|g| local_mean(g, i_star, |p| p.mu.value))
-        .collect();
-    let [Some(inc), Some(intr), Some(silo)] = [m[0], m[1], m[2]] else {
-        return undecided(format!(
-            "fewer than 3 cells of some geometry near I = {i_star:.4}"
-        ));
+    let (llo, lhi) = (libm::log(lo), libm::log(hi));
+    let bins = super::collapse::BINS;
+    let width = (lhi - llo) / bins as f64;
+    let mean = |g: &[&CellPoint], a: f64, z: f64, last: bool| -> Option<(f64, f64)> {
+        let v: Vec<f64> = g
+            .iter()
+            .filter(|p| {
+                let t = libm::log(p.inertial.value);
+                p.inertial.value > 0.0 && t >= a && (t < z || (last && t <= z))
+            })
+            .map(|p| p.mu.value)
+            .filter(|m| m.is_finite())
+            .collect();
+        if v.len() < super::collapse::MIN_POINTS {
+            return None;
+        }
+        let n = v.len() as f64;
+        let m = v.iter().sum::<f64>() / n;
+        let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
+        Some((m, (var / n).sqrt()))
     };
-    let evidence = format!(
-        "at I = {i_star:.4}: μ incline {:.4} ± {:.4} ({} cells), intruder {:.4} ± {:.4} ({}), silo {:.4} ± {:.4} ({})",
-        inc.0, inc.1, inc.2, intr.0, intr.1, intr.2, silo.0, silo.1, silo.2
+    (0..bins)
+        .filter_map(|k| {
+            let (a0, z0) = (llo + k as f64 * width, llo + (k + 1) as f64 * width);
+            let last = k == bins - 1;
+            Some((mean(a, a0, z0, last)?, mean(b, a0, z0, last)?))
+        })
+        .collect()
+}
+
+/// "The silo data do not fall on the incline data": over the shared I range, in every bin, the
+/// silo's mean μ minus the incline's, against its error, in either direction.
+pub fn curves_differ(incline: &[&CellPoint], silo: &[&CellPoint]) -> Claim {
+    let bins = paired_bins(incline, silo);
+    let criterion = format!(
+        "in bins of the shared I range (≥ 3 cells each), |μ_silo − μ_incline| beyond 2σ and above \
+         {MU_DIFFERENCE} in at least half of at least {MIN_BINS} bins agrees (either sign); all \
+         within 2σ with σ < {MU_DIFFERENCE} disagrees"
     );
-    let gap = silo.0 - inc.0;
-    let sigma = (silo.1 * silo.1 + inc.1 * inc.1).sqrt();
-    let between =
-        intr.0 >= inc.0.min(silo.0) - 2.0 * intr.1 && intr.0 <= inc.0.max(silo.0) + 2.0 * intr.1;
-    let verdict = if gap > 2.0 * sigma && between {
-        Verdict::Agrees
-    } else if gap < -2.0 * sigma || (gap.abs() <= 2.0 * sigma && sigma < 0.01) {
-        Verdict::Disagrees
-    } else {
-        Verdict::Undecided
-    };
+    let claim = "the silo's μ(I) does not fall on the incline's";
+    if bins.len() < MIN_BINS {
+        return Claim {
+            id: "curves_differ",
+            claim,
+            criterion,
+            verdict: Verdict::Undecided,
+            evidence: format!("{} shared I bins (need {MIN_BINS})", bins.len()),
+        };
+    }
+    let diffs: Vec<(f64, f64)> = bins
+        .iter()
+        .map(|((mi, ei), (ms, es))| (ms - mi, (ei * ei + es * es).sqrt()))
+        .collect();
+    let apart = diffs
+        .iter()
+        .filter(|(d, e)| d.abs() > 2.0 * e && d.abs() > MU_DIFFERENCE)
+        .count();
+    let together = diffs
+        .iter()
+        .all(|(d, e)| d.abs() <= 2.0 * e && *e < MU_DIFFERENCE);
     Claim {
         id: "curves_differ",
         claim,
         criterion,
+        verdict: if 2 * apart >= diffs.len() {
+            Verdict::Agrees
+        } else if together {
+            Verdict::Disagrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: format!(
+            "μ_silo − μ_incline per bin: {} ({apart} of {} bins apart)",
+            diffs
+                .iter()
+                .map(|(d, e)| format!("{d:+.3} ± {e:.3}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            diffs.len()
+        ),
+    }
+}
+
+/// "The intruder's data lie between the two": its mean offset in μ from the incline (over the
+/// I bins the two share) and from the silo (over theirs) have opposite signs, or one of them is
+/// zero within 2σ; both of one sign beyond 2σ puts it outside.
+pub fn intruder_between(
+    incline: &[&CellPoint],
+    intruder: &[&CellPoint],
+    silo: &[&CellPoint],
+) -> Claim {
+    let a = paired_bins(intruder, incline);
+    let b = paired_bins(intruder, silo);
+    let criterion = format!(
+        "mean offset d_inc = μ_intruder − μ_incline over their shared I bins and d_silo = \
+         μ_intruder − μ_silo over theirs (≥ {MIN_BINS} bins each): opposite signs, or either \
+         within 2σ of 0, agrees; the same sign beyond 2σ for both disagrees"
+    );
+    let claim = "the intruder's μ(I) lies between the incline's and the silo's";
+    if a.len() < MIN_BINS || b.len() < MIN_BINS {
+        return Claim {
+            id: "intruder_between",
+            claim,
+            criterion,
+            verdict: Verdict::Undecided,
+            evidence: format!(
+                "shared I bins: {} with the incline, {} with the silo (need {MIN_BINS} each)",
+                a.len(),
+                b.len()
+            ),
+        };
+    }
+    let offset = |bins: &[BinPair]| {
+        let n = bins.len() as f64;
+        let d = bins.iter().map(|((m, _), (o, _))| m - o).sum::<f64>() / n;
+        let var = bins
+            .iter()
+            .map(|((_, e), (_, f))| e * e + f * f)
+            .sum::<f64>();
+        (d, var.sqrt() / n)
+    };
+    let (d_inc, e_inc) = offset(&a);
+    let (d_silo, e_silo) = offset(&b);
+    let zero = |d: f64, e: f64| d.abs() <= 2.0 * e;
+    let verdict = if d_inc * d_silo <= 0.0 || zero(d_inc, e_inc) || zero(d_silo, e_silo) {
+        Verdict::Agrees
+    } else {
+        Verdict::Disagrees
+    };
+    Claim {
+        id: "intruder_between",
+        claim,
+        criterion,
         verdict,
-        evidence,
+        evidence: format!(
+            "d_inc = {d_inc:+.4} ± {e_inc:.4} ({} bins), d_silo = {d_silo:+.4} ± {e_silo:.4} ({} bins)",
+            a.len(),
+            b.len()
+        ),
+    }
+}
+
+/// A collapse of one quantity: the spread below `tolerance` beyond 2σ agrees, above it beyond
+/// 2σ disagrees (and fewer than `MIN_BINS` shared bins cannot decide).
+fn collapse(
+    id: &'static str,
+    claim: &'static str,
+    what: &str,
+    spread: Option<Spread>,
+    tolerance: f64,
+) -> Claim {
+    let verdict = match spread.filter(|s| s.bins >= MIN_BINS) {
+        Some(s) => match against(s.value, s.error, tolerance) {
+            Comparison::Below => Verdict::Agrees,
+            Comparison::Above => Verdict::Disagrees,
+            Comparison::Undecided => Verdict::Undecided,
+        },
+        None => Verdict::Undecided,
+    };
+    Claim {
+        id,
+        claim,
+        criterion: format!(
+            "between-group spread of ln({what}) at equal abscissa, mean over ≥ {MIN_BINS} shared \
+             bins, below {:.0}% beyond 2σ",
+            100.0 * tolerance
+        ),
+        verdict,
+        evidence: format!("spread {}", describe(spread)),
+    }
+}
+
+pub fn phi_collapses(phi_i: Option<Spread>) -> Claim {
+    collapse(
+        "phi_collapses",
+        "φ(I) collapses onto one curve for all geometries",
+        "φ) vs I (",
+        phi_i,
+        PHI_COLLAPSE,
+    )
+}
+
+pub fn f_of_phi_collapses(f_phi: Option<Spread>) -> Claim {
+    collapse(
+        "f_of_phi_collapses",
+        "f = 1/(μT) against φ collapses reasonably well for all geometries",
+        "f) vs φ (",
+        f_phi,
+        F_COLLAPSE,
+    )
+}
+
+pub fn silo_collapse(silo_mu: Option<Spread>) -> Claim {
+    collapse(
+        "silo_collapse",
+        "the silo's μ(I) collapses across orifice sizes",
+        "μ) vs I across D_o (",
+        silo_mu,
+        SILO_MU_COLLAPSE,
+    )
+}
+
+/// "A is a better collapse than B": A's spread smaller than B's beyond their combined 2σ.
+fn better(
+    id: &'static str,
+    claim: &'static str,
+    names: (&str, &str),
+    a: Option<Spread>,
+    b: Option<Spread>,
+) -> Claim {
+    Claim {
+        id,
+        claim,
+        criterion: format!(
+            "between-geometry spread of ln {} smaller than that of ln {} beyond their combined 2σ \
+             (each over ≥ {MIN_BINS} shared bins; larger beyond 2σ disagrees)",
+            names.0, names.1
+        ),
+        verdict: match smaller(a, b) {
+            Comparison::Below => Verdict::Agrees,
+            Comparison::Above => Verdict::Disagrees,
+            Comparison::Undecided => Verdict::Undecided,
+        },
+        evidence: format!("{}: {}; {}: {}", names.0, describe(a), names.1, describe(b)),
+    }
+}
+
+pub fn f_of_i_better_than_phi(f_i: Option<Spread>, f_phi: Option<Spread>) -> Claim {
+    better(
+        "f_of_i_better",
+        "the collapse of f against I appears better than against φ",
+        ("f vs I", "f vs φ"),
+        f_i,
+        f_phi,
+    )
+}
+
+pub fn f_better_than_mu(f_phi: Option<Spread>, mu_i: Option<Spread>) -> Claim {
+    better(
+        "f_better_than_mu",
+        "the scaled fluidity f(φ) collapses the geometries better than μ(I)",
+        ("f vs φ", "μ vs I"),
+        f_phi,
+        mu_i,
+    )
+}
+
+/// "The quantities do not change for w = 1–5 d": not measured by a reproduction that
+/// accumulates one grid per case.
+fn kernel_width() -> Claim {
+    Claim {
+        id: "kernel_width",
+        claim: "μ, φ, I and f do not change for kernel widths w = 1–5 d",
+        criterion: "bulk μ, φ, I, f at w = 1, 2, 3, 5 d within 2σ of each other".into(),
+        verdict: Verdict::Undecided,
+        evidence: "not measured: each case accumulates one grid (w = 1 d; the quick silo 2 d)"
+            .into(),
     }
 }
 
@@ -342,96 +550,68 @@ fn mu_not_psi(cases: &[CaseResult], fits: &[GeometryFits]) -> Claim {
             }
         }
     }
-    let (r, r_raw) = (pearson(&xy), pearson(&raw));
-    let evidence = match (r, r_raw) {
-        (Some(r), Some(rr)) => format!(
-            "Pearson r(ψ, μ − μ_fit(I)) = {r:.3}, r(ψ, μ) = {rr:.3} over {} silo and intruder cells",
-            xy.len()
+    psi_independence(&xy, &raw)
+}
+
+/// |r| of ψ with the μ(I) residual below `PSI_CORRELATION` beyond 2σ agrees, above it beyond
+/// 2σ disagrees; σ of r = (1 − r²)/sqrt(n − 1).
+pub const PSI_CORRELATION: f64 = 0.3;
+
+pub fn psi_independence(residuals: &[(f64, f64)], raw: &[(f64, f64)]) -> Claim {
+    let (r, r_raw) = (pearson(residuals), pearson(raw));
+    let n = residuals.len();
+    let sigma = r.map(|r| (1.0 - r * r) / ((n as f64 - 1.0).max(1.0)).sqrt());
+    let evidence = match (r, r_raw, sigma) {
+        (Some(r), Some(rr), Some(s)) => format!(
+            "Pearson r(ψ, μ − μ_fit(I)) = {r:.3} ± {s:.3}, r(ψ, μ) = {rr:.3} over {n} silo and \
+             intruder cells"
         ),
-        _ => format!("only {} silo/intruder cells with a defined ψ and a μ(I) fit", xy.len()),
+        _ => format!("only {n} silo/intruder cells with a defined ψ and a μ(I) fit"),
     };
     Claim {
         id: "mu_not_psi",
         claim: "μ does not correlate with the flow-type parameter ψ",
-        criterion: "|Pearson r| of ψ with the μ(I) residual below 0.3".into(),
-        verdict: match r {
-            Some(r) if r.abs() < 0.3 => Verdict::Agrees,
-            Some(_) => Verdict::Disagrees,
-            None => Verdict::Undecided,
-        },
-        evidence,
-    }
-}
-
-fn phi_collapses(groups: &[Vec<&CellPoint>]) -> Claim {
-    let d = discrepancy(groups, |p| p.inertial.value, |p| p.phi.value, true);
-    let dmu = discrepancy(groups, |p| p.inertial.value, |p| p.mu.value, true);
-    let evidence = match (d, dmu) {
-        (Some((d, n)), Some((dm, _))) => format!(
-            "between-geometry spread of φ at equal I: {:.1}% of φ's range ({n} shared bins); of μ: {:.1}% of μ's range",
-            100.0 * d,
-            100.0 * dm
+        criterion: format!(
+            "|Pearson r| of ψ with the residual of μ about its geometry's μ(I) fit below \
+             {PSI_CORRELATION} beyond 2σ (above beyond 2σ disagrees)"
         ),
-        _ => "no I bin is shared by two geometries".into(),
-    };
-    Claim {
-        id: "phi_collapses",
-        claim: "φ(I) collapses onto one curve for all geometries",
-        criterion: "between-geometry spread of φ at equal I ≤ 10% of φ's range".into(),
-        verdict: match d {
-            Some((d, n)) if n >= MIN_BINS && d <= 0.10 => Verdict::Agrees,
-            Some((_, n)) if n >= MIN_BINS => Verdict::Disagrees,
+        verdict: match (r, sigma) {
+            (Some(r), Some(s)) => match against(r.abs(), s, PSI_CORRELATION) {
+                Comparison::Below => Verdict::Agrees,
+                Comparison::Above => Verdict::Disagrees,
+                Comparison::Undecided => Verdict::Undecided,
+            },
             _ => Verdict::Undecided,
         },
         evidence,
     }
 }
 
-fn fluidity_collapses(groups: &[Vec<&CellPoint>]) -> Claim {
-    let mu_i = discrepancy(groups, |p| p.inertial.value, |p| p.mu.value, true);
-    let f_phi = discrepancy(groups, |p| p.phi.value, |p| p.fluidity.value, false);
-    let f_i = discrepancy(groups, |p| p.inertial.value, |p| p.fluidity.value, true);
-    let pct = |d: Option<(f64, usize)>| {
-        d.map_or("n/a".to_string(), |(v, n)| {
-            format!("{:.1}% ({n} bins)", 100.0 * v)
+fn isochoric_coaxial(cases: &[CaseResult]) -> Claim {
+    let per_case: Vec<(String, Vec<f64>, Vec<f64>)> = ["silo-20", "intruder-19.5"]
+        .iter()
+        .filter_map(|name| cases.iter().find(|c| c.case.name == *name))
+        .map(|c| {
+            let finite = |f: fn(&CellPoint) -> f64| -> Vec<f64> {
+                c.points.iter().map(f).filter(|v| v.is_finite()).collect()
+            };
+            (
+                c.case.name.clone(),
+                finite(|p| p.dilation),
+                finite(|p| p.alpha_deg),
+            )
         })
-    };
-    let evidence = format!(
-        "between-geometry spread as a fraction of each quantity's range: μ vs I {}, f vs φ {}, f vs I {}",
-        pct(mu_i),
-        pct(f_phi),
-        pct(f_i)
-    );
-    // A spread over fewer than 3 shared bins says little: no verdict from it.
-    let enough = |d: Option<(f64, usize)>| d.filter(|(_, n)| *n >= MIN_BINS).map(|(v, _)| v);
-    let verdict = match (enough(mu_i), enough(f_phi), enough(f_i)) {
-        (Some(m), Some(a), Some(b)) if a < m && b < m => Verdict::Agrees,
-        (Some(m), Some(a), Some(b)) if a >= m && b >= m => Verdict::Disagrees,
-        _ => Verdict::Undecided,
-    };
-    Claim {
-        id: "fluidity_collapses",
-        claim: "f = 1/(μT) collapses better than μ(I), both against φ and against I",
-        criterion:
-            "the spread of f vs φ and of f vs I both below that of μ vs I (same measure, each \
-                    over at least 3 shared bins)"
-                .into(),
-        verdict,
-        evidence,
-    }
+        .collect();
+    isochoric_coaxial_of(&per_case)
 }
 
-fn isochoric_coaxial(cases: &[CaseResult]) -> Claim {
+/// ε = div v / γ̇ and α (the angle between the principal axes of σ and D) small "except in
+/// small regions": in both figure cases more than half of the kept cells have |ε| < 0.05 and
+/// α < 5°.
+pub fn isochoric_coaxial_of(per_case: &[(String, Vec<f64>, Vec<f64>)]) -> Claim {
     let mut parts = Vec::new();
     let mut fractions = Vec::new();
-    for name in ["silo-20", "intruder-19.5"] {
-        let Some(c) = cases.iter().find(|c| c.case.name == name) else {
-            continue;
-        };
-        let finite = |f: fn(&CellPoint) -> f64| -> Vec<f64> {
-            c.points.iter().map(f).filter(|v| v.is_finite()).collect()
-        };
-        let (eps, alpha) = (finite(|p| p.dilation), finite(|p| p.alpha_deg));
+    for (name, eps, alpha) in per_case {
         if eps.is_empty() || alpha.is_empty() {
             continue;
         }
@@ -465,16 +645,18 @@ fn isochoric_coaxial(cases: &[CaseResult]) -> Claim {
     }
 }
 
-fn bulk_incline(cases: &[CaseResult]) -> Claim {
+/// In the bulk of a steady layer the momentum balance sets −σxy/σyy = tan θ.
+pub fn bulk_incline(inclines: &[InclineCase]) -> Claim {
     let mut parts = Vec::new();
     let (mut ok, mut bad, mut vague) = (0, 0, 0);
-    for c in cases
-        .iter()
-        .filter(|c| c.case.geometry == SceneKind::Incline)
-    {
-        let tan = libm::tan(c.case.parameter.to_radians());
-        if !c.stress_ratio.value.is_finite() || c.points.is_empty() {
-            parts.push(format!("{}°: no kept cells", c.case.parameter));
+    for c in inclines {
+        let tan = libm::tan(c.theta.to_radians());
+        if !c.stress_ratio.value.is_finite() || c.kept_cells == 0 {
+            parts.push(format!(
+                "{}°: no kept cells (counted as undecided)",
+                c.theta
+            ));
+            vague += 1;
             continue;
         }
         let dev = c.stress_ratio.value - tan;
@@ -486,7 +668,7 @@ fn bulk_incline(cases: &[CaseResult]) -> Claim {
         };
         parts.push(format!(
             "{}°: −σxy/σyy = {:.4} ± {:.4}, μ = {:.4}, tan θ = {:.4}{steady}",
-            c.case.parameter, c.stress_ratio.value, c.stress_ratio.error, c.mu.value, tan
+            c.theta, c.stress_ratio.value, c.stress_ratio.error, c.mu.value, tan
         ));
         if 2.0 * c.stress_ratio.error > 0.05 * tan {
             vague += 1;
@@ -510,5 +692,281 @@ fn bulk_incline(cases: &[CaseResult]) -> Claim {
             Verdict::Undecided
         },
         evidence: parts.join("; "),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rheology::FitResult;
+
+    fn est(value: f64, error: f64) -> Estimate {
+        Estimate { value, error }
+    }
+
+    /// Cells along I in [0.01, 0.3] (log-spaced), with μ, φ, f from the given laws and a small
+    /// deterministic jitter (so bin means have a finite error).
+    fn cells(
+        n: usize,
+        mu: impl Fn(f64) -> f64,
+        phi: impl Fn(f64) -> f64,
+        f: impl Fn(f64) -> f64,
+    ) -> Vec<CellPoint> {
+        (0..n)
+            .map(|k| {
+                let i = 0.01 * libm::pow(30.0, k as f64 / (n - 1) as f64);
+                let jitter = 1.0 + 0.002 * ((k % 5) as f64 - 2.0);
+                CellPoint {
+                    x: 0.0,
+                    y: 0.0,
+                    inertial: est(i, 0.01 * i),
+                    mu: est(mu(i) * jitter, 0.003),
+                    phi: est(phi(i) * jitter, 0.001),
+                    fluidity: est(f(i) * jitter, 0.01),
+                    psi: 0.0,
+                    dilation: 0.0,
+                    alpha_deg: 0.0,
+                    gamma_dot: 0.1,
+                    asymmetry: est(0.0, 0.001),
+                }
+            })
+            .collect()
+    }
+
+    fn mu_law(offset: f64) -> impl Fn(f64) -> f64 {
+        move |i| 0.25 + offset + 0.4 * i / (i + 0.1)
+    }
+    fn phi_law(scale: f64) -> impl Fn(f64) -> f64 {
+        move |i| scale * (0.82 - 0.3 * i)
+    }
+    fn f_law(scale: f64) -> impl Fn(f64) -> f64 {
+        move |i| scale * (0.2 + 5.0 * i)
+    }
+    fn refs(v: &[CellPoint]) -> Vec<&CellPoint> {
+        v.iter().collect()
+    }
+
+    #[test]
+    fn claim_curves_differ_in_either_direction_and_not_when_equal() {
+        let inc = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
+        let above = cells(60, mu_law(0.06), phi_law(1.0), f_law(1.0));
+        let below = cells(60, mu_law(-0.06), phi_law(1.0), f_law(1.0));
+        let same = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
+        let v = |a: &[CellPoint], b: &[CellPoint]| curves_differ(&refs(a), &refs(b)).verdict;
+        assert_eq!(v(&inc, &above), Verdict::Agrees);
+        assert_eq!(v(&inc, &below), Verdict::Agrees, "no direction is claimed");
+        assert_eq!(v(&inc, &same), Verdict::Disagrees);
+        assert_eq!(v(&inc[..2], &same[..2]), Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_intruder_between_incline_and_silo() {
+        let inc = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
+        let silo = cells(60, mu_law(0.06), phi_law(1.0), f_law(1.0));
+        let mid = cells(60, mu_law(0.03), phi_law(1.0), f_law(1.0));
+        let out = cells(60, mu_law(0.12), phi_law(1.0), f_law(1.0));
+        let v = |i: &[CellPoint]| intruder_between(&refs(&inc), &refs(i), &refs(&silo)).verdict;
+        assert_eq!(v(&mid), Verdict::Agrees);
+        assert_eq!(v(&out), Verdict::Disagrees);
+        assert_eq!(v(&mid[..4]), Verdict::Undecided);
+    }
+
+    fn spread_of(groups: &[Vec<CellPoint>], y: fn(&CellPoint) -> f64) -> Option<Spread> {
+        let g: Vec<Vec<&CellPoint>> = groups.iter().map(|v| refs(v)).collect();
+        log_spread(&g, |p| p.inertial.value, y, true)
+    }
+
+    #[test]
+    fn claim_phi_collapse_and_its_failure() {
+        let a = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
+        let b = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
+        let c = cells(60, mu_law(0.0), phi_law(1.05), f_law(1.0));
+        let phi = |p: &CellPoint| p.phi.value;
+        let together = spread_of(&[a.clone(), b], phi);
+        assert_eq!(phi_collapses(together).verdict, Verdict::Agrees);
+        let apart = spread_of(&[a.clone(), c], phi);
+        assert_eq!(phi_collapses(apart).verdict, Verdict::Disagrees);
+        // One group alone has no shared bin.
+        assert_eq!(
+            phi_collapses(spread_of(&[a], phi)).verdict,
+            Verdict::Undecided
+        );
+        // A spread near the threshold within its error cannot decide.
+        let near = Some(Spread {
+            value: PHI_COLLAPSE,
+            error: 0.01,
+            bins: 5,
+        });
+        assert_eq!(phi_collapses(near).verdict, Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_a_better_collapse_is_smaller_beyond_the_combined_error() {
+        let s = |value: f64, error: f64| {
+            Some(Spread {
+                value,
+                error,
+                bins: 6,
+            })
+        };
+        assert_eq!(
+            f_better_than_mu(s(0.02, 0.005), s(0.10, 0.01)).verdict,
+            Verdict::Agrees
+        );
+        assert_eq!(
+            f_better_than_mu(s(0.15, 0.01), s(0.05, 0.01)).verdict,
+            Verdict::Disagrees
+        );
+        assert_eq!(
+            f_of_i_better_than_phi(s(0.05, 0.02), s(0.06, 0.02)).verdict,
+            Verdict::Undecided
+        );
+        let few = Some(Spread {
+            value: 0.01,
+            error: 0.001,
+            bins: 2,
+        });
+        assert_eq!(
+            f_of_i_better_than_phi(few, s(0.5, 0.01)).verdict,
+            Verdict::Undecided
+        );
+    }
+
+    #[test]
+    fn claim_fluidity_and_silo_collapses_use_their_own_thresholds() {
+        let a = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
+        let b = cells(60, mu_law(0.005), phi_law(1.0), f_law(1.04));
+        let c = cells(60, mu_law(0.10), phi_law(1.0), f_law(1.5));
+        let f = |p: &CellPoint| p.fluidity.value;
+        let mu = |p: &CellPoint| p.mu.value;
+        let ab = [a.clone(), b];
+        let ac = [a, c];
+        assert_eq!(
+            f_of_phi_collapses(spread_of(&ab, f)).verdict,
+            Verdict::Agrees
+        );
+        assert_eq!(
+            f_of_phi_collapses(spread_of(&ac, f)).verdict,
+            Verdict::Disagrees
+        );
+        assert_eq!(silo_collapse(spread_of(&ab, mu)).verdict, Verdict::Agrees);
+        assert_eq!(
+            silo_collapse(spread_of(&ac, mu)).verdict,
+            Verdict::Disagrees
+        );
+    }
+
+    #[test]
+    fn claim_mu_not_psi_compares_the_correlation_with_its_error() {
+        let line = |slope: f64, n: usize| -> Vec<(f64, f64)> {
+            (0..n)
+                .map(|k| {
+                    let x = k as f64 / n as f64;
+                    // A pseudo-random scatter around the line.
+                    let noise = (((k * 7919) % 101) as f64 / 101.0 - 0.5) * 0.1;
+                    (x, slope * x + noise)
+                })
+                .collect()
+        };
+        let flat = line(0.0, 400);
+        assert_eq!(psi_independence(&flat, &flat).verdict, Verdict::Agrees);
+        let steep = line(1.0, 400);
+        assert_eq!(psi_independence(&steep, &steep).verdict, Verdict::Disagrees);
+        let few = line(0.05, 12);
+        assert_eq!(psi_independence(&few, &few).verdict, Verdict::Undecided);
+        assert_eq!(psi_independence(&[], &[]).verdict, Verdict::Undecided);
+    }
+
+    fn incline(theta: f64, steady: usize, kept: usize, ratio: f64) -> InclineCase {
+        InclineCase {
+            name: format!("incline-{theta}"),
+            theta,
+            blocks: 10,
+            steady_blocks: steady,
+            kept_cells: kept,
+            stress_ratio: est(ratio, 0.002),
+            mu: est(ratio * 1.04, 0.003),
+        }
+    }
+
+    #[test]
+    fn claim_steady_window_is_calibrated_when_it_holds_and_a_failure_when_not() {
+        let tan = |t: f64| libm::tan(t.to_radians());
+        let good: Vec<InclineCase> = [13.5, 16.5, 19.5]
+            .iter()
+            .map(|&t| incline(t, 10, 40, tan(t)))
+            .collect();
+        assert_eq!(steady_window(&good).verdict, Verdict::Calibrated);
+        let mut creeping = good.clone();
+        creeping[0].steady_blocks = 0;
+        assert_eq!(steady_window(&creeping).verdict, Verdict::Disagrees);
+        let mut thin = good.clone();
+        thin[1].kept_cells = MIN_KEPT_CELLS - 1;
+        assert_eq!(steady_window(&thin).verdict, Verdict::Disagrees);
+        assert_eq!(steady_window(&[]).verdict, Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_bulk_incline_checks_the_momentum_balance() {
+        let tan = |t: f64| libm::tan(t.to_radians());
+        let balanced = vec![
+            incline(14.5, 10, 40, tan(14.5)),
+            incline(18.5, 10, 40, tan(18.5)),
+        ];
+        assert_eq!(bulk_incline(&balanced).verdict, Verdict::Agrees);
+        let off = vec![incline(14.5, 10, 40, 1.1 * tan(14.5))];
+        assert_eq!(bulk_incline(&off).verdict, Verdict::Disagrees);
+        let missing = vec![
+            incline(14.5, 10, 40, tan(14.5)),
+            incline(13.5, 0, 0, f64::NAN),
+        ];
+        assert_eq!(bulk_incline(&missing).verdict, Verdict::Undecided);
+    }
+
+    fn fits(chi2: [f64; 3]) -> Vec<GeometryFits> {
+        GEOMETRIES
+            .iter()
+            .zip(chi2)
+            .map(|(g, c)| GeometryFits {
+                name: g.name().into(),
+                points: 50,
+                mu: Ok(FitResult {
+                    model: "mu(I)".into(),
+                    names: vec!["mu_s".into(), "mu_m".into(), "I0".into()],
+                    values: vec![0.25, 0.6, 0.3],
+                    errors: vec![0.01, 0.05, 0.05],
+                    chi2_reduced: c,
+                    points: 50,
+                }),
+                phi: Err("not needed".into()),
+                jackknife: None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn claim_mu_of_i_describes_each_geometry_by_its_fit_quality() {
+        let of = |f: &[GeometryFits]| {
+            let by = |k: usize| f.get(k);
+            mu_of_i_per_geometry(&[by(0), by(1), by(2)]).verdict
+        };
+        assert_eq!(of(&fits([1.0, 2.0, 1.5])), Verdict::Agrees);
+        assert_eq!(of(&fits([1.0, 20.0, 1.5])), Verdict::Disagrees);
+        assert_eq!(of(&fits([1.0, 2.0, 1.5])[..2]), Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_isochoric_coaxial_needs_both_figure_cases() {
+        let small = |n: usize| vec![0.01; n];
+        let large = |n: usize| vec![20.0; n];
+        let case = |eps: Vec<f64>, alpha: Vec<f64>| ("c".to_string(), eps, alpha);
+        let both = [case(small(10), small(10)), case(small(10), small(10))];
+        assert_eq!(isochoric_coaxial_of(&both).verdict, Verdict::Agrees);
+        let twisted = [case(small(10), small(10)), case(small(10), large(10))];
+        assert_eq!(isochoric_coaxial_of(&twisted).verdict, Verdict::Disagrees);
+        assert_eq!(
+            isochoric_coaxial_of(&[case(small(10), small(10))]).verdict,
+            Verdict::Undecided
+        );
     }
 }

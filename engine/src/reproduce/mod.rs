@@ -3,6 +3,8 @@
 
 pub mod analysis;
 pub mod claims;
+pub mod claims_flow;
+pub mod collapse;
 pub mod plan;
 pub mod streamlines;
 

@@ -183,7 +183,7 @@ pub fn cases(profile: Profile) -> Vec<Case> {
                 } else {
                     Start::Scratch
                 },
-                averaging: averaging(profile, geometry),
+                averaging: averaging(profile, geometry, p),
             });
         }
     }
@@ -221,12 +221,21 @@ fn replicas(profile: Profile, geometry: SceneKind) -> u64 {
     }
 }
 
-fn averaging(profile: Profile, geometry: SceneKind) -> AveragingPlan {
+/// Below this angle the quick profile averages `SLOW_LAYER_AVERAGE` instead of 500 time units:
+/// the slowest layers' I and f fluctuate most (measured at 13.5°: 4–10 % relative errors of I
+/// and f per 1 d cell over 500 time units, 7 cells under the 5 % cap), and errors fall as the
+/// square root of the averaging time.
+pub const SLOW_LAYER_ANGLE: f64 = 15.0;
+pub const SLOW_LAYER_AVERAGE: f64 = 2000.0;
+
+fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> AveragingPlan {
     let silo = geometry == SceneKind::Silo;
+    let slow = geometry == SceneKind::Incline && parameter < SLOW_LAYER_ANGLE;
     // (minimum settle, steady window, windows, tolerance, maximum settle, average, blocks)
     let (settle, window, windows, tolerance, max_settle, average, blocks) = match profile {
         // From a steady checkpoint: the detector re-checks steadiness on short windows.
         Profile::Quick if silo => (0.0, 10.0, 3, 0.05, 100.0, 250.0, 10),
+        Profile::Quick if slow => (0.0, 20.0, 3, 0.05, 200.0, SLOW_LAYER_AVERAGE, 10),
         Profile::Quick => (0.0, 20.0, 3, 0.05, 200.0, 500.0, 10),
         Profile::Paper if silo => (20.0, 10.0, 3, 0.03, 300.0, 100.0, 1),
         Profile::Paper => (300.0, 50.0, 3, 0.03, 2500.0, 200.0, 1),

@@ -1,9 +1,12 @@
 //! Weighted nonlinear least squares (Levenberg–Marquardt) of the paper's two laws:
 //!   μ(I) = μ_s + (μ_m − μ_s) / (1 + I₀/I)        (Jop, Forterre & Pouliquen 2006)
 //!   φ(I) = φ_m − b Iⁿ                            (Hatano 2007)
-//! Residuals are weighted by the y errors (errors in I are not propagated). Parameter standard
-//! errors are sqrt(diag((JᵀJ)⁻¹) · χ²_red), i.e. scaled by the reduced chi-square (the
-//! convention of scipy's curve_fit with absolute_sigma = False).
+//! Residuals are weighted by the effective variance σ² = σ_y² + (dy/dx)² σ_x² (the error in I
+//! matters where the curve is steep): a first fit on σ_y gives the slope at each point, a second
+//! fit uses the effective errors. Parameter standard errors are sqrt(diag((JᵀJ)⁻¹) · χ²_red),
+//! i.e. scaled by the reduced chi-square (the convention of scipy's curve_fit with
+//! absolute_sigma = False); they treat the cells as independent, which neighbouring cells of
+//! one run are not (the reproduction's jackknife over blocks measures that).
 
 use crate::error::EngineError;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
@@ -15,6 +18,8 @@ pub struct Point {
     pub x: f64,
     pub y: f64,
     pub sigma: f64,
+    /// Error of x (0: exact).
+    pub sigma_x: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -126,20 +131,47 @@ fn fit(
             "at least 4 cells with finite I > 0, value and error (loosen the filters or average longer)",
         ));
     }
-    let (problem, report) = LevenbergMarquardt::new()
-        .with_patience(2000)
-        .minimize(Problem {
-            points: &usable,
-            model,
-            p: start,
-        });
-    if !report.termination.was_successful() {
-        return Err(EngineError::Analysis(format!(
-            "{name} fit did not converge ({:?}): the points do not constrain the model (one flow \
-             condition only?) — fit several cases together",
-            report.termination
-        )));
-    }
+    let solve = |pts: &[Point], start: Vector3<f64>| -> Result<Vector3<f64>, EngineError> {
+        let (problem, report) = LevenbergMarquardt::new()
+            .with_patience(2000)
+            .minimize(Problem {
+                points: pts,
+                model,
+                p: start,
+            });
+        if !report.termination.was_successful() {
+            return Err(EngineError::Analysis(format!(
+                "{name} fit did not converge ({:?}): the points do not constrain the model (one \
+                 flow condition only?) — fit several cases together",
+                report.termination
+            )));
+        }
+        Ok(problem.p)
+    };
+    let first = solve(&usable, start)?;
+    // Effective variance from the first fit's slope at each point.
+    let effective: Vec<Point> = usable
+        .iter()
+        .map(|q| {
+            if !(q.sigma_x.is_finite() && q.sigma_x > 0.0) {
+                return *q;
+            }
+            let h = 1e-6 * q.x;
+            let slope = (model(q.x + h, &first).0 - model(q.x - h, &first).0) / (2.0 * h);
+            let extra = slope * q.sigma_x;
+            Point {
+                sigma: (q.sigma * q.sigma + extra * extra).sqrt(),
+                ..*q
+            }
+        })
+        .collect();
+    let usable = effective;
+    let p = solve(&usable, first)?;
+    let problem = Problem {
+        points: &usable,
+        model,
+        p,
+    };
     let jac = problem.jacobian().expect("jacobian");
     let r = problem.residuals().expect("residuals");
     let dof = (usable.len() - 3).max(1) as f64;
@@ -224,6 +256,7 @@ mod tests {
                     x,
                     y,
                     sigma: noise.max(1e-9),
+                    sigma_x: 0.0,
                 }
             })
             .collect()
@@ -259,13 +292,50 @@ mod tests {
         );
     }
 
+    /// Points scattered only in x (y exact at the true x): weighting by σ_y alone makes χ²_red
+    /// huge; the effective variance σ_y² + (dμ/dI)² σ_I² brings it to about 1.
+    #[test]
+    fn errors_in_i_enter_through_the_effective_variance() {
+        let truth = Vector3::new(0.25, 0.65, 0.3);
+        let points = |with_x: bool| -> Vec<Point> {
+            let mut rng = crate::rng::Rng::new(5, 0);
+            (1..=60)
+                .map(|k| {
+                    let x_true = 0.005 * k as f64;
+                    let sigma_x = 0.1 * x_true;
+                    // Uniform noise of variance sigma_x² (half-width sqrt(3) sigma_x).
+                    let x = x_true + sigma_x * 3f64.sqrt() * (2.0 * rng.uniform() - 1.0);
+                    Point {
+                        x,
+                        y: mu_model(x_true, &truth).0,
+                        sigma: 1e-4,
+                        sigma_x: if with_x { sigma_x } else { 0.0 },
+                    }
+                })
+                .collect()
+        };
+        let naive = fit_mu_of_i(&points(false)).unwrap();
+        let effective = fit_mu_of_i(&points(true)).unwrap();
+        assert!(
+            naive.chi2_reduced > 20.0,
+            "naive χ²_red {}",
+            naive.chi2_reduced
+        );
+        assert!(
+            (0.4..2.5).contains(&effective.chi2_reduced),
+            "effective χ²_red {}",
+            effective.chi2_reduced
+        );
+    }
+
     #[test]
     fn too_few_points_is_a_clear_error() {
         let pts = vec![
             Point {
                 x: 0.1,
                 y: 0.3,
-                sigma: 0.01
+                sigma: 0.01,
+                sigma_x: 0.0,
             };
             3
         ];

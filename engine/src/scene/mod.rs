@@ -233,6 +233,14 @@ impl SceneSpec {
     /// key may be left out (it then takes the built-in default of that kind, which `grains
     /// scene show` prints); unknown keys are refused.
     pub fn from_toml(text: &str) -> Result<SceneSpec, EngineError> {
+        // A complete file of this format parses directly (this keeps u64 seeds above i64::MAX,
+        // which replica seeds are and which a TOML table of i64 integers cannot hold).
+        if let Ok(spec) = toml::from_str::<SceneSpec>(text) {
+            if spec.version == SCENE_FORMAT {
+                spec.validate()?;
+                return Ok(spec);
+            }
+        }
         let mut table: toml::Table = text.parse().map_err(|e| toml_error(text, &e))?;
         check_version(&table)?;
         let kind = match table.get("kind") {
@@ -561,7 +569,12 @@ fn toml_error(text: &str, e: &toml::de::Error) -> EngineError {
     let at = e
         .span()
         .map(|span| {
-            let before = &text[..span.start.min(text.len())];
+            // A span may end inside a multi-byte character of a hostile file: step back.
+            let mut start = span.start.min(text.len());
+            while !text.is_char_boundary(start) {
+                start -= 1;
+            }
+            let before = &text[..start];
             let line = before.matches('\n').count() + 1;
             let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
             format!(" at line {line}, column {col}")
@@ -588,8 +601,9 @@ mod tests {
         expected.set("theta", "14.5").unwrap();
         expected.set("gamma_t", "30").unwrap();
         assert_eq!(spec, expected);
-        // A full file round-trips.
-        let full = SceneSpec::builtin("silo").unwrap();
+        // A full file round-trips, a replica's u64 seed above i64::MAX included.
+        let mut full = SceneSpec::builtin("silo").unwrap();
+        full.seed = u64::MAX - 7;
         assert_eq!(SceneSpec::from_toml(&full.to_toml()).unwrap(), full);
     }
 

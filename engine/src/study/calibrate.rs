@@ -381,7 +381,12 @@ pub fn summarise(gamma_t: f64, runs: &[(f64, RunAssessment)]) -> SettingSummary 
     let points: Vec<Point> = steady
         .iter()
         .flat_map(|a| a.points.iter())
-        .map(|&(x, y, sigma)| Point { x, y, sigma })
+        .map(|&(x, y, sigma)| Point {
+            x,
+            y,
+            sigma,
+            sigma_x: 0.0,
+        })
         .collect();
     let fit = (steady.len() >= 2)
         .then(|| fit_mu_of_i(&points).ok())

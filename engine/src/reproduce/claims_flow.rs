@@ -1,0 +1,390 @@
+//! The paper's claims about the flow itself rather than its rheology: the flow type ψ above the
+//! intruder and at the silo exit, rotational (ψ < 0) regions in the silo, no stagnant silo
+//! region, comparable shear-rate ranges, a symmetric stress, a nearly isochoric and coaxial
+//! flow. Each is a pure criterion on a few numbers (tested on data built to agree, disagree and
+//! be undecidable) and an extraction of those numbers from the analysed cases.
+
+use super::analysis::{CaseResult, CellPoint};
+use super::claims::{Claim, Verdict};
+use super::collapse::{against, Comparison};
+use crate::cg::fields::F;
+use crate::scene::SceneKind;
+
+/// ψ above which a flow counts as "extensional (ψ ≈ 1)"; ψ = 0 is simple shear.
+pub const EXTENSIONAL_PSI: f64 = 0.5;
+/// Width of the band above the intruder's surface, in d.
+pub const INTRUDER_BAND: f64 = 3.0;
+/// Half-width of the silo's exit centreline strip and its height above the base, in d.
+pub const EXIT_HALF_WIDTH: f64 = 1.5;
+pub const EXIT_HEIGHT: f64 = 5.0;
+/// A cell is stagnant below this fraction of the fastest cell's speed.
+pub const STAGNANT_FRACTION: f64 = 0.01;
+/// Cells with ψ below zero by 2σ that make "regions of ψ < 0".
+pub const MIN_ROTATIONAL_CELLS: usize = 3;
+/// |mean asymmetry| below which the stress is symmetric.
+pub const SYMMETRY_TOLERANCE: f64 = 0.01;
+
+/// Mean and error (mean of the cell errors: the cells are correlated) of (value, error) pairs.
+fn mean_of(cells: &[(f64, f64)]) -> Option<(f64, f64, usize)> {
+    let finite: Vec<(f64, f64)> = cells
+        .iter()
+        .copied()
+        .filter(|(v, e)| v.is_finite() && e.is_finite())
+        .collect();
+    if finite.is_empty() {
+        return None;
+    }
+    let n = finite.len() as f64;
+    Some((
+        finite.iter().map(|c| c.0).sum::<f64>() / n,
+        finite.iter().map(|c| c.1).sum::<f64>() / n,
+        finite.len(),
+    ))
+}
+
+/// "Extensional (ψ ≈ 1)" in a band of cells: the band's mean ψ above `EXTENSIONAL_PSI` by 2σ
+/// agrees, below it by 2σ disagrees.
+pub fn extensional(
+    id: &'static str,
+    claim: &'static str,
+    band: &str,
+    cells: &[(f64, f64)],
+) -> Claim {
+    let criterion = format!(
+        "mean ψ over {band} above {EXTENSIONAL_PSI} beyond 2σ (ψ = 1 extension, 0 shear, −1 rotation)"
+    );
+    let Some((mean, err, n)) = mean_of(cells) else {
+        return Claim {
+            id,
+            claim,
+            criterion,
+            verdict: Verdict::Undecided,
+            evidence: format!("no cell of {band} with a defined ψ"),
+        };
+    };
+    Claim {
+        id,
+        claim,
+        criterion,
+        verdict: match against(mean, err, EXTENSIONAL_PSI) {
+            Comparison::Above => Verdict::Agrees,
+            Comparison::Below => Verdict::Disagrees,
+            Comparison::Undecided => Verdict::Undecided,
+        },
+        evidence: format!("mean ψ = {mean:.3} ± {err:.3} over {n} cells"),
+    }
+}
+
+/// "Regions with ψ < 0": at least `MIN_ROTATIONAL_CELLS` cells below 0 by 2σ agree; none
+/// below 0 at all, with every cell measured to ±0.1, disagrees.
+pub fn rotational_regions(cells: &[(f64, f64)]) -> Claim {
+    let finite: Vec<&(f64, f64)> = cells
+        .iter()
+        .filter(|(v, e)| v.is_finite() && e.is_finite())
+        .collect();
+    let significant = finite.iter().filter(|(v, e)| v + 2.0 * e < 0.0).count();
+    let negative = finite.iter().filter(|(v, _)| *v < 0.0).count();
+    let precise = finite.iter().all(|(_, e)| *e <= 0.1);
+    Claim {
+        id: "silo_rotational",
+        claim: "the silo has regions with ψ < 0 (more rotational than shear)",
+        criterion: format!(
+            "at least {MIN_ROTATIONAL_CELLS} cells of silo D_o = 20 d with ψ below 0 by 2σ; \
+             disagrees if no cell has ψ < 0 and every ψ error is ≤ 0.1"
+        ),
+        verdict: if significant >= MIN_ROTATIONAL_CELLS {
+            Verdict::Agrees
+        } else if negative == 0 && precise && !finite.is_empty() {
+            Verdict::Disagrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: format!(
+            "{significant} of {} cells below 0 by 2σ, {negative} with ψ < 0",
+            finite.len()
+        ),
+    }
+}
+
+/// "No stagnant regions": of the cells inside the material, the fraction slower than
+/// `STAGNANT_FRACTION` of the fastest; below 1 % agrees, above 5 % disagrees.
+pub fn no_stagnant(speeds: &[f64]) -> Claim {
+    let max = speeds.iter().copied().fold(0.0, f64::max);
+    let slow = speeds
+        .iter()
+        .filter(|s| **s < STAGNANT_FRACTION * max)
+        .count();
+    let fraction = slow as f64 / speeds.len().max(1) as f64;
+    Claim {
+        id: "silo_no_stagnant",
+        claim: "no stagnant regions in the silo (smooth base)",
+        criterion: format!(
+            "cells of every silo inside the material (φ ≥ half the column's largest, above the \
+             base) slower than {}% of the fastest: under 1% agrees, over 5% disagrees",
+            100.0 * STAGNANT_FRACTION
+        ),
+        verdict: if speeds.is_empty() {
+            Verdict::Undecided
+        } else if fraction < 0.01 {
+            Verdict::Agrees
+        } else if fraction > 0.05 {
+            Verdict::Disagrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: format!(
+            "{slow} of {} cells ({:.1}%) slower than {:.3}, 1% of the fastest ({max:.3})",
+            speeds.len(),
+            100.0 * fraction,
+            STAGNANT_FRACTION * max
+        ),
+    }
+}
+
+/// "The incline reaches roughly the silo's range of shear rates": the overlap of the two
+/// γ̇ ranges (log scale) over their union; at least 1/2 agrees, under 1/5 disagrees.
+pub fn shear_ranges(incline: &[f64], silo: &[f64]) -> Claim {
+    let range = |v: &[f64]| {
+        v.iter()
+            .filter(|x| x.is_finite() && **x > 0.0)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(libm::log(*x)), b.max(libm::log(*x)))
+            })
+    };
+    let (a, b) = (range(incline), range(silo));
+    let criterion = "overlap of the incline's and the silo's γ̇ ranges (kept cells, log scale) \
+                     over their union: ≥ 1/2 agrees, < 1/5 disagrees"
+        .to_string();
+    let claim = "the incline reaches roughly the silo's range of shear rates";
+    if !(a.1 >= a.0 && b.1 >= b.0) {
+        return Claim {
+            id: "shear_ranges",
+            claim,
+            criterion,
+            verdict: Verdict::Undecided,
+            evidence: "no kept cells in one of the geometries".into(),
+        };
+    }
+    let overlap = (a.1.min(b.1) - a.0.max(b.0)).max(0.0);
+    let union = a.1.max(b.1) - a.0.min(b.0);
+    let ratio = if union > 0.0 { overlap / union } else { 1.0 };
+    Claim {
+        id: "shear_ranges",
+        claim,
+        criterion,
+        verdict: if ratio >= 0.5 {
+            Verdict::Agrees
+        } else if ratio < 0.2 {
+            Verdict::Disagrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: format!(
+            "γ̇ incline {:.3}–{:.3}, silo {:.3}–{:.3}: overlap {:.0}% of the union (log scale)",
+            libm::exp(a.0),
+            libm::exp(a.1),
+            libm::exp(b.0),
+            libm::exp(b.1),
+            100.0 * ratio
+        ),
+    }
+}
+
+/// "The stress tensor is symmetric": per geometry, |mean (σxy − σyx)/P| below
+/// `SYMMETRY_TOLERANCE` beyond 2σ agrees; above it beyond 2σ (in any geometry) disagrees.
+pub fn symmetric_stress(per_geometry: &[(&str, Vec<(f64, f64)>)]) -> Claim {
+    let mut parts = Vec::new();
+    let (mut below, mut above) = (0, 0);
+    for (name, cells) in per_geometry {
+        match mean_of(cells) {
+            Some((m, e, n)) => {
+                parts.push(format!("{name}: {m:+.4} ± {e:.4} ({n} cells)"));
+                match against(m.abs(), e, SYMMETRY_TOLERANCE) {
+                    Comparison::Below => below += 1,
+                    Comparison::Above => above += 1,
+                    Comparison::Undecided => {}
+                }
+            }
+            None => parts.push(format!("{name}: no cells")),
+        }
+    }
+    Claim {
+        id: "stress_symmetric",
+        claim: "the stress tensor is symmetric (no Cosserat effects)",
+        criterion: format!(
+            "per geometry, |mean (σxy − σyx)/P| over kept cells below {SYMMETRY_TOLERANCE} beyond 2σ"
+        ),
+        verdict: if above > 0 {
+            Verdict::Disagrees
+        } else if below == per_geometry.len() && below > 0 {
+            Verdict::Agrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: parts.join("; "),
+    }
+}
+
+/// The intruder case of the paper's figures (19.5°), or the first one.
+fn figure_case<'a>(cases: &'a [CaseResult], g: SceneKind, name: &str) -> Option<&'a CaseResult> {
+    cases
+        .iter()
+        .find(|c| c.case.name == name)
+        .or_else(|| cases.iter().find(|c| c.case.geometry == g))
+}
+
+/// (ψ, error) of every cell of `c` with centre where `inside` holds (the ψ map, unfiltered).
+fn psi_cells(c: &CaseResult, inside: impl Fn(f64, f64) -> bool) -> Vec<(f64, f64)> {
+    let g = &c.fields.grid;
+    let nx = g.nx as usize;
+    (0..g.cells())
+        .filter(|&k| {
+            let (x, y) = g.center((k % nx) as u32, (k / nx) as u32);
+            inside(x, y) && c.fields.get(k, F::Rho) > 0.0
+        })
+        .map(|k| (c.fields.get(k, F::Psi), c.fields.err(k, F::Psi)))
+        .collect()
+}
+
+pub fn intruder_band(cases: &[CaseResult]) -> Vec<(f64, f64)> {
+    let Some(c) = figure_case(cases, SceneKind::Intruder, "intruder-19.5") else {
+        return Vec::new();
+    };
+    let Some(i) = c.spec.intruder.as_ref() else {
+        return Vec::new();
+    };
+    let (xc, yc, r) = (i.x, i.height, i.radius);
+    psi_cells(c, |x, y| {
+        let d = ((x - xc) * (x - xc) + (y - yc) * (y - yc)).sqrt();
+        y > yc && d >= r && d <= r + INTRUDER_BAND
+    })
+}
+
+pub fn silo_exit(cases: &[CaseResult]) -> Vec<(f64, f64)> {
+    let Some(c) = figure_case(cases, SceneKind::Silo, "silo-20") else {
+        return Vec::new();
+    };
+    let Some(s) = c.spec.silo.as_ref() else {
+        return Vec::new();
+    };
+    let centre = 0.5 * s.width;
+    psi_cells(c, |x, y| {
+        (x - centre).abs() <= EXIT_HALF_WIDTH && (0.0..=EXIT_HEIGHT).contains(&y)
+    })
+}
+
+pub fn silo_all(cases: &[CaseResult]) -> Vec<(f64, f64)> {
+    figure_case(cases, SceneKind::Silo, "silo-20")
+        .map(|c| psi_cells(c, |_, y| y > 0.0))
+        .unwrap_or_default()
+}
+
+/// Speeds of the silo cells inside the material: above the base, φ at least half the
+/// column's largest.
+pub fn silo_speeds(cases: &[CaseResult]) -> Vec<f64> {
+    let mut out = Vec::new();
+    for c in cases.iter().filter(|c| c.case.geometry == SceneKind::Silo) {
+        let g = &c.fields.grid;
+        let nx = g.nx as usize;
+        let phi_max = (0..g.cells())
+            .map(|k| c.fields.get(k, F::Phi))
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max);
+        for k in 0..g.cells() {
+            let (_, y) = g.center((k % nx) as u32, (k / nx) as u32);
+            let phi = c.fields.get(k, F::Phi);
+            if y > 0.0 && phi.is_finite() && phi >= 0.5 * phi_max {
+                let (vx, vy) = (c.fields.get(k, F::Vx), c.fields.get(k, F::Vy));
+                out.push((vx * vx + vy * vy).sqrt());
+            }
+        }
+    }
+    out
+}
+
+pub fn gamma_dots(cases: &[CaseResult], g: SceneKind) -> Vec<f64> {
+    cases
+        .iter()
+        .filter(|c| c.case.geometry == g && c.steady_blocks > 0)
+        .flat_map(|c| c.points.iter().map(|p| p.gamma_dot))
+        .collect()
+}
+
+pub fn asymmetries(cases: &[CaseResult], g: SceneKind) -> Vec<(f64, f64)> {
+    cases
+        .iter()
+        .filter(|c| c.case.geometry == g)
+        .flat_map(|c| {
+            c.points
+                .iter()
+                .map(|p: &CellPoint| (p.asymmetry.value, p.asymmetry.error))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cells(v: f64, e: f64, n: usize) -> Vec<(f64, f64)> {
+        (0..n).map(|k| (v + 0.001 * (k % 3) as f64, e)).collect()
+    }
+
+    #[test]
+    fn claim_extensional_band_agrees_disagrees_and_cannot_decide() {
+        let v = |c: &[(f64, f64)]| extensional("x", "x", "a band", c).verdict;
+        assert_eq!(v(&cells(0.9, 0.05, 8)), Verdict::Agrees);
+        assert_eq!(v(&cells(-0.2, 0.05, 8)), Verdict::Disagrees);
+        assert_eq!(v(&cells(0.55, 0.2, 8)), Verdict::Undecided);
+        assert_eq!(v(&[]), Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_rotational_regions_needs_significant_negative_cells() {
+        let mut c = cells(0.3, 0.02, 20);
+        assert_eq!(rotational_regions(&c).verdict, Verdict::Disagrees);
+        c.extend(cells(-0.4, 0.05, 4));
+        assert_eq!(rotational_regions(&c).verdict, Verdict::Agrees);
+        let vague = cells(-0.05, 0.2, 10);
+        assert_eq!(rotational_regions(&vague).verdict, Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_no_stagnant_counts_cells_slower_than_one_percent_of_the_fastest() {
+        let flowing: Vec<f64> = (1..=200).map(|k| k as f64 * 0.1).collect();
+        assert_eq!(no_stagnant(&flowing).verdict, Verdict::Agrees);
+        let mut dead = flowing.clone();
+        dead.extend(std::iter::repeat_n(0.001, 30));
+        assert_eq!(no_stagnant(&dead).verdict, Verdict::Disagrees);
+        let mut some = flowing;
+        some.extend(std::iter::repeat_n(0.001, 5));
+        assert_eq!(no_stagnant(&some).verdict, Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_shear_ranges_overlap_on_a_log_scale() {
+        let same = shear_ranges(&[0.1, 0.5], &[0.12, 0.6]).verdict;
+        assert_eq!(same, Verdict::Agrees);
+        let apart = shear_ranges(&[0.01, 0.02], &[0.5, 2.0]).verdict;
+        assert_eq!(apart, Verdict::Disagrees);
+        let partly = shear_ranges(&[0.1, 1.0], &[0.4, 4.0]).verdict;
+        assert_eq!(partly, Verdict::Undecided);
+        assert_eq!(shear_ranges(&[], &[1.0]).verdict, Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_symmetric_stress_per_geometry() {
+        let sym = vec![
+            ("a", cells(0.001, 0.001, 10)),
+            ("b", cells(-0.002, 0.001, 10)),
+        ];
+        assert_eq!(symmetric_stress(&sym).verdict, Verdict::Agrees);
+        let skew = vec![
+            ("a", cells(0.001, 0.001, 10)),
+            ("b", cells(0.05, 0.002, 10)),
+        ];
+        assert_eq!(symmetric_stress(&skew).verdict, Verdict::Disagrees);
+        let vague = vec![("a", cells(0.008, 0.01, 10))];
+        assert_eq!(symmetric_stress(&vague).verdict, Verdict::Undecided);
+    }
+}
