@@ -309,3 +309,40 @@ fn contact_stress_of_a_hand_built_pair_is_split_between_cells_exactly() {
         .sum();
     assert_eq!(elsewhere, 0.0);
 }
+
+/// Coarsening is exact: the sums of k × k cells, moments shifted to the coarse centre, equal the
+/// sums accumulated directly on the grid k times wider (up to rounding), for k = 2, 3, 5, on a
+/// flowing silo (2D cells, contacts crossing cell edges, grains straddling them).
+#[test]
+fn coarsened_sums_equal_sums_accumulated_on_the_wider_grid() {
+    use grains::cg::coarsen::{coarse_grid, coarsen};
+    let mut spec = SceneSpec::builtin("silo").unwrap();
+    spec.set("n", "600").unwrap();
+    spec.set("fill_height", "14").unwrap();
+    let mut w = spec.build().unwrap();
+    w.run(3000).unwrap();
+    let fine = CgGrid::for_scene(&spec, 1.0).unwrap();
+    let sample = |grid: &CgGrid| {
+        let mut b = Block::new(0, grid, 0.0, None);
+        b.sample(&w, grid);
+        Accumulator {
+            header: header(&spec, grid.clone()),
+            blocks: vec![b],
+        }
+    };
+    let fine_acc = sample(&fine);
+    for k in [2u32, 3, 5] {
+        let grid = coarse_grid(&fine, k).unwrap();
+        let direct = sample(&grid);
+        let coarse = coarsen(&fine_acc, k).unwrap();
+        assert_eq!(coarse.header.grid, grid);
+        let (a, b) = (&coarse.blocks[0].sums, &direct.blocks[0].sums);
+        let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(
+                (x - y).abs() <= 1e-9 * scale,
+                "k = {k}, sum {i}: coarsened {x} vs direct {y}"
+            );
+        }
+    }
+}

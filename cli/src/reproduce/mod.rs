@@ -17,7 +17,7 @@ use crate::files;
 use grains::cg::filters::FilterOptions;
 use grains::ensemble::Shard;
 use grains::reproduce::analysis::{
-    analyse_case, fit_beverloo, fit_points, jackknife_errors, CaseResult,
+    analyse_case, fit_beverloo, fit_points, jackknife_errors, width_comparisons, CaseResult,
 };
 use grains::reproduce::claims;
 use grains::reproduce::{cases, Case, Profile, Start};
@@ -159,7 +159,11 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         .filter_map(|r| r.discharge.map(|w| (r.case.parameter, w)))
         .collect();
     let beverloo = fit_beverloo(&silo);
-    let verdicts = claims::check(&results, &fits);
+    let widths: Vec<_> = pairs
+        .iter()
+        .flat_map(|(c, acc)| width_comparisons(c, acc, &opts))
+        .collect();
+    let verdicts = claims::check(&results, &fits, &widths);
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
         &plan.out.join("figures"),

@@ -3,6 +3,7 @@
 
 pub mod accumulator;
 pub mod averaging;
+pub mod coarsen;
 pub mod fields;
 pub mod filters;
 pub mod geometry;

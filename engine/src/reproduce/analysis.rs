@@ -304,6 +304,66 @@ pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
     }
 }
 
+/// One bulk quantity of a case at a wider kernel against the case's own width.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WidthComparison {
+    pub case: String,
+    pub quantity: &'static str,
+    pub width: f64,
+    pub value: Estimate,
+    pub base_width: f64,
+    pub reference: Estimate,
+}
+
+/// Widths the paper says leave the results unchanged (w = 1–5 d): each case's fields again on
+/// grids 2, 3 and 5 times wider than its own (exact coarsening of its sums, `cg::coarsen`), up
+/// to 5 d, with the same filters; bulk μ, φ, I and f of the kept cells against the case's own.
+pub fn width_comparisons(
+    case: &Case,
+    acc: &Accumulator,
+    filters: &FilterOptions,
+) -> Vec<WidthComparison> {
+    let Ok(base) = analyse_case(case, acc, filters) else {
+        return Vec::new();
+    };
+    if base.points.is_empty() {
+        return Vec::new();
+    }
+    let w0 = acc.header.grid.dy;
+    let mut out = Vec::new();
+    for k in [2u32, 3, 5] {
+        let width = w0 * k as f64;
+        if width > 5.0 + 1e-9 {
+            continue;
+        }
+        let Some(coarse) = crate::cg::coarsen::coarsen(acc, k) else {
+            continue;
+        };
+        let Ok(r) = analyse_case(case, &coarse, filters) else {
+            continue;
+        };
+        if r.points.is_empty() {
+            continue;
+        }
+        for (quantity, value, reference) in [
+            ("mu", r.mu, base.mu),
+            ("phi", r.phi, base.phi),
+            ("I", r.inertial, base.inertial),
+            ("f", r.fluidity, base.fluidity),
+        ] {
+            out.push(WidthComparison {
+                case: case.name.clone(),
+                quantity,
+                width,
+                value,
+                base_width: w0,
+                reference,
+            });
+        }
+    }
+    out
+}
+
 /// Parameter errors of the μ(I) and φ(I) fits of `cases` (one geometry, or all pooled) from a
 /// delete-one-block jackknife: block k of every case (a time block of a single run, or replica
 /// k) is left out together, the fields, filters and fits redone, and the spread of the

@@ -5,7 +5,7 @@
 //! Each criterion is a pure function of a few inputs, tested on data built to agree, to
 //! disagree and to be undecidable (`tests` below and in `claims_flow`).
 
-use super::analysis::{CaseResult, CellPoint, GeometryFits};
+use super::analysis::{CaseResult, CellPoint, GeometryFits, WidthComparison};
 use super::claims_flow as flow;
 use super::collapse::{against, describe, log_spread, smaller, Comparison, Spread, MIN_BINS};
 use crate::scene::SceneKind;
@@ -70,7 +70,11 @@ fn pearson(xy: &[(f64, f64)]) -> Option<f64> {
 }
 
 /// Every claim, in the report's order.
-pub fn check(cases: &[CaseResult], fits: &[GeometryFits]) -> Vec<Claim> {
+pub fn check(
+    cases: &[CaseResult],
+    fits: &[GeometryFits],
+    widths: &[WidthComparison],
+) -> Vec<Claim> {
     let groups: Vec<Vec<&CellPoint>> = GEOMETRIES.iter().map(|g| points_of(cases, *g)).collect();
     let fit_of = |g: SceneKind| fits.iter().find(|f| f.name == g.name());
     let spread = |x: fn(&CellPoint) -> f64, y: fn(&CellPoint) -> f64, log_x: bool| {
@@ -131,7 +135,7 @@ pub fn check(cases: &[CaseResult], fits: &[GeometryFits]) -> Vec<Claim> {
         ),
         isochoric_coaxial(cases),
         bulk_incline(&incline_cases(cases)),
-        kernel_width(),
+        kernel_width(widths),
     ]
 }
 
@@ -515,16 +519,64 @@ pub fn f_better_than_mu(f_phi: Option<Spread>, mu_i: Option<Spread>) -> Claim {
     )
 }
 
-/// "The quantities do not change for w = 1–5 d": not measured by a reproduction that
-/// accumulates one grid per case.
-fn kernel_width() -> Claim {
+/// Relative difference of a bulk quantity between kernel widths allowed on top of 2σ.
+pub const WIDTH_TOLERANCE: f64 = 0.03;
+
+/// "The quantities of interest do not change upon varying w in the range 1d–5d": every
+/// comparison of a wider kernel's bulk value with the case's own within `WIDTH_TOLERANCE`
+/// (relative) + 2σ; at least 95 % of them agrees, under 80 % disagrees (with ~100 comparisons
+/// a few fall outside by chance).
+pub fn kernel_width(widths: &[WidthComparison]) -> Claim {
+    let pass = |c: &WidthComparison| {
+        let sigma = (c.value.error * c.value.error + c.reference.error * c.reference.error).sqrt();
+        (c.value.value - c.reference.value).abs()
+            <= WIDTH_TOLERANCE * c.reference.value.abs() + 2.0 * sigma
+    };
+    let ok = widths.iter().filter(|c| pass(c)).count();
+    let fraction = ok as f64 / widths.len().max(1) as f64;
+    let mut worst: Vec<&WidthComparison> = widths.iter().filter(|c| !pass(c)).collect();
+    worst.sort_by(|a, b| {
+        let rel =
+            |c: &WidthComparison| ((c.value.value - c.reference.value) / c.reference.value).abs();
+        rel(b).total_cmp(&rel(a))
+    });
+    let listed: Vec<String> = worst
+        .iter()
+        .take(4)
+        .map(|c| {
+            format!(
+                "{} {} at w = {} d: {:.4} vs {:.4} at {} d",
+                c.case, c.quantity, c.width, c.value.value, c.reference.value, c.base_width
+            )
+        })
+        .collect();
     Claim {
         id: "kernel_width",
         claim: "μ, φ, I and f do not change for kernel widths w = 1–5 d",
-        criterion: "bulk μ, φ, I, f at w = 1, 2, 3, 5 d within 2σ of each other".into(),
-        verdict: Verdict::Undecided,
-        evidence: "not measured: each case accumulates one grid (w = 1 d; the quick silo 2 d)"
-            .into(),
+        criterion: format!(
+            "each case's bulk μ, φ, I, f at w = 2, 3, 5 times its own width (up to 5 d; exact \
+             coarsening of its sums) within {:.0}% + 2σ of its own; ≥ 95% of the comparisons \
+             agrees, < 80% disagrees",
+            100.0 * WIDTH_TOLERANCE
+        ),
+        verdict: if widths.is_empty() {
+            Verdict::Undecided
+        } else if fraction >= 0.95 {
+            Verdict::Agrees
+        } else if fraction < 0.80 {
+            Verdict::Disagrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: format!(
+            "{ok} of {} comparisons within tolerance{}",
+            widths.len(),
+            if listed.is_empty() {
+                String::new()
+            } else {
+                format!("; largest departures: {}", listed.join("; "))
+            }
+        ),
     }
 }
 
@@ -953,6 +1005,29 @@ mod tests {
         assert_eq!(of(&fits([1.0, 2.0, 1.5])), Verdict::Agrees);
         assert_eq!(of(&fits([1.0, 20.0, 1.5])), Verdict::Disagrees);
         assert_eq!(of(&fits([1.0, 2.0, 1.5])[..2]), Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_kernel_width_counts_comparisons_within_tolerance() {
+        let cmp = |value: f64| WidthComparison {
+            case: "c".into(),
+            quantity: "mu",
+            width: 2.0,
+            value: est(value, 0.001),
+            base_width: 1.0,
+            reference: est(0.30, 0.001),
+        };
+        let same: Vec<_> = (0..40).map(|_| cmp(0.301)).collect();
+        assert_eq!(kernel_width(&same).verdict, Verdict::Agrees);
+        let moved: Vec<_> = (0..40)
+            .map(|k| cmp(if k < 20 { 0.301 } else { 0.36 }))
+            .collect();
+        assert_eq!(kernel_width(&moved).verdict, Verdict::Disagrees);
+        let few_off: Vec<_> = (0..40)
+            .map(|k| cmp(if k < 36 { 0.301 } else { 0.36 }))
+            .collect();
+        assert_eq!(kernel_width(&few_off).verdict, Verdict::Undecided);
+        assert_eq!(kernel_width(&[]).verdict, Verdict::Undecided);
     }
 
     #[test]

@@ -1,0 +1,48 @@
+#!/usr/bin/env python3
+# Hand-made mutation check of the verdict criteria: inverts each criterion in turn, runs the
+# claim tests (cargo test --release -p grains --lib claim) and reports whether they catch it
+# ("killed") or not ("SURVIVED"). Restores every file afterwards. About 30 s a mutant.
+import subprocess, shutil, sys
+import os
+root=os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+muts=[
+ ('engine/src/reproduce/claims.rs','verdict: if 2 * apart >= diffs.len() {','verdict: if 2 * apart < diffs.len() {'),
+ ('engine/src/reproduce/claims.rs','let verdict = if d_inc * d_silo <= 0.0 ||','let verdict = if d_inc * d_silo > 0.0 ||'),
+ ('engine/src/reproduce/claims.rs','''        Some(s) => match against(s.value, s.error, tolerance) {
+            Comparison::Below => Verdict::Agrees,''','''        Some(s) => match against(s.value, s.error, tolerance) {
+            Comparison::Below => Verdict::Disagrees,'''),
+ ('engine/src/reproduce/claims.rs','''        verdict: match smaller(a, b) {
+            Comparison::Below => Verdict::Agrees,''','''        verdict: match smaller(a, b) {
+            Comparison::Below => Verdict::Disagrees,'''),
+ ('engine/src/reproduce/claims.rs','''            (Some(r), Some(s)) => match against(r.abs(), s, PSI_CORRELATION) {
+                Comparison::Below => Verdict::Agrees,''','''            (Some(r), Some(s)) => match against(r.abs(), s, PSI_CORRELATION) {
+                Comparison::Below => Verdict::Disagrees,'''),
+ ('engine/src/reproduce/claims.rs','} else if inclines.iter().all(holds) {','} else if !inclines.iter().all(holds) {'),
+ ('engine/src/reproduce/claims.rs','} else if dev.abs() <= tol {','} else if dev.abs() > tol {'),
+ ('engine/src/reproduce/claims.rs','if r.chi2_reduced <= 5.0 {','if r.chi2_reduced > 5.0 {'),
+ ('engine/src/reproduce/claims.rs','} else if fractions.iter().all(|f| *f > 0.5) {','} else if fractions.iter().all(|f| *f < 0.5) {'),
+ ('engine/src/reproduce/claims_flow.rs','''        verdict: match against(mean, err, EXTENSIONAL_PSI) {
+            Comparison::Above => Verdict::Agrees,''','''        verdict: match against(mean, err, EXTENSIONAL_PSI) {
+            Comparison::Above => Verdict::Disagrees,'''),
+ ('engine/src/reproduce/claims_flow.rs','.filter(|(v, e)| v + 2.0 * e < 0.0)','.filter(|(v, e)| v + 2.0 * e > 0.0)'),
+ ('engine/src/reproduce/claims_flow.rs','} else if fraction < 0.01 {','} else if fraction > 0.01 {'),
+ ('engine/src/reproduce/claims_flow.rs','verdict: if ratio >= 0.5 {','verdict: if ratio < 0.5 {'),
+ ('engine/src/reproduce/claims_flow.rs','verdict: if above > 0 {','verdict: if above == 0 {'),
+ ('engine/src/reproduce/claims.rs','} else if fraction >= 0.95 {','} else if fraction < 0.95 {'),
+ ('engine/src/reproduce/collapse.rs','} else if value + 2.0 * error < threshold {','} else if value + 2.0 * error > threshold {'),
+]
+results=[]
+for f,old,new in muts:
+    p=f"{root}/{f}"
+    src=open(p).read()
+    if src.count(old)!=1:
+        results.append((f,old[:50],'NOT FOUND %d'%src.count(old))); continue
+    open(p,'w').write(src.replace(old,new))
+    try:
+        r=subprocess.run(['cargo','test','--release','-p','grains','--lib','claim'],cwd=root,capture_output=True,text=True)
+        out=r.stdout+r.stderr
+        status='killed (tests fail)' if r.returncode!=0 and 'test result: FAILED' in out else ('COMPILE ERROR' if r.returncode!=0 else 'SURVIVED')
+    finally:
+        open(p,'w').write(src)
+    results.append((f,old.strip().split('\n')[-1][:60],status))
+    print(results[-1],flush=True)
