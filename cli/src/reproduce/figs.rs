@@ -10,7 +10,7 @@ use crate::figures::{diverging, ramp, save};
 use crate::files;
 use grains::cg::fields::F;
 use grains::cg::filters::{keep_mask, FilterOptions};
-use grains::reproduce::analysis::{Beverloo, CaseResult, CellPoint, GeometryFits};
+use grains::reproduce::analysis::{Beverloo, CaseResult, CellPoint, GeometryFits, Jackknife};
 use grains::reproduce::streamlines::VelocityGrid;
 use grains::reproduce::Profile;
 use grains::rheology::FitResult;
@@ -147,6 +147,12 @@ fn i_range(cases: &[CaseResult], g: SceneKind) -> Option<(f64, f64)> {
     (lo.is_finite() && hi > lo).then_some((lo, hi))
 }
 
+/// Halfway to white: a band drawn beside its curve.
+fn lighter(c: RGBColor) -> RGBColor {
+    let half = |v: u8| ((v as u16 + 255) / 2) as u8;
+    RGBColor(half(c.0), half(c.1), half(c.2))
+}
+
 /// The fitted law over `range` (log-spaced).
 fn model_curve(fit: &FitResult, (lo, hi): (f64, f64)) -> Vec<(f64, f64)> {
     (0..=60)
@@ -184,10 +190,30 @@ fn fit_curves(inputs: &Inputs, mu: bool) -> (Vec<Curve>, Vec<String>) {
         let fit = if mu { &f.mu } else { &f.phi };
         notes.push(fit_note(&f.name, fit));
         if let (Ok(r), Some(range)) = (fit, i_range(inputs.cases, g)) {
+            let line = model_curve(r, range);
+            // The fit's ±1σ confidence band from the jackknife over blocks, as two thin lines.
+            if let Some(j) = &f.jackknife {
+                let samples = if mu { &j.mu_samples } else { &j.phi_samples };
+                for sign in [-1.0, 1.0] {
+                    curves.push(Curve {
+                        label: if sign > 0.0 {
+                            format!("{} ±1σ (jackknife)", f.name)
+                        } else {
+                            String::new()
+                        },
+                        color: lighter(geometry_color(g)),
+                        points: line
+                            .iter()
+                            .map(|&(i, y)| (i, y + sign * Jackknife::band(r, samples, i)))
+                            .collect(),
+                        dashed: true,
+                    });
+                }
+            }
             curves.push(Curve {
                 label: format!("{} fit", f.name),
                 color: geometry_color(g),
-                points: model_curve(r, range),
+                points: line,
                 dashed: g == SceneKind::Incline,
             });
         }

@@ -129,6 +129,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
             result.steady_blocks = 0;
             result.points.clear();
             result.keep.iter_mut().for_each(|k| *k = false);
+            result.exclusion = Some("its shipped start never met the steady criterion".into());
         }
         results.push(result);
         crate::fields_out::write(&run.acc, &opts, &plan.out.join("fields").join(&case.name))?;

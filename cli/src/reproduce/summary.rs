@@ -55,8 +55,8 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "cells": f.points,
             "mu_of_i": fit_json(&f.mu),
             "phi_of_i": fit_json(&f.phi),
-            "jackknife_errors": f.jackknife.as_ref().map(|(m, p)| json!({
-                "mu_of_i": m, "phi_of_i": p,
+            "jackknife_errors": f.jackknife.as_ref().map(|j| json!({
+                "mu_of_i": j.mu_errors, "phi_of_i": j.phi_errors,
                 "method": "delete-one-block jackknife over the cases' time blocks or replicas",
             })),
         })).collect::<Vec<_>>(),
@@ -142,7 +142,8 @@ fn blocks(s: &Summary) -> Vec<Block> {
         }
         Err(e) => format!("no fit: {e}"),
     };
-    let jack = |f: &GeometryFits| match &f.jackknife {
+    let jack = |f: &GeometryFits| match f.jackknife.as_ref().map(|j| (&j.mu_errors, &j.phi_errors))
+    {
         Some((m, p)) => format!(
             "μ_s ± {:.4}, μ_m ± {:.4}, I₀ ± {:.4}; φ_m ± {:.4}, b ± {:.4}, n ± {:.4}",
             m[0], m[1], m[2], p[0], p[1], p[2]
@@ -306,31 +307,34 @@ fn blocks(s: &Summary) -> Vec<Block> {
 fn exclusions(results: &[CaseResult]) -> String {
     let mut parts: Vec<String> = results
         .iter()
-        .filter(|r| r.steady_blocks < r.blocks)
-        .map(|r| {
-            if r.steady_blocks == 0 {
-                format!(
-                    "{}: all {} blocks dropped (the flow never met the steady criterion), no cell kept",
-                    r.case.name, r.blocks
-                )
-            } else {
+        .filter_map(|r| {
+            r.exclusion
+                .as_ref()
+                .map(|why| format!("{}: no cell kept ({why})", r.case.name))
+        })
+        .collect();
+    parts.extend(
+        results
+            .iter()
+            .filter(|r| r.exclusion.is_none() && r.steady_blocks < r.blocks)
+            .map(|r| {
                 format!(
                     "{}: {} of {} blocks dropped (not steady)",
                     r.case.name,
                     r.blocks - r.steady_blocks,
                     r.blocks
                 )
-            }
-        })
-        .collect();
+            }),
+    );
     parts.extend(
         results
             .iter()
-            .filter(|r| r.steady_blocks > 0 && r.points.is_empty())
+            .filter(|r| r.exclusion.is_none() && r.points.is_empty())
             .map(|r| format!("{}: steady, but no cell passes the filters", r.case.name)),
     );
     let head = "Exclusions: only blocks that met the steady criterion (kinetic energy and mean \
-                speed) are averaged; cells within 5 d of a boundary (the silo: of the base line, \
+                speed) are averaged, and an incline out of momentum balance (bulk −σxy/σyy more \
+                than 3 % + 2σ from tan θ) keeps no cell; cells within 5 d of a boundary (the silo: of the base line, \
                 over the orifice too) or 10 d of the free surface, or with a relative error above \
                 the cap, are not kept.";
     if parts.is_empty() {

@@ -61,6 +61,8 @@ pub struct CaseResult {
     /// Silo: grains discharged per unit time (from the mass flux through horizontal lines).
     pub discharge: Option<Estimate>,
     pub profile: Option<Profile>,
+    /// Why the case keeps no cell (not steady, out of momentum balance), if it does not.
+    pub exclusion: Option<String>,
 }
 
 pub fn analyse_case(
@@ -122,13 +124,33 @@ pub fn analyse_case(
     let ratio = stress_ratio(&fields, &keep);
     let profile = (case.geometry == SceneKind::Incline).then(|| incline_profile(&fields));
     let discharge = (case.geometry == SceneKind::Silo).then(|| discharge_rate(&fields, &spec));
+    // The incline's physical steadiness test: a layer in steady flow is in momentum balance,
+    // −σxy/σyy = tan θ (within 3 % + 2σ, the bulk-incline claim's tolerance); one that is not
+    // is accelerating or stopping, whatever its energy did, and is not averaged.
+    let mut exclusion = (steady_blocks == 0)
+        .then(|| "no block met the steady criterion (energy and mean speed)".to_string());
+    if case.geometry == SceneKind::Incline && steady_blocks > 0 {
+        exclusion = exclusion.or(momentum_exclusion(case.parameter, ratio));
+    }
+    let (mu, phi, inertial, fluidity) = (
+        bulk(&fields, &keep, F::Mu),
+        bulk(&fields, &keep, F::Phi),
+        bulk(&fields, &keep, F::Inertial),
+        bulk(&fields, &keep, F::Fluidity),
+    );
+    let (points, keep, steady_blocks) = if exclusion.is_some() {
+        (Vec::new(), vec![false; keep.len()], 0)
+    } else {
+        (points, keep, steady_blocks)
+    };
     Ok(CaseResult {
         case: case.clone(),
-        mu: bulk(&fields, &keep, F::Mu),
-        phi: bulk(&fields, &keep, F::Phi),
-        inertial: bulk(&fields, &keep, F::Inertial),
-        fluidity: bulk(&fields, &keep, F::Fluidity),
+        mu,
+        phi,
+        inertial,
+        fluidity,
         stress_ratio: ratio,
+        exclusion,
         blocks: acc.blocks.len(),
         steady_blocks,
         discharge,
@@ -277,8 +299,48 @@ pub struct GeometryFits {
     pub points: usize,
     pub mu: Result<FitResult, String>,
     pub phi: Result<FitResult, String>,
-    /// Jackknife errors over blocks of (μ_s, μ_m, I₀) and (φ_m, b, n), when measured.
-    pub jackknife: Option<(Vec<f64>, Vec<f64>)>,
+    /// Jackknife over blocks, when measured.
+    pub jackknife: Option<Jackknife>,
+}
+
+/// The delete-one-block jackknife of a geometry's two fits: each leave-one-out parameter set
+/// and the resulting standard errors.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Jackknife {
+    pub mu_samples: Vec<Vec<f64>>,
+    pub phi_samples: Vec<Vec<f64>>,
+    pub mu_errors: Vec<f64>,
+    pub phi_errors: Vec<f64>,
+}
+
+/// σ² = (B − 1)/B Σ (θ_k − θ̄)² of each of `samples`' columns.
+fn jackknife_spread(samples: &[Vec<f64>], columns: usize) -> Vec<f64> {
+    let n = samples.len() as f64;
+    (0..columns)
+        .map(|j| {
+            let mean = samples.iter().map(|s| s[j]).sum::<f64>() / n;
+            let ss = samples
+                .iter()
+                .map(|s| (s[j] - mean) * (s[j] - mean))
+                .sum::<f64>();
+            ((n - 1.0) / n * ss).sqrt()
+        })
+        .collect()
+}
+
+impl Jackknife {
+    /// The jackknife standard error of the fitted curve `fit` at `x` (a confidence band).
+    pub fn band(fit: &FitResult, samples: &[Vec<f64>], x: f64) -> f64 {
+        let values: Vec<Vec<f64>> = samples
+            .iter()
+            .map(|p| {
+                let mut f = fit.clone();
+                f.values = p.clone();
+                vec![f.value_at(x)]
+            })
+            .collect();
+        jackknife_spread(&values, 1)[0]
+    }
 }
 
 pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
@@ -302,6 +364,21 @@ pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
         phi: fit_phi_of_i(&sanitize(phi)).map_err(|e| e.to_string()),
         jackknife: None,
     }
+}
+
+/// Relative tolerance of the incline's momentum-balance test (plus twice the measured error).
+pub const MOMENTUM_TOLERANCE: f64 = 0.03;
+
+/// Why an incline at `theta` with bulk −σxy/σyy = `ratio` is not in steady flow, if it is not.
+pub fn momentum_exclusion(theta: f64, ratio: Estimate) -> Option<String> {
+    let tan = libm::tan(theta.to_radians());
+    let off = (ratio.value - tan).abs() > MOMENTUM_TOLERANCE * tan + 2.0 * ratio.error;
+    (ratio.value.is_finite() && off).then(|| {
+        format!(
+            "not in momentum balance: bulk −σxy/σyy = {:.4} ± {:.4} against tan θ = {tan:.4}",
+            ratio.value, ratio.error
+        )
+    })
 }
 
 /// One bulk quantity of a case at a wider kernel against the case's own width.
@@ -375,7 +452,7 @@ pub fn jackknife_errors(
     name: &str,
     cases: &[(&Case, &Accumulator)],
     filters: &FilterOptions,
-) -> Option<(Vec<f64>, Vec<f64>)> {
+) -> Option<Jackknife> {
     let blocks = cases.iter().map(|(_, a)| a.blocks.len()).min()?;
     if blocks < 3 {
         return None;
@@ -397,20 +474,12 @@ pub fn jackknife_errors(
         mu.push(fits.mu.ok()?.values);
         phi.push(fits.phi.ok()?.values);
     }
-    let spread = |samples: &[Vec<f64>]| -> Vec<f64> {
-        let n = samples.len() as f64;
-        (0..3)
-            .map(|j| {
-                let mean = samples.iter().map(|s| s[j]).sum::<f64>() / n;
-                let ss = samples
-                    .iter()
-                    .map(|s| (s[j] - mean) * (s[j] - mean))
-                    .sum::<f64>();
-                ((n - 1.0) / n * ss).sqrt()
-            })
-            .collect()
-    };
-    Some((spread(&mu), spread(&phi)))
+    Some(Jackknife {
+        mu_errors: jackknife_spread(&mu, 3),
+        phi_errors: jackknife_spread(&phi, 3),
+        mu_samples: mu,
+        phi_samples: phi,
+    })
 }
 
 /// Points with a missing error (a single block) get the median error of the others, so one
@@ -515,6 +584,24 @@ mod tests {
     use crate::cg::averaging::{Averaging, AveragingPlan};
     use crate::reproduce::plan::{cases, Profile};
     use crate::world::World;
+
+    #[test]
+    fn an_incline_out_of_momentum_balance_is_excluded() {
+        let tan = libm::tan(13.5f64.to_radians());
+        let e = |value: f64, error: f64| Estimate { value, error };
+        assert!(momentum_exclusion(13.5, e(tan, 0.001)).is_none());
+        assert!(
+            momentum_exclusion(13.5, e(1.02 * tan, 0.001)).is_none(),
+            "within 3 %"
+        );
+        // The slowly stopping layer of the calibration scan (γ_t = 1000 at 13.5°).
+        let stopping = momentum_exclusion(13.5, e(0.2657, 0.0039)).unwrap();
+        assert!(stopping.contains("momentum balance"), "{stopping}");
+        assert!(
+            momentum_exclusion(13.5, e(0.2657, 0.02)).is_none(),
+            "within 2σ"
+        );
+    }
 
     /// A block that did not meet the steady criterion is not averaged: the case's fields are
     /// those of its steady blocks alone, and a case with no steady block keeps no cell.
