@@ -151,12 +151,19 @@ fn run_jobs(
         .map(|job| {
             let spec = spec_for(numerics, job.gamma_t, job.theta)?;
             let (record, fault) = if a.analyse_only {
-                (read_record(&job.dir, &spec, plan).ok_or_else(|| {
-                    CliError::Failure(format!(
-                        "{}: no finished record to analyse (run without --analyse-only)",
-                        job.dir.display()
-                    ))
-                })?, None)
+                match read_record(&job.dir, &spec, plan) {
+                    Some(r) => (r, None),
+                    None => {
+                        eprintln!(
+                            "calibrate: gamma_t = {} theta = {}: no finished record in {} (not \
+                             run yet; left out)",
+                            job.gamma_t,
+                            job.theta,
+                            job.dir.display()
+                        );
+                        return Ok(None);
+                    }
+                }
             } else {
                 run_one(job, &spec, plan, a.checkpoint_every)?
             };
@@ -186,13 +193,14 @@ fn run_jobs(
                     (Err(e), _) => e.clone(),
                 }
             );
-            Ok(Done {
+            Ok(Some(Done {
                 job: job.clone(),
                 assessment,
                 fault,
-            })
+            }))
         })
-        .collect()
+        .collect::<CliResult<Vec<Option<Done>>>>()
+        .map(|v| v.into_iter().flatten().collect())
 }
 
 /// A finished record of this spec and plan, if the directory has one.

@@ -423,12 +423,15 @@ pub struct CalibrationScan {
 pub const PAPER_WINDOW: (f64, f64) = (13.5, 19.5);
 
 impl SettingSummary {
-    /// Every scanned angle inside the paper's window is steady.
+    /// Every scanned angle inside the paper's window is steady (and at least one was run).
     pub fn window_steady(&self) -> bool {
-        self.angles
+        let inside: Vec<bool> = self
+            .angles
             .iter()
             .filter(|a| (PAPER_WINDOW.0..=PAPER_WINDOW.1).contains(&a.0))
-            .all(|a| a.1)
+            .map(|a| a.1)
+            .collect();
+        !inside.is_empty() && inside.iter().all(|&s| s)
     }
 }
 
@@ -538,5 +541,7 @@ mod tests {
         // Nothing steady everywhere: the lowest steady angle wins.
         let none_all = vec![partial, with(300.0, [false, false, true], 0.3)];
         assert_eq!(choose(&none_all).map(|s| s.gamma_t), Some(10.0));
+        // A setting with no finished run is not "steady everywhere".
+        assert!(!summarise(1.0, &[]).window_steady());
     }
 }
