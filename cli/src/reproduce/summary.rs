@@ -334,7 +334,8 @@ fn exclusions(results: &[CaseResult]) -> String {
     );
     let head = "Exclusions: only blocks that met the steady criterion (kinetic energy and mean \
                 speed) are averaged, and an incline out of momentum balance (bulk −σxy/σyy more \
-                than 3 % + 2σ from tan θ) keeps no cell; cells within 5 d of a boundary (the silo: of the base line, \
+                than 3 % + 2σ from tan θ; for the intruder, in the cells 5 d above its top) or \
+                creeping (bulk I < 1e-3) keeps no cell; cells within 5 d of a boundary (the silo: of the base line, \
                 over the orifice too) or 10 d of the free surface, or with a relative error above \
                 the cap, are not kept.";
     if parts.is_empty() {

@@ -129,15 +129,35 @@ pub fn analyse_case(
     // is accelerating or stopping, whatever its energy did, and is not averaged.
     let mut exclusion = (steady_blocks == 0)
         .then(|| "no block met the steady criterion (energy and mean speed)".to_string());
-    if case.geometry == SceneKind::Incline && steady_blocks > 0 {
-        exclusion = exclusion.or(momentum_exclusion(case.parameter, ratio));
-    }
     let (mu, phi, inertial, fluidity) = (
         bulk(&fields, &keep, F::Mu),
         bulk(&fields, &keep, F::Phi),
         bulk(&fields, &keep, F::Inertial),
         bulk(&fields, &keep, F::Fluidity),
     );
+    if steady_blocks > 0 {
+        match case.geometry {
+            SceneKind::Incline => {
+                exclusion = exclusion
+                    .or(momentum_exclusion(case.parameter, ratio))
+                    .or(creep_exclusion(inertial));
+            }
+            // The intruder's layer obeys the incline's balance in the bands above it.
+            SceneKind::Intruder => {
+                let top = spec.intruder.as_ref().map_or(0.0, |i| i.height + i.radius);
+                let above: Vec<bool> = (0..keep.len())
+                    .map(|c| keep[c] && g.center((c % nx) as u32, (c / nx) as u32).1 >= top + 5.0)
+                    .collect();
+                if above.iter().any(|&k| k) {
+                    exclusion = exclusion.or(momentum_exclusion(
+                        case.parameter,
+                        stress_ratio(&fields, &above),
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
     let (points, keep, steady_blocks) = if exclusion.is_some() {
         (Vec::new(), vec![false; keep.len()], 0)
     } else {
@@ -368,6 +388,21 @@ pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
 
 /// Relative tolerance of the incline's momentum-balance test (plus twice the measured error).
 pub const MOMENTUM_TOLERANCE: f64 = 0.03;
+
+/// Bulk I below which a layer counts as creeping, not flowing (the slowest steady layer of the
+/// quick profile, 13.5°, has I ≈ 0.010).
+pub const MIN_INERTIAL: f64 = 1e-3;
+
+/// A layer whose bulk I is below `MIN_INERTIAL` creeps: it is not the dense flow the paper
+/// averages.
+pub fn creep_exclusion(inertial: Estimate) -> Option<String> {
+    (inertial.value.is_finite() && inertial.value < MIN_INERTIAL).then(|| {
+        format!(
+            "creeping, not flowing: bulk I = {:.2e} below {MIN_INERTIAL:.0e}",
+            inertial.value
+        )
+    })
+}
 
 /// Why an incline at `theta` with bulk −σxy/σyy = `ratio` is not in steady flow, if it is not.
 pub fn momentum_exclusion(theta: f64, ratio: Estimate) -> Option<String> {
