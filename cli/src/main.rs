@@ -113,7 +113,7 @@ enum Command {
         color: String,
     },
     /// The paper's study end to end: runs, fields, fits, figures and report.md/html in DIR.
-    /// --profile quick (default; about 15 minutes on 2 cores) | paper (the paper's replica
+    /// --profile quick (default; about 20 minutes on 2 cores) | paper (the paper's replica
     /// counts; prints its cost estimate first; resumable and shardable).
     Reproduce(ReproduceArgs),
     /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
