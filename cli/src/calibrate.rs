@@ -20,17 +20,38 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+#[derive(clap::Args)]
 pub struct CalibrateArgs {
+    /// 5 settings x 3 angles, runs up to 1000 time units (measured 19 minutes on 2 cores).
+    #[arg(long)]
     pub quick: bool,
+    /// gamma_t values, comma-separated (default 3,10,30,100,300,1000; quick 3,30,100,300,1000).
+    #[arg(long, value_delimiter = ',')]
     pub gammas: Option<Vec<f64>>,
+    /// Angles in degrees, comma-separated (default 13.5,...,19.5; quick 13.5,16.5,19.5).
+    #[arg(long, value_delimiter = ',')]
     pub angles: Option<Vec<f64>>,
+    /// Numerics of the runs: fast (the quick reproduction's, default) | paper.
+    #[arg(long, default_value = "fast")]
     pub numerics: String,
+    /// Bisection steps for the lowest steady angle (default 2; quick 0).
+    #[arg(long)]
     pub bisect: Option<u32>,
+    /// Longest run in time units (default 2500; quick 1000).
+    #[arg(long)]
     pub max_time: Option<f64>,
+    /// Window of the steady criterion in time units (default 50).
+    #[arg(long)]
     pub window: Option<f64>,
-    pub out: PathBuf,
+    /// Wall seconds between checkpoints of runs in progress.
+    #[arg(long, default_value_t = 60.0)]
     pub checkpoint_every: f64,
+    /// Re-apply the analysis to the finished records in DIR without running.
+    #[arg(long)]
     pub analyse_only: bool,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// The scan of `--quick` and of the full study.

@@ -129,38 +129,7 @@ enum StudyKind {
     /// Scan the friction law's gamma_t on the incline at several angles: steady or not, time to
     /// steady, lowest steady angle, mu_s and phi per setting; calibrate.csv + chart in DIR
     /// (resumable: finished runs are kept).
-    Calibrate {
-        /// 5 settings x 3 angles, runs up to 1000 time units (about 15 minutes on 2 cores).
-        #[arg(long)]
-        quick: bool,
-        /// gamma_t values, comma-separated (default 3,10,30,100,300,1000; quick 3,30,100,300,1000).
-        #[arg(long, value_delimiter = ',')]
-        gammas: Option<Vec<f64>>,
-        /// Angles in degrees, comma-separated (default 13.5,...,19.5; quick 13.5,16.5,19.5).
-        #[arg(long, value_delimiter = ',')]
-        angles: Option<Vec<f64>>,
-        /// Numerics of the runs: fast (the quick reproduction's, default) | paper.
-        #[arg(long, default_value = "fast")]
-        numerics: String,
-        /// Bisection steps for the lowest steady angle (default 2; quick 0).
-        #[arg(long)]
-        bisect: Option<u32>,
-        /// Longest run in time units (default 2500; quick 1000).
-        #[arg(long)]
-        max_time: Option<f64>,
-        /// Window of the steady criterion in time units (default 50).
-        #[arg(long)]
-        window: Option<f64>,
-        /// Wall seconds between checkpoints of runs in progress.
-        #[arg(long, default_value_t = 60.0)]
-        checkpoint_every: f64,
-        /// Re-apply the analysis to the finished records in DIR without running.
-        #[arg(long)]
-        analyse_only: bool,
-        /// Output directory.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Calibrate(calibrate::CalibrateArgs),
     /// Sweep t_c/dt, kn and scheme; cost and errors (collision, gas, steady incline flow).
     Accuracy {
         /// A steady incline checkpoint to start every setting from (default: the shipped
@@ -549,31 +518,8 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
             which: StudyKind::Stability { quick, out },
         } => study::stability(quick, &out),
         Command::Study {
-            which:
-                StudyKind::Calibrate {
-                    quick,
-                    gammas,
-                    angles,
-                    numerics,
-                    bisect,
-                    max_time,
-                    window,
-                    checkpoint_every,
-                    analyse_only,
-                    out,
-                },
-        } => calibrate::run(&calibrate::CalibrateArgs {
-            quick,
-            gammas,
-            angles,
-            numerics,
-            bisect,
-            max_time,
-            window,
-            out,
-            checkpoint_every,
-            analyse_only,
-        }),
+            which: StudyKind::Calibrate(a),
+        } => calibrate::run(&a),
         Command::Audit { scene, quick } => audit::run(&scene, quick),
         Command::Fuzz {
             target,

@@ -756,6 +756,74 @@ fn study_quick_pipelines_write_tables_and_charts() {
         .contains("<svg"));
 }
 
+/// `study calibrate` on a cut-down scan (2 settings, one angle, 100 time units): its tables,
+/// record files and chart; the analysis again from the records alone gives the same table; a
+/// γ_t the dt guard refuses is bad input naming gamma_t, before anything runs.
+#[test]
+fn study_calibrate_writes_its_scan_and_reanalyses_from_the_records() {
+    let d = tmp("calibrate");
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            "--threads",
+            "2",
+            "study",
+            "calibrate",
+            "--quick",
+            "--gammas",
+            "30,300",
+            "--angles",
+            "19.5",
+            "--max-time",
+            "100",
+            "--window",
+            "25",
+            "--out",
+            s(&d),
+        ];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |extra: &[&str]| {
+        let a = args(extra);
+        grains(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "calibrate.csv",
+        "calibrate-runs.csv",
+        "calibrate.json",
+        "calibrate.svg",
+        "calibrate.png",
+        "runs/g30-t19.5/record.bin",
+        "runs/g300-t19.5/windows.csv",
+    ] {
+        assert!(d.join(f).exists(), "{f}");
+    }
+    let table = std::fs::read_to_string(d.join("calibrate.csv")).unwrap();
+    assert_eq!(table.lines().count(), 1 + 2, "{table}");
+    let runs = std::fs::read_to_string(d.join("calibrate-runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 2, "{runs}");
+    let again = run(&["--analyse-only"]);
+    assert!(again.status.success());
+    assert_eq!(
+        std::fs::read_to_string(d.join("calibrate.csv")).unwrap(),
+        table
+    );
+    assert_bad_input(
+        &grains(&[
+            "study",
+            "calibrate",
+            "--quick",
+            "--gammas",
+            "5000",
+            "--out",
+            s(&d.join("x")),
+        ]),
+        "gamma_t",
+    );
+}
+
 #[test]
 fn render_draws_every_disk_as_svg_and_png() {
     let d = tmp("render");
