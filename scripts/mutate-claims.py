@@ -7,7 +7,7 @@ import os
 root=os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 muts=[
  ('engine/src/reproduce/claims.rs','verdict: if 2 * apart >= diffs.len() {','verdict: if 2 * apart < diffs.len() {'),
- ('engine/src/reproduce/claims.rs','let verdict = if d_inc * d_silo <= 0.0 ||','let verdict = if d_inc * d_silo > 0.0 ||'),
+ ('engine/src/reproduce/claims.rs','} else if d_inc * d_silo < 0.0 {','} else if d_inc * d_silo > 0.0 {'),
  ('engine/src/reproduce/claims.rs','''        Some(s) => match against(s.value, s.error, tolerance) {
             Comparison::Below => Verdict::Agrees,''','''        Some(s) => match against(s.value, s.error, tolerance) {
             Comparison::Below => Verdict::Disagrees,'''),
@@ -19,8 +19,9 @@ muts=[
                 Comparison::Below => Verdict::Disagrees,'''),
  ('engine/src/reproduce/claims.rs','} else if inclines.iter().all(holds) {','} else if !inclines.iter().all(holds) {'),
  ('engine/src/reproduce/claims.rs','} else if dev.abs() <= tol {','} else if dev.abs() > tol {'),
- ('engine/src/reproduce/claims.rs','if r.chi2_reduced <= 5.0 {','if r.chi2_reduced > 5.0 {'),
- ('engine/src/reproduce/claims.rs','} else if fractions.iter().all(|f| *f > 0.5) {','} else if fractions.iter().all(|f| *f < 0.5) {'),
+ ('engine/src/reproduce/claims.rs','if r.chi2_reduced > 5.0 {','if r.chi2_reduced <= 5.0 {'),
+ ('engine/src/reproduce/claims.rs','} else if fractions.iter().all(|f| *f >= MOST_OF_THE_DOMAIN) {','} else if fractions.iter().all(|f| *f < MOST_OF_THE_DOMAIN) {'),
+ ('engine/src/reproduce/claims.rs','if a == Comparison::Below || b == Comparison::Below {','if a == Comparison::Above || b == Comparison::Above {'),
  ('engine/src/reproduce/claims_flow.rs','''        verdict: match against(mean, err, EXTENSIONAL_PSI) {
             Comparison::Above => Verdict::Agrees,''','''        verdict: match against(mean, err, EXTENSIONAL_PSI) {
             Comparison::Above => Verdict::Disagrees,'''),

@@ -101,7 +101,7 @@ pub fn check(
         phi_collapses(phi_i),
         f_of_phi_collapses(f_phi),
         f_of_i_better_than_phi(f_i, f_phi),
-        f_better_than_mu(f_phi, mu_i),
+        f_better_than_mu(f_phi, f_i, mu_i),
         flow::extensional(
             "intruder_extensional",
             "the flow just above the intruder is extensional (ψ ≈ 1)",
@@ -214,28 +214,40 @@ fn mu_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
     let mut bad = 0;
     let mut parts = Vec::new();
     for (g, f) in GEOMETRIES.iter().zip(fits) {
-        match f.map(|f| &f.mu) {
-            Some(Ok(r)) => {
+        match f.map(|f| (&f.mu, f.jackknife.as_ref().map(|j| &j.mu_errors))) {
+            Some((Ok(r), jack)) => {
+                // A parameter whose error (the jackknife's where measured) exceeds its value is
+                // not determined by the data: the law then describes nothing in particular.
+                let errors = jack.unwrap_or(&r.errors);
+                let determined = r.values.iter().zip(errors).all(|(v, e)| e < &v.abs());
                 parts.push(format!(
-                    "{}: χ²_red = {:.2} over {} cells",
+                    "{}: χ²_red = {:.2} over {} cells{}",
                     g.name(),
                     r.chi2_reduced,
-                    r.points
+                    r.points,
+                    if determined {
+                        ""
+                    } else {
+                        ", a parameter undetermined (error above its value)"
+                    }
                 ));
-                if r.chi2_reduced <= 5.0 {
-                    ok += 1;
-                } else {
+                if r.chi2_reduced > 5.0 {
                     bad += 1;
+                } else if determined {
+                    ok += 1;
                 }
             }
-            Some(Err(e)) => parts.push(format!("{}: no fit ({e})", g.name())),
+            Some((Err(e), _)) => parts.push(format!("{}: no fit ({e})", g.name())),
             None => parts.push(format!("{}: no data", g.name())),
         }
     }
     Claim {
         id: "mu_of_i",
-        claim: "μ(I) (Jop et al.) describes each geometry",
-        criterion: "each geometry's weighted fit has χ²_red ≤ 5".into(),
+        claim: "μ(I) (Jop et al.) describes each data set quite well",
+        criterion: "each geometry's weighted fit has χ²_red ≤ 5 and every parameter determined \
+                    (its jackknife error, or formal error, below its value); χ²_red > 5 \
+                    anywhere disagrees"
+            .into(),
         verdict: if bad > 0 {
             Verdict::Disagrees
         } else if ok == 3 {
@@ -356,8 +368,8 @@ pub fn curves_differ(incline: &[&CellPoint], silo: &[&CellPoint]) -> Claim {
 }
 
 /// "The intruder's data lie between the two": its mean offset in μ from the incline (over the
-/// I bins the two share) and from the silo (over theirs) have opposite signs, or one of them is
-/// zero within 2σ; both of one sign beyond 2σ puts it outside.
+/// I bins the two share) and from the silo (over theirs) have opposite signs, both beyond 2σ;
+/// of one sign it lies outside; on top of either curve within errors it is neither.
 pub fn intruder_between(
     incline: &[&CellPoint],
     intruder: &[&CellPoint],
@@ -367,8 +379,8 @@ pub fn intruder_between(
     let b = paired_bins(intruder, silo);
     let criterion = format!(
         "mean offset d_inc = μ_intruder − μ_incline over their shared I bins and d_silo = \
-         μ_intruder − μ_silo over theirs (≥ {MIN_BINS} bins each): opposite signs, or either \
-         within 2σ of 0, agrees; the same sign beyond 2σ for both disagrees"
+         μ_intruder − μ_silo over theirs (≥ {MIN_BINS} bins each), both beyond 2σ of 0: \
+         opposite signs agrees, the same sign disagrees; either within 2σ of 0 cannot decide"
     );
     let claim = "the intruder's μ(I) lies between the incline's and the silo's";
     if a.len() < MIN_BINS || b.len() < MIN_BINS {
@@ -395,8 +407,11 @@ pub fn intruder_between(
     };
     let (d_inc, e_inc) = offset(&a);
     let (d_silo, e_silo) = offset(&b);
-    let zero = |d: f64, e: f64| d.abs() <= 2.0 * e;
-    let verdict = if d_inc * d_silo <= 0.0 || zero(d_inc, e_inc) || zero(d_silo, e_silo) {
+    let clear = |d: f64, e: f64| d.abs() > 2.0 * e;
+    let verdict = if !(clear(d_inc, e_inc) && clear(d_silo, e_silo)) {
+        // On top of one of the two curves within errors: neither between nor outside.
+        Verdict::Undecided
+    } else if d_inc * d_silo < 0.0 {
         Verdict::Agrees
     } else {
         Verdict::Disagrees
@@ -509,14 +524,33 @@ pub fn f_of_i_better_than_phi(f_i: Option<Spread>, f_phi: Option<Spread>) -> Cla
     )
 }
 
-pub fn f_better_than_mu(f_phi: Option<Spread>, mu_i: Option<Spread>) -> Claim {
-    better(
-        "f_better_than_mu",
-        "the scaled fluidity f(φ) collapses the geometries better than μ(I)",
-        ("f vs φ", "μ vs I"),
-        f_phi,
-        mu_i,
-    )
+/// The conclusion's "the scaled granular fluidity yields a better collapse" names neither φ nor
+/// I: it agrees if f against either collapses better than μ(I), disagrees if f against both
+/// collapses worse, beyond the combined 2σ.
+pub fn f_better_than_mu(f_phi: Option<Spread>, f_i: Option<Spread>, mu_i: Option<Spread>) -> Claim {
+    let (a, b) = (smaller(f_phi, mu_i), smaller(f_i, mu_i));
+    Claim {
+        id: "f_better_than_mu",
+        claim: "the scaled granular fluidity yields a better collapse than μ(I) (conclusion)",
+        criterion: format!(
+            "between-geometry spread of ln f against φ or against I smaller than that of ln μ \
+             against I beyond their combined 2σ (each over ≥ {MIN_BINS} shared bins); f worse \
+             against both beyond 2σ disagrees"
+        ),
+        verdict: if a == Comparison::Below || b == Comparison::Below {
+            Verdict::Agrees
+        } else if a == Comparison::Above && b == Comparison::Above {
+            Verdict::Disagrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: format!(
+            "f vs φ: {}; f vs I: {}; μ vs I: {}",
+            describe(f_phi),
+            describe(f_i),
+            describe(mu_i)
+        ),
+    }
 }
 
 /// Relative difference of a bulk quantity between kernel widths allowed on top of 2σ.
@@ -610,22 +644,23 @@ fn mu_not_psi(cases: &[CaseResult], fits: &[GeometryFits]) -> Claim {
 pub const PSI_CORRELATION: f64 = 0.3;
 
 pub fn psi_independence(residuals: &[(f64, f64)], raw: &[(f64, f64)]) -> Claim {
-    let (r, r_raw) = (pearson(residuals), pearson(raw));
-    let n = residuals.len();
+    // The paper's statement is about the inset of its Fig. 3a: μ itself against ψ.
+    let (r_res, r) = (pearson(residuals), pearson(raw));
+    let n = raw.len();
     let sigma = r.map(|r| (1.0 - r * r) / ((n as f64 - 1.0).max(1.0)).sqrt());
-    let evidence = match (r, r_raw, sigma) {
+    let evidence = match (r, r_res, sigma) {
         (Some(r), Some(rr), Some(s)) => format!(
-            "Pearson r(ψ, μ − μ_fit(I)) = {r:.3} ± {s:.3}, r(ψ, μ) = {rr:.3} over {n} silo and \
-             intruder cells"
+            "Pearson r(ψ, μ) = {r:.3} ± {s:.3} over {n} silo and intruder cells (of ψ with the \
+             residual about μ(I): {rr:.3})"
         ),
         _ => format!("only {n} silo/intruder cells with a defined ψ and a μ(I) fit"),
     };
     Claim {
         id: "mu_not_psi",
-        claim: "μ does not correlate with the flow-type parameter ψ",
+        claim: "μ does not appear to correlate with the flow parameter ψ (Fig. 3a inset)",
         criterion: format!(
-            "|Pearson r| of ψ with the residual of μ about its geometry's μ(I) fit below \
-             {PSI_CORRELATION} beyond 2σ (above beyond 2σ disagrees)"
+            "|Pearson r(ψ, μ)| over the silo and intruder cells below {PSI_CORRELATION} beyond 2σ \
+             (above beyond 2σ disagrees); r of ψ with the μ(I) residual is listed beside it"
         ),
         verdict: match (r, sigma) {
             (Some(r), Some(s)) => match against(r.abs(), s, PSI_CORRELATION) {
@@ -658,7 +693,8 @@ fn isochoric_coaxial(cases: &[CaseResult]) -> Claim {
 }
 
 /// ε = div v / γ̇ and α (the angle between the principal axes of σ and D) small "except in
-/// small regions": in both figure cases more than half of the kept cells have |ε| < 0.05 and
+/// small regions": in both figure cases at least `MOST_OF_THE_DOMAIN` of the kept cells have
+/// |ε| < 0.05, and as many α < 5°
 /// α < 5°.
 pub fn isochoric_coaxial_of(per_case: &[(String, Vec<f64>, Vec<f64>)]) -> Claim {
     let mut parts = Vec::new();
@@ -679,12 +715,15 @@ pub fn isochoric_coaxial_of(per_case: &[(String, Vec<f64>, Vec<f64>)]) -> Claim 
     }
     Claim {
         id: "isochoric_coaxial",
-        claim: "ε < 5% and α < 5° over most of the domain (silo D_o = 20 d, intruder 19.5°)",
-        criterion: "in both cases more than half of the kept cells have |ε| < 0.05 and α < 5°"
-            .into(),
+        claim:
+            "ε < 5% except in small regions, α mostly below 5° (silo D_o = 20 d, intruder 19.5°)",
+        criterion: format!(
+            "in both cases at least {:.0}% of the kept cells have |ε| < 0.05, and as many α < 5°",
+            100.0 * MOST_OF_THE_DOMAIN
+        ),
         verdict: if fractions.len() < 2 {
             Verdict::Undecided
-        } else if fractions.iter().all(|f| *f > 0.5) {
+        } else if fractions.iter().all(|f| *f >= MOST_OF_THE_DOMAIN) {
             Verdict::Agrees
         } else {
             Verdict::Disagrees
@@ -696,6 +735,9 @@ pub fn isochoric_coaxial_of(per_case: &[(String, Vec<f64>, Vec<f64>)]) -> Claim 
         },
     }
 }
+
+/// "Except in small regions": the share of the kept cells that must meet a bound.
+pub const MOST_OF_THE_DOMAIN: f64 = 0.8;
 
 /// In the bulk of a steady layer the momentum balance sets −σxy/σyy = tan θ.
 pub fn bulk_incline(inclines: &[InclineCase]) -> Claim {
@@ -732,7 +774,8 @@ pub fn bulk_incline(inclines: &[InclineCase]) -> Claim {
     }
     Claim {
         id: "bulk_incline",
-        claim: "in the bulk of the incline, μ = tan θ",
+        claim: "consistency check (not a claim of the paper): steady incline flow obeys the \
+                momentum balance −σxy/σyy = tan θ",
         criterion: "bulk −σxy/σyy within 3% + 2σ of tan θ at every angle, each measured to better \
                     than 5% (μ = |τ|/P is listed beside it)"
             .into(),
@@ -817,9 +860,15 @@ mod tests {
         let silo = cells(60, mu_law(0.06), phi_law(1.0), f_law(1.0));
         let mid = cells(60, mu_law(0.03), phi_law(1.0), f_law(1.0));
         let out = cells(60, mu_law(0.12), phi_law(1.0), f_law(1.0));
+        let on_incline = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
         let v = |i: &[CellPoint]| intruder_between(&refs(&inc), &refs(i), &refs(&silo)).verdict;
         assert_eq!(v(&mid), Verdict::Agrees);
         assert_eq!(v(&out), Verdict::Disagrees);
+        assert_eq!(
+            v(&on_incline),
+            Verdict::Undecided,
+            "on one curve is not between"
+        );
         assert_eq!(v(&mid[..4]), Verdict::Undecided);
     }
 
@@ -861,12 +910,31 @@ mod tests {
                 bins: 6,
             })
         };
+        let better = |phi: Option<Spread>, i: Option<Spread>, mu: Option<Spread>| {
+            f_better_than_mu(phi, i, mu).verdict
+        };
         assert_eq!(
-            f_better_than_mu(s(0.02, 0.005), s(0.10, 0.01)).verdict,
+            better(s(0.02, 0.005), s(0.3, 0.01), s(0.10, 0.01)),
             Verdict::Agrees
         );
         assert_eq!(
-            f_better_than_mu(s(0.15, 0.01), s(0.05, 0.01)).verdict,
+            better(s(0.3, 0.01), s(0.02, 0.005), s(0.10, 0.01)),
+            Verdict::Agrees
+        );
+        assert_eq!(
+            better(s(0.15, 0.01), s(0.16, 0.01), s(0.05, 0.01)),
+            Verdict::Disagrees
+        );
+        assert_eq!(
+            better(s(0.15, 0.01), s(0.09, 0.02), s(0.10, 0.005)),
+            Verdict::Undecided
+        );
+        assert_eq!(
+            f_of_i_better_than_phi(s(0.02, 0.005), s(0.10, 0.01)).verdict,
+            Verdict::Agrees
+        );
+        assert_eq!(
+            f_of_i_better_than_phi(s(0.15, 0.01), s(0.05, 0.01)).verdict,
             Verdict::Disagrees
         );
         assert_eq!(
@@ -1037,6 +1105,11 @@ mod tests {
         let case = |eps: Vec<f64>, alpha: Vec<f64>| ("c".to_string(), eps, alpha);
         let both = [case(small(10), small(10)), case(small(10), small(10))];
         assert_eq!(isochoric_coaxial_of(&both).verdict, Verdict::Agrees);
+        // 70 % of the cells is more than half, but not "except in small regions".
+        let mut mostly = small(7);
+        mostly.extend(large(3));
+        let seventy = [case(small(10), small(10)), case(mostly, small(10))];
+        assert_eq!(isochoric_coaxial_of(&seventy).verdict, Verdict::Disagrees);
         let twisted = [case(small(10), small(10)), case(small(10), large(10))];
         assert_eq!(isochoric_coaxial_of(&twisted).verdict, Verdict::Disagrees);
         assert_eq!(
