@@ -421,7 +421,9 @@ fn report(
         chosen_gamma_t: chosen.map(|s| s.gamma_t),
         chosen_reason: chosen.map(|s| {
             if s.window_steady() {
-                "every scanned angle of 13.5-19.5 steady; the lowest mu_s among those".to_string()
+                "every scanned angle of 13.5-19.5 steady; the largest gamma_t among those (closest \
+                 to the paper's Coulomb friction)"
+                    .to_string()
             } else {
                 "no setting is steady at every scanned angle of 13.5-19.5: the lowest steady \
                  angle, then the most steady angles"

@@ -439,14 +439,16 @@ pub const CRITERION: &str = "kinetic energy per grain and mean velocity: the las
      window means each within tolerance of their mean, first-to-last drift within tolerance";
 
 /// The default the study recommends: among settings with every scanned angle of the paper's
-/// window steady, the one
-/// with the lowest fitted μ_s (closest to the paper's window reaching down to 13.5°); if none
-/// is steady everywhere, the one with the lowest steady angle, then the most steady angles.
+/// window steady, the largest γ_t — the paper's law is Coulomb friction, which the dashpot
+/// regularises and approaches as γ_t grows, so the stiffest setting that keeps the window
+/// steady is the closest to it (a rule on the law, not on a result the verdicts test). If none
+/// is steady everywhere: the lowest steady angle, then the most steady angles.
 pub fn choose(summaries: &[SettingSummary]) -> Option<&SettingSummary> {
-    let mu_s = |s: &SettingSummary| s.fit.as_ref().map_or(f64::INFINITY, |f| f.values[0]);
     let all: Vec<&SettingSummary> = summaries.iter().filter(|s| s.window_steady()).collect();
     if !all.is_empty() {
-        return all.into_iter().min_by(|a, b| mu_s(a).total_cmp(&mu_s(b)));
+        return all
+            .into_iter()
+            .max_by(|a, b| a.gamma_t.total_cmp(&b.gamma_t));
     }
     summaries.iter().min_by(|a, b| {
         let lo = |s: &SettingSummary| s.lowest_steady.unwrap_or(f64::INFINITY);
@@ -515,7 +517,7 @@ mod tests {
     }
 
     #[test]
-    fn choose_prefers_a_setting_steady_at_every_angle_then_the_lowest_mu_s() {
+    fn choose_prefers_a_setting_steady_at_every_angle_then_the_stiffest() {
         let with = |g: f64, steady: [bool; 3], mu_s: f64| {
             let runs: Vec<(f64, RunAssessment)> = [13.5, 16.5, 19.5]
                 .iter()
@@ -537,7 +539,7 @@ mod tests {
             fit.values[0]
         );
         let summaries = vec![partial.clone(), strong, medium];
-        assert_eq!(choose(&summaries).map(|s| s.gamma_t), Some(30.0));
+        assert_eq!(choose(&summaries).map(|s| s.gamma_t), Some(100.0));
         // Nothing steady everywhere: the lowest steady angle wins.
         let none_all = vec![partial, with(300.0, [false, false, true], 0.3)];
         assert_eq!(choose(&none_all).map(|s| s.gamma_t), Some(10.0));
