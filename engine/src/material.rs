@@ -144,6 +144,7 @@ pub const MAX_DT_OVER_TC: f64 = 0.2;
 /// 1e5) it allows γ_t up to 1054, with the paper's (dt = t_c/50 = 4.0e-5) up to 8300.
 pub const MAX_SLIP_RELAXATION_DT: f64 = 1.0;
 
-/// The default γ_t (sqrt(g/d)): the setting of `grains study calibrate` closest to the paper's
-/// statement that θ = 13.5–19.5° flows steadily (docs/calibration.md).
+/// The default γ_t (sqrt(g/d)): the stiffest setting of `grains study calibrate` for which
+/// θ = 13.5–19.5° flows steadily, as the paper states (30 and 100 both do, 300 does not;
+/// docs/calibration.md).
 pub const DEFAULT_GAMMA_T: f64 = 100.0;
