@@ -1,6 +1,7 @@
 //! The report's "Model choices the paper leaves open": every setting the paper does not state,
 //! the value used, how it was chosen, and how far the headline numbers move across the range
-//! scanned (from the shipped calibration study, docs/calibration/calibrate.json).
+//! scanned (from the shipped calibration study, docs/calibration/full/calibrate.json: the full
+//! plan, 7 angles and runs up to 2500 time units, whose result the quick scan only brackets).
 
 use super::report::Block;
 use grains::material::DEFAULT_GAMMA_T;
@@ -10,7 +11,7 @@ use grains::study::calibrate::CalibrationScan;
 use grains::SceneSpec;
 
 /// The calibration study behind the default γ_t (`grains study calibrate`, docs/calibration.md).
-const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/calibrate.json");
+const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/full/calibrate.json");
 
 pub fn shipped_scan() -> Option<CalibrationScan> {
     serde_json::from_str(SHIPPED_SCAN).ok()
