@@ -197,6 +197,7 @@ struct RunArgs {
     /// Override a scene parameter (repeatable), e.g. --set theta=18.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Seed of the scene's preparation (default: the scene's own, 1).
     #[arg(long)]
     seed: Option<u64>,
     /// Start from a particle CSV instead of the scene's preparation.
@@ -211,6 +212,7 @@ struct RunArgs {
 /// Where a run writes and what it records, shared by `run` and `resume`.
 #[derive(Args)]
 struct OutputArgs {
+    /// Output directory (state.ckpt, manifest.json, and series/frames/cg.acc when asked for).
     #[arg(long)]
     out: PathBuf,
     /// Wall seconds between periodic checkpoints.
@@ -234,13 +236,15 @@ struct OutputArgs {
 #[derive(Args)]
 struct SteadyArgs {
     /// Stop as soon as the flow is steady (the duration is then the most it may run; exit 1
-    /// if it is not steady by then): the kinetic energy per grain, averaged over windows, has
-    /// its last --steady-windows means within --steady-tolerance of their mean and no drift.
+    /// if it is not steady by then): the kinetic energy per grain and the mean speed, averaged
+    /// over windows, each have their last --steady-windows means within --steady-tolerance of
+    /// their mean and no drift.
     #[arg(long)]
     until_steady: bool,
     /// Window length in simulated time.
     #[arg(long, default_value_t = 50.0)]
     steady_window: f64,
+    /// Number of consecutive windows that must agree.
     #[arg(long, default_value_t = 3)]
     steady_windows: u32,
     /// Relative tolerance.
@@ -293,10 +297,13 @@ impl AveragingArgs {
 
 #[derive(Args)]
 struct EnsembleArgs {
+    /// Built-in scene name or a scene TOML file.
     #[arg(long)]
     scene: String,
+    /// Override a scene parameter (repeatable), e.g. --set theta=18.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Number of replicas, each from its own preparation.
     #[arg(long)]
     replicas: u64,
     /// Ensemble seed; replica k uses a seed derived from (seed, k).
@@ -305,6 +312,7 @@ struct EnsembleArgs {
     /// Shard I/N of the replicas (default 1/1).
     #[arg(long, default_value = "1/1")]
     shard: String,
+    /// Output directory (replicas/, part-I-of-N.acc, manifest.json).
     #[arg(long)]
     out: PathBuf,
     /// Wall seconds between a running replica's checkpoints.
@@ -324,6 +332,7 @@ struct EnsembleArgs {
 struct FieldsArgs {
     /// Accumulator file (cg.acc of a run, or a merged ensemble).
     acc: PathBuf,
+    /// Output directory (fields.csv, fields.vti).
     #[arg(long)]
     out: PathBuf,
     /// Apply the paper's filters (5 d from boundaries, 10 d below the surface, 1.5% error).
@@ -365,6 +374,7 @@ struct BenchArgs {
 
 #[derive(Args)]
 struct ReproduceArgs {
+    /// Output directory (cases/, fields/, figures/, fits.json, report.md/html).
     #[arg(long, default_value = "runs/reproduce")]
     out: PathBuf,
     /// Run only shard I/N of every case's replicas (paper profile); merge by running again

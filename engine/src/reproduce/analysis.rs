@@ -183,7 +183,7 @@ pub fn analyse_case(
 }
 
 /// Mean of −σxy/σyy over the kept cells (error: the errors' mean, as `bulk`).
-fn stress_ratio(fields: &Fields, keep: &[bool]) -> Estimate {
+pub fn stress_ratio(fields: &Fields, keep: &[bool]) -> Estimate {
     let cells: Vec<usize> = (0..keep.len())
         .filter(|&c| keep[c] && fields.get(c, F::Syy) > 0.0)
         .collect();

@@ -300,26 +300,7 @@ pub fn assess(
     };
     let keep = keep_mask(&fields, spec, &opts);
     let kept: Vec<usize> = (0..keep.len()).filter(|&c| keep[c]).collect();
-    let stress_ratio = {
-        let ratios: Vec<f64> = kept
-            .iter()
-            .map(|&c| -fields.get(c, F::Sxy) / fields.get(c, F::Syy))
-            .collect();
-        let errs: Vec<f64> = kept
-            .iter()
-            .map(|&c| {
-                let (sxy, syy) = (fields.get(c, F::Sxy), fields.get(c, F::Syy));
-                let (exy, eyy) = (fields.err(c, F::Sxy), fields.err(c, F::Syy));
-                let (a, b) = (exy / sxy, eyy / syy);
-                (sxy / syy).abs() * (a * a + b * b).sqrt()
-            })
-            .collect();
-        let m = kept.len().max(1) as f64;
-        Estimate {
-            value: ratios.iter().sum::<f64>() / m,
-            error: errs.iter().filter(|e| e.is_finite()).sum::<f64>() / m,
-        }
-    };
+    let stress_ratio = crate::reproduce::analysis::stress_ratio(&fields, &keep);
     let points = kept
         .iter()
         .map(|&c| {
