@@ -14,14 +14,9 @@ mod summary;
 
 use crate::error::{CliError, CliResult};
 use crate::files;
-use grains::cg::filters::FilterOptions;
 use grains::ensemble::Shard;
-use grains::reproduce::analysis::{
-    analyse_case, fit_beverloo, fit_points, jackknife_errors, width_comparisons, CaseResult,
-};
-use grains::reproduce::claims;
+use grains::reproduce::study::{self, CaseInput, Study};
 use grains::reproduce::{cases, Case, Profile, Start};
-use grains::SceneKind;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -38,24 +33,6 @@ pub struct ReproducePlan {
     pub checkpoint_every: f64,
     /// A stored fits.json whose verdicts this run must reproduce.
     pub check: Option<PathBuf>,
-}
-
-/// The filters of a profile: the paper's; the quick profile's single runs rarely reach 1.5%
-/// errors, so it caps them at 5% (its caption says so); the tiny test profile keeps the
-/// geometric filters only, scaled to its small scenes.
-fn filters(profile: Profile) -> FilterOptions {
-    match profile {
-        Profile::Quick => FilterOptions {
-            max_relative_error: Some(0.05),
-            ..FilterOptions::PAPER
-        },
-        Profile::Tiny => FilterOptions {
-            boundary_distance: Some(1.0),
-            surface_distance: Some(2.0),
-            max_relative_error: None,
-        },
-        _ => FilterOptions::PAPER,
-    }
 }
 
 pub fn run(plan: &ReproducePlan) -> CliResult<()> {
@@ -119,52 +96,31 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         return Ok(());
     }
     let runs: Vec<runs::CaseRun> = runs.into_iter().map(|r| r.expect("checked")).collect();
-    let opts = filters(plan.profile);
-    let mut results: Vec<CaseResult> = Vec::new();
+    let inputs: Vec<CaseInput> = all
+        .iter()
+        .zip(&runs)
+        .map(|(case, run)| CaseInput {
+            case,
+            acc: &run.acc,
+            start_steady: run.start_steady,
+        })
+        .collect();
+    let study = study::analyse(plan.profile, &inputs)?;
     for (case, run) in all.iter().zip(&runs) {
-        let mut result = analyse_case(case, &run.acc, &opts)?;
-        if run.start_steady == Some(false) {
-            // Its shipped start never met the criterion: no block of it counts as steady, and
-            // nothing of it is averaged.
-            result.steady_blocks = 0;
-            result.points.clear();
-            result.keep.iter_mut().for_each(|k| *k = false);
-            result.exclusion = Some("its shipped start never met the steady criterion".into());
-        }
-        results.push(result);
-        crate::fields_out::write(&run.acc, &opts, &plan.out.join("fields").join(&case.name))?;
+        crate::fields_out::write(
+            &run.acc,
+            &study.filters,
+            &plan.out.join("fields").join(&case.name),
+        )?;
     }
-    let mut fits = Vec::new();
-    let pairs: Vec<(&Case, &grains::cg::Accumulator)> =
-        all.iter().zip(runs.iter().map(|r| &r.acc)).collect();
-    for g in claims::GEOMETRIES {
-        let pts: Vec<_> = results
-            .iter()
-            .filter(|r| r.case.geometry == g && r.steady_blocks > 0)
-            .flat_map(|r| r.points.iter())
-            .collect();
-        let mut f = fit_points(g.name(), &pts);
-        let of_g: Vec<_> = pairs
-            .iter()
-            .copied()
-            .filter(|(c, _)| c.geometry == g)
-            .collect();
-        f.jackknife = jackknife_errors(g.name(), &of_g, &opts);
-        fits.push(f);
-    }
-    let pooled: Vec<_> = results.iter().flat_map(|r| r.points.iter()).collect();
-    fits.push(fit_points("all", &pooled));
-    let silo: Vec<(f64, grains::study::flow::Estimate)> = results
-        .iter()
-        .filter(|r| r.case.geometry == SceneKind::Silo)
-        .filter_map(|r| r.discharge.map(|w| (r.case.parameter, w)))
-        .collect();
-    let beverloo = fit_beverloo(&silo);
-    let widths: Vec<_> = pairs
-        .iter()
-        .flat_map(|(c, acc)| width_comparisons(c, acc, &opts))
-        .collect();
-    let verdicts = claims::check(&results, &fits, &widths);
+    let Study {
+        filters: opts,
+        results,
+        fits,
+        beverloo,
+        widths: _,
+        claims: verdicts,
+    } = study;
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
         &plan.out.join("figures"),
@@ -200,7 +156,10 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
 
 /// Compares the verdicts with a stored fits.json: every claim there must have the same verdict
 /// here (claims new in this build are listed but do not fail the check).
-fn check_verdicts(verdicts: &[claims::Claim], expected: &std::path::Path) -> CliResult<()> {
+fn check_verdicts(
+    verdicts: &[grains::reproduce::claims::Claim],
+    expected: &std::path::Path,
+) -> CliResult<()> {
     let text = std::fs::read_to_string(expected)
         .map_err(|e| CliError::BadInput(format!("--check {}: {e}", expected.display())))?;
     let stored: serde_json::Value = serde_json::from_str(&text).map_err(|e| {

@@ -6,7 +6,7 @@ use crate::scene::{SceneKind, SceneSpec};
 use glam::DVec2;
 
 /// Height of the top of the bumpy base (base centres lie in [0, 0.3] d, radius 0.5 d).
-pub const BASE_TOP: f64 = 0.8;
+pub use crate::scene::BASE_TOP;
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FilterOptions {

@@ -7,5 +7,6 @@ pub mod claims_flow;
 pub mod collapse;
 pub mod plan;
 pub mod streamlines;
+pub mod study;
 
 pub use plan::{cases, Case, Profile, Start};

@@ -21,6 +21,8 @@ use serde::{Deserialize, Serialize};
 const BASE_RADIUS: f64 = 0.5;
 const BASE_MEAN_SPACING: f64 = 1.25;
 const BASE_HEIGHT_JITTER: f64 = 0.3;
+/// The highest point of any base disk.
+pub const BASE_TOP: f64 = BASE_HEIGHT_JITTER + BASE_RADIUS;
 /// Height above which the loose lattice of mobile grains starts.
 const LAYER_START: f64 = BASE_HEIGHT_JITTER + 2.0 * BASE_RADIUS + 0.2;
 
@@ -85,7 +87,14 @@ impl InclineGeometry {
 }
 
 impl IntruderGeometry {
-    pub fn validate(&self, incline: &InclineGeometry) -> Result<(), EngineError> {
+    /// The lowest centre height: the intruder rests on the highest possible base disk (no
+    /// grain passes below it). Heights up to `radius + 0.8 + 1.1` leave a gap narrower than the
+    /// largest grain; the placement scan (docs/intruder-placement.md) covers the whole range.
+    pub fn lowest_height(&self) -> f64 {
+        self.radius + BASE_TOP
+    }
+
+    pub fn validate(&self, spec: &SceneSpec, incline: &InclineGeometry) -> Result<(), EngineError> {
         if !(self.radius.is_finite()
             && self.radius >= 0.5
             && 2.0 * self.radius <= incline.length - 4.0)
@@ -99,12 +108,19 @@ impl IntruderGeometry {
                 ),
             ));
         }
-        let lowest = self.radius + BASE_HEIGHT_JITTER + BASE_RADIUS + 1.2;
-        if !(self.height.is_finite() && self.height >= lowest) {
+        let lowest = self.lowest_height();
+        // The intruder must lie inside the settled layer (a loose lattice of the same grains
+        // stands taller than the flowing layer, so this bound is generous, never too tight).
+        let highest =
+            packing::lattice_top(spec, incline.length, LAYER_START, spec.n as usize) - self.radius;
+        if !(self.height.is_finite() && self.height >= lowest && self.height <= highest) {
             return Err(EngineError::input(
                 "intruder_height",
                 self.height,
-                &format!("height >= radius + 2 = {lowest} d (a grain must pass below it)"),
+                &format!(
+                    "radius + 0.8 = {lowest} <= height <= {highest:.1} d (on the base's highest \
+                     disk up to inside the layer of n grains)"
+                ),
             ));
         }
         if !(self.x.is_finite() && (0.0..incline.length).contains(&self.x)) {

@@ -20,7 +20,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 pub use boxed::BoxGeometry;
-pub use incline::{InclineGeometry, IntruderGeometry};
+pub use incline::{InclineGeometry, IntruderGeometry, BASE_TOP};
 pub use silo::SiloGeometry;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -447,7 +447,7 @@ impl SceneSpec {
                 self.intruder
                     .as_ref()
                     .expect("checked")
-                    .validate(self.incline.as_ref().expect("checked"))
+                    .validate(self, self.incline.as_ref().expect("checked"))
             }
             SceneKind::Silo => self.silo.as_ref().expect("checked").validate(self),
         }

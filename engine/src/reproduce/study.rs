@@ -1,0 +1,118 @@
+//! The analysis half of `grains reproduce`, whole: from each case's accumulator to the kept
+//! cells, the fits per geometry (with the delete-one-block jackknife), the pooled fit,
+//! Beverloo's law, the kernel-width comparison and the verdict on every claim. Pure: the CLI
+//! only loads the accumulators, writes files and draws.
+
+use super::analysis::{
+    analyse_case, fit_beverloo, fit_points, jackknife_errors, width_comparisons, Beverloo,
+    CaseResult, GeometryFits, WidthComparison,
+};
+use super::claims::{self, Claim};
+use super::plan::{Case, Profile};
+use crate::cg::filters::FilterOptions;
+use crate::cg::Accumulator;
+use crate::error::EngineError;
+use crate::scene::SceneKind;
+use crate::study::flow::Estimate;
+
+/// One finished case as the analysis reads it.
+pub struct CaseInput<'a> {
+    pub case: &'a Case,
+    pub acc: &'a Accumulator,
+    /// Whether the shipped steady state it started from met the steady criterion when it was
+    /// made (None: it started from its own preparation).
+    pub start_steady: Option<bool>,
+}
+
+/// Everything the report, the figures and fits.json show.
+pub struct Study {
+    pub filters: FilterOptions,
+    pub results: Vec<CaseResult>,
+    /// One per geometry (incline, intruder, silo), then all data pooled.
+    pub fits: Vec<GeometryFits>,
+    pub beverloo: Option<Beverloo>,
+    pub widths: Vec<WidthComparison>,
+    pub claims: Vec<Claim>,
+}
+
+impl Profile {
+    /// The filters of a profile: the paper's; the quick profile's single runs rarely reach
+    /// 1.5% errors, so it caps them at 5% (its caption says so); the tiny test profile keeps
+    /// the geometric filters only, scaled to its small scenes.
+    pub fn filters(self) -> FilterOptions {
+        match self {
+            Profile::Quick => FilterOptions {
+                max_relative_error: Some(0.05),
+                ..FilterOptions::PAPER
+            },
+            Profile::Tiny => FilterOptions {
+                boundary_distance: Some(1.0),
+                surface_distance: Some(2.0),
+                max_relative_error: None,
+            },
+            Profile::Paper => FilterOptions::PAPER,
+        }
+    }
+}
+
+/// Analyses one case; a case whose shipped start never met the steady criterion keeps nothing.
+pub fn analyse_input(
+    input: &CaseInput,
+    filters: &FilterOptions,
+) -> Result<CaseResult, EngineError> {
+    let mut result = analyse_case(input.case, input.acc, filters)?;
+    if input.start_steady == Some(false) {
+        // No block of it counts as steady, and nothing of it is averaged.
+        result.steady_blocks = 0;
+        result.points.clear();
+        result.keep.iter_mut().for_each(|k| *k = false);
+        result.exclusion = Some("its shipped start never met the steady criterion".into());
+    }
+    Ok(result)
+}
+
+/// The whole analysis of a profile's finished cases.
+pub fn analyse(profile: Profile, inputs: &[CaseInput]) -> Result<Study, EngineError> {
+    let filters = profile.filters();
+    let results: Vec<CaseResult> = inputs
+        .iter()
+        .map(|i| analyse_input(i, &filters))
+        .collect::<Result<_, _>>()?;
+    let mut fits = Vec::new();
+    for g in claims::GEOMETRIES {
+        let points: Vec<_> = results
+            .iter()
+            .filter(|r| r.case.geometry == g && r.steady_blocks > 0)
+            .flat_map(|r| r.points.iter())
+            .collect();
+        let mut f = fit_points(g.name(), &points);
+        let of_g: Vec<(&Case, &Accumulator)> = inputs
+            .iter()
+            .filter(|i| i.case.geometry == g)
+            .map(|i| (i.case, i.acc))
+            .collect();
+        f.jackknife = jackknife_errors(g.name(), &of_g, &filters);
+        fits.push(f);
+    }
+    let pooled: Vec<_> = results.iter().flat_map(|r| r.points.iter()).collect();
+    fits.push(fit_points("all", &pooled));
+    let silo: Vec<(f64, Estimate)> = results
+        .iter()
+        .filter(|r| r.case.geometry == SceneKind::Silo)
+        .filter_map(|r| r.discharge.map(|w| (r.case.parameter, w)))
+        .collect();
+    let beverloo = fit_beverloo(&silo);
+    let widths: Vec<WidthComparison> = inputs
+        .iter()
+        .flat_map(|i| width_comparisons(i.case, i.acc, &filters))
+        .collect();
+    let claims = claims::check(&results, &fits, &widths);
+    Ok(Study {
+        filters,
+        results,
+        fits,
+        beverloo,
+        widths,
+        claims,
+    })
+}
