@@ -3,17 +3,18 @@
 //! shard's part written from them. Layout of DIR:
 //!   replicas/r000007.ckpt   replica 7 in progress (state + averaging, atomic writes)
 //!   replicas/r000007.acc    replica 7 finished (its accumulator block)
-//!   part-I-of-N.acc         the shard's blocks, merged; manifest.json: host-side facts
+//!   part-I-of-N.acc         the shard's blocks, merged; manifest-I-of-N.json: its host-side facts
 
 use crate::error::{io_failure, CliError, CliResult};
 use crate::files;
 use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
-use grains::cg::{Accumulator, Averaging};
-use grains::ensemble::{start_replica, Shard};
+use grains::cg::{Accumulator, Averaging, Header};
+use grains::ensemble::{replica_header, start_replica, Shard};
 use grains::{SceneKind, SceneSpec, World};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -26,6 +27,8 @@ pub struct EnsemblePlan {
     pub checkpoint_every: f64,
     /// Keep the end state of the shard's first replica as DIR/end-state.ckpt (for snapshots).
     pub keep_end_state: bool,
+    /// Start over the replicas of this shard that were made with other settings.
+    pub restart: bool,
 }
 
 /// What one replica cost in this invocation.
@@ -44,11 +47,73 @@ fn replica_paths(dir: &Path, k: u64) -> (PathBuf, PathBuf) {
     )
 }
 
+/// `manifest-I-of-N.json`, beside `part-I-of-N.acc`.
+pub fn shard_manifest_name(shard: &Shard) -> String {
+    format!("manifest-{}-of-{}.json", shard.index, shard.count)
+}
+
+/// The replica index of `r000007.ckpt` or `r000007.acc`.
+fn replica_index(name: &str) -> Option<u64> {
+    let stem = name
+        .strip_suffix(".ckpt")
+        .or_else(|| name.strip_suffix(".acc"))?;
+    stem.strip_prefix('r')?.parse().ok()
+}
+
 /// A finished replica's accumulator, if it is there and belongs to this ensemble.
-fn finished(path: &Path, k: u64, digest: &str) -> Option<Accumulator> {
+fn finished(path: &Path, k: u64, identity: &Header) -> Option<Accumulator> {
     let acc = Accumulator::decode(&std::fs::read(path).ok()?).ok()?;
-    (acc.header.spec_digest == digest && acc.blocks.len() == 1 && acc.blocks[0].index == k)
-        .then_some(acc)
+    (acc.header == *identity && acc.blocks.len() == 1 && acc.blocks[0].index == k).then_some(acc)
+}
+
+/// The run identity a replica file in `dir` carries (a finished replica's accumulator header,
+/// or the averaging header inside a running replica's checkpoint), if it is readable.
+fn stored_identity(path: &Path) -> Option<Header> {
+    let bytes = std::fs::read(path).ok()?;
+    if path.extension().is_some_and(|e| e == "acc") {
+        return Accumulator::decode(&bytes).ok().map(|a| a.header);
+    }
+    let ck = grains::Checkpoint::decode(&bytes).ok()?;
+    Averaging::decode(ck.attachment(ATTACHMENT)?)
+        .ok()
+        .map(|a| a.acc.header)
+}
+
+/// Refuses (or, with `restart`, removes) this shard's replica files made with other settings:
+/// they would otherwise be reused as if this command had made them, or resumed under it.
+fn check_identity(
+    dir: &Path,
+    range: &Range<u64>,
+    identity: &Header,
+    restart: bool,
+) -> CliResult<()> {
+    for k in range.clone() {
+        let (ckpt, acc) = replica_paths(dir, k);
+        for path in [acc, ckpt] {
+            if !path.exists() {
+                continue;
+            }
+            let differences = match stored_identity(&path) {
+                Some(h) => h.differences(identity),
+                // Unreadable (a foreign file): treated as made with other settings.
+                None => vec!["not a replica file of this version".into()],
+            };
+            if differences.is_empty() {
+                continue;
+            }
+            if restart {
+                std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
+                continue;
+            }
+            return Err(CliError::BadInput(format!(
+                "{} was made with other settings ({}): rerun with the original settings, use \
+                 another --out, or add --restart to start this shard's replicas over",
+                path.display(),
+                differences.join("; ")
+            )));
+        }
+    }
+    Ok(())
 }
 
 pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
@@ -59,10 +124,14 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     }
     let dir = plan.out.join("replicas");
     files::create_dir(&dir)?;
-    remove_stale_temporaries(&dir)?;
-    let ensemble_toml = plan.spec.identity_toml();
-    let digest = grains::cg::accumulator::spec_digest(&ensemble_toml);
+    let identity = replica_header(&plan.spec, plan.replicas, &plan.averaging)?;
+    let digest = identity.spec_digest.clone();
     let range = plan.shard.replicas(plan.replicas);
+    // Only this shard's replicas: shards sharing the folder never touch each other's files.
+    files::remove_stale_temporaries(&dir, |name| {
+        replica_index(name).is_some_and(|k| range.contains(&k))
+    })?;
+    check_identity(&dir, &range, &identity, plan.restart)?;
     if range.is_empty() {
         // More shards than replicas: this one has nothing to run and no part to write.
         eprintln!(
@@ -73,7 +142,7 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     }
     let pending: Vec<u64> = range
         .clone()
-        .filter(|&k| finished(&replica_paths(&dir, k).1, k, &digest).is_none())
+        .filter(|&k| finished(&replica_paths(&dir, k).1, k, &identity).is_none())
         .collect();
     let done_before = (range.end - range.start) - pending.len() as u64;
     eprintln!(
@@ -123,6 +192,25 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     if let Some(b) = &overall {
         b.finish_and_clear();
     }
+    if let Some(signal) = costs.iter().find_map(|c| match c {
+        Err(CliError::Interrupted { signal, .. }) => Some(*signal),
+        _ => None,
+    }) {
+        let finished_now = range
+            .clone()
+            .filter(|&k| finished(&replica_paths(&dir, k).1, k, &identity).is_some())
+            .count();
+        return Err(CliError::Interrupted {
+            signal,
+            message: format!(
+                "interrupted by {}: {finished_now} of this shard's {} replicas finished (kept in \
+                 {}), the running ones checkpointed there; rerun the same command to resume",
+                crate::interrupt::name(signal),
+                range.end - range.start,
+                dir.display()
+            ),
+        });
+    }
     let mut total = Cost::default();
     for c in costs {
         let c = c?;
@@ -135,7 +223,7 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     let parts: Vec<Accumulator> = range
         .clone()
         .map(|k| {
-            finished(&replica_paths(&dir, k).1, k, &digest)
+            finished(&replica_paths(&dir, k).1, k, &identity)
                 .ok_or_else(|| CliError::Failure(format!("replica {k} did not finish")))
         })
         .collect::<CliResult<_>>()?;
@@ -177,7 +265,11 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
         "engine_version": grains::checkpoint::ENGINE_VERSION,
         "build_profile": crate::manifest::build_profile(),
     });
-    crate::runner::write_manifest(&plan.out, &manifest)?;
+    // One manifest per shard (shards share DIR); `grains merge` gathers them.
+    files::write_atomic(
+        &plan.out.join(shard_manifest_name(&plan.shard)),
+        (serde_json::to_string_pretty(&manifest).expect("json") + "\n").as_bytes(),
+    )?;
     println!(
         "replicas         {} (this shard {}..{}, {} run now)",
         plan.replicas,
@@ -258,6 +350,22 @@ fn run_replica(
         if left == 0 {
             break;
         }
+        if let Some(signal) = crate::interrupt::received() {
+            if world.step > first_step {
+                files::write_checkpoint(
+                    &ckpt,
+                    &world,
+                    vec![(ATTACHMENT.to_string(), averaging.encode())],
+                )?;
+            }
+            if let Some(b) = bar {
+                b.finish_and_clear();
+            }
+            return Err(CliError::Interrupted {
+                signal,
+                message: format!("replica {k} stopped at step {}", world.step),
+            });
+        }
         let n = left.min(chunk);
         averaging
             .run(&mut world, n)
@@ -309,17 +417,6 @@ fn run_replica(
     })
 }
 
-/// A kill during a write leaves `NAME.tmp`; the real file is intact, so drop the temporary.
-fn remove_stale_temporaries(dir: &Path) -> CliResult<()> {
-    for entry in std::fs::read_dir(dir).map_err(|e| io_failure(dir, e))? {
-        let path = entry.map_err(|e| io_failure(dir, e))?.path();
-        if path.extension().is_some_and(|e| e == "tmp") {
-            std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
-        }
-    }
-    Ok(())
-}
-
 /// `grains merge`: parts in any order and shard layout → the same bytes.
 pub fn merge(parts: &[PathBuf], out: &Path, allow_missing: bool) -> CliResult<()> {
     let accs = parts
@@ -341,6 +438,30 @@ pub fn merge(parts: &[PathBuf], out: &Path, allow_missing: bool) -> CliResult<()
         )));
     }
     files::write_atomic(out, &merged.encode())?;
+    // The shards' manifests (manifest-I-of-N.json beside each part-I-of-N.acc), gathered.
+    let shards: Vec<serde_json::Value> = parts
+        .iter()
+        .filter_map(|p| {
+            let name = p.file_name()?.to_str()?;
+            let manifest = name.strip_prefix("part-")?.strip_suffix(".acc")?;
+            let text =
+                std::fs::read_to_string(p.with_file_name(format!("manifest-{manifest}.json")))
+                    .ok()?;
+            serde_json::from_str(&text).ok()
+        })
+        .collect();
+    let manifest = serde_json::json!({
+        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "merged": out.file_name().map(|n| n.to_string_lossy().to_string()),
+        "accumulator_blake3": blake3::hash(&merged.encode()).to_hex().to_string(),
+        "parts": parts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "missing_replicas": compact(&missing),
+        "shards": shards,
+    });
+    files::write_atomic(
+        &out.with_extension("manifest.json"),
+        (serde_json::to_string_pretty(&manifest).expect("json") + "\n").as_bytes(),
+    )?;
     println!(
         "merged {} replicas from {} parts -> {}",
         merged.blocks.len(),

@@ -7,6 +7,12 @@ use std::fmt;
 pub enum CliError {
     BadInput(String),
     Failure(String),
+    /// Stopped by a signal after writing a checkpoint: the message says where and how to
+    /// resume; the exit code is the shell's convention, 128 + the signal's number.
+    Interrupted {
+        signal: i32,
+        message: String,
+    },
 }
 
 impl CliError {
@@ -14,6 +20,7 @@ impl CliError {
         match self {
             CliError::BadInput(_) => 2,
             CliError::Failure(_) => 1,
+            CliError::Interrupted { signal, .. } => 128 + signal,
         }
     }
 }
@@ -21,7 +28,9 @@ impl CliError {
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            CliError::BadInput(m) | CliError::Failure(m) => write!(f, "{m}"),
+            CliError::BadInput(m)
+            | CliError::Failure(m)
+            | CliError::Interrupted { message: m, .. } => write!(f, "{m}"),
         }
     }
 }

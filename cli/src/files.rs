@@ -6,18 +6,79 @@ use grains::scene::init::ParticleRow;
 use grains::{Checkpoint, World};
 use std::io::Write;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 
-/// Writes `bytes` to `path` so that a crash leaves either the old file or the new one.
+/// Writes `bytes` to `path` so that a crash leaves either the old file or the new one, and so
+/// that nothing outside the directory can be written through a planted link: the temporary
+/// `.NAME.PID-K.tmp` is created new (O_CREAT | O_EXCL, which never follows a link; a name
+/// taken by anything, link or file, is skipped), and the rename replaces the directory entry
+/// at `path` (a link there is replaced, not followed). Each process has its own temporaries,
+/// so writers that share a folder never touch each other's half-written files.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    let mut f = std::fs::File::create(&tmp).map_err(|e| io_failure(&tmp, e))?;
-    f.write_all(bytes).map_err(|e| io_failure(&tmp, e))?;
-    f.sync_all().map_err(|e| io_failure(&tmp, e))?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| io_failure(path, e))
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let name = path
+        .file_name()
+        .ok_or_else(|| CliError::BadInput(format!("{}: not a file name", path.display())))?
+        .to_string_lossy()
+        .to_string();
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let (tmp, mut f) = loop {
+        let k = NEXT.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!(".{name}.{}-{k}{TEMPORARY}", std::process::id()));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(f) => break (tmp, f),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && k < 1 << 20 => continue,
+            Err(e) => return Err(io_failure(&tmp, e)),
+        }
+    };
+    let written = f
+        .write_all(bytes)
+        .and_then(|()| f.sync_all())
+        .and_then(|()| {
+            drop(f);
+            std::fs::rename(&tmp, path)
+        });
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io_failure(path, e));
+    }
+    Ok(())
+}
+
+/// The suffix of `write_atomic`'s temporaries.
+pub const TEMPORARY: &str = ".tmp";
+
+/// Removes the temporaries left in `dir` by killed writers of the files `owned` accepts (by
+/// the final file's name): a kill during a write leaves `.NAME.PID-K.tmp` and an intact NAME.
+/// Only the caller's own files are touched, so concurrent shards leave each other alone.
+pub fn remove_stale_temporaries(dir: &Path, owned: impl Fn(&str) -> bool) -> CliResult<()> {
+    for entry in std::fs::read_dir(dir).map_err(|e| io_failure(dir, e))? {
+        let path = entry.map_err(|e| io_failure(dir, e))?.path();
+        let Some(file) = path.file_name().and_then(|n| n.to_str()) else {
+            continue;
+        };
+        let Some(inner) = file
+            .strip_prefix('.')
+            .and_then(|f| f.strip_suffix(TEMPORARY))
+        else {
+            continue;
+        };
+        // `.NAME.PID-K.tmp` → NAME
+        let Some((target, _writer)) = inner.rsplit_once('.') else {
+            continue;
+        };
+        if owned(target) {
+            std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
+        }
+    }
+    Ok(())
 }
 
 pub fn create_dir(dir: &Path) -> CliResult<()> {

@@ -10,7 +10,9 @@ mod figures;
 mod files;
 mod fit_cmd;
 mod fuzz;
+mod interrupt;
 mod manifest;
+mod placement;
 mod render;
 mod reproduce;
 mod runner;
@@ -130,6 +132,10 @@ enum StudyKind {
     /// steady, lowest steady angle, mu_s and phi per setting; calibrate.csv + chart in DIR
     /// (resumable: finished runs are kept).
     Calibrate(calibrate::CalibrateArgs),
+    /// Analyse an intruder height scan (scripts/intruder-scan.sh): psi just above the
+    /// intruder, stagnant area, span of I and the mu(I) fit's I0 per height, and the default
+    /// height by the stated rule; placement.json/csv/md in --out.
+    IntruderPlacement(placement::PlacementArgs),
     /// Sweep t_c/dt, kn and scheme; cost and errors (collision, gas, steady incline flow).
     Accuracy {
         /// A steady incline checkpoint to start every setting from (default: the shipped
@@ -312,20 +318,28 @@ struct EnsembleArgs {
     /// Shard I/N of the replicas (default 1/1).
     #[arg(long, default_value = "1/1")]
     shard: String,
-    /// Output directory (replicas/, part-I-of-N.acc, manifest.json).
+    /// Output directory (replicas/, part-I-of-N.acc, manifest-I-of-N.json).
     #[arg(long)]
     out: PathBuf,
     /// Wall seconds between a running replica's checkpoints.
     #[arg(long, default_value_t = 60.0)]
     checkpoint_every: f64,
+    /// Simulated time each replica runs before averaging.
     #[arg(long, default_value_t = 0.0)]
     settle: f64,
+    /// Simulated time each replica averages over.
     #[arg(long)]
     average: f64,
+    /// Simulated time between snapshots.
     #[arg(long, default_value_t = 0.1)]
     sample_every: f64,
+    /// Coarse-graining (box kernel) width w in d.
     #[arg(long, default_value_t = 1.0)]
     cg_width: f64,
+    /// Discard this shard's replicas made with other settings and start them over (without
+    /// it, such replicas are refused, naming the setting that differs).
+    #[arg(long)]
+    restart: bool,
 }
 
 #[derive(Args)]
@@ -425,6 +439,7 @@ fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> {
 
 fn main() {
     let cli = Cli::parse();
+    interrupt::install();
     figures::register_font();
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = cli.threads {
@@ -437,9 +452,16 @@ fn main() {
     let pool = pool.build().expect("thread pool starts");
     let profile = cli.profile;
     let result = pool.install(|| dispatch(cli.command, profile.as_deref()));
-    if let Err(e) = result {
-        eprintln!("error: {e}");
-        std::process::exit(e.exit_code());
+    match result {
+        Err(e @ CliError::Interrupted { .. }) => {
+            eprintln!("{e}");
+            std::process::exit(e.exit_code());
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(e.exit_code());
+        }
+        Ok(()) => {}
     }
 }
 
@@ -488,6 +510,7 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
                 out: a.out,
                 checkpoint_every: a.checkpoint_every,
                 keep_end_state: false,
+                restart: a.restart,
             })
         }
         Command::Merge {
@@ -530,6 +553,9 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
         Command::Study {
             which: StudyKind::Calibrate(a),
         } => calibrate::run(&a),
+        Command::Study {
+            which: StudyKind::IntruderPlacement(a),
+        } => placement::run(&a),
         Command::Audit { scene, quick } => audit::run(&scene, quick),
         Command::Fuzz {
             target,
@@ -657,6 +683,7 @@ fn execute(
         until_steady: output.steady.criterion(),
         steady_restored,
         stop_after_averaging: false,
+        rerun_hint: None,
         out: output.out,
         checkpoint_every: output.checkpoint_every,
     };

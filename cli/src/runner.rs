@@ -32,6 +32,9 @@ pub struct RunPlan {
     /// End the run as soon as the averaging window is complete (`steps` is then an upper
     /// bound: with steady-state detection the window's end is known only once it starts).
     pub stop_after_averaging: bool,
+    /// How to continue after an interruption, when it is not `grains resume` (e.g. rerun the
+    /// same `reproduce` command).
+    pub rerun_hint: Option<String>,
 }
 
 /// The `--until-steady` detector of a run, sampling every 0.1 time units: the one a resumed
@@ -142,6 +145,36 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
         done += n;
         last_good = (world.state(), attachments(&averaging, &watch));
         progress.update(done, world);
+        if let Some(signal) = crate::interrupt::received() {
+            progress.finish();
+            series.write()?;
+            files::write_checkpoint(&ckpt, world, last_good.1.clone())?;
+            let m = manifest::run_manifest(world, start_step, start_discharged, "interrupted");
+            write_manifest(&plan.out, &m)?;
+            let how = match &plan.rerun_hint {
+                Some(h) => h.clone(),
+                None => format!(
+                    "continue with `grains resume {} --steps {}{} --out DIR`",
+                    ckpt.display(),
+                    plan.steps - done,
+                    if watch.is_some() {
+                        " --until-steady"
+                    } else {
+                        ""
+                    }
+                ),
+            };
+            return Err(CliError::Interrupted {
+                signal,
+                message: format!(
+                    "interrupted by {} at step {} (t = {:.3}): the state is in {}; {how}",
+                    crate::interrupt::name(signal),
+                    world.step,
+                    world.time(),
+                    ckpt.display()
+                ),
+            });
+        }
         if last_write.elapsed().as_secs_f64() >= plan.checkpoint_every && done < plan.steps {
             files::write_checkpoint(&ckpt, world, last_good.1.clone())?;
             series.write()?;

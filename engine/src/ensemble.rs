@@ -62,10 +62,22 @@ pub fn start_replica(
     let averaging = Averaging::new_replica(
         &world,
         plan,
-        &ensemble.to_toml(),
+        &ensemble.identity_toml(),
         ensemble.seed,
         k,
         replicas,
     )?;
     Ok((world, averaging))
+}
+
+/// The accumulator header every replica of this ensemble carries (its run identity).
+pub fn replica_header(
+    ensemble: &SceneSpec,
+    replicas: u64,
+    plan: &AveragingPlan,
+) -> Result<crate::cg::Header, EngineError> {
+    plan.header(
+        ensemble,
+        Some((&ensemble.identity_toml(), ensemble.seed, replicas)),
+    )
 }

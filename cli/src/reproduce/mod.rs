@@ -7,6 +7,7 @@
 pub mod cost;
 pub mod figs;
 mod model_choices;
+pub mod paper_numerics;
 pub mod report;
 pub mod runs;
 pub mod steady_set;
@@ -105,7 +106,13 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
             start_steady: run.start_steady,
         })
         .collect();
-    let study = study::analyse(plan.profile, &inputs)?;
+    // The quick profile reports itself against the paper's numerics on the shipped cases.
+    let (numerics_manifest, paper) = if plan.profile == Profile::Quick {
+        paper_numerics::load()?
+    } else {
+        Default::default()
+    };
+    let study = study::analyse(plan.profile, &inputs, &paper)?;
     for (case, run) in all.iter().zip(&runs) {
         crate::fields_out::write(
             &run.acc,
@@ -120,6 +127,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         beverloo,
         widths: _,
         claims: verdicts,
+        numerics,
     } = study;
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
@@ -143,6 +151,8 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         claims: &verdicts,
         figures: &figures,
         run_seconds,
+        numerics: numerics.as_ref(),
+        numerics_manifest: &numerics_manifest,
     })?;
     for c in &verdicts {
         println!("{:<18} {:<14} {}", c.id, c.verdict.word(), c.evidence);

@@ -147,6 +147,7 @@ fn run_from_steady(
         until_steady: None,
         steady_restored: None,
         stop_after_averaging: true,
+        rerun_hint: Some("rerun the same `grains reproduce` command: it resumes each case".into()),
     };
     runner::run(&mut world, &plan, Some(averaging))
         .map_err(|e| CliError::Failure(format!("{}: {e}", case.name)))?;
@@ -214,6 +215,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
         out: dir.clone(),
         checkpoint_every: opts.checkpoint_every,
         keep_end_state: true,
+        restart: false,
     })?;
     let acc = complete_parts(&dir, &spec_toml, &case.averaging)?;
     if acc.is_none() {

@@ -85,6 +85,7 @@ pub fn make(cases: &[Case], out: &Path) -> CliResult<()> {
                 until_steady: Some(c),
                 steady_restored: None,
                 stop_after_averaging: false,
+                rerun_hint: Some("rerun `--make-steady`: it makes this case over".into()),
             };
             let outcome = runner::run(&mut world, &plan, None);
             let steady_at = match outcome {

@@ -8,6 +8,7 @@ use crate::error::CliResult;
 use crate::files;
 use grains::reproduce::analysis::{Beverloo, CaseResult, GeometryFits};
 use grains::reproduce::claims::Claim;
+use grains::reproduce::numerics_check::NumericsComparison;
 use grains::reproduce::Profile;
 use grains::rheology::FitResult;
 use grains::study::flow::Estimate;
@@ -25,6 +26,8 @@ pub struct Summary<'a> {
     pub claims: &'a [Claim],
     pub figures: &'a [FigureFile],
     pub run_seconds: f64,
+    pub numerics: Option<&'a NumericsComparison>,
+    pub numerics_manifest: &'a super::paper_numerics::Manifest,
 }
 
 fn est(e: Estimate) -> Value {
@@ -82,6 +85,17 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "fluidity": est(r.fluidity), "stress_ratio": est(r.stress_ratio),
             "discharge": r.discharge.map(est),
         })).collect::<Vec<_>>(),
+        "numerics_comparison": s.numerics.map(|n| json!({
+            "method": "bulk values over the cells both sides keep, delete-one-block jackknife errors; Holm's step-down over all rows",
+            "alpha": n.joint.alpha,
+            "rows": n.rows.iter().zip(&n.joint.adjusted).map(|(r, adj)| json!({
+                "case": r.case, "quantity": r.quantity,
+                "quick": est(r.quick), "paper": est(r.paper),
+                "z": r.z(), "p": r.p_value(), "holm_adjusted_p": adj,
+            })).collect::<Vec<_>>(),
+            "rejected": n.joint.rejected.len(),
+            "skipped": n.skipped.iter().map(|(c, why)| json!({"case": c, "why": why})).collect::<Vec<_>>(),
+        })),
         "claims": s.claims.iter().map(|c| json!({
             "id": c.id, "claim": c.claim, "criterion": c.criterion,
             "verdict": c.verdict.word(), "evidence": c.evidence,
@@ -218,6 +232,9 @@ fn blocks(s: &Summary) -> Vec<Block> {
             .collect(),
     });
     b.push(Block::Para(exclusions(s.results)));
+    if let Some(n) = s.numerics {
+        b.extend(numerics_blocks(n, s.numerics_manifest));
+    }
     let silo: Vec<&CaseResult> = s.results.iter().filter(|r| r.discharge.is_some()).collect();
     if !silo.is_empty() {
         b.push(Block::Heading("Silo discharge (beyond the paper)".into()));
@@ -343,4 +360,75 @@ fn exclusions(results: &[CaseResult]) -> String {
     } else {
         format!("{head} Dropped: {}.", parts.join("; "))
     }
+}
+
+/// The quick-against-paper-numerics section: one row per case and quantity, the joint test.
+fn numerics_blocks(
+    n: &NumericsComparison,
+    manifest: &super::paper_numerics::Manifest,
+) -> Vec<Block> {
+    let cost: Vec<String> = manifest
+        .accumulator
+        .iter()
+        .map(|e| {
+            format!(
+                "{}: relaxed {} t{}, {:.0} s on one core",
+                e.case,
+                e.relaxed,
+                if e.steady { "" } else { " (NOT steady)" },
+                e.wall_seconds
+            )
+        })
+        .collect();
+    let mut b = vec![
+        Block::Heading("Quick against paper numerics".into()),
+        Block::Para(format!(
+            "The same cases averaged under the paper's numerics (k_n = 1e6 mg/d, dt = t_c/50), \
+             started from the quick profile's steady states and relaxed until steady, then \
+             averaged exactly as the quick runs (same time, kernel width, time blocks and \
+             filters), shipped in golden/paper-numerics/ ({}). Bulk values over the cells both \
+             sides keep; errors from a delete-one-block jackknife; z = difference over the \
+             combined error. Joint test: {}.",
+            cost.join("; "),
+            n.summary()
+        )),
+        Block::Table {
+            head: [
+                "case",
+                "quantity",
+                "quick numerics",
+                "paper numerics",
+                "z",
+                "Holm-adjusted p",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: n
+                .rows
+                .iter()
+                .zip(&n.joint.adjusted)
+                .map(|(r, adj)| {
+                    vec![
+                        r.case.clone(),
+                        r.quantity.to_string(),
+                        pm(r.quick, 4),
+                        pm(r.paper, 4),
+                        format!("{:+.2}", r.z()),
+                        format!("{adj:.3}"),
+                    ]
+                })
+                .collect(),
+        },
+    ];
+    if !n.skipped.is_empty() {
+        b.push(Block::Para(format!(
+            "Not compared: {}.",
+            n.skipped
+                .iter()
+                .map(|(c, why)| format!("{c} ({why})"))
+                .collect::<Vec<_>>()
+                .join("; ")
+        )));
+    }
+    b
 }

@@ -94,6 +94,79 @@ pub struct Header {
     pub steady: Option<SteadyCriterion>,
 }
 
+impl Header {
+    /// The settings in which `self` (what a file holds) differs from `asked` (what a command
+    /// asks for), each as `name: value there, value asked`, by the command-line names. Empty:
+    /// the same run identity.
+    pub fn differences(&self, asked: &Header) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut differ = |name: &str, there: String, here: String| {
+            if there != here {
+                out.push(format!("{name}: {there} there, {here} asked"));
+            }
+        };
+        differ(
+            "scene",
+            format!(
+                "spec {}",
+                &self.spec_digest[..12.min(self.spec_digest.len())]
+            ),
+            format!(
+                "spec {}",
+                &asked.spec_digest[..12.min(asked.spec_digest.len())]
+            ),
+        );
+        differ(
+            "seed",
+            self.ensemble_seed.to_string(),
+            asked.ensemble_seed.to_string(),
+        );
+        differ(
+            "cg-width",
+            format!("{}", self.grid.dy),
+            format!("{}", asked.grid.dy),
+        );
+        if self.grid != asked.grid && self.grid.dy == asked.grid.dy {
+            differ(
+                "grid",
+                format!("{:?}", self.grid),
+                format!("{:?}", asked.grid),
+            );
+        }
+        differ(
+            "replicas",
+            format!("{:?}", self.kind),
+            format!("{:?}", asked.kind),
+        );
+        differ(
+            "settle",
+            format!("{}", self.settle_time),
+            format!("{}", asked.settle_time),
+        );
+        differ(
+            "average",
+            format!("{}", self.average_time),
+            format!("{}", asked.average_time),
+        );
+        differ(
+            "sample-every",
+            format!("{}", self.sample_every),
+            format!("{}", asked.sample_every),
+        );
+        differ(
+            "time-blocks",
+            self.time_blocks.to_string(),
+            asked.time_blocks.to_string(),
+        );
+        differ(
+            "steady criterion",
+            format!("{:?}", self.steady),
+            format!("{:?}", asked.steady),
+        );
+        out
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Accumulator {
     pub header: Header,

@@ -43,6 +43,40 @@ pub struct AveragingPlan {
     pub steady: Option<SteadyCriterion>,
 }
 
+impl AveragingPlan {
+    /// The accumulator header this plan gives a run of `spec` (a single run), or a replica of
+    /// the ensemble (`ensemble`: its spec TOML, seed and replica count): every setting that
+    /// changes the bytes of the result, so two runs may share results only if their headers
+    /// are equal (`Header::differences` names what differs).
+    pub fn header(
+        &self,
+        spec: &crate::scene::SceneSpec,
+        ensemble: Option<(&str, u64, u64)>,
+    ) -> Result<Header, EngineError> {
+        let grid = CgGrid::for_scene(spec, self.cg_width)?;
+        let (spec_toml, ensemble_seed, kind) = match ensemble {
+            Some((toml, seed, total)) => (toml.to_string(), seed, BlockKind::Replica { total }),
+            None => (spec.identity_toml(), spec.seed, BlockKind::TimeBlock),
+        };
+        Ok(Header {
+            spec_digest: spec_digest(&spec_toml),
+            spec_toml,
+            ensemble_seed,
+            grid,
+            kind,
+            settle_time: self.settle_time,
+            average_time: self.average_time,
+            sample_every: self.sample_every,
+            time_blocks: if ensemble.is_some() {
+                1
+            } else {
+                self.time_blocks
+            },
+            steady: self.steady,
+        })
+    }
+}
+
 impl Averaging {
     /// Starts the averaging schedule of a single run at the world's current step (errors from
     /// time blocks).
@@ -87,7 +121,6 @@ impl Averaging {
         if plan.time_blocks == 0 {
             return Err(EngineError::input("time_blocks", 0, ">= 1"));
         }
-        let grid = CgGrid::for_scene(&world.spec, plan.cg_width)?;
         let detector = plan
             .steady
             .as_ref()
@@ -98,42 +131,21 @@ impl Averaging {
             Some(d) => d.deadline_step - world.step + d.window_steps,
             None => settle,
         };
-        let own_toml = world.spec.identity_toml();
-        let (spec_toml, seed, replica, kind) = match ensemble {
-            Some((toml, seed, k, total)) => (
-                toml.to_string(),
-                seed,
-                Some(k),
-                BlockKind::Replica { total },
-            ),
-            None => (own_toml, world.spec.seed, None, BlockKind::TimeBlock),
-        };
+        let header = plan.header(
+            &world.spec,
+            ensemble.map(|(toml, seed, _, total)| (toml, seed, total)),
+        )?;
         Ok(Averaging {
             first_step: world.step + settle_bound,
             end_step: world.step + settle_bound + average,
             stride,
             time_blocks: plan.time_blocks,
-            replica,
+            replica: ensemble.map(|e| e.2),
             average_steps: average,
             steady: detector.as_ref().map(|_| false),
             detector,
             acc: Accumulator {
-                header: Header {
-                    spec_digest: spec_digest(&spec_toml),
-                    spec_toml,
-                    ensemble_seed: seed,
-                    grid,
-                    kind,
-                    settle_time: plan.settle_time,
-                    average_time: plan.average_time,
-                    sample_every: plan.sample_every,
-                    time_blocks: if ensemble.is_some() {
-                        1
-                    } else {
-                        plan.time_blocks
-                    },
-                    steady: plan.steady,
-                },
+                header,
                 blocks: Vec::new(),
             },
         })

@@ -154,6 +154,9 @@ pub fn analyse_case(
                         stress_ratio(&fields, &above),
                     ));
                 }
+                // An intruder low enough to dam the layer stops it (the placement scan's
+                // 6.5 d): a stopped layer is steady and balanced, but it does not flow.
+                exclusion = exclusion.or(creep_exclusion(inertial));
             }
             _ => {}
         }
@@ -276,7 +279,7 @@ fn incline_profile(fields: &Fields) -> Profile {
 /// to 10 d below the fill): in steady discharge with reinsertion every line carries the same
 /// flux, so their mean is the discharge rate; the error is the median of the lines' errors
 /// (robust to a line crossing a nearly empty cell, whose velocity error is meaningless).
-fn discharge_rate(fields: &Fields, spec: &SceneSpec) -> Estimate {
+pub fn discharge_rate(fields: &Fields, spec: &SceneSpec) -> Estimate {
     let g = &fields.grid;
     let silo = spec.silo.as_ref().expect("a silo case");
     let delta = spec.polydispersity;

@@ -25,7 +25,7 @@ pub const MIN_ROTATIONAL_CELLS: usize = 3;
 pub const SYMMETRY_TOLERANCE: f64 = 0.01;
 
 /// Mean and error (mean of the cell errors: the cells are correlated) of (value, error) pairs.
-fn mean_of(cells: &[(f64, f64)]) -> Option<(f64, f64, usize)> {
+pub fn mean_of(cells: &[(f64, f64)]) -> Option<(f64, f64, usize)> {
     let finite: Vec<(f64, f64)> = cells
         .iter()
         .copied()
@@ -247,9 +247,15 @@ fn psi_cells(c: &CaseResult, inside: impl Fn(f64, f64) -> bool) -> Vec<(f64, f64
 }
 
 pub fn intruder_band(cases: &[CaseResult]) -> Vec<(f64, f64)> {
-    let Some(c) = figure_case(cases, SceneKind::Intruder, "intruder-19.5") else {
-        return Vec::new();
-    };
+    figure_case(cases, SceneKind::Intruder, "intruder-19.5")
+        .map(intruder_band_of)
+        .unwrap_or_default()
+}
+
+/// (ψ, error) of the cells of an intruder case whose centre lies above the intruder's centre
+/// and within `INTRUDER_BAND` of its surface (the ψ map, unfiltered: the paper's 5 d boundary
+/// filter removes this band from the μ(I) data, not from its Fig. 2 map).
+pub fn intruder_band_of(c: &CaseResult) -> Vec<(f64, f64)> {
     let Some(i) = c.spec.intruder.as_ref() else {
         return Vec::new();
     };

@@ -5,6 +5,7 @@ pub mod analysis;
 pub mod claims;
 pub mod claims_flow;
 pub mod collapse;
+pub mod numerics_check;
 pub mod plan;
 pub mod streamlines;
 pub mod study;

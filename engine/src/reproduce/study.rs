@@ -8,6 +8,7 @@ use super::analysis::{
     CaseResult, GeometryFits, WidthComparison,
 };
 use super::claims::{self, Claim};
+use super::numerics_check::{compare_all, NumericsComparison};
 use super::plan::{Case, Profile};
 use crate::cg::filters::FilterOptions;
 use crate::cg::Accumulator;
@@ -33,6 +34,8 @@ pub struct Study {
     pub beverloo: Option<Beverloo>,
     pub widths: Vec<WidthComparison>,
     pub claims: Vec<Claim>,
+    /// Quick against paper numerics on the cases that have a paper-numerics accumulator.
+    pub numerics: Option<NumericsComparison>,
 }
 
 impl Profile {
@@ -71,8 +74,13 @@ pub fn analyse_input(
     Ok(result)
 }
 
-/// The whole analysis of a profile's finished cases.
-pub fn analyse(profile: Profile, inputs: &[CaseInput]) -> Result<Study, EngineError> {
+/// The whole analysis of a profile's finished cases; `paper_numerics` holds, by case name, the
+/// same cases averaged under the paper's numerics (the quick profile's comparison).
+pub fn analyse(
+    profile: Profile,
+    inputs: &[CaseInput],
+    paper_numerics: &[(String, Accumulator)],
+) -> Result<Study, EngineError> {
     let filters = profile.filters();
     let results: Vec<CaseResult> = inputs
         .iter()
@@ -107,7 +115,18 @@ pub fn analyse(profile: Profile, inputs: &[CaseInput]) -> Result<Study, EngineEr
         .flat_map(|i| width_comparisons(i.case, i.acc, &filters))
         .collect();
     let claims = claims::check(&results, &fits, &widths);
+    let triples: Vec<(&Case, &Accumulator, &Accumulator)> = inputs
+        .iter()
+        .filter_map(|i| {
+            paper_numerics
+                .iter()
+                .find(|(name, _)| *name == i.case.name)
+                .map(|(_, acc)| (i.case, i.acc, acc))
+        })
+        .collect();
+    let numerics = (!triples.is_empty()).then(|| compare_all(&triples, &filters));
     Ok(Study {
+        numerics,
         filters,
         results,
         fits,

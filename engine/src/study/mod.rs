@@ -5,6 +5,7 @@ pub mod calibrate;
 pub mod collision;
 pub mod flow;
 pub mod gas;
+pub mod placement;
 pub mod stability;
 
 use crate::domain::{Domain, Wall};

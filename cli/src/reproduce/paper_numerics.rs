@@ -1,0 +1,64 @@
+//! The shipped paper-numerics accumulators (golden/paper-numerics/, made by
+//! scripts/paper-numerics.sh): the quick reproduction compares its cases with them
+//! (`grains::reproduce::numerics_check`) without rerunning them.
+
+use crate::error::{CliError, CliResult};
+use grains::cg::Accumulator;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+const SHIPPED: &str = include_str!("../../../golden/paper-numerics/manifest.toml");
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Manifest {
+    #[serde(default)]
+    pub accumulator: Vec<Entry>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Entry {
+    pub case: String,
+    pub file: String,
+    pub blake3: String,
+    /// Simulated time of relaxation under the paper's numerics before averaging, and whether
+    /// it met the steady criterion (3 windows of 20, 5 %).
+    pub relaxed: f64,
+    pub steady: bool,
+    /// Wall seconds of relaxation and averaging on one core of the machine that made it.
+    pub wall_seconds: f64,
+    pub command: String,
+}
+
+pub fn default_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/paper-numerics")
+}
+
+pub fn shipped() -> CliResult<Manifest> {
+    toml::from_str(SHIPPED).map_err(|e| {
+        CliError::Failure(format!(
+            "the compiled-in paper-numerics manifest is corrupt: {e}"
+        ))
+    })
+}
+
+/// Every shipped accumulator, by case name, each checked against its digest.
+pub fn load() -> CliResult<(Manifest, Vec<(String, Accumulator)>)> {
+    let manifest = shipped()?;
+    let dir = default_dir();
+    let mut out = Vec::new();
+    for e in &manifest.accumulator {
+        let path = dir.join(&e.file);
+        let bytes = std::fs::read(&path)
+            .map_err(|err| CliError::Failure(format!("{}: {err}", path.display())))?;
+        let digest = blake3::hash(&bytes).to_hex().to_string();
+        if digest != e.blake3 {
+            return Err(CliError::Failure(format!(
+                "{}: blake3 {digest} is not the shipped {} (restore it with git checkout)",
+                path.display(),
+                e.blake3
+            )));
+        }
+        out.push((e.case.clone(), Accumulator::decode(&bytes)?));
+    }
+    Ok((manifest, out))
+}
