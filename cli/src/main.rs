@@ -398,6 +398,10 @@ struct ReproduceArgs {
     /// Make the quick profile's steady checkpoints (in --steady-dir) instead of reproducing.
     #[arg(long)]
     make_steady: bool,
+    /// With --make-steady: only the cases whose name starts with this (e.g. `intruder`); the
+    /// other entries of the directory's manifest are kept.
+    #[arg(long, requires = "make_steady")]
+    only: Option<String>,
     /// Directory of the quick profile's steady checkpoints (default: golden/steady/quick of
     /// the checkout this binary was built from).
     #[arg(long)]
@@ -486,6 +490,7 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
             out: a.out,
             shard: a.shard,
             make_steady: a.make_steady,
+            only: a.only,
             steady_dir: a.steady_dir,
             analyse_only: a.analyse_only,
             plan_only: a.plan_only,

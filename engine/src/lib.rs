@@ -21,6 +21,7 @@ pub mod reproduce;
 pub mod rheology;
 pub mod rng;
 pub mod scene;
+pub mod state_check;
 pub mod study;
 pub mod world;
 
@@ -50,6 +51,8 @@ impl World {
     /// The world a checkpoint describes, ready to continue bit for bit.
     pub fn restore(ck: &Checkpoint) -> Result<World, EngineError> {
         let spec = ck.spec.clone();
+        spec.validate()?;
+        state_check::validate_state(&spec, &ck.body.state, "checkpoint")?;
         World::from_state(
             spec.clone(),
             spec.domain(),

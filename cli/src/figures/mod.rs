@@ -51,26 +51,45 @@ pub fn fit_font(text: &str, width: u32, max: u32) -> u32 {
         .max(8)
 }
 
-/// Writes the figure to `path` (.svg or .png).
+/// Writes the figure to `path` (.svg or .png): drawn in memory, then written with
+/// `files::write_atomic` (never through a link planted at the path).
 pub fn save_as(fig: &impl Figure, path: &Path) -> CliResult<()> {
     register_font();
     let fail = |m: String| CliError::Failure(format!("{}: {m}", path.display()));
-    match path.extension().and_then(|x| x.to_str()) {
+    let bytes = match path.extension().and_then(|x| x.to_str()) {
         Some("svg") => {
-            let root = SVGBackend::new(path, fig.size()).into_drawing_area();
-            fig.draw(&root).map_err(fail)?;
-            root.present().map_err(|x| fail(x.to_string()))
+            let mut text = String::new();
+            {
+                let root = SVGBackend::with_string(&mut text, fig.size()).into_drawing_area();
+                fig.draw(&root).map_err(fail)?;
+                root.present().map_err(|x| fail(x.to_string()))?;
+            }
+            text.into_bytes()
         }
         Some("png") => {
-            let root = BitMapBackend::new(path, fig.size()).into_drawing_area();
-            fig.draw(&root).map_err(fail)?;
-            root.present().map_err(|x| fail(x.to_string()))
+            let (w, h) = fig.size();
+            let mut rgb = vec![0u8; 3 * w as usize * h as usize];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+                fig.draw(&root).map_err(fail)?;
+                root.present().map_err(|x| fail(x.to_string()))?;
+            }
+            let image = image::RgbImage::from_raw(w, h, rgb)
+                .ok_or_else(|| fail("the drawing buffer has the wrong size".into()))?;
+            let mut png = std::io::Cursor::new(Vec::new());
+            image
+                .write_to(&mut png, image::ImageOutputFormat::Png)
+                .map_err(|x| fail(x.to_string()))?;
+            png.into_inner()
         }
-        _ => Err(CliError::BadInput(format!(
-            "invalid --out = {}: allowed a .svg or .png file",
-            path.display()
-        ))),
-    }
+        _ => {
+            return Err(CliError::BadInput(format!(
+                "invalid --out = {}: allowed a .svg or .png file",
+                path.display()
+            )))
+        }
+    };
+    crate::files::write_atomic(path, &bytes)
 }
 
 /// Writes `base.svg` and `base.png`.

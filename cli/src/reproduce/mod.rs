@@ -26,6 +26,8 @@ pub struct ReproducePlan {
     pub out: PathBuf,
     pub shard: Option<String>,
     pub make_steady: bool,
+    /// Only the cases whose name starts with this (with `make_steady`).
+    pub only: Option<String>,
     pub steady_dir: Option<PathBuf>,
     /// Only analyse what is in DIR (no runs).
     pub analyse_only: bool,
@@ -45,8 +47,19 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         let quick: Vec<Case> = cases(Profile::Quick)
             .into_iter()
             .filter(|c| c.start == Start::Steady)
+            .filter(|c| {
+                plan.only
+                    .as_ref()
+                    .is_none_or(|p| c.name.starts_with(p.as_str()))
+            })
             .collect();
-        return steady_set::make(&quick, &steady_dir);
+        if quick.is_empty() {
+            return Err(CliError::BadInput(format!(
+                "invalid --only = {}: no quick case's name starts with it",
+                plan.only.as_deref().unwrap_or("")
+            )));
+        }
+        return steady_set::make(&quick, &steady_dir, plan.only.is_some());
     }
     let shard = match &plan.shard {
         None => Shard::WHOLE,

@@ -8,6 +8,7 @@ use grains::material::DEFAULT_GAMMA_T;
 use grains::reproduce::analysis::GeometryFits;
 use grains::reproduce::Profile;
 use grains::study::calibrate::CalibrationScan;
+use grains::study::placement::PlacementScan;
 use grains::SceneSpec;
 
 /// The calibration study behind the default γ_t (`grains study calibrate`, docs/calibration.md).
@@ -15,6 +16,45 @@ const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/full/calibrat
 
 pub fn shipped_scan() -> Option<CalibrationScan> {
     serde_json::from_str(SHIPPED_SCAN).ok()
+}
+
+/// The intruder height scan behind the default placement (`grains study intruder-placement`,
+/// docs/intruder-placement.md).
+const SHIPPED_PLACEMENT: &str = include_str!("../../../docs/intruder-placement/placement.json");
+
+pub fn shipped_placement() -> Option<PlacementScan> {
+    serde_json::from_str(SHIPPED_PLACEMENT).ok()
+}
+
+fn placement_row(height: f64, x: f64, scan: Option<&PlacementScan>) -> Vec<String> {
+    let (how, effect) = match scan {
+        Some(s) => {
+            let heights: Vec<String> = s.heights.iter().map(|p| p.height.to_string()).collect();
+            let psi = range(s.heights.iter().filter_map(|p| p.psi_above.map(|x| x.0)), 2);
+            let stagnant = range(s.heights.iter().map(|p| p.stagnant_area), 0);
+            (
+                format!(
+                    "`grains study intruder-placement` at θ = {}°: centre heights {} d; chosen: {}",
+                    s.theta,
+                    heights.join(", "),
+                    s.choice.reason
+                ),
+                format!(
+                    "mean ψ in the band above it {psi} at every height (the paper: ψ ≈ 1); \
+                     stagnant area {stagnant} d², growing with height (the gap below fills \
+                     with stagnant grains)"
+                ),
+            )
+        }
+        None => ("placement scan missing from this build".into(), "—".into()),
+    };
+    vec![
+        "intruder placement".into(),
+        "radius 5 d (height not stated)".into(),
+        format!("centre {height} d above the base line (resting on the base), x = {x} d"),
+        how,
+        effect,
+    ]
 }
 
 /// Range "a – b" of the finite values, or "—".
@@ -129,13 +169,7 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             "by hand: no gap a grain fits through, no regular pockets".into(),
             "not scanned".into(),
         ],
-        vec![
-            "intruder placement".into(),
-            "radius 5 d (height not stated)".into(),
-            format!("centre {} d above the base line, x = {} d", i.height, i.x),
-            "by hand (the height scan is open work)".into(),
-            "not scanned; with this height the grains below it stagnate (docs/physics.md)".into(),
-        ],
+        placement_row(i.height, i.x, shipped_placement().as_ref()),
         vec![
             "layer height".into(),
             "56 d, N = 1500, L = 25 d".into(),

@@ -86,7 +86,16 @@ fn finished_acc(path: &Path, spec_toml: &str, plan: &AveragingPlan) -> Option<Ac
 fn same_settings(h: &grains::cg::Header, spec_toml: &str, plan: &AveragingPlan) -> bool {
     let grid = grains::SceneSpec::from_toml(spec_toml)
         .and_then(|spec| grains::cg::CgGrid::for_scene(&spec, plan.cg_width));
-    h.spec_toml == spec_toml
+    // By identity, not text: a header written under an older scene format of the same values
+    // (format 2 → 3 changed a default, not a value a full spec holds) is the same run.
+    let same_spec = match (
+        grains::SceneSpec::from_toml(&h.spec_toml),
+        grains::SceneSpec::from_toml(spec_toml),
+    ) {
+        (Ok(a), Ok(b)) => a.same_identity(&b),
+        _ => false,
+    };
+    same_spec
         && grid.is_ok_and(|g| g == h.grid)
         && h.average_time == plan.average_time
         && h.sample_every == plan.sample_every

@@ -65,8 +65,9 @@ fn command(case: &Case) -> String {
     )
 }
 
-/// Makes every quick case's steady checkpoint in `out` (cases in parallel), and its manifest.
-pub fn make(cases: &[Case], out: &Path) -> CliResult<()> {
+/// Makes every given quick case's steady checkpoint in `out` (cases in parallel), and its
+/// manifest; with `keep_others`, the entries of `out`'s manifest for other cases stay.
+pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
     files::create_dir(out)?;
     let entries: Vec<CliResult<Entry>> = cases
         .par_iter()
@@ -120,12 +121,33 @@ pub fn make(cases: &[Case], out: &Path) -> CliResult<()> {
             })
         })
         .collect();
-    let manifest = Manifest {
-        checkpoint: entries.into_iter().collect::<CliResult<_>>()?,
-    };
+    let mut made: Vec<Entry> = entries.into_iter().collect::<CliResult<_>>()?;
+    if keep_others {
+        let text = std::fs::read_to_string(out.join("manifest.toml")).unwrap_or_default();
+        let old: Manifest = toml::from_str(&text).unwrap_or_default();
+        let mut merged: Vec<Entry> = old
+            .checkpoint
+            .into_iter()
+            .filter(|e| !made.iter().any(|m| m.case == e.case))
+            .collect();
+        merged.append(&mut made);
+        // Report order (the plan's).
+        let order: Vec<String> = super::cases(Profile::Quick)
+            .into_iter()
+            .map(|c| c.name)
+            .collect();
+        merged.sort_by_key(|e| {
+            order
+                .iter()
+                .position(|n| *n == e.case)
+                .unwrap_or(usize::MAX)
+        });
+        made = merged;
+    }
+    let manifest = Manifest { checkpoint: made };
     let text = format!(
         "# Steady checkpoints of the quick profile. Made by\n#   grains reproduce --profile quick \
-         --make-steady --steady-dir golden/steady/quick\n# (each entry's `command` makes that one \
+         --make-steady --steady-dir golden/steady/quick [--only PREFIX]\n# (each entry's `command` makes that one \
          alone; the run directories *.run/ hold their series.csv and are not kept).\n\n{}",
         toml::to_string(&manifest).expect("manifest serialises")
     );

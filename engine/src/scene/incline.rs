@@ -57,9 +57,12 @@ pub struct IntruderGeometry {
 
 impl Default for IntruderGeometry {
     fn default() -> Self {
+        // Resting on the base: of the heights scanned (5.8–15 d at 19.5°), the one with the
+        // least stagnant area; none makes the flow just above it extensional
+        // (docs/intruder-placement.md).
         IntruderGeometry {
             radius: 5.0,
-            height: 8.0,
+            height: 5.0 + BASE_TOP,
             x: 12.5,
         }
     }

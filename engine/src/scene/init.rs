@@ -45,16 +45,8 @@ impl SceneSpec {
                 return Err(at("duplicate id".into()));
             }
             let d = &r.disk;
-            if !(d.radius.is_finite() && d.radius >= 0.05 && d.radius <= 10.0) {
-                return Err(at(format!(
-                    "radius {} outside the allowed 0.05 <= r <= 10 d",
-                    d.radius
-                )));
-            }
-            if !(d.pos.is_finite() && d.vel.is_finite() && d.omega.is_finite()) {
-                return Err(at(
-                    "position, velocity and omega must be finite numbers".into()
-                ));
+            if let Some(m) = crate::state_check::disk_problem(d.pos, d.vel, d.omega, d.radius) {
+                return Err(at(m));
             }
             if d.pos.y < domain.y_low || d.pos.y > domain.y_high {
                 return Err(at(format!(

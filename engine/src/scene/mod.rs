@@ -114,8 +114,11 @@ impl Default for NumericsSpec {
 /// The scene-file format this build reads and writes (the `version` key). 2: the friction law
 /// `c_t = gamma_t m_eff` (format 1 had `tangential_damping`, c_t = ratio · c_n, which changed
 /// with k_n), speed-only settings outside the spec identity, partial files filled from the
-/// built-in defaults of their kind.
-pub const SCENE_FORMAT: u32 = 2;
+/// built-in defaults of their kind. 3: the intruder's default height moved from 8 d to resting
+/// on the base (`radius + BASE_TOP` = 5.8 d, chosen by the placement scan:
+/// docs/intruder-placement.md); a format-2 file is read as it was meant (migrated) unless it
+/// is an intruder scene that left the height to the default, which is refused.
+pub const SCENE_FORMAT: u32 = 3;
 
 /// A full scene: which geometry, its parameters, the grains, the material and the numerics.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -235,14 +238,17 @@ impl SceneSpec {
     pub fn from_toml(text: &str) -> Result<SceneSpec, EngineError> {
         // A complete file of this format parses directly (this keeps u64 seeds above i64::MAX,
         // which replica seeds are and which a TOML table of i64 integers cannot hold).
-        if let Ok(spec) = toml::from_str::<SceneSpec>(text) {
-            if spec.version == SCENE_FORMAT {
+        if let Ok(mut spec) = toml::from_str::<SceneSpec>(text) {
+            // A complete format-2 file states the intruder's height: it means what it meant.
+            if spec.version == SCENE_FORMAT || spec.version == 2 {
+                spec.version = SCENE_FORMAT;
                 spec.validate()?;
                 return Ok(spec);
             }
         }
         let mut table: toml::Table = text.parse().map_err(|e| toml_error(text, &e))?;
         check_version(&table)?;
+        table.insert("version".into(), toml::Value::Integer(SCENE_FORMAT as i64));
         let kind = match table.get("kind") {
             Some(toml::Value::String(k)) => k.clone(),
             _ => {
@@ -283,6 +289,9 @@ impl SceneSpec {
     pub fn identity(&self) -> SceneSpec {
         let d = NumericsSpec::default();
         let mut s = self.clone();
+        // A spec read from a format-2 checkpoint holds every value: its format number changes
+        // no bit (it only says how a partial file was filled in).
+        s.version = SCENE_FORMAT;
         s.numerics.parallel_threshold = d.parallel_threshold;
         s.numerics.parallel_min_threads = d.parallel_min_threads;
         s.numerics.dt_guard = d.dt_guard;
@@ -538,15 +547,34 @@ fn check_version(table: &toml::Table) -> Result<(), EngineError> {
              without it predates format 2 and its friction law; {show})"
         ))),
         Some(toml::Value::Integer(v)) if *v == SCENE_FORMAT as i64 => Ok(()),
+        // Format 3 changed one default: the intruder's height. A format-2 file means the same
+        // under format 3 unless it left that height to the default.
+        Some(toml::Value::Integer(2)) => {
+            let intruder = table.get("kind").and_then(|k| k.as_str()) == Some("intruder");
+            let height_given = table
+                .get("intruder")
+                .and_then(|i| i.as_table())
+                .is_some_and(|i| i.contains_key("height"));
+            if intruder && !height_given {
+                Err(EngineError::Scene(format!(
+                    "scene TOML: version = 2 leaves the intruder's height to the default, which \
+                     scene format {SCENE_FORMAT} moved from 8 d to resting on the base (5.8 d, \
+                     docs/intruder-placement.md): add `height = 8.0` under [intruder] to keep the \
+                     old placement, or set `version = {SCENE_FORMAT}` to take the new one"
+                )))
+            } else {
+                Ok(())
+            }
+        }
         Some(toml::Value::Integer(v)) if *v < SCENE_FORMAT as i64 => {
             Err(EngineError::Scene(format!(
-                "scene TOML: version = {v} is older than this build's scene format {SCENE_FORMAT} \
+                "scene TOML: version = {v} is older than format 2, the oldest this build reads \
              (format 2 replaced material.tangential_damping by gamma_t, a friction law that no \
              longer changes with kn); rewrite it from {show}"
             )))
         }
         Some(v) => Err(EngineError::Scene(format!(
-            "scene TOML: version = {v} is not a scene format this build reads (only \
+            "scene TOML: version = {v} is not a scene format this build reads (2 and \
              {SCENE_FORMAT}); upgrade grains or {show}"
         ))),
     }
@@ -594,7 +622,7 @@ mod tests {
     #[test]
     fn a_partial_file_takes_the_defaults_of_its_kind() {
         let spec = SceneSpec::from_toml(
-            "version = 2\nkind = \"incline\"\n[incline]\ntheta = 14.5\n[material]\ngamma_t = 30.0\n",
+            "version = 3\nkind = \"incline\"\n[incline]\ntheta = 14.5\n[material]\ngamma_t = 30.0\n",
         )
         .unwrap();
         let mut expected = SceneSpec::builtin("incline").unwrap();
@@ -613,18 +641,42 @@ mod tests {
         assert!(missing.contains("missing `version`"), "{missing}");
         let old = scene_error("version = 1\nkind = \"box\"\n");
         assert!(old.contains("older") && old.contains("gamma_t"), "{old}");
-        let newer = scene_error("version = 3\nkind = \"box\"\n");
+        let newer = scene_error("version = 4\nkind = \"box\"\n");
         assert!(newer.contains("upgrade grains"), "{newer}");
         let law =
-            scene_error("version = 2\nkind = \"box\"\n[material]\ntangential_damping = 20.0\n");
+            scene_error("version = 3\nkind = \"box\"\n[material]\ntangential_damping = 20.0\n");
         assert!(law.contains("replaced by gamma_t"), "{law}");
-        let unknown = scene_error("version = 2\nkind = \"box\"\nnumber = 3\n");
+        let unknown = scene_error("version = 3\nkind = \"box\"\nnumber = 3\n");
         assert!(unknown.contains("number"), "{unknown}");
+    }
+
+    /// Format 3 moved one default (the intruder's height): a format-2 file that relied on it
+    /// is refused, naming the change; every other format-2 file means what it meant.
+    #[test]
+    fn a_format_2_file_is_migrated_unless_it_relied_on_a_moved_default() {
+        let relied = scene_error("version = 2\nkind = \"intruder\"\n");
+        assert!(
+            relied.contains("height = 8.0") && relied.contains("5.8"),
+            "{relied}"
+        );
+        let kept =
+            SceneSpec::from_toml("version = 2\nkind = \"intruder\"\n[intruder]\nheight = 8.0\n")
+                .unwrap();
+        assert_eq!(kept.intruder.as_ref().unwrap().height, 8.0);
+        assert_eq!(kept.version, SCENE_FORMAT);
+        let incline = SceneSpec::from_toml("version = 2\nkind = \"incline\"\n").unwrap();
+        assert_eq!(incline, SceneSpec::builtin("incline").unwrap());
+        let mut full = SceneSpec::builtin("intruder").unwrap();
+        full.intruder.as_mut().unwrap().height = 8.0;
+        let old_text = full.to_toml().replace("version = 3", "version = 2");
+        let read = SceneSpec::from_toml(&old_text).unwrap();
+        assert_eq!(read, full);
+        assert!(read.same_identity(&SceneSpec { version: 2, ..full }));
     }
 
     #[test]
     fn a_toml_syntax_error_names_its_line_and_column_on_one_line() {
-        let e = scene_error("version = 2\nkind = \"box\"\nn = = 3\n");
+        let e = scene_error("version = 3\nkind = \"box\"\nn = = 3\n");
         assert!(e.contains("line 3, column"), "{e}");
         assert!(!e.contains('\n'), "{e}");
     }

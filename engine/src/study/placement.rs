@@ -140,7 +140,14 @@ pub fn measure(
         )
     });
     let fit_note = match (&fit, &jackknife) {
-        (Err(e), _) => Some(format!("no μ(I) fit: {e}")),
+        // The fit's message up to its numbers: "leaves mu_s undetermined or unphysical".
+        (Err(e), _) => Some(format!(
+            "no μ(I) fit: {}",
+            e.split(" (")
+                .next()
+                .unwrap_or(e)
+                .trim_start_matches("mu(I) fit ")
+        )),
         (Ok(_), None) => Some("a leave-one-block-out fit fails (no jackknife error)".into()),
         _ => None,
     };

@@ -1,0 +1,117 @@
+//! One validator for a state, whatever its source: a scene's preparation, an `--init` file, a
+//! checkpoint (whose checksum only proves the bytes are the ones written, not that whoever wrote
+//! them wrote a valid state: blake3 is not a MAC, anyone can reseal a file). Each refusal is one
+//! line, worded the same for every source; only the location prefix differs ("init file line
+//! 12 (id 3)", "checkpoint disk 7 (id 7)").
+
+use crate::error::EngineError;
+use crate::scene::SceneSpec;
+use crate::world::WorldState;
+use glam::DVec2;
+
+/// Smallest and largest radius a grain may have, in d.
+pub const MIN_RADIUS: f64 = 0.05;
+pub const MAX_RADIUS: f64 = 10.0;
+
+/// The largest step a state may be at: simulated time `step · dt` stays exact in f64 and the
+/// step counter cannot wrap within any run.
+pub const MAX_STEP: u64 = 1 << 53;
+
+/// What is wrong with one disk's geometry and motion, if anything.
+pub fn disk_problem(pos: DVec2, vel: DVec2, omega: f64, radius: f64) -> Option<String> {
+    if !(radius.is_finite() && (MIN_RADIUS..=MAX_RADIUS).contains(&radius)) {
+        return Some(format!(
+            "radius {radius} outside the allowed {MIN_RADIUS} <= r <= {MAX_RADIUS} d"
+        ));
+    }
+    if !(pos.is_finite() && vel.is_finite() && omega.is_finite()) {
+        return Some("position, velocity and omega must be finite numbers".into());
+    }
+    None
+}
+
+/// Refuses a state that no run of `spec` could have produced: arrays of different lengths, a
+/// grain count other than the spec's, duplicate ids, a bad disk, masses that do not match the
+/// radii and density, a moving fixed disk, a disk outside the domain, non-finite reference
+/// positions or a step counter near overflow.
+pub fn validate_state(
+    spec: &SceneSpec,
+    state: &WorldState,
+    source: &str,
+) -> Result<(), EngineError> {
+    let bad = |m: String| EngineError::Scene(format!("{source}: {m}"));
+    let p = &state.particles;
+    let n = p.bodies.len();
+    if p.loads.len() != n || p.ids.len() != n || p.mass.len() != n || state.ref_pos.len() != n {
+        return Err(bad(format!(
+            "inconsistent arrays ({n} disks, {} loads, {} ids, {} masses, {} reference positions)",
+            p.loads.len(),
+            p.ids.len(),
+            p.mass.len(),
+            state.ref_pos.len()
+        )));
+    }
+    if p.n_mobile != spec.n as usize || p.n_mobile > n {
+        return Err(bad(format!(
+            "the scene spec says n = {} grains, the state holds {} mobile of {n} disks",
+            spec.n, p.n_mobile
+        )));
+    }
+    if state.step > MAX_STEP {
+        return Err(bad(format!(
+            "step {} beyond the largest allowed 2^53",
+            state.step
+        )));
+    }
+    let mut ids = p.ids.clone();
+    ids.sort_unstable();
+    if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+        return Err(bad(format!("duplicate id {}", w[0])));
+    }
+    let domain = spec.domain();
+    let density = spec.material.density;
+    for (k, b) in p.bodies.iter().enumerate() {
+        let at = |m: String| bad(format!("disk {k} (id {}): {m}", p.ids[k]));
+        if let Some(m) = disk_problem(b.pos, b.vel, b.omega, b.radius) {
+            return Err(at(m));
+        }
+        if !state.ref_pos[k].is_finite() {
+            return Err(at("reference position must be finite".into()));
+        }
+        if b.pos.y < domain.y_low || b.pos.y > domain.y_high {
+            return Err(at(format!(
+                "y = {} outside the domain {} <= y <= {}",
+                b.pos.y, domain.y_low, domain.y_high
+            )));
+        }
+        let mass = density * std::f64::consts::PI * b.radius * b.radius;
+        let consistent =
+            |x: f64, want: f64| x.is_finite() && (x - want).abs() <= 1e-12 * want.abs();
+        if !consistent(p.mass[k], mass) {
+            return Err(at(format!(
+                "mass {} is not density · π r² = {mass} of its radius",
+                p.mass[k]
+            )));
+        }
+        if p.is_fixed(k) {
+            if b.inv_mass != 0.0 || b.inv_inertia != 0.0 || b.vel != DVec2::ZERO || b.omega != 0.0 {
+                return Err(at(
+                    "a fixed disk must have zero inverse mass, inverse inertia and velocity".into(),
+                ));
+            }
+        } else {
+            let inertia = crate::material::Material::disk_inertia(mass, b.radius);
+            if !(consistent(b.inv_mass, 1.0 / mass) && consistent(b.inv_inertia, 1.0 / inertia)) {
+                return Err(at(format!(
+                    "inverse mass {} and inverse inertia {} are not those of its radius and \
+                     density ({} and {})",
+                    b.inv_mass,
+                    b.inv_inertia,
+                    1.0 / mass,
+                    1.0 / inertia
+                )));
+            }
+        }
+    }
+    Ok(())
+}
