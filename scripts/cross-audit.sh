@@ -33,8 +33,10 @@ for t in aarch64-unknown-linux-gnu i686-unknown-linux-gnu; do
 done
 if rustup target list --installed 2>/dev/null | grep -qx wasm32-wasip1 && command -v wasmtime >/dev/null; then
     golden "wasm32-wasip1 (wasmtime)" env CARGO_TARGET_WASM32_WASIP1_RUNNER=wasmtime cargo test --release --test golden --target wasm32-wasip1
+elif rustup target list --installed 2>/dev/null | grep -qx wasm32-wasip1 && node -e "require('node:wasi')" 2>/dev/null; then
+    golden "wasm32-wasip1 (Node's WASI)" env "CARGO_TARGET_WASM32_WASIP1_RUNNER=node --no-warnings $PWD/scripts/wasi-run.mjs" cargo test --release --test golden --target wasm32-wasip1
 else
-    row "wasm32-wasip1" "skipped: target unavailable (rustup target or wasmtime missing)"
+    row "wasm32-wasip1" "skipped: target unavailable (rustup target add wasm32-wasip1; wasmtime or Node >= 20 missing)"
 fi
 cargo build --release -p grains-cli >/dev/null 2>&1
 if out=$(target/release/grains audit --quick 2>&1); then row "grains audit --quick" "$(echo "$out" | tail -1)"; else row "grains audit --quick" "FAILED: $(echo "$out" | tail -1)"; failed=1; fi

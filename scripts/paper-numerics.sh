@@ -2,9 +2,11 @@
 # Quick against paper numerics (docs/numerics-comparison.md): each case restarts from the
 # quick profile's shipped steady state (golden/steady/quick/CASE.ckpt, exported to CSV: the
 # positions and velocities of every grain and base disk) under the paper's numerics
-# (--profile paper: k_n = 1e6 mg/d, dt = t_c/50), relaxes until steady on the quick profile's
-# re-check windows (3 windows of 20, 5 %, at most 300), then averages exactly as the quick
-# reproduction does (same time, w, time blocks). Resumable: a case whose avg/cg.acc exists is
+# (--profile paper: k_n = 1e6 mg/d, dt = t_c/50), relaxes until steady by the criterion that made
+# the quick states (kinetic energy and mean speed over 3 windows of 50 time units within 3 % and
+# without drift, at most 1500; the quick profile's short re-check windows, 3 of 20 at 5 %, passed
+# a layer still accelerating by 1 % per 10 time units after the change of numerics), then
+# averages exactly as the quick reproduction does (same time, w, time blocks). Resumable: a case whose avg/cg.acc exists is
 # skipped. The shipped results are golden/paper-numerics/CASE.acc (copied from OUT/CASE/avg).
 # Usage: scripts/paper-numerics.sh GRAINS_BINARY OUT_DIR [CASE ...]
 #   CASE: incline-14.5 incline-17.5 intruder-19.5 silo-20 (the default: all four)
@@ -34,8 +36,8 @@ for case in "${cases[@]}"; do
     echo "$case: relaxing under the paper numerics"
     status=0
     "$bin" --threads 1 --profile paper run --scene "$kind" "${set[@]}" --init "$dir/start.csv" \
-      --until-steady --steady-window 20 --steady-windows 3 --steady-tolerance 0.05 \
-      --time 300 --series-every 1 --out "$dir/settle" || status=$?
+      --until-steady --steady-window 50 --steady-windows 3 --steady-tolerance 0.03 \
+      --time 1500 --series-every 1 --out "$dir/settle" || status=$?
     if [ $status -eq 0 ]; then echo yes > "$dir/settle/steady"; elif [ $status -eq 1 ]; then echo no > "$dir/settle/steady"; else exit $status; fi
   fi
   echo "$case: averaging $average time units, w = $width d"

@@ -7,6 +7,7 @@
 
 use crate::error::{io_failure, CliError, CliResult};
 use crate::files;
+use crate::runner::{self, RunFiles, RunPlan};
 use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
 use grains::cg::{Accumulator, Averaging, Header};
 use grains::ensemble::{replica_header, start_replica, Shard};
@@ -40,11 +41,13 @@ struct Cost {
     resumed: bool,
 }
 
+fn replica_names(k: u64) -> (String, String) {
+    (format!("r{k:06}.ckpt"), format!("r{k:06}.acc"))
+}
+
 fn replica_paths(dir: &Path, k: u64) -> (PathBuf, PathBuf) {
-    (
-        dir.join(format!("r{k:06}.ckpt")),
-        dir.join(format!("r{k:06}.acc")),
-    )
+    let (ckpt, acc) = replica_names(k);
+    (dir.join(ckpt), dir.join(acc))
 }
 
 /// `manifest-I-of-N.json`, beside `part-I-of-N.acc`.
@@ -170,6 +173,9 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     let start = Instant::now();
     // Shared by the replicas for the overall bar: simulated time and particle-steps done.
     let shared = Totals::default();
+    shared
+        .pending
+        .store(pending.len() as u64, std::sync::atomic::Ordering::Relaxed);
     let totals = Some((&shared, overall.as_ref(), start));
     let costs: Vec<CliResult<Cost>> = pending
         .par_iter()
@@ -179,6 +185,9 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
             if let Some(b) = &overall {
                 b.inc(1);
             } else if let Ok(c) = &cost {
+                shared
+                    .finished
+                    .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 eprintln!(
                     "replica {k} finished: {} steps, {:.3e} particle-steps/s",
                     c.steps,
@@ -300,6 +309,47 @@ struct Totals {
     /// Simulated time in units of 1e-6.
     micro_time: std::sync::atomic::AtomicU64,
     particle_steps: std::sync::atomic::AtomicU64,
+    /// Replicas to run in this invocation, and finished so far (for the log lines).
+    pending: std::sync::atomic::AtomicU64,
+    finished: std::sync::atomic::AtomicU64,
+    /// The last LOG_EVERY slot a line was printed for.
+    logged: std::sync::atomic::AtomicU64,
+}
+
+impl Totals {
+    /// Off a terminal: adds this chunk's work and, every `LOG_EVERY` seconds (whichever
+    /// replica gets there first), prints one line for the shard: replicas done, simulated
+    /// time, rate and the time left (from the simulated time still to run).
+    fn log_line(&self, plan: &EnsemblePlan, steps: u64, world: &World, since: Instant) {
+        use std::sync::atomic::Ordering::Relaxed;
+        let sim = self
+            .micro_time
+            .fetch_add((steps as f64 * world.dt() * 1e6) as u64, Relaxed) as f64
+            * 1e-6;
+        let ps = self
+            .particle_steps
+            .fetch_add(steps * world.particles.n_mobile as u64, Relaxed) as f64;
+        let secs = since.elapsed().as_secs();
+        let slot = secs / crate::runner::LOG_EVERY;
+        if slot == 0 || self.logged.fetch_max(slot, Relaxed) >= slot {
+            return;
+        }
+        let range = plan.shard.replicas(plan.replicas);
+        let per_replica = plan.averaging.settle_time + plan.averaging.average_time;
+        let total = per_replica * self.pending.load(Relaxed) as f64;
+        let left = (total - sim).max(0.0) / (sim / secs as f64).max(1e-12);
+        eprintln!(
+            "ensemble shard {}/{} (replicas {}..{}): {} finished, {sim:.1} of ~{total:.1} time \
+             units simulated, {:.3e} particle-steps/s, ETA {}",
+            plan.shard.index,
+            plan.shard.count,
+            range.start,
+            range.end,
+            self.finished.load(Relaxed),
+            ps / secs as f64,
+            crate::runner::eta(left)
+        );
+    }
 }
 
 type SharedProgress<'a> = Option<(&'a Totals, Option<&'a ProgressBar>, Instant)>;
@@ -313,7 +363,7 @@ fn run_replica(
 ) -> CliResult<Cost> {
     let (ckpt, done) = replica_paths(dir, k);
     let start = Instant::now();
-    let (mut world, mut averaging, resumed) = match std::fs::read(&ckpt) {
+    let (mut world, averaging, resumed) = match std::fs::read(&ckpt) {
         Ok(bytes) => {
             let ck = grains::Checkpoint::decode(&bytes)
                 .map_err(|e| CliError::Failure(format!("{}: {e}", ckpt.display())))?;
@@ -343,41 +393,19 @@ fn run_replica(
         b
     });
     let first_step = world.step;
-    let chunk = 2000;
-    let mut last_write = Instant::now();
-    loop {
-        let left = averaging.remaining_steps(&world);
-        if left == 0 {
-            break;
+    // The shared display: this replica's bar (a terminal) or the shard's log line.
+    let show = |steps: u64, w: &World| {
+        if let Some((t, None, since)) = totals {
+            t.log_line(plan, steps, w, since);
         }
-        if let Some(signal) = crate::interrupt::received() {
-            if world.step > first_step {
-                files::write_checkpoint(
-                    &ckpt,
-                    &world,
-                    vec![(ATTACHMENT.to_string(), averaging.encode())],
-                )?;
-            }
-            if let Some(b) = bar {
-                b.finish_and_clear();
-            }
-            return Err(CliError::Interrupted {
-                signal,
-                message: format!("replica {k} stopped at step {}", world.step),
-            });
-        }
-        let n = left.min(chunk);
-        averaging
-            .run(&mut world, n)
-            .map_err(|e| CliError::Failure(format!("replica {k}: {e}")))?;
         if let Some((t, Some(overall), since)) = totals {
             use std::sync::atomic::Ordering::Relaxed;
             let sim = t
                 .micro_time
-                .fetch_add((n as f64 * world.dt() * 1e6) as u64, Relaxed);
+                .fetch_add((steps as f64 * w.dt() * 1e6) as u64, Relaxed);
             let ps = t
                 .particle_steps
-                .fetch_add(n * world.particles.n_mobile as u64, Relaxed);
+                .fetch_add(steps * w.particles.n_mobile as u64, Relaxed);
             let secs = since.elapsed().as_secs_f64().max(1e-9);
             overall.set_message(format!(
                 "simulated {:.1} time units, {:.3e} particle-steps/s",
@@ -386,27 +414,48 @@ fn run_replica(
             ));
         }
         if let Some(b) = &bar {
-            b.set_position(world.step);
-            b.set_message(format!("{:.2}", world.time()));
+            b.set_position(w.step);
+            b.set_message(format!("{:.2}", w.time()));
         }
-        if last_write.elapsed().as_secs_f64() >= plan.checkpoint_every {
-            files::write_checkpoint(
-                &ckpt,
-                &world,
-                vec![(ATTACHMENT.to_string(), averaging.encode())],
-            )?;
-            last_write = Instant::now();
-        }
+    };
+    let (ckpt_name, acc_name) = replica_names(k);
+    let run_plan = RunPlan {
+        steps: averaging.remaining_steps(&world),
+        out: dir.to_path_buf(),
+        files: RunFiles {
+            checkpoint: ckpt_name,
+            accumulator: acc_name,
+            manifest: false,
+        },
+        progress: Some(&show),
+        checkpoint_every: plan.checkpoint_every,
+        series_stride: 0,
+        frame_stride: 0,
+        until_steady: None,
+        steady_restored: None,
+        stop_after_averaging: true,
+        rerun_hint: Some("rerun the same command".into()),
+    };
+    let outcome = runner::run(&mut world, &run_plan, Some(averaging));
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    match outcome {
+        Ok(()) => {}
+        Err(e @ CliError::Interrupted { .. }) => return Err(e),
+        Err(e) => return Err(CliError::Failure(format!("replica {k}: {e}"))),
     }
     if plan.keep_end_state && k == plan.shard.replicas(plan.replicas).start {
         files::write_checkpoint(&plan.out.join("end-state.ckpt"), &world, Vec::new())?;
     }
-    files::write_atomic(&done, &averaging.acc.encode())?;
+    // The run wrote the replica's accumulator (`done`); its end checkpoint is not needed.
+    if !done.is_file() {
+        return Err(CliError::Failure(format!(
+            "replica {k} wrote no accumulator"
+        )));
+    }
     if ckpt.exists() {
         std::fs::remove_file(&ckpt).map_err(|e| io_failure(&ckpt, e))?;
-    }
-    if let Some(b) = bar {
-        b.finish_and_clear();
     }
     let steps = world.step - first_step;
     Ok(Cost {

@@ -81,7 +81,15 @@ pub fn remove_stale_temporaries(dir: &Path, owned: impl Fn(&str) -> bool) -> Cli
     Ok(())
 }
 
+/// Creates an output directory (and its parents); a path that exists and is not a directory
+/// is bad input (exit 2), not a failure.
 pub fn create_dir(dir: &Path) -> CliResult<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::BadInput(format!(
+            "invalid --out = {}: it is a file, allowed a directory (new or existing)",
+            dir.display()
+        )));
+    }
     std::fs::create_dir_all(dir).map_err(|e| io_failure(dir, e))
 }
 

@@ -1,6 +1,8 @@
 //! `grains fuzz`: a bounded mutational fuzz run of the hostile-input decoders — the checkpoint
 //! decoder, the accumulator-part decoder and the scene TOML parser — from seeds made in-process
-//! (a real checkpoint, a real part, every built-in scene's TOML). Mutations: bit flips, random
+//! (a real checkpoint, a real part, every built-in scene's TOML), and the checkpoint again with
+//! every mutant resealed (a fresh checksum) so the decoding and validation behind the checksum
+//! are fuzzed too. Mutations: bit flips, random
 //! bytes, random 8-byte words (to hit length fields), truncations, splices; for TOML also value
 //! and line edits. Counts inputs, rejections and acceptances; any panic or an input taking over
 //! a second fails the run.
@@ -33,6 +35,13 @@ fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
             w.run(50)?;
             vec![w.checkpoint(Vec::new()).encode()]
         }
+        // The checkpoint without its checksum: every mutant is resealed (`reseal`), so the
+        // decoding and validation behind the checksum are what is fuzzed.
+        "checkpoint-resealed" => {
+            w.run(50)?;
+            let bytes = w.checkpoint(Vec::new()).encode();
+            vec![bytes[..bytes.len() - 32].to_vec()]
+        }
         "accumulator" => {
             let plan = AveragingPlan {
                 settle_time: 0.0,
@@ -53,7 +62,7 @@ fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
             .collect::<Result<_, _>>()?,
         other => {
             return Err(CliError::BadInput(format!(
-                "invalid --target = {other}: allowed checkpoint | accumulator | scene"
+                "invalid --target = {other}: allowed checkpoint | checkpoint-resealed | accumulator | scene"
             )))
         }
     })
@@ -119,8 +128,22 @@ fn mutate(rng: &mut Rng, seed: &[u8], pool: &[Vec<u8>], text: bool) -> Vec<u8> {
     b
 }
 
+/// `bytes` with a fresh blake3 appended, as anyone can reseal a file.
+fn reseal(bytes: &[u8]) -> Vec<u8> {
+    let mut out = bytes.to_vec();
+    out.extend_from_slice(blake3::hash(bytes).as_bytes());
+    out
+}
+
 fn decode(target: &str, bytes: &[u8]) -> bool {
     match target {
+        // Restored, the state must also step (a fault is an answer; a panic is not).
+        "checkpoint-resealed" => Checkpoint::decode(&reseal(bytes))
+            .and_then(|ck| grains::World::restore(&ck))
+            .is_ok_and(|mut w| {
+                let _ = w.run(5);
+                true
+            }),
         "checkpoint" => Checkpoint::decode(bytes)
             .and_then(|ck| grains::World::restore(&ck))
             .is_ok(),
@@ -162,7 +185,9 @@ pub fn run(target: &str, seconds: f64, seed: u64) -> CliResult<()> {
         "fuzz {target}: {} inputs, {} rejected, {} accepted ({} differing from a seed), {} panics, {} over 1 s ({:.0} s)",
         stats.inputs, stats.rejected, stats.accepted, stats.accepted_changed, stats.panics, stats.slow, seconds
     );
-    let binary = target != "scene";
+    // A resealed mutant may be a valid state (a velocity changed a little): accepting it is
+    // right; only panics and slow inputs fail.
+    let binary = target == "checkpoint" || target == "accumulator";
     if stats.panics > 0 || stats.slow > 0 || (binary && stats.accepted_changed > 0) {
         return Err(CliError::Failure(format!(
             "fuzz {target}: {} panics, {} slow inputs",

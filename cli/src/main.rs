@@ -1,5 +1,6 @@
 //! `grains`: the command-line front end. Commands, files, progress; no physics here.
 
+mod args;
 mod audit;
 mod bench;
 mod calibrate;
@@ -85,10 +86,14 @@ enum Command {
     },
     /// Bounded fuzz run of a decoder: checkpoint | accumulator | scene.
     Fuzz {
+        /// checkpoint | checkpoint-resealed (mutants get a fresh checksum, so the decoding and
+        /// validation behind it are fuzzed) | accumulator | scene.
         #[arg(long)]
         target: String,
-        #[arg(long, default_value_t = 60.0)]
+        /// Wall seconds to fuzz for.
+        #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
         seconds: f64,
+        /// Seed of the mutations (a run is reproducible from it).
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
@@ -222,15 +227,15 @@ struct OutputArgs {
     #[arg(long)]
     out: PathBuf,
     /// Wall seconds between periodic checkpoints.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
     checkpoint_every: f64,
     /// Write DIR/series.csv (time, kinetic energy, mean velocity, discharged) every this much
     /// simulated time.
-    #[arg(long)]
+    #[arg(value_parser = args::positive, long)]
     series_every: Option<f64>,
     /// Write DIR/frames/frame-STEP.png (a snapshot coloured by speed) every this much simulated
     /// time: the frames of an animation (e.g. `ffmpeg -pattern_type glob -i 'frames/*.png'`).
-    #[arg(long)]
+    #[arg(value_parser = args::positive, long)]
     frames: Option<f64>,
     /// Averaging (for `resume`: only if the checkpoint carries none).
     #[command(flatten)]
@@ -272,19 +277,19 @@ impl SteadyArgs {
 #[derive(Args)]
 struct AveragingArgs {
     /// Simulated time to run before coarse-grained averaging starts.
-    #[arg(long, requires = "average")]
+    #[arg(value_parser = args::non_negative, long, requires = "average")]
     settle: Option<f64>,
     /// Simulated time to average over; writes DIR/cg.acc.
-    #[arg(long)]
+    #[arg(value_parser = args::positive, long)]
     average: Option<f64>,
     /// Simulated time between snapshots.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(value_parser = args::positive, long, default_value_t = 0.1)]
     sample_every: f64,
     /// Coarse-graining (box kernel) width w in d.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(value_parser = args::positive, long, default_value_t = 1.0)]
     cg_width: f64,
     /// Time blocks for the error estimate of a single run.
-    #[arg(long, default_value_t = 10)]
+    #[arg(value_parser = args::count, long, default_value_t = 10)]
     time_blocks: u64,
 }
 
@@ -310,7 +315,7 @@ struct EnsembleArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// Number of replicas, each from its own preparation.
-    #[arg(long)]
+    #[arg(value_parser = args::replicas, long)]
     replicas: u64,
     /// Ensemble seed; replica k uses a seed derived from (seed, k).
     #[arg(long)]
@@ -322,19 +327,19 @@ struct EnsembleArgs {
     #[arg(long)]
     out: PathBuf,
     /// Wall seconds between a running replica's checkpoints.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
     checkpoint_every: f64,
     /// Simulated time each replica runs before averaging.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(value_parser = args::non_negative, long, default_value_t = 0.0)]
     settle: f64,
     /// Simulated time each replica averages over.
-    #[arg(long)]
+    #[arg(value_parser = args::positive, long)]
     average: f64,
     /// Simulated time between snapshots.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(value_parser = args::positive, long, default_value_t = 0.1)]
     sample_every: f64,
     /// Coarse-graining (box kernel) width w in d.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(value_parser = args::positive, long, default_value_t = 1.0)]
     cg_width: f64,
     /// Discard this shard's replicas made with other settings and start them over (without
     /// it, such replicas are refused, naming the setting that differs).
@@ -376,13 +381,13 @@ struct BenchArgs {
     #[arg(long)]
     from: Option<PathBuf>,
     /// Simulated time to run before timing (default 20 from a fresh scene, 0 with --from).
-    #[arg(long)]
+    #[arg(value_parser = args::non_negative, long)]
     warmup_time: Option<f64>,
     /// Timed steps.
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(value_parser = args::count, long, default_value_t = 100_000)]
     steps: u64,
     /// Replicate the starting state this many times along x (incline/box), for size scaling.
-    #[arg(long, default_value_t = 1)]
+    #[arg(value_parser = args::tile, long, default_value_t = 1)]
     tile: u32,
 }
 
@@ -413,7 +418,7 @@ struct ReproduceArgs {
     #[arg(long)]
     plan_only: bool,
     /// Wall seconds between a running case's checkpoints.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
     checkpoint_every: f64,
     /// Compare the verdicts with those of a stored fits.json (e.g. golden/expected/quick/fits.json)
     /// and exit 1 naming every claim whose verdict changed (for a lab's CI).
@@ -442,7 +447,28 @@ fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> {
 }
 
 fn main() {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                e.exit();
+            }
+            // Bad input is one line (the contract of exit code 2): clap's first line names
+            // the option, the value and, from `args`, the allowed range.
+            let text = e.to_string();
+            eprintln!(
+                "{}",
+                text.lines().next().unwrap_or("error: invalid arguments")
+            );
+            std::process::exit(2);
+        }
+    };
     interrupt::install();
     figures::register_font();
     let mut pool = rayon::ThreadPoolBuilder::new();
@@ -683,6 +709,8 @@ fn execute(
     };
     let plan = runner::RunPlan {
         steps,
+        files: runner::RunFiles::default(),
+        progress: None,
         series_stride: series_stride(output.series_every, world.dt(), "--series-every")?,
         frame_stride: series_stride(output.frames, world.dt(), "--frames")?,
         until_steady: output.steady.criterion(),

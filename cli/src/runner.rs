@@ -1,6 +1,8 @@
-//! The step loop of `run` and `resume`: progress, periodic checkpoints (so an interrupted run
-//! loses at most one interval), and fault handling (the last good state is written before the
-//! error is reported).
+//! The one step loop of the program (`run`, `resume`, every `ensemble` replica, every
+//! `reproduce` case and `--make-steady`): averaging and steady-state detection as observers of
+//! each step, series and frames on their strides, periodic checkpoints (so a kill loses at most
+//! one interval), SIGINT/SIGTERM (a checkpoint, then how to continue), progress, and one fault
+//! policy (the last good state is written before the error is reported).
 
 use crate::error::{CliError, CliResult};
 use crate::files;
@@ -15,9 +17,35 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-pub struct RunPlan {
+/// Where a run's files go: a run's own DIR (`RunFiles::default()`: state.ckpt, cg.acc and
+/// manifest.json), or a replica's two files in an ensemble's shared replicas/ folder.
+#[derive(Clone, Debug)]
+pub struct RunFiles {
+    pub checkpoint: String,
+    pub accumulator: String,
+    /// Write DIR/manifest.json (run-level facts; replicas have their shard's manifest).
+    pub manifest: bool,
+}
+
+impl Default for RunFiles {
+    fn default() -> Self {
+        RunFiles {
+            checkpoint: "state.ckpt".into(),
+            accumulator: "cg.acc".into(),
+            manifest: true,
+        }
+    }
+}
+
+/// A progress observer that replaces the run's own bar or log lines (an ensemble's shared
+/// display): called after every chunk with the steps just done and the world.
+pub type ProgressHook<'a> = &'a (dyn Fn(u64, &World) + Sync);
+
+pub struct RunPlan<'a> {
     pub steps: u64,
     pub out: PathBuf,
+    pub files: RunFiles,
+    pub progress: Option<ProgressHook<'a>>,
     /// Wall seconds between periodic checkpoints.
     pub checkpoint_every: f64,
     /// Write DIR/series.csv with one row every this many steps (0 = no series).
@@ -84,10 +112,21 @@ fn series_row(world: &World) -> String {
 /// checkpoint, and writes DIR/cg.acc at the end.
 pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) -> CliResult<()> {
     files::create_dir(&plan.out)?;
-    let ckpt = plan.out.join("state.ckpt");
+    let ckpt = plan.out.join(&plan.files.checkpoint);
     let start_step = world.step;
     let start_discharged = world.discharged;
-    let progress = Progress::new(plan.steps, world.dt(), world.particles.n_mobile);
+    let label = plan
+        .rerun_hint
+        .as_ref()
+        .and(plan.out.file_name())
+        .map_or_else(|| "run".to_string(), |n| n.to_string_lossy().to_string());
+    let progress = Progress::new(
+        plan.steps,
+        world.dt(),
+        world.particles.n_mobile,
+        label,
+        plan.progress.is_none(),
+    );
     let chunk = (2_000_000 / world.particles.len().max(1)).clamp(1, 2000) as u64;
     let mut watch = plan
         .until_steady
@@ -115,9 +154,12 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
                 progress.finish();
                 series.write()?;
                 let good = write_state(&ckpt, world, &last_good.0, last_good.1.clone())?;
-                let mut m = manifest::run_manifest(&good, start_step, start_discharged, "fault");
-                m["fault"] = serde_json::json!(e.to_string());
-                write_manifest(&plan.out, &m)?;
+                if plan.files.manifest {
+                    let mut m =
+                        manifest::run_manifest(&good, start_step, start_discharged, "fault");
+                    m["fault"] = serde_json::json!(e.to_string());
+                    write_manifest(&plan.out, &m)?;
+                }
                 return Err(CliError::Failure(format!(
                     "{e}; the last good state (step {}) is in {}",
                     last_good.0.step,
@@ -145,12 +187,17 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
         done += n;
         last_good = (world.state(), attachments(&averaging, &watch));
         progress.update(done, world);
+        if let Some(hook) = plan.progress {
+            hook(n, world);
+        }
         if let Some(signal) = crate::interrupt::received() {
             progress.finish();
             series.write()?;
             files::write_checkpoint(&ckpt, world, last_good.1.clone())?;
-            let m = manifest::run_manifest(world, start_step, start_discharged, "interrupted");
-            write_manifest(&plan.out, &m)?;
+            if plan.files.manifest {
+                let m = manifest::run_manifest(world, start_step, start_discharged, "interrupted");
+                write_manifest(&plan.out, &m)?;
+            }
             let how = match &plan.rerun_hint {
                 Some(h) => h.clone(),
                 None => format!(
@@ -186,11 +233,11 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
     files::write_checkpoint(&ckpt, world, attachments(&averaging, &watch))?;
     let mut m = manifest::run_manifest(world, start_step, start_discharged, "ok");
     if let Some(a) = &averaging {
-        let acc_path = plan.out.join("cg.acc");
+        let acc_path = plan.out.join(&plan.files.accumulator);
         files::write_atomic(&acc_path, &a.acc.encode())?;
         let samples: u64 = a.acc.blocks.iter().map(|b| b.samples).sum();
         m["cg"] = serde_json::json!({
-            "file": "cg.acc",
+            "file": plan.files.accumulator,
             "samples": samples,
             "blocks": a.acc.blocks.len(),
             "averaging_complete": world.step >= a.end_step,
@@ -213,7 +260,9 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
             "last_window_mean_speeds": w.speed_history,
         });
     }
-    write_manifest(&plan.out, &m)?;
+    if plan.files.manifest {
+        write_manifest(&plan.out, &m)?;
+    }
     match (&watch, steady_at) {
         (Some(w), None) => Err(CliError::Failure(format!(
             "the flow did not become steady within the run (last window means of the kinetic \
@@ -304,7 +353,8 @@ pub fn write_manifest(dir: &Path, m: &serde_json::Value) -> CliResult<()> {
     files::write_atomic(&dir.join("manifest.json"), text.as_bytes())
 }
 
-/// A progress bar on a terminal; a plain line every minute otherwise.
+/// A progress bar on a terminal; otherwise a labelled line every `LOG_EVERY` seconds with the
+/// rate and the time left (what a batch log needs: which run, how fast, when it ends).
 struct Progress {
     bar: Option<ProgressBar>,
     start: Instant,
@@ -312,11 +362,30 @@ struct Progress {
     total: u64,
     dt: f64,
     n_mobile: usize,
+    label: String,
+    /// False when a `ProgressHook` shows the progress instead.
+    shown: bool,
+}
+
+/// Seconds between progress lines off a terminal.
+pub const LOG_EVERY: u64 = 60;
+
+/// "1h05m", "4m10s", "12s".
+pub fn eta(seconds: f64) -> String {
+    if !seconds.is_finite() || seconds < 0.0 {
+        return "?".into();
+    }
+    let s = seconds.round() as u64;
+    match (s / 3600, (s % 3600) / 60, s % 60) {
+        (0, 0, sec) => format!("{sec}s"),
+        (0, m, sec) => format!("{m}m{sec:02}s"),
+        (h, m, _) => format!("{h}h{m:02}m"),
+    }
 }
 
 impl Progress {
-    fn new(total: u64, dt: f64, n_mobile: usize) -> Progress {
-        let bar = std::io::stderr().is_terminal().then(|| {
+    fn new(total: u64, dt: f64, n_mobile: usize, label: String, shown: bool) -> Progress {
+        let bar = (shown && std::io::stderr().is_terminal()).then(|| {
             let b = ProgressBar::new(total);
             b.set_style(
                 ProgressStyle::with_template(
@@ -334,6 +403,8 @@ impl Progress {
             total,
             dt,
             n_mobile,
+            label,
+            shown,
         }
     }
 
@@ -349,12 +420,16 @@ impl Progress {
         if let Some(b) = &self.bar {
             b.set_position(done);
             b.set_message(msg);
-        } else if self.last_log.get().elapsed().as_secs() >= 60 {
+        } else if self.shown && self.last_log.get().elapsed().as_secs() >= LOG_EVERY {
             self.last_log.set(Instant::now());
+            let left = self.total.saturating_sub(done) as f64 / rate;
             eprintln!(
-                "progress: {done}/{} steps, t = {msg}, sim time per wall s {:.3}",
+                "{}: {:.1}% ({done}/{} steps), t = {msg}, sim time per wall s {:.3}, ETA {}",
+                self.label,
+                100.0 * done as f64 / self.total.max(1) as f64,
                 self.total,
-                done as f64 * self.dt / secs
+                done as f64 * self.dt / secs,
+                eta(left)
             );
         }
     }

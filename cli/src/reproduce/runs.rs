@@ -149,6 +149,8 @@ fn run_from_steady(
     };
     let plan = RunPlan {
         steps: averaging.remaining_steps(&world),
+        files: crate::runner::RunFiles::default(),
+        progress: None,
         out: dir.clone(),
         checkpoint_every: opts.checkpoint_every,
         series_stride: 0,

@@ -79,6 +79,8 @@ pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
             let work = out.join(format!("{}.run", case.name));
             let plan = RunPlan {
                 steps: (c.max_settle / world.dt()).round() as u64,
+                files: runner::RunFiles::default(),
+                progress: None,
                 out: work.clone(),
                 checkpoint_every: 60.0,
                 series_stride: ((1.0 / world.dt()).round() as u64).max(1),
