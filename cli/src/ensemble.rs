@@ -11,7 +11,7 @@ use crate::runner::{self, RunFiles, RunPlan};
 use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
 use grains::cg::{Accumulator, Averaging, Header};
 use grains::ensemble::{replica_header, start_replica, Shard};
-use grains::{SceneKind, SceneSpec, World};
+use grains::{SceneSpec, World};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -244,12 +244,8 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     } else {
         total.seconds / pending.len() as f64
     };
-    let paper_replicas = match plan.spec.kind {
-        SceneKind::Incline => 20.0,
-        SceneKind::Intruder => 100.0,
-        SceneKind::Silo => 200.0,
-        SceneKind::Box => f64::NAN,
-    };
+    let paper_replicas =
+        grains::reproduce::plan::paper_replicas(plan.spec.kind).map_or(f64::NAN, |r| r as f64);
     let manifest = serde_json::json!({
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "scene": plan.spec.kind.name(),

@@ -13,6 +13,7 @@ mod fit_cmd;
 mod fuzz;
 mod interrupt;
 mod manifest;
+mod numerics_cmd;
 mod placement;
 mod render;
 mod reproduce;
@@ -141,6 +142,9 @@ enum StudyKind {
     /// intruder, stagnant area, span of I and the mu(I) fit's I0 per height, and the default
     /// height by the stated rule; placement.json/csv/md in --out.
     IntruderPlacement(placement::PlacementArgs),
+    /// Compare two accumulators of one quick-plan case averaged alike under two numerics (the
+    /// report's quick-against-paper table and Holm's test, for any pair).
+    NumericsCompare(numerics_cmd::NumericsArgs),
     /// Sweep t_c/dt, kn and scheme; cost and errors (collision, gas, steady incline flow).
     Accuracy {
         /// A steady incline checkpoint to start every setting from (default: the shipped
@@ -587,6 +591,9 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
         Command::Study {
             which: StudyKind::IntruderPlacement(a),
         } => placement::run(&a),
+        Command::Study {
+            which: StudyKind::NumericsCompare(a),
+        } => numerics_cmd::run(&a),
         Command::Audit { scene, quick } => audit::run(&scene, quick),
         Command::Fuzz {
             target,

@@ -141,6 +141,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         widths: _,
         claims: verdicts,
         numerics,
+        intruder,
     } = study;
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
@@ -165,6 +166,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         figures: &figures,
         run_seconds,
         numerics: numerics.as_ref(),
+        intruder: intruder.as_ref(),
         numerics_manifest: &numerics_manifest,
     })?;
     for c in &verdicts {

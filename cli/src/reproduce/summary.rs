@@ -28,6 +28,7 @@ pub struct Summary<'a> {
     pub run_seconds: f64,
     pub numerics: Option<&'a NumericsComparison>,
     pub numerics_manifest: &'a super::paper_numerics::Manifest,
+    pub intruder: Option<&'a grains::study::placement::Placement>,
 }
 
 fn est(e: Estimate) -> Value {
@@ -96,6 +97,7 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "rejected": n.joint.rejected.len(),
             "skipped": n.skipped.iter().map(|(c, why)| json!({"case": c, "why": why})).collect::<Vec<_>>(),
         })),
+        "intruder_19_5": s.intruder.map(|p| serde_json::to_value(p).expect("serialises")),
         "claims": s.claims.iter().map(|c| json!({
             "id": c.id, "claim": c.claim, "criterion": c.criterion,
             "verdict": c.verdict.word(), "evidence": c.evidence,
@@ -232,6 +234,9 @@ fn blocks(s: &Summary) -> Vec<Block> {
             .collect(),
     });
     b.push(Block::Para(exclusions(s.results)));
+    if let Some(p) = s.intruder {
+        b.extend(intruder_blocks(p, s.fits));
+    }
     if let Some(n) = s.numerics {
         b.extend(numerics_blocks(n, s.numerics_manifest));
     }
@@ -431,4 +436,69 @@ fn numerics_blocks(
         )));
     }
     b
+}
+
+/// The intruder of the paper's figures: ψ above it, its stagnant area, its μ(I) fit.
+fn intruder_blocks(p: &grains::study::placement::Placement, fits: &[GeometryFits]) -> Vec<Block> {
+    use grains::reproduce::claims_flow::{INTRUDER_BAND, STAGNANT_FRACTION};
+    let psi = p
+        .psi_above
+        .map_or("no cell with a defined ψ".to_string(), |(m, e, n)| {
+            format!("{m:+.3} ± {e:.3} over {n} cells")
+        });
+    let fit = match fits
+        .iter()
+        .find(|f| f.name == "intruder")
+        .map(|f| (&f.mu, &f.jackknife))
+    {
+        Some((Ok(r), Some(j))) => {
+            let rel = (j.mu_errors[2] / r.values[2]).abs();
+            format!(
+                "the μ(I) fit of 18, 19 and 19.5° pooled gives I₀ = {:.3} ± {:.3} (jackknife, \
+                 {:.0} % relative){}",
+                r.values[2],
+                j.mu_errors[2],
+                100.0 * rel,
+                if rel < 0.5 {
+                    ""
+                } else {
+                    ": not determined (above 50 %)"
+                }
+            )
+        }
+        Some((Ok(r), None)) => format!(
+            "the μ(I) fit of 18, 19 and 19.5° pooled gives I₀ = {:.3} ± {:.3} (formal; no \
+             jackknife)",
+            r.values[2], r.errors[2]
+        ),
+        Some((Err(e), _)) => format!(
+            "no μ(I) fit determines I₀ ({}; {} kept cells of 18, 19 and 19.5° pooled): at \
+             19.5° they span only I = {:.3}–{:.3}, a stretch of the curve too short and too far \
+             below saturation for three parameters, and no placement scanned does better \
+             (docs/intruder-placement.md: one angle's fit is undetermined at every height); \
+             the paper draws fits only for the incline and the silo",
+            e.split(" (").next().unwrap_or(e),
+            fits.iter()
+                .find(|f| f.name == "intruder")
+                .map_or(0, |f| f.points),
+            p.inertial_min,
+            p.inertial_max
+        ),
+        None => "no intruder data".into(),
+    };
+    vec![
+        Block::Heading("Intruder (θ = 19.5°)".into()),
+        Block::Para(format!(
+            "Centre {} d above the base line (the placement of the Model choices). ψ in the band \
+             above it (cells above its centre within {INTRUDER_BAND} d of its surface, the ψ map \
+             unfiltered): {psi}. Stagnant area (cells inside the material slower than {}% of the \
+             surface speed): {:.0} d². Kept cells: {}, I = {:.3}–{:.3}; {fit}.",
+            p.height,
+            100.0 * STAGNANT_FRACTION,
+            p.stagnant_area,
+            p.kept,
+            p.inertial_min,
+            p.inertial_max
+        )),
+    ]
 }

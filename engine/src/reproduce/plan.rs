@@ -211,13 +211,21 @@ fn tiny_scene(geometry: SceneKind) -> Vec<(String, String)> {
     }
 }
 
+/// The paper's replica counts: 20 incline, 100 intruder and 200 silo runs (none for the box).
+pub fn paper_replicas(geometry: SceneKind) -> Option<u64> {
+    match geometry {
+        SceneKind::Incline => Some(20),
+        SceneKind::Intruder => Some(100),
+        SceneKind::Silo => Some(200),
+        SceneKind::Box => None,
+    }
+}
+
 fn replicas(profile: Profile, geometry: SceneKind) -> u64 {
-    match (profile, geometry) {
-        (Profile::Quick, _) => 1,
-        (Profile::Tiny, _) => 2,
-        (Profile::Paper, SceneKind::Incline) => 20,
-        (Profile::Paper, SceneKind::Intruder) => 100,
-        (Profile::Paper, _) => 200,
+    match profile {
+        Profile::Quick => 1,
+        Profile::Tiny => 2,
+        Profile::Paper => paper_replicas(geometry).unwrap_or(1),
     }
 }
 

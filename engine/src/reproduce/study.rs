@@ -36,6 +36,9 @@ pub struct Study {
     pub claims: Vec<Claim>,
     /// Quick against paper numerics on the cases that have a paper-numerics accumulator.
     pub numerics: Option<NumericsComparison>,
+    /// The intruder of the paper's figures (19.5°) measured as the placement scan measures
+    /// each height: ψ above it, stagnant area, span of I.
+    pub intruder: Option<crate::study::placement::Placement>,
 }
 
 impl Profile {
@@ -125,7 +128,15 @@ pub fn analyse(
         })
         .collect();
     let numerics = (!triples.is_empty()).then(|| compare_all(&triples, &filters));
+    let intruder = inputs
+        .iter()
+        .find(|i| i.case.geometry == SceneKind::Intruder && i.case.parameter == 19.5)
+        .and_then(|i| {
+            crate::study::placement::measure(i.case, i.acc, &filters, i.start_steady != Some(false))
+                .ok()
+        });
     Ok(Study {
+        intruder,
         numerics,
         filters,
         results,
