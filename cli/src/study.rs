@@ -286,76 +286,80 @@ fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, path: &Path) ->
         (a.min(p.1), b.max(p.1))
     });
     let ymax = pts.iter().fold(1e-3f64, |a, p| a.max(p.2));
-    let root = SVGBackend::new(path, (900, 640)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = ChartBuilder::on(&root)
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 640)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let mut chart = ChartBuilder::on(&root)
         .caption("Accuracy against cost: steady incline flow velocity vs reference (VV, kn 1e6, t_c/200)", ("sans-serif", 18))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d((xmin * 0.7..xmax * 1.4).log_scale(), (1e-4f64..ymax * 2.0).log_scale())
         .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("wall seconds per simulated time unit (incline, 1500 grains)")
-        .y_desc("relative error of the bulk flow velocity")
-        .draw()
-        .map_err(plot_err)?;
-    let palette = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
-    let mut k = 0;
-    for scheme in Scheme::ALL {
-        for kn in [1.0e4, 1.0e5, 1.0e6] {
-            let mut series: Vec<(f64, f64)> = pts
-                .iter()
-                .filter(|p| p.0.scheme == scheme && p.0.kn == kn)
-                .map(|p| (p.1, p.2))
-                .collect();
-            if series.is_empty() {
-                continue;
-            }
-            series.sort_by(|a, b| a.0.partial_cmp(&b.0).expect("finite"));
-            let color = palette[k % palette.len()];
-            k += 1;
-            chart
-                .draw_series(LineSeries::new(series.clone(), color.stroke_width(2)))
-                .map_err(plot_err)?
-                .label(format!("{} kn={kn:e}", scheme.name()))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-            chart
-                .draw_series(series.iter().map(|p| Circle::new(*p, 3, color.filled())))
-                .map_err(plot_err)?;
-        }
-    }
-    // Pareto front: no other point is both cheaper and more accurate.
-    let mut front: Vec<(f64, f64)> = pts
-        .iter()
-        .map(|p| (p.1, p.2))
-        .filter(|a| !pts.iter().any(|b| b.1 < a.0 && b.2 < a.1))
-        .collect();
-    front.sort_by(|a, b| a.0.partial_cmp(&b.0).expect("finite"));
-    chart
-        .draw_series(LineSeries::new(front, BLACK.stroke_width(1)))
-        .map_err(plot_err)?
-        .label("Pareto front")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-    if let Some(d) = pts.iter().find(|p| p.0 == DEFAULT) {
         chart
-            .draw_series(std::iter::once(Circle::new(
-                (d.1, d.2),
-                9,
-                BLACK.stroke_width(2),
-            )))
+            .configure_mesh()
+            .x_desc("wall seconds per simulated time unit (incline, 1500 grains)")
+            .y_desc("relative error of the bulk flow velocity")
+            .draw()
+            .map_err(plot_err)?;
+        let palette = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
+        let mut k = 0;
+        for scheme in Scheme::ALL {
+            for kn in [1.0e4, 1.0e5, 1.0e6] {
+                let mut series: Vec<(f64, f64)> = pts
+                    .iter()
+                    .filter(|p| p.0.scheme == scheme && p.0.kn == kn)
+                    .map(|p| (p.1, p.2))
+                    .collect();
+                if series.is_empty() {
+                    continue;
+                }
+                series.sort_by(|a, b| a.0.partial_cmp(&b.0).expect("finite"));
+                let color = palette[k % palette.len()];
+                k += 1;
+                chart
+                    .draw_series(LineSeries::new(series.clone(), color.stroke_width(2)))
+                    .map_err(plot_err)?
+                    .label(format!("{} kn={kn:e}", scheme.name()))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                chart
+                    .draw_series(series.iter().map(|p| Circle::new(*p, 3, color.filled())))
+                    .map_err(plot_err)?;
+            }
+        }
+        // Pareto front: no other point is both cheaper and more accurate.
+        let mut front: Vec<(f64, f64)> = pts
+            .iter()
+            .map(|p| (p.1, p.2))
+            .filter(|a| !pts.iter().any(|b| b.1 < a.0 && b.2 < a.1))
+            .collect();
+        front.sort_by(|a, b| a.0.partial_cmp(&b.0).expect("finite"));
+        chart
+            .draw_series(LineSeries::new(front, BLACK.stroke_width(1)))
             .map_err(plot_err)?
-            .label("default (VV, kn 1e6, t_c/50)")
-            .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.stroke_width(2)));
+            .label("Pareto front")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        if let Some(d) = pts.iter().find(|p| p.0 == DEFAULT) {
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (d.1, d.2),
+                    9,
+                    BLACK.stroke_width(2),
+                )))
+                .map_err(plot_err)?
+                .label("default (VV, kn 1e6, t_c/50)")
+                .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_err)?;
-    root.present().map_err(plot_err)
+    files::write_atomic(path, svg.as_bytes())
 }
 
 pub fn stability(quick: bool, out: &Path) -> CliResult<()> {
@@ -383,49 +387,53 @@ pub fn stability(quick: bool, out: &Path) -> CliResult<()> {
     }
     files::write_atomic(&out.join("stability.csv"), csv.as_bytes())?;
     let path = out.join("stability.svg");
-    let root = SVGBackend::new(&path, (800, 480)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let ymax = limits.iter().fold(0.1f64, |a, &b| a.max(b)) * 1.2;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Largest stable dt / t_c per scheme and scenario",
-            ("sans-serif", 18),
-        )
-        .margin(15)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0..cases.len(), 0.0..ymax)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_labels(cases.len())
-        .x_label_formatter(&|k| {
-            cases
-                .get(*k)
-                .map(|(s, c)| {
-                    format!(
-                        "{} / {}",
-                        s.name(),
-                        if *c == Scenario::DensePile {
-                            "pile"
-                        } else {
-                            "impact"
-                        }
-                    )
-                })
-                .unwrap_or_default()
-        })
-        .y_desc("max stable dt / t_c")
-        .draw()
-        .map_err(plot_err)?;
-    chart
-        .draw_series(
-            limits
-                .iter()
-                .enumerate()
-                .map(|(k, &l)| Rectangle::new([(k, 0.0), (k + 1, l)], BLUE.mix(0.5).filled())),
-        )
-        .map_err(plot_err)?;
-    root.present().map_err(plot_err)?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let ymax = limits.iter().fold(0.1f64, |a, &b| a.max(b)) * 1.2;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Largest stable dt / t_c per scheme and scenario",
+                ("sans-serif", 18),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0..cases.len(), 0.0..ymax)
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_labels(cases.len())
+            .x_label_formatter(&|k| {
+                cases
+                    .get(*k)
+                    .map(|(s, c)| {
+                        format!(
+                            "{} / {}",
+                            s.name(),
+                            if *c == Scenario::DensePile {
+                                "pile"
+                            } else {
+                                "impact"
+                            }
+                        )
+                    })
+                    .unwrap_or_default()
+            })
+            .y_desc("max stable dt / t_c")
+            .draw()
+            .map_err(plot_err)?;
+        chart
+            .draw_series(
+                limits
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &l)| Rectangle::new([(k, 0.0), (k + 1, l)], BLUE.mix(0.5).filled())),
+            )
+            .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    files::write_atomic(&path, svg.as_bytes())?;
     Ok(())
 }

@@ -141,6 +141,14 @@ fn blocks(s: &Summary) -> Vec<Block> {
             rows: s.claims.iter().map(|c| vec![c.claim.to_string(), c.verdict.word().to_string(), c.criterion.clone(), c.evidence.clone()]).collect(),
         },
     ];
+    if let Some(n) = s.numerics.filter(|n| !n.joint.rejected.is_empty()) {
+        b.push(Block::Para(format!(
+            "CAUTION: these verdicts come from the quick profile's numerics, and they do not \
+             answer like the paper's: {} (section \"Quick against paper numerics\"; \
+             docs/numerics-comparison.md has the cause and the numerics that agree).",
+            n.summary()
+        )));
+    }
     b.extend(super::model_choices::blocks(s.profile, s.fits));
     b.extend([
         Block::Heading("Fitted laws".into()),
