@@ -11,9 +11,11 @@ export INSTA_UPDATE=no CARGO_TERM_COLOR=never
 rows=()
 failed=0
 row() { rows+=("$(printf '%-44s %s' "$1" "$2")"); }
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
 golden() { # name, then the command that runs the golden test
     local name=$1; shift
-    if "$@" >/tmp/cross-audit.log 2>&1; then row "$name" "match (golden digests)"; else row "$name" "MISMATCH (see output above)"; cat /tmp/cross-audit.log | tail -20; failed=1; fi
+    if "$@" >"$log" 2>&1; then row "$name" "match (golden digests)"; else row "$name" "MISMATCH (see output above)"; tail -20 "$log"; failed=1; fi
 }
 golden "x86_64 debug"                 cargo test --test golden
 golden "x86_64 release"               cargo test --release --test golden

@@ -4,7 +4,7 @@
 # (the criterion that made golden/steady/quick: 3 windows of 50, 3 %, at most 2500) and then
 # averaged 500 time units in 10 time blocks with w = 1 d, as the quick reproduction averages.
 # Resumable: a height whose avg/cg.acc exists is skipped; analyse with
-#   grains study intruder-placement --analyse DIR
+#   grains study intruder-placement --scan DIR --out docs/intruder-placement
 # Usage: scripts/intruder-scan.sh GRAINS_BINARY OUT_DIR [HEIGHT ...]
 set -euo pipefail
 bin=$1
@@ -22,8 +22,10 @@ for h in "${heights[@]}"; do
     "$bin" --threads 1 --profile fast run --scene intruder --set theta=19.5 \
       --set "intruder_height=$h" --until-steady --steady-window 50 --steady-windows 3 \
       --steady-tolerance 0.03 --time 2500 --series-every 1 --out "$dir/settle" || status=$?
-    # exit 1: not steady by t = 2500 (averaged anyway, marked so).
-    if [ $status -eq 0 ]; then echo yes > "$dir/settle/steady"; elif [ $status -eq 1 ]; then echo no > "$dir/settle/steady"; else exit $status; fi
+    # exit 1 without a fault: not steady by t = 2500 (averaged anyway, marked so); a fault stops.
+    if [ $status -eq 0 ]; then echo yes > "$dir/settle/steady"
+    elif [ $status -eq 1 ] && ! grep -q '"status": "fault"' "$dir/settle/manifest.json"; then echo no > "$dir/settle/steady"
+    else exit $status; fi
   fi
   echo "h = $h: averaging"
   "$bin" --threads 1 resume "$dir/settle/state.ckpt" --average 500 --time-blocks 10 \

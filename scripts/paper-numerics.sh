@@ -7,7 +7,9 @@
 # without drift, at most 1500; the quick profile's short re-check windows, 3 of 20 at 5 %, passed
 # a layer still accelerating by 1 % per 10 time units after the change of numerics), then
 # averages exactly as the quick reproduction does (same time, w, time blocks). Resumable: a case whose avg/cg.acc exists is
-# skipped. The shipped results are golden/paper-numerics/CASE.acc (copied from OUT/CASE/avg).
+# skipped. The shipped results are golden/paper-numerics/CASE.acc (copied from OUT/CASE/avg) with
+# an entry in golden/paper-numerics/manifest.toml (case, file, blake3 of the file, relaxation
+# time, steady, wall seconds, command): the CLI checks each file against it.
 # Usage: scripts/paper-numerics.sh GRAINS_BINARY OUT_DIR [CASE ...]
 #   CASE: incline-14.5 incline-17.5 intruder-19.5 silo-20 (the default: all four)
 set -euo pipefail
@@ -38,7 +40,10 @@ for case in "${cases[@]}"; do
     "$bin" --threads 1 --profile paper run --scene "$kind" "${set[@]}" --init "$dir/start.csv" \
       --until-steady --steady-window 50 --steady-windows 3 --steady-tolerance 0.03 \
       --time 1500 --series-every 1 --out "$dir/settle" || status=$?
-    if [ $status -eq 0 ]; then echo yes > "$dir/settle/steady"; elif [ $status -eq 1 ]; then echo no > "$dir/settle/steady"; else exit $status; fi
+    # exit 1 without a fault: not steady by t = 1500 (averaged anyway, marked so); a fault stops.
+    if [ $status -eq 0 ]; then echo yes > "$dir/settle/steady"
+    elif [ $status -eq 1 ] && ! grep -q '"status": "fault"' "$dir/settle/manifest.json"; then echo no > "$dir/settle/steady"
+    else exit $status; fi
   fi
   echo "$case: averaging $average time units, w = $width d"
   "$bin" --threads 1 resume "$dir/settle/state.ckpt" --average "$average" --time-blocks 10 \

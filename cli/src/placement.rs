@@ -54,7 +54,7 @@ fn opt(x: Option<f64>, digits: usize) -> String {
 pub fn table(scan: &PlacementScan) -> String {
     let mut md = String::from(
         "| centre height (d) | gap below (d) | steady | ψ above (band) | median ψ kept | \
-         kept |ψ| ≤ 0.25 | stagnant area (d²) | kept cells | I span | I0 ± jackknife |\n\
+         kept \\|ψ\\| ≤ 0.25 | stagnant area (d²) | kept cells | I span | I0 ± jackknife |\n\
          |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for p in &scan.heights {
@@ -74,8 +74,7 @@ pub fn table(scan: &PlacementScan) -> String {
             p.inertial_min,
             p.inertial_max,
             match (p.i0, &p.fit_note) {
-                (Some((v, e)), _) if e.is_finite() =>
-                    format!("{v:.3} ± {e:.3} ({:.0} %)", 100.0 * (e / v).abs()),
+                (Some((v, e)), _) => format!("{v:.3} ± {e:.3} ({:.0} %)", 100.0 * (e / v).abs()),
                 (_, Some(note)) => note.clone(),
                 _ => "—".into(),
             },

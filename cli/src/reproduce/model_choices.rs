@@ -230,3 +230,21 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
         Block::Para(window_check(fits)),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The studies compiled into the report parse: a file the report cannot read would turn
+    /// its rows into "missing from this build".
+    #[test]
+    fn the_shipped_scans_parse() {
+        assert!(
+            shipped_scan().is_some(),
+            "docs/calibration/full/calibrate.json"
+        );
+        let p = shipped_placement().expect("docs/intruder-placement/placement.json");
+        assert_eq!(p.choice.height, Some(5.8));
+        assert_eq!(p.heights.len(), 7);
+    }
+}

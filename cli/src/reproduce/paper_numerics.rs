@@ -21,7 +21,7 @@ pub struct Entry {
     pub file: String,
     pub blake3: String,
     /// Simulated time of relaxation under the paper's numerics before averaging, and whether
-    /// it met the steady criterion (3 windows of 20, 5 %).
+    /// it met the steady criterion (3 windows of 50, 3 %, at most 1500 time units).
     pub relaxed: f64,
     pub steady: bool,
     /// Wall seconds of relaxation and averaging on one core of the machine that made it.

@@ -179,7 +179,7 @@ pub const SET_KEYS: &[(&str, &str)] = &[
     ("intruder_radius", "intruder: radius in d"),
     (
         "intruder_height",
-        "intruder: height of the centre above the base, in d",
+        "intruder: height of the centre above y = 0, in d (the base's top is at 0.8 d; resting on it: radius + 0.8)",
     ),
     ("intruder_x", "intruder: x of the centre, in d"),
     ("orifice", "silo: D_o in d, 6 < D_o < width"),

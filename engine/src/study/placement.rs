@@ -133,12 +133,13 @@ pub fn measure(
         .as_ref()
         .ok()
         .and_then(|_| jackknife_errors("intruder", &[(case, acc)], filters));
-    let i0 = fit.as_ref().ok().map(|f| {
-        (
-            f.values[2],
-            jackknife.as_ref().map_or(f64::NAN, |j| j.mu_errors[2]),
-        )
-    });
+    // I0 with its jackknife error only when both exist (a JSON file cannot hold a NaN).
+    let i0 = fit
+        .as_ref()
+        .ok()
+        .zip(jackknife.as_ref())
+        .map(|(f, j)| (f.values[2], j.mu_errors[2]))
+        .filter(|(v, e)| v.is_finite() && e.is_finite());
     let fit_note = match (&fit, &jackknife) {
         // The fit's message up to its numbers: "leaves mu_s undetermined or unphysical".
         (Err(e), _) => Some(format!(
@@ -148,7 +149,10 @@ pub fn measure(
                 .unwrap_or(e)
                 .trim_start_matches("mu(I) fit ")
         )),
-        (Ok(_), None) => Some("a leave-one-block-out fit fails (no jackknife error)".into()),
+        (Ok(f), None) => Some(format!(
+            "the fit converges (I0 = {:.3}) but a leave-one-block-out fit fails: no error",
+            f.values[2]
+        )),
         _ => None,
     };
     Ok(Placement {
@@ -224,7 +228,7 @@ pub fn choose(scan: &[Placement], cell_area: f64) -> Choice {
         )
     } else {
         format!(
-            "no height of {} makes the band above the intruder extensional (ψ > \
+            "none of the {} heights makes the band above the intruder extensional (ψ > \
              {EXTENSIONAL_PSI} beyond 2σ); of the {} that flow steadily",
             scan.len(),
             pool.len()
@@ -292,7 +296,7 @@ mod tests {
         let scan = [at(7.0, 0.3, 5.0, 0.9), at(8.0, -0.2, 0.0, 0.8)];
         let c = choose(&scan, 1.0);
         assert_eq!(c.height, Some(8.0), "the least stagnant");
-        assert!(c.reason.starts_with("no height"), "{}", c.reason);
+        assert!(c.reason.starts_with("none of the"), "{}", c.reason);
         let mut unsteady = at(7.0, 0.9, 0.0, 0.9);
         unsteady.exclusion = Some("not steady".into());
         assert_eq!(choose(&[unsteady], 1.0).height, None);
