@@ -143,15 +143,31 @@ fn four_concurrent_shards_in_one_folder_merge_byte_identically_twenty_times() {
     }
 }
 
-/// Starts `args`, waits `ms`, sends `signal`, and returns the output.
-fn signalled(args: &[&str], ms: u64, signal: &str) -> Output {
+/// Starts `args`, waits until `progress` holds a file (the run's first checkpoint: it has
+/// stepped), sends `signal`, and returns the output. Waiting for evidence instead of a fixed
+/// time keeps the test independent of the machine's speed.
+fn signalled(args: &[&str], progress: &Path, signal: &str) -> Output {
     let child = Command::new(env!("CARGO_BIN_EXE_grains"))
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(ms));
+    let started = std::time::Instant::now();
+    let stepped = |p: &Path| {
+        std::fs::read_dir(p).is_ok_and(|d| {
+            d.filter_map(|e| e.ok())
+                .any(|e| e.file_name().to_string_lossy().ends_with(".ckpt"))
+        })
+    };
+    while !stepped(progress) {
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "no checkpoint in {}",
+            progress.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     let pid = child.id().to_string();
     let k = Command::new("kill").args([signal, &pid]).status().unwrap();
     assert!(k.success());
@@ -173,6 +189,8 @@ fn sigterm_and_sigint_checkpoint_a_run_that_resumes_to_the_uninterrupted_digest(
             "incline".into(),
             "--steps".into(),
             steps.into(),
+            "--checkpoint-every".into(),
+            "0".into(),
             "--out".into(),
             s(out).into(),
         ]
@@ -188,7 +206,7 @@ fn sigterm_and_sigint_checkpoint_a_run_that_resumes_to_the_uninterrupted_digest(
         let args = run(&out);
         let o = signalled(
             &args.iter().map(|x| x.as_str()).collect::<Vec<_>>(),
-            700,
+            &out,
             signal,
         );
         assert_eq!(
@@ -256,7 +274,7 @@ fn sigterm_during_an_ensemble_keeps_its_replicas_and_a_rerun_gives_the_same_part
     let cut = d.join("cut");
     let o = signalled(
         &args(&cut).iter().map(|x| x.as_str()).collect::<Vec<_>>(),
-        800,
+        &cut.join("replicas"),
         "-TERM",
     );
     assert_eq!(
