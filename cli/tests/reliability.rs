@@ -307,22 +307,24 @@ fn planted_links_are_replaced_never_followed() {
     std::os::unix::fs::symlink(&outside, run.join("state.ckpt")).unwrap();
     std::os::unix::fs::symlink(&outside, run.join("manifest.json")).unwrap();
     // A frame every 0.05 time units: two in 400 steps of the box at t_c/20.
-    let o = grains(&[
-        "--profile",
-        "fast",
-        "run",
-        "--scene",
-        "box",
-        "--set",
-        "n=50",
-        "--steps",
-        "400",
-        "--frames",
-        "0.05",
-        "--out",
-        s(&run),
-    ]);
-    ok(&o);
+    let run_box = || {
+        grains(&[
+            "--profile",
+            "fast",
+            "run",
+            "--scene",
+            "box",
+            "--set",
+            "n=50",
+            "--steps",
+            "400",
+            "--frames",
+            "0.05",
+            "--out",
+            s(&run),
+        ])
+    };
+    ok(&run_box());
     let frames: Vec<PathBuf> = std::fs::read_dir(run.join("frames"))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -334,21 +336,7 @@ fn planted_links_are_replaced_never_followed() {
     std::os::unix::fs::symlink(&outside, &frame).unwrap();
     std::fs::remove_file(run.join("state.ckpt")).unwrap();
     std::os::unix::fs::symlink(&outside, run.join("state.ckpt")).unwrap();
-    ok(&grains(&[
-        "--profile",
-        "fast",
-        "run",
-        "--scene",
-        "box",
-        "--set",
-        "n=50",
-        "--steps",
-        "400",
-        "--frames",
-        "0.05",
-        "--out",
-        s(&run),
-    ]));
+    ok(&run_box());
     assert_eq!(std::fs::read(&outside).unwrap(), b"keep me");
     for p in [run.join("state.ckpt"), run.join("manifest.json"), frame] {
         let meta = std::fs::symlink_metadata(&p).unwrap();
