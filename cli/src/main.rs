@@ -61,12 +61,17 @@ enum Command {
     /// Continue a checkpoint bit for bit.
     Resume(ResumeArgs),
     /// Print the state digest of a checkpoint.
-    Digest { checkpoint: PathBuf },
+    Digest {
+        /// A checkpoint file (state.ckpt of a run).
+        checkpoint: PathBuf,
+    },
     /// Run replicas in parallel (resumable, shardable); writes DIR/part-I-of-N.acc.
     Ensemble(EnsembleArgs),
     /// Merge accumulator parts (any order, any shard layout, same bytes).
     Merge {
+        /// The parts (part-I-of-N.acc of each shard), in any order.
         parts: Vec<PathBuf>,
+        /// The merged accumulator (its manifest goes beside it, extension .manifest.json).
         #[arg(long)]
         out: PathBuf,
         /// Accept an ensemble with missing replicas (they are listed in the output).
@@ -105,7 +110,9 @@ enum Command {
     },
     /// Fit mu(I) and phi(I) to the kept cells of fields files.
     Fit {
+        /// fields.csv files (from `grains fields`); only their kept cells are fitted.
         fields: Vec<PathBuf>,
+        /// Output JSON with the fitted parameters, errors and reduced chi-square.
         #[arg(long)]
         out: PathBuf,
     },
@@ -113,7 +120,9 @@ enum Command {
     Bench(BenchArgs),
     /// Draw a checkpoint's particles to scale as SVG or PNG (the paper's Fig. 1).
     Render {
+        /// The checkpoint to draw.
         checkpoint: PathBuf,
+        /// Output image (.svg or .png).
         #[arg(long)]
         out: PathBuf,
         /// speed | id | kind
@@ -126,7 +135,9 @@ enum Command {
     Reproduce(ReproduceArgs),
     /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
     Export {
+        /// The checkpoint to export.
         checkpoint: PathBuf,
+        /// Output CSV file (readable by `grains run --init`).
         #[arg(long)]
         out: PathBuf,
     },
@@ -171,7 +182,9 @@ enum StudyKind {
 enum SceneAction {
     /// Print a scene's full TOML with every default filled in.
     Show {
+        /// A built-in scene (box | incline | intruder | silo) or a scene TOML file.
         name: String,
+        /// Override a scene parameter (repeatable), e.g. --set theta=18.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
@@ -432,6 +445,7 @@ struct ReproduceArgs {
 
 #[derive(Args)]
 struct ResumeArgs {
+    /// The checkpoint to continue (state.ckpt of a run, or a shipped steady state).
     checkpoint: PathBuf,
     #[command(flatten)]
     duration: Duration,
