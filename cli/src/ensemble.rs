@@ -422,6 +422,8 @@ fn run_replica(
             checkpoint: ckpt_name,
             accumulator: acc_name,
             manifest: false,
+            end_checkpoint: false,
+            label: format!("replica {k}"),
         },
         progress: Some(&show),
         checkpoint_every: plan.checkpoint_every,
@@ -444,7 +446,7 @@ fn run_replica(
     if plan.keep_end_state && k == plan.shard.replicas(plan.replicas).start {
         files::write_checkpoint(&plan.out.join("end-state.ckpt"), &world, Vec::new())?;
     }
-    // The run wrote the replica's accumulator (`done`); its end checkpoint is not needed.
+    // The run wrote the replica's accumulator (`done`); its last periodic checkpoint goes.
     if !done.is_file() {
         return Err(CliError::Failure(format!(
             "replica {k} wrote no accumulator"

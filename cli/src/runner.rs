@@ -25,6 +25,10 @@ pub struct RunFiles {
     pub accumulator: String,
     /// Write DIR/manifest.json (run-level facts; replicas have their shard's manifest).
     pub manifest: bool,
+    /// Write the checkpoint at the end too (a finished replica keeps only its accumulator).
+    pub end_checkpoint: bool,
+    /// What the progress lines off a terminal call this run (a case's name, or `run`).
+    pub label: String,
 }
 
 impl Default for RunFiles {
@@ -33,6 +37,8 @@ impl Default for RunFiles {
             checkpoint: "state.ckpt".into(),
             accumulator: "cg.acc".into(),
             manifest: true,
+            end_checkpoint: true,
+            label: "run".into(),
         }
     }
 }
@@ -115,16 +121,11 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
     let ckpt = plan.out.join(&plan.files.checkpoint);
     let start_step = world.step;
     let start_discharged = world.discharged;
-    let label = plan
-        .rerun_hint
-        .as_ref()
-        .and(plan.out.file_name())
-        .map_or_else(|| "run".to_string(), |n| n.to_string_lossy().to_string());
     let progress = Progress::new(
         plan.steps,
         world.dt(),
         world.particles.n_mobile,
-        label,
+        plan.files.label.clone(),
         plan.progress.is_none(),
     );
     let chunk = (2_000_000 / world.particles.len().max(1)).clamp(1, 2000) as u64;
@@ -230,7 +231,9 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
     }
     progress.finish();
     series.write()?;
-    files::write_checkpoint(&ckpt, world, attachments(&averaging, &watch))?;
+    if plan.files.end_checkpoint {
+        files::write_checkpoint(&ckpt, world, attachments(&averaging, &watch))?;
+    }
     let mut m = manifest::run_manifest(world, start_step, start_discharged, "ok");
     if let Some(a) = &averaging {
         let acc_path = plan.out.join(&plan.files.accumulator);

@@ -149,7 +149,10 @@ fn run_from_steady(
     };
     let plan = RunPlan {
         steps: averaging.remaining_steps(&world),
-        files: crate::runner::RunFiles::default(),
+        files: crate::runner::RunFiles {
+            label: case.name.clone(),
+            ..Default::default()
+        },
         progress: None,
         out: dir.clone(),
         checkpoint_every: opts.checkpoint_every,

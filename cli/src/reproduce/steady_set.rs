@@ -79,7 +79,10 @@ pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
             let work = out.join(format!("{}.run", case.name));
             let plan = RunPlan {
                 steps: (c.max_settle / world.dt()).round() as u64,
-                files: runner::RunFiles::default(),
+                files: runner::RunFiles {
+                    label: case.name.clone(),
+                    ..Default::default()
+                },
                 progress: None,
                 out: work.clone(),
                 checkpoint_every: 60.0,

@@ -80,15 +80,20 @@ pub fn measure(
     let g = &r.fields.grid;
     let nx = g.nx as usize;
     let surface = surface_heights(&r.fields);
+    let column_max: Vec<f64> = (0..nx)
+        .map(|ix| {
+            (0..g.ny as usize)
+                .map(|k| r.fields.get(k * nx + ix, F::Phi))
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max)
+        })
+        .collect();
     let inside: Vec<usize> = (0..g.cells())
         .filter(|&c| {
             let (ix, iy) = (c % nx, c / nx);
             let (x, y) = g.center(ix as u32, iy as u32);
             let (dx, dy) = (x - intruder.x, y - intruder.height);
-            let column_max = (0..g.ny as usize)
-                .map(|k| r.fields.get(k * nx + ix, F::Phi))
-                .filter(|v| v.is_finite())
-                .fold(0.0, f64::max);
+            let column_max = column_max[ix];
             let phi = r.fields.get(c, F::Phi);
             y > BASE_TOP
                 && y <= surface[ix]
