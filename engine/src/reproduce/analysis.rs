@@ -185,6 +185,11 @@ pub fn analyse_case(
     })
 }
 
+/// −σxy/σyy of one cell, with the symmetric part of the shear stress.
+pub fn cell_stress_ratio(fields: &Fields, c: usize) -> f64 {
+    -0.5 * (fields.get(c, F::Sxy) + fields.get(c, F::Syx)) / fields.get(c, F::Syy)
+}
+
 /// Mean of −σxy/σyy over the kept cells (error: the errors' mean, as `bulk`).
 pub fn stress_ratio(fields: &Fields, keep: &[bool]) -> Estimate {
     let cells: Vec<usize> = (0..keep.len())
@@ -198,7 +203,7 @@ pub fn stress_ratio(fields: &Fields, keep: &[bool]) -> Estimate {
             0.5 * (fields.get(c, F::Sxy) + fields.get(c, F::Syx)),
             fields.get(c, F::Syy),
         );
-        let r = -sxy / syy;
+        let r = cell_stress_ratio(fields, c);
         value += r;
         let (esxy, esyy) = (fields.err(c, F::Sxy), fields.err(c, F::Syy));
         let (a, b) = (esxy / sxy, esyy / syy);

@@ -6,7 +6,7 @@
 //! the correlation between rows: five quantities of one case share its noise, so a χ² of
 //! independent rows would not be).
 
-use super::analysis::{analyse_case, discharge_rate};
+use super::analysis::{analyse_case, cell_stress_ratio, discharge_rate};
 use super::plan::Case;
 use crate::cg::fields::{Fields, F};
 use crate::cg::filters::FilterOptions;
@@ -85,7 +85,7 @@ fn bulk_values(fields: &Fields, spec: &SceneSpec, cells: &[usize]) -> Vec<f64> {
         mean(&|c| fields.get(c, F::Phi)),
         mean(&|c| fields.get(c, F::Inertial)),
         mean(&|c| fields.get(c, F::Fluidity)),
-        mean(&|c| -0.5 * (fields.get(c, F::Sxy) + fields.get(c, F::Syx)) / fields.get(c, F::Syy)),
+        mean(&|c| cell_stress_ratio(fields, c)),
     ];
     if spec.kind == SceneKind::Silo {
         out.push(discharge_rate(fields, spec).value);
