@@ -37,7 +37,8 @@ pub struct CalibrateArgs {
     /// Bisection steps for the lowest steady angle (default 2; quick 0).
     #[arg(long)]
     pub bisect: Option<u32>,
-    /// Longest run in time units (default 2500; quick 1000).
+    /// Longest run in time units (default 2500; quick 1000). Raising it continues the runs
+    /// already in DIR from their last state, keeping their windows.
     #[arg(long)]
     pub max_time: Option<f64>,
     /// Window of the steady criterion in time units (default 50).
@@ -248,8 +249,10 @@ fn run_one(
         .and_then(|b| grains::Checkpoint::decode(&b).ok())
         .filter(|ck| ck.spec.same_identity(spec))
         .and_then(|ck| {
-            let r = CalibrationRun::decode(ck.attachment(ATTACHMENT)?).ok()?;
-            (r.plan == *plan).then_some((World::restore(&ck).ok()?, r))
+            let mut r = CalibrationRun::decode(ck.attachment(ATTACHMENT)?).ok()?;
+            let world = World::restore(&ck).ok()?;
+            // A finished run continues under a longer --max-time (its windows are kept).
+            r.extend_to(plan, world.dt()).then_some((world, r))
         });
     let (mut world, mut record) = match resumed {
         Some(x) => x,

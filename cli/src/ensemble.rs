@@ -267,8 +267,7 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
             "particle_steps_per_wall_second": total.particle_steps / wall.max(1e-9),
         },
         "paper_scale_estimate_core_hours": paper_replicas * per_replica_core_s / 3600.0,
-        "engine_version": grains::checkpoint::ENGINE_VERSION,
-        "build_profile": crate::manifest::build_profile(),
+        "provenance": crate::manifest::provenance(),
     });
     // One manifest per shard (shards share DIR); `grains merge` gathers them.
     files::write_atomic(
@@ -429,6 +428,8 @@ fn run_replica(
         checkpoint_every: plan.checkpoint_every,
         series_stride: 0,
         frame_stride: 0,
+        frame_speed_max: None,
+        dump: None,
         until_steady: None,
         steady_restored: None,
         stop_after_averaging: true,

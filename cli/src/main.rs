@@ -4,6 +4,7 @@ mod args;
 mod audit;
 mod bench;
 mod calibrate;
+mod dump;
 mod ensemble;
 mod error;
 mod fields_out;
@@ -254,6 +255,19 @@ struct OutputArgs {
     /// time: the frames of an animation (e.g. `ffmpeg -pattern_type glob -i 'frames/*.png'`).
     #[arg(value_parser = args::positive, long)]
     frames: Option<f64>,
+    /// The frames' colour scale: the speed (in √(gd)) at the top of the ramp, the same for
+    /// every frame (default: kept in DIR/frames/view.json from the first frame, whose largest
+    /// speed it rounds up).
+    #[arg(value_parser = args::positive, long, requires = "frames")]
+    frame_speed_max: Option<f64>,
+    /// Write every grain's id, radius, position, velocity, ω, fixed flag and speed to
+    /// DIR/dump/particles-STEP.EXT every this much simulated time (for ParaView or OVITO).
+    #[arg(value_parser = args::positive, long)]
+    dump: Option<f64>,
+    /// Format of --dump: vtp (ParaView; with DIR/dump/particles.pvd, the time series) | xyz
+    /// (extended XYZ, OVITO) | lammps (LAMMPS dump text, OVITO).
+    #[arg(long, value_enum, default_value = "vtp", requires = "dump")]
+    dump_format: dump::DumpFormat,
     /// Averaging (for `resume`: only if the checkpoint carries none).
     #[command(flatten)]
     averaging: AveragingArgs,
@@ -479,10 +493,21 @@ fn main() {
             }
             // Bad input is one line (the contract of exit code 2): clap's first line names
             // the option, the value and, from `args`, the allowed range.
+            // Its first paragraph (a list of missing arguments spans several lines) is
+            // joined into one line.
             let text = e.to_string();
+            let first: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect();
             eprintln!(
                 "{}",
-                text.lines().next().unwrap_or("error: invalid arguments")
+                if first.is_empty() {
+                    "error: invalid arguments".to_string()
+                } else {
+                    first.join(" ")
+                }
             );
             std::process::exit(2);
         }
@@ -734,6 +759,15 @@ fn execute(
         progress: None,
         series_stride: series_stride(output.series_every, world.dt(), "--series-every")?,
         frame_stride: series_stride(output.frames, world.dt(), "--frames")?,
+        frame_speed_max: output.frame_speed_max,
+        dump: match output.dump {
+            Some(_) => Some(dump::Dumper::new(
+                &output.out,
+                series_stride(output.dump, world.dt(), "--dump")?,
+                output.dump_format,
+            )),
+            None => None,
+        },
         until_steady: output.steady.criterion(),
         steady_restored,
         stop_after_averaging: false,

@@ -12,6 +12,37 @@ pub fn build_profile() -> &'static str {
     }
 }
 
+/// Which build made a result: engine version, commit (and whether the tree had uncommitted
+/// changes to tracked files when it was built), rustc version, target triple, build profile.
+/// Recorded by cli/build.rs; part of every manifest and of the report.
+pub fn provenance() -> Value {
+    json!({
+        "engine_version": grains::checkpoint::ENGINE_VERSION,
+        "commit": env!("GRAINS_COMMIT"),
+        "dirty": env!("GRAINS_DIRTY"),
+        "rustc": env!("GRAINS_RUSTC"),
+        "target": env!("GRAINS_TARGET"),
+        "build_profile": build_profile(),
+    })
+}
+
+/// One line for a report: `grains ENGINE (commit C[, dirty]) rustc …, TARGET, PROFILE`.
+pub fn provenance_line() -> String {
+    let dirty = match env!("GRAINS_DIRTY") {
+        "true" => ", uncommitted changes",
+        "false" => "",
+        _ => ", dirty flag unknown",
+    };
+    format!(
+        "grains {} (commit {}{dirty}), {}, {}, {} build",
+        grains::checkpoint::ENGINE_VERSION,
+        env!("GRAINS_COMMIT"),
+        env!("GRAINS_RUSTC"),
+        env!("GRAINS_TARGET"),
+        build_profile()
+    )
+}
+
 /// Scene statistics of the current state plus the run's bookkeeping.
 pub fn run_manifest(world: &World, start_step: u64, start_discharged: u64, status: &str) -> Value {
     let p = &world.particles;
@@ -35,8 +66,7 @@ pub fn run_manifest(world: &World, start_step: u64, start_discharged: u64, statu
         "mean_velocity": [v.x, v.y],
         "neighbor_rebuilds": world.nlist.rebuilds,
         "digest": world.digest(),
-        "engine_version": grains::checkpoint::ENGINE_VERSION,
-        "build_profile": build_profile(),
+        "provenance": provenance(),
         "threads": rayon::current_num_threads(),
     });
     if world.domain.exit.is_some() {

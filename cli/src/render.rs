@@ -17,6 +17,7 @@ pub fn render(world: &World, color: &str, out: &Path) -> CliResult<()> {
         world,
         color: color.to_string(),
         note: String::new(),
+        view: None,
     };
     save_as(&fig, out)
 }

@@ -63,6 +63,11 @@ pub struct RunPlan<'a> {
     pub steady_restored: Option<SteadyDetector>,
     /// Write DIR/frames/frame-STEP.png every this many steps (0 = none): an animation's frames.
     pub frame_stride: u64,
+    /// The frames' colour scale (speed at the top of the ramp); None: DIR/frames/view.json's,
+    /// or the first frame's maximum speed rounded up (then kept in view.json).
+    pub frame_speed_max: Option<f64>,
+    /// The per-particle dump series (`--dump`), if asked for.
+    pub dump: Option<crate::dump::Dumper>,
     /// End the run as soon as the averaging window is complete (`steps` is then an upper
     /// bound: with steady-state detection the window's end is known only once it starts).
     pub stop_after_averaging: bool,
@@ -176,7 +181,10 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
             }
             series.observe(world);
             if plan.frame_stride > 0 && world.step.is_multiple_of(plan.frame_stride) {
-                write_frame(&plan.out, world)?;
+                write_frame(&plan.out, world, plan.frame_speed_max)?;
+            }
+            if let Some(d) = &plan.dump {
+                d.observe(world)?;
             }
             if let Some(w) = watch.as_mut() {
                 if w.observe(world) == Verdict::Steady {
@@ -284,14 +292,32 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
 }
 
 /// One animation frame: the snapshot figure of the current state, named by its step so that
-/// a resumed run continues the numbering.
-fn write_frame(dir: &Path, world: &World) -> CliResult<()> {
+/// a resumed run continues the numbering, drawn in the series' view (DIR/frames/view.json,
+/// made at the first frame): every frame has the same size and colour scale.
+fn write_frame(dir: &Path, world: &World, speed_max: Option<f64>) -> CliResult<()> {
+    use crate::figures::snapshot::{Snapshot, View};
     let frames = dir.join("frames");
     files::create_dir(&frames)?;
-    let fig = crate::figures::snapshot::Snapshot {
+    let view_path = frames.join("view.json");
+    let kept: Option<View> = std::fs::read(&view_path)
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok());
+    let view = match kept {
+        Some(k) => View {
+            speed_max: speed_max.unwrap_or(k.speed_max),
+            ..k
+        },
+        None => View::starting_at(world, speed_max),
+    };
+    if kept != Some(view) {
+        let text = serde_json::to_string_pretty(&view).expect("json") + "\n";
+        files::write_atomic(&view_path, text.as_bytes())?;
+    }
+    let fig = Snapshot {
         world,
         color: "speed".into(),
         note: String::new(),
+        view: Some(view),
     };
     crate::figures::save_as(&fig, &frames.join(format!("frame-{:010}.png", world.step)))
 }

@@ -91,13 +91,16 @@ fn run_equals_run_plus_resume_for_one_and_two_threads() {
             "scene",
             "seed",
             "time",
-            "engine_version",
-            "build_profile",
             "kinetic_energy",
             "mean_velocity",
         ] {
             assert!(!manifest[key].is_null(), "manifest lacks {key}");
         }
+        let provenance = &manifest["provenance"];
+        for key in ["engine_version", "commit", "dirty", "rustc", "target"] {
+            assert!(provenance[key].is_string(), "provenance lacks {key}");
+        }
+        assert_eq!(provenance["build_profile"], "release");
         digests.push(da);
     }
     assert_eq!(digests[0], digests[1], "thread count changed the bits");
@@ -880,6 +883,7 @@ fn run_with_frames_writes_one_png_per_interval() {
     let mut frames: Vec<String> = std::fs::read_dir(d.join("frames"))
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|f| f != "view.json")
         .collect();
     frames.sort();
     assert_eq!(frames.len(), 4, "{frames:?}");

@@ -104,33 +104,7 @@ impl Figure for FieldMap {
                 )))
                 .map_err(e)?;
         }
-        // Colour bar.
-        let mut cb = ChartBuilder::on(&bar)
-            .margin_top(60)
-            .margin_bottom(60)
-            .margin_right(10)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..1.0, lo..hi)
-            .map_err(e)?;
-        cb.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_desc(self.colorbar_label.as_str())
-            .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(e)?;
-        let steps = 100;
-        cb.draw_series((0..steps).map(|k| {
-            let (a, b) = (
-                lo + (hi - lo) * k as f64 / steps as f64,
-                lo + (hi - lo) * (k + 1) as f64 / steps as f64,
-            );
-            Rectangle::new(
-                [(0.0, a), (1.0, b)],
-                (self.colormap)((k as f64 + 0.5) / steps as f64).filled(),
-            )
-        }))
-        .map_err(e)?;
+        super::colour_bar(&bar, lo, hi, &self.colorbar_label, &self.colormap)?;
         Ok(())
     }
 }

@@ -105,6 +105,44 @@ pub fn save(fig: &impl Figure, base: &Path) -> CliResult<Vec<PathBuf>> {
     Ok(out)
 }
 
+/// A vertical colour bar filling `area`: the colour map from `lo` (bottom) to `hi` (top), with
+/// its axis and label (every map and every coloured snapshot carries one).
+pub fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    lo: f64,
+    hi: f64,
+    label: &str,
+    colormap: &dyn Fn(f64) -> RGBColor,
+) -> Result<(), String> {
+    let mut cb = ChartBuilder::on(area)
+        .margin_top(60)
+        .margin_bottom(60)
+        .margin_right(10)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(e)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(label)
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(e)?;
+    let steps = 100;
+    cb.draw_series((0..steps).map(|k| {
+        let (a, b) = (
+            lo + (hi - lo) * k as f64 / steps as f64,
+            lo + (hi - lo) * (k + 1) as f64 / steps as f64,
+        );
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            colormap((k as f64 + 0.5) / steps as f64).filled(),
+        )
+    }))
+    .map_err(e)?;
+    Ok(())
+}
+
 /// A perceptually ordered blue → yellow ramp (viridis-like) for t in [0, 1].
 pub fn ramp(t: f64) -> RGBColor {
     let t = if t.is_finite() {

@@ -13,32 +13,92 @@ pub struct Snapshot<'a> {
     pub color: String,
     /// Appended to the caption (e.g. the profile).
     pub note: String,
+    /// A fixed y range and colour scale (animation frames); None: fitted to this state.
+    pub view: Option<View>,
 }
+
+/// What keeps the frames of an animation comparable: one size (the y range; x is the period)
+/// and one colour scale for the whole series.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct View {
+    pub y_min: f64,
+    pub y_max: f64,
+    /// The speed at the top of the colour ramp (faster grains take the top colour).
+    pub speed_max: f64,
+}
+
+impl View {
+    /// A view for a series that starts at `world`: its y extent with 10 % headroom above, and
+    /// `speed_max` if given, else the state's largest speed rounded up to 1, 2 or 5 × 10^k
+    /// (at least 1 √(gd)).
+    pub fn starting_at(world: &World, speed_max: Option<f64>) -> View {
+        let (y_min, y_max) = extent(world);
+        let fastest = max_speed(world);
+        View {
+            y_min,
+            y_max: y_max + 0.1 * (y_max - y_min),
+            speed_max: speed_max.unwrap_or_else(|| round_up_125(fastest.max(1.0))),
+        }
+    }
+}
+
+/// The smallest 1, 2 or 5 × 10^k at or above x > 0.
+fn round_up_125(x: f64) -> f64 {
+    let decade = 10f64.powf(x.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * decade)
+        .find(|v| *v >= x * (1.0 - 1e-12))
+        .unwrap_or(10.0 * decade)
+}
+
+/// The y range the grains occupy, with a margin of 1 d (and y = 0 always in view).
+fn extent(world: &World) -> (f64, f64) {
+    let (lo, hi) = world
+        .particles
+        .bodies
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
+            (a.min(q.pos.y - q.radius), b.max(q.pos.y + q.radius))
+        });
+    (lo.min(0.0) - 1.0, hi + 1.0)
+}
+
+fn max_speed(world: &World) -> f64 {
+    let p = &world.particles;
+    p.bodies[..p.n_mobile]
+        .iter()
+        .fold(1e-12f64, |m, b| m.max(b.vel.length()))
+}
+
+/// Width of the colour bar strip on the right of a speed-coloured snapshot.
+const BAR: u32 = 110;
 
 pub const COLORS: [&str; 3] = ["speed", "id", "kind"];
 
 impl Snapshot<'_> {
     /// (scale in pixels per d, y range)
     fn layout(&self) -> (f64, f64, f64) {
-        let p = &self.world.particles;
         let length = self.world.domain.length;
-        let (ymin, ymax) = p
-            .bodies
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
-                (a.min(q.pos.y - q.radius), b.max(q.pos.y + q.radius))
-            });
-        let (ymin, ymax) = (ymin.min(0.0) - 1.0, ymax + 1.0);
+        let (ymin, ymax) = match &self.view {
+            Some(v) => (v.y_min, v.y_max),
+            None => extent(self.world),
+        };
         let scale = (900.0 / length).min(900.0 / (ymax - ymin)).max(2.0);
         (scale, ymin, ymax)
+    }
+
+    fn has_bar(&self) -> bool {
+        self.color == "speed"
     }
 }
 
 impl Figure for Snapshot<'_> {
     fn size(&self) -> (u32, u32) {
         let (scale, ymin, ymax) = self.layout();
+        let bar = if self.has_bar() { BAR } else { 0 };
         (
-            (self.world.domain.length * scale) as u32 + 90,
+            (self.world.domain.length * scale) as u32 + 90 + bar,
             ((ymax - ymin) * scale) as u32 + 80,
         )
     }
@@ -49,11 +109,19 @@ impl Figure for Snapshot<'_> {
         let color = self.color.as_str();
         let p = &self.world.particles;
         let length = self.world.domain.length;
-        let speed_max = p.bodies[..p.n_mobile]
-            .iter()
-            .fold(1e-12f64, |m, b| m.max(b.vel.length()));
+        let fastest = max_speed(self.world);
+        let speed_max = self.view.map_or(fastest, |v| v.speed_max);
+        let root = if self.has_bar() {
+            let (w, _) = root.dim_in_pixel();
+            let (left, bar) = root.split_horizontally(w - BAR);
+            super::colour_bar(&bar, 0.0, speed_max, "speed / √(gd)", &ramp)?;
+            left
+        } else {
+            root.clone()
+        };
+        let root = &root;
         let title = format!(
-            "{} at t = {:.2} (colour: {color}; max speed {speed_max:.3} √(gd)){}",
+            "{} at t = {:.2} (colour: {color}; max speed {fastest:.3} √(gd)){}",
             self.world.spec.kind.name(),
             self.world.time(),
             self.note

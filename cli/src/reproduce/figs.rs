@@ -251,6 +251,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
             world: &world,
             color: "speed".into(),
             note: format!(" — {}", inputs.profile.tag()),
+            view: None,
         };
         let name = format!("fig1{tag}-{}", cases[k].case.name);
         let files = save(&fig, &dir.join(&name))?;

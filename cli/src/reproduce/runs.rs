@@ -158,6 +158,8 @@ fn run_from_steady(
         checkpoint_every: opts.checkpoint_every,
         series_stride: 0,
         frame_stride: 0,
+        frame_speed_max: None,
+        dump: None,
         until_steady: None,
         steady_restored: None,
         stop_after_averaging: true,

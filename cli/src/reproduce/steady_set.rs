@@ -88,6 +88,8 @@ pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
                 checkpoint_every: 60.0,
                 series_stride: ((1.0 / world.dt()).round() as u64).max(1),
                 frame_stride: 0,
+                frame_speed_max: None,
+                dump: None,
                 until_steady: Some(c),
                 steady_restored: None,
                 stop_after_averaging: false,

@@ -109,8 +109,7 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
     let manifest = json!({
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "profile": s.profile.name(),
-        "engine_version": grains::checkpoint::ENGINE_VERSION,
-        "build_profile": crate::manifest::build_profile(),
+        "provenance": crate::manifest::provenance(),
         "threads": rayon::current_num_threads(),
         "run_wall_seconds_this_invocation": s.run_seconds,
         "cases": s.results.iter().zip(s.runs).map(|(r, run)| json!({
@@ -134,7 +133,7 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
 fn blocks(s: &Summary) -> Vec<Block> {
     let mut b = vec![
         Block::Title("grains: reproduction of Bhateja & Khakhar's 2D rheology study".into()),
-        Block::Para(format!("{}. Every number below is computed from the runs in this directory (fits.json holds them all; manifest.json the digests).", s.profile.caption())),
+        Block::Para(format!("{}. Every number below is computed from the runs in this directory (fits.json holds them all; manifest.json the digests). Made by {}.", s.profile.caption(), crate::manifest::provenance_line())),
         Block::Heading("Verdicts on the paper's claims".into()),
         Block::Table {
             head: vec!["claim".into(), "verdict".into(), "criterion".into(), "evidence".into()],

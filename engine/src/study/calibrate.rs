@@ -168,6 +168,25 @@ impl CalibrationRun {
         })
     }
 
+    /// Lets a run continue to `plan`'s longer `max_time` when the plan is otherwise the same
+    /// (the windows so far stay valid: the criterion reads them in order, whatever the limit).
+    /// Returns whether the run now follows `plan`; a shorter limit or any other difference is
+    /// refused (false), and the caller starts the run over.
+    pub fn extend_to(&mut self, plan: &CalibrationPlan, dt: f64) -> bool {
+        let same_otherwise = CalibrationPlan {
+            max_time: self.plan.max_time,
+            ..*plan
+        } == self.plan;
+        if !same_otherwise || plan.max_time < self.plan.max_time {
+            return false;
+        }
+        self.plan = *plan;
+        self.max_steps = (libm::round(plan.max_time / dt) as u64).max(1);
+        self.acc.header.average_time = plan.max_time;
+        self.acc.header.time_blocks = (plan.max_time / plan.window).ceil() as u64;
+        true
+    }
+
     /// Call after every step: samples on schedule and closes windows.
     pub fn observe(&mut self, world: &World) {
         let since = world.step - self.start_step;
@@ -441,6 +460,54 @@ pub fn choose(summaries: &[SettingSummary]) -> Option<&SettingSummary> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A run stopped at a short limit and extended to a longer one ends in the same bits
+    /// (world, windows, sums) as a run planned with the longer limit from the start; any other
+    /// change of plan, or a shorter limit, is refused.
+    #[test]
+    fn a_run_extended_to_a_longer_limit_equals_one_planned_that_long() {
+        let spec = {
+            let mut s = crate::SceneSpec::builtin("incline").unwrap();
+            s.set("n", "120").unwrap();
+            s.set("length", "8").unwrap();
+            s
+        };
+        let long = CalibrationPlan {
+            window: 0.05,
+            max_time: 0.4,
+            steady_windows: 3,
+            tolerance: 1e-9,
+            windows_after: 1,
+            band: 2.0,
+            sample_every: 0.01,
+        };
+        let short = CalibrationPlan {
+            max_time: 0.2,
+            ..long
+        };
+        let finish = |world: &mut World, run: &mut CalibrationRun| {
+            while !run.finished(world) {
+                run.advance(world, 1000).unwrap();
+            }
+        };
+        let (mut a, mut b) = (spec.build().unwrap(), spec.build().unwrap());
+        let mut straight = CalibrationRun::new(&a, &long).unwrap();
+        finish(&mut a, &mut straight);
+        let mut extended = CalibrationRun::new(&b, &short).unwrap();
+        finish(&mut b, &mut extended);
+        assert!(extended.windows.len() < straight.windows.len());
+        assert!(!extended
+            .clone()
+            .extend_to(&CalibrationPlan { band: 3.0, ..long }, b.dt()));
+        assert!(
+            !straight.clone().extend_to(&short, a.dt()),
+            "a shorter limit"
+        );
+        assert!(extended.extend_to(&long, b.dt()));
+        finish(&mut b, &mut extended);
+        assert_eq!(a.digest(), b.digest());
+        assert_eq!(extended.encode(), straight.encode());
+    }
 
     fn windows(energy: &[f64], velocity: &[f64]) -> Vec<WindowRecord> {
         energy

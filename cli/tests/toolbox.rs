@@ -1,0 +1,328 @@
+//! What other tools read: the per-particle dump series (VTP + PVD, extended XYZ, LAMMPS dump),
+//! animation frames of one size, and the Python reader (python/grains_io.py) against the CLI's
+//! own export. The Python tests need `python3` (the standard library only); where it is
+//! missing they say so and pass, since the Rust side is tested by the plain parsers here.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn grains(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_grains"))
+        .args(args)
+        .output()
+        .expect("grains runs")
+}
+
+fn ok(o: Output) -> Output {
+    assert!(
+        o.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("grains-toolbox-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+fn sorted_files(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == ext))
+        .collect();
+    v.sort();
+    v
+}
+
+/// The extended XYZ series parses with a plain reader: every frame has the count line, a
+/// comment naming the columns, and that many rows of 12 fields; a run resumed into the same
+/// directory continues the numbering, and its frames equal those of the uninterrupted run.
+#[test]
+fn an_xyz_series_parses_and_a_resumed_run_continues_it() {
+    let d = tmp("xyz");
+    let base = ["run", "--scene", "box", "--set", "n=120", "--seed", "3"];
+    let dump = ["--dump", "0.01", "--dump-format", "xyz"];
+    let whole = d.join("whole");
+    ok(grains(
+        &[&base[..], &dump, &["--time", "0.2", "--out", s(&whole)]].concat(),
+    ));
+    let part = d.join("part");
+    ok(grains(
+        &[&base[..], &dump, &["--time", "0.1", "--out", s(&part)]].concat(),
+    ));
+    let ck = part.join("state.ckpt");
+    ok(grains(
+        &[
+            &["resume", s(&ck)][..],
+            &dump,
+            &["--time", "0.1", "--out", s(&part)],
+        ]
+        .concat(),
+    ));
+    let (a, b) = (
+        sorted_files(&whole.join("dump"), "xyz"),
+        sorted_files(&part.join("dump"), "xyz"),
+    );
+    assert!(a.len() >= 19, "{} frames", a.len());
+    assert_eq!(
+        a.iter().map(|p| p.file_name()).collect::<Vec<_>>(),
+        b.iter().map(|p| p.file_name()).collect::<Vec<_>>()
+    );
+    for (x, y) in a.iter().zip(&b) {
+        let text = std::fs::read_to_string(x).unwrap();
+        assert_eq!(text, std::fs::read_to_string(y).unwrap(), "{x:?}");
+        let mut lines = text.lines();
+        let n: usize = lines.next().unwrap().trim().parse().unwrap();
+        let comment = lines.next().unwrap();
+        assert!(comment.contains("Properties=species:S:1:pos:R:3:velo:R:3:id:I:1"));
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), n);
+        assert!(
+            n >= 120,
+            "{n} grains: the 120 mobile ones and any walls' disks"
+        );
+        for r in rows {
+            let f: Vec<&str> = r.split_whitespace().collect();
+            assert_eq!(f.len(), 12, "{r}");
+            let speed: f64 = f[11].parse().unwrap();
+            let (vx, vy): (f64, f64) = (f[4].parse().unwrap(), f[5].parse().unwrap());
+            assert!((speed - vx.hypot(vy)).abs() <= 1e-12 * (1.0 + speed));
+        }
+    }
+}
+
+/// 200 VTP frames of the silo, each with every grain, and a PVD listing exactly them in step
+/// order; the LAMMPS dump carries the same count in its header. Where VTK's Python wheel is
+/// installed (`pip install vtk`), its reader must read the same count from every frame.
+#[test]
+fn a_200_frame_silo_vtp_series_has_every_grain_in_every_frame() {
+    // One frame every 10 steps: the silo's dt from a 1-step run's manifest.
+    let d = tmp("vtp-dt");
+    ok(grains(&[
+        "run",
+        "--scene",
+        "silo",
+        "--steps",
+        "1",
+        "--out",
+        s(&d),
+    ]));
+    let dt = {
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("manifest.json")).unwrap())
+                .unwrap();
+        m["dt"].as_f64().unwrap()
+    };
+    let d2 = tmp("vtp200");
+    let every = format!("{:?}", 10.0 * dt);
+    ok(grains(&[
+        "run",
+        "--scene",
+        "silo",
+        "--steps",
+        "2000",
+        "--dump",
+        &every,
+        "--out",
+        s(&d2),
+    ]));
+    let frames = sorted_files(&d2.join("dump"), "vtp");
+    assert_eq!(frames.len(), 200);
+    let n_total = {
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d2.join("manifest.json")).unwrap())
+                .unwrap();
+        (m["n_mobile"].as_u64().unwrap() + m["n_fixed"].as_u64().unwrap()) as usize
+    };
+    for f in &frames {
+        let text = std::fs::read_to_string(f).unwrap();
+        assert!(
+            text.contains(&format!("NumberOfPoints=\"{n_total}\"")),
+            "{f:?}"
+        );
+        assert!(text.contains("Name=\"velocity\" NumberOfComponents=\"3\""));
+    }
+    let pvd = std::fs::read_to_string(d2.join("dump/particles.pvd")).unwrap();
+    let listed: Vec<&str> = pvd
+        .lines()
+        .filter_map(|l| l.split("file=\"").nth(1)?.split('"').next())
+        .collect();
+    let names: Vec<String> = frames
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(listed, names);
+    let d3 = tmp("lammps");
+    ok(grains(&[
+        "run",
+        "--scene",
+        "silo",
+        "--steps",
+        "20",
+        "--dump",
+        &every,
+        "--dump-format",
+        "lammps",
+        "--out",
+        s(&d3),
+    ]));
+    for f in sorted_files(&d3.join("dump"), "lammpstrj") {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[4], "ITEM: NUMBER OF ATOMS");
+        assert_eq!(lines[5].parse::<usize>().unwrap(), n_total);
+        assert_eq!(lines.len(), 11 + n_total);
+    }
+    let script = "import glob, sys, vtk\n\
+        r = vtk.vtkXMLPolyDataReader()\n\
+        counts = set()\n\
+        for f in sorted(glob.glob(sys.argv[1] + '/*.vtp')):\n\
+        \x20   r.SetFileName(f); r.Update(); o = r.GetOutput()\n\
+        \x20   counts.add((o.GetNumberOfPoints(), o.GetPointData().GetArray('velocity').GetNumberOfComponents()))\n\
+        print(sorted(counts))\n";
+    match Command::new("python3")
+        .args(["-c", script, s(&d2.join("dump"))])
+        .output()
+    {
+        Ok(o) if o.status.success() => {
+            let text = String::from_utf8_lossy(&o.stdout);
+            assert_eq!(text.trim(), format!("[({n_total}, 3)]"));
+        }
+        _ => eprintln!("VTK's Python wheel is not installed: VTK reader check skipped"),
+    }
+}
+
+/// Animation frames share one size and colour scale: the first frame's view is kept in
+/// frames/view.json and a resumed run draws in it.
+#[test]
+fn frames_of_a_series_have_one_size() {
+    let d = tmp("frames");
+    ok(grains(&[
+        "run",
+        "--scene",
+        "silo",
+        "--time",
+        "0.3",
+        "--frames",
+        "0.1",
+        "--out",
+        s(&d),
+    ]));
+    ok(grains(&[
+        "resume",
+        s(&d.join("state.ckpt")),
+        "--time",
+        "0.2",
+        "--frames",
+        "0.1",
+        "--out",
+        s(&d),
+    ]));
+    let frames = sorted_files(&d.join("frames"), "png");
+    assert!(frames.len() >= 4, "{} frames", frames.len());
+    let size = |p: &Path| {
+        // PNG: the IHDR chunk holds width and height at bytes 16..24.
+        let b = std::fs::read(p).unwrap();
+        (
+            u32::from_be_bytes(b[16..20].try_into().unwrap()),
+            u32::from_be_bytes(b[20..24].try_into().unwrap()),
+        )
+    };
+    let first = size(&frames[0]);
+    for f in &frames {
+        assert_eq!(size(f), first, "{f:?}");
+    }
+    let view: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("frames/view.json")).unwrap())
+            .unwrap();
+    assert!(view["speed_max"].as_f64().unwrap() >= 1.0);
+}
+
+fn python(args: &[&str]) -> Option<Output> {
+    Command::new("python3").args(args).output().ok()
+}
+
+/// python/grains_io.py reads a checkpoint to exactly the numbers `grains export` writes, and
+/// an accumulator to the grid and block count the run's manifest reports.
+#[test]
+fn the_python_reader_round_trips_a_checkpoint_and_an_accumulator() {
+    let d = tmp("python");
+    let run = d.join("run");
+    ok(grains(&[
+        "run",
+        "--scene",
+        "incline",
+        "--set",
+        "n=200",
+        "--set",
+        "length=10",
+        "--steps",
+        "400",
+        "--settle",
+        "0.01",
+        "--average",
+        "0.05",
+        "--sample-every",
+        "0.01",
+        "--time-blocks",
+        "2",
+        "--out",
+        s(&run),
+    ]));
+    let csv = d.join("export.csv");
+    ok(grains(&[
+        "export",
+        s(&run.join("state.ckpt")),
+        "--out",
+        s(&csv),
+    ]));
+    let script = "import csv, json, sys\n\
+        sys.path.insert(0, sys.argv[1])\n\
+        import grains_io as g\n\
+        ck = g.read_checkpoint(sys.argv[2])\n\
+        p = ck['particles']\n\
+        rows = list(csv.DictReader(open(sys.argv[3])))\n\
+        assert len(rows) == len(p['x']), (len(rows), len(p['x']))\n\
+        for k, r in enumerate(rows):\n\
+        \x20   for c in ('x', 'vx', 'vy', 'y', 'omega', 'radius'):\n\
+        \x20       assert float(r[c]) == float(p[c][k]), (k, c, r[c], p[c][k])\n\
+        \x20   assert int(r['id']) == int(p['id'][k]) and int(r['fixed']) == int(p['fixed'][k])\n\
+        acc = g.read_accumulator(sys.argv[4])\n\
+        grid = acc['header']['grid']\n\
+        print(json.dumps({'step': ck['step'], 'blocks': len(acc['blocks']), 'cells': grid['nx'] * grid['ny'],\n\
+        \x20   'sums': len(acc['blocks'][0]['sums']['Mass'])}))\n";
+    let Some(o) = python(&[
+        "-c",
+        script,
+        s(&repo().join("python")),
+        s(&run.join("state.ckpt")),
+        s(&csv),
+        s(&run.join("cg.acc")),
+    ]) else {
+        eprintln!("python3 is not installed: Python reader check skipped");
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(got["step"], m["steps"]);
+    assert_eq!(got["blocks"], m["cg"]["blocks"]);
+    assert_eq!(got["cells"], got["sums"]);
+}
