@@ -1,9 +1,10 @@
 //! `grains fields`: an accumulator to fields.csv (one row per cell, every field with its error)
-//! and fields.vti (VTK XML ImageData with the same fields as cell data, for ParaView).
+//! and fields.vti (VTK XML ImageData with the same fields as cell data, for ParaView, plus
+//! velocity as a vector and stress as a tensor).
 
 use crate::error::CliResult;
 use crate::files;
-use grains::cg::fields::{Fields, FIELD_NAMES, NF};
+use grains::cg::fields::{Fields, F, FIELD_NAMES, NF};
 use grains::cg::filters::{keep_mask, FilterOptions};
 use grains::cg::Accumulator;
 use grains::SceneSpec;
@@ -56,30 +57,45 @@ fn vti(f: &Fields, keep: &[bool]) -> String {
         g.dy
     );
     let _ = writeln!(s, r#"<Piece Extent="0 {} 0 {} 0 0"><CellData>"#, g.nx, g.ny);
-    let mut array = |name: &str, values: &mut dyn Iterator<Item = f64>| {
-        let _ = write!(
+    // Binary (base64) arrays: VTK's ASCII parser stops at a "nan" token, and masked or
+    // error-less cells are NaN. Each array is a UInt32 byte count, then little-endian f64s.
+    let mut array = |name: &str, components: usize, values: &mut dyn Iterator<Item = f64>| {
+        let data: Vec<u8> = values.flat_map(f64::to_le_bytes).collect();
+        let mut bytes = (data.len() as u32).to_le_bytes().to_vec();
+        bytes.extend_from_slice(&data);
+        let _ = writeln!(
             s,
-            r#"<DataArray type="Float64" Name="{name}" format="ascii">"#
+            r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="{components}" format="binary">{}</DataArray>"#,
+            crate::base64::encode(&bytes)
         );
-        for v in values {
-            // ParaView reads "nan"; keep one token per value.
-            let _ = write!(
-                s,
-                " {}",
-                if v.is_finite() {
-                    format!("{v:?}")
-                } else {
-                    "nan".into()
-                }
-            );
-        }
-        let _ = writeln!(s, "</DataArray>");
     };
-    array("keep", &mut keep.iter().map(|&k| f64::from(u8::from(k))));
+    let value = |c: usize, k: F| f.value[c * NF + k as usize];
+    array("keep", 1, &mut keep.iter().map(|&k| f64::from(u8::from(k))));
+    // Velocity as a 3-vector and stress as a 3×3 tensor (row-major, z row and column 0), so
+    // ParaView's glyphs, stream tracers and tensor filters take them without a Calculator.
+    array(
+        "velocity",
+        3,
+        &mut (0..g.cells()).flat_map(|c| [value(c, F::Vx), value(c, F::Vy), 0.0]),
+    );
+    array(
+        "stress",
+        9,
+        &mut (0..g.cells()).flat_map(|c| {
+            let (xx, xy, yx, yy) = (
+                value(c, F::Sxx),
+                value(c, F::Sxy),
+                value(c, F::Syx),
+                value(c, F::Syy),
+            );
+            [xx, xy, 0.0, yx, yy, 0.0, 0.0, 0.0, 0.0]
+        }),
+    );
     for (k, name) in FIELD_NAMES.iter().enumerate() {
-        array(name, &mut (0..g.cells()).map(|c| f.value[c * NF + k]));
+        array(name, 1, &mut (0..g.cells()).map(|c| f.value[c * NF + k]));
         array(
             &format!("{name}_err"),
+            1,
             &mut (0..g.cells()).map(|c| f.error[c * NF + k]),
         );
     }

@@ -2,6 +2,7 @@
 
 mod args;
 mod audit;
+mod base64;
 mod bench;
 mod calibrate;
 mod dump;
@@ -40,8 +41,8 @@ struct Cli {
     /// Worker threads (default: all cores). Never changes a bit of the results.
     #[arg(long, global = true)]
     threads: Option<usize>,
-    /// Numerics profile applied before any --set: fast (k_n 1e5, t_c/20) | paper (k_n 1e6,
-    /// t_c/50, the default). See docs/accuracy.md.
+    /// Numerics profile applied before any --set: fast (k_n 1e6, t_c/10) | paper (k_n 1e6,
+    /// t_c/50, the default) | soft (k_n 1e5, t_c/20). See docs/numerics-comparison.md.
     #[arg(long, global = true)]
     profile: Option<String>,
     #[command(subcommand)]

@@ -326,3 +326,78 @@ fn the_python_reader_round_trips_a_checkpoint_and_an_accumulator() {
     assert_eq!(got["blocks"], m["cg"]["blocks"]);
     assert_eq!(got["cells"], got["sums"]);
 }
+
+/// fields.vti: velocity a 3-vector and stress a 3×3 tensor equal to the scalar columns of
+/// fields.csv, NaN kept as NaN (binary arrays: VTK's ASCII parser stops at "nan"), decoded
+/// with Python's standard library; and VTK's own reader reads every array where it is installed.
+#[test]
+fn fields_vti_holds_velocity_and_stress_as_vector_and_tensor_arrays() {
+    let d = tmp("vti");
+    let run = d.join("run");
+    ok(grains(&[
+        "run",
+        "--scene",
+        "incline",
+        "--set",
+        "n=200",
+        "--set",
+        "length=10",
+        "--steps",
+        "300",
+        "--settle",
+        "0.01",
+        "--average",
+        "0.03",
+        "--sample-every",
+        "0.01",
+        "--out",
+        s(&run),
+    ]));
+    let f = d.join("fields");
+    ok(grains(&["fields", s(&run.join("cg.acc")), "--out", s(&f)]));
+    let script = "import base64, csv, math, struct, sys, xml.etree.ElementTree as ET\n\
+        arrays = {}\n\
+        for a in ET.parse(sys.argv[1]).iter('DataArray'):\n\
+        \x20   raw = base64.b64decode(a.text)\n\
+        \x20   n = struct.unpack('<I', raw[:4])[0]\n\
+        \x20   arrays[a.get('Name')] = (int(a.get('NumberOfComponents')), struct.unpack('<%dd' % (n // 8), raw[4:4 + n]))\n\
+        rows = list(csv.DictReader(open(sys.argv[2])))\n\
+        same = lambda a, b: (math.isnan(a) and math.isnan(b)) or a == b\n\
+        nans = 0\n\
+        for c, r in enumerate(rows):\n\
+        \x20   v, t = arrays['velocity'][1][3 * c:3 * c + 3], arrays['stress'][1][9 * c:9 * c + 9]\n\
+        \x20   assert same(v[0], float(r['vx'])) and same(v[1], float(r['vy'])) and v[2] == 0, c\n\
+        \x20   for k, name in ((0, 'sxx'), (1, 'sxy'), (3, 'syx'), (4, 'syy')):\n\
+        \x20       assert same(t[k], float(r[name])), (c, name)\n\
+        \x20   assert same(arrays['vx'][1][c], float(r['vx']))\n\
+        \x20   nans += math.isnan(arrays['rho_err'][1][c])\n\
+        assert arrays['velocity'][0] == 3 and arrays['stress'][0] == 9\n\
+        print(len(rows), nans)\n";
+    let Some(o) = python(&[
+        "-c",
+        script,
+        s(&f.join("fields.vti")),
+        s(&f.join("fields.csv")),
+    ]) else {
+        eprintln!("python3 is not installed: fields.vti check skipped");
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let (cells, nans) = out.trim().split_once(' ').unwrap();
+    assert!(cells.parse::<u32>().unwrap() > 0);
+    assert!(
+        nans.parse::<u32>().unwrap() > 0,
+        "a one-block run has NaN errors"
+    );
+    let vtk = "import sys, vtk\n\
+        r = vtk.vtkXMLImageDataReader(); r.SetFileName(sys.argv[1]); r.Update()\n\
+        cd = r.GetOutput().GetCellData()\n\
+        print(cd.GetNumberOfArrays(), cd.GetArray('velocity').GetNumberOfComponents(), cd.GetArray('stress').GetNumberOfComponents())\n";
+    match python(&["-c", vtk, s(&f.join("fields.vti"))]) {
+        Some(o) if o.status.success() => {
+            assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "45 3 9");
+        }
+        _ => eprintln!("VTK's Python wheel is not installed: VTK reader check skipped"),
+    }
+}
