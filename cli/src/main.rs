@@ -14,6 +14,7 @@ mod files;
 mod fit_cmd;
 mod fuzz;
 mod interrupt;
+mod lammps_data;
 mod manifest;
 mod numerics_cmd;
 mod placement;
@@ -230,9 +231,15 @@ struct RunArgs {
     /// Seed of the scene's preparation (default: the scene's own, 1).
     #[arg(long)]
     seed: Option<u64>,
-    /// Start from a particle CSV instead of the scene's preparation.
+    /// Start from a particle file instead of the scene's preparation: the CSV of `grains
+    /// export` (id,x,y,vx,vy,omega,radius,fixed), or a LAMMPS data file (atom style sphere:
+    /// `id type diameter density x y z`, optional Velocities section).
     #[arg(long)]
     init: Option<PathBuf>,
+    /// With a LAMMPS data file for --init: the atom types whose grains are fixed (repeatable;
+    /// default none).
+    #[arg(long, requires = "init")]
+    init_fixed_type: Vec<u32>,
     #[command(flatten)]
     duration: Duration,
     #[command(flatten)]
@@ -787,7 +794,17 @@ fn run(a: RunArgs, profile: Option<&str>) -> CliResult<()> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
-            let rows = files::parse_particles_csv(path, &text)?;
+            let rows = if lammps_data::is_lammps_data(&text) {
+                lammps_data::parse(
+                    path,
+                    &text,
+                    &a.init_fixed_type,
+                    spec.domain().length,
+                    spec.material.density,
+                )?
+            } else {
+                files::parse_particles_csv(path, &text)?
+            };
             spec.world_from_rows(&rows)?
         }
         None => spec.build()?,

@@ -401,3 +401,120 @@ fn fields_vti_holds_velocity_and_stress_as_vector_and_tensor_arrays() {
         _ => eprintln!("VTK's Python wheel is not installed: VTK reader check skipped"),
     }
 }
+
+/// A LAMMPS data file (atom style sphere) holding the same packing as an exported CSV starts
+/// the same run, bit for bit; a wrong density, a non-zero z or a wrong atom count is refused
+/// in one line naming the line and the field (exit 2).
+#[test]
+fn a_lammps_data_file_starts_the_same_run_as_the_csv_it_was_made_from() {
+    let d = tmp("lammps-data");
+    let run = d.join("run");
+    ok(grains(&[
+        "run",
+        "--scene",
+        "incline",
+        "--set",
+        "n=200",
+        "--set",
+        "length=10",
+        "--steps",
+        "200",
+        "--out",
+        s(&run),
+    ]));
+    let csv = d.join("start.csv");
+    ok(grains(&[
+        "export",
+        s(&run.join("state.ckpt")),
+        "--out",
+        s(&csv),
+    ]));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let density = format!("{:?}", 4.0 / std::f64::consts::PI);
+    let data = |density: &str, z: &str, count: usize| {
+        let mut s = format!(
+            "LAMMPS data file written by the grains test\n\n{count} atoms\n2 atom types\n\
+             0 10 xlo xhi\n-5 100 ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n"
+        );
+        for r in &rows {
+            let diameter = 2.0 * r[6].parse::<f64>().unwrap();
+            let ty = if r[7] == "1" { 2 } else { 1 };
+            s.push_str(&format!(
+                "{} {ty} {diameter:?} {density} {} {} {z} 0 0 0\n",
+                r[0], r[1], r[2]
+            ));
+        }
+        s.push_str("\nVelocities\n\n");
+        for r in &rows {
+            s.push_str(&format!("{} {} {} 0 0 0 {}\n", r[0], r[3], r[4], r[5]));
+        }
+        s
+    };
+    let file = d.join("start.data");
+    std::fs::write(&file, data(&density, "0", rows.len())).unwrap();
+    let digest = |o: Output| {
+        let o = ok(o);
+        String::from_utf8(o.stdout)
+            .unwrap()
+            .lines()
+            .last()
+            .unwrap()
+            .to_string()
+    };
+    let base = [
+        "run",
+        "--scene",
+        "incline",
+        "--set",
+        "length=10",
+        "--steps",
+        "50",
+    ];
+    let from_csv = digest(grains(
+        &[&base[..], &["--init", s(&csv), "--out", s(&d.join("a"))]].concat(),
+    ));
+    let from_data = digest(grains(
+        &[
+            &base[..],
+            &[
+                "--init",
+                s(&file),
+                "--init-fixed-type",
+                "2",
+                "--out",
+                s(&d.join("b")),
+            ],
+        ]
+        .concat(),
+    ));
+    assert_eq!(from_csv, from_data);
+    for (text, needle) in [
+        (data("2.5", "0", rows.len()), "density = 2.5"),
+        (data(&density, "0.3", rows.len()), "z must be 0"),
+        (data(&density, "0", rows.len() + 1), "the header says"),
+    ] {
+        std::fs::write(&file, text).unwrap();
+        let o = grains(
+            &[
+                &base[..],
+                &[
+                    "--init",
+                    s(&file),
+                    "--init-fixed-type",
+                    "2",
+                    "--out",
+                    s(&d.join("c")),
+                ],
+            ]
+            .concat(),
+        );
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle) && err.lines().count() == 1, "{err}");
+    }
+}
