@@ -168,6 +168,7 @@ enum StudyKind {
         /// Two settings on a small incline: checks the pipeline, not the numbers.
         #[arg(long)]
         quick: bool,
+        /// Output directory (accuracy.csv, accuracy.svg).
         #[arg(long)]
         out: PathBuf,
     },
@@ -176,6 +177,7 @@ enum StudyKind {
         /// Coarse bisection (30 %): checks the pipeline.
         #[arg(long)]
         quick: bool,
+        /// Output directory (stability.csv, stability.svg).
         #[arg(long)]
         out: PathBuf,
     },
@@ -835,4 +837,33 @@ fn resume(a: ResumeArgs) -> CliResult<()> {
         .map(SteadyDetector::decode)
         .transpose()?;
     execute(world, averaging, restored, &a.duration, a.output)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    /// `grains <cmd> --help` lists no argument without a description, on any command or
+    /// subcommand.
+    #[test]
+    fn every_argument_of_every_command_has_a_help_text() {
+        fn walk(cmd: &clap::Command, path: String, missing: &mut Vec<String>) {
+            for arg in cmd.get_arguments() {
+                let id = arg.get_id().as_str();
+                if id != "help" && id != "version" && arg.get_help().is_none() {
+                    missing.push(format!("{path} {id}"));
+                }
+            }
+            for sub in cmd.get_subcommands() {
+                if sub.get_about().is_none() {
+                    missing.push(format!("{path} {} (the command itself)", sub.get_name()));
+                }
+                walk(sub, format!("{path} {}", sub.get_name()), missing);
+            }
+        }
+        let mut missing = Vec::new();
+        walk(&Cli::command(), "grains".into(), &mut missing);
+        assert!(missing.is_empty(), "no help text: {missing:#?}");
+    }
 }

@@ -1,7 +1,9 @@
-//! The SLURM example for real: a one-node cluster (../shared/slurm), a sharded ensemble through
-//! `sbatch --array` and the dependent merge; the merged bytes must equal the one-machine run.
-//! Needs root and Debian's slurm-wlm + munge (the start script installs them), so it is
-//! `--ignored`: `cargo test --release -p grains-cli --test slurm -- --ignored`.
+//! The SLURM example for real: a one-node cluster of this machine
+//! (`examples/slurm/local-cluster.sh`), a sharded ensemble through `sbatch --array` and the
+//! dependent merge; the merged bytes must equal the one-machine run. Needs root and Debian's
+//! slurm-wlm + munge (the script installs them with apt-get), so it is `--ignored`:
+//! `cargo test --release -p grains-cli --test slurm -- --ignored`. Where the cluster cannot run
+//! (not root, no apt-get, no package source) it says so and passes.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -16,13 +18,19 @@ fn repo() -> PathBuf {
 #[test]
 #[ignore]
 fn slurm_array_then_merge_equals_one_machine() {
-    let slurm = repo().join("../shared/slurm");
+    let cluster = repo().join("examples/slurm/local-cluster.sh");
     let work = std::env::temp_dir().join(format!("grains-slurm-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
-    let start = Command::new(slurm.join("start-local-slurm.sh"))
+    let dir = work.join("cluster");
+    let start = Command::new(&cluster)
+        .args(["start", dir.to_str().unwrap()])
         .output()
         .unwrap();
+    if start.status.code() == Some(3) {
+        eprintln!("skipped: {}", String::from_utf8_lossy(&start.stderr).trim());
+        return;
+    }
     assert!(
         start.status.success(),
         "cluster did not start: {}",
@@ -31,9 +39,7 @@ fn slurm_array_then_merge_equals_one_machine() {
     let dir = String::from_utf8(start.stdout).unwrap().trim().to_string();
     let conf = format!("{dir}/slurm.conf");
     let stop = || {
-        let _ = Command::new(slurm.join("stop-local-slurm.sh"))
-            .args([&dir, "--remove"])
-            .output();
+        let _ = Command::new(&cluster).args(["stop", &dir]).output();
     };
     let grains = env!("CARGO_BIN_EXE_grains");
     let args = [
@@ -61,6 +67,7 @@ fn slurm_array_then_merge_equals_one_machine() {
     let sub = Command::new(repo().join("examples/slurm/submit-ensemble.sh"))
         .env("SLURM_CONF", &conf)
         .current_dir(&work)
+        .args(["--cpus", "1", "--time", "00:10:00", "--mem", "200M"])
         .args([grains, work.join("slurm").to_str().unwrap(), "3"])
         .args(args)
         .output()
