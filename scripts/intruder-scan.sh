@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The intruder placement scan (docs/intruder-placement.md): intruder scene at 19.5 deg, quick
-# numerics (--profile fast), one run per height from its own preparation, settled until steady
+# numerics (--numerics soft: k_n 1e5, t_c/20, the quick profile's when the scan was made), one run per height from its own preparation, settled until steady
 # (the criterion that made golden/steady/quick: 3 windows of 50, 3 %, at most 2500) and then
 # averaged 500 time units in 10 time blocks with w = 1 d, as the quick reproduction averages.
 # Resumable: a height whose avg/cg.acc exists is skipped; analyse with
@@ -19,7 +19,7 @@ for h in "${heights[@]}"; do
   if [ ! -f "$dir/settle/steady" ]; then
     echo "h = $h: settling"
     status=0
-    "$bin" --threads 1 --profile fast run --scene intruder --set theta=19.5 \
+    "$bin" run --threads 1 --numerics soft --scene intruder --set theta=19.5 \
       --set "intruder_height=$h" --until-steady --steady-window 50 --steady-windows 3 \
       --steady-tolerance 0.03 --time 2500 --series-every 1 --out "$dir/settle" || status=$?
     # exit 1 without a fault: not steady by t = 2500 (averaged anyway, marked so); a fault stops.
@@ -28,6 +28,6 @@ for h in "${heights[@]}"; do
     else exit $status; fi
   fi
   echo "h = $h: averaging"
-  "$bin" --threads 1 resume "$dir/settle/state.ckpt" --average 500 --time-blocks 10 \
+  "$bin" resume --threads 1 "$dir/settle/state.ckpt" --average 500 --time-blocks 10 \
     --cg-width 1 --out "$dir/avg"
 done

@@ -17,10 +17,10 @@ esac
 if [ "$case" = incline-14.5 ]; then average=2000; fi
 here=$(cd "$(dirname "$0")/.." && pwd)
 dir="$paper/candidates/$case-kn$kn-dt$dtc-g$gamma"
-"$bin" --threads 1 --profile paper run --scene "$kind" "${set[@]}" --set "kn=$kn" \
+"$bin" run --threads 1 --numerics paper --scene "$kind" "${set[@]}" --set "kn=$kn" \
   --set "dt_over_tc=$dtc" --set "gamma_t=$gamma" --init "$paper/$case/start.csv" --until-steady \
   --steady-window 50 --steady-windows 3 --steady-tolerance 0.03 --time 1500 --out "$dir/settle"
-"$bin" --threads 1 resume "$dir/settle/state.ckpt" --average "$average" --time-blocks 10 \
+"$bin" resume --threads 1 "$dir/settle/state.ckpt" --average "$average" --time-blocks 10 \
   --cg-width "$width" --out "$dir/avg"
 "$bin" study numerics-compare --case "$case" --quick "$dir/avg/cg.acc" \
   --paper "$here/golden/paper-numerics/$case.acc"

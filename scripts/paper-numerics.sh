@@ -2,7 +2,7 @@
 # Quick against paper numerics (docs/numerics-comparison.md): each case restarts from the
 # quick profile's shipped steady state (golden/steady/quick/CASE.ckpt, exported to CSV: the
 # positions and velocities of every grain and base disk) under the paper's numerics
-# (--profile paper: k_n = 1e6 mg/d, dt = t_c/50), relaxes until steady by the criterion that made
+# (--numerics paper: k_n = 1e6 mg/d, dt = t_c/50), relaxes until steady by the criterion that made
 # the quick states (kinetic energy and mean speed over 3 windows of 50 time units within 3 % and
 # without drift, at most 1500; the quick profile's short re-check windows, 3 of 20 at 5 %, passed
 # a layer still accelerating by 1 % per 10 time units after the change of numerics), then
@@ -37,7 +37,7 @@ for case in "${cases[@]}"; do
     "$bin" export "$here/golden/steady/quick/$case.ckpt" --out "$dir/start.csv"
     echo "$case: relaxing under the paper numerics"
     status=0
-    "$bin" --threads 1 --profile paper run --scene "$kind" "${set[@]}" --init "$dir/start.csv" \
+    "$bin" run --threads 1 --numerics paper --scene "$kind" "${set[@]}" --init "$dir/start.csv" \
       --until-steady --steady-window 50 --steady-windows 3 --steady-tolerance 0.03 \
       --time 1500 --series-every 1 --out "$dir/settle" || status=$?
     # exit 1 without a fault: not steady by t = 1500 (averaged anyway, marked so); a fault stops.
@@ -46,6 +46,6 @@ for case in "${cases[@]}"; do
     else exit $status; fi
   fi
   echo "$case: averaging $average time units, w = $width d"
-  "$bin" --threads 1 resume "$dir/settle/state.ckpt" --average "$average" --time-blocks 10 \
+  "$bin" resume --threads 1 "$dir/settle/state.ckpt" --average "$average" --time-blocks 10 \
     --cg-width "$width" --out "$dir/avg"
 done

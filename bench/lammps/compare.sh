@@ -16,9 +16,9 @@ work=$(mktemp -d -t grains-lammps.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 if [ -f "$flow" ]; then
     mkdir -p "$work/flow"
-    "$g" --threads 1 resume "$flow" --steps 0 --out "$work/flow" >/dev/null
+    "$g" resume --threads 1 "$flow" --steps 0 --out "$work/flow" >/dev/null
 else
-    "$g" --threads 1 run --scene incline --time "$flow" --out "$work/flow" >/dev/null
+    "$g" run --threads 1 --scene incline --time "$flow" --out "$work/flow" >/dev/null
 fi
 "$g" export "$work/flow/state.ckpt" --out "$work/flow.csv"
 python3 "$here/csv2data.py" "$work/flow.csv" 25 "$work/flow.data"
@@ -36,7 +36,7 @@ for ((r = 1; r <= rounds; r++)); do
         -var THETA 19 -var GN "$gn" -var GT "$gt" -log "$work/lammps.log" -echo none >/dev/null
     lammps_steps=$(grep -o 'Performance: .*' "$work/lammps.log" | sed -E 's/.* ([0-9.]+) timesteps\/s.*/\1/')
     lammps=$(python3 -c "print($lammps_steps * $n)")
-    ours=$("$g" --threads 1 bench --from "$work/flow/state.ckpt" --steps "$steps" | tail -1 | awk '{print $2}')
+    ours=$("$g" bench --threads 1 --from "$work/flow/state.ckpt" --steps "$steps" | tail -1 | awk '{print $2}')
     pairs+=("$lammps:$ours")
 done
 python3 - "${pairs[@]}" <<'PY'

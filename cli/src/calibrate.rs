@@ -31,8 +31,9 @@ pub struct CalibrateArgs {
     /// Angles in degrees, comma-separated (default 13.5,...,19.5; quick 13.5,16.5,19.5).
     #[arg(long, value_delimiter = ',')]
     pub angles: Option<Vec<f64>>,
-    /// Numerics of the runs: fast (the quick reproduction's, default) | paper.
-    #[arg(long, default_value = "fast")]
+    /// Numerics of the runs: soft (k_n 1e5, t_c/20: the numerics of the shipped scans, default)
+    /// | fast (the quick reproduction's) | paper.
+    #[arg(long, default_value = "soft")]
     pub numerics: String,
     /// Bisection steps for the lowest steady angle (default 2; quick 0).
     #[arg(long)]
@@ -146,7 +147,7 @@ fn job(out: &Path, gamma_t: f64, theta: f64) -> Job {
 
 fn spec_for(numerics: &str, gamma_t: f64, theta: f64) -> CliResult<SceneSpec> {
     let mut spec = SceneSpec::builtin("incline")?;
-    spec.apply_profile(numerics)?;
+    spec.apply_numerics(numerics)?;
     spec.set("gamma_t", &format!("{gamma_t:?}"))?;
     spec.set("theta", &format!("{theta:?}"))?;
     Ok(spec)

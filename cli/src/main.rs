@@ -39,15 +39,26 @@ use std::path::{Path, PathBuf};
     about = "Deterministic 2D DEM of frictional disks"
 )]
 struct Cli {
-    /// Worker threads (default: all cores). Never changes a bit of the results.
-    #[arg(long, global = true)]
-    threads: Option<usize>,
-    /// Numerics profile applied before any --set: fast (k_n 1e6, t_c/10) | paper (k_n 1e6,
-    /// t_c/50, the default) | soft (k_n 1e5, t_c/20). See docs/numerics-comparison.md.
-    #[arg(long, global = true)]
-    profile: Option<String>,
     #[command(subcommand)]
     command: Command,
+}
+
+/// `--threads`, on the commands that compute.
+#[derive(Args, Clone, Copy)]
+struct ThreadsArg {
+    /// Worker threads (default: all cores). Never changes a bit of the results.
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// `--numerics`, on the commands that build a scene.
+#[derive(Args)]
+struct NumericsArg {
+    /// Numerics applied before any --set: paper (k_n 1e6, dt t_c/50: the paper's, the
+    /// default) | fast (k_n 1e6, t_c/10: the quick reproduction's) | soft (k_n 1e5, t_c/20).
+    /// See docs/numerics-comparison.md.
+    #[arg(long, value_name = "paper|fast|soft")]
+    numerics: Option<String>,
 }
 
 #[derive(Subcommand)]
@@ -92,6 +103,8 @@ enum Command {
         /// Fewer restart rows.
         #[arg(long)]
         quick: bool,
+        #[command(flatten)]
+        threads: ThreadsArg,
     },
     /// Bounded fuzz run of a decoder: checkpoint | accumulator | scene.
     Fuzz {
@@ -108,6 +121,9 @@ enum Command {
     },
     /// Accuracy against cost, and stability limits of the timestep.
     Study {
+        /// Worker threads of every study (default: all cores). Never changes a bit.
+        #[arg(long, global = true)]
+        threads: Option<usize>,
         #[command(subcommand)]
         which: StudyKind,
     },
@@ -133,8 +149,6 @@ enum Command {
         color: String,
     },
     /// The paper's study end to end: runs, fields, fits, figures and report.md/html in DIR.
-    /// --profile quick (default; about 20 minutes on 2 cores) | paper (the paper's replica
-    /// counts; prints its cost estimate first; resumable and shardable).
     Reproduce(ReproduceArgs),
     /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
     Export {
@@ -192,6 +206,8 @@ enum SceneAction {
         /// Override a scene parameter (repeatable), e.g. --set theta=18.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        #[command(flatten)]
+        numerics: NumericsArg,
     },
 }
 
@@ -246,6 +262,10 @@ struct RunArgs {
     duration: Duration,
     #[command(flatten)]
     output: OutputArgs,
+    #[command(flatten)]
+    threads: ThreadsArg,
+    #[command(flatten)]
+    numerics: NumericsArg,
 }
 
 /// Where a run writes and what it records, shared by `run` and `resume`.
@@ -386,6 +406,10 @@ struct EnsembleArgs {
     /// it, such replicas are refused, naming the setting that differs).
     #[arg(long)]
     restart: bool,
+    #[command(flatten)]
+    threads: ThreadsArg,
+    #[command(flatten)]
+    numerics: NumericsArg,
 }
 
 #[derive(Args)]
@@ -430,10 +454,19 @@ struct BenchArgs {
     /// Replicate the starting state this many times along x (incline/box), for size scaling.
     #[arg(value_parser = args::tile, long, default_value_t = 1)]
     tile: u32,
+    #[command(flatten)]
+    threads: ThreadsArg,
+    #[command(flatten)]
+    numerics: NumericsArg,
 }
 
 #[derive(Args)]
 struct ReproduceArgs {
+    /// quick (default: one time-blocked run per case from the shipped steady states, about 20
+    /// minutes on 2 cores) | paper (the paper's numerics and replica counts; prints its cost
+    /// first) | tiny (small scenes for the pipeline's tests; meaningless numbers).
+    #[arg(long, default_value = "quick", value_name = "quick|paper|tiny")]
+    profile: String,
     /// Output directory (cases/, fields/, figures/, fits.json, report.md/html).
     #[arg(long, default_value = "runs/reproduce")]
     out: PathBuf,
@@ -465,6 +498,8 @@ struct ReproduceArgs {
     /// and exit 1 naming every claim whose verdict changed (for a lab's CI).
     #[arg(long)]
     check: Option<PathBuf>,
+    #[command(flatten)]
+    threads: ThreadsArg,
 }
 
 #[derive(Args)]
@@ -475,6 +510,8 @@ struct ResumeArgs {
     duration: Duration,
     #[command(flatten)]
     output: OutputArgs,
+    #[command(flatten)]
+    threads: ThreadsArg,
 }
 
 /// Steps between records of an `--every`-style option (0 = none).
@@ -525,7 +562,7 @@ fn main() {
     interrupt::install();
     figures::register_font();
     let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = cli.threads {
+    if let Some(t) = cli.command.threads() {
         if t == 0 {
             eprintln!("error: invalid --threads = 0: allowed an integer >= 1");
             std::process::exit(2);
@@ -533,8 +570,7 @@ fn main() {
         pool = pool.num_threads(t);
     }
     let pool = pool.build().expect("thread pool starts");
-    let profile = cli.profile;
-    let result = pool.install(|| dispatch(cli.command, profile.as_deref()));
+    let result = pool.install(|| dispatch(cli.command));
     match result {
         Err(e @ CliError::Interrupted { .. }) => {
             eprintln!("{e}");
@@ -548,7 +584,23 @@ fn main() {
     }
 }
 
-fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
+impl Command {
+    /// The `--threads` of the commands that take it.
+    fn threads(&self) -> Option<usize> {
+        match self {
+            Command::Run(a) => a.threads.threads,
+            Command::Resume(a) => a.threads.threads,
+            Command::Ensemble(a) => a.threads.threads,
+            Command::Reproduce(a) => a.threads.threads,
+            Command::Bench(a) => a.threads.threads,
+            Command::Audit { threads, .. } => threads.threads,
+            Command::Study { threads, .. } => *threads,
+            _ => None,
+        }
+    }
+}
+
+fn dispatch(command: Command) -> CliResult<()> {
     match command {
         Command::Scenes => {
             for k in SceneKind::ALL {
@@ -557,15 +609,20 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
             Ok(())
         }
         Command::Scene {
-            action: SceneAction::Show { name, set },
+            action:
+                SceneAction::Show {
+                    name,
+                    set,
+                    numerics,
+                },
         } => {
-            let spec = load_spec(&name, profile, &set, None)?;
+            let spec = load_spec(&name, numerics.numerics.as_deref(), &set, None)?;
             print!("{}", spec.to_toml());
             Ok(())
         }
-        Command::Run(a) => run(a, profile),
+        Command::Run(a) => run(a),
         Command::Reproduce(a) => reproduce::run(&reproduce::ReproducePlan {
-            profile: grains::reproduce::Profile::parse(profile.unwrap_or("quick"))?,
+            profile: grains::reproduce::Profile::parse(&a.profile)?,
             out: a.out,
             shard: a.shard,
             make_steady: a.make_steady,
@@ -578,7 +635,7 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
         }),
         Command::Resume(a) => resume(a),
         Command::Ensemble(a) => {
-            let spec = load_spec(&a.scene, profile, &a.set, a.seed)?;
+            let spec = load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, a.seed)?;
             ensemble::run(&ensemble::EnsemblePlan {
                 spec,
                 replicas: a.replicas,
@@ -630,20 +687,25 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
         Command::Fit { fields, out } => fit_cmd::run(&fields, &out),
         Command::Study {
             which: StudyKind::Accuracy { from, quick, out },
+            ..
         } => study::accuracy(from.as_deref(), quick, &out),
         Command::Study {
             which: StudyKind::Stability { quick, out },
+            ..
         } => study::stability(quick, &out),
         Command::Study {
             which: StudyKind::Calibrate(a),
+            ..
         } => calibrate::run(&a),
         Command::Study {
             which: StudyKind::IntruderPlacement(a),
+            ..
         } => placement::run(&a),
         Command::Study {
             which: StudyKind::NumericsCompare(a),
+            ..
         } => numerics_cmd::run(&a),
-        Command::Audit { scene, quick } => audit::run(&scene, quick),
+        Command::Audit { scene, quick, .. } => audit::run(&scene, quick),
         Command::Fuzz {
             target,
             seconds,
@@ -653,9 +715,9 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
             let (mut world, default_warmup) = match &a.from {
                 Some(path) => {
                     let mut ck = files::read_checkpoint(path)?;
-                    if profile.is_some() {
+                    if a.numerics.numerics.is_some() {
                         return Err(CliError::BadInput(
-                            "--profile cannot change a restored state (--from): the checkpoint \
+                            "--numerics cannot change a restored state (--from): the checkpoint \
                              carries its numerics"
                                 .into(),
                         ));
@@ -673,7 +735,10 @@ fn dispatch(command: Command, profile: Option<&str>) -> CliResult<()> {
                     }
                     (World::restore(&ck)?, 0.0)
                 }
-                None => (load_spec(&a.scene, profile, &a.set, None)?.build()?, 20.0),
+                None => (
+                    load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, None)?.build()?,
+                    20.0,
+                ),
             };
             if a.tile > 1 {
                 world = world.tiled(a.tile)?;
@@ -735,7 +800,7 @@ fn load_spec(
         )));
     };
     if let Some(p) = profile {
-        spec.apply_profile(p)?;
+        spec.apply_numerics(p)?;
     }
     for kv in set {
         let (k, v) = split_set(kv)?;
@@ -790,8 +855,8 @@ fn execute(
     Ok(())
 }
 
-fn run(a: RunArgs, profile: Option<&str>) -> CliResult<()> {
-    let spec = load_spec(&a.scene, profile, &a.set, a.seed)?;
+fn run(a: RunArgs) -> CliResult<()> {
+    let spec = load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, a.seed)?;
     let world = match &a.init {
         Some(path) => {
             let text = std::fs::read_to_string(path)

@@ -43,9 +43,9 @@ fn run_equals_run_plus_resume_for_one_and_two_threads() {
     let mut digests = Vec::new();
     for threads in ["1", "2"] {
         let a = grains(&[
+            "run",
             "--threads",
             threads,
-            "run",
             "--scene",
             "box",
             "--steps",
@@ -54,9 +54,9 @@ fn run_equals_run_plus_resume_for_one_and_two_threads() {
             s(&full),
         ]);
         let b = grains(&[
+            "run",
             "--threads",
             threads,
-            "run",
             "--scene",
             "box",
             "--steps",
@@ -67,9 +67,9 @@ fn run_equals_run_plus_resume_for_one_and_two_threads() {
         last_digest(&b);
         let ck = half.join("state.ckpt");
         let c = grains(&[
+            "resume",
             "--threads",
             threads,
-            "resume",
             s(&ck),
             "--steps",
             "10000",
@@ -767,9 +767,9 @@ fn study_calibrate_writes_its_scan_and_reanalyses_from_the_records() {
     let d = tmp("calibrate");
     let args = |extra: &[&str]| {
         let mut a = vec![
+            "study",
             "--threads",
             "2",
-            "study",
             "calibrate",
             "--quick",
             "--gammas",
@@ -909,9 +909,9 @@ fn run_with_frames_writes_one_png_per_interval() {
 fn until_steady_resumed_mid_window_stops_at_the_same_step() {
     let d = tmp("steady");
     let base = [
-        "--profile",
-        "fast",
         "run",
+        "--numerics",
+        "soft",
         "--scene",
         "incline",
         "--set",
@@ -963,18 +963,18 @@ fn bench_from_a_checkpoint_takes_only_the_settings_a_restored_state_allows() {
     );
     assert_bad_input(
         &grains(&[
-            "--profile",
-            "fast",
             "bench",
+            "--numerics",
+            "soft",
             "--from",
             state,
             "--steps",
             "5",
         ]),
-        "--profile",
+        "--numerics",
     );
     let listed = |extra: &[&str]| -> f64 {
-        let mut args = vec!["--threads", "1", "bench", "--from", state, "--steps", "5"];
+        let mut args = vec!["bench", "--threads", "1", "--from", state, "--steps", "5"];
         args.extend_from_slice(extra);
         let o = grains(&args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

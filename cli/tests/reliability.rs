@@ -41,7 +41,7 @@ fn last_digest(o: &Output) -> String {
         .to_string()
 }
 
-const BOX: [&str; 6] = ["--profile", "fast", "ensemble", "--scene", "box", "--set"];
+const BOX: [&str; 6] = ["ensemble", "--numerics", "soft", "--scene", "box", "--set"];
 
 fn ensemble(dir: &Path, replicas: &str, average: &str, extra: &[&str]) -> Output {
     let mut args: Vec<&str> = BOX.to_vec();
@@ -111,8 +111,8 @@ fn four_concurrent_shards_in_one_folder_merge_byte_identically_twenty_times() {
                     args.push(a.to_string());
                 }
                 Command::new(env!("CARGO_BIN_EXE_grains"))
-                    .args(["--threads", "1"])
                     .args(&args)
+                    .args(["--threads", "1"])
                     .stdout(Stdio::null())
                     .stderr(Stdio::piped())
                     .spawn()
@@ -180,11 +180,11 @@ fn sigterm_and_sigint_checkpoint_a_run_that_resumes_to_the_uninterrupted_digest(
     let steps = "120000";
     let run = |out: &Path| {
         vec![
-            "--threads".to_string(),
+            "run".to_string(),
+            "--threads".into(),
             "1".into(),
-            "--profile".into(),
-            "fast".into(),
-            "run".into(),
+            "--numerics".into(),
+            "soft".into(),
             "--scene".into(),
             "incline".into(),
             "--steps".into(),
@@ -222,9 +222,9 @@ fn sigterm_and_sigint_checkpoint_a_run_that_resumes_to_the_uninterrupted_digest(
             .and_then(|t| t.split_whitespace().next())
             .unwrap_or_else(|| panic!("no resume hint: {err}"));
         let resumed = grains(&[
+            "resume",
             "--threads",
             "1",
-            "resume",
             s(&out.join("state.ckpt")),
             "--steps",
             left,
@@ -240,11 +240,11 @@ fn sigterm_during_an_ensemble_keeps_its_replicas_and_a_rerun_gives_the_same_part
     let d = tmp("signal-ensemble");
     let args = |out: &Path| -> Vec<String> {
         [
+            "ensemble",
             "--threads",
             "1",
-            "--profile",
-            "fast",
-            "ensemble",
+            "--numerics",
+            "soft",
             "--scene",
             "box",
             "--set",
@@ -309,9 +309,9 @@ fn planted_links_are_replaced_never_followed() {
     // A frame every 0.05 time units: two in 400 steps of the box at t_c/20.
     let run_box = || {
         grains(&[
-            "--profile",
-            "fast",
             "run",
+            "--numerics",
+            "soft",
             "--scene",
             "box",
             "--set",
@@ -353,9 +353,9 @@ fn a_resealed_checkpoint_is_validated_like_an_init_file() {
     let d = tmp("reseal");
     let run = d.join("run");
     ok(&grains(&[
-        "--profile",
-        "fast",
         "run",
+        "--numerics",
+        "soft",
         "--scene",
         "box",
         "--set",
@@ -391,9 +391,9 @@ fn a_resealed_checkpoint_is_validated_like_an_init_file() {
     lines[1] = cols.join(",");
     std::fs::write(d.join("bad.csv"), lines.join("\n") + "\n").unwrap();
     let o = grains(&[
-        "--profile",
-        "fast",
         "run",
+        "--numerics",
+        "soft",
         "--scene",
         "box",
         "--set",

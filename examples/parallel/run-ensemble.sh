@@ -12,9 +12,9 @@ grains=$(realpath "$1"); out=$(realpath -m "$2"); shards=$3; jobs=$4; shift 4
 mkdir -p "$out"
 if command -v parallel >/dev/null 2>&1; then
     seq 1 "$shards" | parallel -j "$jobs" --halt now,fail=1 \
-        "$grains" --threads 1 ensemble "$@" --shard {}/"$shards" --out "$out" ">" "$out/shard-{}.log" "2>&1"
+        "$grains" ensemble --threads 1 "$@" --shard {}/"$shards" --out "$out" ">" "$out/shard-{}.log" "2>&1"
 else
-    seq 1 "$shards" | xargs -P "$jobs" -I{} sh -c '"$0" --threads 1 ensemble "$@" --shard {}/'"$shards"' --out '"$out"' > '"$out"'/shard-{}.log 2>&1' "$grains" "$@"
+    seq 1 "$shards" | xargs -P "$jobs" -I{} sh -c '"$0" ensemble --threads 1 "$@" --shard {}/'"$shards"' --out '"$out"' > '"$out"'/shard-{}.log 2>&1' "$grains" "$@"
 fi
 parts=()
 for i in $(seq 1 "$shards"); do parts+=("$out/part-$i-of-$shards.acc"); done

@@ -39,7 +39,7 @@ mkdir -p "$out"
 args=$(printf ' %q' "$@")
 array=$(sbatch --parsable "${partition[@]}" --array="1-$shards" -c "$cpus" --time "$time_limit" \
     --mem "$mem" -o "$out/shard-%a.log" --signal=B:TERM@120 \
-    --wrap "exec $grains --threads $cpus ensemble$args --shard \$SLURM_ARRAY_TASK_ID/$shards --out $out")
+    --wrap "exec $grains ensemble --threads $cpus$args --shard \$SLURM_ARRAY_TASK_ID/$shards --out $out")
 parts=""
 for i in $(seq 1 "$shards"); do parts="$parts $out/part-$i-of-$shards.acc"; done
 merge=$(sbatch --parsable "${partition[@]}" --dependency="afterok:$array" -c 1 --mem 1G \

@@ -1,6 +1,6 @@
 //! The steady checkpoints the quick profile starts from: made by
 //! `grains reproduce --profile quick --make-steady [--out DIR]` (each one is exactly
-//! `grains --profile fast run --scene S --set K=V --until-steady …`, the command recorded next
+//! `grains run --numerics fast --scene S --set K=V --until-steady …`, the command recorded next
 //! to it), and verified by state digest against the manifest compiled into this binary before
 //! use, so a stale or edited file is refused rather than silently averaged.
 
@@ -55,7 +55,7 @@ fn command(case: &Case) -> String {
         .map(|(k, v)| format!(" --set {k}={v}"))
         .collect();
     format!(
-        "grains --profile fast run --scene {}{sets} --until-steady --time {} --steady-window {} \
+        "grains run --numerics fast --scene {}{sets} --until-steady --time {} --steady-window {} \
          --steady-windows {} --steady-tolerance {} --out DIR",
         case.geometry.name(),
         c.max_settle,

@@ -281,7 +281,7 @@ mod tests {
             averaging,
         };
         let mut spec = SceneSpec::builtin("box").unwrap();
-        spec.apply_profile("fast").unwrap();
+        spec.apply_numerics("fast").unwrap();
         spec.set("n", "200").unwrap();
         let mut world = spec.build().unwrap();
         let mut avg = Averaging::new(&world, &averaging).unwrap();

@@ -4,7 +4,7 @@
 //!
 //! - `paper`: the paper's replica counts (20, 100, 200) and numerics (k_n = 1e6, t_c/50), every
 //!   replica from its own loose preparation; an ensemble per case (resumable, shardable).
-//! - `quick`: the fast numerics (k_n = 1e5, t_c/20; docs/accuracy.md), one long run per case
+//! - `quick`: the fast numerics (k_n = 1e6, t_c/10; docs/numerics-comparison.md), one long run per case
 //!   from a steady checkpoint that ships in `golden/steady/quick/` (made by
 //!   `grains reproduce --profile quick --make-steady`), errors from time blocks, 2 d cells for
 //!   the silo and the paper's filters with the error cap at 5% instead of 1.5%.
@@ -45,11 +45,14 @@ impl Profile {
         }
     }
 
-    /// The numerics profile of `SceneSpec::apply_profile`.
+    /// The numerics of `SceneSpec::apply_numerics` (`--numerics`).
     pub fn numerics(self) -> &'static str {
         match self {
             Profile::Paper => "paper",
-            Profile::Quick | Profile::Tiny => "fast",
+            Profile::Quick => "fast",
+            // The tiny pipeline test keeps the cheaper soft numerics: its numbers mean nothing,
+            // and its snapshots and CI time stay as they were.
+            Profile::Tiny => "soft",
         }
     }
 
@@ -67,7 +70,7 @@ impl Profile {
         match self {
             Profile::Paper => "paper profile (k_n = 1e6, dt = t_c/50, the paper's replica counts)",
             Profile::Quick => {
-                "QUICK profile (k_n = 1e5, dt = t_c/20, one time-blocked run per case, 2 d silo \
+                "QUICK profile (k_n = 1e6, dt = t_c/10, one time-blocked run per case, 2 d silo \
                  cells, relative errors up to 5%)"
             }
             Profile::Tiny => "TINY test profile: tiny scenes, meaningless numbers",
@@ -101,7 +104,7 @@ pub struct Case {
 impl Case {
     pub fn spec(&self, profile: Profile) -> Result<SceneSpec, EngineError> {
         let mut spec = SceneSpec::builtin(self.geometry.name())?;
-        spec.apply_profile(profile.numerics())?;
+        spec.apply_numerics(profile.numerics())?;
         for (k, v) in &self.sets {
             spec.set(k, v)?;
         }

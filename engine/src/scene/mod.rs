@@ -309,14 +309,23 @@ impl SceneSpec {
     }
 
     /// Applies a numerics profile: `paper` = the paper's settings (k_n = 1e6 m g/d, dt = t_c/50,
-    /// velocity Verlet); `fast` = the cheapest settings found by `grains study accuracy` to keep
-    /// the incline observables within their scatter (k_n = 1e5, dt = t_c/20, velocity Verlet;
-    /// docs/accuracy.md), about 3.5 times cheaper per simulated time.
-    pub fn apply_profile(&mut self, profile: &str) -> Result<(), EngineError> {
+    /// velocity Verlet); `fast` = the paper's stiffness at a 5 times longer step (k_n = 1e6,
+    /// dt = t_c/10): it answers like the paper's on long side-by-side runs of the incline, the
+    /// intruder and the silo (docs/numerics-comparison.md); `soft` = k_n = 1e5, dt = t_c/20 (the
+    /// fast profile until that test: the friction dashpot acts over a 3.2 times longer contact in
+    /// these grains, and their layers flow 20–30 % slower; the calibration scans were made with it).
+    pub fn apply_numerics(&mut self, profile: &str) -> Result<(), EngineError> {
         let (kn, dt_over_tc) = match profile {
             "paper" => ("1e6", "0.02"),
-            "fast" => ("1e5", "0.05"),
-            other => return Err(EngineError::input("--profile", other, "fast | paper")),
+            "fast" => ("1e6", "0.1"),
+            "soft" => ("1e5", "0.05"),
+            other => {
+                return Err(EngineError::input(
+                    "--numerics",
+                    other,
+                    "paper | fast | soft",
+                ))
+            }
         };
         self.set("kn", kn)?;
         self.set("dt", "0")?;
@@ -701,7 +710,7 @@ mod tests {
     #[test]
     fn the_dt_guard_names_gamma_t_when_the_friction_dashpot_binds() {
         let mut spec = SceneSpec::builtin("incline").unwrap();
-        spec.apply_profile("fast").unwrap();
+        spec.apply_numerics("soft").unwrap();
         spec.set("gamma_t", "1000").unwrap();
         assert!(spec.build().is_ok(), "3 gamma_t dt = 0.95 is allowed");
         spec.set("gamma_t", "1100").unwrap();
