@@ -485,6 +485,7 @@ fn chart(summaries: &[SettingSummary], done: &[Done], numerics: &str) -> Chart {
         x_label: "gamma_t (sqrt(g/d)), c_t = gamma_t m_eff".into(),
         y_label: "mu_s (fit over steady angles)".into(),
         log_x: true,
+        log_y: false,
         series: vec![Series {
             label: "mu_s".into(),
             color: RGBColor(200, 40, 40),
@@ -527,6 +528,7 @@ fn chart(summaries: &[SettingSummary], done: &[Done], numerics: &str) -> Chart {
         x_label: "gamma_t".into(),
         y_label: "<v_x>".into(),
         log_x: true,
+        log_y: false,
         series: angles
             .iter()
             .enumerate()

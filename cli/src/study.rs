@@ -1,14 +1,19 @@
 //! `grains study accuracy|stability`: what each choice of stiffness, timestep and scheme costs
-//! and what it breaks. Writes CSV tables and SVG charts (error against cost, log axes).
+//! and what it breaks. Writes CSV tables and charts (SVG and PNG, error against cost on log
+//! axes) through the shared figure path.
 
 use crate::error::{CliError, CliResult};
+use crate::figures::{
+    self,
+    chart::{Chart, Corner, Curve, Panel, Series},
+};
 use crate::files;
 use grains::integrator::Scheme;
 use grains::study::flow::{incline_metrics, FlowMetrics};
 use grains::study::stability::{self, Scenario};
 use grains::study::{collision, gas};
 use grains::{SceneSpec, World};
-use plotters::prelude::*;
+use plotters::style::RGBColor;
 use rayon::prelude::*;
 use std::fmt::Write;
 use std::path::Path;
@@ -192,11 +197,11 @@ pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
         }
     }
     files::write_atomic(&out.join("accuracy.csv"), csv.as_bytes())?;
-    accuracy_chart(&outcomes, &reference, &out.join("accuracy.svg"))?;
+    accuracy_chart(&outcomes, &reference, &out.join("accuracy"))?;
     println!("reference (VV, kn 1e6, t_c/200): v = {:.4} ± {:.4}, phi = {:.4} ± {:.4}, mu = {:.4} ± {:.4}, I = {:.4} ± {:.4}, f = {:.3} ± {:.3}",
         reference.velocity.value, reference.velocity.error, reference.phi.value, reference.phi.error, reference.mu.value, reference.mu.error, reference.inertial.value, reference.inertial.error, reference.fluidity.value, reference.fluidity.error);
     println!(
-        "wrote {} and accuracy.svg",
+        "wrote {} and accuracy.svg/png",
         out.join("accuracy.csv").display()
     );
     Ok(())
@@ -261,11 +266,9 @@ fn evaluate(
     o
 }
 
-fn plot_err(e: impl std::fmt::Display) -> CliError {
-    CliError::Failure(format!("chart: {e}"))
-}
-
-fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, path: &Path) -> CliResult<()> {
+/// Error against cost on log axes, one series per scheme and stiffness, the Pareto front and
+/// the default marked; accuracy.svg and accuracy.png through the shared chart path.
+fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, base: &Path) -> CliResult<()> {
     let pts: Vec<(Setting, f64, f64)> = outcomes
         .iter()
         .filter_map(|o| {
@@ -282,84 +285,84 @@ fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, path: &Path) ->
     if pts.is_empty() {
         return Ok(());
     }
-    let (xmin, xmax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
-        (a.min(p.1), b.max(p.1))
-    });
-    let ymax = pts.iter().fold(1e-3f64, |a, p| a.max(p.2));
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 640)).into_drawing_area();
-        root.fill(&WHITE).map_err(plot_err)?;
-        let mut chart = ChartBuilder::on(&root)
-        .caption("Accuracy against cost: steady incline flow velocity vs reference (VV, kn 1e6, t_c/200)", ("sans-serif", 18))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d((xmin * 0.7..xmax * 1.4).log_scale(), (1e-4f64..ymax * 2.0).log_scale())
-        .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("wall seconds per simulated time unit (incline, 1500 grains)")
-            .y_desc("relative error of the bulk flow velocity")
-            .draw()
-            .map_err(plot_err)?;
-        let palette = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
-        let mut k = 0;
-        for scheme in Scheme::ALL {
-            for kn in [1.0e4, 1.0e5, 1.0e6] {
-                let mut series: Vec<(f64, f64)> = pts
-                    .iter()
-                    .filter(|p| p.0.scheme == scheme && p.0.kn == kn)
-                    .map(|p| (p.1, p.2))
-                    .collect();
-                if series.is_empty() {
-                    continue;
-                }
-                series.sort_by(|a, b| a.0.partial_cmp(&b.0).expect("finite"));
-                let color = palette[k % palette.len()];
-                k += 1;
-                chart
-                    .draw_series(LineSeries::new(series.clone(), color.stroke_width(2)))
-                    .map_err(plot_err)?
-                    .label(format!("{} kn={kn:e}", scheme.name()))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-                chart
-                    .draw_series(series.iter().map(|p| Circle::new(*p, 3, color.filled())))
-                    .map_err(plot_err)?;
+    let palette = [
+        RGBColor(200, 40, 40),
+        RGBColor(40, 80, 200),
+        RGBColor(30, 150, 60),
+        RGBColor(170, 50, 170),
+        RGBColor(20, 160, 170),
+        RGBColor(60, 60, 60),
+    ];
+    let mut series = Vec::new();
+    let mut curves = Vec::new();
+    for scheme in Scheme::ALL {
+        for kn in [1.0e4, 1.0e5, 1.0e6] {
+            let mut line: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.0.scheme == scheme && p.0.kn == kn)
+                .map(|p| (p.1, p.2))
+                .collect();
+            if line.is_empty() {
+                continue;
             }
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let color = palette[series.len() % palette.len()];
+            series.push(Series {
+                label: format!("{} k_n = {kn:e}", scheme.name()),
+                color,
+                points: line.iter().map(|&(x, y)| (x, y, f64::NAN)).collect(),
+                size: 4,
+            });
+            curves.push(Curve {
+                label: String::new(),
+                color,
+                points: line,
+                dashed: false,
+            });
         }
-        // Pareto front: no other point is both cheaper and more accurate.
-        let mut front: Vec<(f64, f64)> = pts
-            .iter()
-            .map(|p| (p.1, p.2))
-            .filter(|a| !pts.iter().any(|b| b.1 < a.0 && b.2 < a.1))
-            .collect();
-        front.sort_by(|a, b| a.0.partial_cmp(&b.0).expect("finite"));
-        chart
-            .draw_series(LineSeries::new(front, BLACK.stroke_width(1)))
-            .map_err(plot_err)?
-            .label("Pareto front")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-        if let Some(d) = pts.iter().find(|p| p.0 == DEFAULT) {
-            chart
-                .draw_series(std::iter::once(Circle::new(
-                    (d.1, d.2),
-                    9,
-                    BLACK.stroke_width(2),
-                )))
-                .map_err(plot_err)?
-                .label("default (VV, kn 1e6, t_c/50)")
-                .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.stroke_width(2)));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_err)?;
-        root.present().map_err(plot_err)?;
     }
-    files::write_atomic(path, svg.as_bytes())
+    // Pareto front: no other point is both cheaper and more accurate.
+    let mut front: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|p| (p.1, p.2))
+        .filter(|a| !pts.iter().any(|b| b.1 < a.0 && b.2 < a.1))
+        .collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    curves.push(Curve {
+        label: "Pareto front".into(),
+        color: RGBColor(0, 0, 0),
+        points: front,
+        dashed: true,
+    });
+    if let Some(d) = pts.iter().find(|p| p.0 == DEFAULT) {
+        series.push(Series {
+            label: "default (VV, k_n 1e6, t_c/50)".into(),
+            color: RGBColor(0, 0, 0),
+            points: vec![(d.1, d.2, f64::NAN)],
+            size: 8,
+        });
+    }
+    let chart = Chart {
+        main: Panel {
+            title: "Accuracy against cost: steady incline flow velocity against the reference \
+                    (VV, k_n 1e6, t_c/200)"
+                .into(),
+            x_label: "wall seconds per simulated time unit (incline, 1500 grains)".into(),
+            y_label: "relative error of the bulk flow velocity".into(),
+            log_x: true,
+            log_y: true,
+            series,
+            curves,
+            notes: Vec::new(),
+            legend: true,
+            legend_at: Corner::UpperRight,
+        },
+        inset: None,
+        caption: String::new(),
+        inset_right: false,
+    };
+    figures::save(&chart, base)?;
+    Ok(())
 }
 
 pub fn stability(quick: bool, out: &Path) -> CliResult<()> {
@@ -386,54 +389,46 @@ pub fn stability(quick: bool, out: &Path) -> CliResult<()> {
         );
     }
     files::write_atomic(&out.join("stability.csv"), csv.as_bytes())?;
-    let path = out.join("stability.svg");
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (800, 480)).into_drawing_area();
-        root.fill(&WHITE).map_err(plot_err)?;
-        let ymax = limits.iter().fold(0.1f64, |a, &b| a.max(b)) * 1.2;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "Largest stable dt / t_c per scheme and scenario",
-                ("sans-serif", 18),
-            )
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0..cases.len(), 0.0..ymax)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_labels(cases.len())
-            .x_label_formatter(&|k| {
-                cases
-                    .get(*k)
-                    .map(|(s, c)| {
-                        format!(
-                            "{} / {}",
-                            s.name(),
-                            if *c == Scenario::DensePile {
-                                "pile"
-                            } else {
-                                "impact"
-                            }
-                        )
-                    })
-                    .unwrap_or_default()
-            })
-            .y_desc("max stable dt / t_c")
-            .draw()
-            .map_err(plot_err)?;
-        chart
-            .draw_series(
-                limits
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &l)| Rectangle::new([(k, 0.0), (k + 1, l)], BLUE.mix(0.5).filled())),
-            )
-            .map_err(plot_err)?;
-        root.present().map_err(plot_err)?;
-    }
-    files::write_atomic(&path, svg.as_bytes())?;
+    // One column per scheme (x = 1, 2, ...), one series per scenario.
+    let x_of =
+        |scheme: Scheme| 1.0 + Scheme::ALL.iter().position(|&s| s == scheme).unwrap_or(0) as f64;
+    let series = [
+        (Scenario::DensePile, "dense pile", RGBColor(40, 80, 200)),
+        (Scenario::Impact, "high-speed impact", RGBColor(200, 40, 40)),
+    ]
+    .into_iter()
+    .map(|(scenario, label, color)| Series {
+        label: label.into(),
+        color,
+        points: cases
+            .iter()
+            .zip(&limits)
+            .filter(|((_, c), _)| *c == scenario)
+            .map(|((s, _), &l)| (x_of(*s), l, f64::NAN))
+            .collect(),
+        size: 7,
+    })
+    .collect();
+    let chart = Chart {
+        main: Panel {
+            title: "Largest stable dt / t_c per scheme and scenario".into(),
+            x_label: "scheme (see below)".into(),
+            y_label: "largest stable dt / t_c".into(),
+            log_x: false,
+            log_y: false,
+            series,
+            curves: Vec::new(),
+            notes: Scheme::ALL
+                .iter()
+                .map(|&s| format!("{} = {}", x_of(s), s.name()))
+                .collect(),
+            legend: true,
+            legend_at: Corner::UpperRight,
+        },
+        inset: None,
+        caption: String::new(),
+        inset_right: false,
+    };
+    figures::save(&chart, &out.join("stability"))?;
     Ok(())
 }

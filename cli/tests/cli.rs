@@ -746,6 +746,9 @@ fn study_quick_pipelines_write_tables_and_charts() {
     assert!(std::fs::read_to_string(d.join("acc/accuracy.svg"))
         .unwrap()
         .contains("<svg"));
+    assert!(std::fs::read(d.join("acc/accuracy.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
     let st = grains(&["study", "stability", "--quick", "--out", s(&d.join("st"))]);
     assert!(
         st.status.success(),
@@ -757,6 +760,9 @@ fn study_quick_pipelines_write_tables_and_charts() {
     assert!(std::fs::read_to_string(d.join("st/stability.svg"))
         .unwrap()
         .contains("<svg"));
+    assert!(std::fs::read(d.join("st/stability.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
 }
 
 /// `study calibrate` on a cut-down scan (2 settings, one angle, 100 time units): its tables,

@@ -29,6 +29,8 @@ pub struct Panel {
     pub x_label: String,
     pub y_label: String,
     pub log_x: bool,
+    /// A log y axis (drawn as log10 like x).
+    pub log_y: bool,
     pub series: Vec<Series>,
     pub curves: Vec<Curve>,
     /// Lines of a text box (fit parameters).
@@ -64,23 +66,31 @@ impl Panel {
         }
     }
 
+    fn ty(&self, y: f64) -> f64 {
+        if self.log_y {
+            y.log10()
+        } else {
+            y
+        }
+    }
+
+    /// Whether a point can be drawn on these axes (finite, and positive on a log axis).
+    fn drawable(&self, x: f64, y: f64) -> bool {
+        x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) && (!self.log_y || y > 0.0)
+    }
+
     fn ranges(&self) -> ((f64, f64), (f64, f64)) {
         let mut xs = Vec::new();
         let mut ys = Vec::new();
-        for s in &self.series {
-            for &(x, y, _) in &s.points {
-                if x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) {
-                    xs.push(self.tx(x));
-                    ys.push(y);
-                }
-            }
-        }
-        for c in &self.curves {
-            for &(x, y) in &c.points {
-                if x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) {
-                    xs.push(self.tx(x));
-                    ys.push(y);
-                }
+        let points = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|&(x, y, _)| (x, y)))
+            .chain(self.curves.iter().flat_map(|c| c.points.iter().copied()));
+        for (x, y) in points {
+            if self.drawable(x, y) {
+                xs.push(self.tx(x));
+                ys.push(self.ty(y));
             }
         }
         let span = |v: &[f64]| {
@@ -144,23 +154,19 @@ impl Panel {
             .caption(title, ("sans-serif", size))
             .margin(10)
             .x_label_area_size(font * 3)
-            .y_label_area_size(font * 4)
+            .y_label_area_size(font * 5)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(e)?;
-        let log_x = self.log_x;
-        let fmt_x = move |v: &f64| {
-            if log_x {
-                format!("{:.3}", 10f64.powf(*v))
-            } else {
-                format!("{v:.3}")
-            }
-        };
+        let (log_x, log_y) = (self.log_x, self.log_y);
+        let fmt_x = move |v: &f64| tick(if log_x { 10f64.powf(*v) } else { *v });
+        let fmt_y = move |v: &f64| tick(if log_y { 10f64.powf(*v) } else { *v });
         chart
             .configure_mesh()
             .light_line_style(WHITE)
             .x_desc(self.x_label.as_str())
             .y_desc(self.y_label.as_str())
             .x_label_formatter(&fmt_x)
+            .y_label_formatter(&fmt_y)
             .label_style(("sans-serif", font))
             .axis_desc_style(("sans-serif", font + 1))
             .draw()
@@ -170,16 +176,33 @@ impl Panel {
             let pts: Vec<(f64, f64, f64)> = s
                 .points
                 .iter()
-                .filter(|(x, y, _)| x.is_finite() && y.is_finite() && (!log_x || *x > 0.0))
+                .filter(|(x, y, _)| self.drawable(*x, *y))
                 .map(|&(x, y, err)| (self.tx(x), y, err))
                 .collect();
+            // Error bars in data units, mapped onto the axis (a log axis clips the lower end).
             chart
                 .draw_series(pts.iter().filter(|p| p.2.is_finite() && p.2 > 0.0).map(
                     |&(x, y, err)| {
-                        ErrorBar::new_vertical(x, y - err, y, y + err, color.mix(0.5), 3)
+                        let lo = if log_y {
+                            (y - err).max(y * 1e-3)
+                        } else {
+                            y - err
+                        };
+                        ErrorBar::new_vertical(
+                            x,
+                            self.ty(lo),
+                            self.ty(y),
+                            self.ty(y + err),
+                            color.mix(0.5),
+                            3,
+                        )
                     },
                 ))
                 .map_err(e)?;
+            let pts: Vec<(f64, f64, f64)> = pts
+                .into_iter()
+                .map(|(x, y, err)| (x, self.ty(y), err))
+                .collect();
             let size = s.size;
             let drawn = chart
                 .draw_series(
@@ -198,8 +221,8 @@ impl Panel {
             let pts: Vec<(f64, f64)> = c
                 .points
                 .iter()
-                .filter(|(x, y)| x.is_finite() && y.is_finite() && (!log_x || *x > 0.0))
-                .map(|&(x, y)| (self.tx(x), y))
+                .filter(|(x, y)| self.drawable(*x, *y))
+                .map(|&(x, y)| (self.tx(x), self.ty(y)))
                 .collect();
             let style = color.stroke_width(2);
             let drawn = if c.dashed {
@@ -234,6 +257,28 @@ impl Panel {
     }
 }
 
+/// A tick label without spurious decimals: three significant digits, trailing zeros cut
+/// ("10", "0.25", "1.5e-4").
+pub fn tick(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v == 0.0 { "0".into() } else { String::new() };
+    }
+    let magnitude = v.abs().log10().floor();
+    if !(-3.0..5.0).contains(&magnitude) {
+        let text = format!("{v:.2e}");
+        let (m, ex) = text.split_once('e').unwrap_or((&text, "0"));
+        let m = m.trim_end_matches('0').trim_end_matches('.');
+        return format!("{m}e{ex}");
+    }
+    let decimals = (2.0 - magnitude).max(0.0) as usize;
+    let text = format!("{v:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
 impl Figure for Chart {
     fn size(&self) -> (u32, u32) {
         (1000, 720 + self.main.notes_height(15))
@@ -257,5 +302,23 @@ impl Figure for Chart {
             inset.draw(&area, "", 11)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    #[test]
+    fn tick_labels_carry_no_spurious_decimals() {
+        assert_eq!(tick(10.0), "10");
+        assert_eq!(tick(0.25), "0.25");
+        assert_eq!(tick(0.016), "0.016");
+        assert_eq!(tick(2.5), "2.5");
+        assert_eq!(tick(123.456), "123");
+        assert_eq!(tick(0.0), "0");
+        assert_eq!(tick(-0.5), "-0.5");
+        assert_eq!(tick(1.5e-4), "1.5e-4");
+        assert_eq!(tick(2.0e6), "2e6");
     }
 }

@@ -389,6 +389,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
             x_label: "inertial number I (log scale)".into(),
             y_label: "μ = |τ|/P".into(),
             log_x: true,
+            log_y: false,
             series: series_of(cases, |p| p.inertial.value, |p| (p.mu.value, p.mu.error)),
             curves,
             notes,
@@ -415,6 +416,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
             x_label: "inertial number I (log scale)".into(),
             y_label: "solid fraction φ".into(),
             log_x: true,
+            log_y: false,
             series: series_of(cases, |p| p.inertial.value, |p| (p.phi.value, p.phi.error)),
             curves,
             notes,
@@ -451,6 +453,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
             x_label: "I (log)".into(),
             y_label: "f".into(),
             log_x: true,
+            log_y: false,
             series: series_of(
                 cases,
                 |p| p.inertial.value,
