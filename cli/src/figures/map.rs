@@ -1,5 +1,7 @@
 //! Maps of a field on the coarse-graining grid (ψ, ε, α), with optional streamlines, the
-//! intruder drawn in grey, masked cells left white, and a colour bar: Figs. 2, S1, S2.
+//! intruder drawn in dark grey, cells without data in light grey (never the colour of 0),
+//! values beyond the colour range in the end colour with a dot, and a colour bar: Figs. 2, S1,
+//! S2.
 
 use super::{e, Figure};
 use grains::cg::CgGrid;
@@ -22,6 +24,9 @@ pub struct FieldMap {
     pub y_window: (f64, f64),
 }
 
+/// The fill of a cell without data (masked or NaN): no colour of the ramps.
+pub const NO_DATA: RGBColor = RGBColor(205, 205, 205);
+
 impl Figure for FieldMap {
     fn size(&self) -> (u32, u32) {
         let (w, h) = (self.grid.period, self.y_window.1 - self.y_window.0);
@@ -34,7 +39,10 @@ impl Figure for FieldMap {
         let (w, _) = root.dim_in_pixel();
         let (left, bar) = root.split_horizontally(w - 130);
         let g = &self.grid;
-        let title = format!("{} — {}", self.title, self.caption);
+        let title = format!(
+            "{} — {} (light grey: no data; dot: beyond the colour range)",
+            self.title, self.caption
+        );
         let size = super::fit_font(&title, left.dim_in_pixel().0, 15);
         let mut chart = ChartBuilder::on(&left)
             .caption(title, ("sans-serif", size))
@@ -54,20 +62,36 @@ impl Figure for FieldMap {
         let (lo, hi) = self.range;
         let nx = g.nx as usize;
         let (dx, dy) = (g.dx(), g.dy);
+        let visible = |c: usize| {
+            let (_, y) = g.center((c % nx) as u32, (c / nx) as u32);
+            y - 0.5 * dy >= self.y_window.0 - 1e-9 && y + 0.5 * dy <= self.y_window.1 + 1e-9
+        };
+        let cell = |c: usize| {
+            let (x, y) = g.center((c % nx) as u32, (c / nx) as u32);
+            [(x - 0.5 * dx, y - 0.5 * dy), (x + 0.5 * dx, y + 0.5 * dy)]
+        };
         chart
-            .draw_series((0..g.cells()).filter_map(|c| {
+            .draw_series((0..g.cells()).filter(|&c| visible(c)).map(|c| {
                 let v = self.values[c];
-                let (x, y) = g.center((c % nx) as u32, (c / nx) as u32);
-                let visible = y - 0.5 * dy >= self.y_window.0 - 1e-9
-                    && y + 0.5 * dy <= self.y_window.1 + 1e-9;
-                (v.is_finite() && visible).then(|| {
-                    let t = (v - lo) / (hi - lo);
-                    Rectangle::new(
-                        [(x - 0.5 * dx, y - 0.5 * dy), (x + 0.5 * dx, y + 0.5 * dy)],
-                        (self.colormap)(t).filled(),
-                    )
-                })
+                let fill = if v.is_finite() {
+                    (self.colormap)((v - lo) / (hi - lo))
+                } else {
+                    NO_DATA
+                };
+                Rectangle::new(cell(c), fill.filled())
             }))
+            .map_err(e)?;
+        // Values the colour range clips get a dot, so a saturated cell is never mistaken for
+        // one at the end of the range.
+        chart
+            .draw_series(
+                (0..g.cells())
+                    .filter(|&c| visible(c) && (self.values[c] < lo || self.values[c] > hi))
+                    .map(|c| {
+                        let (x, y) = g.center((c % nx) as u32, (c / nx) as u32);
+                        Circle::new((x, y), 2, BLACK.filled())
+                    }),
+            )
             .map_err(e)?;
         for line in &self.streamlines {
             // Split where the line wraps across the periodic boundary.
