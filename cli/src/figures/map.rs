@@ -56,6 +56,8 @@ impl Figure for FieldMap {
             .disable_mesh()
             .x_desc("x / d")
             .y_desc("y / d")
+            .x_label_formatter(&|v| super::chart::tick(*v))
+            .y_label_formatter(&|v| super::chart::tick(*v))
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(e)?;

@@ -125,6 +125,7 @@ pub fn colour_bar<DB: DrawingBackend>(
         .disable_mesh()
         .disable_x_axis()
         .y_desc(label)
+        .y_label_formatter(&|v| chart::tick(*v))
         .label_style(("sans-serif", 12))
         .draw()
         .map_err(e)?;

@@ -130,8 +130,8 @@ impl Figure for Snapshot<'_> {
         let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", size))
             .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(40)
+            .x_label_area_size(42)
+            .y_label_area_size(48)
             .build_cartesian_2d(0.0..length, ymin..ymax)
             .map_err(e)?;
         chart
@@ -139,6 +139,10 @@ impl Figure for Snapshot<'_> {
             .disable_mesh()
             .x_desc("x / d")
             .y_desc("y / d")
+            .x_label_formatter(&|v| super::chart::tick(*v))
+            .y_label_formatter(&|v| super::chart::tick(*v))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 15))
             .draw()
             .map_err(e)?;
         let px = |r: f64| ((r * scale).round() as i32).max(1);
