@@ -132,41 +132,71 @@ pub fn particles_csv(world: &World) -> String {
     s
 }
 
-/// Parses a particle CSV file; any malformed row is refused naming its line and field.
+/// Parses a particle CSV file: a header naming the columns `id,x,y,vx,vy,omega,radius,fixed` in
+/// any order (other columns are ignored; fields may be double-quoted), then one row per grain;
+/// any malformed row is refused naming its line and field.
 pub fn parse_particles_csv(path: &Path, text: &str) -> CliResult<Vec<ParticleRow>> {
     let bad =
         |line: usize, m: String| CliError::BadInput(format!("{}:{line}: {m}", path.display()));
+    let split = |raw: &str| -> Vec<String> {
+        raw.split(',')
+            .map(|f| {
+                let f = f.trim();
+                f.strip_prefix('"')
+                    .and_then(|g| g.strip_suffix('"'))
+                    .unwrap_or(f)
+                    .to_string()
+            })
+            .collect()
+    };
     let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim() == CSV_HEADER => {}
-        _ => return Err(bad(1, format!("header must be `{CSV_HEADER}`"))),
-    }
+    let header = match lines.next() {
+        Some((_, h)) => split(h),
+        None => {
+            return Err(bad(
+                1,
+                format!("empty file: expected a header `{CSV_HEADER}`"),
+            ))
+        }
+    };
     let names: Vec<&str> = CSV_HEADER.split(',').collect();
+    let column: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            header.iter().position(|h| h == n).ok_or_else(|| {
+                bad(
+                    1,
+                    format!("the header has no column `{n}` (needs {CSV_HEADER}, any order)"),
+                )
+            })
+        })
+        .collect::<CliResult<_>>()?;
     let mut rows = Vec::new();
     for (k, raw) in lines {
         let line = k + 1;
         if raw.trim().is_empty() {
             continue;
         }
-        let fields: Vec<&str> = raw.split(',').map(str::trim).collect();
-        if fields.len() != names.len() {
+        let fields = split(raw);
+        if fields.len() != header.len() {
             return Err(bad(
                 line,
-                format!("expected {} fields, found {}", names.len(), fields.len()),
+                format!("expected {} fields, found {}", header.len(), fields.len()),
             ));
         }
+        let field = |i: usize| fields[column[i]].as_str();
         let num = |i: usize| {
-            fields[i].parse::<f64>().map_err(|_| {
+            field(i).parse::<f64>().map_err(|_| {
                 bad(
                     line,
-                    format!("{} = `{}` is not a number", names[i], fields[i]),
+                    format!("{} = `{}` is not a number", names[i], field(i)),
                 )
             })
         };
-        let id = fields[0]
+        let id = field(0)
             .parse::<u32>()
-            .map_err(|_| bad(line, format!("id = `{}` is not an integer >= 0", fields[0])))?;
-        let fixed = match fields[7] {
+            .map_err(|_| bad(line, format!("id = `{}` is not an integer >= 0", field(0))))?;
+        let fixed = match field(7) {
             "0" => false,
             "1" => true,
             other => return Err(bad(line, format!("fixed = `{other}`: allowed 0 or 1"))),

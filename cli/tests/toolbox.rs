@@ -403,7 +403,7 @@ fn fields_vti_holds_velocity_and_stress_as_vector_and_tensor_arrays() {
 }
 
 /// A LAMMPS data file (atom style sphere) holding the same packing as an exported CSV starts
-/// the same run, bit for bit; a wrong density, a non-zero z or a wrong atom count is refused
+/// the same run, bit for bit, and so does the CSV with its columns reordered and quoted; a wrong density, a non-zero z or a wrong atom count is refused
 /// in one line naming the line and the field (exit 2).
 #[test]
 fn a_lammps_data_file_starts_the_same_run_as_the_csv_it_was_made_from() {
@@ -493,6 +493,24 @@ fn a_lammps_data_file_starts_the_same_run_as_the_csv_it_was_made_from() {
         .concat(),
     ));
     assert_eq!(from_csv, from_data);
+    // The same CSV with its columns reversed, quoted, and an extra column: the same run.
+    let reordered = d.join("reordered.csv");
+    let mut text2 = String::from("note,fixed,radius,omega,vy,vx,y,x,id\n");
+    for r in &rows {
+        text2.push_str(&format!(
+            "\"x\",{},{},{},{},{},{},{},\"{}\"\n",
+            r[7], r[6], r[5], r[4], r[3], r[2], r[1], r[0]
+        ));
+    }
+    std::fs::write(&reordered, text2).unwrap();
+    let from_reordered = digest(grains(
+        &[
+            &base[..],
+            &["--init", s(&reordered), "--out", s(&d.join("r"))],
+        ]
+        .concat(),
+    ));
+    assert_eq!(from_csv, from_reordered);
     for (text, needle) in [
         (data("2.5", "0", rows.len()), "density = 2.5"),
         (data(&density, "0.3", rows.len()), "z must be 0"),
