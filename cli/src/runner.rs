@@ -8,7 +8,7 @@ use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::manifest;
 use grains::cg::averaging::ATTACHMENT;
-use grains::cg::steady::{self, SteadyCriterion, SteadyDetector, Verdict};
+use grains::cg::steady::{self, Detection, SteadyCriterion, SteadyDetector};
 use grains::cg::Averaging;
 use grains::checkpoint::{Body, Checkpoint, ENGINE_VERSION};
 use grains::{World, WorldState};
@@ -187,7 +187,7 @@ pub fn run(world: &mut World, plan: &RunPlan, mut averaging: Option<Averaging>) 
                 d.observe(world)?;
             }
             if let Some(w) = watch.as_mut() {
-                if w.observe(world) == Verdict::Steady {
+                if w.observe(world) == Detection::Steady {
                     steady_at = Some(world.time());
                     break 'outer;
                 }

@@ -4,7 +4,7 @@
 
 use super::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
 use super::grid::CgGrid;
-use super::steady::{SteadyCriterion, SteadyDetector, Verdict};
+use super::steady::{Detection, SteadyCriterion, SteadyDetector};
 use crate::error::EngineError;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
@@ -162,9 +162,9 @@ impl Averaging {
         let s = world.step;
         if let Some(d) = self.detector.as_mut() {
             match d.observe(world) {
-                Verdict::Settling => return,
+                Detection::Settling => return,
                 verdict => {
-                    self.steady = Some(verdict == Verdict::Steady);
+                    self.steady = Some(verdict == Detection::Steady);
                     self.detector = None;
                     self.first_step = s;
                     self.end_step = s + self.average_steps;

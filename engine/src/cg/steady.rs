@@ -55,7 +55,7 @@ pub const ATTACHMENT: &str = "steady";
 
 /// What the detector says after a sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Verdict {
+pub enum Detection {
     Settling,
     Steady,
     /// The deadline passed without the criterion being met.
@@ -144,11 +144,11 @@ impl SteadyDetector {
 
     /// Call after every step: samples the world's kinetic energy per mobile grain and mean
     /// speed on the detector's schedule and says whether the flow is steady yet.
-    pub fn observe(&mut self, world: &World) -> Verdict {
+    pub fn observe(&mut self, world: &World) -> Detection {
         let since = world.step - self.start_step;
         let window_end = since.is_multiple_of(self.window_steps);
         if !(since.is_multiple_of(self.sample_stride) || window_end) {
-            return Verdict::Settling;
+            return Detection::Settling;
         }
         let n = world.particles.n_mobile.max(1) as f64;
         let speed = world.particles.mean_velocity().length();
@@ -168,12 +168,12 @@ impl SteadyDetector {
         energy_per_grain: f64,
         mean_speed: f64,
         window_end: bool,
-    ) -> Verdict {
+    ) -> Detection {
         self.window_sum += energy_per_grain;
         self.speed_sum += mean_speed;
         self.window_samples += 1;
         if !window_end {
-            return Verdict::Settling;
+            return Detection::Settling;
         }
         let samples = self.window_samples as f64;
         self.history.push(self.window_sum / samples);
@@ -191,11 +191,11 @@ impl SteadyDetector {
             && is_steady(&self.history, keep, self.tolerance)
             && is_steady(&self.speed_history, keep, self.tolerance)
         {
-            Verdict::Steady
+            Detection::Steady
         } else if step >= self.deadline_step {
-            Verdict::GaveUp
+            Detection::GaveUp
         } else {
-            Verdict::Settling
+            Detection::Settling
         }
     }
 }
@@ -240,13 +240,13 @@ mod tests {
         };
         let mut d = SteadyDetector::new(&c, 1.0, 0, 3, 1).unwrap();
         // Flat from the start, but steadiness may not be declared before step 3.
-        assert_eq!(d.sample(1, 1.0, 1.0, true), Verdict::Settling);
-        assert_eq!(d.sample(2, 1.0, 1.0, true), Verdict::Settling);
-        assert_eq!(d.sample(3, 1.0, 1.0, true), Verdict::Steady);
+        assert_eq!(d.sample(1, 1.0, 1.0, true), Detection::Settling);
+        assert_eq!(d.sample(2, 1.0, 1.0, true), Detection::Settling);
+        assert_eq!(d.sample(3, 1.0, 1.0, true), Detection::Steady);
         let mut d = SteadyDetector::new(&c, 1.0, 0, 0, 1).unwrap();
-        let verdicts: Vec<Verdict> = (1..=5).map(|s| d.sample(s, s as f64, 1.0, true)).collect();
-        assert_eq!(verdicts[4], Verdict::GaveUp);
-        assert!(verdicts[..4].iter().all(|v| *v == Verdict::Settling));
+        let verdicts: Vec<Detection> = (1..=5).map(|s| d.sample(s, s as f64, 1.0, true)).collect();
+        assert_eq!(verdicts[4], Detection::GaveUp);
+        assert!(verdicts[..4].iter().all(|v| *v == Detection::Settling));
     }
 
     #[test]
@@ -259,10 +259,10 @@ mod tests {
         };
         let mut d = SteadyDetector::new(&c, 1.0, 0, 0, 1).unwrap();
         // Flat energy, mean speed falling 10 % a window: settling until the deadline.
-        let verdicts: Vec<Verdict> = (1..=10)
+        let verdicts: Vec<Detection> = (1..=10)
             .map(|s| d.sample(s, 1.0, libm::pow(0.9, s as f64), true))
             .collect();
-        assert!(verdicts[..9].iter().all(|v| *v == Verdict::Settling));
-        assert_eq!(verdicts[9], Verdict::GaveUp);
+        assert!(verdicts[..9].iter().all(|v| *v == Detection::Settling));
+        assert_eq!(verdicts[9], Detection::GaveUp);
     }
 }

@@ -31,7 +31,7 @@ pub struct CellPoint {
 /// Incline velocity profile v_x(y) and its Bagnold fit
 /// v_x = v_b + A (H^{3/2} − (H − y')^{3/2}), y' = y − base, H = surface − base.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Profile {
+pub struct VelocityProfile {
     pub y: Vec<f64>,
     pub vx: Vec<f64>,
     pub vx_err: Vec<f64>,
@@ -60,7 +60,7 @@ pub struct CaseResult {
     pub steady_blocks: usize,
     /// Silo: grains discharged per unit time (from the mass flux through horizontal lines).
     pub discharge: Option<Estimate>,
-    pub profile: Option<Profile>,
+    pub profile: Option<VelocityProfile>,
     /// Why the case keeps no cell (not steady, out of momentum balance), if it does not.
     pub exclusion: Option<String>,
 }
@@ -226,7 +226,7 @@ fn bagnold_basis(surface: f64, y: f64) -> f64 {
     h * libm::sqrt(h) - depth * libm::sqrt(depth)
 }
 
-impl Profile {
+impl VelocityProfile {
     /// The fitted Bagnold profile at height `y` (None without a fit).
     pub fn fitted_at(&self, y: f64) -> Option<f64> {
         self.fit
@@ -241,7 +241,7 @@ impl Beverloo {
     }
 }
 
-fn incline_profile(fields: &Fields) -> Profile {
+fn incline_profile(fields: &Fields) -> VelocityProfile {
     let g = &fields.grid;
     // The incline's grid is one column of 1 d bins.
     let surface = surface_heights(fields)[0];
@@ -270,7 +270,7 @@ fn incline_profile(fields: &Fields) -> Profile {
     let fit = fit_linear(&rows).ok();
     let mean = vx.iter().sum::<f64>() / vx.len().max(1) as f64;
     let top = vx.last().copied().unwrap_or(f64::NAN);
-    Profile {
+    VelocityProfile {
         mean_over_surface: mean / top,
         y,
         vx,
