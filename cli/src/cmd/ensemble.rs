@@ -1,0 +1,75 @@
+//! `grains ensemble`: replicas of one scene, resumable and shardable (the driver is
+//! crate::ensemble).
+
+use super::{load_spec, NumericsArg, ThreadsArg};
+use crate::args;
+use crate::error::CliResult;
+use clap::Args;
+use grains::cg::averaging::AveragingPlan;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct EnsembleArgs {
+    /// Built-in scene name or a scene TOML file.
+    #[arg(long)]
+    pub scene: String,
+    /// Override a scene parameter (repeatable), e.g. --set theta=18.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Number of replicas, each from its own preparation.
+    #[arg(value_parser = args::replicas, long)]
+    pub replicas: u64,
+    /// Ensemble seed; replica k uses a seed derived from (seed, k).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Shard I/N of the replicas (default 1/1).
+    #[arg(long, default_value = "1/1")]
+    pub shard: String,
+    /// Output directory (replicas/, part-I-of-N.acc, manifest-I-of-N.json).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Wall seconds between a running replica's checkpoints.
+    #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
+    pub checkpoint_every: f64,
+    /// Simulated time each replica runs before averaging.
+    #[arg(value_parser = args::non_negative, long, default_value_t = 0.0)]
+    pub settle: f64,
+    /// Simulated time each replica averages over.
+    #[arg(value_parser = args::positive, long)]
+    pub average: f64,
+    /// Simulated time between snapshots.
+    #[arg(value_parser = args::positive, long, default_value_t = 0.1)]
+    pub sample_every: f64,
+    /// Coarse-graining (box kernel) width w in d.
+    #[arg(value_parser = args::positive, long, default_value_t = 1.0)]
+    pub cg_width: f64,
+    /// Discard this shard's replicas made with other settings and start them over (without
+    /// it, such replicas are refused, naming the setting that differs).
+    #[arg(long)]
+    pub restart: bool,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    #[command(flatten)]
+    pub numerics: NumericsArg,
+}
+
+pub fn run(a: EnsembleArgs) -> CliResult<()> {
+    let spec = load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, a.seed)?;
+    crate::ensemble::run(&crate::ensemble::EnsemblePlan {
+        spec,
+        replicas: a.replicas,
+        shard: grains::ensemble::Shard::parse(&a.shard)?,
+        averaging: AveragingPlan {
+            settle_time: a.settle,
+            average_time: a.average,
+            sample_every: a.sample_every,
+            cg_width: a.cg_width,
+            time_blocks: 1,
+            steady: None,
+        },
+        out: a.out,
+        checkpoint_every: a.checkpoint_every,
+        keep_end_state: false,
+        restart: a.restart,
+    })
+}

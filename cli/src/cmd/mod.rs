@@ -1,0 +1,69 @@
+//! One file per command: its arguments (clap) and its `run`; main.rs parses and dispatches.
+//! Shared here: the `--threads` and `--numerics` options and how a scene is loaded.
+
+pub mod bench;
+pub mod ensemble;
+pub mod fields;
+pub mod reproduce;
+pub mod run;
+
+use crate::error::{CliError, CliResult};
+use clap::Args;
+use grains::{SceneKind, SceneSpec};
+use std::path::Path;
+
+/// `--threads`, on the commands that compute.
+#[derive(Args, Clone, Copy)]
+pub struct ThreadsArg {
+    /// Worker threads (default: all cores). Never changes a bit of the results.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// `--numerics`, on the commands that build a scene.
+#[derive(Args)]
+pub struct NumericsArg {
+    /// Numerics applied before any --set: paper (k_n 1e6, dt t_c/50: the paper's, the
+    /// default) | fast (k_n 1e6, t_c/10: the quick reproduction's) | soft (k_n 1e5, t_c/20).
+    /// See docs/numerics-comparison.md.
+    #[arg(long, value_name = "paper|fast|soft")]
+    pub numerics: Option<String>,
+}
+
+/// One `--set KEY=VALUE`, trimmed.
+pub fn split_set(kv: &str) -> CliResult<(&str, &str)> {
+    kv.split_once('=')
+        .map(|(k, v)| (k.trim(), v.trim()))
+        .ok_or_else(|| CliError::BadInput(format!("invalid --set {kv}: allowed KEY=VALUE")))
+}
+
+/// A built-in scene by name, or a TOML file, with `--set` and `--seed` applied in order.
+pub fn load_spec(
+    scene: &str,
+    profile: Option<&str>,
+    set: &[String],
+    seed: Option<u64>,
+) -> CliResult<SceneSpec> {
+    let mut spec = if SceneKind::ALL.iter().any(|k| k.name() == scene) {
+        SceneSpec::builtin(scene)?
+    } else if Path::new(scene).is_file() {
+        let text = std::fs::read_to_string(scene)
+            .map_err(|e| CliError::BadInput(format!("{scene}: {e}")))?;
+        SceneSpec::from_toml(&text).map_err(|e| CliError::BadInput(format!("{scene}: {e}")))?
+    } else {
+        return Err(CliError::BadInput(format!(
+            "invalid --scene = {scene}: allowed box | incline | intruder | silo or a TOML file"
+        )));
+    };
+    if let Some(p) = profile {
+        spec.apply_numerics(p)?;
+    }
+    for kv in set {
+        let (k, v) = split_set(kv)?;
+        spec.set(k, v)?;
+    }
+    if let Some(s) = seed {
+        spec.seed = s;
+    }
+    Ok(spec)
+}

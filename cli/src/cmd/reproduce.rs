@@ -1,0 +1,64 @@
+//! `grains reproduce`: its arguments; the study itself is crate::reproduce.
+
+use super::ThreadsArg;
+use crate::args;
+use crate::error::CliResult;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct ReproduceArgs {
+    /// quick (default: one time-blocked run per case from the shipped steady states, about 20
+    /// minutes on 2 cores) | paper (the paper's numerics and replica counts; prints its cost
+    /// first) | tiny (small scenes for the pipeline's tests; meaningless numbers).
+    #[arg(long, default_value = "quick", value_name = "quick|paper|tiny")]
+    pub profile: String,
+    /// Output directory (cases/, fields/, figures/, fits.json, report.md/html).
+    #[arg(long, default_value = "runs/reproduce")]
+    pub out: PathBuf,
+    /// Run only shard I/N of every case's replicas (paper profile); merge by running again
+    /// without --shard once every part is in DIR.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Make the quick profile's steady checkpoints (in --steady-dir) instead of reproducing.
+    #[arg(long)]
+    pub make_steady: bool,
+    /// With --make-steady: only the cases whose name starts with this (e.g. `intruder`); the
+    /// other entries of the directory's manifest are kept.
+    #[arg(long, requires = "make_steady")]
+    pub only: Option<String>,
+    /// Directory of the quick profile's steady checkpoints (default: golden/steady/quick of
+    /// the checkout this binary was built from).
+    #[arg(long)]
+    pub steady_dir: Option<PathBuf>,
+    /// Analyse the finished runs in DIR again (fields, fits, figures, report) without running.
+    #[arg(long)]
+    pub analyse_only: bool,
+    /// Print the plan and its cost (measured here on a flowing state per scene), then stop.
+    #[arg(long)]
+    pub plan_only: bool,
+    /// Wall seconds between a running case's checkpoints.
+    #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
+    pub checkpoint_every: f64,
+    /// Compare the verdicts with those of a stored fits.json (e.g. golden/expected/quick/fits.json)
+    /// and exit 1 naming every claim whose verdict changed (for a lab's CI).
+    #[arg(long)]
+    pub check: Option<PathBuf>,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+}
+
+pub fn run(a: ReproduceArgs) -> CliResult<()> {
+    crate::reproduce::run(&crate::reproduce::ReproducePlan {
+        profile: grains::reproduce::Profile::parse(&a.profile)?,
+        out: a.out,
+        shard: a.shard,
+        make_steady: a.make_steady,
+        only: a.only,
+        steady_dir: a.steady_dir,
+        analyse_only: a.analyse_only,
+        plan_only: a.plan_only,
+        checkpoint_every: a.checkpoint_every,
+        check: a.check,
+    })
+}

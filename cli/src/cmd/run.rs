@@ -1,0 +1,283 @@
+//! `grains run` and `grains resume`: a scene (or a checkpoint) through the run driver, with the
+//! output options both share (checkpoints, series, frames, dumps, averaging, steady stop).
+
+use super::{load_spec, NumericsArg, ThreadsArg};
+use crate::error::{CliError, CliResult};
+use crate::{args, dump, files, runner};
+use clap::Args;
+use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
+use grains::cg::steady::{SteadyCriterion, SteadyDetector};
+use grains::cg::Averaging;
+use grains::World;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct Duration {
+    /// Number of steps to run.
+    #[arg(long, conflicts_with = "time")]
+    pub steps: Option<u64>,
+    /// Simulated time to run (rounded to whole steps).
+    #[arg(long)]
+    pub time: Option<f64>,
+}
+
+impl Duration {
+    pub fn steps(&self, dt: f64) -> CliResult<u64> {
+        match (self.steps, self.time) {
+            (Some(s), None) => Ok(s),
+            (None, Some(t)) if t.is_finite() && t >= 0.0 => Ok(libm_round(t / dt)),
+            (None, Some(t)) => Err(CliError::BadInput(format!(
+                "invalid --time = {t}: allowed a finite time >= 0"
+            ))),
+            _ => Err(CliError::BadInput("give --steps N or --time T".into())),
+        }
+    }
+}
+
+pub fn libm_round(x: f64) -> u64 {
+    x.round() as u64
+}
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// Built-in scene name or a scene TOML file.
+    #[arg(long)]
+    pub scene: String,
+    /// Override a scene parameter (repeatable), e.g. --set theta=18.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Seed of the scene's preparation (default: the scene's own, 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Start from a particle file instead of the scene's preparation: the CSV of `grains
+    /// export` (id,x,y,vx,vy,omega,radius,fixed), or a LAMMPS data file (atom style sphere:
+    /// `id type diameter density x y z`, optional Velocities section).
+    #[arg(long)]
+    pub init: Option<PathBuf>,
+    /// With a LAMMPS data file for --init: the atom types whose grains are fixed (repeatable;
+    /// default none).
+    #[arg(long, requires = "init")]
+    pub init_fixed_type: Vec<u32>,
+    #[command(flatten)]
+    pub duration: Duration,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+    #[command(flatten)]
+    pub numerics: NumericsArg,
+}
+
+/// Where a run writes and what it records, shared by `run` and `resume`.
+#[derive(Args)]
+pub struct OutputArgs {
+    /// Output directory (state.ckpt, manifest.json, and series/frames/cg.acc when asked for).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Wall seconds between periodic checkpoints.
+    #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
+    pub checkpoint_every: f64,
+    /// Write DIR/series.csv (time, kinetic energy, mean velocity, discharged) every this much
+    /// simulated time.
+    #[arg(value_parser = args::positive, long)]
+    pub series_every: Option<f64>,
+    /// Write DIR/frames/frame-STEP.png (a snapshot coloured by speed) every this much simulated
+    /// time: the frames of an animation (e.g. `ffmpeg -pattern_type glob -i 'frames/*.png'`).
+    #[arg(value_parser = args::positive, long)]
+    pub frames: Option<f64>,
+    /// The frames' colour scale: the speed (in √(gd)) at the top of the ramp, the same for
+    /// every frame (default: kept in DIR/frames/view.json from the first frame, whose largest
+    /// speed it rounds up).
+    #[arg(value_parser = args::positive, long, requires = "frames")]
+    pub frame_speed_max: Option<f64>,
+    /// Write every grain's id, radius, position, velocity, ω, fixed flag and speed to
+    /// DIR/dump/particles-STEP.EXT every this much simulated time (for ParaView or OVITO).
+    #[arg(value_parser = args::positive, long)]
+    pub dump: Option<f64>,
+    /// Format of --dump: vtp (ParaView; with DIR/dump/particles.pvd, the time series) | xyz
+    /// (extended XYZ, OVITO) | lammps (LAMMPS dump text, OVITO).
+    #[arg(long, value_enum, default_value = "vtp", requires = "dump")]
+    pub dump_format: dump::DumpFormat,
+    /// Averaging (for `resume`: only if the checkpoint carries none).
+    #[command(flatten)]
+    pub averaging: AveragingArgs,
+    #[command(flatten)]
+    pub steady: SteadyArgs,
+}
+
+#[derive(Args)]
+pub struct SteadyArgs {
+    /// Stop as soon as the flow is steady (the duration is then the most it may run; exit 1
+    /// if it is not steady by then): the kinetic energy per grain and the mean speed, averaged
+    /// over windows, each have their last --steady-windows means within --steady-tolerance of
+    /// their mean and no drift.
+    #[arg(long)]
+    pub until_steady: bool,
+    /// Window length in simulated time.
+    #[arg(long, default_value_t = 50.0)]
+    pub steady_window: f64,
+    /// Number of consecutive windows that must agree.
+    #[arg(long, default_value_t = 3)]
+    pub steady_windows: u32,
+    /// Relative tolerance.
+    #[arg(long, default_value_t = 0.03)]
+    pub steady_tolerance: f64,
+}
+
+impl SteadyArgs {
+    pub fn criterion(&self) -> Option<SteadyCriterion> {
+        self.until_steady.then_some(SteadyCriterion {
+            window: self.steady_window,
+            windows: self.steady_windows,
+            tolerance: self.steady_tolerance,
+            max_settle: 0.0,
+        })
+    }
+}
+
+#[derive(Args)]
+pub struct AveragingArgs {
+    /// Simulated time to run before coarse-grained averaging starts.
+    #[arg(value_parser = args::non_negative, long, requires = "average")]
+    pub settle: Option<f64>,
+    /// Simulated time to average over; writes DIR/cg.acc.
+    #[arg(value_parser = args::positive, long)]
+    pub average: Option<f64>,
+    /// Simulated time between snapshots.
+    #[arg(value_parser = args::positive, long, default_value_t = 0.1)]
+    pub sample_every: f64,
+    /// Coarse-graining (box kernel) width w in d.
+    #[arg(value_parser = args::positive, long, default_value_t = 1.0)]
+    pub cg_width: f64,
+    /// Time blocks for the error estimate of a single run.
+    #[arg(value_parser = args::count, long, default_value_t = 10)]
+    pub time_blocks: u64,
+}
+
+impl AveragingArgs {
+    pub fn plan(&self) -> Option<AveragingPlan> {
+        self.average.map(|average| AveragingPlan {
+            settle_time: self.settle.unwrap_or(0.0),
+            average_time: average,
+            sample_every: self.sample_every,
+            cg_width: self.cg_width,
+            time_blocks: self.time_blocks,
+            steady: None,
+        })
+    }
+}
+
+#[derive(Args)]
+pub struct ResumeArgs {
+    /// The checkpoint to continue (state.ckpt of a run, or a shipped steady state).
+    pub checkpoint: PathBuf,
+    #[command(flatten)]
+    pub duration: Duration,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+}
+
+/// Steps between records of an `--every`-style option (0 = none).
+pub fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> {
+    match every {
+        None => Ok(0),
+        Some(t) if t.is_finite() && t > 0.0 => Ok(((t / dt).round() as u64).max(1)),
+        Some(t) => Err(CliError::BadInput(format!(
+            "invalid {flag} = {t}: allowed a time > 0"
+        ))),
+    }
+}
+
+/// The shared tail of `run` and `resume`: how many steps (the given duration, or to the end of
+/// averaging), the step loop with its files, and the `digest` line.
+pub fn execute(
+    mut world: World,
+    averaging: Option<Averaging>,
+    steady_restored: Option<SteadyDetector>,
+    duration: &Duration,
+    output: OutputArgs,
+) -> CliResult<()> {
+    let steps = match (
+        &averaging,
+        duration.steps.is_none() && duration.time.is_none(),
+    ) {
+        (Some(avg), true) => avg.remaining_steps(&world),
+        _ => duration.steps(world.dt())?,
+    };
+    let plan = runner::RunPlan {
+        steps,
+        files: runner::RunFiles::default(),
+        progress: None,
+        series_stride: series_stride(output.series_every, world.dt(), "--series-every")?,
+        frame_stride: series_stride(output.frames, world.dt(), "--frames")?,
+        frame_speed_max: output.frame_speed_max,
+        dump: match output.dump {
+            Some(_) => Some(dump::Dumper::new(
+                &output.out,
+                series_stride(output.dump, world.dt(), "--dump")?,
+                output.dump_format,
+            )),
+            None => None,
+        },
+        until_steady: output.steady.criterion(),
+        steady_restored,
+        stop_after_averaging: false,
+        rerun_hint: None,
+        out: output.out,
+        checkpoint_every: output.checkpoint_every,
+    };
+    runner::run(&mut world, &plan, averaging)?;
+    println!("digest {}", world.digest());
+    Ok(())
+}
+
+pub fn run(a: RunArgs) -> CliResult<()> {
+    let spec = load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, a.seed)?;
+    let world = match &a.init {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
+            let rows = if crate::lammps_data::is_lammps_data(&text) {
+                crate::lammps_data::parse(
+                    path,
+                    &text,
+                    &a.init_fixed_type,
+                    spec.domain().length,
+                    spec.material.density,
+                )?
+            } else {
+                files::parse_particles_csv(path, &text)?
+            };
+            spec.world_from_rows(&rows)?
+        }
+        None => spec.build()?,
+    };
+    let averaging = match a.output.averaging.plan() {
+        Some(p) => Some(Averaging::new(&world, &p)?),
+        None => None,
+    };
+    execute(world, averaging, None, &a.duration, a.output)
+}
+
+pub fn resume(a: ResumeArgs) -> CliResult<()> {
+    let ck = files::read_checkpoint(&a.checkpoint)?;
+    let world = World::restore(&ck)?;
+    let averaging = match (ck.attachment(ATTACHMENT), a.output.averaging.plan()) {
+        (Some(bytes), None) => Some(Averaging::decode(bytes)?),
+        (None, Some(p)) => Some(Averaging::new(&world, &p)?),
+        (None, None) => None,
+        (Some(_), Some(_)) => {
+            return Err(CliError::BadInput(
+                "the checkpoint is already averaging: resume it without --settle/--average".into(),
+            ))
+        }
+    };
+    // A run stopped before its `--until-steady` detector decided continues its windows.
+    let restored = ck
+        .attachment(grains::cg::steady::ATTACHMENT)
+        .map(SteadyDetector::decode)
+        .transpose()?;
+    execute(world, averaging, restored, &a.duration, a.output)
+}
