@@ -94,6 +94,7 @@ impl Panel {
             }
         }
         let span = |v: &[f64]| {
+            let v = robust(v);
             let (lo, hi) = v
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
@@ -141,8 +142,14 @@ impl Panel {
         area: &DrawingArea<DB, Shift>,
         caption: &str,
         font: u32,
+        legend_inside: bool,
     ) -> Result<(), String> {
         let ((x0, x1), (y0, y1)) = self.ranges();
+        // Points beyond the robust range are drawn on its edge as triangles.
+        let clamp = |x: f64, y: f64| -> ((f64, f64), bool) {
+            let (cx, cy) = (x.clamp(x0, x1), y.clamp(y0, y1));
+            ((cx, cy), cx != x || cy != y)
+        };
         let title = if caption.is_empty() {
             self.title.clone()
         } else {
@@ -179,6 +186,14 @@ impl Panel {
                 .filter(|(x, y, _)| self.drawable(*x, *y))
                 .map(|&(x, y, err)| (self.tx(x), y, err))
                 .collect();
+            let (pts, outside): (Vec<_>, Vec<_>) = pts
+                .into_iter()
+                .partition(|&(x, y, _)| !clamp(x, self.ty(y)).1);
+            chart
+                .draw_series(outside.into_iter().map(|(x, y, _)| {
+                    TriangleMarker::new(clamp(x, self.ty(y)).0, 5, color.filled())
+                }))
+                .map_err(e)?;
             // Error bars in data units, mapped onto the axis (a log axis clips the lower end).
             chart
                 .draw_series(pts.iter().filter(|p| p.2.is_finite() && p.2 > 0.0).map(
@@ -190,9 +205,9 @@ impl Panel {
                         };
                         ErrorBar::new_vertical(
                             x,
-                            self.ty(lo),
+                            self.ty(lo).max(y0),
                             self.ty(y),
-                            self.ty(y + err),
+                            self.ty(y + err).min(y1),
                             color.mix(0.5),
                             3,
                         )
@@ -238,7 +253,7 @@ impl Panel {
                 });
             }
         }
-        if self.legend {
+        if self.legend && legend_inside {
             chart
                 .configure_series_labels()
                 .position(match self.legend_at {
@@ -252,6 +267,88 @@ impl Panel {
                 .border_style(BLACK)
                 .draw()
                 .map_err(e)?;
+        }
+        Ok(())
+    }
+}
+
+/// The values inside Tukey's far-out fences (3 interquartile ranges beyond the quartiles) when
+/// there are enough to judge (20 or more): a few outlying cells do not set the axes; they are
+/// drawn on the edge as triangles.
+fn robust(v: &[f64]) -> Vec<f64> {
+    if v.len() < 20 {
+        return v.to_vec();
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let q = |p: f64| s[((s.len() - 1) as f64 * p).round() as usize];
+    let (q1, q3) = (q(0.25), q(0.75));
+    let iqr = q3 - q1;
+    if iqr <= 0.0 {
+        return s;
+    }
+    s.into_iter()
+        .filter(|x| *x >= q1 - 3.0 * iqr && *x <= q3 + 3.0 * iqr)
+        .collect()
+}
+
+/// Width of the legend strip right of the main panel (the legend never covers data).
+const LEGEND_W: u32 = 250;
+
+impl Panel {
+    /// The legend's rows: (label, colour, a marker or a line, dashed).
+    fn legend_rows(&self) -> Vec<(String, RGBColor, bool, bool)> {
+        let series = self
+            .series
+            .iter()
+            .filter(|s| !s.label.is_empty())
+            .map(|s| (s.label.clone(), s.color, true, false));
+        let curves = self
+            .curves
+            .iter()
+            .filter(|c| !c.label.is_empty())
+            .map(|c| (c.label.clone(), c.color, false, c.dashed));
+        series.chain(curves).collect()
+    }
+
+    fn draw_legend<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        font: u32,
+    ) -> Result<(), String> {
+        let rows = self.legend_rows();
+        let (_, h) = area.dim_in_pixel();
+        // Shrink the rows (down to 11 px) before any falls off the strip.
+        let font = (font as i32)
+            .min(((h as i32 - 60) / rows.len().max(1) as i32) - 4)
+            .max(11) as u32;
+        let step = font as i32 + 5;
+        for (k, (label, color, marker, dashed)) in rows.iter().enumerate() {
+            let y = 50 + k as i32 * step;
+            if *marker {
+                area.draw(&Circle::new((14, y), 4, color.filled()))
+                    .map_err(e)?;
+            } else if *dashed {
+                for x in [4, 16] {
+                    area.draw(&PathElement::new(
+                        vec![(x, y), (x + 8, y)],
+                        color.stroke_width(2),
+                    ))
+                    .map_err(e)?;
+                }
+            } else {
+                area.draw(&PathElement::new(
+                    vec![(4, y), (26, y)],
+                    color.stroke_width(2),
+                ))
+                .map_err(e)?;
+            }
+            area.draw(&Text::new(
+                label.clone(),
+                (32, y - font as i32 / 2),
+                ("sans-serif", font).into_font().color(&BLACK),
+            ))
+            .map_err(e)?;
         }
         Ok(())
     }
@@ -281,15 +378,24 @@ pub fn tick(v: f64) -> String {
 
 impl Figure for Chart {
     fn size(&self) -> (u32, u32) {
-        (1000, 720 + self.main.notes_height(15))
+        let legend = if self.main.legend { LEGEND_W } else { 0 };
+        (1000 + legend, 720 + self.main.notes_height(15))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(e)?;
-        let (_, h) = root.dim_in_pixel();
-        let (plot, notes) = root.split_vertically(h - self.main.notes_height(15));
-        self.main.draw(&plot, &self.caption, 15)?;
+        let (w, h) = root.dim_in_pixel();
+        let (left, legend) = if self.main.legend {
+            root.split_horizontally(w - LEGEND_W)
+        } else {
+            root.split_horizontally(w)
+        };
+        let (plot, notes) = left.split_vertically(h - self.main.notes_height(15));
+        self.main.draw(&plot, &self.caption, 15, false)?;
         self.main.draw_notes(&notes, 15)?;
+        if self.main.legend {
+            self.main.draw_legend(&legend, 14)?;
+        }
         if let Some(inset) = &self.inset {
             // Upper-left corner, inside the main axes.
             let x = if self.inset_right {
@@ -299,7 +405,7 @@ impl Figure for Chart {
             };
             let area = root.clone().shrink((x, 45), (360, 260));
             area.fill(&WHITE.mix(0.95)).map_err(e)?;
-            inset.draw(&area, "", 11)?;
+            inset.draw(&area, "", 12, true)?;
         }
         Ok(())
     }

@@ -100,25 +100,14 @@ fn series_of(
     x: impl Fn(&CellPoint) -> f64,
     y: impl Fn(&CellPoint) -> (f64, f64),
 ) -> Vec<Series> {
-    let mut labelled = Vec::new();
     (0..cases.len())
         .map(|k| {
-            let g = cases[k].case.geometry;
-            let label = if labelled.contains(&g) {
-                String::new()
-            } else {
-                labelled.push(g);
-                format!(
-                    "{} ({})",
-                    g.name(),
-                    cases
-                        .iter()
-                        .filter(|c| c.case.geometry == g)
-                        .map(|c| c.case.parameter.to_string())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            };
+            // Every shade decoded: one legend row per case.
+            let label = format!(
+                "{} {}",
+                cases[k].case.geometry.name(),
+                cases[k].case.label()
+            );
             Series {
                 label,
                 color: case_color(cases, k),
@@ -489,7 +478,7 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
                 (a.min(p.0), z.max(p.0))
             });
             curves.push(Curve {
-                label: "Beverloo C (D_o − k d)^{3/2}".into(),
+                label: "Beverloo C (D_o − k d)^(3/2)".into(),
                 color: RGBColor(0, 0, 0),
                 points: (0..=40)
                     .map(|j| {
