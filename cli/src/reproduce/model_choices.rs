@@ -1,7 +1,8 @@
 //! The report's "Model choices the paper leaves open": every setting the paper does not state,
 //! the value used, how it was chosen, and how far the headline numbers move across the range
-//! scanned (from the shipped calibration study, docs/calibration/full/calibrate.json: the full
-//! plan, 7 angles and runs up to 2500 time units, whose result the quick scan only brackets).
+//! scanned (from the shipped calibration study made under the quick profile's own numerics,
+//! docs/calibration/fast/calibrate.json: 5 settings × 3 angles, runs up to 2500 time units;
+//! the older scans under the soft numerics stay in docs/calibration/ and docs/calibration/full/).
 
 use super::report::Block;
 use grains::material::DEFAULT_GAMMA_T;
@@ -12,7 +13,7 @@ use grains::study::placement::PlacementScan;
 use grains::SceneSpec;
 
 /// The calibration study behind the default γ_t (`grains study calibrate`, docs/calibration.md).
-const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/full/calibrate.json");
+const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/fast/calibrate.json");
 
 pub fn shipped_scan() -> Option<CalibrationScan> {
     serde_json::from_str(SHIPPED_SCAN).ok()
@@ -241,8 +242,9 @@ mod tests {
     fn the_shipped_scans_parse() {
         assert!(
             shipped_scan().is_some(),
-            "docs/calibration/full/calibrate.json"
+            "docs/calibration/fast/calibrate.json"
         );
+        assert_eq!(shipped_scan().unwrap().chosen_gamma_t, Some(DEFAULT_GAMMA_T));
         let p = shipped_placement().expect("docs/intruder-placement/placement.json");
         assert_eq!(p.choice.height, Some(5.8));
         assert_eq!(p.heights.len(), 7);
