@@ -27,14 +27,21 @@ fn measured_rate(case: &Case, profile: Profile, steady_dir: &Path) -> CliResult<
     for _ in 0..if flowing { 500 } else { 3000 } {
         world.step()?;
     }
-    let steps = 2000;
+    // At least 2 wall seconds of steps: a 60 ms sample sits inside the machine's drift.
     let t = Instant::now();
-    for _ in 0..steps {
-        world.step()?;
+    let mut steps = 0u64;
+    while t.elapsed().as_secs_f64() < MIN_TIMING_SECONDS {
+        for _ in 0..200 {
+            world.step()?;
+        }
+        steps += 200;
     }
     let rate = steps as f64 * world.particles.n_mobile as f64 / t.elapsed().as_secs_f64().max(1e-9);
     Ok((rate, flowing))
 }
+
+/// Wall seconds each scene's rate is timed for.
+const MIN_TIMING_SECONDS: f64 = 2.0;
 
 pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliResult<()> {
     let threads = rayon::current_num_threads() as f64;
@@ -105,5 +112,7 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
         lo_total / threads,
         hi_total / threads
     );
+    // The figure to compare between builds, last on its own line.
+    println!("upper-end core-hours {hi_total:.2}");
     Ok(())
 }

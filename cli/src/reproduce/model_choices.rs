@@ -244,7 +244,10 @@ mod tests {
             shipped_scan().is_some(),
             "docs/calibration/fast/calibrate.json"
         );
-        assert_eq!(shipped_scan().unwrap().chosen_gamma_t, Some(DEFAULT_GAMMA_T));
+        assert_eq!(
+            shipped_scan().unwrap().chosen_gamma_t,
+            Some(DEFAULT_GAMMA_T)
+        );
         let p = shipped_placement().expect("docs/intruder-placement/placement.json");
         assert_eq!(p.choice.height, Some(5.8));
         assert_eq!(p.heights.len(), 7);
