@@ -30,7 +30,13 @@ fn measured_rate(case: &Case, profile: Profile, steady_dir: &Path) -> CliResult<
     // At least 2 wall seconds of steps: a 60 ms sample sits inside the machine's drift.
     let t = Instant::now();
     let mut steps = 0u64;
-    while t.elapsed().as_secs_f64() < MIN_TIMING_SECONDS {
+    // (The tiny pipeline test's plan only needs to run: a tenth of that.)
+    let seconds = if profile == Profile::Tiny {
+        0.1 * MIN_TIMING_SECONDS
+    } else {
+        MIN_TIMING_SECONDS
+    };
+    while t.elapsed().as_secs_f64() < seconds {
         for _ in 0..200 {
             world.step()?;
         }
