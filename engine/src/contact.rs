@@ -125,3 +125,106 @@ fn contact_response(
         overlap,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two equal disks (d = 1, m = 1, m_eff = 1/2), overlapping by 0.01 d along x, k_n = 1e6.
+    fn pair(vel_i: DVec2, omega: f64) -> (Body, Body) {
+        let body = |x: f64, vel: DVec2| Body {
+            pos: DVec2::new(x, 0.0),
+            vel,
+            omega,
+            radius: 0.5,
+            inv_mass: 1.0,
+            inv_inertia: 8.0,
+        };
+        (body(0.0, vel_i), body(0.99, DVec2::ZERO))
+    }
+
+    fn law(clamp: bool) -> ContactLaw {
+        ContactLaw::new(&Material {
+            clamp_attractive: clamp,
+            ..Material::default()
+        })
+    }
+
+    /// The force on i against closed-form values, one row per regime: spring alone, spring and
+    /// normal dashpot, tangential dashpot below the Coulomb cap, at the cap, rolling, and the
+    /// attractive end of a contact with and without the clamp. (c_n = 47.402245314959864 and
+    /// c_t = 50 for this pair: the material's table test.)
+    #[test]
+    // The reference values carry the digits of their 30-digit computation.
+    #[allow(clippy::excessive_precision)]
+    fn contact_forces_match_the_closed_form_table() {
+        let root = 0.5f64.sqrt();
+        let cn = 47.402245314959864;
+        // (velocity of i, ω of both, clamp, expected force on i (x, y), expected ft)
+        let table: [(DVec2, f64, bool, DVec2, f64); 7] = [
+            (DVec2::ZERO, 0.0, false, DVec2::new(-1e4, 0.0), 0.0),
+            (
+                DVec2::new(0.1, 0.0),
+                0.0,
+                false,
+                DVec2::new(-(1e4 + 0.1 * cn), 0.0),
+                0.0,
+            ),
+            (
+                DVec2::new(0.0, 0.01),
+                0.0,
+                false,
+                DVec2::new(-1e4, -0.5),
+                0.5,
+            ),
+            (
+                DVec2::new(0.0, 100.0),
+                0.0,
+                false,
+                DVec2::new(-1e4, -4000.0),
+                4000.0,
+            ),
+            (DVec2::ZERO, 1.0, false, DVec2::new(-1e4, -50.0), 50.0),
+            (
+                DVec2::new(-300.0, 0.0),
+                0.0,
+                false,
+                DVec2::new(-(1e4 - 300.0 * cn), 0.0),
+                0.0,
+            ),
+            (DVec2::new(-300.0, 0.0), 0.0, true, DVec2::ZERO, 0.0),
+        ];
+        for (k, (vel, omega, clamp, force, ft)) in table.into_iter().enumerate() {
+            let (bi, bj) = pair(vel, omega);
+            let c = pair_force(&bi, &bj, 0.0, root, &law(clamp)).expect("they touch");
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+            assert!(
+                close(c.force.x, force.x) && close(c.force.y, force.y) && close(c.ft, ft),
+                "row {k}: {:?} {} vs {force:?} {ft}",
+                c.force,
+                c.ft
+            );
+            assert!((c.overlap - 0.01).abs() < 1e-12);
+        }
+        // Apart by a hair: no contact.
+        let (bi, mut bj) = pair(DVec2::ZERO, 0.0);
+        bj.pos.x = 1.0;
+        assert!(pair_force(&bi, &bj, 0.0, root, &law(false)).is_none());
+    }
+
+    /// A wall is a pair with an immovable partner: the same overlap and velocity give the
+    /// same force as a pair whose reduced mass is the grain's mass.
+    #[test]
+    fn a_wall_acts_as_a_pair_with_the_grains_own_mass() {
+        let (bi, _) = pair(DVec2::new(0.3, -0.2), 0.4);
+        let n = DVec2::new(-1.0, 0.0);
+        let w = wall_force(&bi, n, 0.49, 1.0, &law(false)).expect("touches");
+        let mut other = bi;
+        other.pos.x = 0.99;
+        other.vel = DVec2::ZERO;
+        other.omega = 0.0;
+        let p = pair_force(&bi, &other, 0.0, 1.0, &law(false)).expect("touches");
+        assert!((w.force - p.force).length() < 1e-9 * p.force.length());
+        assert!((w.ft - p.ft).abs() < 1e-9 * (1.0 + p.ft.abs()));
+    }
+}

@@ -148,3 +148,120 @@ pub const MAX_SLIP_RELAXATION_DT: f64 = 1.0;
 /// θ = 13.5–19.5° flows steadily, as the paper states (30 and 100 both do, 300 does not;
 /// docs/calibration.md).
 pub const DEFAULT_GAMMA_T: f64 = 100.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-13 * b.abs().max(1e-300)
+    }
+
+    /// The pair constants against a reference table computed independently (30-digit
+    /// arithmetic of ζ = −ln e / √(π² + ln² e), c_n = 2ζ√(k_n m_eff), c_t = γ_t m_eff,
+    /// t_c = π / (√(k_n/m_eff) √(1 − ζ²))), per pair type and stiffness, e = 0.9, γ_t = 100,
+    /// areal density 4/π.
+    #[test]
+    // The reference values carry the digits of their 30-digit computation.
+    #[allow(clippy::excessive_precision)]
+    fn pair_constants_match_the_closed_form_table() {
+        // (k_n, r_i, r_j (0 = a wall or fixed disk: m_eff = m_i), m_eff, c_n, c_t, t_c)
+        let table: [(f64, f64, f64, f64, f64, f64, f64); 6] = [
+            (
+                1e5,
+                0.5,
+                0.5,
+                0.5,
+                14.98990614013188,
+                50.0,
+                0.0070287642012479838,
+            ),
+            (
+                1e5,
+                0.45,
+                0.55,
+                0.4851980198019802,
+                14.766358946316407,
+                48.51980198019802,
+                0.0069239429636437689,
+            ),
+            (
+                1e5,
+                0.5,
+                0.0,
+                1.0,
+                21.198928562074237,
+                100.0,
+                0.0099401736601273932,
+            ),
+            (
+                1e6,
+                0.5,
+                0.5,
+                0.5,
+                47.402245314959864,
+                50.0,
+                0.0022226904012197742,
+            ),
+            (
+                1e6,
+                0.45,
+                0.55,
+                0.4851980198019802,
+                46.695327017963861,
+                48.51980198019802,
+                0.0021895430154210732,
+            ),
+            (
+                1e6,
+                0.5,
+                0.0,
+                1.0,
+                67.036898211352744,
+                100.0,
+                0.0031433589103615008,
+            ),
+        ];
+        for (kn, ri, rj, m_eff, cn, ct, tc) in table {
+            let m = Material {
+                kn,
+                ..Material::default()
+            };
+            let (mi, mj) = (m.disk_mass(ri), m.disk_mass(rj));
+            let reduced = if rj == 0.0 { mi } else { mi * mj / (mi + mj) };
+            assert!(close(reduced, m_eff), "m_eff {reduced} vs {m_eff}");
+            assert!(
+                close(m.normal_damping(m_eff), cn),
+                "c_n at k_n {kn}, m_eff {m_eff}"
+            );
+            assert!(
+                close(m.tangential_damping(m_eff), ct),
+                "c_t at m_eff {m_eff}"
+            );
+            assert!(
+                close(m.collision_time(m_eff), tc),
+                "t_c at k_n {kn}, m_eff {m_eff}"
+            );
+        }
+        assert!(close(
+            Material::default().damping_ratio(),
+            0.033518449105676372
+        ));
+    }
+
+    /// ζ gives back the restitution it was made from: e = exp(−ζπ/√(1 − ζ²)) for any e.
+    #[test]
+    fn the_damping_ratio_inverts_to_the_restitution() {
+        for e in [0.1, 0.5, 0.9, 0.99, 1.0] {
+            let m = Material {
+                restitution: e,
+                ..Material::default()
+            };
+            let z = m.damping_ratio();
+            let back = libm::exp(-z * std::f64::consts::PI / libm::sqrt(1.0 - z * z));
+            assert!((back - e).abs() < 1e-14, "e = {e}: {back}");
+        }
+        assert_eq!(Material::default().slip_relaxation_rate(), 300.0);
+        assert_eq!(Material::disk_inertia(2.0, 0.5), 0.25);
+    }
+}
