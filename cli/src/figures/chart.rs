@@ -165,8 +165,20 @@ impl Panel {
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(e)?;
         let (log_x, log_y) = (self.log_x, self.log_y);
-        let fmt_x = move |v: &f64| tick(if log_x { 10f64.powf(*v) } else { *v });
-        let fmt_y = move |v: &f64| tick(if log_y { 10f64.powf(*v) } else { *v });
+        let fmt_x = move |v: &f64| {
+            if log_x {
+                log_tick(*v, x1 - x0)
+            } else {
+                tick(*v)
+            }
+        };
+        let fmt_y = move |v: &f64| {
+            if log_y {
+                log_tick(*v, y1 - y0)
+            } else {
+                tick(*v)
+            }
+        };
         chart
             .configure_mesh()
             .light_line_style(WHITE)
@@ -354,6 +366,19 @@ impl Panel {
     }
 }
 
+/// The label of a tick at log10 position `v` on an axis spanning `span` decades: over a decade
+/// or more, only 1, 2 and 5 × 10^k are labelled (a tick at 10^-1.5 stays unlabelled rather
+/// than reading 0.0316); within one decade every tick is.
+pub fn log_tick(v: f64, span: f64) -> String {
+    let frac = v - v.floor();
+    let near = |x: f64| (frac - x).abs() < 2e-3;
+    if span < 1.0 || near(0.0) || near(1.0) || near(2f64.log10()) || near(5f64.log10()) {
+        tick(10f64.powf(v))
+    } else {
+        String::new()
+    }
+}
+
 /// A tick label without spurious decimals: three significant digits, trailing zeros cut
 /// ("10", "0.25", "1.5e-4").
 pub fn tick(v: f64) -> String {
@@ -426,5 +451,15 @@ mod tests {
         assert_eq!(tick(-0.5), "-0.5");
         assert_eq!(tick(1.5e-4), "1.5e-4");
         assert_eq!(tick(2.0e6), "2e6");
+    }
+
+    #[test]
+    fn log_ticks_label_only_one_two_and_five_over_a_decade() {
+        use super::log_tick;
+        assert_eq!(log_tick(-2.0, 3.0), "0.01");
+        assert_eq!(log_tick(-2.0 + 2f64.log10(), 3.0), "0.02");
+        assert_eq!(log_tick(-1.0 + 5f64.log10(), 3.0), "0.5");
+        assert_eq!(log_tick(-1.5, 3.0), "");
+        assert_eq!(log_tick(-1.5, 0.6), "0.0316");
     }
 }
