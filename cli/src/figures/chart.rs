@@ -382,8 +382,13 @@ pub fn log_tick(v: f64, span: f64) -> String {
 /// A tick label without spurious decimals: three significant digits, trailing zeros cut
 /// ("10", "0.25", "1.5e-4").
 pub fn tick(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return if v == 0.0 { "0".into() } else { String::new() };
+    // A tick a rounding error away from zero (−2.2e-16) is zero.
+    if v.abs() < 1e-12 || !v.is_finite() {
+        return if v.is_finite() {
+            "0".into()
+        } else {
+            String::new()
+        };
     }
     let magnitude = v.abs().log10().floor();
     if !(-3.0..5.0).contains(&magnitude) {
@@ -448,6 +453,7 @@ mod tests {
         assert_eq!(tick(2.5), "2.5");
         assert_eq!(tick(123.456), "123");
         assert_eq!(tick(0.0), "0");
+        assert_eq!(tick(-2.22e-16), "0");
         assert_eq!(tick(-0.5), "-0.5");
         assert_eq!(tick(1.5e-4), "1.5e-4");
         assert_eq!(tick(2.0e6), "2e6");
