@@ -212,9 +212,25 @@ fn fit_curves(inputs: &Inputs, mu: bool) -> (Vec<Curve>, Vec<String>) {
 
 pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
     files::create_dir(dir)?;
+    let mut out = Vec::new();
+    for figure in [
+        snapshots,
+        maps,
+        fig3a,
+        fig3b,
+        fig4,
+        beverloo,
+        incline_profiles,
+    ] {
+        figure(dir, inputs, &mut out)?;
+    }
+    Ok(out)
+}
+
+/// Fig. 1: a snapshot of each geometry's reference case.
+fn snapshots(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    let mut out = Vec::new();
     let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
         out.push(FigureFile {
             name: name.to_string(),
@@ -222,7 +238,6 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
             files,
         })
     };
-
     // Fig. 1: snapshots.
     for (g, preferred, tag) in [
         (SceneKind::Incline, 19.5, "a"),
@@ -246,7 +261,20 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
         let files = save(&fig, &dir.join(&name))?;
         push(&name, format!("Fig. 1{tag}: snapshot of {} ({}), coloured by speed; fixed bodies grey; the arrow is gravity. {caption}", cases[k].case.name, cases[k].case.label()), files);
     }
+    Ok(())
+}
 
+/// Fig. 2 and S1/S2: ψ with streamlines, ε and α maps of the silo and the intruder.
+fn maps(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
+    let caption = inputs.profile.caption().to_string();
+    let cases = inputs.cases;
+    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
+        out.push(FigureFile {
+            name: name.to_string(),
+            caption: text,
+            files,
+        })
+    };
     // Fig. 2 and S1/S2: maps for the silo (D_o = 20 d) and the intruder (19.5°).
     for (g, preferred, tag) in [
         (SceneKind::Silo, 20.0, "a"),
@@ -364,7 +392,20 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
             );
         }
     }
+    Ok(())
+}
 
+/// Fig. 3a: μ against I with the fits; inset μ against ψ.
+fn fig3a(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
+    let caption = inputs.profile.caption().to_string();
+    let cases = inputs.cases;
+    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
+        out.push(FigureFile {
+            name: name.to_string(),
+            caption: text,
+            files,
+        })
+    };
     // Fig. 3a: μ vs I with fits, inset μ vs ψ.
     let (curves, notes) = fit_curves(inputs, true);
     let mu_psi: Vec<CaseResult> = cases
@@ -396,7 +437,20 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
         inset_right: false,
     };
     push("fig3a-mu-I", format!("Fig. 3a: μ against I in the kept cells of every case ({}), with the μ(I) fit per geometry; inset: μ against ψ (silo and intruder). {caption}", filter_words(&inputs.filters)), save(&fig, &dir.join("fig3a-mu-I"))?);
+    Ok(())
+}
 
+/// Fig. 3b: φ against I with the fits.
+fn fig3b(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
+    let caption = inputs.profile.caption().to_string();
+    let cases = inputs.cases;
+    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
+        out.push(FigureFile {
+            name: name.to_string(),
+            caption: text,
+            files,
+        })
+    };
     // Fig. 3b: φ vs I with fits.
     let (curves, notes) = fit_curves(inputs, false);
     let fig = Chart {
@@ -421,7 +475,20 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
         format!("Fig. 3b: φ against I with the φ(I) = φ_m − b Iⁿ fit per geometry. {caption}"),
         save(&fig, &dir.join("fig3b-phi-I"))?,
     );
+    Ok(())
+}
 
+/// Fig. 4: the fluidity against φ; inset against I.
+fn fig4(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
+    let caption = inputs.profile.caption().to_string();
+    let cases = inputs.cases;
+    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
+        out.push(FigureFile {
+            name: name.to_string(),
+            caption: text,
+            files,
+        })
+    };
     // Fig. 4: f vs φ, inset f vs I.
     let fig = Chart {
         main: Panel {
@@ -460,7 +527,20 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
         ),
         save(&fig, &dir.join("fig4-fluidity"))?,
     );
+    Ok(())
+}
 
+/// Beyond the paper: the silo discharge rate with Beverloo's law.
+fn beverloo(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
+    let caption = inputs.profile.caption().to_string();
+    let cases = inputs.cases;
+    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
+        out.push(FigureFile {
+            name: name.to_string(),
+            caption: text,
+            files,
+        })
+    };
     // Beyond the paper: Beverloo.
     let silo: Vec<&CaseResult> = cases
         .iter()
@@ -516,7 +596,20 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
         };
         push("beverloo", format!("Beyond the paper: silo discharge rate (the steady mass flux through horizontal lines of the bulk, in grains per √(d/g)) against D_o with Beverloo's law. {caption}"), save(&fig, &dir.join("beverloo"))?);
     }
+    Ok(())
+}
 
+/// Beyond the paper: incline velocity profiles with Bagnold fits.
+fn incline_profiles(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
+    let caption = inputs.profile.caption().to_string();
+    let cases = inputs.cases;
+    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
+        out.push(FigureFile {
+            name: name.to_string(),
+            caption: text,
+            files,
+        })
+    };
     // Beyond the paper: incline velocity profiles with Bagnold fits.
     let incline: Vec<usize> = (0..cases.len())
         .filter(|&k| cases[k].case.geometry == SceneKind::Incline)
@@ -575,5 +668,5 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
         };
         push("incline-profiles", format!("Beyond the paper: incline velocity profiles v_x(y) with Bagnold fits v_b + A (H^{{3/2}} − (H − y)^{{3/2}}) (dashed; Bagnold without slip has ⟨v⟩/v_surface = 3/5). {caption}"), save(&fig, &dir.join("incline-profiles"))?);
     }
-    Ok(out)
+    Ok(())
 }
