@@ -131,7 +131,23 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
 }
 
 fn blocks(s: &Summary) -> Vec<Block> {
-    let mut b = vec![
+    let mut b = Vec::new();
+    for section in [
+        verdicts,
+        fitted_laws,
+        per_case,
+        silo_discharge,
+        incline_profiles,
+        figures_and_command,
+    ] {
+        section(s, &mut b);
+    }
+    b
+}
+
+/// The title, the verdict table and the caution when the numerics test rejects; the model choices.
+fn verdicts(s: &Summary, b: &mut Vec<Block>) {
+    b.extend(vec![
         Block::Title("grains: reproduction of Bhateja & Khakhar's 2D rheology study".into()),
         Block::Para(format!("{}. Every number below is computed from the runs in this directory (fits.json holds them all; manifest.json the digests). Made by {}.", s.profile.caption(), crate::manifest::provenance_line())),
         Block::Heading("Verdicts on the paper's claims".into()),
@@ -139,7 +155,7 @@ fn blocks(s: &Summary) -> Vec<Block> {
             head: vec!["claim".into(), "verdict".into(), "criterion".into(), "evidence".into()],
             rows: s.claims.iter().map(|c| vec![c.claim.to_string(), c.verdict.word().to_string(), c.criterion.clone(), c.evidence.clone()]).collect(),
         },
-    ];
+    ]);
     if let Some(n) = s.numerics.filter(|n| !n.joint.rejected.is_empty()) {
         b.push(Block::Para(format!(
             "CAUTION: these verdicts come from the quick profile's numerics, and they do not \
@@ -149,6 +165,10 @@ fn blocks(s: &Summary) -> Vec<Block> {
         )));
     }
     b.extend(super::model_choices::blocks(s.profile, s.fits));
+}
+
+/// The fitted laws per geometry, with formal and jackknife errors.
+fn fitted_laws(s: &Summary, b: &mut Vec<Block>) {
     b.extend([
         Block::Heading("Fitted laws".into()),
         Block::Para("μ(I) = μ_s + (μ_m − μ_s)/(1 + I₀/I) and φ(I) = φ_m − b Iⁿ, weighted by the cells' effective variance σ² = σ_y² + (dy/dI)² σ_I²; formal parameter errors scaled by √χ²_red treat cells as independent. The jackknife column leaves out one block (time block or replica) of every case at a time and refits: it includes the correlation of neighbouring cells. `all` pools every geometry.".into()),
@@ -195,6 +215,10 @@ fn blocks(s: &Summary) -> Vec<Block> {
             })
             .collect(),
     });
+}
+
+/// The per-case table, the exclusions, the intruder and the numerics comparison.
+fn per_case(s: &Summary, b: &mut Vec<Block>) {
     b.push(Block::Heading(
         "Per case (kept cells: the paper's filters)".into(),
     ));
@@ -247,6 +271,10 @@ fn blocks(s: &Summary) -> Vec<Block> {
     if let Some(n) = s.numerics {
         b.extend(numerics_blocks(n, s.numerics_manifest));
     }
+}
+
+/// The silo discharge rate and its Beverloo fit (beyond the paper).
+fn silo_discharge(s: &Summary, b: &mut Vec<Block>) {
     let silo: Vec<&CaseResult> = s.results.iter().filter(|r| r.discharge.is_some()).collect();
     if !silo.is_empty() {
         b.push(Block::Heading("Silo discharge (beyond the paper)".into()));
@@ -268,6 +296,10 @@ fn blocks(s: &Summary) -> Vec<Block> {
                 .collect(),
         });
     }
+}
+
+/// The incline velocity profiles with Bagnold fits (beyond the paper).
+fn incline_profiles(s: &Summary, b: &mut Vec<Block>) {
     let inclines: Vec<&CaseResult> = s.results.iter().filter(|r| r.profile.is_some()).collect();
     if !inclines.is_empty() {
         b.push(Block::Heading(
@@ -309,6 +341,10 @@ fn blocks(s: &Summary) -> Vec<Block> {
                 .collect(),
         });
     }
+}
+
+/// The figures with their captions, and the command that made the report.
+fn figures_and_command(s: &Summary, b: &mut Vec<Block>) {
     b.push(Block::Heading("Figures".into()));
     for f in s.figures {
         let rel = |ext: &str| {
@@ -329,7 +365,6 @@ fn blocks(s: &Summary) -> Vec<Block> {
         "{}\n# fields per case: fields/NAME/fields.csv and fields.vti; runs: cases/NAME/",
         std::env::args().collect::<Vec<_>>().join(" ")
     )));
-    b
 }
 
 /// What was left out of the averages and fits, and why.
