@@ -172,84 +172,14 @@ fn gradient(grid: &CgGrid, vel: &[(f64, f64)], ix: usize, iy: usize) -> [[f64; 2
 
 fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
     let cells = grid.cells();
-    let (nx, ny) = (grid.nx as usize, grid.ny as usize);
     let mut out = vec![f64::NAN; cells * NF];
     if samples == 0 {
         return out;
     }
     let norm = 1.0 / (samples as f64 * grid.cell_area());
     let s = |c: usize, k: Sum| sums[c * SUMS + k as usize];
-    // Mean velocity at the cell centres and its gradient, solved together: the mass-weighted
-    // mean of a cell sits at its mass centroid, not its centre, so V_c = P/M − G (Σ m w δr)/M,
-    // with G from central differences of V_c. Fixed-point sweeps until nothing changes (a linear
-    // field is then reproduced exactly); capped, since a noisy field near an edge may converge
-    // slowly.
-    let mean: Vec<(f64, f64)> = (0..cells)
-        .map(|c| {
-            let m = s(c, Sum::Mass);
-            if m > 0.0 {
-                (s(c, Sum::MomX) / m, s(c, Sum::MomY) / m)
-            } else {
-                (f64::NAN, f64::NAN)
-            }
-        })
-        .collect();
-    let mut vel = mean.clone();
-    let mut grads = vec![[[f64::NAN; 2]; 2]; cells];
-    for _sweep in 0..200 {
-        let mut change = 0.0f64;
-        for iy in 0..ny {
-            for ix in 0..nx {
-                grads[iy * nx + ix] = gradient(grid, &vel, ix, iy);
-            }
-        }
-        for c in 0..cells {
-            let m = s(c, Sum::Mass);
-            let g = grads[c];
-            if m > 0.0 && g.iter().flatten().all(|x| x.is_finite()) {
-                let (cx, cy) = (s(c, Sum::RX) / m, s(c, Sum::RY) / m);
-                let next = (
-                    mean[c].0 - g[0][0] * cx - g[0][1] * cy,
-                    mean[c].1 - g[1][0] * cx - g[1][1] * cy,
-                );
-                change = change.max((next.0 - vel[c].0).abs() + (next.1 - vel[c].1).abs());
-                vel[c] = next;
-            }
-        }
-        if change == 0.0 {
-            break;
-        }
-    }
-    for iy in 0..ny {
-        for ix in 0..nx {
-            grads[iy * nx + ix] = gradient(grid, &vel, ix, iy);
-        }
-    }
-    let mut flow_norm = vec![f64::NAN; cells];
-    for iy in 0..ny {
-        for ix in 0..nx {
-            let c = iy * nx + ix;
-            let g = grads[c];
-            let tr = 0.5 * (g[0][0] + g[1][1]);
-            let (gxx, gyy) = (g[0][0] - tr, g[1][1] - tr);
-            let sxy = 0.5 * (g[0][1] + g[1][0]);
-            let w = 0.5 * (g[0][1] - g[1][0]);
-            let d_norm = (0.5 * (gxx * gxx + gyy * gyy + 2.0 * sxy * sxy)).sqrt();
-            let o_norm = (w * w).sqrt();
-            flow_norm[c] = d_norm + o_norm;
-        }
-    }
-    let mut finite: Vec<f64> = flow_norm
-        .iter()
-        .copied()
-        .filter(|x| x.is_finite())
-        .collect();
-    finite.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
-    let floor = if finite.is_empty() {
-        f64::INFINITY
-    } else {
-        0.05 * finite[finite.len() / 2]
-    };
+    let (vel, grads) = cell_velocities(grid, sums);
+    let floor = psi_floor(grid, &grads);
     for c in 0..cells {
         let o = &mut out[c * NF..(c + 1) * NF];
         let mass = s(c, Sum::Mass);
@@ -349,4 +279,92 @@ fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
         o[F::Fluidity as usize] = 1.0 / (tau / pressure * t_scaled);
     }
     out
+}
+
+/// ∂v_a/∂x_b of a cell, `[a][b]`.
+type Gradient = [[f64; 2]; 2];
+
+/// Mean velocity at the cell centres and its gradient, solved together: the mass-weighted
+/// mean of a cell sits at its mass centroid, not its centre, so V_c = P/M − G (Σ m w δr)/M,
+/// with G from central differences of V_c. Fixed-point sweeps until nothing changes (a linear
+/// field is then reproduced exactly); capped, since a noisy field near an edge may converge
+/// slowly.
+fn cell_velocities(grid: &CgGrid, sums: &[f64]) -> (Vec<(f64, f64)>, Vec<Gradient>) {
+    let cells = grid.cells();
+    let (nx, ny) = (grid.nx as usize, grid.ny as usize);
+    let s = |c: usize, k: Sum| sums[c * SUMS + k as usize];
+    let mean: Vec<(f64, f64)> = (0..cells)
+        .map(|c| {
+            let m = s(c, Sum::Mass);
+            if m > 0.0 {
+                (s(c, Sum::MomX) / m, s(c, Sum::MomY) / m)
+            } else {
+                (f64::NAN, f64::NAN)
+            }
+        })
+        .collect();
+    let mut vel = mean.clone();
+    let mut grads = vec![[[f64::NAN; 2]; 2]; cells];
+    for _sweep in 0..200 {
+        let mut change = 0.0f64;
+        for iy in 0..ny {
+            for ix in 0..nx {
+                grads[iy * nx + ix] = gradient(grid, &vel, ix, iy);
+            }
+        }
+        for c in 0..cells {
+            let m = s(c, Sum::Mass);
+            let g = grads[c];
+            if m > 0.0 && g.iter().flatten().all(|x| x.is_finite()) {
+                let (cx, cy) = (s(c, Sum::RX) / m, s(c, Sum::RY) / m);
+                let next = (
+                    mean[c].0 - g[0][0] * cx - g[0][1] * cy,
+                    mean[c].1 - g[1][0] * cx - g[1][1] * cy,
+                );
+                change = change.max((next.0 - vel[c].0).abs() + (next.1 - vel[c].1).abs());
+                vel[c] = next;
+            }
+        }
+        if change == 0.0 {
+            break;
+        }
+    }
+    for iy in 0..ny {
+        for ix in 0..nx {
+            grads[iy * nx + ix] = gradient(grid, &vel, ix, iy);
+        }
+    }
+    (vel, grads)
+}
+
+/// The ψ floor: 5 % of the median flow-rate norm |D'| + |Ω|; cells below it get no ψ (their
+/// flow type is noise).
+fn psi_floor(grid: &CgGrid, grads: &[Gradient]) -> f64 {
+    let cells = grid.cells();
+    let (nx, ny) = (grid.nx as usize, grid.ny as usize);
+    let mut flow_norm = vec![f64::NAN; cells];
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let c = iy * nx + ix;
+            let g = grads[c];
+            let tr = 0.5 * (g[0][0] + g[1][1]);
+            let (gxx, gyy) = (g[0][0] - tr, g[1][1] - tr);
+            let sxy = 0.5 * (g[0][1] + g[1][0]);
+            let w = 0.5 * (g[0][1] - g[1][0]);
+            let d_norm = (0.5 * (gxx * gxx + gyy * gyy + 2.0 * sxy * sxy)).sqrt();
+            let o_norm = (w * w).sqrt();
+            flow_norm[c] = d_norm + o_norm;
+        }
+    }
+    let mut finite: Vec<f64> = flow_norm
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .collect();
+    finite.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+    if finite.is_empty() {
+        f64::INFINITY
+    } else {
+        0.05 * finite[finite.len() / 2]
+    }
 }
