@@ -205,7 +205,8 @@ def read_accumulator(path):
 
 
 def read_fields(path):
-    """fields.csv (grains fit/reproduce): column name -> array, any column order."""
+    """fields.csv (written by `grains fields` and `grains reproduce`): column name -> array, any
+    column order."""
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     if not rows:

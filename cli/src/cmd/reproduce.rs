@@ -8,8 +8,8 @@ use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct ReproduceArgs {
-    /// quick (default: one time-blocked run per case from the shipped steady states, about 20
-    /// minutes on 2 cores) | paper (the paper's numerics and replica counts; prints its cost
+    /// quick (default: one time-blocked run per case from the shipped steady states, about 22
+    /// minutes on 2 cores with the build) | paper (the paper's numerics and replica counts; prints its cost
     /// first) | tiny (small scenes for the pipeline's tests; meaningless numbers).
     #[arg(long, default_value = "quick", value_name = "quick|paper|tiny")]
     pub profile: String,

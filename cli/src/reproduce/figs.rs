@@ -210,6 +210,15 @@ fn fit_curves(inputs: &Inputs, mu: bool) -> (Vec<Curve>, Vec<String>) {
     (curves, notes)
 }
 
+/// Records a written figure with its caption.
+fn push(out: &mut Vec<FigureFile>, name: &str, caption: String, files: Vec<PathBuf>) {
+    out.push(FigureFile {
+        name: name.to_string(),
+        caption,
+        files,
+    });
+}
+
 pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
     files::create_dir(dir)?;
     let mut out = Vec::new();
@@ -231,13 +240,6 @@ pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
 fn snapshots(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
-        out.push(FigureFile {
-            name: name.to_string(),
-            caption: text,
-            files,
-        })
-    };
     // Fig. 1: snapshots.
     for (g, preferred, tag) in [
         (SceneKind::Incline, 19.5, "a"),
@@ -259,7 +261,7 @@ fn snapshots(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResul
         };
         let name = format!("fig1{tag}-{}", cases[k].case.name);
         let files = save(&fig, &dir.join(&name))?;
-        push(&name, format!("Fig. 1{tag}: snapshot of {} ({}), coloured by speed; fixed bodies grey; the arrow is gravity. {caption}", cases[k].case.name, cases[k].case.label()), files);
+        push(out, &name, format!("Fig. 1{tag}: snapshot of {} ({}), coloured by speed; fixed bodies grey; the arrow is gravity. {caption}", cases[k].case.name, cases[k].case.label()), files);
     }
     Ok(())
 }
@@ -268,13 +270,6 @@ fn snapshots(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResul
 fn maps(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
-        out.push(FigureFile {
-            name: name.to_string(),
-            caption: text,
-            files,
-        })
-    };
     // Fig. 2 and S1/S2: maps for the silo (D_o = 20 d) and the intruder (19.5°).
     for (g, preferred, tag) in [
         (SceneKind::Silo, 20.0, "a"),
@@ -386,6 +381,7 @@ fn maps(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
             };
             let files = save(&map, &dir.join(&name))?;
             push(
+                out,
                 &name,
                 format!("{text}; {} ({}). {caption}", c.case.name, c.case.label()),
                 files,
@@ -399,13 +395,6 @@ fn maps(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
 fn fig3a(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
-        out.push(FigureFile {
-            name: name.to_string(),
-            caption: text,
-            files,
-        })
-    };
     // Fig. 3a: μ vs I with fits, inset μ vs ψ.
     let (curves, notes) = fit_curves(inputs, true);
     let mu_psi: Vec<CaseResult> = cases
@@ -436,7 +425,7 @@ fn fig3a(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()
         caption: caption.clone(),
         inset_right: false,
     };
-    push("fig3a-mu-I", format!("Fig. 3a: μ against I in the kept cells of every case ({}), with the μ(I) fit per geometry; inset: μ against ψ (silo and intruder). {caption}", filter_words(&inputs.filters)), save(&fig, &dir.join("fig3a-mu-I"))?);
+    push(out, "fig3a-mu-I", format!("Fig. 3a: μ against I in the kept cells of every case ({}), with the μ(I) fit per geometry; inset: μ against ψ (silo and intruder). {caption}", filter_words(&inputs.filters)), save(&fig, &dir.join("fig3a-mu-I"))?);
     Ok(())
 }
 
@@ -444,13 +433,6 @@ fn fig3a(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()
 fn fig3b(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
-        out.push(FigureFile {
-            name: name.to_string(),
-            caption: text,
-            files,
-        })
-    };
     // Fig. 3b: φ vs I with fits.
     let (curves, notes) = fit_curves(inputs, false);
     let fig = Chart {
@@ -471,6 +453,7 @@ fn fig3b(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()
         inset_right: false,
     };
     push(
+        out,
         "fig3b-phi-I",
         format!("Fig. 3b: φ against I with the φ(I) = φ_m − b Iⁿ fit per geometry. {caption}"),
         save(&fig, &dir.join("fig3b-phi-I"))?,
@@ -482,13 +465,6 @@ fn fig3b(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()
 fn fig4(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
-        out.push(FigureFile {
-            name: name.to_string(),
-            caption: text,
-            files,
-        })
-    };
     // Fig. 4: f vs φ, inset f vs I.
     let fig = Chart {
         main: Panel {
@@ -521,6 +497,7 @@ fn fig4(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
         inset_right: false,
     };
     push(
+        out,
         "fig4-fluidity",
         format!(
             "Fig. 4: scaled granular fluidity f = 1/(μT) against φ; inset: against I. {caption}"
@@ -534,13 +511,6 @@ fn fig4(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
 fn beverloo(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
-        out.push(FigureFile {
-            name: name.to_string(),
-            caption: text,
-            files,
-        })
-    };
     // Beyond the paper: Beverloo.
     let silo: Vec<&CaseResult> = cases
         .iter()
@@ -594,7 +564,7 @@ fn beverloo(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult
             caption: caption.clone(),
             inset_right: false,
         };
-        push("beverloo", format!("Beyond the paper: silo discharge rate (the steady mass flux through horizontal lines of the bulk, in grains per √(d/g)) against D_o with Beverloo's law. {caption}"), save(&fig, &dir.join("beverloo"))?);
+        push(out, "beverloo", format!("Beyond the paper: silo discharge rate (the steady mass flux through horizontal lines of the bulk, in grains per √(d/g)) against D_o with Beverloo's law. {caption}"), save(&fig, &dir.join("beverloo"))?);
     }
     Ok(())
 }
@@ -603,13 +573,6 @@ fn beverloo(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult
 fn incline_profiles(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    let mut push = |name: &str, text: String, files: Vec<PathBuf>| {
-        out.push(FigureFile {
-            name: name.to_string(),
-            caption: text,
-            files,
-        })
-    };
     // Beyond the paper: incline velocity profiles with Bagnold fits.
     let incline: Vec<usize> = (0..cases.len())
         .filter(|&k| cases[k].case.geometry == SceneKind::Incline)
@@ -666,7 +629,7 @@ fn incline_profiles(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> C
             caption: caption.clone(),
             inset_right: false,
         };
-        push("incline-profiles", format!("Beyond the paper: incline velocity profiles v_x(y) with Bagnold fits v_b + A (H^{{3/2}} − (H − y)^{{3/2}}) (dashed; Bagnold without slip has ⟨v⟩/v_surface = 3/5). {caption}"), save(&fig, &dir.join("incline-profiles"))?);
+        push(out, "incline-profiles", format!("Beyond the paper: incline velocity profiles v_x(y) with Bagnold fits v_b + A (H^{{3/2}} − (H − y)^{{3/2}}) (dashed; Bagnold without slip has ⟨v⟩/v_surface = 3/5). {caption}"), save(&fig, &dir.join("incline-profiles"))?);
     }
     Ok(())
 }
