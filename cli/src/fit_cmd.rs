@@ -3,11 +3,12 @@
 
 use crate::error::{CliError, CliResult};
 use crate::files;
-use grains::rheology::{fit_mu_of_i, fit_phi_of_i, Point};
+use grains::reproduce::analysis::fit_laws;
+use grains::rheology::Point;
 use std::path::{Path, PathBuf};
 
-/// (I, μ, σ_μ, φ, σ_φ) of every kept row.
-fn read_points(path: &Path) -> CliResult<Vec<[f64; 5]>> {
+/// (I, μ, σ_μ, φ, σ_φ, σ_I) of every kept row.
+fn read_points(path: &Path) -> CliResult<Vec<[f64; 6]>> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
     let mut lines = text.lines();
@@ -20,9 +21,10 @@ fn read_points(path: &Path) -> CliResult<Vec<[f64; 5]>> {
             ))
         })
     };
-    let (keep, i, mu, mu_e, phi, phi_e) = (
+    let (keep, i, i_e, mu, mu_e, phi, phi_e) = (
         col("keep")?,
         col("inertial")?,
+        col("inertial_err")?,
         col("mu")?,
         col("mu_err")?,
         col("phi")?,
@@ -42,7 +44,14 @@ fn read_points(path: &Path) -> CliResult<Vec<[f64; 5]>> {
             })
         };
         if num(keep)? == 1.0 {
-            out.push([num(i)?, num(mu)?, num(mu_e)?, num(phi)?, num(phi_e)?]);
+            out.push([
+                num(i)?,
+                num(mu)?,
+                num(mu_e)?,
+                num(phi)?,
+                num(phi_e)?,
+                num(i_e)?,
+            ]);
         }
     }
     Ok(out)
@@ -53,24 +62,23 @@ pub fn run(fields: &[PathBuf], out: &Path) -> CliResult<()> {
     for f in fields {
         rows.extend(read_points(f)?);
     }
-    // Rows are (I, μ, σ_μ, φ, σ_φ): the points of a law are (I, value k, error k + 1).
+    // Rows are (I, μ, σ_μ, φ, σ_φ, σ_I): the points of a law are (I, value k, error k + 1),
+    // fitted by the reproduction's own policy (`fit_laws`: effective variance, median error
+    // for a missing one).
     let against_i = |k: usize| -> Vec<Point> {
         rows.iter()
             .map(|r| Point {
                 x: r[0],
                 y: r[k],
                 sigma: r[k + 1],
-                sigma_x: 0.0,
+                sigma_x: r[5],
             })
             .collect()
     };
-    let (mu, phi) = (against_i(1), against_i(3));
+    let (mu, phi) = fit_laws(against_i(1), against_i(3));
     // Fit both laws; too few points is bad input (exit 2) for both. A law that does not
     // converge is reported in the JSON and makes the command fail (exit 1) after writing it.
-    let results = [
-        ("mu_of_i", fit_mu_of_i(&mu)),
-        ("phi_of_i", fit_phi_of_i(&phi)),
-    ];
+    let results = [("mu_of_i", mu), ("phi_of_i", phi)];
     if let Some((_, Err(e))) = results
         .iter()
         .find(|(_, r)| matches!(r, Err(e) if e.is_bad_input()))
@@ -79,7 +87,7 @@ pub fn run(fields: &[PathBuf], out: &Path) -> CliResult<()> {
     }
     let mut report = serde_json::json!({
         "sources": fields.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-        "note": "parameter errors scaled by sqrt(chi2_reduced); errors in I not propagated",
+        "note": "effective variance with the errors in I; a missing error takes the median of the others; parameter errors scaled by sqrt(chi2_reduced)",
     });
     let mut failures = Vec::new();
     for (key, r) in &results {

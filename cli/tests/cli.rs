@@ -626,6 +626,7 @@ fn ensemble_killed_at_random_moments_resumes_to_the_same_bytes() {
 
 #[test]
 fn fit_recovers_the_laws_from_a_fields_file_and_refuses_too_few_points() {
+    // `grains fit` follows the reproduction's fit policy (`fit_laws`).
     let d = tmp("fit");
     let mut csv = String::from("x,y,samples,keep,phi,phi_err,mu,mu_err,inertial,inertial_err\n");
     for k in 1..=30 {
@@ -635,6 +636,14 @@ fn fit_recovers_the_laws_from_a_fields_file_and_refuses_too_few_points() {
         csv.push_str(&format!("0,{k},10,1,{phi},0.001,{mu},0.002,{i},0.001\n"));
     }
     csv.push_str("0,99,10,0,0.1,0.001,9.0,0.002,0.5,0.001\n"); // not kept: must be ignored
+                                                               // Kept, on the laws, without errors (a one-block cell): the reproduction's policy keeps it
+                                                               // with the median error, so the fit counts 31 points.
+    let (i, mu, phi) = (
+        0.155f64,
+        0.25 + 0.4 / (1.0 + 0.3 / 0.155),
+        0.81 - 0.3 * 0.155f64.powf(0.9),
+    );
+    csv.push_str(&format!("0,98,10,1,{phi},NaN,{mu},NaN,{i},NaN\n"));
     std::fs::write(d.join("fields.csv"), &csv).unwrap();
     let o = grains(&[
         "fit",
@@ -659,6 +668,10 @@ fn fit_recovers_the_laws_from_a_fields_file_and_refuses_too_few_points() {
     };
     check("mu_of_i", [0.25, 0.65, 0.3]);
     check("phi_of_i", [0.81, 0.3, 0.9]);
+    assert_eq!(
+        fits["mu_of_i"]["points"], 31,
+        "the error-less kept cell is fitted"
+    );
     let few: String = csv.lines().take(4).map(|l| format!("{l}\n")).collect();
     std::fs::write(d.join("few.csv"), few).unwrap();
     assert_bad_input(

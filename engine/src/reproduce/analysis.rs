@@ -384,14 +384,27 @@ pub fn fit_points(name: &str, points: &[&CellPoint]) -> GeometryFits {
             })
             .collect()
     };
-    let (mu, phi) = (against_i(|p| p.mu), against_i(|p| p.phi));
+    let (mu, phi) = fit_laws(against_i(|p| p.mu), against_i(|p| p.phi));
     GeometryFits {
         name: name.to_string(),
         points: points.len(),
-        mu: fit_mu_of_i(&sanitize(mu)).map_err(|e| e.to_string()),
-        phi: fit_phi_of_i(&sanitize(phi)).map_err(|e| e.to_string()),
+        mu: mu.map_err(|e| e.to_string()),
+        phi: phi.map_err(|e| e.to_string()),
         jackknife: None,
     }
+}
+
+/// The one fit policy of μ(I) and φ(I) (`reproduce` and `grains fit`): effective variance with
+/// the points' I errors, a missing y error replaced by the median of the others, points with
+/// I ≤ 0 or a non-finite value left out.
+pub fn fit_laws(
+    mu: Vec<Point>,
+    phi: Vec<Point>,
+) -> (
+    Result<FitResult, crate::EngineError>,
+    Result<FitResult, crate::EngineError>,
+) {
+    (fit_mu_of_i(&sanitize(mu)), fit_phi_of_i(&sanitize(phi)))
 }
 
 /// Relative tolerance of the incline's momentum-balance test (plus twice the measured error).
