@@ -239,10 +239,32 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     let part = Accumulator::merge(parts)?;
     let part_path = plan.out.join(plan.shard.part_name());
     files::write_atomic(&part_path, &part.encode())?;
-    let per_replica_core_s = if pending.is_empty() {
+    report_shard(
+        plan,
+        &range,
+        pending.len(),
+        &total,
+        wall,
+        &digest,
+        &part_path,
+    )
+}
+
+/// The shard's manifest (what ran, its cost, the paper-scale estimate, provenance) and the
+/// summary lines on stdout; `ran` replicas ran in this invocation.
+fn report_shard(
+    plan: &EnsemblePlan,
+    range: &std::ops::Range<u64>,
+    ran: usize,
+    total: &Cost,
+    wall: f64,
+    digest: &str,
+    part_path: &Path,
+) -> CliResult<()> {
+    let per_replica_core_s = if ran == 0 {
         f64::NAN
     } else {
-        total.seconds / pending.len() as f64
+        total.seconds / ran as f64
     };
     let paper_replicas =
         grains::reproduce::plan::paper_replicas(plan.spec.kind).map_or(f64::NAN, |r| r as f64);
@@ -258,7 +280,7 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
         "spec_digest": digest,
         "threads": rayon::current_num_threads(),
         "this_invocation": {
-            "replicas_run": pending.len(),
+            "replicas_run": ran,
             "resumed_any": total.resumed,
             "steps": total.steps,
             "particle_steps": total.particle_steps,
@@ -276,10 +298,7 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     )?;
     println!(
         "replicas         {} (this shard {}..{}, {} run now)",
-        plan.replicas,
-        range.start,
-        range.end,
-        pending.len()
+        plan.replicas, range.start, range.end, ran
     );
     println!("particle-steps   {:.4e}", total.particle_steps);
     println!("core-seconds     {:.1}", total.seconds);
