@@ -1,8 +1,8 @@
 //! `--dump DT --dump-format vtp|xyz|lammps`: a per-particle time series for ParaView and OVITO.
 //! One file per dump in DIR/dump/, named by the step (`particles-STEP.vtp|xyz|lammpstrj`), so a
 //! run resumed into the same DIR continues the series; for VTP, DIR/dump/particles.pvd (the
-//! collection ParaView opens as one time series) is rewritten after every dump from the files
-//! present, so it is complete after a kill too. Every file is written atomically.
+//! collection ParaView opens as one time series) is rewritten after every dump (the files found
+//! at the first dump, then each new one), so it is complete after a kill too. Every file is written atomically.
 //!
 //! Columns, in every format: id, radius, position (x wrapped into the periodic cell, z = 0),
 //! velocity (z = 0), ω, fixed (1 for a fixed grain), speed |v|. Floats are written with Rust's
@@ -39,6 +39,9 @@ pub struct Dumper {
     pub stride: u64,
     pub format: DumpFormat,
     dir: PathBuf,
+    /// The steps of the VTP files in `dir` (read from the directory at the first dump, so a
+    /// resumed run's collection keeps the earlier frames; appended after).
+    vtp_steps: std::sync::Mutex<Option<Vec<u64>>>,
 }
 
 impl Dumper {
@@ -47,6 +50,7 @@ impl Dumper {
             stride,
             format,
             dir: out.join("dump"),
+            vtp_steps: std::sync::Mutex::new(None),
         }
     }
 
@@ -66,9 +70,17 @@ impl Dumper {
             text.as_bytes(),
         )?;
         if self.format == DumpFormat::Vtp {
+            let mut known = self.vtp_steps.lock().expect("not poisoned");
+            if known.is_none() {
+                *known = Some(vtp_steps_in(&self.dir)?);
+            }
+            let steps = known.as_mut().expect("just read");
+            if let Err(at) = steps.binary_search(&world.step) {
+                steps.insert(at, world.step);
+            }
             files::write_atomic(
                 &self.dir.join("particles.pvd"),
-                pvd(&self.dir, world.dt())?.as_bytes(),
+                pvd(steps, world.dt()).as_bytes(),
             )?;
         }
         Ok(())
@@ -108,17 +120,6 @@ fn rows(world: &World) -> impl Iterator<Item = Row> + '_ {
             speed: b.vel.length(),
         }
     })
-}
-
-/// The y extent of the grains (for the box bounds of the text formats).
-fn y_extent(world: &World) -> (f64, f64) {
-    world
-        .particles
-        .bodies
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), b| {
-            (lo.min(b.pos.y - b.radius), hi.max(b.pos.y + b.radius))
-        })
 }
 
 /// One VTK XML PolyData file: every grain a vertex, its data as point arrays (velocity a
@@ -174,9 +175,8 @@ fn vtp(world: &World) -> String {
     s
 }
 
-/// The ParaView collection of every `particles-STEP.vtp` in `dir`, in step order, each at its
-/// simulated time (step × dt: the timestep is fixed for a run and its resumptions).
-fn pvd(dir: &Path, dt: f64) -> CliResult<String> {
+/// The steps of the `particles-STEP.vtp` files in `dir`, sorted.
+fn vtp_steps_in(dir: &Path) -> CliResult<Vec<u64>> {
     let mut steps: Vec<u64> = std::fs::read_dir(dir)
         .map_err(|e| io_failure(dir, e))?
         .filter_map(|entry| {
@@ -188,10 +188,16 @@ fn pvd(dir: &Path, dt: f64) -> CliResult<String> {
         })
         .collect();
     steps.sort_unstable();
+    Ok(steps)
+}
+
+/// The ParaView collection of the VTP files at `steps` (sorted), each at its simulated time
+/// (step × dt: the timestep is fixed for a run and its resumptions).
+fn pvd(steps: &[u64], dt: f64) -> String {
     let mut s = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
     );
-    for step in steps {
+    for &step in steps {
         let _ = writeln!(
             s,
             "<DataSet timestep=\"{:?}\" part=\"0\" file=\"{}\"/>",
@@ -200,14 +206,14 @@ fn pvd(dir: &Path, dt: f64) -> CliResult<String> {
         );
     }
     s.push_str("</Collection>\n</VTKFile>\n");
-    Ok(s)
+    s
 }
 
 /// Extended XYZ: the particle count, a comment line with the cell (periodic in x only) and
 /// the column list, then one line per grain.
 fn xyz(world: &World) -> String {
     let n = world.particles.len();
-    let (_, y_hi) = y_extent(world);
+    let (_, y_hi) = world.particles.y_extent();
     let mut s = String::with_capacity(n * 160);
     let _ = writeln!(s, "{n}");
     let _ = writeln!(
@@ -242,7 +248,7 @@ fn xyz(world: &World) -> String {
 /// LAMMPS dump text (`dump custom` layout): x periodic (pp), y and z fixed (ff, a unit slab).
 fn lammps(world: &World) -> String {
     let n = world.particles.len();
-    let (y_lo, y_hi) = y_extent(world);
+    let (y_lo, y_hi) = world.particles.y_extent();
     let mut s = String::with_capacity(n * 160);
     let _ = write!(
         s,

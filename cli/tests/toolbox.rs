@@ -254,6 +254,36 @@ fn frames_of_a_series_have_one_size() {
     assert!(view["speed_max"].as_f64().unwrap() >= 1.0);
 }
 
+/// A small incline run in `run` (n = 200, L = 10 d) of `steps` steps, `extra` flags appended.
+fn small_incline(run: &Path, steps: &str, extra: &[&str]) {
+    let args = [
+        "run",
+        "--scene",
+        "incline",
+        "--set",
+        "n=200",
+        "--set",
+        "length=10",
+        "--steps",
+        steps,
+        "--out",
+        s(run),
+    ];
+    ok(grains(&[&args[..], extra].concat()));
+}
+
+/// The averaging flags of the small runs: settle 0.01, average `average`, sample every 0.01.
+fn averaging(average: &str) -> [&str; 6] {
+    [
+        "--settle",
+        "0.01",
+        "--average",
+        average,
+        "--sample-every",
+        "0.01",
+    ]
+}
+
 fn python(args: &[&str]) -> Option<Output> {
     Command::new("python3").args(args).output().ok()
 }
@@ -264,27 +294,11 @@ fn python(args: &[&str]) -> Option<Output> {
 fn the_python_reader_round_trips_a_checkpoint_and_an_accumulator() {
     let d = tmp("python");
     let run = d.join("run");
-    ok(grains(&[
-        "run",
-        "--scene",
-        "incline",
-        "--set",
-        "n=200",
-        "--set",
-        "length=10",
-        "--steps",
+    small_incline(
+        &run,
         "400",
-        "--settle",
-        "0.01",
-        "--average",
-        "0.05",
-        "--sample-every",
-        "0.01",
-        "--time-blocks",
-        "2",
-        "--out",
-        s(&run),
-    ]));
+        &[&averaging("0.05")[..], &["--time-blocks", "2"]].concat(),
+    );
     let csv = d.join("export.csv");
     ok(grains(&[
         "export",
@@ -334,25 +348,7 @@ fn the_python_reader_round_trips_a_checkpoint_and_an_accumulator() {
 fn fields_vti_holds_velocity_and_stress_as_vector_and_tensor_arrays() {
     let d = tmp("vti");
     let run = d.join("run");
-    ok(grains(&[
-        "run",
-        "--scene",
-        "incline",
-        "--set",
-        "n=200",
-        "--set",
-        "length=10",
-        "--steps",
-        "300",
-        "--settle",
-        "0.01",
-        "--average",
-        "0.03",
-        "--sample-every",
-        "0.01",
-        "--out",
-        s(&run),
-    ]));
+    small_incline(&run, "300", &averaging("0.03"));
     let f = d.join("fields");
     ok(grains(&["fields", s(&run.join("cg.acc")), "--out", s(&f)]));
     let script = "import base64, csv, math, struct, sys, xml.etree.ElementTree as ET\n\
@@ -409,19 +405,7 @@ fn fields_vti_holds_velocity_and_stress_as_vector_and_tensor_arrays() {
 fn a_lammps_data_file_starts_the_same_run_as_the_csv_it_was_made_from() {
     let d = tmp("lammps-data");
     let run = d.join("run");
-    ok(grains(&[
-        "run",
-        "--scene",
-        "incline",
-        "--set",
-        "n=200",
-        "--set",
-        "length=10",
-        "--steps",
-        "200",
-        "--out",
-        s(&run),
-    ]));
+    small_incline(&run, "200", &[]);
     let csv = d.join("start.csv");
     ok(grains(&[
         "export",
@@ -478,20 +462,24 @@ fn a_lammps_data_file_starts_the_same_run_as_the_csv_it_was_made_from() {
     let from_csv = digest(grains(
         &[&base[..], &["--init", s(&csv), "--out", s(&d.join("a"))]].concat(),
     ));
-    let from_data = digest(grains(
-        &[
-            &base[..],
+    // The data file with its fixed type, run into `out`.
+    let run_data = |out: &str| {
+        grains(
             &[
-                "--init",
-                s(&file),
-                "--init-fixed-type",
-                "2",
-                "--out",
-                s(&d.join("b")),
-            ],
-        ]
-        .concat(),
-    ));
+                &base[..],
+                &[
+                    "--init",
+                    s(&file),
+                    "--init-fixed-type",
+                    "2",
+                    "--out",
+                    s(&d.join(out)),
+                ],
+            ]
+            .concat(),
+        )
+    };
+    let from_data = digest(run_data("b"));
     assert_eq!(from_csv, from_data);
     // The same CSV with its columns reversed, quoted, and an extra column: the same run.
     let reordered = d.join("reordered.csv");
@@ -517,20 +505,7 @@ fn a_lammps_data_file_starts_the_same_run_as_the_csv_it_was_made_from() {
         (data(&density, "0", rows.len() + 1), "the header says"),
     ] {
         std::fs::write(&file, text).unwrap();
-        let o = grains(
-            &[
-                &base[..],
-                &[
-                    "--init",
-                    s(&file),
-                    "--init-fixed-type",
-                    "2",
-                    "--out",
-                    s(&d.join("c")),
-                ],
-            ]
-            .concat(),
-        );
+        let o = run_data("c");
         assert_eq!(o.status.code(), Some(2));
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(needle) && err.lines().count() == 1, "{err}");

@@ -94,6 +94,15 @@ impl Particles {
         p
     }
 
+    /// The y range the disks occupy (every disk, fixed ones included, edge to edge).
+    pub fn y_extent(&self) -> (f64, f64) {
+        self.bodies
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), b| {
+                (lo.min(b.pos.y - b.radius), hi.max(b.pos.y + b.radius))
+            })
+    }
+
     /// Mean velocity of the mobile disks (unweighted).
     pub fn mean_velocity(&self) -> DVec2 {
         if self.n_mobile == 0 {

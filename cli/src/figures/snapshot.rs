@@ -54,13 +54,7 @@ fn round_up_125(x: f64) -> f64 {
 
 /// The y range the grains occupy, with a margin of 1 d (and y = 0 always in view).
 fn extent(world: &World) -> (f64, f64) {
-    let (lo, hi) = world
-        .particles
-        .bodies
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
-            (a.min(q.pos.y - q.radius), b.max(q.pos.y + q.radius))
-        });
+    let (lo, hi) = world.particles.y_extent();
     (lo.min(0.0) - 1.0, hi + 1.0)
 }
 
