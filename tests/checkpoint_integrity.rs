@@ -10,7 +10,7 @@ fn real_checkpoint() -> Vec<u8> {
     spec.set("n", "40").unwrap();
     let mut w = spec.build().unwrap();
     w.run(100).unwrap();
-    w.checkpoint(Vec::new()).encode()
+    w.checkpoint(&spec, Vec::new()).encode()
 }
 
 fn message(bytes: &[u8]) -> String {
@@ -41,7 +41,7 @@ fn intact_checkpoint_decodes_to_the_same_world() {
     let bytes = real_checkpoint();
     let ck = Checkpoint::decode(&bytes).unwrap();
     let w = World::restore(&ck).unwrap();
-    assert_eq!(w.checkpoint(Vec::new()).encode(), bytes);
+    assert_eq!(w.checkpoint(&ck.spec, Vec::new()).encode(), bytes);
 }
 
 #[test]

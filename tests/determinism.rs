@@ -13,14 +13,19 @@ fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
         .install(f)
 }
 
-/// A box pile whose bottom rows are already on the floor and colliding.
-fn settled_box(sets: &[(&str, &str)]) -> World {
+/// The spec of the test box pile.
+fn box_spec(sets: &[(&str, &str)]) -> SceneSpec {
     let mut spec = SceneSpec::builtin("box").unwrap();
     spec.set("n", "300").unwrap();
     for (k, v) in sets {
         spec.set(k, v).unwrap();
     }
-    let mut w = spec.build().unwrap();
+    spec
+}
+
+/// A box pile whose bottom rows are already on the floor and colliding.
+fn settled_box(sets: &[(&str, &str)]) -> World {
+    let mut w = box_spec(sets).build().unwrap();
     w.run(50_000).unwrap();
     run_until_contact(&mut w);
     w
@@ -45,7 +50,7 @@ fn restart_at_any_step_continues_bit_for_bit() {
         straight.run(2 * n).unwrap();
         let mut restarted = base.clone();
         restarted.run(n).unwrap();
-        let mut restarted = round_trip(&restarted);
+        let mut restarted = round_trip(&box_spec(&[]), &restarted);
         restarted.run(n).unwrap();
         assert_eq!(
             straight.digest(),
@@ -60,8 +65,9 @@ fn checkpoint_reserialises_byte_for_byte_at_every_step() {
     let mut w = settled_box(&[]);
     for _ in 0..40 {
         w.step().unwrap();
-        let bytes = w.checkpoint(Vec::new()).encode();
-        let again = round_trip(&w).checkpoint(Vec::new()).encode();
+        let spec = box_spec(&[]);
+        let bytes = w.checkpoint(&spec, Vec::new()).encode();
+        let again = round_trip(&spec, &w).checkpoint(&spec, Vec::new()).encode();
         assert_eq!(bytes, again, "step {}", w.step);
     }
 }

@@ -3,7 +3,7 @@
 
 use crate::error::CliResult;
 use grains::world::Phase;
-use grains::World;
+use grains::{SceneKind, World};
 use std::time::Instant;
 
 pub struct BenchPlan {
@@ -11,7 +11,7 @@ pub struct BenchPlan {
     pub steps: u64,
 }
 
-pub fn run(world: &mut World, plan: &BenchPlan) -> CliResult<()> {
+pub fn run(scene: SceneKind, world: &mut World, plan: &BenchPlan) -> CliResult<()> {
     let warmup_steps = (plan.warmup_time / world.dt()).round() as u64;
     if warmup_steps > 0 {
         eprintln!(
@@ -35,7 +35,7 @@ pub fn run(world: &mut World, plan: &BenchPlan) -> CliResult<()> {
     let total = start.elapsed().as_secs_f64();
     let n = world.particles.n_mobile as f64;
     let pairs = world.nlist.pairs.len() as f64;
-    println!("scene            {}", world.spec.kind.name());
+    println!("scene            {}", scene.name());
     println!("mobile grains    {}", world.particles.n_mobile);
     println!("threads          {}", rayon::current_num_threads());
     println!("parallel path    {}", world.numerics.parallel);

@@ -9,7 +9,9 @@ use crate::error::{CliError, CliResult};
 use crate::figures::chart::{Chart, Corner, Curve, Panel, Series};
 use crate::figures::{self, ramp};
 use crate::files;
-use grains::study::calibrate::{
+use crate::runner::observers::{Flow, Observer};
+use crate::runner::{self, RunFiles, RunPlan};
+use grains::reproduce::calibrate::{
     assess, choose, summarise, CalibrationPlan, CalibrationRun, CalibrationScan, RunAssessment,
     SettingSummary, ATTACHMENT, CRITERION,
 };
@@ -255,36 +257,69 @@ fn run_one(
             // A finished run continues under a longer --max-time (its windows are kept).
             r.extend_to(plan, world.dt()).then_some((world, r))
         });
-    let (mut world, mut record) = match resumed {
+    let (mut world, record) = match resumed {
         Some(x) => x,
         None => {
             let w = spec.build()?;
-            let r = CalibrationRun::new(&w, plan)?;
+            let r = CalibrationRun::new(spec, &w, plan)?;
             (w, r)
         }
     };
-    let mut last_write = Instant::now();
-    let chunk = 20_000;
-    let mut fault = None;
-    while !record.finished(&world) {
-        if let Err(e) = record.advance(&mut world, chunk) {
-            fault = Some(e.to_string());
-            break;
+    let mut observer = Recording(record);
+    let fault = if observer.0.finished(&world) {
+        None
+    } else {
+        let run_plan = RunPlan {
+            steps: observer.0.steps_left(&world),
+            out: job.dir.clone(),
+            files: RunFiles {
+                manifest: false,
+                label: job.dir.display().to_string(),
+                ..RunFiles::default()
+            },
+            progress: Some(&|_, _| {}),
+            checkpoint_every,
+            series_stride: 0,
+            until_steady: None,
+            steady_restored: None,
+            frame_stride: 0,
+            frame_speed_max: None,
+            dump: None,
+            stop_after_averaging: false,
+            rerun_hint: Some("rerun the same `grains study calibrate` command".into()),
+        };
+        match runner::drive(spec, &mut world, &run_plan, None, &mut [&mut observer]) {
+            Ok(()) => None,
+            Err(e @ CliError::Interrupted { .. }) => return Err(e),
+            Err(e) => Some(e.to_string()),
         }
-        if last_write.elapsed().as_secs_f64() >= checkpoint_every {
-            files::write_checkpoint(&ckpt, &world, vec![(ATTACHMENT.into(), record.encode())])?;
-            last_write = Instant::now();
-        }
-    }
-    if fault.is_none() {
-        files::write_checkpoint(&ckpt, &world, vec![(ATTACHMENT.into(), record.encode())])?;
-    }
+    };
+    let record = observer.0;
     files::write_atomic(
         &job.dir.join("windows.csv"),
         windows_csv(&record).as_bytes(),
     )?;
     files::write_atomic(&job.dir.join("record.bin"), &record.encode())?;
     Ok((record, fault))
+}
+
+/// The calibration run's record as an observer of the run driver: it samples after every step,
+/// rides in every checkpoint, and ends the run when it has what it needs.
+struct Recording(CalibrationRun);
+
+impl Observer for Recording {
+    fn after_step(&mut self, world: &World) -> CliResult<Flow> {
+        self.0.observe(world);
+        Ok(if self.0.finished(world) {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        })
+    }
+
+    fn attachment(&self) -> Option<(String, Vec<u8>)> {
+        Some((ATTACHMENT.into(), self.0.encode()))
+    }
 }
 
 fn windows_csv(r: &CalibrationRun) -> String {
@@ -311,6 +346,45 @@ fn report(
     out: &Path,
     started: Instant,
 ) -> CliResult<()> {
+    let summaries: Vec<SettingSummary> = gammas
+        .iter()
+        .map(|&g| summarise(g, &of_setting(done, g)))
+        .collect();
+    let csv = settings_csv(&summaries);
+    files::write_atomic(&out.join("calibrate-runs.csv"), runs_csv(done).as_bytes())?;
+    files::write_atomic(&out.join("calibrate.csv"), csv.as_bytes())?;
+    let chosen = choose(&summaries);
+    let scan = scan_record(&summaries, chosen, plan, numerics, started);
+    files::write_atomic(
+        &out.join("calibrate.json"),
+        (serde_json::to_string_pretty(&scan).expect("json") + "\n").as_bytes(),
+    )?;
+    let chart = chart(&summaries, done, numerics);
+    figures::save(&chart, &out.join("calibrate"))?;
+    println!("{csv}");
+    match chosen {
+        Some(s) => println!(
+            "chosen gamma_t = {} ({}); calibrate.csv, calibrate-runs.csv, calibrate.json, \
+             calibrate.svg/png in {}",
+            s.gamma_t,
+            if s.window_steady() {
+                "steady over the whole scanned window"
+            } else {
+                "NO setting is steady over the whole window: the closest"
+            },
+            out.display()
+        ),
+        None => {
+            return Err(CliError::Failure(
+                "no calibration run could be assessed".into(),
+            ))
+        }
+    }
+    Ok(())
+}
+
+/// calibrate-runs.csv: one row per run (setting × angle), sorted by setting then angle.
+fn runs_csv(done: &[Done]) -> String {
     let mut runs_csv = String::from(
         "gamma_t,theta,steady,steady_in_time,momentum_balanced,steady_at,end_time,final_mean_vx,windows_averaged,kept_bands,\
          mu,mu_err,phi,phi_err,inertial,inertial_err,stress_ratio,stress_ratio_err,tan_theta,fault\n",
@@ -367,15 +441,16 @@ fn report(
             }
         }
     }
-    let summaries: Vec<SettingSummary> = gammas
-        .iter()
-        .map(|&g| summarise(g, &of_setting(done, g)))
-        .collect();
+    runs_csv
+}
+
+/// calibrate.csv: one row per setting, its steady angles and its μ(I) fit.
+fn settings_csv(summaries: &[SettingSummary]) -> String {
     let mut csv = String::from(
         "gamma_t,steady_angles,unsteady_angles,window_steady,lowest_steady,highest_unsteady_below,\
          mu_s,mu_s_err,mu_m,mu_m_err,i0,i0_err,chi2_red,phi\n",
     );
-    for s in &summaries {
+    for s in summaries {
         let list = |steady: bool| {
             s.angles
                 .iter()
@@ -414,14 +489,22 @@ fn report(
             s.phi.map(fmt).unwrap_or_default()
         );
     }
-    files::write_atomic(&out.join("calibrate-runs.csv"), runs_csv.as_bytes())?;
-    files::write_atomic(&out.join("calibrate.csv"), csv.as_bytes())?;
-    let chosen = choose(&summaries);
-    let scan = CalibrationScan {
+    csv
+}
+
+/// calibrate.json: the scan, its criterion and the setting it chooses (read by the report).
+fn scan_record(
+    summaries: &[SettingSummary],
+    chosen: Option<&SettingSummary>,
+    plan: &CalibrationPlan,
+    numerics: &str,
+    started: Instant,
+) -> CalibrationScan {
+    CalibrationScan {
         numerics: numerics.to_string(),
         plan: *plan,
         criterion: CRITERION.to_string(),
-        settings: summaries.clone(),
+        settings: summaries.to_vec(),
         chosen_gamma_t: chosen.map(|s| s.gamma_t),
         chosen_reason: chosen.map(|s| {
             if s.window_steady() {
@@ -436,33 +519,7 @@ fn report(
         }),
         wall_seconds: started.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
-    };
-    files::write_atomic(
-        &out.join("calibrate.json"),
-        (serde_json::to_string_pretty(&scan).expect("json") + "\n").as_bytes(),
-    )?;
-    let chart = chart(&summaries, done, numerics);
-    figures::save(&chart, &out.join("calibrate"))?;
-    println!("{csv}");
-    match chosen {
-        Some(s) => println!(
-            "chosen gamma_t = {} ({}); calibrate.csv, calibrate-runs.csv, calibrate.json, \
-             calibrate.svg/png in {}",
-            s.gamma_t,
-            if s.window_steady() {
-                "steady over the whole scanned window"
-            } else {
-                "NO setting is steady over the whole window: the closest"
-            },
-            out.display()
-        ),
-        None => {
-            return Err(CliError::Failure(
-                "no calibration run could be assessed".into(),
-            ))
-        }
     }
-    Ok(())
 }
 
 fn chart(summaries: &[SettingSummary], done: &[Done], numerics: &str) -> Chart {

@@ -158,67 +158,14 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
         pending.len(),
         rayon::current_num_threads()
     );
-    let bars = std::io::stderr().is_terminal().then(MultiProgress::new);
-    let overall = bars.as_ref().map(|m| {
-        let b = m.add(ProgressBar::new(range.end - range.start));
-        b.set_style(
-            ProgressStyle::with_template(
-                "replicas {pos}/{len} {bar:30} [{elapsed}, ETA {eta}] {msg}",
-            )
-            .expect("template"),
-        );
-        b.set_position(done_before);
-        b
-    });
     let start = Instant::now();
-    // Shared by the replicas for the overall bar: simulated time and particle-steps done.
-    let shared = Totals::default();
-    shared
-        .pending
-        .store(pending.len() as u64, std::sync::atomic::Ordering::Relaxed);
-    let totals = Some((&shared, overall.as_ref(), start));
-    let costs: Vec<CliResult<Cost>> = pending
-        .par_iter()
-        .with_max_len(1)
-        .map(|&k| {
-            let cost = run_replica(plan, &dir, k, bars.as_ref(), totals);
-            if let Some(b) = &overall {
-                b.inc(1);
-            } else if let Ok(c) = &cost {
-                shared
-                    .finished
-                    .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                eprintln!(
-                    "replica {k} finished: {} steps, {:.3e} particle-steps/s",
-                    c.steps,
-                    c.particle_steps / c.seconds.max(1e-9)
-                );
-            }
-            cost
-        })
-        .collect();
+    let (costs, overall) = run_pending(plan, &dir, &pending, done_before, range.end - range.start);
     let wall = start.elapsed().as_secs_f64();
     if let Some(b) = &overall {
         b.finish_and_clear();
     }
-    if let Some(signal) = costs.iter().find_map(|c| match c {
-        Err(CliError::Interrupted { signal, .. }) => Some(*signal),
-        _ => None,
-    }) {
-        let finished_now = range
-            .clone()
-            .filter(|&k| finished(&replica_paths(&dir, k).1, k, &identity).is_some())
-            .count();
-        return Err(CliError::Interrupted {
-            signal,
-            message: format!(
-                "interrupted by {}: {finished_now} of this shard's {} replicas finished (kept in \
-                 {}), the running ones checkpointed there; rerun the same command to resume",
-                crate::interrupt::name(signal),
-                range.end - range.start,
-                dir.display()
-            ),
-        });
+    if let Some(e) = interruption(&costs, &dir, &range, &identity) {
+        return Err(e);
     }
     let mut total = Cost::default();
     for c in costs {
@@ -250,6 +197,85 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     )
 }
 
+/// Runs the shard's pending replicas side by side (one per worker), with the overall bar on a
+/// terminal or a line per finished replica in a log; each replica's cost or error, and the bar.
+fn run_pending(
+    plan: &EnsemblePlan,
+    dir: &Path,
+    pending: &[u64],
+    done_before: u64,
+    shard_size: u64,
+) -> (Vec<CliResult<Cost>>, Option<ProgressBar>) {
+    let bars = std::io::stderr().is_terminal().then(MultiProgress::new);
+    let overall = bars.as_ref().map(|m| {
+        let b = m.add(ProgressBar::new(shard_size));
+        b.set_style(
+            ProgressStyle::with_template(
+                "replicas {pos}/{len} {bar:30} [{elapsed}, ETA {eta}] {msg}",
+            )
+            .expect("template"),
+        );
+        b.set_position(done_before);
+        b
+    });
+    let start = Instant::now();
+    // Shared by the replicas for the overall bar: simulated time and particle-steps done.
+    let shared = Totals::default();
+    shared
+        .pending
+        .store(pending.len() as u64, std::sync::atomic::Ordering::Relaxed);
+    let totals = Some((&shared, overall.as_ref(), start));
+    let costs: Vec<CliResult<Cost>> = pending
+        .par_iter()
+        .with_max_len(1)
+        .map(|&k| {
+            let cost = run_replica(plan, dir, k, bars.as_ref(), totals);
+            if let Some(b) = &overall {
+                b.inc(1);
+            } else if let Ok(c) = &cost {
+                shared
+                    .finished
+                    .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                eprintln!(
+                    "replica {k} finished: {} steps, {:.3e} particle-steps/s",
+                    c.steps,
+                    c.particle_steps / c.seconds.max(1e-9)
+                );
+            }
+            cost
+        })
+        .collect();
+    (costs, overall)
+}
+
+/// The shard's answer to SIGINT/SIGTERM once its running replicas have checkpointed: how many
+/// finished, where they are, how to go on.
+fn interruption(
+    costs: &[CliResult<Cost>],
+    dir: &Path,
+    range: &std::ops::Range<u64>,
+    identity: &grains::cg::Header,
+) -> Option<CliError> {
+    let signal = costs.iter().find_map(|c| match c {
+        Err(CliError::Interrupted { signal, .. }) => Some(*signal),
+        _ => None,
+    })?;
+    let finished_now = range
+        .clone()
+        .filter(|&k| finished(&replica_paths(dir, k).1, k, identity).is_some())
+        .count();
+    Some(CliError::Interrupted {
+        signal,
+        message: format!(
+            "interrupted by {}: {finished_now} of this shard's {} replicas finished (kept in \
+                 {}), the running ones checkpointed there; rerun the same command to resume",
+            crate::interrupt::name(signal),
+            range.end - range.start,
+            dir.display()
+        ),
+    })
+}
+
 /// The shard's manifest (what ran, its cost, the paper-scale estimate, provenance) and the
 /// summary lines on stdout; `ran` replicas ran in this invocation.
 fn report_shard(
@@ -267,10 +293,10 @@ fn report_shard(
         total.seconds / ran as f64
     };
     let paper_replicas =
-        grains::reproduce::plan::paper_replicas(plan.spec.kind).map_or(f64::NAN, |r| r as f64);
+        grains::reproduce::plan::paper_replicas(plan.spec.kind()).map_or(f64::NAN, |r| r as f64);
     let manifest = serde_json::json!({
         "command": std::env::args().collect::<Vec<_>>().join(" "),
-        "scene": plan.spec.kind.name(),
+        "scene": plan.spec.kind().name(),
         "spec": serde_json::to_value(&plan.spec).expect("spec serialises"),
         "ensemble_seed": plan.spec.seed,
         "replicas": plan.replicas,
@@ -377,7 +403,7 @@ fn run_replica(
 ) -> CliResult<Cost> {
     let (ckpt, done) = replica_paths(dir, k);
     let start = Instant::now();
-    let (mut world, averaging, resumed) = match std::fs::read(&ckpt) {
+    let (spec, mut world, averaging, resumed) = match std::fs::read(&ckpt) {
         Ok(bytes) => {
             let ck = grains::Checkpoint::decode(&bytes)
                 .map_err(|e| CliError::Failure(format!("{}: {e}", ckpt.display())))?;
@@ -388,11 +414,11 @@ fn run_replica(
                 .ok_or_else(|| {
                     CliError::Failure(format!("{}: no averaging state", ckpt.display()))
                 })?;
-            (World::restore(&ck)?, avg, true)
+            (ck.spec.clone(), World::restore(&ck)?, avg, true)
         }
         Err(_) => {
-            let (w, a) = start_replica(&plan.spec, plan.replicas, k, &plan.averaging)?;
-            (w, a, false)
+            let (s, w, a) = start_replica(&plan.spec, plan.replicas, k, &plan.averaging)?;
+            (s, w, a, false)
         }
     };
     let total_steps = averaging.end_step;
@@ -454,7 +480,7 @@ fn run_replica(
         stop_after_averaging: true,
         rerun_hint: Some("rerun the same command".into()),
     };
-    let outcome = runner::run(&mut world, &run_plan, Some(averaging));
+    let outcome = runner::run(&spec, &mut world, &run_plan, Some(averaging));
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -464,7 +490,7 @@ fn run_replica(
         Err(e) => return Err(CliError::Failure(format!("replica {k}: {e}"))),
     }
     if plan.keep_end_state && k == plan.shard.replicas(plan.replicas).start {
-        files::write_checkpoint(&plan.out.join("end-state.ckpt"), &world, Vec::new())?;
+        files::write_checkpoint(&plan.out.join("end-state.ckpt"), &spec, &world, Vec::new())?;
     }
     // The run wrote the replica's accumulator (`done`); its last periodic checkpoint goes.
     if !done.is_file() {

@@ -3,7 +3,7 @@
 use crate::error::{io_failure, CliError, CliResult};
 use grains::particles::Disk;
 use grains::scene::init::ParticleRow;
-use grains::{Checkpoint, World};
+use grains::{Checkpoint, SceneSpec, World};
 use std::io::Write;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -101,10 +101,11 @@ pub fn read_checkpoint(path: &Path) -> CliResult<Checkpoint> {
 
 pub fn write_checkpoint(
     path: &Path,
+    spec: &SceneSpec,
     world: &World,
     attachments: Vec<(String, Vec<u8>)>,
 ) -> CliResult<()> {
-    write_atomic(path, &world.checkpoint(attachments).encode())
+    write_atomic(path, &world.checkpoint(spec, attachments).encode())
 }
 
 pub const CSV_HEADER: &str = "id,x,y,vx,vy,omega,radius,fixed";

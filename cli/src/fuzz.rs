@@ -33,13 +33,13 @@ fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
     Ok(match target {
         "checkpoint" => {
             w.run(50)?;
-            vec![w.checkpoint(Vec::new()).encode()]
+            vec![w.checkpoint(&spec, Vec::new()).encode()]
         }
         // The checkpoint without its checksum: every mutant is resealed (`reseal`), so the
         // decoding and validation behind the checksum are what is fuzzed.
         "checkpoint-resealed" => {
             w.run(50)?;
-            let bytes = w.checkpoint(Vec::new()).encode();
+            let bytes = w.checkpoint(&spec, Vec::new()).encode();
             vec![bytes[..bytes.len() - 32].to_vec()]
         }
         "accumulator" => {
@@ -51,7 +51,7 @@ fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
                 time_blocks: 2,
                 steady: None,
             };
-            let mut a = Averaging::new(&w, &plan)?;
+            let mut a = Averaging::new(&spec, &w, &plan)?;
             let left = a.remaining_steps(&w);
             a.run(&mut w, left)?;
             vec![a.acc.encode()]

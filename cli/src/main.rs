@@ -333,8 +333,8 @@ fn dispatch(command: Command) -> CliResult<()> {
             out,
             color,
         } => {
-            let world = World::restore(&files::read_checkpoint(&checkpoint)?)?;
-            render::render(&world, &color, &out)
+            let ck = files::read_checkpoint(&checkpoint)?;
+            render::render(ck.spec.kind(), &World::restore(&ck)?, &color, &out)
         }
         Command::Export { checkpoint, out } => {
             let ck = files::read_checkpoint(&checkpoint)?;

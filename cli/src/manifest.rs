@@ -1,7 +1,7 @@
 //! manifest.json: what was run, with what, and what came out. Host-specific facts (command
 //! line, threads, build profile) live here, never inside state or accumulator files.
 
-use grains::World;
+use grains::{SceneSpec, World};
 use serde_json::{json, Value};
 
 pub fn build_profile() -> &'static str {
@@ -44,7 +44,13 @@ pub fn provenance_line() -> String {
 }
 
 /// Scene statistics of the current state plus the run's bookkeeping.
-pub fn run_manifest(world: &World, start_step: u64, start_discharged: u64, status: &str) -> Value {
+pub fn run_manifest(
+    spec: &SceneSpec,
+    world: &World,
+    start_step: u64,
+    start_discharged: u64,
+    status: &str,
+) -> Value {
     let p = &world.particles;
     let v = p.mean_velocity();
     let steps_run = world.step - start_step;
@@ -53,9 +59,9 @@ pub fn run_manifest(world: &World, start_step: u64, start_discharged: u64, statu
     let mut m = json!({
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "status": status,
-        "scene": world.spec.kind.name(),
-        "spec": serde_json::to_value(&world.spec).expect("spec serialises"),
-        "seed": world.spec.seed,
+        "scene": spec.kind().name(),
+        "spec": serde_json::to_value(spec).expect("spec serialises"),
+        "seed": spec.seed,
         "steps": world.step,
         "steps_this_run": steps_run,
         "time": world.time(),

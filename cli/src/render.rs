@@ -4,10 +4,10 @@
 use crate::error::{CliError, CliResult};
 use crate::figures::save_as;
 use crate::figures::snapshot::{Snapshot, COLORS};
-use grains::World;
+use grains::{SceneKind, World};
 use std::path::Path;
 
-pub fn render(world: &World, color: &str, out: &Path) -> CliResult<()> {
+pub fn render(scene: SceneKind, world: &World, color: &str, out: &Path) -> CliResult<()> {
     if !COLORS.contains(&color) {
         return Err(CliError::BadInput(format!(
             "invalid --color = {color}: allowed speed | id | kind"
@@ -15,6 +15,7 @@ pub fn render(world: &World, color: &str, out: &Path) -> CliResult<()> {
     }
     let fig = Snapshot {
         world,
+        scene,
         color: color.to_string(),
         note: String::new(),
         view: None,

@@ -69,11 +69,48 @@ const STEADY: &str = concat!(
 );
 const STEADY_DIGEST: &str = "fdd57c7d0a4687b7612f68403401ebf86f4cbb962dd379a622fe30099a1c9177";
 
+/// `grains study accuracy`: every setting from one steady incline state; writes accuracy.csv
+/// and the chart and prints the reference run's values.
 pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
     files::create_dir(out)?;
+    let (start_spec, start) = starting_state(from, quick)?;
+    let rows = start.rows();
+    let (settle, average, sample) = if quick {
+        (0.2, 0.3, 0.05)
+    } else {
+        (10.0, 20.0, 0.2)
+    };
+    let settings = accuracy_settings(quick);
+    eprintln!(
+        "accuracy study: {} settings, settle {settle} + average {average} time units each",
+        settings.len()
+    );
+    let outcomes: Vec<Outcome> = settings
+        .par_iter()
+        .map(|s| evaluate(*s, &start_spec, &rows, settle, average, sample))
+        .collect();
+    let reference = outcomes[0].flow.ok_or_else(|| {
+        CliError::Failure(format!("the reference run failed: {}", outcomes[0].status))
+    })?;
+    let csv = accuracy_csv(&outcomes, &reference);
+    files::write_atomic(&out.join("accuracy.csv"), csv.as_bytes())?;
+    accuracy_chart(&outcomes, &reference, &out.join("accuracy"))?;
+    println!("reference (VV, kn 1e6, t_c/200): v = {:.4} ± {:.4}, phi = {:.4} ± {:.4}, mu = {:.4} ± {:.4}, I = {:.4} ± {:.4}, f = {:.3} ± {:.3}",
+        reference.velocity.value, reference.velocity.error, reference.phi.value, reference.phi.error, reference.mu.value, reference.mu.error, reference.inertial.value, reference.inertial.error, reference.fluidity.value, reference.fluidity.error);
+    println!(
+        "wrote {} and accuracy.svg/png",
+        out.join("accuracy.csv").display()
+    );
+    Ok(())
+}
+
+/// The steady incline the accuracy sweep starts from, its spec and world: `--from`, else the
+/// shipped steady incline (digest checked), else with `--quick` a small incline run for 2
+/// time units.
+fn starting_state(from: Option<&Path>, quick: bool) -> CliResult<(SceneSpec, World)> {
     let shipped = Path::new(STEADY);
     let from = from.or((!quick && shipped.exists()).then_some(shipped));
-    let start: World = match from {
+    Ok(match from {
         Some(p) => {
             let ck = files::read_checkpoint(p)?;
             let digest = grains::digest::state_digest(&ck.body.state);
@@ -83,27 +120,25 @@ pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
                     p.display()
                 )));
             }
-            World::restore(&ck)?
+            (ck.spec.clone(), World::restore(&ck)?)
         }
         None if quick => {
             let mut spec = SceneSpec::builtin("incline")?;
             spec.set("n", "300")?;
             let mut w = spec.build()?;
             w.run((2.0 / w.dt()).round() as u64)?;
-            w
+            (spec, w)
         }
         None => {
             return Err(CliError::BadInput(
                 "give --from STEADY.ckpt (a steady incline, e.g. `grains run --scene incline --time 700 --out DIR`), or --quick".into(),
             ))
         }
-    };
-    let rows = start.rows();
-    let (settle, average, sample) = if quick {
-        (0.2, 0.3, 0.05)
-    } else {
-        (10.0, 20.0, 0.2)
-    };
+    })
+}
+
+/// The reference first, then every scheme × kn × t_c/dt of the sweep (two with `--quick`).
+fn accuracy_settings(quick: bool) -> Vec<Setting> {
     let (kns, ratios): (Vec<f64>, Vec<f64>) = if quick {
         (vec![1.0e6], vec![20.0, 50.0])
     } else {
@@ -123,23 +158,17 @@ pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
             }
         }
     }
-    eprintln!(
-        "accuracy study: {} settings, settle {settle} + average {average} time units each",
-        settings.len()
-    );
-    let outcomes: Vec<Outcome> = settings
-        .par_iter()
-        .map(|s| evaluate(*s, &start.spec, &rows, settle, average, sample))
-        .collect();
-    let reference = outcomes[0].flow.ok_or_else(|| {
-        CliError::Failure(format!("the reference run failed: {}", outcomes[0].status))
-    })?;
+    settings
+}
+
+/// accuracy.csv: one row per setting, its cost and errors, and its flow against the reference.
+fn accuracy_csv(outcomes: &[Outcome], reference: &FlowMetrics) -> String {
     let mut csv = String::from(
         "scheme,kn,tc_over_dt,status,wall_s_per_time,particle_steps_per_s,restitution_err,contact_time_err,\
          gas_energy_err_per_time,v_flow,v_flow_err,phi,phi_err,mu,mu_err,inertial,inertial_err,fluidity,fluidity_err,\
          v_rel_err,phi_abs_err,mu_abs_err,inertial_rel_err,fluidity_rel_err,within_noise\n",
     );
-    for o in &outcomes {
+    for o in outcomes {
         let s = o.setting;
         let _ = write!(
             csv,
@@ -155,56 +184,52 @@ pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
             o.gas_err_per_time
         );
         match &o.flow {
-            Some(f) => {
-                let (dv, dp, dm) = errors(f, &reference);
-                let noise = |a: f64, b: f64| 2.0 * (a * a + b * b).sqrt();
-                let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-                let (di, df) = (
-                    rel(f.inertial.value, reference.inertial.value),
-                    rel(f.fluidity.value, reference.fluidity.value),
-                );
-                let within = (f.velocity.value - reference.velocity.value).abs()
-                    <= noise(f.velocity.error, reference.velocity.error)
-                    && dp <= noise(f.phi.error, reference.phi.error)
-                    && dm <= noise(f.mu.error, reference.mu.error)
-                    && (f.inertial.value - reference.inertial.value).abs()
-                        <= noise(f.inertial.error, reference.inertial.error)
-                    && (f.fluidity.value - reference.fluidity.value).abs()
-                        <= noise(f.fluidity.error, reference.fluidity.error);
-                let values = [
-                    f.velocity.value,
-                    f.velocity.error,
-                    f.phi.value,
-                    f.phi.error,
-                    f.mu.value,
-                    f.mu.error,
-                    f.inertial.value,
-                    f.inertial.error,
-                    f.fluidity.value,
-                    f.fluidity.error,
-                    dv,
-                    dp,
-                    dm,
-                    di,
-                    df,
-                ];
-                for v in values {
-                    let _ = write!(csv, ",{v:?}");
-                }
-                let _ = writeln!(csv, ",{within}");
-            }
+            Some(f) => flow_columns(&mut csv, f, reference),
             None => csv.push_str(",,,,,,,,,,,,,,,,false\n"),
         }
     }
-    files::write_atomic(&out.join("accuracy.csv"), csv.as_bytes())?;
-    accuracy_chart(&outcomes, &reference, &out.join("accuracy"))?;
-    println!("reference (VV, kn 1e6, t_c/200): v = {:.4} ± {:.4}, phi = {:.4} ± {:.4}, mu = {:.4} ± {:.4}, I = {:.4} ± {:.4}, f = {:.3} ± {:.3}",
-        reference.velocity.value, reference.velocity.error, reference.phi.value, reference.phi.error, reference.mu.value, reference.mu.error, reference.inertial.value, reference.inertial.error, reference.fluidity.value, reference.fluidity.error);
-    println!(
-        "wrote {} and accuracy.svg/png",
-        out.join("accuracy.csv").display()
+    csv
+}
+
+/// The flow columns of a row: the values with errors, the errors against the reference, and
+/// whether every difference is within twice the combined noise.
+fn flow_columns(csv: &mut String, f: &FlowMetrics, reference: &FlowMetrics) {
+    let (dv, dp, dm) = errors(f, reference);
+    let noise = |a: f64, b: f64| 2.0 * (a * a + b * b).sqrt();
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    let (di, df) = (
+        rel(f.inertial.value, reference.inertial.value),
+        rel(f.fluidity.value, reference.fluidity.value),
     );
-    Ok(())
+    let within = (f.velocity.value - reference.velocity.value).abs()
+        <= noise(f.velocity.error, reference.velocity.error)
+        && dp <= noise(f.phi.error, reference.phi.error)
+        && dm <= noise(f.mu.error, reference.mu.error)
+        && (f.inertial.value - reference.inertial.value).abs()
+            <= noise(f.inertial.error, reference.inertial.error)
+        && (f.fluidity.value - reference.fluidity.value).abs()
+            <= noise(f.fluidity.error, reference.fluidity.error);
+    let values = [
+        f.velocity.value,
+        f.velocity.error,
+        f.phi.value,
+        f.phi.error,
+        f.mu.value,
+        f.mu.error,
+        f.inertial.value,
+        f.inertial.error,
+        f.fluidity.value,
+        f.fluidity.error,
+        dv,
+        dp,
+        dm,
+        di,
+        df,
+    ];
+    for v in values {
+        let _ = write!(csv, ",{v:?}");
+    }
+    let _ = writeln!(csv, ",{within}");
 }
 
 fn errors(f: &FlowMetrics, r: &FlowMetrics) -> (f64, f64, f64) {
@@ -253,7 +278,7 @@ fn evaluate(
     let t0 = Instant::now();
     let result = spec
         .world_from_rows(rows)
-        .and_then(|w| incline_metrics(w, settle, average, sample));
+        .and_then(|(spec, w)| incline_metrics(&spec, w, settle, average, sample));
     let wall = t0.elapsed().as_secs_f64();
     match result {
         Ok(f) => {

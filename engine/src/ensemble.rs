@@ -57,9 +57,11 @@ pub fn start_replica(
     replicas: u64,
     k: u64,
     plan: &AveragingPlan,
-) -> Result<(World, Averaging), EngineError> {
-    let world = replica_spec(ensemble, k).build()?;
+) -> Result<(SceneSpec, World, Averaging), EngineError> {
+    let spec = replica_spec(ensemble, k);
+    let world = spec.build()?;
     let averaging = Averaging::new_replica(
+        &spec,
         &world,
         plan,
         &ensemble.identity_toml(),
@@ -67,7 +69,7 @@ pub fn start_replica(
         k,
         replicas,
     )?;
-    Ok((world, averaging))
+    Ok((spec, world, averaging))
 }
 
 /// The accumulator header every replica of this ensemble carries (its run identity).

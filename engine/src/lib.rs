@@ -12,10 +12,12 @@ pub mod digest;
 pub mod domain;
 pub mod ensemble;
 pub mod error;
+pub mod exit;
 pub mod forces;
 pub mod integrator;
 pub mod material;
 pub mod neighbors;
+pub mod numerics;
 pub mod particles;
 pub mod reproduce;
 pub mod rheology;
@@ -36,11 +38,11 @@ impl World {
         digest::state_digest(&self.state())
     }
 
-    /// A checkpoint of the current state with the given attachments.
-    pub fn checkpoint(&self, attachments: Vec<(String, Vec<u8>)>) -> Checkpoint {
+    /// A checkpoint of the current state of a world of `spec`, with the given attachments.
+    pub fn checkpoint(&self, spec: &SceneSpec, attachments: Vec<(String, Vec<u8>)>) -> Checkpoint {
         Checkpoint {
             engine_version: checkpoint::ENGINE_VERSION.to_string(),
-            spec: self.spec.clone(),
+            spec: spec.clone(),
             body: checkpoint::Body {
                 state: self.state(),
                 attachments,
@@ -53,11 +55,6 @@ impl World {
         let spec = ck.spec.clone();
         spec.validate()?;
         state_check::validate_state(&spec, &ck.body.state, "checkpoint")?;
-        World::from_state(
-            spec.clone(),
-            spec.domain(),
-            spec.gravity(),
-            ck.body.state.clone(),
-        )
+        World::from_state(spec.world_config(), ck.body.state.clone())
     }
 }

@@ -6,6 +6,23 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+/// Smallest and largest radius a grain may have, in d.
+pub const MIN_RADIUS: f64 = 0.05;
+pub const MAX_RADIUS: f64 = 10.0;
+
+/// What is wrong with one disk's geometry and motion, if anything.
+pub fn disk_problem(pos: DVec2, vel: DVec2, omega: f64, radius: f64) -> Option<String> {
+    if !(radius.is_finite() && (MIN_RADIUS..=MAX_RADIUS).contains(&radius)) {
+        return Some(format!(
+            "radius {radius} outside the allowed {MIN_RADIUS} <= r <= {MAX_RADIUS} d"
+        ));
+    }
+    if !(pos.is_finite() && vel.is_finite() && omega.is_finite()) {
+        return Some("position, velocity and omega must be finite numbers".into());
+    }
+    None
+}
+
 /// Hot kinematic data of one disk. A fixed disk has zero velocity and zero inverse mass/inertia.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[repr(C, align(64))]

@@ -5,30 +5,14 @@
 //! 12 (id 3)", "checkpoint disk 7 (id 7)").
 
 use crate::error::EngineError;
+pub use crate::particles::{disk_problem, MAX_RADIUS, MIN_RADIUS};
 use crate::scene::SceneSpec;
 use crate::world::WorldState;
 use glam::DVec2;
 
-/// Smallest and largest radius a grain may have, in d.
-pub const MIN_RADIUS: f64 = 0.05;
-pub const MAX_RADIUS: f64 = 10.0;
-
 /// The largest step a state may be at: simulated time `step · dt` stays exact in f64 and the
 /// step counter cannot wrap within any run.
 pub const MAX_STEP: u64 = 1 << 53;
-
-/// What is wrong with one disk's geometry and motion, if anything.
-pub fn disk_problem(pos: DVec2, vel: DVec2, omega: f64, radius: f64) -> Option<String> {
-    if !(radius.is_finite() && (MIN_RADIUS..=MAX_RADIUS).contains(&radius)) {
-        return Some(format!(
-            "radius {radius} outside the allowed {MIN_RADIUS} <= r <= {MAX_RADIUS} d"
-        ));
-    }
-    if !(pos.is_finite() && vel.is_finite() && omega.is_finite()) {
-        return Some("position, velocity and omega must be finite numbers".into());
-    }
-    None
-}
 
 /// Refuses a state that no run of `spec` could have produced: arrays of different lengths, a
 /// grain count other than the spec's, duplicate ids, a bad disk, masses that do not match the

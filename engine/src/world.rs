@@ -1,18 +1,21 @@
 //! `World` = particles + domain + material + neighbour list + rng + clock, and `step()`.
-//! Everything the next step reads is either in `WorldState` (checkpointed) or a pure function
-//! of the scene spec (domain, material, dt) or of the state (the neighbour list, rebuilt from
-//! the stored reference positions).
+//! Everything the next step reads is either in `WorldState` (checkpointed) or in its
+//! `WorldConfig` (numerics, material, domain, gravity: a pure function of the scene spec, which
+//! the world does not keep) or a function of the state (the neighbour list, rebuilt from the
+//! stored reference positions). The stages of a step: integrate, the exit (`exit.rs`),
+//! neighbours, forces, integrate, health checks.
 
 use crate::contact::ContactLaw;
 use crate::domain::Domain;
 use crate::error::EngineError;
+use crate::exit;
 use crate::forces::{self, OverlapWatch};
-use crate::integrator::{self, HalfStep, Scheme};
-use crate::material::{Material, MAX_DT_OVER_TC, MAX_SLIP_RELAXATION_DT};
+use crate::integrator::{self, HalfStep};
+use crate::material::Material;
 use crate::neighbors::NeighborList;
+use crate::numerics::{self, Numerics, NumericsSpec};
 use crate::particles::{Body, Load, Particles};
 use crate::rng::{Rng, RngState};
-use crate::scene::SceneSpec;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
@@ -37,20 +40,17 @@ pub enum Phase {
     Other,
 }
 
-/// Derived, immutable numerics of a world.
+/// What a world is made of besides its state (`SceneSpec::world_config` makes it).
 #[derive(Clone, Debug)]
-pub struct Numerics {
-    pub dt: f64,
-    /// Collision time of the smallest mobile pair (the dt reference).
-    pub tc_min: f64,
-    pub scheme: Scheme,
-    pub max_overlap: f64,
-    pub parallel: bool,
+pub struct WorldConfig {
+    pub numerics: NumericsSpec,
+    pub material: Material,
+    pub domain: Domain,
+    pub gravity: DVec2,
 }
 
 #[derive(Clone, Debug)]
 pub struct World {
-    pub spec: SceneSpec,
     pub material: Material,
     pub law: ContactLaw,
     pub domain: Domain,
@@ -66,15 +66,10 @@ pub struct World {
 }
 
 impl World {
-    /// A world at step 0 from a spec and its initial particles (positions need not be wrapped).
-    pub fn new(
-        spec: SceneSpec,
-        domain: Domain,
-        gravity: DVec2,
-        particles: Particles,
-        rng: Rng,
-    ) -> Result<World, EngineError> {
-        let mut w = World::assemble(spec, domain, gravity, particles, rng, 0, 0)?;
+    /// A world at step 0 from its configuration and initial particles (positions need not be
+    /// wrapped).
+    pub fn new(config: WorldConfig, particles: Particles, rng: Rng) -> Result<World, EngineError> {
+        let mut w = World::assemble(config, particles, rng, 0, 0)?;
         w.wrap_positions();
         w.nlist.set_reference(&w.particles.bodies);
         w.rebuild();
@@ -84,12 +79,7 @@ impl World {
     }
 
     /// A world continuing exactly from a stored state.
-    pub fn from_state(
-        spec: SceneSpec,
-        domain: Domain,
-        gravity: DVec2,
-        state: WorldState,
-    ) -> Result<World, EngineError> {
+    pub fn from_state(config: WorldConfig, state: WorldState) -> Result<World, EngineError> {
         if state.ref_pos.len() != state.particles.len() {
             return Err(EngineError::File(
                 "checkpoint state is inconsistent: reference positions do not match particles"
@@ -97,9 +87,7 @@ impl World {
             ));
         }
         let mut w = World::assemble(
-            spec,
-            domain,
-            gravity,
+            config,
             state.particles,
             Rng::from_state(&state.rng),
             state.step,
@@ -112,22 +100,25 @@ impl World {
     }
 
     fn assemble(
-        spec: SceneSpec,
-        domain: Domain,
-        gravity: DVec2,
+        config: WorldConfig,
         particles: Particles,
         rng: Rng,
         step: u64,
         discharged: u64,
     ) -> Result<World, EngineError> {
-        let material = spec.material.clone();
+        let WorldConfig {
+            numerics,
+            material,
+            domain,
+            gravity,
+        } = config;
         material.validate()?;
-        let skin = spec.numerics.skin;
+        let skin = numerics.skin;
         if !(skin.is_finite() && skin > 0.0 && skin <= 1.0) {
             return Err(EngineError::input("skin", skin, "0 < skin <= 1 (in d)"));
         }
         domain.validate(NeighborList::cutoff(&particles.bodies, skin))?;
-        let numerics = resolve_numerics(&spec, &material, &particles)?;
+        let numerics = numerics::resolve(&numerics, &material, &particles)?;
         Ok(World {
             law: ContactLaw::new(&material),
             material,
@@ -141,7 +132,6 @@ impl World {
             discharged,
             half_step: Vec::new(),
             last_watch: OverlapWatch::default(),
-            spec,
         })
     }
 
@@ -304,7 +294,8 @@ impl World {
         let mut any = false;
         for i in 0..self.particles.n_mobile {
             if self.particles.bodies[i].pos.y < below_y {
-                let spot = crate::scene::reinsertion::free_spot(self, i, insert_y);
+                let spot =
+                    exit::free_spot(&self.particles, &self.domain, &mut self.rng, i, insert_y);
                 let b = &mut self.particles.bodies[i];
                 b.pos = spot;
                 b.vel = DVec2::ZERO;
@@ -371,69 +362,4 @@ impl World {
 
 fn body_is_finite(b: &Body) -> bool {
     b.pos.is_finite() && b.vel.is_finite() && b.omega.is_finite()
-}
-
-/// Collision time of the lightest mobile pair; dt from the spec, refused above the stable limit.
-fn resolve_numerics(
-    spec: &SceneSpec,
-    material: &Material,
-    particles: &Particles,
-) -> Result<Numerics, EngineError> {
-    let n_mobile = particles.n_mobile;
-    let m_min = particles.mass[..n_mobile]
-        .iter()
-        .fold(f64::INFINITY, |a, &m| a.min(m));
-    let m_eff = if n_mobile >= 2 { 0.5 * m_min } else { m_min };
-    let tc_min = material.collision_time(m_eff);
-    let n = &spec.numerics;
-    let dt = if n.dt > 0.0 {
-        n.dt
-    } else {
-        n.dt_over_tc * tc_min
-    };
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(EngineError::input("dt", dt, "a finite timestep > 0"));
-    }
-    if n.dt_guard && dt > MAX_DT_OVER_TC * tc_min {
-        return Err(EngineError::input(
-            if n.dt > 0.0 { "dt" } else { "dt_over_tc" },
-            if n.dt > 0.0 { dt } else { n.dt_over_tc },
-            &format!(
-                "dt <= {MAX_DT_OVER_TC} t_c = {:.4e} (t_c = {:.4e} for the lightest pair at kn = {}; \
-                 measured stability limit about 0.37 t_c, `grains study stability`); lower dt or \
-                 dt_over_tc",
-                MAX_DT_OVER_TC * tc_min,
-                tc_min,
-                material.kn
-            ),
-        ));
-    }
-    let slip = material.slip_relaxation_rate() * dt;
-    if n.dt_guard && slip > MAX_SLIP_RELAXATION_DT {
-        return Err(EngineError::input(
-            "gamma_t",
-            material.gamma_t,
-            &format!(
-                "gamma_t <= {:.4e} at dt = {dt:.4e}: the tangential dashpot relaxes the slip at \
-                 rate 3 gamma_t, and the explicit step needs 3 gamma_t dt <= {MAX_SLIP_RELAXATION_DT} \
-                 (it overshoots above 1, diverges above 2; here {slip:.3}); lower gamma_t or dt",
-                MAX_SLIP_RELAXATION_DT / (3.0 * dt)
-            ),
-        ));
-    }
-    if !(n.max_overlap > 0.0 && n.max_overlap < 1.0) {
-        return Err(EngineError::input(
-            "max_overlap",
-            n.max_overlap,
-            "0 < max_overlap < 1 (in d)",
-        ));
-    }
-    Ok(Numerics {
-        dt,
-        tc_min,
-        scheme: n.scheme,
-        max_overlap: n.max_overlap,
-        parallel: particles.len() >= n.parallel_threshold as usize
-            && rayon::current_num_threads() >= n.parallel_min_threads as usize,
-    })
 }

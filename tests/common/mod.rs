@@ -22,9 +22,10 @@ pub fn world(spec: &SceneSpec, disks: &[Disk], walls: Vec<Wall>, gravity: DVec2)
 
 pub use grains::study::floor;
 
-/// Runs a checkpoint round trip through bytes and returns the restored world.
-pub fn round_trip(w: &World) -> World {
-    let bytes = w.checkpoint(Vec::new()).encode();
+/// Runs a checkpoint round trip of a world of `spec` through bytes and returns the restored
+/// world.
+pub fn round_trip(spec: &SceneSpec, w: &World) -> World {
+    let bytes = w.checkpoint(spec, Vec::new()).encode();
     let ck = grains::Checkpoint::decode(&bytes).unwrap();
     World::restore(&ck).unwrap()
 }

@@ -40,7 +40,7 @@ pub struct BenchArgs {
 pub const BENCH_FROM_KEYS: [&str; 3] = ["skin", "parallel_threshold", "parallel_min_threads"];
 
 pub fn run(a: BenchArgs) -> CliResult<()> {
-    let (mut world, default_warmup) = match &a.from {
+    let (spec, mut world, default_warmup) = match &a.from {
         Some(path) => {
             let mut ck = files::read_checkpoint(path)?;
             if a.numerics.numerics.is_some() {
@@ -61,19 +61,21 @@ pub fn run(a: BenchArgs) -> CliResult<()> {
                 }
                 ck.spec.set(k, v)?;
             }
-            (World::restore(&ck)?, 0.0)
+            let world = World::restore(&ck)?;
+            (ck.spec, world, 0.0)
         }
-        None => (
-            load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, None)?.build()?,
-            20.0,
-        ),
+        None => {
+            let spec = load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, None)?;
+            let world = spec.build()?;
+            (spec, world, 20.0)
+        }
     };
     if a.tile > 1 {
-        world = world.tiled(a.tile)?;
+        world = world.tiled(&spec, a.tile)?.1;
     }
     let plan = crate::bench::BenchPlan {
         warmup_time: a.warmup_time.unwrap_or(default_warmup),
         steps: a.steps,
     };
-    crate::bench::run(&mut world, &plan)
+    crate::bench::run(spec.kind(), &mut world, &plan)
 }

@@ -8,7 +8,7 @@ use clap::Args;
 use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
 use grains::cg::steady::{SteadyCriterion, SteadyDetector};
 use grains::cg::Averaging;
-use grains::World;
+use grains::{SceneSpec, World};
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -193,6 +193,7 @@ pub fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> 
 /// The shared tail of `run` and `resume`: how many steps (the given duration, or to the end of
 /// averaging), the step loop with its files, and the `digest` line.
 pub fn execute(
+    spec: &SceneSpec,
     mut world: World,
     averaging: Option<Averaging>,
     steady_restored: Option<SteadyDetector>,
@@ -228,14 +229,14 @@ pub fn execute(
         out: output.out,
         checkpoint_every: output.checkpoint_every,
     };
-    runner::run(&mut world, &plan, averaging)?;
+    runner::run(spec, &mut world, &plan, averaging)?;
     println!("digest {}", world.digest());
     Ok(())
 }
 
 pub fn run(a: RunArgs) -> CliResult<()> {
     let spec = load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, a.seed)?;
-    let world = match &a.init {
+    let (spec, world) = match &a.init {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
@@ -252,13 +253,16 @@ pub fn run(a: RunArgs) -> CliResult<()> {
             };
             spec.world_from_rows(&rows)?
         }
-        None => spec.build()?,
+        None => {
+            let world = spec.build()?;
+            (spec, world)
+        }
     };
     let averaging = match a.output.averaging.plan() {
-        Some(p) => Some(Averaging::new(&world, &p)?),
+        Some(p) => Some(Averaging::new(&spec, &world, &p)?),
         None => None,
     };
-    execute(world, averaging, None, &a.duration, a.output)
+    execute(&spec, world, averaging, None, &a.duration, a.output)
 }
 
 pub fn resume(a: ResumeArgs) -> CliResult<()> {
@@ -266,7 +270,7 @@ pub fn resume(a: ResumeArgs) -> CliResult<()> {
     let world = World::restore(&ck)?;
     let averaging = match (ck.attachment(ATTACHMENT), a.output.averaging.plan()) {
         (Some(bytes), None) => Some(Averaging::decode(bytes)?),
-        (None, Some(p)) => Some(Averaging::new(&world, &p)?),
+        (None, Some(p)) => Some(Averaging::new(&ck.spec, &world, &p)?),
         (None, None) => None,
         (Some(_), Some(_)) => {
             return Err(CliError::BadInput(
@@ -279,5 +283,5 @@ pub fn resume(a: ResumeArgs) -> CliResult<()> {
         .attachment(grains::cg::steady::ATTACHMENT)
         .map(SteadyDetector::decode)
         .transpose()?;
-    execute(world, averaging, restored, &a.duration, a.output)
+    execute(&ck.spec, world, averaging, restored, &a.duration, a.output)
 }

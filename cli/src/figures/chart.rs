@@ -3,8 +3,12 @@
 //! with the tick labels written back in data units.
 
 use super::{e, Figure};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+
+/// A chart context with f64 axes (log10 of the data on a log axis).
+type XyChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 #[derive(Clone)]
 pub struct Series {
@@ -137,6 +141,8 @@ impl Panel {
         Ok(())
     }
 
+    /// Draws the panel on `area`: axes and mesh, each series and curve, and the legend when it
+    /// goes inside the axes.
     fn draw<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
@@ -144,12 +150,30 @@ impl Panel {
         font: u32,
         legend_inside: bool,
     ) -> Result<(), String> {
-        let ((x0, x1), (y0, y1)) = self.ranges();
-        // Points beyond the robust range are drawn on its edge as triangles.
-        let clamp = |x: f64, y: f64| -> ((f64, f64), bool) {
-            let (cx, cy) = (x.clamp(x0, x1), y.clamp(y0, y1));
-            ((cx, cy), cx != x || cy != y)
-        };
+        let (x_range, y_range) = self.ranges();
+        let mut chart = self.axes(area, caption, font, x_range, y_range)?;
+        for s in &self.series {
+            self.draw_points(&mut chart, s, x_range, y_range)?;
+        }
+        for c in &self.curves {
+            self.draw_curve(&mut chart, c)?;
+        }
+        if self.legend && legend_inside {
+            self.draw_inner_legend(&mut chart, font)?;
+        }
+        Ok(())
+    }
+
+    /// The chart on `area` with its title (and the caption, shrunk to fit), axes and mesh; a
+    /// log axis's ticks are labelled in data units.
+    fn axes<'a, DB: DrawingBackend>(
+        &self,
+        area: &'a DrawingArea<DB, Shift>,
+        caption: &str,
+        font: u32,
+        (x0, x1): (f64, f64),
+        (y0, y1): (f64, f64),
+    ) -> Result<XyChart<'a, DB>, String> {
         let title = if caption.is_empty() {
             self.title.clone()
         } else {
@@ -190,26 +214,47 @@ impl Panel {
             .axis_desc_style(("sans-serif", font + 1))
             .draw()
             .map_err(e)?;
-        for s in &self.series {
-            let color = s.color;
-            let pts: Vec<(f64, f64, f64)> = s
-                .points
-                .iter()
-                .filter(|(x, y, _)| self.drawable(*x, *y))
-                .map(|&(x, y, err)| (self.tx(x), y, err))
-                .collect();
-            let (pts, outside): (Vec<_>, Vec<_>) = pts
-                .into_iter()
-                .partition(|&(x, y, _)| !clamp(x, self.ty(y)).1);
-            chart
-                .draw_series(outside.into_iter().map(|(x, y, _)| {
+        Ok(chart)
+    }
+
+    /// One series: the points beyond the axes' ranges as triangles on their edge, then the
+    /// error bars, then the markers (with the series' legend entry).
+    fn draw_points<DB: DrawingBackend>(
+        &self,
+        chart: &mut XyChart<'_, DB>,
+        s: &Series,
+        (x0, x1): (f64, f64),
+        (y0, y1): (f64, f64),
+    ) -> Result<(), String> {
+        // Points beyond the robust range are drawn on its edge as triangles.
+        let clamp = |x: f64, y: f64| -> ((f64, f64), bool) {
+            let (cx, cy) = (x.clamp(x0, x1), y.clamp(y0, y1));
+            ((cx, cy), cx != x || cy != y)
+        };
+        let log_y = self.log_y;
+        let color = s.color;
+        let pts: Vec<(f64, f64, f64)> = s
+            .points
+            .iter()
+            .filter(|(x, y, _)| self.drawable(*x, *y))
+            .map(|&(x, y, err)| (self.tx(x), y, err))
+            .collect();
+        let (pts, outside): (Vec<_>, Vec<_>) = pts
+            .into_iter()
+            .partition(|&(x, y, _)| !clamp(x, self.ty(y)).1);
+        chart
+            .draw_series(
+                outside.into_iter().map(|(x, y, _)| {
                     TriangleMarker::new(clamp(x, self.ty(y)).0, 5, color.filled())
-                }))
-                .map_err(e)?;
-            // Error bars in data units, mapped onto the axis (a log axis clips the lower end).
-            chart
-                .draw_series(pts.iter().filter(|p| p.2.is_finite() && p.2 > 0.0).map(
-                    |&(x, y, err)| {
+                }),
+            )
+            .map_err(e)?;
+        // Error bars in data units, mapped onto the axis (a log axis clips the lower end).
+        chart
+            .draw_series(
+                pts.iter()
+                    .filter(|p| p.2.is_finite() && p.2 > 0.0)
+                    .map(|&(x, y, err)| {
                         let lo = if log_y {
                             (y - err).max(y * 1e-3)
                         } else {
@@ -223,63 +268,76 @@ impl Panel {
                             color.mix(0.5),
                             3,
                         )
-                    },
-                ))
-                .map_err(e)?;
-            let pts: Vec<(f64, f64, f64)> = pts
-                .into_iter()
-                .map(|(x, y, err)| (x, self.ty(y), err))
-                .collect();
-            let size = s.size;
-            let drawn = chart
-                .draw_series(
-                    pts.iter()
-                        .map(|&(x, y, _)| Circle::new((x, y), size, color.filled())),
-                )
-                .map_err(e)?;
-            if !s.label.is_empty() {
-                drawn
-                    .label(s.label.as_str())
-                    .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
-            }
+                    }),
+            )
+            .map_err(e)?;
+        let pts: Vec<(f64, f64, f64)> = pts
+            .into_iter()
+            .map(|(x, y, err)| (x, self.ty(y), err))
+            .collect();
+        let size = s.size;
+        let drawn = chart
+            .draw_series(
+                pts.iter()
+                    .map(|&(x, y, _)| Circle::new((x, y), size, color.filled())),
+            )
+            .map_err(e)?;
+        if !s.label.is_empty() {
+            drawn
+                .label(s.label.as_str())
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
         }
-        for c in &self.curves {
-            let color = c.color;
-            let pts: Vec<(f64, f64)> = c
-                .points
-                .iter()
-                .filter(|(x, y)| self.drawable(*x, *y))
-                .map(|&(x, y)| (self.tx(x), self.ty(y)))
-                .collect();
-            let style = color.stroke_width(2);
-            let drawn = if c.dashed {
-                chart
-                    .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                    .map_err(e)?
-            } else {
-                chart.draw_series(LineSeries::new(pts, style)).map_err(e)?
-            };
-            if !c.label.is_empty() {
-                drawn.label(c.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
-            }
-        }
-        if self.legend && legend_inside {
+        Ok(())
+    }
+
+    /// One curve, solid or dashed, with its legend entry.
+    fn draw_curve<DB: DrawingBackend>(
+        &self,
+        chart: &mut XyChart<'_, DB>,
+        c: &Curve,
+    ) -> Result<(), String> {
+        let color = c.color;
+        let pts: Vec<(f64, f64)> = c
+            .points
+            .iter()
+            .filter(|(x, y)| self.drawable(*x, *y))
+            .map(|&(x, y)| (self.tx(x), self.ty(y)))
+            .collect();
+        let style = color.stroke_width(2);
+        let drawn = if c.dashed {
             chart
-                .configure_series_labels()
-                .position(match self.legend_at {
-                    Corner::UpperRight => SeriesLabelPosition::UpperRight,
-                    Corner::LowerRight => SeriesLabelPosition::LowerRight,
-                    Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
-                    Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
-                })
-                .label_font(("sans-serif", font))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(e)?;
+                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                .map_err(e)?
+        } else {
+            chart.draw_series(LineSeries::new(pts, style)).map_err(e)?
+        };
+        if !c.label.is_empty() {
+            drawn.label(c.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
         }
+        Ok(())
+    }
+
+    /// The legend inside the axes, in the panel's corner.
+    fn draw_inner_legend<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut XyChart<'a, DB>,
+        font: u32,
+    ) -> Result<(), String> {
+        chart
+            .configure_series_labels()
+            .position(match self.legend_at {
+                Corner::UpperRight => SeriesLabelPosition::UpperRight,
+                Corner::LowerRight => SeriesLabelPosition::LowerRight,
+                Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+                Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+            })
+            .label_font(("sans-serif", font))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(e)?;
         Ok(())
     }
 }

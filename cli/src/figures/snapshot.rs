@@ -3,12 +3,14 @@
 
 use super::{e, ramp, Figure};
 use grains::domain::Wall;
-use grains::World;
+use grains::{SceneKind, World};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub struct Snapshot<'a> {
     pub world: &'a World,
+    /// The scene the world is of (named in the caption).
+    pub scene: SceneKind,
     /// speed | id | kind
     pub color: String,
     /// Appended to the caption (e.g. the profile).
@@ -116,7 +118,7 @@ impl Figure for Snapshot<'_> {
         let root = &root;
         let title = format!(
             "{} at t = {:.2} (colour: {color}; max speed {fastest:.3} √(gd)){}",
-            self.world.spec.kind.name(),
+            self.scene.name(),
             self.world.time(),
             self.note
         );

@@ -17,7 +17,8 @@ fn measured_rate(case: &Case, profile: Profile, steady_dir: &Path) -> CliResult<
     let steady = crate::files::read_checkpoint(&steady_dir.join(steady_file(case)))
         .ok()
         .and_then(|ck| World::restore(&ck).ok())
-        .and_then(|w| spec.world_from_rows(&w.rows()).ok());
+        .and_then(|w| spec.world_from_rows(&w.rows()).ok())
+        .map(|(_, w)| w);
     let flowing = steady.is_some();
     let mut world = match steady {
         Some(w) => w,

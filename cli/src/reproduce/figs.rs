@@ -252,9 +252,11 @@ fn snapshots(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResul
         let Some(path) = inputs.snapshots[k].as_ref().filter(|p| p.exists()) else {
             continue;
         };
-        let world = World::restore(&files::read_checkpoint(path)?)?;
+        let ck = files::read_checkpoint(path)?;
+        let world = World::restore(&ck)?;
         let fig = Snapshot {
             world: &world,
+            scene: ck.spec.kind(),
             color: "speed".into(),
             note: format!(" — {}", inputs.profile.tag()),
             view: None,
@@ -278,117 +280,152 @@ fn maps(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
         let Some(k) = pick(cases, g, preferred) else {
             continue;
         };
-        let c = &cases[k];
-        let grid = c.fields.grid.clone();
-        let n = grid.cells();
-        let value = |f: F| -> Vec<f64> {
-            (0..n)
-                .map(|i| {
-                    if c.fields.get(i, F::Rho) > 0.0 {
-                        c.fields.get(i, f)
-                    } else {
-                        f64::NAN
-                    }
-                })
-                .collect()
-        };
-        let (vx, vy) = (value(F::Vx), value(F::Vy));
-        let field = VelocityGrid {
-            grid: &grid,
-            vx: &vx,
-            vy: &vy,
-        };
-        let (y_window, seeds): ((f64, f64), Vec<(f64, f64)>) = match g {
-            SceneKind::Silo => {
-                let top = c.spec.silo.as_ref().map_or(40.0, |s| s.fill_height);
-                let seeds = (0..)
-                    .map(|j| 1.5 + 3.0 * j as f64)
-                    .take_while(|x| *x < grid.period)
-                    .map(|x| (x, top - 6.0))
-                    .collect();
-                ((grid.y0, top + 2.0), seeds)
-            }
-            _ => {
-                let seeds = (0..)
-                    .map(|j| 1.0 + 1.5 * j as f64)
-                    .take_while(|y| *y < 20.0)
-                    .map(|y| (0.25, y))
-                    .collect();
-                (
-                    (0.0, 20.0_f64.min(grid.y0 + grid.ny as f64 * grid.dy)),
-                    seeds,
-                )
-            }
-        };
-        // Lines end where the flow stagnates: below 2% of the median speed.
-        let mut speeds: Vec<f64> = vx
-            .iter()
-            .zip(&vy)
-            .map(|(a, b)| a.hypot(*b))
-            .filter(|s| s.is_finite())
-            .collect();
-        speeds.sort_by(f64::total_cmp);
-        let stagnant = 0.02 * speeds.get(speeds.len() / 2).copied().unwrap_or(0.0);
-        let streamlines: Vec<Vec<(f64, f64)>> = seeds
-            .iter()
-            .map(|s| field.trace(*s, 0.25, 2 * (grid.period as usize + 80) * 4, stagnant))
-            .collect();
-        let circles: Vec<(f64, f64, f64)> = c
-            .spec
-            .intruder
-            .as_ref()
-            .map(|i| (i.x, i.height, i.radius))
-            .into_iter()
-            .collect();
-        // S1/S2 show the region the rheology uses (5 d from boundaries, 10 d below the surface).
-        let region = keep_mask(
-            &c.fields,
-            &c.spec,
-            &FilterOptions {
-                max_relative_error: None,
-                ..FilterOptions::PAPER
-            },
-        );
-        let masked = |f: F| -> Vec<f64> {
-            (0..n)
-                .map(|i| {
-                    if region[i] {
-                        c.fields.get(i, f)
-                    } else {
-                        f64::NAN
-                    }
-                })
-                .collect()
-        };
-        let maps = [
-            ("fig2", "ψ", value(F::Psi), (-1.0, 1.0), diverging as fn(f64) -> RGBColor, streamlines.clone(), "Fig. 2: streamlines over the flow-type parameter ψ (1 extension, 0 shear, −1 rotation)"),
-            ("figS1", "ε = ∇·v/γ̇", masked(F::Dilation), (-0.1, 0.1), diverging, Vec::new(), "Fig. S1: scaled dilation rate ε = ∇·v/γ̇ in the rheology region"),
-            ("figS2", "α (degrees)", masked(F::AlphaDeg), (0.0, 20.0), ramp, Vec::new(), "Fig. S2: angle α between the principal directions of σ and D in the rheology region"),
-        ];
-        for (fig, bar, values, range, colormap, lines, text) in maps {
-            let name = format!("{fig}{tag}-{}", c.case.name);
-            let map = FieldMap {
-                title: format!("{} {}", c.case.name, bar),
-                caption: caption.clone(),
-                grid: grid.clone(),
-                values,
-                range,
-                colormap,
-                colorbar_label: bar.to_string(),
-                streamlines: lines,
-                circles: circles.clone(),
-                y_window,
-            };
-            let files = save(&map, &dir.join(&name))?;
-            push(
-                out,
-                &name,
-                format!("{text}; {} ({}). {caption}", c.case.name, c.case.label()),
-                files,
-            );
-        }
+        case_maps(dir, &cases[k], g, tag, &caption, out)?;
     }
     Ok(())
+}
+
+/// The three maps of one case: ψ with streamlines over the whole flow, ε and α in the region
+/// the rheology uses; each saved and listed with its caption.
+fn case_maps(
+    dir: &Path,
+    c: &CaseResult,
+    g: SceneKind,
+    tag: &str,
+    caption: &str,
+    out: &mut Vec<FigureFile>,
+) -> CliResult<()> {
+    let grid = c.fields.grid.clone();
+    let (vx, vy) = (flowing(c, F::Vx), flowing(c, F::Vy));
+    let (y_window, seeds) = streamline_seeds(c, g, &grid);
+    let streamlines = streamlines(&grid, &vx, &vy, &seeds);
+    let circles: Vec<(f64, f64, f64)> = c
+        .spec
+        .geometry
+        .intruder()
+        .map(|i| (i.x, i.height, i.radius))
+        .into_iter()
+        .collect();
+    // S1/S2 show the region the rheology uses (5 d from boundaries, 10 d below the surface).
+    let region = keep_mask(
+        &c.fields,
+        &c.spec,
+        &FilterOptions {
+            max_relative_error: None,
+            ..FilterOptions::PAPER
+        },
+    );
+    let maps = [
+        ("fig2", "ψ", flowing(c, F::Psi), (-1.0, 1.0), diverging as fn(f64) -> RGBColor, streamlines.clone(), "Fig. 2: streamlines over the flow-type parameter ψ (1 extension, 0 shear, −1 rotation)"),
+        ("figS1", "ε = ∇·v/γ̇", in_region(c, &region, F::Dilation), (-0.1, 0.1), diverging, Vec::new(), "Fig. S1: scaled dilation rate ε = ∇·v/γ̇ in the rheology region"),
+        ("figS2", "α (degrees)", in_region(c, &region, F::AlphaDeg), (0.0, 20.0), ramp, Vec::new(), "Fig. S2: angle α between the principal directions of σ and D in the rheology region"),
+    ];
+    for (fig, bar, values, range, colormap, lines, text) in maps {
+        let name = format!("{fig}{tag}-{}", c.case.name);
+        let map = FieldMap {
+            title: format!("{} {}", c.case.name, bar),
+            caption: caption.to_string(),
+            grid: grid.clone(),
+            values,
+            range,
+            colormap,
+            colorbar_label: bar.to_string(),
+            streamlines: lines,
+            circles: circles.clone(),
+            y_window,
+        };
+        let files = save(&map, &dir.join(&name))?;
+        push(
+            out,
+            &name,
+            format!("{text}; {} ({}). {caption}", c.case.name, c.case.label()),
+            files,
+        );
+    }
+    Ok(())
+}
+
+/// Field `f` per cell where there is mass (NaN elsewhere).
+fn flowing(c: &CaseResult, f: F) -> Vec<f64> {
+    let n = c.fields.grid.cells();
+    (0..n)
+        .map(|i| {
+            if c.fields.get(i, F::Rho) > 0.0 {
+                c.fields.get(i, f)
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
+
+/// Field `f` per cell of `region` (NaN elsewhere).
+fn in_region(c: &CaseResult, region: &[bool], f: F) -> Vec<f64> {
+    let n = c.fields.grid.cells();
+    (0..n)
+        .map(|i| {
+            if region[i] {
+                c.fields.get(i, f)
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
+
+/// The rows a case's maps show and the streamlines' seeds: the silo from its floor to just
+/// above the fill, seeded along a line under the fill's top; the intruder's layer up to 20 d,
+/// seeded up the left edge.
+fn streamline_seeds(
+    c: &CaseResult,
+    g: SceneKind,
+    grid: &grains::cg::CgGrid,
+) -> ((f64, f64), Vec<(f64, f64)>) {
+    match g {
+        SceneKind::Silo => {
+            let top = c.spec.geometry.silo().map_or(40.0, |s| s.fill_height);
+            let seeds = (0..)
+                .map(|j| 1.5 + 3.0 * j as f64)
+                .take_while(|x| *x < grid.period)
+                .map(|x| (x, top - 6.0))
+                .collect();
+            ((grid.y0, top + 2.0), seeds)
+        }
+        _ => {
+            let seeds = (0..)
+                .map(|j| 1.0 + 1.5 * j as f64)
+                .take_while(|y| *y < 20.0)
+                .map(|y| (0.25, y))
+                .collect();
+            (
+                (0.0, 20.0_f64.min(grid.y0 + grid.ny as f64 * grid.dy)),
+                seeds,
+            )
+        }
+    }
+}
+
+/// Streamlines of (vx, vy) from each seed; lines end where the flow stagnates: below 2% of
+/// the median speed.
+fn streamlines(
+    grid: &grains::cg::CgGrid,
+    vx: &[f64],
+    vy: &[f64],
+    seeds: &[(f64, f64)],
+) -> Vec<Vec<(f64, f64)>> {
+    let field = VelocityGrid { grid, vx, vy };
+    let mut speeds: Vec<f64> = vx
+        .iter()
+        .zip(vy)
+        .map(|(a, b)| a.hypot(*b))
+        .filter(|s| s.is_finite())
+        .collect();
+    speeds.sort_by(f64::total_cmp);
+    let stagnant = 0.02 * speeds.get(speeds.len() / 2).copied().unwrap_or(0.0);
+    seeds
+        .iter()
+        .map(|s| field.trace(*s, 0.25, 2 * (grid.period as usize + 80) * 4, stagnant))
+        .collect()
 }
 
 /// Fig. 3a: μ against I with the fits; inset μ against ψ.

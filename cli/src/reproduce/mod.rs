@@ -38,39 +38,17 @@ pub struct ReproducePlan {
     pub check: Option<PathBuf>,
 }
 
+/// The whole pipeline: the quick profile's steady states (with `make_steady`), or the plan,
+/// the runs, and (once every case has its accumulator) the analysis and the report.
 pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     let steady_dir = plan
         .steady_dir
         .clone()
         .unwrap_or_else(steady_set::default_dir);
     if plan.make_steady {
-        let quick: Vec<Case> = cases(Profile::Quick)
-            .into_iter()
-            .filter(|c| c.start == Start::Steady)
-            .filter(|c| {
-                plan.only
-                    .as_ref()
-                    .is_none_or(|p| c.name.starts_with(p.as_str()))
-            })
-            .collect();
-        if quick.is_empty() {
-            return Err(CliError::BadInput(format!(
-                "invalid --only = {}: no quick case's name starts with it",
-                plan.only.as_deref().unwrap_or("")
-            )));
-        }
-        return steady_set::make(&quick, &steady_dir, plan.only.is_some());
+        return make_steady(plan, &steady_dir);
     }
-    let shard = match &plan.shard {
-        None => Shard::WHOLE,
-        Some(s) if plan.profile == Profile::Quick => {
-            return Err(CliError::BadInput(format!(
-                "invalid --shard = {s} with --profile quick: the quick profile is one run per \
-                 case from a shipped steady state; shard the paper profile"
-            )))
-        }
-        Some(s) => Shard::parse(s)?,
-    };
+    let shard = shard_of(plan)?;
     let all = cases(plan.profile);
     println!("reproduce: {}", plan.profile.caption());
     cost::print_plan(&all, plan.profile, &steady_dir)?;
@@ -79,21 +57,78 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     }
     files::create_dir(&plan.out)?;
     let start = Instant::now();
-    let runs = if plan.analyse_only {
-        runs::collect_existing(&all, plan.profile, &plan.out)?
+    let runs = run_cases(plan, &all, shard, &steady_dir)?;
+    let run_seconds = start.elapsed().as_secs_f64();
+    let Some(runs) = all_finished(&all, runs, shard) else {
+        return Ok(());
+    };
+    let (study, numerics_manifest) = analyse(plan, &all, &runs)?;
+    report(plan, &runs, study, &numerics_manifest, run_seconds)
+}
+
+/// `--make-steady`: the quick profile's steady checkpoints (those of the cases `--only` names).
+fn make_steady(plan: &ReproducePlan, steady_dir: &std::path::Path) -> CliResult<()> {
+    let quick: Vec<Case> = cases(Profile::Quick)
+        .into_iter()
+        .filter(|c| c.start == Start::Steady)
+        .filter(|c| {
+            plan.only
+                .as_ref()
+                .is_none_or(|p| c.name.starts_with(p.as_str()))
+        })
+        .collect();
+    if quick.is_empty() {
+        return Err(CliError::BadInput(format!(
+            "invalid --only = {}: no quick case's name starts with it",
+            plan.only.as_deref().unwrap_or("")
+        )));
+    }
+    steady_set::make(&quick, steady_dir, plan.only.is_some())
+}
+
+/// The shard `--shard` names (the whole study without it); the quick profile refuses one.
+fn shard_of(plan: &ReproducePlan) -> CliResult<Shard> {
+    Ok(match &plan.shard {
+        None => Shard::WHOLE,
+        Some(s) if plan.profile == Profile::Quick => {
+            return Err(CliError::BadInput(format!(
+                "invalid --shard = {s} with --profile quick: the quick profile is one run per \
+                 case from a shipped steady state; shard the paper profile"
+            )))
+        }
+        Some(s) => Shard::parse(s)?,
+    })
+}
+
+/// Every case's run: made (or resumed) here, or with `--analyse-only` the ones already in DIR.
+fn run_cases(
+    plan: &ReproducePlan,
+    all: &[Case],
+    shard: Shard,
+    steady_dir: &std::path::Path,
+) -> CliResult<Vec<Option<runs::CaseRun>>> {
+    if plan.analyse_only {
+        runs::collect_existing(all, plan.profile, &plan.out)
     } else {
         runs::run_all(
-            &all,
+            all,
             &runs::RunOptions {
                 profile: plan.profile,
                 out: &plan.out,
                 shard,
-                steady_dir: &steady_dir,
+                steady_dir,
                 checkpoint_every: plan.checkpoint_every,
             },
-        )?
-    };
-    let run_seconds = start.elapsed().as_secs_f64();
+        )
+    }
+}
+
+/// The runs when every case has one; otherwise says which are missing (other shards' parts).
+fn all_finished(
+    all: &[Case],
+    runs: Vec<Option<runs::CaseRun>>,
+    shard: Shard,
+) -> Option<Vec<runs::CaseRun>> {
     let missing: Vec<&str> = all
         .iter()
         .zip(&runs)
@@ -107,12 +142,21 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
             shard.count,
             missing.join(", ")
         );
-        return Ok(());
+        return None;
     }
-    let runs: Vec<runs::CaseRun> = runs.into_iter().map(|r| r.expect("checked")).collect();
+    Some(runs.into_iter().map(|r| r.expect("checked")).collect())
+}
+
+/// The study of the runs (fields, fits, claims) and each case's fields written to
+/// DIR/fields/NAME; also the manifest of the paper's numerics the quick profile compares with.
+fn analyse(
+    plan: &ReproducePlan,
+    all: &[Case],
+    runs: &[runs::CaseRun],
+) -> CliResult<(Study, paper_numerics::Manifest)> {
     let inputs: Vec<CaseInput> = all
         .iter()
-        .zip(&runs)
+        .zip(runs)
         .map(|(case, run)| CaseInput {
             case,
             acc: &run.acc,
@@ -126,13 +170,25 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         Default::default()
     };
     let study = study::analyse(plan.profile, &inputs, &paper)?;
-    for (case, run) in all.iter().zip(&runs) {
+    for (case, run) in all.iter().zip(runs) {
         crate::fields_out::write(
             &run.acc,
             &study.filters,
             &plan.out.join("fields").join(&case.name),
         )?;
     }
+    Ok((study, numerics_manifest))
+}
+
+/// The figures, fits.json, manifest.json and the report; prints the verdicts and, with
+/// `--check`, compares them with the stored ones.
+fn report(
+    plan: &ReproducePlan,
+    runs: &[runs::CaseRun],
+    study: Study,
+    numerics_manifest: &paper_numerics::Manifest,
+    run_seconds: f64,
+) -> CliResult<()> {
     let Study {
         filters: opts,
         results,
@@ -159,7 +215,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         profile: plan.profile,
         out: &plan.out,
         results: &results,
-        runs: &runs,
+        runs,
         fits: &fits,
         beverloo,
         claims: &verdicts,
@@ -167,7 +223,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         run_seconds,
         numerics: numerics.as_ref(),
         intruder: intruder.as_ref(),
-        numerics_manifest: &numerics_manifest,
+        numerics_manifest,
     })?;
     for c in &verdicts {
         println!("{:<18} {:<14} {}", c.id, c.verdict.word(), c.evidence);

@@ -7,10 +7,9 @@
 use super::report::Block;
 use grains::material::DEFAULT_GAMMA_T;
 use grains::reproduce::analysis::GeometryFits;
+use grains::reproduce::calibrate::CalibrationScan;
+use grains::reproduce::placement::PlacementScan;
 use grains::reproduce::Profile;
-use grains::study::calibrate::CalibrationScan;
-use grains::study::placement::PlacementScan;
-use grains::SceneSpec;
 
 /// The calibration study behind the default γ_t (`grains study calibrate`, docs/calibration.md).
 const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/fast/calibrate.json");
@@ -155,9 +154,7 @@ fn window_check(fits: &[GeometryFits]) -> String {
 
 pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
     let scan = shipped_scan();
-    let spec = |name: &str| SceneSpec::builtin(name).expect("built-in scene");
-    let intruder = spec("intruder");
-    let i = intruder.intruder.as_ref().expect("an intruder scene");
+    let i = &grains::scene::IntruderGeometry::default();
     let silo_width = if profile == Profile::Quick { 2 } else { 1 };
     let rows = vec![
         friction_row(scan.as_ref()),

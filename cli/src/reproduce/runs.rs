@@ -13,7 +13,7 @@ use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
 use grains::cg::{Accumulator, Averaging};
 use grains::ensemble::Shard;
 use grains::reproduce::{Case, Profile, Start};
-use grains::World;
+use grains::{SceneSpec, World};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -50,7 +50,7 @@ pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRu
         steady_set::shipped()?
     };
     // Every shipped start is verified before anything runs, so a bad file fails in seconds.
-    let starts: Vec<(World, steady_set::Entry)> = quick
+    let starts: Vec<(SceneSpec, World, steady_set::Entry)> = quick
         .iter()
         .map(|c| steady_set::load(c, opts.steady_dir, &manifest))
         .collect::<CliResult<_>>()?;
@@ -61,7 +61,7 @@ pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRu
         // One case per job: rayon would otherwise run neighbouring cases of one split
         // sequentially on one thread (measured: 13.5 and 14.5 ran one after the other).
         .with_max_len(1)
-        .map(|(c, (world, entry))| run_from_steady(c, opts, world, entry))
+        .map(|(c, (spec, world, entry))| run_from_steady(c, opts, &spec, world, entry))
         .collect();
     let mut quick_runs = quick_runs.into_iter();
     let mut out = Vec::new();
@@ -104,11 +104,12 @@ fn same_settings(h: &grains::cg::Header, spec_toml: &str, plan: &AveragingPlan) 
 fn run_from_steady(
     case: &Case,
     opts: &RunOptions,
+    spec: &SceneSpec,
     start: World,
     entry: steady_set::Entry,
 ) -> CliResult<CaseRun> {
     let dir = case_dir(opts.out, case);
-    let spec_toml = start.spec.identity_toml();
+    let spec_toml = spec.identity_toml();
     let acc_path = dir.join("cg.acc");
     let ckpt = dir.join("state.ckpt");
     let done = |acc| CaseRun {
@@ -128,7 +129,7 @@ fn run_from_steady(
     // settings starts over from the steady state).
     let resumable = resumed.and_then(|ck| {
         let avg = Averaging::decode(ck.attachment(ATTACHMENT)?).ok()?;
-        (ck.spec.same_identity(&start.spec)
+        (ck.spec.same_identity(spec)
             && same_settings(&avg.acc.header, &spec_toml, &case.averaging)
             && avg.remaining_steps(&World::restore(&ck).ok()?) > 0)
             .then_some((ck, avg))
@@ -143,7 +144,7 @@ fn run_from_steady(
             (World::restore(&ck)?, avg)
         }
         _ => {
-            let avg = Averaging::new(&start, &case.averaging)?;
+            let avg = Averaging::new(spec, &start, &case.averaging)?;
             (start, avg)
         }
     };
@@ -165,7 +166,7 @@ fn run_from_steady(
         stop_after_averaging: true,
         rerun_hint: Some("rerun the same `grains reproduce` command: it resumes each case".into()),
     };
-    runner::run(&mut world, &plan, Some(averaging))
+    runner::run(spec, &mut world, &plan, Some(averaging))
         .map_err(|e| CliError::Failure(format!("{}: {e}", case.name)))?;
     let acc = finished_acc(&acc_path, &spec_toml, &case.averaging)
         .ok_or_else(|| CliError::Failure(format!("{}: the run wrote no accumulator", case.name)))?;

@@ -9,7 +9,7 @@ use crate::files;
 use crate::runner::{self, RunPlan};
 use grains::reproduce::plan::steady_file;
 use grains::reproduce::{Case, Profile};
-use grains::World;
+use grains::{SceneSpec, World};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -95,7 +95,7 @@ pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
                 stop_after_averaging: false,
                 rerun_hint: Some("rerun `--make-steady`: it makes this case over".into()),
             };
-            let outcome = runner::run(&mut world, &plan, None);
+            let outcome = runner::run(&spec, &mut world, &plan, None);
             let steady_at = match outcome {
                 Ok(()) => Some(world.time()),
                 Err(CliError::Failure(m)) if m.contains("did not become steady") => {
@@ -167,8 +167,9 @@ pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
     Ok(())
 }
 
-/// The shipped steady state of `case`, verified against the compiled-in digest.
-pub fn load(case: &Case, dir: &Path, manifest: &Manifest) -> CliResult<(World, Entry)> {
+/// The shipped steady state of `case` (its spec and world), verified against the compiled-in
+/// digest.
+pub fn load(case: &Case, dir: &Path, manifest: &Manifest) -> CliResult<(SceneSpec, World, Entry)> {
     let entry = manifest
         .checkpoint
         .iter()
@@ -194,12 +195,12 @@ pub fn load(case: &Case, dir: &Path, manifest: &Manifest) -> CliResult<(World, E
         )));
     }
     let expected = case.spec(Profile::Quick)?;
-    if !world.spec.same_identity(&expected) {
+    if !ck.spec.same_identity(&expected) {
         return Err(CliError::Failure(format!(
             "{}: its scene spec is not the quick profile's {} case",
             path.display(),
             case.name
         )));
     }
-    Ok((world, entry.clone()))
+    Ok((ck.spec, world, entry.clone()))
 }

@@ -28,7 +28,7 @@ pub struct Summary<'a> {
     pub run_seconds: f64,
     pub numerics: Option<&'a NumericsComparison>,
     pub numerics_manifest: &'a super::paper_numerics::Manifest,
-    pub intruder: Option<&'a grains::study::placement::Placement>,
+    pub intruder: Option<&'a grains::reproduce::placement::Placement>,
 }
 
 fn est(e: Estimate) -> Value {
@@ -481,7 +481,10 @@ fn numerics_blocks(
 }
 
 /// The intruder of the paper's figures: ψ above it, its stagnant area, its μ(I) fit.
-fn intruder_blocks(p: &grains::study::placement::Placement, fits: &[GeometryFits]) -> Vec<Block> {
+fn intruder_blocks(
+    p: &grains::reproduce::placement::Placement,
+    fits: &[GeometryFits],
+) -> Vec<Block> {
     use grains::reproduce::claims_flow::{INTRUDER_BAND, STAGNANT_FRACTION};
     let psi = p
         .psi_above

@@ -6,6 +6,7 @@ use super::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
 use super::grid::CgGrid;
 use super::steady::{Detection, SteadyCriterion, SteadyDetector};
 use crate::error::EngineError;
+use crate::scene::SceneSpec;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 
@@ -80,12 +81,17 @@ impl AveragingPlan {
 impl Averaging {
     /// Starts the averaging schedule of a single run at the world's current step (errors from
     /// time blocks).
-    pub fn new(world: &World, plan: &AveragingPlan) -> Result<Averaging, EngineError> {
-        Averaging::start(world, plan, None)
+    pub fn new(
+        spec: &SceneSpec,
+        world: &World,
+        plan: &AveragingPlan,
+    ) -> Result<Averaging, EngineError> {
+        Averaging::start(spec, world, plan, None)
     }
 
     /// Starts the averaging schedule of replica `k` of an ensemble of `total` replicas.
     pub fn new_replica(
+        spec: &SceneSpec,
         world: &World,
         plan: &AveragingPlan,
         ensemble_toml: &str,
@@ -93,10 +99,16 @@ impl Averaging {
         k: u64,
         total: u64,
     ) -> Result<Averaging, EngineError> {
-        Averaging::start(world, plan, Some((ensemble_toml, ensemble_seed, k, total)))
+        Averaging::start(
+            spec,
+            world,
+            plan,
+            Some((ensemble_toml, ensemble_seed, k, total)),
+        )
     }
 
     fn start(
+        spec: &SceneSpec,
         world: &World,
         plan: &AveragingPlan,
         ensemble: Option<(&str, u64, u64, u64)>,
@@ -132,7 +144,7 @@ impl Averaging {
             None => settle,
         };
         let header = plan.header(
-            &world.spec,
+            spec,
             ensemble.map(|(toml, seed, _, total)| (toml, seed, total)),
         )?;
         Ok(Averaging {

@@ -368,3 +368,97 @@ fn psi_floor(grid: &CgGrid, grads: &[Gradient]) -> f64 {
         0.05 * finite[finite.len() / 2]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cg::accumulator::Block;
+    use crate::particles::Disk;
+    use crate::scene::SceneSpec;
+    use glam::DVec2;
+
+    /// Fields of one sample of non-touching disks on a unit lattice (40 × 20 d, radius 0.4)
+    /// moving with the linear field v = L·(x − c), on 2 d cells: every disk lies inside one
+    /// cell, so each cell's velocity is the field at its centre, and the gradient is L.
+    fn lattice_fields(l: [[f64; 2]; 2]) -> (CgGrid, Vec<f64>) {
+        let spec = SceneSpec::builtin("box").unwrap();
+        let c = DVec2::new(20.0, 10.0);
+        let disks: Vec<Disk> = (0..40 * 20)
+            .map(|k| {
+                let pos = DVec2::new((k % 40) as f64 + 0.5, (k / 40) as f64 + 0.5);
+                let r = pos - c;
+                Disk {
+                    vel: DVec2::new(l[0][0] * r.x + l[0][1] * r.y, l[1][0] * r.x + l[1][1] * r.y),
+                    ..Disk::at_rest(pos, 0.4)
+                }
+            })
+            .collect();
+        let world = crate::study::strip_world(&spec, &disks, Vec::new(), DVec2::ZERO).unwrap();
+        let grid = CgGrid {
+            period: 40.0,
+            nx: 20,
+            y0: 0.0,
+            ny: 10,
+            dy: 2.0,
+        };
+        let mut block = Block::new(0, &grid, 0.0, None);
+        block.sample(&world, &grid);
+        let values = derive(&grid, &block.sums, 1, spec.material.density);
+        (grid, values)
+    }
+
+    /// Cells whose x neighbours are not across the period (the linear field is not periodic)
+    /// and whose y neighbours hold grains.
+    fn interior(grid: &CgGrid) -> impl Iterator<Item = usize> + '_ {
+        (2..8).flat_map(move |iy| (2..18).map(move |ix| iy * grid.nx as usize + ix))
+    }
+
+    #[test]
+    fn a_linear_velocity_field_is_recovered_at_every_cell_centre() {
+        let (grid, v) = lattice_fields([[0.3, 0.7], [-0.2, 0.1]]);
+        for c in interior(&grid) {
+            let (x, y) = grid.center((c % 20) as u32, (c / 20) as u32);
+            let (rx, ry) = (x - 20.0, y - 10.0);
+            assert!((v[c * NF + F::Vx as usize] - (0.3 * rx + 0.7 * ry)).abs() < 1e-12);
+            assert!((v[c * NF + F::Vy as usize] - (-0.2 * rx + 0.1 * ry)).abs() < 1e-12);
+            let phi = std::f64::consts::PI * 0.16;
+            assert!(
+                (v[c * NF + F::Phi as usize] - phi).abs() < 1e-12,
+                "φ = π r² per d²"
+            );
+        }
+    }
+
+    /// ψ = (|D'| − |Ω|)/(|D'| + |Ω|): +1 for pure shear, 0 for simple shear, −1 for rotation;
+    /// γ̇ of simple shear is its rate; the dilation of these isochoric fields is 0 where they shear.
+    #[test]
+    fn the_flow_type_parameter_tells_extension_shear_and_rotation_apart() {
+        let cases = [
+            ([[0.5, 0.0], [0.0, -0.5]], 1.0),
+            ([[0.0, 0.4], [0.0, 0.0]], 0.0),
+            ([[0.0, -0.3], [0.3, 0.0]], -1.0),
+        ];
+        for (l, psi) in cases {
+            let (grid, v) = lattice_fields(l);
+            for c in interior(&grid) {
+                let got = v[c * NF + F::Psi as usize];
+                assert!(
+                    (got - psi).abs() < 1e-9,
+                    "L = {l:?}: ψ = {got}, expected {psi}"
+                );
+                // ε = div V / γ̇: 0 where there is shear; a rigid rotation has no shear rate
+                // (and ε is rounding over rounding there).
+                let dilation = v[c * NF + F::Dilation as usize];
+                if psi > -1.0 {
+                    assert!(dilation.abs() < 1e-9, "L = {l:?}: ε = {dilation}");
+                } else {
+                    assert!(v[c * NF + F::GammaDot as usize] < 1e-12);
+                }
+            }
+        }
+        let (grid, v) = lattice_fields([[0.0, 0.4], [0.0, 0.0]]);
+        for c in interior(&grid) {
+            assert!((v[c * NF + F::GammaDot as usize] - 0.4).abs() < 1e-12);
+        }
+    }
+}

@@ -2,7 +2,7 @@
 //! distance below the free surface, and a cap on relative errors.
 
 use super::fields::{Fields, F};
-use crate::scene::{SceneKind, SceneSpec};
+use crate::scene::SceneSpec;
 use glam::DVec2;
 
 /// Height of the top of the bumpy base (base centres lie in [0, 0.3] d, radius 0.5 d).
@@ -39,11 +39,7 @@ pub fn boundary_distance(spec: &SceneSpec, x: f64, y: f64) -> f64 {
     // Distance above the base line, everywhere: the paper drops every point within 5 d of the
     // base (for the silo, over the orifice too, where the distance to the base *segment* alone
     // kept the fast, low-pressure cells of the opening and below it).
-    let base_line = match spec.kind {
-        SceneKind::Box | SceneKind::Silo => 0.0,
-        SceneKind::Incline | SceneKind::Intruder => BASE_TOP,
-    };
-    d.min(y - base_line)
+    d.min(y - spec.geometry.base_line())
 }
 
 /// The free surface per column: the highest cell centre whose φ is at least half the column's
@@ -107,7 +103,7 @@ mod tests {
     #[test]
     fn a_silo_cell_over_the_orifice_or_below_the_base_is_within_the_boundary_band() {
         let spec = SceneSpec::builtin("silo").unwrap();
-        let s = spec.silo.as_ref().unwrap();
+        let s = spec.geometry.silo().unwrap();
         let centre = s.width / 2.0;
         // Over the middle of the orifice, 3 d above the base line: far from the segment's ends
         // for the big orifices, yet within 5 d of the base line.
@@ -116,5 +112,82 @@ mod tests {
         assert!(boundary_distance(&spec, centre, -1.0) < 0.0);
         // 8 d above the base, over the orifice: kept by the boundary filter.
         assert!(boundary_distance(&spec, centre, 8.0) >= 5.0);
+    }
+
+    /// A single column of 12 cells of 1 d: φ = 0.8 up to y = 6, 0.3 in the next cell, empty
+    /// above; μ, I, f with 1 % errors except one cell at 3 %.
+    fn column() -> Fields {
+        let grid = crate::cg::CgGrid {
+            period: 25.0,
+            nx: 1,
+            y0: 0.0,
+            ny: 12,
+            dy: 1.0,
+        };
+        let nf = crate::cg::fields::NF;
+        let mut value = vec![0.0; 12 * nf];
+        let mut error = vec![0.0; 12 * nf];
+        for iy in 0..12 {
+            let phi = match iy {
+                0..=5 => 0.8,
+                6 => 0.3,
+                _ => 0.0,
+            };
+            let rho = phi;
+            for (f, v) in [
+                (F::Phi, phi),
+                (F::Rho, rho),
+                (F::Mu, 0.4),
+                (F::Inertial, 0.1),
+            ] {
+                value[iy * nf + f as usize] = v;
+                error[iy * nf + f as usize] = 0.01 * v;
+            }
+            value[iy * nf + F::Fluidity as usize] = 1.0;
+            error[iy * nf + F::Fluidity as usize] = if iy == 3 { 0.03 } else { 0.01 };
+        }
+        Fields {
+            grid,
+            samples: 10,
+            blocks: 5,
+            value,
+            error,
+        }
+    }
+
+    #[test]
+    fn the_surface_is_the_highest_cell_at_half_the_columns_densest() {
+        // 0.3 < 0.8 / 2: the cell at y = 6.5 is above the surface; y = 5.5 is the last below.
+        assert_eq!(surface_heights(&column()), vec![5.5]);
+    }
+
+    #[test]
+    fn each_filter_drops_what_it_names_and_only_that() {
+        let spec = SceneSpec::builtin("incline").unwrap();
+        let fields = column();
+        let kept = |opts: FilterOptions| -> Vec<usize> {
+            let mask = keep_mask(&fields, &spec, &opts);
+            (0..mask.len()).filter(|&c| mask[c]).collect()
+        };
+        // No filter: every cell with grains (the empty ones above the layer go).
+        assert_eq!(kept(FilterOptions::default()), (0..7).collect::<Vec<_>>());
+        // 2 d below the surface at 5.5: centres up to 3.5.
+        let surface = FilterOptions {
+            surface_distance: Some(2.0),
+            ..FilterOptions::default()
+        };
+        assert_eq!(kept(surface), vec![0, 1, 2, 3]);
+        // 2 d above the bumpy base's top (0.8): centres from 2.8.
+        let base = FilterOptions {
+            boundary_distance: Some(2.0),
+            ..FilterOptions::default()
+        };
+        assert_eq!(kept(base), vec![3, 4, 5, 6]);
+        // A 2 % error cap drops the 3 % cell (and the empty cells, whose errors are 0/0).
+        let capped = FilterOptions {
+            max_relative_error: Some(0.02),
+            ..FilterOptions::default()
+        };
+        assert_eq!(kept(capped), vec![0, 1, 2, 4, 5, 6]);
     }
 }

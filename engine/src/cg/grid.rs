@@ -3,7 +3,7 @@
 //! bins in y), 2D cells otherwise.
 
 use crate::error::EngineError;
-use crate::scene::{SceneKind, SceneSpec};
+use crate::scene::SceneSpec;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -25,24 +25,9 @@ impl CgGrid {
         let area = spec.n as f64
             * std::f64::consts::FRAC_PI_4
             * (1.0 + spec.polydispersity * spec.polydispersity / 3.0);
-        let (period, one_d, y0, top) = match spec.kind {
-            SceneKind::Box => {
-                let l = spec.box_geometry.as_ref().expect("validated").length;
-                (l, true, 0.0, area / (0.75 * l) + 5.0)
-            }
-            SceneKind::Incline => {
-                let l = spec.incline.as_ref().expect("validated").length;
-                (l, true, 0.0, area / (0.75 * l) + 5.0)
-            }
-            SceneKind::Intruder => {
-                let l = spec.incline.as_ref().expect("validated").length;
-                (l, false, 0.0, area / (0.75 * l) + 5.0)
-            }
-            SceneKind::Silo => {
-                let s = spec.silo.as_ref().expect("validated");
-                (s.width, false, -2.0, s.fill_height + 5.0)
-            }
-        };
+        let geometry = &spec.geometry;
+        let (period, one_d) = (geometry.period(), geometry.is_layer());
+        let (y0, top) = geometry.cg_span(area);
         let nx = if one_d {
             1
         } else {

@@ -8,7 +8,7 @@ use crate::cg::filters::{keep_mask, surface_heights, FilterOptions, BASE_TOP};
 use crate::cg::Accumulator;
 use crate::rheology::linear::{fit_linear, LinearFit};
 use crate::rheology::{fit_mu_of_i, fit_phi_of_i, FitResult, Point};
-use crate::scene::{SceneKind, SceneSpec};
+use crate::scene::{SceneKind, SceneSpec, SiloGeometry};
 use crate::study::flow::{bulk, Estimate};
 
 /// One kept cell: position and the rheological quantities with errors.
@@ -65,102 +65,34 @@ pub struct CaseResult {
     pub exclusion: Option<String>,
 }
 
+/// Analyses one case: its fields from the steady blocks, the kept cells, bulk values, the
+/// incline's profile or the silo's discharge, and why (if at all) the case is excluded.
 pub fn analyse_case(
     case: &Case,
     acc: &Accumulator,
     filters: &FilterOptions,
 ) -> Result<CaseResult, crate::EngineError> {
     let spec = SceneSpec::from_toml(&acc.header.spec_toml)?;
-    // Only blocks that met the steady criterion are averaged (a block of a fixed settle time,
-    // `steady: None`, counts as steady). With none, the fields still come from every block (for
-    // the maps), but no cell is kept.
-    let steady: Vec<_> = acc
-        .blocks
-        .iter()
-        .filter(|b| b.steady.unwrap_or(true))
-        .cloned()
-        .collect();
-    let steady_blocks = steady.len();
-    let used = Accumulator {
-        header: acc.header.clone(),
-        blocks: if steady.is_empty() {
-            acc.blocks.clone()
-        } else {
-            steady
-        },
-    };
-    let fields = Fields::from_accumulator(&used, spec.material.density);
+    let (fields, steady_blocks) = steady_fields(acc, &spec);
     let keep = if steady_blocks == 0 {
         vec![false; fields.grid.cells()]
     } else {
         keep_mask(&fields, &spec, filters)
     };
-    let g = &fields.grid;
-    let nx = g.nx as usize;
-    let points: Vec<CellPoint> = (0..g.cells())
-        .filter(|&c| keep[c])
-        .map(|c| {
-            let (x, y) = g.center((c % nx) as u32, (c / nx) as u32);
-            let est = |f: F| Estimate {
-                value: fields.get(c, f),
-                error: fields.err(c, f),
-            };
-            CellPoint {
-                x,
-                y,
-                inertial: est(F::Inertial),
-                mu: est(F::Mu),
-                phi: est(F::Phi),
-                fluidity: est(F::Fluidity),
-                psi: fields.get(c, F::Psi),
-                dilation: fields.get(c, F::Dilation),
-                alpha_deg: fields.get(c, F::AlphaDeg),
-                gamma_dot: fields.get(c, F::GammaDot),
-                asymmetry: est(F::Asymmetry),
-            }
-        })
-        .filter(|p| p.inertial.value.is_finite() && p.mu.value.is_finite())
-        .collect();
+    let points = kept_points(&fields, &keep);
     let ratio = stress_ratio(&fields, &keep);
     let profile = (case.geometry == SceneKind::Incline).then(|| incline_profile(&fields));
-    let discharge = (case.geometry == SceneKind::Silo).then(|| discharge_rate(&fields, &spec));
-    // The incline's physical steadiness test: a layer in steady flow is in momentum balance,
-    // −σxy/σyy = tan θ (within 3 % + 2σ, the bulk-incline claim's tolerance); one that is not
-    // is accelerating or stopping, whatever its energy did, and is not averaged.
-    let mut exclusion = (steady_blocks == 0)
-        .then(|| "no block met the steady criterion (energy and mean speed)".to_string());
+    let discharge = spec
+        .geometry
+        .silo()
+        .map(|silo| discharge_rate(&fields, silo, spec.polydispersity));
     let (mu, phi, inertial, fluidity) = (
         bulk(&fields, &keep, F::Mu),
         bulk(&fields, &keep, F::Phi),
         bulk(&fields, &keep, F::Inertial),
         bulk(&fields, &keep, F::Fluidity),
     );
-    if steady_blocks > 0 {
-        match case.geometry {
-            SceneKind::Incline => {
-                exclusion = exclusion
-                    .or(momentum_exclusion(case.parameter, ratio))
-                    .or(creep_exclusion(inertial));
-            }
-            // The intruder's layer obeys the incline's balance in the bands above it.
-            SceneKind::Intruder => {
-                let top = spec.intruder.as_ref().map_or(0.0, |i| i.height + i.radius);
-                let above: Vec<bool> = (0..keep.len())
-                    .map(|c| keep[c] && g.center((c % nx) as u32, (c / nx) as u32).1 >= top + 5.0)
-                    .collect();
-                if above.iter().any(|&k| k) {
-                    exclusion = exclusion.or(momentum_exclusion(
-                        case.parameter,
-                        stress_ratio(&fields, &above),
-                    ));
-                }
-                // An intruder low enough to dam the layer stops it (the placement scan's
-                // 6.5 d): a stopped layer is steady and balanced, but it does not flow.
-                exclusion = exclusion.or(creep_exclusion(inertial));
-            }
-            _ => {}
-        }
-    }
+    let exclusion = exclusion_of(case, &spec, &fields, &keep, steady_blocks, ratio, inertial);
     let (points, keep, steady_blocks) = if exclusion.is_some() {
         (Vec::new(), vec![false; keep.len()], 0)
     } else {
@@ -183,6 +115,112 @@ pub fn analyse_case(
         keep,
         points,
     })
+}
+
+/// The case's fields and how many blocks met the steady criterion. Only blocks that met it
+/// are averaged (a block of a fixed settle time, `steady: None`, counts as steady). With
+/// none, the fields still come from every block (for the maps), but no cell is kept.
+fn steady_fields(acc: &Accumulator, spec: &SceneSpec) -> (Fields, usize) {
+    let steady: Vec<_> = acc
+        .blocks
+        .iter()
+        .filter(|b| b.steady.unwrap_or(true))
+        .cloned()
+        .collect();
+    let steady_blocks = steady.len();
+    let used = Accumulator {
+        header: acc.header.clone(),
+        blocks: if steady.is_empty() {
+            acc.blocks.clone()
+        } else {
+            steady
+        },
+    };
+    (
+        Fields::from_accumulator(&used, spec.material.density),
+        steady_blocks,
+    )
+}
+
+/// The kept cells with finite I and μ, as points for the fits and the figures.
+fn kept_points(fields: &Fields, keep: &[bool]) -> Vec<CellPoint> {
+    let g = &fields.grid;
+    let nx = g.nx as usize;
+    (0..g.cells())
+        .filter(|&c| keep[c])
+        .map(|c| {
+            let (x, y) = g.center((c % nx) as u32, (c / nx) as u32);
+            let est = |f: F| Estimate {
+                value: fields.get(c, f),
+                error: fields.err(c, f),
+            };
+            CellPoint {
+                x,
+                y,
+                inertial: est(F::Inertial),
+                mu: est(F::Mu),
+                phi: est(F::Phi),
+                fluidity: est(F::Fluidity),
+                psi: fields.get(c, F::Psi),
+                dilation: fields.get(c, F::Dilation),
+                alpha_deg: fields.get(c, F::AlphaDeg),
+                gamma_dot: fields.get(c, F::GammaDot),
+                asymmetry: est(F::Asymmetry),
+            }
+        })
+        .filter(|p| p.inertial.value.is_finite() && p.mu.value.is_finite())
+        .collect()
+}
+
+/// Why the case keeps no cell, if it does not: no steady block, or (incline, intruder) a
+/// layer out of momentum balance or not flowing.
+///
+/// The incline's physical steadiness test: a layer in steady flow is in momentum balance,
+/// −σxy/σyy = tan θ (within 3 % + 2σ, the bulk-incline claim's tolerance); one that is not
+/// is accelerating or stopping, whatever its energy did, and is not averaged.
+fn exclusion_of(
+    case: &Case,
+    spec: &SceneSpec,
+    fields: &Fields,
+    keep: &[bool],
+    steady_blocks: usize,
+    ratio: Estimate,
+    inertial: Estimate,
+) -> Option<String> {
+    let mut exclusion = (steady_blocks == 0)
+        .then(|| "no block met the steady criterion (energy and mean speed)".to_string());
+    if steady_blocks > 0 {
+        match case.geometry {
+            SceneKind::Incline => {
+                exclusion = exclusion
+                    .or(momentum_exclusion(case.parameter, ratio))
+                    .or(creep_exclusion(inertial));
+            }
+            // The intruder's layer obeys the incline's balance in the bands above it.
+            SceneKind::Intruder => {
+                let g = &fields.grid;
+                let nx = g.nx as usize;
+                let top = spec
+                    .geometry
+                    .intruder()
+                    .map_or(0.0, |i| i.height + i.radius);
+                let above: Vec<bool> = (0..keep.len())
+                    .map(|c| keep[c] && g.center((c % nx) as u32, (c / nx) as u32).1 >= top + 5.0)
+                    .collect();
+                if above.iter().any(|&k| k) {
+                    exclusion = exclusion.or(momentum_exclusion(
+                        case.parameter,
+                        stress_ratio(fields, &above),
+                    ));
+                }
+                // An intruder low enough to dam the layer stops it (the placement scan's
+                // 6.5 d): a stopped layer is steady and balanced, but it does not flow.
+                exclusion = exclusion.or(creep_exclusion(inertial));
+            }
+            _ => {}
+        }
+    }
+    exclusion
 }
 
 /// −σxy/σyy of one cell, with the symmetric part of the shear stress.
@@ -284,10 +322,9 @@ fn incline_profile(fields: &Fields) -> VelocityProfile {
 /// to 10 d below the fill): in steady discharge with reinsertion every line carries the same
 /// flux, so their mean is the discharge rate; the error is the median of the lines' errors
 /// (robust to a line crossing a nearly empty cell, whose velocity error is meaningless).
-pub fn discharge_rate(fields: &Fields, spec: &SceneSpec) -> Estimate {
+pub fn discharge_rate(fields: &Fields, silo: &SiloGeometry, polydispersity: f64) -> Estimate {
     let g = &fields.grid;
-    let silo = spec.silo.as_ref().expect("a silo case");
-    let delta = spec.polydispersity;
+    let delta = polydispersity;
     // Mass of a grain of mean size (diameters uniform in [1 − δ, 1 + δ]): ⟨D²⟩ = 1 + δ²/3.
     let grain_mass = 1.0 + delta * delta / 3.0;
     let nx = g.nx as usize;
@@ -667,7 +704,8 @@ mod tests {
             .into_iter()
             .find(|c| c.geometry == SceneKind::Incline)
             .unwrap();
-        let mut world = case.spec(Profile::Tiny).unwrap().build().unwrap();
+        let spec = case.spec(Profile::Tiny).unwrap();
+        let mut world = spec.build().unwrap();
         let plan = AveragingPlan {
             settle_time: 0.0,
             average_time: 1.0,
@@ -676,7 +714,7 @@ mod tests {
             time_blocks: 1,
             steady: None,
         };
-        let header = Averaging::new(&world, &plan).unwrap().acc.header;
+        let header = Averaging::new(&spec, &world, &plan).unwrap().acc.header;
         let grid = header.grid.clone();
         let block = |index: u64, steady: bool, world: &mut World| {
             world.run(2000).unwrap();

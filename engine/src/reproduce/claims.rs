@@ -8,38 +8,9 @@
 use super::analysis::{CaseResult, CellPoint, GeometryFits, WidthComparison};
 use super::claims_flow as flow;
 use super::collapse::{against, describe, log_spread, smaller, Comparison, Spread, MIN_BINS};
+pub use super::verdict::{Claim, Verdict};
 use crate::scene::SceneKind;
 use crate::study::flow::Estimate;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Verdict {
-    Agrees,
-    Disagrees,
-    Undecided,
-    /// The claim holds, but a model setting was chosen to make it hold (`grains study
-    /// calibrate`): it is not a test of the model.
-    Calibrated,
-}
-
-impl Verdict {
-    pub fn word(self) -> &'static str {
-        match self {
-            Verdict::Agrees => "agrees",
-            Verdict::Disagrees => "disagrees",
-            Verdict::Undecided => "cannot decide",
-            Verdict::Calibrated => "calibrated",
-        }
-    }
-}
-
-#[derive(Clone, Debug)]
-pub struct Claim {
-    pub id: &'static str,
-    pub claim: &'static str,
-    pub criterion: String,
-    pub verdict: Verdict,
-    pub evidence: String,
-}
 
 pub const GEOMETRIES: [SceneKind; 3] = [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo];
 

@@ -5,8 +5,8 @@
 //! be undecidable) and an extraction of those numbers from the analysed cases.
 
 use super::analysis::{CaseResult, CellPoint};
-use super::claims::{Claim, Verdict};
 use super::collapse::{against, Comparison};
+use super::verdict::{Claim, Verdict};
 use crate::cg::fields::F;
 use crate::scene::SceneKind;
 
@@ -256,7 +256,7 @@ pub fn intruder_band(cases: &[CaseResult]) -> Vec<(f64, f64)> {
 /// and within `INTRUDER_BAND` of its surface (the ψ map, unfiltered: the paper's 5 d boundary
 /// filter removes this band from the μ(I) data, not from its Fig. 2 map).
 pub fn intruder_band_of(c: &CaseResult) -> Vec<(f64, f64)> {
-    let Some(i) = c.spec.intruder.as_ref() else {
+    let Some(i) = c.spec.geometry.intruder() else {
         return Vec::new();
     };
     let (xc, yc, r) = (i.x, i.height, i.radius);
@@ -270,7 +270,7 @@ pub fn silo_exit(cases: &[CaseResult]) -> Vec<(f64, f64)> {
     let Some(c) = figure_case(cases, SceneKind::Silo, "silo-20") else {
         return Vec::new();
     };
-    let Some(s) = c.spec.silo.as_ref() else {
+    let Some(s) = c.spec.geometry.silo() else {
         return Vec::new();
     };
     let centre = 0.5 * s.width;

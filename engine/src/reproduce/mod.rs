@@ -2,12 +2,15 @@
 //! (filtered points, bulk values, discharge, profiles) and the verdict on each claim.
 
 pub mod analysis;
+pub mod calibrate;
 pub mod claims;
 pub mod claims_flow;
 pub mod collapse;
 pub mod numerics_check;
+pub mod placement;
 pub mod plan;
 pub mod streamlines;
 pub mod study;
+pub mod verdict;
 
 pub use plan::{cases, Case, Profile, Start};

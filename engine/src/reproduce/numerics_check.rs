@@ -11,7 +11,7 @@ use super::plan::Case;
 use crate::cg::fields::{Fields, F};
 use crate::cg::filters::FilterOptions;
 use crate::cg::Accumulator;
-use crate::scene::{SceneKind, SceneSpec};
+use crate::scene::SceneSpec;
 use crate::study::flow::Estimate;
 
 /// Family-wise error rate of the joint test.
@@ -87,8 +87,8 @@ fn bulk_values(fields: &Fields, spec: &SceneSpec, cells: &[usize]) -> Vec<f64> {
         mean(&|c| fields.get(c, F::Fluidity)),
         mean(&|c| cell_stress_ratio(fields, c)),
     ];
-    if spec.kind == SceneKind::Silo {
-        out.push(discharge_rate(fields, spec).value);
+    if let Some(silo) = spec.geometry.silo() {
+        out.push(discharge_rate(fields, silo, spec.polydispersity).value);
     }
     out
 }
@@ -260,6 +260,7 @@ mod tests {
     use super::*;
     use crate::cg::averaging::{Averaging, AveragingPlan};
     use crate::reproduce::plan::Start;
+    use crate::scene::SceneKind;
 
     /// A box of grains settling under gravity, averaged in 4 time blocks.
     fn box_case() -> (Case, Accumulator) {
@@ -284,7 +285,7 @@ mod tests {
         spec.apply_numerics("fast").unwrap();
         spec.set("n", "200").unwrap();
         let mut world = spec.build().unwrap();
-        let mut avg = Averaging::new(&world, &averaging).unwrap();
+        let mut avg = Averaging::new(&spec, &world, &averaging).unwrap();
         let steps = avg.remaining_steps(&world);
         avg.run(&mut world, steps).unwrap();
         (case, avg.acc)

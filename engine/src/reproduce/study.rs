@@ -38,7 +38,7 @@ pub struct Study {
     pub numerics: Option<NumericsComparison>,
     /// The intruder of the paper's figures (19.5°) measured as the placement scan measures
     /// each height: ψ above it, stagnant area, span of I.
-    pub intruder: Option<crate::study::placement::Placement>,
+    pub intruder: Option<crate::reproduce::placement::Placement>,
 }
 
 impl Profile {
@@ -132,8 +132,13 @@ pub fn analyse(
         .iter()
         .find(|i| i.case.geometry == SceneKind::Intruder && i.case.parameter == 19.5)
         .and_then(|i| {
-            crate::study::placement::measure(i.case, i.acc, &filters, i.start_steady != Some(false))
-                .ok()
+            crate::reproduce::placement::measure(
+                i.case,
+                i.acc,
+                &filters,
+                i.start_steady != Some(false),
+            )
+            .ok()
         });
     Ok(Study {
         intruder,

@@ -137,21 +137,18 @@ impl IntruderGeometry {
     }
 }
 
-fn geometry(spec: &SceneSpec) -> &InclineGeometry {
-    spec.incline.as_ref().expect("validated incline spec")
-}
-
-fn layer_top(spec: &SceneSpec) -> f64 {
-    let g = geometry(spec);
+fn layer_top(spec: &SceneSpec, g: &InclineGeometry, intruder: Option<&IntruderGeometry>) -> f64 {
     // Room for the lattice plus the rows skipped around an intruder.
-    let extra = spec.intruder.as_ref().map_or(0.0, |i| 2.0 * i.radius + 2.0);
+    let extra = intruder.map_or(0.0, |i| 2.0 * i.radius + 2.0);
     packing::lattice_top(spec, g.length, LAYER_START, spec.n as usize) + extra
 }
 
-pub fn domain(spec: &SceneSpec) -> Domain {
-    let g = geometry(spec);
-    let walls = spec
-        .intruder
+pub fn domain(
+    spec: &SceneSpec,
+    g: &InclineGeometry,
+    intruder: Option<&IntruderGeometry>,
+) -> Domain {
+    let walls = intruder
         .iter()
         .map(|i| Wall::Circle {
             center: DVec2::new(i.x, i.height),
@@ -161,14 +158,14 @@ pub fn domain(spec: &SceneSpec) -> Domain {
     Domain {
         length: g.length,
         y_low: -2.0,
-        y_high: 2.0 * layer_top(spec) + 50.0,
+        y_high: 2.0 * layer_top(spec, g, intruder) + 50.0,
         walls,
         exit: None,
     }
 }
 
-pub fn base_disks(spec: &SceneSpec, rng: &mut Rng) -> Vec<Disk> {
-    let length = geometry(spec).length;
+pub fn base_disks(g: &InclineGeometry, rng: &mut Rng) -> Vec<Disk> {
+    let length = g.length;
     let m = libm::round(length / BASE_MEAN_SPACING).max(3.0) as usize;
     let spacings = loop {
         let raw: Vec<f64> = (0..m).map(|_| rng.range(1.05, 1.45)).collect();
@@ -192,9 +189,14 @@ pub fn base_disks(spec: &SceneSpec, rng: &mut Rng) -> Vec<Disk> {
         .collect()
 }
 
-pub fn prepare(spec: &SceneSpec, rng: &mut Rng) -> Result<(Vec<Disk>, Vec<Disk>), EngineError> {
-    let base = base_disks(spec, &mut Rng::new(spec.seed, 1));
-    let obstacle = spec.intruder.clone();
+pub fn prepare(
+    spec: &SceneSpec,
+    g: &InclineGeometry,
+    intruder: Option<&IntruderGeometry>,
+    rng: &mut Rng,
+) -> Result<(Vec<Disk>, Vec<Disk>), EngineError> {
+    let base = base_disks(g, &mut Rng::new(spec.seed, 1));
+    let obstacle = intruder.cloned();
     let clear_of_intruder = move |p: DVec2, r: f64| {
         obstacle
             .as_ref()
@@ -203,9 +205,9 @@ pub fn prepare(spec: &SceneSpec, rng: &mut Rng) -> Result<(Vec<Disk>, Vec<Disk>)
     let mobile = packing::loose_lattice(
         spec,
         rng,
-        geometry(spec).length,
+        g.length,
         LAYER_START,
-        layer_top(spec) + 1.0,
+        layer_top(spec, g, intruder) + 1.0,
         clear_of_intruder,
     )?;
     Ok((mobile, base))

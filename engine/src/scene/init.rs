@@ -23,9 +23,9 @@ pub struct ParticleRow {
 }
 
 impl SceneSpec {
-    /// Validates `rows` against this scene and builds the world at step 0. `n` is taken from
-    /// the file (the spec's `n` is overwritten with the number of mobile rows).
-    pub fn world_from_rows(&self, rows: &[ParticleRow]) -> Result<World, EngineError> {
+    /// Validates `rows` against this scene and builds the world at step 0, with the spec it is
+    /// a world of: this one with `n` taken from the file (the number of mobile rows).
+    pub fn world_from_rows(&self, rows: &[ParticleRow]) -> Result<(SceneSpec, World), EngineError> {
         let mut spec = self.clone();
         let mobile: Vec<&ParticleRow> = rows.iter().filter(|r| !r.fixed).collect();
         if mobile.is_empty() {
@@ -45,7 +45,7 @@ impl SceneSpec {
                 return Err(at("duplicate id".into()));
             }
             let d = &r.disk;
-            if let Some(m) = crate::state_check::disk_problem(d.pos, d.vel, d.omega, d.radius) {
+            if let Some(m) = crate::particles::disk_problem(d.pos, d.vel, d.omega, d.radius) {
                 return Err(at(m));
             }
             if d.pos.y < domain.y_low || d.pos.y > domain.y_high {
@@ -80,7 +80,7 @@ impl SceneSpec {
         if ids.len() == world.particles.len() {
             world.particles.ids = ids;
         }
-        Ok(world)
+        Ok((spec, world))
     }
 }
 
@@ -173,8 +173,9 @@ impl World {
 
     /// A world `copies` times as wide, made of side-by-side copies of this one (a periodic state
     /// tiles seamlessly): the benchmark's way to a large flowing system without a long warm-up.
-    pub fn tiled(&self, copies: u32) -> Result<World, EngineError> {
-        let mut spec = self.spec.clone();
+    /// Returns the wider world with its spec.
+    pub fn tiled(&self, spec: &SceneSpec, copies: u32) -> Result<(SceneSpec, World), EngineError> {
+        let mut spec = spec.clone();
         let length = self.domain.length;
         spec.set("length", &format!("{:?}", length * copies as f64))?;
         let rows = self.rows();

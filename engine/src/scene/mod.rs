@@ -3,10 +3,10 @@
 //! edits one field by its flat key (see `SceneSpec::set`).
 
 mod boxed;
+mod geometry;
 mod incline;
 pub mod init;
 pub mod packing;
-pub mod reinsertion;
 mod silo;
 
 use crate::domain::Domain;
@@ -15,11 +15,14 @@ use crate::integrator::Scheme;
 use crate::material::Material;
 use crate::particles::{Disk, Particles};
 use crate::rng::Rng;
-use crate::world::World;
+use crate::world::{World, WorldConfig};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+pub use crate::numerics::NumericsSpec;
 pub use boxed::BoxGeometry;
+pub use geometry::Geometry;
+use geometry::SceneFile;
 pub use incline::{InclineGeometry, IntruderGeometry, BASE_TOP};
 pub use silo::SiloGeometry;
 
@@ -61,56 +64,6 @@ impl SceneKind {
     }
 }
 
-/// Numerical settings shared by all scenes.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NumericsSpec {
-    /// Absolute timestep; 0 means "derive from dt_over_tc".
-    pub dt: f64,
-    /// dt / t_c, t_c the collision time of the lightest mobile pair (default 0.02 = t_c/50).
-    pub dt_over_tc: f64,
-    pub scheme: Scheme,
-    /// Verlet skin in d.
-    pub skin: f64,
-    /// Overlap (in d) above which the run stops with a fault.
-    pub max_overlap: f64,
-    /// Worlds with at least this many disks use the parallel force path when the thread pool
-    /// has at least `parallel_min_threads` threads (same bits either way: a speed choice only).
-    pub parallel_threshold: u32,
-    /// Measured on 2 cores, the block-parallel path with 2 threads is 0.7x serial at 1e4 grains,
-    /// even at 2e4 and 1.2–1.8x at 1e5–1e6 (docs/performance.md): hence 2 threads from 5e4
-    /// grains. Speed only: outside the spec identity (`SceneSpec::identity`).
-    #[serde(default = "default_parallel_min_threads")]
-    pub parallel_min_threads: u32,
-    /// Refuse a dt above the stable limit (turned off only by `grains study stability`, which
-    /// measures that limit; the fault checks still stop a run that blows up).
-    #[serde(default = "default_true")]
-    pub dt_guard: bool,
-}
-
-fn default_true() -> bool {
-    true
-}
-
-fn default_parallel_min_threads() -> u32 {
-    2
-}
-
-impl Default for NumericsSpec {
-    fn default() -> Self {
-        NumericsSpec {
-            dt: 0.0,
-            dt_over_tc: 0.02,
-            scheme: Scheme::VelocityVerlet,
-            skin: 0.4,
-            max_overlap: 0.1,
-            parallel_threshold: 50_000,
-            parallel_min_threads: default_parallel_min_threads(),
-            dt_guard: true,
-        }
-    }
-}
-
 /// The scene-file format this build reads and writes (the `version` key). 2: the friction law
 /// `c_t = gamma_t m_eff` (format 1 had `tangential_damping`, c_t = ratio · c_n, which changed
 /// with k_n), speed-only settings outside the spec identity, partial files filled from the
@@ -121,12 +74,12 @@ impl Default for NumericsSpec {
 pub const SCENE_FORMAT: u32 = 3;
 
 /// A full scene: which geometry, its parameters, the grains, the material and the numerics.
+/// Read and written as `SceneFile` (the flat TOML layout); a spec always has its kind's tables.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "SceneFile", into = "SceneFile")]
 pub struct SceneSpec {
     /// Scene-file format (`SCENE_FORMAT`); files of another version are refused with a message.
     pub version: u32,
-    pub kind: SceneKind,
     pub seed: u64,
     /// Number of mobile grains.
     pub n: u32,
@@ -134,14 +87,44 @@ pub struct SceneSpec {
     pub polydispersity: f64,
     pub numerics: NumericsSpec,
     pub material: Material,
-    #[serde(rename = "box", default, skip_serializing_if = "Option::is_none")]
-    pub box_geometry: Option<BoxGeometry>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub incline: Option<InclineGeometry>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub intruder: Option<IntruderGeometry>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub silo: Option<SiloGeometry>,
+    pub geometry: Geometry,
+}
+
+impl TryFrom<SceneFile> for SceneSpec {
+    type Error = EngineError;
+    fn try_from(f: SceneFile) -> Result<SceneSpec, EngineError> {
+        let geometry =
+            Geometry::from_tables(f.kind, f.box_geometry, f.incline, f.intruder, f.silo)?;
+        Ok(SceneSpec {
+            version: f.version,
+            seed: f.seed,
+            n: f.n,
+            polydispersity: f.polydispersity,
+            numerics: f.numerics,
+            material: f.material,
+            geometry,
+        })
+    }
+}
+
+impl From<SceneSpec> for SceneFile {
+    fn from(s: SceneSpec) -> SceneFile {
+        let kind = s.kind();
+        let (box_geometry, incline, intruder, silo) = s.geometry.into_tables();
+        SceneFile {
+            version: s.version,
+            kind,
+            seed: s.seed,
+            n: s.n,
+            polydispersity: s.polydispersity,
+            numerics: s.numerics,
+            material: s.material,
+            box_geometry,
+            incline,
+            intruder,
+            silo,
+        }
+    }
 }
 
 /// Upper bound on the number of grains of a scene (about 1.5 GB of state and lists).
@@ -194,42 +177,19 @@ impl SceneSpec {
             .into_iter()
             .find(|k| k.name() == name)
             .ok_or_else(|| EngineError::input("scene", name, "box | incline | intruder | silo"))?;
-        let mut spec = SceneSpec {
+        Ok(SceneSpec {
             version: SCENE_FORMAT,
-            kind,
             seed: 1,
-            n: 0,
+            n: match kind {
+                SceneKind::Box => 600,
+                SceneKind::Incline | SceneKind::Intruder => 1500,
+                SceneKind::Silo => 3000,
+            },
             polydispersity: 0.1,
             numerics: NumericsSpec::default(),
             material: Material::default(),
-            box_geometry: None,
-            incline: None,
-            intruder: None,
-            silo: None,
-        };
-        match kind {
-            SceneKind::Box => {
-                spec.n = 600;
-                spec.box_geometry = Some(BoxGeometry::default());
-            }
-            SceneKind::Incline => {
-                spec.n = 1500;
-                spec.incline = Some(InclineGeometry::default());
-            }
-            SceneKind::Intruder => {
-                spec.n = 1500;
-                spec.incline = Some(InclineGeometry {
-                    theta: 19.5,
-                    ..InclineGeometry::default()
-                });
-                spec.intruder = Some(IntruderGeometry::default());
-            }
-            SceneKind::Silo => {
-                spec.n = 3000;
-                spec.silo = Some(SiloGeometry::default());
-            }
-        }
-        Ok(spec)
+            geometry: Geometry::default_of(kind),
+        })
     }
 
     /// Parses a scene file: `version` must be `SCENE_FORMAT`; `kind` is required and every other
@@ -346,7 +306,7 @@ impl SceneSpec {
         let bad = || EngineError::input(key, value, allowed);
         let float = || value.parse::<f64>().map_err(|_| bad());
         let int = || value.parse::<u64>().map_err(|_| bad());
-        let kind = self.kind;
+        let kind = self.kind();
         let not_here = || {
             EngineError::Scene(format!(
                 "--set {key}: scene {} has no parameter {key}",
@@ -377,22 +337,22 @@ impl SceneSpec {
             }
             "dt_guard" => self.numerics.dt_guard = value.parse().map_err(|_| bad())?,
             "polydispersity" => self.polydispersity = float()?,
-            "length" => {
-                if let Some(b) = self.box_geometry.as_mut() {
-                    b.length = float()?;
-                } else if let Some(g) = self.incline.as_mut() {
-                    g.length = float()?;
-                } else {
-                    return Err(not_here());
-                }
+            "length" => match &mut self.geometry {
+                Geometry::Box(b) => b.length = float()?,
+                Geometry::Incline(g) | Geometry::Intruder(g, _) => g.length = float()?,
+                Geometry::Silo(_) => return Err(not_here()),
+            },
+            "theta" => self.geometry.incline_mut().ok_or_else(not_here)?.theta = float()?,
+            "intruder_radius" => {
+                self.geometry.intruder_mut().ok_or_else(not_here)?.radius = float()?
             }
-            "theta" => self.incline.as_mut().ok_or_else(not_here)?.theta = float()?,
-            "intruder_radius" => self.intruder.as_mut().ok_or_else(not_here)?.radius = float()?,
-            "intruder_height" => self.intruder.as_mut().ok_or_else(not_here)?.height = float()?,
-            "intruder_x" => self.intruder.as_mut().ok_or_else(not_here)?.x = float()?,
-            "orifice" => self.silo.as_mut().ok_or_else(not_here)?.orifice = float()?,
-            "width" => self.silo.as_mut().ok_or_else(not_here)?.width = float()?,
-            "fill_height" => self.silo.as_mut().ok_or_else(not_here)?.fill_height = float()?,
+            "intruder_height" => {
+                self.geometry.intruder_mut().ok_or_else(not_here)?.height = float()?
+            }
+            "intruder_x" => self.geometry.intruder_mut().ok_or_else(not_here)?.x = float()?,
+            "orifice" => self.geometry.silo_mut().ok_or_else(not_here)?.orifice = float()?,
+            "width" => self.geometry.silo_mut().ok_or_else(not_here)?.width = float()?,
+            "fill_height" => self.geometry.silo_mut().ok_or_else(not_here)?.fill_height = float()?,
             _ => unreachable!("every SET_KEYS entry is handled"),
         }
         self.validate()
@@ -433,85 +393,51 @@ impl SceneSpec {
         if !(nu.skin.is_finite() && nu.skin > 0.0 && nu.skin <= 1.0) {
             return Err(EngineError::input("skin", nu.skin, "0 < skin <= 1 (in d)"));
         }
-        let tables = [
-            self.box_geometry.is_some(),
-            self.incline.is_some(),
-            self.intruder.is_some(),
-            self.silo.is_some(),
-        ];
-        let expected = match self.kind {
-            SceneKind::Box => [true, false, false, false],
-            SceneKind::Incline => [false, true, false, false],
-            SceneKind::Intruder => [false, true, true, false],
-            SceneKind::Silo => [false, false, false, true],
-        };
-        if tables != expected {
-            return Err(EngineError::Scene(format!(
-                "kind = \"{}\" needs exactly the table(s) [{}]",
-                self.kind.name(),
-                match self.kind {
-                    SceneKind::Box => "box",
-                    SceneKind::Incline => "incline",
-                    SceneKind::Intruder => "incline] and [intruder",
-                    SceneKind::Silo => "silo",
-                }
-            )));
-        }
-        match self.kind {
-            SceneKind::Box => self.box_geometry.as_ref().expect("checked").validate(self),
-            SceneKind::Incline => self.incline.as_ref().expect("checked").validate(self),
-            SceneKind::Intruder => {
-                self.incline.as_ref().expect("checked").validate(self)?;
-                self.intruder
-                    .as_ref()
-                    .expect("checked")
-                    .validate(self, self.incline.as_ref().expect("checked"))
+        match &self.geometry {
+            Geometry::Box(b) => b.validate(self),
+            Geometry::Incline(g) => g.validate(self),
+            Geometry::Intruder(g, i) => {
+                g.validate(self)?;
+                i.validate(self, g)
             }
-            SceneKind::Silo => self.silo.as_ref().expect("checked").validate(self),
+            Geometry::Silo(s) => s.validate(self),
         }
+    }
+
+    /// The scene's kind (the variant of its geometry).
+    pub fn kind(&self) -> SceneKind {
+        self.geometry.kind()
     }
 
     /// The scene's domain (walls, period, exit): a pure function of the spec.
     pub fn domain(&self) -> Domain {
-        match self.kind {
-            SceneKind::Box => self.box_geometry.as_ref().expect("validated").domain(self),
-            SceneKind::Incline | SceneKind::Intruder => incline::domain(self),
-            SceneKind::Silo => self.silo.as_ref().expect("validated").domain(self),
+        match &self.geometry {
+            Geometry::Box(b) => b.domain(self),
+            Geometry::Incline(g) => incline::domain(self, g, None),
+            Geometry::Intruder(g, i) => incline::domain(self, g, Some(i)),
+            Geometry::Silo(s) => s.domain(self),
         }
     }
 
     /// θ in degrees of an incline or intruder scene.
     pub fn incline_angle(&self) -> Option<f64> {
-        self.incline.as_ref().map(|g| g.theta)
+        self.geometry.incline().map(|g| g.theta)
     }
 
     /// Gravity vector (g = 1) in the scene frame.
     pub fn gravity(&self) -> DVec2 {
-        match self.kind {
-            SceneKind::Incline | SceneKind::Intruder => {
-                let theta = self.incline.as_ref().expect("validated").theta.to_radians();
-                DVec2::new(libm::sin(theta), -libm::cos(theta))
-            }
-            SceneKind::Box | SceneKind::Silo => DVec2::new(0.0, -1.0),
-        }
+        self.geometry.gravity()
     }
 
     /// Runs the scene's preparation protocol from the seed and returns the world at step 0.
     pub fn build(&self) -> Result<World, EngineError> {
         self.validate()?;
         let mut rng = Rng::new(self.seed, 0);
-        let (mobile, fixed) = match self.kind {
-            SceneKind::Box => self
-                .box_geometry
-                .as_ref()
-                .expect("validated")
-                .prepare(self, &mut rng)?,
-            SceneKind::Incline | SceneKind::Intruder => incline::prepare(self, &mut rng)?,
-            SceneKind::Silo => self
-                .silo
-                .as_ref()
-                .expect("validated")
-                .prepare(self, &mut rng)?,
+        let (mobile, fixed) = match &self.geometry {
+            Geometry::Box(b) => b.prepare(self, &mut rng)?,
+            Geometry::Incline(g) => incline::prepare(self, g, None, &mut rng)?,
+            Geometry::Intruder(g, i) => incline::prepare(self, g, Some(i), &mut rng)?,
+            Geometry::Silo(s) => s.prepare(self, &mut rng)?,
         };
         self.world_from_disks(&mobile, &fixed, rng)
     }
@@ -524,16 +450,24 @@ impl SceneSpec {
         rng: Rng,
     ) -> Result<World, EngineError> {
         let particles = Particles::from_disks(mobile, fixed, self.material.density);
-        World::new(self.clone(), self.domain(), self.gravity(), particles, rng)
+        World::new(self.world_config(), particles, rng)
+    }
+
+    /// What a world of this scene is made of besides its state.
+    pub fn world_config(&self) -> WorldConfig {
+        WorldConfig {
+            numerics: self.numerics.clone(),
+            material: self.material.clone(),
+            domain: self.domain(),
+            gravity: self.gravity(),
+        }
     }
 
     /// Base disks a scene always has (the bumpy base), for an init file that omits them.
     pub fn fixed_disks(&self) -> Vec<Disk> {
-        match self.kind {
-            SceneKind::Incline | SceneKind::Intruder => {
-                incline::base_disks(self, &mut Rng::new(self.seed, 1))
-            }
-            _ => Vec::new(),
+        match self.geometry.incline() {
+            Some(g) => incline::base_disks(g, &mut Rng::new(self.seed, 1)),
+            None => Vec::new(),
         }
     }
 
@@ -671,12 +605,12 @@ mod tests {
         let kept =
             SceneSpec::from_toml("version = 2\nkind = \"intruder\"\n[intruder]\nheight = 8.0\n")
                 .unwrap();
-        assert_eq!(kept.intruder.as_ref().unwrap().height, 8.0);
+        assert_eq!(kept.geometry.intruder().unwrap().height, 8.0);
         assert_eq!(kept.version, SCENE_FORMAT);
         let incline = SceneSpec::from_toml("version = 2\nkind = \"incline\"\n").unwrap();
         assert_eq!(incline, SceneSpec::builtin("incline").unwrap());
         let mut full = SceneSpec::builtin("intruder").unwrap();
-        full.intruder.as_mut().unwrap().height = 8.0;
+        full.set("intruder_height", "8").unwrap();
         let old_text = full.to_toml().replace("version = 3", "version = 2");
         let read = SceneSpec::from_toml(&old_text).unwrap();
         assert_eq!(read, full);

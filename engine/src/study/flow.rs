@@ -6,6 +6,7 @@ use crate::cg::averaging::{Averaging, AveragingPlan};
 use crate::cg::fields::{Fields, F};
 use crate::cg::filters::{keep_mask, FilterOptions};
 use crate::error::EngineError;
+use crate::scene::SceneSpec;
 use crate::world::World;
 
 /// A bulk value and its standard error.
@@ -46,6 +47,7 @@ pub fn bulk(fields: &Fields, keep: &[bool], f: F) -> Estimate {
 
 /// Runs `world` for `settle + average` time units and measures the bulk observables.
 pub fn incline_metrics(
+    spec: &SceneSpec,
     mut world: World,
     settle: f64,
     average: f64,
@@ -59,7 +61,7 @@ pub fn incline_metrics(
         time_blocks: 5,
         steady: None,
     };
-    let mut avg = Averaging::new(&world, &plan)?;
+    let mut avg = Averaging::new(spec, &world, &plan)?;
     let start = world.step;
     let steps = avg.remaining_steps(&world);
     avg.run(&mut world, steps)?;
@@ -69,7 +71,7 @@ pub fn incline_metrics(
         surface_distance: Some(10.0),
         max_relative_error: None,
     };
-    let keep = keep_mask(&fields, &world.spec, &opts);
+    let keep = keep_mask(&fields, spec, &opts);
     if !keep.iter().any(|&k| k) {
         return Err(EngineError::Analysis(
             "no bulk cells left after the filters".into(),

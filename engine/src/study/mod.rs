@@ -1,11 +1,9 @@
 //! Measurements behind `grains study accuracy|stability`: analytic binary collisions, elastic-gas
 //! energy drift, steady-flow observables against a reference, and stability limits of dt.
 
-pub mod calibrate;
 pub mod collision;
 pub mod flow;
 pub mod gas;
-pub mod placement;
 pub mod stability;
 
 use crate::domain::{Domain, Wall};
@@ -13,7 +11,7 @@ use crate::error::EngineError;
 use crate::particles::{Disk, Particles};
 use crate::rng::Rng;
 use crate::scene::SceneSpec;
-use crate::world::World;
+use crate::world::{World, WorldConfig};
 use glam::DVec2;
 
 /// A world of explicit disks in a periodic strip of length 40 (y unbounded in practice), with
@@ -32,7 +30,13 @@ pub fn strip_world(
         exit: None,
     };
     let particles = Particles::from_disks(disks, &[], spec.material.density);
-    World::new(spec.clone(), domain, gravity, particles, Rng::new(1, 0))
+    let config = WorldConfig {
+        numerics: spec.numerics.clone(),
+        material: spec.material.clone(),
+        domain,
+        gravity,
+    };
+    World::new(config, particles, Rng::new(1, 0))
 }
 
 /// The flat floor y = 0.

@@ -58,7 +58,7 @@ pub fn is_stable(
         match scenario {
             Scenario::DensePile => {
                 let spec = with_numerics(&pile.0, scheme, dt_over_tc)?;
-                let mut w = spec.world_from_rows(&pile.1)?;
+                let (_, mut w) = spec.world_from_rows(&pile.1)?;
                 let e0 = w.particles.kinetic_energy() + w.elastic_energy();
                 let weight: f64 = w.particles.mass.iter().sum();
                 w.run(libm::round(2.0 / w.dt()) as u64)?;

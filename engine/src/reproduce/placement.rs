@@ -74,8 +74,9 @@ pub fn measure(
     let r = analyse_case(case, acc, filters)?;
     let intruder = r
         .spec
-        .intruder
-        .clone()
+        .geometry
+        .intruder()
+        .cloned()
         .ok_or_else(|| EngineError::Scene("the placement scan needs intruder runs".into()))?;
     let g = &r.fields.grid;
     let nx = g.nx as usize;

@@ -131,12 +131,16 @@ pub struct CalibrationRun {
 pub const ATTACHMENT: &str = "calibration";
 
 impl CalibrationRun {
-    pub fn new(world: &World, plan: &CalibrationPlan) -> Result<CalibrationRun, EngineError> {
+    pub fn new(
+        spec: &SceneSpec,
+        world: &World,
+        plan: &CalibrationPlan,
+    ) -> Result<CalibrationRun, EngineError> {
         plan.validate()?;
         let dt = world.dt();
         let steps = |t: f64| (libm::round(t / dt) as u64).max(1);
-        let grid = CgGrid::for_scene(&world.spec, plan.band)?;
-        let spec_toml = world.spec.identity_toml();
+        let grid = CgGrid::for_scene(spec, plan.band)?;
+        let spec_toml = spec.identity_toml();
         let current = Block::new(0, &grid, world.time(), None);
         Ok(CalibrationRun {
             plan: *plan,
@@ -150,7 +154,7 @@ impl CalibrationRun {
                 header: Header {
                     spec_digest: spec_digest(&spec_toml),
                     spec_toml,
-                    ensemble_seed: world.spec.seed,
+                    ensemble_seed: spec.seed,
                     grid,
                     kind: BlockKind::TimeBlock,
                     settle_time: 0.0,
@@ -228,6 +232,11 @@ impl CalibrationRun {
         let k = self.plan.steady_windows as usize;
         first_steady(&self.windows, k, self.plan.tolerance)
             .is_some_and(|s| self.windows.len() >= s + 1 + self.plan.windows_after as usize)
+    }
+
+    /// The most steps the run may still take (its time limit).
+    pub fn steps_left(&self, world: &World) -> u64 {
+        self.max_steps.saturating_sub(world.step - self.start_step)
     }
 
     /// Steps the world until `finished`, or `limit` steps, whichever comes first.
@@ -491,9 +500,9 @@ mod tests {
             }
         };
         let (mut a, mut b) = (spec.build().unwrap(), spec.build().unwrap());
-        let mut straight = CalibrationRun::new(&a, &long).unwrap();
+        let mut straight = CalibrationRun::new(&spec, &a, &long).unwrap();
         finish(&mut a, &mut straight);
-        let mut extended = CalibrationRun::new(&b, &short).unwrap();
+        let mut extended = CalibrationRun::new(&spec, &b, &short).unwrap();
         finish(&mut b, &mut extended);
         assert!(extended.windows.len() < straight.windows.len());
         assert!(!extended

@@ -1,0 +1,285 @@
+//! What watches a run: each observer sees the world after every step, may end the run, carries
+//! in every checkpoint what the next step needs of it, flushes its files when the driver
+//! writes a checkpoint, and adds its facts to the manifest at the end (as HOOMD's writers and
+//! analyzers hang off one loop). The driver (`runner::drive`) knows none of them by name.
+
+use crate::dump::Dumper;
+use crate::error::{CliError, CliResult};
+use crate::files;
+use grains::cg::averaging::ATTACHMENT;
+use grains::cg::steady::{self, Detection, SteadyCriterion, SteadyDetector};
+use grains::cg::Averaging;
+use grains::{SceneSpec, World};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// Whether the run goes on after an observer has seen a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flow {
+    Continue,
+    /// End the run after this step (every observer has seen it).
+    Stop,
+}
+
+pub trait Observer {
+    /// Sees the world after a step.
+    fn after_step(&mut self, world: &World) -> CliResult<Flow>;
+    /// What the next step needs of this observer, for every checkpoint (name, bytes).
+    fn attachment(&self) -> Option<(String, Vec<u8>)> {
+        None
+    }
+    /// Writes its files so far (at every checkpoint, on a fault and an interruption, at the end).
+    fn flush(&self) -> CliResult<()> {
+        Ok(())
+    }
+    /// At the end of a run that did not fault: its last files and its facts in the manifest.
+    fn finish(&self, _world: &World, _manifest: &mut Value) -> CliResult<()> {
+        Ok(())
+    }
+    /// After the manifest is written: whether the run did what this observer asked of it.
+    fn outcome(&self, _checkpoint: &Path) -> CliResult<()> {
+        Ok(())
+    }
+    /// Added to the command that continues an interrupted run (`--until-steady`).
+    fn resume_flag(&self) -> &'static str {
+        ""
+    }
+}
+
+/// The averaging schedule: samples after every step, carried in every checkpoint, written as
+/// the accumulator at the end; with `stop_when_done`, the run ends with the window.
+pub struct AveragingObserver {
+    pub averaging: Averaging,
+    pub stop_when_done: bool,
+    pub path: PathBuf,
+    pub file: String,
+}
+
+impl Observer for AveragingObserver {
+    fn after_step(&mut self, world: &World) -> CliResult<Flow> {
+        self.averaging.observe(world);
+        let done = self.stop_when_done && self.averaging.remaining_steps(world) == 0;
+        Ok(if done { Flow::Stop } else { Flow::Continue })
+    }
+
+    fn attachment(&self) -> Option<(String, Vec<u8>)> {
+        Some((ATTACHMENT.to_string(), self.averaging.encode()))
+    }
+
+    fn finish(&self, world: &World, manifest: &mut Value) -> CliResult<()> {
+        let a = &self.averaging;
+        files::write_atomic(&self.path, &a.acc.encode())?;
+        let samples: u64 = a.acc.blocks.iter().map(|b| b.samples).sum();
+        manifest["cg"] = json!({
+            "file": self.file,
+            "samples": samples,
+            "blocks": a.acc.blocks.len(),
+            "averaging_complete": world.step >= a.end_step,
+            "settle_time": a.acc.header.settle_time,
+            "average_time": a.acc.header.average_time,
+            "sample_every": a.acc.header.sample_every,
+            "cg_width": a.acc.header.grid.dy,
+        });
+        Ok(())
+    }
+}
+
+/// `--until-steady`: ends the run when the flow meets the criterion; not meeting it within the
+/// run is a failure (after the state is written).
+pub struct SteadyWatch {
+    detector: SteadyDetector,
+    steady_at: Option<f64>,
+}
+
+impl SteadyWatch {
+    /// The detector a resumed checkpoint carries if it follows the same criterion, else a new
+    /// one sampling every 0.1 time units; it may run `steps`.
+    pub fn new(
+        c: &SteadyCriterion,
+        restored: Option<SteadyDetector>,
+        world: &World,
+        steps: u64,
+    ) -> CliResult<SteadyWatch> {
+        let deadline = world.step + steps;
+        let detector = match restored.filter(|d| d.follows(c, world.dt())) {
+            Some(mut d) => {
+                d.deadline_step = deadline;
+                d
+            }
+            None => {
+                let criterion = SteadyCriterion {
+                    max_settle: steps as f64 * world.dt(),
+                    ..*c
+                };
+                let stride = ((0.1 / world.dt()).round() as u64).max(1);
+                SteadyDetector::new(&criterion, world.dt(), world.step, 0, stride)?
+            }
+        };
+        Ok(SteadyWatch {
+            detector,
+            steady_at: None,
+        })
+    }
+}
+
+impl Observer for SteadyWatch {
+    fn after_step(&mut self, world: &World) -> CliResult<Flow> {
+        if self.detector.observe(world) == Detection::Steady {
+            self.steady_at = Some(world.time());
+            return Ok(Flow::Stop);
+        }
+        Ok(Flow::Continue)
+    }
+
+    fn attachment(&self) -> Option<(String, Vec<u8>)> {
+        Some((steady::ATTACHMENT.to_string(), self.detector.encode()))
+    }
+
+    fn finish(&self, world: &World, manifest: &mut Value) -> CliResult<()> {
+        let w = &self.detector;
+        manifest["steady"] = json!({
+            "criterion": "kinetic energy per grain and mean speed, window means: for both, the \
+                          last K within tolerance of their mean and first-to-last drift within \
+                          tolerance",
+            "window": w.window_steps as f64 * world.dt(),
+            "windows": w.windows,
+            "tolerance": w.tolerance,
+            "steady_at_time": self.steady_at,
+            "last_window_means": w.history,
+            "last_window_mean_speeds": w.speed_history,
+        });
+        Ok(())
+    }
+
+    fn outcome(&self, checkpoint: &Path) -> CliResult<()> {
+        let w = &self.detector;
+        match self.steady_at {
+            None => Err(CliError::Failure(format!(
+                "the flow did not become steady within the run (last window means of the kinetic \
+                 energy per grain: {:?}, of the mean speed: {:?}); the state is in {}: resume it \
+                 with --until-steady, or loosen --steady-tolerance",
+                w.history,
+                w.speed_history,
+                checkpoint.display()
+            ))),
+            Some(t) => {
+                eprintln!("steady at t = {t:.2}");
+                Ok(())
+            }
+        }
+    }
+
+    fn resume_flag(&self) -> &'static str {
+        " --until-steady"
+    }
+}
+
+const SERIES_HEADER: &str = "step,time,kinetic_energy,mean_vx,mean_vy,discharged";
+
+fn series_row(world: &World) -> String {
+    let v = world.particles.mean_velocity();
+    format!(
+        "{},{:?},{:?},{:?},{:?},{}\n",
+        world.step,
+        world.time(),
+        world.particles.kinetic_energy(),
+        v.x,
+        v.y,
+        world.discharged
+    )
+}
+
+/// DIR/series.csv: one row every `stride` steps, the starting state first.
+pub struct Series {
+    stride: u64,
+    text: String,
+    path: PathBuf,
+}
+
+impl Series {
+    pub fn new(out: &Path, stride: u64, world: &World) -> Series {
+        let text = format!("{SERIES_HEADER}\n{}", series_row(world));
+        Series {
+            stride,
+            text,
+            path: out.join("series.csv"),
+        }
+    }
+}
+
+impl Observer for Series {
+    fn after_step(&mut self, world: &World) -> CliResult<Flow> {
+        if world.step.is_multiple_of(self.stride) {
+            self.text.push_str(&series_row(world));
+        }
+        Ok(Flow::Continue)
+    }
+
+    fn flush(&self) -> CliResult<()> {
+        files::write_atomic(&self.path, self.text.as_bytes())
+    }
+}
+
+/// DIR/frames/frame-STEP.png every `stride` steps: an animation's frames, all in one view.
+pub struct Frames<'a> {
+    pub stride: u64,
+    pub out: PathBuf,
+    pub spec: &'a SceneSpec,
+    pub speed_max: Option<f64>,
+}
+
+impl Observer for Frames<'_> {
+    fn after_step(&mut self, world: &World) -> CliResult<Flow> {
+        if world.step.is_multiple_of(self.stride) {
+            write_frame(&self.out, self.spec, world, self.speed_max)?;
+        }
+        Ok(Flow::Continue)
+    }
+}
+
+/// The per-particle dump series (`--dump`).
+pub struct Dump<'a>(pub &'a Dumper);
+
+impl Observer for Dump<'_> {
+    fn after_step(&mut self, world: &World) -> CliResult<Flow> {
+        self.0.observe(world)?;
+        Ok(Flow::Continue)
+    }
+}
+
+/// One animation frame: the snapshot figure of the current state, named by its step so that
+/// a resumed run continues the numbering, drawn in the series' view (DIR/frames/view.json,
+/// made at the first frame): every frame has the same size and colour scale.
+fn write_frame(
+    dir: &Path,
+    spec: &SceneSpec,
+    world: &World,
+    speed_max: Option<f64>,
+) -> CliResult<()> {
+    use crate::figures::snapshot::{Snapshot, View};
+    let frames = dir.join("frames");
+    files::create_dir(&frames)?;
+    let view_path = frames.join("view.json");
+    let kept: Option<View> = std::fs::read(&view_path)
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok());
+    let view = match kept {
+        Some(k) => View {
+            speed_max: speed_max.unwrap_or(k.speed_max),
+            ..k
+        },
+        None => View::starting_at(world, speed_max),
+    };
+    if kept != Some(view) {
+        let text = serde_json::to_string_pretty(&view).expect("json") + "\n";
+        files::write_atomic(&view_path, text.as_bytes())?;
+    }
+    let fig = Snapshot {
+        world,
+        scene: spec.kind(),
+        color: "speed".into(),
+        note: String::new(),
+        view: Some(view),
+    };
+    crate::figures::save_as(&fig, &frames.join(format!("frame-{:010}.png", world.step)))
+}
