@@ -10,7 +10,7 @@ use crate::figures::chart::{Chart, Corner, Curve, Panel, Series};
 use crate::figures::{self, ramp};
 use crate::files;
 use crate::runner::observers::{Flow, Observer};
-use crate::runner::{self, RunFiles, RunPlan};
+use crate::runner::{self, RunPlan};
 use grains::reproduce::calibrate::{
     assess, choose, summarise, CalibrationPlan, CalibrationRun, CalibrationScan, RunAssessment,
     SettingSummary, ATTACHMENT, CRITERION,
@@ -270,23 +270,15 @@ fn run_one(
         None
     } else {
         let run_plan = RunPlan {
-            steps: observer.0.steps_left(&world),
-            out: job.dir.clone(),
-            files: RunFiles {
-                manifest: false,
-                label: job.dir.display().to_string(),
-                ..RunFiles::default()
-            },
+            // The scan prints a line per finished run, not each run's progress.
             progress: Some(&|_, _| {}),
-            checkpoint_every,
-            series_stride: 0,
-            until_steady: None,
-            steady_restored: None,
-            frame_stride: 0,
-            frame_speed_max: None,
-            dump: None,
-            stop_after_averaging: false,
-            rerun_hint: Some("rerun the same `grains study calibrate` command".into()),
+            ..RunPlan::bare(
+                observer.0.steps_left(&world),
+                job.dir.clone(),
+                job.dir.display().to_string(),
+                checkpoint_every,
+                "rerun the same `grains study calibrate` command",
+            )
         };
         match runner::drive(spec, &mut world, &run_plan, None, &mut [&mut observer]) {
             Ok(()) => None,

@@ -7,6 +7,9 @@ use std::fmt;
 pub enum CliError {
     BadInput(String),
     Failure(String),
+    /// An `--until-steady` run that ended without meeting its criterion (a failure, exit 1;
+    /// `--make-steady` records such a case instead of stopping).
+    NotSteady(String),
     /// Stopped by a signal after writing a checkpoint: the message says where and how to
     /// resume; the exit code is the shell's convention, 128 + the signal's number.
     Interrupted {
@@ -19,7 +22,7 @@ impl CliError {
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::BadInput(_) => 2,
-            CliError::Failure(_) => 1,
+            CliError::Failure(_) | CliError::NotSteady(_) => 1,
             CliError::Interrupted { signal, .. } => 128 + signal,
         }
     }
@@ -30,6 +33,7 @@ impl fmt::Display for CliError {
         match self {
             CliError::BadInput(m)
             | CliError::Failure(m)
+            | CliError::NotSteady(m)
             | CliError::Interrupted { message: m, .. } => write!(f, "{m}"),
         }
     }

@@ -9,36 +9,15 @@ use crate::figures::{
 };
 use crate::files;
 use grains::integrator::Scheme;
+use grains::study::accuracy::{self, Setting, DEFAULT, REFERENCE};
 use grains::study::flow::{incline_metrics, FlowMetrics};
 use grains::study::stability::{self, Scenario};
-use grains::study::{collision, gas};
 use grains::{SceneSpec, World};
 use plotters::style::RGBColor;
 use rayon::prelude::*;
 use std::fmt::Write;
 use std::path::Path;
 use std::time::Instant;
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Setting {
-    scheme: Scheme,
-    kn: f64,
-    /// t_c / dt.
-    ratio: f64,
-}
-
-impl Setting {
-    fn spec(&self, base: &SceneSpec) -> CliResult<SceneSpec> {
-        let mut s = base.clone();
-        s.set("scheme", self.scheme.name())?;
-        s.set("kn", &format!("{:?}", self.kn))?;
-        s.set("dt", "0")?;
-        s.set("dt_over_tc", &format!("{:?}", 1.0 / self.ratio))?;
-        // The study looks for failures: let the faults, not the guard, say where they are.
-        s.set("dt_guard", "false")?;
-        Ok(s)
-    }
-}
 
 struct Outcome {
     setting: Setting,
@@ -50,17 +29,6 @@ struct Outcome {
     gas_err_per_time: f64,
     flow: Option<FlowMetrics>,
 }
-
-const DEFAULT: Setting = Setting {
-    scheme: Scheme::VelocityVerlet,
-    kn: 1.0e6,
-    ratio: 50.0,
-};
-const REFERENCE: Setting = Setting {
-    scheme: Scheme::VelocityVerlet,
-    kn: 1.0e6,
-    ratio: 200.0,
-};
 
 /// The shipped steady 19° incline (golden/README.md) and its digest.
 const STEADY: &str = concat!(
@@ -80,7 +48,7 @@ pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
     } else {
         (10.0, 20.0, 0.2)
     };
-    let settings = accuracy_settings(quick);
+    let settings = accuracy::settings(quick);
     eprintln!(
         "accuracy study: {} settings, settle {settle} + average {average} time units each",
         settings.len()
@@ -137,30 +105,6 @@ fn starting_state(from: Option<&Path>, quick: bool) -> CliResult<(SceneSpec, Wor
     })
 }
 
-/// The reference first, then every scheme × kn × t_c/dt of the sweep (two with `--quick`).
-fn accuracy_settings(quick: bool) -> Vec<Setting> {
-    let (kns, ratios): (Vec<f64>, Vec<f64>) = if quick {
-        (vec![1.0e6], vec![20.0, 50.0])
-    } else {
-        (
-            vec![1.0e4, 1.0e5, 1.0e6],
-            vec![5.0, 10.0, 20.0, 50.0, 100.0, 200.0],
-        )
-    };
-    let mut settings = vec![REFERENCE];
-    for scheme in Scheme::ALL {
-        for &kn in &kns {
-            for &ratio in &ratios {
-                let s = Setting { scheme, kn, ratio };
-                if s != REFERENCE {
-                    settings.push(s);
-                }
-            }
-        }
-    }
-    settings
-}
-
 /// accuracy.csv: one row per setting, its cost and errors, and its flow against the reference.
 fn accuracy_csv(outcomes: &[Outcome], reference: &FlowMetrics) -> String {
     let mut csv = String::from(
@@ -194,21 +138,7 @@ fn accuracy_csv(outcomes: &[Outcome], reference: &FlowMetrics) -> String {
 /// The flow columns of a row: the values with errors, the errors against the reference, and
 /// whether every difference is within twice the combined noise.
 fn flow_columns(csv: &mut String, f: &FlowMetrics, reference: &FlowMetrics) {
-    let (dv, dp, dm) = errors(f, reference);
-    let noise = |a: f64, b: f64| 2.0 * (a * a + b * b).sqrt();
-    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-    let (di, df) = (
-        rel(f.inertial.value, reference.inertial.value),
-        rel(f.fluidity.value, reference.fluidity.value),
-    );
-    let within = (f.velocity.value - reference.velocity.value).abs()
-        <= noise(f.velocity.error, reference.velocity.error)
-        && dp <= noise(f.phi.error, reference.phi.error)
-        && dm <= noise(f.mu.error, reference.mu.error)
-        && (f.inertial.value - reference.inertial.value).abs()
-            <= noise(f.inertial.error, reference.inertial.error)
-        && (f.fluidity.value - reference.fluidity.value).abs()
-            <= noise(f.fluidity.error, reference.fluidity.error);
+    let c = accuracy::compare(f, reference);
     let values = [
         f.velocity.value,
         f.velocity.error,
@@ -220,24 +150,16 @@ fn flow_columns(csv: &mut String, f: &FlowMetrics, reference: &FlowMetrics) {
         f.inertial.error,
         f.fluidity.value,
         f.fluidity.error,
-        dv,
-        dp,
-        dm,
-        di,
-        df,
+        c.velocity_rel,
+        c.phi_abs,
+        c.mu_abs,
+        c.inertial_rel,
+        c.fluidity_rel,
     ];
     for v in values {
         let _ = write!(csv, ",{v:?}");
     }
-    let _ = writeln!(csv, ",{within}");
-}
-
-fn errors(f: &FlowMetrics, r: &FlowMetrics) -> (f64, f64, f64) {
-    (
-        (f.velocity.value - r.velocity.value).abs() / r.velocity.value.abs(),
-        (f.phi.value - r.phi.value).abs(),
-        (f.mu.value - r.mu.value).abs(),
-    )
+    let _ = writeln!(csv, ",{}", c.within_noise);
 }
 
 fn evaluate(
@@ -265,16 +187,9 @@ fn evaluate(
             return o;
         }
     };
-    if let Ok(c) = collision::disk_disk(&spec, 1.0, 0.5) {
-        let (tc, e) = collision::exact(&spec, c.m_eff);
-        o.restitution_err = (c.restitution - e).abs() / e;
-        o.contact_time_err = (c.contact_time - tc).abs() / tc;
-    }
-    if let Ok(mut g) = gas::elastic_gas(&spec) {
-        if let Ok(err) = gas::worst_energy_error(&mut g, 2.0) {
-            o.gas_err_per_time = err / 2.0;
-        }
-    }
+    let k = accuracy::kernel_errors(&spec);
+    (o.restitution_err, o.contact_time_err, o.gas_err_per_time) =
+        (k.restitution, k.contact_time, k.gas_per_time);
     let t0 = Instant::now();
     let result = spec
         .world_from_rows(rows)
@@ -301,7 +216,7 @@ fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, base: &Path) ->
                 (
                     o.setting,
                     o.wall_per_time,
-                    errors(&f, reference).0.max(1e-4),
+                    accuracy::compare(&f, reference).velocity_rel.max(1e-4),
                 )
             })
         })
@@ -347,12 +262,8 @@ fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, base: &Path) ->
         }
     }
     // Pareto front: no other point is both cheaper and more accurate.
-    let mut front: Vec<(f64, f64)> = pts
-        .iter()
-        .map(|p| (p.1, p.2))
-        .filter(|a| !pts.iter().any(|b| b.1 < a.0 && b.2 < a.1))
-        .collect();
-    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let costs: Vec<(f64, f64)> = pts.iter().map(|p| (p.1, p.2)).collect();
+    let front = accuracy::pareto_front(&costs);
     curves.push(Curve {
         label: "Pareto front".into(),
         color: RGBColor(0, 0, 0),

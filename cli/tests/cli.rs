@@ -1009,3 +1009,50 @@ fn bench_from_a_checkpoint_takes_only_the_settings_a_restored_state_allows() {
         "skin 0.1 / stored 0.4 / 0.8 list {narrower} / {stored} / {wider} pairs per grain"
     );
 }
+
+/// `study decorrelation` on a shipped steady silo for 3 time units: one CSV row per 0.1 time
+/// unit from the start, the height correlation 1 at the start and below 1 after, and the
+/// summary's times; too short a run is bad input naming --time.
+#[test]
+fn study_decorrelation_records_the_series_and_its_times() {
+    let d = tmp("decorrelation");
+    let state = Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/steady/quick/silo-20.ckpt");
+    let out = d.join("dec");
+    let o = grains(&[
+        "study",
+        "--threads",
+        "1",
+        "decorrelation",
+        "--from",
+        s(&state),
+        "--time",
+        "3",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("decorrelation.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert!((30..=32).contains(&rows.len()), "{} rows", rows.len());
+    assert_eq!(rows[0][3], 1.0);
+    assert!(rows.last().unwrap()[3] < 1.0);
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("decorrelation.json")).unwrap()).unwrap();
+    assert!(json["integrated_time_mean_vx"].as_f64().unwrap() > 0.0);
+    let short = grains(&[
+        "study",
+        "decorrelation",
+        "--from",
+        s(&state),
+        "--time",
+        "1",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(short.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&short.stderr).contains("--time"));
+}

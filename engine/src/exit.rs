@@ -3,11 +3,41 @@
 //! positions per height, then moves up by one diameter; deterministic given the state.
 
 use crate::domain::Domain;
-use crate::particles::Particles;
+use crate::integrator::HalfStep;
+use crate::particles::{Load, Particles};
 use crate::rng::Rng;
 use glam::DVec2;
 
 const TRIES_PER_LEVEL: u32 = 32;
+
+/// The exit stage of a step, between the first half of the integration and the neighbour
+/// list: grains below the domain's exit are put back at the top, at rest (their loads and
+/// half-step records cleared), at a free spot drawn from the rng, in index order. Returns how
+/// many went back in (any means the neighbour list must be rebuilt).
+pub fn reinsert_exited(
+    particles: &mut Particles,
+    half_step: &mut [HalfStep],
+    domain: &Domain,
+    rng: &mut Rng,
+) -> u64 {
+    let Some((below_y, insert_y)) = domain.exit.as_ref().map(|e| (e.below_y, e.insert_y)) else {
+        return 0;
+    };
+    let mut count = 0;
+    for (i, half) in half_step.iter_mut().enumerate().take(particles.n_mobile) {
+        if particles.bodies[i].pos.y < below_y {
+            let spot = free_spot(particles, domain, rng, i, insert_y);
+            let b = &mut particles.bodies[i];
+            b.pos = spot;
+            b.vel = DVec2::ZERO;
+            b.omega = 0.0;
+            particles.loads[i] = Load::default();
+            *half = HalfStep::default();
+            count += 1;
+        }
+    }
+    count
+}
 
 pub fn free_spot(
     particles: &Particles,

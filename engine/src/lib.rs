@@ -40,6 +40,11 @@ impl World {
 
     /// A checkpoint of the current state of a world of `spec`, with the given attachments.
     pub fn checkpoint(&self, spec: &SceneSpec, attachments: Vec<(String, Vec<u8>)>) -> Checkpoint {
+        // A world of another spec would be refused on restore (`state_check`); say so here.
+        debug_assert_eq!(
+            spec.n as usize, self.particles.n_mobile,
+            "a world of another spec"
+        );
         Checkpoint {
             engine_version: checkpoint::ENGINE_VERSION.to_string(),
             spec: spec.clone(),

@@ -14,7 +14,7 @@ use crate::integrator::{self, HalfStep};
 use crate::material::Material;
 use crate::neighbors::NeighborList;
 use crate::numerics::{self, Numerics, NumericsSpec};
-use crate::particles::{Body, Load, Particles};
+use crate::particles::{Body, Particles};
 use crate::rng::{Rng, RngState};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -181,7 +181,14 @@ impl World {
             dt,
             parallel,
         );
-        let reinserted = self.reinsert_exited();
+        let reinserted = exit::reinsert_exited(
+            &mut self.particles,
+            &mut self.half_step,
+            &self.domain,
+            &mut self.rng,
+        );
+        self.discharged += reinserted;
+        let reinserted = reinserted > 0;
         observe(Phase::Integrate);
         if reinserted || moved_far {
             self.wrap_positions();
@@ -283,30 +290,6 @@ impl World {
                 &self.law,
             )
         };
-    }
-
-    /// Grains below the exit are put back at the top, at rest, at a free spot drawn from the rng.
-    fn reinsert_exited(&mut self) -> bool {
-        let Some((below_y, insert_y)) = self.domain.exit.as_ref().map(|e| (e.below_y, e.insert_y))
-        else {
-            return false;
-        };
-        let mut any = false;
-        for i in 0..self.particles.n_mobile {
-            if self.particles.bodies[i].pos.y < below_y {
-                let spot =
-                    exit::free_spot(&self.particles, &self.domain, &mut self.rng, i, insert_y);
-                let b = &mut self.particles.bodies[i];
-                b.pos = spot;
-                b.vel = DVec2::ZERO;
-                b.omega = 0.0;
-                self.particles.loads[i] = Load::default();
-                self.half_step[i] = HalfStep::default();
-                self.discharged += 1;
-                any = true;
-            }
-        }
-        any
     }
 
     /// Finds and names the body that failed the health check (slow path).

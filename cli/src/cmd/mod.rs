@@ -1,11 +1,16 @@
-//! One file per command: its arguments (clap) and its `run`; main.rs parses and dispatches.
+//! One file per command (or per family of small ones: `checkpoint`, `tools`, `study`): its
+//! arguments (clap) and its `run`; main.rs parses and dispatches.
 //! Shared here: the `--threads` and `--numerics` options and how a scene is loaded.
 
 pub mod bench;
+pub mod checkpoint;
 pub mod ensemble;
 pub mod fields;
 pub mod reproduce;
 pub mod run;
+pub mod scene;
+pub mod study;
+pub mod tools;
 
 use crate::error::{CliError, CliResult};
 use clap::Args;

@@ -9,9 +9,9 @@ use crate::figures::snapshot::Snapshot;
 use crate::figures::{diverging, ramp, save};
 use crate::files;
 use grains::cg::fields::F;
-use grains::cg::filters::{keep_mask, FilterOptions};
+use grains::cg::filters::{rheology_region, FilterOptions};
 use grains::reproduce::analysis::{Beverloo, CaseResult, CellPoint, GeometryFits, Jackknife};
-use grains::reproduce::streamlines::VelocityGrid;
+use grains::reproduce::streamlines;
 use grains::reproduce::Profile;
 use grains::rheology::FitResult;
 use grains::{SceneKind, World};
@@ -280,7 +280,7 @@ fn maps(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
         let Some(k) = pick(cases, g, preferred) else {
             continue;
         };
-        case_maps(dir, &cases[k], g, tag, &caption, out)?;
+        case_maps(dir, &cases[k], tag, &caption, out)?;
     }
     Ok(())
 }
@@ -290,15 +290,14 @@ fn maps(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
 fn case_maps(
     dir: &Path,
     c: &CaseResult,
-    g: SceneKind,
     tag: &str,
     caption: &str,
     out: &mut Vec<FigureFile>,
 ) -> CliResult<()> {
     let grid = c.fields.grid.clone();
     let (vx, vy) = (flowing(c, F::Vx), flowing(c, F::Vy));
-    let (y_window, seeds) = streamline_seeds(c, g, &grid);
-    let streamlines = streamlines(&grid, &vx, &vy, &seeds);
+    let (y_window, seeds) = streamlines::seeds(&c.spec.geometry, &grid);
+    let streamlines = streamlines::trace_all(&grid, &vx, &vy, &seeds);
     let circles: Vec<(f64, f64, f64)> = c
         .spec
         .geometry
@@ -306,15 +305,7 @@ fn case_maps(
         .map(|i| (i.x, i.height, i.radius))
         .into_iter()
         .collect();
-    // S1/S2 show the region the rheology uses (5 d from boundaries, 10 d below the surface).
-    let region = keep_mask(
-        &c.fields,
-        &c.spec,
-        &FilterOptions {
-            max_relative_error: None,
-            ..FilterOptions::PAPER
-        },
-    );
+    let region = rheology_region(&c.fields, &c.spec);
     let maps = [
         ("fig2", "ψ", flowing(c, F::Psi), (-1.0, 1.0), diverging as fn(f64) -> RGBColor, streamlines.clone(), "Fig. 2: streamlines over the flow-type parameter ψ (1 extension, 0 shear, −1 rotation)"),
         ("figS1", "ε = ∇·v/γ̇", in_region(c, &region, F::Dilation), (-0.1, 0.1), diverging, Vec::new(), "Fig. S1: scaled dilation rate ε = ∇·v/γ̇ in the rheology region"),
@@ -370,61 +361,6 @@ fn in_region(c: &CaseResult, region: &[bool], f: F) -> Vec<f64> {
                 f64::NAN
             }
         })
-        .collect()
-}
-
-/// The rows a case's maps show and the streamlines' seeds: the silo from its floor to just
-/// above the fill, seeded along a line under the fill's top; the intruder's layer up to 20 d,
-/// seeded up the left edge.
-fn streamline_seeds(
-    c: &CaseResult,
-    g: SceneKind,
-    grid: &grains::cg::CgGrid,
-) -> ((f64, f64), Vec<(f64, f64)>) {
-    match g {
-        SceneKind::Silo => {
-            let top = c.spec.geometry.silo().map_or(40.0, |s| s.fill_height);
-            let seeds = (0..)
-                .map(|j| 1.5 + 3.0 * j as f64)
-                .take_while(|x| *x < grid.period)
-                .map(|x| (x, top - 6.0))
-                .collect();
-            ((grid.y0, top + 2.0), seeds)
-        }
-        _ => {
-            let seeds = (0..)
-                .map(|j| 1.0 + 1.5 * j as f64)
-                .take_while(|y| *y < 20.0)
-                .map(|y| (0.25, y))
-                .collect();
-            (
-                (0.0, 20.0_f64.min(grid.y0 + grid.ny as f64 * grid.dy)),
-                seeds,
-            )
-        }
-    }
-}
-
-/// Streamlines of (vx, vy) from each seed; lines end where the flow stagnates: below 2% of
-/// the median speed.
-fn streamlines(
-    grid: &grains::cg::CgGrid,
-    vx: &[f64],
-    vy: &[f64],
-    seeds: &[(f64, f64)],
-) -> Vec<Vec<(f64, f64)>> {
-    let field = VelocityGrid { grid, vx, vy };
-    let mut speeds: Vec<f64> = vx
-        .iter()
-        .zip(vy)
-        .map(|(a, b)| a.hypot(*b))
-        .filter(|s| s.is_finite())
-        .collect();
-    speeds.sort_by(f64::total_cmp);
-    let stagnant = 0.02 * speeds.get(speeds.len() / 2).copied().unwrap_or(0.0);
-    seeds
-        .iter()
-        .map(|s| field.trace(*s, 0.25, 2 * (grid.period as usize + 80) * 4, stagnant))
         .collect()
 }
 

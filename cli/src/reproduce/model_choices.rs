@@ -120,31 +120,23 @@ fn friction_row(scan: Option<&CalibrationScan>) -> Vec<String> {
     ]
 }
 
-/// The incline fit against what a friction law that lets 13.5–19.5° flow steadily must give:
-/// μ_s below the bulk μ = |τ|/P of a 13.5° layer (≈ 1.04 tan 13.5° = 0.250) and μ_m above
-/// tan 19.5° (less 0.02).
+/// The incline fit against what a friction law that lets 13.5–19.5° flow steadily must give
+/// (`grains::reproduce::calibrate::steady_window`).
 fn window_check(fits: &[GeometryFits]) -> String {
-    let bound_s = 0.250;
-    let bound_m = 19.5f64.to_radians().tan() - 0.02;
+    use grains::reproduce::calibrate::steady_window;
+    let bound_m = steady_window::mu_m_min();
     match fits.iter().find(|f| f.name == "incline").map(|f| &f.mu) {
         Some(Ok(r)) => {
             let (ms, mm) = (r.values[0], r.values[1]);
+            let (s_ok, m_ok) = steady_window::holds(r);
             format!(
                 "Incline fit against the window: μ_s = {ms:.4} ± {:.4} ({} the 0.250 a layer \
                  flowing at 13.5° needs) and μ_m = {mm:.4} ± {:.4} ({} tan 19.5° − 0.02 = \
                  {bound_m:.4}).",
                 r.errors[0],
-                if ms <= bound_s {
-                    "at or below"
-                } else {
-                    "ABOVE"
-                },
+                if s_ok { "at or below" } else { "ABOVE" },
                 r.errors[1],
-                if mm >= bound_m {
-                    "at or above"
-                } else {
-                    "BELOW"
-                },
+                if m_ok { "at or above" } else { "BELOW" },
             )
         }
         Some(Err(e)) => format!("Incline fit against the window: no fit ({e})."),

@@ -166,8 +166,11 @@ fn run_from_steady(
         stop_after_averaging: true,
         rerun_hint: Some("rerun the same `grains reproduce` command: it resumes each case".into()),
     };
-    runner::run(spec, &mut world, &plan, Some(averaging))
-        .map_err(|e| CliError::Failure(format!("{}: {e}", case.name)))?;
+    runner::run(spec, &mut world, &plan, Some(averaging)).map_err(|e| match e {
+        // An interruption stays one (its exit status is 128 + the signal).
+        e @ CliError::Interrupted { .. } => e,
+        e => CliError::Failure(format!("{}: {e}", case.name)),
+    })?;
     let acc = finished_acc(&acc_path, &spec_toml, &case.averaging)
         .ok_or_else(|| CliError::Failure(format!("{}: the run wrote no accumulator", case.name)))?;
     Ok(done(acc))

@@ -98,7 +98,7 @@ pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
             let outcome = runner::run(&spec, &mut world, &plan, None);
             let steady_at = match outcome {
                 Ok(()) => Some(world.time()),
-                Err(CliError::Failure(m)) if m.contains("did not become steady") => {
+                Err(CliError::NotSteady(m)) => {
                     eprintln!("{}: {m}", case.name);
                     None
                 }

@@ -264,7 +264,7 @@ fn per_case(s: &Summary, b: &mut Vec<Block>) {
             })
             .collect(),
     });
-    b.push(Block::Para(exclusions(s.results)));
+    b.push(Block::Para(exclusions(s.results, &s.profile.filters())));
     if let Some(p) = s.intruder {
         b.extend(intruder_blocks(p, s.fits));
     }
@@ -368,7 +368,7 @@ fn figures_and_command(s: &Summary, b: &mut Vec<Block>) {
 }
 
 /// What was left out of the averages and fits, and why.
-fn exclusions(results: &[CaseResult]) -> String {
+fn exclusions(results: &[CaseResult], filters: &grains::cg::filters::FilterOptions) -> String {
     let mut parts: Vec<String> = results
         .iter()
         .filter_map(|r| {
@@ -396,12 +396,35 @@ fn exclusions(results: &[CaseResult]) -> String {
             .filter(|r| r.exclusion.is_none() && r.points.is_empty())
             .map(|r| format!("{}: steady, but no cell passes the filters", r.case.name)),
     );
-    let head = "Exclusions: only blocks that met the steady criterion (kinetic energy and mean \
-                speed) are averaged, and an incline out of momentum balance (bulk −σxy/σyy more \
-                than 3 % + 2σ from tan θ; for the intruder, in the cells 5 d above its top) or \
-                creeping (bulk I < 1e-3) keeps no cell; cells within 5 d of a boundary (the silo: of the base line, \
-                over the orifice too) or 10 d of the free surface, or with a relative error above \
-                the cap, are not kept.";
+    use grains::reproduce::analysis::{MIN_INERTIAL, MOMENTUM_TOLERANCE};
+    let within = |d: Option<f64>, what: &str| d.map(|d| format!("within {d} d of {what}"));
+    // 100 × 0.03 is 3.0000000000000004 in binary: percentages rounded to 1e-6.
+    let percent = |x: f64| (1e8 * x).round() / 1e6;
+    let dropped: Vec<String> = [
+        within(
+            filters.boundary_distance,
+            "a boundary (the silo: of the base line, over the orifice too)",
+        ),
+        within(filters.surface_distance, "the free surface"),
+        filters
+            .max_relative_error
+            .map(|e| format!("with a relative error above {} %", percent(e))),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let head = format!(
+        "Exclusions: only blocks that met the steady criterion (kinetic energy and mean \
+         speed) are averaged, and an incline out of momentum balance (bulk −σxy/σyy more \
+         than {} % + 2σ from tan θ; for the intruder, in the cells 5 d above its top) or \
+         creeping (bulk I < {MIN_INERTIAL:e}) keeps no cell; cells {}, are not kept.",
+        percent(MOMENTUM_TOLERANCE),
+        if dropped.is_empty() {
+            "of no filter".to_string()
+        } else {
+            dropped.join(", or ")
+        }
+    );
     if parts.is_empty() {
         format!("{head} Every case's blocks were steady.")
     } else {
@@ -504,10 +527,13 @@ fn intruder_blocks(
                 r.values[2],
                 j.mu_errors[2],
                 100.0 * rel,
-                if rel < 0.5 {
-                    ""
+                if rel < grains::reproduce::analysis::UNDETERMINED_RELATIVE_ERROR {
+                    String::new()
                 } else {
-                    ": not determined (above 50 %)"
+                    format!(
+                        ": not determined (above {:.0} %)",
+                        100.0 * grains::reproduce::analysis::UNDETERMINED_RELATIVE_ERROR
+                    )
                 }
             )
         }

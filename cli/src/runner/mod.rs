@@ -79,6 +79,39 @@ pub struct RunPlan<'a> {
     pub rerun_hint: Option<String>,
 }
 
+impl<'a> RunPlan<'a> {
+    /// A run of `steps` into `out` with none of the plan's own observers (a study brings its
+    /// recorder to `drive`): DIR/state.ckpt every `checkpoint_every` wall seconds and at the
+    /// end, no manifest; `rerun_hint` says how to continue after an interruption.
+    pub fn bare(
+        steps: u64,
+        out: PathBuf,
+        label: String,
+        checkpoint_every: f64,
+        rerun_hint: &str,
+    ) -> RunPlan<'a> {
+        RunPlan {
+            steps,
+            out,
+            files: RunFiles {
+                manifest: false,
+                label,
+                ..RunFiles::default()
+            },
+            progress: None,
+            checkpoint_every,
+            series_stride: 0,
+            until_steady: None,
+            steady_restored: None,
+            frame_stride: 0,
+            frame_speed_max: None,
+            dump: None,
+            stop_after_averaging: false,
+            rerun_hint: Some(rerun_hint.into()),
+        }
+    }
+}
+
 /// Steps the world, writing DIR/state.ckpt and DIR/manifest.json at the end (and on faults);
 /// with an averaging schedule, samples after every step, carries the accumulator in every
 /// checkpoint, and writes DIR/cg.acc at the end.

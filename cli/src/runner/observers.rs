@@ -154,7 +154,7 @@ impl Observer for SteadyWatch {
     fn outcome(&self, checkpoint: &Path) -> CliResult<()> {
         let w = &self.detector;
         match self.steady_at {
-            None => Err(CliError::Failure(format!(
+            None => Err(CliError::NotSteady(format!(
                 "the flow did not become steady within the run (last window means of the kinetic \
                  energy per grain: {:?}, of the mean speed: {:?}); the state is in {}: resume it \
                  with --until-steady, or loosen --steady-tolerance",

@@ -64,6 +64,16 @@ pub fn surface_heights(fields: &Fields) -> Vec<f64> {
         .collect()
 }
 
+/// The region the rheology uses, without the error cap (the paper's Figs. S1 and S2 show it):
+/// 5 d from every boundary, 10 d below the free surface, where there are grains.
+pub fn rheology_region(fields: &Fields, spec: &SceneSpec) -> Vec<bool> {
+    let opts = FilterOptions {
+        max_relative_error: None,
+        ..FilterOptions::PAPER
+    };
+    keep_mask(fields, spec, &opts)
+}
+
 /// For each cell, whether it passes the filters.
 pub fn keep_mask(fields: &Fields, spec: &SceneSpec, opts: &FilterOptions) -> Vec<bool> {
     let g = &fields.grid;

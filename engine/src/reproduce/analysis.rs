@@ -8,7 +8,7 @@ use crate::cg::filters::{keep_mask, surface_heights, FilterOptions, BASE_TOP};
 use crate::cg::Accumulator;
 use crate::rheology::linear::{fit_linear, LinearFit};
 use crate::rheology::{fit_mu_of_i, fit_phi_of_i, FitResult, Point};
-use crate::scene::{SceneKind, SceneSpec, SiloGeometry};
+use crate::scene::{Geometry, SceneKind, SceneSpec, SiloGeometry};
 use crate::study::flow::{bulk, Estimate};
 
 /// One kept cell: position and the rheological quantities with errors.
@@ -190,20 +190,17 @@ fn exclusion_of(
     let mut exclusion = (steady_blocks == 0)
         .then(|| "no block met the steady criterion (energy and mean speed)".to_string());
     if steady_blocks > 0 {
-        match case.geometry {
-            SceneKind::Incline => {
+        match &spec.geometry {
+            Geometry::Incline(_) => {
                 exclusion = exclusion
                     .or(momentum_exclusion(case.parameter, ratio))
                     .or(creep_exclusion(inertial));
             }
             // The intruder's layer obeys the incline's balance in the bands above it.
-            SceneKind::Intruder => {
+            Geometry::Intruder(_, i) => {
                 let g = &fields.grid;
                 let nx = g.nx as usize;
-                let top = spec
-                    .geometry
-                    .intruder()
-                    .map_or(0.0, |i| i.height + i.radius);
+                let top = i.height + i.radius;
                 let above: Vec<bool> = (0..keep.len())
                     .map(|c| keep[c] && g.center((c % nx) as u32, (c / nx) as u32).1 >= top + 5.0)
                     .collect();
@@ -441,8 +438,19 @@ pub fn fit_laws(
     Result<FitResult, crate::EngineError>,
     Result<FitResult, crate::EngineError>,
 ) {
-    (fit_mu_of_i(&sanitize(mu)), fit_phi_of_i(&sanitize(phi)))
+    (fit_mu_law(mu), fit_phi_of_i(&sanitize(phi)))
 }
+
+/// The μ(I) fit of the one fit policy (`fit_laws`, the calibration's per-run bulk points too):
+/// a point without an error gets the median error of the others, points without a positive,
+/// finite I are dropped.
+pub fn fit_mu_law(points: Vec<Point>) -> Result<FitResult, crate::EngineError> {
+    fit_mu_of_i(&sanitize(points))
+}
+
+/// A fitted parameter whose relative (jackknife) error reaches this is reported as not
+/// determined (the intruder's pooled I₀ in the report).
+pub const UNDETERMINED_RELATIVE_ERROR: f64 = 0.5;
 
 /// Relative tolerance of the incline's momentum-balance test (plus twice the measured error).
 pub const MOMENTUM_TOLERANCE: f64 = 0.03;

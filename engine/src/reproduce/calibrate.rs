@@ -22,7 +22,7 @@ use crate::cg::filters::{keep_mask, FilterOptions};
 use crate::cg::grid::CgGrid;
 use crate::cg::steady::is_steady;
 use crate::error::EngineError;
-use crate::rheology::fit::{fit_mu_of_i, FitResult, Point};
+use crate::rheology::fit::{FitResult, Point};
 use crate::scene::SceneSpec;
 use crate::study::flow::{bulk, Estimate};
 use crate::world::World;
@@ -398,7 +398,7 @@ pub fn summarise(gamma_t: f64, runs: &[(f64, RunAssessment)]) -> SettingSummary 
         })
         .collect();
     let fit = (steady.len() >= 2)
-        .then(|| fit_mu_of_i(&points).ok())
+        .then(|| crate::reproduce::analysis::fit_mu_law(points).ok())
         .flatten();
     let phi = (!steady.is_empty())
         .then(|| steady.iter().map(|a| a.phi.value).sum::<f64>() / steady.len() as f64);
@@ -464,6 +464,24 @@ pub fn choose(summaries: &[SettingSummary]) -> Option<&SettingSummary> {
         let count = |s: &SettingSummary| s.angles.iter().filter(|x| x.1).count();
         lo(a).total_cmp(&lo(b)).then(count(b).cmp(&count(a)))
     })
+}
+
+/// What the incline's μ(I) fit must give for a friction law that lets 13.5–19.5° flow
+/// steadily: μ_s below the bulk μ = |τ|/P of a 13.5° layer (≈ 1.04 tan 13.5° = 0.250) and μ_m
+/// above tan 19.5° less 0.02. The report's Model-choices row checks the fit against it.
+pub mod steady_window {
+    use crate::rheology::fit::FitResult;
+
+    pub const MU_S_MAX: f64 = 0.250;
+
+    pub fn mu_m_min() -> f64 {
+        libm::tan(19.5f64.to_radians()) - 0.02
+    }
+
+    /// Whether μ_s and μ_m (the fit's first two values) lie on the window's side of each bound.
+    pub fn holds(fit: &FitResult) -> (bool, bool) {
+        (fit.values[0] <= MU_S_MAX, fit.values[1] >= mu_m_min())
+    }
 }
 
 #[cfg(test)]

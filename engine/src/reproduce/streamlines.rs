@@ -3,6 +3,7 @@
 //! stopping where the field is undefined, the flow stagnates or the line leaves the grid.
 
 use crate::cg::CgGrid;
+use crate::scene::Geometry;
 
 pub struct VelocityGrid<'a> {
     pub grid: &'a CgGrid,
@@ -67,6 +68,57 @@ impl VelocityGrid<'_> {
         }
         line
     }
+}
+
+/// The rows a case's maps show and the streamlines' seeds: the silo from its floor to just
+/// above the fill, seeded along a line 6 d under the fill's top, every 3 d; an incline or
+/// intruder layer up to 20 d, seeded up the left edge every 1.5 d.
+pub fn seeds(geometry: &Geometry, grid: &CgGrid) -> ((f64, f64), Vec<(f64, f64)>) {
+    match geometry {
+        Geometry::Silo(s) => {
+            let top = s.fill_height;
+            let seeds = (0..)
+                .map(|j| 1.5 + 3.0 * j as f64)
+                .take_while(|x| *x < grid.period)
+                .map(|x| (x, top - 6.0))
+                .collect();
+            ((grid.y0, top + 2.0), seeds)
+        }
+        _ => {
+            let seeds = (0..)
+                .map(|j| 1.0 + 1.5 * j as f64)
+                .take_while(|y| *y < 20.0)
+                .map(|y| (0.25, y))
+                .collect();
+            (
+                (0.0, 20.0_f64.min(grid.y0 + grid.ny as f64 * grid.dy)),
+                seeds,
+            )
+        }
+    }
+}
+
+/// Streamlines of (vx, vy) from each seed, in steps of 0.25 d; lines end where the flow
+/// stagnates: below 2 % of the median speed.
+pub fn trace_all(
+    grid: &CgGrid,
+    vx: &[f64],
+    vy: &[f64],
+    seeds: &[(f64, f64)],
+) -> Vec<Vec<(f64, f64)>> {
+    let field = VelocityGrid { grid, vx, vy };
+    let mut speeds: Vec<f64> = vx
+        .iter()
+        .zip(vy)
+        .map(|(a, b)| libm::hypot(*a, *b))
+        .filter(|s| s.is_finite())
+        .collect();
+    speeds.sort_by(f64::total_cmp);
+    let stagnant = 0.02 * speeds.get(speeds.len() / 2).copied().unwrap_or(0.0);
+    seeds
+        .iter()
+        .map(|s| field.trace(*s, 0.25, 2 * (grid.period as usize + 80) * 4, stagnant))
+        .collect()
 }
 
 #[cfg(test)]

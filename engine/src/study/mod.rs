@@ -1,7 +1,9 @@
 //! Measurements behind `grains study accuracy|stability`: analytic binary collisions, elastic-gas
 //! energy drift, steady-flow observables against a reference, and stability limits of dt.
 
+pub mod accuracy;
 pub mod collision;
+pub mod decorrelation;
 pub mod flow;
 pub mod gas;
 pub mod stability;

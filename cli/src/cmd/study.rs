@@ -1,0 +1,68 @@
+//! `grains study`: accuracy, stability, the friction calibration, the intruder placement
+//! scan and the quick-against-paper numerics comparison.
+
+use crate::error::CliResult;
+use crate::{calibrate, decorrelation, numerics_cmd, placement, study};
+use clap::{Args, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct StudyArgs {
+    /// Worker threads of every study (default: all cores). Never changes a bit.
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
+    #[command(subcommand)]
+    which: StudyKind,
+}
+
+#[derive(Subcommand)]
+enum StudyKind {
+    /// Scan the friction law's gamma_t on the incline at several angles: steady or not, time to
+    /// steady, lowest steady angle, mu_s and phi per setting; calibrate.csv + chart in DIR
+    /// (resumable: finished runs are kept).
+    Calibrate(calibrate::CalibrateArgs),
+    /// Analyse an intruder height scan (scripts/intruder-scan.sh): psi just above the
+    /// intruder, stagnant area, span of I and the mu(I) fit's I0 per height, and the default
+    /// height by the stated rule; placement.json/csv/md in --out.
+    IntruderPlacement(placement::PlacementArgs),
+    /// Compare two accumulators of one quick-plan case averaged alike under two numerics (the
+    /// report's quick-against-paper table and Holm's test, for any pair).
+    NumericsCompare(numerics_cmd::NumericsArgs),
+    /// How long a steady state takes to forget its configuration: integrated autocorrelation
+    /// times of the bulk observables and the 1/e time of the grains' height correlation
+    /// (decorrelation.csv/json in --out); the branch time of replicas from a mother state.
+    Decorrelation(decorrelation::DecorrelationArgs),
+    /// Sweep t_c/dt, kn and scheme; cost and errors (collision, gas, steady incline flow).
+    Accuracy {
+        /// A steady incline checkpoint to start every setting from (default: the shipped
+        /// golden/steady/incline19.ckpt, digest-checked).
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Two settings on a small incline: checks the pipeline, not the numbers.
+        #[arg(long)]
+        quick: bool,
+        /// Output directory (accuracy.csv, accuracy.svg, accuracy.png).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Largest stable dt/t_c per scheme for a dense pile and a high-speed impact.
+    Stability {
+        /// Coarse bisection (30 %): checks the pipeline.
+        #[arg(long)]
+        quick: bool,
+        /// Output directory (stability.csv, stability.svg, stability.png).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+pub fn run(a: StudyArgs) -> CliResult<()> {
+    match a.which {
+        StudyKind::Accuracy { from, quick, out } => study::accuracy(from.as_deref(), quick, &out),
+        StudyKind::Stability { quick, out } => study::stability(quick, &out),
+        StudyKind::Calibrate(a) => calibrate::run(&a),
+        StudyKind::IntruderPlacement(a) => placement::run(&a),
+        StudyKind::NumericsCompare(a) => numerics_cmd::run(&a),
+        StudyKind::Decorrelation(a) => decorrelation::run(&a),
+    }
+}
