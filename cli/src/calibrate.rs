@@ -301,8 +301,12 @@ struct Recording(CalibrationRun);
 
 impl Observer for Recording {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
+        let windows = self.0.windows.len();
         self.0.observe(world);
-        Ok(if self.0.finished(world) {
+        // Only a closed window can make the run steady (the time limit is the driver's
+        // `steps`): the criterion's scan of the windows runs once per window, not per step.
+        let closed = self.0.windows.len() > windows;
+        Ok(if closed && self.0.finished(world) {
             Flow::Stop
         } else {
             Flow::Continue

@@ -60,6 +60,12 @@ impl Observer for Recorder {
 }
 
 pub fn run(a: &DecorrelationArgs) -> CliResult<()> {
+    if a.time < 2.0 {
+        return Err(CliError::BadInput(format!(
+            "invalid --time = {}: allowed at least 2 time units (20 samples)",
+            a.time
+        )));
+    }
     let ck = files::read_checkpoint(&a.from)?;
     let mut world = World::restore(&ck)?;
     let every = 0.1;
@@ -83,12 +89,6 @@ pub fn run(a: &DecorrelationArgs) -> CliResult<()> {
 }
 
 fn report(a: &DecorrelationArgs, rows: &[[f64; 4]], dt: f64) -> CliResult<()> {
-    if rows.len() < 20 {
-        return Err(CliError::BadInput(format!(
-            "invalid --time = {}: allowed at least 2 time units (20 samples)",
-            a.time
-        )));
-    }
     let mut csv = String::from("t,kinetic_energy_per_grain,mean_vx,height_correlation\n");
     for r in rows {
         let _ = writeln!(csv, "{:?},{:?},{:?},{:?}", r[0], r[1], r[2], r[3]);

@@ -460,8 +460,6 @@ fn run_replica(
     };
     let (ckpt_name, acc_name) = replica_names(k);
     let run_plan = RunPlan {
-        steps: averaging.remaining_steps(&world),
-        out: dir.to_path_buf(),
         files: RunFiles {
             checkpoint: ckpt_name,
             accumulator: acc_name,
@@ -470,15 +468,14 @@ fn run_replica(
             label: format!("replica {k}"),
         },
         progress: Some(&show),
-        checkpoint_every: plan.checkpoint_every,
-        series_stride: 0,
-        frame_stride: 0,
-        frame_speed_max: None,
-        dump: None,
-        until_steady: None,
-        steady_restored: None,
         stop_after_averaging: true,
-        rerun_hint: Some("rerun the same command".into()),
+        ..RunPlan::bare(
+            averaging.remaining_steps(&world),
+            dir.to_path_buf(),
+            format!("replica {k}"),
+            plan.checkpoint_every,
+            "rerun the same command",
+        )
     };
     let outcome = runner::run(&spec, &mut world, &run_plan, Some(averaging));
     if let Some(b) = &bar {

@@ -36,6 +36,20 @@ fn config() -> bincode::config::Configuration {
 }
 
 impl Checkpoint {
+    /// A checkpoint of this build: `state` of a world of `spec`, with what the run's next step
+    /// reads besides the world (`attachments`: averaging, detectors, records).
+    pub fn new(
+        spec: &SceneSpec,
+        state: WorldState,
+        attachments: Vec<(String, Vec<u8>)>,
+    ) -> Checkpoint {
+        Checkpoint {
+            engine_version: ENGINE_VERSION.to_string(),
+            spec: spec.clone(),
+            body: Body { state, attachments },
+        }
+    }
+
     pub fn attachment(&self, name: &str) -> Option<&[u8]> {
         self.body
             .attachments

@@ -45,14 +45,7 @@ impl World {
             spec.n as usize, self.particles.n_mobile,
             "a world of another spec"
         );
-        Checkpoint {
-            engine_version: checkpoint::ENGINE_VERSION.to_string(),
-            spec: spec.clone(),
-            body: checkpoint::Body {
-                state: self.state(),
-                attachments,
-            },
-        }
+        Checkpoint::new(spec, self.state(), attachments)
     }
 
     /// The world a checkpoint describes, ready to continue bit for bit.

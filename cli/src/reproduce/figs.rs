@@ -36,21 +36,6 @@ pub struct Inputs<'a> {
     pub filters: FilterOptions,
 }
 
-/// The filters in words, for captions.
-fn filter_words(f: &FilterOptions) -> String {
-    let mut parts = Vec::new();
-    if let Some(b) = f.boundary_distance {
-        parts.push(format!("{b} d from boundaries"));
-    }
-    if let Some(s) = f.surface_distance {
-        parts.push(format!("{s} d below the surface"));
-    }
-    if let Some(e) = f.max_relative_error {
-        parts.push(format!("relative errors ≤ {}%", 100.0 * e));
-    }
-    parts.join(", ")
-}
-
 /// Colour of a case: a family per geometry, darker for larger θ or D_o.
 fn case_color(cases: &[CaseResult], k: usize) -> RGBColor {
     let g = cases[k].case.geometry;
@@ -398,7 +383,7 @@ fn fig3a(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()
         caption: caption.clone(),
         inset_right: false,
     };
-    push(out, "fig3a-mu-I", format!("Fig. 3a: μ against I in the kept cells of every case ({}), with the μ(I) fit per geometry; inset: μ against ψ (silo and intruder). {caption}", filter_words(&inputs.filters)), save(&fig, &dir.join("fig3a-mu-I"))?);
+    push(out, "fig3a-mu-I", format!("Fig. 3a: μ against I in the kept cells of every case ({}), with the μ(I) fit per geometry; inset: μ against ψ (silo and intruder). {caption}", super::filter_words(&inputs.filters)), save(&fig, &dir.join("fig3a-mu-I"))?);
     Ok(())
 }
 

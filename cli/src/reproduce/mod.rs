@@ -283,3 +283,18 @@ fn check_verdicts(
         )))
     }
 }
+
+/// The filters in words, for the figure captions and the report's exclusions.
+pub fn filter_words(f: &grains::cg::filters::FilterOptions) -> String {
+    let mut parts = Vec::new();
+    if let Some(b) = f.boundary_distance {
+        parts.push(format!("{b} d from boundaries"));
+    }
+    if let Some(s) = f.surface_distance {
+        parts.push(format!("{s} d below the surface"));
+    }
+    if let Some(e) = f.max_relative_error {
+        parts.push(format!("relative errors ≤ {}%", 100.0 * e));
+    }
+    parts.join(", ")
+}

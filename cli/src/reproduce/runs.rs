@@ -149,22 +149,18 @@ fn run_from_steady(
         }
     };
     let plan = RunPlan {
-        steps: averaging.remaining_steps(&world),
         files: crate::runner::RunFiles {
             label: case.name.clone(),
             ..Default::default()
         },
-        progress: None,
-        out: dir.clone(),
-        checkpoint_every: opts.checkpoint_every,
-        series_stride: 0,
-        frame_stride: 0,
-        frame_speed_max: None,
-        dump: None,
-        until_steady: None,
-        steady_restored: None,
         stop_after_averaging: true,
-        rerun_hint: Some("rerun the same `grains reproduce` command: it resumes each case".into()),
+        ..RunPlan::bare(
+            averaging.remaining_steps(&world),
+            dir.clone(),
+            case.name.clone(),
+            opts.checkpoint_every,
+            "rerun the same `grains reproduce` command: it resumes each case",
+        )
     };
     runner::run(spec, &mut world, &plan, Some(averaging)).map_err(|e| match e {
         // An interruption stays one (its exit status is 128 + the signal).

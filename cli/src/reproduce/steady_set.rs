@@ -78,22 +78,19 @@ pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
             let c = case.steady_generation();
             let work = out.join(format!("{}.run", case.name));
             let plan = RunPlan {
-                steps: (c.max_settle / world.dt()).round() as u64,
                 files: runner::RunFiles {
                     label: case.name.clone(),
                     ..Default::default()
                 },
-                progress: None,
-                out: work.clone(),
-                checkpoint_every: 60.0,
                 series_stride: ((1.0 / world.dt()).round() as u64).max(1),
-                frame_stride: 0,
-                frame_speed_max: None,
-                dump: None,
                 until_steady: Some(c),
-                steady_restored: None,
-                stop_after_averaging: false,
-                rerun_hint: Some("rerun `--make-steady`: it makes this case over".into()),
+                ..RunPlan::bare(
+                    (c.max_settle / world.dt()).round() as u64,
+                    work.clone(),
+                    case.name.clone(),
+                    60.0,
+                    "rerun `--make-steady`: it makes this case over",
+                )
             };
             let outcome = runner::run(&spec, &mut world, &plan, None);
             let steady_at = match outcome {

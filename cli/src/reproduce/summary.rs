@@ -397,33 +397,17 @@ fn exclusions(results: &[CaseResult], filters: &grains::cg::filters::FilterOptio
             .map(|r| format!("{}: steady, but no cell passes the filters", r.case.name)),
     );
     use grains::reproduce::analysis::{MIN_INERTIAL, MOMENTUM_TOLERANCE};
-    let within = |d: Option<f64>, what: &str| d.map(|d| format!("within {d} d of {what}"));
     // 100 × 0.03 is 3.0000000000000004 in binary: percentages rounded to 1e-6.
     let percent = |x: f64| (1e8 * x).round() / 1e6;
-    let dropped: Vec<String> = [
-        within(
-            filters.boundary_distance,
-            "a boundary (the silo: of the base line, over the orifice too)",
-        ),
-        within(filters.surface_distance, "the free surface"),
-        filters
-            .max_relative_error
-            .map(|e| format!("with a relative error above {} %", percent(e))),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
     let head = format!(
         "Exclusions: only blocks that met the steady criterion (kinetic energy and mean \
          speed) are averaged, and an incline out of momentum balance (bulk −σxy/σyy more \
          than {} % + 2σ from tan θ; for the intruder, in the cells 5 d above its top) or \
-         creeping (bulk I < {MIN_INERTIAL:e}) keeps no cell; cells {}, are not kept.",
+         creeping (bulk I < {MIN_INERTIAL:e}) keeps no cell; of the others, only cells within \
+         the filters ({}; the silo's distance to a boundary is to its base line, over the \
+         orifice too) are kept.",
         percent(MOMENTUM_TOLERANCE),
-        if dropped.is_empty() {
-            "of no filter".to_string()
-        } else {
-            dropped.join(", or ")
-        }
+        super::filter_words(filters)
     );
     if parts.is_empty() {
         format!("{head} Every case's blocks were steady.")

@@ -12,7 +12,7 @@ use crate::files;
 use crate::manifest;
 use grains::cg::steady::{SteadyCriterion, SteadyDetector};
 use grains::cg::Averaging;
-use grains::checkpoint::{Body, Checkpoint, ENGINE_VERSION};
+use grains::checkpoint::Checkpoint;
 use grains::{SceneSpec, World, WorldState};
 use observers::{AveragingObserver, Dump, Flow, Frames, Observer, Series, SteadyWatch};
 use progress::Progress;
@@ -335,14 +335,7 @@ fn write_state(
     state: &WorldState,
     attachments: Vec<(String, Vec<u8>)>,
 ) -> CliResult<World> {
-    let ck = Checkpoint {
-        engine_version: ENGINE_VERSION.to_string(),
-        spec: spec.clone(),
-        body: Body {
-            state: state.clone(),
-            attachments,
-        },
-    };
+    let ck = Checkpoint::new(spec, state.clone(), attachments);
     files::write_atomic(path, &ck.encode())?;
     Ok(World::restore(&ck)?)
 }

@@ -239,18 +239,6 @@ impl CalibrationRun {
         self.max_steps.saturating_sub(world.step - self.start_step)
     }
 
-    /// Steps the world until `finished`, or `limit` steps, whichever comes first.
-    pub fn advance(&mut self, world: &mut World, limit: u64) -> Result<(), EngineError> {
-        for _ in 0..limit {
-            if self.finished(world) {
-                break;
-            }
-            world.step()?;
-            self.observe(world);
-        }
-        Ok(())
-    }
-
     pub fn encode(&self) -> Vec<u8> {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
     }
@@ -512,9 +500,11 @@ mod tests {
             max_time: 0.2,
             ..long
         };
+        // What `grains study calibrate` does through the run driver: step, record, until done.
         let finish = |world: &mut World, run: &mut CalibrationRun| {
             while !run.finished(world) {
-                run.advance(world, 1000).unwrap();
+                world.step().unwrap();
+                run.observe(world);
             }
         };
         let (mut a, mut b) = (spec.build().unwrap(), spec.build().unwrap());
