@@ -250,6 +250,7 @@ fn ensemble_rows(
                     steady: None,
                     ..*plan
                 },
+                None,
             )?;
             let left = a.remaining_steps(&w);
             a.run(&mut w, left)?;

@@ -30,6 +30,9 @@ pub struct EnsemblePlan {
     pub keep_end_state: bool,
     /// Start over the replicas of this shard that were made with other settings.
     pub restart: bool,
+    /// Branch every replica from this mother state (the averaging plan's settle is then the
+    /// branch time) instead of preparing each.
+    pub mother: Option<grains::branch::Mother>,
 }
 
 /// What one replica cost in this invocation.
@@ -119,6 +122,14 @@ fn check_identity(
     Ok(())
 }
 
+/// The mother of an ensemble of `spec` from the checkpoint at `path` (refused if it is of
+/// another case, naming the difference).
+pub fn load_mother(spec: &SceneSpec, path: &Path, kick: f64) -> CliResult<grains::branch::Mother> {
+    let ck = files::read_checkpoint(path)?;
+    grains::branch::Mother::new(spec, &ck.spec, ck.body.state, kick)
+        .map_err(|e| CliError::BadInput(format!("--start-from {}: {e}", path.display())))
+}
+
 pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     if plan.replicas == 0 {
         return Err(CliError::BadInput(
@@ -127,7 +138,12 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     }
     let dir = plan.out.join("replicas");
     files::create_dir(&dir)?;
-    let identity = replica_header(&plan.spec, plan.replicas, &plan.averaging)?;
+    let identity = replica_header(
+        &plan.spec,
+        plan.replicas,
+        &plan.averaging,
+        plan.mother.as_ref(),
+    )?;
     let digest = identity.spec_digest.clone();
     let range = plan.shard.replicas(plan.replicas);
     // Only this shard's replicas: shards sharing the folder never touch each other's files.
@@ -417,7 +433,13 @@ fn run_replica(
             (ck.spec.clone(), World::restore(&ck)?, avg, true)
         }
         Err(_) => {
-            let (s, w, a) = start_replica(&plan.spec, plan.replicas, k, &plan.averaging)?;
+            let (s, w, a) = start_replica(
+                &plan.spec,
+                plan.replicas,
+                k,
+                &plan.averaging,
+                plan.mother.as_ref(),
+            )?;
             (s, w, a, false)
         }
     };

@@ -9,6 +9,7 @@ mod cmd;
 mod decorrelation;
 mod dump;
 mod ensemble;
+mod equivalence_cmd;
 mod error;
 mod fields_out;
 mod figures;

@@ -547,6 +547,130 @@ fn ensemble_merge_is_byte_identical_for_any_shard_layout_order_and_thread_count(
 }
 
 #[test]
+fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another_mother() {
+    let d = tmp("branched");
+    // The mother: the ensemble's box, run on a little.
+    let o = grains(&[
+        "run",
+        "--scene",
+        "box",
+        "--set",
+        "n=150",
+        "--steps",
+        "2000",
+        "--out",
+        s(&d.join("mother")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mother = d.join("mother/state.ckpt");
+    let branched = |dir: &Path, extra: &[&str]| {
+        let mut args = vec!["--start-from", s(&mother), "--branch-time", "0.1"];
+        args.extend_from_slice(extra);
+        let mut full = vec![
+            "ensemble",
+            "--scene",
+            "box",
+            "--set",
+            "n=150",
+            "--replicas",
+            "4",
+            "--average",
+            "0.2",
+            "--sample-every",
+            "0.05",
+            "--out",
+            s(dir),
+        ];
+        full.extend(args);
+        grains(&full)
+    };
+    assert!(branched(&d.join("one"), &[]).status.success());
+    let reference = std::fs::read(d.join("one/part-1-of-1.acc")).unwrap();
+    for i in 1..=2 {
+        let o = branched(
+            &d.join("two"),
+            &["--shard", &format!("{i}/2"), "--threads", "1"],
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let merged = d.join("merged.acc");
+    let o = grains(&[
+        "merge",
+        s(&d.join("two/part-1-of-2.acc")),
+        s(&d.join("two/part-2-of-2.acc")),
+        "--out",
+        s(&merged),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        reference,
+        "shards changed the bytes"
+    );
+    // Branched replicas are not prepared ones: another part, and the same folder is refused.
+    ensemble(&d.join("prepared"), &[]);
+    assert_ne!(
+        std::fs::read(d.join("prepared/part-1-of-1.acc")).unwrap(),
+        reference
+    );
+    assert_bad_input(
+        &grains(&[
+            "ensemble",
+            "--scene",
+            "box",
+            "--set",
+            "n=150",
+            "--replicas",
+            "4",
+            "--settle",
+            "0.1",
+            "--average",
+            "0.2",
+            "--sample-every",
+            "0.05",
+            "--out",
+            s(&d.join("one")),
+        ]),
+        "start-from: branched from mother",
+    );
+    // A mother of another case is refused before anything runs.
+    let o = grains(&[
+        "ensemble",
+        "--scene",
+        "box",
+        "--set",
+        "n=151",
+        "--replicas",
+        "2",
+        "--average",
+        "0.2",
+        "--start-from",
+        s(&mother),
+        "--branch-time",
+        "0.1",
+        "--out",
+        s(&d.join("bad")),
+    ]);
+    assert_bad_input(&o, "of another case than the ensemble");
+    // --branch-time needs --start-from, and --settle does not go with it.
+    assert!(!grains(&[
+        "ensemble",
+        "--scene",
+        "box",
+        "--replicas",
+        "2",
+        "--average",
+        "0.2",
+        "--branch-time",
+        "1",
+        "--out",
+        s(&d.join("bad")),
+    ])
+    .status
+    .success());
+}
+
+#[test]
 fn ensemble_killed_at_random_moments_resumes_to_the_same_bytes() {
     let d = tmp("kill");
     let args = |dir: &Path| -> Vec<String> {

@@ -1,7 +1,10 @@
 //! Replica ensembles: seeds, shards, and the replica worlds. Replica k of an ensemble with seed
 //! S runs the ensemble's scene with seed `rng::replica_seed(S, k)`, whatever shard or thread
-//! runs it, so its bits — and its accumulator block — are the same everywhere.
+//! runs it, so its bits — and its accumulator block — are the same everywhere. It starts from
+//! its own preparation, or (with a mother) from the mother's state kicked by that seed
+//! (`branch.rs`).
 
+use crate::branch::Mother;
 use crate::cg::averaging::{Averaging, AveragingPlan};
 use crate::error::EngineError;
 use crate::rng::replica_seed;
@@ -51,16 +54,21 @@ pub fn replica_spec(ensemble: &SceneSpec, k: u64) -> SceneSpec {
     spec
 }
 
-/// Replica `k` at step 0 with its averaging schedule.
+/// Replica `k` at its start (step 0 of its preparation, or the mother's step) with its
+/// averaging schedule (with a mother, `plan.settle_time` is the branch time).
 pub fn start_replica(
     ensemble: &SceneSpec,
     replicas: u64,
     k: u64,
     plan: &AveragingPlan,
+    mother: Option<&Mother>,
 ) -> Result<(SceneSpec, World, Averaging), EngineError> {
     let spec = replica_spec(ensemble, k);
-    let world = spec.build()?;
-    let averaging = Averaging::new_replica(
+    let world = match mother {
+        None => spec.build()?,
+        Some(m) => m.branch(&spec)?,
+    };
+    let mut averaging = Averaging::new_replica(
         &spec,
         &world,
         plan,
@@ -69,6 +77,7 @@ pub fn start_replica(
         k,
         replicas,
     )?;
+    averaging.acc.header.branch = mother.map(|m| m.origin.clone());
     Ok((spec, world, averaging))
 }
 
@@ -77,9 +86,12 @@ pub fn replica_header(
     ensemble: &SceneSpec,
     replicas: u64,
     plan: &AveragingPlan,
+    mother: Option<&Mother>,
 ) -> Result<crate::cg::Header, EngineError> {
-    plan.header(
+    let mut header = plan.header(
         ensemble,
         Some((&ensemble.identity_toml(), ensemble.seed, replicas)),
-    )
+    )?;
+    header.branch = mother.map(|m| m.origin.clone());
+    Ok(header)
 }

@@ -16,7 +16,7 @@ pub struct EnsembleArgs {
     /// Override a scene parameter (repeatable), e.g. --set theta=18.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Number of replicas, each from its own preparation.
+    /// Number of replicas, each from its own preparation (or branched from --start-from).
     #[arg(value_parser = args::replicas, long)]
     pub replicas: u64,
     /// Ensemble seed; replica k uses a seed derived from (seed, k).
@@ -32,8 +32,27 @@ pub struct EnsembleArgs {
     #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
     pub checkpoint_every: f64,
     /// Simulated time each replica runs before averaging.
-    #[arg(value_parser = args::non_negative, long, default_value_t = 0.0)]
+    #[arg(value_parser = args::non_negative, long, default_value_t = 0.0, conflicts_with = "start_from")]
     pub settle: f64,
+    /// Branch every replica from this steady checkpoint of the same case instead of preparing
+    /// it: replica k is the mother's state with each grain's velocity kicked from its own seed
+    /// (docs/ensembles.md, "Branched replicas").
+    #[arg(long, value_name = "MOTHER.ckpt", requires = "branch_time")]
+    pub start_from: Option<PathBuf>,
+    /// With --start-from: simulated time each branched replica runs before averaging (set it
+    /// from `grains study decorrelation`, with a margin).
+    #[arg(value_parser = args::positive, long, requires = "start_from")]
+    pub branch_time: Option<f64>,
+    /// With --start-from: standard deviation of each velocity component's kick, in sqrt(g d).
+    #[arg(value_parser = args::positive, long, default_value_t = grains::branch::DEFAULT_KICK, requires = "start_from")]
+    pub branch_kick: f64,
+    /// Start each replica's averaging once its flow is steady, after at least --settle and at
+    /// most this much simulated time (the criterion of `run --until-steady`; a replica not
+    /// steady by then averages anyway and its block says so).
+    #[arg(value_parser = args::positive, long, value_name = "MAX_SETTLE", conflicts_with = "start_from")]
+    pub until_steady: Option<f64>,
+    #[command(flatten)]
+    pub steady: super::run::SteadyWindowArgs,
     /// Simulated time each replica averages over.
     #[arg(value_parser = args::positive, long)]
     pub average: f64,
@@ -55,21 +74,26 @@ pub struct EnsembleArgs {
 
 pub fn run(a: EnsembleArgs) -> CliResult<()> {
     let spec = load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, a.seed)?;
+    let mother = match &a.start_from {
+        Some(path) => Some(crate::ensemble::load_mother(&spec, path, a.branch_kick)?),
+        None => None,
+    };
     crate::ensemble::run(&crate::ensemble::EnsemblePlan {
         spec,
         replicas: a.replicas,
         shard: grains::ensemble::Shard::parse(&a.shard)?,
         averaging: AveragingPlan {
-            settle_time: a.settle,
+            settle_time: a.branch_time.unwrap_or(a.settle),
             average_time: a.average,
             sample_every: a.sample_every,
             cg_width: a.cg_width,
             time_blocks: 1,
-            steady: None,
+            steady: a.until_steady.map(|max| a.steady.criterion(max)),
         },
         out: a.out,
         checkpoint_every: a.checkpoint_every,
         keep_end_state: false,
         restart: a.restart,
+        mother,
     })
 }

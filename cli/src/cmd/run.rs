@@ -113,6 +113,13 @@ pub struct SteadyArgs {
     /// their mean and no drift.
     #[arg(long)]
     pub until_steady: bool,
+    #[command(flatten)]
+    pub window: SteadyWindowArgs,
+}
+
+/// The steady criterion's windows (`run --until-steady`, `ensemble --until-steady`).
+#[derive(Args)]
+pub struct SteadyWindowArgs {
     /// Window length in simulated time.
     #[arg(long, default_value_t = 50.0)]
     pub steady_window: f64,
@@ -124,14 +131,21 @@ pub struct SteadyArgs {
     pub steady_tolerance: f64,
 }
 
-impl SteadyArgs {
-    pub fn criterion(&self) -> Option<SteadyCriterion> {
-        self.until_steady.then_some(SteadyCriterion {
+impl SteadyWindowArgs {
+    /// The criterion, allowed to settle at most `max_settle`.
+    pub fn criterion(&self, max_settle: f64) -> SteadyCriterion {
+        SteadyCriterion {
             window: self.steady_window,
             windows: self.steady_windows,
             tolerance: self.steady_tolerance,
-            max_settle: 0.0,
-        })
+            max_settle,
+        }
+    }
+}
+
+impl SteadyArgs {
+    pub fn criterion(&self) -> Option<SteadyCriterion> {
+        self.until_steady.then(|| self.window.criterion(0.0))
     }
 }
 

@@ -1,8 +1,9 @@
 //! `grains study`: accuracy, stability, the friction calibration, the intruder placement
-//! scan and the quick-against-paper numerics comparison.
+//! scan, the quick-against-paper numerics comparison, decorrelation times and ensemble
+//! equivalence.
 
 use crate::error::CliResult;
-use crate::{calibrate, decorrelation, numerics_cmd, placement, study};
+use crate::{calibrate, decorrelation, equivalence_cmd, numerics_cmd, placement, study};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 
@@ -32,6 +33,9 @@ enum StudyKind {
     /// times of the bulk observables and the 1/e time of the grains' height correlation
     /// (decorrelation.csv/json in --out); the branch time of replicas from a mother state.
     Decorrelation(decorrelation::DecorrelationArgs),
+    /// Whether two ensembles of one case give the same fields, means and errors within 2σ
+    /// (e.g. branched replicas against prepared ones); equivalence.csv in --out.
+    Equivalence(equivalence_cmd::EquivalenceArgs),
     /// Sweep t_c/dt, kn and scheme; cost and errors (collision, gas, steady incline flow).
     Accuracy {
         /// A steady incline checkpoint to start every setting from (default: the shipped
@@ -64,5 +68,6 @@ pub fn run(a: StudyArgs) -> CliResult<()> {
         StudyKind::IntruderPlacement(a) => placement::run(&a),
         StudyKind::NumericsCompare(a) => numerics_cmd::run(&a),
         StudyKind::Decorrelation(a) => decorrelation::run(&a),
+        StudyKind::Equivalence(a) => equivalence_cmd::run(&a),
     }
 }

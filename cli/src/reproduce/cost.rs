@@ -4,7 +4,7 @@
 
 use crate::error::CliResult;
 use grains::reproduce::plan::steady_file;
-use grains::reproduce::{Case, Profile, Start};
+use grains::reproduce::{Case, Profile};
 use grains::World;
 use std::path::Path;
 use std::time::Instant;
@@ -53,7 +53,7 @@ const MIN_TIMING_SECONDS: f64 = 2.0;
 pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliResult<()> {
     let threads = rayon::current_num_threads() as f64;
     println!(
-        "{:<16} {:>8} {:>16} {:>9} {:>6} {:>10} {:>14}",
+        "{:<16} {:>8} {:>20} {:>9} {:>6} {:>10} {:>14}",
         "case", "replicas", "settle (min-max)", "average", "grains", "rate/core", "core-hours"
     );
     // One measured rate per geometry (on its first case).
@@ -71,16 +71,18 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
             }
         };
         let dt = spec.build()?.dt();
-        let a = &c.averaging;
-        let (min, max) = match (c.start, a.steady) {
-            (Start::Steady, Some(s)) => (s.window * s.windows as f64, s.max_settle),
-            (_, Some(s)) => (a.settle_time.max(s.window * s.windows as f64), s.max_settle),
-            (_, None) => (a.settle_time, a.settle_time),
+        let (min, max) = c.settle_range();
+        let core_h = |time: f64| time / dt * spec.n as f64 / rate / 3600.0;
+        let (time_lo, time_hi) = c.simulated_time(profile);
+        let (lo, hi) = (core_h(time_lo), core_h(time_hi));
+        let settle = match c.mother_criterion(profile) {
+            Some(m) => format!(
+                "{min} +mother {}-{}",
+                m.window * m.windows as f64,
+                m.max_settle
+            ),
+            None => format!("{min}-{max}"),
         };
-        let core_h = |settle: f64| {
-            c.replicas as f64 * (settle + a.average_time) / dt * spec.n as f64 / rate / 3600.0
-        };
-        let (lo, hi) = (core_h(min), core_h(max));
         lo_total += lo;
         hi_total += hi;
         let scene = c.geometry.name().to_string();
@@ -92,15 +94,8 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
             None => per_scene.push((scene, lo, hi)),
         }
         println!(
-            "{:<16} {:>8} {:>16} {:>9} {:>6} {:>10.3e} {:>6.2}-{:<7.2}",
-            c.name,
-            c.replicas,
-            format!("{min}-{max}"),
-            a.average_time,
-            spec.n,
-            rate,
-            lo,
-            hi
+            "{:<16} {:>8} {:>20} {:>9} {:>6} {:>10.3e} {:>6.2}-{:<7.2}",
+            c.name, c.replicas, settle, c.averaging.average_time, spec.n, rate, lo, hi
         );
     }
     for (scene, lo, hi) in &per_scene {

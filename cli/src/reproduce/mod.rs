@@ -7,6 +7,7 @@
 pub mod cost;
 pub mod figs;
 mod model_choices;
+mod mother;
 pub mod paper_numerics;
 pub mod report;
 pub mod runs;

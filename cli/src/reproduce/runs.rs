@@ -3,7 +3,9 @@
 //!   carries the averaging while it runs, cg.acc is written when it ends.
 //! - paper, tiny (from scratch): an ensemble per case (`grains ensemble` underneath, so the
 //!   same replicas/, part-I-of-N.acc files and merge); a complete set of parts found in the
-//!   case directory (e.g. copied from the shards' machines) is merged and used as it is.
+//!   case directory (e.g. copied from the shards' machines) is merged and used as it is. A
+//!   branched case first makes its mother state (`mother.rs`, DIR/cases/NAME/mother/; each
+//!   shard makes the same bits, or takes a mother.ckpt copied there).
 
 use super::steady_set::{self, Manifest};
 use crate::ensemble::{self, EnsemblePlan};
@@ -69,7 +71,7 @@ pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRu
         out.push(match case.start {
             Start::Steady => Some(quick_runs.next().expect("one per quick case")?),
             // Ensembles parallelise over their replicas; cases one after the other.
-            Start::Scratch => run_ensemble(case, opts)?,
+            Start::Scratch | Start::Branched => run_ensemble(case, opts)?,
         });
     }
     Ok(out)
@@ -219,6 +221,16 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
             start_steady: None,
         }));
     }
+    let mother = match case.start {
+        Start::Branched => Some(super::mother::ensure(
+            case,
+            opts.profile,
+            &spec,
+            &dir,
+            opts.checkpoint_every,
+        )?),
+        _ => None,
+    };
     eprintln!(
         "{}: {} replicas, shard {}/{}",
         case.name, case.replicas, opts.shard.index, opts.shard.count
@@ -232,6 +244,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
         checkpoint_every: opts.checkpoint_every,
         keep_end_state: true,
         restart: false,
+        mother,
     })?;
     let acc = complete_parts(&dir, &spec_toml, &case.averaging)?;
     if acc.is_none() {
@@ -279,7 +292,7 @@ pub fn collect_existing(
                         }
                     })
                 }
-                Start::Scratch => {
+                Start::Scratch | Start::Branched => {
                     complete_parts(&dir, &spec_toml, &case.averaging)?.map(|acc| CaseRun {
                         acc,
                         snapshot: Some(dir.join("end-state.ckpt")),

@@ -117,6 +117,10 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "spec_digest": run.acc.header.spec_digest,
             "accumulator_blake3": blake3::hash(&run.acc.encode()).to_hex().to_string(),
             "steady_start_digest": run.start_digest,
+            "branched_from": run.acc.header.branch.as_ref().map(|b| json!({
+                "mother_digest": b.mother_digest, "mother_time": b.mother_time,
+                "kick": b.kick, "branch_time": run.acc.header.settle_time,
+            })),
             "replicas_or_blocks": r.blocks,
             "settled_at": run.acc.blocks.iter().map(|b| b.settled_at).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),

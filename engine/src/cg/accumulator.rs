@@ -10,7 +10,9 @@
 
 use super::geometry::{disk_rect_area, split_segment};
 use super::grid::CgGrid;
+use super::legacy;
 use super::steady::SteadyCriterion;
+use crate::branch::BranchOrigin;
 use crate::error::EngineError;
 use crate::forces::visit_contacts;
 use crate::world::World;
@@ -92,6 +94,9 @@ pub struct Header {
     pub time_blocks: u64,
     /// The steady-state detection before averaging, if any.
     pub steady: Option<SteadyCriterion>,
+    /// Replicas branched from a mother state (`settle_time` is then the branch time); None:
+    /// each from its own preparation.
+    pub branch: Option<BranchOrigin>,
 }
 
 impl Header {
@@ -163,6 +168,16 @@ impl Header {
             format!("{:?}", self.steady),
             format!("{:?}", asked.steady),
         );
+        let origin = |b: &Option<BranchOrigin>| match b {
+            None => "each replica from its own preparation".to_string(),
+            Some(b) => format!(
+                "branched from mother {} (t = {}) with kick {}",
+                &b.mother_digest[..12.min(b.mother_digest.len())],
+                b.mother_time,
+                b.kick
+            ),
+        };
+        differ("start-from", origin(&self.branch), origin(&asked.branch));
         out
     }
 }
@@ -267,7 +282,9 @@ const MAGIC: &[u8; 8] = b"GRAINSCG";
 /// 2: blocks record when averaging began and whether the flow was steady.
 /// 3: headers carry the spec identity of scene format 2 (friction law `gamma_t`), the time-block
 /// count and the steady criterion (every setting that changes a part's bytes).
-const VERSION: u32 = 3;
+/// 4: headers say whether the replicas were branched from a mother state (`branch`). Version 3
+/// parts are still read (as replicas from their own preparations: the only kind there was).
+const VERSION: u32 = 4;
 
 impl Accumulator {
     /// Bytes of an accumulator part: magic, version, bincode body, blake3 of the preceding bytes.
@@ -294,9 +311,9 @@ impl Accumulator {
             return err("is truncated");
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4"));
-        if version != VERSION {
+        if version != VERSION && version != 3 {
             return Err(EngineError::File(format!(
-                "accumulator file has format version {version}; this build reads {VERSION} \
+                "accumulator file has format version {version}; this build reads 3 and {VERSION} \
                  (parts of version 2 were averaged under the format-1 friction law: run them anew)"
             )));
         }
@@ -312,9 +329,18 @@ impl Accumulator {
         if blake3::hash(&bytes[..end]).as_bytes() != &bytes[end..] {
             return err("is corrupt: checksum mismatch");
         }
-        let (acc, used): (Accumulator, usize) =
-            bincode::serde::decode_from_slice(&bytes[20..end], bincode::config::standard())
-                .map_err(|e| EngineError::File(format!("accumulator file is corrupt: {e}")))?;
+        let corrupt = |e: bincode::error::DecodeError| {
+            EngineError::File(format!("accumulator file is corrupt: {e}"))
+        };
+        let body = &bytes[20..end];
+        let (acc, used): (Accumulator, usize) = if version == 3 {
+            let (v3, used): (legacy::AccumulatorV3, usize) =
+                bincode::serde::decode_from_slice(body, bincode::config::standard())
+                    .map_err(corrupt)?;
+            (v3.into(), used)
+        } else {
+            bincode::serde::decode_from_slice(body, bincode::config::standard()).map_err(corrupt)?
+        };
         if used != end - 20 {
             return err("is corrupt: trailing bytes in the body");
         }
@@ -416,6 +442,7 @@ mod tests {
                 sample_every: 0.1,
                 time_blocks: 1,
                 steady: None,
+                branch: None,
             },
             blocks: indices
                 .iter()
@@ -440,5 +467,36 @@ mod tests {
         assert!(m.missing().is_empty());
         let foreign = part(&[(1, 9.0)]);
         assert!(Accumulator::merge_overlapping(vec![a, foreign]).is_err());
+    }
+
+    #[test]
+    fn version_3_parts_are_read_as_prepared_replicas_and_version_4_keeps_the_mother() {
+        // A shipped part of format 3 (before branching existed).
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../golden/paper-numerics/silo-20.acc"
+        );
+        let bytes = std::fs::read(path).unwrap();
+        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 3);
+        let v3 = Accumulator::decode(&bytes).unwrap();
+        assert_eq!(v3.header.branch, None);
+        let again = Accumulator::decode(&v3.encode()).unwrap();
+        assert_eq!(again, v3, "re-encoded as version 4, the same accumulator");
+        // A branched part says so, and its header differs from a prepared one's by the start.
+        let mut branched = part(&[(0, 1.0)]);
+        branched.header.branch = Some(BranchOrigin {
+            mother_digest: "ab".repeat(32),
+            mother_time: 12.5,
+            kick: 0.01,
+        });
+        let decoded = Accumulator::decode(&branched.encode()).unwrap();
+        assert_eq!(decoded, branched);
+        let d = decoded.header.differences(&part(&[(0, 1.0)]).header);
+        assert_eq!(d.len(), 1, "{d:?}");
+        assert!(
+            d[0].starts_with("start-from: branched from mother abababababab"),
+            "{d:?}"
+        );
+        assert!(Accumulator::merge(vec![branched, part(&[(1, 1.0)])]).is_err());
     }
 }

@@ -74,6 +74,7 @@ impl AveragingPlan {
                 self.time_blocks
             },
             steady: self.steady,
+            branch: None,
         })
     }
 }

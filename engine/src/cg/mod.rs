@@ -8,6 +8,7 @@ pub mod fields;
 pub mod filters;
 pub mod geometry;
 pub mod grid;
+mod legacy;
 pub mod steady;
 
 pub use accumulator::{Accumulator, Block, BlockKind, Header};

@@ -2,8 +2,10 @@
 //! silo D_o = 10–30 d) and, per profile, how many replicas, how long they settle (with
 //! steady-state detection) and how long they average.
 //!
-//! - `paper`: the paper's replica counts (20, 100, 200) and numerics (k_n = 1e6, t_c/50), every
-//!   replica from its own loose preparation; an ensemble per case (resumable, shardable).
+//! - `paper`: the paper's replica counts (20, 100, 200) and numerics (k_n = 1e6, t_c/50); an
+//!   ensemble per case (resumable, shardable). Where the scene's equivalence test holds
+//!   (`BRANCH_TIMES`), one mother run per case settles from rest until steady and every replica
+//!   branches from it (`grains::branch`); elsewhere every replica from its own loose preparation.
 //! - `quick`: the fast numerics (k_n = 1e6, t_c/10; docs/numerics-comparison.md), one long run per case
 //!   from a steady checkpoint that ships in `golden/steady/quick/` (made by
 //!   `grains reproduce --profile quick --make-steady`), errors from time blocks, 2 d cells for
@@ -85,6 +87,33 @@ pub enum Start {
     Scratch,
     /// One run from the shipped steady checkpoint of the case (time blocks give the errors).
     Steady,
+    /// A mother run from rest until steady (`Case::mother_criterion`), then every replica
+    /// branched from its end state; `averaging.settle_time` is the branch time.
+    Branched,
+}
+
+/// The paper profile's branch time per scene, where an ensemble branched from a mother state
+/// was shown to give the same means and errors as one from separate preparations on the
+/// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md): three
+/// times the slowest decorrelation time measured there. A scene not listed starts every
+/// replica from its own preparation.
+pub const BRANCH_TIMES: [(SceneKind, f64); 1] = [
+    // Silo, D_o = 10 d: the grains' heights below 1/e at 16.6, τ_int(v_x) 11.6.
+    (SceneKind::Silo, 50.0),
+];
+
+/// The branch time of `geometry` under `profile`, if its replicas branch. The tiny profile
+/// branches its silo too (half a time unit), so the pipeline test runs the branched path:
+/// mother run, branched replicas, shards.
+pub fn branch_time(profile: Profile, geometry: SceneKind) -> Option<f64> {
+    match profile {
+        Profile::Quick => None,
+        Profile::Tiny => (geometry == SceneKind::Silo).then_some(0.5),
+        Profile::Paper => BRANCH_TIMES
+            .iter()
+            .find(|(g, _)| *g == geometry)
+            .map(|&(_, t)| t),
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -117,6 +146,36 @@ impl Case {
             SceneKind::Silo => format!("D_o = {} d", self.parameter),
             _ => format!("θ = {}°", self.parameter),
         }
+    }
+
+    /// The steady criterion of a branched case's mother run (the one its prepared replicas
+    /// would each have met), with its longest allowed run; None for other starts.
+    pub fn mother_criterion(&self, profile: Profile) -> Option<SteadyCriterion> {
+        (self.start == Start::Branched)
+            .then(|| averaging(profile, self.geometry, self.parameter).steady)
+            .flatten()
+    }
+
+    /// The settle before averaging, shortest to longest (steady-state detection decides
+    /// between): a replica's (a branched one's: its branch time), or a quick run's re-check.
+    pub fn settle_range(&self) -> (f64, f64) {
+        let a = &self.averaging;
+        match (self.start, a.steady) {
+            (Start::Steady, Some(s)) => (s.window * s.windows as f64, s.max_settle),
+            (_, Some(s)) => (a.settle_time.max(s.window * s.windows as f64), s.max_settle),
+            (_, None) => (a.settle_time, a.settle_time),
+        }
+    }
+
+    /// The simulated time of the whole case, shortest to longest: every replica's settle and
+    /// averaging, and a branched case's mother run (from rest until steady, once).
+    pub fn simulated_time(&self, profile: Profile) -> (f64, f64) {
+        let (lo, hi) = self.settle_range();
+        let per = |settle: f64| self.replicas as f64 * (settle + self.averaging.average_time);
+        let (m_lo, m_hi) = self
+            .mother_criterion(profile)
+            .map_or((0.0, 0.0), |c| (c.window * c.windows as f64, c.max_settle));
+        (per(lo) + m_lo, per(hi) + m_hi)
     }
 
     /// The steady criterion used when the steady checkpoints are made (`--make-steady`), with
@@ -181,12 +240,20 @@ pub fn cases(profile: Profile) -> Vec<Case> {
                 parameter: p,
                 sets,
                 replicas: replicas(profile, geometry),
-                start: if profile == Profile::Quick {
-                    Start::Steady
-                } else {
-                    Start::Scratch
+                start: match (profile, branch_time(profile, geometry)) {
+                    (Profile::Quick, _) => Start::Steady,
+                    (_, Some(_)) => Start::Branched,
+                    _ => Start::Scratch,
                 },
-                averaging: averaging(profile, geometry, p),
+                averaging: match branch_time(profile, geometry) {
+                    // The mother was steady: a fixed branch time, no detection.
+                    Some(t) => AveragingPlan {
+                        settle_time: t,
+                        steady: None,
+                        ..averaging(profile, geometry, p)
+                    },
+                    None => averaging(profile, geometry, p),
+                },
             });
         }
     }

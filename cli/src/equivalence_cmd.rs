@@ -1,0 +1,95 @@
+//! `grains study equivalence --a A.acc --b B.acc --out DIR`: whether two ensembles of one case
+//! (e.g. replicas branched from a mother state against replicas each from its own preparation)
+//! give the same fields, means and errors, within 2σ on the rheology region
+//! (grains::study::equivalence). Writes DIR/equivalence.csv and prints a line per field and the
+//! verdict; exits 0 either way (a "not equivalent" is a result).
+
+use crate::error::{CliError, CliResult};
+use crate::files;
+use grains::cg::fields::Fields;
+use grains::cg::filters::rheology_region;
+use grains::cg::{Accumulator, BlockKind};
+use grains::study::equivalence::{compare, equivalent, MIN_WITHIN_2_SIGMA};
+use grains::SceneSpec;
+use std::fmt::Write;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct EquivalenceArgs {
+    /// An ensemble's merged accumulator (its replicas are the blocks).
+    #[arg(long)]
+    pub a: PathBuf,
+    /// The other ensemble of the same case and grid.
+    #[arg(long)]
+    pub b: PathBuf,
+    /// Output directory (equivalence.csv).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn load(path: &PathBuf) -> CliResult<(Accumulator, SceneSpec)> {
+    let bytes =
+        std::fs::read(path).map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
+    let acc = Accumulator::decode(&bytes)
+        .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
+    if !matches!(acc.header.kind, BlockKind::Replica { .. }) || acc.blocks.len() < 2 {
+        return Err(CliError::BadInput(format!(
+            "{}: not an ensemble of at least 2 replicas (its errors must come from replicas)",
+            path.display()
+        )));
+    }
+    let spec = SceneSpec::from_toml(&acc.header.spec_toml)
+        .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
+    Ok((acc, spec))
+}
+
+pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
+    let ((acc_a, spec_a), (acc_b, spec_b)) = (load(&a.a)?, load(&a.b)?);
+    let mut reseeded = spec_b.clone();
+    reseeded.seed = spec_a.seed;
+    if !reseeded.same_identity(&spec_a) || acc_a.header.grid != acc_b.header.grid {
+        return Err(CliError::BadInput(
+            "--a and --b are not ensembles of one case on one grid (their scene specs, seed \
+             aside, or their coarse-graining grids differ)"
+                .into(),
+        ));
+    }
+    let density = spec_a.material.density;
+    let (fa, fb) = (
+        Fields::from_accumulator(&acc_a, density),
+        Fields::from_accumulator(&acc_b, density),
+    );
+    let region = rheology_region(&fa, &spec_a);
+    let (na, nb) = (acc_a.blocks.len(), acc_b.blocks.len());
+    let rows = compare(&fa, na, &fb, nb, &region);
+    let mut csv =
+        String::from("field,cells,means_within_2sigma,errors_within_2sigma,median_error_ratio\n");
+    println!("ensembles: a = {na} replicas, b = {nb} replicas");
+    println!("field       cells  means within 2σ  errors within 2σ  median e_a/e_b");
+    for r in &rows {
+        writeln!(
+            csv,
+            "{},{},{:.4},{:.4},{:.4}",
+            r.name, r.cells, r.means_within, r.errors_within, r.median_error_ratio
+        )
+        .expect("string");
+        println!(
+            "{:<10} {:>6}  {:>14.3}  {:>16.3}  {:>14.3}{}",
+            r.name,
+            r.cells,
+            r.means_within,
+            r.errors_within,
+            r.median_error_ratio,
+            if r.passes() { "" } else { "  FAILS" }
+        );
+    }
+    files::create_dir(&a.out)?;
+    files::write_atomic(&a.out.join("equivalence.csv"), csv.as_bytes())?;
+    println!(
+        "equivalent: {} (every field needs at least {:.0}% of its cells within 2σ, for the \
+         means and for the errors)",
+        if equivalent(&rows) { "yes" } else { "no" },
+        MIN_WITHIN_2_SIGMA * 100.0
+    );
+    Ok(())
+}

@@ -1,0 +1,204 @@
+//! Whether two ensembles of one case give the same fields: the same means **and** the same
+//! errors, cell by cell, within 2σ. Behind the branched-replica evidence (issue 18): an
+//! ensemble branched from a mother state against one whose replicas each settled from their
+//! own preparation.
+//!
+//! For every compared field and every cell of the rheology region (the paper's filters without
+//! the error cap) that both ensembles resolve:
+//! - means: z = (a − b) / sqrt(e_a² + e_b²), with e the standard error of the ensemble mean;
+//! - errors: the standard error of a standard error from n replicas is about e / sqrt(2(n − 1))
+//!   (normal replicas), so z_e = (e_a − e_b) / sqrt(e_a²/(2(n_a − 1)) + e_b²/(2(n_b − 1))).
+//!
+//! Were the two ensembles samples of one distribution, about 95 % of the cells would have
+//! |z| ≤ 2; neighbouring cells are correlated (a kernel of width w spans them), so the
+//! fraction scatters more than a binomial would. A field passes when at least
+//! `MIN_WITHIN_2_SIGMA` of its cells are within 2σ, for the means and for the errors; the
+//! ensembles are equivalent when every compared field passes.
+
+use crate::cg::fields::{Fields, F, FIELD_NAMES};
+
+/// The fields compared: density, velocity, pressure and the paper's rheology (μ, I, ψ, f).
+pub const COMPARED: [F; 8] = [
+    F::Phi,
+    F::Vx,
+    F::Vy,
+    F::P,
+    F::Mu,
+    F::Inertial,
+    F::Psi,
+    F::Fluidity,
+];
+
+/// Smallest fraction of a field's cells within 2σ for the field to pass (95 % expected when
+/// the ensembles agree; the margin allows for the correlation of neighbouring cells).
+pub const MIN_WITHIN_2_SIGMA: f64 = 0.90;
+
+/// One field's comparison.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldComparison {
+    pub name: &'static str,
+    /// Cells both ensembles resolve (finite values and errors, in the region).
+    pub cells: usize,
+    /// Fractions of those cells with |z| ≤ 2: for the means and for the errors.
+    pub means_within: f64,
+    pub errors_within: f64,
+    /// Median of e_a / e_b over the cells.
+    pub median_error_ratio: f64,
+}
+
+impl FieldComparison {
+    pub fn passes(&self) -> bool {
+        self.cells > 0
+            && self.means_within >= MIN_WITHIN_2_SIGMA
+            && self.errors_within >= MIN_WITHIN_2_SIGMA
+    }
+}
+
+/// The comparison of ensemble `a` (`replicas_a` replicas) with `b`, on the cells `region`
+/// marks (one flag per cell of the shared grid).
+pub fn compare(
+    a: &Fields,
+    replicas_a: usize,
+    b: &Fields,
+    replicas_b: usize,
+    region: &[bool],
+) -> Vec<FieldComparison> {
+    let dof = |n: usize| 2.0 * (n.max(2) - 1) as f64;
+    let (da, db) = (dof(replicas_a), dof(replicas_b));
+    COMPARED
+        .iter()
+        .map(|&f| {
+            let mut cells = 0usize;
+            let (mut means, mut errors) = (0usize, 0usize);
+            let mut ratios = Vec::new();
+            for (c, _) in region.iter().enumerate().filter(|(_, &keep)| keep) {
+                let (va, ea, vb, eb) = (a.get(c, f), a.err(c, f), b.get(c, f), b.err(c, f));
+                if !(va.is_finite() && vb.is_finite() && ea > 0.0 && eb > 0.0) {
+                    continue;
+                }
+                cells += 1;
+                if (va - vb).abs() <= 2.0 * libm::sqrt(ea * ea + eb * eb) {
+                    means += 1;
+                }
+                if (ea - eb).abs() <= 2.0 * libm::sqrt(ea * ea / da + eb * eb / db) {
+                    errors += 1;
+                }
+                ratios.push(ea / eb);
+            }
+            ratios.sort_by(f64::total_cmp);
+            let fraction = |k: usize| {
+                if cells == 0 {
+                    0.0
+                } else {
+                    k as f64 / cells as f64
+                }
+            };
+            FieldComparison {
+                name: FIELD_NAMES[f as usize],
+                cells,
+                means_within: fraction(means),
+                errors_within: fraction(errors),
+                median_error_ratio: ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN),
+            }
+        })
+        .collect()
+}
+
+/// Whether every compared field passes.
+pub fn equivalent(comparisons: &[FieldComparison]) -> bool {
+    !comparisons.is_empty() && comparisons.iter().all(FieldComparison::passes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cg::fields::NF;
+    use crate::cg::CgGrid;
+    use crate::rng::Rng;
+
+    const CELLS: usize = 400;
+
+    /// Two ensembles of `n` replicas of one field per cell: replica values drawn around a
+    /// smooth profile with spread `sd_a` / `sd_b`, the second shifted by `shift` spreads.
+    fn ensembles(n: usize, sd_a: f64, sd_b: f64, shift: f64) -> (Fields, Fields) {
+        let grid = CgGrid {
+            period: 1.0,
+            nx: 1,
+            y0: 0.0,
+            ny: CELLS as u32,
+            dy: 1.0,
+        };
+        let mut rng = Rng::new(11, 0);
+        let mut draw = |sd: f64, offset: f64| {
+            let mut value = vec![f64::NAN; CELLS * NF];
+            let mut error = vec![f64::NAN; CELLS * NF];
+            for c in 0..CELLS {
+                let profile = 1.0 + 0.001 * c as f64;
+                let xs: Vec<f64> = (0..n)
+                    .map(|_| {
+                        // A sum of 12 uniforms minus 6: a unit normal to 1e-3 in its tails.
+                        let z: f64 = (0..12).map(|_| rng.uniform()).sum::<f64>() - 6.0;
+                        profile + offset + sd * z
+                    })
+                    .collect();
+                let mean = xs.iter().sum::<f64>() / n as f64;
+                let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
+                for f in COMPARED {
+                    value[c * NF + f as usize] = mean;
+                    error[c * NF + f as usize] = (var / n as f64).sqrt();
+                }
+            }
+            Fields {
+                grid: grid.clone(),
+                samples: 1,
+                blocks: n,
+                value,
+                error,
+            }
+        };
+        let a = draw(sd_a, 0.0);
+        let se_b = sd_b / (n as f64).sqrt();
+        let b = draw(sd_b, shift * se_b);
+        (a, b)
+    }
+
+    #[test]
+    fn two_samples_of_one_ensemble_are_equivalent() {
+        let (a, b) = ensembles(8, 0.1, 0.1, 0.0);
+        let c = compare(&a, 8, &b, 8, &[true; CELLS]);
+        assert!(equivalent(&c), "{c:?}");
+        for f in &c {
+            assert_eq!(f.cells, CELLS);
+            assert!(f.means_within > 0.93 && f.errors_within > 0.93, "{f:?}");
+            assert!((0.8..1.25).contains(&f.median_error_ratio), "{f:?}");
+        }
+    }
+
+    #[test]
+    fn shifted_means_are_not_equivalent() {
+        // A shift of 4 standard errors of one ensemble: |z| ≈ 2.8 in most cells.
+        let (a, b) = ensembles(8, 0.1, 0.1, 4.0);
+        let c = compare(&a, 8, &b, 8, &[true; CELLS]);
+        assert!(!equivalent(&c));
+        assert!(c.iter().all(|f| f.means_within < 0.5), "{c:?}");
+    }
+
+    #[test]
+    fn errors_three_times_larger_are_not_equivalent() {
+        let (a, b) = ensembles(8, 0.1, 0.3, 0.0);
+        let c = compare(&a, 8, &b, 8, &[true; CELLS]);
+        assert!(!equivalent(&c));
+        assert!(c.iter().all(|f| f.errors_within < 0.5), "{c:?}");
+        assert!(c.iter().all(|f| f.median_error_ratio < 0.45), "{c:?}");
+    }
+
+    #[test]
+    fn only_the_region_counts_and_an_empty_one_is_not_equivalent() {
+        let (a, b) = ensembles(8, 0.1, 0.1, 0.0);
+        let mut region = [false; CELLS];
+        region[..10].iter_mut().for_each(|r| *r = true);
+        assert!(compare(&a, 8, &b, 8, &region).iter().all(|f| f.cells == 10));
+        let none = compare(&a, 8, &b, 8, &[false; CELLS]);
+        assert!(!equivalent(&none));
+    }
+}
