@@ -1,6 +1,6 @@
 //! `grains study equivalence --a A.acc --b B.acc --out DIR`: whether two ensembles of one case
 //! (e.g. replicas branched from a mother state against replicas each from its own preparation)
-//! give the same fields, means and errors, within 2σ on the rheology region
+//! give the same fields, means and errors, within their 95 % bands (≈ 2σ) on the rheology region
 //! (grains::study::equivalence). Writes DIR/equivalence.csv and prints a line per field and the
 //! verdict; exits 0 either way (a "not equivalent" is a result).
 
@@ -9,7 +9,7 @@ use crate::files;
 use grains::cg::fields::Fields;
 use grains::cg::filters::rheology_region;
 use grains::cg::{Accumulator, BlockKind};
-use grains::study::equivalence::{compare, equivalent, MIN_WITHIN_2_SIGMA};
+use grains::study::equivalence::{compare, equivalent, MIN_AGREEING};
 use grains::SceneSpec;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -62,23 +62,22 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
     let region = rheology_region(&fa, &spec_a);
     let (na, nb) = (acc_a.blocks.len(), acc_b.blocks.len());
     let rows = compare(&fa, na, &fb, nb, &region);
-    let mut csv =
-        String::from("field,cells,means_within_2sigma,errors_within_2sigma,median_error_ratio\n");
+    let mut csv = String::from("field,cells,means_agree,errors_agree,median_error_ratio\n");
     println!("ensembles: a = {na} replicas, b = {nb} replicas");
-    println!("field       cells  means within 2σ  errors within 2σ  median e_a/e_b");
+    println!("field       cells  means agree  errors agree  median e_a/e_b");
     for r in &rows {
         writeln!(
             csv,
             "{},{},{:.4},{:.4},{:.4}",
-            r.name, r.cells, r.means_within, r.errors_within, r.median_error_ratio
+            r.name, r.cells, r.means_agree, r.errors_agree, r.median_error_ratio
         )
         .expect("string");
         println!(
-            "{:<10} {:>6}  {:>14.3}  {:>16.3}  {:>14.3}{}",
+            "{:<10} {:>6}  {:>11.3}  {:>12.3}  {:>14.3}{}",
             r.name,
             r.cells,
-            r.means_within,
-            r.errors_within,
+            r.means_agree,
+            r.errors_agree,
             r.median_error_ratio,
             if r.passes() { "" } else { "  FAILS" }
         );
@@ -86,10 +85,10 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
     files::create_dir(&a.out)?;
     files::write_atomic(&a.out.join("equivalence.csv"), csv.as_bytes())?;
     println!(
-        "equivalent: {} (every field needs at least {:.0}% of its cells within 2σ, for the \
-         means and for the errors)",
+        "equivalent: {} (every field needs at least {:.0}% of its cells inside their 95% bands: \
+         Welch's t for the means, F for the replicas' variances)",
         if equivalent(&rows) { "yes" } else { "no" },
-        MIN_WITHIN_2_SIGMA * 100.0
+        MIN_AGREEING * 100.0
     );
     Ok(())
 }

@@ -1,20 +1,24 @@
 //! Whether two ensembles of one case give the same fields: the same means **and** the same
-//! errors, cell by cell, within 2σ. Behind the branched-replica evidence (issue 18): an
-//! ensemble branched from a mother state against one whose replicas each settled from their
-//! own preparation.
+//! errors, cell by cell, within their 95 % bands (≈ 2σ). Behind the branched-replica evidence
+//! (issue 18): an ensemble branched from a mother state against one whose replicas each
+//! settled from their own preparation.
 //!
 //! For every compared field and every cell of the rheology region (the paper's filters without
-//! the error cap) that both ensembles resolve:
-//! - means: z = (a − b) / sqrt(e_a² + e_b²), with e the standard error of the ensemble mean;
-//! - errors: the standard error of a standard error from n replicas is about e / sqrt(2(n − 1))
-//!   (normal replicas), so z_e = (e_a − e_b) / sqrt(e_a²/(2(n_a − 1)) + e_b²/(2(n_b − 1))).
+//! the error cap) that both ensembles resolve, with e the standard error of an ensemble mean
+//! from its n replicas:
+//! - means: t = (a − b) / sqrt(e_a² + e_b²) against Student's t with Welch's degrees of
+//!   freedom (the band is ±2.14σ for 8 replicas against 8, ±2.78σ for 3 against 8: with few
+//!   replicas the errors themselves are uncertain, and a fixed ±2σ would fail equal ensembles);
+//! - errors: the replicas' variance ratio (n_a e_a²)/(n_b e_b²) against Fisher's F with
+//!   (n_a − 1, n_b − 1) degrees of freedom, inside its central 95 %.
 //!
-//! Were the two ensembles samples of one distribution, about 95 % of the cells would have
-//! |z| ≤ 2; neighbouring cells are correlated (a kernel of width w spans them), so the
-//! fraction scatters more than a binomial would. A field passes when at least
-//! `MIN_WITHIN_2_SIGMA` of its cells are within 2σ, for the means and for the errors; the
-//! ensembles are equivalent when every compared field passes.
+//! Were the two ensembles samples of one distribution, about 95 % of the cells would pass each;
+//! neighbouring cells are correlated (a kernel of width w spans them), so the fraction scatters
+//! more than a binomial would. A field passes when at least `MIN_AGREEING` of its cells pass,
+//! for the means and for the errors; the ensembles are equivalent when every compared field
+//! passes.
 
+use super::distributions::{f_cdf, t_two_sided_coverage, welch_dof};
 use crate::cg::fields::{Fields, F, FIELD_NAMES};
 
 /// The fields compared: density, velocity, pressure and the paper's rheology (μ, I, ψ, f).
@@ -29,9 +33,13 @@ pub const COMPARED: [F; 8] = [
     F::Fluidity,
 ];
 
-/// Smallest fraction of a field's cells within 2σ for the field to pass (95 % expected when
-/// the ensembles agree; the margin allows for the correlation of neighbouring cells).
-pub const MIN_WITHIN_2_SIGMA: f64 = 0.90;
+/// Smallest fraction of a field's cells inside their 95 % bands for the field to pass (95 %
+/// expected when the ensembles agree; the margin allows for the correlation of neighbouring
+/// cells).
+pub const MIN_AGREEING: f64 = 0.90;
+
+/// The two-sided level of each cell's bands.
+const BAND: f64 = 0.95;
 
 /// One field's comparison.
 #[derive(Clone, Debug, PartialEq)]
@@ -39,18 +47,16 @@ pub struct FieldComparison {
     pub name: &'static str,
     /// Cells both ensembles resolve (finite values and errors, in the region).
     pub cells: usize,
-    /// Fractions of those cells with |z| ≤ 2: for the means and for the errors.
-    pub means_within: f64,
-    pub errors_within: f64,
+    /// Fractions of those cells inside their 95 % bands: for the means and for the errors.
+    pub means_agree: f64,
+    pub errors_agree: f64,
     /// Median of e_a / e_b over the cells.
     pub median_error_ratio: f64,
 }
 
 impl FieldComparison {
     pub fn passes(&self) -> bool {
-        self.cells > 0
-            && self.means_within >= MIN_WITHIN_2_SIGMA
-            && self.errors_within >= MIN_WITHIN_2_SIGMA
+        self.cells > 0 && self.means_agree >= MIN_AGREEING && self.errors_agree >= MIN_AGREEING
     }
 }
 
@@ -63,8 +69,9 @@ pub fn compare(
     replicas_b: usize,
     region: &[bool],
 ) -> Vec<FieldComparison> {
-    let dof = |n: usize| 2.0 * (n.max(2) - 1) as f64;
-    let (da, db) = (dof(replicas_a), dof(replicas_b));
+    let (na, nb) = (replicas_a.max(2), replicas_b.max(2));
+    let (da, db) = ((na - 1) as f64, (nb - 1) as f64);
+    let tail = 0.5 * (1.0 - BAND);
     COMPARED
         .iter()
         .map(|&f| {
@@ -77,10 +84,13 @@ pub fn compare(
                     continue;
                 }
                 cells += 1;
-                if (va - vb).abs() <= 2.0 * libm::sqrt(ea * ea + eb * eb) {
+                let t = (va - vb).abs() / libm::sqrt(ea * ea + eb * eb);
+                if t_two_sided_coverage(t, welch_dof(ea, na, eb, nb)) <= BAND {
                     means += 1;
                 }
-                if (ea - eb).abs() <= 2.0 * libm::sqrt(ea * ea / da + eb * eb / db) {
+                let variance_ratio = (na as f64 * ea * ea) / (nb as f64 * eb * eb);
+                let p = f_cdf(variance_ratio, da, db);
+                if (tail..=1.0 - tail).contains(&p) {
                     errors += 1;
                 }
                 ratios.push(ea / eb);
@@ -96,8 +106,8 @@ pub fn compare(
             FieldComparison {
                 name: FIELD_NAMES[f as usize],
                 cells,
-                means_within: fraction(means),
-                errors_within: fraction(errors),
+                means_agree: fraction(means),
+                errors_agree: fraction(errors),
                 median_error_ratio: ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN),
             }
         })
@@ -169,9 +179,18 @@ mod tests {
         assert!(equivalent(&c), "{c:?}");
         for f in &c {
             assert_eq!(f.cells, CELLS);
-            assert!(f.means_within > 0.93 && f.errors_within > 0.93, "{f:?}");
+            assert!(f.means_agree > 0.92 && f.errors_agree > 0.92, "{f:?}");
             assert!((0.8..1.25).contains(&f.median_error_ratio), "{f:?}");
         }
+    }
+
+    #[test]
+    fn few_replicas_against_many_are_still_equivalent_when_drawn_alike() {
+        // 3 against 8: a fixed ±2σ would pass only ~85 % of the cells; the t band widens.
+        let (a, _) = ensembles(8, 0.1, 0.1, 0.0);
+        let (_, b) = ensembles(3, 0.1, 0.1, 0.0);
+        let c = compare(&a, 8, &b, 3, &[true; CELLS]);
+        assert!(equivalent(&c), "{c:?}");
     }
 
     #[test]
@@ -180,7 +199,7 @@ mod tests {
         let (a, b) = ensembles(8, 0.1, 0.1, 4.0);
         let c = compare(&a, 8, &b, 8, &[true; CELLS]);
         assert!(!equivalent(&c));
-        assert!(c.iter().all(|f| f.means_within < 0.5), "{c:?}");
+        assert!(c.iter().all(|f| f.means_agree < 0.5), "{c:?}");
     }
 
     #[test]
@@ -188,7 +207,7 @@ mod tests {
         let (a, b) = ensembles(8, 0.1, 0.3, 0.0);
         let c = compare(&a, 8, &b, 8, &[true; CELLS]);
         assert!(!equivalent(&c));
-        assert!(c.iter().all(|f| f.errors_within < 0.5), "{c:?}");
+        assert!(c.iter().all(|f| f.errors_agree < 0.5), "{c:?}");
         assert!(c.iter().all(|f| f.median_error_ratio < 0.45), "{c:?}");
     }
 

@@ -4,6 +4,7 @@
 pub mod accuracy;
 pub mod collision;
 pub mod decorrelation;
+pub mod distributions;
 pub mod equivalence;
 pub mod flow;
 pub mod gas;
