@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Branched against prepared replicas (docs/performance.md, "Branched replicas"): for a case, two
+# ensembles under the quick profile's numerics (--numerics fast), the same averaging, 8 replicas
+# each (REPLICAS to change it):
+#   prepared: each replica from its own loose preparation, settling as the paper profile's
+#             replicas do (silo: a fixed 300; incline: at least 300, then until steady by 3
+#             windows of 50 within 3 %, at most 2500);
+#   branched: every replica from the case's shipped quick steady state (its mother,
+#             golden/steady/quick/CASE.ckpt) with kicked velocities, run BRANCH before averaging;
+# then `grains study equivalence` on the two. Resumable (rerun the same command); each ensemble
+# runs its replicas on THREADS threads (default 1: the two ensembles run one after the other).
+# Usage: scripts/branch-equivalence.sh GRAINS_BINARY OUT_DIR CASE
+#   CASE: silo-10 (branch 50, average 100, w = 2 d) | incline-13.5 | incline-14.5 (branch 120,
+#   average 200, w = 1 d) | intruder-18 (branch 120, average 200)
+set -euo pipefail
+bin=$1
+out=$2
+case=$3
+replicas=${REPLICAS:-8}
+threads=${THREADS:-1}
+here=$(cd "$(dirname "$0")/.." && pwd)
+kind=${case%-*}
+value=${case##*-}
+case $kind in
+  silo)
+    set=(--set "orifice=$value"); branch=50; average=100; width=2
+    settle=(--settle 300) ;;
+  incline|intruder)
+    set=(--set "theta=$value"); branch=120; average=200; width=1
+    settle=(--settle 300 --until-steady 2500 --steady-window 50 --steady-windows 3 --steady-tolerance 0.03) ;;
+  *) echo "unknown case $case" >&2; exit 2 ;;
+esac
+common=(--numerics fast --scene "$kind" "${set[@]}" --replicas "$replicas" --average "$average"
+  --cg-width "$width" --threads "$threads")
+"$bin" ensemble "${common[@]}" --start-from "$here/golden/steady/quick/$case.ckpt" \
+  --branch-time "$branch" --out "$out/$case-branched"
+"$bin" ensemble "${common[@]}" "${settle[@]}" --out "$out/$case-prepared"
+"$bin" study equivalence --a "$out/$case-branched/part-1-of-1.acc" \
+  --b "$out/$case-prepared/part-1-of-1.acc" --out "$out/$case-equivalence"
