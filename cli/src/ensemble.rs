@@ -125,8 +125,9 @@ fn check_identity(
 /// The mother of an ensemble of `spec` from the checkpoint at `path` (refused if it is of
 /// another case, naming the difference).
 pub fn load_mother(spec: &SceneSpec, path: &Path, kick: f64) -> CliResult<grains::branch::Mother> {
-    let ck = files::read_checkpoint(path)?;
-    grains::branch::Mother::new(spec, &ck.spec, ck.body.state, kick)
+    let ck = files::read_checkpoint(path)
+        .map_err(|e| CliError::BadInput(format!("invalid --start-from: {e}")))?;
+    grains::branch::Mother::new(spec, &ck.spec, ck.body.state, kick, None)
         .map_err(|e| CliError::BadInput(format!("--start-from {}: {e}", path.display())))
 }
 

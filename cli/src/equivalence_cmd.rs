@@ -45,23 +45,40 @@ fn load(path: &PathBuf) -> CliResult<(Accumulator, SceneSpec)> {
 
 pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
     let ((acc_a, spec_a), (acc_b, spec_b)) = (load(&a.a)?, load(&a.b)?);
-    let mut reseeded = spec_b.clone();
-    reseeded.seed = spec_a.seed;
-    if !reseeded.same_identity(&spec_a) || acc_a.header.grid != acc_b.header.grid {
-        return Err(CliError::BadInput(
-            "--a and --b are not ensembles of one case on one grid (their scene specs, seed \
-             aside, or their coarse-graining grids differ)"
-                .into(),
+    let (ha, hb) = (&acc_a.header, &acc_b.header);
+    let differ = |what: &str| {
+        Err(CliError::BadInput(format!(
+            "--a and --b are not two ensembles of one case averaged alike: {what}"
+        )))
+    };
+    if !spec_a.same_case(&spec_b) {
+        return differ("their scene specs differ (seed aside)");
+    }
+    if ha.grid != hb.grid {
+        return differ("their coarse-graining grids differ");
+    }
+    if ha.average_time != hb.average_time || ha.sample_every != hb.sample_every {
+        return differ(&format!(
+            "averaged {} every {} against {} every {} (errors scale with the averaging)",
+            ha.average_time, ha.sample_every, hb.average_time, hb.sample_every
         ));
+    }
+    if ha == hb {
+        return differ("they are the same ensemble (same header: seed, start and settings)");
     }
     let density = spec_a.material.density;
     let (fa, fb) = (
         Fields::from_accumulator(&acc_a, density),
         Fields::from_accumulator(&acc_b, density),
     );
-    let region = rheology_region(&fa, &spec_a);
+    // The cells both ensembles' filters keep (each finds its own free surface).
+    let region: Vec<bool> = rheology_region(&fa, &spec_a)
+        .into_iter()
+        .zip(rheology_region(&fb, &spec_b))
+        .map(|(x, y)| x && y)
+        .collect();
     let (na, nb) = (acc_a.blocks.len(), acc_b.blocks.len());
-    let rows = compare(&fa, na, &fb, nb, &region);
+    let rows = compare(&fa, &fb, &region);
     let mut csv = String::from("field,cells,means_agree,errors_agree,median_error_ratio\n");
     println!("ensembles: a = {na} replicas, b = {nb} replicas");
     println!("field       cells  means agree  errors agree  median e_a/e_b");

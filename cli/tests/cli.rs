@@ -457,6 +457,17 @@ fn averaging_run_resumed_mid_window_gives_the_same_accumulator_bits() {
 }
 
 fn ensemble(dir: &Path, extra: &[&str]) -> Output {
+    let o = ensemble_output(dir, extra);
+    assert!(
+        o.status.success(),
+        "ensemble failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+/// `grains ensemble` of the test box (4 replicas, settle 0.1, average 0.2) with `extra`.
+fn ensemble_output(dir: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "ensemble",
         "--scene",
@@ -475,13 +486,7 @@ fn ensemble(dir: &Path, extra: &[&str]) -> Output {
         s(dir),
     ];
     args.extend_from_slice(extra);
-    let o = grains(&args);
-    assert!(
-        o.status.success(),
-        "ensemble failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
+    grains(&args)
 }
 
 #[test]
@@ -543,6 +548,35 @@ fn ensemble_merge_is_byte_identical_for_any_shard_layout_order_and_thread_count(
             s(&d.join("x.acc")),
         ]),
         "different ensembles",
+    );
+}
+
+#[test]
+fn an_ensemble_until_steady_records_its_criterion_and_refuses_a_limit_below_settle() {
+    let d = tmp("until-steady");
+    let steady = [
+        "--until-steady",
+        "0.6",
+        "--steady-window",
+        "0.1",
+        "--steady-windows",
+        "2",
+        "--steady-tolerance",
+        "0.9",
+    ];
+    ensemble(&d.join("a"), &steady);
+    let plain = d.join("plain");
+    ensemble(&plain, &[]);
+    // Another settle rule is another run identity.
+    assert_bad_input(
+        &ensemble_output(&plain, &steady),
+        "steady criterion: None there",
+    );
+    let mut low = steady.to_vec();
+    low[1] = "0.05";
+    assert_bad_input(
+        &ensemble_output(&d.join("b"), &low),
+        "invalid --until-steady = 0.05",
     );
 }
 
@@ -633,6 +667,43 @@ fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another
         ]),
         "start-from: branched from mother",
     );
+    // Another kick is another ensemble: its replicas are not resumed as these.
+    assert_bad_input(
+        &branched(&d.join("one"), &["--branch-kick", "0.02"]),
+        "with kick 0.01",
+    );
+    // The two ensembles compared (a branched one, a prepared one); one against itself is refused.
+    let (one, prepared) = (
+        d.join("one/part-1-of-1.acc"),
+        d.join("prepared/part-1-of-1.acc"),
+    );
+    let o = grains(&[
+        "study",
+        "equivalence",
+        "--a",
+        s(&one),
+        "--b",
+        s(&prepared),
+        "--out",
+        s(&d.join("eq")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("equivalent: "));
+    let csv = std::fs::read_to_string(d.join("eq/equivalence.csv")).unwrap();
+    assert!(csv.starts_with("field,cells,means_agree,errors_agree,median_error_ratio\nphi,"));
+    assert_bad_input(
+        &grains(&[
+            "study",
+            "equivalence",
+            "--a",
+            s(&one),
+            "--b",
+            s(&one),
+            "--out",
+            s(&d.join("eq")),
+        ]),
+        "the same ensemble",
+    );
     // A mother of another case is refused before anything runs.
     let o = grains(&[
         "ensemble",
@@ -673,6 +744,32 @@ fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another
 #[test]
 fn ensemble_killed_at_random_moments_resumes_to_the_same_bytes() {
     let d = tmp("kill");
+    // Replicas from their own preparations, and branched from a mother state.
+    let o = grains(&[
+        "run",
+        "--scene",
+        "box",
+        "--set",
+        "n=300",
+        "--steps",
+        "3000",
+        "--out",
+        s(&d.join("mother")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mother = d.join("mother/state.ckpt");
+    for start in [
+        vec!["--settle", "0.5"],
+        vec!["--start-from", s(&mother), "--branch-time", "0.5"],
+    ] {
+        killed_ensemble_resumes_to_the_same_bytes(
+            &d.join(start[0].trim_start_matches('-')),
+            &start,
+        );
+    }
+}
+
+fn killed_ensemble_resumes_to_the_same_bytes(d: &Path, start: &[&str]) {
     let args = |dir: &Path| -> Vec<String> {
         [
             "ensemble",
@@ -682,8 +779,10 @@ fn ensemble_killed_at_random_moments_resumes_to_the_same_bytes() {
             "n=300",
             "--replicas",
             "4",
-            "--settle",
-            "0.5",
+        ]
+        .iter()
+        .chain(start)
+        .chain(&[
             "--average",
             "1.5",
             "--sample-every",
@@ -694,8 +793,7 @@ fn ensemble_killed_at_random_moments_resumes_to_the_same_bytes() {
             "2",
             "--out",
             s(dir),
-        ]
-        .iter()
+        ])
         .map(|x| x.to_string())
         .collect()
     };

@@ -42,6 +42,12 @@ pub struct BranchOrigin {
 pub struct Mother {
     pub state: WorldState,
     pub origin: BranchOrigin,
+    /// Whether the mother met a steady criterion (reproduce's mother runs); None: not checked
+    /// (a checkpoint given to `ensemble --start-from`, steady by its maker's word). Every
+    /// replica's block records it: one of a mother that was not steady counts as not steady,
+    /// like a prepared replica that never met the criterion. (Not in the header: the mother's
+    /// digest already fixes it.)
+    pub steady: Option<bool>,
 }
 
 impl Mother {
@@ -53,6 +59,7 @@ impl Mother {
         mother_spec: &SceneSpec,
         state: WorldState,
         kick: f64,
+        mother_steady: Option<bool>,
     ) -> Result<Mother, EngineError> {
         if !(kick.is_finite() && kick > 0.0 && kick <= 1.0) {
             return Err(EngineError::input(
@@ -61,19 +68,22 @@ impl Mother {
                 "0 < kick <= 1 (in sqrt(g d))",
             ));
         }
-        let mut same_seed = mother_spec.clone();
-        same_seed.seed = ensemble.seed;
-        if !same_seed.same_identity(ensemble) {
-            let theirs = same_seed.identity_toml();
-            let ours = ensemble.identity_toml();
+        if !ensemble.same_case(mother_spec) {
+            let mut reseeded = mother_spec.clone();
+            reseeded.seed = ensemble.seed;
+            let (theirs, ours) = (reseeded.identity_toml(), ensemble.identity_toml());
             let differing: Vec<&str> = theirs
                 .lines()
                 .filter(|l| !ours.lines().any(|o| o == *l))
                 .collect();
+            let what = if differing.is_empty() {
+                "its scene spec differs".to_string()
+            } else {
+                format!("the mother's `{}`", differing.join("; "))
+            };
             return Err(EngineError::Scene(format!(
-                "the mother state is of another case than the ensemble (the mother's `{}`): \
-                 branch from a steady state of the same scene, parameters and numerics",
-                differing.join("; ")
+                "the mother state is of another case than the ensemble ({what}): branch from a \
+                 steady state of the same scene, parameters and numerics"
             )));
         }
         state_check::validate_state(ensemble, &state, "mother state")?;
@@ -84,6 +94,7 @@ impl Mother {
                 mother_time: state.step as f64 * dt,
                 kick,
             },
+            steady: mother_steady,
             state,
         })
     }
@@ -91,7 +102,9 @@ impl Mother {
     /// The world of a replica with spec `replica` (its own seed): the mother's state, every
     /// mobile grain's velocity kicked by N(0, kick²) per component from the replica's kick
     /// stream, and the world's own stream (the silo's reinsertion spots) rekeyed from the
-    /// replica's seed. The step count goes on from the mother's.
+    /// replica's seed. The step count goes on from the mother's. The stored loads keep the
+    /// mother's (their damping from the unkicked velocities): velocity Verlet's first half-kick
+    /// reads them, a deterministic difference of order kick·γ·dt that the branch time forgets.
     pub fn branch(&self, replica: &SceneSpec) -> Result<World, EngineError> {
         let mut state = self.state.clone();
         let mut kicks = Rng::new(replica.seed, KICK_STREAM);
@@ -117,9 +130,11 @@ fn gaussian(rng: &mut Rng) -> f64 {
 mod tests {
     use super::*;
 
-    fn tiny_box() -> (SceneSpec, World) {
-        let mut spec = SceneSpec::builtin("box").unwrap();
+    /// A small incline: mobile grains over a base of fixed disks.
+    fn tiny_incline() -> (SceneSpec, World) {
+        let mut spec = SceneSpec::builtin("incline").unwrap();
         spec.set("n", "60").unwrap();
+        spec.set("length", "10").unwrap();
         let mut world = spec.build().unwrap();
         for _ in 0..200 {
             world.step().unwrap();
@@ -129,8 +144,8 @@ mod tests {
 
     #[test]
     fn a_branch_keeps_the_mothers_positions_and_kicks_only_velocities() {
-        let (spec, mother_world) = tiny_box();
-        let mother = Mother::new(&spec, &spec, mother_world.state(), 0.01).unwrap();
+        let (spec, mother_world) = tiny_incline();
+        let mother = Mother::new(&spec, &spec, mother_world.state(), 0.01, None).unwrap();
         let mut replica = spec.clone();
         replica.seed = 99;
         let world = mother.branch(&replica).unwrap();
@@ -145,6 +160,10 @@ mod tests {
         // 2n squared N(0, 0.01²) deviates: their mean is 1e-4 to within a few 1/sqrt(n).
         let mean = sum_sq / (2 * a.n_mobile) as f64;
         assert!((0.5e-4..2.0e-4).contains(&mean), "mean square kick {mean}");
+        assert!(
+            a.bodies.len() > a.n_mobile,
+            "the test scene has fixed disks"
+        );
         for (m, r) in a.bodies.iter().zip(&b.bodies).skip(a.n_mobile) {
             assert_eq!(m, r, "fixed disks are not kicked");
         }
@@ -152,8 +171,8 @@ mod tests {
 
     #[test]
     fn replicas_of_one_seed_are_the_same_bits_and_of_two_seeds_differ() {
-        let (spec, mother_world) = tiny_box();
-        let mother = Mother::new(&spec, &spec, mother_world.state(), 0.01).unwrap();
+        let (spec, mother_world) = tiny_incline();
+        let mother = Mother::new(&spec, &spec, mother_world.state(), 0.01, None).unwrap();
         let mut one = spec.clone();
         one.seed = 5;
         let mut two = spec.clone();
@@ -166,16 +185,16 @@ mod tests {
 
     #[test]
     fn a_mother_of_another_case_or_a_bad_kick_is_refused() {
-        let (spec, mother_world) = tiny_box();
+        let (spec, mother_world) = tiny_incline();
         let mut other = spec.clone();
         other.set("n", "61").unwrap();
-        let e = Mother::new(&other, &spec, mother_world.state(), 0.01).unwrap_err();
+        let e = Mother::new(&other, &spec, mother_world.state(), 0.01, None).unwrap_err();
         assert!(e.to_string().contains("another case"), "{e}");
         let mut reseeded = spec.clone();
         reseeded.seed = 1234;
-        assert!(Mother::new(&reseeded, &spec, mother_world.state(), 0.01).is_ok());
+        assert!(Mother::new(&reseeded, &spec, mother_world.state(), 0.01, None).is_ok());
         for kick in [0.0, -1.0, f64::NAN, 2.0] {
-            let e = Mother::new(&spec, &spec, mother_world.state(), kick).unwrap_err();
+            let e = Mother::new(&spec, &spec, mother_world.state(), kick, None).unwrap_err();
             assert!(e.to_string().contains("--branch-kick"), "{e}");
         }
     }

@@ -77,7 +77,11 @@ pub fn start_replica(
         k,
         replicas,
     )?;
-    averaging.acc.header.branch = mother.map(|m| m.origin.clone());
+    if let Some(m) = mother {
+        averaging.acc.header.branch = Some(m.origin.clone());
+        // The replica's steadiness is its mother's (a fixed branch time decides nothing).
+        averaging.steady = m.steady;
+    }
     Ok((spec, world, averaging))
 }
 

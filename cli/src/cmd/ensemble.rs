@@ -36,7 +36,7 @@ pub struct EnsembleArgs {
     pub settle: f64,
     /// Branch every replica from this steady checkpoint of the same case instead of preparing
     /// it: replica k is the mother's state with each grain's velocity kicked from its own seed
-    /// (docs/ensembles.md, "Branched replicas").
+    /// (docs/performance.md, "Branched replicas").
     #[arg(long, value_name = "MOTHER.ckpt", requires = "branch_time")]
     pub start_from: Option<PathBuf>,
     /// With --start-from: simulated time each branched replica runs before averaging (set it
@@ -74,6 +74,17 @@ pub struct EnsembleArgs {
 
 pub fn run(a: EnsembleArgs) -> CliResult<()> {
     let spec = load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, a.seed)?;
+    let steady = a.until_steady.map(|max| a.steady.criterion(max));
+    if let Some(c) = &steady {
+        // Checked once here: inside the replicas it would fail each one after the start.
+        c.validate()?;
+        if c.max_settle < a.settle {
+            return Err(crate::error::CliError::BadInput(format!(
+                "invalid --until-steady = {}: allowed a time >= --settle ({})",
+                c.max_settle, a.settle
+            )));
+        }
+    }
     let mother = match &a.start_from {
         Some(path) => Some(crate::ensemble::load_mother(&spec, path, a.branch_kick)?),
         None => None,
@@ -88,7 +99,7 @@ pub fn run(a: EnsembleArgs) -> CliResult<()> {
             sample_every: a.sample_every,
             cg_width: a.cg_width,
             time_blocks: 1,
-            steady: a.until_steady.map(|max| a.steady.criterion(max)),
+            steady,
         },
         out: a.out,
         checkpoint_every: a.checkpoint_every,

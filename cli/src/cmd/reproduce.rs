@@ -37,6 +37,10 @@ pub struct ReproduceArgs {
     /// Print the plan and its cost (measured here on a flowing state per scene), then stop.
     #[arg(long)]
     pub plan_only: bool,
+    /// Start every replica from its own preparation, also in the scenes the profile branches
+    /// from a mother run (paper: the silo; docs/reproduce.md).
+    #[arg(long)]
+    pub from_rest: bool,
     /// Wall seconds between a running case's checkpoints.
     #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
     pub checkpoint_every: f64,
@@ -58,6 +62,7 @@ pub fn run(a: ReproduceArgs) -> CliResult<()> {
         steady_dir: a.steady_dir,
         analyse_only: a.analyse_only,
         plan_only: a.plan_only,
+        from_rest: a.from_rest,
         checkpoint_every: a.checkpoint_every,
         check: a.check,
     })

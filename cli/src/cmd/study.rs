@@ -33,8 +33,8 @@ enum StudyKind {
     /// times of the bulk observables and the 1/e time of the grains' height correlation
     /// (decorrelation.csv/json in --out); the branch time of replicas from a mother state.
     Decorrelation(decorrelation::DecorrelationArgs),
-    /// Whether two ensembles of one case give the same fields, means and errors within 2σ
-    /// (e.g. branched replicas against prepared ones); equivalence.csv in --out.
+    /// Whether two ensembles of one case give the same fields, means and errors inside their
+    /// 95 % bands (e.g. branched replicas against prepared ones); equivalence.csv in --out.
     Equivalence(equivalence_cmd::EquivalenceArgs),
     /// Sweep t_c/dt, kn and scheme; cost and errors (collision, gas, steady incline flow).
     Accuracy {

@@ -34,6 +34,8 @@ pub struct ReproducePlan {
     pub analyse_only: bool,
     /// Print the plan and its measured cost, then stop.
     pub plan_only: bool,
+    /// Every replica from its own preparation (no mother runs).
+    pub from_rest: bool,
     pub checkpoint_every: f64,
     /// A stored fits.json whose verdicts this run must reproduce.
     pub check: Option<PathBuf>,
@@ -50,7 +52,18 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         return make_steady(plan, &steady_dir);
     }
     let shard = shard_of(plan)?;
-    let all = cases(plan.profile);
+    if plan.from_rest && plan.profile == Profile::Quick {
+        return Err(CliError::BadInput(
+            "invalid --from-rest with --profile quick: the quick profile is one run per case \
+             from a shipped steady state; --from-rest applies to the ensembles of the paper profile"
+                .into(),
+        ));
+    }
+    let all = if plan.from_rest {
+        grains::reproduce::plan::from_rest(cases(plan.profile), plan.profile)
+    } else {
+        cases(plan.profile)
+    };
     println!("reproduce: {}", plan.profile.caption());
     cost::print_plan(&all, plan.profile, &steady_dir)?;
     if plan.plan_only {

@@ -10,6 +10,7 @@ use grains::reproduce::analysis::GeometryFits;
 use grains::reproduce::calibrate::CalibrationScan;
 use grains::reproduce::placement::PlacementScan;
 use grains::reproduce::Profile;
+use grains::SceneKind;
 
 /// The calibration study behind the default γ_t (`grains study calibrate`, docs/calibration.md).
 const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/fast/calibrate.json");
@@ -175,7 +176,7 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
                                    golden/steady/quick (made from a loose lattice released under \
                                    gravity)"
                     .into(),
-                _ => "every replica from its own loose lattice released under gravity".into(),
+                _ => preparation_words(profile),
             },
             "by hand".into(),
             "—".into(),
@@ -219,6 +220,32 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
         },
         Block::Para(window_check(fits)),
     ]
+}
+
+/// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`).
+fn preparation_words(profile: Profile) -> String {
+    let (branched, prepared): (Vec<SceneKind>, Vec<SceneKind>) =
+        [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo]
+            .into_iter()
+            .partition(|&k| grains::reproduce::plan::branch_time(profile, k).is_some());
+    let names = |ks: &[SceneKind]| ks.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
+    let mut words = Vec::new();
+    if !prepared.is_empty() {
+        words.push(format!(
+            "{}: every replica from its own loose lattice released under gravity",
+            names(&prepared)
+        ));
+    }
+    for k in branched {
+        let t = grains::reproduce::plan::branch_time(profile, k).expect("branched");
+        words.push(format!(
+            "{}: one mother run per case from a loose lattice until steady, every replica \
+             branched from it (velocities kicked from the replica's seed) and run {t} time units \
+             before averaging (unless --from-rest)",
+            k.name()
+        ));
+    }
+    words.join("; ")
 }
 
 #[cfg(test)]

@@ -1,16 +1,39 @@
 //! The mother run of a branched case (`Start::Branched`): the case from its own preparation
 //! until its flow meets the paper's steady criterion, in DIR/cases/NAME/mother/ (resumable:
 //! the run driver checkpoints state.ckpt with the steady detector; a rerun goes on from it),
-//! ending in mother.ckpt, from which every replica of the case branches.
+//! ending in mother.ckpt, from which every replica of the case branches. mother.ckpt carries
+//! the criterion it was run to and whether the flow met it (attachment `mother`): a file made
+//! to another criterion is made anew, and a mother that never became steady is kept, its
+//! replicas then counting as not steady (like prepared replicas that never met the criterion).
 
 use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::runner::{self, RunPlan};
 use grains::branch::{Mother, DEFAULT_KICK};
-use grains::cg::steady::{self, SteadyDetector};
+use grains::cg::steady::{self, SteadyCriterion, SteadyDetector};
 use grains::reproduce::{Case, Profile};
 use grains::{SceneSpec, World};
+use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+const ATTACHMENT: &str = "mother";
+
+/// What mother.ckpt records of its making.
+#[derive(Serialize, Deserialize, PartialEq)]
+struct Made {
+    criterion: SteadyCriterion,
+    steady: bool,
+}
+
+impl Made {
+    fn encode(&self) -> Vec<u8> {
+        serde_json::to_vec(self).expect("encodes")
+    }
+
+    fn decode(bytes: &[u8]) -> Option<Made> {
+        serde_json::from_slice(bytes).ok()
+    }
+}
 
 /// The mother of `case` (made, resumed or reused from `case_dir/mother/`).
 pub fn ensure(
@@ -26,10 +49,24 @@ pub fn ensure(
     let dir = case_dir.join("mother");
     let done = dir.join("mother.ckpt");
     if let Ok(ck) = files::read_checkpoint(&done) {
-        if ck.spec.same_identity(spec) {
-            eprintln!("{}: mother state made before, kept", case.name);
-            return Ok(Mother::new(spec, &ck.spec, ck.body.state, DEFAULT_KICK)?);
+        let made = ck.attachment(ATTACHMENT).and_then(Made::decode);
+        if let Some(made) = made.filter(|m| m.criterion == criterion) {
+            if ck.spec.same_identity(spec) {
+                eprintln!("{}: mother state made before, kept", case.name);
+                return Ok(Mother::new(
+                    spec,
+                    &ck.spec,
+                    ck.body.state,
+                    DEFAULT_KICK,
+                    Some(made.steady),
+                )?);
+            }
         }
+        eprintln!(
+            "{}: {} was made for other settings: making the mother anew",
+            case.name,
+            done.display()
+        );
     }
     // A mother run of these settings in progress goes on; anything else starts from rest.
     let running = files::read_checkpoint(&dir.join("state.ckpt"))
@@ -39,7 +76,8 @@ pub fn ensure(
         Some(ck) => {
             let detector = ck
                 .attachment(steady::ATTACHMENT)
-                .and_then(|b| SteadyDetector::decode(b).ok());
+                .map(SteadyDetector::decode)
+                .transpose()?;
             let world = World::restore(&ck)?;
             eprintln!(
                 "{}: mother run resumed at t = {:.1}",
@@ -62,23 +100,38 @@ pub fn ensure(
             "rerun the same `grains reproduce` command: it resumes each case",
         )
     };
-    match runner::run(spec, &mut world, &plan, None) {
-        Ok(()) => {}
+    let steady = match runner::run(spec, &mut world, &plan, None) {
+        Ok(()) => true,
         Err(e @ CliError::Interrupted { .. }) => return Err(e),
-        Err(CliError::NotSteady(m)) => {
-            return Err(CliError::NotSteady(format!(
-                "{}: the mother run is not steady within {} time units, so no replica can \
-                 branch from it ({m})",
+        Err(CliError::NotSteady(_)) => {
+            eprintln!(
+                "{}: the mother run is NOT steady after {} time units: its replicas branch from \
+                 it and count as not steady",
                 case.name, criterion.max_settle
-            )))
+            );
+            false
         }
         Err(e) => return Err(CliError::Failure(format!("{} mother: {e}", case.name))),
+    };
+    let made = Made { criterion, steady };
+    files::write_checkpoint(
+        &done,
+        spec,
+        &world,
+        vec![(ATTACHMENT.to_string(), made.encode())],
+    )?;
+    if steady {
+        eprintln!(
+            "{}: mother steady at t = {:.1}, replicas branch from it",
+            case.name,
+            world.time()
+        );
     }
-    files::write_checkpoint(&done, spec, &world, Vec::new())?;
-    eprintln!(
-        "{}: mother steady at t = {:.1}, replicas branch from it",
-        case.name,
-        world.time()
-    );
-    Ok(Mother::new(spec, spec, world.state(), DEFAULT_KICK)?)
+    Ok(Mother::new(
+        spec,
+        spec,
+        world.state(),
+        DEFAULT_KICK,
+        Some(steady),
+    )?)
 }

@@ -11,7 +11,7 @@ use super::steady_set::{self, Manifest};
 use crate::ensemble::{self, EnsemblePlan};
 use crate::error::{CliError, CliResult};
 use crate::runner::{self, RunPlan};
-use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
+use grains::cg::averaging::ATTACHMENT;
 use grains::cg::{Accumulator, Averaging};
 use grains::ensemble::Shard;
 use grains::reproduce::{Case, Profile, Start};
@@ -79,13 +79,14 @@ pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRu
 
 /// A finished accumulator at `path` for this spec and averaging plan (a file from other
 /// settings — another kernel width or averaging time — is not reused).
-fn finished_acc(path: &Path, spec_toml: &str, plan: &AveragingPlan) -> Option<Accumulator> {
+fn finished_acc(path: &Path, spec_toml: &str, case: &Case) -> Option<Accumulator> {
     let acc = Accumulator::decode(&std::fs::read(path).ok()?).ok()?;
-    same_settings(&acc.header, spec_toml, plan).then_some(acc)
+    same_settings(&acc.header, spec_toml, case).then_some(acc)
 }
 
 /// Whether an accumulator header was made by this spec and averaging plan.
-fn same_settings(h: &grains::cg::Header, spec_toml: &str, plan: &AveragingPlan) -> bool {
+fn same_settings(h: &grains::cg::Header, spec_toml: &str, case: &Case) -> bool {
+    let plan = &case.averaging;
     let grid = grains::SceneSpec::from_toml(spec_toml)
         .and_then(|spec| grains::cg::CgGrid::for_scene(&spec, plan.cg_width));
     // By identity, not text: a header written under an older scene format of the same values
@@ -97,10 +98,15 @@ fn same_settings(h: &grains::cg::Header, spec_toml: &str, plan: &AveragingPlan) 
         (Ok(a), Ok(b)) => a.same_identity(&b),
         _ => false,
     };
+    // How the runs began, too: parts of prepared replicas are not a branched case's (nor the
+    // other way round), nor are parts settled otherwise.
     same_spec
         && grid.is_ok_and(|g| g == h.grid)
         && h.average_time == plan.average_time
         && h.sample_every == plan.sample_every
+        && h.settle_time == plan.settle_time
+        && h.steady == plan.steady
+        && h.branch.is_some() == (case.start == Start::Branched)
 }
 
 fn run_from_steady(
@@ -120,7 +126,7 @@ fn run_from_steady(
         start_digest: Some(entry.digest.clone()),
         start_steady: Some(entry.steady_at.is_some()),
     };
-    if let Some(acc) = finished_acc(&acc_path, &spec_toml, &case.averaging) {
+    if let Some(acc) = finished_acc(&acc_path, &spec_toml, case) {
         eprintln!("{}: finished before, kept", case.name);
         return Ok(done(acc));
     }
@@ -132,7 +138,7 @@ fn run_from_steady(
     let resumable = resumed.and_then(|ck| {
         let avg = Averaging::decode(ck.attachment(ATTACHMENT)?).ok()?;
         (ck.spec.same_identity(spec)
-            && same_settings(&avg.acc.header, &spec_toml, &case.averaging)
+            && same_settings(&avg.acc.header, &spec_toml, case)
             && avg.remaining_steps(&World::restore(&ck).ok()?) > 0)
             .then_some((ck, avg))
     });
@@ -169,17 +175,13 @@ fn run_from_steady(
         e @ CliError::Interrupted { .. } => e,
         e => CliError::Failure(format!("{}: {e}", case.name)),
     })?;
-    let acc = finished_acc(&acc_path, &spec_toml, &case.averaging)
+    let acc = finished_acc(&acc_path, &spec_toml, case)
         .ok_or_else(|| CliError::Failure(format!("{}: the run wrote no accumulator", case.name)))?;
     Ok(done(acc))
 }
 
 /// Every `part-*.acc` in the case directory, merged, if they cover all replicas.
-fn complete_parts(
-    dir: &Path,
-    spec_toml: &str,
-    plan: &AveragingPlan,
-) -> CliResult<Option<Accumulator>> {
+fn complete_parts(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<Option<Accumulator>> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Ok(None);
     };
@@ -194,7 +196,7 @@ fn complete_parts(
     names.sort();
     let parts: Vec<Accumulator> = names
         .iter()
-        .filter_map(|p| finished_acc(p, spec_toml, plan))
+        .filter_map(|p| finished_acc(p, spec_toml, case))
         .collect();
     if parts.is_empty() {
         return Ok(None);
@@ -209,7 +211,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
     let spec = case.spec(opts.profile)?;
     let spec_toml = spec.identity_toml();
     let snapshot = Some(dir.join("end-state.ckpt"));
-    if let Some(acc) = complete_parts(&dir, &spec_toml, &case.averaging)? {
+    if let Some(acc) = complete_parts(&dir, &spec_toml, case)? {
         eprintln!(
             "{}: all {} replicas finished before, kept",
             case.name, case.replicas
@@ -246,7 +248,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
         restart: false,
         mother,
     })?;
-    let acc = complete_parts(&dir, &spec_toml, &case.averaging)?;
+    let acc = complete_parts(&dir, &spec_toml, case)?;
     if acc.is_none() {
         eprintln!(
             "{}: shard {}/{} done; the case is analysed once every shard's part is in {}",
@@ -283,17 +285,15 @@ pub fn collect_existing(
             Ok(match case.start {
                 Start::Steady => {
                     let entry = manifest.checkpoint.iter().find(|e| e.case == case.name);
-                    finished_acc(&dir.join("cg.acc"), &spec_toml, &case.averaging).map(|acc| {
-                        CaseRun {
-                            acc,
-                            snapshot: Some(dir.join("state.ckpt")),
-                            start_digest: entry.map(|e| e.digest.clone()),
-                            start_steady: entry.map(|e| e.steady_at.is_some()),
-                        }
+                    finished_acc(&dir.join("cg.acc"), &spec_toml, case).map(|acc| CaseRun {
+                        acc,
+                        snapshot: Some(dir.join("state.ckpt")),
+                        start_digest: entry.map(|e| e.digest.clone()),
+                        start_steady: entry.map(|e| e.steady_at.is_some()),
                     })
                 }
                 Start::Scratch | Start::Branched => {
-                    complete_parts(&dir, &spec_toml, &case.averaging)?.map(|acc| CaseRun {
+                    complete_parts(&dir, &spec_toml, case)?.map(|acc| CaseRun {
                         acc,
                         snapshot: Some(dir.join("end-state.ckpt")),
                         start_digest: None,

@@ -114,11 +114,11 @@ impl Header {
             "scene",
             format!(
                 "spec {}",
-                &self.spec_digest[..12.min(self.spec_digest.len())]
+                self.spec_digest.get(..12).unwrap_or(&self.spec_digest)
             ),
             format!(
                 "spec {}",
-                &asked.spec_digest[..12.min(asked.spec_digest.len())]
+                asked.spec_digest.get(..12).unwrap_or(&asked.spec_digest)
             ),
         );
         differ(
@@ -172,7 +172,7 @@ impl Header {
             None => "each replica from its own preparation".to_string(),
             Some(b) => format!(
                 "branched from mother {} (t = {}) with kick {}",
-                &b.mother_digest[..12.min(b.mother_digest.len())],
+                b.mother_digest.get(..12).unwrap_or(&b.mother_digest),
                 b.mother_time,
                 b.kick
             ),
@@ -372,10 +372,8 @@ impl Accumulator {
         for p in parts {
             if p.header != merged.header {
                 return Err(EngineError::File(format!(
-                    "cannot merge parts of different ensembles (spec digest {} vs {}, or different \
-                     seed, grid or averaging settings)",
-                    &p.header.spec_digest[..12.min(p.header.spec_digest.len())],
-                    &merged.header.spec_digest[..12.min(merged.header.spec_digest.len())]
+                    "cannot merge parts of different ensembles ({})",
+                    p.header.differences(&merged.header).join("; ")
                 )));
             }
             merged.blocks.extend(p.blocks);

@@ -74,6 +74,8 @@ pub struct Fields {
     pub blocks: usize,
     pub value: Vec<f64>,
     pub error: Vec<f64>,
+    /// Per cell and field, how many blocks gave a finite value (the error's sample size).
+    pub finite_blocks: Vec<u32>,
 }
 
 impl Fields {
@@ -100,6 +102,7 @@ impl Fields {
         let value = derive(grid, &total, samples, density);
         let nb = acc.blocks.len();
         let mut error = vec![f64::NAN; cells * NF];
+        let mut finite_blocks = vec![if nb == 1 { 1 } else { 0 }; cells * NF];
         if nb >= 2 {
             let per_block: Vec<Vec<f64>> = acc
                 .blocks
@@ -112,6 +115,7 @@ impl Fields {
                     .map(|v| v[k])
                     .filter(|x| x.is_finite())
                     .collect();
+                finite_blocks[k] = vals.len() as u32;
                 if vals.len() >= 2 {
                     let n = vals.len() as f64;
                     let mean = vals.iter().sum::<f64>() / n;
@@ -126,6 +130,7 @@ impl Fields {
             blocks: nb,
             value,
             error,
+            finite_blocks,
         }
     }
 }

@@ -157,6 +157,7 @@ mod tests {
             error[iy * nf + F::Fluidity as usize] = if iy == 3 { 0.03 } else { 0.01 };
         }
         Fields {
+            finite_blocks: vec![5; value.len()],
             grid,
             samples: 10,
             blocks: 5,

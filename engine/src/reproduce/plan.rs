@@ -260,6 +260,22 @@ pub fn cases(profile: Profile) -> Vec<Case> {
     out
 }
 
+/// `cases` with every branched case started the other way: each replica from its own
+/// preparation, settling as the profile's prepared replicas do (`reproduce --from-rest`).
+pub fn from_rest(cases: Vec<Case>, profile: Profile) -> Vec<Case> {
+    cases
+        .into_iter()
+        .map(|c| match c.start {
+            Start::Branched => Case {
+                start: Start::Scratch,
+                averaging: averaging(profile, c.geometry, c.parameter),
+                ..c
+            },
+            _ => c,
+        })
+        .collect()
+}
+
 /// Small versions of the scenes for the tiny profile.
 fn tiny_scene(geometry: SceneKind) -> Vec<(String, String)> {
     let kv = |k: &str, v: &str| (k.to_string(), v.to_string());
@@ -361,5 +377,32 @@ mod tests {
         }
         assert_eq!(cases(Profile::Paper).len(), 15);
         assert_eq!(cases(Profile::Tiny).len(), 3);
+    }
+
+    #[test]
+    fn branched_cases_count_their_mother_once_and_from_rest_undoes_the_branching() {
+        let paper = cases(Profile::Paper);
+        let silo = paper.iter().find(|c| c.name == "silo-10").unwrap();
+        assert_eq!(silo.start, Start::Branched);
+        assert_eq!(silo.settle_range(), (50.0, 50.0));
+        // 200 replicas of 50 + 100, and one mother run of 30 to 300 time units.
+        assert_eq!(silo.simulated_time(Profile::Paper), (30_030.0, 30_300.0));
+        let rest = from_rest(paper.clone(), Profile::Paper);
+        assert!(rest.iter().all(|c| c.start == Start::Scratch));
+        let silo = rest.iter().find(|c| c.name == "silo-10").unwrap();
+        assert_eq!(silo.mother_criterion(Profile::Paper), None);
+        assert_eq!(silo.settle_range(), (30.0, 300.0));
+        assert_eq!(silo.simulated_time(Profile::Paper), (26_000.0, 80_000.0));
+        // Cases that never branched are left as they were.
+        let incline = |cs: &[Case]| {
+            cs.iter()
+                .find(|c| c.name == "incline-13.5")
+                .unwrap()
+                .clone()
+        };
+        assert_eq!(
+            incline(&paper).settle_range(),
+            incline(&rest).settle_range()
+        );
     }
 }

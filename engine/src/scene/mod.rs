@@ -268,6 +268,14 @@ impl SceneSpec {
         self.identity() == other.identity()
     }
 
+    /// Whether two specs are the same case apart from their seeds (two ensembles of it, or a
+    /// mother state and the ensemble branched from it).
+    pub fn same_case(&self, other: &SceneSpec) -> bool {
+        let mut reseeded = other.clone();
+        reseeded.seed = self.seed;
+        self.same_identity(&reseeded)
+    }
+
     /// Applies a numerics profile: `paper` = the paper's settings (k_n = 1e6 m g/d, dt = t_c/50,
     /// velocity Verlet); `fast` = the paper's stiffness at a 5 times longer step (k_n = 1e6,
     /// dt = t_c/10): it answers like the paper's on long side-by-side runs of the incline, the

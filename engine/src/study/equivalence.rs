@@ -7,7 +7,7 @@
 //! the error cap) that both ensembles resolve, with e the standard error of an ensemble mean
 //! from its n replicas:
 //! - means: t = (a − b) / sqrt(e_a² + e_b²) against Student's t with Welch's degrees of
-//!   freedom (the band is ±2.14σ for 8 replicas against 8, ±2.78σ for 3 against 8: with few
+//!   freedom (the band is ±2.14σ for 8 replicas against 8 and wider with fewer: with few
 //!   replicas the errors themselves are uncertain, and a fixed ±2σ would fail equal ensembles);
 //! - errors: the replicas' variance ratio (n_a e_a²)/(n_b e_b²) against Fisher's F with
 //!   (n_a − 1, n_b − 1) degrees of freedom, inside its central 95 %.
@@ -19,7 +19,7 @@
 //! passes.
 
 use super::distributions::{f_cdf, t_two_sided_coverage, welch_dof};
-use crate::cg::fields::{Fields, F, FIELD_NAMES};
+use crate::cg::fields::{Fields, F, FIELD_NAMES, NF};
 
 /// The fields compared: density, velocity, pressure and the paper's rheology (μ, I, ψ, f).
 pub const COMPARED: [F; 8] = [
@@ -60,17 +60,11 @@ impl FieldComparison {
     }
 }
 
-/// The comparison of ensemble `a` (`replicas_a` replicas) with `b`, on the cells `region`
-/// marks (one flag per cell of the shared grid).
-pub fn compare(
-    a: &Fields,
-    replicas_a: usize,
-    b: &Fields,
-    replicas_b: usize,
-    region: &[bool],
-) -> Vec<FieldComparison> {
-    let (na, nb) = (replicas_a.max(2), replicas_b.max(2));
-    let (da, db) = ((na - 1) as f64, (nb - 1) as f64);
+/// The comparison of ensemble `a` with `b` (their replicas are the fields' blocks), on the
+/// cells `region` marks (one flag per cell of the shared grid). Each cell's bands use the
+/// number of replicas that gave it a finite value (a sparse cell near a free surface may lack
+/// some).
+pub fn compare(a: &Fields, b: &Fields, region: &[bool]) -> Vec<FieldComparison> {
     let tail = 0.5 * (1.0 - BAND);
     COMPARED
         .iter()
@@ -80,9 +74,13 @@ pub fn compare(
             let mut ratios = Vec::new();
             for (c, _) in region.iter().enumerate().filter(|(_, &keep)| keep) {
                 let (va, ea, vb, eb) = (a.get(c, f), a.err(c, f), b.get(c, f), b.err(c, f));
-                if !(va.is_finite() && vb.is_finite() && ea > 0.0 && eb > 0.0) {
+                let k = c * NF + f as usize;
+                let (na, nb) = (a.finite_blocks[k] as usize, b.finite_blocks[k] as usize);
+                if !(va.is_finite() && vb.is_finite() && ea > 0.0 && eb > 0.0 && na >= 2 && nb >= 2)
+                {
                     continue;
                 }
+                let (da, db) = ((na - 1) as f64, (nb - 1) as f64);
                 cells += 1;
                 let t = (va - vb).abs() / libm::sqrt(ea * ea + eb * eb);
                 if t_two_sided_coverage(t, welch_dof(ea, na, eb, nb)) <= BAND {
@@ -122,7 +120,6 @@ pub fn equivalent(comparisons: &[FieldComparison]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cg::fields::NF;
     use crate::cg::CgGrid;
     use crate::rng::Rng;
 
@@ -162,6 +159,7 @@ mod tests {
                 grid: grid.clone(),
                 samples: 1,
                 blocks: n,
+                finite_blocks: vec![n as u32; value.len()],
                 value,
                 error,
             }
@@ -175,7 +173,7 @@ mod tests {
     #[test]
     fn two_samples_of_one_ensemble_are_equivalent() {
         let (a, b) = ensembles(8, 0.1, 0.1, 0.0);
-        let c = compare(&a, 8, &b, 8, &[true; CELLS]);
+        let c = compare(&a, &b, &[true; CELLS]);
         assert!(equivalent(&c), "{c:?}");
         for f in &c {
             assert_eq!(f.cells, CELLS);
@@ -189,7 +187,7 @@ mod tests {
         // 3 against 8: a fixed ±2σ would pass only ~85 % of the cells; the t band widens.
         let (a, _) = ensembles(8, 0.1, 0.1, 0.0);
         let (_, b) = ensembles(3, 0.1, 0.1, 0.0);
-        let c = compare(&a, 8, &b, 3, &[true; CELLS]);
+        let c = compare(&a, &b, &[true; CELLS]);
         assert!(equivalent(&c), "{c:?}");
     }
 
@@ -197,7 +195,7 @@ mod tests {
     fn shifted_means_are_not_equivalent() {
         // A shift of 4 standard errors of one ensemble: |z| ≈ 2.8 in most cells.
         let (a, b) = ensembles(8, 0.1, 0.1, 4.0);
-        let c = compare(&a, 8, &b, 8, &[true; CELLS]);
+        let c = compare(&a, &b, &[true; CELLS]);
         assert!(!equivalent(&c));
         assert!(c.iter().all(|f| f.means_agree < 0.5), "{c:?}");
     }
@@ -205,7 +203,7 @@ mod tests {
     #[test]
     fn errors_three_times_larger_are_not_equivalent() {
         let (a, b) = ensembles(8, 0.1, 0.3, 0.0);
-        let c = compare(&a, 8, &b, 8, &[true; CELLS]);
+        let c = compare(&a, &b, &[true; CELLS]);
         assert!(!equivalent(&c));
         assert!(c.iter().all(|f| f.errors_agree < 0.5), "{c:?}");
         assert!(c.iter().all(|f| f.median_error_ratio < 0.45), "{c:?}");
@@ -216,8 +214,8 @@ mod tests {
         let (a, b) = ensembles(8, 0.1, 0.1, 0.0);
         let mut region = [false; CELLS];
         region[..10].iter_mut().for_each(|r| *r = true);
-        assert!(compare(&a, 8, &b, 8, &region).iter().all(|f| f.cells == 10));
-        let none = compare(&a, 8, &b, 8, &[false; CELLS]);
+        assert!(compare(&a, &b, &region).iter().all(|f| f.cells == 10));
+        let none = compare(&a, &b, &[false; CELLS]);
         assert!(!equivalent(&none));
     }
 }
