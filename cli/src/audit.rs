@@ -232,11 +232,32 @@ fn averaging_row(
 }
 
 /// Ensembles: 4 replicas, merged as 1, 2 and 4 shards in shuffled order; the 2- and 4-shard
-/// layouts must give the 1-shard bytes.
+/// layouts must give the 1-shard bytes. Twice: replicas from their own preparations, and
+/// branched from a mother state (the prepared scene run on a little).
 fn ensemble_rows(
     scene: &str,
     spec: &SceneSpec,
     plan: &AveragingPlan,
+    rows: &mut Vec<Row>,
+) -> CliResult<()> {
+    ensemble_layout_rows(scene, spec, plan, None, rows)?;
+    let mut mother = spec.build()?;
+    mother.run(2000)?;
+    let mother = grains::branch::Mother::new(
+        spec,
+        spec,
+        mother.state(),
+        grains::branch::DEFAULT_KICK,
+        None,
+    )?;
+    ensemble_layout_rows(scene, spec, plan, Some(&mother), rows)
+}
+
+fn ensemble_layout_rows(
+    scene: &str,
+    spec: &SceneSpec,
+    plan: &AveragingPlan,
+    mother: Option<&grains::branch::Mother>,
     rows: &mut Vec<Row>,
 ) -> CliResult<()> {
     let replicas: Vec<Accumulator> = (0..4u64)
@@ -250,7 +271,7 @@ fn ensemble_rows(
                     steady: None,
                     ..*plan
                 },
-                None,
+                mother,
             )?;
             let left = a.remaining_steps(&w);
             a.run(&mut w, left)?;
@@ -268,7 +289,10 @@ fn ensemble_rows(
     let one = layout(1)?;
     for shards in [2, 4] {
         rows.push(Row {
-            job: format!("{scene} n=150 ensemble of 4"),
+            job: format!(
+                "{scene} n=150 ensemble of 4{}",
+                if mother.is_some() { ", branched" } else { "" }
+            ),
             variant: format!("{shards} shards, merged in reverse order"),
             got: layout(shards)?,
             expected: one.clone(),
