@@ -648,23 +648,7 @@ fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another
         reference
     );
     assert_bad_input(
-        &grains(&[
-            "ensemble",
-            "--scene",
-            "box",
-            "--set",
-            "n=150",
-            "--replicas",
-            "4",
-            "--settle",
-            "0.1",
-            "--average",
-            "0.2",
-            "--sample-every",
-            "0.05",
-            "--out",
-            s(&d.join("one")),
-        ]),
+        &ensemble_output(&d.join("one"), &[]),
         "start-from: branched from mother",
     );
     // Another kick is another ensemble: its replicas are not resumed as these.
