@@ -334,10 +334,10 @@ impl Accumulator {
         };
         let body = &bytes[20..end];
         let (acc, used): (Accumulator, usize) = if version == 3 {
-            let (v3, used): (legacy::AccumulatorV3, usize) =
+            let (v3, used): (legacy::AccumulatorV3<BlockKind, Block>, usize) =
                 bincode::serde::decode_from_slice(body, bincode::config::standard())
                     .map_err(corrupt)?;
-            (v3.into(), used)
+            (Accumulator::from_v3(v3), used)
         } else {
             bincode::serde::decode_from_slice(body, bincode::config::standard()).map_err(corrupt)?
         };
@@ -408,6 +408,29 @@ impl Accumulator {
         };
         let have: std::collections::BTreeSet<u64> = self.blocks.iter().map(|b| b.index).collect();
         (0..total).filter(|k| !have.contains(k)).collect()
+    }
+}
+
+impl Accumulator {
+    /// A format-3 part: replicas from their own preparations (no branch origin).
+    fn from_v3(v3: legacy::AccumulatorV3<BlockKind, Block>) -> Accumulator {
+        let h = v3.header;
+        Accumulator {
+            header: Header {
+                spec_digest: h.spec_digest,
+                spec_toml: h.spec_toml,
+                ensemble_seed: h.ensemble_seed,
+                grid: h.grid,
+                kind: h.kind,
+                settle_time: h.settle_time,
+                average_time: h.average_time,
+                sample_every: h.sample_every,
+                time_blocks: h.time_blocks,
+                steady: h.steady,
+                branch: None,
+            },
+            blocks: v3.blocks,
+        }
     }
 }
 

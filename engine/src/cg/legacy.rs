@@ -2,51 +2,30 @@
 //! without `branch` (every replica then came from its own preparation). Kept so that parts
 //! averaged before branching existed (the shipped `golden/paper-numerics/*.acc`, a user's
 //! ensemble parts) stay readable and mergeable with new ones of the same run identity.
+//! Generic over the block kind and block types (`accumulator.rs` fills them in and converts),
+//! so this file does not import the one that reads it.
 
-use super::accumulator::{Accumulator, Block, BlockKind, Header};
 use super::grid::CgGrid;
 use super::steady::SteadyCriterion;
 use serde::Deserialize;
 
 /// The version 3 header, field for field (bincode reads fields in this order).
 #[derive(Deserialize)]
-struct HeaderV3 {
-    spec_digest: String,
-    spec_toml: String,
-    ensemble_seed: u64,
-    grid: CgGrid,
-    kind: BlockKind,
-    settle_time: f64,
-    average_time: f64,
-    sample_every: f64,
-    time_blocks: u64,
-    steady: Option<SteadyCriterion>,
+pub(super) struct HeaderV3<Kind> {
+    pub spec_digest: String,
+    pub spec_toml: String,
+    pub ensemble_seed: u64,
+    pub grid: CgGrid,
+    pub kind: Kind,
+    pub settle_time: f64,
+    pub average_time: f64,
+    pub sample_every: f64,
+    pub time_blocks: u64,
+    pub steady: Option<SteadyCriterion>,
 }
 
 #[derive(Deserialize)]
-pub(super) struct AccumulatorV3 {
-    header: HeaderV3,
-    blocks: Vec<Block>,
-}
-
-impl From<AccumulatorV3> for Accumulator {
-    fn from(v3: AccumulatorV3) -> Accumulator {
-        let h = v3.header;
-        Accumulator {
-            header: Header {
-                spec_digest: h.spec_digest,
-                spec_toml: h.spec_toml,
-                ensemble_seed: h.ensemble_seed,
-                grid: h.grid,
-                kind: h.kind,
-                settle_time: h.settle_time,
-                average_time: h.average_time,
-                sample_every: h.sample_every,
-                time_blocks: h.time_blocks,
-                steady: h.steady,
-                branch: None,
-            },
-            blocks: v3.blocks,
-        }
-    }
+pub(super) struct AccumulatorV3<Kind, Block> {
+    pub header: HeaderV3<Kind>,
+    pub blocks: Vec<Block>,
 }
