@@ -534,12 +534,7 @@ fn run_replica(
 pub fn merge(parts: &[PathBuf], out: &Path, allow_missing: bool) -> CliResult<()> {
     let accs = parts
         .iter()
-        .map(|p| {
-            let bytes = std::fs::read(p)
-                .map_err(|e| CliError::BadInput(format!("{}: {e}", p.display())))?;
-            Accumulator::decode(&bytes)
-                .map_err(|e| CliError::BadInput(format!("{}: {e}", p.display())))
-        })
+        .map(|p| files::read_accumulator(p))
         .collect::<CliResult<Vec<_>>>()?;
     let merged = Accumulator::merge(accs).map_err(|e| CliError::BadInput(e.to_string()))?;
     let missing = merged.missing();

@@ -12,7 +12,7 @@ use grains::cg::{Accumulator, BlockKind};
 use grains::study::equivalence::{compare, equivalent, MIN_AGREEING};
 use grains::SceneSpec;
 use std::fmt::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct EquivalenceArgs {
@@ -27,11 +27,8 @@ pub struct EquivalenceArgs {
     pub out: PathBuf,
 }
 
-fn load(path: &PathBuf) -> CliResult<(Accumulator, SceneSpec)> {
-    let bytes =
-        std::fs::read(path).map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
-    let acc = Accumulator::decode(&bytes)
-        .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
+fn load(path: &Path) -> CliResult<(Accumulator, SceneSpec)> {
+    let acc = files::read_accumulator(path)?;
     if !matches!(acc.header.kind, BlockKind::Replica { .. }) || acc.blocks.len() < 2 {
         return Err(CliError::BadInput(format!(
             "{}: not an ensemble of at least 2 replicas (its errors must come from replicas)",

@@ -93,6 +93,14 @@ pub fn create_dir(dir: &Path) -> CliResult<()> {
     std::fs::create_dir_all(dir).map_err(|e| io_failure(dir, e))
 }
 
+/// An accumulator part, refused as bad input (naming the file) if unreadable or not one.
+pub fn read_accumulator(path: &Path) -> CliResult<grains::cg::Accumulator> {
+    let bytes =
+        std::fs::read(path).map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
+    grains::cg::Accumulator::decode(&bytes)
+        .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))
+}
+
 pub fn read_checkpoint(path: &Path) -> CliResult<Checkpoint> {
     let bytes =
         std::fs::read(path).map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;

@@ -5,7 +5,6 @@
 //! numerics can be put on either side.
 
 use crate::error::{CliError, CliResult};
-use grains::cg::Accumulator;
 use grains::reproduce::numerics_check::compare_all;
 use grains::reproduce::{cases, Profile};
 use std::path::PathBuf;
@@ -23,12 +22,6 @@ pub struct NumericsArgs {
     pub paper: PathBuf,
 }
 
-fn load(path: &PathBuf) -> CliResult<Accumulator> {
-    let bytes =
-        std::fs::read(path).map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
-    Accumulator::decode(&bytes).map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))
-}
-
 pub fn run(a: &NumericsArgs) -> CliResult<()> {
     let case = cases(Profile::Quick)
         .into_iter()
@@ -39,7 +32,10 @@ pub fn run(a: &NumericsArgs) -> CliResult<()> {
                 a.case
             ))
         })?;
-    let (quick, paper) = (load(&a.quick)?, load(&a.paper)?);
+    let (quick, paper) = (
+        crate::files::read_accumulator(&a.quick)?,
+        crate::files::read_accumulator(&a.paper)?,
+    );
     let n = compare_all(&[(&case, &quick, &paper)], &Profile::Quick.filters());
     if let Some((_, why)) = n.skipped.first() {
         return Err(CliError::BadInput(format!("{}: {why}", a.case)));

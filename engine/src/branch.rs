@@ -87,7 +87,8 @@ impl Mother {
             )));
         }
         state_check::validate_state(ensemble, &state, "mother state")?;
-        let dt = World::from_state(ensemble.world_config(), state.clone())?.dt();
+        let dt =
+            crate::numerics::resolve(&ensemble.numerics, &ensemble.material, &state.particles)?.dt;
         Ok(Mother {
             origin: BranchOrigin {
                 mother_digest: crate::digest::state_digest(&state),

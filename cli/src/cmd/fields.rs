@@ -1,6 +1,6 @@
 //! `grains fields`: an accumulator to fields.csv and fields.vti with the chosen filters.
 
-use crate::error::{CliError, CliResult};
+use crate::error::CliResult;
 use clap::Args;
 use grains::cg::filters::FilterOptions;
 use std::path::PathBuf;
@@ -27,10 +27,7 @@ pub struct FieldsArgs {
 }
 
 pub fn run(a: FieldsArgs) -> CliResult<()> {
-    let bytes = std::fs::read(&a.acc)
-        .map_err(|e| CliError::BadInput(format!("{}: {e}", a.acc.display())))?;
-    let acc = grains::cg::Accumulator::decode(&bytes)
-        .map_err(|e| CliError::BadInput(format!("{}: {e}", a.acc.display())))?;
+    let acc = crate::files::read_accumulator(&a.acc)?;
     let base = if a.paper_filters {
         FilterOptions::PAPER
     } else {
