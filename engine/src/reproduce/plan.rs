@@ -100,6 +100,8 @@ pub enum Start {
 pub const BRANCH_TIMES: [(SceneKind, f64); 1] = [
     // Silo, D_o = 10 d: the grains' heights below 1/e at 16.6, τ_int(v_x) 11.6.
     (SceneKind::Silo, 50.0),
+    // Not the incline (nor the intruder, whose bulk times are the incline's): branched at
+    // 3 × 39.4 from a 14.5° mother, 8 replicas had half the v_x scatter of 8 preparations.
 ];
 
 /// The branch time of `geometry` under `profile`, if its replicas branch. The tiny profile
