@@ -183,3 +183,77 @@ fn parallel_blocks_give_the_serial_bits_for_any_block_size() {
         }
     }
 }
+
+/// A small silo that discharges within a few thousand steps (soft numerics).
+fn discharging_silo(sets: &[(&str, &str)]) -> (SceneSpec, World) {
+    let mut spec = SceneSpec::builtin("silo").unwrap();
+    for (k, v) in [
+        ("n", "200"),
+        ("fill_height", "6"),
+        ("orifice", "8"),
+        ("width", "20"),
+        ("kn", "1e5"),
+        ("dt_over_tc", "0.05"),
+    ]
+    .iter()
+    .chain(sets)
+    {
+        spec.set(k, v).unwrap();
+    }
+    let mut w = spec.build().unwrap();
+    while w.discharged < 20 {
+        w.run(500).unwrap();
+    }
+    (spec, w)
+}
+
+/// Reinserted grains update the neighbour list in place (`NeighborList::reinsert`); a restored
+/// world rebuilds it from the stored references. Both must give the same list, so a restart
+/// across reinsertions — and at the very step of one — continues bit for bit, and the
+/// parallel path (which reads the gather lists reinsert rebuilds) gives the serial bits.
+#[test]
+fn a_discharging_silo_restarted_at_any_step_continues_bit_for_bit() {
+    let (spec, base) = discharging_silo(&[]);
+    let mut straight = base.clone();
+    let mut restarts = 0;
+    let mut at_reinsertion = 0;
+    for _ in 0..3000 {
+        let before = straight.discharged;
+        let rebuilds = straight.nlist.rebuilds;
+        straight.step().unwrap();
+        if straight.discharged > before {
+            at_reinsertion += 1;
+            assert_eq!(
+                straight.nlist.rebuilds, rebuilds,
+                "a reinsertion alone rebuilds no list"
+            );
+            let restored = round_trip(&spec, &straight);
+            assert_eq!(restored.nlist.pairs, straight.nlist.pairs);
+            assert_eq!(restored.nlist.pair_start, straight.nlist.pair_start);
+            restarts += 1;
+        }
+    }
+    assert!(
+        at_reinsertion >= 3,
+        "the test silo must discharge: {at_reinsertion}"
+    );
+    for n in [1u64, 333, 1500] {
+        let mut a = base.clone();
+        a.run(2 * n).unwrap();
+        let mut b = base.clone();
+        b.run(n).unwrap();
+        let mut b = round_trip(&spec, &b);
+        b.run(n).unwrap();
+        assert_eq!(a.digest(), b.digest(), "restart after {n} steps");
+    }
+    let (_, parallel) =
+        discharging_silo(&[("parallel_threshold", "0"), ("parallel_min_threads", "1")]);
+    let (mut a, mut b) = (base.clone(), parallel);
+    a.run(3000).unwrap();
+    with_threads(2, || b.run(3000).unwrap());
+    assert_eq!(
+        a.particles, b.particles,
+        "parallel path through reinsertions"
+    );
+    assert!(restarts > 0);
+}

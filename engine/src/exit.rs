@@ -12,13 +12,15 @@ const TRIES_PER_LEVEL: u32 = 32;
 
 /// The exit stage of a step, between the first half of the integration and the neighbour
 /// list: grains below the domain's exit are put back at the top, at rest (their loads and
-/// half-step records cleared), at a free spot drawn from the rng, in index order. Returns how
-/// many went back in (any means the neighbour list must be rebuilt).
+/// half-step records cleared), at a free spot drawn from the rng, in index order. Appends the
+/// indices of those that went back in to `moved` (their neighbour-list entries must follow:
+/// `NeighborList::reinsert`) and returns how many.
 pub fn reinsert_exited(
     particles: &mut Particles,
     half_step: &mut [HalfStep],
     domain: &Domain,
     rng: &mut Rng,
+    moved: &mut Vec<usize>,
 ) -> u64 {
     let Some((below_y, insert_y)) = domain.exit.as_ref().map(|e| (e.below_y, e.insert_y)) else {
         return 0;
@@ -33,6 +35,7 @@ pub fn reinsert_exited(
             b.omega = 0.0;
             particles.loads[i] = Load::default();
             *half = HalfStep::default();
+            moved.push(i);
             count += 1;
         }
     }

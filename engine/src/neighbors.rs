@@ -9,6 +9,14 @@
 //!
 //! The list is a pure function of the reference positions (positions at the last rebuild), so a
 //! checkpoint stores those and a restored world rebuilds exactly the same list and pair order.
+//!
+//! In a scene with an exit (the silo) each row is sorted by `j` (`sorted_rows`): the order is
+//! then a function of the set of pairs alone, not of the cell grid a rebuild happens to lay
+//! (which depends on the heights of all grains), so a discharged grain can be put back by
+//! `reinsert` — its reference moved, its pairs and walls replaced — in O(pairs) copying and
+//! O(n) distance tests, and the list is exactly the one a rebuild from the same references
+//! gives (tested); a restored world rebuilds it. Without an exit the rows keep the scan order
+//! (the bits of every other scene are unchanged).
 
 use crate::domain::Domain;
 use crate::particles::Body;
@@ -48,6 +56,8 @@ pub struct NeighborList {
     pub as_j_pairs: Vec<u32>,
     pub wall_start: Vec<u32>,
     pub wall_pairs: Vec<WallEntry>,
+    /// Rows sorted by `j` (set for scenes with an exit: what `reinsert` needs).
+    pub sorted_rows: bool,
     // Cell-grid scratch, reused between rebuilds (no allocation once warm).
     cell_start: Vec<u32>,
     cell_data: Vec<CellItem>,
@@ -73,7 +83,6 @@ impl Scan {
         candidates: &[CellItem],
         pairs: &mut Vec<PairEntry>,
     ) {
-        let mass_of = |b: &Body| 1.0 / b.inv_mass;
         let ri = bodies[i].radius;
         for c in candidates {
             let k = c.index as usize;
@@ -91,17 +100,47 @@ impl Scan {
             // Index order and reach in one condition (measured 1.2x over a `k <= i` skip first,
             // though the compiler may still test `k > i` first; a select did not help).
             if (k > i) & (ddx * ddx + ddy * ddy < reach * reach) {
-                let mi = mass_of(&bodies[i]);
-                let m_eff = if k >= self.n_mobile {
-                    mi
-                } else {
-                    let mk = mass_of(&bodies[k]);
-                    mi * mk / (mi + mk)
-                };
-                pairs.push(PairEntry {
-                    j: k as u32,
+                pairs.push(pair_entry(bodies, i, k, self.n_mobile, shift));
+            }
+        }
+    }
+}
+
+/// The list entry of pair (i, j), i < j, i mobile: sqrt of the reduced mass (a fixed disk's
+/// side counts as infinitely heavy), as `Scan::run` makes it.
+fn pair_entry(bodies: &[Body], i: usize, j: usize, n_mobile: usize, shift: f64) -> PairEntry {
+    let mi = 1.0 / bodies[i].inv_mass;
+    let m_eff = if j >= n_mobile {
+        mi
+    } else {
+        let mj = 1.0 / bodies[j].inv_mass;
+        mi * mj / (mi + mj)
+    };
+    PairEntry {
+        j: j as u32,
+        shift,
+        root_mass: m_eff.sqrt(),
+    }
+}
+
+/// Appends the walls (and periodic images) within reach of a grain at reference `p`.
+fn walls_of(p: DVec2, body: &Body, skin: f64, domain: &Domain, out: &mut Vec<WallEntry>) {
+    let reach = body.radius + skin;
+    let root_mass = (1.0 / body.inv_mass).sqrt();
+    for (w, wall) in domain.walls.iter().enumerate() {
+        let shifts: &[f64] = if wall.needs_images() {
+            &[0.0, -1.0, 1.0]
+        } else {
+            &[0.0]
+        };
+        for &s in shifts {
+            let shift = s * domain.length;
+            let (_, dist) = wall.normal_and_distance(p + DVec2::new(shift, 0.0));
+            if dist < reach {
+                out.push(WallEntry {
+                    wall: w as u32,
                     shift,
-                    root_mass: m_eff.sqrt(),
+                    root_mass,
                 });
             }
         }
@@ -155,9 +194,11 @@ impl Grid {
 }
 
 impl NeighborList {
-    pub fn new(skin: f64) -> NeighborList {
+    /// An empty list; `sorted_rows` for a scene whose grains are reinserted (`reinsert`).
+    pub fn new(skin: f64, sorted_rows: bool) -> NeighborList {
         NeighborList {
             skin,
+            sorted_rows,
             ..Default::default()
         }
     }
@@ -227,6 +268,11 @@ impl NeighborList {
                     );
                 }
             }
+            if self.sorted_rows {
+                let row = *self.pair_start.last().expect("row start") as usize;
+                // j is unique within a row: the unstable sort is deterministic.
+                self.pairs[row..].sort_unstable_by_key(|e| e.j);
+            }
         }
         self.pair_start.push(self.pairs.len() as u32);
         self.build_walls(ref_pos, bodies, n_mobile, domain);
@@ -280,29 +326,102 @@ impl NeighborList {
         self.wall_pairs.clear();
         for i in 0..n_mobile {
             self.wall_start.push(self.wall_pairs.len() as u32);
-            let reach = bodies[i].radius + self.skin;
-            let root_mass = (1.0 / bodies[i].inv_mass).sqrt();
-            for (w, wall) in domain.walls.iter().enumerate() {
-                let shifts: &[f64] = if wall.needs_images() {
-                    &[0.0, -1.0, 1.0]
+            let skin = self.skin;
+            walls_of(ref_pos[i], &bodies[i], skin, domain, &mut self.wall_pairs);
+        }
+        self.wall_start.push(self.wall_pairs.len() as u32);
+    }
+
+    /// Puts mobile grain `g` back at `pos` (a discharged grain reinserted): `pos` becomes its
+    /// reference position, its old pairs and walls go, and its pairs with every other disk
+    /// within reach of the references (and its walls) come in at their sorted places. The
+    /// result is exactly `build` from the updated references. Needs `sorted_rows`.
+    pub fn reinsert(
+        &mut self,
+        g: usize,
+        pos: DVec2,
+        bodies: &[Body],
+        n_mobile: usize,
+        domain: &Domain,
+        with_gather: bool,
+    ) {
+        debug_assert!(self.sorted_rows, "reinsert needs rows sorted by j");
+        self.ref_pos[g] = pos;
+        let half_length = 0.5 * domain.length;
+        // g's new pairs, (lower index, entry) in ascending order of the other disk: the rows
+        // below g gain one entry each at most, g's own row is replaced.
+        let mut below: Vec<(u32, PairEntry)> = Vec::new();
+        let mut own: Vec<PairEntry> = Vec::new();
+        for k in 0..bodies.len() {
+            if k == g {
+                continue;
+            }
+            // The rebuild's expression, with the lower index as i (the same bits).
+            let (i, j) = if k < g { (k, g) } else { (g, k) };
+            let (pi, pj) = (self.ref_pos[i], self.ref_pos[j]);
+            let mut ddx = pi.x - pj.x;
+            let shift = if ddx > half_length {
+                domain.length
+            } else if ddx < -half_length {
+                -domain.length
+            } else {
+                0.0
+            };
+            ddx -= shift;
+            let ddy = pi.y - pj.y;
+            let reach = bodies[i].radius + bodies[j].radius + self.skin;
+            if ddx * ddx + ddy * ddy < reach * reach {
+                let entry = pair_entry(bodies, i, j, n_mobile, shift);
+                if k < g {
+                    below.push((k as u32, entry));
                 } else {
-                    &[0.0]
-                };
-                for &s in shifts {
-                    let shift = s * domain.length;
-                    let p = ref_pos[i] + DVec2::new(shift, 0.0);
-                    let (_, dist) = wall.normal_and_distance(p);
-                    if dist < reach {
-                        self.wall_pairs.push(WallEntry {
-                            wall: w as u32,
-                            shift,
-                            root_mass,
-                        });
-                    }
+                    own.push(entry);
                 }
             }
         }
-        self.wall_start.push(self.wall_pairs.len() as u32);
+        // One pass over the rows: g's old entries out, the new ones in, in order.
+        let old_pairs = std::mem::take(&mut self.pairs);
+        let old_start = std::mem::take(&mut self.pair_start);
+        let mut pairs = Vec::with_capacity(old_pairs.len() + own.len() + below.len());
+        let mut start = Vec::with_capacity(old_start.len());
+        let mut next_below = below.iter().peekable();
+        for i in 0..n_mobile {
+            start.push(pairs.len() as u32);
+            if i == g {
+                pairs.extend_from_slice(&own);
+                continue;
+            }
+            let row = &old_pairs[old_start[i] as usize..old_start[i + 1] as usize];
+            let new = next_below
+                .next_if(|(lower, _)| *lower as usize == i)
+                .map(|(_, e)| *e);
+            let mut placed = new.is_none();
+            for e in row.iter().filter(|e| e.j as usize != g) {
+                if !placed && e.j as usize > g {
+                    pairs.push(new.expect("a new pair"));
+                    placed = true;
+                }
+                pairs.push(*e);
+            }
+            if !placed {
+                pairs.push(new.expect("a new pair"));
+            }
+        }
+        start.push(pairs.len() as u32);
+        self.pairs = pairs;
+        self.pair_start = start;
+        // g's walls.
+        let mut walls = Vec::new();
+        walls_of(pos, &bodies[g], self.skin, domain, &mut walls);
+        let (a, b) = (self.wall_start[g] as usize, self.wall_start[g + 1] as usize);
+        let grown = walls.len() as i64 - (b - a) as i64;
+        self.wall_pairs.splice(a..b, walls);
+        for s in &mut self.wall_start[g + 1..] {
+            *s = (*s as i64 + grown) as u32;
+        }
+        if with_gather {
+            self.build_gather(bodies.len());
+        }
     }
 
     /// What the parallel force path reads besides the pairs: each pair's owner i and the
@@ -377,7 +496,7 @@ mod tests {
         for (length, skin) in [(4.5, 0.2), (9.0, 0.2), (13.7, 0.4), (25.0, 0.05)] {
             let (n, n_fixed) = (300, 20);
             let (bodies, domain) = layer(length, n, n_fixed);
-            let mut nl = NeighborList::new(skin);
+            let mut nl = NeighborList::new(skin, false);
             nl.set_reference(&bodies);
             nl.build(&bodies, n, &domain, true);
             let mut total = 0;
@@ -436,6 +555,72 @@ mod tests {
                 }
             }
             assert!(seen.iter().all(|&s| s));
+        }
+    }
+
+    /// What `reinsert` must give: the list `build` makes from the same references, entry for
+    /// entry and bit for bit (pairs, rows, walls, the parallel path's gather), for grains put
+    /// back anywhere: near the period's edges, among fixed disks, far above, one after another.
+    #[test]
+    fn a_reinserted_grain_gives_exactly_the_list_a_rebuild_gives() {
+        let (length, skin) = (13.7, 0.3);
+        let (n, n_fixed) = (300, 20);
+        let (bodies, mut domain) = layer(length, n, n_fixed);
+        domain.walls = vec![crate::domain::Wall::Segment {
+            a: DVec2::new(0.0, 0.0),
+            b: DVec2::new(6.0, 0.0),
+        }];
+        let mut nl = NeighborList::new(skin, true);
+        nl.set_reference(&bodies);
+        nl.build(&bodies, n, &domain, true);
+        let mut rng = Rng::new(3, 0);
+        for (step, g) in [0usize, 17, 299, 150, 1, 298, 17].into_iter().enumerate() {
+            let pos = match step % 3 {
+                0 => DVec2::new(rng.range(0.0, 0.2), rng.range(0.0, 12.0)),
+                1 => DVec2::new(rng.range(length - 0.2, length), rng.range(0.0, 1.0)),
+                _ => DVec2::new(rng.range(0.0, length), rng.range(0.0, 14.0)),
+            };
+            nl.reinsert(g, pos, &bodies, n, &domain, true);
+            let mut rebuilt = NeighborList::new(skin, true);
+            rebuilt.ref_pos = nl.ref_pos.clone();
+            rebuilt.build(&bodies, n, &domain, true);
+            assert_eq!(
+                nl.pair_start, rebuilt.pair_start,
+                "rows after reinserting {g}"
+            );
+            assert_eq!(nl.pairs, rebuilt.pairs, "pairs after reinserting {g}");
+            assert_eq!(
+                nl.wall_start, rebuilt.wall_start,
+                "wall rows after reinserting {g}"
+            );
+            assert_eq!(
+                nl.wall_pairs, rebuilt.wall_pairs,
+                "walls after reinserting {g}"
+            );
+            assert_eq!(nl.pair_owner, rebuilt.pair_owner);
+            assert_eq!(nl.as_j_start, rebuilt.as_j_start);
+            assert_eq!(nl.as_j_pairs, rebuilt.as_j_pairs);
+        }
+        assert!(nl.wall_pairs.len() > 3, "some grains touch the wall");
+    }
+
+    #[test]
+    fn sorted_rows_hold_the_same_pairs_as_the_scan_order() {
+        let (bodies, domain) = layer(9.0, 300, 20);
+        let built = |sorted| {
+            let mut nl = NeighborList::new(0.2, sorted);
+            nl.set_reference(&bodies);
+            nl.build(&bodies, 300, &domain, false);
+            nl
+        };
+        let (scan, sorted) = (built(false), built(true));
+        assert_eq!(scan.pair_start, sorted.pair_start);
+        for i in 0..300 {
+            let row = scan.pair_start[i] as usize..scan.pair_start[i + 1] as usize;
+            let mut a = scan.pairs[row.clone()].to_vec();
+            a.sort_by_key(|e| e.j);
+            assert_eq!(a, sorted.pairs[row.clone()]);
+            assert!(sorted.pairs[row].windows(2).all(|w| w[0].j < w[1].j));
         }
     }
 }

@@ -62,6 +62,8 @@ pub struct World {
     pub step: u64,
     pub discharged: u64,
     half_step: Vec<HalfStep>,
+    /// Scratch: the grains the exit stage put back in this step.
+    reinserted: Vec<usize>,
     pub last_watch: OverlapWatch,
 }
 
@@ -119,18 +121,20 @@ impl World {
         }
         domain.validate(NeighborList::cutoff(&particles.bodies, skin))?;
         let numerics = numerics::resolve(&numerics, &material, &particles)?;
+        let reinserts = domain.exit.is_some();
         Ok(World {
             law: ContactLaw::new(&material),
             material,
             domain,
             gravity,
             numerics,
-            nlist: NeighborList::new(skin),
+            nlist: NeighborList::new(skin, reinserts),
             particles,
             rng,
             step,
             discharged,
             half_step: Vec::new(),
+            reinserted: Vec::new(),
             last_watch: OverlapWatch::default(),
         })
     }
@@ -181,21 +185,37 @@ impl World {
             dt,
             parallel,
         );
-        let reinserted = exit::reinsert_exited(
+        let mut moved = std::mem::take(&mut self.reinserted);
+        moved.clear();
+        self.discharged += exit::reinsert_exited(
             &mut self.particles,
             &mut self.half_step,
             &self.domain,
             &mut self.rng,
+            &mut moved,
         );
-        self.discharged += reinserted;
-        let reinserted = reinserted > 0;
         observe(Phase::Integrate);
-        if reinserted || moved_far {
+        if moved_far {
             self.wrap_positions();
             self.nlist.set_reference(&self.particles.bodies);
             self.rebuild();
             self.nlist.rebuilds += 1;
+        } else {
+            // A reinserted grain is at rest at a free spot above the pile: its pairs are
+            // replaced, the other grains keep their references (the list a rebuild from the
+            // same references gives: `NeighborList::reinsert`).
+            for &g in &moved {
+                self.nlist.reinsert(
+                    g,
+                    self.particles.bodies[g].pos,
+                    &self.particles.bodies,
+                    n_mobile,
+                    &self.domain,
+                    parallel,
+                );
+            }
         }
+        self.reinserted = moved;
         observe(Phase::Neighbors);
         self.compute_forces();
         observe(Phase::Forces);
