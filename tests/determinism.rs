@@ -201,10 +201,14 @@ fn discharging_silo(sets: &[(&str, &str)]) -> (SceneSpec, World) {
         spec.set(k, v).unwrap();
     }
     let mut w = spec.build().unwrap();
-    while w.discharged < 20 {
+    // About 6000 steps; bounded so that a jammed orifice fails instead of hanging.
+    for _ in 0..100 {
+        if w.discharged >= 20 {
+            return (spec, w);
+        }
         w.run(500).unwrap();
     }
-    (spec, w)
+    panic!("the test silo discharged only {} grains", w.discharged)
 }
 
 /// Reinserted grains update the neighbour list in place (`NeighborList::reinsert`); a restored
@@ -215,27 +219,38 @@ fn discharging_silo(sets: &[(&str, &str)]) -> (SceneSpec, World) {
 fn a_discharging_silo_restarted_at_any_step_continues_bit_for_bit() {
     let (spec, base) = discharging_silo(&[]);
     let mut straight = base.clone();
-    let mut restarts = 0;
-    let mut at_reinsertion = 0;
+    let (mut at_reinsertion, mut without_rebuild) = (0, 0);
     for _ in 0..3000 {
         let before = straight.discharged;
         let rebuilds = straight.nlist.rebuilds;
         straight.step().unwrap();
         if straight.discharged > before {
             at_reinsertion += 1;
+            // The skin test may rebuild in the same step; the reinsertion alone never does.
+            without_rebuild += usize::from(straight.nlist.rebuilds == rebuilds);
+            let mut restored = round_trip(&spec, &straight);
+            let (r, s) = (&restored.nlist, &straight.nlist);
+            assert_eq!((&r.pairs, &r.pair_start), (&s.pairs, &s.pair_start));
             assert_eq!(
-                straight.nlist.rebuilds, rebuilds,
-                "a reinsertion alone rebuilds no list"
+                (&r.wall_pairs, &r.wall_start),
+                (&s.wall_pairs, &s.wall_start)
             );
-            let restored = round_trip(&spec, &straight);
-            assert_eq!(restored.nlist.pairs, straight.nlist.pairs);
-            assert_eq!(restored.nlist.pair_start, straight.nlist.pair_start);
-            restarts += 1;
+            assert_eq!(r.ref_pos, s.ref_pos);
+            // Restored at the very step of a reinsertion, it goes on in the same bits.
+            let mut ahead = straight.clone();
+            ahead.run(50).unwrap();
+            restored.run(50).unwrap();
+            assert_eq!(
+                restored.digest(),
+                ahead.digest(),
+                "50 steps after a reinsertion"
+            );
         }
     }
     assert!(
-        at_reinsertion >= 3,
-        "the test silo must discharge: {at_reinsertion}"
+        at_reinsertion >= 3 && without_rebuild >= 1,
+        "the test silo must discharge between rebuilds: {at_reinsertion} reinsertions, \
+         {without_rebuild} without a rebuild"
     );
     for n in [1u64, 333, 1500] {
         let mut a = base.clone();
@@ -255,5 +270,4 @@ fn a_discharging_silo_restarted_at_any_step_continues_bit_for_bit() {
         a.particles, b.particles,
         "parallel path through reinsertions"
     );
-    assert!(restarts > 0);
 }

@@ -56,6 +56,19 @@ fn default_cases() -> Vec<Case> {
             30_000,
         ),
         c("incline", &["n=200", "scheme=symplectic-euler"], 40_000),
+        // A soft silo discharging 61 grains: reinsertion and the silo's sorted pair rows.
+        c(
+            "silo",
+            &[
+                "n=200",
+                "fill_height=6",
+                "orifice=8",
+                "width=20",
+                "kn=1e5",
+                "dt_over_tc=0.05",
+            ],
+            20_000,
+        ),
     ]
 }
 

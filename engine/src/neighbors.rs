@@ -7,15 +7,19 @@
 //! (both dashpots follow from it: `contact.rs`).
 //! Wall list: for each mobile grain, the walls (and periodic images) within reach.
 //!
-//! The list is a pure function of the reference positions (positions at the last rebuild), so a
-//! checkpoint stores those and a restored world rebuilds exactly the same list and pair order.
+//! The list is a pure function of the reference positions (positions at the last rebuild, or,
+//! for a grain put back since, where it was put back), so a checkpoint stores those and a
+//! restored world rebuilds exactly the same list and pair order.
 //!
 //! In a scene with an exit (the silo) each row is sorted by `j` (`sorted_rows`): the order is
 //! then a function of the set of pairs alone, not of the cell grid a rebuild happens to lay
 //! (which depends on the heights of all grains), so a discharged grain can be put back by
-//! `reinsert` — its reference moved, its pairs and walls replaced — in O(pairs) copying and
-//! O(n) distance tests, and the list is exactly the one a rebuild from the same references
-//! gives (tested); a restored world rebuilds it. Without an exit the rows keep the scan order
+//! `reinsert` — its reference moved, its pairs and walls replaced — in O(n) distance tests and
+//! one O(pairs) copy per grain put back (plus the gather lists on the parallel path), and the
+//! list is exactly the one a rebuild from the same references gives (tested); a restored world
+//! rebuilds it. That equality needs the cell grid to find exactly the brute-force pair set
+//! (`list_matches_brute_force`): before, a pair missed by rounding at a cell edge was harmless
+//! to the bits; now it would part `reinsert` from a rebuild. Without an exit the rows keep the scan order
 //! (the bits of every other scene are unchanged).
 
 use crate::domain::Domain;
@@ -42,7 +46,8 @@ pub struct WallEntry {
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
     pub skin: f64,
-    /// Positions of all particles at the last rebuild (mobile ones are what the skin test reads).
+    /// Positions of all particles at the last rebuild, or where a grain was put back since
+    /// (mobile ones are what the skin test reads).
     pub ref_pos: Vec<DVec2>,
     /// Number of rebuilds so far (bookkeeping; stored in checkpoints).
     pub rebuilds: u64,
@@ -345,7 +350,7 @@ impl NeighborList {
         domain: &Domain,
         with_gather: bool,
     ) {
-        debug_assert!(self.sorted_rows, "reinsert needs rows sorted by j");
+        assert!(self.sorted_rows, "reinsert needs rows sorted by j");
         self.ref_pos[g] = pos;
         let half_length = 0.5 * domain.length;
         // g's new pairs, (lower index, entry) in ascending order of the other disk: the rows
