@@ -495,7 +495,7 @@ mod tests {
         // A shipped part of format 3 (before branching existed).
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../golden/paper-numerics/silo-20.acc"
+            "/../golden/paper-numerics/incline-17.5.acc"
         );
         let bytes = std::fs::read(path).unwrap();
         assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 3);
