@@ -195,7 +195,8 @@ fn fitted_laws(s: &Summary, b: &mut Vec<Block>) {
             "μ_s ± {:.4}, μ_m ± {:.4}, I₀ ± {:.4}; φ_m ± {:.4}, b ± {:.4}, n ± {:.4}",
             m[0], m[1], m[2], p[0], p[1], p[2]
         ),
-        None => "—".into(),
+        // Said, not a bare dash: a reader must not take a missing error for a small one.
+        None => "none: fewer than 3 blocks, or a refit with one block left out failed".into(),
     };
     b.push(Block::Table {
         head: vec![
