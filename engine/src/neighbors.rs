@@ -340,7 +340,8 @@ impl NeighborList {
     /// Puts mobile grain `g` back at `pos` (a discharged grain reinserted): `pos` becomes its
     /// reference position, its old pairs and walls go, and its pairs with every other disk
     /// within reach of the references (and its walls) come in at their sorted places. The
-    /// result is exactly `build` from the updated references. Needs `sorted_rows`.
+    /// result is exactly `build` from the updated references, but for the parallel path's
+    /// gather lists: after the step's last reinsertion, `build_gather` once. Needs `sorted_rows`.
     pub fn reinsert(
         &mut self,
         g: usize,
@@ -348,7 +349,6 @@ impl NeighborList {
         bodies: &[Body],
         n_mobile: usize,
         domain: &Domain,
-        with_gather: bool,
     ) {
         assert!(self.sorted_rows, "reinsert needs rows sorted by j");
         self.ref_pos[g] = pos;
@@ -424,14 +424,11 @@ impl NeighborList {
         for s in &mut self.wall_start[g + 1..] {
             *s = (*s as i64 + grown) as u32;
         }
-        if with_gather {
-            self.build_gather(bodies.len());
-        }
     }
 
     /// What the parallel force path reads besides the pairs: each pair's owner i and the
     /// transposed list (for every particle, the pairs where it is j, in ascending pair order).
-    fn build_gather(&mut self, n: usize) {
+    pub fn build_gather(&mut self, n: usize) {
         self.pair_owner.clear();
         for (i, w) in self.pair_start.windows(2).enumerate() {
             self.pair_owner
@@ -585,7 +582,8 @@ mod tests {
                 1 => DVec2::new(rng.range(length - 0.2, length), rng.range(0.0, 1.0)),
                 _ => DVec2::new(rng.range(0.0, length), rng.range(0.0, 14.0)),
             };
-            nl.reinsert(g, pos, &bodies, n, &domain, true);
+            nl.reinsert(g, pos, &bodies, n, &domain);
+            nl.build_gather(bodies.len());
             let mut rebuilt = NeighborList::new(skin, true);
             rebuilt.ref_pos = nl.ref_pos.clone();
             rebuilt.build(&bodies, n, &domain, true);

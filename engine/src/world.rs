@@ -211,8 +211,11 @@ impl World {
                     &self.particles.bodies,
                     n_mobile,
                     &self.domain,
-                    parallel,
                 );
+            }
+            if parallel && !moved.is_empty() {
+                // Once per step, not per grain put back.
+                self.nlist.build_gather(self.particles.len());
             }
         }
         self.reinserted = moved;
