@@ -24,6 +24,7 @@ mod placement;
 mod render;
 mod reproduce;
 mod runner;
+mod start_speed_cmd;
 mod study;
 
 use clap::{Parser, Subcommand};

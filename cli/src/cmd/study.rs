@@ -3,7 +3,9 @@
 //! equivalence.
 
 use crate::error::CliResult;
-use crate::{calibrate, decorrelation, equivalence_cmd, numerics_cmd, placement, study};
+use crate::{
+    calibrate, decorrelation, equivalence_cmd, numerics_cmd, placement, start_speed_cmd, study,
+};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 
@@ -36,6 +38,9 @@ enum StudyKind {
     /// Whether two ensembles of one case give the same fields, means and errors inside their
     /// 95 % bands (e.g. branched replicas against prepared ones); equivalence.csv in --out.
     Equivalence(equivalence_cmd::EquivalenceArgs),
+    /// The surface speed of the Bagnold profile fitted to a layer's state: the `start_speed`
+    /// that starts a run of the case flowing near it (prints `... start_speed U` per file).
+    StartSpeed(start_speed_cmd::StartSpeedArgs),
     /// Sweep t_c/dt, kn and scheme; cost and errors (collision, gas, steady incline flow).
     Accuracy {
         /// A steady incline checkpoint to start every setting from (default: the shipped
@@ -69,5 +74,6 @@ pub fn run(a: StudyArgs) -> CliResult<()> {
         StudyKind::NumericsCompare(a) => numerics_cmd::run(&a),
         StudyKind::Decorrelation(a) => decorrelation::run(&a),
         StudyKind::Equivalence(a) => equivalence_cmd::run(&a),
+        StudyKind::StartSpeed(a) => start_speed_cmd::run(&a),
     }
 }

@@ -222,18 +222,36 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
     ]
 }
 
-/// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`).
+/// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`,
+/// `reproduce::plan::start_speed`).
 fn preparation_words(profile: Profile) -> String {
+    use grains::reproduce::plan::start_speed;
     let (branched, prepared): (Vec<SceneKind>, Vec<SceneKind>) =
         [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo]
             .into_iter()
             .partition(|&k| grains::reproduce::plan::branch_time(profile, k).is_some());
     let names = |ks: &[SceneKind]| ks.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
     let mut words = Vec::new();
-    if !prepared.is_empty() {
+    let (flowing, at_rest): (Vec<SceneKind>, Vec<SceneKind>) =
+        prepared.into_iter().partition(|&k| {
+            grains::reproduce::plan::START_SPEEDS
+                .iter()
+                .any(|&(g, a, _)| g == k && start_speed(profile, g, a).is_some())
+        });
+    if !at_rest.is_empty() {
         words.push(format!(
             "{}: every replica from its own loose lattice released under gravity",
-            names(&prepared)
+            names(&at_rest)
+        ));
+    }
+    if !flowing.is_empty() {
+        words.push(format!(
+            "{}: every replica from its own loose lattice given the Bagnold profile of the \
+             case's surface speed (a flowing start, reproduce::plan::START_SPEEDS) and \
+             settling {}–{} time units by the steady criterion (unless --from-rest)",
+            names(&flowing),
+            grains::reproduce::plan::FLOWING_MIN_SETTLE,
+            grains::reproduce::plan::FLOWING_MAX_SETTLE
         ));
     }
     for k in branched {

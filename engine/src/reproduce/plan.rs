@@ -5,7 +5,10 @@
 //! - `paper`: the paper's replica counts (20, 100, 200) and numerics (k_n = 1e6, t_c/50); an
 //!   ensemble per case (resumable, shardable). Where the scene's equivalence test holds
 //!   (`BRANCH_TIMES`), one mother run per case settles from rest until steady and every replica
-//!   branches from it (`grains::branch`); elsewhere every replica from its own loose preparation.
+//!   branches from it (`grains::branch`); elsewhere every replica from its own loose preparation,
+//!   the layers' (incline, intruder) given a flowing start (`START_SPEEDS`): the Bagnold profile
+//!   of the case's measured surface speed, so that they settle in hundreds of time units
+//!   instead of accelerating from rest for thousands.
 //! - `quick`: the fast numerics (k_n = 1e6, t_c/10; docs/numerics-comparison.md), one long run per case
 //!   from a steady checkpoint that ships in `golden/steady/quick/` (made by
 //!   `grains reproduce --profile quick --make-steady`), errors from time blocks, 2 d cells for
@@ -116,6 +119,44 @@ pub fn branch_time(profile: Profile, geometry: SceneKind) -> Option<f64> {
             .find(|(g, _)| *g == geometry)
             .map(|&(_, t)| t),
     }
+}
+
+/// The surface speed U (√(g d)) of the Bagnold profile the paper profile's layer replicas start
+/// with (`start_speed`; `incline::bagnold_shape`), per scene and angle: the profile fitted
+/// (`grains study start-speed`) to the end state of a run of the case under the fast numerics
+/// started flowing at 1.1 × the speed fitted to its shipped quick steady state and run 600
+/// time units (docs/performance.md, "Flowing starts"). A start speed is an initial
+/// condition, not a result: a wrong one costs settling time (the steady criterion decides
+/// when averaging begins), never the steady state.
+pub const START_SPEEDS: [(SceneKind, f64, f64); 10] = [
+    (SceneKind::Incline, 13.5, 2.99),
+    (SceneKind::Incline, 14.5, 7.15),
+    (SceneKind::Incline, 15.5, 12.29),
+    (SceneKind::Incline, 16.5, 20.68),
+    (SceneKind::Incline, 17.5, 28.74),
+    (SceneKind::Incline, 18.5, 39.99),
+    (SceneKind::Incline, 19.5, 53.44),
+    (SceneKind::Intruder, 18.0, 21.95),
+    (SceneKind::Intruder, 19.0, 30.99),
+    (SceneKind::Intruder, 19.5, 35.97),
+];
+
+/// The shortest and longest settle of a layer replica started flowing (the steady criterion
+/// of the paper profile decides between).
+pub const FLOWING_MIN_SETTLE: f64 = 300.0;
+pub const FLOWING_MAX_SETTLE: f64 = 1000.0;
+
+/// The start speed of a case under `profile`, if its replicas start flowing (the paper
+/// profile's layers; the quick profile starts from shipped steady states, the tiny one from rest).
+pub fn start_speed(profile: Profile, geometry: SceneKind, parameter: f64) -> Option<f64> {
+    (profile == Profile::Paper)
+        .then(|| {
+            START_SPEEDS
+                .iter()
+                .find(|(g, a, _)| *g == geometry && *a == parameter)
+                .map(|&(_, _, u)| u)
+        })
+        .flatten()
 }
 
 #[derive(Clone, Debug)]
@@ -236,6 +277,10 @@ pub fn cases(profile: Profile) -> Vec<Case> {
                 Vec::new()
             };
             sets.push((key.to_string(), fmt(p)));
+            let flowing = start_speed(profile, geometry, p);
+            if let Some(u) = flowing {
+                sets.push(("start_speed".to_string(), fmt(u)));
+            }
             out.push(Case {
                 name: format!("{}-{}", geometry.name(), fmt(p)),
                 geometry,
@@ -254,6 +299,7 @@ pub fn cases(profile: Profile) -> Vec<Case> {
                         steady: None,
                         ..averaging(profile, geometry, p)
                     },
+                    None if flowing.is_some() => flowing_averaging(profile, geometry, p),
                     None => averaging(profile, geometry, p),
                 },
             });
@@ -262,20 +308,44 @@ pub fn cases(profile: Profile) -> Vec<Case> {
     out
 }
 
-/// `cases` with every branched case started the other way: each replica from its own
-/// preparation, settling as the profile's prepared replicas do (`reproduce --from-rest`).
+/// `cases` with every branched or flowing case started the other way: each replica from its
+/// own preparation at rest, settling as the profile's prepared replicas from rest do
+/// (`reproduce --from-rest`).
 pub fn from_rest(cases: Vec<Case>, profile: Profile) -> Vec<Case> {
     cases
         .into_iter()
-        .map(|c| match c.start {
-            Start::Branched => Case {
+        .map(|c| {
+            let flowing = c.sets.iter().any(|(k, _)| k == "start_speed");
+            if c.start != Start::Branched && !flowing {
+                return c;
+            }
+            Case {
                 start: Start::Scratch,
                 averaging: averaging(profile, c.geometry, c.parameter),
+                sets: c
+                    .sets
+                    .into_iter()
+                    .filter(|(k, _)| k != "start_speed")
+                    .collect(),
                 ..c
-            },
-            _ => c,
+            }
         })
         .collect()
+}
+
+/// The paper profile's averaging of a layer started flowing: as from rest, but settling at
+/// least `FLOWING_MIN_SETTLE` and at most `FLOWING_MAX_SETTLE` (the steady criterion decides
+/// between; a replica not steady by then counts as not steady).
+fn flowing_averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> AveragingPlan {
+    let base = averaging(profile, geometry, parameter);
+    AveragingPlan {
+        settle_time: FLOWING_MIN_SETTLE,
+        steady: base.steady.map(|s| SteadyCriterion {
+            max_settle: FLOWING_MAX_SETTLE,
+            ..s
+        }),
+        ..base
+    }
 }
 
 /// Small versions of the scenes for the tiny profile.
@@ -395,16 +465,60 @@ mod tests {
         assert_eq!(silo.mother_criterion(Profile::Paper), None);
         assert_eq!(silo.settle_range(), (30.0, 300.0));
         assert_eq!(silo.simulated_time(Profile::Paper), (26_000.0, 80_000.0));
-        // Cases that never branched are left as they were.
+        // The layers start flowing; from rest they settle as prepared replicas from rest do.
         let incline = |cs: &[Case]| {
             cs.iter()
                 .find(|c| c.name == "incline-13.5")
                 .unwrap()
                 .clone()
         };
+        let flowing = incline(&paper);
         assert_eq!(
-            incline(&paper).settle_range(),
-            incline(&rest).settle_range()
+            flowing.settle_range(),
+            (FLOWING_MIN_SETTLE, FLOWING_MAX_SETTLE)
         );
+        let at_rest = incline(&rest);
+        assert_eq!(at_rest.settle_range(), (300.0, 2500.0));
+        assert!(at_rest.sets.iter().all(|(k, _)| k != "start_speed"));
+        assert_eq!(
+            at_rest
+                .spec(Profile::Paper)
+                .unwrap()
+                .geometry
+                .incline()
+                .unwrap()
+                .start_speed,
+            0.0
+        );
+    }
+
+    #[test]
+    fn the_paper_profiles_layer_replicas_start_flowing_at_their_cases_speed_and_no_other_does() {
+        for case in cases(Profile::Paper) {
+            let spec = case.spec(Profile::Paper).unwrap();
+            let speed = spec.geometry.incline().map(|g| g.start_speed);
+            match case.geometry {
+                SceneKind::Incline | SceneKind::Intruder => {
+                    let u = start_speed(Profile::Paper, case.geometry, case.parameter)
+                        .unwrap_or_else(|| panic!("{}: no start speed", case.name));
+                    assert_eq!(speed, Some(u), "{}", case.name);
+                    assert!(u > 0.0);
+                    assert_eq!(case.start, Start::Scratch);
+                }
+                _ => assert_eq!(speed, None),
+            }
+        }
+        // Faster layers start faster (the table is per angle, not shuffled).
+        let inclines: Vec<f64> = INCLINE_ANGLES
+            .iter()
+            .map(|&a| start_speed(Profile::Paper, SceneKind::Incline, a).unwrap())
+            .collect();
+        assert!(inclines.windows(2).all(|w| w[0] < w[1]), "{inclines:?}");
+        for profile in [Profile::Quick, Profile::Tiny] {
+            for case in cases(profile) {
+                let spec = case.spec(profile).unwrap();
+                assert!(spec.geometry.incline().is_none_or(|g| g.start_speed == 0.0));
+            }
+        }
     }
 }

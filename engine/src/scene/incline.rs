@@ -9,10 +9,17 @@
 //!
 //! Preparation: a loose lattice above the base (skipping the intruder), released under the
 //! tilted gravity at t = 0; the layer collapses and starts to flow (no separate settling phase).
+//! From rest a layer needs hundreds to thousands of time units to accelerate to its steady
+//! speed (1400 at 19.5° and 2250 at 13.5° in the quick profile's steady states), and it
+//! approaches that speed from below so slowly that the steady criterion passes it early.
+//! `start_speed` = U gives every grain of the lattice, on top of its random velocity, the
+//! Bagnold profile U (1 − (1 − s)^{3/2}) at its fractional height s in the lattice (0 at the
+//! lowest row, 1 at the highest): the layer then starts near its steady flow instead of at rest
+//! (a "flowing start"; docs/performance.md). Each seed still gives its own configuration.
 
 use crate::domain::{Domain, Wall};
 use crate::error::EngineError;
-use crate::particles::Disk;
+use crate::particles::{Body, Disk};
 use crate::rng::Rng;
 use crate::scene::{packing, SceneSpec};
 use glam::DVec2;
@@ -33,13 +40,37 @@ pub struct InclineGeometry {
     pub theta: f64,
     /// Period (base length) in x, in d.
     pub length: f64,
+    /// Surface speed U of the Bagnold profile the preparation starts with, in √(g d); 0 (the
+    /// default, left out of the file and so of every digest) starts the layer at rest.
+    #[serde(default, skip_serializing_if = "at_rest")]
+    pub start_speed: f64,
 }
+
+fn at_rest(speed: &f64) -> bool {
+    *speed == 0.0
+}
+
+/// The largest `start_speed` accepted: far above any steady layer of the paper's angles (a
+/// 56 d layer at 19.5° flows at a surface speed of ~50 √(g d)); larger is a typo.
+pub const MAX_START_SPEED: f64 = 1000.0;
+
+/// The Bagnold profile's shape at fractional height `s` in [0, 1]: 1 − (1 − s)^{3/2}, with
+/// mean 3/5 over a uniform s.
+pub fn bagnold_shape(s: f64) -> f64 {
+    let below = 1.0 - s.clamp(0.0, 1.0);
+    1.0 - below * libm::sqrt(below)
+}
+
+/// The mean of `bagnold_shape` over the layer's height: a layer whose grains are spread evenly
+/// in height and follow U · shape has mean velocity 3U/5.
+pub const BAGNOLD_MEAN: f64 = 0.6;
 
 impl Default for InclineGeometry {
     fn default() -> Self {
         InclineGeometry {
             theta: 19.0,
             length: 25.0,
+            start_speed: 0.0,
         }
     }
 }
@@ -83,6 +114,13 @@ impl InclineGeometry {
                 "length",
                 self.length,
                 &format!("{:.2} <= length <= 1e6 d", min.max(5.0)),
+            ));
+        }
+        if !(self.start_speed.is_finite() && (0.0..=MAX_START_SPEED).contains(&self.start_speed)) {
+            return Err(EngineError::input(
+                "start_speed",
+                self.start_speed,
+                &format!("0 <= start_speed <= {MAX_START_SPEED} (in sqrt(g d); 0 = from rest)"),
             ));
         }
         Ok(())
@@ -202,7 +240,7 @@ pub fn prepare(
             .as_ref()
             .is_none_or(|i| (p - DVec2::new(i.x, i.height)).length() > i.radius + r + 0.1)
     };
-    let mobile = packing::loose_lattice(
+    let mut mobile = packing::loose_lattice(
         spec,
         rng,
         g.length,
@@ -210,5 +248,138 @@ pub fn prepare(
         layer_top(spec, g, intruder) + 1.0,
         clear_of_intruder,
     )?;
+    if g.start_speed > 0.0 {
+        add_flowing_start(&mut mobile, g.start_speed);
+    }
     Ok((mobile, base))
+}
+
+/// The lowest and the highest of `heights` (+∞ and −∞ when there are none).
+fn height_range(heights: impl Iterator<Item = f64>) -> (f64, f64) {
+    heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), y| {
+        (low.min(y), high.max(y))
+    })
+}
+
+/// Adds U · `bagnold_shape(s)` to every grain's v_x, s its fractional height in the lattice.
+/// Draws nothing: the configuration is the seed's, only the mean flow is added.
+fn add_flowing_start(mobile: &mut [Disk], surface_speed: f64) {
+    let (low, high) = height_range(mobile.iter().map(|d| d.pos.y));
+    let span = (high - low).max(f64::MIN_POSITIVE);
+    for d in mobile {
+        d.vel.x += surface_speed * bagnold_shape((d.pos.y - low) / span);
+    }
+}
+
+/// The surface speed U whose Bagnold profile fits the mobile grains' v_x best (least squares
+/// over the grains, each at its fractional height between the lowest and the highest grain):
+/// the `start_speed` that starts a replica at a steady state's flow. None without mobile grains
+/// or height.
+pub fn fitted_start_speed(mobile: &[Body]) -> Option<f64> {
+    let (low, high) = height_range(mobile.iter().map(|b| b.pos.y));
+    if high <= low {
+        return None;
+    }
+    let (mut uv, mut uu) = (0.0, 0.0);
+    for b in mobile {
+        let shape = bagnold_shape((b.pos.y - low) / (high - low));
+        uv += shape * b.vel.x;
+        uu += shape * shape;
+    }
+    (uu > 0.0).then(|| uv / uu)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small_incline(start_speed: &str) -> SceneSpec {
+        let mut spec = SceneSpec::builtin("incline").unwrap();
+        spec.set("n", "400").unwrap();
+        spec.set("length", "20").unwrap();
+        spec.set("start_speed", start_speed).unwrap();
+        spec
+    }
+
+    #[test]
+    fn a_flowing_start_adds_the_bagnold_profile_to_the_seeds_own_configuration() {
+        let u = 40.0;
+        let rest = small_incline("0").build().unwrap().state();
+        let flowing = small_incline(&u.to_string()).build().unwrap().state();
+        let (a, b) = (&rest.particles, &flowing.particles);
+        assert_eq!(a.n_mobile, b.n_mobile);
+        let mobile = a.n_mobile;
+        let low = a.bodies[..mobile]
+            .iter()
+            .map(|p| p.pos.y)
+            .fold(f64::INFINITY, f64::min);
+        let high = a.bodies[..mobile]
+            .iter()
+            .map(|p| p.pos.y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        for (p, q) in a.bodies.iter().zip(&b.bodies) {
+            // Same positions, radii and vertical velocities: only the mean flow is added.
+            assert_eq!((p.pos, p.radius, p.vel.y), (q.pos, q.radius, q.vel.y));
+        }
+        for (p, q) in a.bodies[..mobile].iter().zip(&b.bodies[..mobile]) {
+            let expected = u * bagnold_shape((p.pos.y - low) / (high - low));
+            assert!((q.vel.x - p.vel.x - expected).abs() < 1e-12);
+        }
+        // The base does not move.
+        assert!(b.bodies[mobile..]
+            .iter()
+            .all(|p| p.vel == glam::DVec2::ZERO));
+    }
+
+    #[test]
+    fn the_fitted_start_speed_recovers_the_profile_a_preparation_was_given() {
+        let u = 25.0;
+        let state = small_incline(&u.to_string()).build().unwrap().state();
+        let mobile = &state.particles.bodies[..state.particles.n_mobile];
+        let fitted = fitted_start_speed(mobile).unwrap();
+        // The lattice's random velocities (uniform in ±0.5) are the only noise.
+        assert!((fitted - u).abs() < 0.1, "{fitted}");
+        let at_rest: Vec<Body> = mobile
+            .iter()
+            .map(|b| Body {
+                vel: glam::DVec2::ZERO,
+                ..*b
+            })
+            .collect();
+        assert_eq!(fitted_start_speed(&at_rest), Some(0.0));
+        assert_eq!(fitted_start_speed(&[]), None);
+    }
+
+    #[test]
+    fn the_bagnold_shape_runs_from_zero_at_the_base_to_one_at_the_surface_with_mean_three_fifths() {
+        assert_eq!(bagnold_shape(0.0), 0.0);
+        assert_eq!(bagnold_shape(1.0), 1.0);
+        assert_eq!(bagnold_shape(-1.0), 0.0);
+        let n = 100_000;
+        let mean = (0..n)
+            .map(|k| bagnold_shape((k as f64 + 0.5) / n as f64))
+            .sum::<f64>()
+            / n as f64;
+        assert!((mean - BAGNOLD_MEAN).abs() < 1e-9, "{mean}");
+    }
+
+    #[test]
+    fn a_layer_at_rest_keeps_its_file_and_digest_and_a_bad_start_speed_is_refused_by_name() {
+        let rest = small_incline("0");
+        assert!(!rest.to_toml().contains("start_speed"));
+        let flowing = small_incline("12.5");
+        assert!(flowing.to_toml().contains("start_speed = 12.5"));
+        assert_eq!(SceneSpec::from_toml(&flowing.to_toml()).unwrap(), flowing);
+        assert!(!rest.same_identity(&flowing));
+        for bad in ["-1", "NaN", "1e4", "inf"] {
+            let e = small_incline("0")
+                .set("start_speed", bad)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("start_speed"), "{bad}: {e}");
+        }
+        let mut silo = SceneSpec::builtin("silo").unwrap();
+        let e = silo.set("start_speed", "10").unwrap_err().to_string();
+        assert!(e.contains("has no parameter start_speed"), "{e}");
+    }
 }

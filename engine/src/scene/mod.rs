@@ -23,7 +23,9 @@ pub use crate::numerics::NumericsSpec;
 pub use boxed::BoxGeometry;
 pub use geometry::Geometry;
 use geometry::SceneFile;
-pub use incline::{InclineGeometry, IntruderGeometry, BASE_TOP};
+pub use incline::{
+    bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, BAGNOLD_MEAN, BASE_TOP,
+};
 pub use silo::SiloGeometry;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -158,6 +160,10 @@ pub const SET_KEYS: &[(&str, &str)] = &[
     (
         "theta",
         "incline/intruder: angle in degrees, 0 <= theta < 90",
+    ),
+    (
+        "start_speed",
+        "incline/intruder: surface speed of the Bagnold profile the preparation starts with, 0 <= U <= 1000 sqrt(g d) (0 = at rest)",
     ),
     ("intruder_radius", "intruder: radius in d"),
     (
@@ -351,6 +357,12 @@ impl SceneSpec {
                 Geometry::Silo(_) => return Err(not_here()),
             },
             "theta" => self.geometry.incline_mut().ok_or_else(not_here)?.theta = float()?,
+            "start_speed" => {
+                self.geometry
+                    .incline_mut()
+                    .ok_or_else(not_here)?
+                    .start_speed = float()?
+            }
             "intruder_radius" => {
                 self.geometry.intruder_mut().ok_or_else(not_here)?.radius = float()?
             }
