@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# The paper profile's flowing-start speeds (reproduce::plan::START_SPEEDS; docs/performance.md,
+# The paper profile's flowing-start speeds (reproduce::plan::FLOWING_STARTS; docs/performance.md,
 # "Flowing starts"): for every incline and intruder case, the surface speed fitted to the case's
 # shipped quick steady state, a run of the case under the fast numerics started flowing at 1.1
 # times that speed for 600 time units (series every time unit in OUT/CASE/series.csv), and the
-# speed fitted to its end state. Prints `CASE start_speed U` per case. Resumable: a case whose
-# end state is there is not run again.
+# speed fitted to its end state. Prints `CASE start_speed U steady_at T ...` per case (T: when the
+# paper profile's steady criterion, minimum settle 300, would have let it average: steady-at.py
+# on its series). Resumable: a case whose end state is there is not run again.
 # Usage: scripts/start-speeds.sh GRAINS_BINARY OUT_DIR [CASE ...]
 set -euo pipefail
 bin=$1
@@ -29,5 +30,6 @@ for case in "${cases[@]}"; do
       --time 600 --series-every 1 --threads 1 --out "$out/$case" >"$out/$case.log" 2>&1
     touch "$out/$case/done"
   fi
-  echo "$case start_speed $(fitted "$out/$case/state.ckpt")"
+  echo "$case start_speed $(fitted "$out/$case/state.ckpt") \
+    $(python3 "$here/scripts/steady-at.py" "$out/$case/series.csv" 300)"
 done

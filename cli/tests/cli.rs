@@ -301,6 +301,26 @@ fn export_then_init_restarts_from_the_same_particles() {
         s(&d.join("q.csv")),
     ]);
     assert_eq!(std::fs::read_to_string(d.join("q.csv")).unwrap(), text);
+    // A flowing start is the scene's own preparation's: with a file it is refused, by name.
+    let flowing = grains(&[
+        "run",
+        "--scene",
+        "incline",
+        "--set",
+        "start_speed=10",
+        "--init",
+        s(&csv),
+        "--steps",
+        "1",
+        "--out",
+        s(&d.join("f")),
+    ]);
+    assert!(!flowing.status.success());
+    assert!(
+        String::from_utf8_lossy(&flowing.stderr).contains("start_speed"),
+        "{}",
+        String::from_utf8_lossy(&flowing.stderr)
+    );
     // A broken row is refused naming its line.
     let broken = text.replacen(",0.5,1\n", ",-0.5,1\n", 1);
     std::fs::write(&csv, broken).unwrap();

@@ -223,9 +223,9 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
 }
 
 /// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`,
-/// `reproduce::plan::start_speed`).
+/// `reproduce::plan::FLOWING_STARTS`).
 fn preparation_words(profile: Profile) -> String {
-    use grains::reproduce::plan::start_speed;
+    use grains::reproduce::plan::{FLOWING_MAX_SETTLE, FLOWING_MIN_SETTLE, FLOWING_STARTS};
     let (branched, prepared): (Vec<SceneKind>, Vec<SceneKind>) =
         [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo]
             .into_iter()
@@ -234,9 +234,7 @@ fn preparation_words(profile: Profile) -> String {
     let mut words = Vec::new();
     let (flowing, at_rest): (Vec<SceneKind>, Vec<SceneKind>) =
         prepared.into_iter().partition(|&k| {
-            grains::reproduce::plan::START_SPEEDS
-                .iter()
-                .any(|&(g, a, _)| g == k && start_speed(profile, g, a).is_some())
+            FLOWING_STARTS.iter().any(|f| f.geometry == k) && profile == Profile::Paper
         });
     if !at_rest.is_empty() {
         words.push(format!(
@@ -245,13 +243,19 @@ fn preparation_words(profile: Profile) -> String {
         ));
     }
     if !flowing.is_empty() {
+        let longer: Vec<String> = FLOWING_STARTS
+            .iter()
+            .filter(|f| f.max_settle != FLOWING_MAX_SETTLE)
+            .map(|f| format!("{} {}°: up to {}", f.geometry.name(), f.angle, f.max_settle))
+            .collect();
         words.push(format!(
             "{}: every replica from its own loose lattice given the Bagnold profile of the \
-             case's surface speed (a flowing start, reproduce::plan::START_SPEEDS) and \
-             settling {}–{} time units by the steady criterion (unless --from-rest)",
+             case's surface speed (a flowing start, reproduce::plan::FLOWING_STARTS) and \
+             settling {}–{} time units by the steady criterion ({}; unless --from-rest)",
             names(&flowing),
-            grains::reproduce::plan::FLOWING_MIN_SETTLE,
-            grains::reproduce::plan::FLOWING_MAX_SETTLE
+            FLOWING_MIN_SETTLE,
+            FLOWING_MAX_SETTLE,
+            longer.join(", ")
         ));
     }
     for k in branched {

@@ -110,17 +110,27 @@ impl Header {
                 out.push(format!("{name}: {there} there, {here} asked"));
             }
         };
-        differ(
-            "scene",
-            format!(
-                "spec {}",
-                self.spec_digest.get(..12).unwrap_or(&self.spec_digest)
-            ),
-            format!(
-                "spec {}",
-                asked.spec_digest.get(..12).unwrap_or(&asked.spec_digest)
-            ),
+        // The spec lines only one side has (e.g. `start_speed = 7.15`), or the digests when
+        // the texts say nothing more.
+        let only_in = |a: &str, b: &str| -> String {
+            let lines: Vec<&str> = a.lines().filter(|l| !b.lines().any(|o| o == *l)).collect();
+            lines.join(", ")
+        };
+        let (there, here) = (
+            only_in(&self.spec_toml, &asked.spec_toml),
+            only_in(&asked.spec_toml, &self.spec_toml),
         );
+        let spec = |digest: &str, lines: String| match lines.is_empty() {
+            true => format!("spec {}", digest.get(..12).unwrap_or(digest)),
+            false => format!("spec {} ({lines})", digest.get(..12).unwrap_or(digest)),
+        };
+        if self.spec_digest != asked.spec_digest {
+            differ(
+                "scene",
+                spec(&self.spec_digest, there),
+                spec(&asked.spec_digest, here),
+            );
+        }
         differ(
             "seed",
             self.ensemble_seed.to_string(),
@@ -519,5 +529,23 @@ mod tests {
             "{d:?}"
         );
         assert!(Accumulator::merge(vec![branched, part(&[(1, 1.0)])]).is_err());
+    }
+
+    #[test]
+    fn a_refusal_for_another_scene_names_the_spec_lines_that_differ() {
+        let with_spec = |toml: &str| {
+            let mut p = part(&[(0, 1.0)]);
+            p.header.spec_toml = toml.into();
+            p.header.spec_digest = spec_digest(toml);
+            p.header
+        };
+        let old = with_spec("kind = \"incline\"\ntheta = 14.5\n");
+        let new = with_spec("kind = \"incline\"\ntheta = 14.5\nstart_speed = 7.15\n");
+        let d = old.differences(&new);
+        assert_eq!(d.len(), 1, "{d:?}");
+        assert!(d[0].starts_with("scene: spec "), "{d:?}");
+        assert!(d[0].ends_with("(start_speed = 7.15) asked"), "{d:?}");
+        assert!(!d[0].contains("theta"), "{d:?}");
+        assert!(old.differences(&old.clone()).is_empty());
     }
 }

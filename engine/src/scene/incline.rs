@@ -367,6 +367,11 @@ mod tests {
     fn a_layer_at_rest_keeps_its_file_and_digest_and_a_bad_start_speed_is_refused_by_name() {
         let rest = small_incline("0");
         assert!(!rest.to_toml().contains("start_speed"));
+        assert!(!rest.identity_toml().contains("start_speed"));
+        // A partial file may set it: the defaults it is merged into leave it out.
+        let partial = "version = 3\nkind = \"incline\"\n[incline]\nstart_speed = 5.0\n";
+        let read = SceneSpec::from_toml(partial).unwrap();
+        assert_eq!(read.geometry.incline().unwrap().start_speed, 5.0);
         let flowing = small_incline("12.5");
         assert!(flowing.to_toml().contains("start_speed = 12.5"));
         assert_eq!(SceneSpec::from_toml(&flowing.to_toml()).unwrap(), flowing);

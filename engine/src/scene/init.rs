@@ -26,6 +26,17 @@ impl SceneSpec {
     /// Validates `rows` against this scene and builds the world at step 0, with the spec it is
     /// a world of: this one with `n` taken from the file (the number of mobile rows).
     pub fn world_from_rows(&self, rows: &[ParticleRow]) -> Result<(SceneSpec, World), EngineError> {
+        if self
+            .geometry
+            .incline()
+            .is_some_and(|g| g.start_speed != 0.0)
+        {
+            return Err(EngineError::Scene(
+                "start_speed gives the scene's own preparation a flowing start; an init file \
+                 brings its own velocities: leave start_speed at 0 with --init"
+                    .into(),
+            ));
+        }
         let mut spec = self.clone();
         let mobile: Vec<&ParticleRow> = rows.iter().filter(|r| !r.fixed).collect();
         if mobile.is_empty() {
