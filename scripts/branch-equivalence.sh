@@ -7,7 +7,12 @@
 #             windows of 50 within 3 %, at most 2500);
 #   branched: every replica from the case's shipped quick steady state (its mother,
 #             golden/steady/quick/CASE.ckpt) with kicked velocities, run BRANCH before averaging;
-# then `grains study equivalence` on the two. Resumable (rerun the same command); each ensemble
+# then `grains study equivalence` on the two. With START=flowing (incline or intruder, SPEED=U
+# required: the case's reproduce::plan::FLOWING_STARTS speed) the first ensemble is instead
+#   flowing: every replica from its own preparation given the Bagnold profile of surface speed
+#            U (--set start_speed=U), settling at least 300 and then until steady, at most 1000
+#            (the paper profile's flowing starts);
+# and the comparison is flowing against prepared. Resumable (rerun the same command); each ensemble
 # runs its replicas on THREADS threads (default 1: the two ensembles run one after the other).
 # Usage: scripts/branch-equivalence.sh GRAINS_BINARY OUT_DIR CASE
 #   CASE: silo-10 (branch 50, average 100, w = 2 d) | incline-13.5 | incline-14.5 (branch 120,
@@ -32,8 +37,16 @@ case $kind in
 esac
 common=(--numerics fast --scene "$kind" "${set[@]}" --replicas "$replicas" --average "$average"
   --cg-width "$width" --threads "$threads")
-"$bin" ensemble "${common[@]}" --start-from "$here/golden/steady/quick/$case.ckpt" \
-  --branch-time "$branch" --out "$out/$case-branched"
+if [ "${START:-branched}" = flowing ]; then
+  first=flowing
+  "$bin" ensemble "${common[@]}" --set "start_speed=${SPEED:?SPEED=U is needed with START=flowing}" \
+    --settle 300 --until-steady 1000 --steady-window 50 --steady-windows 3 --steady-tolerance 0.03 \
+    --out "$out/$case-flowing"
+else
+  first=branched
+  "$bin" ensemble "${common[@]}" --start-from "$here/golden/steady/quick/$case.ckpt" \
+    --branch-time "$branch" --out "$out/$case-branched"
+fi
 "$bin" ensemble "${common[@]}" "${settle[@]}" --out "$out/$case-prepared"
-"$bin" study equivalence --a "$out/$case-branched/part-1-of-1.acc" \
+"$bin" study equivalence --a "$out/$case-$first/part-1-of-1.acc" \
   --b "$out/$case-prepared/part-1-of-1.acc" --out "$out/$case-equivalence"
