@@ -174,7 +174,9 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             match profile {
                 Profile::Quick => "one run per case from a steady state shipped in \
                                    golden/steady/quick (made from a loose lattice released under \
-                                   gravity)"
+                                   gravity at rest: the steady criterion passed the faster \
+                                   layers short of their steady speed, 19.5°: by 7–8 %; \
+                                   docs/performance.md, \"Flowing starts\")"
                     .into(),
                 _ => preparation_words(profile),
             },
@@ -195,7 +197,10 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
              and without drift"
                 .into(),
             "by hand; the speed test added because energy alone passed a creeping layer".into(),
-            "—".into(),
+            "not scanned; it cannot see a relaxation slower than its windows (a layer from rest \
+             passes it short of its steady speed) and passes 13.5°, whose window means wander \
+             by ±10–15 %, only by chance (docs/performance.md, \"Flowing starts\")"
+                .into(),
         ],
     ];
     vec![
