@@ -8,7 +8,7 @@
 #   branched: every replica from the case's shipped quick steady state (its mother,
 #             golden/steady/quick/CASE.ckpt) with kicked velocities, run BRANCH before averaging;
 # then `grains study equivalence` on the two. With START=flowing (incline or intruder, SPEED=U
-# required: the case's reproduce::plan::FLOWING_STARTS speed) the first ensemble is instead
+# required: the case's speed from docs/performance.md, "Flowing starts") the first ensemble is instead
 #   flowing: every replica from its own preparation given the Bagnold profile of surface speed
 #            U (--set start_speed=U), settling at least 300 and then until steady, at most 1000
 #            (the paper profile's flowing starts);

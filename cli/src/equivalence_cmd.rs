@@ -1,5 +1,6 @@
 //! `grains study equivalence --a A.acc --b B.acc --out DIR`: whether two ensembles of one case
-//! (e.g. replicas branched from a mother state against replicas each from its own preparation)
+//! (e.g. replicas branched from a mother state, or started flowing, against replicas each from
+//! its own preparation at rest)
 //! give the same fields, means and errors, within their 95 % bands (≈ 2σ) on the rheology region
 //! (grains::study::equivalence). Writes DIR/equivalence.csv and prints a line per field and the
 //! verdict; exits 0 either way (a "not equivalent" is a result).
@@ -48,8 +49,9 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
             "--a and --b are not two ensembles of one case averaged alike: {what}"
         )))
     };
-    if !spec_a.same_case(&spec_b) {
-        return differ("their scene specs differ (seed aside)");
+    // How the replicas start (at rest, flowing, branched) is what such a comparison tests.
+    if !spec_a.at_rest().same_case(&spec_b.at_rest()) {
+        return differ("their scene specs differ (seed and start speed aside)");
     }
     if ha.grid != hb.grid {
         return differ("their coarse-graining grids differ");

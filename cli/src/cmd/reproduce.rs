@@ -37,9 +37,8 @@ pub struct ReproduceArgs {
     /// Print the plan and its cost (measured here on a flowing state per scene), then stop.
     #[arg(long)]
     pub plan_only: bool,
-    /// Start every replica from its own preparation at rest, also in the scenes the profile
-    /// branches from a mother run (paper: the silo) or starts flowing (paper: the incline and
-    /// the intruder; docs/reproduce.md).
+    /// Start every replica from its own preparation, also in the scenes the profile branches
+    /// from a mother run (paper: the silo; docs/reproduce.md).
     #[arg(long)]
     pub from_rest: bool,
     /// Wall seconds between a running case's checkpoints.

@@ -81,9 +81,6 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
                 m.window * m.windows as f64,
                 m.max_settle
             ),
-            None if c.starts_flowing() => {
-                format!("flowing {min}-{max}")
-            }
             None => format!("{min}-{max}"),
         };
         lo_total += lo;

@@ -34,7 +34,7 @@ pub struct ReproducePlan {
     pub analyse_only: bool,
     /// Print the plan and its measured cost, then stop.
     pub plan_only: bool,
-    /// Every replica from its own preparation at rest (no mother runs, no flowing starts).
+    /// Every replica from its own preparation (no mother runs).
     pub from_rest: bool,
     pub checkpoint_every: f64,
     /// A stored fits.json whose verdicts this run must reproduce.

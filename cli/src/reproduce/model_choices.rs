@@ -227,40 +227,18 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
     ]
 }
 
-/// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`,
-/// `reproduce::plan::FLOWING_STARTS`).
+/// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`).
 fn preparation_words(profile: Profile) -> String {
-    use grains::reproduce::plan::{FLOWING_MAX_SETTLE, FLOWING_MIN_SETTLE, FLOWING_STARTS};
     let (branched, prepared): (Vec<SceneKind>, Vec<SceneKind>) =
         [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo]
             .into_iter()
             .partition(|&k| grains::reproduce::plan::branch_time(profile, k).is_some());
     let names = |ks: &[SceneKind]| ks.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
     let mut words = Vec::new();
-    let (flowing, at_rest): (Vec<SceneKind>, Vec<SceneKind>) =
-        prepared.into_iter().partition(|&k| {
-            FLOWING_STARTS.iter().any(|f| f.geometry == k) && profile == Profile::Paper
-        });
-    if !at_rest.is_empty() {
+    if !prepared.is_empty() {
         words.push(format!(
             "{}: every replica from its own loose lattice released under gravity",
-            names(&at_rest)
-        ));
-    }
-    if !flowing.is_empty() {
-        let longer: Vec<String> = FLOWING_STARTS
-            .iter()
-            .filter(|f| f.max_settle != FLOWING_MAX_SETTLE)
-            .map(|f| format!("{} {}°: up to {}", f.geometry.name(), f.angle, f.max_settle))
-            .collect();
-        words.push(format!(
-            "{}: every replica from its own loose lattice given the Bagnold profile of the \
-             case's surface speed (a flowing start, reproduce::plan::FLOWING_STARTS) and \
-             settling {}–{} time units by the steady criterion ({}; unless --from-rest)",
-            names(&flowing),
-            FLOWING_MIN_SETTLE,
-            FLOWING_MAX_SETTLE,
-            longer.join(", ")
+            names(&prepared)
         ));
     }
     for k in branched {

@@ -5,10 +5,7 @@
 //! - `paper`: the paper's replica counts (20, 100, 200) and numerics (k_n = 1e6, t_c/50); an
 //!   ensemble per case (resumable, shardable). Where the scene's equivalence test holds
 //!   (`BRANCH_TIMES`), one mother run per case settles from rest until steady and every replica
-//!   branches from it (`grains::branch`); elsewhere every replica from its own loose preparation,
-//!   the layers' (incline, intruder) given a flowing start (`FLOWING_STARTS`): the Bagnold profile
-//!   of the case's measured surface speed, so that they settle in hundreds of time units
-//!   instead of accelerating from rest for thousands.
+//!   branches from it (`grains::branch`); elsewhere every replica from its own loose preparation.
 //! - `quick`: the fast numerics (k_n = 1e6, t_c/10; docs/numerics-comparison.md), one long run per case
 //!   from a steady checkpoint that ships in `golden/steady/quick/` (made by
 //!   `grains reproduce --profile quick --make-steady`), errors from time blocks, 2 d cells for
@@ -121,77 +118,6 @@ pub fn branch_time(profile: Profile, geometry: SceneKind) -> Option<f64> {
     }
 }
 
-/// How a layer case's replicas start flowing in the paper profile (`start_speed`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FlowingStart {
-    pub geometry: SceneKind,
-    /// θ in degrees.
-    pub angle: f64,
-    /// Surface speed U (√(g d)) of the Bagnold profile given to the preparation
-    /// (`scene::bagnold_shape`).
-    pub speed: f64,
-    /// The longest settle before a replica averages anyway and counts as not steady.
-    pub max_settle: f64,
-}
-
-const fn flowing(geometry: SceneKind, angle: f64, speed: f64) -> FlowingStart {
-    FlowingStart {
-        geometry,
-        angle,
-        speed,
-        max_settle: FLOWING_MAX_SETTLE,
-    }
-}
-
-/// The paper profile's flowing starts, per scene and angle. Each speed is the U fitted
-/// (`grains study start-speed`) to the end state of a run of the case under the fast numerics
-/// started flowing at 1.1 × the U fitted to its shipped quick steady state and run 600 time
-/// units (`scripts/start-speeds.sh`; docs/performance.md, "Flowing starts"). A start speed is
-/// an initial condition, not a result: a wrong one costs settling time (the steady criterion
-/// decides when averaging begins), never the steady state. Every case so started met the
-/// criterion by 550 except 13.5°, whose window means wander by ±10–15 % and meet a 3 %
-/// tolerance only by chance: it keeps the settle limit of a start from rest, so that it has
-/// the chances it had.
-pub const FLOWING_STARTS: [FlowingStart; 10] = [
-    FlowingStart {
-        max_settle: PAPER_MAX_SETTLE,
-        ..flowing(SceneKind::Incline, 13.5, 2.99)
-    },
-    flowing(SceneKind::Incline, 14.5, 7.15),
-    flowing(SceneKind::Incline, 15.5, 12.29),
-    flowing(SceneKind::Incline, 16.5, 20.68),
-    flowing(SceneKind::Incline, 17.5, 28.74),
-    flowing(SceneKind::Incline, 18.5, 39.99),
-    flowing(SceneKind::Incline, 19.5, 53.44),
-    flowing(SceneKind::Intruder, 18.0, 21.95),
-    flowing(SceneKind::Intruder, 19.0, 30.99),
-    flowing(SceneKind::Intruder, 19.5, 35.97),
-];
-
-/// The shortest settle of a layer replica started flowing, and the usual longest (about twice
-/// the longest measured; the steady criterion of the paper profile decides between).
-pub const FLOWING_MIN_SETTLE: f64 = 300.0;
-pub const FLOWING_MAX_SETTLE: f64 = 1000.0;
-/// The longest settle of a paper-profile layer replica started from rest.
-pub const PAPER_MAX_SETTLE: f64 = 2500.0;
-
-/// The flowing start of a case under `profile`, if its replicas start flowing (the paper
-/// profile's layers; the quick profile starts from shipped steady states, the tiny one from rest).
-pub fn flowing_start(
-    profile: Profile,
-    geometry: SceneKind,
-    parameter: f64,
-) -> Option<FlowingStart> {
-    (profile == Profile::Paper)
-        .then(|| {
-            FLOWING_STARTS
-                .iter()
-                .find(|f| f.geometry == geometry && f.angle == parameter)
-                .copied()
-        })
-        .flatten()
-}
-
 #[derive(Clone, Debug)]
 pub struct Case {
     /// `incline-19.5`, `intruder-18`, `silo-20`: file and directory names.
@@ -214,11 +140,6 @@ impl Case {
             spec.set(k, v)?;
         }
         Ok(spec)
-    }
-
-    /// Whether the case's replicas start flowing (its spec sets a `start_speed`).
-    pub fn starts_flowing(&self) -> bool {
-        self.sets.iter().any(|(k, _)| k == "start_speed")
     }
 
     /// θ or D_o with its unit, for legends.
@@ -315,10 +236,6 @@ pub fn cases(profile: Profile) -> Vec<Case> {
                 Vec::new()
             };
             sets.push((key.to_string(), fmt(p)));
-            let flowing = flowing_start(profile, geometry, p);
-            if let Some(f) = flowing {
-                sets.push(("start_speed".to_string(), fmt(f.speed)));
-            }
             out.push(Case {
                 name: format!("{}-{}", geometry.name(), fmt(p)),
                 geometry,
@@ -337,10 +254,7 @@ pub fn cases(profile: Profile) -> Vec<Case> {
                         steady: None,
                         ..averaging(profile, geometry, p)
                     },
-                    None => match flowing {
-                        Some(f) => flowing_averaging(profile, geometry, p, f.max_settle),
-                        None => averaging(profile, geometry, p),
-                    },
+                    None => averaging(profile, geometry, p),
                 },
             });
         }
@@ -348,45 +262,20 @@ pub fn cases(profile: Profile) -> Vec<Case> {
     out
 }
 
-/// `cases` with every branched or flowing case started the other way: each replica from its
-/// own preparation at rest, settling as the profile's prepared replicas from rest do
-/// (`reproduce --from-rest`).
+/// `cases` with every branched case started the other way: each replica from its own
+/// preparation, settling as the profile's prepared replicas do (`reproduce --from-rest`).
 pub fn from_rest(cases: Vec<Case>, profile: Profile) -> Vec<Case> {
     cases
         .into_iter()
-        .map(|c| {
-            if c.start != Start::Branched && !c.starts_flowing() {
-                return c;
-            }
-            Case {
+        .map(|c| match c.start {
+            Start::Branched => Case {
                 start: Start::Scratch,
                 averaging: averaging(profile, c.geometry, c.parameter),
-                sets: c
-                    .sets
-                    .into_iter()
-                    .filter(|(k, _)| k != "start_speed")
-                    .collect(),
                 ..c
-            }
+            },
+            _ => c,
         })
         .collect()
-}
-
-/// The paper profile's averaging of a layer started flowing: as from rest, but settling at
-/// least `FLOWING_MIN_SETTLE` and at most `max_settle` (the steady criterion decides between;
-/// a replica not steady by then counts as not steady).
-fn flowing_averaging(
-    profile: Profile,
-    geometry: SceneKind,
-    parameter: f64,
-    max_settle: f64,
-) -> AveragingPlan {
-    let base = averaging(profile, geometry, parameter);
-    AveragingPlan {
-        settle_time: FLOWING_MIN_SETTLE,
-        steady: base.steady.map(|s| SteadyCriterion { max_settle, ..s }),
-        ..base
-    }
 }
 
 /// Small versions of the scenes for the tiny profile.
@@ -445,7 +334,7 @@ fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> Averaging
         Profile::Quick if slow => (0.0, 20.0, 3, 0.05, 200.0, SLOW_LAYER_AVERAGE, 10),
         Profile::Quick => (0.0, 20.0, 3, 0.05, 200.0, 500.0, 10),
         Profile::Paper if silo => (20.0, 10.0, 3, 0.03, 300.0, 100.0, 1),
-        Profile::Paper => (300.0, 50.0, 3, 0.03, PAPER_MAX_SETTLE, 200.0, 1),
+        Profile::Paper => (300.0, 50.0, 3, 0.03, 2500.0, 200.0, 1),
         Profile::Tiny => (1.0, 0.5, 2, 0.9, 3.0, 2.0, 1),
     };
     // The paper's kernel width is w = d (its results do not change for w in 1..5 d). The quick
@@ -506,71 +395,16 @@ mod tests {
         assert_eq!(silo.mother_criterion(Profile::Paper), None);
         assert_eq!(silo.settle_range(), (30.0, 300.0));
         assert_eq!(silo.simulated_time(Profile::Paper), (26_000.0, 80_000.0));
-        // The layers start flowing; from rest they settle as prepared replicas from rest do.
+        // Cases that never branched are left as they were.
         let incline = |cs: &[Case]| {
             cs.iter()
                 .find(|c| c.name == "incline-13.5")
                 .unwrap()
                 .clone()
         };
-        let flowing = incline(&paper);
-        // 13.5° keeps the limit of a start from rest (its criterion is noise-limited).
         assert_eq!(
-            flowing.settle_range(),
-            (FLOWING_MIN_SETTLE, PAPER_MAX_SETTLE)
+            incline(&paper).settle_range(),
+            incline(&rest).settle_range()
         );
-        let faster = paper.iter().find(|c| c.name == "incline-19.5").unwrap();
-        assert_eq!(
-            faster.settle_range(),
-            (FLOWING_MIN_SETTLE, FLOWING_MAX_SETTLE)
-        );
-        let at_rest = incline(&rest);
-        assert_eq!(at_rest.settle_range(), (300.0, 2500.0));
-        assert!(flowing.starts_flowing() && !at_rest.starts_flowing());
-        assert_eq!(
-            at_rest
-                .spec(Profile::Paper)
-                .unwrap()
-                .geometry
-                .incline()
-                .unwrap()
-                .start_speed,
-            0.0
-        );
-    }
-
-    #[test]
-    fn the_paper_profiles_layer_replicas_start_flowing_at_their_cases_speed_and_no_other_does() {
-        for case in cases(Profile::Paper) {
-            let spec = case.spec(Profile::Paper).unwrap();
-            let speed = spec.geometry.incline().map(|g| g.start_speed);
-            match case.geometry {
-                SceneKind::Incline | SceneKind::Intruder => {
-                    let f = flowing_start(Profile::Paper, case.geometry, case.parameter)
-                        .unwrap_or_else(|| panic!("{}: no start speed", case.name));
-                    assert_eq!(speed, Some(f.speed), "{}", case.name);
-                    assert!(f.speed > 0.0);
-                    assert_eq!(case.settle_range(), (FLOWING_MIN_SETTLE, f.max_settle));
-                    assert_eq!(case.start, Start::Scratch);
-                }
-                _ => assert_eq!(speed, None),
-            }
-        }
-        // Faster layers start faster (the table is per angle, not shuffled).
-        let inclines: Vec<f64> = INCLINE_ANGLES
-            .iter()
-            .map(|&a| {
-                flowing_start(Profile::Paper, SceneKind::Incline, a)
-                    .unwrap()
-                    .speed
-            })
-            .collect();
-        assert!(inclines.windows(2).all(|w| w[0] < w[1]), "{inclines:?}");
-        for profile in [Profile::Quick, Profile::Tiny] {
-            for case in cases(profile) {
-                let spec = case.spec(profile).unwrap();
-                assert!(spec.geometry.incline().is_none_or(|g| g.start_speed == 0.0));
-            }
-        }
     }
 }

@@ -376,6 +376,7 @@ mod tests {
         assert!(flowing.to_toml().contains("start_speed = 12.5"));
         assert_eq!(SceneSpec::from_toml(&flowing.to_toml()).unwrap(), flowing);
         assert!(!rest.same_identity(&flowing));
+        assert!(rest.same_identity(&flowing.at_rest()));
         for bad in ["-1", "NaN", "1e4", "inf"] {
             let e = small_incline("0")
                 .set("start_speed", bad)

@@ -274,6 +274,16 @@ impl SceneSpec {
         self.identity() == other.identity()
     }
 
+    /// The spec with its preparation's flowing start taken off (`start_speed` = 0): the same
+    /// case started at rest.
+    pub fn at_rest(&self) -> SceneSpec {
+        let mut spec = self.clone();
+        if let Some(g) = spec.geometry.incline_mut() {
+            g.start_speed = 0.0;
+        }
+        spec
+    }
+
     /// Whether two specs are the same case apart from their seeds (two ensembles of it, or a
     /// mother state and the ensemble branched from it).
     pub fn same_case(&self, other: &SceneSpec) -> bool {
