@@ -199,7 +199,7 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             "by hand; the speed test added because energy alone passed a creeping layer".into(),
             "not scanned; it cannot see a relaxation slower than its windows (a layer from rest \
              passes it short of its steady speed) and passes 13.5°, whose window means wander \
-             by ±10–15 %, only by chance (docs/performance.md, \"Flowing starts\")"
+             by ±15–20 %, only by chance (docs/performance.md, \"Flowing starts\")"
                 .into(),
         ],
     ];
