@@ -64,10 +64,6 @@ pub fn bagnold_shape(s: f64) -> f64 {
     1.0 - below * libm::sqrt(below)
 }
 
-/// The mean of `bagnold_shape` over the layer's height: a layer whose grains are spread evenly
-/// in height and follow U · shape has mean velocity 3U/5.
-pub const BAGNOLD_MEAN: f64 = 0.6;
-
 impl Default for InclineGeometry {
     fn default() -> Self {
         InclineGeometry {
@@ -276,8 +272,8 @@ fn add_flowing_start(mobile: &mut [Disk], surface_speed: f64) {
 
 /// The surface speed U whose Bagnold profile fits the mobile grains' v_x best (least squares
 /// over the grains, each at its fractional height between the lowest and the highest grain):
-/// the `start_speed` that starts a replica at a steady state's flow. None without mobile grains
-/// or height.
+/// the `start_speed` that starts a run at a steady state's flow. None without mobile grains or
+/// height (otherwise the highest grain has shape 1, so the denominator is at least 1).
 pub fn fitted_start_speed(mobile: &[Body]) -> Option<f64> {
     let (low, high) = height_range(mobile.iter().map(|b| b.pos.y));
     if high <= low {
@@ -289,7 +285,7 @@ pub fn fitted_start_speed(mobile: &[Body]) -> Option<f64> {
         uv += shape * b.vel.x;
         uu += shape * shape;
     }
-    (uu > 0.0).then(|| uv / uu)
+    Some(uv / uu)
 }
 
 #[cfg(test)]
@@ -363,7 +359,8 @@ mod tests {
             .map(|k| bagnold_shape((k as f64 + 0.5) / n as f64))
             .sum::<f64>()
             / n as f64;
-        assert!((mean - BAGNOLD_MEAN).abs() < 1e-9, "{mean}");
+        // ∫₀¹ 1 − (1 − s)^{3/2} ds = 1 − 2/5.
+        assert!((mean - 0.6).abs() < 1e-9, "{mean}");
     }
 
     #[test]

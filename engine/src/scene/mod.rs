@@ -23,9 +23,7 @@ pub use crate::numerics::NumericsSpec;
 pub use boxed::BoxGeometry;
 pub use geometry::Geometry;
 use geometry::SceneFile;
-pub use incline::{
-    bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, BAGNOLD_MEAN, BASE_TOP,
-};
+pub use incline::{bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, BASE_TOP};
 pub use silo::SiloGeometry;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
