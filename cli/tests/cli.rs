@@ -1282,3 +1282,97 @@ fn study_decorrelation_records_the_series_and_its_times() {
     assert_eq!(short.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&short.stderr).contains("--time"));
 }
+
+/// `--steady-reference`: a reference the flow agrees with stops the run where the window
+/// criterion alone does; one it cannot reach keeps it settling, the checkpoint carries it, and
+/// a resumed run keeps it (another one given there is refused).
+#[test]
+fn a_steady_reference_holds_the_run_until_it_agrees_and_travels_in_the_checkpoint() {
+    let d = tmp("steady-reference");
+    let run = |extra: &[&str], out: &Path| {
+        let mut args = vec![
+            "run",
+            "--numerics",
+            "soft",
+            "--scene",
+            "incline",
+            "--set",
+            "n=300",
+            "--set",
+            "length=10",
+            "--until-steady",
+            "--steady-window",
+            "1",
+            "--steady-windows",
+            "3",
+            "--steady-tolerance",
+            "0.5",
+            "--time",
+            "20",
+            "--out",
+            s(out),
+        ];
+        args.extend_from_slice(extra);
+        grains(&args)
+    };
+    let plain = run(&[], &d.join("plain"));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("plain/manifest.json")).unwrap())
+            .unwrap();
+    let speeds: Vec<f64> = manifest["steady"]["last_window_mean_speeds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
+    let agreeing = run(
+        &["--steady-reference", &mean.to_string()],
+        &d.join("agreeing"),
+    );
+    assert_eq!(last_digest(&agreeing), last_digest(&plain));
+    assert!(String::from_utf8_lossy(&agreeing.stderr).contains("0.00 % from the reference"));
+    let far = (10.0 * mean).to_string();
+    let o = run(&["--steady-reference", &far], &d.join("far"));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("from the reference, 50.00 % allowed"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let (ckpt, resumed) = (d.join("far/state.ckpt"), d.join("resumed"));
+    let resume = |extra: &[&str]| {
+        let mut args = vec![
+            "resume",
+            s(&ckpt),
+            "--until-steady",
+            "--steady-window",
+            "1",
+            "--steady-windows",
+            "3",
+            "--steady-tolerance",
+            "0.5",
+            "--time",
+            "10",
+            "--out",
+            s(&resumed),
+        ];
+        args.extend_from_slice(extra);
+        grains(&args)
+    };
+    assert_bad_input(
+        &resume(&["--steady-reference", "1"]),
+        "differs from the checkpoint's",
+    );
+    let o = resume(&[]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "the carried reference still binds"
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("from the reference"));
+    assert_bad_input(
+        &run(&["--steady-reference=-1"], &d.join("negative")),
+        "steady_reference",
+    );
+}

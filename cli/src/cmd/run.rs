@@ -6,6 +6,7 @@ use crate::error::{CliError, CliResult};
 use crate::{args, dump, files, runner};
 use clap::Args;
 use grains::cg::averaging::{AveragingPlan, ATTACHMENT};
+use grains::cg::bracket::Reference;
 use grains::cg::steady::{SteadyCriterion, SteadyDetector};
 use grains::cg::Averaging;
 use grains::{SceneSpec, World};
@@ -115,6 +116,14 @@ pub struct SteadyArgs {
     pub until_steady: bool,
     #[command(flatten)]
     pub window: SteadyWindowArgs,
+    /// With --until-steady: the same case's mean speed approached from the other side (e.g. a
+    /// run started faster than steady with `--set start_speed=U`); steady then also needs the
+    /// mean speed of the last windows within max(tolerance, 2 sigma) of it.
+    #[arg(long, requires = "until_steady")]
+    pub steady_reference: Option<f64>,
+    /// The reference's standard error.
+    #[arg(long, requires = "steady_reference", default_value_t = 0.0)]
+    pub steady_reference_error: f64,
 }
 
 /// The steady criterion's windows (`run --until-steady`, `ensemble --until-steady`).
@@ -146,6 +155,13 @@ impl SteadyWindowArgs {
 impl SteadyArgs {
     pub fn criterion(&self) -> Option<SteadyCriterion> {
         self.until_steady.then(|| self.window.criterion(0.0))
+    }
+
+    pub fn reference(&self) -> Option<Reference> {
+        self.steady_reference.map(|speed| Reference {
+            speed,
+            error: self.steady_reference_error,
+        })
     }
 }
 
@@ -193,6 +209,22 @@ pub struct ResumeArgs {
     pub threads: ThreadsArg,
 }
 
+/// The reference a run compares with: the command's, or the one its checkpoint carries (a
+/// resumed run keeps it; giving another is refused rather than silently replacing it).
+fn steady_reference(
+    given: Option<Reference>,
+    restored: Option<Reference>,
+) -> CliResult<Option<Reference>> {
+    match (given, restored) {
+        (Some(g), Some(r)) if g != r => Err(CliError::BadInput(format!(
+            "--steady-reference {} (error {}) differs from the checkpoint's {} (error {}): \
+             resume without it",
+            g.speed, g.error, r.speed, r.error
+        ))),
+        (g, r) => Ok(g.or(r)),
+    }
+}
+
 /// Steps between records of an `--every`-style option (0 = none).
 pub fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> {
     match every {
@@ -211,6 +243,7 @@ pub fn execute(
     mut world: World,
     averaging: Option<Averaging>,
     steady_restored: Option<SteadyDetector>,
+    reference_restored: Option<Reference>,
     duration: &Duration,
     output: OutputArgs,
 ) -> CliResult<()> {
@@ -238,6 +271,7 @@ pub fn execute(
         },
         until_steady: output.steady.criterion(),
         steady_restored,
+        steady_reference: steady_reference(output.steady.reference(), reference_restored)?,
         stop_after_averaging: false,
         rerun_hint: None,
         out: output.out,
@@ -276,7 +310,7 @@ pub fn run(a: RunArgs) -> CliResult<()> {
         Some(p) => Some(Averaging::new(&spec, &world, &p)?),
         None => None,
     };
-    execute(&spec, world, averaging, None, &a.duration, a.output)
+    execute(&spec, world, averaging, None, None, &a.duration, a.output)
 }
 
 pub fn resume(a: ResumeArgs) -> CliResult<()> {
@@ -297,5 +331,17 @@ pub fn resume(a: ResumeArgs) -> CliResult<()> {
         .attachment(grains::cg::steady::ATTACHMENT)
         .map(SteadyDetector::decode)
         .transpose()?;
-    execute(&ck.spec, world, averaging, restored, &a.duration, a.output)
+    let reference = ck
+        .attachment(grains::cg::bracket::ATTACHMENT)
+        .map(Reference::decode)
+        .transpose()?;
+    execute(
+        &ck.spec,
+        world,
+        averaging,
+        restored,
+        reference,
+        &a.duration,
+        a.output,
+    )
 }

@@ -172,12 +172,7 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             "preparation".into(),
             "each run from a different initial configuration".into(),
             match profile {
-                Profile::Quick => "one run per case from a steady state shipped in \
-                                   golden/steady/quick (made from a loose lattice released under \
-                                   gravity at rest: the steady criterion passed the faster \
-                                   layers short of their steady speed, 19.5°: by 7–8 %; \
-                                   docs/performance.md, \"Flowing starts\")"
-                    .into(),
+                Profile::Quick => quick_preparation_words(super::steady_set::shipped().ok()),
                 _ => preparation_words(profile),
             },
             "by hand".into(),
@@ -197,9 +192,11 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
              and without drift"
                 .into(),
             "by hand; the speed test added because energy alone passed a creeping layer".into(),
-            "not scanned; it cannot see a relaxation slower than its windows (a layer from rest \
-             passes it short of its steady speed) and passes 13.5°, whose window means wander \
-             by ±15–20 %, only by chance (docs/performance.md, \"Flowing starts\")"
+            "not scanned; alone it cannot see a relaxation slower than its windows (a layer \
+             from rest passed it 7–9 % short of its steady speed), so the quick layer states \
+             are certified from both sides as well (the preparation row; docs/performance.md, \
+             \"Certified from both sides\"); the paper profile's replicas have the window \
+             criterion only"
                 .into(),
         ],
     ];
@@ -225,6 +222,51 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
         },
         Block::Para(window_check(fits)),
     ]
+}
+
+/// How the quick profile's shipped states were made, with each layer's certification from
+/// both sides as the compiled-in manifest records it.
+fn quick_preparation_words(manifest: Option<super::steady_set::Manifest>) -> String {
+    let Some(m) = manifest else {
+        return "one run per case from a steady state shipped in golden/steady/quick (its \
+                manifest is missing from this build)"
+            .into();
+    };
+    let gaps: Vec<String> = m
+        .checkpoint
+        .iter()
+        .filter_map(|e| {
+            let b = e.bracket.as_ref()?;
+            Some(match (b.gap, b.allowance) {
+                (Some(g), Some(a)) => format!(
+                    "{} {:+.1} % (allowed {:.1} %)",
+                    e.case,
+                    100.0 * g,
+                    100.0 * a
+                ),
+                _ => format!("{} not compared", e.case),
+            })
+        })
+        .collect();
+    let uncertified: Vec<&str> = m
+        .checkpoint
+        .iter()
+        .filter(|e| e.steady_at.is_none())
+        .map(|e| e.case.as_str())
+        .collect();
+    let mut words = "one run per case from a steady state shipped in golden/steady/quick, made \
+                     from a loose lattice released at rest and run until the steady criterion \
+                     holds and, for the layers, its mean speed agrees within max(3 %, 2σ) with \
+                     a run of the same case started faster than steady (its gap to that run"
+        .to_string();
+    words += &format!(": {})", gaps.join(", "));
+    if !uncertified.is_empty() {
+        words += &format!(
+            "; NOT steady by the longest run: {}",
+            uncertified.join(", ")
+        );
+    }
+    words
 }
 
 /// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`).
@@ -272,5 +314,44 @@ mod tests {
         let p = shipped_placement().expect("docs/intruder-placement/placement.json");
         assert_eq!(p.choice.height, Some(5.8));
         assert_eq!(p.heights.len(), 7);
+    }
+
+    /// The preparation row states each layer's gap to its run from above, and names a case
+    /// the longest run left unsteady.
+    #[test]
+    fn the_quick_preparation_row_gives_each_gap_and_names_an_unsteady_case() {
+        use super::super::steady_set::{Bracket, Entry, Manifest};
+        let entry = |case: &str, steady: bool, gap: Option<f64>| Entry {
+            case: case.into(),
+            file: format!("{case}.ckpt"),
+            digest: String::new(),
+            time: 1.0,
+            steady_at: steady.then_some(1.0),
+            command: String::new(),
+            bracket: gap.map(|g| Bracket {
+                command: String::new(),
+                speed: 1.0,
+                error: 0.0,
+                gap: Some(g),
+                allowance: Some(0.03),
+            }),
+        };
+        let words = quick_preparation_words(Some(Manifest {
+            checkpoint: vec![
+                entry("incline-19.5", true, Some(-0.029)),
+                entry("incline-13.5", false, Some(0.2)),
+                entry("silo-20", true, None),
+            ],
+        }));
+        assert!(
+            words.contains("incline-19.5 -2.9 % (allowed 3.0 %)"),
+            "{words}"
+        );
+        assert!(
+            words.contains("NOT steady by the longest run: incline-13.5"),
+            "{words}"
+        );
+        assert!(!words.contains("silo-20"), "{words}");
+        assert!(quick_preparation_words(None).contains("missing"));
     }
 }

@@ -7,7 +7,9 @@
 use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::runner::{self, RunPlan};
-use grains::reproduce::plan::steady_file;
+use grains::cg::bracket::{Agreement, Reference};
+use grains::cg::steady::{self, SteadyCriterion, SteadyDetector};
+use grains::reproduce::plan::{steady_file, REFERENCE_BLOCKS, REFERENCE_SPAN, REFERENCE_TIME};
 use grains::reproduce::{Case, Profile};
 use grains::{SceneSpec, World};
 use rayon::prelude::*;
@@ -33,6 +35,20 @@ pub struct Entry {
     pub time: f64,
     pub steady_at: Option<f64>,
     pub command: String,
+    /// A layer's certification from both sides (absent for the silo).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bracket: Option<Bracket>,
+}
+
+/// The run from above that a layer's state from rest was compared with, and how they agreed
+/// (relative gap of the last window means, and the allowance: max(tolerance, 2σ)).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Bracket {
+    pub command: String,
+    pub speed: f64,
+    pub error: f64,
+    pub gap: Option<f64>,
+    pub allowance: Option<f64>,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -47,22 +63,191 @@ pub fn shipped() -> CliResult<Manifest> {
 }
 
 /// The command that makes one case's checkpoint (what `--make-steady` runs in-process).
-fn command(case: &Case) -> String {
+fn command(case: &Case, reference: Option<Reference>) -> String {
     let c = case.steady_generation();
-    let sets: String = case
-        .sets
-        .iter()
-        .map(|(k, v)| format!(" --set {k}={v}"))
-        .collect();
+    let bracket = reference.map_or(String::new(), |r| {
+        format!(
+            " --steady-reference {:?} --steady-reference-error {:?}",
+            r.speed, r.error
+        )
+    });
     format!(
-        "grains run --numerics fast --scene {}{sets} --until-steady --time {} --steady-window {} \
-         --steady-windows {} --steady-tolerance {} --out DIR",
+        "grains run --numerics fast --scene {}{} --until-steady --time {} --steady-window {} \
+         --steady-windows {} --steady-tolerance {}{bracket} --out DIR",
         case.geometry.name(),
+        sets(case),
         c.max_settle,
         c.window,
         c.windows,
         c.tolerance
     )
+}
+
+fn sets(case: &Case) -> String {
+    case.sets
+        .iter()
+        .map(|(k, v)| format!(" --set {k}={v}"))
+        .collect()
+}
+
+/// The command of a layer case's run from above (its series gives the reference).
+fn reference_command(case: &Case, start_speed: f64) -> String {
+    format!(
+        "grains run --numerics fast --scene {}{} --set start_speed={start_speed} --time {} \
+         --series-every 1 --out DIR",
+        case.geometry.name(),
+        sets(case),
+        REFERENCE_TIME
+    )
+}
+
+/// Runs `case` from above at `start_speed` for `REFERENCE_TIME` into `work` and returns the
+/// reference: the mean speed over the series' last `REFERENCE_SPAN` rows, in blocks. Read back
+/// from DIR/series.csv (its numbers round-trip exactly), so a kept series gives it again.
+fn reference_run(case: &Case, start_speed: f64, work: &Path) -> CliResult<Reference> {
+    let mut spec = case.spec(Profile::Quick)?;
+    spec.set("start_speed", &start_speed.to_string())?;
+    let mut world = spec.build()?;
+    let plan = RunPlan {
+        files: runner::RunFiles {
+            label: format!("{} from above", case.name),
+            ..Default::default()
+        },
+        series_stride: ((1.0 / world.dt()).round() as u64).max(1),
+        ..RunPlan::bare(
+            (REFERENCE_TIME / world.dt()).round() as u64,
+            work.to_path_buf(),
+            format!("{} from above", case.name),
+            60.0,
+            "rerun `--make-steady`: it makes this case over",
+        )
+    };
+    runner::run(&spec, &mut world, &plan, None)?;
+    let series = work.join("series.csv");
+    let text =
+        std::fs::read_to_string(&series).map_err(|e| crate::error::io_failure(&series, e))?;
+    let speeds = series_speeds(&text)
+        .map_err(|m| CliError::Failure(format!("{}: {m}", series.display())))?;
+    let span = REFERENCE_SPAN.round() as usize;
+    let tail = &speeds[speeds.len().saturating_sub(span)..];
+    Ok(Reference::from_samples(tail, REFERENCE_BLOCKS)?)
+}
+
+/// |mean velocity| of every row of a series.csv (columns mean_vx, mean_vy).
+fn series_speeds(text: &str) -> Result<Vec<f64>, String> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or("empty series")?.split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or(format!("no column {name}"))
+    };
+    let (ix, iy) = (col("mean_vx")?, col("mean_vy")?);
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let parse = |i: usize| {
+                f.get(i)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .ok_or(format!("bad row {l}"))
+            };
+            let (vx, vy) = (parse(ix)?, parse(iy)?);
+            Ok((vx * vx + vy * vy).sqrt())
+        })
+        .collect()
+}
+
+/// Makes one case's steady checkpoint in `out`: for a layer, first the run from above that
+/// gives its reference, then the run from rest until steady and in agreement with it.
+fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
+    let reference = match case.reference_start_speed() {
+        Some(u) => {
+            let r = reference_run(case, u, &out.join(format!("{}.above.run", case.name)))?;
+            eprintln!(
+                "{}: from above at start speed {u}: mean speed {:.4} ± {:.4}",
+                case.name, r.speed, r.error
+            );
+            Some((u, r))
+        }
+        None => None,
+    };
+    let spec = case.spec(Profile::Quick)?;
+    let mut world = spec.build()?;
+    let c = case.steady_generation();
+    let work = out.join(format!("{}.run", case.name));
+    let plan = RunPlan {
+        files: runner::RunFiles {
+            label: case.name.clone(),
+            ..Default::default()
+        },
+        series_stride: ((1.0 / world.dt()).round() as u64).max(1),
+        until_steady: Some(c),
+        steady_reference: reference.map(|(_, r)| r),
+        ..RunPlan::bare(
+            (c.max_settle / world.dt()).round() as u64,
+            work.clone(),
+            case.name.clone(),
+            60.0,
+            "rerun `--make-steady`: it makes this case over",
+        )
+    };
+    let outcome = runner::run(&spec, &mut world, &plan, None);
+    let steady_at = match outcome {
+        Ok(()) => Some(world.time()),
+        Err(CliError::NotSteady(m)) => {
+            eprintln!("{}: {m}", case.name);
+            None
+        }
+        Err(e) => return Err(e),
+    };
+    let file = steady_file(case);
+    let bytes =
+        std::fs::read(work.join("state.ckpt")).map_err(|e| crate::error::io_failure(&work, e))?;
+    let agreement = match &reference {
+        Some((_, r)) => agreement_of(&bytes, r, &c)?,
+        None => None,
+    };
+    files::write_atomic(&out.join(&file), &bytes)?;
+    eprintln!(
+        "{}: t = {:.1}, {}",
+        case.name,
+        world.time(),
+        if steady_at.is_some() {
+            "steady"
+        } else {
+            "NOT steady"
+        }
+    );
+    Ok(Entry {
+        case: case.name.clone(),
+        file,
+        digest: world.digest(),
+        time: world.time(),
+        steady_at,
+        command: command(case, reference.map(|(_, r)| r)),
+        bracket: reference.map(|(u, r)| Bracket {
+            command: reference_command(case, u),
+            speed: r.speed,
+            error: r.error,
+            gap: agreement.map(|a| a.gap),
+            allowance: agreement.map(|a| a.allowance),
+        }),
+    })
+}
+
+/// How the checkpoint's last window means agree with the reference.
+fn agreement_of(
+    checkpoint: &[u8],
+    r: &Reference,
+    c: &SteadyCriterion,
+) -> CliResult<Option<Agreement>> {
+    let ck = grains::checkpoint::Checkpoint::decode(checkpoint)?;
+    let Some(bytes) = ck.attachment(steady::ATTACHMENT) else {
+        return Ok(None);
+    };
+    let d = SteadyDetector::decode(bytes)?;
+    Ok(r.agreement(&d.speed_history, c.windows as usize, c.tolerance))
 }
 
 /// Makes every given quick case's steady checkpoint in `out` (cases in parallel), and its
@@ -72,58 +257,7 @@ pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
     let entries: Vec<CliResult<Entry>> = cases
         .par_iter()
         .with_max_len(1)
-        .map(|case| {
-            let spec = case.spec(Profile::Quick)?;
-            let mut world = spec.build()?;
-            let c = case.steady_generation();
-            let work = out.join(format!("{}.run", case.name));
-            let plan = RunPlan {
-                files: runner::RunFiles {
-                    label: case.name.clone(),
-                    ..Default::default()
-                },
-                series_stride: ((1.0 / world.dt()).round() as u64).max(1),
-                until_steady: Some(c),
-                ..RunPlan::bare(
-                    (c.max_settle / world.dt()).round() as u64,
-                    work.clone(),
-                    case.name.clone(),
-                    60.0,
-                    "rerun `--make-steady`: it makes this case over",
-                )
-            };
-            let outcome = runner::run(&spec, &mut world, &plan, None);
-            let steady_at = match outcome {
-                Ok(()) => Some(world.time()),
-                Err(CliError::NotSteady(m)) => {
-                    eprintln!("{}: {m}", case.name);
-                    None
-                }
-                Err(e) => return Err(e),
-            };
-            let file = steady_file(case);
-            let bytes = std::fs::read(work.join("state.ckpt"))
-                .map_err(|e| crate::error::io_failure(&work, e))?;
-            files::write_atomic(&out.join(&file), &bytes)?;
-            eprintln!(
-                "{}: t = {:.1}, {}",
-                case.name,
-                world.time(),
-                if steady_at.is_some() {
-                    "steady"
-                } else {
-                    "NOT steady"
-                }
-            );
-            Ok(Entry {
-                case: case.name.clone(),
-                file,
-                digest: world.digest(),
-                time: world.time(),
-                steady_at,
-                command: command(case),
-            })
-        })
+        .map(|case| make_case(case, out))
         .collect();
     let mut made: Vec<Entry> = entries.into_iter().collect::<CliResult<_>>()?;
     if keep_others {
@@ -200,4 +334,33 @@ pub fn load(case: &Case, dir: &Path, manifest: &Manifest) -> CliResult<(SceneSpe
         )));
     }
     Ok((ck.spec, world, entry.clone()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_series_gives_the_speed_of_every_row_and_a_missing_column_is_named() {
+        let text = "step,time,kinetic_energy,mean_vx,mean_vy,discharged\n\
+                    0,0.0,1.0,3.0,4.0,0\n\
+                    5,1.0,1.0,0.6,-0.8,0\n";
+        assert_eq!(series_speeds(text).unwrap(), vec![5.0, 1.0]);
+        let err = series_speeds("step,time,mean_vx\n0,0.0,1.0\n").unwrap_err();
+        assert!(err.contains("mean_vy"), "{err}");
+        assert!(series_speeds("step,mean_vx,mean_vy\n0,x,1\n").is_err());
+    }
+
+    #[test]
+    fn every_layer_case_has_a_start_from_above_and_the_silo_none() {
+        for case in super::super::cases(Profile::Quick) {
+            let layer = case.geometry != grains::SceneKind::Silo;
+            assert_eq!(
+                case.reference_start_speed().is_some(),
+                layer,
+                "{}",
+                case.name
+            );
+        }
+    }
 }

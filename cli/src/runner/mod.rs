@@ -10,11 +10,14 @@ mod progress;
 use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::manifest;
+use grains::cg::bracket::Reference;
 use grains::cg::steady::{SteadyCriterion, SteadyDetector};
 use grains::cg::Averaging;
 use grains::checkpoint::Checkpoint;
 use grains::{SceneSpec, World, WorldState};
-use observers::{AveragingObserver, Dump, Flow, Frames, Observer, Series, SteadyWatch};
+use observers::{
+    AveragingObserver, Dump, Flow, Frames, Observer, ReferenceAttachment, Series, SteadyWatch,
+};
 use progress::Progress;
 pub use progress::{eta, LOG_EVERY};
 use std::path::{Path, PathBuf};
@@ -64,6 +67,9 @@ pub struct RunPlan<'a> {
     pub until_steady: Option<SteadyCriterion>,
     /// The detector a resumed checkpoint carried (its windows so far), if any.
     pub steady_restored: Option<SteadyDetector>,
+    /// The same case's mean speed approached from the other side: steady also needs agreement
+    /// with it (`grains::cg::bracket`).
+    pub steady_reference: Option<Reference>,
     /// Write DIR/frames/frame-STEP.png every this many steps (0 = none): an animation's frames.
     pub frame_stride: u64,
     /// The frames' colour scale (speed at the top of the ramp); None: DIR/frames/view.json's,
@@ -103,6 +109,7 @@ impl<'a> RunPlan<'a> {
             series_stride: 0,
             until_steady: None,
             steady_restored: None,
+            steady_reference: None,
             frame_stride: 0,
             frame_speed_max: None,
             dump: None,
@@ -156,7 +163,16 @@ fn plan_observers<'a>(
     }
     if let Some(c) = &plan.until_steady {
         let restored = plan.steady_restored.clone();
-        list.push(Box::new(SteadyWatch::new(c, restored, world, plan.steps)?));
+        list.push(Box::new(SteadyWatch::new(
+            c,
+            restored,
+            plan.steady_reference,
+            world,
+            plan.steps,
+        )?));
+        if let Some(r) = plan.steady_reference {
+            list.push(Box::new(ReferenceAttachment(r)));
+        }
     }
     Ok(list)
 }

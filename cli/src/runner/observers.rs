@@ -7,6 +7,7 @@ use crate::dump::Dumper;
 use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::cg::averaging::ATTACHMENT;
+use grains::cg::bracket::{self, Agreement, Reference};
 use grains::cg::steady::{self, Detection, SteadyCriterion, SteadyDetector};
 use grains::cg::Averaging;
 use grains::{SceneSpec, World};
@@ -84,10 +85,14 @@ impl Observer for AveragingObserver {
     }
 }
 
-/// `--until-steady`: ends the run when the flow meets the criterion; not meeting it within the
-/// run is a failure (after the state is written).
+/// `--until-steady`: ends the run when the flow meets the criterion (and, with a reference,
+/// agrees with the same case approached from the other side); not meeting it within the run
+/// is a failure (after the state is written).
 pub struct SteadyWatch {
     detector: SteadyDetector,
+    reference: Option<Reference>,
+    /// The last comparison with the reference (at a window end where the criterion held).
+    agreement: Option<Agreement>,
     steady_at: Option<f64>,
 }
 
@@ -97,9 +102,13 @@ impl SteadyWatch {
     pub fn new(
         c: &SteadyCriterion,
         restored: Option<SteadyDetector>,
+        reference: Option<Reference>,
         world: &World,
         steps: u64,
     ) -> CliResult<SteadyWatch> {
+        if let Some(r) = &reference {
+            r.validate()?;
+        }
         let deadline = world.step + steps;
         let detector = match restored.filter(|d| d.follows(c, world.dt())) {
             Some(mut d) => {
@@ -117,6 +126,8 @@ impl SteadyWatch {
         };
         Ok(SteadyWatch {
             detector,
+            reference,
+            agreement: None,
             steady_at: None,
         })
     }
@@ -124,11 +135,19 @@ impl SteadyWatch {
 
 impl Observer for SteadyWatch {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
-        if self.detector.observe(world) == Detection::Steady {
-            self.steady_at = Some(world.time());
-            return Ok(Flow::Stop);
+        if self.detector.observe(world) != Detection::Steady {
+            return Ok(Flow::Continue);
         }
-        Ok(Flow::Continue)
+        if let Some(r) = &self.reference {
+            let d = &self.detector;
+            let a = r.agreement(&d.speed_history, d.windows as usize, d.tolerance);
+            self.agreement = a;
+            if !a.is_some_and(|a| a.holds()) {
+                return Ok(Flow::Continue);
+            }
+        }
+        self.steady_at = Some(world.time());
+        Ok(Flow::Stop)
     }
 
     fn attachment(&self) -> Option<(String, Vec<u8>)> {
@@ -140,7 +159,8 @@ impl Observer for SteadyWatch {
         manifest["steady"] = json!({
             "criterion": "kinetic energy per grain and mean speed, window means: for both, the \
                           last K within tolerance of their mean and first-to-last drift within \
-                          tolerance",
+                          tolerance; with a reference, the mean speed of the last K within \
+                          max(tolerance, 2 sigma) of it",
             "window": w.window_steps as f64 * world.dt(),
             "windows": w.windows,
             "tolerance": w.tolerance,
@@ -148,6 +168,14 @@ impl Observer for SteadyWatch {
             "last_window_means": w.history,
             "last_window_mean_speeds": w.speed_history,
         });
+        if let Some(r) = &self.reference {
+            manifest["steady"]["reference"] = json!({
+                "speed": r.speed,
+                "error": r.error,
+                "last_gap": self.agreement.map(|a| a.gap),
+                "last_allowance": self.agreement.map(|a| a.allowance),
+            });
+        }
         Ok(())
     }
 
@@ -156,14 +184,28 @@ impl Observer for SteadyWatch {
         match self.steady_at {
             None => Err(CliError::NotSteady(format!(
                 "the flow did not become steady within the run (last window means of the kinetic \
-                 energy per grain: {:?}, of the mean speed: {:?}); the state is in {}: resume it \
+                 energy per grain: {:?}, of the mean speed: {:?}{}); the state is in {}: resume it \
                  with --until-steady, or loosen --steady-tolerance",
                 w.history,
                 w.speed_history,
+                self.agreement.map_or(String::new(), |a| format!(
+                    "; {:+.2} % from the reference, {:.2} % allowed",
+                    100.0 * a.gap,
+                    100.0 * a.allowance
+                )),
                 checkpoint.display()
             ))),
             Some(t) => {
-                eprintln!("steady at t = {t:.2}");
+                match self.agreement {
+                    Some(a) => eprintln!(
+                        "steady at t = {t:.2}: mean speed {:.4} is {:+.2} % from the reference \
+                         ({:.2} % allowed)",
+                        a.mean,
+                        100.0 * a.gap,
+                        100.0 * a.allowance
+                    ),
+                    None => eprintln!("steady at t = {t:.2}"),
+                }
                 Ok(())
             }
         }
@@ -171,6 +213,19 @@ impl Observer for SteadyWatch {
 
     fn resume_flag(&self) -> &'static str {
         " --until-steady"
+    }
+}
+
+/// A run's reference, carried in its checkpoints so a resumed run keeps comparing with it.
+pub struct ReferenceAttachment(pub Reference);
+
+impl Observer for ReferenceAttachment {
+    fn after_step(&mut self, _world: &World) -> CliResult<Flow> {
+        Ok(Flow::Continue)
+    }
+
+    fn attachment(&self) -> Option<(String, Vec<u8>)> {
+        Some((bracket::ATTACHMENT.to_string(), self.0.encode()))
     }
 }
 

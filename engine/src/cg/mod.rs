@@ -3,6 +3,7 @@
 
 pub mod accumulator;
 pub mod averaging;
+pub mod bracket;
 pub mod coarsen;
 pub mod fields;
 pub mod filters;

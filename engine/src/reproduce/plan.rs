@@ -194,11 +194,49 @@ impl Case {
                 window: 50.0,
                 windows: 3,
                 tolerance: 0.03,
-                max_settle: 2500.0,
+                max_settle: STEADY_GENERATION_MAX,
             },
         }
     }
+
+    /// The flowing start (`start_speed`) of the run that approaches this layer case's steady
+    /// speed from above when its steady checkpoint is made: the run from rest is steady only
+    /// once it agrees with that one (`grains::cg::bracket`). None for the silo, whose discharge
+    /// settles in tens of time units from either side.
+    pub fn reference_start_speed(&self) -> Option<f64> {
+        REFERENCE_START_SPEEDS
+            .iter()
+            .find(|(name, _)| *name == self.name)
+            .map(|&(_, u)| u)
+    }
 }
+
+/// The longest a layer's steady checkpoint may take from rest under the bracket (the 19.5°
+/// layer needs ~3000 time units; 2500 before the bracket).
+pub const STEADY_GENERATION_MAX: f64 = 5000.0;
+
+/// How long the run from above flows, and the span at its end whose mean speed (in blocks of
+/// 50 time units, one sample per time unit) is the reference.
+pub const REFERENCE_TIME: f64 = 600.0;
+pub const REFERENCE_SPAN: f64 = 300.0;
+pub const REFERENCE_BLOCKS: usize = 6;
+
+/// Start speeds from above: 1.1 × the Bagnold surface speed fitted to each case's state made
+/// from rest under the window criterion alone (`grains study start-speed`, docs/performance.md,
+/// "Flowing starts"). Each case's flow then stays above its steady speed over the reference
+/// span, falling by 0–1 % per 50 time units.
+pub const REFERENCE_START_SPEEDS: [(&str, f64); 10] = [
+    ("incline-13.5", 3.97),
+    ("incline-14.5", 7.64),
+    ("incline-15.5", 12.66),
+    ("incline-16.5", 21.48),
+    ("incline-17.5", 29.79),
+    ("incline-18.5", 38.93),
+    ("incline-19.5", 53.44),
+    ("intruder-18", 23.48),
+    ("intruder-19", 32.91),
+    ("intruder-19.5", 37.11),
+];
 
 pub const INCLINE_ANGLES: [f64; 7] = [13.5, 14.5, 15.5, 16.5, 17.5, 18.5, 19.5];
 pub const INTRUDER_ANGLES: [f64; 3] = [18.0, 19.0, 19.5];

@@ -1,0 +1,184 @@
+//! A steady state certified from both sides. A flow that approaches its steady speed slowly
+//! looks flat over a few windows long before it arrives: a layer started from rest at 19.5°
+//! (fast numerics) passed the window criterion of `steady` at t = 1400 with a mean speed of
+//! 29.7 and went on rising for another ~1600 time units, to ~32. Its approach takes 600–1000
+//! time units, longer than any window one run can test. A run of the same case started faster
+//! than steady (`start_speed`) approaches from above, so the steady speed lies between the
+//! two: once they agree within the tolerance, each is within it of the steady speed.
+//!
+//! `Reference` is the other side's mean speed and its standard error (from block means). A run
+//! agrees with it when the mean of its last window means is within max(tolerance · reference,
+//! 2σ) of it, σ combining both errors. A flow whose window means wander by more than the
+//! tolerance (13.5°: ±15–20 % over 50 time units) is thus certified only to its own noise,
+//! and the agreement says how far (`allowance`).
+
+use crate::error::EngineError;
+use serde::{Deserialize, Serialize};
+
+/// The mean speed of the same case approached from the other side, with its standard error.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reference {
+    pub speed: f64,
+    pub error: f64,
+}
+
+/// Checkpoint attachment of a run's reference (a resumed run keeps comparing with it).
+pub const ATTACHMENT: &str = "steady-reference";
+
+/// How a run's last window means compare with the reference (relative to the reference).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Agreement {
+    /// Mean of the last window means, and its standard error.
+    pub mean: f64,
+    pub error: f64,
+    /// (mean − reference) / reference.
+    pub gap: f64,
+    /// The largest |gap| accepted: max(tolerance, 2σ / reference).
+    pub allowance: f64,
+}
+
+impl Agreement {
+    pub fn holds(&self) -> bool {
+        self.gap.abs() <= self.allowance
+    }
+}
+
+impl Reference {
+    pub fn validate(&self) -> Result<(), EngineError> {
+        if !(self.speed.is_finite() && self.speed > 0.0) {
+            return Err(EngineError::input(
+                "steady_reference",
+                self.speed,
+                "a mean speed > 0",
+            ));
+        }
+        if !(self.error.is_finite() && self.error >= 0.0) {
+            return Err(EngineError::input(
+                "steady_reference_error",
+                self.error,
+                "a standard error >= 0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The reference from a run's samples of its mean speed (oldest first): their mean, and
+    /// the standard error of the means of `blocks` equal consecutive blocks (a remainder at
+    /// the front is left out of both).
+    pub fn from_samples(samples: &[f64], blocks: usize) -> Result<Reference, EngineError> {
+        if blocks < 2 || samples.len() < blocks {
+            return Err(EngineError::input(
+                "reference samples",
+                samples.len(),
+                &format!("at least {} (2 or more blocks of one)", blocks.max(2)),
+            ));
+        }
+        let per = samples.len() / blocks;
+        let used = &samples[samples.len() - per * blocks..];
+        let block_means: Vec<f64> = used
+            .chunks(per)
+            .map(|b| b.iter().sum::<f64>() / per as f64)
+            .collect();
+        let (mean, error) = mean_and_error(&block_means);
+        let r = Reference { speed: mean, error };
+        r.validate()?;
+        Ok(r)
+    }
+
+    /// The agreement of the last `windows` of `window_means` with this reference; None while
+    /// there are fewer than two.
+    pub fn agreement(
+        &self,
+        window_means: &[f64],
+        windows: usize,
+        tolerance: f64,
+    ) -> Option<Agreement> {
+        let k = windows.min(window_means.len());
+        if k < 2 {
+            return None;
+        }
+        let (mean, error) = mean_and_error(&window_means[window_means.len() - k..]);
+        let sigma = libm::sqrt(error * error + self.error * self.error);
+        Some(Agreement {
+            mean,
+            error,
+            gap: (mean - self.speed) / self.speed,
+            allowance: tolerance.max(2.0 * sigma / self.speed),
+        })
+    }
+
+    pub fn encode(&self) -> Vec<u8> {
+        bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
+    }
+
+    pub fn decode(bytes: &[u8]) -> Result<Reference, EngineError> {
+        bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+            .map(|(r, _)| r)
+            .map_err(|e| EngineError::File(format!("checkpoint steady reference is corrupt: {e}")))
+    }
+}
+
+/// Mean and standard error of the mean (sample standard deviation / √n), summed in order.
+fn mean_and_error(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+    (mean, libm::sqrt(var / n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_run_still_short_of_the_reference_by_more_than_the_tolerance_does_not_agree() {
+        // The shipped 19.5° layer: window means 29.6–29.8 against ~32.4 from above.
+        let r = Reference {
+            speed: 32.4,
+            error: 0.05,
+        };
+        let a = r.agreement(&[29.6, 29.7, 29.8], 3, 0.03).unwrap();
+        assert!((a.gap - (29.7 - 32.4) / 32.4).abs() < 1e-12);
+        assert_eq!(a.allowance, 0.03, "precise means: the tolerance binds");
+        assert!(!a.holds());
+        // The same run 1600 time units on, within 3 % of the reference.
+        assert!(r.agreement(&[31.5, 31.6, 31.7], 3, 0.03).unwrap().holds());
+    }
+
+    #[test]
+    fn a_noisy_flow_is_certified_only_to_its_own_noise() {
+        // Window means wandering by ±15 %: 8 % below the reference is inside 2σ, and the
+        // allowance (not the tolerance) says so.
+        let r = Reference {
+            speed: 2.0,
+            error: 0.1,
+        };
+        let a = r.agreement(&[1.6, 1.85, 2.07], 3, 0.03).unwrap();
+        assert!(a.holds());
+        assert!(a.allowance > 0.1, "allowance {}", a.allowance);
+        // A gap far outside that noise still fails.
+        assert!(!r.agreement(&[1.0, 1.1, 1.2], 3, 0.03).unwrap().holds());
+        assert_eq!(r.agreement(&[1.0], 3, 0.03), None, "one window is no mean");
+    }
+
+    #[test]
+    fn the_reference_is_the_mean_of_its_blocks_with_their_standard_error() {
+        // Two leading samples fall outside 3 blocks of 2; block means 1, 2, 3.
+        let s = [100.0, 100.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.0];
+        let r = Reference::from_samples(&s, 3).unwrap();
+        assert_eq!(r.speed, 2.0);
+        assert!((r.error - libm::sqrt(1.0 / 3.0)).abs() < 1e-15);
+        assert!(Reference::from_samples(&s[..2], 3).is_err());
+        assert!(Reference::from_samples(&[0.0, 0.0], 2).is_err(), "no flow");
+    }
+
+    #[test]
+    fn a_reference_survives_a_checkpoint_round_trip() {
+        let r = Reference {
+            speed: 32.438_172_1,
+            error: 0.021,
+        };
+        assert_eq!(Reference::decode(&r.encode()).unwrap(), r);
+        assert!(Reference::decode(&[0xff]).is_err());
+    }
+}
