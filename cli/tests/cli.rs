@@ -1332,6 +1332,26 @@ fn a_steady_reference_holds_the_run_until_it_agrees_and_travels_in_the_checkpoin
     );
     assert_eq!(last_digest(&agreeing), last_digest(&plain));
     assert!(String::from_utf8_lossy(&agreeing.stderr).contains("0.00 % from the reference"));
+    // The plain run's end state, resumed with that reference, tests the window it stopped on
+    // and stops there, as the run with the reference from the start did.
+    let o = grains(&[
+        "resume",
+        s(&d.join("plain/state.ckpt")),
+        "--until-steady",
+        "--steady-window",
+        "1",
+        "--steady-windows",
+        "3",
+        "--steady-tolerance",
+        "0.5",
+        "--steady-reference",
+        &mean.to_string(),
+        "--time",
+        "5",
+        "--out",
+        s(&d.join("plain-resumed")),
+    ]);
+    assert_eq!(last_digest(&o), last_digest(&plain));
     let far = (10.0 * mean).to_string();
     let o = run(&["--steady-reference", &far], &d.join("far"));
     assert_eq!(o.status.code(), Some(1));

@@ -237,9 +237,14 @@ fn quick_preparation_words(manifest: Option<super::steady_set::Manifest>) -> Str
         .iter()
         .filter_map(|e| {
             let b = e.bracket.as_ref()?;
+            let side = if b.brackets() {
+                ""
+            } else {
+                ", NOT bracketed: both runs on one side"
+            };
             Some(match (b.gap, b.allowance) {
                 (Some(g), Some(a)) => format!(
-                    "{} {:+.1} % (allowed {:.1} %)",
+                    "{} {:+.1} % (allowed {:.1} %{side})",
                     e.case,
                     100.0 * g,
                     100.0 * a
@@ -248,6 +253,12 @@ fn quick_preparation_words(manifest: Option<super::steady_set::Manifest>) -> Str
             })
         })
         .collect();
+    if gaps.is_empty() {
+        return "one run per case from a steady state shipped in golden/steady/quick, made from \
+                a loose lattice released at rest and run until the steady criterion alone \
+                holds (not certified from both sides)"
+            .into();
+    }
     let uncertified: Vec<&str> = m
         .checkpoint
         .iter()
@@ -332,6 +343,7 @@ mod tests {
                 command: String::new(),
                 speed: 1.0,
                 error: 0.0,
+                drift: -0.01,
                 gap: Some(g),
                 allowance: Some(0.03),
             }),
@@ -353,5 +365,9 @@ mod tests {
         );
         assert!(!words.contains("silo-20"), "{words}");
         assert!(quick_preparation_words(None).contains("missing"));
+        let plain = quick_preparation_words(Some(Manifest {
+            checkpoint: vec![entry("incline-19.5", true, None)],
+        }));
+        assert!(plain.contains("not certified from both sides"), "{plain}");
     }
 }

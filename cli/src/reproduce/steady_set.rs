@@ -40,15 +40,28 @@ pub struct Entry {
     pub bracket: Option<Bracket>,
 }
 
-/// The run from above that a layer's state from rest was compared with, and how they agreed
-/// (relative gap of the last window means, and the allowance: max(tolerance, 2σ)).
+/// The run from above that a layer's state from rest was compared with (its reference speed
+/// and error, and its drift over its last two spans: negative while it comes down), and how
+/// the state's last window means agreed with it (relative gap, and the allowance: max(tolerance,
+/// 2σ)). The steady speed lies between the two runs only if the one from above was falling
+/// (or flat) and the one from rest is below it.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Bracket {
     pub command: String,
     pub speed: f64,
     pub error: f64,
+    pub drift: f64,
     pub gap: Option<f64>,
     pub allowance: Option<f64>,
+}
+
+impl Bracket {
+    /// Whether the two runs bracket the steady speed: the one from above not rising beyond
+    /// twice its error, and the one from rest not above it beyond that either.
+    pub fn brackets(&self) -> bool {
+        let noise = 2.0 * self.error / self.speed;
+        self.drift <= noise && self.gap.is_some_and(|g| g <= noise)
+    }
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -102,9 +115,11 @@ fn reference_command(case: &Case, start_speed: f64) -> String {
 }
 
 /// Runs `case` from above at `start_speed` for `REFERENCE_TIME` into `work` and returns the
-/// reference: the mean speed over the series' last `REFERENCE_SPAN` rows, in blocks. Read back
-/// from DIR/series.csv (its numbers round-trip exactly), so a kept series gives it again.
-fn reference_run(case: &Case, start_speed: f64, work: &Path) -> CliResult<Reference> {
+/// reference (the mean speed over the series' last `REFERENCE_SPAN` rows, in blocks) and the
+/// run's drift (the relative change from the span before to that one: negative while it comes
+/// down from above). Read back from DIR/series.csv, whose numbers round-trip exactly, so the
+/// reference can be checked against the kept series.
+fn reference_run(case: &Case, start_speed: f64, work: &Path) -> CliResult<(Reference, f64)> {
     let mut spec = case.spec(Profile::Quick)?;
     spec.set("start_speed", &start_speed.to_string())?;
     let mut world = spec.build()?;
@@ -129,8 +144,18 @@ fn reference_run(case: &Case, start_speed: f64, work: &Path) -> CliResult<Refere
     let speeds = series_speeds(&text)
         .map_err(|m| CliError::Failure(format!("{}: {m}", series.display())))?;
     let span = REFERENCE_SPAN.round() as usize;
-    let tail = &speeds[speeds.len().saturating_sub(span)..];
-    Ok(Reference::from_samples(tail, REFERENCE_BLOCKS)?)
+    let n = speeds.len();
+    let failed = |e: grains::EngineError| {
+        CliError::Failure(format!("{}: no reference: {e}", series.display()))
+    };
+    let last = Reference::from_samples(&speeds[n.saturating_sub(span)..], REFERENCE_BLOCKS)
+        .map_err(failed)?;
+    let before = Reference::from_samples(
+        &speeds[n.saturating_sub(2 * span)..n.saturating_sub(span)],
+        REFERENCE_BLOCKS,
+    )
+    .map_err(failed)?;
+    Ok((last, (last.speed - before.speed) / last.speed))
 }
 
 /// |mean velocity| of every row of a series.csv (columns mean_vx, mean_vy).
@@ -163,12 +188,16 @@ fn series_speeds(text: &str) -> Result<Vec<f64>, String> {
 fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
     let reference = match case.reference_start_speed() {
         Some(u) => {
-            let r = reference_run(case, u, &out.join(format!("{}.above.run", case.name)))?;
+            let work = out.join(format!("{}.above.run", case.name));
+            let (r, drift) = reference_run(case, u, &work)?;
             eprintln!(
-                "{}: from above at start speed {u}: mean speed {:.4} ± {:.4}",
-                case.name, r.speed, r.error
+                "{}: from above at start speed {u}: mean speed {:.4} ± {:.4}, drift {:+.2} %",
+                case.name,
+                r.speed,
+                r.error,
+                100.0 * drift
             );
-            Some((u, r))
+            Some((u, r, drift))
         }
         None => None,
     };
@@ -183,7 +212,7 @@ fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
         },
         series_stride: ((1.0 / world.dt()).round() as u64).max(1),
         until_steady: Some(c),
-        steady_reference: reference.map(|(_, r)| r),
+        steady_reference: reference.map(|(_, r, _)| r),
         ..RunPlan::bare(
             (c.max_settle / world.dt()).round() as u64,
             work.clone(),
@@ -205,7 +234,7 @@ fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
     let bytes =
         std::fs::read(work.join("state.ckpt")).map_err(|e| crate::error::io_failure(&work, e))?;
     let agreement = match &reference {
-        Some((_, r)) => agreement_of(&bytes, r, &c)?,
+        Some((_, r, _)) => agreement_of(&bytes, r, &c)?,
         None => None,
     };
     files::write_atomic(&out.join(&file), &bytes)?;
@@ -225,11 +254,12 @@ fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
         digest: world.digest(),
         time: world.time(),
         steady_at,
-        command: command(case, reference.map(|(_, r)| r)),
-        bracket: reference.map(|(u, r)| Bracket {
+        command: command(case, reference.map(|(_, r, _)| r)),
+        bracket: reference.map(|(u, r, drift)| Bracket {
             command: reference_command(case, u),
             speed: r.speed,
             error: r.error,
+            drift,
             gap: agreement.map(|a| a.gap),
             allowance: agreement.map(|a| a.allowance),
         }),

@@ -217,7 +217,11 @@ pub fn drive(
     let mut last_good = (world.state(), attachments(&observers));
     let mut last_write = Instant::now();
     let mut done = 0u64;
-    'outer: while done < plan.steps {
+    let mut stop_at_start = false;
+    for o in observers.iter_mut() {
+        stop_at_start |= o.at_start(world)? == Flow::Stop;
+    }
+    'outer: while done < plan.steps && !stop_at_start {
         let n = chunk.min(plan.steps - done);
         for _ in 0..n {
             if let Err(e) = world.step() {

@@ -23,6 +23,10 @@ pub enum Flow {
 }
 
 pub trait Observer {
+    /// Sees the world before the first step: `Stop` ends the run there (nothing is stepped).
+    fn at_start(&mut self, _world: &World) -> CliResult<Flow> {
+        Ok(Flow::Continue)
+    }
     /// Sees the world after a step.
     fn after_step(&mut self, world: &World) -> CliResult<Flow>;
     /// What the next step needs of this observer, for every checkpoint (name, bytes).
@@ -93,6 +97,8 @@ pub struct SteadyWatch {
     reference: Option<Reference>,
     /// The last comparison with the reference (at a window end where the criterion held).
     agreement: Option<Agreement>,
+    /// Whether the detector came from the checkpoint (its last window may be this step's).
+    restored: bool,
     steady_at: Option<f64>,
 }
 
@@ -110,7 +116,9 @@ impl SteadyWatch {
             r.validate()?;
         }
         let deadline = world.step + steps;
-        let detector = match restored.filter(|d| d.follows(c, world.dt())) {
+        let restored = restored.filter(|d| d.follows(c, world.dt()));
+        let was_restored = restored.is_some();
+        let detector = match restored {
             Some(mut d) => {
                 d.deadline_step = deadline;
                 d
@@ -128,23 +136,39 @@ impl SteadyWatch {
             detector,
             reference,
             agreement: None,
+            restored: was_restored,
             steady_at: None,
         })
+    }
+
+    /// Compares with the reference at a window end where the criterion held; true if they
+    /// agree (or there is no reference).
+    fn agrees(&mut self) -> bool {
+        let Some(r) = &self.reference else {
+            return true;
+        };
+        let d = &self.detector;
+        self.agreement = r.agreement(&d.speed_history, d.windows as usize, d.tolerance);
+        self.agreement.is_some_and(|a| a.holds())
     }
 }
 
 impl Observer for SteadyWatch {
-    fn after_step(&mut self, world: &World) -> CliResult<Flow> {
-        if self.detector.observe(world) != Detection::Steady {
-            return Ok(Flow::Continue);
+    /// A checkpoint written where the criterion alone stopped a run (a shipped steady state)
+    /// ends on the window its uninterrupted twin would test against the reference: test it
+    /// here, so resuming with a reference stops where running from rest with it does.
+    fn at_start(&mut self, world: &World) -> CliResult<Flow> {
+        let decided_here = self.restored && self.detector.steady_at_window_end(world.step);
+        if self.reference.is_some() && decided_here && self.agrees() {
+            self.steady_at = Some(world.time());
+            return Ok(Flow::Stop);
         }
-        if let Some(r) = &self.reference {
-            let d = &self.detector;
-            let a = r.agreement(&d.speed_history, d.windows as usize, d.tolerance);
-            self.agreement = a;
-            if !a.is_some_and(|a| a.holds()) {
-                return Ok(Flow::Continue);
-            }
+        Ok(Flow::Continue)
+    }
+
+    fn after_step(&mut self, world: &World) -> CliResult<Flow> {
+        if self.detector.observe(world) != Detection::Steady || !self.agrees() {
+            return Ok(Flow::Continue);
         }
         self.steady_at = Some(world.time());
         Ok(Flow::Stop)

@@ -142,6 +142,20 @@ impl SteadyDetector {
             })
     }
 
+    /// Whether the window that closed at `step`, the step of the world the detector last saw
+    /// (a restored checkpoint's), met the criterion: a checkpoint written where a run stopped
+    /// on it. A resumed run that adds a condition to the criterion must test it here
+    /// first, or it would skip the window its uninterrupted twin tested.
+    pub fn steady_at_window_end(&self, step: u64) -> bool {
+        let since = step.saturating_sub(self.start_step);
+        step > self.start_step
+            && since.is_multiple_of(self.window_steps)
+            && self.window_samples == 0
+            && step >= self.earliest_step
+            && is_steady(&self.history, self.windows as usize, self.tolerance)
+            && is_steady(&self.speed_history, self.windows as usize, self.tolerance)
+    }
+
     /// Call after every step: samples the world's kinetic energy per mobile grain and mean
     /// speed on the detector's schedule and says whether the flow is steady yet.
     pub fn observe(&mut self, world: &World) -> Detection {
@@ -247,6 +261,30 @@ mod tests {
         let verdicts: Vec<Detection> = (1..=5).map(|s| d.sample(s, s as f64, 1.0, true)).collect();
         assert_eq!(verdicts[4], Detection::GaveUp);
         assert!(verdicts[..4].iter().all(|v| *v == Detection::Settling));
+    }
+
+    #[test]
+    fn the_window_a_run_stopped_on_is_known_as_steady_at_its_end_and_not_after() {
+        let c = SteadyCriterion {
+            window: 1.0,
+            windows: 2,
+            tolerance: 0.05,
+            max_settle: 10.0,
+        };
+        let mut d = SteadyDetector::new(&c, 1.0, 0, 0, 1).unwrap();
+        assert!(!d.steady_at_window_end(0), "nothing sampled yet");
+        assert_eq!(d.sample(1, 1.0, 1.0, true), Detection::Settling);
+        assert!(!d.steady_at_window_end(1), "one window is not enough");
+        assert_eq!(d.sample(2, 1.0, 1.0, true), Detection::Steady);
+        assert!(d.steady_at_window_end(2));
+        // Windows of two steps, sampled every step: mid-window is not a window end.
+        let mut d = SteadyDetector::new(&c, 0.5, 0, 0, 1).unwrap();
+        for step in 1..=4 {
+            d.sample(step, 1.0, 1.0, step % 2 == 0);
+        }
+        assert!(d.steady_at_window_end(4));
+        d.sample(5, 1.0, 1.0, false);
+        assert!(!d.steady_at_window_end(5), "a window half filled");
     }
 
     #[test]

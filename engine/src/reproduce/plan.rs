@@ -216,15 +216,17 @@ impl Case {
 pub const STEADY_GENERATION_MAX: f64 = 5000.0;
 
 /// How long the run from above flows, and the span at its end whose mean speed (in blocks of
-/// 50 time units, one sample per time unit) is the reference.
-pub const REFERENCE_TIME: f64 = 600.0;
+/// 50 time units, one sample per time unit) is the reference. After 600 time units the runs
+/// from above were still slowing by up to 1 % per 50 (16.5°: 12.54, against 12.1–12.2 from
+/// rest over 1300–2000), too high a bound for the run from rest to meet; 1200 lets them come
+/// down.
+pub const REFERENCE_TIME: f64 = 1200.0;
 pub const REFERENCE_SPAN: f64 = 300.0;
 pub const REFERENCE_BLOCKS: usize = 6;
 
 /// Start speeds from above: 1.1 × the Bagnold surface speed fitted to each case's state made
 /// from rest under the window criterion alone (`grains study start-speed`, docs/performance.md,
-/// "Flowing starts"). Each case's flow then stays above its steady speed over the reference
-/// span, falling by 0–1 % per 50 time units.
+/// "Flowing starts"), so each case's flow approaches its steady speed from above.
 pub const REFERENCE_START_SPEEDS: [(&str, f64); 10] = [
     ("incline-13.5", 3.97),
     ("incline-14.5", 7.64),
