@@ -237,11 +237,9 @@ fn quick_preparation_words(manifest: Option<super::steady_set::Manifest>) -> Str
         .iter()
         .filter_map(|e| {
             let b = e.bracket.as_ref()?;
-            let side = if b.brackets() {
-                ""
-            } else {
-                ", NOT bracketed: both runs on one side"
-            };
+            let side = b
+                .not_bracketed()
+                .map_or(String::new(), |why| format!("; NOT bracketed: {why}"));
             Some(match (b.gap, b.allowance) {
                 (Some(g), Some(a)) => format!(
                     "{} {:+.1} % (allowed {:.1} %{side})",

@@ -62,3 +62,14 @@ pub fn load() -> CliResult<(Manifest, Vec<(String, Accumulator)>)> {
     }
     Ok((manifest, out))
 }
+
+#[cfg(test)]
+mod tests {
+    /// Every shipped accumulator is the file its compiled-in manifest names (a file made
+    /// again without its new blake3, or the reverse, fails here rather than in a report).
+    #[test]
+    fn the_shipped_accumulators_match_their_manifest() {
+        let (manifest, accs) = super::load().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(accs.len(), manifest.accumulator.len());
+    }
+}

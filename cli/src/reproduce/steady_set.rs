@@ -56,11 +56,22 @@ pub struct Bracket {
 }
 
 impl Bracket {
-    /// Whether the two runs bracket the steady speed: the one from above not rising beyond
-    /// twice its error, and the one from rest not above it beyond that either.
-    pub fn brackets(&self) -> bool {
+    /// Why the two runs may not bracket the steady speed, if they may not: the one from above
+    /// rising by more than twice its error over its last span, or the one from rest above it
+    /// by more than that.
+    pub fn not_bracketed(&self) -> Option<String> {
         let noise = 2.0 * self.error / self.speed;
-        self.drift <= noise && self.gap.is_some_and(|g| g <= noise)
+        if self.drift > noise {
+            return Some(format!(
+                "the run from above rose {:.1} % over its last span",
+                100.0 * self.drift
+            ));
+        }
+        match self.gap {
+            Some(g) if g > noise => Some("the run from rest is above the one from above".into()),
+            Some(_) => None,
+            None => Some("not compared".into()),
+        }
     }
 }
 
@@ -379,6 +390,29 @@ mod tests {
         let err = series_speeds("step,time,mean_vx\n0,0.0,1.0\n").unwrap_err();
         assert!(err.contains("mean_vy"), "{err}");
         assert!(series_speeds("step,mean_vx,mean_vy\n0,x,1\n").is_err());
+    }
+
+    #[test]
+    fn a_bracket_says_why_its_runs_may_not_enclose_the_steady_speed() {
+        let b = |drift: f64, gap: f64| Bracket {
+            command: String::new(),
+            speed: 10.0,
+            error: 0.05,
+            drift,
+            gap: Some(gap),
+            allowance: Some(0.03),
+        };
+        // Noise: 2 × 0.05 / 10 = 1 %.
+        assert_eq!(b(-0.02, -0.02).not_bracketed(), None);
+        assert_eq!(b(0.005, 0.005).not_bracketed(), None, "within the noise");
+        assert!(b(0.02, -0.01)
+            .not_bracketed()
+            .unwrap()
+            .contains("rose 2.0 %"));
+        assert!(b(-0.01, 0.02)
+            .not_bracketed()
+            .unwrap()
+            .contains("from rest is above"));
     }
 
     #[test]
