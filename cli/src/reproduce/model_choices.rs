@@ -193,7 +193,7 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
                 .into(),
             "by hand; the speed test added because energy alone passed a creeping layer".into(),
             "not scanned; alone it cannot see a relaxation slower than its windows (a layer \
-             from rest passed it 7–9 % short of its steady speed), so the quick layer states \
+             from rest passed it 5–9 % short of its steady speed), so the quick layer states \
              are certified from both sides as well (the preparation row; docs/performance.md, \
              \"Certified from both sides\"); the paper profile's replicas have the window \
              criterion only"

@@ -502,10 +502,11 @@ mod tests {
 
     #[test]
     fn version_3_parts_are_read_as_prepared_replicas_and_version_4_keeps_the_mother() {
-        // A shipped part of format 3 (before branching existed).
+        // A part of format 3 (before branching existed), kept as a fixture: the shipped
+        // paper-numerics parts are made again whenever their states are.
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
-            "/../golden/paper-numerics/incline-17.5.acc"
+            "/../golden/formats/accumulator-v3.acc"
         );
         let bytes = std::fs::read(path).unwrap();
         assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 3);

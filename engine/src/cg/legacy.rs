@@ -1,6 +1,7 @@
 //! Accumulator parts of format version 3, read by this build: their header is version 4's
 //! without `branch` (every replica then came from its own preparation). Kept so that parts
-//! averaged before branching existed (the shipped `golden/paper-numerics/*.acc`, a user's
+//! averaged before branching existed (`golden/paper-numerics/incline-14.5.acc`, the fixture
+//! `golden/formats/accumulator-v3.acc`, a user's
 //! ensemble parts) stay readable and mergeable with new ones of the same run identity.
 //! Generic over the block kind and block types (`accumulator.rs` fills them in and converts),
 //! so this file does not import the one that reads it.

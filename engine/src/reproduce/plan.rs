@@ -217,8 +217,8 @@ pub const STEADY_GENERATION_MAX: f64 = 5000.0;
 
 /// How long the run from above flows, and the span at its end whose mean speed (in blocks of
 /// 50 time units, one sample per time unit) is the reference. After 600 time units the runs
-/// from above were still slowing by up to 1 % per 50 (16.5°: 12.54, against 12.1–12.2 from
-/// rest over 1300–2000), too high a bound for the run from rest to meet; 1200 lets them come
+/// from above were still up to 4 % above their speed after 1200 (16.5°: 12.65 against 12.18;
+/// the run from rest sat at 12.1–12.2 over 1300–2000), too high a bound for the run from rest to meet; 1200 lets them come
 /// down.
 pub const REFERENCE_TIME: f64 = 1200.0;
 pub const REFERENCE_SPAN: f64 = 300.0;
