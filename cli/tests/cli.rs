@@ -1150,31 +1150,35 @@ fn run_with_frames_writes_one_png_per_interval() {
     );
 }
 
+/// A small soft incline that becomes steady within a few time units, and a loose criterion
+/// for it (the until-steady tests share both).
+const SMALL_INCLINE: [&str; 9] = [
+    "run",
+    "--numerics",
+    "soft",
+    "--scene",
+    "incline",
+    "--set",
+    "n=300",
+    "--set",
+    "length=10",
+];
+const LOOSE_WATCH: [&str; 7] = [
+    "--until-steady",
+    "--steady-window",
+    "1",
+    "--steady-windows",
+    "3",
+    "--steady-tolerance",
+    "0.5",
+];
+
 #[test]
 fn until_steady_resumed_mid_window_stops_at_the_same_step() {
     let d = tmp("steady");
-    let base = [
-        "run",
-        "--numerics",
-        "soft",
-        "--scene",
-        "incline",
-        "--set",
-        "n=300",
-        "--set",
-        "length=10",
-    ];
-    let watch = [
-        "--until-steady",
-        "--steady-window",
-        "1",
-        "--steady-windows",
-        "3",
-        "--steady-tolerance",
-        "0.5",
-    ];
+    let watch = LOOSE_WATCH;
     let run = |time: &str, out: &Path| {
-        let mut args: Vec<&str> = base.to_vec();
+        let mut args: Vec<&str> = SMALL_INCLINE.to_vec();
         args.extend(watch);
         args.extend(["--time", time, "--out", s(out)]);
         grains(&args)
@@ -1290,28 +1294,9 @@ fn study_decorrelation_records_the_series_and_its_times() {
 fn a_steady_reference_holds_the_run_until_it_agrees_and_travels_in_the_checkpoint() {
     let d = tmp("steady-reference");
     let run = |extra: &[&str], out: &Path| {
-        let mut args = vec![
-            "run",
-            "--numerics",
-            "soft",
-            "--scene",
-            "incline",
-            "--set",
-            "n=300",
-            "--set",
-            "length=10",
-            "--until-steady",
-            "--steady-window",
-            "1",
-            "--steady-windows",
-            "3",
-            "--steady-tolerance",
-            "0.5",
-            "--time",
-            "20",
-            "--out",
-            s(out),
-        ];
+        let mut args: Vec<&str> = SMALL_INCLINE.to_vec();
+        args.extend(LOOSE_WATCH);
+        args.extend(["--time", "20", "--out", s(out)]);
         args.extend_from_slice(extra);
         grains(&args)
     };
@@ -1334,24 +1319,16 @@ fn a_steady_reference_holds_the_run_until_it_agrees_and_travels_in_the_checkpoin
     assert!(String::from_utf8_lossy(&agreeing.stderr).contains("0.00 % from the reference"));
     // The plain run's end state, resumed with that reference, tests the window it stopped on
     // and stops there, as the run with the reference from the start did.
-    let o = grains(&[
-        "resume",
-        s(&d.join("plain/state.ckpt")),
-        "--until-steady",
-        "--steady-window",
-        "1",
-        "--steady-windows",
-        "3",
-        "--steady-tolerance",
-        "0.5",
-        "--steady-reference",
-        &mean.to_string(),
-        "--time",
-        "5",
-        "--out",
-        s(&d.join("plain-resumed")),
-    ]);
-    assert_eq!(last_digest(&o), last_digest(&plain));
+    let (plain_ckpt, plain_resumed, reference) = (
+        d.join("plain/state.ckpt"),
+        d.join("plain-resumed"),
+        mean.to_string(),
+    );
+    let mut args = vec!["resume", s(&plain_ckpt)];
+    args.extend(LOOSE_WATCH);
+    args.extend(["--steady-reference", &reference, "--time", "5"]);
+    args.extend(["--out", s(&plain_resumed)]);
+    assert_eq!(last_digest(&grains(&args)), last_digest(&plain));
     let far = (10.0 * mean).to_string();
     let o = run(&["--steady-reference", &far], &d.join("far"));
     assert_eq!(o.status.code(), Some(1));
@@ -1362,21 +1339,9 @@ fn a_steady_reference_holds_the_run_until_it_agrees_and_travels_in_the_checkpoin
     );
     let (ckpt, resumed) = (d.join("far/state.ckpt"), d.join("resumed"));
     let resume = |extra: &[&str]| {
-        let mut args = vec![
-            "resume",
-            s(&ckpt),
-            "--until-steady",
-            "--steady-window",
-            "1",
-            "--steady-windows",
-            "3",
-            "--steady-tolerance",
-            "0.5",
-            "--time",
-            "10",
-            "--out",
-            s(&resumed),
-        ];
+        let mut args = vec!["resume", s(&ckpt)];
+        args.extend(LOOSE_WATCH);
+        args.extend(["--time", "10", "--out", s(&resumed)]);
         args.extend_from_slice(extra);
         grains(&args)
     };
