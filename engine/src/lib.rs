@@ -25,6 +25,7 @@ pub mod rheology;
 pub mod rng;
 pub mod scene;
 pub mod state_check;
+pub mod stats;
 pub mod study;
 pub mod world;
 

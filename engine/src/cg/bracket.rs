@@ -13,6 +13,7 @@
 //! and the agreement says how far (`allowance`).
 
 use crate::error::EngineError;
+use crate::stats::mean_and_standard_error;
 use serde::{Deserialize, Serialize};
 
 /// The mean speed of the same case approached from the other side, with its standard error.
@@ -79,7 +80,7 @@ impl Reference {
             .chunks(per)
             .map(|b| b.iter().sum::<f64>() / per as f64)
             .collect();
-        let (mean, error) = mean_and_error(&block_means);
+        let (mean, error) = mean_and_standard_error(&block_means);
         let r = Reference { speed: mean, error };
         r.validate()?;
         Ok(r)
@@ -97,7 +98,7 @@ impl Reference {
         if k < 2 {
             return None;
         }
-        let (mean, error) = mean_and_error(&window_means[window_means.len() - k..]);
+        let (mean, error) = mean_and_standard_error(&window_means[window_means.len() - k..]);
         let sigma = libm::sqrt(error * error + self.error * self.error);
         Some(Agreement {
             mean,
@@ -116,14 +117,6 @@ impl Reference {
             .map(|(r, _)| r)
             .map_err(|e| EngineError::File(format!("checkpoint steady reference is corrupt: {e}")))
     }
-}
-
-/// Mean and standard error of the mean (sample standard deviation / √n), summed in order.
-fn mean_and_error(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
-    (mean, libm::sqrt(var / n))
 }
 
 #[cfg(test)]

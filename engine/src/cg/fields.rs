@@ -117,10 +117,7 @@ impl Fields {
                     .collect();
                 finite_blocks[k] = vals.len() as u32;
                 if vals.len() >= 2 {
-                    let n = vals.len() as f64;
-                    let mean = vals.iter().sum::<f64>() / n;
-                    let var = vals.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
-                    error[k] = (var / n).sqrt();
+                    error[k] = crate::stats::mean_and_standard_error(&vals).1;
                 }
             }
         }

@@ -151,9 +151,15 @@ impl SteadyDetector {
         step > self.start_step
             && since.is_multiple_of(self.window_steps)
             && self.window_samples == 0
-            && step >= self.earliest_step
-            && is_steady(&self.history, self.windows as usize, self.tolerance)
-            && is_steady(&self.speed_history, self.windows as usize, self.tolerance)
+            && self.criterion_met(step)
+    }
+
+    /// The criterion on the finished windows, at a window end `step`.
+    fn criterion_met(&self, step: u64) -> bool {
+        let keep = self.windows as usize;
+        step >= self.earliest_step
+            && is_steady(&self.history, keep, self.tolerance)
+            && is_steady(&self.speed_history, keep, self.tolerance)
     }
 
     /// Call after every step: samples the world's kinetic energy per mobile grain and mean
@@ -201,10 +207,7 @@ impl SteadyDetector {
                 h.remove(0);
             }
         }
-        if step >= self.earliest_step
-            && is_steady(&self.history, keep, self.tolerance)
-            && is_steady(&self.speed_history, keep, self.tolerance)
-        {
+        if self.criterion_met(step) {
             Detection::Steady
         } else if step >= self.deadline_step {
             Detection::GaveUp

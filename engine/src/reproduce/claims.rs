@@ -271,10 +271,7 @@ fn paired_bins(a: &[&CellPoint], b: &[&CellPoint]) -> Vec<BinPair> {
         if v.len() < super::collapse::MIN_POINTS {
             return None;
         }
-        let n = v.len() as f64;
-        let m = v.iter().sum::<f64>() / n;
-        let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-        Some((m, (var / n).sqrt()))
+        Some(crate::stats::mean_and_standard_error(&v))
     };
     (0..bins)
         .filter_map(|k| {

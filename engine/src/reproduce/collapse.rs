@@ -28,10 +28,7 @@ fn group_mean(values: &[f64]) -> Option<(f64, f64)> {
     if values.len() < MIN_POINTS {
         return None;
     }
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
-    Some((mean, (var / n).sqrt()))
+    Some(crate::stats::mean_and_standard_error(values))
 }
 
 /// The spread of ln y(x) between `groups`, over `BINS` bins of x (log-spaced if `log_x`) of the
