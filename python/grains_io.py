@@ -26,7 +26,7 @@ except ImportError:  # pragma: no cover - exercised where numpy is missing
 CHECKPOINT_MAGIC = b"GRAINSCK"
 CHECKPOINT_VERSIONS = (2,)
 ACCUMULATOR_MAGIC = b"GRAINSCG"
-ACCUMULATOR_VERSIONS = (3, 4)
+ACCUMULATOR_VERSIONS = (3, 4, 5)
 
 # The per-cell sums of an accumulator block, in their order (engine/src/cg/accumulator.rs, Sum).
 SUMS = (
@@ -188,6 +188,10 @@ def read_accumulator(path):
     header["time_blocks"] = r.uint()
     header["steady"] = r.option(lambda: {"window": r.f64(), "windows": r.uint(),
                                          "tolerance": r.f64(), "max_settle": r.f64()})
+    # Format 5: the mean speed of the case's run from above the runs settled against (None:
+    # the window criterion alone).
+    header["steady_reference"] = (r.option(lambda: {"speed": r.f64(), "error": r.f64()})
+                                  if version >= 5 else None)
     # Format 4: replicas branched from a mother state (None: each from its own preparation).
     header["branch"] = (r.option(lambda: {"mother_digest": r.string(), "mother_time": r.f64(),
                                           "kick": r.f64()})

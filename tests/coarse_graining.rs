@@ -24,6 +24,7 @@ fn header(spec: &SceneSpec, grid: CgGrid) -> Header {
         sample_every: 1.0,
         time_blocks: 1,
         steady: None,
+        steady_reference: None,
         branch: None,
     }
 }

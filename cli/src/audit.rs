@@ -97,6 +97,7 @@ pub fn run(scenes: &[String], quick: bool) -> CliResult<()> {
             cg_width: 1.0,
             time_blocks: 4,
             steady: None,
+            steady_reference: None,
         };
         rows.push(averaging_row(scene, &spec, &plan, &mut rng)?);
         ensemble_rows(scene, &spec, &plan, &mut rows)?;

@@ -210,7 +210,7 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
         &total,
         wall,
         &digest,
-        &part_path,
+        (&part_path, &part),
     )
 }
 
@@ -302,8 +302,12 @@ fn report_shard(
     total: &Cost,
     wall: f64,
     digest: &str,
-    part_path: &Path,
+    (part_path, part): (&Path, &Accumulator),
 ) -> CliResult<()> {
+    // With steady-state detection: how many of the shard's replicas met the criterion (and
+    // the reference, with one) before averaging; the rest averaged anyway.
+    let detected: Vec<bool> = part.blocks.iter().filter_map(|b| b.steady).collect();
+    let steady = (!detected.is_empty()).then(|| detected.iter().filter(|s| **s).count());
     let per_replica_core_s = if ran == 0 {
         f64::NAN
     } else {
@@ -331,6 +335,10 @@ fn report_shard(
             "wall_seconds": wall,
             "particle_steps_per_wall_second": total.particle_steps / wall.max(1e-9),
         },
+        "steady_replicas": steady,
+        "steady_reference": part.header.steady_reference.map(|r| serde_json::json!({
+            "speed": r.speed, "error": r.error,
+        })),
         "paper_scale_estimate_core_hours": paper_replicas * per_replica_core_s / 3600.0,
         "provenance": crate::manifest::provenance(),
     });
@@ -343,6 +351,12 @@ fn report_shard(
         "replicas         {} (this shard {}..{}, {} run now)",
         plan.replicas, range.start, range.end, ran
     );
+    if let Some(k) = steady {
+        println!(
+            "steady           {k} of {} (the others averaged anyway, marked not steady)",
+            detected.len()
+        );
+    }
     println!("particle-steps   {:.4e}", total.particle_steps);
     println!("core-seconds     {:.1}", total.seconds);
     if paper_replicas.is_finite() && per_replica_core_s.is_finite() {

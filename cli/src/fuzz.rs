@@ -50,6 +50,7 @@ fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
                 cg_width: 1.0,
                 time_blocks: 2,
                 steady: None,
+                steady_reference: None,
             };
             let mut a = Averaging::new(&spec, &w, &plan)?;
             let left = a.remaining_steps(&w);

@@ -598,6 +598,22 @@ fn an_ensemble_until_steady_records_its_criterion_and_refuses_a_limit_below_sett
         &ensemble_output(&d.join("b"), &low),
         "invalid --until-steady = 0.05",
     );
+    // With a reference no settling box reaches, the criterion alone would pass them (all
+    // four above), but no replica is steady; the reference is part of the run's identity.
+    let out = String::from_utf8_lossy(&ensemble(&d.join("a"), &steady).stdout).to_string();
+    assert!(out.contains("steady           4 of 4"), "{out}");
+    let mut far = steady.to_vec();
+    far.extend(["--steady-reference", "1000"]);
+    assert_bad_input(
+        &ensemble_output(&d.join("a"), &far),
+        "steady reference: none there, 1000.0 ± 0.0 asked",
+    );
+    let out = String::from_utf8_lossy(&ensemble(&d.join("far"), &far).stdout).to_string();
+    assert!(out.contains("steady           0 of 4"), "{out}");
+    assert_bad_input(
+        &ensemble_output(&d.join("c"), &["--steady-reference", "1"]),
+        "--until-steady",
+    );
 }
 
 #[test]

@@ -53,6 +53,8 @@ pub struct EnsembleArgs {
     pub until_steady: Option<f64>,
     #[command(flatten)]
     pub steady: super::run::SteadyWindowArgs,
+    #[command(flatten)]
+    pub reference: super::run::SteadyReferenceArgs,
     /// Simulated time each replica averages over.
     #[arg(value_parser = args::positive, long)]
     pub average: f64,
@@ -78,6 +80,9 @@ pub fn run(a: EnsembleArgs) -> CliResult<()> {
     if let Some(c) = &steady {
         // Checked once here: inside the replicas it would fail each one after the start.
         c.validate()?;
+        if let Some(r) = a.reference.reference() {
+            r.validate()?;
+        }
         if c.max_settle < a.settle {
             return Err(crate::error::CliError::BadInput(format!(
                 "invalid --until-steady = {}: allowed a time >= --settle ({})",
@@ -100,6 +105,7 @@ pub fn run(a: EnsembleArgs) -> CliResult<()> {
             cg_width: a.cg_width,
             time_blocks: 1,
             steady,
+            steady_reference: a.reference.reference(),
         },
         out: a.out,
         checkpoint_every: a.checkpoint_every,

@@ -116,6 +116,13 @@ pub struct SteadyArgs {
     pub until_steady: bool,
     #[command(flatten)]
     pub window: SteadyWindowArgs,
+    #[command(flatten)]
+    pub reference: SteadyReferenceArgs,
+}
+
+/// The reference a flow must agree with to be steady (`run`, `ensemble`, with --until-steady).
+#[derive(Args)]
+pub struct SteadyReferenceArgs {
     /// With --until-steady: the same case's mean speed approached from the other side (e.g. a
     /// run started faster than steady with `--set start_speed=U`); steady then also needs the
     /// mean speed of the last windows within max(tolerance, 2 sigma) of it.
@@ -124,6 +131,15 @@ pub struct SteadyArgs {
     /// The reference's standard error.
     #[arg(long, requires = "steady_reference", default_value_t = 0.0)]
     pub steady_reference_error: f64,
+}
+
+impl SteadyReferenceArgs {
+    pub fn reference(&self) -> Option<Reference> {
+        self.steady_reference.map(|speed| Reference {
+            speed,
+            error: self.steady_reference_error,
+        })
+    }
 }
 
 /// The steady criterion's windows (`run --until-steady`, `ensemble --until-steady`).
@@ -158,10 +174,7 @@ impl SteadyArgs {
     }
 
     pub fn reference(&self) -> Option<Reference> {
-        self.steady_reference.map(|speed| Reference {
-            speed,
-            error: self.steady_reference_error,
-        })
+        self.reference.reference()
     }
 }
 
@@ -193,6 +206,7 @@ impl AveragingArgs {
             cg_width: self.cg_width,
             time_blocks: self.time_blocks,
             steady: None,
+            steady_reference: None,
         })
     }
 }

@@ -9,6 +9,7 @@ pub mod figs;
 mod model_choices;
 mod mother;
 pub mod paper_numerics;
+mod reference;
 pub mod report;
 pub mod runs;
 pub mod steady_set;

@@ -195,8 +195,8 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             "not scanned; alone it cannot see a relaxation slower than its windows (a layer \
              from rest passed it 5–9 % short of its steady speed), so the quick layer states \
              are certified from both sides as well (the preparation row; docs/performance.md, \
-             \"Certified from both sides\"); the paper profile's replicas have the window \
-             criterion only"
+             \"Certified from both sides\"), and so are the paper profile's prepared layer \
+             replicas, each against one run of its case from above"
                 .into(),
         ],
     ];
@@ -285,11 +285,24 @@ fn preparation_words(profile: Profile) -> String {
             .into_iter()
             .partition(|&k| grains::reproduce::plan::branch_time(profile, k).is_some());
     let names = |ks: &[SceneKind]| ks.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
+    let (layers, others): (Vec<SceneKind>, Vec<SceneKind>) =
+        prepared.into_iter().partition(|&k| k != SceneKind::Silo);
     let mut words = Vec::new();
-    if !prepared.is_empty() {
+    if !layers.is_empty() {
+        words.push(format!(
+            "{}: every replica from its own loose lattice released under gravity, steady only \
+             once the window criterion holds and the mean speed of its last windows is within \
+             max(tolerance, 2σ) of one run of the case started faster than steady (a Bagnold \
+             profile, `start_speed`; its mean speed over the end of the run, in \
+             cases/NAME/reference/reference.json): certified from both sides, as the quick \
+             states are",
+            names(&layers)
+        ));
+    }
+    if !others.is_empty() {
         words.push(format!(
             "{}: every replica from its own loose lattice released under gravity",
-            names(&prepared)
+            names(&others)
         ));
     }
     for k in branched {

@@ -5,7 +5,9 @@
 //!   same replicas/, part-I-of-N.acc files and merge); a complete set of parts found in the
 //!   case directory (e.g. copied from the shards' machines) is merged and used as it is. A
 //!   branched case first makes its mother state (`mother.rs`, DIR/cases/NAME/mother/; each
-//!   shard makes the same bits, or takes a mother.ckpt copied there).
+//!   shard makes the same bits, or takes a mother.ckpt copied there); a prepared layer case
+//!   first runs once from above (`reference.rs`, DIR/cases/NAME/reference/, the same way), and
+//!   its replicas are steady only once they agree with that run's mean speed.
 
 use super::steady_set::{self, Manifest};
 use crate::ensemble::{self, EnsemblePlan};
@@ -106,6 +108,7 @@ fn same_settings(h: &grains::cg::Header, spec_toml: &str, case: &Case) -> bool {
         && h.sample_every == plan.sample_every
         && h.settle_time == plan.settle_time
         && h.steady == plan.steady
+        && h.steady_reference == plan.steady_reference
         && h.branch.is_some() == (case.start == Start::Branched)
 }
 
@@ -206,7 +209,22 @@ fn complete_parts(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<Option<
     Ok(merged.missing().is_empty().then_some(merged))
 }
 
+/// `case` settling against the mean speed of its run from above, made first (or read back) if
+/// it is a prepared layer case; other cases as they are.
+fn with_reference(case: &Case, opts: &RunOptions) -> CliResult<Case> {
+    Ok(match case.reference_plan(opts.profile) {
+        Some(plan) => {
+            let dir = case_dir(opts.out, case);
+            let above =
+                super::reference::ensure(case, opts.profile, &plan, &dir, opts.checkpoint_every)?;
+            case.clone().with_reference(above.reference)
+        }
+        None => case.clone(),
+    })
+}
+
 fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
+    let case = &with_reference(case, opts)?;
     let dir = case_dir(opts.out, case);
     let spec = case.spec(opts.profile)?;
     let spec_toml = spec.identity_toml();
@@ -293,7 +311,16 @@ pub fn collect_existing(
                     })
                 }
                 Start::Scratch | Start::Branched => {
-                    complete_parts(&dir, &spec_toml, case)?.map(|acc| CaseRun {
+                    // A prepared layer's parts are its only once its reference is there.
+                    let case = match case.reference_plan(profile) {
+                        Some(plan) => match super::reference::existing(case, profile, &plan, &dir)?
+                        {
+                            Some(above) => case.clone().with_reference(above.reference),
+                            None => return Ok(None),
+                        },
+                        None => case.clone(),
+                    };
+                    complete_parts(&dir, &spec_toml, &case)?.map(|acc| CaseRun {
                         acc,
                         snapshot: Some(dir.join("end-state.ckpt")),
                         start_digest: None,

@@ -7,9 +7,9 @@
 use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::runner::{self, RunPlan};
-use grains::cg::bracket::{Agreement, Reference};
-use grains::cg::steady::{self, SteadyCriterion, SteadyDetector};
-use grains::reproduce::plan::{steady_file, REFERENCE_BLOCKS, REFERENCE_SPAN, REFERENCE_TIME};
+use grains::cg::bracket::{Agreement, FromAbove, Reference};
+use grains::cg::steady::{self, SteadyDetector};
+use grains::reproduce::plan::{steady_file, ReferencePlan};
 use grains::reproduce::{Case, Profile};
 use grains::{SceneSpec, World};
 use rayon::prelude::*;
@@ -60,8 +60,15 @@ impl Bracket {
     /// rising by more than twice its error over its last span, or the one from rest above it
     /// by more than that.
     pub fn not_bracketed(&self) -> Option<String> {
+        let above = FromAbove {
+            reference: Reference {
+                speed: self.speed,
+                error: self.error,
+            },
+            drift: self.drift,
+        };
         let noise = 2.0 * self.error / self.speed;
-        if self.drift > noise {
+        if above.rose() {
             return Some(format!(
                 "the run from above rose {:.1} % over its last span",
                 100.0 * self.drift
@@ -115,100 +122,42 @@ fn sets(case: &Case) -> String {
 }
 
 /// The command of a layer case's run from above (its series gives the reference).
-fn reference_command(case: &Case, start_speed: f64) -> String {
+fn reference_command(case: &Case, plan: &ReferencePlan) -> String {
     format!(
-        "grains run --numerics fast --scene {}{} --set start_speed={start_speed} --time {} \
-         --series-every 1 --out DIR",
+        "grains run --numerics fast --scene {}{} --set start_speed={} --time {} \
+         --series-every {} --out DIR",
         case.geometry.name(),
         sets(case),
-        REFERENCE_TIME
+        plan.start_speed,
+        plan.time,
+        plan.sample_every
     )
-}
-
-/// Runs `case` from above at `start_speed` for `REFERENCE_TIME` into `work` and returns the
-/// reference (the mean speed over the series' last `REFERENCE_SPAN` rows, in blocks) and the
-/// run's drift (the relative change from the span before to that one: negative while it comes
-/// down from above). Read back from DIR/series.csv, whose numbers round-trip exactly, so the
-/// reference can be checked against the kept series.
-fn reference_run(case: &Case, start_speed: f64, work: &Path) -> CliResult<(Reference, f64)> {
-    let mut spec = case.spec(Profile::Quick)?;
-    spec.set("start_speed", &start_speed.to_string())?;
-    let mut world = spec.build()?;
-    let plan = RunPlan {
-        files: runner::RunFiles {
-            label: format!("{} from above", case.name),
-            ..Default::default()
-        },
-        series_stride: ((1.0 / world.dt()).round() as u64).max(1),
-        ..RunPlan::bare(
-            (REFERENCE_TIME / world.dt()).round() as u64,
-            work.to_path_buf(),
-            format!("{} from above", case.name),
-            60.0,
-            "rerun `--make-steady`: it makes this case over",
-        )
-    };
-    runner::run(&spec, &mut world, &plan, None)?;
-    let series = work.join("series.csv");
-    let text =
-        std::fs::read_to_string(&series).map_err(|e| crate::error::io_failure(&series, e))?;
-    let speeds = series_speeds(&text)
-        .map_err(|m| CliError::Failure(format!("{}: {m}", series.display())))?;
-    let span = REFERENCE_SPAN.round() as usize;
-    let n = speeds.len();
-    let failed = |e: grains::EngineError| {
-        CliError::Failure(format!("{}: no reference: {e}", series.display()))
-    };
-    let last = Reference::from_samples(&speeds[n.saturating_sub(span)..], REFERENCE_BLOCKS)
-        .map_err(failed)?;
-    let before = Reference::from_samples(
-        &speeds[n.saturating_sub(2 * span)..n.saturating_sub(span)],
-        REFERENCE_BLOCKS,
-    )
-    .map_err(failed)?;
-    Ok((last, (last.speed - before.speed) / last.speed))
-}
-
-/// |mean velocity| of every row of a series.csv (columns mean_vx, mean_vy).
-fn series_speeds(text: &str) -> Result<Vec<f64>, String> {
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().ok_or("empty series")?.split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or(format!("no column {name}"))
-    };
-    let (ix, iy) = (col("mean_vx")?, col("mean_vy")?);
-    lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            let parse = |i: usize| {
-                f.get(i)
-                    .and_then(|v| v.parse::<f64>().ok())
-                    .ok_or(format!("bad row {l}"))
-            };
-            let (vx, vy) = (parse(ix)?, parse(iy)?);
-            Ok((vx * vx + vy * vy).sqrt())
-        })
-        .collect()
 }
 
 /// Makes one case's steady checkpoint in `out`: for a layer, first the run from above that
 /// gives its reference, then the run from rest until steady and in agreement with it.
 fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
-    let reference = match case.reference_start_speed() {
-        Some(u) => {
+    let reference = match case.reference_plan(Profile::Quick) {
+        Some(plan) => {
             let work = out.join(format!("{}.above.run", case.name));
-            let (r, drift) = reference_run(case, u, &work)?;
+            let above = super::reference::run_from_above(
+                case,
+                Profile::Quick,
+                &plan,
+                &work,
+                60.0,
+                true,
+                "rerun `--make-steady`: it makes this case over",
+            )?;
             eprintln!(
-                "{}: from above at start speed {u}: mean speed {:.4} ± {:.4}, drift {:+.2} %",
+                "{}: from above at start speed {}: mean speed {:.4} ± {:.4}, drift {:+.2} %",
                 case.name,
-                r.speed,
-                r.error,
-                100.0 * drift
+                plan.start_speed,
+                above.reference.speed,
+                above.reference.error,
+                100.0 * above.drift
             );
-            Some((u, r, drift))
+            Some((plan, above.reference, above.drift))
         }
         None => None,
     };
@@ -245,7 +194,7 @@ fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
     let bytes =
         std::fs::read(work.join("state.ckpt")).map_err(|e| crate::error::io_failure(&work, e))?;
     let agreement = match &reference {
-        Some((_, r, _)) => agreement_of(&bytes, r, &c)?,
+        Some((_, r, _)) => agreement_of(&bytes, r)?,
         None => None,
     };
     files::write_atomic(&out.join(&file), &bytes)?;
@@ -266,8 +215,8 @@ fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
         time: world.time(),
         steady_at,
         command: command(case, reference.map(|(_, r, _)| r)),
-        bracket: reference.map(|(u, r, drift)| Bracket {
-            command: reference_command(case, u),
+        bracket: reference.map(|(plan, r, drift)| Bracket {
+            command: reference_command(case, &plan),
             speed: r.speed,
             error: r.error,
             drift,
@@ -278,17 +227,12 @@ fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
 }
 
 /// How the checkpoint's last window means agree with the reference.
-fn agreement_of(
-    checkpoint: &[u8],
-    r: &Reference,
-    c: &SteadyCriterion,
-) -> CliResult<Option<Agreement>> {
+fn agreement_of(checkpoint: &[u8], r: &Reference) -> CliResult<Option<Agreement>> {
     let ck = grains::checkpoint::Checkpoint::decode(checkpoint)?;
     let Some(bytes) = ck.attachment(steady::ATTACHMENT) else {
         return Ok(None);
     };
-    let d = SteadyDetector::decode(bytes)?;
-    Ok(r.agreement(&d.speed_history, c.windows as usize, c.tolerance))
+    Ok(SteadyDetector::decode(bytes)?.agreement(r))
 }
 
 /// Makes every given quick case's steady checkpoint in `out` (cases in parallel), and its
@@ -380,17 +324,6 @@ pub fn load(case: &Case, dir: &Path, manifest: &Manifest) -> CliResult<(SceneSpe
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_series_gives_the_speed_of_every_row_and_a_missing_column_is_named() {
-        let text = "step,time,kinetic_energy,mean_vx,mean_vy,discharged\n\
-                    0,0.0,1.0,3.0,4.0,0\n\
-                    5,1.0,1.0,0.6,-0.8,0\n";
-        assert_eq!(series_speeds(text).unwrap(), vec![5.0, 1.0]);
-        let err = series_speeds("step,time,mean_vx\n0,0.0,1.0\n").unwrap_err();
-        assert!(err.contains("mean_vy"), "{err}");
-        assert!(series_speeds("step,mean_vx,mean_vy\n0,x,1\n").is_err());
-    }
 
     #[test]
     fn a_bracket_says_why_its_runs_may_not_enclose_the_steady_speed() {

@@ -121,6 +121,9 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
                 "mother_digest": b.mother_digest, "mother_time": b.mother_time,
                 "kick": b.kick, "branch_time": run.acc.header.settle_time,
             })),
+            "steady_reference": run.acc.header.steady_reference.map(|r| json!({
+                "speed": r.speed, "error": r.error,
+            })),
             "replicas_or_blocks": r.blocks,
             "settled_at": run.acc.blocks.iter().map(|b| b.settled_at).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
@@ -406,7 +409,8 @@ fn exclusions(results: &[CaseResult], filters: &grains::cg::filters::FilterOptio
     let percent = |x: f64| (1e8 * x).round() / 1e6;
     let head = format!(
         "Exclusions: only blocks that met the steady criterion (kinetic energy and mean \
-         speed) are averaged, and an incline out of momentum balance (bulk −σxy/σyy more \
+         speed; a prepared layer replica's mean speed also within the tolerance of its case's \
+         run from above) are averaged, and an incline out of momentum balance (bulk −σxy/σyy more \
          than {} % + 2σ from tan θ; for the intruder, in the cells 5 d above its top) or \
          creeping (bulk I < {MIN_INERTIAL:e}) keeps no cell; of the others, only cells within \
          the filters ({}; the silo's distance to a boundary is to its base line, over the \

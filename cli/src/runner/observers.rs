@@ -147,8 +147,7 @@ impl SteadyWatch {
         let Some(r) = &self.reference else {
             return true;
         };
-        let d = &self.detector;
-        self.agreement = r.agreement(&d.speed_history, d.windows as usize, d.tolerance);
+        self.agreement = self.detector.agreement(r);
         self.agreement.is_some_and(|a| a.holds())
     }
 }

@@ -8,6 +8,7 @@
 //! its branch vector inside the cell; see `Sum` for the list. Dividing by the cell area and the
 //! snapshot count gives densities; `fields` turns the sums into the continuum fields.
 
+use super::bracket::Reference;
 use super::geometry::{disk_rect_area, split_segment};
 use super::grid::CgGrid;
 use super::legacy;
@@ -94,6 +95,9 @@ pub struct Header {
     pub time_blocks: u64,
     /// The steady-state detection before averaging, if any.
     pub steady: Option<SteadyCriterion>,
+    /// The mean speed of the same case approached from above that a run's flow must also
+    /// agree with before it counts as steady (`bracket`); None: the window criterion alone.
+    pub steady_reference: Option<Reference>,
     /// Replicas branched from a mother state (`settle_time` is then the branch time); None:
     /// each from its own preparation.
     pub branch: Option<BranchOrigin>,
@@ -177,6 +181,15 @@ impl Header {
             "steady criterion",
             format!("{:?}", self.steady),
             format!("{:?}", asked.steady),
+        );
+        let reference = |r: &Option<Reference>| match r {
+            None => "none".to_string(),
+            Some(r) => format!("{:?} ± {:?}", r.speed, r.error),
+        };
+        differ(
+            "steady reference",
+            reference(&self.steady_reference),
+            reference(&asked.steady_reference),
         );
         let origin = |b: &Option<BranchOrigin>| match b {
             None => "each replica from its own preparation".to_string(),
@@ -292,9 +305,11 @@ const MAGIC: &[u8; 8] = b"GRAINSCG";
 /// 2: blocks record when averaging began and whether the flow was steady.
 /// 3: headers carry the spec identity of scene format 2 (friction law `gamma_t`), the time-block
 /// count and the steady criterion (every setting that changes a part's bytes).
-/// 4: headers say whether the replicas were branched from a mother state (`branch`). Version 3
-/// parts are still read (as replicas from their own preparations: the only kind there was).
-const VERSION: u32 = 4;
+/// 4: headers say whether the replicas were branched from a mother state (`branch`).
+/// 5: headers carry the steady reference the runs were settled against (`steady_reference`).
+/// Versions 3 and 4 are still read (as replicas from their own preparations, and as runs
+/// settled by the window criterion alone: the only kinds there were).
+const VERSION: u32 = 5;
 
 impl Accumulator {
     /// Bytes of an accumulator part: magic, version, bincode body, blake3 of the preceding bytes.
@@ -321,9 +336,9 @@ impl Accumulator {
             return err("is truncated");
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4"));
-        if version != VERSION && version != 3 {
+        if !(3..=VERSION).contains(&version) {
             return Err(EngineError::File(format!(
-                "accumulator file has format version {version}; this build reads 3 and {VERSION} \
+                "accumulator file has format version {version}; this build reads 3 to {VERSION} \
                  (parts of version 2 were averaged under the format-1 friction law: run them anew)"
             )));
         }
@@ -343,13 +358,19 @@ impl Accumulator {
             EngineError::File(format!("accumulator file is corrupt: {e}"))
         };
         let body = &bytes[20..end];
-        let (acc, used): (Accumulator, usize) = if version == 3 {
-            let (v3, used): (legacy::AccumulatorV3<BlockKind, Block>, usize) =
-                bincode::serde::decode_from_slice(body, bincode::config::standard())
-                    .map_err(corrupt)?;
-            (Accumulator::from_v3(v3), used)
-        } else {
-            bincode::serde::decode_from_slice(body, bincode::config::standard()).map_err(corrupt)?
+        let standard = bincode::config::standard();
+        let (acc, used): (Accumulator, usize) = match version {
+            3 => {
+                let (v3, used): (legacy::AccumulatorV3<BlockKind, Block>, usize) =
+                    bincode::serde::decode_from_slice(body, standard).map_err(corrupt)?;
+                (Accumulator::from_v3(v3), used)
+            }
+            4 => {
+                let (v4, used): (legacy::AccumulatorV4<BlockKind, Block, BranchOrigin>, usize) =
+                    bincode::serde::decode_from_slice(body, standard).map_err(corrupt)?;
+                (Accumulator::from_v4(v4), used)
+            }
+            _ => bincode::serde::decode_from_slice(body, standard).map_err(corrupt)?,
         };
         if used != end - 20 {
             return err("is corrupt: trailing bytes in the body");
@@ -425,8 +446,8 @@ impl Accumulator {
     /// A format-3 part: replicas from their own preparations (no branch origin).
     fn from_v3(v3: legacy::AccumulatorV3<BlockKind, Block>) -> Accumulator {
         let h = v3.header;
-        Accumulator {
-            header: Header {
+        Accumulator::from_v4(legacy::AccumulatorV4 {
+            header: legacy::HeaderV4 {
                 spec_digest: h.spec_digest,
                 spec_toml: h.spec_toml,
                 ensemble_seed: h.ensemble_seed,
@@ -440,6 +461,28 @@ impl Accumulator {
                 branch: None,
             },
             blocks: v3.blocks,
+        })
+    }
+
+    /// A format-4 part: settled by the window criterion alone (no steady reference).
+    fn from_v4(v4: legacy::AccumulatorV4<BlockKind, Block, BranchOrigin>) -> Accumulator {
+        let h = v4.header;
+        Accumulator {
+            header: Header {
+                spec_digest: h.spec_digest,
+                spec_toml: h.spec_toml,
+                ensemble_seed: h.ensemble_seed,
+                grid: h.grid,
+                kind: h.kind,
+                settle_time: h.settle_time,
+                average_time: h.average_time,
+                sample_every: h.sample_every,
+                time_blocks: h.time_blocks,
+                steady: h.steady,
+                steady_reference: None,
+                branch: h.branch,
+            },
+            blocks: v4.blocks,
         }
     }
 }
@@ -473,6 +516,7 @@ mod tests {
                 sample_every: 0.1,
                 time_blocks: 1,
                 steady: None,
+                steady_reference: None,
                 branch: None,
             },
             blocks: indices
@@ -513,7 +557,10 @@ mod tests {
         let v3 = Accumulator::decode(&bytes).unwrap();
         assert_eq!(v3.header.branch, None);
         let again = Accumulator::decode(&v3.encode()).unwrap();
-        assert_eq!(again, v3, "re-encoded as version 4, the same accumulator");
+        assert_eq!(
+            again, v3,
+            "re-encoded as the current version, the same accumulator"
+        );
         // A branched part says so, and its header differs from a prepared one's by the start.
         let mut branched = part(&[(0, 1.0)]);
         branched.header.branch = Some(BranchOrigin {
@@ -530,6 +577,34 @@ mod tests {
             "{d:?}"
         );
         assert!(Accumulator::merge(vec![branched, part(&[(1, 1.0)])]).is_err());
+    }
+
+    /// A part of format 4 (before steady references), kept as a fixture (the incline-17.5
+    /// paper-numerics part as made on 2026-12-20), reads as settled without a reference and
+    /// re-encodes as version 5 to the same accumulator; a part settled against a
+    /// reference differs from it by that reference, named, and is not merged with it.
+    #[test]
+    fn version_4_parts_are_read_without_a_reference_and_version_5_keeps_it() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../golden/formats/accumulator-v4.acc"
+        );
+        let bytes = std::fs::read(path).unwrap();
+        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 4);
+        let v4 = Accumulator::decode(&bytes).unwrap();
+        assert_eq!(v4.header.steady_reference, None);
+        let again = Accumulator::decode(&v4.encode()).unwrap();
+        assert_eq!(again, v4, "re-encoded as version 5, the same accumulator");
+        let mut referenced = part(&[(0, 1.0)]);
+        referenced.header.steady_reference = Some(Reference {
+            speed: 4.37,
+            error: 0.02,
+        });
+        let decoded = Accumulator::decode(&referenced.encode()).unwrap();
+        assert_eq!(decoded, referenced);
+        let d = decoded.header.differences(&part(&[(0, 1.0)]).header);
+        assert_eq!(d, ["steady reference: 4.37 ± 0.02 there, none asked"]);
+        assert!(Accumulator::merge(vec![referenced, part(&[(1, 1.0)])]).is_err());
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! the same accumulator bits as one that never stopped.
 
 use super::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
+use super::bracket::Reference;
 use super::grid::CgGrid;
 use super::steady::{Detection, SteadyCriterion, SteadyDetector};
 use crate::error::EngineError;
@@ -42,6 +43,9 @@ pub struct AveragingPlan {
     pub time_blocks: u64,
     /// Detect steady flow after `settle_time` (then a minimum) instead of a fixed settle.
     pub steady: Option<SteadyCriterion>,
+    /// With detection: the flow is steady only once its mean speed also agrees with this one,
+    /// the same case approached from above (`bracket`).
+    pub steady_reference: Option<Reference>,
 }
 
 impl AveragingPlan {
@@ -74,6 +78,7 @@ impl AveragingPlan {
                 self.time_blocks
             },
             steady: self.steady,
+            steady_reference: self.steady.and(self.steady_reference),
             branch: None,
         })
     }
@@ -134,6 +139,9 @@ impl Averaging {
         if plan.time_blocks == 0 {
             return Err(EngineError::input("time_blocks", 0, ">= 1"));
         }
+        if let Some(r) = &plan.steady_reference {
+            r.validate()?;
+        }
         let detector = plan
             .steady
             .as_ref()
@@ -174,7 +182,7 @@ impl Averaging {
     pub fn observe(&mut self, world: &World) {
         let s = world.step;
         if let Some(d) = self.detector.as_mut() {
-            match d.observe(world) {
+            match d.observe_against(world, self.acc.header.steady_reference.as_ref()) {
                 Detection::Settling => return,
                 verdict => {
                     self.steady = Some(verdict == Detection::Steady);

@@ -23,6 +23,21 @@ pub struct Reference {
     pub error: f64,
 }
 
+/// What a run from above gives: the reference, and how much it still moved (`Reference::from_above`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FromAbove {
+    pub reference: Reference,
+    pub drift: f64,
+}
+
+impl FromAbove {
+    /// Whether the run from above rose over its last span by more than twice its error: it
+    /// was not coming down, so it may not bound the steady speed from above.
+    pub fn rose(&self) -> bool {
+        self.drift > 2.0 * self.reference.error / self.reference.speed
+    }
+}
+
 /// Checkpoint attachment of a run's reference (a resumed run keeps comparing with it).
 pub const ATTACHMENT: &str = "steady-reference";
 
@@ -84,6 +99,26 @@ impl Reference {
         let r = Reference { speed: mean, error };
         r.validate()?;
         Ok(r)
+    }
+
+    /// The reference of a run from above from its mean-speed samples (oldest first): over the
+    /// last `span` samples, in `blocks` blocks, and the run's drift, the relative change of
+    /// that mean from the `span` samples before (negative while it comes down from above).
+    pub fn from_above(
+        samples: &[f64],
+        span: usize,
+        blocks: usize,
+    ) -> Result<FromAbove, EngineError> {
+        let n = samples.len();
+        let last = Reference::from_samples(&samples[n.saturating_sub(span)..], blocks)?;
+        let before = Reference::from_samples(
+            &samples[n.saturating_sub(2 * span)..n.saturating_sub(span)],
+            blocks,
+        )?;
+        Ok(FromAbove {
+            reference: last,
+            drift: (last.speed - before.speed) / last.speed,
+        })
     }
 
     /// The agreement of the last `windows` of `window_means` with this reference; None while
@@ -163,6 +198,22 @@ mod tests {
         assert!((r.error - libm::sqrt(1.0 / 3.0)).abs() < 1e-15);
         assert!(Reference::from_samples(&s[..2], 3).is_err());
         assert!(Reference::from_samples(&[0.0, 0.0], 2).is_err(), "no flow");
+    }
+
+    /// A run coming down from above: the reference is the last span's mean, and the drift
+    /// says by how much that span sits below the one before.
+    #[test]
+    fn a_run_from_above_gives_the_last_span_and_its_drift_from_the_span_before() {
+        // Spans of 4 samples: 1.1 then 1.0 (blocks of 2).
+        let s = [9.0, 1.1, 1.1, 1.1, 1.1, 1.0, 1.0, 1.0, 1.0];
+        let a = Reference::from_above(&s, 4, 2).unwrap();
+        assert_eq!(a.reference.speed, 1.0);
+        assert_eq!(a.reference.error, 0.0);
+        assert!((a.drift - (1.0 - 1.1) / 1.0).abs() < 1e-15, "{}", a.drift);
+        assert!(
+            Reference::from_above(&s[..5], 4, 2).is_err(),
+            "no span before"
+        );
     }
 
     #[test]

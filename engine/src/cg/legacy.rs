@@ -1,10 +1,11 @@
-//! Accumulator parts of format version 3, read by this build: their header is version 4's
-//! without `branch` (every replica then came from its own preparation). Kept so that parts
-//! averaged before branching existed (`golden/paper-numerics/incline-14.5.acc`, the fixture
-//! `golden/formats/accumulator-v3.acc`, a user's
-//! ensemble parts) stay readable and mergeable with new ones of the same run identity.
-//! Generic over the block kind and block types (`accumulator.rs` fills them in and converts),
-//! so this file does not import the one that reads it.
+//! Accumulator parts of format versions 3 and 4, read by this build. Version 3's header is
+//! version 4's without `branch` (every replica then came from its own preparation); version
+//! 4's is version 5's without `steady_reference` (no run was then compared with a reference).
+//! Kept so that parts averaged before (the fixtures `golden/formats/accumulator-v3.acc` and
+//! `accumulator-v4.acc`, the shipped paper-numerics parts, a user's ensemble parts) stay
+//! readable and mergeable with new ones of the same run identity.
+//! Generic over the block kind, block and branch origin types (`accumulator.rs` fills them in
+//! and converts), so this file does not import the one that reads it.
 
 use super::grid::CgGrid;
 use super::steady::SteadyCriterion;
@@ -28,5 +29,27 @@ pub(super) struct HeaderV3<Kind> {
 #[derive(Deserialize)]
 pub(super) struct AccumulatorV3<Kind, Block> {
     pub header: HeaderV3<Kind>,
+    pub blocks: Vec<Block>,
+}
+
+/// The version 4 header: version 3's and the branch origin.
+#[derive(Deserialize)]
+pub(super) struct HeaderV4<Kind, Branch> {
+    pub spec_digest: String,
+    pub spec_toml: String,
+    pub ensemble_seed: u64,
+    pub grid: CgGrid,
+    pub kind: Kind,
+    pub settle_time: f64,
+    pub average_time: f64,
+    pub sample_every: f64,
+    pub time_blocks: u64,
+    pub steady: Option<SteadyCriterion>,
+    pub branch: Option<Branch>,
+}
+
+#[derive(Deserialize)]
+pub(super) struct AccumulatorV4<Kind, Block, Branch> {
+    pub header: HeaderV4<Kind, Branch>,
     pub blocks: Vec<Block>,
 }

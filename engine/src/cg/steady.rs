@@ -11,9 +11,12 @@
 //!
 //! It is checked only at window ends after the minimum settle time; a run that has not met it
 //! by `max_settle` starts averaging anyway and its block is marked not steady, which the
-//! reports show. The detector's state travels in the averaging attachment of checkpoints, so a
+//! reports show. With a reference (`bracket`: the same case approached from above) the flow is
+//! steady only at a window end where the criterion holds and its mean speed also agrees with
+//! the reference (`observe_against`). The detector's state travels in the averaging attachment of checkpoints, so a
 //! resumed run detects steadiness at the same step as one that never stopped.
 
+use super::bracket::{Agreement, Reference};
 use crate::error::EngineError;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
@@ -162,6 +165,45 @@ impl SteadyDetector {
             && is_steady(&self.speed_history, keep, self.tolerance)
     }
 
+    /// How the mean speeds of the last windows agree with `r` (None before two windows).
+    pub fn agreement(&self, r: &Reference) -> Option<Agreement> {
+        r.agreement(&self.speed_history, self.windows as usize, self.tolerance)
+    }
+
+    /// `observe`, and with a reference, steady only where the mean speed also agrees with it;
+    /// a run that meets the criterion but not the reference by the deadline gives up.
+    pub fn observe_against(&mut self, world: &World, reference: Option<&Reference>) -> Detection {
+        let d = self.observe(world);
+        self.checked(world.step, d, reference)
+    }
+
+    /// `sample` with the reference check of `observe_against`.
+    pub fn sample_against(
+        &mut self,
+        step: u64,
+        energy_per_grain: f64,
+        mean_speed: f64,
+        window_end: bool,
+        reference: Option<&Reference>,
+    ) -> Detection {
+        let d = self.sample(step, energy_per_grain, mean_speed, window_end);
+        self.checked(step, d, reference)
+    }
+
+    fn checked(&self, step: u64, d: Detection, reference: Option<&Reference>) -> Detection {
+        let disagrees = |r: &Reference| !self.agreement(r).is_some_and(|a| a.holds());
+        match (d, reference) {
+            (Detection::Steady, Some(r)) if disagrees(r) => {
+                if step >= self.deadline_step {
+                    Detection::GaveUp
+                } else {
+                    Detection::Settling
+                }
+            }
+            _ => d,
+        }
+    }
+
     /// Call after every step: samples the world's kinetic energy per mobile grain and mean
     /// speed on the detector's schedule and says whether the flow is steady yet.
     pub fn observe(&mut self, world: &World) -> Detection {
@@ -288,6 +330,52 @@ mod tests {
         assert!(d.steady_at_window_end(4));
         d.sample(5, 1.0, 1.0, false);
         assert!(!d.steady_at_window_end(5), "a window half filled");
+    }
+
+    /// A layer still rising towards its steady speed passes the window criterion where its
+    /// window means flatten; with the reference of the run from above it is steady only once
+    /// it has come within the tolerance of it, and one that never does gives up.
+    #[test]
+    fn with_a_reference_a_flow_is_steady_only_once_it_agrees_and_gives_up_if_it_never_does() {
+        let c = SteadyCriterion {
+            window: 1.0,
+            windows: 3,
+            tolerance: 0.03,
+            max_settle: 30.0,
+        };
+        // Rising towards 1 from 0.82 by 10 % of the remaining gap a window.
+        let speed = |s: u64| 1.0 - 0.2 * libm::pow(0.9, s as f64);
+        let first = |reference: Option<&Reference>| {
+            let mut d = SteadyDetector::new(&c, 1.0, 0, 0, 1).unwrap();
+            (1..=30).find_map(
+                |s| match d.sample_against(s, 1.0, speed(s), true, reference) {
+                    Detection::Settling => None,
+                    v => Some((s, v)),
+                },
+            )
+        };
+        let (alone, verdict) = first(None).unwrap();
+        assert_eq!(verdict, Detection::Steady);
+        assert!(
+            speed(alone) < 0.9,
+            "the criterion alone passes it short: {alone}"
+        );
+        let above = Reference {
+            speed: 1.0,
+            error: 0.001,
+        };
+        let (at, verdict) = first(Some(&above)).unwrap();
+        assert_eq!(verdict, Detection::Steady);
+        // Steady at the first window end where the last three means are within 3 % of 1.
+        let mean = |s: u64| (speed(s - 2) + speed(s - 1) + speed(s)) / 3.0;
+        assert!(mean(at) >= 0.97 && mean(at - 1) < 0.97, "at {at}");
+        assert!(at > alone, "{at} after {alone}");
+        // A reference the flow never reaches: settling to the deadline, then giving up.
+        let far = Reference {
+            speed: 1.2,
+            error: 0.001,
+        };
+        assert_eq!(first(Some(&far)), Some((30, Detection::GaveUp)));
     }
 
     #[test]

@@ -721,6 +721,7 @@ mod tests {
             cg_width: 1.0,
             time_blocks: 1,
             steady: None,
+            steady_reference: None,
         };
         let header = Averaging::new(&spec, &world, &plan).unwrap().acc.header;
         let grid = header.grid.clone();

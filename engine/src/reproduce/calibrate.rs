@@ -162,6 +162,7 @@ impl CalibrationRun {
                     sample_every: plan.sample_every,
                     time_blocks: (plan.max_time / plan.window).ceil() as u64,
                     steady: None,
+                    steady_reference: None,
                     branch: None,
                 },
                 blocks: Vec::new(),

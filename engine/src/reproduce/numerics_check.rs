@@ -271,6 +271,7 @@ mod tests {
             cg_width: 2.0,
             time_blocks: 4,
             steady: None,
+            steady_reference: None,
         };
         let case = Case {
             name: "box".into(),

@@ -14,6 +14,7 @@
 //!   nothing physically and every output says so.
 
 use crate::cg::averaging::AveragingPlan;
+use crate::cg::bracket::Reference;
 use crate::cg::steady::SteadyCriterion;
 use crate::error::EngineError;
 use crate::scene::{SceneKind, SceneSpec};
@@ -170,14 +171,60 @@ impl Case {
     }
 
     /// The simulated time of the whole case, shortest to longest: every replica's settle and
-    /// averaging, and a branched case's mother run (from rest until steady, once).
+    /// averaging, a branched case's mother run (from rest until steady, once) and a prepared
+    /// layer's run from above (once).
     pub fn simulated_time(&self, profile: Profile) -> (f64, f64) {
         let (lo, hi) = self.settle_range();
         let per = |settle: f64| self.replicas as f64 * (settle + self.averaging.average_time);
         let (m_lo, m_hi) = self
             .mother_criterion(profile)
             .map_or((0.0, 0.0), |c| (c.window * c.windows as f64, c.max_settle));
-        (per(lo) + m_lo, per(hi) + m_hi)
+        let above = self
+            .reference_plan(profile)
+            .filter(|_| profile != Profile::Quick)
+            .map_or(0.0, |r| r.time);
+        (per(lo) + m_lo + above, per(hi) + m_hi + above)
+    }
+
+    /// The run from above whose mean speed this layer case's flow from rest must agree with
+    /// before it counts as steady: under `quick`, when its steady checkpoint is made
+    /// (`--make-steady`); under `paper` (and `tiny`, so the pipeline test runs the path),
+    /// before its prepared replicas, each of which then settles against it. None for the
+    /// silo, whose discharge settles in tens of time units from either side, and for
+    /// branched cases.
+    pub fn reference_plan(&self, profile: Profile) -> Option<ReferencePlan> {
+        let start_speed = self.reference_start_speed()?;
+        match profile {
+            Profile::Quick => Some(ReferencePlan {
+                start_speed,
+                time: REFERENCE_TIME,
+                span: REFERENCE_SPAN,
+                blocks: REFERENCE_BLOCKS,
+                sample_every: 1.0,
+            }),
+            _ if self.start != Start::Scratch => None,
+            Profile::Paper => Some(ReferencePlan {
+                start_speed,
+                time: REFERENCE_TIME,
+                span: REFERENCE_SPAN,
+                blocks: REFERENCE_BLOCKS,
+                sample_every: 1.0,
+            }),
+            // Two spans of 1.2 and a little: the tiny layers' numbers mean nothing.
+            Profile::Tiny => Some(ReferencePlan {
+                start_speed: TINY_START_SPEED,
+                time: 3.0,
+                span: 12,
+                blocks: 6,
+                sample_every: 0.1,
+            }),
+        }
+    }
+
+    /// This case with its replicas settling against `reference` (the run from above's).
+    pub fn with_reference(mut self, reference: Reference) -> Case {
+        self.averaging.steady_reference = Some(reference);
+        self
     }
 
     /// The steady criterion used when the steady checkpoints are made (`--make-steady`), with
@@ -211,6 +258,22 @@ impl Case {
     }
 }
 
+/// The run from above of `Case::reference_plan`: started at `start_speed` (`start_speed` of the
+/// scene), run for `time`; its mean speed, sampled every `sample_every`, over the last `span`
+/// samples in `blocks` blocks is the reference (`grains::cg::bracket::Reference::from_above`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferencePlan {
+    pub start_speed: f64,
+    pub time: f64,
+    /// Samples (not time units) at the end whose mean is the reference.
+    pub span: usize,
+    pub blocks: usize,
+    pub sample_every: f64,
+}
+
+/// The tiny profile's layers start their run from above at this surface speed (they are thin).
+pub const TINY_START_SPEED: f64 = 5.0;
+
 /// The longest a layer's steady checkpoint may take from rest under the bracket (the 19.5°
 /// layer needs ~3000 time units; 2500 before the bracket).
 pub const STEADY_GENERATION_MAX: f64 = 5000.0;
@@ -221,7 +284,8 @@ pub const STEADY_GENERATION_MAX: f64 = 5000.0;
 /// the run from rest sat at 12.1–12.2 over 1300–2000), too high a bound for the run from rest to meet; 1200 lets them come
 /// down.
 pub const REFERENCE_TIME: f64 = 1200.0;
-pub const REFERENCE_SPAN: f64 = 300.0;
+/// Samples, one per time unit: 300 time units.
+pub const REFERENCE_SPAN: usize = 300;
 pub const REFERENCE_BLOCKS: usize = 6;
 
 /// Start speeds from above: 1.1 × the Bagnold surface speed fitted to each case's state made
@@ -397,6 +461,9 @@ fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> Averaging
             tolerance,
             max_settle,
         }),
+        // A layer's reference comes from its run from above, once that has run
+        // (`Case::with_reference`).
+        steady_reference: None,
     }
 }
 

@@ -60,6 +60,7 @@ pub fn incline_metrics(
         cg_width: 1.0,
         time_blocks: 5,
         steady: None,
+        steady_reference: None,
     };
     let mut avg = Averaging::new(spec, &world, &plan)?;
     let start = world.step;
