@@ -12,7 +12,10 @@
 #   flowing: every replica from its own preparation given the Bagnold profile of surface speed
 #            U (--set start_speed=U), settling at least 300 and then until steady, at most 1000
 #            (the paper profile's flowing starts);
-# and the comparison is flowing against prepared. Resumable (rerun the same command); each ensemble
+# and the comparison is flowing against prepared. With REFERENCE=V (and REFERENCE_ERROR=E) the
+# prepared replicas are steady only once their mean speed also agrees with V, the case's run from
+# above (--steady-reference; the quick manifest's bracket speed and error), into
+# OUT/CASE-prepared-ref: certified from both sides, as the paper profile's now are. Resumable (rerun the same command); each ensemble
 # runs its replicas on THREADS threads (default 1: the two ensembles run one after the other).
 # Usage: scripts/branch-equivalence.sh GRAINS_BINARY OUT_DIR CASE
 #   CASE: silo-10 (branch 50, average 100, w = 2 d) | incline-13.5 | incline-14.5 (branch 120,
@@ -37,6 +40,11 @@ case $kind in
 esac
 common=(--numerics fast --scene "$kind" "${set[@]}" --replicas "$replicas" --average "$average"
   --cg-width "$width" --threads "$threads")
+prepared=prepared
+if [ -n "${REFERENCE:-}" ]; then
+  settle+=(--steady-reference "$REFERENCE" --steady-reference-error "${REFERENCE_ERROR:-0}")
+  prepared=prepared-ref
+fi
 if [ "${START:-branched}" = flowing ]; then
   first=flowing
   "$bin" ensemble "${common[@]}" --set "start_speed=${SPEED:?SPEED=U is needed with START=flowing}" \
@@ -47,6 +55,6 @@ else
   "$bin" ensemble "${common[@]}" --start-from "$here/golden/steady/quick/$case.ckpt" \
     --branch-time "$branch" --out "$out/$case-branched"
 fi
-"$bin" ensemble "${common[@]}" "${settle[@]}" --out "$out/$case-prepared"
+"$bin" ensemble "${common[@]}" "${settle[@]}" --out "$out/$case-$prepared"
 "$bin" study equivalence --a "$out/$case-$first/part-1-of-1.acc" \
-  --b "$out/$case-prepared/part-1-of-1.acc" --out "$out/$case-equivalence"
+  --b "$out/$case-$prepared/part-1-of-1.acc" --out "$out/$case-$first-vs-$prepared"

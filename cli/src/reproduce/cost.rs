@@ -81,10 +81,7 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
                 m.window * m.windows as f64,
                 m.max_settle
             ),
-            None => match c
-                .reference_plan(profile)
-                .filter(|_| profile != Profile::Quick)
-            {
+            None => match c.replica_reference_plan(profile) {
                 Some(r) => format!("{min}-{max} +above {}", r.time),
                 None => format!("{min}-{max}"),
             },

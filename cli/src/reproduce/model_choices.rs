@@ -5,6 +5,7 @@
 //! the older scans under the soft numerics stay in docs/calibration/ and docs/calibration/full/).
 
 use super::report::Block;
+use grains::cg::bracket::FromAbove;
 use grains::material::DEFAULT_GAMMA_T;
 use grains::reproduce::analysis::GeometryFits;
 use grains::reproduce::calibrate::CalibrationScan;
@@ -145,7 +146,12 @@ fn window_check(fits: &[GeometryFits]) -> String {
     }
 }
 
-pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
+/// `references`: the prepared layer cases' runs from above, by case name.
+pub fn blocks(
+    profile: Profile,
+    fits: &[GeometryFits],
+    references: &[(String, FromAbove)],
+) -> Vec<Block> {
     let scan = shipped_scan();
     let i = &grains::scene::IntruderGeometry::default();
     let silo_width = if profile == Profile::Quick { 2 } else { 1 };
@@ -173,7 +179,7 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             "each run from a different initial configuration".into(),
             match profile {
                 Profile::Quick => quick_preparation_words(super::steady_set::shipped().ok()),
-                _ => preparation_words(profile),
+                _ => preparation_words(profile, references),
             },
             "by hand".into(),
             "—".into(),
@@ -279,30 +285,22 @@ fn quick_preparation_words(manifest: Option<super::steady_set::Manifest>) -> Str
 }
 
 /// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`).
-fn preparation_words(profile: Profile) -> String {
+fn preparation_words(profile: Profile, references: &[(String, FromAbove)]) -> String {
     let (branched, prepared): (Vec<SceneKind>, Vec<SceneKind>) =
         [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo]
             .into_iter()
             .partition(|&k| grains::reproduce::plan::branch_time(profile, k).is_some());
     let names = |ks: &[SceneKind]| ks.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
-    let (layers, others): (Vec<SceneKind>, Vec<SceneKind>) =
-        prepared.into_iter().partition(|&k| k != SceneKind::Silo);
     let mut words = Vec::new();
-    if !layers.is_empty() {
+    if !prepared.is_empty() {
         words.push(format!(
-            "{}: every replica from its own loose lattice released under gravity, steady only \
-             once the window criterion holds and the mean speed of its last windows is within \
-             max(tolerance, 2σ) of one run of the case started faster than steady (a Bagnold \
-             profile, `start_speed`; its mean speed over the end of the run, in \
-             cases/NAME/reference/reference.json): certified from both sides, as the quick \
-             states are",
-            names(&layers)
-        ));
-    }
-    if !others.is_empty() {
-        words.push(format!(
-            "{}: every replica from its own loose lattice released under gravity",
-            names(&others)
+            "{}: every replica from its own loose lattice released under gravity, a layer's \
+             steady only once the window criterion holds and the mean speed of its last windows \
+             is within max(tolerance, 2σ) of one run of the case started faster than steady (a \
+             Bagnold profile, `start_speed`; its mean speed over the end of the run): certified \
+             from both sides, as the quick states are{}",
+            names(&prepared),
+            reference_words(references)
         ));
     }
     for k in branched {
@@ -315,6 +313,31 @@ fn preparation_words(profile: Profile) -> String {
         ));
     }
     words.join("; ")
+}
+
+/// Each run from above's reference and drift, and the cases whose run rose (so the two may
+/// not enclose the steady speed).
+fn reference_words(references: &[(String, FromAbove)]) -> String {
+    if references.is_empty() {
+        return String::new();
+    }
+    let each: Vec<String> = references
+        .iter()
+        .map(|(name, a)| {
+            format!(
+                "{name} {:.4} ± {:.4} (drift {:+.1} %{})",
+                a.reference.speed,
+                a.reference.error,
+                100.0 * a.drift,
+                if a.rose() {
+                    ", NOT bracketed: it rose"
+                } else {
+                    ""
+                }
+            )
+        })
+        .collect();
+    format!(". References: {}", each.join("; "))
 }
 
 #[cfg(test)]
@@ -336,6 +359,34 @@ mod tests {
         let p = shipped_placement().expect("docs/intruder-placement/placement.json");
         assert_eq!(p.choice.height, Some(5.8));
         assert_eq!(p.heights.len(), 7);
+    }
+
+    /// Under the paper profile the preparation row gives each layer's reference and drift and
+    /// flags a run from above that rose.
+    #[test]
+    fn the_paper_preparation_row_gives_each_reference_and_flags_a_run_that_rose() {
+        use grains::cg::bracket::Reference;
+        let above = |speed: f64, drift: f64| FromAbove {
+            reference: Reference { speed, error: 0.03 },
+            drift,
+        };
+        let words = preparation_words(
+            Profile::Paper,
+            &[
+                ("incline-14.5".into(), above(4.4748, -0.005)),
+                ("incline-15.5".into(), above(7.7008, 0.022)),
+            ],
+        );
+        assert!(
+            words.contains("incline-14.5 4.4748 ± 0.0300 (drift -0.5 %)"),
+            "{words}"
+        );
+        assert!(
+            words.contains("incline-15.5 7.7008 ± 0.0300 (drift +2.2 %, NOT bracketed: it rose)"),
+            "{words}"
+        );
+        assert!(words.contains("silo: one mother run per case"), "{words}");
+        assert!(!preparation_words(Profile::Paper, &[]).contains("References"));
     }
 
     /// The preparation row states each layer's gap to its run from above, and names a case

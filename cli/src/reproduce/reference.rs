@@ -1,11 +1,12 @@
-//! The run from above of a layer case (`Case::reference_plan`): the case started flowing faster
+//! The run from above of a layer case (`Case::replica_reference_plan`): the case started flowing faster
 //! than steady (`start_speed`), whose mean speed over the end of the run is the reference its
 //! flow from rest must agree with before it counts as steady (`grains::cg::bracket`). Under
 //! the paper profile it runs once per prepared layer case, in DIR/cases/NAME/reference/, before
 //! the replicas (each shard makes the same bits, or takes a reference.json copied there);
 //! `--make-steady` runs it for each quick layer state. Resumable: the run driver checkpoints
 //! state.ckpt with the mean-speed samples so far (attachment `speed-samples`), and a rerun goes
-//! on from it; reference.json records the result with the plan and spec it was made for.
+//! on from it; reference.json records the result with the plan and spec it was made for, the
+//! numbers as their bits (JSON's decimal floats need not read back to the same bits).
 
 use crate::error::{CliError, CliResult};
 use crate::files;
@@ -30,7 +31,7 @@ struct SpeedSamples {
 
 /// The mean speed a series row gives (`series_row`'s mean_vx and mean_vy, in the same
 /// operations as the series read back: the reference is the same bits either way).
-pub fn mean_speed(world: &World) -> f64 {
+fn mean_speed(world: &World) -> f64 {
     let v = world.particles.mean_velocity();
     (v.x * v.x + v.y * v.y).sqrt()
 }
@@ -49,15 +50,12 @@ impl Observer for SpeedSamples {
     }
 }
 
-/// What reference.json holds: the result, and what it was made for.
+/// What reference.json holds: what the run was made for (`made_for`, every value in Rust's
+/// round-trip notation), the result as f64 bits, and the same numbers readable.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct Made {
-    spec_digest: String,
-    start_speed: f64,
-    time: f64,
-    span: usize,
-    blocks: usize,
-    sample_every: f64,
+    made_for: String,
+    bits: [u64; 3],
     speed: f64,
     error: f64,
     drift: f64,
@@ -65,28 +63,36 @@ struct Made {
 
 impl Made {
     fn of(spec: &SceneSpec, plan: &ReferencePlan, above: &FromAbove) -> Made {
+        let r = above.reference;
         Made {
-            spec_digest: grains::cg::accumulator::spec_digest(&spec.identity_toml()),
-            start_speed: plan.start_speed,
-            time: plan.time,
-            span: plan.span,
-            blocks: plan.blocks,
-            sample_every: plan.sample_every,
-            speed: above.reference.speed,
-            error: above.reference.error,
+            made_for: made_for(spec, plan),
+            bits: [r.speed.to_bits(), r.error.to_bits(), above.drift.to_bits()],
+            speed: r.speed,
+            error: r.error,
             drift: above.drift,
         }
     }
 
     fn result(&self) -> FromAbove {
+        let [speed, error, drift] = self.bits.map(f64::from_bits);
         FromAbove {
-            reference: Reference {
-                speed: self.speed,
-                error: self.error,
-            },
-            drift: self.drift,
+            reference: Reference { speed, error },
+            drift,
         }
     }
+}
+
+/// The run's identity: its spec's digest and its plan.
+fn made_for(spec: &SceneSpec, plan: &ReferencePlan) -> String {
+    format!(
+        "spec {} start_speed {:?} time {:?} span {} blocks {} sample_every {:?}",
+        grains::cg::accumulator::spec_digest(&spec.identity_toml()),
+        plan.start_speed,
+        plan.time,
+        plan.span,
+        plan.blocks,
+        plan.sample_every
+    )
 }
 
 /// The spec of `case`'s run from above under `profile`.
@@ -113,28 +119,33 @@ pub fn run_from_above(
 ) -> CliResult<FromAbove> {
     let spec = spec_from_above(case, profile, plan)?;
     let label = format!("{} from above", case.name);
-    let running = files::read_checkpoint(&dir.join("state.ckpt"))
-        .ok()
+    let mut world = spec.build()?;
+    let stride = ((plan.sample_every / world.dt()).round() as u64).max(1);
+    let total = (plan.time / world.dt()).round() as u64;
+    // Without a series to continue, a run in progress goes on (a series would start over),
+    // if its samples are this plan's: one every `stride` steps so far, and no further along.
+    let running = (!series)
+        .then(|| files::read_checkpoint(&dir.join("state.ckpt")).ok())
+        .flatten()
         .filter(|ck| ck.spec.same_identity(&spec))
         .and_then(|ck| {
             let bytes = ck.attachment(ATTACHMENT)?;
+            (bytes.len() % 8 == 0).then_some(())?;
             let samples: Vec<f64> = bytes
                 .chunks_exact(8)
                 .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
                 .collect();
-            (bytes.len() % 8 == 0).then_some(())?;
-            Some((World::restore(&ck).ok()?, samples))
+            let w = World::restore(&ck).ok()?;
+            (w.step <= total && samples.len() as u64 == w.step / stride).then_some((w, samples))
         });
-    let (mut world, samples) = match running {
-        // Without a series to continue, a run in progress goes on (a series would start over).
-        Some((world, samples)) if !series => {
-            eprintln!("{label}: resumed at t = {:.1}", world.time());
-            (world, samples)
+    let samples = match running {
+        Some((w, samples)) => {
+            eprintln!("{label}: resumed at t = {:.1}", w.time());
+            world = w;
+            samples
         }
-        _ => (spec.build()?, Vec::new()),
+        None => Vec::new(),
     };
-    let stride = ((plan.sample_every / world.dt()).round() as u64).max(1);
-    let total = (plan.time / world.dt()).round() as u64;
     let run = RunPlan {
         files: runner::RunFiles {
             label: label.clone(),
@@ -220,10 +231,10 @@ pub fn existing(
     let Ok(text) = std::fs::read_to_string(&path) else {
         return Ok(None);
     };
-    Ok(serde_json::from_str::<Made>(&text).ok().and_then(|m| {
-        let above = m.result();
-        (m == Made::of(&spec, plan, &above)).then_some(above)
-    }))
+    Ok(serde_json::from_str::<Made>(&text)
+        .ok()
+        .filter(|m| m.made_for == made_for(&spec, plan))
+        .map(|m| m.result()))
 }
 
 #[cfg(test)]
@@ -242,7 +253,9 @@ mod tests {
             .into_iter()
             .find(|c| c.name == "incline-19.5")
             .expect("a tiny layer");
-        let plan = case.reference_plan(Profile::Tiny).expect("a reference");
+        let plan = case
+            .replica_reference_plan(Profile::Tiny)
+            .expect("a reference");
         (case, plan)
     }
 
@@ -286,5 +299,32 @@ mod tests {
         for d in [whole, parted] {
             let _ = std::fs::remove_dir_all(d);
         }
+    }
+
+    /// reference.json gives back the very bits of the reference it was written with, also for
+    /// numbers whose shortest decimal form a JSON reader may round off by one bit.
+    #[test]
+    fn a_stored_reference_reads_back_to_the_bit_and_only_for_its_own_plan() {
+        let (case, plan) = tiny_layer();
+        let dir = tmp("stored");
+        let above = FromAbove {
+            reference: Reference {
+                speed: 0.09144338512092887,
+                error: 1.0 / 3.0,
+            },
+            drift: -0.1 - 0.2,
+        };
+        let spec = spec_from_above(&case, Profile::Tiny, &plan).unwrap();
+        let text = serde_json::to_string_pretty(&Made::of(&spec, &plan, &above)).unwrap();
+        std::fs::create_dir_all(dir.join("reference")).unwrap();
+        std::fs::write(dir.join("reference/reference.json"), text).unwrap();
+        let back = existing(&case, Profile::Tiny, &plan, &dir).unwrap();
+        assert_eq!(back, Some(above));
+        let other = ReferencePlan {
+            start_speed: plan.start_speed + 1.0,
+            ..plan
+        };
+        assert_eq!(existing(&case, Profile::Tiny, &other, &dir).unwrap(), None);
+        let _ = std::fs::remove_dir_all(dir);
     }
 }

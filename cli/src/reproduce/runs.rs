@@ -14,6 +14,7 @@ use crate::ensemble::{self, EnsemblePlan};
 use crate::error::{CliError, CliResult};
 use crate::runner::{self, RunPlan};
 use grains::cg::averaging::ATTACHMENT;
+use grains::cg::bracket::FromAbove;
 use grains::cg::{Accumulator, Averaging};
 use grains::ensemble::Shard;
 use grains::reproduce::{Case, Profile, Start};
@@ -34,6 +35,9 @@ pub struct CaseRun {
     pub start_digest: Option<String>,
     /// Whether that checkpoint met the steady criterion when it was made (None: no such start).
     pub start_steady: Option<bool>,
+    /// A prepared layer's run from above, whose reference its replicas settled against (None:
+    /// no such run, or its reference.json is not in the case directory).
+    pub above: Option<FromAbove>,
 }
 
 pub struct RunOptions<'a> {
@@ -68,15 +72,68 @@ pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRu
         .map(|(c, (spec, world, entry))| run_from_steady(c, opts, &spec, world, entry))
         .collect();
     let mut quick_runs = quick_runs.into_iter();
+    // The prepared layers' runs from above, side by side (each on one core: a layer is too
+    // small for the parallel force pass), before any of their replicas.
+    let references: Vec<CliResult<Option<FromAbove>>> = cases
+        .par_iter()
+        .with_max_len(1)
+        .map(|c| reference_for(c, opts))
+        .collect();
     let mut out = Vec::new();
-    for case in cases {
+    for (case, above) in cases.iter().zip(references) {
         out.push(match case.start {
             Start::Steady => Some(quick_runs.next().expect("one per quick case")?),
             // Ensembles parallelise over their replicas; cases one after the other.
-            Start::Scratch | Start::Branched => run_ensemble(case, opts)?,
+            Start::Scratch | Start::Branched => run_ensemble(case, above?, opts)?,
         });
     }
     Ok(out)
+}
+
+/// The run from above a prepared layer case's replicas settle against, made (or read back)
+/// unless this shard runs none of them or its parts are already complete; None for other
+/// cases.
+fn reference_for(case: &Case, opts: &RunOptions) -> CliResult<Option<FromAbove>> {
+    let Some(plan) = case.replica_reference_plan(opts.profile) else {
+        return Ok(None);
+    };
+    let dir = case_dir(opts.out, case);
+    let spec_toml = case.spec(opts.profile)?.identity_toml();
+    if opts.shard.replicas(case.replicas).is_empty() || parts_settled(&dir, &spec_toml, case)? {
+        return super::reference::existing(case, opts.profile, &plan, &dir);
+    }
+    super::reference::ensure(case, opts.profile, &plan, &dir, opts.checkpoint_every).map(Some)
+}
+
+/// Whether the case directory holds every replica's part, settled against one reference and
+/// otherwise of this plan (parts copied from the shards' machines without their
+/// reference.json: the parts say what they were settled against).
+fn parts_settled(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<bool> {
+    Ok(parts_reference(dir)
+        .map(|r| complete_parts(dir, spec_toml, &case.clone().with_reference(r)))
+        .transpose()?
+        .flatten()
+        .is_some())
+}
+
+/// The reference in the header of the case directory's first part, if it has one.
+fn parts_reference(dir: &Path) -> Option<grains::cg::bracket::Reference> {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("part-") && n.ends_with(".acc"))
+        })
+        .collect();
+    names.sort();
+    names.iter().find_map(|p| {
+        Accumulator::decode(&std::fs::read(p).ok()?)
+            .ok()?
+            .header
+            .steady_reference
+    })
 }
 
 /// A finished accumulator at `path` for this spec and averaging plan (a file from other
@@ -108,7 +165,7 @@ fn same_settings(h: &grains::cg::Header, spec_toml: &str, case: &Case) -> bool {
         && h.sample_every == plan.sample_every
         && h.settle_time == plan.settle_time
         && h.steady == plan.steady
-        && h.steady_reference == plan.steady_reference
+        && h.steady_reference == plan.steady.and(plan.steady_reference)
         && h.branch.is_some() == (case.start == Start::Branched)
 }
 
@@ -128,6 +185,7 @@ fn run_from_steady(
         snapshot: Some(ckpt.clone()),
         start_digest: Some(entry.digest.clone()),
         start_steady: Some(entry.steady_at.is_some()),
+        above: None,
     };
     if let Some(acc) = finished_acc(&acc_path, &spec_toml, case) {
         eprintln!("{}: finished before, kept", case.name);
@@ -209,23 +267,26 @@ fn complete_parts(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<Option<
     Ok(merged.missing().is_empty().then_some(merged))
 }
 
-/// `case` settling against the mean speed of its run from above, made first (or read back) if
-/// it is a prepared layer case; other cases as they are.
-fn with_reference(case: &Case, opts: &RunOptions) -> CliResult<Case> {
-    Ok(match case.reference_plan(opts.profile) {
-        Some(plan) => {
-            let dir = case_dir(opts.out, case);
-            let above =
-                super::reference::ensure(case, opts.profile, &plan, &dir, opts.checkpoint_every)?;
-            case.clone().with_reference(above.reference)
-        }
-        None => case.clone(),
-    })
+/// `case` settling against the reference of its run from above, if it has one; else, for a
+/// prepared layer whose parts are complete without a reference.json, against the parts' own.
+fn settling(case: &Case, profile: Profile, above: Option<FromAbove>, dir: &Path) -> Case {
+    match (above, case.replica_reference_plan(profile)) {
+        (Some(a), _) => case.clone().with_reference(a.reference),
+        (None, Some(_)) => match parts_reference(dir) {
+            Some(r) => case.clone().with_reference(r),
+            None => case.clone(),
+        },
+        (None, None) => case.clone(),
+    }
 }
 
-fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
-    let case = &with_reference(case, opts)?;
+fn run_ensemble(
+    case: &Case,
+    above: Option<FromAbove>,
+    opts: &RunOptions,
+) -> CliResult<Option<CaseRun>> {
     let dir = case_dir(opts.out, case);
+    let case = &settling(case, opts.profile, above, &dir);
     let spec = case.spec(opts.profile)?;
     let spec_toml = spec.identity_toml();
     let snapshot = Some(dir.join("end-state.ckpt"));
@@ -239,6 +300,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
             snapshot,
             start_digest: None,
             start_steady: None,
+            above,
         }));
     }
     let mother = match case.start {
@@ -281,6 +343,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
         snapshot,
         start_digest: None,
         start_steady: None,
+        above,
     }))
 }
 
@@ -308,23 +371,23 @@ pub fn collect_existing(
                         snapshot: Some(dir.join("state.ckpt")),
                         start_digest: entry.map(|e| e.digest.clone()),
                         start_steady: entry.map(|e| e.steady_at.is_some()),
+                        above: None,
                     })
                 }
                 Start::Scratch | Start::Branched => {
-                    // A prepared layer's parts are its only once its reference is there.
-                    let case = match case.reference_plan(profile) {
-                        Some(plan) => match super::reference::existing(case, profile, &plan, &dir)?
-                        {
-                            Some(above) => case.clone().with_reference(above.reference),
-                            None => return Ok(None),
-                        },
-                        None => case.clone(),
+                    // A prepared layer settled against its run from above (reference.json),
+                    // or against the reference its copied parts carry.
+                    let above = match case.replica_reference_plan(profile) {
+                        Some(plan) => super::reference::existing(case, profile, &plan, &dir)?,
+                        None => None,
                     };
+                    let case = settling(case, profile, above, &dir);
                     complete_parts(&dir, &spec_toml, &case)?.map(|acc| CaseRun {
                         acc,
                         snapshot: Some(dir.join("end-state.ckpt")),
                         start_digest: None,
                         start_steady: None,
+                        above,
                     })
                 }
             })

@@ -67,7 +67,7 @@ impl Bracket {
             },
             drift: self.drift,
         };
-        let noise = 2.0 * self.error / self.speed;
+        let noise = above.noise();
         if above.rose() {
             return Some(format!(
                 "the run from above rose {:.1} % over its last span",
@@ -137,7 +137,7 @@ fn reference_command(case: &Case, plan: &ReferencePlan) -> String {
 /// Makes one case's steady checkpoint in `out`: for a layer, first the run from above that
 /// gives its reference, then the run from rest until steady and in agreement with it.
 fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
-    let reference = match case.reference_plan(Profile::Quick) {
+    let reference = match case.steady_state_reference_plan() {
         Some(plan) => {
             let work = out.join(format!("{}.above.run", case.name));
             let above = super::reference::run_from_above(

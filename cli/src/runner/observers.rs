@@ -141,8 +141,8 @@ impl SteadyWatch {
         })
     }
 
-    /// Compares with the reference at a window end where the criterion held; true if they
-    /// agree (or there is no reference).
+    /// Compares with the reference the window the detector last closed (a restored
+    /// checkpoint's); true if they agree (or there is no reference).
     fn agrees(&mut self) -> bool {
         let Some(r) = &self.reference else {
             return true;
@@ -166,7 +166,14 @@ impl Observer for SteadyWatch {
     }
 
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
-        if self.detector.observe(world) != Detection::Steady || !self.agrees() {
+        let (verdict, agreement) = self
+            .detector
+            .observe_against(world, self.reference.as_ref());
+        if agreement.is_some() {
+            self.agreement = agreement;
+        }
+        // Giving up is the run's end (its length is the deadline): not steady.
+        if verdict != Detection::Steady {
             return Ok(Flow::Continue);
         }
         self.steady_at = Some(world.time());

@@ -182,7 +182,10 @@ impl Averaging {
     pub fn observe(&mut self, world: &World) {
         let s = world.step;
         if let Some(d) = self.detector.as_mut() {
-            match d.observe_against(world, self.acc.header.steady_reference.as_ref()) {
+            match d
+                .observe_against(world, self.acc.header.steady_reference.as_ref())
+                .0
+            {
                 Detection::Settling => return,
                 verdict => {
                     self.steady = Some(verdict == Detection::Steady);
@@ -233,5 +236,72 @@ impl Averaging {
         bincode::serde::decode_from_slice(bytes, bincode::config::standard())
             .map(|(a, _)| a)
             .map_err(|e| EngineError::File(format!("checkpoint averaging state is corrupt: {e}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::checkpoint::Checkpoint;
+
+    /// A small incline settling by the criterion, with or without a reference; optionally
+    /// checkpointed with its averaging state and restored at step `restart_at`.
+    fn settled(reference: Option<Reference>, restart_at: Option<u64>) -> Averaging {
+        let mut spec = SceneSpec::builtin("incline").unwrap();
+        spec.apply_numerics("soft").unwrap();
+        for (k, v) in [("n", "300"), ("length", "10"), ("theta", "19.5")] {
+            spec.set(k, v).unwrap();
+        }
+        let plan = AveragingPlan {
+            settle_time: 0.5,
+            average_time: 0.5,
+            sample_every: 0.1,
+            cg_width: 1.0,
+            time_blocks: 1,
+            steady: Some(SteadyCriterion {
+                window: 0.25,
+                windows: 2,
+                tolerance: 0.9,
+                max_settle: 2.0,
+            }),
+            steady_reference: reference,
+        };
+        let mut w = spec.build().unwrap();
+        let mut avg = Averaging::new(&spec, &w, &plan).unwrap();
+        if let Some(at) = restart_at {
+            avg.run(&mut w, at).unwrap();
+            let bytes = w
+                .checkpoint(&spec, vec![(ATTACHMENT.into(), avg.encode())])
+                .encode();
+            let ck = Checkpoint::decode(&bytes).unwrap();
+            w = World::restore(&ck).unwrap();
+            avg = Averaging::decode(ck.attachment(ATTACHMENT).unwrap()).unwrap();
+        }
+        let left = avg.remaining_steps(&w);
+        avg.run(&mut w, left).unwrap();
+        avg
+    }
+
+    /// The reference travels in the averaging state: a run restored mid-settle holds back and
+    /// gives up exactly as one that never stopped, where the criterion alone passed it.
+    #[test]
+    fn a_reference_holds_a_resumed_run_back_exactly_as_an_unbroken_one() {
+        let alone = settled(None, None);
+        assert_eq!(alone.steady, Some(true));
+        let far = Some(Reference {
+            speed: 1e3,
+            error: 0.0,
+        });
+        let straight = settled(far, None);
+        assert_eq!(
+            straight.steady,
+            Some(false),
+            "the flow never comes near 1000"
+        );
+        assert!(straight.first_step > alone.first_step);
+        assert_eq!(straight.acc.header.steady_reference, far);
+        let resumed = settled(far, Some(straight.first_step / 2));
+        assert_eq!(resumed, straight);
+        assert_eq!(resumed.acc.encode(), straight.acc.encode());
     }
 }

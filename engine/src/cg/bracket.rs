@@ -24,17 +24,23 @@ pub struct Reference {
 }
 
 /// What a run from above gives: the reference, and how much it still moved (`Reference::from_above`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FromAbove {
     pub reference: Reference,
     pub drift: f64,
 }
 
 impl FromAbove {
-    /// Whether the run from above rose over its last span by more than twice its error: it
-    /// was not coming down, so it may not bound the steady speed from above.
+    /// Twice the reference's standard error, relative to it: the noise a drift or a gap is
+    /// judged against.
+    pub fn noise(&self) -> f64 {
+        2.0 * self.reference.error / self.reference.speed
+    }
+
+    /// Whether the run from above rose over its last span by more than `noise`: it was not
+    /// coming down, so it may not bound the steady speed from above.
     pub fn rose(&self) -> bool {
-        self.drift > 2.0 * self.reference.error / self.reference.speed
+        self.drift > self.noise()
     }
 }
 
@@ -110,6 +116,13 @@ impl Reference {
         blocks: usize,
     ) -> Result<FromAbove, EngineError> {
         let n = samples.len();
+        if n < 2 * span {
+            return Err(EngineError::input(
+                "reference samples",
+                n,
+                &format!("at least two spans ({})", 2 * span),
+            ));
+        }
         let last = Reference::from_samples(&samples[n.saturating_sub(span)..], blocks)?;
         let before = Reference::from_samples(
             &samples[n.saturating_sub(2 * span)..n.saturating_sub(span)],

@@ -171,8 +171,13 @@ impl SteadyDetector {
     }
 
     /// `observe`, and with a reference, steady only where the mean speed also agrees with it;
-    /// a run that meets the criterion but not the reference by the deadline gives up.
-    pub fn observe_against(&mut self, world: &World, reference: Option<&Reference>) -> Detection {
+    /// a run that meets the criterion but not the reference by the deadline gives up. Also
+    /// returns the comparison, made at each window end where the criterion held.
+    pub fn observe_against(
+        &mut self,
+        world: &World,
+        reference: Option<&Reference>,
+    ) -> (Detection, Option<Agreement>) {
         let d = self.observe(world);
         self.checked(world.step, d, reference)
     }
@@ -185,23 +190,27 @@ impl SteadyDetector {
         mean_speed: f64,
         window_end: bool,
         reference: Option<&Reference>,
-    ) -> Detection {
+    ) -> (Detection, Option<Agreement>) {
         let d = self.sample(step, energy_per_grain, mean_speed, window_end);
         self.checked(step, d, reference)
     }
 
-    fn checked(&self, step: u64, d: Detection, reference: Option<&Reference>) -> Detection {
-        let disagrees = |r: &Reference| !self.agreement(r).is_some_and(|a| a.holds());
-        match (d, reference) {
-            (Detection::Steady, Some(r)) if disagrees(r) => {
-                if step >= self.deadline_step {
-                    Detection::GaveUp
-                } else {
-                    Detection::Settling
-                }
-            }
-            _ => d,
-        }
+    fn checked(
+        &self,
+        step: u64,
+        d: Detection,
+        reference: Option<&Reference>,
+    ) -> (Detection, Option<Agreement>) {
+        let (Detection::Steady, Some(r)) = (d, reference) else {
+            return (d, None);
+        };
+        let agreement = self.agreement(r);
+        let verdict = match agreement {
+            Some(a) if a.holds() => Detection::Steady,
+            _ if step >= self.deadline_step => Detection::GaveUp,
+            _ => Detection::Settling,
+        };
+        (verdict, agreement)
     }
 
     /// Call after every step: samples the world's kinetic energy per mobile grain and mean
@@ -348,7 +357,7 @@ mod tests {
         let first = |reference: Option<&Reference>| {
             let mut d = SteadyDetector::new(&c, 1.0, 0, 0, 1).unwrap();
             (1..=30).find_map(
-                |s| match d.sample_against(s, 1.0, speed(s), true, reference) {
+                |s| match d.sample_against(s, 1.0, speed(s), true, reference).0 {
                     Detection::Settling => None,
                     v => Some((s, v)),
                 },

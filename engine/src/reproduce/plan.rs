@@ -179,37 +179,23 @@ impl Case {
         let (m_lo, m_hi) = self
             .mother_criterion(profile)
             .map_or((0.0, 0.0), |c| (c.window * c.windows as f64, c.max_settle));
-        let above = self
-            .reference_plan(profile)
-            .filter(|_| profile != Profile::Quick)
-            .map_or(0.0, |r| r.time);
+        let above = self.replica_reference_plan(profile).map_or(0.0, |r| r.time);
         (per(lo) + m_lo + above, per(hi) + m_hi + above)
     }
 
-    /// The run from above whose mean speed this layer case's flow from rest must agree with
-    /// before it counts as steady: under `quick`, when its steady checkpoint is made
-    /// (`--make-steady`); under `paper` (and `tiny`, so the pipeline test runs the path),
-    /// before its prepared replicas, each of which then settles against it. None for the
-    /// silo, whose discharge settles in tens of time units from either side, and for
-    /// branched cases.
-    pub fn reference_plan(&self, profile: Profile) -> Option<ReferencePlan> {
+    /// The run from above whose mean speed this layer case's replicas from rest must agree
+    /// with before they count as steady, under `paper` (and `tiny`, so the pipeline test runs
+    /// the path): prepared layer cases only. None under `quick` (its runs start from certified
+    /// states), for the silo, whose discharge settles in tens of time units from either side,
+    /// and for branched cases.
+    pub fn replica_reference_plan(&self, profile: Profile) -> Option<ReferencePlan> {
+        if self.start != Start::Scratch {
+            return None;
+        }
         let start_speed = self.reference_start_speed()?;
         match profile {
-            Profile::Quick => Some(ReferencePlan {
-                start_speed,
-                time: REFERENCE_TIME,
-                span: REFERENCE_SPAN,
-                blocks: REFERENCE_BLOCKS,
-                sample_every: 1.0,
-            }),
-            _ if self.start != Start::Scratch => None,
-            Profile::Paper => Some(ReferencePlan {
-                start_speed,
-                time: REFERENCE_TIME,
-                span: REFERENCE_SPAN,
-                blocks: REFERENCE_BLOCKS,
-                sample_every: 1.0,
-            }),
+            Profile::Quick => None,
+            Profile::Paper => Some(ReferencePlan::standard(start_speed)),
             // Two spans of 1.2 and a little: the tiny layers' numbers mean nothing.
             Profile::Tiny => Some(ReferencePlan {
                 start_speed: TINY_START_SPEED,
@@ -219,6 +205,12 @@ impl Case {
                 sample_every: 0.1,
             }),
         }
+    }
+
+    /// The run from above a quick layer state from rest must agree with when it is made
+    /// (`--make-steady`); None for the silo.
+    pub fn steady_state_reference_plan(&self) -> Option<ReferencePlan> {
+        self.reference_start_speed().map(ReferencePlan::standard)
     }
 
     /// This case with its replicas settling against `reference` (the run from above's).
@@ -258,7 +250,7 @@ impl Case {
     }
 }
 
-/// The run from above of `Case::reference_plan`: started at `start_speed` (`start_speed` of the
+/// The run from above of `Case::replica_reference_plan`: started at `start_speed` (`start_speed` of the
 /// scene), run for `time`; its mean speed, sampled every `sample_every`, over the last `span`
 /// samples in `blocks` blocks is the reference (`grains::cg::bracket::Reference::from_above`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -269,6 +261,20 @@ pub struct ReferencePlan {
     pub span: usize,
     pub blocks: usize,
     pub sample_every: f64,
+}
+
+impl ReferencePlan {
+    /// `REFERENCE_TIME` from `start_speed`, the reference over its last `REFERENCE_SPAN` time
+    /// units (one sample each) in `REFERENCE_BLOCKS` blocks.
+    pub fn standard(start_speed: f64) -> ReferencePlan {
+        ReferencePlan {
+            start_speed,
+            time: REFERENCE_TIME,
+            span: REFERENCE_SPAN,
+            blocks: REFERENCE_BLOCKS,
+            sample_every: 1.0,
+        }
+    }
 }
 
 /// The tiny profile's layers start their run from above at this surface speed (they are thin).
@@ -502,6 +508,20 @@ mod tests {
         assert_eq!(silo.mother_criterion(Profile::Paper), None);
         assert_eq!(silo.settle_range(), (30.0, 300.0));
         assert_eq!(silo.simulated_time(Profile::Paper), (26_000.0, 80_000.0));
+        // A prepared layer runs once from above (1200) before its 20 replicas of 300–2500 + 200;
+        // none under quick, and none for a silo started from rest.
+        let layer = paper.iter().find(|c| c.name == "incline-13.5").unwrap();
+        assert_eq!(
+            layer.simulated_time(Profile::Paper),
+            (20.0 * 500.0 + 1200.0, 20.0 * 2700.0 + 1200.0)
+        );
+        assert!(cases(Profile::Quick)
+            .iter()
+            .all(|c| c.replica_reference_plan(Profile::Quick).is_none()));
+        assert!(rest
+            .iter()
+            .filter(|c| c.geometry == SceneKind::Silo)
+            .all(|c| c.replica_reference_plan(Profile::Paper).is_none()));
         // Cases that never branched are left as they were.
         let incline = |cs: &[Case]| {
             cs.iter()
