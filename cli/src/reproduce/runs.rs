@@ -116,10 +116,12 @@ fn parts_settled(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<bool> {
         .is_some())
 }
 
-/// The reference in the header of the case directory's first part, if it has one.
-fn parts_reference(dir: &Path) -> Option<grains::cg::bracket::Reference> {
-    let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
-        .ok()?
+/// The `part-*.acc` files of a case directory, in name order (none if it does not exist).
+fn part_files(dir: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut names: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
             p.file_name()
@@ -128,7 +130,12 @@ fn parts_reference(dir: &Path) -> Option<grains::cg::bracket::Reference> {
         })
         .collect();
     names.sort();
-    names.iter().find_map(|p| {
+    names
+}
+
+/// The reference in the header of the case directory's first part, if it has one.
+fn parts_reference(dir: &Path) -> Option<grains::cg::bracket::Reference> {
+    part_files(dir).iter().find_map(|p| {
         Accumulator::decode(&std::fs::read(p).ok()?)
             .ok()?
             .header
@@ -243,19 +250,7 @@ fn run_from_steady(
 
 /// Every `part-*.acc` in the case directory, merged, if they cover all replicas.
 fn complete_parts(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<Option<Accumulator>> {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return Ok(None);
-    };
-    let mut names: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("part-") && n.ends_with(".acc"))
-        })
-        .collect();
-    names.sort();
-    let parts: Vec<Accumulator> = names
+    let parts: Vec<Accumulator> = part_files(dir)
         .iter()
         .filter_map(|p| finished_acc(p, spec_toml, case))
         .collect();

@@ -530,6 +530,20 @@ mod tests {
         }
     }
 
+    /// The never-regenerated part of format `version` in golden/formats/, decoded.
+    fn fixture(version: u32) -> Accumulator {
+        let path = format!(
+            "{}/../golden/formats/accumulator-v{version}.acc",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let bytes = std::fs::read(path).unwrap();
+        assert_eq!(
+            u32::from_le_bytes(bytes[8..12].try_into().unwrap()),
+            version
+        );
+        Accumulator::decode(&bytes).unwrap()
+    }
+
     #[test]
     fn overlapping_parts_merge_once_only_when_their_copies_agree() {
         let (a, b) = (part(&[(0, 1.0), (1, 2.0)]), part(&[(1, 2.0), (2, 3.0)]));
@@ -548,13 +562,7 @@ mod tests {
     fn version_3_parts_are_read_as_prepared_replicas_and_version_4_keeps_the_mother() {
         // A part of format 3 (before branching existed), kept as a fixture: the shipped
         // paper-numerics parts are made again whenever their states are.
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../golden/formats/accumulator-v3.acc"
-        );
-        let bytes = std::fs::read(path).unwrap();
-        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 3);
-        let v3 = Accumulator::decode(&bytes).unwrap();
+        let v3 = fixture(3);
         assert_eq!(v3.header.branch, None);
         let again = Accumulator::decode(&v3.encode()).unwrap();
         assert_eq!(
@@ -585,13 +593,7 @@ mod tests {
     /// reference differs from it by that reference, named, and is not merged with it.
     #[test]
     fn version_4_parts_are_read_without_a_reference_and_version_5_keeps_it() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../golden/formats/accumulator-v4.acc"
-        );
-        let bytes = std::fs::read(path).unwrap();
-        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 4);
-        let v4 = Accumulator::decode(&bytes).unwrap();
+        let v4 = fixture(4);
         assert_eq!(v4.header.steady_reference, None);
         let again = Accumulator::decode(&v4.encode()).unwrap();
         assert_eq!(again, v4, "re-encoded as version 5, the same accumulator");
