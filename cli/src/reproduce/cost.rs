@@ -53,7 +53,7 @@ const MIN_TIMING_SECONDS: f64 = 2.0;
 pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliResult<()> {
     let threads = rayon::current_num_threads() as f64;
     println!(
-        "{:<16} {:>8} {:>24} {:>9} {:>6} {:>10} {:>14}",
+        "{:<16} {:>8} {:>20} {:>9} {:>6} {:>10} {:>14}",
         "case", "replicas", "settle (min-max)", "average", "grains", "rate/core", "core-hours"
     );
     // One measured rate per geometry (on its first case).
@@ -81,10 +81,7 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
                 m.window * m.windows as f64,
                 m.max_settle
             ),
-            None => match c.replica_reference_plan(profile) {
-                Some(r) => format!("{min}-{max} +above {}", r.time),
-                None => format!("{min}-{max}"),
-            },
+            None => format!("{min}-{max}"),
         };
         lo_total += lo;
         hi_total += hi;
@@ -97,7 +94,7 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
             None => per_scene.push((scene, lo, hi)),
         }
         println!(
-            "{:<16} {:>8} {:>24} {:>9} {:>6} {:>10.3e} {:>6.2}-{:<7.2}",
+            "{:<16} {:>8} {:>20} {:>9} {:>6} {:>10.3e} {:>6.2}-{:<7.2}",
             c.name, c.replicas, settle, c.averaging.average_time, spec.n, rate, lo, hi
         );
     }

@@ -5,7 +5,6 @@
 //! the older scans under the soft numerics stay in docs/calibration/ and docs/calibration/full/).
 
 use super::report::Block;
-use grains::cg::bracket::FromAbove;
 use grains::material::DEFAULT_GAMMA_T;
 use grains::reproduce::analysis::GeometryFits;
 use grains::reproduce::calibrate::CalibrationScan;
@@ -146,12 +145,7 @@ fn window_check(fits: &[GeometryFits]) -> String {
     }
 }
 
-/// `references`: the prepared layer cases' runs from above, by case name.
-pub fn blocks(
-    profile: Profile,
-    fits: &[GeometryFits],
-    references: &[(String, FromAbove)],
-) -> Vec<Block> {
+pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
     let scan = shipped_scan();
     let i = &grains::scene::IntruderGeometry::default();
     let silo_width = if profile == Profile::Quick { 2 } else { 1 };
@@ -179,7 +173,7 @@ pub fn blocks(
             "each run from a different initial configuration".into(),
             match profile {
                 Profile::Quick => quick_preparation_words(super::steady_set::shipped().ok()),
-                _ => preparation_words(profile, references),
+                _ => preparation_words(profile),
             },
             "by hand".into(),
             "—".into(),
@@ -201,8 +195,8 @@ pub fn blocks(
             "not scanned; alone it cannot see a relaxation slower than its windows (a layer \
              from rest passed it 5–9 % short of its steady speed), so the quick layer states \
              are certified from both sides as well (the preparation row; docs/performance.md, \
-             \"Certified from both sides\"), and so are the paper profile's prepared layer \
-             replicas, each against one run of its case from above"
+             \"Certified from both sides\"); the paper profile's replicas have the window \
+             criterion only"
                 .into(),
         ],
     ];
@@ -285,7 +279,7 @@ fn quick_preparation_words(manifest: Option<super::steady_set::Manifest>) -> Str
 }
 
 /// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`).
-fn preparation_words(profile: Profile, references: &[(String, FromAbove)]) -> String {
+fn preparation_words(profile: Profile) -> String {
     let (branched, prepared): (Vec<SceneKind>, Vec<SceneKind>) =
         [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo]
             .into_iter()
@@ -294,13 +288,8 @@ fn preparation_words(profile: Profile, references: &[(String, FromAbove)]) -> St
     let mut words = Vec::new();
     if !prepared.is_empty() {
         words.push(format!(
-            "{}: every replica from its own loose lattice released under gravity, a layer's \
-             steady only once the window criterion holds and the mean speed of its last windows \
-             is within max(tolerance, 2σ) of one run of the case started faster than steady (a \
-             Bagnold profile, `start_speed`; its mean speed over the end of the run): certified \
-             from both sides, as the quick states are{}",
-            names(&prepared),
-            reference_words(references)
+            "{}: every replica from its own loose lattice released under gravity",
+            names(&prepared)
         ));
     }
     for k in branched {
@@ -313,31 +302,6 @@ fn preparation_words(profile: Profile, references: &[(String, FromAbove)]) -> St
         ));
     }
     words.join("; ")
-}
-
-/// Each run from above's reference and drift, and the cases whose run rose (so the two may
-/// not enclose the steady speed).
-fn reference_words(references: &[(String, FromAbove)]) -> String {
-    if references.is_empty() {
-        return String::new();
-    }
-    let each: Vec<String> = references
-        .iter()
-        .map(|(name, a)| {
-            format!(
-                "{name} {:.4} ± {:.4} (drift {:+.1} %{})",
-                a.reference.speed,
-                a.reference.error,
-                100.0 * a.drift,
-                if a.rose() {
-                    ", NOT bracketed: it rose"
-                } else {
-                    ""
-                }
-            )
-        })
-        .collect();
-    format!(". References: {}", each.join("; "))
 }
 
 #[cfg(test)]
@@ -359,34 +323,6 @@ mod tests {
         let p = shipped_placement().expect("docs/intruder-placement/placement.json");
         assert_eq!(p.choice.height, Some(5.8));
         assert_eq!(p.heights.len(), 7);
-    }
-
-    /// Under the paper profile the preparation row gives each layer's reference and drift and
-    /// flags a run from above that rose.
-    #[test]
-    fn the_paper_preparation_row_gives_each_reference_and_flags_a_run_that_rose() {
-        use grains::cg::bracket::Reference;
-        let above = |speed: f64, drift: f64| FromAbove {
-            reference: Reference { speed, error: 0.03 },
-            drift,
-        };
-        let words = preparation_words(
-            Profile::Paper,
-            &[
-                ("incline-14.5".into(), above(4.4748, -0.005)),
-                ("incline-15.5".into(), above(7.7008, 0.022)),
-            ],
-        );
-        assert!(
-            words.contains("incline-14.5 4.4748 ± 0.0300 (drift -0.5 %)"),
-            "{words}"
-        );
-        assert!(
-            words.contains("incline-15.5 7.7008 ± 0.0300 (drift +2.2 %, NOT bracketed: it rose)"),
-            "{words}"
-        );
-        assert!(words.contains("silo: one mother run per case"), "{words}");
-        assert!(!preparation_words(Profile::Paper, &[]).contains("References"));
     }
 
     /// The preparation row states each layer's gap to its run from above, and names a case

@@ -1,12 +1,13 @@
-//! The run from above of a layer case (`Case::replica_reference_plan`): the case started flowing faster
-//! than steady (`start_speed`), whose mean speed over the end of the run is the reference its
-//! flow from rest must agree with before it counts as steady (`grains::cg::bracket`). Under
-//! the paper profile it runs once per prepared layer case, in DIR/cases/NAME/reference/, before
-//! the replicas (each shard makes the same bits, or takes a reference.json copied there);
-//! `--make-steady` runs it for each quick layer state. Resumable: the run driver checkpoints
-//! state.ckpt with the mean-speed samples so far (attachment `speed-samples`), and a rerun goes
-//! on from it; reference.json records the result with the plan and spec it was made for, the
-//! numbers as their bits (JSON's decimal floats need not read back to the same bits).
+//! The run from above of a layer case (`Case::steady_state_reference_plan`): the case started
+//! flowing faster than steady (`start_speed`), whose mean speed over the end of the run is the
+//! reference its run from rest must agree with before its quick steady state counts as steady
+//! (`grains::cg::bracket`; `--make-steady`). Resumable when it writes no series: the run
+//! driver checkpoints state.ckpt with the mean-speed samples so far (attachment
+//! `speed-samples`), and a rerun goes on from it.
+//!
+//! Not used for the paper profile's replicas: each lays its own bumpy base and has its own
+//! steady speed, so one run from above per case is no reference for the others
+//! (docs/performance.md, "One reference per case is not enough").
 
 use crate::error::{CliError, CliResult};
 use crate::files;
@@ -16,7 +17,6 @@ use grains::cg::bracket::{FromAbove, Reference};
 use grains::reproduce::plan::ReferencePlan;
 use grains::reproduce::{Case, Profile};
 use grains::{SceneSpec, World};
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 const ATTACHMENT: &str = "speed-samples";
@@ -48,51 +48,6 @@ impl Observer for SpeedSamples {
         let bytes = self.samples.iter().flat_map(|x| x.to_le_bytes()).collect();
         Some((ATTACHMENT.to_string(), bytes))
     }
-}
-
-/// What reference.json holds: what the run was made for (`made_for`, every value in Rust's
-/// round-trip notation), the result as f64 bits, and the same numbers readable.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-struct Made {
-    made_for: String,
-    bits: [u64; 3],
-    speed: f64,
-    error: f64,
-    drift: f64,
-}
-
-impl Made {
-    fn of(spec: &SceneSpec, plan: &ReferencePlan, above: &FromAbove) -> Made {
-        let r = above.reference;
-        Made {
-            made_for: made_for(spec, plan),
-            bits: [r.speed.to_bits(), r.error.to_bits(), above.drift.to_bits()],
-            speed: r.speed,
-            error: r.error,
-            drift: above.drift,
-        }
-    }
-
-    fn result(&self) -> FromAbove {
-        let [speed, error, drift] = self.bits.map(f64::from_bits);
-        FromAbove {
-            reference: Reference { speed, error },
-            drift,
-        }
-    }
-}
-
-/// The run's identity: its spec's digest and its plan.
-fn made_for(spec: &SceneSpec, plan: &ReferencePlan) -> String {
-    format!(
-        "spec {} start_speed {:?} time {:?} span {} blocks {} sample_every {:?}",
-        grains::cg::accumulator::spec_digest(&spec.identity_toml()),
-        plan.start_speed,
-        plan.time,
-        plan.span,
-        plan.blocks,
-        plan.sample_every
-    )
 }
 
 /// The spec of `case`'s run from above under `profile`.
@@ -169,74 +124,6 @@ pub fn run_from_above(
         .map_err(|e| CliError::Failure(format!("{label}: no reference: {e}")))
 }
 
-/// The reference of a prepared layer case (made, resumed or reused from `case_dir/reference/`).
-pub fn ensure(
-    case: &Case,
-    profile: Profile,
-    plan: &ReferencePlan,
-    case_dir: &Path,
-    checkpoint_every: f64,
-) -> CliResult<FromAbove> {
-    if let Some(above) = existing(case, profile, plan, case_dir)? {
-        eprintln!("{}: reference made before, kept", case.name);
-        return Ok(above);
-    }
-    let dir = case_dir.join("reference");
-    let done = dir.join("reference.json");
-    if done.exists() {
-        eprintln!(
-            "{}: {} was made for other settings: making the reference anew",
-            case.name,
-            done.display()
-        );
-    }
-    let above = run_from_above(
-        case,
-        profile,
-        plan,
-        &dir,
-        checkpoint_every,
-        false,
-        "rerun the same `grains reproduce` command: it resumes each case",
-    )?;
-    let spec = spec_from_above(case, profile, plan)?;
-    let text = serde_json::to_string_pretty(&Made::of(&spec, plan, &above)).expect("serialises");
-    files::write_atomic(&done, (text + "\n").as_bytes())?;
-    eprintln!(
-        "{}: from above at start speed {}: mean speed {:.4} ± {:.4}, drift {:+.2} %{}",
-        case.name,
-        plan.start_speed,
-        above.reference.speed,
-        above.reference.error,
-        100.0 * above.drift,
-        if above.rose() {
-            " (it rose: the two runs may not bracket the steady speed)"
-        } else {
-            ""
-        }
-    );
-    Ok(above)
-}
-
-/// A finished reference of `case` in `case_dir` made for these settings, if there is one
-/// (what `--analyse-only` reads).
-pub fn existing(
-    case: &Case,
-    profile: Profile,
-    plan: &ReferencePlan,
-    case_dir: &Path,
-) -> CliResult<Option<FromAbove>> {
-    let spec = spec_from_above(case, profile, plan)?;
-    let path = case_dir.join("reference").join("reference.json");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        return Ok(None);
-    };
-    Ok(serde_json::from_str::<Made>(&text)
-        .ok()
-        .filter(|m| m.made_for == made_for(&spec, plan))
-        .map(|m| m.result()))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,14 +135,20 @@ mod tests {
         d
     }
 
+    /// The tiny profile's incline (300 grains) and a run from above of 3 time units, its
+    /// reference over the last 1.2 (12 samples) in 6 blocks.
     fn tiny_layer() -> (Case, ReferencePlan) {
         let case = plan::cases(Profile::Tiny)
             .into_iter()
             .find(|c| c.name == "incline-19.5")
             .expect("a tiny layer");
-        let plan = case
-            .replica_reference_plan(Profile::Tiny)
-            .expect("a reference");
+        let plan = ReferencePlan {
+            start_speed: 5.0,
+            time: 3.0,
+            span: 12,
+            blocks: 6,
+            sample_every: 0.1,
+        };
         (case, plan)
     }
 
@@ -299,32 +192,5 @@ mod tests {
         for d in [whole, parted] {
             let _ = std::fs::remove_dir_all(d);
         }
-    }
-
-    /// reference.json gives back the very bits of the reference it was written with, also for
-    /// numbers whose shortest decimal form a JSON reader may round off by one bit.
-    #[test]
-    fn a_stored_reference_reads_back_to_the_bit_and_only_for_its_own_plan() {
-        let (case, plan) = tiny_layer();
-        let dir = tmp("stored");
-        let above = FromAbove {
-            reference: Reference {
-                speed: 0.09144338512092887,
-                error: 1.0 / 3.0,
-            },
-            drift: -0.1 - 0.2,
-        };
-        let spec = spec_from_above(&case, Profile::Tiny, &plan).unwrap();
-        let text = serde_json::to_string_pretty(&Made::of(&spec, &plan, &above)).unwrap();
-        std::fs::create_dir_all(dir.join("reference")).unwrap();
-        std::fs::write(dir.join("reference/reference.json"), text).unwrap();
-        let back = existing(&case, Profile::Tiny, &plan, &dir).unwrap();
-        assert_eq!(back, Some(above));
-        let other = ReferencePlan {
-            start_speed: plan.start_speed + 1.0,
-            ..plan
-        };
-        assert_eq!(existing(&case, Profile::Tiny, &other, &dir).unwrap(), None);
-        let _ = std::fs::remove_dir_all(dir);
     }
 }

@@ -5,16 +5,13 @@
 //!   same replicas/, part-I-of-N.acc files and merge); a complete set of parts found in the
 //!   case directory (e.g. copied from the shards' machines) is merged and used as it is. A
 //!   branched case first makes its mother state (`mother.rs`, DIR/cases/NAME/mother/; each
-//!   shard makes the same bits, or takes a mother.ckpt copied there); a prepared layer case
-//!   first runs once from above (`reference.rs`, DIR/cases/NAME/reference/, the same way), and
-//!   its replicas are steady only once they agree with that run's mean speed.
+//!   shard makes the same bits, or takes a mother.ckpt copied there).
 
 use super::steady_set::{self, Manifest};
 use crate::ensemble::{self, EnsemblePlan};
 use crate::error::{CliError, CliResult};
 use crate::runner::{self, RunPlan};
 use grains::cg::averaging::ATTACHMENT;
-use grains::cg::bracket::FromAbove;
 use grains::cg::{Accumulator, Averaging};
 use grains::ensemble::Shard;
 use grains::reproduce::{Case, Profile, Start};
@@ -35,9 +32,6 @@ pub struct CaseRun {
     pub start_digest: Option<String>,
     /// Whether that checkpoint met the steady criterion when it was made (None: no such start).
     pub start_steady: Option<bool>,
-    /// A prepared layer's run from above, whose reference its replicas settled against (None:
-    /// no such run, or its reference.json is not in the case directory).
-    pub above: Option<FromAbove>,
 }
 
 pub struct RunOptions<'a> {
@@ -72,75 +66,15 @@ pub fn run_all(cases: &[Case], opts: &RunOptions) -> CliResult<Vec<Option<CaseRu
         .map(|(c, (spec, world, entry))| run_from_steady(c, opts, &spec, world, entry))
         .collect();
     let mut quick_runs = quick_runs.into_iter();
-    // The prepared layers' runs from above, side by side (each on one core: a layer is too
-    // small for the parallel force pass), before any of their replicas.
-    let references: Vec<CliResult<Option<FromAbove>>> = cases
-        .par_iter()
-        .with_max_len(1)
-        .map(|c| reference_for(c, opts))
-        .collect();
     let mut out = Vec::new();
-    for (case, above) in cases.iter().zip(references) {
+    for case in cases {
         out.push(match case.start {
             Start::Steady => Some(quick_runs.next().expect("one per quick case")?),
             // Ensembles parallelise over their replicas; cases one after the other.
-            Start::Scratch | Start::Branched => run_ensemble(case, above?, opts)?,
+            Start::Scratch | Start::Branched => run_ensemble(case, opts)?,
         });
     }
     Ok(out)
-}
-
-/// The run from above a prepared layer case's replicas settle against, made (or read back)
-/// unless this shard runs none of them or its parts are already complete; None for other
-/// cases.
-fn reference_for(case: &Case, opts: &RunOptions) -> CliResult<Option<FromAbove>> {
-    let Some(plan) = case.replica_reference_plan(opts.profile) else {
-        return Ok(None);
-    };
-    let dir = case_dir(opts.out, case);
-    let spec_toml = case.spec(opts.profile)?.identity_toml();
-    if opts.shard.replicas(case.replicas).is_empty() || parts_settled(&dir, &spec_toml, case)? {
-        return super::reference::existing(case, opts.profile, &plan, &dir);
-    }
-    super::reference::ensure(case, opts.profile, &plan, &dir, opts.checkpoint_every).map(Some)
-}
-
-/// Whether the case directory holds every replica's part, settled against one reference and
-/// otherwise of this plan (parts copied from the shards' machines without their
-/// reference.json: the parts say what they were settled against).
-fn parts_settled(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<bool> {
-    Ok(parts_reference(dir)
-        .map(|r| complete_parts(dir, spec_toml, &case.clone().with_reference(r)))
-        .transpose()?
-        .flatten()
-        .is_some())
-}
-
-/// The `part-*.acc` files of a case directory, in name order (none if it does not exist).
-fn part_files(dir: &Path) -> Vec<PathBuf> {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return Vec::new();
-    };
-    let mut names: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("part-") && n.ends_with(".acc"))
-        })
-        .collect();
-    names.sort();
-    names
-}
-
-/// The reference in the header of the case directory's first part, if it has one.
-fn parts_reference(dir: &Path) -> Option<grains::cg::bracket::Reference> {
-    part_files(dir).iter().find_map(|p| {
-        Accumulator::decode(&std::fs::read(p).ok()?)
-            .ok()?
-            .header
-            .steady_reference
-    })
 }
 
 /// A finished accumulator at `path` for this spec and averaging plan (a file from other
@@ -192,7 +126,6 @@ fn run_from_steady(
         snapshot: Some(ckpt.clone()),
         start_digest: Some(entry.digest.clone()),
         start_steady: Some(entry.steady_at.is_some()),
-        above: None,
     };
     if let Some(acc) = finished_acc(&acc_path, &spec_toml, case) {
         eprintln!("{}: finished before, kept", case.name);
@@ -250,7 +183,19 @@ fn run_from_steady(
 
 /// Every `part-*.acc` in the case directory, merged, if they cover all replicas.
 fn complete_parts(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<Option<Accumulator>> {
-    let parts: Vec<Accumulator> = part_files(dir)
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(None);
+    };
+    let mut names: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("part-") && n.ends_with(".acc"))
+        })
+        .collect();
+    names.sort();
+    let parts: Vec<Accumulator> = names
         .iter()
         .filter_map(|p| finished_acc(p, spec_toml, case))
         .collect();
@@ -262,26 +207,8 @@ fn complete_parts(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<Option<
     Ok(merged.missing().is_empty().then_some(merged))
 }
 
-/// `case` settling against the reference of its run from above, if it has one; else, for a
-/// prepared layer whose parts are complete without a reference.json, against the parts' own.
-fn settling(case: &Case, profile: Profile, above: Option<FromAbove>, dir: &Path) -> Case {
-    match (above, case.replica_reference_plan(profile)) {
-        (Some(a), _) => case.clone().with_reference(a.reference),
-        (None, Some(_)) => match parts_reference(dir) {
-            Some(r) => case.clone().with_reference(r),
-            None => case.clone(),
-        },
-        (None, None) => case.clone(),
-    }
-}
-
-fn run_ensemble(
-    case: &Case,
-    above: Option<FromAbove>,
-    opts: &RunOptions,
-) -> CliResult<Option<CaseRun>> {
+fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
     let dir = case_dir(opts.out, case);
-    let case = &settling(case, opts.profile, above, &dir);
     let spec = case.spec(opts.profile)?;
     let spec_toml = spec.identity_toml();
     let snapshot = Some(dir.join("end-state.ckpt"));
@@ -295,7 +222,6 @@ fn run_ensemble(
             snapshot,
             start_digest: None,
             start_steady: None,
-            above,
         }));
     }
     let mother = match case.start {
@@ -338,7 +264,6 @@ fn run_ensemble(
         snapshot,
         start_digest: None,
         start_steady: None,
-        above,
     }))
 }
 
@@ -366,23 +291,14 @@ pub fn collect_existing(
                         snapshot: Some(dir.join("state.ckpt")),
                         start_digest: entry.map(|e| e.digest.clone()),
                         start_steady: entry.map(|e| e.steady_at.is_some()),
-                        above: None,
                     })
                 }
                 Start::Scratch | Start::Branched => {
-                    // A prepared layer settled against its run from above (reference.json),
-                    // or against the reference its copied parts carry.
-                    let above = match case.replica_reference_plan(profile) {
-                        Some(plan) => super::reference::existing(case, profile, &plan, &dir)?,
-                        None => None,
-                    };
-                    let case = settling(case, profile, above, &dir);
-                    complete_parts(&dir, &spec_toml, &case)?.map(|acc| CaseRun {
+                    complete_parts(&dir, &spec_toml, case)?.map(|acc| CaseRun {
                         acc,
                         snapshot: Some(dir.join("end-state.ckpt")),
                         start_digest: None,
                         start_steady: None,
-                        above,
                     })
                 }
             })

@@ -121,13 +121,6 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
                 "mother_digest": b.mother_digest, "mother_time": b.mother_time,
                 "kick": b.kick, "branch_time": run.acc.header.settle_time,
             })),
-            "steady_reference": run.acc.header.steady_reference.map(|r| json!({
-                "speed": r.speed, "error": r.error,
-            })),
-            "from_above": run.above.map(|a| json!({
-                "speed": a.reference.speed, "error": a.reference.error,
-                "drift": a.drift, "rose": a.rose(),
-            })),
             "replicas_or_blocks": r.blocks,
             "settled_at": run.acc.blocks.iter().map(|b| b.settled_at).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
@@ -175,13 +168,7 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
             n.summary()
         )));
     }
-    let references: Vec<(String, grains::cg::bracket::FromAbove)> = s
-        .results
-        .iter()
-        .zip(s.runs)
-        .filter_map(|(r, run)| run.above.map(|a| (r.case.name.clone(), a)))
-        .collect();
-    b.extend(super::model_choices::blocks(s.profile, s.fits, &references));
+    b.extend(super::model_choices::blocks(s.profile, s.fits));
 }
 
 /// The fitted laws per geometry, with formal and jackknife errors.
@@ -419,8 +406,7 @@ fn exclusions(results: &[CaseResult], filters: &grains::cg::filters::FilterOptio
     let percent = |x: f64| (1e8 * x).round() / 1e6;
     let head = format!(
         "Exclusions: only blocks that met the steady criterion (kinetic energy and mean \
-         speed; a prepared layer replica's mean speed also within max(tolerance, 2σ) of its \
-         case's run from above) are averaged, and an incline out of momentum balance (bulk −σxy/σyy more \
+         speed) are averaged, and an incline out of momentum balance (bulk −σxy/σyy more \
          than {} % + 2σ from tan θ; for the intruder, in the cells 5 d above its top) or \
          creeping (bulk I < {MIN_INERTIAL:e}) keeps no cell; of the others, only cells within \
          the filters ({}; the silo's distance to a boundary is to its base line, over the \

@@ -14,7 +14,6 @@
 //!   nothing physically and every output says so.
 
 use crate::cg::averaging::AveragingPlan;
-use crate::cg::bracket::Reference;
 use crate::cg::steady::SteadyCriterion;
 use crate::error::EngineError;
 use crate::scene::{SceneKind, SceneSpec};
@@ -171,52 +170,20 @@ impl Case {
     }
 
     /// The simulated time of the whole case, shortest to longest: every replica's settle and
-    /// averaging, a branched case's mother run (from rest until steady, once) and a prepared
-    /// layer's run from above (once).
+    /// averaging, and a branched case's mother run (from rest until steady, once).
     pub fn simulated_time(&self, profile: Profile) -> (f64, f64) {
         let (lo, hi) = self.settle_range();
         let per = |settle: f64| self.replicas as f64 * (settle + self.averaging.average_time);
         let (m_lo, m_hi) = self
             .mother_criterion(profile)
             .map_or((0.0, 0.0), |c| (c.window * c.windows as f64, c.max_settle));
-        let above = self.replica_reference_plan(profile).map_or(0.0, |r| r.time);
-        (per(lo) + m_lo + above, per(hi) + m_hi + above)
-    }
-
-    /// The run from above whose mean speed this layer case's replicas from rest must agree
-    /// with before they count as steady, under `paper` (and `tiny`, so the pipeline test runs
-    /// the path): prepared layer cases only. None under `quick` (its runs start from certified
-    /// states), for the silo, whose discharge settles in tens of time units from either side,
-    /// and for branched cases.
-    pub fn replica_reference_plan(&self, profile: Profile) -> Option<ReferencePlan> {
-        if self.start != Start::Scratch {
-            return None;
-        }
-        let start_speed = self.reference_start_speed()?;
-        match profile {
-            Profile::Quick => None,
-            Profile::Paper => Some(ReferencePlan::standard(start_speed)),
-            // Two spans of 1.2 and a little: the tiny layers' numbers mean nothing.
-            Profile::Tiny => Some(ReferencePlan {
-                start_speed: TINY_START_SPEED,
-                time: 3.0,
-                span: 12,
-                blocks: 6,
-                sample_every: 0.1,
-            }),
-        }
+        (per(lo) + m_lo, per(hi) + m_hi)
     }
 
     /// The run from above a quick layer state from rest must agree with when it is made
     /// (`--make-steady`); None for the silo.
     pub fn steady_state_reference_plan(&self) -> Option<ReferencePlan> {
         self.reference_start_speed().map(ReferencePlan::standard)
-    }
-
-    /// This case with its replicas settling against `reference` (the run from above's).
-    pub fn with_reference(mut self, reference: Reference) -> Case {
-        self.averaging.steady_reference = Some(reference);
-        self
     }
 
     /// The steady criterion used when the steady checkpoints are made (`--make-steady`), with
@@ -250,8 +217,8 @@ impl Case {
     }
 }
 
-/// The run from above of `Case::replica_reference_plan`: started at `start_speed` (`start_speed` of the
-/// scene), run for `time`; its mean speed, sampled every `sample_every`, over the last `span`
+/// The run from above of `Case::steady_state_reference_plan`: started at `start_speed` (the
+/// scene's flowing start), run for `time`; its mean speed, sampled every `sample_every`, over the last `span`
 /// samples in `blocks` blocks is the reference (`grains::cg::bracket::Reference::from_above`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReferencePlan {
@@ -276,9 +243,6 @@ impl ReferencePlan {
         }
     }
 }
-
-/// The tiny profile's layers start their run from above at this surface speed (they are thin).
-pub const TINY_START_SPEED: f64 = 5.0;
 
 /// The longest a layer's steady checkpoint may take from rest under the bracket (the 19.5°
 /// layer needs ~3000 time units; 2500 before the bracket).
@@ -508,20 +472,6 @@ mod tests {
         assert_eq!(silo.mother_criterion(Profile::Paper), None);
         assert_eq!(silo.settle_range(), (30.0, 300.0));
         assert_eq!(silo.simulated_time(Profile::Paper), (26_000.0, 80_000.0));
-        // A prepared layer runs once from above (1200) before its 20 replicas of 300–2500 + 200;
-        // none under quick, and none for a silo started from rest.
-        let layer = paper.iter().find(|c| c.name == "incline-13.5").unwrap();
-        assert_eq!(
-            layer.simulated_time(Profile::Paper),
-            (20.0 * 500.0 + 1200.0, 20.0 * 2700.0 + 1200.0)
-        );
-        assert!(cases(Profile::Quick)
-            .iter()
-            .all(|c| c.replica_reference_plan(Profile::Quick).is_none()));
-        assert!(rest
-            .iter()
-            .filter(|c| c.geometry == SceneKind::Silo)
-            .all(|c| c.replica_reference_plan(Profile::Paper).is_none()));
         // Cases that never branched are left as they were.
         let incline = |cs: &[Case]| {
             cs.iter()
