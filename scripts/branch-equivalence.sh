@@ -12,10 +12,13 @@
 #   flowing: every replica from its own preparation given the Bagnold profile of surface speed
 #            U (--set start_speed=U), settling at least 300 and then until steady, at most 1000
 #            (the paper profile's flowing starts);
-# and the comparison is flowing against prepared. With REFERENCE=V (and REFERENCE_ERROR=E) the
-# prepared replicas are steady only once their mean speed also agrees with V, the case's run from
-# above (--steady-reference; the quick manifest's bracket speed and error), into
-# OUT/CASE-prepared-ref: certified from both sides, as the paper profile's now are. Resumable (rerun the same command); each ensemble
+# and the comparison is flowing against prepared. With REFERENCE=V (and REFERENCE_ERROR=E;
+# incline and intruder only) the prepared replicas are steady only once their mean speed also
+# agrees with V (--steady-reference; e.g. the quick manifest's bracket speed and error, one
+# seed's run from above), into OUT/CASE-prepared-ref: the test that showed one reference per
+# case selects replicas instead of certifying them (docs/performance.md). The comparison goes to
+# OUT/CASE-FIRST-vs-PREPARED (FIRST: branched or flowing; PREPARED: prepared or prepared-ref).
+# Resumable (rerun the same command); each ensemble
 # runs its replicas on THREADS threads (default 1: the two ensembles run one after the other).
 # Usage: scripts/branch-equivalence.sh GRAINS_BINARY OUT_DIR CASE
 #   CASE: silo-10 (branch 50, average 100, w = 2 d) | incline-13.5 | incline-14.5 (branch 120,

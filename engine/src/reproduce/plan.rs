@@ -431,8 +431,8 @@ fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> Averaging
             tolerance,
             max_settle,
         }),
-        // A layer's reference comes from its run from above, once that has run
-        // (`Case::with_reference`).
+        // The window criterion alone: one reference per case would select the replicas
+        // whose bases are like its seed's (docs/performance.md).
         steady_reference: None,
     }
 }
