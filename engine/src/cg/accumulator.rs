@@ -445,19 +445,9 @@ impl Accumulator {
 impl Accumulator {
     /// A format-3 part: replicas from their own preparations (no branch origin).
     fn from_v3(v3: legacy::AccumulatorV3<BlockKind, Block>) -> Accumulator {
-        let h = v3.header;
         Accumulator::from_v4(legacy::AccumulatorV4 {
             header: legacy::HeaderV4 {
-                spec_digest: h.spec_digest,
-                spec_toml: h.spec_toml,
-                ensemble_seed: h.ensemble_seed,
-                grid: h.grid,
-                kind: h.kind,
-                settle_time: h.settle_time,
-                average_time: h.average_time,
-                sample_every: h.sample_every,
-                time_blocks: h.time_blocks,
-                steady: h.steady,
+                v3: v3.header,
                 branch: None,
             },
             blocks: v3.blocks,
@@ -466,7 +456,7 @@ impl Accumulator {
 
     /// A format-4 part: settled by the window criterion alone (no steady reference).
     fn from_v4(v4: legacy::AccumulatorV4<BlockKind, Block, BranchOrigin>) -> Accumulator {
-        let h = v4.header;
+        let (h, branch) = (v4.header.v3, v4.header.branch);
         Accumulator {
             header: Header {
                 spec_digest: h.spec_digest,
@@ -480,7 +470,7 @@ impl Accumulator {
                 time_blocks: h.time_blocks,
                 steady: h.steady,
                 steady_reference: None,
-                branch: h.branch,
+                branch,
             },
             blocks: v4.blocks,
         }

@@ -32,19 +32,11 @@ pub(super) struct AccumulatorV3<Kind, Block> {
     pub blocks: Vec<Block>,
 }
 
-/// The version 4 header: version 3's and the branch origin.
+/// The version 4 header: version 3's fields and the branch origin. (bincode writes a nested
+/// struct as its fields in order, so this is byte for byte version 4's flat header.)
 #[derive(Deserialize)]
 pub(super) struct HeaderV4<Kind, Branch> {
-    pub spec_digest: String,
-    pub spec_toml: String,
-    pub ensemble_seed: u64,
-    pub grid: CgGrid,
-    pub kind: Kind,
-    pub settle_time: f64,
-    pub average_time: f64,
-    pub sample_every: f64,
-    pub time_blocks: u64,
-    pub steady: Option<SteadyCriterion>,
+    pub v3: HeaderV3<Kind>,
     pub branch: Option<Branch>,
 }
 
