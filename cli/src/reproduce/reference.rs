@@ -14,7 +14,7 @@ use crate::runner::{self, RunPlan};
 use grains::cg::bracket::{FromAbove, Reference};
 use grains::reproduce::plan::ReferencePlan;
 use grains::reproduce::{Case, Profile};
-use grains::{SceneSpec, World};
+use grains::World;
 use std::path::Path;
 
 /// |mean velocity| of the mobile grains every `stride` steps (the rows `--series-every` writes,
@@ -24,31 +24,15 @@ struct SpeedSamples {
     samples: Vec<f64>,
 }
 
-/// The mean speed a series row gives (`series_row`'s mean_vx and mean_vy, in the same
-/// operations as the series read back: the reference is the same bits either way).
-fn mean_speed(world: &World) -> f64 {
-    let v = world.particles.mean_velocity();
-    (v.x * v.x + v.y * v.y).sqrt()
-}
-
 impl Observer for SpeedSamples {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
         if world.step.is_multiple_of(self.stride) {
-            self.samples.push(mean_speed(world));
+            // The steady detector's mean speed; the same bits as sqrt(vx² + vy²) of the
+            // series row's mean_vx and mean_vy (the test reads them back).
+            self.samples.push(world.particles.mean_velocity().length());
         }
         Ok(Flow::Continue)
     }
-}
-
-/// The spec of `case`'s run from above under `profile`.
-pub fn spec_from_above(
-    case: &Case,
-    profile: Profile,
-    plan: &ReferencePlan,
-) -> CliResult<SceneSpec> {
-    let mut spec = case.spec(profile)?;
-    spec.set("start_speed", &plan.start_speed.to_string())?;
-    Ok(spec)
 }
 
 /// Runs `case`'s run from above into `dir` (from the start: a rerun makes it over), with
@@ -61,7 +45,8 @@ pub fn run_from_above(
     checkpoint_every: f64,
     rerun_hint: &str,
 ) -> CliResult<FromAbove> {
-    let spec = spec_from_above(case, profile, plan)?;
+    let mut spec = case.spec(profile)?;
+    spec.set("start_speed", &plan.start_speed.to_string())?;
     let label = format!("{} from above", case.name);
     let mut world = spec.build()?;
     let stride = ((plan.sample_every / world.dt()).round() as u64).max(1);
