@@ -7,10 +7,9 @@
 
 use crate::error::{CliError, CliResult};
 use crate::files;
-use grains::cg::fields::Fields;
 use grains::cg::filters::rheology_region;
 use grains::cg::{Accumulator, BlockKind};
-use grains::study::equivalence::{compare, equivalent, MIN_AGREEING};
+use grains::study::equivalence::{compare, equivalent, Ensemble, MIN_AGREEING};
 use grains::SceneSpec;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -49,9 +48,14 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
             "--a and --b are not two ensembles of one case averaged alike: {what}"
         )))
     };
-    // How the replicas start (at rest, flowing, branched) is what such a comparison tests.
-    if !spec_a.at_rest().same_case(&spec_b.at_rest()) {
-        return differ("their scene specs differ (seed and start speed aside)");
+    // How the replicas start (at rest, flowing, branched; on their own bases or one shared)
+    // is what such a comparison tests.
+    if !spec_a
+        .at_rest()
+        .on_own_base()
+        .same_case(&spec_b.at_rest().on_own_base())
+    {
+        return differ("their scene specs differ (seed, start speed and base seed aside)");
     }
     if ha.grid != hb.grid {
         return differ("their coarse-graining grids differ");
@@ -66,43 +70,55 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
         return differ("they are the same ensemble (same header: seed, start and settings)");
     }
     let density = spec_a.material.density;
-    let (fa, fb) = (
-        Fields::from_accumulator(&acc_a, density),
-        Fields::from_accumulator(&acc_b, density),
+    let (ea, eb) = (
+        Ensemble::from_accumulator(&acc_a, density),
+        Ensemble::from_accumulator(&acc_b, density),
     );
     // The cells both ensembles' filters keep (each finds its own free surface).
-    let region: Vec<bool> = rheology_region(&fa, &spec_a)
+    let region: Vec<bool> = rheology_region(&ea.fields, &spec_a)
         .into_iter()
-        .zip(rheology_region(&fb, &spec_b))
+        .zip(rheology_region(&eb.fields, &spec_b))
         .map(|(x, y)| x && y)
         .collect();
     let (na, nb) = (acc_a.blocks.len(), acc_b.blocks.len());
-    let rows = compare(&fa, &fb, &region);
-    let mut csv = String::from("field,cells,means_agree,errors_agree,median_error_ratio\n");
+    let rows = compare(&ea, &eb, &region);
+    let mut csv = String::from(
+        "field,cells,means_agree,errors_agree,errors_agree_brown_forsythe,median_error_ratio\n",
+    );
     println!("ensembles: a = {na} replicas, b = {nb} replicas");
-    println!("field       cells  means agree  errors agree  median e_a/e_b");
+    println!("field       cells  means agree  errors agree (F, BF)  median e_a/e_b");
     for r in &rows {
         writeln!(
             csv,
-            "{},{},{:.4},{:.4},{:.4}",
-            r.name, r.cells, r.means_agree, r.errors_agree, r.median_error_ratio
-        )
-        .expect("string");
-        println!(
-            "{:<10} {:>6}  {:>11.3}  {:>12.3}  {:>14.3}{}",
+            "{},{},{:.4},{:.4},{:.4},{:.4}",
             r.name,
             r.cells,
             r.means_agree,
             r.errors_agree,
+            r.errors_agree_robust,
+            r.median_error_ratio
+        )
+        .expect("string");
+        println!(
+            "{:<10} {:>6}  {:>11.3}  {:>12.3} {:>7.3}  {:>14.3}{}",
+            r.name,
+            r.cells,
+            r.means_agree,
+            r.errors_agree,
+            r.errors_agree_robust,
             r.median_error_ratio,
             if r.passes() { "" } else { "  FAILS" }
         );
+    }
+    if ha.grid.nx == 1 {
+        println!("psi: not compared (a one-column grid: zero by symmetry up to its noise squared)");
     }
     files::create_dir(&a.out)?;
     files::write_atomic(&a.out.join("equivalence.csv"), csv.as_bytes())?;
     println!(
         "equivalent: {} (every field needs at least {:.0}% of its cells inside their 95% bands: \
-         Welch's t for the means, F for the replicas' variances)",
+         Welch's t for the means, F for the replicas' variances; BF, the Brown-Forsythe test, \
+         for comparison)",
         if equivalent(&rows) { "yes" } else { "no" },
         MIN_AGREEING * 100.0
     );

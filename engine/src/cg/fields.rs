@@ -104,11 +104,7 @@ impl Fields {
         let mut error = vec![f64::NAN; cells * NF];
         let mut finite_blocks = vec![if nb == 1 { 1 } else { 0 }; cells * NF];
         if nb >= 2 {
-            let per_block: Vec<Vec<f64>> = acc
-                .blocks
-                .iter()
-                .map(|b| derive(grid, &b.sums, b.samples, density))
-                .collect();
+            let per_block = Fields::per_block(acc, density);
             for k in 0..cells * NF {
                 let vals: Vec<f64> = per_block
                     .iter()
@@ -129,6 +125,17 @@ impl Fields {
             error,
             finite_blocks,
         }
+    }
+}
+
+impl Fields {
+    /// Every block's own fields (value per cell and field, as `value`): what the errors are
+    /// the spread of, and what a comparison of two ensembles' spreads reads.
+    pub fn per_block(acc: &Accumulator, density: f64) -> Vec<Vec<f64>> {
+        acc.blocks
+            .iter()
+            .map(|b| derive(&acc.header.grid, &b.sums, b.samples, density))
+            .collect()
     }
 }
 

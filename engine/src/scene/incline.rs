@@ -1,6 +1,7 @@
 //! `incline` and `intruder`: a layer on a bumpy base of fixed disks, gravity tilted by theta.
 //!
-//! Base rule (drawn from stream 1 of the seed, so it does not depend on the grains): m =
+//! Base rule (drawn from stream 1 of the seed, or of `base_seed` where it is set, so it does not
+//! depend on the grains): m =
 //! round(length / 1.25) fixed disks of diameter d; centre spacings drawn uniform in [1.05, 1.45] d
 //! and rescaled to sum to the period, redrawn until every rescaled spacing lies in [1.0, 1.5] d;
 //! heights uniform in [0, 0.3] d. So base disks never overlap, and every gap between neighbours
@@ -47,6 +48,12 @@ pub struct InclineGeometry {
     /// default, left out of the file and so of every digest) starts the layer at rest.
     #[serde(default, skip_serializing_if = "at_rest")]
     pub start_speed: f64,
+    /// The seed the bumpy base is drawn from; absent (the default, left out of the file and so
+    /// of every digest), the scene's own seed. Set, every seed of an ensemble lays the same base
+    /// and differs only in its grains: the paper's one bumpy base per case with "a different
+    /// initial configuration" per run (docs/scenes.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_seed: Option<u64>,
 }
 
 fn at_rest(speed: &f64) -> bool {
@@ -70,6 +77,7 @@ impl Default for InclineGeometry {
             theta: 19.0,
             length: 25.0,
             start_speed: 0.0,
+            base_seed: None,
         }
     }
 }
@@ -232,7 +240,7 @@ pub fn prepare(
     intruder: Option<&IntruderGeometry>,
     rng: &mut Rng,
 ) -> Result<(Vec<Disk>, Vec<Disk>), EngineError> {
-    let base = base_disks(g, &mut Rng::new(spec.seed, 1));
+    let base = base_disks(g, &mut Rng::new(g.base_seed.unwrap_or(spec.seed), 1));
     let obstacle = intruder.cloned();
     let clear_of_intruder = move |p: DVec2, r: f64| {
         obstacle
@@ -328,6 +336,59 @@ mod tests {
         assert!(b.bodies[mobile..]
             .iter()
             .all(|p| p.vel == glam::DVec2::ZERO));
+    }
+
+    #[test]
+    fn a_base_seed_lays_one_base_under_every_seed_and_is_absent_from_files_that_leave_it_out() {
+        let with_seeds = |seed: &str, base: Option<&str>| {
+            let mut spec = small_incline("0");
+            spec.set("seed", seed).unwrap();
+            if let Some(b) = base {
+                spec.set("base_seed", b).unwrap();
+            }
+            spec
+        };
+        let parts = |spec: &SceneSpec| {
+            let state = spec.build().unwrap().state();
+            let p = state.particles;
+            (
+                p.bodies[..p.n_mobile].to_vec(),
+                p.bodies[p.n_mobile..].to_vec(),
+            )
+        };
+        let (grains_1, base_1) = parts(&with_seeds("1", None));
+        // Two other seeds on seed 1's base: the same base, their own grains.
+        let big = u64::MAX.to_string();
+        for seed in ["2", big.as_str()] {
+            let spec = with_seeds(seed, Some("1"));
+            let (grains, base) = parts(&spec);
+            assert_eq!(base, base_1, "seed {seed}");
+            assert_ne!(grains, grains_1, "seed {seed}");
+            assert!(spec.to_toml().contains("base_seed = 1"));
+            assert_eq!(SceneSpec::from_toml(&spec.to_toml()).unwrap(), spec);
+            // Without it, the seed lays its own base.
+            assert_ne!(parts(&with_seeds(seed, None)).1, base_1, "seed {seed}");
+        }
+        // Any u64 round-trips through the file (replica seeds lie above i64::MAX).
+        let far = with_seeds("2", Some(&big));
+        assert_eq!(SceneSpec::from_toml(&far.to_toml()).unwrap(), far);
+        // Left out, it is in no file or digest: every existing spec keeps its bits.
+        let plain = with_seeds("1", None);
+        assert!(!plain.to_toml().contains("base_seed"));
+        assert!(!plain.identity_toml().contains("base_seed"));
+        // Set to the scene's own seed it lays the same world, but names another case.
+        let explicit = with_seeds("1", Some("1"));
+        assert_eq!(parts(&explicit), parts(&plain));
+        assert!(!explicit.same_identity(&plain));
+        let mut silo = SceneSpec::builtin("silo").unwrap();
+        let e = silo.set("base_seed", "3").unwrap_err().to_string();
+        assert!(e.contains("has no parameter base_seed"), "{e}");
+        let e = plain
+            .clone()
+            .set("base_seed", "-1")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("base_seed"), "{e}");
     }
 
     #[test]

@@ -163,6 +163,10 @@ pub const SET_KEYS: &[(&str, &str)] = &[
         "start_speed",
         "incline/intruder: surface speed of the Bagnold profile the preparation starts with, 0 <= U <= 1000 sqrt(g d) (0 = at rest)",
     ),
+    (
+        "base_seed",
+        "incline/intruder: integer >= 0, the seed the bumpy base is drawn from (default: the scene's seed)",
+    ),
     ("intruder_radius", "intruder: radius in d"),
     (
         "intruder_height",
@@ -282,6 +286,16 @@ impl SceneSpec {
         spec
     }
 
+    /// The spec with its base drawn from its own seed (`base_seed` left out): the same case on
+    /// the bases of its seeds.
+    pub fn on_own_base(&self) -> SceneSpec {
+        let mut spec = self.clone();
+        if let Some(g) = spec.geometry.incline_mut() {
+            g.base_seed = None;
+        }
+        spec
+    }
+
     /// Whether two specs are the same case apart from their seeds (two ensembles of it, or a
     /// mother state and the ensemble branched from it).
     pub fn same_case(&self, other: &SceneSpec) -> bool {
@@ -370,6 +384,9 @@ impl SceneSpec {
                     .incline_mut()
                     .ok_or_else(not_here)?
                     .start_speed = float()?
+            }
+            "base_seed" => {
+                self.geometry.incline_mut().ok_or_else(not_here)?.base_seed = Some(int()?)
             }
             "intruder_radius" => {
                 self.geometry.intruder_mut().ok_or_else(not_here)?.radius = float()?

@@ -20,8 +20,64 @@
 
 use super::distributions::{f_cdf, t_two_sided_coverage, welch_dof};
 use crate::cg::fields::{Fields, F, FIELD_NAMES, NF};
+use crate::cg::Accumulator;
 
-/// The fields compared: density, velocity, pressure and the paper's rheology (μ, I, ψ, f).
+/// An ensemble's fields and each replica's own (the blocks of its accumulator).
+pub struct Ensemble {
+    pub fields: Fields,
+    /// Per replica, its values in `Fields::value`'s layout.
+    pub replicas: Vec<Vec<f64>>,
+}
+
+impl Ensemble {
+    pub fn from_accumulator(acc: &Accumulator, density: f64) -> Ensemble {
+        Ensemble {
+            fields: Fields::from_accumulator(acc, density),
+            replicas: Fields::per_block(acc, density),
+        }
+    }
+
+    /// The finite replica values at index `k` of the value layout.
+    fn values(&self, k: usize) -> Vec<f64> {
+        self.replicas
+            .iter()
+            .map(|v| v[k])
+            .filter(|x| x.is_finite())
+            .collect()
+    }
+}
+
+/// The Brown–Forsythe test's two-sided p-value that two samples have one spread: Student's t
+/// (pooled) on their absolute deviations from their own medians. Unlike the F test it keeps
+/// its level for heavy-tailed values (a quadratic of noise, like ψ in a layer).
+pub fn spread_p_value(a: &[f64], b: &[f64]) -> f64 {
+    let deviations = |x: &[f64]| {
+        let mut s = x.to_vec();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        let median = if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            0.5 * (s[n / 2 - 1] + s[n / 2])
+        };
+        x.iter().map(|v| (v - median).abs()).collect::<Vec<f64>>()
+    };
+    let (za, zb) = (deviations(a), deviations(b));
+    let mean = |z: &[f64]| z.iter().sum::<f64>() / z.len() as f64;
+    let (ma, mb) = (mean(&za), mean(&zb));
+    let ss = |z: &[f64], m: f64| z.iter().map(|v| (v - m) * (v - m)).sum::<f64>();
+    let dof = (za.len() + zb.len() - 2) as f64;
+    let pooled = (ss(&za, ma) + ss(&zb, mb)) / dof;
+    let scale = pooled * (1.0 / za.len() as f64 + 1.0 / zb.len() as f64);
+    if scale == 0.0 {
+        return if ma == mb { 1.0 } else { 0.0 };
+    }
+    let t = (ma - mb).abs() / libm::sqrt(scale);
+    1.0 - t_two_sided_coverage(t, dof)
+}
+
+/// The fields compared: density, velocity, pressure and the paper's rheology (μ, I, ψ, f); ψ
+/// only on grids of more than one column (`compared`).
 pub const COMPARED: [F; 8] = [
     F::Phi,
     F::Vx,
@@ -32,6 +88,17 @@ pub const COMPARED: [F; 8] = [
     F::Psi,
     F::Fluidity,
 ];
+
+/// The fields compared on `grid`. A one-column grid (a layer uniform along x) has ∂/∂x = 0, so
+/// its ψ = (|D'| − |Ω|)/(|D'| + |Ω|) ≈ (∂v_y/∂y / 2 ∂v_x/∂y)² is zero by symmetry up to the square
+/// of its noise (≈ 1e-7 at 14.5°): nothing physical to compare, and values so skewed that the F
+/// test of their spread fails equal ensembles in a third of the cells (docs/performance.md).
+pub fn compared(grid: &crate::cg::CgGrid) -> Vec<F> {
+    COMPARED
+        .into_iter()
+        .filter(|&f| !matches!(f, F::Psi) || grid.nx > 1)
+        .collect()
+}
 
 /// Smallest fraction of a field's cells inside their 95 % bands for the field to pass (95 %
 /// expected when the ensembles agree; the margin allows for the correlation of neighbouring
@@ -50,6 +117,8 @@ pub struct FieldComparison {
     /// Fractions of those cells inside their 95 % bands: for the means and for the errors.
     pub means_agree: f64,
     pub errors_agree: f64,
+    /// The errors' fraction by the Brown–Forsythe test instead of F.
+    pub errors_agree_robust: f64,
     /// Median of e_a / e_b over the cells.
     pub median_error_ratio: f64,
 }
@@ -64,13 +133,14 @@ impl FieldComparison {
 /// cells `region` marks (one flag per cell of the shared grid). Each cell's bands use the
 /// number of replicas that gave it a finite value (a sparse cell near a free surface may lack
 /// some).
-pub fn compare(a: &Fields, b: &Fields, region: &[bool]) -> Vec<FieldComparison> {
+pub fn compare(ens_a: &Ensemble, ens_b: &Ensemble, region: &[bool]) -> Vec<FieldComparison> {
     let tail = 0.5 * (1.0 - BAND);
-    COMPARED
-        .iter()
-        .map(|&f| {
+    let (a, b) = (&ens_a.fields, &ens_b.fields);
+    compared(&a.grid)
+        .into_iter()
+        .map(|f| {
             let mut cells = 0usize;
-            let (mut means, mut errors) = (0usize, 0usize);
+            let (mut means, mut errors, mut robust) = (0usize, 0usize, 0usize);
             let mut ratios = Vec::new();
             for (c, _) in region.iter().enumerate().filter(|(_, &keep)| keep) {
                 let (va, ea, vb, eb) = (a.get(c, f), a.err(c, f), b.get(c, f), b.err(c, f));
@@ -91,6 +161,9 @@ pub fn compare(a: &Fields, b: &Fields, region: &[bool]) -> Vec<FieldComparison> 
                 if (tail..=1.0 - tail).contains(&p) {
                     errors += 1;
                 }
+                if spread_p_value(&ens_a.values(k), &ens_b.values(k)) >= 1.0 - BAND {
+                    robust += 1;
+                }
                 ratios.push(ea / eb);
             }
             ratios.sort_by(f64::total_cmp);
@@ -106,6 +179,7 @@ pub fn compare(a: &Fields, b: &Fields, region: &[bool]) -> Vec<FieldComparison> 
                 cells,
                 means_agree: fraction(means),
                 errors_agree: fraction(errors),
+                errors_agree_robust: fraction(robust),
                 median_error_ratio: ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN),
             }
         })
@@ -125,48 +199,67 @@ mod tests {
 
     const CELLS: usize = 400;
 
-    /// Two ensembles of `n` replicas of one field per cell: replica values drawn around a
-    /// smooth profile with spread `sd_a` / `sd_b`, the second shifted by `shift` spreads.
-    fn ensembles(n: usize, sd_a: f64, sd_b: f64, shift: f64) -> (Fields, Fields) {
+    /// A unit normal: a sum of 12 uniforms minus 6 (to 1e-3 in its tails).
+    fn normal(rng: &mut Rng) -> f64 {
+        (0..12).map(|_| rng.uniform()).sum::<f64>() - 6.0
+    }
+
+    /// An ensemble of `n` replicas of one value per cell: `draw(cell, rng)` gives a replica's.
+    fn ensemble(n: usize, rng: &mut Rng, draw: impl FnMut(usize, &mut Rng) -> f64) -> Ensemble {
+        ensemble_on(1, n, rng, draw)
+    }
+
+    /// `ensemble` on a grid of `nx` columns (CELLS cells in all).
+    fn ensemble_on(
+        nx: u32,
+        n: usize,
+        rng: &mut Rng,
+        mut draw: impl FnMut(usize, &mut Rng) -> f64,
+    ) -> Ensemble {
         let grid = CgGrid {
             period: 1.0,
-            nx: 1,
+            nx,
             y0: 0.0,
-            ny: CELLS as u32,
+            ny: CELLS as u32 / nx,
             dy: 1.0,
         };
-        let mut rng = Rng::new(11, 0);
-        let mut draw = |sd: f64, offset: f64| {
-            let mut value = vec![f64::NAN; CELLS * NF];
-            let mut error = vec![f64::NAN; CELLS * NF];
-            for c in 0..CELLS {
-                let profile = 1.0 + 0.001 * c as f64;
-                let xs: Vec<f64> = (0..n)
-                    .map(|_| {
-                        // A sum of 12 uniforms minus 6: a unit normal to 1e-3 in its tails.
-                        let z: f64 = (0..12).map(|_| rng.uniform()).sum::<f64>() - 6.0;
-                        profile + offset + sd * z
-                    })
-                    .collect();
-                let mean = xs.iter().sum::<f64>() / n as f64;
-                let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
-                for f in COMPARED {
-                    value[c * NF + f as usize] = mean;
-                    error[c * NF + f as usize] = (var / n as f64).sqrt();
+        let mut value = vec![f64::NAN; CELLS * NF];
+        let mut error = vec![f64::NAN; CELLS * NF];
+        let mut replicas = vec![vec![f64::NAN; CELLS * NF]; n];
+        for c in 0..CELLS {
+            let xs: Vec<f64> = (0..n).map(|_| draw(c, rng)).collect();
+            let mean = xs.iter().sum::<f64>() / n as f64;
+            let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
+            for f in COMPARED {
+                let k = c * NF + f as usize;
+                value[k] = mean;
+                error[k] = (var / n as f64).sqrt();
+                for (r, x) in replicas.iter_mut().zip(&xs) {
+                    r[k] = *x;
                 }
             }
-            Fields {
-                grid: grid.clone(),
+        }
+        Ensemble {
+            fields: Fields {
+                grid,
                 samples: 1,
                 blocks: n,
                 finite_blocks: vec![n as u32; value.len()],
                 value,
                 error,
-            }
-        };
-        let a = draw(sd_a, 0.0);
-        let se_b = sd_b / (n as f64).sqrt();
-        let b = draw(sd_b, shift * se_b);
+            },
+            replicas,
+        }
+    }
+
+    /// Two ensembles of `n` replicas drawn normally around a smooth profile with spread `sd_a`
+    /// / `sd_b`, the second shifted by `shift` of its standard errors.
+    fn ensembles(n: usize, sd_a: f64, sd_b: f64, shift: f64) -> (Ensemble, Ensemble) {
+        let mut rng = Rng::new(11, 0);
+        let profile = |c: usize| 1.0 + 0.001 * c as f64;
+        let a = ensemble(n, &mut rng, |c, r| profile(c) + sd_a * normal(r));
+        let offset = shift * sd_b / (n as f64).sqrt();
+        let b = ensemble(n, &mut rng, |c, r| profile(c) + offset + sd_b * normal(r));
         (a, b)
     }
 
@@ -179,6 +272,48 @@ mod tests {
             assert_eq!(f.cells, CELLS);
             assert!(f.means_agree > 0.92 && f.errors_agree > 0.92, "{f:?}");
             assert!((0.8..1.25).contains(&f.median_error_ratio), "{f:?}");
+        }
+    }
+
+    #[test]
+    fn a_layers_psi_is_not_compared_and_a_two_dimensional_flows_is() {
+        let (a, b) = ensembles(8, 0.1, 0.1, 0.0);
+        let names = |c: &[FieldComparison]| c.iter().map(|f| f.name).collect::<Vec<_>>();
+        let layer = compare(&a, &b, &[true; CELLS]);
+        assert_eq!(layer.len(), COMPARED.len() - 1);
+        assert!(!names(&layer).contains(&"psi"), "{:?}", names(&layer));
+        let mut rng = Rng::new(12, 0);
+        let a = ensemble_on(2, 8, &mut rng, |_, r| 1.0 + 0.1 * normal(r));
+        let b = ensemble_on(2, 8, &mut rng, |_, r| 1.0 + 0.1 * normal(r));
+        let flow = compare(&a, &b, &[true; CELLS]);
+        assert_eq!(
+            names(&flow),
+            COMPARED.map(|f| FIELD_NAMES[f as usize]).to_vec()
+        );
+        assert!(equivalent(&flow), "{flow:?}");
+    }
+
+    /// Why a layer's ψ is left out: equal ensembles of a squared noise (ψ's shape there) fail
+    /// the F test of their spreads in far more than 5 % of the cells, because F assumes normal
+    /// values; the Brown–Forsythe test (reported beside it) keeps its level.
+    #[test]
+    fn equal_ensembles_of_a_squared_noise_fail_the_f_test_and_pass_brown_forsythe() {
+        let mut rng = Rng::new(13, 0);
+        let squared = |_: usize, r: &mut Rng| {
+            let z = 1e-3 * normal(r);
+            z * z
+        };
+        let a = ensemble_on(2, 8, &mut rng, squared);
+        let b = ensemble_on(2, 8, &mut rng, squared);
+        for f in compare(&a, &b, &[true; CELLS]) {
+            assert!(f.means_agree > 0.9, "{f:?}");
+            assert!(f.errors_agree < 0.85, "{f:?}");
+            assert!(f.errors_agree_robust > 0.92, "{f:?}");
+        }
+        // On normal values the two tests agree about as often.
+        let (a, b) = ensembles(8, 0.1, 0.1, 0.0);
+        for f in compare(&a, &b, &[true; CELLS]) {
+            assert!(f.errors_agree_robust > 0.92, "{f:?}");
         }
     }
 
