@@ -75,12 +75,8 @@ pub fn print_plan(cases: &[Case], profile: Profile, steady_dir: &Path) -> CliRes
         let core_h = |time: f64| time / dt * spec.n as f64 / rate / 3600.0;
         let (time_lo, time_hi) = c.simulated_time(profile);
         let (lo, hi) = (core_h(time_lo), core_h(time_hi));
-        let settle = match c.mother_criterion(profile) {
-            Some(m) => format!(
-                "{min} +mother {}-{}",
-                m.window * m.windows as f64,
-                m.max_settle
-            ),
+        let settle = match c.mother_time(profile) {
+            Some((m_lo, m_hi)) => format!("{min} +mother {m_lo}-{m_hi}"),
             None => format!("{min}-{max}"),
         };
         lo_total += lo;

@@ -9,7 +9,8 @@ use grains::material::DEFAULT_GAMMA_T;
 use grains::reproduce::analysis::GeometryFits;
 use grains::reproduce::calibrate::CalibrationScan;
 use grains::reproduce::placement::PlacementScan;
-use grains::reproduce::Profile;
+use grains::reproduce::plan::PAPER_BASE_SEED;
+use grains::reproduce::{Profile, Start};
 use grains::SceneKind;
 
 /// The calibration study behind the default γ_t (`grains study calibrate`, docs/calibration.md).
@@ -278,27 +279,59 @@ fn quick_preparation_words(manifest: Option<super::steady_set::Manifest>) -> Str
     words
 }
 
-/// How the ensembles' replicas begin, per scene (`reproduce::plan::branch_time`).
+/// How the ensembles' replicas begin, per scene, or per case where a scene's cases differ
+/// (`reproduce::plan::branch_time`).
 fn preparation_words(profile: Profile) -> String {
-    let (branched, prepared): (Vec<SceneKind>, Vec<SceneKind>) =
-        [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo]
-            .into_iter()
-            .partition(|&k| grains::reproduce::plan::branch_time(profile, k).is_some());
-    let names = |ks: &[SceneKind]| ks.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
+    let cases = grains::reproduce::plan::cases(profile);
+    let kinds = [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo];
+    // The scene's name if all its cases start so, else the names of those that do.
+    let named = |kind: SceneKind, branched: bool| -> Option<String> {
+        let of_kind: Vec<&grains::reproduce::Case> =
+            cases.iter().filter(|c| c.geometry == kind).collect();
+        let these: Vec<&str> = of_kind
+            .iter()
+            .filter(|c| (c.start == Start::Branched) == branched)
+            .map(|c| c.name.as_str())
+            .collect();
+        match these.len() {
+            0 => None,
+            n if n == of_kind.len() => Some(kind.name().to_string()),
+            _ => Some(these.join(", ")),
+        }
+    };
     let mut words = Vec::new();
+    if profile == Profile::Paper {
+        words.push(format!(
+            "every run of a layer case on one bumpy base (base_seed = {PAPER_BASE_SEED}), \
+             varying only its grains"
+        ));
+    }
+    let prepared: Vec<String> = kinds.iter().filter_map(|&k| named(k, false)).collect();
     if !prepared.is_empty() {
         words.push(format!(
             "{}: every replica from its own loose lattice released under gravity",
-            names(&prepared)
+            prepared.join(", ")
         ));
     }
-    for k in branched {
-        let t = grains::reproduce::plan::branch_time(profile, k).expect("branched");
+    for kind in kinds {
+        let (Some(names), Some(first)) = (
+            named(kind, true),
+            cases
+                .iter()
+                .find(|c| c.geometry == kind && c.start == Start::Branched),
+        ) else {
+            continue;
+        };
+        let t = first.averaging.settle_time;
+        let above = if first.mother_reference_plan(profile).is_some() {
+            " and in agreement with a run from above on its base"
+        } else {
+            ""
+        };
         words.push(format!(
-            "{}: one mother run per case from a loose lattice until steady, every replica \
-             branched from it (velocities kicked from the replica's seed) and run {t} time units \
-             before averaging (unless --from-rest)",
-            k.name()
+            "{names}: one mother run per case from a loose lattice until steady{above}, every \
+             replica branched from it (velocities kicked from the replica's seed) and run {t} \
+             time units before averaging (unless --from-rest)"
         ));
     }
     words.join("; ")

@@ -1,16 +1,23 @@
 //! The mother run of a branched case (`Start::Branched`): the case from its own preparation
 //! until its flow meets the paper's steady criterion, in DIR/cases/NAME/mother/ (resumable:
 //! the run driver checkpoints state.ckpt with the steady detector; a rerun goes on from it),
-//! ending in mother.ckpt, from which every replica of the case branches. mother.ckpt carries
-//! the criterion it was run to and whether the flow met it (attachment `mother`): a file made
-//! to another criterion is made anew, and a mother that never became steady is kept, its
-//! replicas then counting as not steady (like prepared replicas that never met the criterion).
+//! ending in mother.ckpt, from which every replica of the case branches. A layer's mother
+//! (`Case::mother_reference_plan`) first runs from above on the same base, in mother/above/
+//! (`reference.rs`, resumable), and is steady only once its mean speed also agrees with that
+//! run's: the window criterion alone passes a layer from rest several per cent short, and
+//! every branch would inherit the deficit. mother.ckpt carries the criterion and reference
+//! plan it was run to, the reference, and whether the flow met them (attachment `mother`): a
+//! file made to other settings is made anew, and a mother that never became steady is kept,
+//! its replicas then counting as not steady (like prepared replicas that never met the
+//! criterion).
 
 use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::runner::{self, RunPlan};
 use grains::branch::{Mother, DEFAULT_KICK};
+use grains::cg::bracket::Reference;
 use grains::cg::steady::{self, SteadyCriterion, SteadyDetector};
+use grains::reproduce::plan::ReferencePlan;
 use grains::reproduce::{Case, Profile};
 use grains::{SceneSpec, World};
 use serde::{Deserialize, Serialize};
@@ -22,6 +29,14 @@ const ATTACHMENT: &str = "mother";
 #[derive(Serialize, Deserialize, PartialEq)]
 struct Made {
     criterion: SteadyCriterion,
+    /// The run from above it had to agree with (absent in a silo's mother, and in files made
+    /// before layers branched).
+    #[serde(default)]
+    above: Option<ReferencePlan>,
+    /// That run's reference speed and error, as f64 bits (JSON's decimals need not read back
+    /// to the same bits).
+    #[serde(default)]
+    reference_bits: Option<[u64; 2]>,
     steady: bool,
 }
 
@@ -46,11 +61,13 @@ pub fn ensure(
     let criterion = case
         .mother_criterion(profile)
         .ok_or_else(|| CliError::Failure(format!("{}: not a branched case", case.name)))?;
+    let above_plan = case.mother_reference_plan(profile);
     let dir = case_dir.join("mother");
     let done = dir.join("mother.ckpt");
+    let hint = "rerun the same `grains reproduce` command: it resumes each case";
     if let Ok(ck) = files::read_checkpoint(&done) {
         let made = ck.attachment(ATTACHMENT).and_then(Made::decode);
-        if let Some(made) = made.filter(|m| m.criterion == criterion) {
+        if let Some(made) = made.filter(|m| m.criterion == criterion && m.above == above_plan) {
             if ck.spec.same_identity(spec) {
                 eprintln!("{}: mother state made before, kept", case.name);
                 return Ok(Mother::new(
@@ -68,6 +85,29 @@ pub fn ensure(
             done.display()
         );
     }
+    let reference: Option<Reference> = match &above_plan {
+        Some(plan) => {
+            let above = super::reference::run_from_above(
+                case,
+                profile,
+                plan,
+                &dir.join("above"),
+                checkpoint_every,
+                false,
+                hint,
+            )?;
+            eprintln!(
+                "{}: from above at start speed {}: mean speed {:.4} ± {:.4}, drift {:+.2} %",
+                case.name,
+                plan.start_speed,
+                above.reference.speed,
+                above.reference.error,
+                100.0 * above.drift
+            );
+            Some(above.reference)
+        }
+        None => None,
+    };
     // A mother run of these settings in progress goes on; anything else starts from rest.
     let running = files::read_checkpoint(&dir.join("state.ckpt"))
         .ok()
@@ -92,12 +132,13 @@ pub fn ensure(
     let plan = RunPlan {
         until_steady: Some(criterion),
         steady_restored: restored,
+        steady_reference: reference,
         ..RunPlan::bare(
             total.saturating_sub(world.step),
             dir.clone(),
             format!("{} mother", case.name),
             checkpoint_every,
-            "rerun the same `grains reproduce` command: it resumes each case",
+            hint,
         )
     };
     let steady = match runner::run(spec, &mut world, &plan, None) {
@@ -105,7 +146,8 @@ pub fn ensure(
         Err(e @ CliError::Interrupted { .. }) => return Err(e),
         Err(CliError::NotSteady(_)) => {
             eprintln!(
-                "{}: the mother run is NOT steady after {} time units: its replicas branch from \
+                "{}: the mother run is NOT steady (by the criterion, and a layer's also by its run \
+                 from above) after {} time units: its replicas branch from \
                  it and count as not steady",
                 case.name, criterion.max_settle
             );
@@ -113,7 +155,12 @@ pub fn ensure(
         }
         Err(e) => return Err(CliError::Failure(format!("{} mother: {e}", case.name))),
     };
-    let made = Made { criterion, steady };
+    let made = Made {
+        criterion,
+        above: above_plan,
+        reference_bits: reference.map(|r| [r.speed.to_bits(), r.error.to_bits()]),
+        steady,
+    };
     files::write_checkpoint(
         &done,
         spec,

@@ -1,14 +1,19 @@
-//! The run from above of a layer case (`Case::steady_state_reference_plan`): the case started
-//! flowing faster than steady (`start_speed`), whose mean speed over the end of the run is the
-//! reference its run from rest must agree with before its quick steady state counts as steady
-//! (`grains::cg::bracket`; `--make-steady`). The reference comes from the mean speeds sampled
-//! in process, the very numbers its series.csv holds.
+//! The run from above of a layer case (`ReferencePlan`): the case started flowing faster than
+//! steady (`start_speed`), whose mean speed over the end of the run is the reference its run
+//! from rest must agree with before it counts as steady (`grains::cg::bracket`). `--make-steady`
+//! runs it for each quick layer state (with a series, from the start); the paper profile runs it
+//! for each branched layer case's mother, in DIR/cases/NAME/mother/above/ (no series,
+//! resumable: the run driver checkpoints state.ckpt with the mean-speed samples so far,
+//! attachment `speed-samples`, and a rerun goes on from it; a finished run gives its reference
+//! again without a step). The reference comes from the mean speeds sampled in process, the
+//! very numbers a series.csv holds.
 //!
-//! Not used for the paper profile's replicas: each lays its own bumpy base and has its own
-//! steady speed, so one run from above per case is no reference for the others
+//! Valid for a case whose runs share one bumpy base (`base_seed`): replicas on their own bases
+//! have their own steady speeds, so one run from above is no reference for them
 //! (docs/performance.md, "One reference per case is not enough").
 
 use crate::error::{CliError, CliResult};
+use crate::files;
 use crate::runner::observers::{Flow, Observer};
 use crate::runner::{self, RunPlan};
 use grains::cg::bracket::{FromAbove, Reference};
@@ -17,8 +22,11 @@ use grains::reproduce::{Case, Profile};
 use grains::World;
 use std::path::Path;
 
+const ATTACHMENT: &str = "speed-samples";
+
 /// |mean velocity| of the mobile grains every `stride` steps (the rows `--series-every` writes,
-/// without the first).
+/// without the first), carried in checkpoints (little-endian f64s) so a resumed run keeps
+/// every sample.
 struct SpeedSamples {
     stride: u64,
     samples: Vec<f64>,
@@ -33,16 +41,23 @@ impl Observer for SpeedSamples {
         }
         Ok(Flow::Continue)
     }
+
+    fn attachment(&self) -> Option<(String, Vec<u8>)> {
+        let bytes = self.samples.iter().flat_map(|x| x.to_le_bytes()).collect();
+        Some((ATTACHMENT.to_string(), bytes))
+    }
 }
 
-/// Runs `case`'s run from above into `dir` (from the start: a rerun makes it over), with
-/// DIR/series.csv (one row per sample: the quick states' manifests name the command).
+/// Runs `case`'s run from above into `dir`. With `series`, DIR/series.csv too (one row per
+/// sample: the quick states' manifests name the command), from the start; without, a run of
+/// this plan in progress in `dir` goes on from its checkpoint.
 pub fn run_from_above(
     case: &Case,
     profile: Profile,
     plan: &ReferencePlan,
     dir: &Path,
     checkpoint_every: f64,
+    series: bool,
     rerun_hint: &str,
 ) -> CliResult<FromAbove> {
     let mut spec = case.spec(profile)?;
@@ -50,24 +65,45 @@ pub fn run_from_above(
     let label = format!("{} from above", case.name);
     let mut world = spec.build()?;
     let stride = ((plan.sample_every / world.dt()).round() as u64).max(1);
+    let total = (plan.time / world.dt()).round() as u64;
+    // Its samples must be this plan's: one every `stride` steps so far, and no further along.
+    let running = (!series)
+        .then(|| files::read_checkpoint(&dir.join("state.ckpt")).ok())
+        .flatten()
+        .filter(|ck| ck.spec.same_identity(&spec))
+        .and_then(|ck| {
+            let bytes = ck.attachment(ATTACHMENT)?;
+            (bytes.len() % 8 == 0).then_some(())?;
+            let samples: Vec<f64> = bytes
+                .chunks_exact(8)
+                .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
+                .collect();
+            let w = World::restore(&ck).ok()?;
+            (w.step <= total && samples.len() as u64 == w.step / stride).then_some((w, samples))
+        });
+    let samples = match running {
+        Some((w, samples)) => {
+            eprintln!("{label}: resumed at t = {:.1}", w.time());
+            world = w;
+            samples
+        }
+        None => Vec::new(),
+    };
     let run = RunPlan {
         files: runner::RunFiles {
             label: label.clone(),
             ..Default::default()
         },
-        series_stride: stride,
+        series_stride: if series { stride } else { 0 },
         ..RunPlan::bare(
-            (plan.time / world.dt()).round() as u64,
+            total.saturating_sub(world.step),
             dir.to_path_buf(),
             label.clone(),
             checkpoint_every,
             rerun_hint,
         )
     };
-    let mut recorder = SpeedSamples {
-        stride,
-        samples: Vec::new(),
-    };
+    let mut recorder = SpeedSamples { stride, samples };
     runner::drive(&spec, &mut world, &run, None, &mut [&mut recorder]).map_err(|e| match e {
         e @ CliError::Interrupted { .. } => e,
         e => CliError::Failure(format!("{label}: {e}")),
@@ -126,11 +162,29 @@ mod tests {
     fn a_run_from_above_gives_the_reference_its_series_gives() {
         let (case, plan) = tiny_layer();
         let dir = tmp("whole");
-        let above = run_from_above(&case, Profile::Tiny, &plan, &dir, 60.0, "-").unwrap();
+        let above = run_from_above(&case, Profile::Tiny, &plan, &dir, 60.0, true, "-").unwrap();
         let speeds = series_speeds(&dir.join("series.csv"));
         assert!(speeds.len() >= 2 * plan.span, "{} samples", speeds.len());
         let from_series = Reference::from_above(&speeds, plan.span, plan.blocks).unwrap();
         assert_eq!(above, from_series);
-        let _ = std::fs::remove_dir_all(dir);
+        // Stopped half way and run on from its checkpoint, it gives the same reference; run
+        // again once finished, it gives it without a step.
+        let parted = tmp("parted");
+        let half = ReferencePlan {
+            time: 0.5 * plan.time,
+            ..plan
+        };
+        // Too short for two spans: no reference yet, but its state and samples are kept.
+        assert!(run_from_above(&case, Profile::Tiny, &half, &parted, 60.0, false, "-").is_err());
+        let again = run_from_above(&case, Profile::Tiny, &plan, &parted, 60.0, false, "-").unwrap();
+        assert_eq!(again, above);
+        let finished = std::fs::read(parted.join("state.ckpt")).unwrap();
+        let once_more =
+            run_from_above(&case, Profile::Tiny, &plan, &parted, 60.0, false, "-").unwrap();
+        assert_eq!(once_more, above);
+        assert_eq!(std::fs::read(parted.join("state.ckpt")).unwrap(), finished);
+        for d in [dir, parted] {
+            let _ = std::fs::remove_dir_all(d);
+        }
     }
 }

@@ -146,6 +146,7 @@ fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
                 &plan,
                 &work,
                 60.0,
+                true,
                 "rerun `--make-steady`: it makes this case over",
             )?;
             eprintln!(

@@ -3,9 +3,11 @@
 //! steady-state detection) and how long they average.
 //!
 //! - `paper`: the paper's replica counts (20, 100, 200) and numerics (k_n = 1e6, t_c/50); an
-//!   ensemble per case (resumable, shardable). Where the scene's equivalence test holds
-//!   (`BRANCH_TIMES`), one mother run per case settles from rest until steady and every replica
-//!   branches from it (`grains::branch`); elsewhere every replica from its own loose preparation.
+//!   ensemble per case (resumable, shardable); every run of a layer case on one bumpy base
+//!   (`PAPER_BASE_SEED`). Where the scene's equivalence test holds (`BRANCH_TIMES`,
+//!   `BRANCH_LAYERS_FROM`), one mother run per case settles from rest until steady (a layer's
+//!   also until it agrees with a run from above on its base) and every replica branches from
+//!   it (`grains::branch`); elsewhere every replica from its own loose preparation.
 //! - `quick`: the fast numerics (k_n = 1e6, t_c/10; docs/numerics-comparison.md), one long run per case
 //!   from a steady checkpoint that ships in `golden/steady/quick/` (made by
 //!   `grains reproduce --profile quick --make-steady`), errors from time blocks, 2 d cells for
@@ -97,20 +99,36 @@ pub enum Start {
 /// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md): three
 /// times the slowest decorrelation time measured there. A scene not listed starts every
 /// replica from its own preparation.
-pub const BRANCH_TIMES: [(SceneKind, f64); 1] = [
+pub const BRANCH_TIMES: [(SceneKind, f64); 3] = [
     // Silo, D_o = 10 d: the grains' heights below 1/e at 16.6, τ_int(v_x) 11.6.
     (SceneKind::Silo, 50.0),
-    // Not the incline (nor the intruder, whose bulk times are the incline's): branched at
-    // 3 × 39.4 from a 14.5° mother, 8 replicas had half the v_x scatter of 8 preparations.
+    // Incline, 14.5°: 3 × τ_int(v_x) = 3 × 39.4 (measured at 13.5°). 8 replicas branched from a
+    // mother on seed 1's base against 8 prepared on that base: equivalent. (Against 8 on their
+    // own bases they were not: the base, not the branching, set the scatter.)
+    (SceneKind::Incline, 120.0),
+    // Intruder: its bulk decorrelation times (35.3 at 18°) are the incline's; not tested on
+    // its own.
+    (SceneKind::Intruder, 120.0),
 ];
 
-/// The branch time of `geometry` under `profile`, if its replicas branch. The tiny profile
-/// branches its silo too (half a time unit), so the pipeline test runs the branched path:
-/// mother run, branched replicas, shards.
-pub fn branch_time(profile: Profile, geometry: SceneKind) -> Option<f64> {
+/// Layer cases below this angle keep their preparations: the equivalence test ran at 14.5°,
+/// and 13.5° relaxes more slowly than it.
+pub const BRANCH_LAYERS_FROM: f64 = 14.5;
+
+/// The one bumpy base every run of a paper-profile layer case stands on (`base_seed`): the
+/// paper's "bumpy base, consisting of randomly placed immovable particles", with runs that
+/// each begin "with a different initial configuration". The seed of the mother run (and of
+/// the builtin scene), so a mother's branches and prepared replicas share it.
+pub const PAPER_BASE_SEED: u64 = 1;
+
+/// The branch time of a case of `geometry` at `parameter` (θ or D_o) under `profile`, if its
+/// replicas branch. The tiny profile branches its silo only (half a time unit), so the
+/// pipeline test runs the branched path: mother run, branched replicas, shards.
+pub fn branch_time(profile: Profile, geometry: SceneKind, parameter: f64) -> Option<f64> {
     match profile {
         Profile::Quick => None,
         Profile::Tiny => (geometry == SceneKind::Silo).then_some(0.5),
+        Profile::Paper if geometry == SceneKind::Incline && parameter < BRANCH_LAYERS_FROM => None,
         Profile::Paper => BRANCH_TIMES
             .iter()
             .find(|(g, _)| *g == geometry)
@@ -158,6 +176,23 @@ impl Case {
             .flatten()
     }
 
+    /// The run from above a branched layer case's mother must agree with before it counts as
+    /// steady (the mother and the run share one base, so its speed is theirs); None for other
+    /// cases and profiles.
+    pub fn mother_reference_plan(&self, profile: Profile) -> Option<ReferencePlan> {
+        (self.start == Start::Branched && profile == Profile::Paper)
+            .then(|| self.steady_state_reference_plan())
+            .flatten()
+    }
+
+    /// The simulated time of a branched case's mother, shortest to longest: its run from
+    /// above, if it has one, and its run from rest until steady.
+    pub fn mother_time(&self, profile: Profile) -> Option<(f64, f64)> {
+        let c = self.mother_criterion(profile)?;
+        let above = self.mother_reference_plan(profile).map_or(0.0, |p| p.time);
+        Some((above + c.window * c.windows as f64, above + c.max_settle))
+    }
+
     /// The settle before averaging, shortest to longest (steady-state detection decides
     /// between): a replica's (a branched one's: its branch time), or a quick run's re-check.
     pub fn settle_range(&self) -> (f64, f64) {
@@ -170,13 +205,11 @@ impl Case {
     }
 
     /// The simulated time of the whole case, shortest to longest: every replica's settle and
-    /// averaging, and a branched case's mother run (from rest until steady, once).
+    /// averaging, and a branched case's mother (`mother_time`, once).
     pub fn simulated_time(&self, profile: Profile) -> (f64, f64) {
         let (lo, hi) = self.settle_range();
         let per = |settle: f64| self.replicas as f64 * (settle + self.averaging.average_time);
-        let (m_lo, m_hi) = self
-            .mother_criterion(profile)
-            .map_or((0.0, 0.0), |c| (c.window * c.windows as f64, c.max_settle));
+        let (m_lo, m_hi) = self.mother_time(profile).unwrap_or((0.0, 0.0));
         (per(lo) + m_lo, per(hi) + m_hi)
     }
 
@@ -220,7 +253,7 @@ impl Case {
 /// The run from above of `Case::steady_state_reference_plan`: started at `start_speed` (the
 /// scene's flowing start), run for `time`; its mean speed, sampled every `sample_every`, over the last `span`
 /// samples in `blocks` blocks is the reference (`grains::cg::bracket::Reference::from_above`).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ReferencePlan {
     pub start_speed: f64,
     pub time: f64,
@@ -310,18 +343,22 @@ pub fn cases(profile: Profile) -> Vec<Case> {
                 Vec::new()
             };
             sets.push((key.to_string(), fmt(p)));
+            if profile == Profile::Paper && geometry != SceneKind::Silo {
+                sets.push(("base_seed".to_string(), PAPER_BASE_SEED.to_string()));
+            }
+            let branch = branch_time(profile, geometry, p);
             out.push(Case {
                 name: format!("{}-{}", geometry.name(), fmt(p)),
                 geometry,
                 parameter: p,
                 sets,
                 replicas: replicas(profile, geometry),
-                start: match (profile, branch_time(profile, geometry)) {
+                start: match (profile, branch) {
                     (Profile::Quick, _) => Start::Steady,
                     (_, Some(_)) => Start::Branched,
                     _ => Start::Scratch,
                 },
-                averaging: match branch_time(profile, geometry) {
+                averaging: match branch {
                     // The mother was steady: a fixed branch time, no detection.
                     Some(t) => AveragingPlan {
                         settle_time: t,
@@ -483,5 +520,60 @@ mod tests {
             incline(&paper).settle_range(),
             incline(&rest).settle_range()
         );
+    }
+
+    #[test]
+    fn paper_layers_share_one_base_and_branch_from_a_mother_certified_from_above() {
+        let paper = cases(Profile::Paper);
+        let find = |name: &str| paper.iter().find(|c| c.name == name).unwrap();
+        for c in paper.iter().filter(|c| c.geometry != SceneKind::Silo) {
+            let spec = c.spec(Profile::Paper).unwrap();
+            assert_eq!(
+                spec.geometry.incline().unwrap().base_seed,
+                Some(PAPER_BASE_SEED),
+                "{}",
+                c.name
+            );
+        }
+        // 13.5°, slower than the tested 14.5°, keeps its preparations (on the shared base).
+        let slow = find("incline-13.5");
+        assert_eq!(slow.start, Start::Scratch);
+        assert_eq!(slow.mother_time(Profile::Paper), None);
+        for name in [
+            "incline-14.5",
+            "incline-19.5",
+            "intruder-18",
+            "intruder-19.5",
+        ] {
+            let c = find(name);
+            assert_eq!(c.start, Start::Branched, "{name}");
+            assert_eq!(c.settle_range(), (120.0, 120.0), "{name}");
+            let above = c.mother_reference_plan(Profile::Paper).expect("from above");
+            assert_eq!(above.time, REFERENCE_TIME);
+            // The run from above (1200), then from rest until steady: 150 to 2500.
+            assert_eq!(
+                c.mother_time(Profile::Paper),
+                Some((1350.0, 3700.0)),
+                "{name}"
+            );
+        }
+        // 20 replicas of 120 + 200 and the mother, once.
+        let c = find("incline-14.5");
+        assert_eq!(c.simulated_time(Profile::Paper), (7750.0, 10_100.0));
+        // The silo's mother has no run from above; no other profile's layers branch.
+        assert_eq!(find("silo-10").mother_reference_plan(Profile::Paper), None);
+        for profile in [Profile::Quick, Profile::Tiny] {
+            assert!(cases(profile)
+                .iter()
+                .filter(|c| c.geometry != SceneKind::Silo)
+                .all(|c| c.start != Start::Branched
+                    && c.spec(profile)
+                        .unwrap()
+                        .geometry
+                        .incline()
+                        .unwrap()
+                        .base_seed
+                        .is_none()));
+        }
     }
 }
