@@ -61,7 +61,28 @@ pub fn ensure(
     let criterion = case
         .mother_criterion(profile)
         .ok_or_else(|| CliError::Failure(format!("{}: not a branched case", case.name)))?;
-    let above_plan = case.mother_reference_plan(profile);
+    let settings = MotherSettings {
+        criterion,
+        above: case.mother_reference_plan(profile),
+    };
+    ensure_with(case, profile, &settings, spec, case_dir, checkpoint_every)
+}
+
+/// What a mother is run to: the steady criterion and, for a layer, the run from above.
+struct MotherSettings {
+    criterion: SteadyCriterion,
+    above: Option<ReferencePlan>,
+}
+
+fn ensure_with(
+    case: &Case,
+    profile: Profile,
+    settings: &MotherSettings,
+    spec: &SceneSpec,
+    case_dir: &Path,
+    checkpoint_every: f64,
+) -> CliResult<Mother> {
+    let (criterion, above_plan) = (settings.criterion, settings.above);
     let dir = case_dir.join("mother");
     let done = dir.join("mother.ckpt");
     let hint = "rerun the same `grains reproduce` command: it resumes each case";
@@ -181,4 +202,82 @@ pub fn ensure(
         DEFAULT_KICK,
         Some(steady),
     )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use grains::reproduce::plan;
+
+    /// The tiny incline as a branched layer: a criterion it meets in a few time units, and a
+    /// run from above of 3 (its reference over the last 1.2, in 6 blocks).
+    fn tiny_layer(start_speed: f64) -> (Case, MotherSettings, SceneSpec) {
+        let case = plan::cases(Profile::Tiny)
+            .into_iter()
+            .find(|c| c.name == "incline-19.5")
+            .expect("a tiny layer");
+        let settings = MotherSettings {
+            criterion: SteadyCriterion {
+                window: 0.5,
+                windows: 2,
+                tolerance: 0.9,
+                max_settle: 3.0,
+            },
+            above: Some(ReferencePlan {
+                start_speed,
+                time: 3.0,
+                span: 12,
+                blocks: 6,
+                sample_every: 0.1,
+            }),
+        };
+        let spec = case.spec(Profile::Tiny).unwrap();
+        (case, settings, spec)
+    }
+
+    fn made(dir: &Path) -> Made {
+        let ck = files::read_checkpoint(&dir.join("mother/mother.ckpt")).unwrap();
+        Made::decode(ck.attachment(ATTACHMENT).unwrap()).unwrap()
+    }
+
+    /// A layer's mother records the run from above it was held to and that run's reference to
+    /// the bit; asked again it is kept, and for another run from above it is made anew.
+    #[test]
+    fn a_layers_mother_is_held_to_its_run_from_above_and_remade_for_another() {
+        let dir = std::env::temp_dir().join(format!("grains-mother-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let (case, settings, spec) = tiny_layer(5.0);
+        let first = ensure_with(&case, Profile::Tiny, &settings, &spec, &dir, 60.0).unwrap();
+        let record = made(&dir);
+        assert_eq!(record.above, settings.above);
+        let alone = dir.join("alone");
+        let plan = settings.above.unwrap();
+        let r = super::super::reference::run_from_above(
+            &case,
+            Profile::Tiny,
+            &plan,
+            &alone,
+            60.0,
+            false,
+            "-",
+        )
+        .unwrap()
+        .reference;
+        assert_eq!(
+            record.reference_bits,
+            Some([r.speed.to_bits(), r.error.to_bits()])
+        );
+        assert!(record.steady);
+        let mother_bytes = std::fs::read(dir.join("mother/mother.ckpt")).unwrap();
+        let again = ensure_with(&case, Profile::Tiny, &settings, &spec, &dir, 60.0).unwrap();
+        assert_eq!(again.origin, first.origin);
+        assert_eq!(
+            std::fs::read(dir.join("mother/mother.ckpt")).unwrap(),
+            mother_bytes
+        );
+        let (_, other, _) = tiny_layer(6.0);
+        ensure_with(&case, Profile::Tiny, &other, &spec, &dir, 60.0).unwrap();
+        assert_eq!(made(&dir).above, other.above);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
