@@ -117,14 +117,6 @@ fn ensure_with(
                 false,
                 hint,
             )?;
-            eprintln!(
-                "{}: from above at start speed {}: mean speed {:.4} ± {:.4}, drift {:+.2} %",
-                case.name,
-                plan.start_speed,
-                above.reference.speed,
-                above.reference.error,
-                100.0 * above.drift
-            );
             Some(above.reference)
         }
         None => None,

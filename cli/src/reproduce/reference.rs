@@ -108,8 +108,17 @@ pub fn run_from_above(
         e @ CliError::Interrupted { .. } => e,
         e => CliError::Failure(format!("{label}: {e}")),
     })?;
-    Reference::from_above(&recorder.samples, plan.span, plan.blocks)
-        .map_err(|e| CliError::Failure(format!("{label}: no reference: {e}")))
+    let above = Reference::from_above(&recorder.samples, plan.span, plan.blocks)
+        .map_err(|e| CliError::Failure(format!("{label}: no reference: {e}")))?;
+    eprintln!(
+        "{}: from above at start speed {}: mean speed {:.4} ± {:.4}, drift {:+.2} %",
+        case.name,
+        plan.start_speed,
+        above.reference.speed,
+        above.reference.error,
+        100.0 * above.drift
+    );
+    Ok(above)
 }
 
 #[cfg(test)]

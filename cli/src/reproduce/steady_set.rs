@@ -149,14 +149,6 @@ fn make_case(case: &Case, out: &Path) -> CliResult<Entry> {
                 true,
                 "rerun `--make-steady`: it makes this case over",
             )?;
-            eprintln!(
-                "{}: from above at start speed {}: mean speed {:.4} ± {:.4}, drift {:+.2} %",
-                case.name,
-                plan.start_speed,
-                above.reference.speed,
-                above.reference.error,
-                100.0 * above.drift
-            );
             Some((plan, above.reference, above.drift))
         }
         None => None,
