@@ -18,6 +18,10 @@
 # seed's run from above), into OUT/CASE-prepared-ref: the test that showed one reference per
 # case selects replicas instead of certifying them (docs/performance.md). The comparison goes to
 # OUT/CASE-FIRST-vs-PREPARED (FIRST: branched or flowing; PREPARED: prepared or prepared-ref).
+# With BASE_SEED=S (incline and intruder) every prepared replica stands on seed S's bumpy base
+# (--set base_seed=S; the shipped quick states are seed 1's, so S=1 puts them on the branched
+# replicas' base), into OUT/CASE-prepared-baseS: the test that made the paper profile's layers
+# branch (docs/performance.md, "One base per case").
 # Resumable (rerun the same command); each ensemble
 # runs its replicas on THREADS threads (default 1: the two ensembles run one after the other).
 # Usage: scripts/branch-equivalence.sh GRAINS_BINARY OUT_DIR CASE
@@ -44,9 +48,13 @@ esac
 common=(--numerics fast --scene "$kind" "${set[@]}" --replicas "$replicas" --average "$average"
   --cg-width "$width" --threads "$threads")
 prepared=prepared
+if [ -n "${BASE_SEED:-}" ]; then
+  settle+=(--set "base_seed=$BASE_SEED")
+  prepared=prepared-base$BASE_SEED
+fi
 if [ -n "${REFERENCE:-}" ]; then
   settle+=(--steady-reference "$REFERENCE" --steady-reference-error "${REFERENCE_ERROR:-0}")
-  prepared=prepared-ref
+  prepared=$prepared-ref
 fi
 if [ "${START:-branched}" = flowing ]; then
   first=flowing

@@ -92,7 +92,8 @@ pub const COMPARED: [F; 8] = [
 /// The fields compared on `grid`. A one-column grid (a layer uniform along x) has ∂/∂x = 0, so
 /// its ψ = (|D'| − |Ω|)/(|D'| + |Ω|) ≈ (∂v_y/∂y / 2 ∂v_x/∂y)² is zero by symmetry up to the square
 /// of its noise (≈ 1e-7 at 14.5°): nothing physical to compare, and values so skewed that the F
-/// test of their spread fails equal ensembles in a third of the cells (docs/performance.md).
+/// test of their spread fails 24–43 % of the cells in every layer comparison made, and 28 % of
+/// equal synthetic ensembles of a squared noise (docs/performance.md).
 pub fn compared(grid: &crate::cg::CgGrid) -> Vec<F> {
     COMPARED
         .into_iter()
