@@ -81,6 +81,14 @@ pub fn remove_stale_temporaries(dir: &Path, owned: impl Fn(&str) -> bool) -> Cli
     Ok(())
 }
 
+/// Removes the file at `path` if there is one.
+pub fn remove_if_present(path: &Path) -> CliResult<()> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io_failure(path, e)),
+        _ => Ok(()),
+    }
+}
+
 /// Creates an output directory (and its parents); a path that exists and is not a directory
 /// is bad input (exit 2), not a failure.
 pub fn create_dir(dir: &Path) -> CliResult<()> {

@@ -15,7 +15,7 @@ use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::runner::{self, RunPlan};
 use grains::branch::{Mother, DEFAULT_KICK};
-use grains::cg::bracket::Reference;
+use grains::cg::bracket::{FromAbove, Reference};
 use grains::cg::steady::{self, SteadyCriterion, SteadyDetector};
 use grains::reproduce::plan::ReferencePlan;
 use grains::reproduce::{Case, Profile};
@@ -33,10 +33,10 @@ struct Made {
     /// before layers branched).
     #[serde(default)]
     above: Option<ReferencePlan>,
-    /// That run's reference speed and error, as f64 bits (JSON's decimals need not read back
-    /// to the same bits).
+    /// That run's reference speed and error and its drift, as f64 bits (JSON's decimals need
+    /// not read back to the same bits).
     #[serde(default)]
-    reference_bits: Option<[u64; 2]>,
+    reference_bits: Option<[u64; 3]>,
     steady: bool,
 }
 
@@ -105,8 +105,10 @@ fn ensure_with(
             case.name,
             done.display()
         );
+        // Its run's last state is no start for another: the new mother runs from rest.
+        files::remove_if_present(&dir.join("state.ckpt"))?;
     }
-    let reference: Option<Reference> = match &above_plan {
+    let above: Option<FromAbove> = match &above_plan {
         Some(plan) => {
             let above = super::reference::run_from_above(
                 case,
@@ -117,27 +119,46 @@ fn ensure_with(
                 false,
                 hint,
             )?;
-            Some(above.reference)
+            if above.rose() {
+                eprintln!(
+                    "{}: the run from above rose over its last span ({:+.2} %): it may not bound \
+                     the steady speed from above, and the mother's agreement with it proves less",
+                    case.name,
+                    100.0 * above.drift
+                );
+            }
+            Some(above)
         }
         None => None,
     };
-    // A mother run of these settings in progress goes on; anything else starts from rest.
+    let reference = above.map(|a| a.reference);
+    // A mother run of these settings in progress goes on: the same spec, a detector of this
+    // criterion, and this reference to the bit (or none); anything else starts from rest, so
+    // a mother's bits never depend on what its directory held before.
+    let same_reference = |ck: &grains::checkpoint::Checkpoint| {
+        let theirs = ck
+            .attachment(grains::cg::bracket::ATTACHMENT)
+            .map(|b| Reference::decode(b).map(|r| r.encode()).ok());
+        theirs.flatten() == reference.map(|r| r.encode())
+    };
     let running = files::read_checkpoint(&dir.join("state.ckpt"))
         .ok()
-        .filter(|ck| ck.spec.same_identity(spec));
+        .filter(|ck| ck.spec.same_identity(spec) && same_reference(ck))
+        .and_then(|ck| {
+            let detector = SteadyDetector::decode(ck.attachment(steady::ATTACHMENT)?).ok()?;
+            let world = World::restore(&ck).ok()?;
+            detector
+                .follows(&criterion, world.dt())
+                .then_some((world, detector))
+        });
     let (mut world, restored) = match running {
-        Some(ck) => {
-            let detector = ck
-                .attachment(steady::ATTACHMENT)
-                .map(SteadyDetector::decode)
-                .transpose()?;
-            let world = World::restore(&ck)?;
+        Some((world, detector)) => {
             eprintln!(
                 "{}: mother run resumed at t = {:.1}",
                 case.name,
                 world.time()
             );
-            (world, detector)
+            (world, Some(detector))
         }
         None => (spec.build()?, None),
     };
@@ -171,7 +192,10 @@ fn ensure_with(
     let made = Made {
         criterion,
         above: above_plan,
-        reference_bits: reference.map(|r| [r.speed.to_bits(), r.error.to_bits()]),
+        reference_bits: above.map(|a| {
+            let r = a.reference;
+            [r.speed.to_bits(), r.error.to_bits(), a.drift.to_bits()]
+        }),
         steady,
     };
     files::write_checkpoint(
@@ -203,7 +227,7 @@ mod tests {
 
     /// The tiny incline as a branched layer: a criterion it meets in a few time units, and a
     /// run from above of 3 (its reference over the last 1.2, in 6 blocks).
-    fn tiny_layer(start_speed: f64) -> (Case, MotherSettings, SceneSpec) {
+    fn tiny_layer(start_speed: f64, tolerance: f64) -> (Case, MotherSettings, SceneSpec) {
         let case = plan::cases(Profile::Tiny)
             .into_iter()
             .find(|c| c.name == "incline-19.5")
@@ -212,7 +236,7 @@ mod tests {
             criterion: SteadyCriterion {
                 window: 0.5,
                 windows: 2,
-                tolerance: 0.9,
+                tolerance,
                 max_settle: 3.0,
             },
             above: Some(ReferencePlan {
@@ -238,13 +262,13 @@ mod tests {
     fn a_layers_mother_is_held_to_its_run_from_above_and_remade_for_another() {
         let dir = std::env::temp_dir().join(format!("grains-mother-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let (case, settings, spec) = tiny_layer(5.0);
+        let (case, settings, spec) = tiny_layer(5.0, 0.9);
         let first = ensure_with(&case, Profile::Tiny, &settings, &spec, &dir, 60.0).unwrap();
         let record = made(&dir);
         assert_eq!(record.above, settings.above);
         let alone = dir.join("alone");
         let plan = settings.above.unwrap();
-        let r = super::super::reference::run_from_above(
+        let a = super::super::reference::run_from_above(
             &case,
             Profile::Tiny,
             &plan,
@@ -253,11 +277,11 @@ mod tests {
             false,
             "-",
         )
-        .unwrap()
-        .reference;
+        .unwrap();
+        let r = a.reference;
         assert_eq!(
             record.reference_bits,
-            Some([r.speed.to_bits(), r.error.to_bits()])
+            Some([r.speed.to_bits(), r.error.to_bits(), a.drift.to_bits()])
         );
         assert!(record.steady);
         let mother_bytes = std::fs::read(dir.join("mother/mother.ckpt")).unwrap();
@@ -267,9 +291,22 @@ mod tests {
             std::fs::read(dir.join("mother/mother.ckpt")).unwrap(),
             mother_bytes
         );
-        let (_, other, _) = tiny_layer(6.0);
-        ensure_with(&case, Profile::Tiny, &other, &spec, &dir, 60.0).unwrap();
+        // Made for a criterion it never meets, it runs to its longest and is kept not steady.
+        let (_, never, _) = tiny_layer(6.0, 1e-12);
+        ensure_with(&case, Profile::Tiny, &never, &spec, &dir, 60.0).unwrap();
+        assert!(!made(&dir).steady);
+        // Asked for other settings again, it is made anew from rest: the mother a fresh
+        // directory gives for them (one steady at an early window), not the last run's state.
+        let (_, other, _) = tiny_layer(7.0, 0.9);
+        let remade = ensure_with(&case, Profile::Tiny, &other, &spec, &dir, 60.0).unwrap();
         assert_eq!(made(&dir).above, other.above);
+        let fresh_dir = dir.join("fresh");
+        let fresh = ensure_with(&case, Profile::Tiny, &other, &spec, &fresh_dir, 60.0).unwrap();
+        assert_eq!(remade.origin, fresh.origin);
+        assert_eq!(
+            std::fs::read(dir.join("mother/mother.ckpt")).unwrap(),
+            std::fs::read(fresh_dir.join("mother/mother.ckpt")).unwrap()
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

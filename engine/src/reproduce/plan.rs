@@ -170,10 +170,19 @@ impl Case {
 
     /// The steady criterion of a branched case's mother run (the one its prepared replicas
     /// would each have met), with its longest allowed run; None for other starts.
+    /// A layer's mother, held also to its run from above, may take as long as the quick
+    /// states made so (`STEADY_GENERATION_MAX`: 19.5° needs ~3000 from rest).
     pub fn mother_criterion(&self, profile: Profile) -> Option<SteadyCriterion> {
-        (self.start == Start::Branched)
+        let c = (self.start == Start::Branched)
             .then(|| averaging(profile, self.geometry, self.parameter).steady)
-            .flatten()
+            .flatten()?;
+        Some(match self.mother_reference_plan(profile) {
+            Some(_) => SteadyCriterion {
+                max_settle: STEADY_GENERATION_MAX,
+                ..c
+            },
+            None => c,
+        })
     }
 
     /// The run from above a branched layer case's mother must agree with before it counts as
@@ -550,16 +559,16 @@ mod tests {
             assert_eq!(c.settle_range(), (120.0, 120.0), "{name}");
             let above = c.mother_reference_plan(Profile::Paper).expect("from above");
             assert_eq!(above.time, REFERENCE_TIME);
-            // The run from above (1200), then from rest until steady: 150 to 2500.
+            // The run from above (1200), then from rest until steady: 150 to 5000.
             assert_eq!(
                 c.mother_time(Profile::Paper),
-                Some((1350.0, 3700.0)),
+                Some((1350.0, 6200.0)),
                 "{name}"
             );
         }
         // 20 replicas of 120 + 200 and the mother, once.
         let c = find("incline-14.5");
-        assert_eq!(c.simulated_time(Profile::Paper), (7750.0, 10_100.0));
+        assert_eq!(c.simulated_time(Profile::Paper), (7750.0, 12_600.0));
         // The silo's mother has no run from above; no other profile's layers branch.
         assert_eq!(find("silo-10").mother_reference_plan(Profile::Paper), None);
         for profile in [Profile::Quick, Profile::Tiny] {

@@ -49,8 +49,13 @@ impl Ensemble {
 
 /// The Brown–Forsythe test's two-sided p-value that two samples have one spread: Student's t
 /// (pooled) on their absolute deviations from their own medians. Unlike the F test it keeps
-/// its level for heavy-tailed values (a quadratic of noise, like ψ in a layer).
+/// its level for heavy-tailed values (a quadratic of noise, like ψ in a layer). NaN with fewer
+/// than 3 values on a side (2 values lie at equal distances from their median: no spread to
+/// test).
 pub fn spread_p_value(a: &[f64], b: &[f64]) -> f64 {
+    if a.len() < 3 || b.len() < 3 {
+        return f64::NAN;
+    }
     let deviations = |x: &[f64]| {
         let mut s = x.to_vec();
         s.sort_by(f64::total_cmp);
@@ -118,7 +123,8 @@ pub struct FieldComparison {
     /// Fractions of those cells inside their 95 % bands: for the means and for the errors.
     pub means_agree: f64,
     pub errors_agree: f64,
-    /// The errors' fraction by the Brown–Forsythe test instead of F.
+    /// The errors' fraction by the Brown–Forsythe test instead of F, over the cells with 3
+    /// replicas or more on each side (NaN if none).
     pub errors_agree_robust: f64,
     /// Median of e_a / e_b over the cells.
     pub median_error_ratio: f64,
@@ -141,7 +147,8 @@ pub fn compare(ens_a: &Ensemble, ens_b: &Ensemble, region: &[bool]) -> Vec<Field
         .into_iter()
         .map(|f| {
             let mut cells = 0usize;
-            let (mut means, mut errors, mut robust) = (0usize, 0usize, 0usize);
+            let (mut means, mut errors) = (0usize, 0usize);
+            let (mut robust, mut robust_cells) = (0usize, 0usize);
             let mut ratios = Vec::new();
             for (c, _) in region.iter().enumerate().filter(|(_, &keep)| keep) {
                 let (va, ea, vb, eb) = (a.get(c, f), a.err(c, f), b.get(c, f), b.err(c, f));
@@ -162,8 +169,10 @@ pub fn compare(ens_a: &Ensemble, ens_b: &Ensemble, region: &[bool]) -> Vec<Field
                 if (tail..=1.0 - tail).contains(&p) {
                     errors += 1;
                 }
-                if spread_p_value(&ens_a.values(k), &ens_b.values(k)) >= 1.0 - BAND {
-                    robust += 1;
+                let spread = spread_p_value(&ens_a.values(k), &ens_b.values(k));
+                if !spread.is_nan() {
+                    robust_cells += 1;
+                    robust += usize::from(spread >= 1.0 - BAND);
                 }
                 ratios.push(ea / eb);
             }
@@ -180,7 +189,11 @@ pub fn compare(ens_a: &Ensemble, ens_b: &Ensemble, region: &[bool]) -> Vec<Field
                 cells,
                 means_agree: fraction(means),
                 errors_agree: fraction(errors),
-                errors_agree_robust: fraction(robust),
+                errors_agree_robust: if robust_cells == 0 {
+                    f64::NAN
+                } else {
+                    robust as f64 / robust_cells as f64
+                },
                 median_error_ratio: ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN),
             }
         })
@@ -311,11 +324,17 @@ mod tests {
             assert!(f.errors_agree < 0.85, "{f:?}");
             assert!(f.errors_agree_robust > 0.92, "{f:?}");
         }
-        // On normal values the two tests agree about as often.
+        // On normal values both keep their level.
         let (a, b) = ensembles(8, 0.1, 0.1, 0.0);
         for f in compare(&a, &b, &[true; CELLS]) {
-            assert!(f.errors_agree_robust > 0.92, "{f:?}");
+            assert!(
+                f.errors_agree > 0.92 && f.errors_agree_robust > 0.92,
+                "{f:?}"
+            );
         }
+        // With 2 replicas a side there is no spread to test.
+        assert!(spread_p_value(&[1.0, 2.0], &[1.0, 2.0, 3.0]).is_nan());
+        assert_eq!(spread_p_value(&[1.0, 2.0, 4.0], &[1.0, 2.0, 4.0]), 1.0);
     }
 
     #[test]
