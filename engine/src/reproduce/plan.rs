@@ -99,16 +99,16 @@ pub enum Start {
 /// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md): three
 /// times the slowest decorrelation time measured there. A scene not listed starts every
 /// replica from its own preparation.
-pub const BRANCH_TIMES: [(SceneKind, f64); 3] = [
+pub const BRANCH_TIMES: [(SceneKind, f64); 2] = [
     // Silo, D_o = 10 d: the grains' heights below 1/e at 16.6, τ_int(v_x) 11.6.
     (SceneKind::Silo, 50.0),
     // Incline, 14.5°: 3 × τ_int(v_x) = 3 × 39.4 (measured at 13.5°). 8 replicas branched from a
     // mother on seed 1's base against 8 prepared on that base: equivalent. (Against 8 on their
     // own bases they were not: the base, not the branching, set the scatter.)
     (SceneKind::Incline, 120.0),
-    // Intruder: its bulk decorrelation times (35.3 at 18°) are the incline's; not tested on
-    // its own.
-    (SceneKind::Intruder, 120.0),
+    // Not the intruder: at 18°, on one base, 8 branched 120 and 300 from its certified state
+    // kept its speed (bulk v_x 10.5, sd 0.10) against 8 prepared at 9.9 (sd 0.26): not
+    // equivalent, and which side is steady is not yet known (docs/performance.md).
 ];
 
 /// Layer cases below this angle keep their preparations: the equivalence test ran at 14.5°,
@@ -544,16 +544,13 @@ mod tests {
                 c.name
             );
         }
-        // 13.5°, slower than the tested 14.5°, keeps its preparations (on the shared base).
-        let slow = find("incline-13.5");
-        assert_eq!(slow.start, Start::Scratch);
-        assert_eq!(slow.mother_time(Profile::Paper), None);
-        for name in [
-            "incline-14.5",
-            "incline-19.5",
-            "intruder-18",
-            "intruder-19.5",
-        ] {
+        // 13.5°, slower than the tested 14.5°, and the intruder, which failed the test, keep
+        // their preparations (on the shared base).
+        for name in ["incline-13.5", "intruder-18", "intruder-19.5"] {
+            assert_eq!(find(name).start, Start::Scratch, "{name}");
+            assert_eq!(find(name).mother_time(Profile::Paper), None, "{name}");
+        }
+        for name in ["incline-14.5", "incline-19.5"] {
             let c = find(name);
             assert_eq!(c.start, Start::Branched, "{name}");
             assert_eq!(c.settle_range(), (120.0, 120.0), "{name}");
