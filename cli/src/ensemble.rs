@@ -28,11 +28,22 @@ pub struct EnsemblePlan {
     pub checkpoint_every: f64,
     /// Keep the end state of the shard's first replica as DIR/end-state.ckpt (for snapshots).
     pub keep_end_state: bool,
-    /// Start over the replicas of this shard that were made with other settings.
-    pub restart: bool,
+    /// What to do with this shard's replica files made with other settings.
+    pub stale: StaleReplicas,
     /// Branch every replica from this mother state (the averaging plan's settle is then the
     /// branch time) instead of preparing each.
     pub mother: Option<grains::branch::Mother>,
+}
+
+/// This shard's replica files made with other settings (another spec, averaging plan or
+/// mother): never reused or resumed under this ensemble's identity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StaleReplicas {
+    /// Refused; the error ends with this advice (what the calling command offers).
+    Refuse(&'static str),
+    /// Removed, and those replicas run anew (`--restart`; a reproduce case whose mother was
+    /// made anew, from which its old replicas did not branch).
+    Restart,
 }
 
 /// What one replica cost in this invocation.
@@ -85,13 +96,14 @@ fn stored_identity(path: &Path) -> Option<Header> {
         .map(|a| a.acc.header)
 }
 
-/// Refuses (or, with `restart`, removes) this shard's replica files made with other settings:
-/// they would otherwise be reused as if this command had made them, or resumed under it.
+/// Refuses (or, with `StaleReplicas::Restart`, removes) this shard's replica files made with
+/// other settings: they would otherwise be reused as if this command had made them, or resumed
+/// under it.
 fn check_identity(
     dir: &Path,
     range: &Range<u64>,
     identity: &Header,
-    restart: bool,
+    stale: StaleReplicas,
 ) -> CliResult<()> {
     for k in range.clone() {
         let (ckpt, acc) = replica_paths(dir, k);
@@ -107,13 +119,15 @@ fn check_identity(
             if differences.is_empty() {
                 continue;
             }
-            if restart {
-                std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
-                continue;
-            }
+            let advice = match stale {
+                StaleReplicas::Restart => {
+                    std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
+                    continue;
+                }
+                StaleReplicas::Refuse(advice) => advice,
+            };
             return Err(CliError::BadInput(format!(
-                "{} was made with other settings ({}): rerun with the original settings, use \
-                 another --out, or add --restart to start this shard's replicas over",
+                "{} was made with other settings ({}): {advice}",
                 path.display(),
                 differences.join("; ")
             )));
@@ -151,7 +165,7 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     files::remove_stale_temporaries(&dir, |name| {
         replica_index(name).is_some_and(|k| range.contains(&k))
     })?;
-    check_identity(&dir, &range, &identity, plan.restart)?;
+    check_identity(&dir, &range, &identity, plan.stale)?;
     if range.is_empty() {
         // More shards than replicas: this one has nothing to run and no part to write.
         eprintln!(

@@ -110,7 +110,14 @@ pub fn run(a: EnsembleArgs) -> CliResult<()> {
         out: a.out,
         checkpoint_every: a.checkpoint_every,
         keep_end_state: false,
-        restart: a.restart,
+        stale: if a.restart {
+            crate::ensemble::StaleReplicas::Restart
+        } else {
+            crate::ensemble::StaleReplicas::Refuse(
+                "rerun with the original settings, use another --out, or add --restart to start \
+                 this shard's replicas over",
+            )
+        },
         mother,
     })
 }

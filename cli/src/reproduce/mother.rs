@@ -50,6 +50,13 @@ impl Made {
     }
 }
 
+/// A case's mother, and whether it replaced one made for other settings (whose replicas did
+/// not branch from this one).
+pub struct Ensured {
+    pub mother: Mother,
+    pub replaced: bool,
+}
+
 /// The mother of `case` (made, resumed or reused from `case_dir/mother/`).
 pub fn ensure(
     case: &Case,
@@ -57,7 +64,7 @@ pub fn ensure(
     spec: &SceneSpec,
     case_dir: &Path,
     checkpoint_every: f64,
-) -> CliResult<Mother> {
+) -> CliResult<Ensured> {
     let criterion = case
         .mother_criterion(profile)
         .ok_or_else(|| CliError::Failure(format!("{}: not a branched case", case.name)))?;
@@ -81,23 +88,28 @@ fn ensure_with(
     spec: &SceneSpec,
     case_dir: &Path,
     checkpoint_every: f64,
-) -> CliResult<Mother> {
+) -> CliResult<Ensured> {
     let (criterion, above_plan) = (settings.criterion, settings.above);
     let dir = case_dir.join("mother");
     let done = dir.join("mother.ckpt");
     let hint = "rerun the same `grains reproduce` command: it resumes each case";
+    let mut replaced = false;
     if let Ok(ck) = files::read_checkpoint(&done) {
         let made = ck.attachment(ATTACHMENT).and_then(Made::decode);
         if let Some(made) = made.filter(|m| m.criterion == criterion && m.above == above_plan) {
             if ck.spec.same_identity(spec) {
                 eprintln!("{}: mother state made before, kept", case.name);
-                return Ok(Mother::new(
+                let mother = Mother::new(
                     spec,
                     &ck.spec,
                     ck.body.state,
                     DEFAULT_KICK,
                     Some(made.steady),
-                )?);
+                )?;
+                return Ok(Ensured {
+                    mother,
+                    replaced: false,
+                });
             }
         }
         eprintln!(
@@ -107,6 +119,7 @@ fn ensure_with(
         );
         // Its run's last state is no start for another: the new mother runs from rest.
         files::remove_if_present(&dir.join("state.ckpt"))?;
+        replaced = true;
     }
     let above: Option<FromAbove> = match &above_plan {
         Some(plan) => {
@@ -211,13 +224,8 @@ fn ensure_with(
             world.time()
         );
     }
-    Ok(Mother::new(
-        spec,
-        spec,
-        world.state(),
-        DEFAULT_KICK,
-        Some(steady),
-    )?)
+    let mother = Mother::new(spec, spec, world.state(), DEFAULT_KICK, Some(steady))?;
+    Ok(Ensured { mother, replaced })
 }
 
 #[cfg(test)]
@@ -257,13 +265,15 @@ mod tests {
     }
 
     /// A layer's mother records the run from above it was held to and that run's reference to
-    /// the bit; asked again it is kept, and for another run from above it is made anew.
+    /// the bit; asked again it is kept, and for another run from above it is made anew (and says
+    /// it replaced one, so that the replicas of the old one start over).
     #[test]
     fn a_layers_mother_is_held_to_its_run_from_above_and_remade_for_another() {
         let dir = std::env::temp_dir().join(format!("grains-mother-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let (case, settings, spec) = tiny_layer(5.0, 0.9);
         let first = ensure_with(&case, Profile::Tiny, &settings, &spec, &dir, 60.0).unwrap();
+        assert!(!first.replaced, "nothing to replace in a new directory");
         let record = made(&dir);
         assert_eq!(record.above, settings.above);
         let alone = dir.join("alone");
@@ -286,14 +296,19 @@ mod tests {
         assert!(record.steady);
         let mother_bytes = std::fs::read(dir.join("mother/mother.ckpt")).unwrap();
         let again = ensure_with(&case, Profile::Tiny, &settings, &spec, &dir, 60.0).unwrap();
-        assert_eq!(again.origin, first.origin);
+        assert!(!again.replaced, "kept, so its replicas stay");
+        assert_eq!(again.mother.origin, first.mother.origin);
         assert_eq!(
             std::fs::read(dir.join("mother/mother.ckpt")).unwrap(),
             mother_bytes
         );
         // Made for a criterion it never meets, it runs to its longest and is kept not steady.
         let (_, never, _) = tiny_layer(6.0, 1e-12);
-        ensure_with(&case, Profile::Tiny, &never, &spec, &dir, 60.0).unwrap();
+        let never_steady = ensure_with(&case, Profile::Tiny, &never, &spec, &dir, 60.0).unwrap();
+        assert!(
+            never_steady.replaced,
+            "the first mother's replicas must start over"
+        );
         assert!(!made(&dir).steady);
         // Asked for other settings again, it is made anew from rest: the mother a fresh
         // directory gives for them (one steady at an early window), not the last run's state.
@@ -302,7 +317,8 @@ mod tests {
         assert_eq!(made(&dir).above, other.above);
         let fresh_dir = dir.join("fresh");
         let fresh = ensure_with(&case, Profile::Tiny, &other, &spec, &fresh_dir, 60.0).unwrap();
-        assert_eq!(remade.origin, fresh.origin);
+        assert!(remade.replaced && !fresh.replaced);
+        assert_eq!(remade.mother.origin, fresh.mother.origin);
         assert_eq!(
             std::fs::read(dir.join("mother/mother.ckpt")).unwrap(),
             std::fs::read(fresh_dir.join("mother/mother.ckpt")).unwrap()

@@ -8,7 +8,7 @@
 //!   shard makes the same bits, or takes a mother.ckpt copied there).
 
 use super::steady_set::{self, Manifest};
-use crate::ensemble::{self, EnsemblePlan};
+use crate::ensemble::{self, EnsemblePlan, StaleReplicas};
 use crate::error::{CliError, CliResult};
 use crate::runner::{self, RunPlan};
 use grains::cg::averaging::ATTACHMENT;
@@ -224,7 +224,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
             start_steady: None,
         }));
     }
-    let mother = match case.start {
+    let ensured = match case.start {
         Start::Branched => Some(super::mother::ensure(
             case,
             opts.profile,
@@ -234,6 +234,21 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
         )?),
         _ => None,
     };
+    // Replicas branched from a mother since replaced are not this case's: they run anew.
+    // Any other replica of other settings is refused (it is not reproduce's to discard).
+    let stale = if ensured.as_ref().is_some_and(|e| e.replaced) {
+        eprintln!(
+            "{}: replicas branched from the replaced mother start over",
+            case.name
+        );
+        StaleReplicas::Restart
+    } else {
+        StaleReplicas::Refuse(
+            "rerun with the settings that made it, use another --out, or delete the case's \
+             directory to run the case anew",
+        )
+    };
+    let mother = ensured.map(|e| e.mother);
     eprintln!(
         "{}: {} replicas, shard {}/{}",
         case.name, case.replicas, opts.shard.index, opts.shard.count
@@ -246,7 +261,7 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
         out: dir.clone(),
         checkpoint_every: opts.checkpoint_every,
         keep_end_state: true,
-        restart: false,
+        stale,
         mother,
     })?;
     let acc = complete_parts(&dir, &spec_toml, case)?;

@@ -110,6 +110,11 @@ impl SteadyDetector {
                 "a time >= settle",
             ));
         }
+        // The criterion is tested at window ends only, so the deadline is one: the window end
+        // nearest max_settle (a deadline a few rounded steps past an end would let a run go on
+        // settling for almost a whole window more), and not before the first test.
+        let nearest_end = libm::round(max_steps as f64 / window_steps as f64) as u64;
+        let first_test = min_settle_steps.div_ceil(window_steps);
         Ok(SteadyDetector {
             window_steps,
             windows: c.windows,
@@ -117,7 +122,7 @@ impl SteadyDetector {
             start_step,
             sample_stride: sample_stride.max(1),
             earliest_step: start_step + min_settle_steps,
-            deadline_step: start_step + max_steps,
+            deadline_step: start_step + nearest_end.max(first_test) * window_steps,
             window_sum: 0.0,
             speed_sum: 0.0,
             window_samples: 0,
@@ -315,6 +320,31 @@ mod tests {
         let verdicts: Vec<Detection> = (1..=5).map(|s| d.sample(s, s as f64, 1.0, true)).collect();
         assert_eq!(verdicts[4], Detection::GaveUp);
         assert!(verdicts[..4].iter().all(|v| *v == Detection::Settling));
+    }
+
+    /// Windows of 50 time units, max_settle 250, dt 2.9: windows of 17 steps, and 250 is 86
+    /// steps, one past the 5th window end. Tested at window ends only, a deadline of 86 would
+    /// give up at the 6th end, 50 time units late; it gives up at the 5th. It never gives up
+    /// before the first window end of the minimum settle.
+    #[test]
+    fn a_drifting_run_gives_up_at_the_window_end_nearest_max_settle() {
+        let c = SteadyCriterion {
+            window: 50.0,
+            windows: 2,
+            tolerance: 0.01,
+            max_settle: 250.0,
+        };
+        let dt = 2.9;
+        let mut d = SteadyDetector::new(&c, dt, 0, 0, 1).unwrap();
+        assert_eq!((d.window_steps, libm::round(250.0 / dt) as u64), (17, 86));
+        let ends: Vec<(u64, Detection)> = (1..=10)
+            .map(|k| (k * 17, d.sample(k * 17, 1.0, k as f64, true)))
+            .collect();
+        let gave_up = ends.iter().find(|(_, v)| *v != Detection::Settling);
+        assert_eq!(gave_up, Some(&(85, Detection::GaveUp)));
+        // A minimum settle past the nearest end: the deadline is the first end after it.
+        let late = SteadyDetector::new(&c, dt, 0, 86, 1).unwrap();
+        assert_eq!(late.deadline_step, 102);
     }
 
     #[test]
