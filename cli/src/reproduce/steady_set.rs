@@ -317,6 +317,23 @@ pub fn load(case: &Case, dir: &Path, manifest: &Manifest) -> CliResult<(SceneSpe
 mod tests {
     use super::*;
 
+    /// The paper profile's intruder settle (`plan::INTRUDER_CERTIFIED_FROM_REST`) is read off
+    /// the shipped quick states: each time there is its state's `steady_at`, to the step.
+    #[test]
+    fn the_intruder_settle_table_is_the_shipped_states_certified_times() {
+        let manifest = shipped().unwrap();
+        for (theta, certified) in grains::reproduce::plan::INTRUDER_CERTIFIED_FROM_REST {
+            let name = format!("intruder-{theta}");
+            let entry = manifest
+                .checkpoint
+                .iter()
+                .find(|e| e.case == name)
+                .unwrap_or_else(|| panic!("{name} ships"));
+            let at = entry.steady_at.expect("certified");
+            assert!((at - certified).abs() < 0.01, "{name}: {at} shipped");
+        }
+    }
+
     #[test]
     fn a_bracket_says_why_its_runs_may_not_enclose_the_steady_speed() {
         let b = |drift: f64, gap: f64| Bracket {

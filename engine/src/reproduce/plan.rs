@@ -106,9 +106,10 @@ pub const BRANCH_TIMES: [(SceneKind, f64); 2] = [
     // mother on seed 1's base against 8 prepared on that base: equivalent. (Against 8 on their
     // own bases they were not: the base, not the branching, set the scatter.)
     (SceneKind::Incline, 120.0),
-    // Not the intruder: at 18°, on one base, 8 branched 120 and 300 from its certified state
-    // kept its speed (bulk v_x 10.5, sd 0.10) against 8 prepared at 9.9 (sd 0.26): not
-    // equivalent, and which side is steady is not yet known (docs/performance.md).
+    // Not the intruder: at 18°, on one base, 8 branched 120 (and 300) from its certified state
+    // kept its speed (bulk v_x 10.47, sd 0.10) against 8 prepared and settled 2500 (10.28, sd
+    // 0.20): not equivalent. Its mean speed wanders by ±1.5 % over hundreds of time units,
+    // and the branches share their mother's excursion (docs/performance.md).
 ];
 
 /// Layer cases below this angle keep their preparations: the equivalence test ran at 14.5°,
@@ -444,6 +445,33 @@ fn replicas(profile: Profile, geometry: SceneKind) -> u64 {
 pub const SLOW_LAYER_ANGLE: f64 = 15.0;
 pub const SLOW_LAYER_AVERAGE: f64 = 2000.0;
 
+/// How long the shipped quick intruder states took from rest to agree with their runs from
+/// above (golden/steady/quick/manifest.toml, `steady_at`; same k_n as the paper profile), by θ.
+pub const INTRUDER_CERTIFIED_FROM_REST: [(f64, f64); 3] =
+    [(18.0, 1000.0), (19.0, 1300.0), (19.5, 1650.0)];
+
+/// A paper-profile intruder replica settles at least this multiple of its case's certified
+/// time from rest before the window criterion may stop it, and at most 1000 more. Measured at
+/// 18° on one base (docs/performance.md, "The intruder from rest"): replicas the criterion
+/// alone stopped at 750–1050 sat 3.8 % below the same replicas settled 2500 in bulk v_x;
+/// settled at least 1500 (1.5 × 1000) they are equivalent to those.
+pub const INTRUDER_SETTLE_FACTOR: f64 = 1.5;
+
+/// (minimum, maximum) settle of a paper-profile intruder replica at θ: the factor times the
+/// certified time, up to whole windows of 50.
+fn intruder_settle(theta: f64) -> (f64, f64) {
+    // An angle not in the table (none of the paper's): the slowest one's.
+    let slowest = INTRUDER_CERTIFIED_FROM_REST
+        .iter()
+        .fold(0.0f64, |m, &(_, c)| m.max(c));
+    let certified = INTRUDER_CERTIFIED_FROM_REST
+        .iter()
+        .find(|(t, _)| *t == theta)
+        .map_or(slowest, |&(_, c)| c);
+    let min = 50.0 * libm::ceil(INTRUDER_SETTLE_FACTOR * certified / 50.0);
+    (min, min + 1000.0)
+}
+
 fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> AveragingPlan {
     let silo = geometry == SceneKind::Silo;
     let slow = geometry == SceneKind::Incline && parameter < SLOW_LAYER_ANGLE;
@@ -454,6 +482,10 @@ fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> Averaging
         Profile::Quick if slow => (0.0, 20.0, 3, 0.05, 200.0, SLOW_LAYER_AVERAGE, 10),
         Profile::Quick => (0.0, 20.0, 3, 0.05, 200.0, 500.0, 10),
         Profile::Paper if silo => (20.0, 10.0, 3, 0.03, 300.0, 100.0, 1),
+        Profile::Paper if geometry == SceneKind::Intruder => {
+            let (min, max) = intruder_settle(parameter);
+            (min, 50.0, 3, 0.03, max, 200.0, 1)
+        }
         Profile::Paper => (300.0, 50.0, 3, 0.03, 2500.0, 200.0, 1),
         Profile::Tiny => (1.0, 0.5, 2, 0.9, 3.0, 2.0, 1),
     };
@@ -550,6 +582,16 @@ mod tests {
             assert_eq!(find(name).start, Start::Scratch, "{name}");
             assert_eq!(find(name).mother_time(Profile::Paper), None, "{name}");
         }
+        // An intruder replica settles 1.5 times its case's certified time from rest (up to
+        // whole windows of 50) before the criterion may stop it, and at most 1000 more.
+        for (name, range) in [
+            ("intruder-18", (1500.0, 2500.0)),
+            ("intruder-19", (1950.0, 2950.0)),
+            ("intruder-19.5", (2500.0, 3500.0)),
+        ] {
+            assert_eq!(find(name).settle_range(), range, "{name}");
+        }
+        assert_eq!(find("incline-13.5").settle_range(), (300.0, 2500.0));
         for name in ["incline-14.5", "incline-19.5"] {
             let c = find(name);
             assert_eq!(c.start, Start::Branched, "{name}");
