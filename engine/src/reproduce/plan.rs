@@ -457,18 +457,25 @@ pub const INTRUDER_CERTIFIED_FROM_REST: [(f64, f64); 3] =
 /// settled at least 1500 (1.5 × 1000) they are equivalent to those.
 pub const INTRUDER_SETTLE_FACTOR: f64 = 1.5;
 
+/// The paper profile's steady window (time units) for the layers and the intruder.
+const PAPER_WINDOW: f64 = 50.0;
+
 /// (minimum, maximum) settle of a paper-profile intruder replica at θ: the factor times the
-/// certified time, up to whole windows of 50.
+/// certified time, up to whole steady windows.
 fn intruder_settle(theta: f64) -> (f64, f64) {
     // An angle not in the table (none of the paper's): the slowest one's.
-    let slowest = INTRUDER_CERTIFIED_FROM_REST
-        .iter()
-        .fold(0.0f64, |m, &(_, c)| m.max(c));
     let certified = INTRUDER_CERTIFIED_FROM_REST
         .iter()
         .find(|(t, _)| *t == theta)
-        .map_or(slowest, |&(_, c)| c);
-    let min = 50.0 * libm::ceil(INTRUDER_SETTLE_FACTOR * certified / 50.0);
+        .map_or_else(
+            || {
+                INTRUDER_CERTIFIED_FROM_REST
+                    .iter()
+                    .fold(0.0, |m: f64, &(_, c)| m.max(c))
+            },
+            |&(_, c)| c,
+        );
+    let min = PAPER_WINDOW * libm::ceil(INTRUDER_SETTLE_FACTOR * certified / PAPER_WINDOW);
     (min, min + 1000.0)
 }
 
@@ -484,9 +491,9 @@ fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> Averaging
         Profile::Paper if silo => (20.0, 10.0, 3, 0.03, 300.0, 100.0, 1),
         Profile::Paper if geometry == SceneKind::Intruder => {
             let (min, max) = intruder_settle(parameter);
-            (min, 50.0, 3, 0.03, max, 200.0, 1)
+            (min, PAPER_WINDOW, 3, 0.03, max, 200.0, 1)
         }
-        Profile::Paper => (300.0, 50.0, 3, 0.03, 2500.0, 200.0, 1),
+        Profile::Paper => (300.0, PAPER_WINDOW, 3, 0.03, 2500.0, 200.0, 1),
         Profile::Tiny => (1.0, 0.5, 2, 0.9, 3.0, 2.0, 1),
     };
     // The paper's kernel width is w = d (its results do not change for w in 1..5 d). The quick
