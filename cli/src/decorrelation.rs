@@ -3,7 +3,8 @@
 //! through the run driver with a recorder observing every 0.1 time units, writes
 //! decorrelation.csv (t, kinetic energy per grain, mean v_x, correlation of the grains'
 //! heights with their starting heights) and decorrelation.json with the times
-//! (grains::study::decorrelation).
+//! (grains::study::decorrelation). A blocking curve still rising at its largest blocks marks
+//! the run as not converged: its times are then lower bounds and no branch time is offered.
 
 use crate::error::{CliError, CliResult};
 use crate::files;
@@ -11,7 +12,8 @@ use crate::runner::observers::{Flow, Observer};
 use crate::runner::{self, RunPlan};
 use clap::Args;
 use grains::study::decorrelation::{
-    autocorrelation, decay_time, height_correlation, integrated_time,
+    autocorrelation, blocking_plateau, blocking_times, decay_time, height_correlation,
+    integrated_time, MIN_BLOCKS, PLATEAU_RATIO,
 };
 use grains::World;
 use std::fmt::Write;
@@ -101,29 +103,67 @@ fn report(a: &DecorrelationArgs, rows: &[[f64; 4]], dt: f64) -> CliResult<()> {
     let t0 = rows[0][0];
     let times: Vec<f64> = column(0).iter().map(|t| t - t0).collect();
     let heights = decay_time(&times, &column(3));
-    let slowest = heights.unwrap_or(f64::INFINITY).max(tau_energy).max(tau_vx);
+    let blocking_energy = blocking_times(&column(1), dt);
+    let blocking_vx = blocking_times(&column(2), dt);
+    let last = |c: &[(f64, f64)]| c.last().map_or(f64::INFINITY, |p| p.1);
+    // A curve still rising means a mode slower than the run: its times are lower bounds.
+    let converged = blocking_plateau(&blocking_energy) && blocking_plateau(&blocking_vx);
+    let slowest = heights
+        .unwrap_or(f64::INFINITY)
+        .max(tau_energy)
+        .max(tau_vx)
+        .max(last(&blocking_energy))
+        .max(last(&blocking_vx));
+    let branch = (converged && slowest.is_finite()).then_some(3.0 * slowest);
+    let curve = |c: &[(f64, f64)]| c.iter().map(|&(b, t)| [b, t]).collect::<Vec<_>>();
     let summary = serde_json::json!({
         "from": a.from.display().to_string(),
         "recorded_time": times.last(),
         "sample_every": dt,
         "integrated_time_kinetic_energy": tau_energy,
         "integrated_time_mean_vx": tau_vx,
+        "blocking_kinetic_energy": curve(&blocking_energy),
+        "blocking_mean_vx": curve(&blocking_vx),
+        "converged": converged,
         "height_correlation_1_over_e_time": heights,
-        "branch_time_3x": (slowest.is_finite()).then_some(3.0 * slowest),
+        "branch_time_3x": branch,
     });
     let text = serde_json::to_string_pretty(&summary).expect("json") + "\n";
     files::write_atomic(&a.out.join("decorrelation.json"), text.as_bytes())?;
+    let blocking = match blocking_vx.last() {
+        Some(&(b, _)) => format!(
+            "blocking estimate at the largest block ({b:.2} time units): {:.2}, {:.2}",
+            last(&blocking_energy),
+            last(&blocking_vx)
+        ),
+        None => format!(
+            "no blocking estimate ({} samples: it needs {})",
+            rows.len(),
+            2 * MIN_BLOCKS
+        ),
+    };
     println!(
         "integrated autocorrelation time: kinetic energy {tau_energy:.2}, mean v_x {tau_vx:.2}; \
-         heights decorrelate (1/e) at {}; a branch time of 3x the slowest: {}",
+         {blocking}; heights decorrelate (1/e) at {}; a branch time of 3x the slowest: {}",
         heights.map_or("— (not within the run: run longer)".into(), |t| format!(
             "{t:.1}"
         )),
-        if slowest.is_finite() {
-            format!("{:.0}", 3.0 * slowest)
-        } else {
-            "— (run longer)".into()
+        match branch {
+            Some(t) => format!("{t:.0}"),
+            None => "— (run longer)".into(),
         }
+    );
+    if !converged {
+        println!(
+            "NOT CONVERGED: the blocking estimate still rises at its largest blocks (more than \
+             {PLATEAU_RATIO}x over a fourfold block), so the run is too short to see its slowest \
+             mode and every time above is a lower bound; rerun with a longer --time"
+        );
+    }
+    println!(
+        "a branch time from this study is necessary, not sufficient: one run cannot show \
+         whether runs from other preparations hold other levels; only `grains study \
+         equivalence` against prepared replicas licenses branching"
     );
     Ok(())
 }

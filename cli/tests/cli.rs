@@ -1260,7 +1260,7 @@ fn bench_from_a_checkpoint_takes_only_the_settings_a_restored_state_allows() {
 
 /// `study decorrelation` on a shipped steady silo for 3 time units: one CSV row per 0.1 time
 /// unit from the start, the height correlation 1 at the start and below 1 after, and the
-/// summary's times; too short a run is bad input naming --time.
+/// summary's times, marked not converged; too short a run is bad input naming --time.
 #[test]
 fn study_decorrelation_records_the_series_and_its_times() {
     let d = tmp("decorrelation");
@@ -1291,6 +1291,11 @@ fn study_decorrelation_records_the_series_and_its_times() {
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("decorrelation.json")).unwrap()).unwrap();
     assert!(json["integrated_time_mean_vx"].as_f64().unwrap() > 0.0);
+    // 31 samples are too few for a blocking curve: nothing shows a plateau, so the run is
+    // not converged, offers no branch time and says so.
+    assert_eq!(json["converged"], serde_json::Value::Bool(false));
+    assert!(json["branch_time_3x"].is_null());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("NOT CONVERGED"));
     let short = grains(&[
         "study",
         "decorrelation",
