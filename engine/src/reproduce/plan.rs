@@ -109,7 +109,10 @@ pub const BRANCH_TIMES: [(SceneKind, f64); 2] = [
     // Not the intruder: at 18°, on one base, 8 branched 120 (and 300) from its certified state
     // kept its speed (bulk v_x 10.47, sd 0.10) against 8 prepared and settled 2500 (10.28, sd
     // 0.20): not equivalent. Its mean speed wanders by ±1.5 % over hundreds of time units,
-    // and the branches share their mother's excursion (docs/performance.md).
+    // and the branches share their mother's excursion. Branched from instants of the mother's
+    // run 300 or 600 apart they get the prepared spread (sd 0.18-0.21) but sit 1.3-2.5 %
+    // above replicas settled 4000 (10.34), still not equivalent (docs/performance.md,
+    // "Staggered branches").
 ];
 
 /// Layer cases below this angle keep their preparations: the equivalence test ran at 14.5°,
