@@ -5,6 +5,8 @@
 //! says how far apart in time two samples must be to count twice; the grains' heights (y is
 //! not periodic, and a grain changes height only by mixing) say when a configuration is new.
 
+use crate::stats::mean_and_standard_error;
+
 /// Normalised autocorrelation of a series at lags 0..=max_lag (the mean removed; 1 at lag 0;
 /// empty for a constant or too short series).
 pub fn autocorrelation(series: &[f64], max_lag: usize) -> Vec<f64> {
@@ -63,23 +65,30 @@ pub const PLATEAU_RATIO: f64 = 1.5;
 /// least `MIN_BLOCKS` blocks fit; empty for a constant series.
 pub fn blocking_times(series: &[f64], dt: f64) -> Vec<(f64, f64)> {
     let n = series.len();
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     if n < 2 * MIN_BLOCKS {
         return Vec::new();
     }
-    let m = mean(series);
-    let var = series.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n as f64;
+    // Both variances are the sample variances of the shared statistic (n · se²), so b = 1
+    // gives dt/2 exactly.
+    let variance = |v: &[f64]| {
+        let (_, se) = mean_and_standard_error(v);
+        se * se * v.len() as f64
+    };
+    let var = variance(series);
     if var <= 0.0 {
         return Vec::new();
     }
     let mut out = Vec::new();
     let mut b = 1;
     while n / b >= MIN_BLOCKS {
-        let blocks: Vec<f64> = series.chunks_exact(b).map(mean).collect();
-        let bm = mean(&blocks);
-        let var_blocks =
-            blocks.iter().map(|x| (x - bm) * (x - bm)).sum::<f64>() / (blocks.len() - 1) as f64;
-        out.push((b as f64 * dt, b as f64 * dt * var_blocks / (2.0 * var)));
+        let blocks: Vec<f64> = series
+            .chunks_exact(b)
+            .map(|c| c.iter().sum::<f64>() / b as f64)
+            .collect();
+        out.push((
+            b as f64 * dt,
+            b as f64 * dt * variance(&blocks) / (2.0 * var),
+        ));
         b *= 2;
     }
     out
@@ -174,7 +183,7 @@ mod tests {
         let mut rng = Rng::new(3, 10);
         let curve = blocking_times(&ar1(a, 200_000, &mut rng), 0.1);
         let exact = 0.1 * (0.5 + a / (1.0 - a));
-        assert!((curve[0].1 - 0.05).abs() < 1e-5, "{curve:?}");
+        assert!((curve[0].1 - 0.05).abs() < 1e-12, "{curve:?}");
         let last = curve.last().unwrap().1;
         assert!(
             (last - exact).abs() < 0.2 * exact,
@@ -184,9 +193,10 @@ mod tests {
     }
 
     /// The intruder's case in miniature: fast noise plus a slow mode (τ ≈ 2000 samples) in a
-    /// run of 3000 samples (its 300-unit studies against a slow time of ~200). The autocorrelation, cut at its first zero, sees a time far
-    /// below the slow mode's; the blocking curve is still rising at its largest block and says
-    /// so. The same series 2000 slow τ long reaches its plateau.
+    /// run of 3000 samples (its 300-unit studies against a slow time of ~200). The
+    /// autocorrelation, cut at its first zero, sees a time far below the slow mode's; the
+    /// blocking curve is still rising at its largest block and says so. The same series 2000
+    /// slow τ long reaches its plateau.
     #[test]
     fn a_mode_slower_than_the_run_keeps_the_blocking_estimate_rising() {
         let mut rng = Rng::new(5, 11);
