@@ -136,6 +136,35 @@ fn check_identity(
     Ok(())
 }
 
+/// Removes every file in ensemble directory `out` (any shard's replicas, in progress or
+/// finished, and parts) branched from a mother other than `origin`: a directory whose mother
+/// was made anew (`reproduce`, which owns its case directories) holds no replica of the old
+/// one. Returns what it removed.
+pub fn remove_other_mothers(
+    out: &Path,
+    origin: &grains::branch::BranchOrigin,
+) -> CliResult<Vec<PathBuf>> {
+    let replica = |n: &str| replica_index(n).is_some();
+    let mut candidates = files::files_named(&out.join("replicas"), replica)?;
+    candidates.extend(files::files_named(out, is_part_name)?);
+    let mut removed = Vec::new();
+    for path in candidates {
+        let other = stored_identity(&path)
+            .and_then(|h| h.branch)
+            .is_some_and(|b| b != *origin);
+        if other {
+            std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
+            removed.push(path);
+        }
+    }
+    Ok(removed)
+}
+
+/// Whether `name` is a shard's part (`part-I-of-N.acc`).
+pub fn is_part_name(name: &str) -> bool {
+    name.starts_with("part-") && name.ends_with(".acc")
+}
+
 /// The mother of an ensemble of `spec` from the checkpoint at `path` (refused if it is of
 /// another case, naming the difference).
 pub fn load_mother(spec: &SceneSpec, path: &Path, kick: f64) -> CliResult<grains::branch::Mother> {

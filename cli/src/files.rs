@@ -5,7 +5,7 @@ use grains::particles::Disk;
 use grains::scene::init::ParticleRow;
 use grains::{Checkpoint, SceneSpec, World};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Writes `bytes` to `path` so that a crash leaves either the old file or the new one, and so
@@ -79,6 +79,24 @@ pub fn remove_stale_temporaries(dir: &Path, owned: impl Fn(&str) -> bool) -> Cli
         }
     }
     Ok(())
+}
+
+/// The files in `dir` (none if it is absent) whose names pass `keep`, in name order.
+pub fn files_named(dir: &Path, keep: impl Fn(&str) -> bool) -> CliResult<Vec<PathBuf>> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(io_failure(dir, e)),
+    };
+    let mut paths = Vec::new();
+    for entry in entries {
+        let path = entry.map_err(|e| io_failure(dir, e))?.path();
+        if path.file_name().and_then(|n| n.to_str()).is_some_and(&keep) {
+            paths.push(path);
+        }
+    }
+    paths.sort();
+    Ok(paths)
 }
 
 /// Removes the file at `path` if there is one.

@@ -76,12 +76,12 @@ pub fn ensure(
 }
 
 /// What a mother is run to: the steady criterion and, for a layer, the run from above.
-struct MotherSettings {
-    criterion: SteadyCriterion,
-    above: Option<ReferencePlan>,
+pub(super) struct MotherSettings {
+    pub(super) criterion: SteadyCriterion,
+    pub(super) above: Option<ReferencePlan>,
 }
 
-fn ensure_with(
+pub(super) fn ensure_with(
     case: &Case,
     profile: Profile,
     settings: &MotherSettings,

@@ -5,7 +5,8 @@
 //!   same replicas/, part-I-of-N.acc files and merge); a complete set of parts found in the
 //!   case directory (e.g. copied from the shards' machines) is merged and used as it is. A
 //!   branched case first makes its mother state (`mother.rs`, DIR/cases/NAME/mother/; each
-//!   shard makes the same bits, or takes a mother.ckpt copied there).
+//!   shard makes the same bits, or takes a mother.ckpt copied there); files of any shard
+//!   branched from another mother (one since made anew) are removed before replicas run.
 
 use super::steady_set::{self, Manifest};
 use crate::ensemble::{self, EnsemblePlan, StaleReplicas};
@@ -183,18 +184,7 @@ fn run_from_steady(
 
 /// Every `part-*.acc` in the case directory, merged, if they cover all replicas.
 fn complete_parts(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<Option<Accumulator>> {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return Ok(None);
-    };
-    let mut names: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("part-") && n.ends_with(".acc"))
-        })
-        .collect();
-    names.sort();
+    let names = crate::files::files_named(dir, ensemble::is_part_name)?;
     let parts: Vec<Accumulator> = names
         .iter()
         .filter_map(|p| finished_acc(p, spec_toml, case))
@@ -210,19 +200,12 @@ fn complete_parts(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<Option<
 fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
     let dir = case_dir(opts.out, case);
     let spec = case.spec(opts.profile)?;
-    let spec_toml = spec.identity_toml();
-    let snapshot = Some(dir.join("end-state.ckpt"));
-    if let Some(acc) = complete_parts(&dir, &spec_toml, case)? {
+    if let Some(acc) = complete_parts(&dir, &spec.identity_toml(), case)? {
         eprintln!(
             "{}: all {} replicas finished before, kept",
             case.name, case.replicas
         );
-        return Ok(Some(CaseRun {
-            acc,
-            snapshot,
-            start_digest: None,
-            start_steady: None,
-        }));
+        return Ok(Some(ensemble_run(acc, &dir)));
     }
     let ensured = match case.start {
         Start::Branched => Some(super::mother::ensure(
@@ -234,20 +217,40 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
         )?),
         _ => None,
     };
-    // Replicas branched from a mother since replaced are not this case's: they run anew.
-    // Any other replica of other settings is refused (it is not reproduce's to discard).
-    let stale = if ensured.as_ref().is_some_and(|e| e.replaced) {
-        eprintln!(
-            "{}: replicas branched from the replaced mother start over",
-            case.name
-        );
-        StaleReplicas::Restart
-    } else {
-        StaleReplicas::Refuse(
-            "rerun with the settings that made it, use another --out, or delete the case's \
-             directory to run the case anew",
-        )
-    };
+    run_replicas(case, opts, spec, ensured)
+}
+
+/// The replicas of this shard of `case` (branched from `ensured`'s mother, or each prepared),
+/// and the case's merged accumulator once every shard's part is in its directory.
+fn run_replicas(
+    case: &Case,
+    opts: &RunOptions,
+    spec: SceneSpec,
+    ensured: Option<super::mother::Ensured>,
+) -> CliResult<Option<CaseRun>> {
+    let dir = case_dir(opts.out, case);
+    let spec_toml = spec.identity_toml();
+    // Replicas and parts branched from a mother since replaced (by this invocation or by an
+    // earlier one of another shard) are not this case's: they go, and run anew. Any other
+    // replica of other settings is refused (it is not reproduce's to discard).
+    if let Some(e) = &ensured {
+        if e.replaced {
+            eprintln!("{}: the mother was made anew", case.name);
+        }
+        let removed = ensemble::remove_other_mothers(&dir, &e.mother.origin)?;
+        if !removed.is_empty() {
+            eprintln!(
+                "{}: {} replica and part files branched from a replaced mother removed (their \
+                 replicas run anew when their shard runs)",
+                case.name,
+                removed.len()
+            );
+        }
+    }
+    let stale = StaleReplicas::Refuse(
+        "rerun with the settings that made it, use another --out, or delete the case's \
+         directory to run the case anew",
+    );
     let mother = ensured.map(|e| e.mother);
     eprintln!(
         "{}: {} replicas, shard {}/{}",
@@ -274,12 +277,17 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
             dir.display()
         );
     }
-    Ok(acc.map(|acc| CaseRun {
+    Ok(acc.map(|acc| ensemble_run(acc, &dir)))
+}
+
+/// A finished ensemble case: its merged accumulator, drawn from the first replica's end state.
+fn ensemble_run(acc: Accumulator, dir: &Path) -> CaseRun {
+    CaseRun {
         acc,
-        snapshot,
+        snapshot: Some(dir.join("end-state.ckpt")),
         start_digest: None,
         start_steady: None,
-    }))
+    }
 }
 
 /// The finished cases already in DIR, without running anything (`--analyse-only`).
@@ -319,4 +327,74 @@ pub fn collect_existing(
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::mother::{ensure_with, MotherSettings};
+    use super::*;
+
+    /// When a branched case's mother is made anew, this shard's replicas run anew and the
+    /// other shards' parts from the old mother go: the case then completes to the bits of a
+    /// fresh directory, instead of failing its merge or mixing two mothers' replicas.
+    #[test]
+    fn a_replaced_mothers_parts_go_and_the_case_completes_as_a_fresh_one() {
+        let out = std::env::temp_dir().join(format!("grains-runs-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let case = grains::reproduce::plan::cases(Profile::Tiny)
+            .into_iter()
+            .find(|c| c.start == Start::Branched)
+            .expect("the tiny silo is branched");
+        let spec = case.spec(Profile::Tiny).unwrap();
+        let criterion = case.mother_criterion(Profile::Tiny).unwrap();
+        let old = MotherSettings {
+            criterion,
+            above: None,
+        };
+        // Another criterion (as a new version of the plan might set): another mother.
+        let new = MotherSettings {
+            criterion: grains::cg::steady::SteadyCriterion {
+                tolerance: criterion.tolerance / 2.0,
+                ..criterion
+            },
+            above: None,
+        };
+        let run = |out: &Path, settings: &MotherSettings, shard: &str| {
+            let ensured = ensure_with(
+                &case,
+                Profile::Tiny,
+                settings,
+                &spec,
+                &case_dir(out, &case),
+                60.0,
+            )
+            .unwrap();
+            let replaced = ensured.replaced;
+            let opts = RunOptions {
+                profile: Profile::Tiny,
+                out,
+                shard: Shard::parse(shard).unwrap(),
+                steady_dir: out,
+                checkpoint_every: 60.0,
+            };
+            let acc = run_replicas(&case, &opts, spec.clone(), Some(ensured)).unwrap();
+            (acc.map(|r| r.acc), replaced)
+        };
+        assert!(run(&out, &old, "1/2").0.is_none(), "half the case");
+        let (old_acc, _) = run(&out, &old, "2/2");
+        let old_acc = old_acc.expect("both parts of the old mother");
+        let part_2 = case_dir(&out, &case).join("part-2-of-2.acc");
+        assert!(part_2.exists());
+        // Shard 1 under the new mother: shard 2's old part goes, so the case is incomplete.
+        let (acc, replaced) = run(&out, &new, "1/2");
+        assert!(replaced && acc.is_none() && !part_2.exists());
+        let (acc, replaced) = run(&out, &new, "2/2");
+        let acc = acc.expect("both parts of the new mother");
+        assert!(!replaced, "the new mother is kept for shard 2");
+        assert_ne!(acc.header.branch, old_acc.header.branch);
+        let fresh = out.join("fresh");
+        let (fresh_acc, _) = run(&fresh, &new, "1/1");
+        assert_eq!(acc.encode(), fresh_acc.unwrap().encode());
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }
