@@ -41,8 +41,7 @@ pub struct EnsemblePlan {
 pub enum StaleReplicas {
     /// Refused; the error ends with this advice (what the calling command offers).
     Refuse(&'static str),
-    /// Removed, and those replicas run anew (`--restart`; a reproduce case whose mother was
-    /// made anew, from which its old replicas did not branch).
+    /// Removed, and those replicas run anew (`grains ensemble --restart`).
     Restart,
 }
 
@@ -153,7 +152,8 @@ pub fn remove_other_mothers(
             .and_then(|h| h.branch)
             .is_some_and(|b| b != *origin);
         if other {
-            std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
+            // Another shard cleaning the same directory may have removed it first.
+            files::remove_if_present(&path)?;
             removed.push(path);
         }
     }

@@ -14,7 +14,7 @@
 use crate::error::{CliError, CliResult};
 use crate::files;
 use crate::runner::{self, RunPlan};
-use grains::branch::{Mother, DEFAULT_KICK};
+use grains::branch::{BranchOrigin, Mother, DEFAULT_KICK};
 use grains::cg::bracket::{FromAbove, Reference};
 use grains::cg::steady::{self, SteadyCriterion, SteadyDetector};
 use grains::reproduce::plan::ReferencePlan;
@@ -50,8 +50,8 @@ impl Made {
     }
 }
 
-/// A case's mother, and whether it replaced one made for other settings (whose replicas did
-/// not branch from this one).
+/// A case's mother, and whether it replaced one made for other settings (said in the log;
+/// the replicas and parts of the old one are removed by their origin, `runs.rs`).
 pub struct Ensured {
     pub mother: Mother,
     pub replaced: bool,
@@ -65,20 +65,76 @@ pub fn ensure(
     case_dir: &Path,
     checkpoint_every: f64,
 ) -> CliResult<Ensured> {
-    let criterion = case
-        .mother_criterion(profile)
-        .ok_or_else(|| CliError::Failure(format!("{}: not a branched case", case.name)))?;
-    let settings = MotherSettings {
-        criterion,
-        above: case.mother_reference_plan(profile),
-    };
+    let settings = MotherSettings::of(case, profile)?;
     ensure_with(case, profile, &settings, spec, case_dir, checkpoint_every)
+}
+
+/// Whether a complete set of parts branched from `origin` is of the mother `case` has under
+/// this version's settings: the one in `case_dir/mother/` if it was made for them (a mother
+/// made for other settings, or of another origin, is not), or, with no mother there, any
+/// (parts copied in from the shards' machines are taken as they are).
+pub fn parts_are_current(
+    case: &Case,
+    profile: Profile,
+    spec: &SceneSpec,
+    case_dir: &Path,
+    origin: Option<&BranchOrigin>,
+) -> CliResult<bool> {
+    let settings = MotherSettings::of(case, profile)?;
+    let done = case_dir.join("mother").join("mother.ckpt");
+    Ok(match stored(&done, &settings, spec)? {
+        Stored::Absent => true,
+        Stored::Current(mother) => origin == Some(&mother.origin),
+        Stored::Other => false,
+    })
+}
+
+/// A mother checkpoint file, read against the settings asked.
+enum Stored {
+    /// None there (or unreadable).
+    Absent,
+    /// Made for these settings and spec.
+    Current(Box<Mother>),
+    /// Made for others.
+    Other,
+}
+
+fn stored(done: &Path, settings: &MotherSettings, spec: &SceneSpec) -> CliResult<Stored> {
+    let Ok(ck) = files::read_checkpoint(done) else {
+        return Ok(Stored::Absent);
+    };
+    let made = ck.attachment(ATTACHMENT).and_then(Made::decode);
+    Ok(
+        match made.filter(|m| m.criterion == settings.criterion && m.above == settings.above) {
+            Some(made) if ck.spec.same_identity(spec) => Stored::Current(Box::new(Mother::new(
+                spec,
+                &ck.spec,
+                ck.body.state,
+                DEFAULT_KICK,
+                Some(made.steady),
+            )?)),
+            _ => Stored::Other,
+        },
+    )
 }
 
 /// What a mother is run to: the steady criterion and, for a layer, the run from above.
 pub(super) struct MotherSettings {
     pub(super) criterion: SteadyCriterion,
     pub(super) above: Option<ReferencePlan>,
+}
+
+impl MotherSettings {
+    /// The settings this version's plan gives `case`'s mother.
+    fn of(case: &Case, profile: Profile) -> CliResult<MotherSettings> {
+        let criterion = case
+            .mother_criterion(profile)
+            .ok_or_else(|| CliError::Failure(format!("{}: not a branched case", case.name)))?;
+        Ok(MotherSettings {
+            criterion,
+            above: case.mother_reference_plan(profile),
+        })
+    }
 }
 
 pub(super) fn ensure_with(
@@ -93,34 +149,26 @@ pub(super) fn ensure_with(
     let dir = case_dir.join("mother");
     let done = dir.join("mother.ckpt");
     let hint = "rerun the same `grains reproduce` command: it resumes each case";
-    let mut replaced = false;
-    if let Ok(ck) = files::read_checkpoint(&done) {
-        let made = ck.attachment(ATTACHMENT).and_then(Made::decode);
-        if let Some(made) = made.filter(|m| m.criterion == criterion && m.above == above_plan) {
-            if ck.spec.same_identity(spec) {
-                eprintln!("{}: mother state made before, kept", case.name);
-                let mother = Mother::new(
-                    spec,
-                    &ck.spec,
-                    ck.body.state,
-                    DEFAULT_KICK,
-                    Some(made.steady),
-                )?;
-                return Ok(Ensured {
-                    mother,
-                    replaced: false,
-                });
-            }
+    let replaced = match stored(&done, settings, spec)? {
+        Stored::Current(mother) => {
+            eprintln!("{}: mother state made before, kept", case.name);
+            return Ok(Ensured {
+                mother: *mother,
+                replaced: false,
+            });
         }
-        eprintln!(
-            "{}: {} was made for other settings: making the mother anew",
-            case.name,
-            done.display()
-        );
-        // Its run's last state is no start for another: the new mother runs from rest.
-        files::remove_if_present(&dir.join("state.ckpt"))?;
-        replaced = true;
-    }
+        Stored::Other => {
+            eprintln!(
+                "{}: {} was made for other settings: making the mother anew",
+                case.name,
+                done.display()
+            );
+            // Its run's last state is no start for another: the new mother runs from rest.
+            files::remove_if_present(&dir.join("state.ckpt"))?;
+            true
+        }
+        Stored::Absent => false,
+    };
     let above: Option<FromAbove> = match &above_plan {
         Some(plan) => {
             let above = super::reference::run_from_above(

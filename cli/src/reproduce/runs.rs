@@ -201,11 +201,22 @@ fn run_ensemble(case: &Case, opts: &RunOptions) -> CliResult<Option<CaseRun>> {
     let dir = case_dir(opts.out, case);
     let spec = case.spec(opts.profile)?;
     if let Some(acc) = complete_parts(&dir, &spec.identity_toml(), case)? {
-        eprintln!(
-            "{}: all {} replicas finished before, kept",
-            case.name, case.replicas
-        );
-        return Ok(Some(ensemble_run(acc, &dir)));
+        // A branched case's parts count only if they are of the mother this version makes.
+        let current = case.start != Start::Branched
+            || super::mother::parts_are_current(
+                case,
+                opts.profile,
+                &spec,
+                &dir,
+                acc.header.branch.as_ref(),
+            )?;
+        if current {
+            eprintln!(
+                "{}: all {} replicas finished before, kept",
+                case.name, case.replicas
+            );
+            return Ok(Some(ensemble_run(acc, &dir)));
+        }
     }
     let ensured = match case.start {
         Start::Branched => Some(super::mother::ensure(
@@ -230,18 +241,22 @@ fn run_replicas(
 ) -> CliResult<Option<CaseRun>> {
     let dir = case_dir(opts.out, case);
     let spec_toml = spec.identity_toml();
-    // Replicas and parts branched from a mother since replaced (by this invocation or by an
-    // earlier one of another shard) are not this case's: they go, and run anew. Any other
-    // replica of other settings is refused (it is not reproduce's to discard).
+    // Replicas and parts branched from another mother (one since made anew, by this
+    // invocation or by another shard's, or parts copied in from a mother of other settings)
+    // are not this case's: they go, and run anew. Any other replica of other settings is
+    // refused (it is not reproduce's to discard).
     if let Some(e) = &ensured {
         if e.replaced {
-            eprintln!("{}: the mother was made anew", case.name);
+            eprintln!(
+                "{}: replicas branched from the old mother start over",
+                case.name
+            );
         }
         let removed = ensemble::remove_other_mothers(&dir, &e.mother.origin)?;
         if !removed.is_empty() {
             eprintln!(
-                "{}: {} replica and part files branched from a replaced mother removed (their \
-                 replicas run anew when their shard runs)",
+                "{}: {} replica and part files branched from another mother than the case's \
+                 removed (their replicas run anew when their shard runs)",
                 case.name,
                 removed.len()
             );
@@ -317,12 +332,7 @@ pub fn collect_existing(
                     })
                 }
                 Start::Scratch | Start::Branched => {
-                    complete_parts(&dir, &spec_toml, case)?.map(|acc| CaseRun {
-                        acc,
-                        snapshot: Some(dir.join("end-state.ckpt")),
-                        start_digest: None,
-                        start_steady: None,
-                    })
+                    complete_parts(&dir, &spec_toml, case)?.map(|acc| ensemble_run(acc, &dir))
                 }
             })
         })
@@ -335,8 +345,9 @@ mod tests {
     use super::*;
 
     /// When a branched case's mother is made anew, this shard's replicas run anew and the
-    /// other shards' parts from the old mother go: the case then completes to the bits of a
-    /// fresh directory, instead of failing its merge or mixing two mothers' replicas.
+    /// other shards' replicas and parts from the old mother go: the case then completes to the
+    /// bits of a fresh directory, instead of refusing the other shard or mixing two mothers'
+    /// replicas; and a complete set counts as the case's only under the plan's own mother.
     #[test]
     fn a_replaced_mothers_parts_go_and_the_case_completes_as_a_fresh_one() {
         let out = std::env::temp_dir().join(format!("grains-runs-{}", std::process::id()));
@@ -383,6 +394,18 @@ mod tests {
         assert!(run(&out, &old, "1/2").0.is_none(), "half the case");
         let (old_acc, _) = run(&out, &old, "2/2");
         let old_acc = old_acc.expect("both parts of the old mother");
+        // The plan's own mother is `old`: its complete parts count as the case's.
+        let current = |out: &Path, acc: &Accumulator| {
+            super::super::mother::parts_are_current(
+                &case,
+                Profile::Tiny,
+                &spec,
+                &case_dir(out, &case),
+                acc.header.branch.as_ref(),
+            )
+            .unwrap()
+        };
+        assert!(current(&out, &old_acc));
         let part_2 = case_dir(&out, &case).join("part-2-of-2.acc");
         assert!(part_2.exists());
         // Shard 1 under the new mother: shard 2's old part goes, so the case is incomplete.
@@ -392,9 +415,14 @@ mod tests {
         let acc = acc.expect("both parts of the new mother");
         assert!(!replaced, "the new mother is kept for shard 2");
         assert_ne!(acc.header.branch, old_acc.header.branch);
+        // Under the plan's settings neither set is current now: the directory's mother was
+        // made for others (a run would remake it, and so remove these parts).
+        assert!(!current(&out, &acc) && !current(&out, &old_acc));
         let fresh = out.join("fresh");
         let (fresh_acc, _) = run(&fresh, &new, "1/1");
         assert_eq!(acc.encode(), fresh_acc.unwrap().encode());
+        // With no mother file (parts copied in from the shards' machines) parts are taken.
+        assert!(current(&out.join("elsewhere"), &old_acc));
         let _ = std::fs::remove_dir_all(&out);
     }
 }
