@@ -2,14 +2,17 @@
 //! (e.g. replicas branched from a mother state, or started flowing, against replicas each from
 //! its own preparation at rest)
 //! give the same fields, means and errors, within their 95 % bands (≈ 2σ) on the rheology region
-//! (grains::study::equivalence). Writes DIR/equivalence.csv and prints a line per field and the
-//! verdict; exits 0 either way (a "not equivalent" is a result).
+//! (grains::study::equivalence), and how unusual each field's agreement is among random splits
+//! of the pooled replicas (grains::study::splits). Writes DIR/equivalence.csv (per field) and
+//! DIR/splits.json (the family split p-value) and prints a line
+//! per field and the verdict; exits 0 either way (a "not equivalent" is a result).
 
 use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::cg::filters::rheology_region;
 use grains::cg::{Accumulator, BlockKind};
 use grains::study::equivalence::{compare, equivalent, Ensemble, MIN_AGREEING};
+use grains::study::splits::{self, SPLITS, SPLIT_LEVEL, SPLIT_SEED};
 use grains::SceneSpec;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -82,32 +85,50 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
         .collect();
     let (na, nb) = (acc_a.blocks.len(), acc_b.blocks.len());
     let rows = compare(&ea, &eb, &region);
+    // The same comparison among random splits of the pooled replicas (grains::study::splits):
+    // how unusual the observed agreement is, the cells' correlation included.
+    let calibration = splits::split_p_values(
+        &rows,
+        (na, nb),
+        &region,
+        (SPLITS, SPLIT_SEED),
+        splits::accumulator_split(&acc_a, &acc_b, density),
+    );
     let mut csv = String::from(
-        "field,cells,means_agree,errors_agree,errors_agree_brown_forsythe,median_error_ratio\n",
+        "field,cells,means_agree,errors_agree,errors_agree_brown_forsythe,median_error_ratio,\
+         split_p_means,split_p_errors\n",
     );
     println!("ensembles: a = {na} replicas, b = {nb} replicas");
-    println!("field       cells  means agree  errors agree (F, BF)  median e_a/e_b");
-    for r in &rows {
+    println!(
+        "field       cells  means agree  errors agree (F, BF)  median e_a/e_b  split p (means, errors)"
+    );
+    let split_p = &calibration.fields;
+    for (r, p) in rows.iter().zip(split_p) {
         writeln!(
             csv,
-            "{},{},{:.4},{:.4},{:.4},{:.4}",
-            r.name,
-            r.cells,
-            r.means_agree,
-            r.errors_agree,
-            r.errors_agree_robust,
-            r.median_error_ratio
-        )
-        .expect("string");
-        println!(
-            "{:<10} {:>6}  {:>11.3}  {:>12.3} {:>7.3}  {:>14.3}{}",
+            "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
             r.name,
             r.cells,
             r.means_agree,
             r.errors_agree,
             r.errors_agree_robust,
             r.median_error_ratio,
-            if r.passes() { "" } else { "  FAILS" }
+            p.means,
+            p.errors
+        )
+        .expect("string");
+        println!(
+            "{:<10} {:>6}  {:>11.3}  {:>12.3} {:>7.3}  {:>14.3}  {:>7.3} {:>7.3}{}{}",
+            r.name,
+            r.cells,
+            r.means_agree,
+            r.errors_agree,
+            r.errors_agree_robust,
+            r.median_error_ratio,
+            p.means,
+            p.errors,
+            if r.passes() { "" } else { "  FAILS" },
+            if p.differs() { "  DIFFERS" } else { "" }
         );
     }
     if ha.grid.nx == 1 {
@@ -115,6 +136,18 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
     }
     files::create_dir(&a.out)?;
     files::write_atomic(&a.out.join("equivalence.csv"), csv.as_bytes())?;
+    let family = serde_json::json!({
+        "splits": SPLITS,
+        "seed": SPLIT_SEED,
+        "family_p": calibration.family,
+        "differs": calibration.differs(),
+    });
+    files::write_atomic(
+        &a.out.join("splits.json"),
+        serde_json::to_string_pretty(&family)
+            .expect("json")
+            .as_bytes(),
+    )?;
     println!(
         "equivalent: {} (every field needs at least {:.0}% of its cells inside their 95% bands: \
          Welch's t for the means, F for the replicas' variances; BF, the Brown-Forsythe test, \
@@ -122,5 +155,41 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
         if equivalent(&rows) { "yes" } else { "no" },
         MIN_AGREEING * 100.0
     );
+    let differing: Vec<&str> = split_p
+        .iter()
+        .filter(|p| p.differs())
+        .map(|p| p.name)
+        .collect();
+    let within: Vec<&str> = rows
+        .iter()
+        .zip(split_p)
+        .filter(|(r, p)| !r.passes() && !p.differs())
+        .map(|(r, _)| r.name)
+        .collect();
+    println!(
+        "random splits of the {} pooled replicas ({SPLITS}): all fields together, p = {:.3}: {} \
+         (the share of splits whose worst field agrees no better, the correlation of cells and \
+         of fields included; under {SPLIT_LEVEL} the difference is more than the replicas' own \
+         scatter gives). Per field, split p under {SPLIT_LEVEL} is marked DIFFERS (one test of \
+         {}: some field falls under it by chance in about half of the comparisons of agreeing \
+         ensembles)",
+        na + nb,
+        calibration.family,
+        if calibration.differs() {
+            "they differ"
+        } else {
+            "within the splits' scatter"
+        },
+        2 * rows.len()
+    );
+    if !differing.is_empty() {
+        println!("  differ beyond the splits: {}", differing.join(", "));
+    }
+    if !within.is_empty() {
+        println!(
+            "  fail the 90% rule but within the splits' scatter (weak evidence of a difference): {}",
+            within.join(", ")
+        );
+    }
     Ok(())
 }

@@ -711,7 +711,8 @@ fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another
     assert!(String::from_utf8_lossy(&o.stdout).contains("equivalent: "));
     let csv = std::fs::read_to_string(d.join("eq/equivalence.csv")).unwrap();
     assert!(csv.starts_with(
-        "field,cells,means_agree,errors_agree,errors_agree_brown_forsythe,median_error_ratio\nphi,"
+        "field,cells,means_agree,errors_agree,errors_agree_brown_forsythe,median_error_ratio,\
+         split_p_means,split_p_errors\nphi,"
     ));
     assert_bad_input(
         &grains(&[

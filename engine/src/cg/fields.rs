@@ -11,7 +11,7 @@
 //! u/√2), fluctuations taken about the locally linear mean velocity at the grain (no spurious
 //! box temperature); T = u/(γ̇ d); f = 1/(μ T); asymmetry = (σxy − σyx)/P.
 
-use super::accumulator::{Accumulator, Sum, SUMS};
+use super::accumulator::{Accumulator, Block, Sum, SUMS};
 use super::grid::CgGrid;
 
 /// Names of the fields, in output order (CSV columns, each followed by `_err`).
@@ -89,22 +89,39 @@ impl Fields {
 
     /// Fields from an accumulator: values from the summed blocks, errors from the block spread.
     pub fn from_accumulator(acc: &Accumulator, density: f64) -> Fields {
-        let grid = &acc.header.grid;
+        let per_block = if acc.blocks.len() >= 2 {
+            Fields::per_block(acc, density)
+        } else {
+            Vec::new()
+        };
+        let blocks: Vec<&Block> = acc.blocks.iter().collect();
+        let own: Vec<&[f64]> = per_block.iter().map(Vec::as_slice).collect();
+        Fields::from_blocks(&acc.header.grid, &blocks, &own, density)
+    }
+
+    /// Fields of `blocks` on `grid`, given each block's own fields (`per_block`, in the same
+    /// order; read only with 2 blocks or more): what `from_accumulator` computes, for callers
+    /// that derive every block once and group them many ways (`study::splits`).
+    pub fn from_blocks(
+        grid: &CgGrid,
+        blocks: &[&Block],
+        per_block: &[&[f64]],
+        density: f64,
+    ) -> Fields {
         let cells = grid.cells();
         let mut total = vec![0.0; cells * SUMS];
         let mut samples = 0;
-        for b in &acc.blocks {
+        for b in blocks {
             samples += b.samples;
             for (t, s) in total.iter_mut().zip(&b.sums) {
                 *t += s;
             }
         }
         let value = derive(grid, &total, samples, density);
-        let nb = acc.blocks.len();
+        let nb = blocks.len();
         let mut error = vec![f64::NAN; cells * NF];
         let mut finite_blocks = vec![if nb == 1 { 1 } else { 0 }; cells * NF];
         if nb >= 2 {
-            let per_block = Fields::per_block(acc, density);
             for k in 0..cells * NF {
                 let vals: Vec<f64> = per_block
                     .iter()

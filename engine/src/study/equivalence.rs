@@ -19,6 +19,7 @@
 //! passes.
 
 use super::distributions::{f_cdf, t_two_sided_coverage, welch_dof};
+use crate::cg::accumulator::Block;
 use crate::cg::fields::{Fields, F, FIELD_NAMES, NF};
 use crate::cg::Accumulator;
 
@@ -31,9 +32,12 @@ pub struct Ensemble {
 
 impl Ensemble {
     pub fn from_accumulator(acc: &Accumulator, density: f64) -> Ensemble {
+        let replicas = Fields::per_block(acc, density);
+        let blocks: Vec<&Block> = acc.blocks.iter().collect();
+        let own: Vec<&[f64]> = replicas.iter().map(Vec::as_slice).collect();
         Ensemble {
-            fields: Fields::from_accumulator(acc, density),
-            replicas: Fields::per_block(acc, density),
+            fields: Fields::from_blocks(&acc.header.grid, &blocks, &own, density),
+            replicas,
         }
     }
 
@@ -205,10 +209,52 @@ pub fn equivalent(comparisons: &[FieldComparison]) -> bool {
     !comparisons.is_empty() && comparisons.iter().all(FieldComparison::passes)
 }
 
+/// A synthetic ensemble for tests: each replica's one value per cell (every compared field
+/// the same values) on a grid of `nx` columns, its means and errors as `Fields` computes them
+/// from replicas of equal weight.
+#[cfg(test)]
+pub(crate) fn ensemble_of_values(nx: u32, replicas: &[&[f64]]) -> Ensemble {
+    let n = replicas.len();
+    let cells = replicas[0].len();
+    let grid = crate::cg::CgGrid {
+        period: 1.0,
+        nx,
+        y0: 0.0,
+        ny: cells as u32 / nx,
+        dy: 1.0,
+    };
+    let mut value = vec![f64::NAN; cells * NF];
+    let mut error = vec![f64::NAN; cells * NF];
+    let mut per_replica = vec![vec![f64::NAN; cells * NF]; n];
+    for c in 0..cells {
+        let xs: Vec<f64> = replicas.iter().map(|r| r[c]).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
+        for f in COMPARED {
+            let k = c * NF + f as usize;
+            value[k] = mean;
+            error[k] = (var / n as f64).sqrt();
+            for (r, x) in per_replica.iter_mut().zip(&xs) {
+                r[k] = *x;
+            }
+        }
+    }
+    Ensemble {
+        fields: Fields {
+            grid,
+            samples: 1,
+            blocks: n,
+            finite_blocks: vec![n as u32; value.len()],
+            value,
+            error,
+        },
+        replicas: per_replica,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cg::CgGrid;
     use crate::rng::Rng;
 
     const CELLS: usize = 400;
@@ -230,40 +276,14 @@ mod tests {
         rng: &mut Rng,
         mut draw: impl FnMut(usize, &mut Rng) -> f64,
     ) -> Ensemble {
-        let grid = CgGrid {
-            period: 1.0,
-            nx,
-            y0: 0.0,
-            ny: CELLS as u32 / nx,
-            dy: 1.0,
-        };
-        let mut value = vec![f64::NAN; CELLS * NF];
-        let mut error = vec![f64::NAN; CELLS * NF];
-        let mut replicas = vec![vec![f64::NAN; CELLS * NF]; n];
+        let mut replicas = vec![vec![0.0; CELLS]; n];
         for c in 0..CELLS {
-            let xs: Vec<f64> = (0..n).map(|_| draw(c, rng)).collect();
-            let mean = xs.iter().sum::<f64>() / n as f64;
-            let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
-            for f in COMPARED {
-                let k = c * NF + f as usize;
-                value[k] = mean;
-                error[k] = (var / n as f64).sqrt();
-                for (r, x) in replicas.iter_mut().zip(&xs) {
-                    r[k] = *x;
-                }
+            for r in replicas.iter_mut() {
+                r[c] = draw(c, rng);
             }
         }
-        Ensemble {
-            fields: Fields {
-                grid,
-                samples: 1,
-                blocks: n,
-                finite_blocks: vec![n as u32; value.len()],
-                value,
-                error,
-            },
-            replicas,
-        }
+        let refs: Vec<&[f64]> = replicas.iter().map(Vec::as_slice).collect();
+        ensemble_of_values(nx, &refs)
     }
 
     /// Two ensembles of `n` replicas drawn normally around a smooth profile with spread `sd_a`
