@@ -218,7 +218,7 @@ mod tests {
             rule_fails += usize::from(!equivalent);
             split_fails += usize::from(p.differs());
         }
-        // A test at 5 % would alarm in ~2 of 40.
+        // Measured: 8 and 0 of 40. A test at 5 % would alarm in ~2 of 40.
         assert!(
             rule_fails >= pairs / 10,
             "rule false alarms {rule_fails} of {pairs}"
