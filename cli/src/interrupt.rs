@@ -4,7 +4,7 @@
 //! number. A second signal while that happens ends the program at once (exit 1), as users of
 //! Ctrl-C expect; what was written before it is intact (every write is atomic).
 
-use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::consts::{SIGINT, SIGPIPE, SIGTERM};
 use signal_hook::flag;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -27,6 +27,15 @@ pub fn install() {
                 name(signal)
             );
         }
+    }
+}
+
+/// A closed standard output (`grains ... | head`) ends the program as it ends any Unix
+/// filter, by SIGPIPE, silently, instead of a panic in `println!` (Rust ignores SIGPIPE, so
+/// the write would fail). Every file write is atomic, so nothing finished is lost.
+pub fn end_on_closed_output() {
+    if let Err(e) = flag::register_conditional_default(SIGPIPE, Arc::new(AtomicBool::new(true))) {
+        eprintln!("warning: no handler for SIGPIPE ({e}): a closed output panics");
     }
 }
 

@@ -113,6 +113,7 @@ fn main() {
         }
     };
     interrupt::install();
+    interrupt::end_on_closed_output();
     figures::register_font();
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = cli.command.threads() {

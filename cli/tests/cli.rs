@@ -1385,3 +1385,23 @@ fn a_steady_reference_holds_the_run_until_it_agrees_and_travels_in_the_checkpoin
         "steady_reference",
     );
 }
+
+/// `grains scenes | head -0`: a closed standard output ends grains as it ends any filter (by
+/// SIGPIPE), with nothing on stderr, not a panic's backtrace.
+#[test]
+fn a_closed_output_ends_the_program_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_grains"))
+        .arg("scenes")
+        .stdout(writer)
+        .output()
+        .expect("grains runs");
+    assert_eq!(o.status.signal(), Some(13), "{o:?}");
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
