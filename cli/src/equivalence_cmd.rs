@@ -25,7 +25,7 @@ pub struct EquivalenceArgs {
     /// The other ensemble of the same case and grid.
     #[arg(long)]
     pub b: PathBuf,
-    /// Output directory (equivalence.csv).
+    /// Output directory (equivalence.csv per field, splits.json for the whole comparison).
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -168,26 +168,35 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
         .collect();
     println!(
         "random splits of the {} pooled replicas ({SPLITS}): all fields together, p = {:.3}: {} \
-         (the share of splits whose worst field agrees no better, the correlation of cells and \
-         of fields included; under {SPLIT_LEVEL} the difference is more than the replicas' own \
-         scatter gives). Per field, split p under {SPLIT_LEVEL} is marked DIFFERS (one test of \
-         {}: some field falls under it by chance in about half of the comparisons of agreeing \
-         ensembles)",
+         (the share of rows, the observed pair and every split, whose smallest per-test p over \
+         every field's means and errors is at most the observed pair's: the correlation of cells \
+         and of fields included). Per field, split p under {SPLIT_LEVEL} is marked DIFFERS (one \
+         test of {}: were the tests independent, some field would fall under it by chance in \
+         1 - 0.95^{} of the comparisons of agreeing ensembles)",
         na + nb,
         calibration.family,
         if calibration.differs() {
             "they differ"
         } else {
-            "within the splits' scatter"
+            "not inconsistent with one distribution"
         },
+        2 * rows.len(),
         2 * rows.len()
     );
+    let floor = splits::smallest_p(na, nb, SPLITS);
+    if floor >= SPLIT_LEVEL {
+        println!(
+            "  with {na} against {nb} replicas no split p can fall under {SPLIT_LEVEL} (the \
+             smallest attainable is {floor:.3}): the splits cannot show a difference here"
+        );
+    }
     if !differing.is_empty() {
         println!("  differ beyond the splits: {}", differing.join(", "));
     }
     if !within.is_empty() {
         println!(
-            "  fail the 90% rule but within the splits' scatter (weak evidence of a difference): {}",
+            "  fail the 90% rule, but agree no worse than splits of the pooled replicas often \
+             do (split p >= {SPLIT_LEVEL}): {}",
             within.join(", ")
         );
     }

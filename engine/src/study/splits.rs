@@ -10,8 +10,13 @@
 //! into groups of the same sizes would be as likely as the observed one. The fraction of splits
 //! whose field agrees no better than the observed pair is then a p-value that carries the
 //! cells' correlation with it, whatever its form. A small p (the observed pair agrees worse
-//! than nearly every split) is evidence of a difference; a field that fails the rule with a
-//! large p fails by the scatter one protocol's replicas have among themselves.
+//! than nearly every split) is evidence of a difference; a large p only says the data are not
+//! inconsistent with one distribution.
+//!
+//! Limits: the null is full exchangeability (equal distributions, not only equal means), and
+//! replicas branched from one mother share its state, so are not exchangeable even when their
+//! marginals agree; the region (cells both observed ensembles resolve) is held fixed for every
+//! split; with few replicas the smallest attainable p (`smallest_p`) may exceed the level.
 
 use super::equivalence::{compare, Ensemble, FieldComparison};
 use crate::cg::accumulator::Block;
@@ -26,9 +31,10 @@ pub const SPLITS: usize = 200;
 pub const SPLIT_SEED: u64 = 0x5EED_5E11;
 
 /// Below this split p-value a difference is more than the pooled replicas' own scatter gives.
-/// Per field it is one test of sixteen (eight fields, means and errors), so by chance some
-/// field falls under it in about half of the comparisons of agreeing ensembles; the family
-/// p-value (`Calibration::family`) is the one to read for the comparison as a whole.
+/// Per field it is one test of up to sixteen (eight fields, means and errors; fourteen on a
+/// one-column grid), so by chance some field falls under it in up to 1 − 0.95¹⁶ ≈ 0.56 of the
+/// comparisons of agreeing ensembles were the tests independent; the family p-value
+/// (`Calibration::family`) is the one to read for the comparison as a whole.
 pub const SPLIT_LEVEL: f64 = 0.05;
 
 /// One field's p-values among the splits: for its means and for its errors (F), the fraction
@@ -91,7 +97,12 @@ pub fn split_p_values(
             let j = ((rng.uniform() * (i + 1) as f64) as usize).min(i);
             order.swap(i, j);
         }
-        let (a, b) = split(&order[..n_a], &order[n_a..]);
+        // Each group in pool order, so a split that redraws the observed pair sums its blocks
+        // in the observed order and ties with it to the bit.
+        let (mut ga, mut gb) = (order[..n_a].to_vec(), order[n_a..].to_vec());
+        ga.sort_unstable();
+        gb.sort_unstable();
+        let (a, b) = split(&ga, &gb);
         let drawn = compare(&a, &b, region);
         debug_assert!(drawn.iter().zip(observed).all(|(d, o)| d.name == o.name));
         rows.push(statistics(&drawn));
@@ -124,6 +135,20 @@ pub fn split_p_values(
     Calibration { fields, family }
 }
 
+/// The smallest p-value `split_p_values` can give for `n_a` against `n_b` replicas and
+/// `splits` splits: 1 / (splits + 1), or the share of distinct splits that are the observed
+/// one (its complement too when the groups are of one size, for the comparison is symmetric)
+/// if there are fewer splits than that.
+pub fn smallest_p(n_a: usize, n_b: usize, splits: usize) -> f64 {
+    // C(n_a + n_b, n_a), saturating: only whether it is small matters.
+    let mut distinct = 1f64;
+    for k in 0..n_a.min(n_b) {
+        distinct = distinct * (n_a + n_b - k) as f64 / (k + 1) as f64;
+    }
+    let alike = if n_a == n_b { 2.0 } else { 1.0 };
+    (1.0 / (splits + 1) as f64).max(alike / distinct)
+}
+
 /// `split_p_values`'s `split` for two merged accumulators: the pooled replicas are `a`'s
 /// blocks then `b`'s, each group's ensemble built from its blocks on `a`'s grid. Every block's
 /// own fields are derived once, here, not once per split.
@@ -132,6 +157,8 @@ pub fn accumulator_split<'a>(
     b: &'a Accumulator,
     density: f64,
 ) -> impl FnMut(&[usize], &[usize]) -> (Ensemble, Ensemble) + 'a {
+    // One grid for both (the caller checks, `study equivalence` with a clear error).
+    assert_eq!(a.header.grid, b.header.grid, "two ensembles of one grid");
     let pooled: Vec<&Block> = a.blocks.iter().chain(&b.blocks).collect();
     let own: Vec<Vec<f64>> = [a, b]
         .into_iter()
@@ -256,6 +283,10 @@ mod tests {
                 .all(|f| f.means >= least && f.means < SPLIT_LEVEL),
             "{p:?}"
         );
+        // 3 against 3: 20 splits, the observed one and its complement: never under 0.05.
+        assert_eq!(smallest_p(3, 3, 200), 0.1);
+        assert_eq!(smallest_p(8, 8, 200), 1.0 / 201.0);
+        assert_eq!(smallest_p(2, 5, 200), 1.0 / 21.0);
         let (_, same) = judge(&a, &a.clone());
         assert_eq!(same.family, 1.0);
         assert!(
