@@ -154,6 +154,10 @@ pub fn remove_other_mothers(
         if other {
             // Another shard cleaning the same directory may have removed it first.
             files::remove_if_present(&path)?;
+            // A part's manifest tells of the part's run: it goes with it.
+            if let Some(manifest) = manifest_of_part(&path) {
+                files::remove_if_present(&manifest)?;
+            }
             removed.push(path);
         }
     }
@@ -163,6 +167,13 @@ pub fn remove_other_mothers(
 /// Whether `name` is a shard's part (`part-I-of-N.acc`).
 pub fn is_part_name(name: &str) -> bool {
     name.starts_with("part-") && name.ends_with(".acc")
+}
+
+/// `manifest-I-of-N.json` beside `part-I-of-N.acc` (None for a path not named as a part).
+fn manifest_of_part(part: &Path) -> Option<PathBuf> {
+    let name = part.file_name()?.to_str()?;
+    let shard = name.strip_prefix("part-")?.strip_suffix(".acc")?;
+    Some(part.with_file_name(format!("manifest-{shard}.json")))
 }
 
 /// The mother of an ensemble of `spec` from the checkpoint at `path` (refused if it is of
@@ -607,11 +618,7 @@ pub fn merge(parts: &[PathBuf], out: &Path, allow_missing: bool) -> CliResult<()
     let shards: Vec<serde_json::Value> = parts
         .iter()
         .filter_map(|p| {
-            let name = p.file_name()?.to_str()?;
-            let manifest = name.strip_prefix("part-")?.strip_suffix(".acc")?;
-            let text =
-                std::fs::read_to_string(p.with_file_name(format!("manifest-{manifest}.json")))
-                    .ok()?;
+            let text = std::fs::read_to_string(manifest_of_part(p)?).ok()?;
             serde_json::from_str(&text).ok()
         })
         .collect();

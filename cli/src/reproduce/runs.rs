@@ -407,10 +407,11 @@ mod tests {
         };
         assert!(current(&out, &old_acc));
         let part_2 = case_dir(&out, &case).join("part-2-of-2.acc");
-        assert!(part_2.exists());
+        assert!(part_2.exists() && part_2.with_file_name("manifest-2-of-2.json").exists());
         // Shard 1 under the new mother: shard 2's old part goes, so the case is incomplete.
         let (acc, replaced) = run(&out, &new, "1/2");
         assert!(replaced && acc.is_none() && !part_2.exists());
+        assert!(!part_2.with_file_name("manifest-2-of-2.json").exists());
         let (acc, replaced) = run(&out, &new, "2/2");
         let acc = acc.expect("both parts of the new mother");
         assert!(!replaced, "the new mother is kept for shard 2");
