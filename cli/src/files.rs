@@ -59,24 +59,15 @@ pub const TEMPORARY: &str = ".tmp";
 /// the final file's name): a kill during a write leaves `.NAME.PID-K.tmp` and an intact NAME.
 /// Only the caller's own files are touched, so concurrent shards leave each other alone.
 pub fn remove_stale_temporaries(dir: &Path, owned: impl Fn(&str) -> bool) -> CliResult<()> {
-    for entry in std::fs::read_dir(dir).map_err(|e| io_failure(dir, e))? {
-        let path = entry.map_err(|e| io_failure(dir, e))?.path();
-        let Some(file) = path.file_name().and_then(|n| n.to_str()) else {
-            continue;
-        };
-        let Some(inner) = file
-            .strip_prefix('.')
+    // `.NAME.PID-K.tmp` → NAME
+    let target = |file: &str| {
+        file.strip_prefix('.')
             .and_then(|f| f.strip_suffix(TEMPORARY))
-        else {
-            continue;
-        };
-        // `.NAME.PID-K.tmp` → NAME
-        let Some((target, _writer)) = inner.rsplit_once('.') else {
-            continue;
-        };
-        if owned(target) {
-            std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
-        }
+            .and_then(|inner| inner.rsplit_once('.'))
+            .map(|(target, _writer)| target.to_string())
+    };
+    for path in files_named(dir, |file| target(file).is_some_and(|t| owned(&t)))? {
+        std::fs::remove_file(&path).map_err(|e| io_failure(&path, e))?;
     }
     Ok(())
 }
