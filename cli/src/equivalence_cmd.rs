@@ -4,14 +4,18 @@
 //! give the same fields, means and errors, within their 95 % bands (≈ 2σ) on the rheology region
 //! (grains::study::equivalence), and how unusual each field's agreement is among random splits
 //! of the pooled replicas (grains::study::splits). Writes DIR/equivalence.csv (per field) and
-//! DIR/splits.json (the family split p-value) and prints a line
-//! per field and the verdict; exits 0 either way (a "not equivalent" is a result).
+//! DIR/splits.json (the family split p-value) and DIR/region.csv (each field's region mean,
+//! one value per replica: grains::study::region_means), and prints a line per field and the
+//! verdict; exits 0 either way (a "not equivalent" is a result).
 
 use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::cg::filters::rheology_region;
 use grains::cg::{Accumulator, BlockKind};
 use grains::study::equivalence::{compare, equivalent, Ensemble, MIN_AGREEING};
+use grains::study::region_means::{
+    compare_region_means, smallest_p, RegionComparison, REGION_LEVEL,
+};
 use grains::study::splits::{self, SPLITS, SPLIT_LEVEL, SPLIT_SEED};
 use grains::SceneSpec;
 use std::fmt::Write;
@@ -25,7 +29,8 @@ pub struct EquivalenceArgs {
     /// The other ensemble of the same case and grid.
     #[arg(long)]
     pub b: PathBuf,
-    /// Output directory (equivalence.csv per field, splits.json for the whole comparison).
+    /// Output directory (equivalence.csv per field, splits.json for the whole comparison,
+    /// region.csv the region means).
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -148,13 +153,28 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
             .expect("json")
             .as_bytes(),
     )?;
+    let region_rows = compare_region_means(&ea, &eb, &region);
+    report_region_means(&region_rows, &a.out)?;
+    let cells_pass = equivalent(&rows);
+    let region_differs: Vec<&str> = region_rows
+        .iter()
+        .filter(|r| !r.agrees())
+        .map(|r| r.name)
+        .collect();
     println!(
         "equivalent: {} (every field needs at least {:.0}% of its cells inside their 95% bands: \
          Welch's t for the means, F for the replicas' variances; BF, the Brown-Forsythe test, \
          for comparison)",
-        if equivalent(&rows) { "yes" } else { "no" },
+        if cells_pass { "yes" } else { "no" },
         MIN_AGREEING * 100.0
     );
+    if cells_pass && !region_differs.is_empty() {
+        println!(
+            "  the cells' rule passes, but the region means or spreads of {} differ beyond their \
+             95% band: the ensembles are not shown equivalent on the observable itself",
+            region_differs.join(", ")
+        );
+    }
     let differing: Vec<&str> = split_p
         .iter()
         .filter(|p| p.differs())
@@ -201,4 +221,65 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
         );
     }
     Ok(())
+}
+
+/// Prints and writes (DIR/region.csv) each field's region mean in the two ensembles: the
+/// mean over replicas of each replica's average over the region cells every replica resolves.
+fn report_region_means(rows: &[RegionComparison], out: &Path) -> CliResult<()> {
+    println!(
+        "region means (each replica's average over the region cells every replica of both \
+         resolves; one value per replica, so the tests keep their level):"
+    );
+    println!(
+        "field       cells          mean a ± se          mean b ± se   (a-b)/σ  p(means)  sd a/sd b  p(spread)"
+    );
+    let mut csv = String::from(
+        "field,cells,mean_a,error_a,mean_b,error_b,sigmas,means_p,spread_ratio,spread_p\n",
+    );
+    for r in rows {
+        println!(
+            "{:<10} {:>6}  {:>11.5} ± {:<8.5} {:>11.5} ± {:<8.5} {:>7.2}  {:>8.3}  {:>9.3}  {:>9.3}{}{}",
+            r.name,
+            r.cells,
+            r.mean_a,
+            r.error_a,
+            r.mean_b,
+            r.error_b,
+            r.sigmas,
+            r.means_p,
+            r.spread_ratio,
+            r.spread_p,
+            if r.means_differ() { "  MEANS DIFFER" } else { "" },
+            if r.spreads_differ() { "  SPREADS DIFFER" } else { "" }
+        );
+        writeln!(
+            csv,
+            "{},{},{:e},{:e},{:e},{:e},{:.4},{:.4},{:.4},{:.4}",
+            r.name,
+            r.cells,
+            r.mean_a,
+            r.error_a,
+            r.mean_b,
+            r.error_b,
+            r.sigmas,
+            r.means_p,
+            r.spread_ratio,
+            r.spread_p
+        )
+        .expect("string");
+    }
+    println!(
+        "  differ: two-sided p under {REGION_LEVEL} (Welch's t for the means, F for the \
+         replicas' variances; each test alone: agreeing ensembles fail one of {} by chance far \
+         more often than 5%)",
+        2 * rows.len()
+    );
+    if let Some((p, name, which, bound)) = smallest_p(rows) {
+        println!(
+            "  smallest p {p:.4} ({name} {which}); over all {} tests (Bonferroni, conservative: \
+             the fields are correlated) {bound:.3}",
+            2 * rows.len()
+        );
+    }
+    files::write_atomic(&out.join("region.csv"), csv.as_bytes())
 }

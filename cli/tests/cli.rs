@@ -714,6 +714,14 @@ fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another
         "field,cells,means_agree,errors_agree,errors_agree_brown_forsythe,median_error_ratio,\
          split_p_means,split_p_errors\nphi,"
     ));
+    let region = std::fs::read_to_string(d.join("eq/region.csv")).unwrap();
+    assert!(
+        region.starts_with(
+            "field,cells,mean_a,error_a,mean_b,error_b,sigmas,means_p,spread_ratio,spread_p\nphi,"
+        ),
+        "{region}"
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("region means"));
     assert_bad_input(
         &grains(&[
             "study",
