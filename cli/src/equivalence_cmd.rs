@@ -14,7 +14,7 @@ use grains::cg::filters::rheology_region;
 use grains::cg::{Accumulator, BlockKind};
 use grains::study::equivalence::{compare, equivalent, Ensemble, MIN_AGREEING};
 use grains::study::region_means::{
-    compare_region_means, smallest_p, RegionComparison, REGION_LEVEL,
+    compare_region_means, joint_test, tests, RegionComparison, REGION_LEVEL,
 };
 use grains::study::splits::{self, SPLITS, SPLIT_LEVEL, SPLIT_SEED};
 use grains::SceneSpec;
@@ -274,11 +274,30 @@ fn report_region_means(rows: &[RegionComparison], out: &Path) -> CliResult<()> {
          more often than 5%)",
         2 * rows.len()
     );
-    if let Some((p, name, which, bound)) = smallest_p(rows) {
+    let joint = joint_test(rows);
+    let all = tests(rows);
+    let named = |k: usize| format!("{} {}", all[k].0, all[k].1);
+    let smallest = (0..all.len()).min_by(|&x, &y| joint.adjusted[x].total_cmp(&joint.adjusted[y]));
+    if joint.rejected.is_empty() {
         println!(
-            "  smallest p {p:.4} ({name} {which}); over all {} tests (Bonferroni, conservative: \
-             the fields are correlated) {bound:.3}",
-            2 * rows.len()
+            "  all {} tests together (Holm at {REGION_LEVEL}): none differs{}",
+            all.len(),
+            smallest.map_or(String::new(), |k| format!(
+                " (smallest adjusted p {:.3}: {})",
+                joint.adjusted[k],
+                named(k)
+            ))
+        );
+    } else {
+        let list: Vec<String> = joint
+            .rejected
+            .iter()
+            .map(|&k| format!("{} (adjusted p {:.3})", named(k), joint.adjusted[k]))
+            .collect();
+        println!(
+            "  all {} tests together (Holm at {REGION_LEVEL}): differ: {}",
+            all.len(),
+            list.join(", ")
         );
     }
     files::write_atomic(&out.join("region.csv"), csv.as_bytes())

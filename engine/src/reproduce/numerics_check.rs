@@ -13,6 +13,7 @@ use crate::cg::filters::FilterOptions;
 use crate::cg::Accumulator;
 use crate::scene::SceneSpec;
 use crate::study::flow::Estimate;
+use crate::study::multiple_tests::{holm, JointTest};
 
 /// Family-wise error rate of the joint test.
 pub const JOINT_ALPHA: f64 = 0.05;
@@ -37,41 +38,6 @@ impl Row {
     /// Two-sided normal p-value of `z`.
     pub fn p_value(&self) -> f64 {
         libm::erfc(self.z().abs() / std::f64::consts::SQRT_2)
-    }
-}
-
-/// Holm's step-down over the rows' p-values.
-#[derive(Clone, Debug, PartialEq)]
-pub struct JointTest {
-    pub alpha: f64,
-    /// Holm-adjusted p-value of each row, in row order.
-    pub adjusted: Vec<f64>,
-    /// Rows whose adjusted p-value is below `alpha`.
-    pub rejected: Vec<usize>,
-}
-
-/// Holm's adjusted p-values: sorted ascending, p_(j) × (m − j) (j from 0), made monotone and
-/// capped at 1; a row is rejected when its adjusted value is below `alpha`.
-pub fn holm(p: &[f64], alpha: f64) -> JointTest {
-    let m = p.len();
-    let mut order: Vec<usize> = (0..m).collect();
-    order.sort_by(|&a, &b| p[a].total_cmp(&p[b]).then(a.cmp(&b)));
-    let mut adjusted = vec![1.0; m];
-    let mut running: f64 = 0.0;
-    for (j, &i) in order.iter().enumerate() {
-        let value = if p[i].is_finite() {
-            (p[i] * (m - j) as f64).min(1.0)
-        } else {
-            1.0
-        };
-        running = running.max(value);
-        adjusted[i] = running;
-    }
-    let rejected = (0..m).filter(|&i| adjusted[i] < alpha).collect();
-    JointTest {
-        alpha,
-        adjusted,
-        rejected,
     }
 }
 
@@ -332,18 +298,6 @@ mod tests {
         other.header.average_time = 4.0;
         let why = compare_case(&case, &acc, &other, &FilterOptions::default()).unwrap_err();
         assert!(why.contains("averaged differently"), "{why}");
-    }
-
-    #[test]
-    fn holm_rejects_only_what_survives_the_step_down() {
-        // m = 4: sorted 0.001·4 = 0.004, 0.02·3 = 0.06 (stop), ...
-        let t = holm(&[0.02, 0.5, 0.001, 0.04], 0.05);
-        assert_eq!(t.rejected, vec![2]);
-        assert!((t.adjusted[2] - 0.004).abs() < 1e-12);
-        assert!((t.adjusted[0] - 0.06).abs() < 1e-12);
-        // Monotone: 0.04·2 = 0.08 stays above the 0.06 before it; 0.5·1 = 0.5.
-        assert!((t.adjusted[3] - 0.08).abs() < 1e-12);
-        assert!((t.adjusted[1] - 0.5).abs() < 1e-12);
     }
 
     #[test]

@@ -8,6 +8,7 @@ pub mod distributions;
 pub mod equivalence;
 pub mod flow;
 pub mod gas;
+pub mod multiple_tests;
 pub mod region_means;
 pub mod splits;
 pub mod stability;

@@ -16,6 +16,7 @@
 
 use super::distributions::{f_cdf, t_two_sided_coverage, welch_dof};
 use super::equivalence::{compared, Ensemble};
+use super::multiple_tests::{holm, JointTest};
 use crate::cg::fields::{FIELD_NAMES, NF};
 
 /// Below this two-sided p-value a region mean or spread differs (the 95 % band, ≈ 2σ).
@@ -152,18 +153,19 @@ pub fn region_means_agree(rows: &[RegionComparison]) -> bool {
     !rows.is_empty() && rows.iter().all(RegionComparison::agrees)
 }
 
-/// The comparison's smallest p-value over every field's means and spreads, which test gave
-/// it (field, "means" or "spread"), and its Bonferroni bound over all 2·fields tests: a
-/// p-value for the comparison as a whole, conservative because the fields are correlated
-/// (μ, I and the fluidity are functions of the same velocities and stresses). None if no test
-/// has a p-value.
-pub fn smallest_p(rows: &[RegionComparison]) -> Option<(f64, &'static str, &'static str, f64)> {
-    let tests = rows
-        .iter()
-        .flat_map(|r| [(r.means_p, r.name, "means"), (r.spread_p, r.name, "spread")])
-        .filter(|t| !t.0.is_nan());
-    let (p, name, which) = tests.min_by(|x, y| x.0.total_cmp(&y.0))?;
-    Some((p, name, which, (p * 2.0 * rows.len() as f64).min(1.0)))
+/// Every field's two tests (means, spread) in order, with their p-values.
+pub fn tests(rows: &[RegionComparison]) -> Vec<(&'static str, &'static str, f64)> {
+    rows.iter()
+        .flat_map(|r| [(r.name, "means", r.means_p), (r.name, "spread", r.spread_p)])
+        .collect()
+}
+
+/// Holm's step-down over `tests(rows)` at `REGION_LEVEL`: the tests that differ for the
+/// comparison as a whole (a p under 0.05 in one of sixteen tests is no such evidence; by
+/// chance some test of agreeing ensembles falls there in up to 1 − 0.95¹⁶ ≈ 0.56 of them).
+pub fn joint_test(rows: &[RegionComparison]) -> JointTest {
+    let p: Vec<f64> = tests(rows).iter().map(|t| t.2).collect();
+    holm(&p, REGION_LEVEL)
 }
 
 #[cfg(test)]
@@ -272,17 +274,28 @@ mod tests {
         let none = compare_region_means(&ensemble(&a), &ensemble(&b), &[false; 4]);
         assert!(none.iter().all(|r| r.cells == 0 && !r.agrees()));
         assert!(!region_means_agree(&none));
-        assert_eq!(smallest_p(&none), None);
+        assert!(joint_test(&none).rejected.is_empty());
     }
 
     #[test]
-    fn the_smallest_p_names_its_test_and_is_bounded_over_all_of_them() {
+    fn holm_names_the_test_that_differs_for_the_comparison_as_a_whole() {
+        // a's replicas spread 10x b's: the spread tests go far below 0.05/16; the means not.
         let mut rng = Rng::new(24, 0);
         let a = ensemble(&replicas(8, &mut rng, 0.2, 0.05, 0.0));
         let b = ensemble(&replicas(8, &mut rng, 0.02, 0.05, 0.0));
         let rows = compare_region_means(&a, &b, &[true; CELLS]);
-        let (p, _, which, bound) = smallest_p(&rows).unwrap();
-        assert_eq!(which, "spread", "{rows:?}");
-        assert!(p < 1e-3 && bound == (p * 2.0 * rows.len() as f64).min(1.0));
+        let joint = joint_test(&rows);
+        let all = tests(&rows);
+        assert_eq!(all.len(), 2 * rows.len());
+        assert!(!joint.rejected.is_empty());
+        assert!(
+            joint.rejected.iter().all(|&k| all[k].1 == "spread"),
+            "{rows:?}"
+        );
+        // Of one distribution: nothing survives the step-down.
+        let b = ensemble(&replicas(8, &mut rng, 0.2, 0.05, 0.0));
+        assert!(joint_test(&compare_region_means(&a, &b, &[true; CELLS]))
+            .rejected
+            .is_empty());
     }
 }
