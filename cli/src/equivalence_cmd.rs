@@ -156,9 +156,17 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
     let region_rows = compare_region_means(&ea, &eb, &region);
     report_region_means(&region_rows, &a.out)?;
     let cells_pass = equivalent(&rows);
-    let region_differs: Vec<&str> = region_rows
+    // What differs for the comparison as a whole (Holm), not any single test under 0.05:
+    // agreeing ensembles fail one of sixteen that way in about half the comparisons.
+    let (joint, all) = (joint_test(&region_rows), tests(&region_rows));
+    let region_differs: Vec<String> = joint
+        .rejected
         .iter()
-        .filter(|r| !r.agrees())
+        .map(|&k| format!("{} {}", all[k].0, all[k].1))
+        .collect();
+    let untested: Vec<&str> = region_rows
+        .iter()
+        .filter(|r| r.means_p.is_nan())
         .map(|r| r.name)
         .collect();
     println!(
@@ -170,9 +178,16 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
     );
     if cells_pass && !region_differs.is_empty() {
         println!(
-            "  the cells' rule passes, but the region means or spreads of {} differ beyond their \
-             95% band: the ensembles are not shown equivalent on the observable itself",
+            "  the cells' rule passes, but the region tests {} differ for the comparison as a \
+             whole (Holm at {REGION_LEVEL}): the ensembles are not shown equivalent on the \
+             observable itself",
             region_differs.join(", ")
+        );
+    }
+    if !untested.is_empty() {
+        println!(
+            "  region means untested (no cell every replica resolves, or under 2 replicas): {}",
+            untested.join(", ")
         );
     }
     let differing: Vec<&str> = split_p

@@ -141,7 +141,11 @@ pub fn compare_region_means(a: &Ensemble, b: &Ensemble, region: &[bool]) -> Vec<
                 error_b,
                 sigmas,
                 means_p,
-                spread_ratio: libm::sqrt(var_a / var_b),
+                spread_ratio: if var_a == var_b {
+                    1.0
+                } else {
+                    libm::sqrt(var_a / var_b)
+                },
                 spread_p,
             }
         })
@@ -161,8 +165,10 @@ pub fn tests(rows: &[RegionComparison]) -> Vec<(&'static str, &'static str, f64)
 }
 
 /// Holm's step-down over `tests(rows)` at `REGION_LEVEL`: the tests that differ for the
-/// comparison as a whole (a p under 0.05 in one of sixteen tests is no such evidence; by
-/// chance some test of agreeing ensembles falls there in up to 1 − 0.95¹⁶ ≈ 0.56 of them).
+/// comparison as a whole (a p under 0.05 in one of sixteen tests is no such evidence: were
+/// the tests independent, some test of agreeing ensembles would fall there in 1 − 0.95¹⁶ ≈
+/// 0.56 of the comparisons). Valid whatever the tests' correlation; like every test here it
+/// assumes independent replicas (branches of one mother share its state).
 pub fn joint_test(rows: &[RegionComparison]) -> JointTest {
     let p: Vec<f64> = tests(rows).iter().map(|t| t.2).collect();
     holm(&p, REGION_LEVEL)
@@ -206,7 +212,7 @@ mod tests {
     #[test]
     fn region_means_of_one_distribution_differ_at_about_the_tests_level() {
         // 300 pairs of 8 against 8 of one distribution: each test should fail ~5 % of them
-        // (binomial sd 1.3 %); the cells share a per-replica mode, which the test must carry.
+        // (binomial sd 1.3 %; a p twice too large would fail 2.5 %, a one-sided F 10 %); the cells share a per-replica mode, which the test must carry.
         let mut rng = Rng::new(21, 0);
         let (mut means, mut spreads) = (0usize, 0usize);
         let pairs = 300;
@@ -219,9 +225,9 @@ mod tests {
             spreads += usize::from(r.spreads_differ());
         }
         let (means, spreads) = (means as f64 / pairs as f64, spreads as f64 / pairs as f64);
-        assert!((0.01..0.10).contains(&means), "means differ in {means}");
+        assert!((0.025..0.08).contains(&means), "means differ in {means}");
         assert!(
-            (0.01..0.10).contains(&spreads),
+            (0.025..0.08).contains(&spreads),
             "spreads differ in {spreads}"
         );
     }
@@ -271,6 +277,11 @@ mod tests {
         assert_eq!(r.cells, 2);
         assert_eq!((r.mean_a, r.mean_b), (2.5, 2.5));
         assert_eq!((r.sigmas, r.means_p), (0.0, 1.0));
+        // Unresolved on either side, a cell is left out of both (here b's
+        // cell 0 on the second side, cell 3 by the region: cells 1 and 2).
+        let b_sparse = vec![vec![f64::NAN, 2.0, 3.0, 10.0], vec![3.0, 4.0, 5.0, 10.0]];
+        let r = &compare_region_means(&ensemble(&b), &ensemble(&b_sparse), &region)[0];
+        assert_eq!((r.cells, r.mean_a, r.spread_ratio), (2, 3.5, 1.0));
         let none = compare_region_means(&ensemble(&a), &ensemble(&b), &[false; 4]);
         assert!(none.iter().all(|r| r.cells == 0 && !r.agrees()));
         assert!(!region_means_agree(&none));
