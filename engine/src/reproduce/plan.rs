@@ -110,9 +110,10 @@ pub const BRANCH_TIMES: [(SceneKind, f64); 2] = [
     // kept its speed (bulk v_x 10.47, sd 0.10) against 8 prepared and settled 2500 (10.28, sd
     // 0.20): not equivalent. Its mean speed wanders by ±1.5 % over hundreds of time units,
     // and the branches share their mother's excursion. Branched from instants of the mother's
-    // run 300 or 600 apart they get the prepared spread (sd 0.18-0.21) but sit 1.3-2.5 %
-    // above replicas settled 4000 (10.34), still not equivalent (docs/performance.md,
-    // "Staggered branches").
+    // run 300 or 600 apart they get the prepared spread (sd 0.18-0.22) but sit at the mother's
+    // level, 1.7 % above preparations that hold theirs from 2500 to 6000 (16 staggered 600
+    // apart: region v_x 2.9 sigma above 16 settled 4000, 2.2 sigma above 8 settled 6000): not
+    // equivalent (docs/performance.md, "Staggered branches", "16 against 16").
 ];
 
 /// Layer cases below this angle keep their preparations: the equivalence test ran at 14.5°,
