@@ -118,6 +118,15 @@ fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
     );
     // Fit plumbing: every geometry and the pooled data, both laws, a value or a stated error.
     let fits: serde_json::Value = serde_json::from_str(&read(&dir.join("fits.json"))).unwrap();
+    // Every case states its time blocks' trend; the tiny profile's 2 blocks are too few to
+    // test one (null), as an ensemble's replicas are (not in time order).
+    for c in fits["cases"].as_array().unwrap() {
+        assert!(
+            c.as_object().unwrap().contains_key("time_block_drift")
+                && (c["time_block_drift"].is_null() || c["blocks"].as_u64().unwrap() >= 4),
+            "{c}"
+        );
+    }
     let geometries = fits["geometries"].as_array().unwrap();
     let names: Vec<&str> = geometries
         .iter()

@@ -85,6 +85,11 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "mu": est(r.mu), "phi": est(r.phi), "inertial": est(r.inertial),
             "fluidity": est(r.fluidity), "stress_ratio": est(r.stress_ratio),
             "discharge": r.discharge.map(est),
+            "time_block_drift": r.drift.map(|d| json!({
+                "method": "least-squares trend of the time blocks' mean speed against their order; Student's t, blocks - 2 degrees of freedom",
+                "blocks": d.blocks, "relative_change": d.relative_change, "t": d.t, "p": d.p,
+                "drifts": d.drifts(),
+            })),
         })).collect::<Vec<_>>(),
         "numerics_comparison": s.numerics.map(|n| json!({
             "method": "bulk values over the cells both sides keep, delete-one-block jackknife errors; Holm's step-down over all rows",
@@ -160,6 +165,9 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
             rows: s.claims.iter().map(|c| vec![c.claim.to_string(), c.verdict.word().to_string(), c.criterion.clone(), c.evidence.clone()]).collect(),
         },
     ]);
+    if let Some(caution) = drift_caution(s.results) {
+        b.push(Block::Para(caution));
+    }
     if let Some(n) = s.numerics.filter(|n| !n.joint.rejected.is_empty()) {
         b.push(Block::Para(format!(
             "CAUTION: these verdicts come from the quick profile's numerics, and they do not \
@@ -169,6 +177,37 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
         )));
     }
     b.extend(super::model_choices::blocks(s.profile, s.fits));
+}
+
+/// The caution under the verdicts when single runs drift over their average (`cg::drift`):
+/// their errors come from the spread of time blocks that are not draws of one state.
+fn drift_caution(results: &[CaseResult]) -> Option<String> {
+    use grains::cg::drift::DRIFT_LEVEL;
+    let drifting: Vec<String> = results
+        .iter()
+        .filter_map(|r| r.drift.filter(|d| d.drifts()).map(|d| (r, d)))
+        .map(|(r, d)| {
+            format!(
+                "{} {:+.1} % (t = {:.1})",
+                r.case.name,
+                100.0 * d.relative_change,
+                d.t
+            )
+        })
+        .collect();
+    let tested = results.iter().filter(|r| r.drift.is_some()).count();
+    (!drifting.is_empty()).then(|| {
+        format!(
+            "CAUTION: {} of the {tested} single runs drift over their average (the trend of \
+             their time blocks' mean speed, Student's t, p < {DRIFT_LEVEL}): {}. Their \
+             averages are of no one steady state, and their errors, from the spread of \
+             ordered time blocks, understate their uncertainty: verdicts that rest on these \
+             cases are weaker than their σ says. Running them longer, or as ensembles of \
+             independent replicas (the paper profile), is the remedy.",
+            drifting.len(),
+            drifting.join(", ")
+        )
+    })
 }
 
 /// The fitted laws per geometry, with formal and jackknife errors.
