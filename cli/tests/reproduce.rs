@@ -123,7 +123,8 @@ fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
     for c in fits["cases"].as_array().unwrap() {
         assert!(
             c.as_object().unwrap().contains_key("time_block_drift")
-                && (c["time_block_drift"].is_null() || c["blocks"].as_u64().unwrap() >= 4),
+                && (c["time_block_drift"].is_null()
+                    || c["time_block_drift"]["blocks"].as_u64().unwrap() >= 4),
             "{c}"
         );
     }

@@ -198,10 +198,12 @@ fn drift_caution(results: &[CaseResult]) -> Option<String> {
     let tested = results.iter().filter(|r| r.drift.is_some()).count();
     (!drifting.is_empty()).then(|| {
         format!(
-            "CAUTION: {} of the {tested} single runs drift over their average (the trend of \
-             their time blocks' mean speed, Student's t, p < {DRIFT_LEVEL}): {}. Their \
-             averages are of no one steady state, and their errors, from the spread of \
-             ordered time blocks, understate their uncertainty: verdicts that rest on these \
+            "CAUTION: in {} of the {tested} single runs the time blocks' mean speed trends \
+             over the average (least-squares slope over its error, Student's t, p < \
+             {DRIFT_LEVEL}; the change between the first and last blocks): {}. Each still met \
+             the steady criterion (\"steady\" in this report: windows within its tolerance), \
+             but its blocks are ordered, by a slow approach or by a swing slower than the \
+             average, so their spread understates the uncertainty: verdicts that rest on these \
              cases are weaker than their σ says. Running them longer, or as ensembles of \
              independent replicas (the paper profile), is the remedy.",
             drifting.len(),
@@ -454,7 +456,7 @@ fn exclusions(results: &[CaseResult], filters: &grains::cg::filters::FilterOptio
         super::filter_words(filters)
     );
     if parts.is_empty() {
-        format!("{head} Every case's blocks were steady.")
+        format!("{head} Every case's blocks met the steady criterion.")
     } else {
         format!("{head} Dropped: {}.", parts.join("; "))
     }

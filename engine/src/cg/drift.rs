@@ -1,17 +1,20 @@
-//! Whether one run's average is of one steady state: the trend of its time blocks' mean speed.
+//! Whether one run's time blocks are draws of one steady flow: the trend of their mean speed.
 //!
 //! Why: a single run's errors come from the spread of its time blocks, which is an honest
-//! error only if the blocks are draws of one stationary flow. The steady criterion passes a
-//! flow whose windows agree within a few per cent; a flow still rising by 2 % over its average
-//! passes it, and then its blocks are ordered (each faster than the last), their spread says
-//! nothing of the uncertainty, and the average is of no one state. Measured on the shipped
-//! quick states (docs/reproduce.md): the three intruder cases rise by 1.6–2.1 % over their
-//! 500 time units (t = 3.8–6.2 over 10 blocks), the 13.5° layer falls by 23 %.
+//! error only if the blocks are independent draws of one stationary flow. The steady criterion
+//! passes a flow whose windows agree within a few per cent, so a flow still rising by 2 % over
+//! its average passes it, and so does one that swings more slowly than the average lasts; in
+//! both the blocks are ordered (each faster than the last), and their spread understates the
+//! uncertainty of the average. Measured on the shipped quick states (docs/reproduce.md): the
+//! three intruder cases rise by 1.6–2.1 % between their first and last of 10 blocks (t =
+//! 3.8–6.2; their speed swings with a period of ~3000 time units, six times the average), the
+//! 13.5° layer falls by 23 % (it wanders by 15–20 % over hundreds of time units).
 //!
 //! The test: the least-squares slope of the blocks' mean speed against their order, over its
 //! standard error from the residuals, against Student's t with n − 2 degrees of freedom. A
-//! trend is the failure that matters here (a ramp biases the mean and shrinks nothing), and a
-//! slow oscillation long against the average shows as one.
+//! trend is the failure that matters here (a ramp or a slow swing shifts the mean and shrinks
+//! nothing). Correlated but stationary blocks are flagged more often than the level (blocks
+//! correlated 0.5 with their neighbours: ~8 %), and their errors understate too.
 
 use super::accumulator::{Accumulator, BlockKind, Sum, SUMS};
 use crate::study::distributions::t_two_sided_coverage;
@@ -27,7 +30,7 @@ pub const MIN_DRIFT_BLOCKS: usize = 4;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Drift {
     pub blocks: usize,
-    /// The fitted change from the first block to the last, over the blocks' mean.
+    /// The fitted change from the first block's centre to the last's, over the blocks' mean.
     pub relative_change: f64,
     /// Slope over its standard error.
     pub t: f64,
@@ -128,9 +131,10 @@ mod tests {
 
     #[test]
     fn stationary_blocks_drift_at_about_the_tests_level() {
-        // 2000 runs of 10 independent blocks: ~1 % flagged (binomial sd 0.22 %).
+        // 20 000 runs of 10 independent blocks: 1 % flagged (binomial sd 0.07 %); a p twice
+        // too large would flag ~0.5 %, a one-sided one ~2 %.
         let mut rng = Rng::new(31, 0);
-        let runs = 2000;
+        let runs = 20_000;
         let flagged = (0..runs)
             .filter(|_| {
                 let v: Vec<f64> = (0..10).map(|_| 12.6 + 0.1 * normal(&mut rng)).collect();
@@ -138,7 +142,7 @@ mod tests {
             })
             .count() as f64
             / runs as f64;
-        assert!((0.004..0.02).contains(&flagged), "flagged {flagged}");
+        assert!((0.008..0.012).contains(&flagged), "flagged {flagged}");
     }
 
     #[test]
@@ -177,17 +181,28 @@ mod tests {
         avg.run(&mut world, steps).unwrap();
         let mut acc = avg.acc;
         assert_eq!(acc.blocks.len(), 4);
-        // Block k moves at (3 + k, 4 + k) times its mass in every cell: speed |(3+k, 4+k)|.
+        // In block k, cell c moves at (3 + k + c mod 3, 4 + k): cells of different masses at
+        // different speeds, so only the mass-weighted mean gives the speed asked.
+        let mut wants = Vec::new();
         for (k, b) in acc.blocks.iter_mut().enumerate() {
-            for cell in b.sums.chunks_exact_mut(SUMS) {
+            let (mut mass, mut px, mut py) = (0.0, 0.0, 0.0);
+            for (c, cell) in b.sums.chunks_exact_mut(SUMS).enumerate() {
                 let m = cell[Sum::Mass as usize];
-                cell[Sum::MomX as usize] = (3.0 + k as f64) * m;
-                cell[Sum::MomY as usize] = (4.0 + k as f64) * m;
+                let (vx, vy) = (3.0 + k as f64 + (c % 3) as f64, 4.0 + k as f64);
+                cell[Sum::MomX as usize] = vx * m;
+                cell[Sum::MomY as usize] = vy * m;
+                (mass, px, py) = (mass + m, px + vx * m, py + vy * m);
             }
+            wants.push(libm::hypot(px / mass, py / mass));
         }
         let speeds = block_speeds(&acc);
-        for (k, v) in speeds.iter().enumerate() {
-            let want = libm::hypot(3.0 + k as f64, 4.0 + k as f64);
+        let plain: f64 = {
+            // The unweighted mean of the cells' speeds differs: the test can tell them apart.
+            let cells = acc.blocks[0].sums.len() / SUMS;
+            (0..cells).map(|c| 3.0 + (c % 3) as f64).sum::<f64>() / cells as f64
+        };
+        assert!((libm::hypot(plain, 4.0) - wants[0]).abs() > 1e-6);
+        for (k, (v, want)) in speeds.iter().zip(&wants).enumerate() {
             assert!((v - want).abs() < 1e-12 * want, "{k}: {v} against {want}");
         }
         assert!(time_block_drift(&acc).unwrap().drifts());

@@ -123,6 +123,8 @@ pub struct InclineCase {
     pub kept_cells: usize,
     pub stress_ratio: Estimate,
     pub mu: Estimate,
+    /// The run's time-block trend (`cg::drift`; None for an ensemble).
+    pub drift: Option<crate::cg::drift::Drift>,
 }
 
 fn incline_cases(cases: &[CaseResult]) -> Vec<InclineCase> {
@@ -137,6 +139,7 @@ fn incline_cases(cases: &[CaseResult]) -> Vec<InclineCase> {
             kept_cells: c.points.len(),
             stress_ratio: c.stress_ratio,
             mu: c.mu,
+            drift: c.drift,
         })
         .collect()
 }
@@ -152,11 +155,19 @@ pub fn steady_window(inclines: &[InclineCase]) -> Claim {
         .iter()
         .map(|c| {
             format!(
-                "{}: {}/{} steady blocks, {} kept cells{}",
+                "{}: {}/{} steady blocks, {} kept cells{}{}",
                 c.name,
                 c.steady_blocks,
                 c.blocks,
                 c.kept_cells,
+                match c.drift.filter(|d| d.drifts()) {
+                    Some(d) => format!(
+                        ", but its time blocks' mean speed trends {:+.1} % (t = {:.1})",
+                        100.0 * d.relative_change,
+                        d.t
+                    ),
+                    None => String::new(),
+                },
                 if holds(c) { "" } else { " (fails)" }
             )
         })
@@ -167,7 +178,10 @@ pub fn steady_window(inclines: &[InclineCase]) -> Claim {
         criterion: format!(
             "every incline angle: all blocks steady (kinetic energy and mean speed) and at least \
              {MIN_KEPT_CELLS} cells kept by the paper's filters; gamma_t was chosen for this \
-             (grains study calibrate), so a pass is 'calibrated', not a test"
+             (grains study calibrate), so a pass is 'calibrated', not a test. A trend of a single \
+             run's time blocks (p < 0.01) is listed, not counted: the layers' speed wanders \
+             slowly (13.5°: by 15-20 % over hundreds of time units), which a trend test of one \
+             run cannot tell from a flow that is not steady"
         ),
         verdict: if inclines.is_empty() {
             Verdict::Undecided
@@ -974,6 +988,7 @@ mod tests {
             kept_cells: kept,
             stress_ratio: est(ratio, 0.002),
             mu: est(ratio * 1.04, 0.003),
+            drift: None,
         }
     }
 
@@ -985,6 +1000,12 @@ mod tests {
             .map(|&t| incline(t, 10, 40, tan(t)))
             .collect();
         assert_eq!(steady_window(&good).verdict, Verdict::Calibrated);
+        // A trending run is said in the evidence and does not change the verdict.
+        let mut trending = good.clone();
+        trending[0].drift = crate::cg::drift::trend(&[2.2, 2.1, 1.9, 1.8, 1.8, 1.7]);
+        let claim = steady_window(&trending);
+        assert_eq!(claim.verdict, Verdict::Calibrated);
+        assert!(claim.evidence.contains("incline-13.5: 10/10 steady blocks, 40 kept cells, but its time blocks' mean speed trends -"), "{}", claim.evidence);
         let mut creeping = good.clone();
         creeping[0].steady_blocks = 0;
         assert_eq!(steady_window(&creeping).verdict, Verdict::Disagrees);
