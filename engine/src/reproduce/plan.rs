@@ -99,9 +99,15 @@ pub enum Start {
 /// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md): three
 /// times the slowest decorrelation time measured there. A scene not listed starts every
 /// replica from its own preparation.
-pub const BRANCH_TIMES: [(SceneKind, f64); 2] = [
-    // Silo, D_o = 10 d: the grains' heights below 1/e at 16.6, τ_int(v_x) 11.6.
-    (SceneKind::Silo, 50.0),
+pub const BRANCH_TIMES: [(SceneKind, f64); 1] = [
+    // Not the silo since the seventeenth session. At D_o = 10 d (heights below 1/e at 16.6,
+    // τ_int(v_x) 11.6; branch time 50) 8 branched against 8 prepared passed the cells' rule in
+    // the seventh session (every field ≥ 0.916), on the silo states of then. Re-run on the
+    // states of now (rows sorted by j) it fails it: ψ 0.898 of the cells; and the region
+    // means put the branches' pressure 3.2σ below the preparations' (0.7 %; p 0.007 alone,
+    // Holm over 16 tests 0.11; random splits 0.85). The rule is the licence, so the licence
+    // is withdrawn until a larger test restores it (docs/performance.md, "Silo, D_o = 10 d").
+    //
     // Incline, 14.5°: 3 × τ_int(v_x) = 3 × 39.4 (measured at 13.5°). 8 replicas branched from a
     // mother on seed 1's base against 8 prepared on that base: equivalent. (Against 8 on their
     // own bases they were not: the base, not the branching, set the scatter.)
@@ -550,15 +556,20 @@ mod tests {
     #[test]
     fn branched_cases_count_their_mother_once_and_from_rest_undoes_the_branching() {
         let paper = cases(Profile::Paper);
-        let silo = paper.iter().find(|c| c.name == "silo-10").unwrap();
-        assert_eq!(silo.start, Start::Branched);
-        assert_eq!(silo.settle_range(), (50.0, 50.0));
-        // 200 replicas of 50 + 100, and one mother run of 30 to 300 time units.
-        assert_eq!(silo.simulated_time(Profile::Paper), (30_030.0, 30_300.0));
+        let layer = paper.iter().find(|c| c.name == "incline-14.5").unwrap();
+        assert_eq!(layer.start, Start::Branched);
+        assert_eq!(layer.settle_range(), (120.0, 120.0));
+        // 20 replicas of 120 + 200, and one mother run (1200 from above, 150 to 5000 from rest).
+        assert_eq!(layer.simulated_time(Profile::Paper), (7750.0, 12_600.0));
         let rest = from_rest(paper.clone(), Profile::Paper);
         assert!(rest.iter().all(|c| c.start == Start::Scratch));
-        let silo = rest.iter().find(|c| c.name == "silo-10").unwrap();
-        assert_eq!(silo.mother_criterion(Profile::Paper), None);
+        let layer = rest.iter().find(|c| c.name == "incline-14.5").unwrap();
+        assert_eq!(layer.mother_criterion(Profile::Paper), None);
+        assert_eq!(layer.settle_range(), (300.0, 2500.0));
+        assert_eq!(layer.simulated_time(Profile::Paper), (10_000.0, 54_000.0));
+        // The silo no longer branches (its licence withdrawn): 200 replicas of 30 to 300 + 100.
+        let silo = paper.iter().find(|c| c.name == "silo-10").unwrap();
+        assert_eq!(silo.start, Start::Scratch);
         assert_eq!(silo.settle_range(), (30.0, 300.0));
         assert_eq!(silo.simulated_time(Profile::Paper), (26_000.0, 80_000.0));
         // Cases that never branched are left as they were.
@@ -619,7 +630,7 @@ mod tests {
         // 20 replicas of 120 + 200 and the mother, once.
         let c = find("incline-14.5");
         assert_eq!(c.simulated_time(Profile::Paper), (7750.0, 12_600.0));
-        // The silo's mother has no run from above; no other profile's layers branch.
+        // The silo has no mother; no other profile's layers branch.
         assert_eq!(find("silo-10").mother_reference_plan(Profile::Paper), None);
         for profile in [Profile::Quick, Profile::Tiny] {
             assert!(cases(profile)
