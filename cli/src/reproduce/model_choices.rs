@@ -198,7 +198,7 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
              are certified from both sides as well (the preparation row; docs/performance.md, \
              \"Certified from both sides\"); under the paper profile the branched layers' \
              mothers are certified against a run from above on their shared base, and its \
-             13.5° replicas and silo mothers have the window criterion only"
+             13.5° replicas and the silo's replicas have the window criterion only"
                 .into(),
         ],
     ];
