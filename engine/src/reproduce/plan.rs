@@ -107,7 +107,9 @@ pub const BRANCH_TIMES: [(SceneKind, f64); 1] = [
     // means put the branches' pressure 3.2σ below the preparations' (0.7 %; p 0.007 alone,
     // Holm over 16 tests 0.11; random splits 0.85). The rule is the licence, so the licence
     // was withdrawn; at 16 against 16 the pressure stays 3.2σ low (0.6 %) and Holm keeps it
-    // (adjusted p 0.049) (docs/performance.md, "Silo, D_o = 10 d").
+    // (adjusted p 0.049): the branches keep their mother's grain sizes, whose column weighs
+    // 0.3 % less than the preparations' mean (each preparation draws its own sizes)
+    // (docs/performance.md, "Silo, D_o = 10 d").
     //
     // Incline, 14.5°: 3 × τ_int(v_x) = 3 × 39.4 (measured at 13.5°). 8 replicas branched from a
     // mother on seed 1's base against 8 prepared on that base: equivalent. (Against 8 on their
