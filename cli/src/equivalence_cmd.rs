@@ -13,6 +13,7 @@ use crate::files;
 use grains::cg::filters::rheology_region;
 use grains::cg::{Accumulator, BlockKind};
 use grains::study::equivalence::{compare, equivalent, Ensemble, MIN_AGREEING};
+use grains::study::multiple_tests::JointTest;
 use grains::study::region_means::{
     compare_region_means, joint_test, tests, RegionComparison, REGION_LEVEL,
 };
@@ -154,11 +155,11 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
             .as_bytes(),
     )?;
     let region_rows = compare_region_means(&ea, &eb, &region);
-    report_region_means(&region_rows, &a.out)?;
-    let cells_pass = equivalent(&rows);
     // What differs for the comparison as a whole (Holm), not any single test under 0.05:
     // agreeing ensembles fail one of sixteen that way in about half the comparisons.
     let (joint, all) = (joint_test(&region_rows), tests(&region_rows));
+    report_region_means(&region_rows, &joint, &all, &a.out)?;
+    let cells_pass = equivalent(&rows);
     let region_differs: Vec<String> = joint
         .rejected
         .iter()
@@ -240,7 +241,12 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
 
 /// Prints and writes (DIR/region.csv) each field's region mean in the two ensembles: the
 /// mean over replicas of each replica's average over the region cells every replica resolves.
-fn report_region_means(rows: &[RegionComparison], out: &Path) -> CliResult<()> {
+fn report_region_means(
+    rows: &[RegionComparison],
+    joint: &JointTest,
+    all: &[(&str, &str, f64)],
+    out: &Path,
+) -> CliResult<()> {
     println!(
         "region means (each replica's average over the region cells every replica of both \
          resolves; one value per replica, so the tests keep their level):"
@@ -289,8 +295,6 @@ fn report_region_means(rows: &[RegionComparison], out: &Path) -> CliResult<()> {
          more often than 5%)",
         2 * rows.len()
     );
-    let joint = joint_test(rows);
-    let all = tests(rows);
     let named = |k: usize| format!("{} {}", all[k].0, all[k].1);
     let smallest = (0..all.len()).min_by(|&x, &y| joint.adjusted[x].total_cmp(&joint.adjusted[y]));
     if joint.rejected.is_empty() {

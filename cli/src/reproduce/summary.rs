@@ -179,21 +179,14 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
     b.extend(super::model_choices::blocks(s.profile, s.fits));
 }
 
-/// The caution under the verdicts when single runs drift over their average (`cg::drift`):
+/// The caution under the verdicts when single runs drift over their average (`study::drift`):
 /// their errors come from the spread of time blocks that are not draws of one state.
 fn drift_caution(results: &[CaseResult]) -> Option<String> {
-    use grains::cg::drift::DRIFT_LEVEL;
+    use grains::study::drift::DRIFT_LEVEL;
     let drifting: Vec<String> = results
         .iter()
         .filter_map(|r| r.drift.filter(|d| d.drifts()).map(|d| (r, d)))
-        .map(|(r, d)| {
-            format!(
-                "{} {:+.1} % (t = {:.1})",
-                r.case.name,
-                100.0 * d.relative_change,
-                d.t
-            )
-        })
+        .map(|(r, d)| format!("{} {}", r.case.name, d.described()))
         .collect();
     let tested = results.iter().filter(|r| r.drift.is_some()).count();
     (!drifting.is_empty()).then(|| {

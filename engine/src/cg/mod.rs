@@ -5,7 +5,6 @@ pub mod accumulator;
 pub mod averaging;
 pub mod bracket;
 pub mod coarsen;
-pub mod drift;
 pub mod fields;
 pub mod filters;
 pub mod geometry;

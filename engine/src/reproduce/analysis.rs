@@ -63,10 +63,10 @@ pub struct CaseResult {
     pub profile: Option<VelocityProfile>,
     /// Why the case keeps no cell (not steady, out of momentum balance), if it does not.
     pub exclusion: Option<String>,
-    /// A single run's trend over its time blocks (`cg::drift`; None for an ensemble): a run
+    /// A single run's trend over its time blocks (`study::drift`; None for an ensemble): a run
     /// that drifts is averaged over no one state, and its errors from the blocks' spread
     /// understate its uncertainty. Said in the report, not an exclusion.
-    pub drift: Option<crate::cg::drift::Drift>,
+    pub drift: Option<crate::study::drift::Drift>,
 }
 
 /// Analyses one case: its fields from the steady blocks, the kept cells, bulk values, the
@@ -110,7 +110,7 @@ pub fn analyse_case(
         fluidity,
         stress_ratio: ratio,
         exclusion,
-        drift: crate::cg::drift::time_block_drift(acc),
+        drift: crate::study::drift::time_block_drift(acc),
         blocks: acc.blocks.len(),
         steady_blocks,
         discharge,

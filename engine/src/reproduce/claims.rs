@@ -123,8 +123,8 @@ pub struct InclineCase {
     pub kept_cells: usize,
     pub stress_ratio: Estimate,
     pub mu: Estimate,
-    /// The run's time-block trend (`cg::drift`; None for an ensemble).
-    pub drift: Option<crate::cg::drift::Drift>,
+    /// The run's time-block trend (`study::drift`; None for an ensemble).
+    pub drift: Option<crate::study::drift::Drift>,
 }
 
 fn incline_cases(cases: &[CaseResult]) -> Vec<InclineCase> {
@@ -161,11 +161,8 @@ pub fn steady_window(inclines: &[InclineCase]) -> Claim {
                 c.blocks,
                 c.kept_cells,
                 match c.drift.filter(|d| d.drifts()) {
-                    Some(d) => format!(
-                        ", but its time blocks' mean speed trends {:+.1} % (t = {:.1})",
-                        100.0 * d.relative_change,
-                        d.t
-                    ),
+                    Some(d) =>
+                        format!(", but its time blocks' mean speed trends {}", d.described()),
                     None => String::new(),
                 },
                 if holds(c) { "" } else { " (fails)" }
@@ -1002,7 +999,7 @@ mod tests {
         assert_eq!(steady_window(&good).verdict, Verdict::Calibrated);
         // A trending run is said in the evidence and does not change the verdict.
         let mut trending = good.clone();
-        trending[0].drift = crate::cg::drift::trend(&[2.2, 2.1, 1.9, 1.8, 1.8, 1.7]);
+        trending[0].drift = crate::study::drift::trend(&[2.2, 2.1, 1.9, 1.8, 1.8, 1.7]);
         let claim = steady_window(&trending);
         assert_eq!(claim.verdict, Verdict::Calibrated);
         assert!(claim.evidence.contains("incline-13.5: 10/10 steady blocks, 40 kept cells, but its time blocks' mean speed trends -"), "{}", claim.evidence);

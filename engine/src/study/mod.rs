@@ -5,6 +5,7 @@ pub mod accuracy;
 pub mod collision;
 pub mod decorrelation;
 pub mod distributions;
+pub mod drift;
 pub mod equivalence;
 pub mod flow;
 pub mod gas;

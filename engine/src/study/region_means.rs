@@ -18,6 +18,7 @@ use super::distributions::{f_cdf, t_two_sided_coverage, welch_dof};
 use super::equivalence::{compared, Ensemble};
 use super::multiple_tests::{holm, JointTest};
 use crate::cg::fields::{FIELD_NAMES, NF};
+use crate::stats::mean_and_standard_error;
 
 /// Below this two-sided p-value a region mean or spread differs (the 95 % band, ≈ 2σ).
 pub const REGION_LEVEL: f64 = 0.05;
@@ -70,14 +71,6 @@ fn region_averages(ens: &Ensemble, cells: &[usize], f: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Mean, sample variance (n − 1) of `x`.
-fn mean_variance(x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    let mean = x.iter().sum::<f64>() / n;
-    let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
-    (mean, var)
-}
-
 /// The region means of every compared field of `a` against `b`, on the cells `region` marks.
 /// Both ensembles need at least 2 replicas (else the fields are NaN and nothing agrees).
 pub fn compare_region_means(a: &Ensemble, b: &Ensemble, region: &[bool]) -> Vec<RegionComparison> {
@@ -106,9 +99,10 @@ pub fn compare_region_means(a: &Ensemble, b: &Ensemble, region: &[bool]) -> Vec<
                     spread_p: nan,
                 };
             }
-            let (mean_a, var_a) = mean_variance(&region_averages(a, &cells, f));
-            let (mean_b, var_b) = mean_variance(&region_averages(b, &cells, f));
-            let (error_a, error_b) = (libm::sqrt(var_a / na as f64), libm::sqrt(var_b / nb as f64));
+            let (mean_a, error_a) = mean_and_standard_error(&region_averages(a, &cells, f));
+            let (mean_b, error_b) = mean_and_standard_error(&region_averages(b, &cells, f));
+            // The replicas' variances, as `equivalence::compare` forms them from the errors.
+            let (var_a, var_b) = (na as f64 * error_a * error_a, nb as f64 * error_b * error_b);
             let combined = libm::sqrt(error_a * error_a + error_b * error_b);
             let sigmas = if combined > 0.0 {
                 (mean_a - mean_b) / combined

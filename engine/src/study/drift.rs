@@ -16,8 +16,9 @@
 //! nothing). Correlated but stationary blocks are flagged more often than the level (blocks
 //! correlated 0.5 with their neighbours: ~8 %), and their errors understate too.
 
-use super::accumulator::{Accumulator, BlockKind, Sum, SUMS};
-use crate::study::distributions::t_two_sided_coverage;
+use super::distributions::t_two_sided_coverage;
+use crate::cg::accumulator::{Accumulator, BlockKind, Sum, SUMS};
+use crate::rheology::linear::fit_linear;
 
 /// Below this two-sided p-value a run's blocks drift (1 %: the quick profile tests 15 cases,
 /// so a level of 5 % would flag one of agreeing runs in half of the reproductions).
@@ -42,6 +43,11 @@ impl Drift {
     pub fn drifts(&self) -> bool {
         self.p < DRIFT_LEVEL
     }
+
+    /// "+1.7 % (t = 4.7)": how the report names a trend.
+    pub fn described(&self) -> String {
+        format!("{:+.1} % (t = {:.1})", 100.0 * self.relative_change, self.t)
+    }
 }
 
 /// Each block's mean speed, |Σ momentum| / Σ mass over every cell, in block order.
@@ -60,8 +66,10 @@ pub fn block_speeds(acc: &Accumulator) -> Vec<f64> {
         .collect()
 }
 
-/// The trend of `values` (block means in time order). None with fewer than
-/// `MIN_DRIFT_BLOCKS`, a non-finite value or a zero mean.
+/// The trend of `values` (block means in time order): the unweighted least-squares line in
+/// the block index (`fit_linear` on [1, k − centre] with unit σ, so its χ²-scaled slope error
+/// is the residuals' own). None with fewer than `MIN_DRIFT_BLOCKS`, a non-finite value or a
+/// zero mean.
 pub fn trend(values: &[f64]) -> Option<Drift> {
     let n = values.len();
     if n < MIN_DRIFT_BLOCKS || values.iter().any(|v| !v.is_finite()) {
@@ -73,24 +81,13 @@ pub fn trend(values: &[f64]) -> Option<Drift> {
         return None;
     }
     let centre = 0.5 * (nf - 1.0);
-    let sxx: f64 = (0..n)
-        .map(|i| (i as f64 - centre) * (i as f64 - centre))
-        .sum();
-    let sxy: f64 = values
+    let rows: Vec<([f64; 2], f64, f64)> = values
         .iter()
         .enumerate()
-        .map(|(i, v)| (i as f64 - centre) * (v - mean))
-        .sum();
-    let slope = sxy / sxx;
-    let residual: f64 = values
-        .iter()
-        .enumerate()
-        .map(|(i, v)| {
-            let r = v - mean - slope * (i as f64 - centre);
-            r * r
-        })
-        .sum();
-    let error = libm::sqrt(residual / (nf - 2.0) / sxx);
+        .map(|(k, &v)| ([1.0, k as f64 - centre], v, 1.0))
+        .collect();
+    let fit = fit_linear(&rows).ok()?;
+    let (slope, error) = (fit.values[1], fit.errors[1]);
     let t = if error > 0.0 {
         slope / error
     } else if slope == 0.0 {
