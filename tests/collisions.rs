@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 
-use grains::study::collision::{self, Collision};
+use grains::validation::collision::{self, Collision};
 
 /// Exact contact time and restitution (reference.md §5.2; with the force clamped at zero, the
 /// contact ends at F_n = 0, §5.5) — written here independently of the engine's own formula.

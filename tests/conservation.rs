@@ -43,8 +43,8 @@ fn elastic_gas_conserves_energy_and_momentum() {
     let mut drift = Vec::new();
     for ratio in ["0.04", "0.02", "0.01"] {
         let spec = spec_with(&[("dt_over_tc", ratio)]);
-        let mut w = grains::study::gas::elastic_gas(&spec).unwrap();
-        let energy = grains::study::gas::energy;
+        let mut w = grains::validation::gas::elastic_gas(&spec).unwrap();
+        let energy = grains::validation::gas::energy;
         let e0 = energy(&w);
         let px0 = w.particles.momentum().x;
         let steps = (20.0 / w.dt()) as u64;

@@ -1,8 +1,9 @@
-//! The engine's files import each other without a circle (ARCHITECTURE.md, "Rules"): every
-//! `crate::…` and `super::…` path outside the test modules is an edge from the file that
+//! The layers of the two library crates and the line between them (ARCHITECTURE.md, "Layers"):
+//! every `crate::…` and `super::…` path outside the test modules is an edge from the file that
 //! names it to the module it reaches; a module naming its own child (`scene/mod.rs` re-exporting
-//! `scene::incline`) is a part of that module, not an edge. A circle means two files that can
-//! only be understood together; this test names it.
+//! `scene::incline`) is a part of that module, not an edge. Each top-level module has a layer,
+//! and an edge may only go down; a circle (two files that can only be understood together)
+//! is named. The engine depends on no fitting or analysis crate and does no I/O.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -113,9 +114,30 @@ fn find_circle(edges: &BTreeMap<Module, BTreeSet<Module>>) -> Option<Vec<Module>
         .find_map(|m| visit(m, edges, &mut done, &mut Vec::new()))
 }
 
-#[test]
-fn the_engine_has_no_import_circle() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("engine/src");
+/// The engine's top-level modules from the bottom up: a module imports only modules of lower
+/// layers. A module missing here fails the test, so the table (and ARCHITECTURE.md's diagram,
+/// which draws it) stays whole.
+const ENGINE_LAYERS: &[&[&str]] = &[
+    &["error", "rng", "stats"],
+    &["material", "domain"],
+    &["particles"],
+    &["integrator", "contact", "neighbors"],
+    &["numerics", "exit", "forces"],
+    &["world"],
+    &["digest", "scene"],
+    &["state_check"],
+    &["branch", "checkpoint"],
+    &["cg"],
+    &["observe", "ensemble", "validation"],
+];
+
+/// The study crate's top-level modules from the bottom up (it sits above the whole engine).
+const STUDY_LAYERS: &[&[&str]] = &[&["rheology"], &["ensemble_stats"], &["reproduce"]];
+
+/// Every edge between two top-level modules of the crate in `dir` (the root, `lib.rs`, names
+/// everything and is left out), after checking the whole graph has no circle.
+fn top_level_edges(dir: &str) -> BTreeSet<(String, String)> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
     let mut files = Vec::new();
     rust_files(&src, &mut files);
     let modules: BTreeSet<Module> = files.iter().map(|f| module_of(&src, f)).collect();
@@ -130,13 +152,157 @@ fn the_engine_has_no_import_circle() {
             }
         }
     }
-    assert!(
-        edges.values().map(BTreeSet::len).sum::<usize>() > 50,
-        "the scanner found almost no imports: it is broken"
-    );
     if let Some(circle) = find_circle(&edges) {
         let names: Vec<String> = circle.iter().map(|m| m.join("::")).collect();
-        panic!("import circle: {} → back to the first", names.join(" → "));
+        panic!(
+            "{dir}: import circle: {} → back to the first",
+            names.join(" → ")
+        );
+    }
+    let mut top = BTreeSet::new();
+    for (from, tos) in &edges {
+        for to in tos {
+            if let (Some(a), Some(b)) = (from.first(), to.first()) {
+                if a != b {
+                    top.insert((a.clone(), b.clone()));
+                }
+            }
+        }
+    }
+    top
+}
+
+/// The edges that go sideways or up in `layers`, and the modules `layers` does not list.
+fn layer_violations(edges: &BTreeSet<(String, String)>, layers: &[&[&str]]) -> Vec<String> {
+    let layer = |m: &str| layers.iter().position(|l| l.contains(&m));
+    let mut bad = Vec::new();
+    for (from, to) in edges {
+        match (layer(from), layer(to)) {
+            (Some(a), Some(b)) if b < a => {}
+            (Some(_), Some(_)) => bad.push(format!("{from} → {to} does not go down a layer")),
+            (None, _) => bad.push(format!("{from} is in no layer")),
+            (_, None) => bad.push(format!("{to} is in no layer")),
+        }
+    }
+    bad
+}
+
+#[test]
+fn the_engine_imports_only_down_its_layers() {
+    let edges = top_level_edges("engine/src");
+    assert!(
+        edges.len() > 40,
+        "the scanner found almost no imports: it is broken"
+    );
+    let bad = layer_violations(&edges, ENGINE_LAYERS);
+    assert!(bad.is_empty(), "engine layers: {bad:#?}");
+    // Every module file of the engine is in the table, including those importing nothing.
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("engine/src");
+    for entry in std::fs::read_dir(&src).unwrap() {
+        let name = entry
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .replace(".rs", "");
+        let listed = ENGINE_LAYERS.iter().any(|l| l.contains(&name.as_str()));
+        assert!(listed || name == "lib", "engine/src/{name} is in no layer");
+    }
+}
+
+#[test]
+fn the_study_imports_only_down_its_layers() {
+    let edges = top_level_edges("study/src");
+    assert!(
+        !edges.is_empty(),
+        "the scanner found no imports: it is broken"
+    );
+    let bad = layer_violations(&edges, STUDY_LAYERS);
+    assert!(bad.is_empty(), "study layers: {bad:#?}");
+}
+
+/// Source text of a crate outside its test modules, comments removed.
+fn code_of(dir: &str) -> Vec<(PathBuf, String)> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    files
+        .into_iter()
+        .map(|f| {
+            let text = std::fs::read_to_string(&f).unwrap();
+            let code = text.split("#[cfg(test)]").next().unwrap();
+            let code: Vec<&str> = code
+                .lines()
+                .map(|l| l.split("//").next().unwrap())
+                .collect();
+            (f, code.join("\n"))
+        })
+        .collect()
+}
+
+/// The `[dependencies]` names of a crate's Cargo.toml.
+fn dependencies(dir: &str) -> BTreeSet<String> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(dir)
+        .join("Cargo.toml");
+    let manifest: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    manifest
+        .get("dependencies")
+        .and_then(|d| d.as_table())
+        .map(|d| d.keys().cloned().collect())
+        .unwrap_or_default()
+}
+
+/// The line between the crates: the engine links no fitting, plotting or CLI crate and never
+/// the study; neither library reads files, the clock or the environment.
+#[test]
+fn the_crate_boundary_holds() {
+    let engine_allowed = [
+        "glam",
+        "rand_chacha",
+        "rand_core",
+        "bincode",
+        "serde",
+        "toml",
+        "libm",
+        "blake3",
+        "rayon",
+    ];
+    for dep in dependencies("engine") {
+        assert!(
+            engine_allowed.contains(&dep.as_str()),
+            "engine/Cargo.toml depends on {dep}: the engine takes only {engine_allowed:?}"
+        );
+    }
+    assert!(dependencies("study").contains("grains"));
+    assert!(!dependencies("engine").contains("grains-study"));
+    let forbidden = [
+        "std::fs",
+        "std::net",
+        "std::process",
+        "std::env",
+        "Instant",
+        "SystemTime",
+        "File::",
+        "println!",
+        "eprintln!",
+    ];
+    for dir in ["engine/src", "study/src"] {
+        for (file, code) in code_of(dir) {
+            for word in forbidden {
+                assert!(
+                    !code.contains(word),
+                    "{} uses {word}: the libraries do no I/O and read no clock",
+                    file.display()
+                );
+            }
+        }
+    }
+    for (file, code) in code_of("engine/src") {
+        assert!(
+            !code.contains("grains_study"),
+            "{} names the study crate: the engine is below it",
+            file.display()
+        );
     }
 }
 

@@ -11,11 +11,11 @@ use crate::figures::{self, ramp};
 use crate::files;
 use crate::runner::observers::{Flow, Observer};
 use crate::runner::{self, RunPlan};
-use grains::reproduce::calibrate::{
+use grains::{SceneSpec, World};
+use grains_study::reproduce::calibrate::{
     assess, choose, summarise, CalibrationPlan, CalibrationRun, CalibrationScan, RunAssessment,
     SettingSummary, ATTACHMENT, CRITERION,
 };
-use grains::{SceneSpec, World};
 use plotters::style::RGBColor;
 use rayon::prelude::*;
 use std::fmt::Write;
@@ -62,7 +62,7 @@ pub struct CalibrateArgs {
 const QUICK_GAMMAS: [f64; 5] = [3.0, 30.0, 100.0, 300.0, 1000.0];
 const FULL_GAMMAS: [f64; 6] = [3.0, 10.0, 30.0, 100.0, 300.0, 1000.0];
 const QUICK_ANGLES: [f64; 3] = [13.5, 16.5, 19.5];
-const FULL_ANGLES: [f64; 7] = grains::reproduce::plan::INCLINE_ANGLES;
+const FULL_ANGLES: [f64; 7] = grains_study::reproduce::plan::INCLINE_ANGLES;
 
 /// One run: its setting, angle and directory.
 #[derive(Clone)]

@@ -3,7 +3,7 @@
 //! through the run driver with a recorder observing every 0.1 time units, writes
 //! decorrelation.csv (t, kinetic energy per grain, mean v_x, correlation of the grains'
 //! heights with their starting heights) and decorrelation.json with the times
-//! (grains::study::decorrelation). A blocking curve still rising at its largest blocks marks
+//! (grains_study::ensemble_stats::decorrelation). A blocking curve still rising at its largest blocks marks
 //! the run as not converged: its times are then lower bounds and no branch time is offered.
 
 use crate::error::{CliError, CliResult};
@@ -11,11 +11,11 @@ use crate::files;
 use crate::runner::observers::{Flow, Observer};
 use crate::runner::{self, RunPlan};
 use clap::Args;
-use grains::study::decorrelation::{
+use grains::World;
+use grains_study::ensemble_stats::decorrelation::{
     autocorrelation, blocking_plateau, blocking_times, decay_time, height_correlation,
     integrated_time, MIN_BLOCKS, PLATEAU_RATIO,
 };
-use grains::World;
 use std::fmt::Write;
 use std::path::PathBuf;
 

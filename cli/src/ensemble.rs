@@ -367,8 +367,8 @@ fn report_shard(
     } else {
         total.seconds / ran as f64
     };
-    let paper_replicas =
-        grains::reproduce::plan::paper_replicas(plan.spec.kind()).map_or(f64::NAN, |r| r as f64);
+    let paper_replicas = grains_study::reproduce::plan::paper_replicas(plan.spec.kind())
+        .map_or(f64::NAN, |r| r as f64);
     let manifest = serde_json::json!({
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "scene": plan.spec.kind().name(),

@@ -2,23 +2,23 @@
 //! (e.g. replicas branched from a mother state, or started flowing, against replicas each from
 //! its own preparation at rest)
 //! give the same fields, means and errors, within their 95 % bands (≈ 2σ) on the rheology region
-//! (grains::study::equivalence), and how unusual each field's agreement is among random splits
-//! of the pooled replicas (grains::study::splits). Writes DIR/equivalence.csv (per field) and
+//! (grains_study::ensemble_stats::equivalence), and how unusual each field's agreement is among random splits
+//! of the pooled replicas (grains_study::ensemble_stats::splits). Writes DIR/equivalence.csv (per field) and
 //! DIR/splits.json (the family split p-value) and DIR/region.csv (each field's region mean,
-//! one value per replica: grains::study::region_means), and prints a line per field and the
+//! one value per replica: grains_study::ensemble_stats::region_means), and prints a line per field and the
 //! verdict; exits 0 either way (a "not equivalent" is a result).
 
 use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::cg::filters::rheology_region;
 use grains::cg::{Accumulator, BlockKind};
-use grains::study::equivalence::{compare, equivalent, Ensemble, MIN_AGREEING};
-use grains::study::multiple_tests::JointTest;
-use grains::study::region_means::{
+use grains::SceneSpec;
+use grains_study::ensemble_stats::equivalence::{compare, equivalent, Ensemble, MIN_AGREEING};
+use grains_study::ensemble_stats::multiple_tests::JointTest;
+use grains_study::ensemble_stats::region_means::{
     compare_region_means, joint_test, tests, RegionComparison, REGION_LEVEL,
 };
-use grains::study::splits::{self, SPLITS, SPLIT_LEVEL, SPLIT_SEED};
-use grains::SceneSpec;
+use grains_study::ensemble_stats::splits::{self, SPLITS, SPLIT_LEVEL, SPLIT_SEED};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -91,7 +91,7 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
         .collect();
     let (na, nb) = (acc_a.blocks.len(), acc_b.blocks.len());
     let rows = compare(&ea, &eb, &region);
-    // The same comparison among random splits of the pooled replicas (grains::study::splits):
+    // The same comparison among random splits of the pooled replicas (grains_study::ensemble_stats::splits):
     // how unusual the observed agreement is, the cells' correlation included.
     let calibration = splits::split_p_values(
         &rows,

@@ -3,8 +3,8 @@
 
 use crate::error::{CliError, CliResult};
 use crate::files;
-use grains::reproduce::analysis::fit_laws;
-use grains::rheology::Point;
+use grains_study::reproduce::analysis::fit_laws;
+use grains_study::rheology::Point;
 use std::path::{Path, PathBuf};
 
 /// (I, μ, σ_μ, φ, σ_φ, σ_I) of every kept row.

@@ -5,8 +5,8 @@
 //! numerics can be put on either side.
 
 use crate::error::{CliError, CliResult};
-use grains::reproduce::numerics_check::compare_all;
-use grains::reproduce::{cases, Profile};
+use grains_study::reproduce::numerics_check::compare_all;
+use grains_study::reproduce::{cases, Profile};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]

@@ -1,16 +1,16 @@
 //! `grains study intruder-placement --scan DIR --out DIR`: analyses the runs of
 //! `scripts/intruder-scan.sh` (DIR/hH/avg/cg.acc, with DIR/hH/settle/steady saying whether
 //! the settling met the criterion) height by height, picks the default by the rule of
-//! `grains::reproduce::placement::choose`, and writes placement.json (what the report's "Model
+//! `grains_study::reproduce::placement::choose`, and writes placement.json (what the report's "Model
 //! choices" reads when shipped in docs/intruder-placement/), placement.csv and placement.md.
 
 use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::cg::Accumulator;
-use grains::reproduce::claims_flow::{INTRUDER_BAND, STAGNANT_FRACTION};
-use grains::reproduce::placement::{choose, measure, Placement, PlacementScan, SHEAR_PSI};
-use grains::reproduce::{cases, Profile};
 use grains::SceneKind;
+use grains_study::reproduce::claims_flow::{INTRUDER_BAND, STAGNANT_FRACTION};
+use grains_study::reproduce::placement::{choose, measure, Placement, PlacementScan, SHEAR_PSI};
+use grains_study::reproduce::{cases, Profile};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 

@@ -9,9 +9,9 @@ use crate::figures::{
 };
 use crate::files;
 use grains::integrator::Scheme;
-use grains::study::accuracy::{self, Setting, DEFAULT, REFERENCE};
-use grains::study::flow::{incline_metrics, FlowMetrics};
-use grains::study::stability::{self, Scenario};
+use grains::validation::accuracy::{self, Setting, DEFAULT, REFERENCE};
+use grains::validation::flow::{incline_metrics, FlowMetrics};
+use grains::validation::stability::{self, Scenario};
 use grains::{SceneSpec, World};
 use plotters::style::RGBColor;
 use rayon::prelude::*;

@@ -5,7 +5,7 @@
 //! mobile grain's velocity kicked by an independent Gaussian from the replica's own stream,
 //! and runs a branch time before it averages: the kicks grow (contact dynamics are chaotic)
 //! and the branch time, set from the measured decorrelation time of the scene
-//! (`study::decorrelation`), lets the replicas drift apart. Two continuations of one state
+//! (`grains_study::ensemble_stats::decorrelation`), lets the replicas drift apart. Two continuations of one state
 //! after a lag T are correlated about as C(T)² (C the autocorrelation of one run), so a branch
 //! time of 3 decorrelation times leaves e⁻⁶ of the variance shared.
 

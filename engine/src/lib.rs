@@ -20,13 +20,11 @@ pub mod material;
 pub mod neighbors;
 pub mod numerics;
 pub mod particles;
-pub mod reproduce;
-pub mod rheology;
 pub mod rng;
 pub mod scene;
 pub mod state_check;
 pub mod stats;
-pub mod study;
+pub mod validation;
 pub mod world;
 
 pub use checkpoint::Checkpoint;

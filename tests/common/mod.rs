@@ -17,10 +17,10 @@ pub fn spec_with(sets: &[(&str, &str)]) -> SceneSpec {
 
 /// A world of explicit disks in a periodic strip of length 40 with the given walls and gravity.
 pub fn world(spec: &SceneSpec, disks: &[Disk], walls: Vec<Wall>, gravity: DVec2) -> World {
-    grains::study::strip_world(spec, disks, walls, gravity).unwrap()
+    grains::validation::strip_world(spec, disks, walls, gravity).unwrap()
 }
 
-pub use grains::study::floor;
+pub use grains::validation::floor;
 
 /// Runs a checkpoint round trip of a world of `spec` through bytes and returns the restored
 /// world.

@@ -54,7 +54,7 @@ pub struct ReproduceArgs {
 
 pub fn run(a: ReproduceArgs) -> CliResult<()> {
     crate::reproduce::run(&crate::reproduce::ReproducePlan {
-        profile: grains::reproduce::Profile::parse(&a.profile)?,
+        profile: grains_study::reproduce::Profile::parse(&a.profile)?,
         out: a.out,
         shard: a.shard,
         make_steady: a.make_steady,

@@ -3,9 +3,9 @@
 //! core-hours these take at the particle-step rate measured here and now on a flowing state.
 
 use crate::error::CliResult;
-use grains::reproduce::plan::steady_file;
-use grains::reproduce::{Case, Profile};
 use grains::World;
+use grains_study::reproduce::plan::steady_file;
+use grains_study::reproduce::{Case, Profile};
 use std::path::Path;
 use std::time::Instant;
 

@@ -10,11 +10,11 @@ use crate::figures::{diverging, ramp, save};
 use crate::files;
 use grains::cg::fields::F;
 use grains::cg::filters::{rheology_region, FilterOptions};
-use grains::reproduce::analysis::{Beverloo, CaseResult, CellPoint, GeometryFits, Jackknife};
-use grains::reproduce::streamlines;
-use grains::reproduce::Profile;
-use grains::rheology::FitResult;
 use grains::{SceneKind, World};
+use grains_study::reproduce::analysis::{Beverloo, CaseResult, CellPoint, GeometryFits, Jackknife};
+use grains_study::reproduce::streamlines;
+use grains_study::reproduce::Profile;
+use grains_study::rheology::FitResult;
 use plotters::style::RGBColor;
 use std::path::{Path, PathBuf};
 

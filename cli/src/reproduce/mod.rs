@@ -18,8 +18,8 @@ mod summary;
 use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::ensemble::Shard;
-use grains::reproduce::study::{self, CaseInput, Study};
-use grains::reproduce::{cases, Case, Profile, Start};
+use grains_study::reproduce::study::{self, CaseInput, Study};
+use grains_study::reproduce::{cases, Case, Profile, Start};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -61,7 +61,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         ));
     }
     let all = if plan.from_rest {
-        grains::reproduce::plan::from_rest(cases(plan.profile), plan.profile)
+        grains_study::reproduce::plan::from_rest(cases(plan.profile), plan.profile)
     } else {
         cases(plan.profile)
     };
@@ -253,7 +253,7 @@ fn report(
 /// Compares the verdicts with a stored fits.json: every claim there must have the same verdict
 /// here (claims new in this build are listed but do not fail the check).
 fn check_verdicts(
-    verdicts: &[grains::reproduce::claims::Claim],
+    verdicts: &[grains_study::reproduce::claims::Claim],
     expected: &std::path::Path,
 ) -> CliResult<()> {
     let text = std::fs::read_to_string(expected)

@@ -6,12 +6,12 @@
 
 use super::report::Block;
 use grains::material::DEFAULT_GAMMA_T;
-use grains::reproduce::analysis::GeometryFits;
-use grains::reproduce::calibrate::CalibrationScan;
-use grains::reproduce::placement::PlacementScan;
-use grains::reproduce::plan::PAPER_BASE_SEED;
-use grains::reproduce::{Profile, Start};
 use grains::SceneKind;
+use grains_study::reproduce::analysis::GeometryFits;
+use grains_study::reproduce::calibrate::CalibrationScan;
+use grains_study::reproduce::placement::PlacementScan;
+use grains_study::reproduce::plan::PAPER_BASE_SEED;
+use grains_study::reproduce::{Profile, Start};
 
 /// The calibration study behind the default γ_t (`grains study calibrate`, docs/calibration.md).
 const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/fast/calibrate.json");
@@ -123,9 +123,9 @@ fn friction_row(scan: Option<&CalibrationScan>) -> Vec<String> {
 }
 
 /// The incline fit against what a friction law that lets 13.5–19.5° flow steadily must give
-/// (`grains::reproduce::calibrate::steady_window`).
+/// (`grains_study::reproduce::calibrate::steady_window`).
 fn window_check(fits: &[GeometryFits]) -> String {
-    use grains::reproduce::calibrate::steady_window;
+    use grains_study::reproduce::calibrate::steady_window;
     let bound_m = steady_window::mu_m_min();
     match fits.iter().find(|f| f.name == "incline").map(|f| &f.mu) {
         Some(Ok(r)) => {
@@ -283,11 +283,11 @@ fn quick_preparation_words(manifest: Option<super::steady_set::Manifest>) -> Str
 /// How the ensembles' replicas begin, per scene, or per case where a scene's cases differ
 /// (`reproduce::plan::branch_time`).
 fn preparation_words(profile: Profile) -> String {
-    let cases = grains::reproduce::plan::cases(profile);
+    let cases = grains_study::reproduce::plan::cases(profile);
     let kinds = [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo];
     // The scene's name if all its cases start so, else the names of those that do.
     let named = |kind: SceneKind, branched: bool| -> Option<String> {
-        let of_kind: Vec<&grains::reproduce::Case> =
+        let of_kind: Vec<&grains_study::reproduce::Case> =
             cases.iter().filter(|c| c.geometry == kind).collect();
         let these: Vec<&str> = of_kind
             .iter()

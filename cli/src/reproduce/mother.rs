@@ -17,9 +17,9 @@ use crate::runner::{self, RunPlan};
 use grains::branch::{BranchOrigin, Mother, DEFAULT_KICK};
 use grains::cg::bracket::{FromAbove, Reference};
 use grains::cg::steady::{self, SteadyCriterion, SteadyDetector};
-use grains::reproduce::plan::ReferencePlan;
-use grains::reproduce::{Case, Profile};
 use grains::{SceneSpec, World};
+use grains_study::reproduce::plan::ReferencePlan;
+use grains_study::reproduce::{Case, Profile};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -279,7 +279,7 @@ pub(super) fn ensure_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use grains::reproduce::plan;
+    use grains_study::reproduce::plan;
 
     /// The tiny incline as a branched layer: a criterion it meets in a few time units, and a
     /// run from above of 3 (its reference over the last 1.2, in 6 blocks).

@@ -1,6 +1,6 @@
 //! The shipped paper-numerics accumulators (golden/paper-numerics/, made by
 //! scripts/paper-numerics.sh): the quick reproduction compares its cases with them
-//! (`grains::reproduce::numerics_check`) without rerunning them.
+//! (`grains_study::reproduce::numerics_check`) without rerunning them.
 
 use crate::error::{CliError, CliResult};
 use grains::cg::Accumulator;

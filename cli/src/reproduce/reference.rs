@@ -17,9 +17,9 @@ use crate::files;
 use crate::runner::observers::{Flow, Observer};
 use crate::runner::{self, RunPlan};
 use grains::cg::bracket::{FromAbove, Reference};
-use grains::reproduce::plan::ReferencePlan;
-use grains::reproduce::{Case, Profile};
 use grains::World;
+use grains_study::reproduce::plan::ReferencePlan;
+use grains_study::reproduce::{Case, Profile};
 use std::path::Path;
 
 const ATTACHMENT: &str = "speed-samples";
@@ -124,7 +124,7 @@ pub fn run_from_above(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use grains::reproduce::plan;
+    use grains_study::reproduce::plan;
 
     fn tmp(name: &str) -> std::path::PathBuf {
         let d = std::env::temp_dir().join(format!("grains-above-{}-{name}", std::process::id()));

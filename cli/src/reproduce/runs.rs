@@ -15,8 +15,8 @@ use crate::runner::{self, RunPlan};
 use grains::cg::averaging::ATTACHMENT;
 use grains::cg::{Accumulator, Averaging};
 use grains::ensemble::Shard;
-use grains::reproduce::{Case, Profile, Start};
 use grains::{SceneSpec, World};
+use grains_study::reproduce::{Case, Profile, Start};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -352,7 +352,7 @@ mod tests {
     fn a_replaced_mothers_parts_go_and_the_case_completes_as_a_fresh_one() {
         let out = std::env::temp_dir().join(format!("grains-runs-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
-        let case = grains::reproduce::plan::cases(Profile::Tiny)
+        let case = grains_study::reproduce::plan::cases(Profile::Tiny)
             .into_iter()
             .find(|c| c.start == Start::Branched)
             .expect("the tiny silo is branched");

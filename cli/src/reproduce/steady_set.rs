@@ -9,9 +9,9 @@ use crate::files;
 use crate::runner::{self, RunPlan};
 use grains::cg::bracket::{Agreement, FromAbove, Reference};
 use grains::cg::steady::{self, SteadyDetector};
-use grains::reproduce::plan::{steady_file, ReferencePlan};
-use grains::reproduce::{Case, Profile};
 use grains::{SceneSpec, World};
+use grains_study::reproduce::plan::{steady_file, ReferencePlan};
+use grains_study::reproduce::{Case, Profile};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -322,7 +322,7 @@ mod tests {
     #[test]
     fn the_intruder_settle_table_is_the_shipped_states_certified_times() {
         let manifest = shipped().unwrap();
-        for (theta, certified) in grains::reproduce::plan::INTRUDER_CERTIFIED_FROM_REST {
+        for (theta, certified) in grains_study::reproduce::plan::INTRUDER_CERTIFIED_FROM_REST {
             let name = format!("intruder-{theta}");
             let entry = manifest
                 .checkpoint

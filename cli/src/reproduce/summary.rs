@@ -6,13 +6,13 @@ use super::report::{self, Block};
 use super::runs::CaseRun;
 use crate::error::CliResult;
 use crate::files;
-use grains::reproduce::analysis::{Beverloo, CaseResult, GeometryFits};
-use grains::reproduce::claims::Claim;
-use grains::reproduce::numerics_check::NumericsComparison;
-use grains::reproduce::Profile;
-use grains::rheology::FitResult;
-use grains::study::flow::Estimate;
+use grains::validation::flow::Estimate;
 use grains::SceneKind;
+use grains_study::reproduce::analysis::{Beverloo, CaseResult, GeometryFits};
+use grains_study::reproduce::claims::Claim;
+use grains_study::reproduce::numerics_check::NumericsComparison;
+use grains_study::reproduce::Profile;
+use grains_study::rheology::FitResult;
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -28,7 +28,7 @@ pub struct Summary<'a> {
     pub run_seconds: f64,
     pub numerics: Option<&'a NumericsComparison>,
     pub numerics_manifest: &'a super::paper_numerics::Manifest,
-    pub intruder: Option<&'a grains::reproduce::placement::Placement>,
+    pub intruder: Option<&'a grains_study::reproduce::placement::Placement>,
 }
 
 fn est(e: Estimate) -> Value {
@@ -182,7 +182,7 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
 /// The caution under the verdicts when single runs drift over their average (`study::drift`):
 /// their errors come from the spread of time blocks that are not draws of one state.
 fn drift_caution(results: &[CaseResult]) -> Option<String> {
-    use grains::study::drift::DRIFT_LEVEL;
+    use grains_study::ensemble_stats::drift::DRIFT_LEVEL;
     let drifting: Vec<String> = results
         .iter()
         .filter_map(|r| r.drift.filter(|d| d.drifts()).map(|d| (r, d)))
@@ -435,7 +435,7 @@ fn exclusions(results: &[CaseResult], filters: &grains::cg::filters::FilterOptio
             .filter(|r| r.exclusion.is_none() && r.points.is_empty())
             .map(|r| format!("{}: steady, but no cell passes the filters", r.case.name)),
     );
-    use grains::reproduce::analysis::{MIN_INERTIAL, MOMENTUM_TOLERANCE};
+    use grains_study::reproduce::analysis::{MIN_INERTIAL, MOMENTUM_TOLERANCE};
     // 100 × 0.03 is 3.0000000000000004 in binary: percentages rounded to 1e-6.
     let percent = |x: f64| (1e8 * x).round() / 1e6;
     let head = format!(
@@ -528,10 +528,10 @@ fn numerics_blocks(
 
 /// The intruder of the paper's figures: ψ above it, its stagnant area, its μ(I) fit.
 fn intruder_blocks(
-    p: &grains::reproduce::placement::Placement,
+    p: &grains_study::reproduce::placement::Placement,
     fits: &[GeometryFits],
 ) -> Vec<Block> {
-    use grains::reproduce::claims_flow::{INTRUDER_BAND, STAGNANT_FRACTION};
+    use grains_study::reproduce::claims_flow::{INTRUDER_BAND, STAGNANT_FRACTION};
     let psi = p
         .psi_above
         .map_or("no cell with a defined ψ".to_string(), |(m, e, n)| {
@@ -550,12 +550,12 @@ fn intruder_blocks(
                 r.values[2],
                 j.mu_errors[2],
                 100.0 * rel,
-                if rel < grains::reproduce::analysis::UNDETERMINED_RELATIVE_ERROR {
+                if rel < grains_study::reproduce::analysis::UNDETERMINED_RELATIVE_ERROR {
                     String::new()
                 } else {
                     format!(
                         ": not determined (above {:.0} %)",
-                        100.0 * grains::reproduce::analysis::UNDETERMINED_RELATIVE_ERROR
+                        100.0 * grains_study::reproduce::analysis::UNDETERMINED_RELATIVE_ERROR
                     )
                 }
             )

@@ -101,7 +101,7 @@ impl Fields {
 
     /// Fields of `blocks` on `grid`, given each block's own fields (`per_block`, in the same
     /// order; read only with 2 blocks or more): what `from_accumulator` computes, for callers
-    /// that derive every block once and group them many ways (`study::splits`).
+    /// that derive every block once and group them many ways (`grains_study::ensemble_stats::splits`).
     pub fn from_blocks(
         grid: &CgGrid,
         blocks: &[&Block],
@@ -419,7 +419,7 @@ mod tests {
                 }
             })
             .collect();
-        let world = crate::study::strip_world(&spec, &disks, Vec::new(), DVec2::ZERO).unwrap();
+        let world = crate::validation::strip_world(&spec, &disks, Vec::new(), DVec2::ZERO).unwrap();
         let grid = CgGrid {
             period: 40.0,
             nx: 20,

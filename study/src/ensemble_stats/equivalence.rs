@@ -19,9 +19,9 @@
 //! passes.
 
 use super::distributions::{f_cdf, t_two_sided_coverage, welch_dof};
-use crate::cg::accumulator::Block;
-use crate::cg::fields::{Fields, F, FIELD_NAMES, NF};
-use crate::cg::Accumulator;
+use grains::cg::accumulator::Block;
+use grains::cg::fields::{Fields, F, FIELD_NAMES, NF};
+use grains::cg::Accumulator;
 
 /// An ensemble's fields and each replica's own (the blocks of its accumulator).
 pub struct Ensemble {
@@ -103,7 +103,7 @@ pub const COMPARED: [F; 8] = [
 /// of its noise (≈ 1e-7 at 14.5°): nothing physical to compare, and values so skewed that the F
 /// test of their spread fails 24–43 % of the cells in every layer comparison made, and 28 % of
 /// equal synthetic ensembles of a squared noise (docs/performance.md).
-pub fn compared(grid: &crate::cg::CgGrid) -> Vec<F> {
+pub fn compared(grid: &grains::cg::CgGrid) -> Vec<F> {
     COMPARED
         .into_iter()
         .filter(|&f| !matches!(f, F::Psi) || grid.nx > 1)
@@ -216,7 +216,7 @@ pub fn equivalent(comparisons: &[FieldComparison]) -> bool {
 pub(crate) fn ensemble_of_values(nx: u32, replicas: &[&[f64]]) -> Ensemble {
     let n = replicas.len();
     let cells = replicas[0].len();
-    let grid = crate::cg::CgGrid {
+    let grid = grains::cg::CgGrid {
         period: 1.0,
         nx,
         y0: 0.0,
@@ -255,7 +255,7 @@ pub(crate) fn ensemble_of_values(nx: u32, replicas: &[&[f64]]) -> Ensemble {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::Rng;
+    use grains::rng::Rng;
 
     const CELLS: usize = 400;
 

@@ -28,7 +28,7 @@ fn group_mean(values: &[f64]) -> Option<(f64, f64)> {
     if values.len() < MIN_POINTS {
         return None;
     }
-    Some(crate::stats::mean_and_standard_error(values))
+    Some(grains::stats::mean_and_standard_error(values))
 }
 
 /// The spread of ln y(x) between `groups`, over `BINS` bins of x (log-spaced if `log_x`) of the

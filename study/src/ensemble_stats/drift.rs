@@ -17,8 +17,8 @@
 //! correlated 0.5 with their neighbours: ~8 %), and their errors understate too.
 
 use super::distributions::t_two_sided_coverage;
-use crate::cg::accumulator::{Accumulator, BlockKind, Sum, SUMS};
 use crate::rheology::linear::fit_linear;
+use grains::cg::accumulator::{Accumulator, BlockKind, Sum, SUMS};
 
 /// Below this two-sided p-value a run's blocks drift (1 %: the quick profile tests 15 cases,
 /// so a level of 5 % would flag one of agreeing runs in half of the reproductions).
@@ -120,7 +120,7 @@ pub fn time_block_drift(acc: &Accumulator) -> Option<Drift> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::Rng;
+    use grains::rng::Rng;
 
     fn normal(rng: &mut Rng) -> f64 {
         (0..12).map(|_| rng.uniform()).sum::<f64>() - 6.0
@@ -160,7 +160,7 @@ mod tests {
 
     #[test]
     fn a_runs_blocks_give_their_mass_weighted_speed_and_only_time_blocks_a_drift() {
-        use crate::cg::averaging::{Averaging, AveragingPlan};
+        use grains::cg::averaging::{Averaging, AveragingPlan};
         let plan = AveragingPlan {
             settle_time: 0.0,
             average_time: 1.0,
@@ -170,7 +170,7 @@ mod tests {
             steady: None,
             steady_reference: None,
         };
-        let mut spec = crate::SceneSpec::builtin("box").unwrap();
+        let mut spec = grains::SceneSpec::builtin("box").unwrap();
         spec.set("n", "60").unwrap();
         let mut world = spec.build().unwrap();
         let mut avg = Averaging::new(&spec, &world, &plan).unwrap();

@@ -154,7 +154,7 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::flow::Estimate;
+    use crate::validation::flow::Estimate;
 
     fn flow(v: f64, dv: f64) -> FlowMetrics {
         let e = |value: f64, error: f64| Estimate { value, error };

@@ -15,10 +15,10 @@
 //! - `tiny`: small scenes and a few time units, for the pipeline's tests; its numbers mean
 //!   nothing physically and every output says so.
 
-use crate::cg::averaging::AveragingPlan;
-use crate::cg::steady::SteadyCriterion;
-use crate::error::EngineError;
-use crate::scene::{SceneKind, SceneSpec};
+use grains::cg::averaging::AveragingPlan;
+use grains::cg::steady::SteadyCriterion;
+use grains::error::EngineError;
+use grains::scene::{SceneKind, SceneSpec};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Profile {

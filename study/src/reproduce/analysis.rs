@@ -3,13 +3,13 @@
 //! Bagnold fit, the silo's discharge rate, and the per-geometry fits of μ(I) and φ(I).
 
 use super::plan::Case;
-use crate::cg::fields::{Fields, F};
-use crate::cg::filters::{keep_mask, surface_heights, FilterOptions, BASE_TOP};
-use crate::cg::Accumulator;
 use crate::rheology::linear::{fit_linear, LinearFit};
 use crate::rheology::{fit_mu_of_i, fit_phi_of_i, FitResult, Point};
-use crate::scene::{Geometry, SceneKind, SceneSpec, SiloGeometry};
-use crate::study::flow::{bulk, Estimate};
+use grains::cg::fields::{Fields, F};
+use grains::cg::filters::{keep_mask, surface_heights, FilterOptions, BASE_TOP};
+use grains::cg::Accumulator;
+use grains::scene::{Geometry, SceneKind, SceneSpec, SiloGeometry};
+use grains::validation::flow::{bulk, Estimate};
 
 /// One kept cell: position and the rheological quantities with errors.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,7 +66,7 @@ pub struct CaseResult {
     /// A single run's trend over its time blocks (`study::drift`; None for an ensemble): a run
     /// that drifts is averaged over no one state, and its errors from the blocks' spread
     /// understate its uncertainty. Said in the report, not an exclusion.
-    pub drift: Option<crate::study::drift::Drift>,
+    pub drift: Option<crate::ensemble_stats::drift::Drift>,
 }
 
 /// Analyses one case: its fields from the steady blocks, the kept cells, bulk values, the
@@ -75,7 +75,7 @@ pub fn analyse_case(
     case: &Case,
     acc: &Accumulator,
     filters: &FilterOptions,
-) -> Result<CaseResult, crate::EngineError> {
+) -> Result<CaseResult, grains::EngineError> {
     let spec = SceneSpec::from_toml(&acc.header.spec_toml)?;
     let (fields, steady_blocks) = steady_fields(acc, &spec);
     let keep = if steady_blocks == 0 {
@@ -110,7 +110,7 @@ pub fn analyse_case(
         fluidity,
         stress_ratio: ratio,
         exclusion,
-        drift: crate::study::drift::time_block_drift(acc),
+        drift: crate::ensemble_stats::drift::time_block_drift(acc),
         blocks: acc.blocks.len(),
         steady_blocks,
         discharge,
@@ -440,8 +440,8 @@ pub fn fit_laws(
     mu: Vec<Point>,
     phi: Vec<Point>,
 ) -> (
-    Result<FitResult, crate::EngineError>,
-    Result<FitResult, crate::EngineError>,
+    Result<FitResult, grains::EngineError>,
+    Result<FitResult, grains::EngineError>,
 ) {
     (fit_mu_law(mu), fit_phi_of_i(&sanitize(phi)))
 }
@@ -449,7 +449,7 @@ pub fn fit_laws(
 /// The μ(I) fit of the one fit policy (`fit_laws`, the calibration's per-run bulk points too):
 /// a point without an error gets the median error of the others, points without a positive,
 /// finite I are dropped.
-pub fn fit_mu_law(points: Vec<Point>) -> Result<FitResult, crate::EngineError> {
+pub fn fit_mu_law(points: Vec<Point>) -> Result<FitResult, grains::EngineError> {
     fit_mu_of_i(&sanitize(points))
 }
 
@@ -519,7 +519,7 @@ pub fn width_comparisons(
         if width > 5.0 + 1e-9 {
             continue;
         }
-        let Some(coarse) = crate::cg::coarsen::coarsen(acc, k) else {
+        let Some(coarse) = grains::cg::coarsen::coarsen(acc, k) else {
             continue;
         };
         let Ok(r) = analyse_case(case, &coarse, filters) else {
@@ -686,10 +686,10 @@ pub fn fit_beverloo(data: &[(f64, Estimate)]) -> Option<Beverloo> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cg::accumulator::Block;
-    use crate::cg::averaging::{Averaging, AveragingPlan};
     use crate::reproduce::plan::{cases, Profile};
-    use crate::world::World;
+    use grains::cg::accumulator::Block;
+    use grains::cg::averaging::{Averaging, AveragingPlan};
+    use grains::world::World;
 
     #[test]
     fn an_incline_out_of_momentum_balance_is_excluded() {

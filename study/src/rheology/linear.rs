@@ -1,7 +1,7 @@
 //! Weighted linear least squares in two parameters, y ≈ p₀ g₀ + p₁ g₁, solved by the normal
 //! equations (2×2, closed form). Used for the Bagnold profile and Beverloo's linearised errors.
 
-use crate::error::EngineError;
+use grains::error::EngineError;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearFit {

@@ -10,11 +10,11 @@ use super::analysis::{
 use super::claims::{self, Claim};
 use super::numerics_check::{compare_all, NumericsComparison};
 use super::plan::{Case, Profile};
-use crate::cg::filters::FilterOptions;
-use crate::cg::Accumulator;
-use crate::error::EngineError;
-use crate::scene::SceneKind;
-use crate::study::flow::Estimate;
+use grains::cg::filters::FilterOptions;
+use grains::cg::Accumulator;
+use grains::error::EngineError;
+use grains::scene::SceneKind;
+use grains::validation::flow::Estimate;
 
 /// One finished case as the analysis reads it.
 pub struct CaseInput<'a> {

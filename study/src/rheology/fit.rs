@@ -8,7 +8,7 @@
 //! absolute_sigma = False); they treat the cells as independent, which neighbouring cells of
 //! one run are not (the reproduction's jackknife over blocks measures that).
 
-use crate::error::EngineError;
+use grains::error::EngineError;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{storage::Owned, Dyn, OMatrix, OVector, Vector3, U3};
 use serde::{Deserialize, Serialize};
@@ -247,7 +247,7 @@ mod tests {
     use super::*;
 
     fn synthetic(model: Model, p: Vector3<f64>, noise: f64) -> Vec<Point> {
-        let mut rng = crate::rng::Rng::new(3, 0);
+        let mut rng = grains::rng::Rng::new(3, 0);
         (1..=40)
             .map(|k| {
                 let x = 0.005 * k as f64;
@@ -298,7 +298,7 @@ mod tests {
     fn errors_in_i_enter_through_the_effective_variance() {
         let truth = Vector3::new(0.25, 0.65, 0.3);
         let points = |with_x: bool| -> Vec<Point> {
-            let mut rng = crate::rng::Rng::new(5, 0);
+            let mut rng = grains::rng::Rng::new(5, 0);
             (1..=60)
                 .map(|k| {
                     let x_true = 0.005 * k as f64;

@@ -5,7 +5,7 @@
 //! says how far apart in time two samples must be to count twice; the grains' heights (y is
 //! not periodic, and a grain changes height only by mixing) say when a configuration is new.
 
-use crate::stats::mean_and_standard_error;
+use grains::stats::mean_and_standard_error;
 
 /// Normalised autocorrelation of a series at lags 0..=max_lag (the mean removed; 1 at lag 0;
 /// empty for a constant or too short series).
@@ -137,7 +137,7 @@ pub fn decay_time(times: &[f64], correlation: &[f64]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::Rng;
+    use grains::rng::Rng;
 
     /// An AR(1) series x_{k+1} = a x_k + noise has ρ(k) = a^k and τ = dt (1/2 + a/(1 − a)).
     #[test]

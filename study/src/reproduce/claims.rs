@@ -9,8 +9,8 @@ use super::analysis::{CaseResult, CellPoint, GeometryFits, WidthComparison};
 use super::claims_flow as flow;
 use super::collapse::{against, describe, log_spread, smaller, Comparison, Spread, MIN_BINS};
 pub use super::verdict::{Claim, Verdict};
-use crate::scene::SceneKind;
-use crate::study::flow::Estimate;
+use grains::scene::SceneKind;
+use grains::validation::flow::Estimate;
 
 pub const GEOMETRIES: [SceneKind; 3] = [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo];
 
@@ -124,7 +124,7 @@ pub struct InclineCase {
     pub stress_ratio: Estimate,
     pub mu: Estimate,
     /// The run's time-block trend (`study::drift`; None for an ensemble).
-    pub drift: Option<crate::study::drift::Drift>,
+    pub drift: Option<crate::ensemble_stats::drift::Drift>,
 }
 
 fn incline_cases(cases: &[CaseResult]) -> Vec<InclineCase> {
@@ -282,7 +282,7 @@ fn paired_bins(a: &[&CellPoint], b: &[&CellPoint]) -> Vec<BinPair> {
         if v.len() < super::collapse::MIN_POINTS {
             return None;
         }
-        Some(crate::stats::mean_and_standard_error(&v))
+        Some(grains::stats::mean_and_standard_error(&v))
     };
     (0..bins)
         .filter_map(|k| {
@@ -999,7 +999,7 @@ mod tests {
         assert_eq!(steady_window(&good).verdict, Verdict::Calibrated);
         // A trending run is said in the evidence and does not change the verdict.
         let mut trending = good.clone();
-        trending[0].drift = crate::study::drift::trend(&[2.2, 2.1, 1.9, 1.8, 1.8, 1.7]);
+        trending[0].drift = crate::ensemble_stats::drift::trend(&[2.2, 2.1, 1.9, 1.8, 1.8, 1.7]);
         let claim = steady_window(&trending);
         assert_eq!(claim.verdict, Verdict::Calibrated);
         assert!(claim.evidence.contains("incline-13.5: 10/10 steady blocks, 40 kept cells, but its time blocks' mean speed trends -"), "{}", claim.evidence);

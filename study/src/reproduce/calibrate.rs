@@ -16,16 +16,16 @@
 //! windows from the first steady triple on; a run that never meets the criterion is reported
 //! with its last windows, marked not steady, and left out of the fit.
 
-use crate::cg::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
-use crate::cg::fields::{Fields, F};
-use crate::cg::filters::{keep_mask, FilterOptions};
-use crate::cg::grid::CgGrid;
-use crate::cg::steady::is_steady;
-use crate::error::EngineError;
 use crate::rheology::fit::{FitResult, Point};
-use crate::scene::SceneSpec;
-use crate::study::flow::{bulk, Estimate};
-use crate::world::World;
+use grains::cg::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
+use grains::cg::fields::{Fields, F};
+use grains::cg::filters::{keep_mask, FilterOptions};
+use grains::cg::grid::CgGrid;
+use grains::cg::steady::is_steady;
+use grains::error::EngineError;
+use grains::scene::SceneSpec;
+use grains::validation::flow::{bulk, Estimate};
+use grains::world::World;
 use serde::{Deserialize, Serialize};
 
 /// The schedule and criterion of the calibration runs, in simulated time.
@@ -484,7 +484,7 @@ mod tests {
     #[test]
     fn a_run_extended_to_a_longer_limit_equals_one_planned_that_long() {
         let spec = {
-            let mut s = crate::SceneSpec::builtin("incline").unwrap();
+            let mut s = grains::SceneSpec::builtin("incline").unwrap();
             s.set("n", "120").unwrap();
             s.set("length", "8").unwrap();
             s

@@ -17,8 +17,8 @@
 use super::distributions::{f_cdf, t_two_sided_coverage, welch_dof};
 use super::equivalence::{compared, Ensemble};
 use super::multiple_tests::{holm, JointTest};
-use crate::cg::fields::{FIELD_NAMES, NF};
-use crate::stats::mean_and_standard_error;
+use grains::cg::fields::{FIELD_NAMES, NF};
+use grains::stats::mean_and_standard_error;
 
 /// Below this two-sided p-value a region mean or spread differs (the 95 % band, ≈ 2σ).
 pub const REGION_LEVEL: f64 = 0.05;
@@ -172,7 +172,7 @@ pub fn joint_test(rows: &[RegionComparison]) -> JointTest {
 mod tests {
     use super::super::equivalence::{compare, ensemble_of_values, equivalent};
     use super::*;
-    use crate::rng::Rng;
+    use grains::rng::Rng;
 
     const CELLS: usize = 200;
 

@@ -6,16 +6,16 @@
 //! stagnant area, and what the μ(I) fit of the kept cells can determine (the span of I and
 //! the jackknife error of I0). `choose` picks the default height from them by a stated rule.
 
-use crate::cg::fields::F;
-use crate::cg::filters::{surface_heights, FilterOptions, BASE_TOP};
-use crate::cg::Accumulator;
-use crate::error::EngineError;
 use crate::reproduce::analysis::{analyse_case, fit_points, jackknife_errors};
 use crate::reproduce::claims_flow::{
     intruder_band_of, mean_of, EXTENSIONAL_PSI, INTRUDER_BAND, STAGNANT_FRACTION,
 };
 use crate::reproduce::collapse::{against, Comparison};
 use crate::reproduce::plan::Case;
+use grains::cg::fields::F;
+use grains::cg::filters::{surface_heights, FilterOptions, BASE_TOP};
+use grains::cg::Accumulator;
+use grains::error::EngineError;
 use serde::{Deserialize, Serialize};
 
 /// |ψ| up to which a kept cell counts as "close to shear".

@@ -1,17 +1,11 @@
-//! Measurements behind `grains study accuracy|stability`: analytic binary collisions, elastic-gas
-//! energy drift, steady-flow observables against a reference, and stability limits of dt.
+//! The engine measured against analytic results and against itself (behind `grains study
+//! accuracy|stability`): binary collisions, elastic-gas energy drift, steady-flow observables
+//! against a reference, and stability limits of dt.
 
 pub mod accuracy;
 pub mod collision;
-pub mod decorrelation;
-pub mod distributions;
-pub mod drift;
-pub mod equivalence;
 pub mod flow;
 pub mod gas;
-pub mod multiple_tests;
-pub mod region_means;
-pub mod splits;
 pub mod stability;
 
 use crate::domain::{Domain, Wall};

@@ -2,8 +2,8 @@
 //! centres (periodic in x), midpoint (RK2) steps of fixed length along the unit direction,
 //! stopping where the field is undefined, the flow stagnates or the line leaves the grid.
 
-use crate::cg::CgGrid;
-use crate::scene::Geometry;
+use grains::cg::CgGrid;
+use grains::scene::Geometry;
 
 pub struct VelocityGrid<'a> {
     pub grid: &'a CgGrid,

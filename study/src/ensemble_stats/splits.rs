@@ -19,10 +19,10 @@
 //! split; with few replicas the smallest attainable p (`smallest_p`) may exceed the level.
 
 use super::equivalence::{compare, Ensemble, FieldComparison};
-use crate::cg::accumulator::Block;
-use crate::cg::fields::Fields;
-use crate::cg::Accumulator;
-use crate::rng::Rng;
+use grains::cg::accumulator::Block;
+use grains::cg::fields::Fields;
+use grains::cg::Accumulator;
+use grains::rng::Rng;
 
 /// Random splits drawn: p-values are resolved to ~1/200 and the smallest is 1/201.
 pub const SPLITS: usize = 200;
@@ -180,7 +180,7 @@ pub fn accumulator_split<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::equivalence::equivalent;
+    use crate::ensemble_stats::equivalence::equivalent;
 
     const CELLS: usize = 200;
     const TEST_SPLITS: usize = 60;
@@ -194,7 +194,7 @@ mod tests {
     /// An ensemble of the given replicas' cell values on a two-column grid.
     fn ensemble(replicas: &[&Vec<f64>]) -> Ensemble {
         let refs: Vec<&[f64]> = replicas.iter().map(|r| r.as_slice()).collect();
-        crate::study::equivalence::ensemble_of_values(2, &refs)
+        crate::ensemble_stats::equivalence::ensemble_of_values(2, &refs)
     }
 
     /// `n` replicas whose cells share a per-replica mode of spread `mode` (a replica that runs

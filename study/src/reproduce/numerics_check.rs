@@ -8,12 +8,12 @@
 
 use super::analysis::{analyse_case, cell_stress_ratio, discharge_rate};
 use super::plan::Case;
-use crate::cg::fields::{Fields, F};
-use crate::cg::filters::FilterOptions;
-use crate::cg::Accumulator;
-use crate::scene::SceneSpec;
-use crate::study::flow::Estimate;
-use crate::study::multiple_tests::{holm, JointTest};
+use crate::ensemble_stats::multiple_tests::{holm, JointTest};
+use grains::cg::fields::{Fields, F};
+use grains::cg::filters::FilterOptions;
+use grains::cg::Accumulator;
+use grains::scene::SceneSpec;
+use grains::validation::flow::Estimate;
 
 /// Family-wise error rate of the joint test.
 pub const JOINT_ALPHA: f64 = 0.05;
@@ -224,9 +224,9 @@ pub fn compare_all(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cg::averaging::{Averaging, AveragingPlan};
     use crate::reproduce::plan::Start;
-    use crate::scene::SceneKind;
+    use grains::cg::averaging::{Averaging, AveragingPlan};
+    use grains::scene::SceneKind;
 
     /// A box of grains settling under gravity, averaged in 4 time blocks.
     fn box_case() -> (Case, Accumulator) {

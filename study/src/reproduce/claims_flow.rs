@@ -7,8 +7,8 @@
 use super::analysis::{CaseResult, CellPoint};
 use super::collapse::{against, Comparison};
 use super::verdict::{Claim, Verdict};
-use crate::cg::fields::F;
-use crate::scene::SceneKind;
+use grains::cg::fields::F;
+use grains::scene::SceneKind;
 
 /// ψ above which a flow counts as "extensional (ψ ≈ 1)"; ψ = 0 is simple shear.
 pub const EXTENSIONAL_PSI: f64 = 0.5;

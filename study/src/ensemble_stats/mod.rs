@@ -1,0 +1,11 @@
+//! Statistics of replica ensembles and time blocks: equivalence of two ensembles (cell by
+//! cell, region means, random splits), trends of a run's time blocks, decorrelation times,
+//! and the distributions and multiple-test corrections they use.
+
+pub mod decorrelation;
+pub mod distributions;
+pub mod drift;
+pub mod equivalence;
+pub mod multiple_tests;
+pub mod region_means;
+pub mod splits;
