@@ -1,31 +1,17 @@
 //! `grains`: the command-line front end. Commands, files, progress; no physics here.
 
 mod args;
-mod audit;
 mod base64;
-mod bench;
-mod calibrate;
 mod cmd;
-mod decorrelation;
 mod dump;
-mod ensemble;
-mod equivalence_cmd;
 mod error;
 mod fields_out;
 mod figures;
 mod files;
-mod fit_cmd;
-mod fuzz;
 mod interrupt;
 mod lammps_data;
 mod manifest;
-mod numerics_cmd;
-mod placement;
-mod render;
-mod reproduce;
 mod runner;
-mod start_speed_cmd;
-mod study;
 
 use clap::{Parser, Subcommand};
 use error::{CliError, CliResult};
@@ -56,18 +42,18 @@ enum Command {
     /// Run replicas in parallel (resumable, shardable); writes DIR/part-I-of-N.acc.
     Ensemble(cmd::ensemble::EnsembleArgs),
     /// Merge accumulator parts (any order, any shard layout, same bytes).
-    Merge(cmd::tools::MergeArgs),
+    Merge(cmd::merge::MergeArgs),
     /// Continuum fields (CSV + VTK) with errors from an accumulator file.
     Fields(cmd::fields::FieldsArgs),
     /// Determinism audit: every variant of the golden jobs this machine can run; exit 0 only
     /// if all match.
-    Audit(cmd::tools::AuditArgs),
+    Audit(cmd::audit::AuditArgs),
     /// Bounded fuzz run of a decoder: checkpoint | accumulator | scene.
-    Fuzz(cmd::tools::FuzzArgs),
+    Fuzz(cmd::fuzz::FuzzArgs),
     /// Accuracy against cost, and stability limits of the timestep.
     Study(cmd::study::StudyArgs),
     /// Fit mu(I) and phi(I) to the kept cells of fields files.
-    Fit(cmd::tools::FitArgs),
+    Fit(cmd::fit::FitArgs),
     /// Timed steps on a flowing state; last line `particle-steps/s <number>`.
     Bench(cmd::bench::BenchArgs),
     /// Draw a checkpoint's particles to scale as SVG or PNG (the paper's Fig. 1).
@@ -162,12 +148,12 @@ fn dispatch(command: Command) -> CliResult<()> {
         Command::Resume(a) => cmd::run::resume(a),
         Command::Digest(a) => cmd::checkpoint::digest(a),
         Command::Ensemble(a) => cmd::ensemble::run(a),
-        Command::Merge(a) => cmd::tools::merge(a),
+        Command::Merge(a) => cmd::merge::run(a),
         Command::Fields(a) => cmd::fields::run(a),
-        Command::Audit(a) => cmd::tools::audit(a),
-        Command::Fuzz(a) => cmd::tools::fuzz(a),
+        Command::Audit(a) => cmd::audit::run(a),
+        Command::Fuzz(a) => cmd::fuzz::run(a),
         Command::Study(a) => cmd::study::run(a),
-        Command::Fit(a) => cmd::tools::fit(a),
+        Command::Fit(a) => cmd::fit::run(a),
         Command::Bench(a) => cmd::bench::run(a),
         Command::Render(a) => cmd::checkpoint::render(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),

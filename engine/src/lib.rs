@@ -19,6 +19,7 @@ pub mod integrator;
 pub mod material;
 pub mod neighbors;
 pub mod numerics;
+pub mod observe;
 pub mod particles;
 pub mod rng;
 pub mod scene;

@@ -1,7 +1,8 @@
 //! The commands that read one checkpoint: `digest`, `render`, `export`.
 
 use crate::error::CliResult;
-use crate::{files, render};
+use crate::figures::particles;
+use crate::files;
 use clap::Args;
 use grains::World;
 use std::path::PathBuf;
@@ -41,7 +42,7 @@ pub fn digest(a: DigestArgs) -> CliResult<()> {
 
 pub fn render(a: RenderArgs) -> CliResult<()> {
     let ck = files::read_checkpoint(&a.checkpoint)?;
-    render::render(ck.spec.kind(), &World::restore(&ck)?, &a.color, &a.out)
+    particles::render(ck.spec.kind(), &World::restore(&ck)?, &a.color, &a.out)
 }
 
 pub fn export(a: ExportArgs) -> CliResult<()> {

@@ -91,10 +91,14 @@ pub fn run(a: EnsembleArgs) -> CliResult<()> {
         }
     }
     let mother = match &a.start_from {
-        Some(path) => Some(crate::ensemble::load_mother(&spec, path, a.branch_kick)?),
+        Some(path) => Some(crate::runner::replicas::load_mother(
+            &spec,
+            path,
+            a.branch_kick,
+        )?),
         None => None,
     };
-    crate::ensemble::run(&crate::ensemble::EnsemblePlan {
+    crate::runner::replicas::run(&crate::runner::replicas::EnsemblePlan {
         spec,
         replicas: a.replicas,
         shard: grains::ensemble::Shard::parse(&a.shard)?,
@@ -111,9 +115,9 @@ pub fn run(a: EnsembleArgs) -> CliResult<()> {
         checkpoint_every: a.checkpoint_every,
         keep_end_state: false,
         stale: if a.restart {
-            crate::ensemble::StaleReplicas::Restart
+            crate::runner::replicas::StaleReplicas::Restart
         } else {
-            crate::ensemble::StaleReplicas::Refuse(
+            crate::runner::replicas::StaleReplicas::Refuse(
                 "rerun with the original settings, use another --out, or add --restart to start \
                  this shard's replicas over",
             )

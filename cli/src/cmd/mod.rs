@@ -1,16 +1,20 @@
-//! One file per command (or per family of small ones: `checkpoint`, `tools`, `study`): its
-//! arguments (clap) and its `run`; main.rs parses and dispatches.
+//! Every command's arguments (clap) and its `run`: a file per command (`checkpoint` holds the
+//! three small ones on a checkpoint: digest, render, export), a folder for the two with
+//! subcommands or parts (`study/`, `reproduce/`); main.rs parses and dispatches.
 //! Shared here: the `--threads` and `--numerics` options and how a scene is loaded.
 
+pub mod audit;
 pub mod bench;
 pub mod checkpoint;
 pub mod ensemble;
 pub mod fields;
+pub mod fit;
+pub mod fuzz;
+pub mod merge;
 pub mod reproduce;
 pub mod run;
 pub mod scene;
 pub mod study;
-pub mod tools;
 
 use crate::error::{CliError, CliResult};
 use clap::Args;

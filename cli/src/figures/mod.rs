@@ -4,6 +4,7 @@
 
 pub mod chart;
 pub mod map;
+pub mod particles;
 pub mod snapshot;
 
 use crate::error::{CliError, CliResult};

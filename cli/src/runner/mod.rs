@@ -6,6 +6,7 @@
 
 pub mod observers;
 mod progress;
+pub mod replicas;
 
 use crate::error::{CliError, CliResult};
 use crate::files;
@@ -14,9 +15,11 @@ use grains::cg::bracket::Reference;
 use grains::cg::steady::{SteadyCriterion, SteadyDetector};
 use grains::cg::Averaging;
 use grains::checkpoint::Checkpoint;
+use grains::observe::{start_observed, step_observed, StepError};
 use grains::{SceneSpec, World, WorldState};
 use observers::{
-    AveragingObserver, Dump, Flow, Frames, Observer, ReferenceAttachment, Series, SteadyWatch,
+    AveragingObserver, Dump, Flow, Frames, Observer, Output, ReferenceAttachment, Series,
+    SteadyWatch,
 };
 use progress::Progress;
 pub use progress::{eta, LOG_EVERY};
@@ -137,8 +140,8 @@ fn plan_observers<'a>(
     world: &World,
     plan: &'a RunPlan,
     averaging: Option<Averaging>,
-) -> CliResult<Vec<Box<dyn Observer + 'a>>> {
-    let mut list: Vec<Box<dyn Observer + 'a>> = Vec::new();
+) -> CliResult<Vec<Box<dyn Output + 'a>>> {
+    let mut list: Vec<Box<dyn Output + 'a>> = Vec::new();
     if let Some(averaging) = averaging {
         list.push(Box::new(AveragingObserver {
             averaging,
@@ -178,12 +181,20 @@ fn plan_observers<'a>(
 }
 
 /// Everything the run's next step reads besides the world: each observer's attachment.
-fn attachments(observers: &[&mut dyn Observer]) -> Vec<(String, Vec<u8>)> {
+fn attachments(observers: &[&mut dyn Output]) -> Vec<(String, Vec<u8>)> {
     observers.iter().filter_map(|o| o.attachment()).collect()
 }
 
-fn flush(observers: &[&mut dyn Observer]) -> CliResult<()> {
+fn flush(observers: &[&mut dyn Output]) -> CliResult<()> {
     observers.iter().try_for_each(|o| o.flush())
+}
+
+/// The observers as the engine's stepping sees them (their watching half).
+fn watching<'b>(observers: &'b mut [&mut dyn Output]) -> Vec<&'b mut dyn Observer<CliError>> {
+    observers
+        .iter_mut()
+        .map(|o| &mut **o as &mut dyn Observer<CliError>)
+        .collect()
 }
 
 /// The one step loop: `run`'s observers from the plan, then `extra` (a calibration's record),
@@ -193,11 +204,11 @@ pub fn drive(
     world: &mut World,
     plan: &RunPlan,
     averaging: Option<Averaging>,
-    extra: &mut [&mut dyn Observer],
+    extra: &mut [&mut dyn Output],
 ) -> CliResult<()> {
     files::create_dir(&plan.out)?;
     let mut own = plan_observers(spec, world, plan, averaging)?;
-    let mut observers: Vec<&mut dyn Observer> = own.iter_mut().map(|b| &mut **b as _).collect();
+    let mut observers: Vec<&mut dyn Output> = own.iter_mut().map(|b| &mut **b as _).collect();
     observers.extend(extra.iter_mut().map(|o| &mut **o as _));
     let ctx = Context {
         spec,
@@ -217,25 +228,18 @@ pub fn drive(
     let mut last_good = (world.state(), attachments(&observers));
     let mut last_write = Instant::now();
     let mut done = 0u64;
-    let mut stop_at_start = false;
-    for o in observers.iter_mut() {
-        stop_at_start |= o.at_start(world)? == Flow::Stop;
-    }
-    'outer: while done < plan.steps && !stop_at_start {
+    let stop_at_start = start_observed(world, &mut watching(&mut observers))? == Flow::Stop;
+    while done < plan.steps && !stop_at_start {
         let n = chunk.min(plan.steps - done);
-        for _ in 0..n {
-            if let Err(e) = world.step() {
+        match step_observed(world, n, &mut watching(&mut observers)) {
+            Ok(stepped) if stepped.stopped => break,
+            Ok(_) => {}
+            Err(StepError::Fault(e)) => {
                 progress.finish();
                 flush(&observers)?;
                 return Err(ctx.fault(&e.to_string(), &last_good.0, last_good.1.clone())?);
             }
-            let mut stop = false;
-            for o in observers.iter_mut() {
-                stop |= o.after_step(world)? == Flow::Stop;
-            }
-            if stop {
-                break 'outer;
-            }
+            Err(StepError::Observer(e)) => return Err(e),
         }
         done += n;
         last_good = (world.state(), attachments(&observers));

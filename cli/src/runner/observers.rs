@@ -14,25 +14,11 @@ use grains::{SceneSpec, World};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
-/// Whether the run goes on after an observer has seen a step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Flow {
-    Continue,
-    /// End the run after this step (every observer has seen it).
-    Stop,
-}
+pub use grains::observe::{Flow, Observer};
 
-pub trait Observer {
-    /// Sees the world before the first step: `Stop` ends the run there (nothing is stepped).
-    fn at_start(&mut self, _world: &World) -> CliResult<Flow> {
-        Ok(Flow::Continue)
-    }
-    /// Sees the world after a step.
-    fn after_step(&mut self, world: &World) -> CliResult<Flow>;
-    /// What the next step needs of this observer, for every checkpoint (name, bytes).
-    fn attachment(&self) -> Option<(String, Vec<u8>)> {
-        None
-    }
+/// What a run's observer does besides watching (`grains::observe::Observer`): its files and
+/// its facts. The driver calls these around the engine's pure stepping.
+pub trait Output: Observer<CliError> {
     /// Writes its files so far (at every checkpoint, on a fault and an interruption, at the end).
     fn flush(&self) -> CliResult<()> {
         Ok(())
@@ -60,7 +46,7 @@ pub struct AveragingObserver {
     pub file: String,
 }
 
-impl Observer for AveragingObserver {
+impl Observer<CliError> for AveragingObserver {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
         self.averaging.observe(world);
         let done = self.stop_when_done && self.averaging.remaining_steps(world) == 0;
@@ -70,7 +56,9 @@ impl Observer for AveragingObserver {
     fn attachment(&self) -> Option<(String, Vec<u8>)> {
         Some((ATTACHMENT.to_string(), self.averaging.encode()))
     }
+}
 
+impl Output for AveragingObserver {
     fn finish(&self, world: &World, manifest: &mut Value) -> CliResult<()> {
         let a = &self.averaging;
         files::write_atomic(&self.path, &a.acc.encode())?;
@@ -152,7 +140,7 @@ impl SteadyWatch {
     }
 }
 
-impl Observer for SteadyWatch {
+impl Observer<CliError> for SteadyWatch {
     /// A checkpoint written where the criterion alone stopped a run (a shipped steady state)
     /// ends on the window its uninterrupted twin would test against the reference: test it
     /// here, so resuming with a reference stops where running from rest with it does.
@@ -183,7 +171,9 @@ impl Observer for SteadyWatch {
     fn attachment(&self) -> Option<(String, Vec<u8>)> {
         Some((steady::ATTACHMENT.to_string(), self.detector.encode()))
     }
+}
 
+impl Output for SteadyWatch {
     fn finish(&self, world: &World, manifest: &mut Value) -> CliResult<()> {
         let w = &self.detector;
         manifest["steady"] = json!({
@@ -249,7 +239,7 @@ impl Observer for SteadyWatch {
 /// A run's reference, carried in its checkpoints so a resumed run keeps comparing with it.
 pub struct ReferenceAttachment(pub Reference);
 
-impl Observer for ReferenceAttachment {
+impl Observer<CliError> for ReferenceAttachment {
     fn after_step(&mut self, _world: &World) -> CliResult<Flow> {
         Ok(Flow::Continue)
     }
@@ -258,6 +248,8 @@ impl Observer for ReferenceAttachment {
         Some((bracket::ATTACHMENT.to_string(), self.0.encode()))
     }
 }
+
+impl Output for ReferenceAttachment {}
 
 const SERIES_HEADER: &str = "step,time,kinetic_energy,mean_vx,mean_vy,discharged";
 
@@ -292,14 +284,16 @@ impl Series {
     }
 }
 
-impl Observer for Series {
+impl Observer<CliError> for Series {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
         if world.step.is_multiple_of(self.stride) {
             self.text.push_str(&series_row(world));
         }
         Ok(Flow::Continue)
     }
+}
 
+impl Output for Series {
     fn flush(&self) -> CliResult<()> {
         files::write_atomic(&self.path, self.text.as_bytes())
     }
@@ -313,7 +307,7 @@ pub struct Frames<'a> {
     pub speed_max: Option<f64>,
 }
 
-impl Observer for Frames<'_> {
+impl Observer<CliError> for Frames<'_> {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
         if world.step.is_multiple_of(self.stride) {
             write_frame(&self.out, self.spec, world, self.speed_max)?;
@@ -322,15 +316,19 @@ impl Observer for Frames<'_> {
     }
 }
 
+impl Output for Frames<'_> {}
+
 /// The per-particle dump series (`--dump`).
 pub struct Dump<'a>(pub &'a Dumper);
 
-impl Observer for Dump<'_> {
+impl Observer<CliError> for Dump<'_> {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
         self.0.observe(world)?;
         Ok(Flow::Continue)
     }
 }
+
+impl Output for Dump<'_> {}
 
 /// One animation frame: the snapshot figure of the current state, named by its step so that
 /// a resumed run continues the numbering, drawn in the series' view (DIR/frames/view.json,

@@ -6,6 +6,7 @@ pub mod decorrelation;
 pub mod distributions;
 pub mod drift;
 pub mod equivalence;
+pub mod joint;
 pub mod multiple_tests;
 pub mod region_means;
 pub mod splits;

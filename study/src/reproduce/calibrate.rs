@@ -474,6 +474,17 @@ pub mod steady_window {
     }
 }
 
+/// The next angle of the bisection for the lowest steady angle of one setting: halfway (on a
+/// 0.25° grid) between its lowest steady angle and the highest unsteady angle below it (3°
+/// below when none was run), unless that angle was tried already or the bracket is closed.
+/// None also when the setting has no steady angle.
+pub fn next_bisection_angle(summary: &SettingSummary, tried: &[f64]) -> Option<f64> {
+    let lo = summary.lowest_steady?;
+    let below = summary.highest_unsteady_below.unwrap_or(lo - 3.0);
+    let mid = ((lo + below) * 0.5 * 4.0).round() / 4.0;
+    (mid > below && mid < lo && !tried.contains(&mid)).then_some(mid)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -612,5 +623,36 @@ mod tests {
         assert_eq!(choose(&none_all).map(|s| s.gamma_t), Some(10.0));
         // A setting with no finished run is not "steady everywhere".
         assert!(!summarise(1.0, &[]).window_steady());
+    }
+
+    #[test]
+    fn the_bisection_halves_the_bracket_on_a_quarter_degree_grid_and_stops_when_closed() {
+        let summary = |angles: &[(f64, bool)]| {
+            let lowest_steady = angles.iter().find(|a| a.1).map(|a| a.0);
+            SettingSummary {
+                gamma_t: 100.0,
+                angles: angles.to_vec(),
+                all_steady: angles.iter().all(|a| a.1),
+                lowest_steady,
+                highest_unsteady_below: lowest_steady
+                    .and_then(|lo| angles.iter().rev().find(|a| !a.1 && a.0 < lo).map(|a| a.0)),
+                fit: None,
+                phi: None,
+            }
+        };
+        // 13.5 unsteady, 16.5 steady: halfway is 15.0.
+        let s = summary(&[(13.5, false), (16.5, true), (19.5, true)]);
+        assert_eq!(next_bisection_angle(&s, &[13.5, 16.5, 19.5]), Some(15.0));
+        // 15.0 tried already: nothing new.
+        assert_eq!(next_bisection_angle(&s, &[13.5, 15.0, 16.5, 19.5]), None);
+        // No unsteady angle below: 3° below the lowest steady one bounds the bracket.
+        let s = summary(&[(13.5, true), (19.5, true)]);
+        assert_eq!(next_bisection_angle(&s, &[13.5, 19.5]), Some(12.0));
+        // A bracket narrower than the grid is closed: 15.0 | 15.25 rounds onto an end.
+        let s = summary(&[(15.0, false), (15.25, true)]);
+        assert_eq!(next_bisection_angle(&s, &[15.0, 15.25]), None);
+        // No steady angle: no bisection.
+        let s = summary(&[(13.5, false), (16.5, false)]);
+        assert_eq!(next_bisection_angle(&s, &[13.5, 16.5]), None);
     }
 }

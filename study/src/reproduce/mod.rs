@@ -6,11 +6,11 @@ pub mod calibrate;
 pub mod claims;
 pub mod claims_flow;
 pub mod collapse;
+pub mod findings;
 pub mod numerics_check;
 pub mod placement;
 pub mod plan;
 pub mod streamlines;
-pub mod study;
 pub mod verdict;
 
 pub use plan::{cases, Case, Profile, Start};

@@ -14,7 +14,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::files;
-use crate::runner::observers::{Flow, Observer};
+use crate::runner::observers::{Flow, Observer, Output};
 use crate::runner::{self, RunPlan};
 use grains::cg::bracket::{FromAbove, Reference};
 use grains::World;
@@ -32,7 +32,7 @@ struct SpeedSamples {
     samples: Vec<f64>,
 }
 
-impl Observer for SpeedSamples {
+impl Observer<CliError> for SpeedSamples {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
         if world.step.is_multiple_of(self.stride) {
             // The steady detector's mean speed; the same bits as sqrt(vx² + vy²) of the
@@ -47,6 +47,8 @@ impl Observer for SpeedSamples {
         Some((ATTACHMENT.to_string(), bytes))
     }
 }
+
+impl Output for SpeedSamples {}
 
 /// Runs `case`'s run from above into `dir`. With `series`, DIR/series.csv too (one row per
 /// sample: the quick states' manifests name the command), from the start; without, a run of

@@ -14,7 +14,7 @@ use grains_study::reproduce::plan::PAPER_BASE_SEED;
 use grains_study::reproduce::{Profile, Start};
 
 /// The calibration study behind the default γ_t (`grains study calibrate`, docs/calibration.md).
-const SHIPPED_SCAN: &str = include_str!("../../../docs/calibration/fast/calibrate.json");
+const SHIPPED_SCAN: &str = include_str!("../../../../docs/calibration/fast/calibrate.json");
 
 pub fn shipped_scan() -> Option<CalibrationScan> {
     serde_json::from_str(SHIPPED_SCAN).ok()
@@ -22,7 +22,7 @@ pub fn shipped_scan() -> Option<CalibrationScan> {
 
 /// The intruder height scan behind the default placement (`grains study intruder-placement`,
 /// docs/intruder-placement.md).
-const SHIPPED_PLACEMENT: &str = include_str!("../../../docs/intruder-placement/placement.json");
+const SHIPPED_PLACEMENT: &str = include_str!("../../../../docs/intruder-placement/placement.json");
 
 pub fn shipped_placement() -> Option<PlacementScan> {
     serde_json::from_str(SHIPPED_PLACEMENT).ok()

@@ -3,9 +3,19 @@
 
 use crate::error::{CliError, CliResult};
 use crate::files;
+use clap::Args;
 use grains_study::reproduce::analysis::fit_laws;
 use grains_study::rheology::Point;
 use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+pub struct FitArgs {
+    /// fields.csv files (from `grains fields`); only their kept cells are fitted.
+    fields: Vec<PathBuf>,
+    /// Output JSON with the fitted parameters, errors and reduced chi-square.
+    #[arg(long)]
+    out: PathBuf,
+}
 
 /// (I, μ, σ_μ, φ, σ_φ, σ_I) of every kept row.
 fn read_points(path: &Path) -> CliResult<Vec<[f64; 6]>> {
@@ -57,7 +67,8 @@ fn read_points(path: &Path) -> CliResult<Vec<[f64; 6]>> {
     Ok(out)
 }
 
-pub fn run(fields: &[PathBuf], out: &Path) -> CliResult<()> {
+pub fn run(a: FitArgs) -> CliResult<()> {
+    let (fields, out) = (&a.fields, a.out.as_path());
     let mut rows = Vec::new();
     for f in fields {
         rows.extend(read_points(f)?);

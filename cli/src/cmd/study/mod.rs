@@ -2,12 +2,17 @@
 //! scan, the quick-against-paper numerics comparison, decorrelation times and ensemble
 //! equivalence.
 
+pub mod accuracy;
+pub mod calibrate;
+pub mod decorrelation;
+pub mod equivalence;
+pub mod numerics;
+pub mod placement;
+pub mod stability;
+pub mod start_speed;
+
 use crate::error::CliResult;
-use crate::{
-    calibrate, decorrelation, equivalence_cmd, numerics_cmd, placement, start_speed_cmd, study,
-};
 use clap::{Args, Subcommand};
-use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct StudyArgs {
@@ -30,50 +35,32 @@ enum StudyKind {
     IntruderPlacement(placement::PlacementArgs),
     /// Compare two accumulators of one quick-plan case averaged alike under two numerics (the
     /// report's quick-against-paper table and Holm's test, for any pair).
-    NumericsCompare(numerics_cmd::NumericsArgs),
+    NumericsCompare(numerics::NumericsArgs),
     /// How long a steady state takes to forget its configuration: integrated autocorrelation
     /// times of the bulk observables and the 1/e time of the grains' height correlation
     /// (decorrelation.csv/json in --out); the branch time of replicas from a mother state.
     Decorrelation(decorrelation::DecorrelationArgs),
     /// Whether two ensembles of one case give the same fields, means and errors inside their
     /// 95 % bands (e.g. branched replicas against prepared ones); equivalence.csv in --out.
-    Equivalence(equivalence_cmd::EquivalenceArgs),
+    Equivalence(equivalence::EquivalenceArgs),
     /// The surface speed of the Bagnold profile fitted to a layer's state: the `start_speed`
     /// that starts a run of the case flowing near it (prints `... start_speed U` per file).
-    StartSpeed(start_speed_cmd::StartSpeedArgs),
+    StartSpeed(start_speed::StartSpeedArgs),
     /// Sweep t_c/dt, kn and scheme; cost and errors (collision, gas, steady incline flow).
-    Accuracy {
-        /// A steady incline checkpoint to start every setting from (default: the shipped
-        /// golden/steady/incline19.ckpt, digest-checked).
-        #[arg(long)]
-        from: Option<PathBuf>,
-        /// Two settings on a small incline: checks the pipeline, not the numbers.
-        #[arg(long)]
-        quick: bool,
-        /// Output directory (accuracy.csv, accuracy.svg, accuracy.png).
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Accuracy(accuracy::AccuracyArgs),
     /// Largest stable dt/t_c per scheme for a dense pile and a high-speed impact.
-    Stability {
-        /// Coarse bisection (30 %): checks the pipeline.
-        #[arg(long)]
-        quick: bool,
-        /// Output directory (stability.csv, stability.svg, stability.png).
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Stability(stability::StabilityArgs),
 }
 
 pub fn run(a: StudyArgs) -> CliResult<()> {
     match a.which {
-        StudyKind::Accuracy { from, quick, out } => study::accuracy(from.as_deref(), quick, &out),
-        StudyKind::Stability { quick, out } => study::stability(quick, &out),
+        StudyKind::Accuracy(a) => accuracy::run(a),
+        StudyKind::Stability(a) => stability::run(a),
         StudyKind::Calibrate(a) => calibrate::run(&a),
         StudyKind::IntruderPlacement(a) => placement::run(&a),
-        StudyKind::NumericsCompare(a) => numerics_cmd::run(&a),
+        StudyKind::NumericsCompare(a) => numerics::run(&a),
         StudyKind::Decorrelation(a) => decorrelation::run(&a),
-        StudyKind::Equivalence(a) => equivalence_cmd::run(&a),
-        StudyKind::StartSpeed(a) => start_speed_cmd::run(&a),
+        StudyKind::Equivalence(a) => equivalence::run(&a),
+        StudyKind::StartSpeed(a) => start_speed::run(&a),
     }
 }

@@ -2,7 +2,7 @@
 //! (e.g. replicas branched from a mother state, or started flowing, against replicas each from
 //! its own preparation at rest)
 //! give the same fields, means and errors, within their 95 % bands (≈ 2σ) on the rheology region
-//! (grains_study::ensemble_stats::equivalence), and how unusual each field's agreement is among random splits
+//! (`grains_study::ensemble_stats::joint`), and how unusual each field's agreement is among random splits
 //! of the pooled replicas (grains_study::ensemble_stats::splits). Writes DIR/equivalence.csv (per field) and
 //! DIR/splits.json (the family split p-value) and DIR/region.csv (each field's region mean,
 //! one value per replica: grains_study::ensemble_stats::region_means), and prints a line per field and the
@@ -10,14 +10,12 @@
 
 use crate::error::{CliError, CliResult};
 use crate::files;
-use grains::cg::filters::rheology_region;
 use grains::cg::{Accumulator, BlockKind};
 use grains::SceneSpec;
-use grains_study::ensemble_stats::equivalence::{compare, equivalent, Ensemble, MIN_AGREEING};
+use grains_study::ensemble_stats::equivalence::MIN_AGREEING;
+use grains_study::ensemble_stats::joint::{compare_ensembles, incomparable};
 use grains_study::ensemble_stats::multiple_tests::JointTest;
-use grains_study::ensemble_stats::region_means::{
-    compare_region_means, joint_test, tests, RegionComparison, REGION_LEVEL,
-};
+use grains_study::ensemble_stats::region_means::{RegionComparison, REGION_LEVEL};
 use grains_study::ensemble_stats::splits::{self, SPLITS, SPLIT_LEVEL, SPLIT_SEED};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -51,55 +49,15 @@ fn load(path: &Path) -> CliResult<(Accumulator, SceneSpec)> {
 
 pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
     let ((acc_a, spec_a), (acc_b, spec_b)) = (load(&a.a)?, load(&a.b)?);
-    let (ha, hb) = (&acc_a.header, &acc_b.header);
-    let differ = |what: &str| {
-        Err(CliError::BadInput(format!(
-            "--a and --b are not two ensembles of one case averaged alike: {what}"
-        )))
-    };
-    // How the replicas start (at rest, flowing, branched; on their own bases or one shared)
-    // is what such a comparison tests.
-    if !spec_a
-        .at_rest()
-        .on_own_base()
-        .same_case(&spec_b.at_rest().on_own_base())
-    {
-        return differ("their scene specs differ (seed, start speed and base seed aside)");
+    if let Some(why) = incomparable((&acc_a, &spec_a), (&acc_b, &spec_b)) {
+        return Err(CliError::BadInput(format!(
+            "--a and --b are not two ensembles of one case averaged alike: {why}"
+        )));
     }
-    if ha.grid != hb.grid {
-        return differ("their coarse-graining grids differ");
-    }
-    if ha.average_time != hb.average_time || ha.sample_every != hb.sample_every {
-        return differ(&format!(
-            "averaged {} every {} against {} every {} (errors scale with the averaging)",
-            ha.average_time, ha.sample_every, hb.average_time, hb.sample_every
-        ));
-    }
-    if ha == hb {
-        return differ("they are the same ensemble (same header: seed, start and settings)");
-    }
-    let density = spec_a.material.density;
-    let (ea, eb) = (
-        Ensemble::from_accumulator(&acc_a, density),
-        Ensemble::from_accumulator(&acc_b, density),
-    );
-    // The cells both ensembles' filters keep (each finds its own free surface).
-    let region: Vec<bool> = rheology_region(&ea.fields, &spec_a)
-        .into_iter()
-        .zip(rheology_region(&eb.fields, &spec_b))
-        .map(|(x, y)| x && y)
-        .collect();
-    let (na, nb) = (acc_a.blocks.len(), acc_b.blocks.len());
-    let rows = compare(&ea, &eb, &region);
-    // The same comparison among random splits of the pooled replicas (grains_study::ensemble_stats::splits):
-    // how unusual the observed agreement is, the cells' correlation included.
-    let calibration = splits::split_p_values(
-        &rows,
-        (na, nb),
-        &region,
-        (SPLITS, SPLIT_SEED),
-        splits::accumulator_split(&acc_a, &acc_b, density),
-    );
+    let c = compare_ensembles((&acc_a, &spec_a), (&acc_b, &spec_b));
+    let (rows, calibration) = (&c.rows, &c.calibration);
+    let (na, nb) = c.replicas;
+    let ha = &acc_a.header;
     let mut csv = String::from(
         "field,cells,means_agree,errors_agree,errors_agree_brown_forsythe,median_error_ratio,\
          split_p_means,split_p_errors\n",
@@ -154,22 +112,10 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
             .expect("json")
             .as_bytes(),
     )?;
-    let region_rows = compare_region_means(&ea, &eb, &region);
-    // What differs for the comparison as a whole (Holm), not any single test under 0.05:
-    // agreeing ensembles fail one of sixteen that way in about half the comparisons.
-    let (joint, all) = (joint_test(&region_rows), tests(&region_rows));
-    report_region_means(&region_rows, &joint, &all, &a.out)?;
-    let cells_pass = equivalent(&rows);
-    let region_differs: Vec<String> = joint
-        .rejected
-        .iter()
-        .map(|&k| format!("{} {}", all[k].0, all[k].1))
-        .collect();
-    let untested: Vec<&str> = region_rows
-        .iter()
-        .filter(|r| r.means_p.is_nan())
-        .map(|r| r.name)
-        .collect();
+    report_region_means(&c.region, &c.joint, &c.tests, &a.out)?;
+    let cells_pass = c.cells_pass();
+    let region_differs = c.region_differs();
+    let untested = c.region_untested();
     println!(
         "equivalent: {} (every field needs at least {:.0}% of its cells inside their 95% bands: \
          Welch's t for the means, F for the replicas' variances; BF, the Brown-Forsythe test, \
@@ -191,17 +137,7 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
             untested.join(", ")
         );
     }
-    let differing: Vec<&str> = split_p
-        .iter()
-        .filter(|p| p.differs())
-        .map(|p| p.name)
-        .collect();
-    let within: Vec<&str> = rows
-        .iter()
-        .zip(split_p)
-        .filter(|(r, p)| !r.passes() && !p.differs())
-        .map(|(r, _)| r.name)
-        .collect();
+    let (differing, within) = (c.split_differs(), c.fail_within_splits());
     println!(
         "random splits of the {} pooled replicas ({SPLITS}): all fields together, p = {:.3}: {} \
          (the share of rows, the observed pair and every split, whose smallest per-test p over \

@@ -26,7 +26,7 @@ pub struct CaseInput<'a> {
 }
 
 /// Everything the report, the figures and fits.json show.
-pub struct Study {
+pub struct Findings {
     pub filters: FilterOptions,
     pub results: Vec<CaseResult>,
     /// One per geometry (incline, intruder, silo), then all data pooled.
@@ -83,7 +83,7 @@ pub fn analyse(
     profile: Profile,
     inputs: &[CaseInput],
     paper_numerics: &[(String, Accumulator)],
-) -> Result<Study, EngineError> {
+) -> Result<Findings, EngineError> {
     let filters = profile.filters();
     let results: Vec<CaseResult> = inputs
         .iter()
@@ -140,7 +140,7 @@ pub fn analyse(
             )
             .ok()
         });
-    Ok(Study {
+    Ok(Findings {
         intruder,
         numerics,
         filters,

@@ -7,13 +7,29 @@
 //! and line edits. Counts inputs, rejections and acceptances; any panic or an input taking over
 //! a second fails the run.
 
+use crate::args;
 use crate::error::{CliError, CliResult};
+use clap::Args;
 use grains::cg::averaging::AveragingPlan;
 use grains::cg::{Accumulator, Averaging};
 use grains::rng::Rng;
 use grains::{Checkpoint, SceneKind, SceneSpec};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
+
+#[derive(Args)]
+pub struct FuzzArgs {
+    /// checkpoint | checkpoint-resealed (mutants get a fresh checksum, so the decoding and
+    /// validation behind it are fuzzed) | accumulator | scene.
+    #[arg(long)]
+    target: String,
+    /// Wall seconds to fuzz for.
+    #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
+    seconds: f64,
+    /// Seed of the mutations (a run is reproducible from it).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
 
 #[derive(Default)]
 struct Stats {
@@ -157,7 +173,8 @@ fn decode(target: &str, bytes: &[u8]) -> bool {
     }
 }
 
-pub fn run(target: &str, seconds: f64, seed: u64) -> CliResult<()> {
+pub fn run(a: FuzzArgs) -> CliResult<()> {
+    let (target, seconds, seed) = (a.target.as_str(), a.seconds, a.seed);
     let pool = seeds(target)?;
     let mut rng = Rng::new(seed, 99);
     let mut stats = Stats::default();

@@ -7,7 +7,7 @@ use grains::cg::Accumulator;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-const SHIPPED: &str = include_str!("../../../golden/paper-numerics/manifest.toml");
+const SHIPPED: &str = include_str!("../../../../golden/paper-numerics/manifest.toml");
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Manifest {

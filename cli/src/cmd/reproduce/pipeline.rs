@@ -1,24 +1,11 @@
-//! `grains reproduce --profile quick|paper [--out DIR] [--shard i/n]`: the paper's study end to
-//! end — the cases' runs (resumable; shardable for the ensemble profiles), their fields, the
-//! fits, the figures, and a report that checks each of the paper's claims against the data.
-//! Layout of DIR: cases/NAME/ (runs), fields/NAME/fields.{csv,vti}, figures/*.{svg,png},
-//! fits.json, manifest.json, report.md, report.html.
+//! The reproduction's pipeline: the cases' runs, their fields, the fits, the figures, the
+//! report and the stored-verdict check, in that order.
 
-pub mod cost;
-pub mod figs;
-mod model_choices;
-mod mother;
-pub mod paper_numerics;
-mod reference;
-pub mod report;
-pub mod runs;
-pub mod steady_set;
-mod summary;
-
+use super::{cost, figs, paper_numerics, runs, steady_set, summary};
 use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::ensemble::Shard;
-use grains_study::reproduce::study::{self, CaseInput, Study};
+use grains_study::reproduce::findings::{self, CaseInput, Findings};
 use grains_study::reproduce::{cases, Case, Profile, Start};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -168,7 +155,7 @@ fn analyse(
     plan: &ReproducePlan,
     all: &[Case],
     runs: &[runs::CaseRun],
-) -> CliResult<(Study, paper_numerics::Manifest)> {
+) -> CliResult<(Findings, paper_numerics::Manifest)> {
     let inputs: Vec<CaseInput> = all
         .iter()
         .zip(runs)
@@ -184,7 +171,7 @@ fn analyse(
     } else {
         Default::default()
     };
-    let study = study::analyse(plan.profile, &inputs, &paper)?;
+    let study = findings::analyse(plan.profile, &inputs, &paper)?;
     for (case, run) in all.iter().zip(runs) {
         crate::fields_out::write(
             &run.acc,
@@ -200,11 +187,11 @@ fn analyse(
 fn report(
     plan: &ReproducePlan,
     runs: &[runs::CaseRun],
-    study: Study,
+    findings: Findings,
     numerics_manifest: &paper_numerics::Manifest,
     run_seconds: f64,
 ) -> CliResult<()> {
-    let Study {
+    let Findings {
         filters: opts,
         results,
         fits,
@@ -213,7 +200,7 @@ fn report(
         claims: verdicts,
         numerics,
         intruder,
-    } = study;
+    } = findings;
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
         &plan.out.join("figures"),

@@ -8,7 +8,7 @@
 
 use crate::error::{CliError, CliResult};
 use crate::files;
-use crate::runner::observers::{Flow, Observer};
+use crate::runner::observers::{Flow, Observer, Output};
 use crate::runner::{self, RunPlan};
 use clap::Args;
 use grains::World;
@@ -52,7 +52,7 @@ impl Recorder {
     }
 }
 
-impl Observer for Recorder {
+impl Observer<CliError> for Recorder {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
         if world.step.is_multiple_of(self.stride) {
             self.sample(world);
@@ -60,6 +60,8 @@ impl Observer for Recorder {
         Ok(Flow::Continue)
     }
 }
+
+impl Output for Recorder {}
 
 pub fn run(a: &DecorrelationArgs) -> CliResult<()> {
     if a.time < 2.0 {

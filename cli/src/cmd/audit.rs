@@ -4,14 +4,28 @@
 //! mid-window, and ensemble shard layouts — and prints one table. Exit 0 only if every row
 //! matches (digest rows: the golden digest; byte rows: the straight run's bytes).
 
+use super::ThreadsArg;
 use crate::error::{CliError, CliResult};
+use clap::Args;
 use grains::cg::averaging::AveragingPlan;
 use grains::cg::{Accumulator, Averaging};
 use grains::rng::Rng;
 use grains::{Checkpoint, SceneSpec, World};
 use serde::Deserialize;
 
-const GOLDEN: &str = include_str!("../../golden/digests.toml");
+#[derive(Args)]
+pub struct AuditArgs {
+    /// Only these scenes (repeatable; default all).
+    #[arg(long)]
+    scene: Vec<String>,
+    /// Fewer restart rows.
+    #[arg(long)]
+    quick: bool,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
+}
+
+const GOLDEN: &str = include_str!("../../../golden/digests.toml");
 
 #[derive(Deserialize)]
 struct Golden {
@@ -73,7 +87,8 @@ fn hash(bytes: &[u8]) -> String {
 /// Runs every variant of the golden jobs and the averaging/ensemble checks, prints the table,
 /// and fails if any row does not match. The order of the jobs is fixed: the seeded restart
 /// steps are drawn from one generator in this order.
-pub fn run(scenes: &[String], quick: bool) -> CliResult<()> {
+pub fn run(a: AuditArgs) -> CliResult<()> {
+    let (scenes, quick) = (&a.scene, a.quick);
     let golden: Golden = toml::from_str(GOLDEN).expect("golden file parses");
     let mut rows = Vec::new();
     let mut rng = Rng::new(2026, 7);

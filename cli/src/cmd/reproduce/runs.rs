@@ -9,8 +9,8 @@
 //!   branched from another mother (one since made anew) are removed before replicas run.
 
 use super::steady_set::{self, Manifest};
-use crate::ensemble::{self, EnsemblePlan, StaleReplicas};
 use crate::error::{CliError, CliResult};
+use crate::runner::replicas::{self, EnsemblePlan, StaleReplicas};
 use crate::runner::{self, RunPlan};
 use grains::cg::averaging::ATTACHMENT;
 use grains::cg::{Accumulator, Averaging};
@@ -184,7 +184,7 @@ fn run_from_steady(
 
 /// Every `part-*.acc` in the case directory, merged, if they cover all replicas.
 fn complete_parts(dir: &Path, spec_toml: &str, case: &Case) -> CliResult<Option<Accumulator>> {
-    let names = crate::files::files_named(dir, ensemble::is_part_name)?;
+    let names = crate::files::files_named(dir, replicas::is_part_name)?;
     let parts: Vec<Accumulator> = names
         .iter()
         .filter_map(|p| finished_acc(p, spec_toml, case))
@@ -252,7 +252,7 @@ fn run_replicas(
                 case.name
             );
         }
-        let removed = ensemble::remove_other_mothers(&dir, &e.mother.origin)?;
+        let removed = replicas::remove_other_mothers(&dir, &e.mother.origin)?;
         if !removed.is_empty() {
             eprintln!(
                 "{}: {} replica and part files branched from another mother than the case's \
@@ -271,7 +271,7 @@ fn run_replicas(
         "{}: {} replicas, shard {}/{}",
         case.name, case.replicas, opts.shard.index, opts.shard.count
     );
-    ensemble::run(&EnsemblePlan {
+    replicas::run(&EnsemblePlan {
         spec,
         replicas: case.replicas,
         shard: opts.shard,

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The shipped manifest (`golden/steady/quick/manifest.toml`), compiled in.
-const SHIPPED: &str = include_str!("../../../golden/steady/quick/manifest.toml");
+const SHIPPED: &str = include_str!("../../../../golden/steady/quick/manifest.toml");
 
 /// Where the shipped checkpoints live in a checkout.
 pub fn default_dir() -> PathBuf {
@@ -247,7 +247,7 @@ pub fn make(cases: &[Case], out: &Path, keep_others: bool) -> CliResult<()> {
             .collect();
         merged.append(&mut made);
         // Report order (the plan's).
-        let order: Vec<String> = super::cases(Profile::Quick)
+        let order: Vec<String> = grains_study::reproduce::cases(Profile::Quick)
             .into_iter()
             .map(|c| c.name)
             .collect();
@@ -359,7 +359,7 @@ mod tests {
 
     #[test]
     fn every_layer_case_has_a_start_from_above_and_the_silo_none() {
-        for case in super::super::cases(Profile::Quick) {
+        for case in grains_study::reproduce::cases(Profile::Quick) {
             let layer = case.geometry != grains::SceneKind::Silo;
             assert_eq!(
                 case.reference_start_speed().is_some(),

@@ -1,6 +1,6 @@
-//! `grains study accuracy|stability`: what each choice of stiffness, timestep and scheme costs
-//! and what it breaks. Writes CSV tables and charts (SVG and PNG, error against cost on log
-//! axes) through the shared figure path.
+//! `grains study accuracy`: what each choice of stiffness, timestep and scheme costs and what
+//! it breaks. Writes accuracy.csv and a chart (SVG and PNG, error against cost on log axes)
+//! through the shared figure path.
 
 use crate::error::{CliError, CliResult};
 use crate::figures::{
@@ -8,16 +8,30 @@ use crate::figures::{
     chart::{Chart, Corner, Curve, Panel, Series},
 };
 use crate::files;
+use clap::Args;
 use grains::integrator::Scheme;
 use grains::validation::accuracy::{self, Setting, DEFAULT, REFERENCE};
 use grains::validation::flow::{incline_metrics, FlowMetrics};
-use grains::validation::stability::{self, Scenario};
 use grains::{SceneSpec, World};
 use plotters::style::RGBColor;
 use rayon::prelude::*;
 use std::fmt::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+#[derive(Args)]
+pub struct AccuracyArgs {
+    /// A steady incline checkpoint to start every setting from (default: the shipped
+    /// golden/steady/incline19.ckpt, digest-checked).
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// Two settings on a small incline: checks the pipeline, not the numbers.
+    #[arg(long)]
+    quick: bool,
+    /// Output directory (accuracy.csv, accuracy.svg, accuracy.png).
+    #[arg(long)]
+    out: PathBuf,
+}
 
 struct Outcome {
     setting: Setting,
@@ -39,7 +53,8 @@ const STEADY_DIGEST: &str = "fdd57c7d0a4687b7612f68403401ebf86f4cbb962dd379a622f
 
 /// `grains study accuracy`: every setting from one steady incline state; writes accuracy.csv
 /// and the chart and prints the reference run's values.
-pub fn accuracy(from: Option<&Path>, quick: bool, out: &Path) -> CliResult<()> {
+pub fn run(a: AccuracyArgs) -> CliResult<()> {
+    let (from, quick, out) = (a.from.as_deref(), a.quick, a.out.as_path());
     files::create_dir(out)?;
     let (start_spec, start) = starting_state(from, quick)?;
     let rows = start.rows();
@@ -298,73 +313,5 @@ fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, base: &Path) ->
         inset_right: false,
     };
     figures::save(&chart, base)?;
-    Ok(())
-}
-
-pub fn stability(quick: bool, out: &Path) -> CliResult<()> {
-    files::create_dir(out)?;
-    let pile = stability::settled_pile()?;
-    let cases: Vec<(Scheme, Scenario)> = Scheme::ALL
-        .iter()
-        .flat_map(|&s| [(s, Scenario::DensePile), (s, Scenario::Impact)])
-        .collect();
-    let tolerance = if quick { 1.3 } else { 1.01 };
-    let limits: Vec<f64> = cases
-        .par_iter()
-        .map(|&(s, c)| stability::limit(&pile, s, c, tolerance))
-        .collect();
-    let mut csv = String::from("scheme,scenario,max_stable_dt_over_tc,max_stable_tc_over_dt\n");
-    for ((s, c), l) in cases.iter().zip(&limits) {
-        let _ = writeln!(csv, "{},{},{:.4},{:.2}", s.name(), c.name(), l, 1.0 / l);
-        println!(
-            "{:<18} {:<24} dt/t_c <= {:.4}  (t_c/dt >= {:.1})",
-            s.name(),
-            c.name(),
-            l,
-            1.0 / l
-        );
-    }
-    files::write_atomic(&out.join("stability.csv"), csv.as_bytes())?;
-    // One column per scheme (x = 1, 2, ...), one series per scenario.
-    let x_of =
-        |scheme: Scheme| 1.0 + Scheme::ALL.iter().position(|&s| s == scheme).unwrap_or(0) as f64;
-    let series = [
-        (Scenario::DensePile, "dense pile", RGBColor(40, 80, 200)),
-        (Scenario::Impact, "high-speed impact", RGBColor(200, 40, 40)),
-    ]
-    .into_iter()
-    .map(|(scenario, label, color)| Series {
-        label: label.into(),
-        color,
-        points: cases
-            .iter()
-            .zip(&limits)
-            .filter(|((_, c), _)| *c == scenario)
-            .map(|((s, _), &l)| (x_of(*s), l, f64::NAN))
-            .collect(),
-        size: 7,
-    })
-    .collect();
-    let chart = Chart {
-        main: Panel {
-            title: "Largest stable dt / t_c per scheme and scenario".into(),
-            x_label: "scheme (see below)".into(),
-            y_label: "largest stable dt / t_c".into(),
-            log_x: false,
-            log_y: false,
-            series,
-            curves: Vec::new(),
-            notes: Scheme::ALL
-                .iter()
-                .map(|&s| format!("{} = {}", x_of(s), s.name()))
-                .collect(),
-            legend: true,
-            legend_at: Corner::UpperRight,
-        },
-        inset: None,
-        caption: String::new(),
-        inset_right: false,
-    };
-    figures::save(&chart, &out.join("stability"))?;
     Ok(())
 }

@@ -1,4 +1,22 @@
-//! `grains reproduce`: its arguments; the study itself is crate::reproduce.
+//! `grains reproduce --profile quick|paper [--out DIR] [--shard i/n]`: the paper's study end to
+//! end — the cases' runs (resumable; shardable for the ensemble profiles), their fields, the
+//! fits, the figures, and a report that checks each of the paper's claims against the data.
+//! Layout of DIR: cases/NAME/ (runs), fields/NAME/fields.{csv,vti}, figures/*.{svg,png},
+//! fits.json, manifest.json, report.md, report.html.
+
+pub mod cost;
+pub mod figs;
+mod model_choices;
+mod mother;
+pub mod paper_numerics;
+mod pipeline;
+mod reference;
+pub mod report;
+pub mod runs;
+pub mod steady_set;
+mod summary;
+
+pub use pipeline::filter_words;
 
 use super::ThreadsArg;
 use crate::args;
@@ -53,7 +71,7 @@ pub struct ReproduceArgs {
 }
 
 pub fn run(a: ReproduceArgs) -> CliResult<()> {
-    crate::reproduce::run(&crate::reproduce::ReproducePlan {
+    pipeline::run(&pipeline::ReproducePlan {
         profile: grains_study::reproduce::Profile::parse(&a.profile)?,
         out: a.out,
         shard: a.shard,

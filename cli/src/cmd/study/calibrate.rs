@@ -9,12 +9,12 @@ use crate::error::{CliError, CliResult};
 use crate::figures::chart::{Chart, Corner, Curve, Panel, Series};
 use crate::figures::{self, ramp};
 use crate::files;
-use crate::runner::observers::{Flow, Observer};
+use crate::runner::observers::{Flow, Observer, Output};
 use crate::runner::{self, RunPlan};
 use grains::{SceneSpec, World};
 use grains_study::reproduce::calibrate::{
-    assess, choose, summarise, CalibrationPlan, CalibrationRun, CalibrationScan, RunAssessment,
-    SettingSummary, ATTACHMENT, CRITERION,
+    assess, choose, next_bisection_angle, summarise, CalibrationPlan, CalibrationRun,
+    CalibrationScan, RunAssessment, SettingSummary, ATTACHMENT, CRITERION,
 };
 use plotters::style::RGBColor;
 use rayon::prelude::*;
@@ -123,12 +123,8 @@ pub fn run(a: &CalibrateArgs) -> CliResult<()> {
             .iter()
             .filter_map(|&g| {
                 let runs = of_setting(&done, g);
-                let s = summarise(g, &runs);
-                let lo = s.lowest_steady?;
-                let below = s.highest_unsteady_below.unwrap_or(lo - 3.0);
-                let mid = ((lo + below) * 0.5 * 4.0).round() / 4.0;
-                (mid > below && mid < lo && !runs.iter().any(|r| r.0 == mid))
-                    .then(|| job(&a.out, g, mid))
+                let tried: Vec<f64> = runs.iter().map(|r| r.0).collect();
+                next_bisection_angle(&summarise(g, &runs), &tried).map(|t| job(&a.out, g, t))
             })
             .collect();
         if next.is_empty() {
@@ -299,7 +295,7 @@ fn run_one(
 /// rides in every checkpoint, and ends the run when it has what it needs.
 struct Recording(CalibrationRun);
 
-impl Observer for Recording {
+impl Observer<CliError> for Recording {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
         let windows = self.0.windows.len();
         self.0.observe(world);
@@ -317,6 +313,8 @@ impl Observer for Recording {
         Some((ATTACHMENT.into(), self.0.encode()))
     }
 }
+
+impl Output for Recording {}
 
 fn windows_csv(r: &CalibrationRun) -> String {
     let mut s = String::from("t_end,kinetic_energy_per_grain,mean_vx\n");

@@ -1,0 +1,150 @@
+//! Two ensembles of one case compared the three ways `grains study equivalence` reports, and
+//! the verdict drawn from them: the cells' rule (every field has at least `MIN_AGREEING` of its
+//! region cells inside their 95 % bands, `equivalence`), the region means (one value per
+//! replica, Welch's t and F, all tests together by Holm's step-down, `region_means`), and the
+//! calibration by random splits of the pooled replicas (`splits`). The cells' rule is the
+//! licence; the other two say where it can be trusted.
+
+use super::equivalence::{compare, equivalent, Ensemble, FieldComparison};
+use super::multiple_tests::JointTest;
+use super::region_means::{compare_region_means, joint_test, tests, RegionComparison};
+use super::splits::{self, Calibration, SPLITS, SPLIT_SEED};
+use grains::cg::filters::rheology_region;
+use grains::cg::Accumulator;
+use grains::SceneSpec;
+
+/// Everything one comparison of two ensembles finds.
+pub struct EnsembleComparison {
+    /// Replicas of a and of b.
+    pub replicas: (usize, usize),
+    /// The cells' rule, per field.
+    pub rows: Vec<FieldComparison>,
+    /// The split calibration: per field and for the whole family.
+    pub calibration: Calibration,
+    /// Each field's region mean in the two ensembles.
+    pub region: Vec<RegionComparison>,
+    /// Holm's step-down over every region test.
+    pub joint: JointTest,
+    /// The region tests in Holm's order: (field, "means" | "spread", p).
+    pub tests: Vec<(&'static str, &'static str, f64)>,
+}
+
+/// Why `a` and `b` cannot be compared as two ensembles of one case averaged alike, if they
+/// cannot. How the replicas start (at rest, flowing, branched; on their own bases or one
+/// shared) is what such a comparison tests, so those settings may differ.
+pub fn incomparable(
+    a: (&Accumulator, &SceneSpec),
+    b: (&Accumulator, &SceneSpec),
+) -> Option<String> {
+    let ((acc_a, spec_a), (acc_b, spec_b)) = (a, b);
+    let (ha, hb) = (&acc_a.header, &acc_b.header);
+    if !spec_a
+        .at_rest()
+        .on_own_base()
+        .same_case(&spec_b.at_rest().on_own_base())
+    {
+        return Some("their scene specs differ (seed, start speed and base seed aside)".into());
+    }
+    if ha.grid != hb.grid {
+        return Some("their coarse-graining grids differ".into());
+    }
+    if ha.average_time != hb.average_time || ha.sample_every != hb.sample_every {
+        return Some(format!(
+            "averaged {} every {} against {} every {} (errors scale with the averaging)",
+            ha.average_time, ha.sample_every, hb.average_time, hb.sample_every
+        ));
+    }
+    if ha == hb {
+        return Some("they are the same ensemble (same header: seed, start and settings)".into());
+    }
+    None
+}
+
+/// Compares two ensembles of one case (check `incomparable` first) on the cells both
+/// ensembles' rheology filters keep (each finds its own free surface).
+pub fn compare_ensembles(
+    a: (&Accumulator, &SceneSpec),
+    b: (&Accumulator, &SceneSpec),
+) -> EnsembleComparison {
+    let ((acc_a, spec_a), (acc_b, spec_b)) = (a, b);
+    let density = spec_a.material.density;
+    let (ea, eb) = (
+        Ensemble::from_accumulator(acc_a, density),
+        Ensemble::from_accumulator(acc_b, density),
+    );
+    let region: Vec<bool> = rheology_region(&ea.fields, spec_a)
+        .into_iter()
+        .zip(rheology_region(&eb.fields, spec_b))
+        .map(|(x, y)| x && y)
+        .collect();
+    let replicas = (acc_a.blocks.len(), acc_b.blocks.len());
+    let rows = compare(&ea, &eb, &region);
+    // The same comparison among random splits of the pooled replicas: how unusual the
+    // observed agreement is, the cells' correlation included.
+    let calibration = splits::split_p_values(
+        &rows,
+        replicas,
+        &region,
+        (SPLITS, SPLIT_SEED),
+        splits::accumulator_split(acc_a, acc_b, density),
+    );
+    let region = compare_region_means(&ea, &eb, &region);
+    let (joint, tests) = (joint_test(&region), tests(&region));
+    EnsembleComparison {
+        replicas,
+        rows,
+        calibration,
+        region,
+        joint,
+        tests,
+    }
+}
+
+impl EnsembleComparison {
+    /// The licence: the cells' rule holds for every field.
+    pub fn cells_pass(&self) -> bool {
+        equivalent(&self.rows)
+    }
+
+    /// The region tests Holm rejects for the comparison as a whole ("field means|spread"),
+    /// not any single test under the level: agreeing ensembles fail one of sixteen that way
+    /// in about half the comparisons.
+    pub fn region_differs(&self) -> Vec<String> {
+        self.joint
+            .rejected
+            .iter()
+            .map(|&k| format!("{} {}", self.tests[k].0, self.tests[k].1))
+            .collect()
+    }
+
+    /// Fields whose region means could not be tested (no cell every replica resolves, or
+    /// under 2 replicas).
+    pub fn region_untested(&self) -> Vec<&'static str> {
+        self.region
+            .iter()
+            .filter(|r| r.means_p.is_nan())
+            .map(|r| r.name)
+            .collect()
+    }
+
+    /// Fields whose split p is under the split level (they differ beyond the splits).
+    pub fn split_differs(&self) -> Vec<&'static str> {
+        self.calibration
+            .fields
+            .iter()
+            .filter(|p| p.differs())
+            .map(|p| p.name)
+            .collect()
+    }
+
+    /// Fields that fail the cells' rule but agree no worse than splits of the pooled
+    /// replicas often do.
+    pub fn fail_within_splits(&self) -> Vec<&'static str> {
+        self.rows
+            .iter()
+            .zip(&self.calibration.fields)
+            .filter(|(r, p)| !r.passes() && !p.differs())
+            .map(|(r, _)| r.name)
+            .collect()
+    }
+}
