@@ -122,7 +122,8 @@ fn parallel_blocks_give_the_serial_bits_for_any_block_size() {
     let mut spec = SceneSpec::builtin("incline").unwrap();
     // The soft numerics (k_n 1e5): softer grains overlap more, so the packed layer has more
     // contacts at any instant than under k_n 1e6.
-    spec.apply_numerics("soft").unwrap();
+    spec.apply_numerics(grains::scene::NumericsPreset::Soft)
+        .unwrap();
     spec.set("n", "400").unwrap();
     let mut w = spec.build().unwrap();
     // Ten time units: the layer has fallen onto the base and packed.

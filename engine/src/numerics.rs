@@ -134,6 +134,42 @@ pub fn resolve(
     })
 }
 
+/// The named numerics of `--numerics` (`SceneSpec::apply_numerics`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NumericsPreset {
+    /// The paper's: k_n = 1e6 m g/d, dt = t_c/50, velocity Verlet.
+    Paper,
+    /// The paper's stiffness at a 5 times longer step (k_n = 1e6, dt = t_c/10).
+    Fast,
+    /// k_n = 1e5, dt = t_c/20.
+    Soft,
+}
+
+impl NumericsPreset {
+    /// The preset called `name` (`paper | fast | soft`).
+    pub fn parse(name: &str) -> Result<NumericsPreset, EngineError> {
+        match name {
+            "paper" => Ok(NumericsPreset::Paper),
+            "fast" => Ok(NumericsPreset::Fast),
+            "soft" => Ok(NumericsPreset::Soft),
+            other => Err(EngineError::input(
+                "--numerics",
+                other,
+                "paper | fast | soft",
+            )),
+        }
+    }
+
+    /// Its `--numerics` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            NumericsPreset::Paper => "paper",
+            NumericsPreset::Fast => "fast",
+            NumericsPreset::Soft => "soft",
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,6 +10,7 @@ use clap::Args;
 use grains::cg::averaging::AveragingPlan;
 use grains::cg::{Accumulator, Averaging};
 use grains::rng::Rng;
+use grains::scene::Setting;
 use grains::{Checkpoint, SceneSpec, World};
 use serde::Deserialize;
 
@@ -196,7 +197,7 @@ fn round_trip_window(case: &Case) -> CliResult<(u64, u64, String)> {
 /// The small job of a scene the averaging and ensemble rows use (150 grains; a small silo).
 fn small_spec(scene: &str) -> CliResult<SceneSpec> {
     let mut spec = SceneSpec::builtin(scene)?;
-    spec.set("n", "150")?;
+    spec.apply(Setting::N(150))?;
     if scene == "silo" {
         for (k, v) in [("width", "30"), ("fill_height", "6"), ("orifice", "10")] {
             spec.set(k, v)?;

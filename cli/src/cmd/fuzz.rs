@@ -13,6 +13,7 @@ use clap::Args;
 use grains::cg::averaging::AveragingPlan;
 use grains::cg::{Accumulator, Averaging};
 use grains::rng::Rng;
+use grains::scene::Setting;
 use grains::{Checkpoint, SceneKind, SceneSpec};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
@@ -44,7 +45,7 @@ struct Stats {
 
 fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
     let mut spec = SceneSpec::builtin("box")?;
-    spec.set("n", "30")?;
+    spec.apply(Setting::N(30))?;
     let mut w = spec.build()?;
     Ok(match target {
         "checkpoint" => {

@@ -65,7 +65,7 @@ pub fn load_spec(
         )));
     };
     if let Some(p) = profile {
-        spec.apply_numerics(p)?;
+        spec.apply_numerics(grains::scene::NumericsPreset::parse(p)?)?;
     }
     for kv in set {
         let (k, v) = split_set(kv)?;

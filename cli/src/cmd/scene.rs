@@ -3,6 +3,7 @@
 use super::NumericsArg;
 use crate::error::CliResult;
 use clap::{Args, Subcommand};
+use grains::scene::PARAMETERS;
 use grains::SceneKind;
 
 #[derive(Args)]
@@ -13,7 +14,8 @@ pub struct SceneArgs {
 
 #[derive(Subcommand)]
 enum SceneAction {
-    /// Print a scene's full TOML with every default filled in.
+    /// Print a scene's full TOML with every default filled in (with --keys: its `--set` keys,
+    /// their values and what each takes).
     Show {
         /// A built-in scene (box | incline | intruder | silo) or a scene TOML file.
         name: String,
@@ -22,6 +24,9 @@ enum SceneAction {
         set: Vec<String>,
         #[command(flatten)]
         numerics: NumericsArg,
+        /// List the scene's `--set` keys (key, value, what it takes) instead of its TOML.
+        #[arg(long)]
+        keys: bool,
     },
 }
 
@@ -39,9 +44,19 @@ pub fn run(a: SceneArgs) -> CliResult<()> {
             name,
             set,
             numerics,
+            keys,
         } => {
             let spec = super::load_spec(&name, numerics.numerics.as_deref(), &set, None)?;
-            print!("{}", spec.to_toml());
+            if keys {
+                // The one table `--set` parses with (grains::scene::settings).
+                for p in PARAMETERS {
+                    if let Some(value) = p.current(&spec) {
+                        println!("{:<22} {:<26} {}", p.key, value, p.allowed);
+                    }
+                }
+            } else {
+                print!("{}", spec.to_toml());
+            }
             Ok(())
         }
     }

@@ -248,7 +248,8 @@ mod tests {
     /// checkpointed with its averaging state and restored at step `restart_at`.
     fn settled(reference: Option<Reference>, restart_at: Option<u64>) -> Averaging {
         let mut spec = SceneSpec::builtin("incline").unwrap();
-        spec.apply_numerics("soft").unwrap();
+        spec.apply_numerics(crate::scene::NumericsPreset::Soft)
+            .unwrap();
         for (k, v) in [("n", "300"), ("length", "10"), ("theta", "19.5")] {
             spec.set(k, v).unwrap();
         }

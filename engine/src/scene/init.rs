@@ -2,6 +2,7 @@
 //! the rows; this module validates the whole packing against the scene before anything runs.
 //! If the file has no fixed disks, the scene's own base (if it has one) is used.
 
+use super::Setting;
 use crate::error::EngineError;
 use crate::particles::Disk;
 use crate::rng::Rng;
@@ -188,7 +189,7 @@ impl World {
     pub fn tiled(&self, spec: &SceneSpec, copies: u32) -> Result<(SceneSpec, World), EngineError> {
         let mut spec = spec.clone();
         let length = self.domain.length;
-        spec.set("length", &format!("{:?}", length * copies as f64))?;
+        spec.apply(Setting::Length(length * copies as f64))?;
         let rows = self.rows();
         let n = rows.len() as u32;
         let mut tiled = Vec::with_capacity(rows.len() * copies as usize);

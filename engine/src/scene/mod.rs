@@ -7,11 +7,11 @@ mod geometry;
 mod incline;
 pub mod init;
 pub mod packing;
+pub mod settings;
 mod silo;
 
 use crate::domain::Domain;
 use crate::error::EngineError;
-use crate::integrator::Scheme;
 use crate::material::Material;
 use crate::particles::{Disk, Particles};
 use crate::rng::Rng;
@@ -19,11 +19,13 @@ use crate::world::{World, WorldConfig};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-pub use crate::numerics::NumericsSpec;
+use crate::integrator::Scheme;
+pub use crate::numerics::{NumericsPreset, NumericsSpec};
 pub use boxed::BoxGeometry;
 pub use geometry::Geometry;
 use geometry::SceneFile;
 pub use incline::{bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, BASE_TOP};
+pub use settings::{Setting, PARAMETERS};
 pub use silo::SiloGeometry;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -129,54 +131,6 @@ impl From<SceneSpec> for SceneFile {
 
 /// Upper bound on the number of grains of a scene (about 1.5 GB of state and lists).
 pub const MAX_GRAINS: u32 = 10_000_000;
-
-/// Keys accepted by `--set`, with what each takes.
-pub const SET_KEYS: &[(&str, &str)] = &[
-    ("n", "number of mobile grains, integer >= 1"),
-    ("seed", "integer >= 0"),
-    ("dt", "absolute timestep > 0 (0 = from dt_over_tc)"),
-    ("dt_over_tc", "dt / t_c > 0"),
-    ("scheme", "velocity-verlet | symplectic-euler"),
-    ("skin", "Verlet skin in d, 0 < skin <= 1"),
-    ("max_overlap", "fault threshold in d, 0 < x < 1"),
-    ("parallel_threshold", "integer >= 0"),
-    ("parallel_min_threads", "integer >= 1"),
-    (
-        "dt_guard",
-        "true | false (false only to measure stability limits)",
-    ),
-    ("kn", "normal stiffness > 0 (m g / d)"),
-    ("restitution", "0 < e <= 1"),
-    ("friction", "mu_p >= 0"),
-    (
-        "gamma_t",
-        "tangential dashpot rate >= 0 in sqrt(g/d), c_t = gamma_t m_eff (3 gamma_t dt <= 1)",
-    ),
-    ("clamp_attractive", "true | false"),
-    ("polydispersity", "0 <= p < 0.5"),
-    ("length", "box/incline/intruder: period in x, in d"),
-    (
-        "theta",
-        "incline/intruder: angle in degrees, 0 <= theta < 90",
-    ),
-    (
-        "start_speed",
-        "incline/intruder: surface speed of the Bagnold profile the preparation starts with, 0 <= U <= 1000 sqrt(g d) (0 = at rest)",
-    ),
-    (
-        "base_seed",
-        "incline/intruder: integer >= 0, the seed the bumpy base is drawn from (default: the scene's seed)",
-    ),
-    ("intruder_radius", "intruder: radius in d"),
-    (
-        "intruder_height",
-        "intruder: height of the centre above y = 0, in d (the base's top is at 0.8 d; resting on it: radius + 0.8)",
-    ),
-    ("intruder_x", "intruder: x of the centre, in d"),
-    ("orifice", "silo: D_o in d, 6 < D_o < width"),
-    ("width", "silo: width in d"),
-    ("fill_height", "silo: fill height in d"),
-];
 
 impl SceneSpec {
     /// The built-in scene called `name`, with every default.
@@ -310,97 +264,16 @@ impl SceneSpec {
     /// intruder and the silo (docs/numerics-comparison.md); `soft` = k_n = 1e5, dt = t_c/20 (the
     /// fast profile until that test: the friction dashpot acts over a 3.2 times longer contact in
     /// these grains, and their layers flow 20–30 % slower; the calibration scans were made with it).
-    pub fn apply_numerics(&mut self, profile: &str) -> Result<(), EngineError> {
-        let (kn, dt_over_tc) = match profile {
-            "paper" => ("1e6", "0.02"),
-            "fast" => ("1e6", "0.1"),
-            "soft" => ("1e5", "0.05"),
-            other => {
-                return Err(EngineError::input(
-                    "--numerics",
-                    other,
-                    "paper | fast | soft",
-                ))
-            }
+    pub fn apply_numerics(&mut self, preset: NumericsPreset) -> Result<(), EngineError> {
+        let (kn, dt_over_tc) = match preset {
+            NumericsPreset::Paper => (1e6, 0.02),
+            NumericsPreset::Fast => (1e6, 0.1),
+            NumericsPreset::Soft => (1e5, 0.05),
         };
-        self.set("kn", kn)?;
-        self.set("dt", "0")?;
-        self.set("dt_over_tc", dt_over_tc)?;
-        self.set("scheme", "velocity-verlet")
-    }
-
-    /// Sets one parameter by its flat `--set` key, validating the whole spec afterwards.
-    pub fn set(&mut self, key: &str, value: &str) -> Result<(), EngineError> {
-        let allowed = SET_KEYS
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, a)| *a)
-            .ok_or_else(|| {
-                let keys: Vec<&str> = SET_KEYS.iter().map(|(k, _)| *k).collect();
-                EngineError::input("--set key", key, &keys.join(", "))
-            })?;
-        let bad = || EngineError::input(key, value, allowed);
-        let float = || value.parse::<f64>().map_err(|_| bad());
-        let int = || value.parse::<u64>().map_err(|_| bad());
-        let kind = self.kind();
-        let not_here = || {
-            EngineError::Scene(format!(
-                "--set {key}: scene {} has no parameter {key}",
-                kind.name()
-            ))
-        };
-        match key {
-            "n" => self.n = u32::try_from(int()?).map_err(|_| bad())?,
-            "seed" => self.seed = int()?,
-            "dt" => self.numerics.dt = float()?,
-            "dt_over_tc" => self.numerics.dt_over_tc = float()?,
-            "scheme" => self.numerics.scheme = Scheme::parse(value).ok_or_else(bad)?,
-            "skin" => self.numerics.skin = float()?,
-            "max_overlap" => self.numerics.max_overlap = float()?,
-            "parallel_threshold" => {
-                self.numerics.parallel_threshold = u32::try_from(int()?).map_err(|_| bad())?
-            }
-            "parallel_min_threads" => {
-                self.numerics.parallel_min_threads =
-                    u32::try_from(int()?).map_err(|_| bad())?.max(1)
-            }
-            "kn" => self.material.kn = float()?,
-            "restitution" => self.material.restitution = float()?,
-            "friction" => self.material.friction = float()?,
-            "gamma_t" => self.material.gamma_t = float()?,
-            "clamp_attractive" => {
-                self.material.clamp_attractive = value.parse().map_err(|_| bad())?
-            }
-            "dt_guard" => self.numerics.dt_guard = value.parse().map_err(|_| bad())?,
-            "polydispersity" => self.polydispersity = float()?,
-            "length" => match &mut self.geometry {
-                Geometry::Box(b) => b.length = float()?,
-                Geometry::Incline(g) | Geometry::Intruder(g, _) => g.length = float()?,
-                Geometry::Silo(_) => return Err(not_here()),
-            },
-            "theta" => self.geometry.incline_mut().ok_or_else(not_here)?.theta = float()?,
-            "start_speed" => {
-                self.geometry
-                    .incline_mut()
-                    .ok_or_else(not_here)?
-                    .start_speed = float()?
-            }
-            "base_seed" => {
-                self.geometry.incline_mut().ok_or_else(not_here)?.base_seed = Some(int()?)
-            }
-            "intruder_radius" => {
-                self.geometry.intruder_mut().ok_or_else(not_here)?.radius = float()?
-            }
-            "intruder_height" => {
-                self.geometry.intruder_mut().ok_or_else(not_here)?.height = float()?
-            }
-            "intruder_x" => self.geometry.intruder_mut().ok_or_else(not_here)?.x = float()?,
-            "orifice" => self.geometry.silo_mut().ok_or_else(not_here)?.orifice = float()?,
-            "width" => self.geometry.silo_mut().ok_or_else(not_here)?.width = float()?,
-            "fill_height" => self.geometry.silo_mut().ok_or_else(not_here)?.fill_height = float()?,
-            _ => unreachable!("every SET_KEYS entry is handled"),
-        }
-        self.validate()
+        self.apply(Setting::Kn(kn))?;
+        self.apply(Setting::Dt(0.0))?;
+        self.apply(Setting::DtOverTc(dt_over_tc))?;
+        self.apply(Setting::Scheme(Scheme::VelocityVerlet))
     }
 
     /// Checks every parameter against its allowed range.
@@ -437,6 +310,13 @@ impl SceneSpec {
         }
         if !(nu.skin.is_finite() && nu.skin > 0.0 && nu.skin <= 1.0) {
             return Err(EngineError::input("skin", nu.skin, "0 < skin <= 1 (in d)"));
+        }
+        if nu.parallel_min_threads == 0 {
+            return Err(EngineError::input(
+                "parallel_min_threads",
+                nu.parallel_min_threads,
+                "integer >= 1",
+            ));
         }
         match &self.geometry {
             Geometry::Box(b) => b.validate(self),
@@ -689,7 +569,7 @@ mod tests {
     #[test]
     fn the_dt_guard_names_gamma_t_when_the_friction_dashpot_binds() {
         let mut spec = SceneSpec::builtin("incline").unwrap();
-        spec.apply_numerics("soft").unwrap();
+        spec.apply_numerics(NumericsPreset::Soft).unwrap();
         spec.set("gamma_t", "1000").unwrap();
         assert!(spec.build().is_ok(), "3 gamma_t dt = 0.95 is allowed");
         spec.set("gamma_t", "1100").unwrap();

@@ -9,6 +9,7 @@ use super::{collision, gas};
 use crate::error::EngineError;
 use crate::integrator::Scheme;
 use crate::scene::SceneSpec;
+use crate::scene::Setting as Param;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Setting {
@@ -37,11 +38,11 @@ impl Setting {
     /// looks for failures: the faults, not the guard, say where they are).
     pub fn spec(&self, base: &SceneSpec) -> Result<SceneSpec, EngineError> {
         let mut s = base.clone();
-        s.set("scheme", self.scheme.name())?;
-        s.set("kn", &format!("{:?}", self.kn))?;
-        s.set("dt", "0")?;
-        s.set("dt_over_tc", &format!("{:?}", 1.0 / self.ratio))?;
-        s.set("dt_guard", "false")?;
+        s.apply(Param::Scheme(self.scheme))?;
+        s.apply(Param::Kn(self.kn))?;
+        s.apply(Param::Dt(0.0))?;
+        s.apply(Param::DtOverTc(1.0 / self.ratio))?;
+        s.apply(Param::DtGuard(false))?;
         Ok(s)
     }
 }

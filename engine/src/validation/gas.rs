@@ -7,6 +7,7 @@ use crate::error::EngineError;
 use crate::particles::Disk;
 use crate::rng::Rng;
 use crate::scene::SceneSpec;
+use crate::scene::Setting;
 use crate::world::World;
 use glam::DVec2;
 
@@ -14,8 +15,8 @@ use glam::DVec2;
 /// `spec` supplies the numerics; restitution and friction are set to 1 and 0 here.
 pub fn elastic_gas(spec: &SceneSpec) -> Result<World, EngineError> {
     let mut spec = spec.clone();
-    spec.set("restitution", "1")?;
-    spec.set("friction", "0")?;
+    spec.apply(Setting::Restitution(1.0))?;
+    spec.apply(Setting::Friction(0.0))?;
     let mut rng = Rng::new(5, 0);
     let mut disks = Vec::new();
     for row in 0..10 {

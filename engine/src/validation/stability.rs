@@ -7,6 +7,7 @@ use crate::error::EngineError;
 use crate::integrator::Scheme;
 use crate::particles::Disk;
 use crate::scene::SceneSpec;
+use crate::scene::Setting;
 use crate::world::World;
 use glam::DVec2;
 
@@ -28,8 +29,8 @@ impl Scenario {
 /// A settled pile of 300 grains (made once with default numerics), as init rows.
 pub fn settled_pile() -> Result<(SceneSpec, Vec<crate::scene::init::ParticleRow>), EngineError> {
     let mut spec = SceneSpec::builtin("box")?;
-    spec.set("n", "300")?;
-    spec.set("length", "20")?;
+    spec.apply(Setting::N(300))?;
+    spec.apply(Setting::Length(20.0))?;
     let mut w = spec.build()?;
     w.run(libm::round(12.0 / w.dt()) as u64)?;
     Ok((spec, w.rows()))
@@ -41,9 +42,9 @@ fn with_numerics(
     dt_over_tc: f64,
 ) -> Result<SceneSpec, EngineError> {
     let mut s = spec.clone();
-    s.set("scheme", scheme.name())?;
-    s.set("dt_guard", "false")?;
-    s.set("dt_over_tc", &format!("{dt_over_tc:?}"))?;
+    s.apply(Setting::Scheme(scheme))?;
+    s.apply(Setting::DtGuard(false))?;
+    s.apply(Setting::DtOverTc(dt_over_tc))?;
     Ok(s)
 }
 

@@ -249,7 +249,8 @@ mod tests {
             averaging,
         };
         let mut spec = SceneSpec::builtin("box").unwrap();
-        spec.apply_numerics("fast").unwrap();
+        spec.apply_numerics(grains::scene::NumericsPreset::Fast)
+            .unwrap();
         spec.set("n", "200").unwrap();
         let mut world = spec.build().unwrap();
         let mut avg = Averaging::new(&spec, &world, &averaging).unwrap();

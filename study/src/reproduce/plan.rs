@@ -18,7 +18,7 @@
 use grains::cg::averaging::AveragingPlan;
 use grains::cg::steady::SteadyCriterion;
 use grains::error::EngineError;
-use grains::scene::{SceneKind, SceneSpec};
+use grains::scene::{NumericsPreset, SceneKind, SceneSpec, Setting};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Profile {
@@ -50,13 +50,13 @@ impl Profile {
     }
 
     /// The numerics of `SceneSpec::apply_numerics` (`--numerics`).
-    pub fn numerics(self) -> &'static str {
+    pub fn numerics(self) -> NumericsPreset {
         match self {
-            Profile::Paper => "paper",
-            Profile::Quick => "fast",
+            Profile::Paper => NumericsPreset::Paper,
+            Profile::Quick => NumericsPreset::Fast,
             // The tiny pipeline test keeps the cheaper soft numerics: its numbers mean nothing,
             // and its snapshots and CI time stay as they were.
-            Profile::Tiny => "soft",
+            Profile::Tiny => NumericsPreset::Soft,
         }
     }
 
@@ -157,8 +157,8 @@ pub struct Case {
     pub geometry: SceneKind,
     /// θ in degrees (incline, intruder) or D_o in d (silo).
     pub parameter: f64,
-    /// `--set` overrides on the built-in scene after the numerics profile.
-    pub sets: Vec<(String, String)>,
+    /// Settings of the built-in scene after the numerics profile, in order.
+    pub sets: Vec<Setting>,
     pub replicas: u64,
     pub start: Start,
     pub averaging: AveragingPlan,
@@ -168,8 +168,8 @@ impl Case {
     pub fn spec(&self, profile: Profile) -> Result<SceneSpec, EngineError> {
         let mut spec = SceneSpec::builtin(self.geometry.name())?;
         spec.apply_numerics(profile.numerics())?;
-        for (k, v) in &self.sets {
-            spec.set(k, v)?;
+        for &s in &self.sets {
+            spec.apply(s)?;
         }
         Ok(spec)
     }
@@ -342,12 +342,14 @@ fn fmt(x: f64) -> String {
 /// The cases of a profile, in report order (incline, intruder, silo).
 pub fn cases(profile: Profile) -> Vec<Case> {
     let mut out = Vec::new();
-    let geometries: [(SceneKind, &[f64], &str); 3] = [
-        (SceneKind::Incline, &INCLINE_ANGLES, "theta"),
-        (SceneKind::Intruder, &INTRUDER_ANGLES, "theta"),
-        (SceneKind::Silo, &ORIFICES, "orifice"),
+    // Each geometry, its case parameters and the setting each parameter is.
+    type ParameterSetting = fn(f64) -> Setting;
+    let geometries: [(SceneKind, &[f64], ParameterSetting); 3] = [
+        (SceneKind::Incline, &INCLINE_ANGLES, Setting::Theta),
+        (SceneKind::Intruder, &INTRUDER_ANGLES, Setting::Theta),
+        (SceneKind::Silo, &ORIFICES, Setting::Orifice),
     ];
-    for (geometry, params, key) in geometries {
+    for (geometry, params, setting) in geometries {
         // The tiny silo is 20 d wide: its one orifice is 8 d.
         let tiny = [if geometry == SceneKind::Silo {
             8.0
@@ -365,9 +367,9 @@ pub fn cases(profile: Profile) -> Vec<Case> {
             } else {
                 Vec::new()
             };
-            sets.push((key.to_string(), fmt(p)));
+            sets.push(setting(p));
             if profile == Profile::Paper && geometry != SceneKind::Silo {
-                sets.push(("base_seed".to_string(), PAPER_BASE_SEED.to_string()));
+                sets.push(Setting::BaseSeed(Some(PAPER_BASE_SEED)));
             }
             let branch = branch_time(profile, geometry, p);
             out.push(Case {
@@ -413,23 +415,22 @@ pub fn from_rest(cases: Vec<Case>, profile: Profile) -> Vec<Case> {
 }
 
 /// Small versions of the scenes for the tiny profile.
-fn tiny_scene(geometry: SceneKind) -> Vec<(String, String)> {
-    let kv = |k: &str, v: &str| (k.to_string(), v.to_string());
+fn tiny_scene(geometry: SceneKind) -> Vec<Setting> {
     match geometry {
         SceneKind::Silo => vec![
-            kv("orifice", "8"),
-            kv("n", "260"),
-            kv("width", "20"),
-            kv("fill_height", "14"),
+            Setting::Orifice(8.0),
+            Setting::N(260),
+            Setting::Width(20.0),
+            Setting::FillHeight(14.0),
         ],
         SceneKind::Intruder => vec![
-            kv("n", "360"),
-            kv("length", "18"),
-            kv("intruder_radius", "2"),
-            kv("intruder_height", "4"),
-            kv("intruder_x", "9"),
+            Setting::N(360),
+            Setting::Length(18.0),
+            Setting::IntruderRadius(2.0),
+            Setting::IntruderHeight(4.0),
+            Setting::IntruderX(9.0),
         ],
-        _ => vec![kv("n", "300"), kv("length", "10")],
+        _ => vec![Setting::N(300), Setting::Length(10.0)],
     }
 }
 

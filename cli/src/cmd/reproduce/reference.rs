@@ -17,6 +17,7 @@ use crate::files;
 use crate::runner::observers::{Flow, Observer, Output};
 use crate::runner::{self, RunPlan};
 use grains::cg::bracket::{FromAbove, Reference};
+use grains::scene::Setting;
 use grains::World;
 use grains_study::reproduce::plan::ReferencePlan;
 use grains_study::reproduce::{Case, Profile};
@@ -63,7 +64,7 @@ pub fn run_from_above(
     rerun_hint: &str,
 ) -> CliResult<FromAbove> {
     let mut spec = case.spec(profile)?;
-    spec.set("start_speed", &plan.start_speed.to_string())?;
+    spec.apply(Setting::StartSpeed(plan.start_speed))?;
     let label = format!("{} from above", case.name);
     let mut world = spec.build()?;
     let stride = ((plan.sample_every / world.dt()).round() as u64).max(1);

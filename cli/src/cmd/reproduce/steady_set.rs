@@ -117,7 +117,7 @@ fn command(case: &Case, reference: Option<Reference>) -> String {
 fn sets(case: &Case) -> String {
     case.sets
         .iter()
-        .map(|(k, v)| format!(" --set {k}={v}"))
+        .map(|s| format!(" --set {}={}", s.key(), s.value_text()))
         .collect()
 }
 

@@ -10,6 +10,7 @@ use crate::figures::{
 use crate::files;
 use clap::Args;
 use grains::integrator::Scheme;
+use grains::scene::Setting as Param;
 use grains::validation::accuracy::{self, Setting, DEFAULT, REFERENCE};
 use grains::validation::flow::{incline_metrics, FlowMetrics};
 use grains::{SceneSpec, World};
@@ -107,7 +108,7 @@ fn starting_state(from: Option<&Path>, quick: bool) -> CliResult<(SceneSpec, Wor
         }
         None if quick => {
             let mut spec = SceneSpec::builtin("incline")?;
-            spec.set("n", "300")?;
+            spec.apply(Param::N(300))?;
             let mut w = spec.build()?;
             w.run((2.0 / w.dt()).round() as u64)?;
             (spec, w)

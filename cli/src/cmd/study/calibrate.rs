@@ -11,6 +11,7 @@ use crate::figures::{self, ramp};
 use crate::files;
 use crate::runner::observers::{Flow, Observer, Output};
 use crate::runner::{self, RunPlan};
+use grains::scene::{NumericsPreset, Setting};
 use grains::{SceneSpec, World};
 use grains_study::reproduce::calibrate::{
     assess, choose, next_bisection_angle, summarise, CalibrationPlan, CalibrationRun,
@@ -145,9 +146,9 @@ fn job(out: &Path, gamma_t: f64, theta: f64) -> Job {
 
 fn spec_for(numerics: &str, gamma_t: f64, theta: f64) -> CliResult<SceneSpec> {
     let mut spec = SceneSpec::builtin("incline")?;
-    spec.apply_numerics(numerics)?;
-    spec.set("gamma_t", &format!("{gamma_t:?}"))?;
-    spec.set("theta", &format!("{theta:?}"))?;
+    spec.apply_numerics(NumericsPreset::parse(numerics)?)?;
+    spec.apply(Setting::GammaT(gamma_t))?;
+    spec.apply(Setting::Theta(theta))?;
     Ok(spec)
 }
 
