@@ -15,16 +15,20 @@ use glam::DVec2;
 /// Constants of the force law that every contact shares, read once per force pass.
 #[derive(Clone, Copy, Debug)]
 pub struct ContactLaw {
+    /// Normal spring stiffness k_n, in m g / d.
     pub kn: f64,
+    /// Coulomb friction coefficient μ_p.
     pub friction: f64,
     /// 2 ζ sqrt(k_n): c_n per sqrt(m_eff).
     pub normal_damping_per_root_mass: f64,
     /// γ_t: c_t per m_eff.
     pub gamma_t: f64,
+    /// Cut the normal force at zero (no attraction at the end of a contact).
     pub clamp_attractive: bool,
 }
 
 impl ContactLaw {
+    /// The constants of `m`'s force law.
     pub fn new(m: &Material) -> ContactLaw {
         ContactLaw {
             kn: m.kn,
@@ -40,8 +44,11 @@ impl ContactLaw {
 /// and the tangential force component `ft` (torque on each body is `−radius · ft`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ContactForce {
+    /// Force on body i, in m g.
     pub force: DVec2,
+    /// Component of the force on i along t (the normal n rotated by +90°), in m g (torque on each body is `−radius · ft`).
     pub ft: f64,
+    /// Overlap δ, in d (positive while touching).
     pub overlap: f64,
 }
 

@@ -8,6 +8,7 @@
 
 use crate::world::WorldState;
 
+/// The canonical digest of a state, as 64 hex characters (encoding v1 above).
 pub fn state_digest(s: &WorldState) -> String {
     let mut h = blake3::Hasher::new();
     h.update(b"grains/state/v1");

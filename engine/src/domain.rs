@@ -10,11 +10,26 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Wall {
     /// An infinite straight line through `point`; grains live on the side `normal` points to.
-    Line { point: DVec2, normal: DVec2 },
+    Line {
+        /// A point on the line, in d.
+        point: DVec2,
+        /// Unit normal, towards the grains' side.
+        normal: DVec2,
+    },
     /// A finite segment, contacted from either side and at its two ends.
-    Segment { a: DVec2, b: DVec2 },
+    Segment {
+        /// One end, in d.
+        a: DVec2,
+        /// The other end, in d.
+        b: DVec2,
+    },
     /// A fixed disk contacted from outside (the intruder).
-    Circle { center: DVec2, radius: f64 },
+    Circle {
+        /// Centre, in d.
+        center: DVec2,
+        /// Radius, in d.
+        radius: f64,
+    },
 }
 
 impl Wall {
@@ -64,14 +79,19 @@ pub struct Exit {
     pub insert_y: f64,
 }
 
+/// Where the grains live: periodic in x, escape bounds in y, walls and an optional exit.
+/// Lengths in d.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Domain {
     /// Period in x; positions are wrapped into [0, length) at every neighbour-list rebuild.
     pub length: f64,
     /// A grain below `y_low` or above `y_high` has escaped: the run stops with a fault.
     pub y_low: f64,
+    /// Upper escape bound (see `y_low`).
     pub y_high: f64,
+    /// The rigid walls, in the order their contacts are summed.
     pub walls: Vec<Wall>,
+    /// Where grains leave and are put back (the silo), if anywhere.
     pub exit: Option<Exit>,
 }
 

@@ -42,6 +42,8 @@ pub fn reinsert_exited(
     count
 }
 
+/// Where grain `i` goes back in: the first spot drawn from `rng` at height `insert_y` or above
+/// that overlaps no other disk and no wall (see the module docs); deterministic given the state.
 pub fn free_spot(
     particles: &Particles,
     domain: &Domain,

@@ -21,6 +21,7 @@ use rayon::prelude::*;
 /// Largest overlap seen in a force pass (max is exact and order-free, so any split agrees).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct OverlapWatch {
+    /// The largest overlap, in d (0 when nothing overlaps).
     pub max_overlap: f64,
 }
 
@@ -212,6 +213,7 @@ fn add_walls(
 /// One active contact, as the coarse-graining needs it.
 #[derive(Clone, Copy, Debug)]
 pub struct ContactRecord {
+    /// Index of the mobile body i.
     pub i: usize,
     /// Force on i.
     pub force: DVec2,

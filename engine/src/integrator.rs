@@ -14,17 +14,22 @@ use glam::DVec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// A fixed-timestep integration scheme (scene files name it in kebab-case).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scheme {
+    /// Velocity Verlet with predicted velocities in the dashpots (2nd order; the default).
     #[default]
     VelocityVerlet,
+    /// Symplectic Euler: kick then drift, one pass (1st order).
     SymplecticEuler,
 }
 
 impl Scheme {
+    /// Every scheme, in the order the studies list them.
     pub const ALL: [Scheme; 2] = [Scheme::VelocityVerlet, Scheme::SymplecticEuler];
 
+    /// The scheme's name in scene files and on the command line (kebab-case).
     pub fn name(self) -> &'static str {
         match self {
             Scheme::VelocityVerlet => "velocity-verlet",
@@ -32,6 +37,7 @@ impl Scheme {
         }
     }
 
+    /// The scheme of that name (`name`), if any.
     pub fn parse(s: &str) -> Option<Scheme> {
         Scheme::ALL.into_iter().find(|k| k.name() == s)
     }
@@ -48,7 +54,9 @@ fn kick(b: &mut Body, l: &Load, gravity: DVec2, h: f64) {
 /// Half-step velocities kept between the two passes of velocity Verlet (scratch, not state).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct HalfStep {
+    /// Half-step velocity, in sqrt(g d).
     pub vel: DVec2,
+    /// Half-step angular velocity, in sqrt(g/d).
     pub omega: f64,
 }
 

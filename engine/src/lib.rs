@@ -5,6 +5,8 @@
 //! See `material` and `contact` for the force law, `forces` for the summation order, and
 //! `neighbors` for the pair order that defines it.
 
+#![warn(missing_docs)]
+
 pub mod branch;
 pub mod cg;
 pub mod checkpoint;

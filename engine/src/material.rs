@@ -56,6 +56,7 @@ impl Default for Material {
 }
 
 impl Material {
+    /// Checks every parameter is in its allowed range (the error names the first that is not).
     pub fn validate(&self) -> Result<(), EngineError> {
         let bad =
             |field: &str, value: f64, allowed: &str| Err(EngineError::input(field, value, allowed));

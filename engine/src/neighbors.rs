@@ -26,25 +26,33 @@ use crate::domain::Domain;
 use crate::particles::Body;
 use glam::DVec2;
 
+/// One listed pair (i, j) of i's row.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C)]
 pub struct PairEntry {
+    /// Index of the second body (j > i; mobile or fixed).
     pub j: u32,
+    /// Periodic x shift added to j's position, in d (0 or ± the period).
     pub shift: f64,
     /// sqrt(m_eff) of the pair.
     pub root_mass: f64,
 }
 
+/// One wall (or periodic image of it) within reach of a grain.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WallEntry {
+    /// Index of the wall in `Domain::walls`.
     pub wall: u32,
+    /// Periodic x shift added to the grain's position for this image, in d.
     pub shift: f64,
     /// sqrt of the grain's mass (a wall's reduced mass is the grain's).
     pub root_mass: f64,
 }
 
+/// Verlet neighbour lists (pairs and walls) in CSR form, rebuilt from reference positions.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
+    /// Verlet skin, in d: pairs within r_i + r_j + skin are listed.
     pub skin: f64,
     /// Positions of all particles at the last rebuild, or where a grain was put back since
     /// (mobile ones are what the skin test reads).
@@ -53,13 +61,17 @@ pub struct NeighborList {
     pub rebuilds: u64,
     /// CSR over mobile i: pairs of i are `pairs[pair_start[i]..pair_start[i+1]]`.
     pub pair_start: Vec<u32>,
+    /// Every listed pair, row after row.
     pub pairs: Vec<PairEntry>,
     /// Owner i of each pair (built for the parallel force path only).
     pub pair_owner: Vec<u32>,
     /// CSR over all particles k: indices of the pairs where k is the second body, ascending.
     pub as_j_start: Vec<u32>,
+    /// The pairs of `as_j_start`'s CSR, as indices into `pairs`.
     pub as_j_pairs: Vec<u32>,
+    /// CSR over mobile i: walls of i are `wall_pairs[wall_start[i]..wall_start[i+1]]`.
     pub wall_start: Vec<u32>,
+    /// Every listed wall contact, row after row.
     pub wall_pairs: Vec<WallEntry>,
     /// Rows sorted by `j` (set for scenes with an exit: what `reinsert` needs).
     pub sorted_rows: bool,

@@ -16,6 +16,7 @@ pub struct NumericsSpec {
     pub dt: f64,
     /// dt / t_c, t_c the collision time of the lightest mobile pair (default 0.02 = t_c/50).
     pub dt_over_tc: f64,
+    /// The integration scheme (velocity Verlet by default).
     pub scheme: Scheme,
     /// Verlet skin in d.
     pub skin: f64,
@@ -61,11 +62,15 @@ impl Default for NumericsSpec {
 /// Derived, immutable numerics of a world.
 #[derive(Clone, Debug)]
 pub struct Numerics {
+    /// The timestep, in sqrt(d/g).
     pub dt: f64,
     /// Collision time of the smallest mobile pair (the dt reference).
     pub tc_min: f64,
+    /// The integration scheme.
     pub scheme: Scheme,
+    /// Overlap (in d) above which the run stops with a fault.
     pub max_overlap: f64,
+    /// Whether the block-parallel force path is taken (same bits as the serial one).
     pub parallel: bool,
 }
 

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 /// Smallest and largest radius a grain may have, in d.
 pub const MIN_RADIUS: f64 = 0.05;
+/// Largest radius a grain may have, in d.
 pub const MAX_RADIUS: f64 = 10.0;
 
 /// What is wrong with one disk's geometry and motion, if anything.
@@ -27,11 +28,17 @@ pub fn disk_problem(pos: DVec2, vel: DVec2, omega: f64, radius: f64) -> Option<S
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[repr(C, align(64))]
 pub struct Body {
+    /// Centre, in d.
     pub pos: DVec2,
+    /// Velocity, in sqrt(g d).
     pub vel: DVec2,
+    /// Angular velocity, in sqrt(g/d).
     pub omega: f64,
+    /// Radius, in d.
     pub radius: f64,
+    /// 1 / mass, in 1/m (0 for a fixed disk).
     pub inv_mass: f64,
+    /// 1 / moment of inertia, in 1/(m d²) (0 for a fixed disk).
     pub inv_inertia: f64,
 }
 
@@ -39,13 +46,16 @@ pub struct Body {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[repr(C)]
 pub struct Load {
+    /// Force, in m g.
     pub force: DVec2,
+    /// Torque, in m g d.
     pub torque: f64,
 }
 
 /// All disks of a world, in their current (state-defining) order.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Particles {
+    /// Hot kinematic data of every disk.
     pub bodies: Vec<Body>,
     /// Loads from the last force pass; part of the state (velocity Verlet's first half-kick uses them).
     pub loads: Vec<Load>,
@@ -53,18 +63,22 @@ pub struct Particles {
     pub ids: Vec<u32>,
     /// Mass of each disk (the fixed ones keep their disk mass for reference; they never move).
     pub mass: Vec<f64>,
+    /// Number of mobile grains: indices `0..n_mobile` move, the rest are fixed.
     pub n_mobile: usize,
 }
 
 impl Particles {
+    /// Number of disks, mobile and fixed.
     pub fn len(&self) -> usize {
         self.bodies.len()
     }
 
+    /// Whether there are no disks at all.
     pub fn is_empty(&self) -> bool {
         self.bodies.is_empty()
     }
 
+    /// Whether the disk at array index `index` is fixed (`index >= n_mobile`).
     pub fn is_fixed(&self, index: usize) -> bool {
         index >= self.n_mobile
     }
@@ -136,13 +150,18 @@ impl Particles {
 /// A disk as given by a scene builder or an init file, before it becomes part of `Particles`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Disk {
+    /// Centre, in d.
     pub pos: DVec2,
+    /// Velocity, in sqrt(g d) (ignored for a fixed disk).
     pub vel: DVec2,
+    /// Angular velocity, in sqrt(g/d) (ignored for a fixed disk).
     pub omega: f64,
+    /// Radius, in d.
     pub radius: f64,
 }
 
 impl Disk {
+    /// A disk at `pos` with radius `radius` (in d), at rest.
     pub fn at_rest(pos: DVec2, radius: f64) -> Disk {
         Disk {
             pos,

@@ -9,6 +9,7 @@ use rand_chacha::ChaCha12Rng;
 use rand_core::{Rng as _, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+/// The world's random stream: ChaCha12 with floats derived here (stable across `rand` versions).
 #[derive(Clone, Debug)]
 pub struct Rng {
     inner: ChaCha12Rng,
@@ -17,8 +18,11 @@ pub struct Rng {
 /// Serialisable state of an `Rng`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RngState {
+    /// ChaCha12 key (from the key rule above).
     pub key: [u8; 32],
+    /// ChaCha stream number (0 by the key rule).
     pub stream: u64,
+    /// Position in the stream, in 32-bit words.
     pub word_pos: u128,
 }
 
@@ -34,6 +38,7 @@ impl Rng {
         }
     }
 
+    /// The state to store (restored exactly by `from_state`).
     pub fn state(&self) -> RngState {
         RngState {
             key: self.inner.get_seed(),
@@ -42,6 +47,7 @@ impl Rng {
         }
     }
 
+    /// The stream at a stored state: it continues exactly where `state()` was taken.
     pub fn from_state(s: &RngState) -> Rng {
         let mut inner = ChaCha12Rng::from_seed(s.key);
         inner.set_stream(s.stream);
@@ -49,6 +55,7 @@ impl Rng {
         Rng { inner }
     }
 
+    /// The next raw 64-bit word of the stream.
     pub fn next_u64(&mut self) -> u64 {
         self.inner.next_u64()
     }

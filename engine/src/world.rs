@@ -22,10 +22,16 @@ use serde::{Deserialize, Serialize};
 /// The dynamic state: what a checkpoint stores besides the scene spec.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WorldState {
+    /// Steps taken since step 0.
     pub step: u64,
+    /// Every disk: hot data, loads of the last force pass, ids and masses.
     pub particles: Particles,
+    /// The neighbour list's reference positions, in d (where each disk was at the last rebuild,
+    /// or where a grain was put back since): the list is rebuilt from these on restore.
     pub ref_pos: Vec<DVec2>,
+    /// Neighbour-list rebuilds since step 0 (bookkeeping, but part of the state and its digest).
     pub rebuilds: u64,
+    /// The world's random stream (it draws where a discharged grain goes back in).
     pub rng: RngState,
     /// Grains that left through the exit and were reinserted, since step 0.
     pub discharged: u64,
@@ -34,36 +40,57 @@ pub struct WorldState {
 /// Phases of a step, in the order `step_observed` reports their ends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
+    /// The passes before and after the force computation (reported twice per step).
     Integrate,
+    /// The neighbour list: rebuilt, or grains put back by the exit stage.
     Neighbors,
+    /// The force pass.
     Forces,
+    /// The health checks (faults, overlap limit) that end a step.
     Other,
 }
 
 /// What a world is made of besides its state (`SceneSpec::world_config` makes it).
 #[derive(Clone, Debug)]
 pub struct WorldConfig {
+    /// The numerical settings, resolved against the particles when the world is made.
     pub numerics: NumericsSpec,
+    /// The contact-law parameters.
     pub material: Material,
+    /// Periodic length, escape bounds, walls and exit.
     pub domain: Domain,
+    /// Gravitational acceleration in g (tilted by θ on the incline).
     pub gravity: DVec2,
 }
 
+/// A running simulation: its configuration, its state and the scratch of a step. `step()`
+/// advances it by one fixed timestep; `state()` is what a checkpoint keeps.
 #[derive(Clone, Debug)]
 pub struct World {
+    /// The contact-law parameters.
     pub material: Material,
+    /// The force-law constants derived from `material` (read once per force pass).
     pub law: ContactLaw,
+    /// Periodic length, escape bounds, walls and exit.
     pub domain: Domain,
+    /// Gravitational acceleration in g.
     pub gravity: DVec2,
+    /// The resolved numerics: dt in sqrt(d/g), scheme, overlap limit, force path.
     pub numerics: Numerics,
+    /// All disks: mobile in `0..n_mobile`, fixed after.
     pub particles: Particles,
+    /// Verlet neighbour lists (a function of the state's reference positions).
     pub nlist: NeighborList,
+    /// The world's random stream.
     pub rng: Rng,
+    /// Steps taken since step 0.
     pub step: u64,
+    /// Grains that left through the exit and were reinserted, since step 0.
     pub discharged: u64,
     half_step: Vec<HalfStep>,
     /// Scratch: the grains the exit stage put back in this step.
     reinserted: Vec<usize>,
+    /// The largest overlap of the last force pass, in d.
     pub last_watch: OverlapWatch,
 }
 
@@ -139,6 +166,7 @@ impl World {
         })
     }
 
+    /// The dynamic state (a copy): what a checkpoint stores and the digest hashes.
     pub fn state(&self) -> WorldState {
         WorldState {
             step: self.step,
@@ -150,10 +178,12 @@ impl World {
         }
     }
 
+    /// Simulated time, step × dt, in sqrt(d/g).
     pub fn time(&self) -> f64 {
         self.step as f64 * self.numerics.dt
     }
 
+    /// The timestep, in sqrt(d/g).
     pub fn dt(&self) -> f64 {
         self.numerics.dt
     }
