@@ -31,30 +31,43 @@ pub enum Sum {
     Mass,
     /// Σ m w v (x, y).
     MomX,
+    /// Σ m w v_y.
     MomY,
     /// Σ m w v⊗v (xx, xy, yy).
     VvXX,
+    /// Σ m w v_x v_y.
     VvXY,
+    /// Σ m w v_y v_y.
     VvYY,
     /// Σ m w v⊗δr, δr = position − cell centre (v_x δx, v_x δy, v_y δx, v_y δy).
     VrXX,
+    /// Σ m w v_x δy.
     VrXY,
+    /// Σ m w v_y δx.
     VrYX,
+    /// Σ m w v_y δy.
     VrYY,
     /// Σ m w δr (x, y).
     RX,
+    /// Σ m w δy.
     RY,
     /// Σ m w δr⊗δr (xx, xy, yy).
     RrXX,
+    /// Σ m w δx δy.
     RrXY,
+    /// Σ m w δy δy.
     RrYY,
     /// Σ f ⊗ r_ij × (fraction of the branch in the cell): (f_x r_x, f_x r_y, f_y r_x, f_y r_y).
     FrXX,
+    /// Σ f_x r_y × (fraction of the branch in the cell).
     FrXY,
+    /// Σ f_y r_x × (fraction of the branch in the cell).
     FrYX,
+    /// Σ f_y r_y × (fraction of the branch in the cell).
     FrYY,
 }
 
+/// Number of per-cell sums (the variants of `Sum`).
 pub const SUMS: usize = 21;
 
 /// Sums of one block.
@@ -62,6 +75,7 @@ pub const SUMS: usize = 21;
 pub struct Block {
     /// Replica index (ensembles) or time-block index (single run).
     pub index: u64,
+    /// Snapshots summed into this block.
     pub samples: u64,
     /// Simulated time at which this block's averaging began (the end of settling).
     pub settled_at: f64,
@@ -71,8 +85,10 @@ pub struct Block {
     pub sums: Vec<f64>,
 }
 
+/// What the blocks of an accumulator are.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BlockKind {
+    /// Blocks are replicas 0..total of an ensemble.
     /// Blocks are replicas 0..total of an ensemble.
     Replica { total: u64 },
     /// Blocks are time blocks of one run.
@@ -84,12 +100,19 @@ pub enum BlockKind {
 pub struct Header {
     /// blake3 of the ensemble's scene spec TOML (its seed = the ensemble seed).
     pub spec_digest: String,
+    /// The scene spec TOML that `spec_digest` hashes.
     pub spec_toml: String,
+    /// The ensemble's seed (a single run's: its scene seed).
     pub ensemble_seed: u64,
+    /// The coarse-graining grid the sums are on.
     pub grid: CgGrid,
+    /// Replicas of an ensemble or time blocks of one run.
     pub kind: BlockKind,
+    /// Settling time before averaging, in sqrt(d/g) (with detection: the minimum).
     pub settle_time: f64,
+    /// Length of the averaging window, in sqrt(d/g).
     pub average_time: f64,
+    /// Time between snapshots, in sqrt(d/g).
     pub sample_every: f64,
     /// Time blocks of a single run (1 for an ensemble's replica parts).
     pub time_blocks: u64,
@@ -205,14 +228,18 @@ impl Header {
     }
 }
 
+/// The coarse-graining sums of a run or of (part of) an ensemble: a header saying what was
+/// averaged and one block of sums per replica or time block.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Accumulator {
+    /// What was averaged (parts of one ensemble share it but for the replica range).
     pub header: Header,
     /// Sorted by `index`, no duplicates.
     pub blocks: Vec<Block>,
 }
 
 impl Block {
+    /// An empty block (no samples, zero sums) on `grid`.
     pub fn new(index: u64, grid: &CgGrid, settled_at: f64, steady: Option<bool>) -> Block {
         Block {
             index,
@@ -327,6 +354,8 @@ impl Accumulator {
         out
     }
 
+    /// Reads the bytes `encode` writes, checking magic, version (3 to the current one), length
+    /// and checksum.
     pub fn decode(bytes: &[u8]) -> Result<Accumulator, EngineError> {
         let err = |m: &str| Err(EngineError::File(format!("accumulator file {m}")));
         if bytes.len() < 8 || &bytes[..8] != MAGIC {

@@ -11,17 +11,22 @@ use crate::scene::SceneSpec;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 
+/// Checkpoint attachment of a run's averaging state (`Averaging::encode`).
 pub const ATTACHMENT: &str = "cg";
 
+/// The averaging schedule of one run (a single run or a replica) and its running
+/// accumulator: which steps are sampled, into which block.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Averaging {
     /// First sampled step (the end of settling), and the end of averaging (exclusive).
     pub first_step: u64,
+    /// End of averaging (exclusive), a step.
     pub end_step: u64,
     /// Steps between snapshots.
     pub stride: u64,
     /// Time blocks of a single run (ignored for a replica, whose block is its index).
     pub time_blocks: u64,
+    /// The replica index, for a replica of an ensemble (its one block); None: a single run.
     pub replica: Option<u64>,
     /// Length of the averaging window in steps.
     pub average_steps: u64,
@@ -30,16 +35,22 @@ pub struct Averaging {
     pub detector: Option<SteadyDetector>,
     /// Whether the flow met the steady criterion (None: a fixed settle time, no detection).
     pub steady: Option<bool>,
+    /// The sums so far.
     pub acc: Accumulator,
 }
 
 /// What the user asks for, in simulated time.
 #[derive(Clone, Copy, Debug)]
 pub struct AveragingPlan {
+    /// Settling time before the first snapshot, in sqrt(d/g) (with detection: the minimum).
     pub settle_time: f64,
+    /// Length of the averaging window, in sqrt(d/g).
     pub average_time: f64,
+    /// Time between snapshots, in sqrt(d/g) (rounded to whole steps, at least one).
     pub sample_every: f64,
+    /// Coarse-graining kernel width w (the cell height), in d.
     pub cg_width: f64,
+    /// Time blocks of a single run (≥ 1): the error comes from their spread.
     pub time_blocks: u64,
     /// Detect steady flow after `settle_time` (then a minimum) instead of a fixed settle.
     pub steady: Option<SteadyCriterion>,
@@ -228,10 +239,12 @@ impl Averaging {
         Ok(())
     }
 
+    /// Bytes of the averaging state (bincode), for the checkpoint attachment `ATTACHMENT`.
     pub fn encode(&self) -> Vec<u8> {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
     }
 
+    /// Reads the bytes `encode` writes.
     pub fn decode(bytes: &[u8]) -> Result<Averaging, EngineError> {
         bincode::serde::decode_from_slice(bytes, bincode::config::standard())
             .map(|(a, _)| a)

@@ -19,14 +19,19 @@ use serde::{Deserialize, Serialize};
 /// The mean speed of the same case approached from the other side, with its standard error.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Reference {
+    /// Mean speed, in sqrt(g d) (> 0).
     pub speed: f64,
+    /// Its standard error, in sqrt(g d) (≥ 0).
     pub error: f64,
 }
 
 /// What a run from above gives: the reference, and how much it still moved (`Reference::from_above`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FromAbove {
+    /// The run's reference over its last span.
     pub reference: Reference,
+    /// Relative change of the mean speed over the last span from the span before (negative
+    /// while it comes down from above).
     pub drift: f64,
 }
 
@@ -52,6 +57,7 @@ pub const ATTACHMENT: &str = "steady-reference";
 pub struct Agreement {
     /// Mean of the last window means, and its standard error.
     pub mean: f64,
+    /// Standard error of `mean`.
     pub error: f64,
     /// (mean − reference) / reference.
     pub gap: f64,
@@ -60,12 +66,14 @@ pub struct Agreement {
 }
 
 impl Agreement {
+    /// Whether the gap is within the allowance.
     pub fn holds(&self) -> bool {
         self.gap.abs() <= self.allowance
     }
 }
 
 impl Reference {
+    /// Checks the speed is finite and > 0 and the error finite and ≥ 0.
     pub fn validate(&self) -> Result<(), EngineError> {
         if !(self.speed.is_finite() && self.speed > 0.0) {
             return Err(EngineError::input(
@@ -156,10 +164,12 @@ impl Reference {
         })
     }
 
+    /// Bytes of the reference (bincode), for the checkpoint attachment `ATTACHMENT`.
     pub fn encode(&self) -> Vec<u8> {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
     }
 
+    /// Reads the bytes `encode` writes.
     pub fn decode(bytes: &[u8]) -> Result<Reference, EngineError> {
         bincode::serde::decode_from_slice(bytes, bincode::config::standard())
             .map(|(r, _)| r)

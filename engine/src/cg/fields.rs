@@ -38,51 +38,84 @@ pub const FIELD_NAMES: [&str; 21] = [
     "asymmetry",
     "number",
 ];
+/// Number of fields per cell.
 pub const NF: usize = FIELD_NAMES.len();
 
+/// Index of each field in a cell's values (the order of `FIELD_NAMES`); conventions in the
+/// module docs.
 #[derive(Clone, Copy, Debug)]
 #[repr(usize)]
 pub enum F {
+    /// Mass density ρ, in m / d².
     Rho,
+    /// Area fraction φ.
     Phi,
+    /// Mean velocity V_x at the cell centre, in sqrt(g d).
     Vx,
+    /// Mean velocity V_y at the cell centre, in sqrt(g d).
     Vy,
+    /// Stress σ_xx (kinetic + contact, compressive positive), in m g / d.
     Sxx,
+    /// Stress σ_xy, in m g / d.
     Sxy,
+    /// Stress σ_yx, in m g / d.
     Syx,
+    /// Stress σ_yy, in m g / d.
     Syy,
+    /// Pressure P = tr σ / 2, in m g / d.
     P,
+    /// Shear stress τ = |deviator of the symmetric part|, in m g / d.
     Tau,
+    /// Stress ratio μ = τ / P.
     Mu,
+    /// Shear rate γ̇, in sqrt(g/d).
     GammaDot,
+    /// Inertial number I = γ̇ d / sqrt(P / ρ_p), ρ_p the grains' areal density.
     Inertial,
+    /// Flow-type parameter ψ in [−1, 1]: 0 in simple shear, −1 in pure rotation, 1 in pure
+    /// strain (NaN where masked, see the module docs).
     Psi,
+    /// Dilation ε = div V / γ̇.
     Dilation,
+    /// Angle α between the principal axes of the stress deviator and of −D', in degrees, [0, 90].
     AlphaDeg,
+    /// Velocity fluctuation u = sqrt(tr σ_k / ρ), both components, in sqrt(g d).
     U,
+    /// Scaled temperature T = u / (γ̇ d).
     TScaled,
+    /// Fluidity f = 1 / (μ T).
     Fluidity,
+    /// Stress asymmetry (σ_xy − σ_yx) / P.
     Asymmetry,
+    /// Number density, in grains / d².
     Number,
 }
 
 /// The fields on the grid: values and errors, `cells × NF` each, cell-major.
 #[derive(Clone, Debug)]
 pub struct Fields {
+    /// The grid the fields are on.
     pub grid: CgGrid,
+    /// Snapshots summed over all blocks.
     pub samples: u64,
+    /// Number of blocks (errors need 2 or more).
     pub blocks: usize,
+    /// Values, `cells × NF`, cell-major (NaN where undefined, e.g. in a cell without grains).
     pub value: Vec<f64>,
+    /// Standard errors from the spread of the per-block values, as `value` (NaN with fewer than
+    /// 2 finite blocks).
     pub error: Vec<f64>,
     /// Per cell and field, how many blocks gave a finite value (the error's sample size).
     pub finite_blocks: Vec<u32>,
 }
 
 impl Fields {
+    /// Value of field `f` in cell `cell` (index `iy · nx + ix`).
     pub fn get(&self, cell: usize, f: F) -> f64 {
         self.value[cell * NF + f as usize]
     }
 
+    /// Standard error of field `f` in cell `cell`.
     pub fn err(&self, cell: usize, f: F) -> f64 {
         self.error[cell * NF + f as usize]
     }

@@ -8,6 +8,7 @@ use glam::DVec2;
 /// Height of the top of the bumpy base (base centres lie in [0, 0.3] d, radius 0.5 d).
 pub use crate::scene::BASE_TOP;
 
+/// Which of the paper's data filters to apply (None: that filter is off).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FilterOptions {
     /// Drop cells whose centre is closer than this to a boundary (paper: 5 d).
@@ -19,6 +20,8 @@ pub struct FilterOptions {
 }
 
 impl FilterOptions {
+    /// The filters as Bhateja & Khakhar apply them: 5 d from boundaries, 10 d below the free
+    /// surface, relative errors up to 0.015.
     pub const PAPER: FilterOptions = FilterOptions {
         boundary_distance: Some(5.0),
         surface_distance: Some(10.0),

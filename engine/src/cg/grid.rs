@@ -6,18 +6,23 @@ use crate::error::EngineError;
 use crate::scene::SceneSpec;
 use serde::{Deserialize, Serialize};
 
+/// The coarse-graining grid: `nx × ny` cells from height `y0` up, periodic in x. Lengths in d.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CgGrid {
+    /// Period in x (the scene's), in d.
     pub period: f64,
+    /// Number of columns (1 for the incline's 1D bins).
     pub nx: u32,
+    /// Bottom of the lowest row, in d.
     pub y0: f64,
+    /// Number of rows.
     pub ny: u32,
     /// Cell height (= kernel width w); the cell width is period / nx.
     pub dy: f64,
 }
 
 impl CgGrid {
-    /// The default grid of a scene for kernel width `w` (in d, 1..5).
+    /// The default grid of a scene for kernel width `w` (in d, 0.5 to 5).
     pub fn for_scene(spec: &SceneSpec, w: f64) -> Result<CgGrid, EngineError> {
         if !(w.is_finite() && (0.5..=5.0).contains(&w)) {
             return Err(EngineError::input("cg_width", w, "0.5 <= w <= 5 d"));
@@ -43,14 +48,17 @@ impl CgGrid {
         })
     }
 
+    /// Cell width, period / nx, in d.
     pub fn dx(&self) -> f64 {
         self.period / self.nx as f64
     }
 
+    /// Number of cells, nx · ny.
     pub fn cells(&self) -> usize {
         (self.nx * self.ny) as usize
     }
 
+    /// Area of one cell, in d².
     pub fn cell_area(&self) -> f64 {
         self.dx() * self.dy
     }

@@ -24,17 +24,25 @@ use serde::{Deserialize, Serialize};
 /// The user's criterion, in simulated time.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SteadyCriterion {
+    /// Length of one window, in sqrt(d/g).
     pub window: f64,
+    /// How many consecutive window means must agree (≥ 2).
     pub windows: u32,
+    /// Relative tolerance of the agreement, in (0, 1).
     pub tolerance: f64,
+    /// Time after which averaging starts anyway (the block is marked not steady), in sqrt(d/g)
+    /// from the start of settling.
     pub max_settle: f64,
 }
 
 /// The detector's state (all in steps; plain sums in sampling order).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SteadyDetector {
+    /// Length of one window, in steps.
     pub window_steps: u64,
+    /// How many consecutive window means must agree.
     pub windows: u32,
+    /// Relative tolerance of the agreement.
     pub tolerance: f64,
     /// The step the first window starts at.
     pub start_step: u64,
@@ -42,13 +50,17 @@ pub struct SteadyDetector {
     pub sample_stride: u64,
     /// Steps at which detection may first succeed, and at which it gives up.
     pub earliest_step: u64,
+    /// The window end nearest `max_settle` (not before the first test): the detector gives up there.
     pub deadline_step: u64,
     /// The window being filled: Σ kinetic energy per grain, Σ mean speed, the number of samples.
     pub window_sum: f64,
+    /// Σ of the mean grain speed |⟨v⟩| over the window's samples.
     pub speed_sum: f64,
+    /// Samples in the window being filled.
     pub window_samples: u64,
     /// Means of the finished windows, oldest first (only the last `windows` are kept).
     pub history: Vec<f64>,
+    /// Means of the mean speed of the finished windows, oldest first, as `history`.
     pub speed_history: Vec<f64>,
 }
 
@@ -59,13 +71,16 @@ pub const ATTACHMENT: &str = "steady";
 /// What the detector says after a sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Detection {
+    /// The criterion is not met yet.
     Settling,
+    /// The criterion (and the reference, if any) is met.
     Steady,
     /// The deadline passed without the criterion being met.
     GaveUp,
 }
 
 impl SteadyCriterion {
+    /// Checks the ranges: window > 0, windows ≥ 2, tolerance in (0, 1), max_settle ≥ 0.
     pub fn validate(&self) -> Result<(), EngineError> {
         if !(self.window.is_finite() && self.window > 0.0) {
             return Err(EngineError::input("steady_window", self.window, "> 0"));
@@ -138,10 +153,12 @@ impl SteadyDetector {
             && self.tolerance == c.tolerance
     }
 
+    /// Bytes of the detector's state (bincode), for checkpoint attachments.
     pub fn encode(&self) -> Vec<u8> {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
     }
 
+    /// Reads the bytes `encode` writes.
     pub fn decode(bytes: &[u8]) -> Result<SteadyDetector, EngineError> {
         bincode::serde::decode_from_slice(bytes, bincode::config::standard())
             .map(|(d, _)| d)
