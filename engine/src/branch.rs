@@ -40,7 +40,9 @@ pub struct BranchOrigin {
 /// A mother state with the kick its replicas get.
 #[derive(Clone, Debug)]
 pub struct Mother {
+    /// The mother's state, which every replica starts from (kicked).
     pub state: WorldState,
+    /// What the replicas record of the mother and the kick.
     pub origin: BranchOrigin,
     /// Whether the mother met a steady criterion (reproduce's mother runs); None: not checked
     /// (a checkpoint given to `ensemble --start-from`, steady by its maker's word). Every

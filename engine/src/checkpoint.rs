@@ -11,23 +11,32 @@ use crate::scene::SceneSpec;
 use crate::world::WorldState;
 use serde::{Deserialize, Serialize};
 
+/// First bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"GRAINSCK";
 /// 2: scene format 2 inside (friction law `gamma_t`), pair entries by sqrt(m_eff). Format 1
 /// files were made under the old friction law and cannot continue under this one.
 pub const FORMAT_VERSION: u32 = 2;
+/// Version of the engine crate that writes checkpoints (recorded in each; informational).
 pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
 
+/// What a checkpoint carries besides the spec: the world's state and the attachments.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Body {
+    /// The world's dynamic state.
     pub state: WorldState,
     /// Extra named payloads that travel with the state (bincode-encoded by their owners).
     pub attachments: Vec<(String, Vec<u8>)>,
 }
 
+/// A decoded checkpoint: a world's state, the spec it is a world of, and the attachments the
+/// run's next step needs (`World::checkpoint` makes one, `World::restore` continues it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checkpoint {
+    /// Version of the engine that wrote it.
     pub engine_version: String,
+    /// The scene the state is a world of.
     pub spec: SceneSpec,
+    /// The state and the attachments.
     pub body: Body,
 }
 
@@ -50,6 +59,7 @@ impl Checkpoint {
         }
     }
 
+    /// The attachment of that name, if the checkpoint has one.
     pub fn attachment(&self, name: &str) -> Option<&[u8]> {
         self.body
             .attachments
@@ -58,6 +68,8 @@ impl Checkpoint {
             .map(|(_, b)| b.as_slice())
     }
 
+    /// The checkpoint's bytes (layout above; `decode` reads them back). Equal checkpoints give
+    /// equal bytes.
     pub fn encode(&self) -> Vec<u8> {
         let spec = self.spec.to_toml();
         let body = bincode::serde::encode_to_vec(&self.body, config()).expect("state encodes");

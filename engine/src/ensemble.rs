@@ -15,13 +15,17 @@ use std::ops::Range;
 /// `--shard i/n` (1-based i): a contiguous block of replicas, floor((i−1)R/n)..floor(iR/n).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {
+    /// Which shard, 1-based (1 ≤ index ≤ count).
     pub index: u64,
+    /// Number of shards.
     pub count: u64,
 }
 
 impl Shard {
+    /// The whole ensemble as one shard (`1/1`).
     pub const WHOLE: Shard = Shard { index: 1, count: 1 };
 
+    /// Parses `I/N` (1 ≤ I ≤ N), as `--shard` takes it.
     pub fn parse(s: &str) -> Result<Shard, EngineError> {
         let bad = || EngineError::input("--shard", s, "I/N with 1 <= I <= N, e.g. 2/4");
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
@@ -35,6 +39,8 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// The replicas of this shard out of `total`: floor((i−1)R/n)..floor(iR/n). The shards of
+    /// one ensemble partition 0..total.
     pub fn replicas(&self, total: u64) -> Range<u64> {
         let lo = (self.index - 1) as u128 * total as u128 / self.count as u128;
         let hi = self.index as u128 * total as u128 / self.count as u128;

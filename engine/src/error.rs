@@ -3,20 +3,27 @@
 
 use std::fmt;
 
+/// Every way the engine can refuse or stop; each message is one line.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EngineError {
     /// A parameter outside its allowed range.
     Input {
+        /// The parameter's name (as in scene files or on the command line).
         field: String,
+        /// The value given.
         value: String,
+        /// What is allowed.
         allowed: String,
     },
     /// A scene or initial packing that cannot be simulated (overlaps, grains outside the domain…).
     Scene(String),
     /// The run became unphysical; the state before `step` is the last good one.
     Fault {
+        /// The step the fault was found at.
         step: u64,
+        /// Stable id of the offending disk (`Particles::ids`, not its array index).
         particle: u32,
+        /// What went wrong, in words.
         cause: String,
     },
     /// A checkpoint or accumulator file that cannot be read.
@@ -26,6 +33,7 @@ pub enum EngineError {
 }
 
 impl EngineError {
+    /// An `Input` error: `field` had `value`, `allowed` says what it may be.
     pub fn input(field: &str, value: impl fmt::Display, allowed: &str) -> Self {
         EngineError::Input {
             field: field.to_string(),

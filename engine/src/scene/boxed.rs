@@ -8,6 +8,7 @@ use crate::scene::{packing, SceneSpec};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+/// The box's parameters (`[box]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxGeometry {
@@ -22,6 +23,7 @@ impl Default for BoxGeometry {
 }
 
 impl BoxGeometry {
+    /// Checks the period: at least three interaction ranges, at most 1e6 d.
     pub fn validate(&self, spec: &SceneSpec) -> Result<(), EngineError> {
         let min = 3.0 * (2.0 * spec.max_radius() + spec.numerics.skin);
         if !(self.length.is_finite() && self.length >= min && self.length <= 1.0e6) {
@@ -38,6 +40,7 @@ impl BoxGeometry {
         packing::lattice_top(spec, self.length, 0.0, spec.n as usize)
     }
 
+    /// The box's domain: a smooth floor line at y = 0, periodic in x.
     pub fn domain(&self, spec: &SceneSpec) -> Domain {
         Domain {
             length: self.length,
@@ -51,6 +54,8 @@ impl BoxGeometry {
         }
     }
 
+    /// The initial disks (mobile, fixed): a loose lattice above the floor, drawn from `rng`; no
+    /// fixed disks.
     pub fn prepare(
         &self,
         spec: &SceneSpec,

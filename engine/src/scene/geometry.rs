@@ -7,6 +7,7 @@ use super::{BoxGeometry, InclineGeometry, IntruderGeometry, SceneKind, SiloGeome
 use crate::error::EngineError;
 use glam::DVec2;
 
+/// A scene's geometry: one variant per kind, each with exactly its own tables.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Geometry {
     /// Settling pile on a flat floor, periodic in x.
@@ -36,6 +37,7 @@ impl Geometry {
         }
     }
 
+    /// The kind this geometry is of.
     pub fn kind(&self) -> SceneKind {
         match self {
             Geometry::Box(_) => SceneKind::Box,
@@ -53,6 +55,7 @@ impl Geometry {
         }
     }
 
+    /// The intruder of an intruder scene.
     pub fn intruder(&self) -> Option<&IntruderGeometry> {
         match self {
             Geometry::Intruder(_, i) => Some(i),
@@ -60,6 +63,7 @@ impl Geometry {
         }
     }
 
+    /// The silo of a silo scene.
     pub fn silo(&self) -> Option<&SiloGeometry> {
         match self {
             Geometry::Silo(s) => Some(s),

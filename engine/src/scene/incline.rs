@@ -37,6 +37,7 @@ pub const BASE_TOP: f64 = BASE_HEIGHT_JITTER + BASE_RADIUS;
 /// Height above which the loose lattice of mobile grains starts.
 const LAYER_START: f64 = BASE_HEIGHT_JITTER + 2.0 * BASE_RADIUS + 0.2;
 
+/// The incline's parameters (`[incline]`; the intruder scene has them too).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InclineGeometry {
@@ -86,6 +87,7 @@ impl Default for InclineGeometry {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IntruderGeometry {
+    /// Radius of the intruder, in d.
     pub radius: f64,
     /// Height of the centre above y = 0 (the base disks' centres lie in [0, 0.3] d).
     pub height: f64,
@@ -107,6 +109,7 @@ impl Default for IntruderGeometry {
 }
 
 impl InclineGeometry {
+    /// Checks the ranges (0 ≤ θ < 90°, the period against the interaction range, start_speed).
     pub fn validate(&self, spec: &SceneSpec) -> Result<(), EngineError> {
         if !(self.theta.is_finite() && (0.0..90.0).contains(&self.theta)) {
             return Err(EngineError::input(
@@ -142,6 +145,8 @@ impl IntruderGeometry {
         self.radius + BASE_TOP
     }
 
+    /// Checks the intruder's radius, height (from resting on the base up to inside the layer)
+    /// and x against the incline.
     pub fn validate(&self, spec: &SceneSpec, incline: &InclineGeometry) -> Result<(), EngineError> {
         if !(self.radius.is_finite()
             && self.radius >= 0.5

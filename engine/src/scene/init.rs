@@ -17,8 +17,11 @@ pub const INIT_OVERLAP_TOLERANCE: f64 = 0.01;
 pub struct ParticleRow {
     /// Line number in the file (for error messages).
     pub line: usize,
+    /// The disk's id in the file (unique).
     pub id: u32,
+    /// The disk: position, velocity, angular velocity and radius, in d and √(g d).
     pub disk: Disk,
+    /// Whether the disk is fixed (part of a base) rather than mobile.
     pub fixed: bool,
 }
 

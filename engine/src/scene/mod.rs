@@ -26,16 +26,22 @@ use geometry::SceneFile;
 pub use incline::{bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, BASE_TOP};
 pub use silo::SiloGeometry;
 
+/// The built-in scene kinds (the `kind` key, lowercase in files).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SceneKind {
+    /// A pile settling on a flat floor, periodic in x (core tests).
     Box,
+    /// A layer flowing down a bumpy incline of fixed disks (the paper's Fig. 1a).
     Incline,
+    /// The incline with a fixed circular intruder in the layer (the paper's Fig. 1b).
     Intruder,
+    /// A planar silo with a centred orifice and reinsertion (the paper's Fig. 1c).
     Silo,
 }
 
 impl SceneKind {
+    /// Every kind, in the order listings show them.
     pub const ALL: [SceneKind; 4] = [
         SceneKind::Box,
         SceneKind::Incline,
@@ -43,6 +49,7 @@ impl SceneKind {
         SceneKind::Silo,
     ];
 
+    /// The kind's name in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             SceneKind::Box => "box",
@@ -52,6 +59,7 @@ impl SceneKind {
         }
     }
 
+    /// A one-line description of the kind (for listings).
     pub fn description(self) -> &'static str {
         match self {
             SceneKind::Box => "settling pile on a flat floor, periodic in x (core tests)",
@@ -80,13 +88,17 @@ pub const SCENE_FORMAT: u32 = 3;
 pub struct SceneSpec {
     /// Scene-file format (`SCENE_FORMAT`); files of another version are refused with a message.
     pub version: u32,
+    /// Seed of the scene's preparation and of the world's random stream.
     pub seed: u64,
     /// Number of mobile grains.
     pub n: u32,
     /// Half-width of the uniform diameter distribution: diameters in [1 − p, 1 + p] d.
     pub polydispersity: f64,
+    /// Numerical settings (`[numerics]`).
     pub numerics: NumericsSpec,
+    /// Contact-law parameters (`[material]`).
     pub material: Material,
+    /// The kind's geometry and its parameters.
     pub geometry: Geometry,
 }
 
@@ -245,6 +257,7 @@ impl SceneSpec {
         Ok(spec)
     }
 
+    /// The spec as a scene-file TOML (the flat `SceneFile` layout, every value written).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a scene spec always serialises")
     }
@@ -521,6 +534,7 @@ impl SceneSpec {
         0.5 * rng.range(1.0 - self.polydispersity, 1.0 + self.polydispersity)
     }
 
+    /// Largest grain radius the polydispersity allows, (1 + p) / 2, in d.
     pub fn max_radius(&self) -> f64 {
         0.5 * (1.0 + self.polydispersity)
     }

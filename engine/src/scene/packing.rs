@@ -16,6 +16,7 @@ const JITTER: f64 = 0.08;
 /// Scale of the random initial velocity components, in sqrt(g d).
 const VELOCITY_SCALE: f64 = 0.5;
 
+/// Spacing of the loose lattice, in d: the largest diameter plus a gap of 0.2 d.
 pub fn lattice_spacing(spec: &SceneSpec) -> f64 {
     2.0 * spec.max_radius() + LATTICE_GAP
 }

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 /// Depth below the base at which a grain counts as discharged.
 const EXIT_DEPTH: f64 = 3.0;
 
+/// The silo's parameters (`[silo]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SiloGeometry {
@@ -40,6 +41,8 @@ impl Default for SiloGeometry {
 }
 
 impl SiloGeometry {
+    /// Checks the ranges (20 ≤ width ≤ 1e5 d, 6 d < orifice < width − 2 cutoffs,
+    /// 5 ≤ fill_height ≤ 1e5 d).
     pub fn validate(&self, spec: &SceneSpec) -> Result<(), EngineError> {
         let cutoff = 2.0 * spec.max_radius() + spec.numerics.skin;
         if !(self.width.is_finite() && self.width >= 20.0 && self.width <= 1.0e5) {
@@ -78,6 +81,8 @@ impl SiloGeometry {
         packing::lattice_top(spec, self.width, 1.0, spec.n as usize)
     }
 
+    /// The silo's domain: the base segment with the orifice, the exit 3 d below the base, and
+    /// reinsertion at `fill_height + 1`.
     pub fn domain(&self, spec: &SceneSpec) -> Domain {
         let (w, o) = (self.width, self.orifice);
         Domain {
@@ -95,6 +100,8 @@ impl SiloGeometry {
         }
     }
 
+    /// The initial disks (mobile, fixed): a loose lattice over the base, drawn from `rng`; no
+    /// fixed disks.
     pub fn prepare(
         &self,
         spec: &SceneSpec,
