@@ -89,8 +89,10 @@ pub struct Block {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BlockKind {
     /// Blocks are replicas 0..total of an ensemble.
-    /// Blocks are replicas 0..total of an ensemble.
-    Replica { total: u64 },
+    Replica {
+        /// Number of replicas of the whole ensemble (not only of this part).
+        total: u64,
+    },
     /// Blocks are time blocks of one run.
     TimeBlock,
 }

@@ -10,9 +10,12 @@ use crate::error::EngineError;
 use crate::integrator::Scheme;
 use crate::scene::SceneSpec;
 
+/// One point of the accuracy sweep: scheme, stiffness and step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Setting {
+    /// The integration scheme.
     pub scheme: Scheme,
+    /// Normal stiffness k_n, in m g / d.
     pub kn: f64,
     /// t_c / dt.
     pub ratio: f64,
@@ -81,6 +84,8 @@ pub struct KernelErrors {
     pub gas_per_time: f64,
 }
 
+/// The setting's errors on the analytic tests (a head-on collision, an elastic gas) for the
+/// numerics of `spec`.
 pub fn kernel_errors(spec: &SceneSpec) -> KernelErrors {
     let mut k = KernelErrors {
         restitution: f64::NAN,
@@ -107,14 +112,18 @@ pub struct FlowComparison {
     pub velocity_rel: f64,
     /// Absolute errors of φ and μ.
     pub phi_abs: f64,
+    /// Absolute error of μ.
     pub mu_abs: f64,
     /// Relative errors of I and f.
     pub inertial_rel: f64,
+    /// Relative error of f.
     pub fluidity_rel: f64,
     /// Every difference within twice the combined noise of the two runs.
     pub within_noise: bool,
 }
 
+/// `f` against `reference`: the errors and whether every difference is within twice the
+/// combined noise.
 pub fn compare(f: &FlowMetrics, reference: &FlowMetrics) -> FlowComparison {
     let noise = |a: f64, b: f64| 2.0 * (a * a + b * b).sqrt();
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();

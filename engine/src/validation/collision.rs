@@ -8,9 +8,12 @@ use crate::scene::SceneSpec;
 use crate::world::World;
 use glam::DVec2;
 
+/// A head-on collision as measured in the engine.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Collision {
+    /// Measured restitution: separation speed / approach speed.
     pub restitution: f64,
+    /// Measured contact time (start and end interpolated between steps), in sqrt(d/g).
     pub contact_time: f64,
     /// Reduced mass of the collision.
     pub m_eff: f64,

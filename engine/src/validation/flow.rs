@@ -12,18 +12,28 @@ use crate::world::World;
 /// A bulk value and its standard error.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Estimate {
+    /// The mean over the kept cells.
     pub value: f64,
+    /// Its error (the cells' errors averaged: added linearly, an upper bound).
     pub error: f64,
 }
 
+/// Bulk steady-flow observables of an incline run, and what they cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FlowMetrics {
+    /// Bulk mean x velocity, in sqrt(g d).
     pub velocity: Estimate,
+    /// Bulk area fraction φ.
     pub phi: Estimate,
+    /// Bulk stress ratio μ.
     pub mu: Estimate,
+    /// Bulk inertial number I.
     pub inertial: Estimate,
+    /// Bulk fluidity f.
     pub fluidity: Estimate,
+    /// Steps run (settling and averaging).
     pub steps: u64,
+    /// Steps × mobile grains: the work, for cost comparisons.
     pub particle_steps: f64,
 }
 

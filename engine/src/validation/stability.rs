@@ -10,13 +10,17 @@ use crate::scene::SceneSpec;
 use crate::world::World;
 use glam::DVec2;
 
+/// A scenario in which a step's stability is tested.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Scenario {
+    /// A dense settled pile: energy must not grow, no fault.
     DensePile,
+    /// A disk hitting the floor at high speed: no fault, no energy gain, stays above the floor.
     Impact,
 }
 
 impl Scenario {
+    /// The scenario's name in reports.
     pub fn name(self) -> &'static str {
         match self {
             Scenario::DensePile => "dense settled pile",
