@@ -4,7 +4,7 @@
 //! Encoding v1, in order: b"grains/state/v1"; step u64; discharged u64; n u64; n_mobile u64;
 //! per particle in array order: id u32, x, y, vx, vy, omega, radius, inv_mass, inv_inertia,
 //! mass, fx, fy, torque (f64 bit patterns); per particle the reference position x, y;
-//! rebuilds u64; rng key [32], stream u64, word_pos u128.
+//! rebuilds u64; rng key `[u8; 32]`, stream u64, word_pos u128.
 
 use crate::world::WorldState;
 
