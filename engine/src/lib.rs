@@ -4,6 +4,27 @@
 //! count, build profile, CPU features, checkpoint/restart — may change a bit of the state.
 //! See `material` and `contact` for the force law, `forces` for the summation order, and
 //! `neighbors` for the pair order that defines it.
+//!
+//! A run restarts bit for bit from a checkpoint: a world restored from the checkpoint's bytes
+//! steps on to the same state, digest for digest, as the world that never stopped.
+//!
+//! ```
+//! use grains::{Checkpoint, SceneSpec, World};
+//!
+//! let mut spec = SceneSpec::builtin("box").unwrap();
+//! spec.n = 60;
+//! let mut world = spec.build().unwrap();
+//! world.run(200).unwrap();
+//!
+//! let bytes = world.checkpoint(&spec, Vec::new()).encode();
+//! let mut restored = World::restore(&Checkpoint::decode(&bytes).unwrap()).unwrap();
+//! assert_eq!(restored.digest(), world.digest());
+//!
+//! world.run(300).unwrap();
+//! restored.run(300).unwrap();
+//! assert_eq!(restored.step, world.step);
+//! assert_eq!(restored.digest(), world.digest());
+//! ```
 
 #![warn(missing_docs)]
 
