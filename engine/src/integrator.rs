@@ -26,7 +26,7 @@ pub enum Scheme {
 }
 
 impl Scheme {
-    /// Every scheme, in the order the studies list them.
+    /// Every scheme, velocity Verlet first.
     pub const ALL: [Scheme; 2] = [Scheme::VelocityVerlet, Scheme::SymplecticEuler];
 
     /// The scheme's name in scene files and on the command line (kebab-case).

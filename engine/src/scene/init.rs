@@ -19,7 +19,7 @@ pub struct ParticleRow {
     pub line: usize,
     /// The disk's id in the file (unique).
     pub id: u32,
-    /// The disk: position, velocity, angular velocity and radius, in d and √(g d).
+    /// The disk: position and radius in d, velocity in √(g d), angular velocity in √(g/d).
     pub disk: Disk,
     /// Whether the disk is fixed (part of a base) rather than mobile.
     pub fixed: bool,

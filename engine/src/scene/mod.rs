@@ -41,7 +41,7 @@ pub enum SceneKind {
 }
 
 impl SceneKind {
-    /// Every kind, in the order listings show them.
+    /// Every kind.
     pub const ALL: [SceneKind; 4] = [
         SceneKind::Box,
         SceneKind::Incline,

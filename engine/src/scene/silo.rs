@@ -4,7 +4,7 @@
 //! The base is one segment running from the orifice's right edge across the periodic boundary to
 //! its left edge (x from (W + D_o)/2 to W + (W − D_o)/2), so its two ends are the orifice edges and
 //! there is no seam. A grain whose centre falls 3 d below the base is reinserted at rest at height
-//! `fill_height + 1`, at a free x drawn from the world's rng (see `reinsertion`).
+//! `fill_height + 1`, at a free x drawn from the world's rng (see `exit`).
 //! Preparation: a loose lattice over the base, released at t = 0 with the orifice open.
 
 use crate::domain::{Domain, Exit, Wall};
