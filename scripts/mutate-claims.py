@@ -6,31 +6,31 @@ import subprocess, shutil, sys
 import os
 root=os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 muts=[
- ('engine/src/reproduce/claims.rs','verdict: if 2 * apart >= diffs.len() {','verdict: if 2 * apart < diffs.len() {'),
- ('engine/src/reproduce/claims.rs','} else if d_inc * d_silo < 0.0 {','} else if d_inc * d_silo > 0.0 {'),
- ('engine/src/reproduce/claims.rs','''        Some(s) => match against(s.value, s.error, tolerance) {
+ ('study/src/reproduce/claims.rs','verdict: if 2 * apart >= diffs.len() {','verdict: if 2 * apart < diffs.len() {'),
+ ('study/src/reproduce/claims.rs','} else if d_inc * d_silo < 0.0 {','} else if d_inc * d_silo > 0.0 {'),
+ ('study/src/reproduce/claims.rs','''        Some(s) => match against(s.value, s.error, tolerance) {
             Comparison::Below => Verdict::Agrees,''','''        Some(s) => match against(s.value, s.error, tolerance) {
             Comparison::Below => Verdict::Disagrees,'''),
- ('engine/src/reproduce/claims.rs','''        verdict: match smaller(a, b) {
+ ('study/src/reproduce/claims.rs','''        verdict: match smaller(a, b) {
             Comparison::Below => Verdict::Agrees,''','''        verdict: match smaller(a, b) {
             Comparison::Below => Verdict::Disagrees,'''),
- ('engine/src/reproduce/claims.rs','''            (Some(r), Some(s)) => match against(r.abs(), s, PSI_CORRELATION) {
+ ('study/src/reproduce/claims.rs','''            (Some(r), Some(s)) => match against(r.abs(), s, PSI_CORRELATION) {
                 Comparison::Below => Verdict::Agrees,''','''            (Some(r), Some(s)) => match against(r.abs(), s, PSI_CORRELATION) {
                 Comparison::Below => Verdict::Disagrees,'''),
- ('engine/src/reproduce/claims.rs','} else if inclines.iter().all(holds) {','} else if !inclines.iter().all(holds) {'),
- ('engine/src/reproduce/claims.rs','} else if dev.abs() <= tol {','} else if dev.abs() > tol {'),
- ('engine/src/reproduce/claims.rs','if r.chi2_reduced > 5.0 {','if r.chi2_reduced <= 5.0 {'),
- ('engine/src/reproduce/claims.rs','} else if fractions.iter().all(|f| *f >= MOST_OF_THE_DOMAIN) {','} else if fractions.iter().all(|f| *f < MOST_OF_THE_DOMAIN) {'),
- ('engine/src/reproduce/claims.rs','if a == Comparison::Below || b == Comparison::Below {','if a == Comparison::Above || b == Comparison::Above {'),
- ('engine/src/reproduce/claims_flow.rs','''        verdict: match against(mean, err, EXTENSIONAL_PSI) {
+ ('study/src/reproduce/claims.rs','} else if inclines.iter().all(holds) {','} else if !inclines.iter().all(holds) {'),
+ ('study/src/reproduce/claims.rs','} else if dev.abs() <= tol {','} else if dev.abs() > tol {'),
+ ('study/src/reproduce/claims.rs','if r.chi2_reduced > 5.0 {','if r.chi2_reduced <= 5.0 {'),
+ ('study/src/reproduce/claims.rs','} else if fractions.iter().all(|f| *f >= MOST_OF_THE_DOMAIN) {','} else if fractions.iter().all(|f| *f < MOST_OF_THE_DOMAIN) {'),
+ ('study/src/reproduce/claims.rs','if a == Comparison::Below || b == Comparison::Below {','if a == Comparison::Above || b == Comparison::Above {'),
+ ('study/src/reproduce/claims_flow.rs','''        verdict: match against(mean, err, EXTENSIONAL_PSI) {
             Comparison::Above => Verdict::Agrees,''','''        verdict: match against(mean, err, EXTENSIONAL_PSI) {
             Comparison::Above => Verdict::Disagrees,'''),
- ('engine/src/reproduce/claims_flow.rs','.filter(|(v, e)| v + 2.0 * e < 0.0)','.filter(|(v, e)| v + 2.0 * e > 0.0)'),
- ('engine/src/reproduce/claims_flow.rs','} else if fraction < 0.01 {','} else if fraction > 0.01 {'),
- ('engine/src/reproduce/claims_flow.rs','verdict: if ratio >= 0.5 {','verdict: if ratio < 0.5 {'),
- ('engine/src/reproduce/claims_flow.rs','verdict: if above > 0 {','verdict: if above == 0 {'),
- ('engine/src/reproduce/claims.rs','} else if fraction >= 0.95 {','} else if fraction < 0.95 {'),
- ('engine/src/reproduce/collapse.rs','} else if value + 2.0 * error < threshold {','} else if value + 2.0 * error > threshold {'),
+ ('study/src/reproduce/claims_flow.rs','.filter(|(v, e)| v + 2.0 * e < 0.0)','.filter(|(v, e)| v + 2.0 * e > 0.0)'),
+ ('study/src/reproduce/claims_flow.rs','} else if fraction < 0.01 {','} else if fraction > 0.01 {'),
+ ('study/src/reproduce/claims_flow.rs','verdict: if ratio >= 0.5 {','verdict: if ratio < 0.5 {'),
+ ('study/src/reproduce/claims_flow.rs','verdict: if above > 0 {','verdict: if above == 0 {'),
+ ('study/src/reproduce/claims.rs','} else if fraction >= 0.95 {','} else if fraction < 0.95 {'),
+ ('study/src/reproduce/collapse.rs','} else if value + 2.0 * error < threshold {','} else if value + 2.0 * error > threshold {'),
 ]
 results=[]
 for f,old,new in muts:

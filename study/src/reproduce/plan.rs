@@ -100,29 +100,10 @@ pub enum Start {
 /// times the slowest decorrelation time measured there. A scene not listed starts every
 /// replica from its own preparation.
 pub const BRANCH_TIMES: [(SceneKind, f64); 1] = [
-    // Not the silo since the seventeenth session. At D_o = 10 d (heights below 1/e at 16.6,
-    // τ_int(v_x) 11.6; branch time 50) 8 branched against 8 prepared passed the cells' rule in
-    // the seventh session (every field ≥ 0.916), on the silo states of then. Re-run on the
-    // states of now (rows sorted by j) it fails it: ψ 0.898 of the cells; and the region
-    // means put the branches' pressure 3.2σ below the preparations' (0.7 %; p 0.007 alone,
-    // Holm over 16 tests 0.11; random splits 0.85). The rule is the licence, so the licence
-    // was withdrawn; at 16 against 16 the pressure stays 3.2σ low (0.6 %) and Holm keeps it
-    // (adjusted p 0.049): the branches keep their mother's grain sizes, whose column weighs
-    // 0.3 % less than the preparations' mean (each preparation draws its own sizes)
-    // (docs/performance.md, "Silo, D_o = 10 d").
-    //
-    // Incline, 14.5°: 3 × τ_int(v_x) = 3 × 39.4 (measured at 13.5°). 8 replicas branched from a
-    // mother on seed 1's base against 8 prepared on that base: equivalent. (Against 8 on their
-    // own bases they were not: the base, not the branching, set the scatter.)
+    // 3 × τ_int(v_x) = 3 × 39.4 (measured at 13.5°); 8 branched against 8 prepared on seed 1's
+    // base are equivalent. The silo and the intruder are not listed: their branched replicas
+    // failed the test (docs/history.md, "Branch licences").
     (SceneKind::Incline, 120.0),
-    // Not the intruder: at 18°, on one base, 8 branched 120 (and 300) from its certified state
-    // kept its speed (bulk v_x 10.47, sd 0.10) against 8 prepared and settled 2500 (10.28, sd
-    // 0.20): not equivalent. Its mean speed wanders by ±1.5 % over hundreds of time units,
-    // and the branches share their mother's excursion. Branched from instants of the mother's
-    // run 300 or 600 apart they get the prepared spread (sd 0.18-0.22) but sit at the mother's
-    // level, 1.7 % above preparations that hold theirs from 2500 to 6000 (16 staggered 600
-    // apart: region v_x 2.9 sigma above 16 settled 4000, 2.2 sigma above 8 settled 6000): not
-    // equivalent (docs/performance.md, "Staggered branches", "16 against 16").
 ];
 
 /// Layer cases below this angle keep their preparations: the equivalence test ran at 14.5°,
