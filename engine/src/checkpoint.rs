@@ -13,8 +13,13 @@ use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"GRAINSCK";
 /// 2: scene format 2 inside (friction law `gamma_t`), pair entries by sqrt(m_eff). Format 1
-/// files were made under the old friction law and cannot continue under this one.
-pub const FORMAT_VERSION: u32 = 2;
+/// files were made under the old friction law and cannot continue under this one. 3: the state
+/// gains the moving wall (`WorldState::wall`, plane shear). A state without one is still written
+/// as format 2, byte for byte as before (so every older file and every older build reads it);
+/// only a state with a moving wall is written as format 3. Both are read.
+pub const FORMAT_VERSION: u32 = 3;
+/// The format a state without a moving wall is written in (`WorldState` without `wall`).
+pub const FORMAT_WITHOUT_WALL: u32 = 2;
 pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -29,6 +34,57 @@ pub struct Checkpoint {
     pub engine_version: String,
     pub spec: SceneSpec,
     pub body: Body,
+}
+
+/// Format 2's state: `WorldState` without the moving wall, field for field in the same order.
+#[derive(Serialize)]
+struct StateV2Ref<'a> {
+    step: u64,
+    particles: &'a crate::particles::Particles,
+    ref_pos: &'a Vec<glam::DVec2>,
+    rebuilds: u64,
+    rng: &'a crate::rng::RngState,
+    discharged: u64,
+}
+
+#[derive(Serialize)]
+struct BodyV2Ref<'a> {
+    state: StateV2Ref<'a>,
+    attachments: &'a Vec<(String, Vec<u8>)>,
+}
+
+#[derive(Deserialize)]
+struct StateV2 {
+    step: u64,
+    particles: crate::particles::Particles,
+    ref_pos: Vec<glam::DVec2>,
+    rebuilds: u64,
+    rng: crate::rng::RngState,
+    discharged: u64,
+}
+
+#[derive(Deserialize)]
+struct BodyV2 {
+    state: StateV2,
+    attachments: Vec<(String, Vec<u8>)>,
+}
+
+impl From<BodyV2> for Body {
+    fn from(b: BodyV2) -> Body {
+        let s = b.state;
+        Body {
+            state: WorldState {
+                step: s.step,
+                particles: s.particles,
+                ref_pos: s.ref_pos,
+                rebuilds: s.rebuilds,
+                rng: s.rng,
+                discharged: s.discharged,
+                wall: None,
+            },
+            attachments: b.attachments,
+        }
+    }
 }
 
 fn config() -> bincode::config::Configuration {
@@ -60,10 +116,28 @@ impl Checkpoint {
 
     pub fn encode(&self) -> Vec<u8> {
         let spec = self.spec.to_toml();
-        let body = bincode::serde::encode_to_vec(&self.body, config()).expect("state encodes");
+        let (version, body) = if self.body.state.wall.is_some() {
+            let body = bincode::serde::encode_to_vec(&self.body, config()).expect("state encodes");
+            (FORMAT_VERSION, body)
+        } else {
+            let s = &self.body.state;
+            let legacy = BodyV2Ref {
+                state: StateV2Ref {
+                    step: s.step,
+                    particles: &s.particles,
+                    ref_pos: &s.ref_pos,
+                    rebuilds: s.rebuilds,
+                    rng: &s.rng,
+                    discharged: s.discharged,
+                },
+                attachments: &self.body.attachments,
+            };
+            let body = bincode::serde::encode_to_vec(&legacy, config()).expect("state encodes");
+            (FORMAT_WITHOUT_WALL, body)
+        };
         let mut out = Vec::with_capacity(body.len() + spec.len() + 128);
         out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&version.to_le_bytes());
         let ev = self.engine_version.as_bytes();
         out.extend_from_slice(&(ev.len() as u16).to_le_bytes());
         out.extend_from_slice(ev);
@@ -93,10 +167,10 @@ impl Checkpoint {
                  upgrade grains"
             ));
         }
-        if version < FORMAT_VERSION {
+        if version < FORMAT_WITHOUT_WALL {
             return err(format!(
                 "checkpoint format version {version} is older than this build reads \
-                 ({FORMAT_VERSION}): it was made under the format-1 friction law (c_t = \
+                 ({FORMAT_WITHOUT_WALL}): it was made under the format-1 friction law (c_t = \
                  tangential_damping · c_n), which this build no longer runs; make the state anew \
                  (`grains export` of an older build and `--init` keep the positions)"
             ));
@@ -128,9 +202,14 @@ impl Checkpoint {
         let spec = SceneSpec::from_toml(spec_text).map_err(|e| {
             EngineError::File(format!("checkpoint holds an invalid scene spec: {e}"))
         })?;
-        let (body, used): (Body, usize) =
-            bincode::serde::decode_from_slice(body_bytes, config())
-                .map_err(|e| corrupt(&format!("state does not decode ({e})")))?;
+        let decoded = if version == FORMAT_WITHOUT_WALL {
+            bincode::serde::decode_from_slice::<BodyV2, _>(body_bytes, config())
+                .map(|(b, used)| (Body::from(b), used))
+        } else {
+            bincode::serde::decode_from_slice::<Body, _>(body_bytes, config())
+        };
+        let (body, used) =
+            decoded.map_err(|e| corrupt(&format!("state does not decode ({e})")))?;
         if used != body_bytes.len() {
             return Err(corrupt("state has trailing bytes"));
         }

@@ -4,7 +4,9 @@
 //! Encoding v1, in order: b"grains/state/v1"; step u64; discharged u64; n u64; n_mobile u64;
 //! per particle in array order: id u32, x, y, vx, vy, omega, radius, inv_mass, inv_inertia,
 //! mass, fx, fy, torque (f64 bit patterns); per particle the reference position x, y;
-//! rebuilds u64; rng key [32], stream u64, word_pos u128.
+//! rebuilds u64; rng key [32], stream u64, word_pos u128; then, only where the state has a
+//! moving wall (plane shear; every other scene's digest is unchanged): b"wall", y, v_y, x,
+//! moved x, moved y.
 
 use crate::world::WorldState;
 
@@ -46,5 +48,11 @@ pub fn state_digest(s: &WorldState) -> String {
     h.update(&s.rng.key);
     h.update(&s.rng.stream.to_le_bytes());
     h.update(&s.rng.word_pos.to_le_bytes());
+    if let Some(w) = &s.wall {
+        h.update(b"wall");
+        for x in [w.y, w.vy, w.x, w.moved.x, w.moved.y] {
+            h.update(&x.to_le_bytes());
+        }
+    }
     h.finalize().to_hex().to_string()
 }

@@ -26,6 +26,7 @@ pub mod scene;
 pub mod state_check;
 pub mod stats;
 pub mod validation;
+pub mod wall_drive;
 pub mod world;
 
 pub use checkpoint::Checkpoint;

@@ -52,6 +52,33 @@ pub fn validate_state(
     if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
         return Err(bad(format!("duplicate id {}", w[0])));
     }
+    let drive = spec.wall_drive();
+    if drive.is_some() != state.wall.is_some() {
+        return Err(bad(format!(
+            "the scene {} a moving wall, the state {}",
+            if drive.is_some() { "has" } else { "has no" },
+            if state.wall.is_some() {
+                "holds one"
+            } else {
+                "holds none"
+            }
+        )));
+    }
+    // The moving wall's disks move at (V, v_w); every other fixed disk is at rest.
+    let (wall_first, wall_vel) = match (&drive, &state.wall) {
+        (Some(d), Some(w)) => {
+            let finite = w.y.is_finite() && w.vy.is_finite() && w.x.is_finite();
+            if !(finite && w.moved.is_finite() && d.first >= p.n_mobile && d.first <= n) {
+                return Err(bad(format!(
+                    "the moving wall's state is not finite or its disks ({}..{n}) are not fixed \
+                     disks",
+                    d.first
+                )));
+            }
+            (d.first, DVec2::new(d.speed, w.vy))
+        }
+        _ => (n, DVec2::ZERO),
+    };
     let domain = spec.domain();
     let density = spec.material.density;
     for (k, b) in p.bodies.iter().enumerate() {
@@ -78,9 +105,12 @@ pub fn validate_state(
             )));
         }
         if p.is_fixed(k) {
-            if b.inv_mass != 0.0 || b.inv_inertia != 0.0 || b.vel != DVec2::ZERO || b.omega != 0.0 {
+            let vel = if k >= wall_first { wall_vel } else { DVec2::ZERO };
+            if b.inv_mass != 0.0 || b.inv_inertia != 0.0 || b.vel != vel || b.omega != 0.0 {
                 return Err(at(
-                    "a fixed disk must have zero inverse mass, inverse inertia and velocity".into(),
+                    "a fixed disk must have zero inverse mass, inverse inertia and velocity (the \
+                     moving wall's: its velocity)"
+                        .into(),
                 ));
             }
         } else {

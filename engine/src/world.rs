@@ -16,6 +16,7 @@ use crate::neighbors::NeighborList;
 use crate::numerics::{self, Numerics, NumericsSpec};
 use crate::particles::{Body, Particles};
 use crate::rng::{Rng, RngState};
+use crate::wall_drive::{self, WallDrive, WallState};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
@@ -29,6 +30,9 @@ pub struct WorldState {
     pub rng: RngState,
     /// Grains that left through the exit and were reinserted, since step 0.
     pub discharged: u64,
+    /// The moving wall (plane shear's top wall); None in every other scene, and then neither
+    /// checkpointed in a new format nor hashed (`checkpoint.rs`, `digest.rs`).
+    pub wall: Option<WallState>,
 }
 
 /// Phases of a step, in the order `step_observed` reports their ends.
@@ -47,6 +51,8 @@ pub struct WorldConfig {
     pub material: Material,
     pub domain: Domain,
     pub gravity: DVec2,
+    /// The moving wall's drive, where the scene has one (`wall_drive.rs`).
+    pub drive: Option<WallDrive>,
 }
 
 #[derive(Clone, Debug)]
@@ -61,6 +67,11 @@ pub struct World {
     pub rng: Rng,
     pub step: u64,
     pub discharged: u64,
+    /// The moving wall's drive (from the spec) and state, where the scene has one.
+    pub drive: Option<WallDrive>,
+    pub wall: Option<WallState>,
+    /// Scratch: the wall's half-step velocity between the two passes of a step.
+    wall_half: f64,
     half_step: Vec<HalfStep>,
     /// Scratch: the grains the exit stage put back in this step.
     reinserted: Vec<usize>,
@@ -71,9 +82,13 @@ impl World {
     /// A world at step 0 from its configuration and initial particles (positions need not be
     /// wrapped).
     pub fn new(config: WorldConfig, particles: Particles, rng: Rng) -> Result<World, EngineError> {
-        let mut w = World::assemble(config, particles, rng, 0, 0)?;
+        let wall = config.drive.map(|_| WallState::default());
+        let mut w = World::assemble(config, particles, rng, 0, 0, wall)?;
         w.wrap_positions();
         w.nlist.set_reference(&w.particles.bodies);
+        if let (Some(drive), Some(wall)) = (&w.drive, &w.wall) {
+            wall_drive::place_disks(drive, wall, &mut w.particles.bodies, &w.nlist.ref_pos);
+        }
         w.rebuild();
         w.compute_forces();
         w.check_overlap(0)?;
@@ -88,12 +103,24 @@ impl World {
                     .into(),
             ));
         }
+        if config.drive.is_some() != state.wall.is_some() {
+            return Err(EngineError::File(format!(
+                "checkpoint state is inconsistent: the scene {} a moving wall, the state {}",
+                if config.drive.is_some() { "has" } else { "has no" },
+                if state.wall.is_some() {
+                    "holds one"
+                } else {
+                    "holds none"
+                }
+            )));
+        }
         let mut w = World::assemble(
             config,
             state.particles,
             Rng::from_state(&state.rng),
             state.step,
             state.discharged,
+            state.wall,
         )?;
         w.nlist.ref_pos = state.ref_pos;
         w.rebuild();
@@ -107,13 +134,25 @@ impl World {
         rng: Rng,
         step: u64,
         discharged: u64,
+        wall: Option<WallState>,
     ) -> Result<World, EngineError> {
         let WorldConfig {
             numerics,
             material,
             domain,
             gravity,
+            drive,
         } = config;
+        if let Some(d) = &drive {
+            if !(d.first >= particles.n_mobile && d.first <= particles.len()) {
+                return Err(EngineError::Scene(format!(
+                    "the moving wall's disks start at index {}, outside the fixed disks {}..{}",
+                    d.first,
+                    particles.n_mobile,
+                    particles.len()
+                )));
+            }
+        }
         material.validate()?;
         let skin = numerics.skin;
         if !(skin.is_finite() && skin > 0.0 && skin <= 1.0) {
@@ -133,6 +172,9 @@ impl World {
             rng,
             step,
             discharged,
+            drive,
+            wall,
+            wall_half: 0.0,
             half_step: Vec::new(),
             reinserted: Vec::new(),
             last_watch: OverlapWatch::default(),
@@ -147,6 +189,7 @@ impl World {
             rebuilds: self.nlist.rebuilds,
             rng: self.rng.state(),
             discharged: self.discharged,
+            wall: self.wall,
         }
     }
 
@@ -185,6 +228,22 @@ impl World {
             dt,
             parallel,
         );
+        let mut moved_far = moved_far;
+        if let (Some(drive), Some(wall)) = (&self.drive, &mut self.wall) {
+            let (half, far) = wall_drive::before_forces(
+                scheme,
+                drive,
+                wall,
+                &mut self.particles.bodies,
+                &self.particles.loads,
+                &self.nlist.ref_pos,
+                half_skin * half_skin,
+                self.domain.length,
+                dt,
+            );
+            self.wall_half = half;
+            moved_far |= far;
+        }
         let mut moved = std::mem::take(&mut self.reinserted);
         moved.clear();
         self.discharged += exit::reinsert_exited(
@@ -198,6 +257,9 @@ impl World {
         if moved_far {
             self.wrap_positions();
             self.nlist.set_reference(&self.particles.bodies);
+            if let Some(wall) = &mut self.wall {
+                wall.moved = DVec2::ZERO;
+            }
             self.rebuild();
             self.nlist.rebuilds += 1;
         } else {
@@ -232,6 +294,18 @@ impl World {
             dt,
             parallel,
         );
+        if let (Some(drive), Some(wall)) = (&self.drive, &mut self.wall) {
+            wall_drive::after_forces(
+                scheme,
+                drive,
+                wall,
+                &mut self.particles.bodies,
+                &self.particles.loads,
+                self.wall_half,
+                dt,
+            );
+        }
+        let health = health && self.wall.is_none_or(|w| (w.y + w.vy) * 0.0 == 0.0);
         observe(Phase::Integrate);
         self.step += 1;
         let checked = if health {
@@ -292,6 +366,13 @@ impl World {
         for b in &mut self.particles.bodies[..n_mobile] {
             b.pos.x = self.domain.wrap_x(b.pos.x);
         }
+        // The moving wall's disks too (they are wrapped only here, like the grains, so the
+        // periodic shifts the list stores stay right between rebuilds).
+        if let Some(drive) = &self.drive {
+            for b in &mut self.particles.bodies[drive.first..] {
+                b.pos.x = self.domain.wrap_x(b.pos.x);
+            }
+        }
     }
 
     fn compute_forces(&mut self) {
@@ -317,6 +398,16 @@ impl World {
 
     /// Finds and names the body that failed the health check (slow path).
     fn check_faults(&self) -> Result<(), EngineError> {
+        if let (Some(drive), Some(w)) = (&self.drive, &self.wall) {
+            if (w.y + w.vy) * 0.0 != 0.0 {
+                return Err(EngineError::Fault {
+                    step: self.step,
+                    particle: self.particles.ids[drive.first.min(self.particles.len() - 1)],
+                    cause: "the moving wall's height or velocity is not finite: the timestep is                             too large or its mass too small"
+                        .into(),
+                });
+            }
+        }
         let fault = |particle: usize, cause: String| EngineError::Fault {
             step: self.step,
             particle: self.particles.ids[particle],

@@ -28,7 +28,7 @@ enum SceneAction {
 /// `grains scenes`.
 pub fn list() -> CliResult<()> {
     for k in SceneKind::ALL {
-        println!("{:<10} {}", k.name(), k.description());
+        println!("{:<11} {}", k.name(), k.description());
     }
     Ok(())
 }

@@ -3,7 +3,10 @@
 //! (`kind` plus `[box]`, `[incline]`, `[intruder]`, `[silo]`): `SceneFile` is that layout, and
 //! `TryFrom<SceneFile>` is the one place a file's tables are checked against its kind.
 
-use super::{BoxGeometry, InclineGeometry, IntruderGeometry, SceneKind, SiloGeometry, BASE_TOP};
+use super::{
+    BoxGeometry, InclineGeometry, IntruderGeometry, PlaneShearGeometry, SceneKind, SiloGeometry,
+    BASE_TOP,
+};
 use crate::error::EngineError;
 use glam::DVec2;
 
@@ -17,6 +20,8 @@ pub enum Geometry {
     Intruder(InclineGeometry, IntruderGeometry),
     /// Planar silo with a centred orifice.
     Silo(SiloGeometry),
+    /// Simple shear between two rough walls, no gravity.
+    PlaneShear(PlaneShearGeometry),
 }
 
 impl Geometry {
@@ -33,6 +38,7 @@ impl Geometry {
                 IntruderGeometry::default(),
             ),
             SceneKind::Silo => Geometry::Silo(SiloGeometry::default()),
+            SceneKind::PlaneShear => Geometry::PlaneShear(PlaneShearGeometry::default()),
         }
     }
 
@@ -42,6 +48,7 @@ impl Geometry {
             Geometry::Incline(_) => SceneKind::Incline,
             Geometry::Intruder(..) => SceneKind::Intruder,
             Geometry::Silo(_) => SceneKind::Silo,
+            Geometry::PlaneShear(_) => SceneKind::PlaneShear,
         }
     }
 
@@ -49,7 +56,7 @@ impl Geometry {
     pub fn incline(&self) -> Option<&InclineGeometry> {
         match self {
             Geometry::Incline(g) | Geometry::Intruder(g, _) => Some(g),
-            Geometry::Box(_) | Geometry::Silo(_) => None,
+            Geometry::Box(_) | Geometry::Silo(_) | Geometry::PlaneShear(_) => None,
         }
     }
 
@@ -67,10 +74,25 @@ impl Geometry {
         }
     }
 
+    /// The plane shear of a plane-shear scene.
+    pub fn plane_shear(&self) -> Option<&PlaneShearGeometry> {
+        match self {
+            Geometry::PlaneShear(s) => Some(s),
+            _ => None,
+        }
+    }
+
     pub(super) fn incline_mut(&mut self) -> Option<&mut InclineGeometry> {
         match self {
             Geometry::Incline(g) | Geometry::Intruder(g, _) => Some(g),
-            Geometry::Box(_) | Geometry::Silo(_) => None,
+            Geometry::Box(_) | Geometry::Silo(_) | Geometry::PlaneShear(_) => None,
+        }
+    }
+
+    pub(super) fn plane_shear_mut(&mut self) -> Option<&mut PlaneShearGeometry> {
+        match self {
+            Geometry::PlaneShear(s) => Some(s),
+            _ => None,
         }
     }
 
@@ -94,11 +116,15 @@ impl Geometry {
             Geometry::Box(b) => b.length,
             Geometry::Incline(g) | Geometry::Intruder(g, _) => g.length,
             Geometry::Silo(s) => s.width,
+            Geometry::PlaneShear(s) => s.length,
         }
     }
 
-    /// Gravity (g = 1) in the scene frame.
+    /// Gravity (g = 1) in the scene frame (none in plane shear).
     pub fn gravity(&self) -> DVec2 {
+        if let Geometry::PlaneShear(_) = self {
+            return DVec2::ZERO;
+        }
         match self.incline() {
             Some(g) => {
                 let theta = g.theta.to_radians();
@@ -109,22 +135,26 @@ impl Geometry {
     }
 
     /// Height of the floor the grains stand on: the flat floor or silo base at 0, the top of
-    /// the bumpy base's highest possible disk on the incline.
+    /// the bumpy base's highest possible disk on the incline and on plane shear's bottom wall.
     pub fn base_line(&self) -> f64 {
         match self {
             Geometry::Box(_) | Geometry::Silo(_) => 0.0,
-            Geometry::Incline(_) | Geometry::Intruder(..) => BASE_TOP,
+            Geometry::Incline(_) | Geometry::Intruder(..) | Geometry::PlaneShear(_) => BASE_TOP,
         }
     }
 
     /// Whether the flow is uniform in x, so coarse-graining bins in y only (one column).
     pub fn is_layer(&self) -> bool {
-        matches!(self, Geometry::Box(_) | Geometry::Incline(_))
+        matches!(
+            self,
+            Geometry::Box(_) | Geometry::Incline(_) | Geometry::PlaneShear(_)
+        )
     }
 
     /// The y range a coarse-graining grid must cover, for grains of total area `grain_area`:
     /// the layer's height at a packing fraction of 0.75 plus 5 d for a layer, the fill height
-    /// plus 5 d above the silo's base, from 2 d below it (the orifice's jet).
+    /// plus 5 d above the silo's base, from 2 d below it (the orifice's jet); for plane shear the
+    /// same layer estimate reaches past the top wall (whose height the pressure sets).
     pub fn cg_span(&self, grain_area: f64) -> (f64, f64) {
         match self {
             Geometry::Silo(s) => (-2.0, s.fill_height + 5.0),
@@ -153,6 +183,8 @@ pub(super) struct SceneFile {
     pub intruder: Option<IntruderGeometry>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub silo: Option<SiloGeometry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plane_shear: Option<PlaneShearGeometry>,
 }
 
 impl Geometry {
@@ -163,12 +195,18 @@ impl Geometry {
         incline: Option<InclineGeometry>,
         intruder: Option<IntruderGeometry>,
         silo: Option<SiloGeometry>,
+        plane_shear: Option<PlaneShearGeometry>,
     ) -> Result<Geometry, EngineError> {
-        let geometry = match (kind, box_geometry, incline, intruder, silo) {
-            (SceneKind::Box, Some(b), None, None, None) => Some(Geometry::Box(b)),
-            (SceneKind::Incline, None, Some(g), None, None) => Some(Geometry::Incline(g)),
-            (SceneKind::Intruder, None, Some(g), Some(i), None) => Some(Geometry::Intruder(g, i)),
-            (SceneKind::Silo, None, None, None, Some(s)) => Some(Geometry::Silo(s)),
+        let geometry = match (kind, box_geometry, incline, intruder, silo, plane_shear) {
+            (SceneKind::Box, Some(b), None, None, None, None) => Some(Geometry::Box(b)),
+            (SceneKind::Incline, None, Some(g), None, None, None) => Some(Geometry::Incline(g)),
+            (SceneKind::Intruder, None, Some(g), Some(i), None, None) => {
+                Some(Geometry::Intruder(g, i))
+            }
+            (SceneKind::Silo, None, None, None, Some(s), None) => Some(Geometry::Silo(s)),
+            (SceneKind::PlaneShear, None, None, None, None, Some(s)) => {
+                Some(Geometry::PlaneShear(s))
+            }
             _ => None,
         };
         geometry.ok_or_else(|| {
@@ -180,6 +218,7 @@ impl Geometry {
                     SceneKind::Incline => "incline",
                     SceneKind::Intruder => "incline] and [intruder",
                     SceneKind::Silo => "silo",
+                    SceneKind::PlaneShear => "plane_shear",
                 }
             ))
         })
@@ -194,12 +233,14 @@ impl Geometry {
         Option<InclineGeometry>,
         Option<IntruderGeometry>,
         Option<SiloGeometry>,
+        Option<PlaneShearGeometry>,
     ) {
         match self {
-            Geometry::Box(b) => (Some(b), None, None, None),
-            Geometry::Incline(g) => (None, Some(g), None, None),
-            Geometry::Intruder(g, i) => (None, Some(g), Some(i), None),
-            Geometry::Silo(s) => (None, None, None, Some(s)),
+            Geometry::Box(b) => (Some(b), None, None, None, None),
+            Geometry::Incline(g) => (None, Some(g), None, None, None),
+            Geometry::Intruder(g, i) => (None, Some(g), Some(i), None, None),
+            Geometry::Silo(s) => (None, None, None, Some(s), None),
+            Geometry::PlaneShear(s) => (None, None, None, None, Some(s)),
         }
     }
 }
@@ -211,14 +252,15 @@ mod tests {
     #[test]
     fn a_kind_takes_exactly_its_own_tables() {
         for kind in SceneKind::ALL {
-            let (b, g, i, s) = Geometry::default_of(kind).into_tables();
-            let back = Geometry::from_tables(kind, b.clone(), g.clone(), i.clone(), s.clone());
+            let (b, g, i, s, p) = Geometry::default_of(kind).into_tables();
+            let back = Geometry::from_tables(kind, b, g, i, s, p);
             assert_eq!(back.unwrap(), Geometry::default_of(kind));
         }
         let e = Geometry::from_tables(
             SceneKind::Intruder,
             None,
             Some(InclineGeometry::default()),
+            None,
             None,
             None,
         )
@@ -231,6 +273,7 @@ mod tests {
             None,
             None,
             Some(SiloGeometry::default()),
+            None,
         );
         assert!(extra.is_err(), "a silo with a [box] table is refused");
     }

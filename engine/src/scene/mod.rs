@@ -7,6 +7,7 @@ mod geometry;
 mod incline;
 pub mod init;
 pub mod packing;
+mod plane_shear;
 mod silo;
 
 use crate::domain::Domain;
@@ -24,6 +25,7 @@ pub use boxed::BoxGeometry;
 pub use geometry::Geometry;
 use geometry::SceneFile;
 pub use incline::{bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, BASE_TOP};
+pub use plane_shear::PlaneShearGeometry;
 pub use silo::SiloGeometry;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -33,14 +35,19 @@ pub enum SceneKind {
     Incline,
     Intruder,
     Silo,
+    /// Simple shear without gravity between two rough walls, the top one driven and held at a
+    /// set pressure (`plane_shear.rs`).
+    #[serde(rename = "plane-shear")]
+    PlaneShear,
 }
 
 impl SceneKind {
-    pub const ALL: [SceneKind; 4] = [
+    pub const ALL: [SceneKind; 5] = [
         SceneKind::Box,
         SceneKind::Incline,
         SceneKind::Intruder,
         SceneKind::Silo,
+        SceneKind::PlaneShear,
     ];
 
     pub fn name(self) -> &'static str {
@@ -49,6 +56,7 @@ impl SceneKind {
             SceneKind::Incline => "incline",
             SceneKind::Intruder => "intruder",
             SceneKind::Silo => "silo",
+            SceneKind::PlaneShear => "plane-shear",
         }
     }
 
@@ -60,6 +68,10 @@ impl SceneKind {
             }
             SceneKind::Intruder => "bumpy incline with a fixed disk of radius 5 d (paper Fig. 1b)",
             SceneKind::Silo => "planar silo with a centred orifice and reinsertion (paper Fig. 1c)",
+            SceneKind::PlaneShear => {
+                "simple shear without gravity between rough walls, the top one at a set speed \
+                 and pressure (da Cruz et al. 2005)"
+            }
         }
     }
 }
@@ -94,7 +106,7 @@ impl TryFrom<SceneFile> for SceneSpec {
     type Error = EngineError;
     fn try_from(f: SceneFile) -> Result<SceneSpec, EngineError> {
         let geometry =
-            Geometry::from_tables(f.kind, f.box_geometry, f.incline, f.intruder, f.silo)?;
+            Geometry::from_tables(f.kind, f.box_geometry, f.incline, f.intruder, f.silo, f.plane_shear)?;
         Ok(SceneSpec {
             version: f.version,
             seed: f.seed,
@@ -110,7 +122,7 @@ impl TryFrom<SceneFile> for SceneSpec {
 impl From<SceneSpec> for SceneFile {
     fn from(s: SceneSpec) -> SceneFile {
         let kind = s.kind();
-        let (box_geometry, incline, intruder, silo) = s.geometry.into_tables();
+        let (box_geometry, incline, intruder, silo, plane_shear) = s.geometry.into_tables();
         SceneFile {
             version: s.version,
             kind,
@@ -123,6 +135,7 @@ impl From<SceneSpec> for SceneFile {
             incline,
             intruder,
             silo,
+            plane_shear,
         }
     }
 }
@@ -154,7 +167,7 @@ pub const SET_KEYS: &[(&str, &str)] = &[
     ),
     ("clamp_attractive", "true | false"),
     ("polydispersity", "0 <= p < 0.5"),
-    ("length", "box/incline/intruder: period in x, in d"),
+    ("length", "box/incline/intruder/plane-shear: period in x, in d"),
     (
         "theta",
         "incline/intruder: angle in degrees, 0 <= theta < 90",
@@ -176,6 +189,18 @@ pub const SET_KEYS: &[(&str, &str)] = &[
     ("orifice", "silo: D_o in d, 6 < D_o < width"),
     ("width", "silo: width in d"),
     ("fill_height", "silo: fill height in d"),
+    (
+        "shear_speed",
+        "plane-shear: the top wall's speed V in x, 0 <= V <= 1000 sqrt(g d)",
+    ),
+    (
+        "pressure",
+        "plane-shear: normal pressure P on the top wall, 1e-3 <= P <= kn / 100 m g / d",
+    ),
+    (
+        "wall_mass",
+        "plane-shear: the top wall's mass M, 0.1 <= M <= 1e6 m",
+    ),
 ];
 
 impl SceneSpec {
@@ -184,7 +209,13 @@ impl SceneSpec {
         let kind = SceneKind::ALL
             .into_iter()
             .find(|k| k.name() == name)
-            .ok_or_else(|| EngineError::input("scene", name, "box | incline | intruder | silo"))?;
+            .ok_or_else(|| {
+                EngineError::input(
+                    "scene",
+                    name,
+                    "box | incline | intruder | silo | plane-shear",
+                )
+            })?;
         Ok(SceneSpec {
             version: SCENE_FORMAT,
             seed: 1,
@@ -192,6 +223,7 @@ impl SceneSpec {
                 SceneKind::Box => 600,
                 SceneKind::Incline | SceneKind::Intruder => 1500,
                 SceneKind::Silo => 3000,
+                SceneKind::PlaneShear => 400,
             },
             polydispersity: 0.1,
             numerics: NumericsSpec::default(),
@@ -221,7 +253,8 @@ impl SceneSpec {
             Some(toml::Value::String(k)) => k.clone(),
             _ => {
                 return Err(EngineError::Scene(
-                    "scene TOML: missing `kind` (box | incline | intruder | silo)".into(),
+                    "scene TOML: missing `kind` (box | incline | intruder | silo | plane-shear)"
+                        .into(),
                 ))
             }
         };
@@ -376,6 +409,7 @@ impl SceneSpec {
             "length" => match &mut self.geometry {
                 Geometry::Box(b) => b.length = float()?,
                 Geometry::Incline(g) | Geometry::Intruder(g, _) => g.length = float()?,
+                Geometry::PlaneShear(s) => s.length = float()?,
                 Geometry::Silo(_) => return Err(not_here()),
             },
             "theta" => self.geometry.incline_mut().ok_or_else(not_here)?.theta = float()?,
@@ -398,6 +432,24 @@ impl SceneSpec {
             "orifice" => self.geometry.silo_mut().ok_or_else(not_here)?.orifice = float()?,
             "width" => self.geometry.silo_mut().ok_or_else(not_here)?.width = float()?,
             "fill_height" => self.geometry.silo_mut().ok_or_else(not_here)?.fill_height = float()?,
+            "shear_speed" => {
+                self.geometry
+                    .plane_shear_mut()
+                    .ok_or_else(not_here)?
+                    .shear_speed = float()?
+            }
+            "pressure" => {
+                self.geometry
+                    .plane_shear_mut()
+                    .ok_or_else(not_here)?
+                    .pressure = float()?
+            }
+            "wall_mass" => {
+                self.geometry
+                    .plane_shear_mut()
+                    .ok_or_else(not_here)?
+                    .wall_mass = float()?
+            }
             _ => unreachable!("every SET_KEYS entry is handled"),
         }
         self.validate()
@@ -446,6 +498,7 @@ impl SceneSpec {
                 i.validate(self, g)
             }
             Geometry::Silo(s) => s.validate(self),
+            Geometry::PlaneShear(s) => s.validate(self),
         }
     }
 
@@ -461,6 +514,7 @@ impl SceneSpec {
             Geometry::Incline(g) => incline::domain(self, g, None),
             Geometry::Intruder(g, i) => incline::domain(self, g, Some(i)),
             Geometry::Silo(s) => s.domain(self),
+            Geometry::PlaneShear(s) => s.domain(self),
         }
     }
 
@@ -483,6 +537,7 @@ impl SceneSpec {
             Geometry::Incline(g) => incline::prepare(self, g, None, &mut rng)?,
             Geometry::Intruder(g, i) => incline::prepare(self, g, Some(i), &mut rng)?,
             Geometry::Silo(s) => s.prepare(self, &mut rng)?,
+            Geometry::PlaneShear(s) => s.prepare(self, &mut rng)?,
         };
         self.world_from_disks(&mobile, &fixed, rng)
     }
@@ -505,11 +560,20 @@ impl SceneSpec {
             material: self.material.clone(),
             domain: self.domain(),
             gravity: self.gravity(),
+            drive: self.wall_drive(),
         }
+    }
+
+    /// The moving wall's drive of a plane-shear scene (None for every other kind).
+    pub fn wall_drive(&self) -> Option<crate::wall_drive::WallDrive> {
+        self.geometry.plane_shear().map(|s| s.drive(self))
     }
 
     /// Base disks a scene always has (the bumpy base), for an init file that omits them.
     pub fn fixed_disks(&self) -> Vec<Disk> {
+        if let Some(s) = self.geometry.plane_shear() {
+            return s.wall_disks_of(self);
+        }
         match self.geometry.incline() {
             Some(g) => incline::base_disks(g, &mut Rng::new(self.seed, 1)),
             None => Vec::new(),

@@ -37,6 +37,7 @@ pub fn strip_world(
         material: spec.material.clone(),
         domain,
         gravity,
+        drive: None,
     };
     World::new(config, particles, Rng::new(1, 0))
 }

@@ -439,7 +439,7 @@ pub fn paper_replicas(geometry: SceneKind) -> Option<u64> {
         SceneKind::Incline => Some(20),
         SceneKind::Intruder => Some(100),
         SceneKind::Silo => Some(200),
-        SceneKind::Box => None,
+        SceneKind::Box | SceneKind::PlaneShear => None,
     }
 }
 
