@@ -69,6 +69,12 @@ fn default_cases() -> Vec<Case> {
             ],
             20_000,
         ),
+        // Simple shear: the moving top wall (compressed onto the grains, then sheared).
+        c(
+            "plane-shear",
+            &["n=200", "length=12", "shear_speed=5"],
+            40_000,
+        ),
     ]
 }
 

@@ -208,8 +208,7 @@ impl Checkpoint {
         } else {
             bincode::serde::decode_from_slice::<Body, _>(body_bytes, config())
         };
-        let (body, used) =
-            decoded.map_err(|e| corrupt(&format!("state does not decode ({e})")))?;
+        let (body, used) = decoded.map_err(|e| corrupt(&format!("state does not decode ({e})")))?;
         if used != body_bytes.len() {
             return Err(corrupt("state has trailing bytes"));
         }

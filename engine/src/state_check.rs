@@ -105,7 +105,11 @@ pub fn validate_state(
             )));
         }
         if p.is_fixed(k) {
-            let vel = if k >= wall_first { wall_vel } else { DVec2::ZERO };
+            let vel = if k >= wall_first {
+                wall_vel
+            } else {
+                DVec2::ZERO
+            };
             if b.inv_mass != 0.0 || b.inv_inertia != 0.0 || b.vel != vel || b.omega != 0.0 {
                 return Err(at(
                     "a fixed disk must have zero inverse mass, inverse inertia and velocity (the \

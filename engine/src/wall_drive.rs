@@ -127,7 +127,10 @@ pub fn after_forces(
 /// rebuild, moving at (V, v_w).
 pub fn place_disks(drive: &WallDrive, state: &WallState, bodies: &mut [Body], ref_pos: &[DVec2]) {
     let vel = DVec2::new(drive.speed, state.vy);
-    for (b, r) in bodies[drive.first..].iter_mut().zip(&ref_pos[drive.first..]) {
+    for (b, r) in bodies[drive.first..]
+        .iter_mut()
+        .zip(&ref_pos[drive.first..])
+    {
         b.pos = *r + state.moved;
         b.vel = vel;
     }

@@ -106,7 +106,11 @@ impl World {
         if config.drive.is_some() != state.wall.is_some() {
             return Err(EngineError::File(format!(
                 "checkpoint state is inconsistent: the scene {} a moving wall, the state {}",
-                if config.drive.is_some() { "has" } else { "has no" },
+                if config.drive.is_some() {
+                    "has"
+                } else {
+                    "has no"
+                },
                 if state.wall.is_some() {
                     "holds one"
                 } else {

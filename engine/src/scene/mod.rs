@@ -105,8 +105,14 @@ pub struct SceneSpec {
 impl TryFrom<SceneFile> for SceneSpec {
     type Error = EngineError;
     fn try_from(f: SceneFile) -> Result<SceneSpec, EngineError> {
-        let geometry =
-            Geometry::from_tables(f.kind, f.box_geometry, f.incline, f.intruder, f.silo, f.plane_shear)?;
+        let geometry = Geometry::from_tables(
+            f.kind,
+            f.box_geometry,
+            f.incline,
+            f.intruder,
+            f.silo,
+            f.plane_shear,
+        )?;
         Ok(SceneSpec {
             version: f.version,
             seed: f.seed,
@@ -249,15 +255,14 @@ impl SceneSpec {
         let mut table: toml::Table = text.parse().map_err(|e| toml_error(text, &e))?;
         check_version(&table)?;
         table.insert("version".into(), toml::Value::Integer(SCENE_FORMAT as i64));
-        let kind = match table.get("kind") {
-            Some(toml::Value::String(k)) => k.clone(),
-            _ => {
-                return Err(EngineError::Scene(
+        let kind =
+            match table.get("kind") {
+                Some(toml::Value::String(k)) => k.clone(),
+                _ => return Err(EngineError::Scene(
                     "scene TOML: missing `kind` (box | incline | intruder | silo | plane-shear)"
                         .into(),
-                ))
-            }
-        };
+                )),
+            };
         let defaults = SceneSpec::builtin(&kind)?;
         let mut merged: toml::Table = toml::Table::try_from(&defaults)
             .map_err(|e| EngineError::Scene(format!("scene defaults: {e}")))?;

@@ -71,9 +71,7 @@ impl PlaneShearGeometry {
                 &format!("{min:.2} <= length <= 1e4 d"),
             ));
         }
-        if !(self.shear_speed.is_finite()
-            && (0.0..=MAX_SHEAR_SPEED).contains(&self.shear_speed))
-        {
+        if !(self.shear_speed.is_finite() && (0.0..=MAX_SHEAR_SPEED).contains(&self.shear_speed)) {
             return Err(EngineError::input(
                 "shear_speed",
                 self.shear_speed,
