@@ -1,6 +1,6 @@
 //! `grains study`: accuracy, stability, the friction calibration, the intruder placement
-//! scan, the quick-against-paper numerics comparison, decorrelation times and ensemble
-//! equivalence.
+//! scan, the quick-against-paper numerics comparison, decorrelation times, ensemble
+//! equivalence and the plane shear's mu(I).
 
 pub mod accuracy;
 pub mod calibrate;
@@ -8,6 +8,7 @@ pub mod decorrelation;
 pub mod equivalence;
 pub mod numerics;
 pub mod placement;
+pub mod plane_shear;
 pub mod stability;
 pub mod start_speed;
 
@@ -50,6 +51,10 @@ enum StudyKind {
     Accuracy(accuracy::AccuracyArgs),
     /// Largest stable dt/t_c per scheme for a dense pile and a high-speed impact.
     Stability(stability::StabilityArgs),
+    /// mu(I) of simple shear between rough walls (the plane-shear scene) at a sweep of wall
+    /// speeds, in the bulk; plane-shear.csv, the mu(I) fit and a chart in DIR (resumable:
+    /// finished speeds are kept).
+    PlaneShear(plane_shear::PlaneShearArgs),
 }
 
 pub fn run(a: StudyArgs) -> CliResult<()> {
@@ -62,5 +67,6 @@ pub fn run(a: StudyArgs) -> CliResult<()> {
         StudyKind::Decorrelation(a) => decorrelation::run(&a),
         StudyKind::Equivalence(a) => equivalence::run(&a),
         StudyKind::StartSpeed(a) => start_speed::run(&a),
+        StudyKind::PlaneShear(a) => plane_shear::run(&a),
     }
 }

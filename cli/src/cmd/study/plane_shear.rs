@@ -1,0 +1,227 @@
+//! `grains study plane-shear`: the μ(I) of homogeneous simple shear (the `plane-shear` scene,
+//! da Cruz et al. 2005) at a sweep of wall speeds, measured in the bulk; plane-shear.csv, the
+//! μ(I) fit (plane-shear-fit.json) and a chart (plane-shear.svg/png) in DIR. Resumable: each
+//! finished speed leaves DIR/v{V}.csv and is not run again.
+//!
+//! Each speed runs the default scene (P = 100 m g/d, 400 grains, L = 20 d) under the fast
+//! numerics, settles `--settle-strain` and averages `--average-strain` of nominal strain
+//! V t / gap (gap `--gap`), sampling every 0.005 of strain into 1 d bins in y and 10 time blocks
+//! (what `docs/plane-shear/sweep.sh` runs through `grains run --average`, so the same bits).
+//! The bulk is the occupied bins (φ above half its largest value) less 4 d at each wall; its
+//! values are bin means, their errors the mean of the bins' time-block errors (conservative).
+
+use crate::error::{CliError, CliResult};
+use crate::figures::{
+    self,
+    chart::{Chart, Corner, Curve, Panel, Series},
+};
+use crate::files;
+use clap::Args;
+use grains::cg::averaging::{Averaging, AveragingPlan};
+use grains::cg::fields::{Fields, F};
+use grains::SceneSpec;
+use grains_study::rheology::{fit_mu_of_i, Point};
+use plotters::style::RGBColor;
+use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+pub struct PlaneShearArgs {
+    /// Output directory (v{V}.csv per speed, plane-shear.csv, plane-shear-fit.json, charts).
+    #[arg(long)]
+    out: PathBuf,
+    /// Wall speeds V in √(g d) (default: I ≈ 1e-3 … 0.3 at P = 100 on the 19 d gap).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0.168,0.5,1.68,5,16.8,50"
+    )]
+    speeds: Vec<f64>,
+    /// Nominal strain of the transient before averaging.
+    #[arg(long, default_value_t = 3.0)]
+    settle_strain: f64,
+    /// Nominal strain averaged over.
+    #[arg(long, default_value_t = 8.0)]
+    average_strain: f64,
+    /// Nominal gap between the walls in d (sets the run times only).
+    #[arg(long, default_value_t = 19.0)]
+    gap: f64,
+}
+
+/// Bins cleared from each wall, in d.
+const TRIM: usize = 4;
+const HEADER: &str = "shear_speed,gamma_dot,I,I_err,mu,mu_err,phi,phi_err,sigma_yy,pressure_set";
+
+/// One speed's bulk: the columns of `HEADER`.
+fn measure(spec: &SceneSpec, v: f64, a: &PlaneShearArgs) -> CliResult<[f64; 10]> {
+    let strain_time = a.gap / v;
+    let plan = AveragingPlan {
+        settle_time: a.settle_strain * strain_time,
+        average_time: a.average_strain * strain_time,
+        sample_every: 0.005 * strain_time,
+        cg_width: 1.0,
+        time_blocks: 10,
+        steady: None,
+        steady_reference: None,
+    };
+    let mut world = spec.build()?;
+    let mut avg = Averaging::new(spec, &world, &plan)?;
+    let steps = avg.remaining_steps(&world);
+    avg.run(&mut world, steps)?;
+    let density = spec.material.density;
+    let fields = Fields::from_accumulator(&avg.acc, density);
+    let cells = fields.grid.cells();
+    let phi: Vec<f64> = (0..cells).map(|c| fields.get(c, F::Phi)).collect();
+    let top = phi.iter().cloned().fold(0.0, f64::max);
+    let occupied: Vec<usize> = (0..cells).filter(|&c| phi[c] > 0.5 * top).collect();
+    let (lo, hi) = match (occupied.first(), occupied.last()) {
+        (Some(&lo), Some(&hi)) if hi >= lo + 2 * TRIM => (lo + TRIM, hi - TRIM),
+        _ => {
+            return Err(CliError::BadInput(format!(
+                "V = {v}: no bulk 4 d clear of both walls"
+            )))
+        }
+    };
+    let mean = |f: F, err: bool| {
+        let s: f64 = (lo..=hi)
+            .map(|c| {
+                if err {
+                    fields.err(c, f)
+                } else {
+                    fields.get(c, f)
+                }
+            })
+            .sum();
+        s / (hi - lo + 1) as f64
+    };
+    let (sxy, syy, gd, phi) = (
+        mean(F::Sxy, false),
+        mean(F::Syy, false),
+        mean(F::GammaDot, false),
+        mean(F::Phi, false),
+    );
+    let (sxy_e, syy_e, gd_e, phi_e) = (
+        mean(F::Sxy, true),
+        mean(F::Syy, true),
+        mean(F::GammaDot, true),
+        mean(F::Phi, true),
+    );
+    let mu = -sxy / syy;
+    let mu_e = mu.abs() * (sxy_e / sxy).hypot(syy_e / syy);
+    let i = gd / (syy / density).sqrt();
+    let i_e = i * (gd_e / gd).hypot(0.5 * syy_e / syy);
+    let pressure = spec
+        .geometry
+        .plane_shear()
+        .map(|g| g.pressure)
+        .unwrap_or(f64::NAN);
+    Ok([v, gd, i, i_e, mu, mu_e, phi, phi_e, syy, pressure])
+}
+
+fn row_text(r: &[f64; 10]) -> String {
+    r.iter()
+        .map(|x| format!("{x}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn read_row(path: &Path) -> Option<[f64; 10]> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let line = text.lines().nth(1)?;
+    let v: Vec<f64> = line.split(',').filter_map(|s| s.parse().ok()).collect();
+    v.try_into().ok()
+}
+
+pub fn run(a: &PlaneShearArgs) -> CliResult<()> {
+    let out = a.out.as_path();
+    files::create_dir(out)?;
+    if a.speeds.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(CliError::BadInput("--speeds: every V must be > 0".into()));
+    }
+    let mut rows = Vec::new();
+    for &v in &a.speeds {
+        let path = out.join(format!("v{v}.csv"));
+        let row = match read_row(&path) {
+            Some(r) => r,
+            None => {
+                let mut spec = SceneSpec::builtin("plane-shear")?;
+                spec.apply_numerics("fast")?;
+                spec.set("shear_speed", &v.to_string())?;
+                let r = measure(&spec, v, a)?;
+                files::write_atomic(&path, format!("{HEADER}\n{}\n", row_text(&r)).as_bytes())?;
+                r
+            }
+        };
+        eprintln!(
+            "V = {v}: I = {:.4e}, mu = {:.4} ± {:.4}, phi = {:.4}, sigma_yy = {:.3} (set {})",
+            row[2], row[4], row[5], row[6], row[8], row[9]
+        );
+        rows.push(row);
+    }
+    let mut text = format!("{HEADER}\n");
+    for r in &rows {
+        text.push_str(&row_text(r));
+        text.push('\n');
+    }
+    files::write_atomic(&out.join("plane-shear.csv"), text.as_bytes())?;
+    let points: Vec<Point> = rows
+        .iter()
+        .map(|r| Point {
+            x: r[2],
+            y: r[4],
+            sigma: r[5],
+            sigma_x: r[3],
+        })
+        .collect();
+    let fit = fit_mu_of_i(&points).ok();
+    let mut notes = Vec::new();
+    let mut curves = Vec::new();
+    if let Some(f) = &fit {
+        for k in 0..3 {
+            notes.push(format!(
+                "{} = {:.4} ± {:.4}",
+                f.names[k], f.values[k], f.errors[k]
+            ));
+        }
+        let (lo, hi) = rows.iter().fold((f64::MAX, f64::MIN), |(lo, hi), r| {
+            (lo.min(r[2]), hi.max(r[2]))
+        });
+        curves.push(Curve {
+            label: "mu(I) fit".into(),
+            color: RGBColor(200, 40, 40),
+            points: (0..=60)
+                .map(|k| {
+                    let x = lo * (hi / lo).powf(k as f64 / 60.0);
+                    (x, f.value_at(x))
+                })
+                .collect(),
+            dashed: false,
+        });
+        let json = serde_json::to_string_pretty(f).expect("json");
+        files::write_atomic(&out.join("plane-shear-fit.json"), json.as_bytes())?;
+        println!("{}", notes.join(", "));
+    }
+    let chart = Chart {
+        main: Panel {
+            title: "Plane shear: mu(I) in the bulk (P = 100 m g/d, fast numerics)".into(),
+            x_label: "I".into(),
+            y_label: "mu = -sigma_xy / sigma_yy".into(),
+            log_x: true,
+            log_y: false,
+            series: vec![Series {
+                label: "plane shear".into(),
+                color: RGBColor(40, 80, 200),
+                points: rows.iter().map(|r| (r[2], r[4], r[5])).collect(),
+                size: 6,
+            }],
+            curves,
+            notes,
+            legend: true,
+            legend_at: Corner::UpperLeft,
+        },
+        inset: None,
+        caption: String::new(),
+        inset_right: false,
+    };
+    figures::save(&chart, &out.join("plane-shear"))?;
+    Ok(())
+}
