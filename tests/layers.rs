@@ -122,7 +122,7 @@ const ENGINE_LAYERS: &[&[&str]] = &[
     &["material", "domain"],
     &["particles"],
     &["integrator", "contact", "neighbors"],
-    &["numerics", "exit", "forces"],
+    &["numerics", "exit", "forces", "wall_drive"],
     &["world"],
     &["digest", "scene"],
     &["state_check"],

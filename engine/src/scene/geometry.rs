@@ -154,10 +154,12 @@ impl Geometry {
     /// The y range a coarse-graining grid must cover, for grains of total area `grain_area`:
     /// the layer's height at a packing fraction of 0.75 plus 5 d for a layer, the fill height
     /// plus 5 d above the silo's base, from 2 d below it (the orifice's jet); for plane shear the
-    /// same layer estimate reaches past the top wall (whose height the pressure sets).
+    /// grains at a packing fraction of 0.4 plus 5 d, so the grid reaches past the top wall of a
+    /// fast, dilated shear too (its height is set by the pressure).
     pub fn cg_span(&self, grain_area: f64) -> (f64, f64) {
         match self {
             Geometry::Silo(s) => (-2.0, s.fill_height + 5.0),
+            Geometry::PlaneShear(s) => (0.0, grain_area / (0.4 * s.length) + 5.0),
             _ => (0.0, grain_area / (0.75 * self.period()) + 5.0),
         }
     }

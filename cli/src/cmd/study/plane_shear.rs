@@ -5,8 +5,8 @@
 //!
 //! Each speed runs the default scene (P = 100 m g/d, 400 grains, L = 20 d) under the fast
 //! numerics, settles `--settle-strain` and averages `--average-strain` of nominal strain
-//! V t / gap (gap `--gap`), sampling every 0.005 of strain into 1 d bins in y and 10 time blocks
-//! (what `docs/plane-shear/sweep.sh` runs through `grains run --average`, so the same bits).
+//! V t / gap (gap `--gap`), but at least `--min-time` and twice that, sampling every 0.005 of
+//! strain into 1 d bins in y and 10 time blocks.
 //! The bulk is the occupied bins (φ above half its largest value) less 4 d at each wall; its
 //! values are bin means, their errors the mean of the bins' time-block errors (conservative).
 
@@ -45,6 +45,10 @@ pub struct PlaneShearArgs {
     /// Nominal gap between the walls in d (sets the run times only).
     #[arg(long, default_value_t = 19.0)]
     gap: f64,
+    /// Shortest transient in simulated time, and half the shortest averaging (the fast runs'
+    /// strains pass in a few time units, shorter than the wall's and the bulk's fluctuations).
+    #[arg(long, default_value_t = 20.0)]
+    min_time: f64,
 }
 
 /// Bins cleared from each wall, in d.
@@ -55,8 +59,8 @@ const HEADER: &str = "shear_speed,gamma_dot,I,I_err,mu,mu_err,phi,phi_err,sigma_
 fn measure(spec: &SceneSpec, v: f64, a: &PlaneShearArgs) -> CliResult<[f64; 10]> {
     let strain_time = a.gap / v;
     let plan = AveragingPlan {
-        settle_time: a.settle_strain * strain_time,
-        average_time: a.average_strain * strain_time,
+        settle_time: (a.settle_strain * strain_time).max(a.min_time),
+        average_time: (a.average_strain * strain_time).max(2.0 * a.min_time),
         sample_every: 0.005 * strain_time,
         cg_width: 1.0,
         time_blocks: 10,
