@@ -511,3 +511,54 @@ fn a_lammps_data_file_starts_the_same_run_as_the_csv_it_was_made_from() {
         assert!(err.contains(needle) && err.lines().count() == 1, "{err}");
     }
 }
+
+/// `grains study plane-shear` on three short fast speeds (a pipeline check, not the physics):
+/// a row per speed, the pressure it was held at, the fit of three points and the chart with the
+/// incline beside it; run again, it keeps its finished speeds (the same table, byte for byte).
+#[test]
+fn study_plane_shear_writes_a_row_per_speed_and_resumes() {
+    let d = tmp("plane-shear-study");
+    let args = [
+        "study",
+        "plane-shear",
+        "--out",
+        s(&d),
+        "--speeds",
+        "10,20,40",
+        "--settle-strain",
+        "0.5",
+        "--average-strain",
+        "1",
+        "--min-time",
+        "1",
+        "--threads",
+        "1",
+    ];
+    ok(grains(&args));
+    let csv = std::fs::read_to_string(d.join("plane-shear.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    for r in &rows {
+        // I and mu finite and positive; the set pressure recorded.
+        assert!(r[2] > 0.0 && r[4] > 0.0 && r[4].is_finite(), "{csv}");
+        assert_eq!(r[9], 100.0, "{csv}");
+    }
+    assert!(
+        rows[0][2] < rows[2][2],
+        "I rises with the wall speed: {csv}"
+    );
+    let svg = std::fs::read_to_string(d.join("plane-shear.svg")).unwrap();
+    assert!(
+        svg.contains("incline"),
+        "the incline is drawn beside the plane shear"
+    );
+    ok(grains(&args));
+    assert_eq!(
+        std::fs::read_to_string(d.join("plane-shear.csv")).unwrap(),
+        csv
+    );
+}

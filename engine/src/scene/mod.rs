@@ -7,6 +7,7 @@ mod geometry;
 mod incline;
 pub mod init;
 pub mod packing;
+mod plane_shear;
 pub mod settings;
 mod silo;
 
@@ -25,6 +26,7 @@ pub use boxed::BoxGeometry;
 pub use geometry::Geometry;
 use geometry::SceneFile;
 pub use incline::{bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, BASE_TOP};
+pub use plane_shear::PlaneShearGeometry;
 pub use settings::{Setting, PARAMETERS};
 pub use silo::SiloGeometry;
 
@@ -40,15 +42,20 @@ pub enum SceneKind {
     Intruder,
     /// A planar silo with a centred orifice and reinsertion (the paper's Fig. 1c).
     Silo,
+    /// Simple shear without gravity between two rough walls, the top one driven and held at a
+    /// set pressure (`plane_shear.rs`).
+    #[serde(rename = "plane-shear")]
+    PlaneShear,
 }
 
 impl SceneKind {
     /// Every kind.
-    pub const ALL: [SceneKind; 4] = [
+    pub const ALL: [SceneKind; 5] = [
         SceneKind::Box,
         SceneKind::Incline,
         SceneKind::Intruder,
         SceneKind::Silo,
+        SceneKind::PlaneShear,
     ];
 
     /// The kind's name in scene files and on the command line.
@@ -58,6 +65,7 @@ impl SceneKind {
             SceneKind::Incline => "incline",
             SceneKind::Intruder => "intruder",
             SceneKind::Silo => "silo",
+            SceneKind::PlaneShear => "plane-shear",
         }
     }
 
@@ -70,6 +78,10 @@ impl SceneKind {
             }
             SceneKind::Intruder => "bumpy incline with a fixed disk of radius 5 d (paper Fig. 1b)",
             SceneKind::Silo => "planar silo with a centred orifice and reinsertion (paper Fig. 1c)",
+            SceneKind::PlaneShear => {
+                "simple shear without gravity between rough walls, the top one at a set speed \
+                 and pressure (da Cruz et al. 2005)"
+            }
         }
     }
 }
@@ -107,8 +119,14 @@ pub struct SceneSpec {
 impl TryFrom<SceneFile> for SceneSpec {
     type Error = EngineError;
     fn try_from(f: SceneFile) -> Result<SceneSpec, EngineError> {
-        let geometry =
-            Geometry::from_tables(f.kind, f.box_geometry, f.incline, f.intruder, f.silo)?;
+        let geometry = Geometry::from_tables(
+            f.kind,
+            f.box_geometry,
+            f.incline,
+            f.intruder,
+            f.silo,
+            f.plane_shear,
+        )?;
         Ok(SceneSpec {
             version: f.version,
             seed: f.seed,
@@ -124,7 +142,7 @@ impl TryFrom<SceneFile> for SceneSpec {
 impl From<SceneSpec> for SceneFile {
     fn from(s: SceneSpec) -> SceneFile {
         let kind = s.kind();
-        let (box_geometry, incline, intruder, silo) = s.geometry.into_tables();
+        let (box_geometry, incline, intruder, silo, plane_shear) = s.geometry.into_tables();
         SceneFile {
             version: s.version,
             kind,
@@ -137,6 +155,7 @@ impl From<SceneSpec> for SceneFile {
             incline,
             intruder,
             silo,
+            plane_shear,
         }
     }
 }
@@ -150,7 +169,13 @@ impl SceneSpec {
         let kind = SceneKind::ALL
             .into_iter()
             .find(|k| k.name() == name)
-            .ok_or_else(|| EngineError::input("scene", name, "box | incline | intruder | silo"))?;
+            .ok_or_else(|| {
+                EngineError::input(
+                    "scene",
+                    name,
+                    "box | incline | intruder | silo | plane-shear",
+                )
+            })?;
         Ok(SceneSpec {
             version: SCENE_FORMAT,
             seed: 1,
@@ -158,6 +183,7 @@ impl SceneSpec {
                 SceneKind::Box => 600,
                 SceneKind::Incline | SceneKind::Intruder => 1500,
                 SceneKind::Silo => 3000,
+                SceneKind::PlaneShear => 400,
             },
             polydispersity: 0.1,
             numerics: NumericsSpec::default(),
@@ -183,14 +209,14 @@ impl SceneSpec {
         let mut table: toml::Table = text.parse().map_err(|e| toml_error(text, &e))?;
         check_version(&table)?;
         table.insert("version".into(), toml::Value::Integer(SCENE_FORMAT as i64));
-        let kind = match table.get("kind") {
-            Some(toml::Value::String(k)) => k.clone(),
-            _ => {
-                return Err(EngineError::Scene(
-                    "scene TOML: missing `kind` (box | incline | intruder | silo)".into(),
-                ))
-            }
-        };
+        let kind =
+            match table.get("kind") {
+                Some(toml::Value::String(k)) => k.clone(),
+                _ => return Err(EngineError::Scene(
+                    "scene TOML: missing `kind` (box | incline | intruder | silo | plane-shear)"
+                        .into(),
+                )),
+            };
         let defaults = SceneSpec::builtin(&kind)?;
         let mut merged: toml::Table = toml::Table::try_from(&defaults)
             .map_err(|e| EngineError::Scene(format!("scene defaults: {e}")))?;
@@ -339,6 +365,7 @@ impl SceneSpec {
                 i.validate(self, g)
             }
             Geometry::Silo(s) => s.validate(self),
+            Geometry::PlaneShear(s) => s.validate(self),
         }
     }
 
@@ -354,6 +381,7 @@ impl SceneSpec {
             Geometry::Incline(g) => incline::domain(self, g, None),
             Geometry::Intruder(g, i) => incline::domain(self, g, Some(i)),
             Geometry::Silo(s) => s.domain(self),
+            Geometry::PlaneShear(s) => s.domain(self),
         }
     }
 
@@ -376,6 +404,7 @@ impl SceneSpec {
             Geometry::Incline(g) => incline::prepare(self, g, None, &mut rng)?,
             Geometry::Intruder(g, i) => incline::prepare(self, g, Some(i), &mut rng)?,
             Geometry::Silo(s) => s.prepare(self, &mut rng)?,
+            Geometry::PlaneShear(s) => s.prepare(self, &mut rng)?,
         };
         self.world_from_disks(&mobile, &fixed, rng)
     }
@@ -398,11 +427,20 @@ impl SceneSpec {
             material: self.material.clone(),
             domain: self.domain(),
             gravity: self.gravity(),
+            drive: self.wall_drive(),
         }
+    }
+
+    /// The moving wall's drive of a plane-shear scene (None for every other kind).
+    pub fn wall_drive(&self) -> Option<crate::wall_drive::WallDrive> {
+        self.geometry.plane_shear().map(|s| s.drive(self))
     }
 
     /// Base disks a scene always has (the bumpy base), for an init file that omits them.
     pub fn fixed_disks(&self) -> Vec<Disk> {
+        if let Some(s) = self.geometry.plane_shear() {
+            return s.wall_disks_of(self);
+        }
         match self.geometry.incline() {
             Some(g) => incline::base_disks(g, &mut Rng::new(self.seed, 1)),
             None => Vec::new(),

@@ -189,9 +189,11 @@ parameters! {
     /// Half-width of the uniform diameter distribution.
     Polydispersity(f64) "polydispersity" "0 <= p < 0.5", |s| Some(&mut s.polydispersity);
     /// Period in x, in d.
-    Length(f64) "length" "box/incline/intruder: period in x, in d", |s| match &mut s.geometry {
+    Length(f64) "length" "box/incline/intruder/plane-shear: period in x, in d",
+        |s| match &mut s.geometry {
         Geometry::Box(b) => Some(&mut b.length),
         Geometry::Incline(g) | Geometry::Intruder(g, _) => Some(&mut g.length),
+        Geometry::PlaneShear(p) => Some(&mut p.length),
         Geometry::Silo(_) => None,
     };
     /// Inclination in degrees.
@@ -223,6 +225,17 @@ parameters! {
     /// Height at which discharged grains are reinserted, in d.
     FillHeight(f64) "fill_height" "silo: fill height in d",
         |s| s.geometry.silo_mut().map(|g| &mut g.fill_height);
+    /// The plane-shear top wall's speed V in x, in sqrt(g d).
+    ShearSpeed(f64) "shear_speed"
+        "plane-shear: the top wall's speed V in x, 0 <= V <= 1000 sqrt(g d)",
+        |s| s.geometry.plane_shear_mut().map(|g| &mut g.shear_speed);
+    /// The normal pressure the plane-shear top wall is held at, in m g / d.
+    Pressure(f64) "pressure"
+        "plane-shear: normal pressure P on the top wall, 1e-3 <= P <= kn / 100 m g / d",
+        |s| s.geometry.plane_shear_mut().map(|g| &mut g.pressure);
+    /// The plane-shear top wall's mass, in m.
+    WallMass(f64) "wall_mass" "plane-shear: the top wall's mass M, 0.1 <= M <= 1e6 m",
+        |s| s.geometry.plane_shear_mut().map(|g| &mut g.wall_mass);
 }
 
 impl Setting {
