@@ -16,7 +16,7 @@ struct FastGrains {
 
 impl Observer for FastGrains {
     fn after_step(&mut self, w: &World) -> Result<Flow, EngineError> {
-        let mobile = &w.particles.bodies[..w.particles.n_mobile];
+        let mobile = &w.particles().bodies[..w.particles().n_mobile];
         if mobile.iter().any(|b| b.vel.length() > self.limit) {
             self.steps += 1;
         }
@@ -39,7 +39,7 @@ fn main() -> Result<(), EngineError> {
     let mut world = spec.build()?;
     println!(
         "{} grains, dt = {:.3e} sqrt(d/g)",
-        world.particles.n_mobile,
+        world.particles().n_mobile,
         world.dt()
     );
 

@@ -54,9 +54,9 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
     // γ_t = 100, is far weaker at e = 0.3 than format 1's 20 c_n was, so the pile takes longer
     // to come to rest: after 15 time units σ_yy still exceeded the weight above by 1.03 %.)
     w.run((30.0 / w.dt()) as u64).unwrap();
-    let ke = w.particles.kinetic_energy();
-    let wh: f64 = (0..w.particles.n_mobile)
-        .map(|k| w.particles.mass[k] * w.particles.bodies[k].pos.y)
+    let ke = w.particles().kinetic_energy();
+    let wh: f64 = (0..w.particles().n_mobile)
+        .map(|k| w.particles().mass[k] * w.particles().bodies[k].pos.y)
         .sum();
     assert!(ke < 1e-4 * wh, "pile not settled: KE {ke}");
     let grid = CgGrid::for_scene(&spec, 1.0).unwrap();
@@ -68,17 +68,17 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
         w.run((0.05 / w.dt()) as u64).unwrap();
         block.sample(&w, &grid);
         grains::forces::visit_contacts(
-            &w.particles.bodies,
-            w.particles.n_mobile,
-            &w.nlist,
-            &w.domain,
-            &w.law,
+            &w.particles().bodies,
+            w.particles().n_mobile,
+            w.nlist(),
+            w.domain(),
+            w.law(),
             |c| {
                 direct += c.force.y * (c.to.y - c.from.y);
             },
         );
-        weight_height += (0..w.particles.n_mobile)
-            .map(|k| w.particles.mass[k] * w.particles.bodies[k].pos.y)
+        weight_height += (0..w.particles().n_mobile)
+            .map(|k| w.particles().mass[k] * w.particles().bodies[k].pos.y)
             .sum::<f64>();
     }
     let contact_virial: f64 = (0..grid.cells())
@@ -105,9 +105,9 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
     for iy in 3..10u32 {
         let c = iy as usize;
         let y = grid.center(0, iy).1;
-        let above: f64 = (0..w.particles.n_mobile)
-            .filter(|&k| w.particles.bodies[k].pos.y > y)
-            .map(|k| w.particles.mass[k])
+        let above: f64 = (0..w.particles().n_mobile)
+            .filter(|&k| w.particles().bodies[k].pos.y > y)
+            .map(|k| w.particles().mass[k])
             .sum::<f64>()
             / grid.period;
         let syy = f.get(c, F::Syy);
@@ -247,7 +247,7 @@ fn kinetic_pressure_of_a_gas_is_the_ideal_gas_value() {
         dy: 20.0,
     };
     let f = one_snapshot_fields(&spec, &w, &grid);
-    let p = &w.particles;
+    let p = &w.particles();
     let m_total: f64 = p.mass[..p.n_mobile].iter().sum();
     let mom = p.momentum();
     let ke_trans: f64 = (0..p.n_mobile)

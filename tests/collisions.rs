@@ -150,7 +150,7 @@ fn slip_relaxes_at_three_gamma_t_and_slides_at_the_coulomb_cap() {
         let mut w = world(&spec, &[disk], vec![floor()], DVec2::new(0.0, -1.0));
         let steps = (t / w.dt()).round() as u64;
         w.run(steps).unwrap();
-        let b = &w.particles.bodies[0];
+        let b = &w.particles().bodies[0];
         // Contact-point velocity of a disk on a floor: v + r ω (ω counter-clockwise).
         (
             b.vel.x + 0.5 * b.omega,

@@ -24,7 +24,7 @@ fn sliding_disk_ends_rolling_at_two_thirds_speed() {
     // Sliding stops after v0 / (3 mu g) = 1.7 time units; run 4.
     let steps = (4.0 / w.dt()) as u64;
     w.run(steps).unwrap();
-    let b = w.particles.bodies[0];
+    let b = w.particles().bodies[0];
     let slip = b.vel.x + b.omega * r;
     assert!(
         (b.vel.x / v0 - 2.0 / 3.0).abs() < 1e-3,
@@ -46,7 +46,7 @@ fn elastic_gas_conserves_energy_and_momentum() {
         let mut w = grains::validation::gas::elastic_gas(&spec).unwrap();
         let energy = grains::validation::gas::energy;
         let e0 = energy(&w);
-        let px0 = w.particles.momentum().x;
+        let px0 = w.particles().momentum().x;
         let steps = (20.0 / w.dt()) as u64;
         let mut worst = 0.0f64;
         for k in 0..steps {
@@ -55,7 +55,7 @@ fn elastic_gas_conserves_energy_and_momentum() {
                 worst = worst.max((energy(&w) - e0).abs() / e0);
             }
         }
-        let px = w.particles.momentum().x;
+        let px = w.particles().momentum().x;
         assert!(
             (px - px0).abs() < 1e-12 * (1.0 + px0.abs()) * 250.0,
             "x momentum {px0} -> {px}"

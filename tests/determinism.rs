@@ -68,7 +68,7 @@ fn checkpoint_reserialises_byte_for_byte_at_every_step() {
         let spec = box_spec(&[]);
         let bytes = w.checkpoint(&spec, Vec::new()).encode();
         let again = round_trip(&spec, &w).checkpoint(&spec, Vec::new()).encode();
-        assert_eq!(bytes, again, "step {}", w.step);
+        assert_eq!(bytes, again, "step {}", w.step_number());
     }
 }
 
@@ -76,13 +76,13 @@ fn checkpoint_reserialises_byte_for_byte_at_every_step() {
 fn serial_and_parallel_force_paths_give_the_same_bits() {
     let serial = settled_box(&[]);
     let parallel = settled_box(&[("parallel_threshold", "0"), ("parallel_min_threads", "1")]);
-    assert!(!serial.numerics.parallel && parallel.numerics.parallel);
+    assert!(!serial.numerics().parallel && parallel.numerics().parallel);
     let mut a = serial.clone();
     a.run(3000).unwrap();
     for threads in [1, 2, 8] {
         let mut b = parallel.clone();
         with_threads(threads, || b.run(3000).unwrap());
-        assert_eq!(a.particles, b.particles, "{threads} threads");
+        assert_eq!(a.particles(), b.particles(), "{threads} threads");
     }
 }
 
@@ -100,7 +100,7 @@ fn thread_count_does_not_change_a_large_run() {
         .map(|threads| {
             with_threads(threads, || {
                 let mut w = spec.build().unwrap();
-                assert!(w.numerics.parallel, "20000 disks take the parallel path");
+                assert!(w.numerics().parallel, "20000 disks take the parallel path");
                 w.run(2500).unwrap();
                 run_until_contact(&mut w);
                 w.run(100).unwrap();
@@ -129,7 +129,7 @@ fn parallel_blocks_give_the_serial_bits_for_any_block_size() {
     // Ten time units: the layer has fallen onto the base and packed.
     w.run((10.0 / w.dt()) as u64).unwrap();
     // Shuffle the mobile grains (a fixed LCG: the test is deterministic).
-    let n = w.particles.n_mobile;
+    let n = w.particles().n_mobile;
     let mut order: Vec<usize> = (0..n).collect();
     let mut state = 0x2545_f491_4f6c_dd1du64;
     for k in (1..n).rev() {
@@ -138,40 +138,34 @@ fn parallel_blocks_give_the_serial_bits_for_any_block_size() {
             .wrapping_add(1);
         order.swap(k, (state >> 33) as usize % (k + 1));
     }
-    let p = &mut w.particles;
+    // The shuffled copy of the world's disks and its own neighbour lists.
+    let mut p = w.particles().clone();
     let bodies: Vec<_> = order.iter().map(|&o| p.bodies[o]).collect();
     p.bodies[..n].copy_from_slice(&bodies);
-    w.nlist.set_reference(&w.particles.bodies);
-    w.nlist.build(&w.particles.bodies, n, &w.domain, true);
+    let mut nlist = w.nlist().clone();
+    nlist.set_reference(&p.bodies);
+    nlist.build(&p.bodies, n, w.domain(), true);
     let mut contacts = 0;
-    visit_contacts(&w.particles.bodies, n, &w.nlist, &w.domain, &w.law, |_| {
-        contacts += 1
-    });
+    visit_contacts(&p.bodies, n, &nlist, w.domain(), w.law(), |_| contacts += 1);
     assert!(contacts > n / 2, "a packed layer: {contacts} contacts");
     let bits = |l: &[Load]| -> Vec<[u64; 3]> {
         l.iter()
             .map(|l| [l.force.x.to_bits(), l.force.y.to_bits(), l.torque.to_bits()])
             .collect()
     };
-    let len = w.particles.len();
+    let len = p.len();
     let mut serial = vec![Load::default(); len];
-    let serial_watch = compute_serial(
-        &w.particles.bodies,
-        &mut serial,
-        &w.nlist,
-        &w.domain,
-        &w.law,
-    );
+    let serial_watch = compute_serial(&p.bodies, &mut serial, &nlist, w.domain(), w.law());
     for block in [1, 7, 64, 100, 4096] {
         for threads in [1, 2] {
             let mut parallel = vec![Load::default(); len];
             let watch = with_threads(threads, || {
                 compute_parallel_blocks(
-                    &w.particles.bodies,
+                    &p.bodies,
                     &mut parallel,
-                    &w.nlist,
-                    &w.domain,
-                    &w.law,
+                    &nlist,
+                    w.domain(),
+                    w.law(),
                     block,
                 )
             });
@@ -204,12 +198,12 @@ fn discharging_silo(sets: &[(&str, &str)]) -> (SceneSpec, World) {
     let mut w = spec.build().unwrap();
     // About 6000 steps; bounded so that a jammed orifice fails instead of hanging.
     for _ in 0..100 {
-        if w.discharged >= 20 {
+        if w.discharged() >= 20 {
             return (spec, w);
         }
         w.run(500).unwrap();
     }
-    panic!("the test silo discharged only {} grains", w.discharged)
+    panic!("the test silo discharged only {} grains", w.discharged())
 }
 
 /// Reinserted grains update the neighbour list in place (`NeighborList::reinsert`); a restored
@@ -222,15 +216,15 @@ fn a_discharging_silo_restarted_at_any_step_continues_bit_for_bit() {
     let mut straight = base.clone();
     let (mut at_reinsertion, mut without_rebuild) = (0, 0);
     for _ in 0..3000 {
-        let before = straight.discharged;
-        let rebuilds = straight.nlist.rebuilds;
+        let before = straight.discharged();
+        let rebuilds = straight.nlist().rebuilds;
         straight.step().unwrap();
-        if straight.discharged > before {
+        if straight.discharged() > before {
             at_reinsertion += 1;
             // The skin test may rebuild in the same step; the reinsertion alone never does.
-            without_rebuild += usize::from(straight.nlist.rebuilds == rebuilds);
+            without_rebuild += usize::from(straight.nlist().rebuilds == rebuilds);
             let mut restored = round_trip(&spec, &straight);
-            let (r, s) = (&restored.nlist, &straight.nlist);
+            let (r, s) = (&restored.nlist(), &straight.nlist());
             assert_eq!((&r.pairs, &r.pair_start), (&s.pairs, &s.pair_start));
             assert_eq!(
                 (&r.wall_pairs, &r.wall_start),
@@ -268,7 +262,8 @@ fn a_discharging_silo_restarted_at_any_step_continues_bit_for_bit() {
     a.run(3000).unwrap();
     with_threads(2, || b.run(3000).unwrap());
     assert_eq!(
-        a.particles, b.particles,
+        a.particles(),
+        b.particles(),
         "parallel path through reinsertions"
     );
 }

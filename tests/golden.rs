@@ -116,13 +116,13 @@ fn golden_digests_match() {
 #[test]
 fn short_run_summary_snapshot() {
     let w = run_case("box", &["n=100".into()], 30_000);
-    let p = &w.particles;
+    let p = &w.particles();
     let v = p.mean_velocity();
     let summary = format!(
         "scene: {}\nsteps: {}\ntime: {:?}\ndt: {:?}\nn_mobile: {}\nkinetic_energy: {:?}\nmean_velocity: ({:?}, {:?})\n\
          elastic_energy: {:?}\nneighbor_rebuilds: {}\nfirst_grain: x = {:?}, y = {:?}, omega = {:?}\ndigest: {}\n",
         "box",
-        w.step,
+        w.step_number(),
         w.time(),
         w.dt(),
         p.n_mobile,
@@ -130,7 +130,7 @@ fn short_run_summary_snapshot() {
         v.x,
         v.y,
         w.elastic_energy(),
-        w.nlist.rebuilds,
+        w.nlist().rebuilds,
         p.bodies[0].pos.x,
         p.bodies[0].pos.y,
         p.bodies[0].omega,

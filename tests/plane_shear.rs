@@ -30,7 +30,7 @@ fn shear_spec(sets: &[(&str, &str)]) -> SceneSpec {
 /// The wall's disks are the last ones; the bottom wall's come right before them.
 fn wall_ranges(spec: &SceneSpec, w: &World) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
     let first = spec.wall_drive().unwrap().first;
-    (w.particles.n_mobile..first, first..w.particles.len())
+    (w.particles().n_mobile..first, first..w.particles().len())
 }
 
 #[test]
@@ -39,25 +39,23 @@ fn the_moving_wall_restarts_bit_for_bit_at_any_step() {
     let mut base = spec.build().unwrap();
     // Past the first compression: the wall rests on the grains and rebuilds are frequent.
     base.run(8000).unwrap();
-    assert!(base.wall.unwrap().moved.x != 0.0 || base.wall.unwrap().x != 0.0);
+    assert!(base.wall().unwrap().moved.x != 0.0 || base.wall().unwrap().x != 0.0);
     for n in [1u64, 2, 17, 250, 1001] {
         let mut straight = base.clone();
         straight.run(2 * n).unwrap();
         let mut restarted = base.clone();
         restarted.run(n).unwrap();
         let mut restarted = round_trip(&spec, &restarted);
-        assert_eq!(restarted.wall, {
-            let mut again = base.clone();
-            again.run(n).unwrap();
-            again.wall
-        });
+        let mut again = base.clone();
+        again.run(n).unwrap();
+        assert_eq!(restarted.wall(), again.wall());
         restarted.run(n).unwrap();
         assert_eq!(
             straight.digest(),
             restarted.digest(),
             "restart after {n} steps"
         );
-        assert_eq!(straight.wall, restarted.wall);
+        assert_eq!(straight.wall(), restarted.wall());
     }
     // The state of a wall scene is written as checkpoint format 3, byte for byte again.
     let bytes = base.checkpoint(&spec, Vec::new()).encode();
@@ -72,7 +70,7 @@ fn the_moving_wall_restarts_bit_for_bit_at_any_step() {
 fn a_scene_without_a_moving_wall_still_writes_checkpoint_format_2() {
     let spec = SceneSpec::builtin("box").unwrap();
     let w = spec.build().unwrap();
-    assert!(w.wall.is_none());
+    assert!(w.wall().is_none());
     let bytes = w.checkpoint(&spec, Vec::new()).encode();
     assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 2);
     assert_eq!(round_trip(&spec, &w).digest(), w.digest());
@@ -83,12 +81,12 @@ fn the_moving_wall_gives_the_same_bits_for_any_thread_count_and_force_path() {
     let serial = shear_spec(&[]);
     let parallel = shear_spec(&[("parallel_threshold", "0"), ("parallel_min_threads", "1")]);
     let mut a = serial.build().unwrap();
-    assert!(!a.numerics.parallel);
+    assert!(!a.numerics().parallel);
     a.run(6000).unwrap();
     for threads in [1, 2, 8] {
         let digest = with_threads(threads, || {
             let mut b = parallel.build().unwrap();
-            assert!(b.numerics.parallel);
+            assert!(b.numerics().parallel);
             b.run(6000).unwrap();
             b.digest()
         });
@@ -101,14 +99,14 @@ fn the_wall_disks_move_rigidly_at_the_wall_velocity() {
     let spec = shear_spec(&[]);
     let mut w = spec.build().unwrap();
     let (_, top) = wall_ranges(&spec, &w);
-    let start: Vec<_> = w.particles.bodies[top.clone()]
+    let start: Vec<_> = w.particles().bodies[top.clone()]
         .iter()
         .map(|b| b.pos)
         .collect();
     w.run(3000).unwrap();
-    let wall = w.wall.unwrap();
+    let wall = w.wall().unwrap();
     let length = 12.0;
-    for (b, p0) in w.particles.bodies[top].iter().zip(&start) {
+    for (b, p0) in w.particles().bodies[top].iter().zip(&start) {
         assert_eq!(b.vel, glam::DVec2::new(2.0, wall.vy));
         let dy = b.pos.y - p0.y;
         assert!((dy - wall.y).abs() < 1e-9, "{dy} against {}", wall.y);
@@ -136,18 +134,18 @@ fn the_bottom_wall_carries_the_set_pressure_and_the_profile_is_linear() {
     for step in 0..150_000u64 {
         w.step().unwrap();
         let mut f = 0.0;
-        for l in &w.particles.loads[bottom.clone()] {
+        for l in &w.particles().loads[bottom.clone()] {
             f += l.force.y;
         }
         force += f;
         samples += 1;
         if step % 100 == 0 {
-            let y_top = w.particles.bodies[top.clone()]
+            let y_top = w.particles().bodies[top.clone()]
                 .iter()
                 .map(|b| b.pos.y)
                 .sum::<f64>()
                 / top.len() as f64;
-            for b in &w.particles.bodies[..w.particles.n_mobile] {
+            for b in &w.particles().bodies[..w.particles().n_mobile] {
                 let s = (b.pos.y - y_bottom) / (y_top - y_bottom);
                 let k = ((s * bins as f64) as usize).min(bins - 1);
                 vsum[k] += b.vel.x;

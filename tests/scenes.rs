@@ -23,24 +23,24 @@ fn silo_keeps_its_grains_and_reinserts_them_where_nothing_overlaps() {
             ("width", "30"),
         ],
     );
-    let n = w.particles.n_mobile;
-    let insert_y = w.domain.exit.as_ref().unwrap().insert_y;
+    let n = w.particles().n_mobile;
+    let insert_y = w.domain().exit.as_ref().unwrap().insert_y;
     let mut seen = 0;
     // 6 time units: the first grains fall 4 d through the orifice after about 3.
     for _ in 0..150_000 {
-        let before = w.discharged;
-        let heights: Vec<f64> = w.particles.bodies[..n].iter().map(|b| b.pos.y).collect();
+        let before = w.discharged();
+        let heights: Vec<f64> = w.particles().bodies[..n].iter().map(|b| b.pos.y).collect();
         w.step().unwrap();
-        assert_eq!(w.particles.n_mobile, n);
-        if w.discharged > before {
-            for (i, b) in w.particles.bodies[..n].iter().enumerate() {
+        assert_eq!(w.particles().n_mobile, n);
+        if w.discharged() > before {
+            for (i, b) in w.particles().bodies[..n].iter().enumerate() {
                 // The reinserted grain jumped from below the base to the insertion height.
                 if heights[i] < 0.0 && b.pos.y >= insert_y - 0.01 {
                     seen += 1;
-                    for (k, o) in w.particles.bodies[..n].iter().enumerate() {
+                    for (k, o) in w.particles().bodies[..n].iter().enumerate() {
                         if k != i {
                             let mut dx = b.pos.x - o.pos.x;
-                            dx -= w.domain.length * (dx / w.domain.length).round();
+                            dx -= w.domain().length * (dx / w.domain().length).round();
                             let d = (dx * dx + (b.pos.y - o.pos.y).powi(2)).sqrt();
                             assert!(
                                 d >= b.radius + o.radius,
@@ -53,9 +53,9 @@ fn silo_keeps_its_grains_and_reinserts_them_where_nothing_overlaps() {
         }
     }
     assert!(
-        w.discharged > 20,
+        w.discharged() > 20,
         "the silo must discharge: {} grains",
-        w.discharged
+        w.discharged()
     );
     assert!(seen > 0, "no reinsertion was observed");
 }
@@ -63,14 +63,14 @@ fn silo_keeps_its_grains_and_reinserts_them_where_nothing_overlaps() {
 #[test]
 fn no_grain_enters_the_intruder_and_none_falls_through_the_base() {
     let mut w = scene("intruder", &[("n", "600")]);
-    let Wall::Circle { center, radius } = w.domain.walls[0].clone() else {
+    let Wall::Circle { center, radius } = w.domain().walls[0].clone() else {
         panic!("the intruder is a circle wall")
     };
     for _ in 0..40 {
         w.run(2000).unwrap();
-        for b in &w.particles.bodies[..w.particles.n_mobile] {
+        for b in &w.particles().bodies[..w.particles().n_mobile] {
             let mut d = b.pos - center;
-            d.x -= w.domain.length * (d.x / w.domain.length).round();
+            d.x -= w.domain().length * (d.x / w.domain().length).round();
             assert!(
                 d.length() > radius + b.radius - 0.01,
                 "a grain is inside the intruder"

@@ -56,7 +56,7 @@ impl Dumper {
 
     /// Dumps the world if its step falls on the stride.
     pub fn observe(&self, world: &World) -> CliResult<()> {
-        if self.stride == 0 || !world.step.is_multiple_of(self.stride) {
+        if self.stride == 0 || !world.step_number().is_multiple_of(self.stride) {
             return Ok(());
         }
         files::create_dir(&self.dir)?;
@@ -66,7 +66,7 @@ impl Dumper {
             DumpFormat::Lammps => lammps(world),
         };
         files::write_atomic(
-            &self.dir.join(file_name(world.step, self.format)),
+            &self.dir.join(file_name(world.step_number(), self.format)),
             text.as_bytes(),
         )?;
         if self.format == DumpFormat::Vtp {
@@ -75,8 +75,8 @@ impl Dumper {
                 *known = Some(vtp_steps_in(&self.dir)?);
             }
             let steps = known.as_mut().expect("just read");
-            if let Err(at) = steps.binary_search(&world.step) {
-                steps.insert(at, world.step);
+            if let Err(at) = steps.binary_search(&world.step_number()) {
+                steps.insert(at, world.step_number());
             }
             files::write_atomic(
                 &self.dir.join("particles.pvd"),
@@ -105,13 +105,13 @@ struct Row {
 }
 
 fn rows(world: &World) -> impl Iterator<Item = Row> + '_ {
-    let p = &world.particles;
+    let p = world.particles();
     (0..p.len()).map(move |k| {
         let b = &p.bodies[k];
         Row {
             id: p.ids[k],
             radius: b.radius,
-            x: world.domain.wrap_x(b.pos.x),
+            x: world.domain().wrap_x(b.pos.x),
             y: b.pos.y,
             vx: b.vel.x,
             vy: b.vel.y,
@@ -125,7 +125,7 @@ fn rows(world: &World) -> impl Iterator<Item = Row> + '_ {
 /// One VTK XML PolyData file: every grain a vertex, its data as point arrays (velocity a
 /// 3-component vector, so glyphs and stream tracers use it as is).
 fn vtp(world: &World) -> String {
-    let n = world.particles.len();
+    let n = world.particles().len();
     let mut s = String::with_capacity(n * 200);
     let _ = write!(
         s,
@@ -212,8 +212,8 @@ fn pvd(steps: &[u64], dt: f64) -> String {
 /// Extended XYZ: the particle count, a comment line with the cell (periodic in x only) and
 /// the column list, then one line per grain.
 fn xyz(world: &World) -> String {
-    let n = world.particles.len();
-    let (_, y_hi) = world.particles.y_extent();
+    let n = world.particles().len();
+    let (_, y_hi) = world.particles().y_extent();
     let mut s = String::with_capacity(n * 160);
     let _ = writeln!(s, "{n}");
     let _ = writeln!(
@@ -221,10 +221,10 @@ fn xyz(world: &World) -> String {
         "Lattice=\"{:?} 0 0 0 {:?} 0 0 0 1\" Origin=\"0 0 -0.5\" pbc=\"T F F\" \
          Properties=species:S:1:pos:R:3:velo:R:3:id:I:1:radius:R:1:omega:R:1:fixed:I:1:speed:R:1 \
          Time={:?} Step={}",
-        world.domain.length,
+        world.domain().length,
         y_hi.max(1.0),
         world.time(),
-        world.step
+        world.step_number()
     );
     for r in rows(world) {
         let _ = writeln!(
@@ -247,17 +247,17 @@ fn xyz(world: &World) -> String {
 
 /// LAMMPS dump text (`dump custom` layout): x periodic (pp), y and z fixed (ff, a unit slab).
 fn lammps(world: &World) -> String {
-    let n = world.particles.len();
-    let (y_lo, y_hi) = world.particles.y_extent();
+    let n = world.particles().len();
+    let (y_lo, y_hi) = world.particles().y_extent();
     let mut s = String::with_capacity(n * 160);
     let _ = write!(
         s,
         "ITEM: TIMESTEP\n{}\nITEM: TIME\n{:?}\nITEM: NUMBER OF ATOMS\n{n}\n\
          ITEM: BOX BOUNDS pp ff ff\n0 {:?}\n{:?} {:?}\n-0.5 0.5\n\
          ITEM: ATOMS id type radius x y z vx vy vz omegaz fixed speed\n",
-        world.step,
+        world.step_number(),
         world.time(),
-        world.domain.length,
+        world.domain().length,
         y_lo,
         y_hi
     );

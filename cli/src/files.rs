@@ -137,7 +137,7 @@ pub const CSV_HEADER: &str = "id,x,y,vx,vy,omega,radius,fixed";
 
 /// Particles as CSV, mobile then fixed, with `{:?}`-style shortest round-trip floats.
 pub fn particles_csv(world: &World) -> String {
-    let p = &world.particles;
+    let p = &world.particles();
     let mut s = String::with_capacity(p.len() * 96);
     s.push_str(CSV_HEADER);
     s.push('\n');

@@ -51,18 +51,18 @@ pub fn run_manifest(
     start_discharged: u64,
     status: &str,
 ) -> Value {
-    let p = &world.particles;
+    let p = &world.particles();
     let v = p.mean_velocity();
-    let steps_run = world.step - start_step;
+    let steps_run = world.step_number() - start_step;
     let time_run = steps_run as f64 * world.dt();
-    let discharged = world.discharged - start_discharged;
+    let discharged = world.discharged() - start_discharged;
     let mut m = json!({
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "status": status,
         "scene": spec.kind().name(),
         "spec": serde_json::to_value(spec).expect("spec serialises"),
         "seed": spec.seed,
-        "steps": world.step,
+        "steps": world.step_number(),
         "steps_this_run": steps_run,
         "time": world.time(),
         "dt": world.dt(),
@@ -70,14 +70,14 @@ pub fn run_manifest(
         "n_fixed": p.len() - p.n_mobile,
         "kinetic_energy": p.kinetic_energy(),
         "mean_velocity": [v.x, v.y],
-        "neighbor_rebuilds": world.nlist.rebuilds,
+        "neighbor_rebuilds": world.nlist().rebuilds,
         "digest": world.digest(),
         "provenance": provenance(),
         "threads": rayon::current_num_threads(),
     });
-    if world.domain.exit.is_some() {
+    if world.domain().exit.is_some() {
         m["discharged"] = json!(discharged);
-        m["discharged_total"] = json!(world.discharged);
+        m["discharged_total"] = json!(world.discharged());
         m["discharge_rate"] = json!(if time_run > 0.0 {
             discharged as f64 / time_run
         } else {

@@ -24,7 +24,7 @@ fn main() {
 fn step(bencher: divan::Bencher) {
     let mut w = steady();
     bencher
-        .counter(divan::counter::ItemsCount::new(w.particles.n_mobile))
+        .counter(divan::counter::ItemsCount::new(w.particles().n_mobile))
         .bench_local(|| w.step().unwrap());
 }
 
@@ -32,16 +32,16 @@ fn step(bencher: divan::Bencher) {
 #[divan::bench]
 fn force_pass(bencher: divan::Bencher) {
     let w = steady();
-    let mut loads = w.particles.loads.clone();
+    let mut loads = w.particles().loads.clone();
     bencher
-        .counter(divan::counter::ItemsCount::new(w.particles.n_mobile))
+        .counter(divan::counter::ItemsCount::new(w.particles().n_mobile))
         .bench_local(|| {
             grains::forces::compute_serial(
-                &w.particles.bodies,
+                &w.particles().bodies,
                 &mut loads,
-                &w.nlist,
-                &w.domain,
-                &w.law,
+                w.nlist(),
+                w.domain(),
+                w.law(),
             )
         });
 }
@@ -50,21 +50,28 @@ fn force_pass(bencher: divan::Bencher) {
 #[divan::bench]
 fn neighbour_rebuild(bencher: divan::Bencher) {
     let w = steady();
-    let mut nl = w.nlist.clone();
+    let mut nl = w.nlist().clone();
     bencher
-        .counter(divan::counter::ItemsCount::new(w.particles.n_mobile))
-        .bench_local(|| nl.build(&w.particles.bodies, w.particles.n_mobile, &w.domain, false));
+        .counter(divan::counter::ItemsCount::new(w.particles().n_mobile))
+        .bench_local(|| {
+            nl.build(
+                &w.particles().bodies,
+                w.particles().n_mobile,
+                w.domain(),
+                false,
+            )
+        });
 }
 
 /// The two velocity-Verlet passes around the force computation (no forces in between).
 #[divan::bench]
 fn integration_passes(bencher: divan::Bencher) {
     let w = steady();
-    let n = w.particles.n_mobile;
-    let mut bodies = w.particles.bodies.clone();
-    let mut loads = w.particles.loads.clone();
+    let n = w.particles().n_mobile;
+    let mut bodies = w.particles().bodies.clone();
+    let mut loads = w.particles().loads.clone();
     let mut half = vec![grains::integrator::HalfStep::default(); n];
-    let refs = w.nlist.ref_pos.clone();
+    let refs = w.nlist().ref_pos.clone();
     let scheme = grains::integrator::Scheme::VelocityVerlet;
     bencher
         .counter(divan::counter::ItemsCount::new(n))
@@ -76,7 +83,7 @@ fn integration_passes(bencher: divan::Bencher) {
                 &mut half,
                 &refs[..n],
                 1e9,
-                w.gravity,
+                w.gravity(),
                 w.dt(),
                 false,
             );
@@ -86,7 +93,7 @@ fn integration_passes(bencher: divan::Bencher) {
                 &loads[..n],
                 &half,
                 (-1e9, 1e9),
-                w.gravity,
+                w.gravity(),
                 w.dt(),
                 false,
             );

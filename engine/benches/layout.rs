@@ -36,15 +36,15 @@ struct Aos {
 
 fn aos(copies: usize) -> Aos {
     let w = steady();
-    let n = w.particles.n_mobile;
+    let n = w.particles().n_mobile;
     let rep = |k: usize| k % n;
     let m = n * copies;
     Aos {
-        bodies: (0..m).map(|k| w.particles.bodies[rep(k)]).collect(),
-        loads: (0..m).map(|k| w.particles.loads[rep(k)]).collect(),
+        bodies: (0..m).map(|k| w.particles().bodies[rep(k)]).collect(),
+        loads: (0..m).map(|k| w.particles().loads[rep(k)]).collect(),
         half: vec![HalfStep::default(); m],
-        refs: (0..m).map(|k| w.nlist.ref_pos[rep(k)]).collect(),
-        gravity: w.gravity,
+        refs: (0..m).map(|k| w.nlist().ref_pos[rep(k)]).collect(),
+        gravity: w.gravity(),
         dt: w.dt(),
     }
 }

@@ -22,7 +22,7 @@
 //!
 //! world.run(300).unwrap();
 //! restored.run(300).unwrap();
-//! assert_eq!(restored.step, world.step);
+//! assert_eq!(restored.step_number(), world.step_number());
 //! assert_eq!(restored.digest(), world.digest());
 //! ```
 

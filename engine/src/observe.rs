@@ -13,7 +13,7 @@
 //! struct FastEnough(f64);
 //! impl Observer for FastEnough {
 //!     fn after_step(&mut self, w: &World) -> Result<Flow, EngineError> {
-//!         let mobile = &w.particles.bodies[..w.particles.n_mobile];
+//!         let mobile = &w.particles().bodies[..w.particles().n_mobile];
 //!         let vx = mobile.iter().map(|b| b.vel.x).sum::<f64>() / mobile.len() as f64;
 //!         Ok(if vx > self.0 { Flow::Stop } else { Flow::Continue })
 //!     }

@@ -74,36 +74,36 @@ pub struct WorldConfig {
 #[derive(Clone, Debug)]
 pub struct World {
     /// The contact-law parameters.
-    pub material: Material,
+    pub(crate) material: Material,
     /// The force-law constants derived from `material` (read once per force pass).
-    pub law: ContactLaw,
+    pub(crate) law: ContactLaw,
     /// Periodic length, escape bounds, walls and exit.
-    pub domain: Domain,
+    pub(crate) domain: Domain,
     /// Gravitational acceleration in g.
-    pub gravity: DVec2,
+    pub(crate) gravity: DVec2,
     /// The resolved numerics: dt in sqrt(d/g), scheme, overlap limit, force path.
-    pub numerics: Numerics,
+    pub(crate) numerics: Numerics,
     /// All disks: mobile in `0..n_mobile`, fixed after.
-    pub particles: Particles,
+    pub(crate) particles: Particles,
     /// Verlet neighbour lists (a function of the state's reference positions).
-    pub nlist: NeighborList,
+    pub(crate) nlist: NeighborList,
     /// The world's random stream.
-    pub rng: Rng,
+    pub(crate) rng: Rng,
     /// Steps taken since step 0.
-    pub step: u64,
+    pub(crate) step: u64,
     /// Grains that left through the exit and were reinserted, since step 0.
-    pub discharged: u64,
+    pub(crate) discharged: u64,
     /// The moving wall's drive (from the spec) and state, where the scene has one.
-    pub drive: Option<WallDrive>,
+    pub(crate) drive: Option<WallDrive>,
     /// The moving wall's position and velocity (None without a moving wall).
-    pub wall: Option<WallState>,
+    pub(crate) wall: Option<WallState>,
     /// Scratch: the wall's half-step velocity between the two passes of a step.
     wall_half: f64,
     half_step: Vec<HalfStep>,
     /// Scratch: the grains the exit stage put back in this step.
     reinserted: Vec<usize>,
     /// The largest overlap of the last force pass, in d.
-    pub last_watch: OverlapWatch,
+    pub(crate) last_watch: OverlapWatch,
 }
 
 impl World {
@@ -494,4 +494,63 @@ impl World {
 
 fn body_is_finite(b: &Body) -> bool {
     b.pos.is_finite() && b.vel.is_finite() && b.omega.is_finite()
+}
+
+/// Read access to a world's state and configuration. The fields are the engine's own: a world
+/// changes only by stepping (`step`, `run`, `grains::observe::step_observed`) or by being
+/// restored, so what its state means (the step count matching the clock, the neighbour lists
+/// matching the reference positions) cannot be broken from outside.
+impl World {
+    /// The contact-law parameters.
+    pub fn material(&self) -> &Material {
+        &self.material
+    }
+    /// The force-law constants derived from the material.
+    pub fn law(&self) -> &ContactLaw {
+        &self.law
+    }
+    /// Periodic length, escape bounds, walls and exit.
+    pub fn domain(&self) -> &Domain {
+        &self.domain
+    }
+    /// Gravitational acceleration in g.
+    pub fn gravity(&self) -> DVec2 {
+        self.gravity
+    }
+    /// The resolved numerics: dt in sqrt(d/g), scheme, overlap limit, force path.
+    pub fn numerics(&self) -> &Numerics {
+        &self.numerics
+    }
+    /// All disks: mobile in `0..n_mobile`, fixed after.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+    /// The Verlet neighbour lists.
+    pub fn nlist(&self) -> &NeighborList {
+        &self.nlist
+    }
+    /// The world's random stream.
+    pub fn rng(&self) -> &Rng {
+        &self.rng
+    }
+    /// Steps taken since step 0.
+    pub fn step_number(&self) -> u64 {
+        self.step
+    }
+    /// Grains that left through the exit and were reinserted, since step 0.
+    pub fn discharged(&self) -> u64 {
+        self.discharged
+    }
+    /// The moving wall's drive, where the scene has one (plane shear).
+    pub fn drive(&self) -> Option<&WallDrive> {
+        self.drive.as_ref()
+    }
+    /// The moving wall's position and velocity, where the scene has one.
+    pub fn wall(&self) -> Option<&WallState> {
+        self.wall.as_ref()
+    }
+    /// The largest overlap of the last force pass, in d.
+    pub fn last_watch(&self) -> &OverlapWatch {
+        &self.last_watch
+    }
 }

@@ -75,7 +75,7 @@ fn round_trip(spec: &SceneSpec, w: &World) -> CliResult<World> {
     if back.checkpoint(spec, Vec::new()).encode() != bytes {
         return Err(CliError::Failure(format!(
             "checkpoint at step {} does not re-serialise byte for byte",
-            w.step
+            w.step_number()
         )));
     }
     Ok(back)

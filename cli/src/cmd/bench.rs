@@ -101,7 +101,7 @@ fn timed(scene: SceneKind, world: &mut World, plan: &BenchPlan) -> CliResult<()>
     let mut spent = [0.0f64; 4];
     let mut last = Instant::now();
     let start = last;
-    let rebuilds0 = world.nlist.rebuilds;
+    let rebuilds0 = world.nlist().rebuilds;
     let mut observe = |phase: Phase| {
         let now = Instant::now();
         spent[phase as usize] += (now - last).as_secs_f64();
@@ -111,19 +111,19 @@ fn timed(scene: SceneKind, world: &mut World, plan: &BenchPlan) -> CliResult<()>
         world.step_observed(&mut observe)?;
     }
     let total = start.elapsed().as_secs_f64();
-    let n = world.particles.n_mobile as f64;
-    let pairs = world.nlist.pairs.len() as f64;
+    let n = world.particles().n_mobile as f64;
+    let pairs = world.nlist().pairs.len() as f64;
     println!("scene            {}", scene.name());
-    println!("mobile grains    {}", world.particles.n_mobile);
+    println!("mobile grains    {}", world.particles().n_mobile);
     println!("threads          {}", rayon::current_num_threads());
-    println!("parallel path    {}", world.numerics.parallel);
+    println!("parallel path    {}", world.numerics().parallel);
     let mut contacts = 0usize;
     grains::forces::visit_contacts(
-        &world.particles.bodies,
-        world.particles.n_mobile,
-        &world.nlist,
-        &world.domain,
-        &world.law,
+        &world.particles().bodies,
+        world.particles().n_mobile,
+        world.nlist(),
+        world.domain(),
+        world.law(),
         |_| contacts += 1,
     );
     println!("listed pairs     {:.2} per grain", pairs / n);
@@ -133,7 +133,7 @@ fn timed(scene: SceneKind, world: &mut World, plan: &BenchPlan) -> CliResult<()>
     );
     println!(
         "rebuild every    {:.1} steps",
-        plan.steps as f64 / (world.nlist.rebuilds - rebuilds0).max(1) as f64
+        plan.steps as f64 / (world.nlist().rebuilds - rebuilds0).max(1) as f64
     );
     for (name, k) in [
         ("integrate", Phase::Integrate),

@@ -56,12 +56,12 @@ fn round_up_125(x: f64) -> f64 {
 
 /// The y range the grains occupy, with a margin of 1 d (and y = 0 always in view).
 fn extent(world: &World) -> (f64, f64) {
-    let (lo, hi) = world.particles.y_extent();
+    let (lo, hi) = world.particles().y_extent();
     (lo.min(0.0) - 1.0, hi + 1.0)
 }
 
 fn max_speed(world: &World) -> f64 {
-    let p = &world.particles;
+    let p = &world.particles();
     p.bodies[..p.n_mobile]
         .iter()
         .fold(1e-12f64, |m, b| m.max(b.vel.length()))
@@ -75,7 +75,7 @@ pub const COLORS: [&str; 3] = ["speed", "id", "kind"];
 impl Snapshot<'_> {
     /// (scale in pixels per d, y range)
     fn layout(&self) -> (f64, f64, f64) {
-        let length = self.world.domain.length;
+        let length = self.world.domain().length;
         let (ymin, ymax) = match &self.view {
             Some(v) => (v.y_min, v.y_max),
             None => extent(self.world),
@@ -94,7 +94,7 @@ impl Figure for Snapshot<'_> {
         let (scale, ymin, ymax) = self.layout();
         let bar = if self.has_bar() { BAR } else { 0 };
         (
-            (self.world.domain.length * scale) as u32 + 90 + bar,
+            (self.world.domain().length * scale) as u32 + 90 + bar,
             ((ymax - ymin) * scale) as u32 + 80,
         )
     }
@@ -103,8 +103,8 @@ impl Figure for Snapshot<'_> {
         root.fill(&WHITE).map_err(e)?;
         let (scale, ymin, ymax) = self.layout();
         let color = self.color.as_str();
-        let p = &self.world.particles;
-        let length = self.world.domain.length;
+        let p = &self.world.particles();
+        let length = self.world.domain().length;
         let fastest = max_speed(self.world);
         let speed_max = self.view.map_or(fastest, |v| v.speed_max);
         let root = if self.has_bar() {
@@ -144,7 +144,7 @@ impl Figure for Snapshot<'_> {
         let px = |r: f64| ((r * scale).round() as i32).max(1);
         for k in 0..p.len() {
             let b = &p.bodies[k];
-            let x = self.world.domain.wrap_x(b.pos.x);
+            let x = self.world.domain().wrap_x(b.pos.x);
             let fill = if p.is_fixed(k) {
                 RGBColor(120, 120, 120)
             } else {
@@ -162,7 +162,7 @@ impl Figure for Snapshot<'_> {
                 )))
                 .map_err(e)?;
         }
-        for wall in &self.world.domain.walls {
+        for wall in &self.world.domain().walls {
             match wall {
                 Wall::Circle { center, radius } => {
                     chart
@@ -194,7 +194,7 @@ impl Figure for Snapshot<'_> {
             }
         }
         // Gravity arrow in the top-left corner, 4 d long.
-        let g = self.world.gravity.normalize_or_zero();
+        let g = self.world.gravity().normalize_or_zero();
         let start = (0.1 * length, ymax - 0.1 * (ymax - ymin));
         let end = (start.0 + 4.0 * g.x, start.1 + 4.0 * g.y);
         chart

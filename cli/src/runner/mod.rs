@@ -214,17 +214,17 @@ pub fn drive(
         spec,
         plan,
         ckpt: plan.out.join(&plan.files.checkpoint),
-        start_step: world.step,
-        start_discharged: world.discharged,
+        start_step: world.step_number(),
+        start_discharged: world.discharged(),
     };
     let progress = Progress::new(
         plan.steps,
         world.dt(),
-        world.particles.n_mobile,
+        world.particles().n_mobile,
         plan.files.label.clone(),
         plan.progress.is_none(),
     );
-    let chunk = (2_000_000 / world.particles.len().max(1)).clamp(1, 2000) as u64;
+    let chunk = (2_000_000 / world.particles().len().max(1)).clamp(1, 2000) as u64;
     let mut last_good = (world.state(), attachments(&observers));
     let mut last_write = Instant::now();
     let mut done = 0u64;
@@ -344,7 +344,7 @@ impl Context<'_> {
             message: format!(
                 "interrupted by {} at step {} (t = {:.3}): the state is in {}; {how}",
                 crate::interrupt::name(signal),
-                world.step,
+                world.step_number(),
                 world.time(),
                 self.ckpt.display()
             ),

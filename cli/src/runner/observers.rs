@@ -67,7 +67,7 @@ impl Output for AveragingObserver {
             "file": self.file,
             "samples": samples,
             "blocks": a.acc.blocks.len(),
-            "averaging_complete": world.step >= a.end_step,
+            "averaging_complete": world.step_number() >= a.end_step,
             "settle_time": a.acc.header.settle_time,
             "average_time": a.acc.header.average_time,
             "sample_every": a.acc.header.sample_every,
@@ -103,7 +103,7 @@ impl SteadyWatch {
         if let Some(r) = &reference {
             r.validate()?;
         }
-        let deadline = world.step + steps;
+        let deadline = world.step_number() + steps;
         let restored = restored.filter(|d| d.follows(c, world.dt()));
         let was_restored = restored.is_some();
         let detector = match restored {
@@ -117,7 +117,7 @@ impl SteadyWatch {
                     ..*c
                 };
                 let stride = ((0.1 / world.dt()).round() as u64).max(1);
-                SteadyDetector::new(&criterion, world.dt(), world.step, 0, stride)?
+                SteadyDetector::new(&criterion, world.dt(), world.step_number(), 0, stride)?
             }
         };
         Ok(SteadyWatch {
@@ -145,7 +145,7 @@ impl Observer<CliError> for SteadyWatch {
     /// ends on the window its uninterrupted twin would test against the reference: test it
     /// here, so resuming with a reference stops where running from rest with it does.
     fn at_start(&mut self, world: &World) -> CliResult<Flow> {
-        let decided_here = self.restored && self.detector.steady_at_window_end(world.step);
+        let decided_here = self.restored && self.detector.steady_at_window_end(world.step_number());
         if self.reference.is_some() && decided_here && self.agrees() {
             self.steady_at = Some(world.time());
             return Ok(Flow::Stop);
@@ -254,15 +254,15 @@ impl Output for ReferenceAttachment {}
 const SERIES_HEADER: &str = "step,time,kinetic_energy,mean_vx,mean_vy,discharged";
 
 fn series_row(world: &World) -> String {
-    let v = world.particles.mean_velocity();
+    let v = world.particles().mean_velocity();
     format!(
         "{},{:?},{:?},{:?},{:?},{}\n",
-        world.step,
+        world.step_number(),
         world.time(),
-        world.particles.kinetic_energy(),
+        world.particles().kinetic_energy(),
         v.x,
         v.y,
-        world.discharged
+        world.discharged()
     )
 }
 
@@ -286,7 +286,7 @@ impl Series {
 
 impl Observer<CliError> for Series {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
-        if world.step.is_multiple_of(self.stride) {
+        if world.step_number().is_multiple_of(self.stride) {
             self.text.push_str(&series_row(world));
         }
         Ok(Flow::Continue)
@@ -309,7 +309,7 @@ pub struct Frames<'a> {
 
 impl Observer<CliError> for Frames<'_> {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
-        if world.step.is_multiple_of(self.stride) {
+        if world.step_number().is_multiple_of(self.stride) {
             write_frame(&self.out, self.spec, world, self.speed_max)?;
         }
         Ok(Flow::Continue)
@@ -364,5 +364,8 @@ fn write_frame(
         note: String::new(),
         view: Some(view),
     };
-    crate::figures::save_as(&fig, &frames.join(format!("frame-{:010}.png", world.step)))
+    crate::figures::save_as(
+        &fig,
+        &frames.join(format!("frame-{:010}.png", world.step_number())),
+    )
 }

@@ -453,7 +453,7 @@ impl Totals {
             * 1e-6;
         let ps = self
             .particle_steps
-            .fetch_add(steps * world.particles.n_mobile as u64, Relaxed) as f64;
+            .fetch_add(steps * world.particles().n_mobile as u64, Relaxed) as f64;
         let secs = since.elapsed().as_secs();
         let slot = secs / crate::runner::LOG_EVERY;
         if slot == 0 || self.logged.fetch_max(slot, Relaxed) >= slot {
@@ -520,10 +520,10 @@ fn run_replica(
                 .expect("template"),
         );
         b.set_prefix(k.to_string());
-        b.set_position(world.step);
+        b.set_position(world.step_number());
         b
     });
-    let first_step = world.step;
+    let first_step = world.step_number();
     // The shared display: this replica's bar (a terminal) or the shard's log line.
     let show = |steps: u64, w: &World| {
         if let Some((t, None, since)) = totals {
@@ -536,7 +536,7 @@ fn run_replica(
                 .fetch_add((steps as f64 * w.dt() * 1e6) as u64, Relaxed);
             let ps = t
                 .particle_steps
-                .fetch_add(steps * w.particles.n_mobile as u64, Relaxed);
+                .fetch_add(steps * w.particles().n_mobile as u64, Relaxed);
             let secs = since.elapsed().as_secs_f64().max(1e-9);
             overall.set_message(format!(
                 "simulated {:.1} time units, {:.3e} particle-steps/s",
@@ -545,7 +545,7 @@ fn run_replica(
             ));
         }
         if let Some(b) = &bar {
-            b.set_position(w.step);
+            b.set_position(w.step_number());
             b.set_message(format!("{:.2}", w.time()));
         }
     };
@@ -589,10 +589,10 @@ fn run_replica(
     if ckpt.exists() {
         std::fs::remove_file(&ckpt).map_err(|e| io_failure(&ckpt, e))?;
     }
-    let steps = world.step - first_step;
+    let steps = world.step_number() - first_step;
     Ok(Cost {
         steps,
-        particle_steps: steps as f64 * world.particles.n_mobile as f64,
+        particle_steps: steps as f64 * world.particles().n_mobile as f64,
         seconds: start.elapsed().as_secs_f64(),
         resumed,
     })

@@ -23,7 +23,7 @@
 //! let steps = averaging.remaining_steps(&world);
 //! averaging.run(&mut world, steps).unwrap();
 //!
-//! let fields = Fields::from_accumulator(&averaging.acc, world.material.density);
+//! let fields = Fields::from_accumulator(&averaging.acc, world.material().density);
 //! assert_eq!((fields.samples, fields.blocks), (4, 2));
 //! let occupied: Vec<usize> = (0..fields.grid.cells())
 //!     .filter(|&c| fields.get(c, F::Number) > 0.0)

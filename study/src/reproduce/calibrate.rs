@@ -144,7 +144,7 @@ impl CalibrationRun {
         let current = Block::new(0, &grid, world.time(), None);
         Ok(CalibrationRun {
             plan: *plan,
-            start_step: world.step,
+            start_step: world.step_number(),
             window_steps: steps(plan.window),
             max_steps: steps(plan.max_time),
             scalar_stride: steps(0.1),
@@ -195,11 +195,11 @@ impl CalibrationRun {
 
     /// Call after every step: samples on schedule and closes windows.
     pub fn observe(&mut self, world: &World) {
-        let since = world.step - self.start_step;
+        let since = world.step_number() - self.start_step;
         if since.is_multiple_of(self.scalar_stride) {
-            let n = world.particles.n_mobile.max(1) as f64;
-            self.energy_sum += world.particles.kinetic_energy() / n;
-            self.vx_sum += world.particles.mean_velocity().x;
+            let n = world.particles().n_mobile.max(1) as f64;
+            self.energy_sum += world.particles().kinetic_energy() / n;
+            self.vx_sum += world.particles().mean_velocity().x;
             self.scalar_samples += 1;
         }
         if since.is_multiple_of(self.sum_stride) {
@@ -228,7 +228,7 @@ impl CalibrationRun {
 
     /// Whether the run has what it needs: steady plus the windows after it, or its time limit.
     pub fn finished(&self, world: &World) -> bool {
-        if world.step - self.start_step >= self.max_steps {
+        if world.step_number() - self.start_step >= self.max_steps {
             return true;
         }
         let k = self.plan.steady_windows as usize;
@@ -238,7 +238,8 @@ impl CalibrationRun {
 
     /// The most steps the run may still take (its time limit).
     pub fn steps_left(&self, world: &World) -> u64 {
-        self.max_steps.saturating_sub(world.step - self.start_step)
+        self.max_steps
+            .saturating_sub(world.step_number() - self.start_step)
     }
 
     pub fn encode(&self) -> Vec<u8> {

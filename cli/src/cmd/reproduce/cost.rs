@@ -43,7 +43,8 @@ fn measured_rate(case: &Case, profile: Profile, steady_dir: &Path) -> CliResult<
         }
         steps += 200;
     }
-    let rate = steps as f64 * world.particles.n_mobile as f64 / t.elapsed().as_secs_f64().max(1e-9);
+    let rate =
+        steps as f64 * world.particles().n_mobile as f64 / t.elapsed().as_secs_f64().max(1e-9);
     Ok((rate, flowing))
 }
 

@@ -229,7 +229,7 @@ pub(super) fn ensure_with(
         steady_restored: restored,
         steady_reference: reference,
         ..RunPlan::bare(
-            total.saturating_sub(world.step),
+            total.saturating_sub(world.step_number()),
             dir.clone(),
             format!("{} mother", case.name),
             checkpoint_every,

@@ -35,10 +35,11 @@ struct SpeedSamples {
 
 impl Observer<CliError> for SpeedSamples {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
-        if world.step.is_multiple_of(self.stride) {
+        if world.step_number().is_multiple_of(self.stride) {
             // The steady detector's mean speed; the same bits as sqrt(vx² + vy²) of the
             // series row's mean_vx and mean_vy (the test reads them back).
-            self.samples.push(world.particles.mean_velocity().length());
+            self.samples
+                .push(world.particles().mean_velocity().length());
         }
         Ok(Flow::Continue)
     }
@@ -82,7 +83,8 @@ pub fn run_from_above(
                 .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
                 .collect();
             let w = World::restore(&ck).ok()?;
-            (w.step <= total && samples.len() as u64 == w.step / stride).then_some((w, samples))
+            (w.step_number() <= total && samples.len() as u64 == w.step_number() / stride)
+                .then_some((w, samples))
         });
     let samples = match running {
         Some((w, samples)) => {
@@ -99,7 +101,7 @@ pub fn run_from_above(
         },
         series_stride: if series { stride } else { 0 },
         ..RunPlan::bare(
-            total.saturating_sub(world.step),
+            total.saturating_sub(world.step_number()),
             dir.to_path_buf(),
             label.clone(),
             checkpoint_every,

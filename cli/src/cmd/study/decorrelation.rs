@@ -41,7 +41,7 @@ struct Recorder {
 
 impl Recorder {
     fn sample(&mut self, world: &World) {
-        let p = &world.particles;
+        let p = &world.particles();
         let heights: Vec<f64> = p.bodies[..p.n_mobile].iter().map(|b| b.pos.y).collect();
         self.rows.push([
             world.time(),
@@ -54,7 +54,7 @@ impl Recorder {
 
 impl Observer<CliError> for Recorder {
     fn after_step(&mut self, world: &World) -> CliResult<Flow> {
-        if world.step.is_multiple_of(self.stride) {
+        if world.step_number().is_multiple_of(self.stride) {
             self.sample(world);
         }
         Ok(Flow::Continue)
@@ -74,7 +74,7 @@ pub fn run(a: &DecorrelationArgs) -> CliResult<()> {
     let mut world = World::restore(&ck)?;
     let every = 0.1;
     let stride = ((every / world.dt()).round() as u64).max(1);
-    let p = &world.particles;
+    let p = &world.particles();
     let mut recorder = Recorder {
         stride,
         start_heights: p.bodies[..p.n_mobile].iter().map(|b| b.pos.y).collect(),
