@@ -11,14 +11,22 @@ use grains::SceneSpec;
 use std::fmt::Write;
 use std::path::Path;
 
+/// `grains fields`: the fields of every block of `acc` and the cells `opts` keep, written to
+/// `out`.
 pub fn write(acc: &Accumulator, opts: &FilterOptions, out: &Path) -> CliResult<Fields> {
     let spec = SceneSpec::from_toml(&acc.header.spec_toml)?;
     let fields = Fields::from_accumulator(acc, spec.material.density);
     let keep = keep_mask(&fields, &spec, opts);
-    files::create_dir(out)?;
-    files::write_atomic(&out.join("fields.csv"), csv(&fields, &keep).as_bytes())?;
-    files::write_atomic(&out.join("fields.vti"), vti(&fields, &keep).as_bytes())?;
+    write_fields(&fields, &keep, out)?;
     Ok(fields)
+}
+
+/// Fields and a keep mask as they are (a reproduction writes what its analysis used: the
+/// steady blocks' fields and the cells it kept).
+pub fn write_fields(fields: &Fields, keep: &[bool], out: &Path) -> CliResult<()> {
+    files::create_dir(out)?;
+    files::write_atomic(&out.join("fields.csv"), csv(fields, keep).as_bytes())?;
+    files::write_atomic(&out.join("fields.vti"), vti(fields, keep).as_bytes())
 }
 
 fn csv(f: &Fields, keep: &[bool]) -> String {

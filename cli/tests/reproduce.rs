@@ -208,6 +208,38 @@ fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
         "the report prints the new bulk μ {:.4}",
         mu(&after)
     );
+
+    // fields/NAME holds what the analysis used: with one replica marked not steady, the
+    // incline's fields come from the other replica alone (half the samples), and its kept
+    // cells are the cells the analysis kept (every block was re-derived before).
+    let samples_of = |dir: &Path| -> Vec<u64> {
+        read(&dir.join("fields/incline-19.5/fields.csv"))
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+            .collect()
+    };
+    let all_blocks = samples_of(&dir);
+    let mut acc = Accumulator::decode(&std::fs::read(&part).unwrap()).unwrap();
+    let one_block = acc.blocks[1].samples;
+    acc.blocks[1].steady = Some(false);
+    std::fs::write(&part, acc.encode()).unwrap();
+    ok(tiny(&dir, &["--analyse-only"]));
+    let steady_only = samples_of(&dir);
+    assert!(all_blocks.iter().all(|&n| n == steady_only[0] + one_block));
+    assert!(
+        steady_only.iter().all(|&n| n == acc.blocks[0].samples),
+        "{steady_only:?}"
+    );
+    // A case with a replica that is not steady keeps no cell (the analysis excludes it), and
+    // its fields.csv says so.
+    let fits: serde_json::Value = serde_json::from_str(&read(&dir.join("fits.json"))).unwrap();
+    assert_eq!(fits["cases"][0]["kept_cells"], 0);
+    let incline = read(&dir.join("fields/incline-19.5/fields.csv"));
+    assert!(incline
+        .lines()
+        .skip(1)
+        .all(|l| l.split(',').nth(3) == Some("0")));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

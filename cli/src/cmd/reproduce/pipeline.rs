@@ -172,11 +172,12 @@ fn analyse(
         Default::default()
     };
     let study = findings::analyse(plan.profile, &inputs, &paper)?;
-    for (case, run) in all.iter().zip(runs) {
-        crate::fields_out::write(
-            &run.acc,
-            &study.filters,
-            &plan.out.join("fields").join(&case.name),
+    // What the analysis used: the steady blocks' fields and the cells it kept.
+    for r in &study.results {
+        crate::fields_out::write_fields(
+            &r.fields,
+            &r.keep,
+            &plan.out.join("fields").join(&r.case.name),
         )?;
     }
     Ok((study, numerics_manifest))
