@@ -2,16 +2,8 @@
 //! checkpoint re-serialisation.
 
 mod common;
-use common::round_trip;
+use common::{round_trip, with_threads};
 use grains::{SceneSpec, World};
-
-fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
 
 /// The spec of the test box pile.
 fn box_spec(sets: &[(&str, &str)]) -> SceneSpec {

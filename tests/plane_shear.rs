@@ -4,16 +4,8 @@
 //! walls with a roughly linear mean velocity profile.
 
 mod common;
-use common::round_trip;
+use common::{round_trip, with_threads};
 use grains::{SceneSpec, World};
-
-fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
 
 fn shear_spec(sets: &[(&str, &str)]) -> SceneSpec {
     let mut spec = SceneSpec::builtin("plane-shear").unwrap();

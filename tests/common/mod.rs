@@ -29,3 +29,12 @@ pub fn round_trip(spec: &SceneSpec, w: &World) -> World {
     let ck = grains::Checkpoint::decode(&bytes).unwrap();
     World::restore(&ck).unwrap()
 }
+
+/// Runs `f` in a pool of `threads` worker threads.
+pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
