@@ -34,7 +34,7 @@ pub struct PlaneShearArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "0.168,0.5,1.68,5,16.8,50"
+        default_value = "0.168,0.5,1.68,5,16.8,50,70"
     )]
     speeds: Vec<f64>,
     /// Nominal strain of the transient before averaging.
