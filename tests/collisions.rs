@@ -1,12 +1,12 @@
 //! Binary collisions against the exact solution of the linear spring–dashpot law
-//! (reference.md §5): restitution and contact time, disk–disk and disk–wall.
+//! (the linear spring–dashpot law's exact solution): restitution and contact time, disk–disk and disk–wall.
 
 mod common;
 use common::*;
 
 use grains::validation::collision::{self, Collision};
 
-/// Exact contact time and restitution (reference.md §5.2; with the force clamped at zero, the
+/// Exact contact time and restitution (t_c = π/ω, e = exp(−β t_c); with the force clamped at zero, the
 /// contact ends at F_n = 0, §5.5) — written here independently of the engine's own formula.
 fn exact(spec: &grains::SceneSpec, m_eff: f64) -> (f64, f64) {
     let m = &spec.material;
@@ -82,8 +82,8 @@ fn disk_wall_restitution_and_contact_time_match_exact() {
     }
 }
 
-/// With the normal force cut at zero, e converges to the exact clamped value 0.9020 (reference.md
-/// §5.5) only at first order (the force has a kink where it is cut): ~2e-3 at t_c/50, ~3e-4 at t_c/200.
+/// With the normal force cut at zero, e converges to the exact clamped value 0.9020 (Schwager &
+/// Pöschel, Granular Matter 9, 465 (2007)) only at first order (the force has a kink where it is cut): ~2e-3 at t_c/50, ~3e-4 at t_c/200.
 #[test]
 fn clamped_normal_force_converges_to_the_schwager_poschel_restitution() {
     let mut errors = Vec::new();

@@ -1,4 +1,4 @@
-//! Continuum fields from accumulated sums (reference.md §6–7), each with a standard error from
+//! Continuum fields from accumulated sums (the coarse-graining of Goldhirsch, Granular Matter 12, 239 (2010) and Weinhart et al., Granular Matter 14, 289 (2012); ψ as in the paper), each with a standard error from
 //! the spread of the per-block estimates (replicas, or time blocks of one run).
 //!
 //! Conventions: stress compressive positive; P = tr σ / 2; τ = |deviator| =

@@ -1,5 +1,5 @@
 //! Head-on binary collisions (disk–disk and disk–wall) measured in the engine, and the exact
-//! restitution and contact time of the linear spring–dashpot law (reference.md §5.2).
+//! restitution and contact time of the linear spring–dashpot law (t_c = π/ω, e = exp(−β t_c) with ω² = k_n/m_eff − β²).
 
 use super::{floor, strip_world};
 use crate::error::EngineError;
