@@ -31,6 +31,17 @@ fn module_of(src: &Path, file: &Path) -> Module {
     parts
 }
 
+/// The names the engine's root re-exports (`engine/src/lib.rs`, `pub use`) and their modules
+/// (`the_root_reexports_are_listed` keeps this list whole).
+const ROOT_REEXPORTS: &[(&str, &str)] = &[
+    ("Checkpoint", "checkpoint"),
+    ("EngineError", "error"),
+    ("SceneKind", "scene"),
+    ("SceneSpec", "scene"),
+    ("World", "world"),
+    ("WorldState", "world"),
+];
+
 /// The module paths a source names: `crate::a::b::{c, d::e}` and `super::x`, resolved against
 /// `here`, cut to the longest prefix that is a module.
 fn references(text: &str, here: &Module, modules: &BTreeSet<Module>) -> BTreeSet<Module> {
@@ -43,10 +54,20 @@ fn references(text: &str, here: &Module, modules: &BTreeSet<Module>) -> BTreeSet
     // `super` of `scene/incline.rs` ([scene, incline]) and of `scene/mod.rs` ([scene]) alike.
     let parent: Module = here[..here.len().saturating_sub(1)].to_vec();
     let resolve = |path: Module| -> Option<Module> {
+        // A name the crate root re-exports (`crate::World`) stands for its module.
+        let path = match path
+            .first()
+            .and_then(|n| ROOT_REEXPORTS.iter().find(|r| r.0 == n))
+        {
+            Some((_, module)) => std::iter::once(module.to_string())
+                .chain(path[1..].iter().cloned())
+                .collect(),
+            None => path,
+        };
         (1..=path.len())
             .rev()
             .map(|k| path[..k].to_vec())
-            .find(|p| modules.contains(p))
+            .find(|p| modules.contains(p) && !p.is_empty())
     };
     let mut out = BTreeSet::new();
     for (root, base) in [("crate::", Vec::new()), ("super::", parent)] {
@@ -62,7 +83,7 @@ fn references(text: &str, here: &Module, modules: &BTreeSet<Module>) -> BTreeSet
                 .chain(head.split("::").filter(|s| !s.is_empty()).map(String::from))
                 .collect();
             let after = &rest[head.len()..];
-            if head.ends_with("::") && after.starts_with('{') {
+            if (head.is_empty() || head.ends_with("::")) && after.starts_with('{') {
                 let group = &after[1..after.find('}').unwrap_or(after.len())];
                 for item in group.split(',') {
                     let item = item.split_whitespace().next().unwrap_or("");
@@ -132,7 +153,11 @@ const ENGINE_LAYERS: &[&[&str]] = &[
 ];
 
 /// The study crate's top-level modules from the bottom up (it sits above the whole engine).
-const STUDY_LAYERS: &[&[&str]] = &[&["rheology"], &["ensemble_stats"], &["reproduce"]];
+const STUDY_LAYERS: &[&[&str]] = &[
+    &["rheology", "plane_shear"],
+    &["ensemble_stats"],
+    &["reproduce"],
+];
 
 /// Every edge between two top-level modules of the crate in `dir` (the root, `lib.rs`, names
 /// everything and is left out), after checking the whole graph has no circle.
@@ -218,6 +243,39 @@ fn the_study_imports_only_down_its_layers() {
     );
     let bad = layer_violations(&edges, STUDY_LAYERS);
     assert!(bad.is_empty(), "study layers: {bad:#?}");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("study/src");
+    for entry in std::fs::read_dir(&src).unwrap() {
+        let name = entry
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .replace(".rs", "");
+        let listed = STUDY_LAYERS.iter().any(|l| l.contains(&name.as_str()));
+        assert!(listed || name == "lib", "study/src/{name} is in no layer");
+    }
+}
+
+/// `ROOT_REEXPORTS` is what engine/src/lib.rs re-exports, so a path through the root is an
+/// edge to the module behind it.
+#[test]
+fn the_root_reexports_are_listed() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("engine/src/lib.rs");
+    let lib = std::fs::read_to_string(path).unwrap();
+    let mut found = Vec::new();
+    for line in lib.lines().filter_map(|l| l.strip_prefix("pub use ")) {
+        let line = line.trim_end_matches(';');
+        let (module, names) = line.split_once("::").unwrap();
+        for name in names.trim_matches(|c| c == '{' || c == '}').split(',') {
+            found.push((name.trim().to_string(), module.to_string()));
+        }
+    }
+    found.sort();
+    let mut listed: Vec<(String, String)> = ROOT_REEXPORTS
+        .iter()
+        .map(|(n, m)| (n.to_string(), m.to_string()))
+        .collect();
+    listed.sort();
+    assert_eq!(found, listed);
 }
 
 /// Source text of a crate outside its test modules, comments removed.
@@ -274,6 +332,21 @@ fn the_crate_boundary_holds() {
         );
     }
     assert!(dependencies("study").contains("grains"));
+    let study_allowed = [
+        "grains",
+        "serde",
+        "bincode",
+        "libm",
+        "levenberg-marquardt",
+        "nalgebra",
+    ];
+    for dep in dependencies("study") {
+        assert!(
+            study_allowed.contains(&dep.as_str()),
+            "study/Cargo.toml depends on {dep}: the study takes only {study_allowed:?} (no \
+             plotting, no CLI)"
+        );
+    }
     assert!(!dependencies("engine").contains("grains-study"));
     let forbidden = [
         "std::fs",
@@ -321,6 +394,10 @@ fn the_scanner_finds_a_planted_circle() {
     let b = references("fn f() { super::a::g() }\n", &m("b"), &modules);
     assert_eq!(a, [m("b")].into_iter().collect());
     assert_eq!(b, [m("a")].into_iter().collect());
+    // A group at the root and a name the root re-exports are edges too.
+    let with_world: BTreeSet<Module> = [m(""), m("a"), m("b"), m("world")].into_iter().collect();
+    let grouped = references("use crate::{b::Thing, World};\n", &m("a"), &with_world);
+    assert_eq!(grouped, [m("b"), m("world")].into_iter().collect());
     let in_test = references("#[cfg(test)]\nuse crate::b::X;\n", &m("a"), &modules);
     assert!(in_test.is_empty(), "test modules are not edges");
     let mut edges = BTreeMap::new();

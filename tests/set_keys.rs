@@ -81,3 +81,43 @@ fn bad_keys_and_values_are_named_with_what_they_take() {
         "a refused key set nothing"
     );
 }
+
+/// Every numeric key, set far out of any range (negative, huge, not a number), is refused by
+/// the validation with a message that names the key, and leaves the spec as it was.
+#[test]
+fn every_key_out_of_range_is_refused_naming_it() {
+    let bools_and_names = ["scheme", "dt_guard", "clamp_attractive"];
+    // Keys whose whole type is a valid value (any seed is a seed).
+    let any_value = ["seed", "base_seed"];
+    let mut lax = Vec::new();
+    for kind in SceneKind::ALL {
+        let spec = SceneSpec::builtin(kind.name()).unwrap();
+        for p in PARAMETERS {
+            if p.current(&spec).is_none() && p.key != "base_seed" {
+                continue;
+            }
+            if bools_and_names.contains(&p.key) || any_value.contains(&p.key) {
+                continue;
+            }
+            let mut refused = 0;
+            for bad in ["-1", "1e300", "NaN", "0"] {
+                let mut s = spec.clone();
+                if let Err(e) = s.set(p.key, bad) {
+                    let e = e.to_string();
+                    assert!(
+                        e.contains(p.key),
+                        "{}: --set {}={bad}: {e}",
+                        kind.name(),
+                        p.key
+                    );
+                    assert_eq!(s, spec, "a refused value set nothing");
+                    refused += 1;
+                }
+            }
+            if refused < 2 {
+                lax.push(format!("{}: {}", kind.name(), p.key));
+            }
+        }
+    }
+    assert!(lax.is_empty(), "keys that take absurd values: {lax:?}");
+}

@@ -50,7 +50,8 @@ enum Command {
     Audit(cmd::audit::AuditArgs),
     /// Bounded fuzz run of a decoder: checkpoint | accumulator | scene.
     Fuzz(cmd::fuzz::FuzzArgs),
-    /// Accuracy against cost, and stability limits of the timestep.
+    /// Studies: the engine's accuracy and stability, the friction calibration, the intruder
+    /// placement, numerics and ensemble comparisons, decorrelation times, plane shear.
     Study(cmd::study::StudyArgs),
     /// Fit mu(I) and phi(I) to the kept cells of fields files.
     Fit(cmd::fit::FitArgs),

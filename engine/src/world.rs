@@ -41,7 +41,7 @@ pub struct WorldState {
     pub wall: Option<WallState>,
 }
 
-/// Phases of a step, in the order `step_observed` reports their ends.
+/// Phases of a step, in the order `step_phased` reports their ends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
     /// The passes before and after the force computation (reported twice per step).
@@ -239,13 +239,13 @@ impl World {
     /// Advances one timestep. On a fault the state is left as it was found faulty; callers
     /// that must keep the last good state keep a copy (see the CLI's run loop).
     pub fn step(&mut self) -> Result<(), EngineError> {
-        self.step_observed(&mut |_| {})
+        self.step_phased(&mut |_| {})
     }
 
     /// `step()` that reports the end of each phase to `observe` (the CLI's bench takes wall
     /// clock readings there; nothing it does can reach the state).
     #[inline(always)]
-    pub fn step_observed(&mut self, observe: &mut impl FnMut(Phase)) -> Result<(), EngineError> {
+    pub fn step_phased(&mut self, observe: &mut impl FnMut(Phase)) -> Result<(), EngineError> {
         let n_mobile = self.particles.n_mobile;
         let dt = self.numerics.dt;
         let scheme = self.numerics.scheme;

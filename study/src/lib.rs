@@ -11,5 +11,6 @@
 //! accumulators, fields and scene specs.
 
 pub mod ensemble_stats;
+pub mod plane_shear;
 pub mod reproduce;
 pub mod rheology;

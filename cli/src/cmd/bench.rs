@@ -108,7 +108,7 @@ fn timed(scene: SceneKind, world: &mut World, plan: &BenchPlan) -> CliResult<()>
         last = now;
     };
     for _ in 0..plan.steps {
-        world.step_observed(&mut observe)?;
+        world.step_phased(&mut observe)?;
     }
     let total = start.elapsed().as_secs_f64();
     let n = world.particles().n_mobile as f64;

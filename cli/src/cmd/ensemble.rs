@@ -1,5 +1,5 @@
 //! `grains ensemble`: replicas of one scene, resumable and shardable (the driver is
-//! crate::ensemble).
+//! `runner::replicas`).
 
 use super::{load_spec, NumericsArg, ThreadsArg};
 use crate::args;

@@ -61,7 +61,8 @@ pub fn load_spec(
         SceneSpec::from_toml(&text).map_err(|e| CliError::BadInput(format!("{scene}: {e}")))?
     } else {
         return Err(CliError::BadInput(format!(
-            "invalid --scene = {scene}: allowed box | incline | intruder | silo or a TOML file"
+            "invalid --scene = {scene}: allowed {} or a TOML file",
+            SceneKind::names()
         )));
     };
     if let Some(p) = profile {

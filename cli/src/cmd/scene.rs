@@ -17,7 +17,7 @@ enum SceneAction {
     /// Print a scene's full TOML with every default filled in (with --keys: its `--set` keys,
     /// their values and what each takes).
     Show {
-        /// A built-in scene (box | incline | intruder | silo) or a scene TOML file.
+        /// A built-in scene (`grains scenes` lists them) or a scene TOML file.
         name: String,
         /// Override a scene parameter (repeatable), e.g. --set theta=18.
         #[arg(long = "set", value_name = "KEY=VALUE")]

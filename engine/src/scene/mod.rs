@@ -49,6 +49,12 @@ pub enum SceneKind {
 }
 
 impl SceneKind {
+    /// Every kind's name, as messages and help list them: `box | incline | …`.
+    pub fn names() -> String {
+        let names: Vec<&str> = SceneKind::ALL.iter().map(|k| k.name()).collect();
+        names.join(" | ")
+    }
+
     /// Every kind.
     pub const ALL: [SceneKind; 5] = [
         SceneKind::Box,
@@ -349,6 +355,13 @@ impl SceneSpec {
         }
         if !(nu.skin.is_finite() && nu.skin > 0.0 && nu.skin <= 1.0) {
             return Err(EngineError::input("skin", nu.skin, "0 < skin <= 1 (in d)"));
+        }
+        if !(nu.max_overlap > 0.0 && nu.max_overlap < 1.0) {
+            return Err(EngineError::input(
+                "max_overlap",
+                nu.max_overlap,
+                "0 < max_overlap < 1 (in d)",
+            ));
         }
         if nu.parallel_min_threads == 0 {
             return Err(EngineError::input(

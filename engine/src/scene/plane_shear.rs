@@ -34,7 +34,8 @@ const JITTER: f64 = 0.3;
 /// The largest wall speed accepted, in √(g d) (far above I = 1 at the default pressure).
 pub const MAX_SHEAR_SPEED: f64 = 1000.0;
 
-/// The plane-shear cell's parameters (the `[plane-shear]` table of a scene file).
+/// The plane-shear cell's parameters (the `[plane_shear]` table of a scene file; its kind is
+/// `plane-shear`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlaneShearGeometry {

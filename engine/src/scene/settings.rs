@@ -3,8 +3,10 @@
 //! the typed `Setting` (what Rust code sets: `spec.apply(Setting::Theta(14.5))`), the parsing
 //! of `--set` (`Setting::parse`), the key list that `grains scene show --keys` prints and the
 //! one in docs/scenes.md (`markdown_table`, checked against the file by a test). A value is
-//! checked against its type here and against its range by `SceneSpec::validate` after it is
-//! set, with the table's `allowed` text in the message.
+//! checked against its type here (a wrong type gets the table's `allowed` text) and against its
+//! range by `SceneSpec::validate` after it is set (a range that depends on other keys, such as
+//! the orifice's on the width, is said there with the numbers in force); a test sets every key
+//! out of its range and checks the message names the key.
 
 use super::{Geometry, SceneSpec};
 use crate::error::EngineError;
@@ -150,11 +152,11 @@ macro_rules! parameters {
 
 parameters! {
     /// Number of mobile grains.
-    N(u32) "n" "number of mobile grains, integer >= 1", |s| Some(&mut s.n);
+    N(u32) "n" "number of mobile grains, integer 1 <= n <= 10 000 000", |s| Some(&mut s.n);
     /// Seed of the preparation.
     Seed(u64) "seed" "integer >= 0", |s| Some(&mut s.seed);
     /// Absolute timestep (0: from `dt_over_tc`).
-    Dt(f64) "dt" "absolute timestep > 0 (0 = from dt_over_tc)", |s| Some(&mut s.numerics.dt);
+    Dt(f64) "dt" "absolute timestep >= 0 (0 = from dt_over_tc)", |s| Some(&mut s.numerics.dt);
     /// Timestep as a fraction of the collision time t_c.
     DtOverTc(f64) "dt_over_tc" "dt / t_c > 0", |s| Some(&mut s.numerics.dt_over_tc);
     /// Integration scheme.
@@ -208,7 +210,7 @@ parameters! {
         "incline/intruder: integer >= 0, the seed the bumpy base is drawn from (default: the scene's seed)",
         |s| s.geometry.incline_mut().map(|g| &mut g.base_seed);
     /// Intruder radius in d.
-    IntruderRadius(f64) "intruder_radius" "intruder: radius in d",
+    IntruderRadius(f64) "intruder_radius" "intruder: radius in d, 0.5 <= R <= (length - 4) / 2",
         |s| s.geometry.intruder_mut().map(|i| &mut i.radius);
     /// Height of the intruder's centre above y = 0, in d.
     IntruderHeight(f64) "intruder_height"
@@ -218,12 +220,12 @@ parameters! {
     IntruderX(f64) "intruder_x" "intruder: x of the centre, in d",
         |s| s.geometry.intruder_mut().map(|i| &mut i.x);
     /// Orifice width D_o in d.
-    Orifice(f64) "orifice" "silo: D_o in d, 6 < D_o < width",
+    Orifice(f64) "orifice" "silo: D_o in d, 6 < D_o < width - 2 cutoff (the base needs length on each side)",
         |s| s.geometry.silo_mut().map(|g| &mut g.orifice);
     /// Silo width in d.
-    Width(f64) "width" "silo: width in d", |s| s.geometry.silo_mut().map(|g| &mut g.width);
+    Width(f64) "width" "silo: width in d, 20 <= W <= 1e5", |s| s.geometry.silo_mut().map(|g| &mut g.width);
     /// Height at which discharged grains are reinserted, in d.
-    FillHeight(f64) "fill_height" "silo: fill height in d",
+    FillHeight(f64) "fill_height" "silo: fill height in d, 5 <= H <= 1e5",
         |s| s.geometry.silo_mut().map(|g| &mut g.fill_height);
     /// The plane-shear top wall's speed V in x, in sqrt(g d).
     ShearSpeed(f64) "shear_speed"

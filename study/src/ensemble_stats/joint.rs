@@ -2,8 +2,10 @@
 //! the verdict drawn from them: the cells' rule (every field has at least `MIN_AGREEING` of its
 //! region cells inside their 95 % bands, `equivalence`), the region means (one value per
 //! replica, Welch's t and F, all tests together by Holm's step-down, `region_means`), and the
-//! calibration by random splits of the pooled replicas (`splits`). The cells' rule is the
-//! licence; the other two say where it can be trusted.
+//! calibration by random splits of the pooled replicas (`splits`). The one verdict
+//! (`EnsembleComparison::verdict`): the cells' rule licenses, and a region test Holm keeps
+//! withdraws the licence (the observable itself differs, as the branched silo's pressure did);
+//! the splits calibrate the rule and are printed beside it, outside the verdict.
 
 use super::equivalence::{compare, equivalent, Ensemble, FieldComparison};
 use super::multiple_tests::JointTest;
@@ -12,6 +14,29 @@ use super::splits::{self, Calibration, SPLITS, SPLIT_SEED};
 use grains::cg::filters::rheology_region;
 use grains::cg::Accumulator;
 use grains::SceneSpec;
+
+/// The one verdict of a comparison: the cells' rule is the licence, and the region means may
+/// withdraw it (Holm keeps a region test: the observable itself differs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointVerdict {
+    /// The cells' rule holds and no region test differs (Holm).
+    Equivalent,
+    /// The cells' rule holds, but region tests differ for the comparison as a whole.
+    RegionDiffers,
+    /// The cells' rule fails.
+    CellsDiffer,
+}
+
+impl JointVerdict {
+    /// From the cells' rule and the number of region tests Holm rejects.
+    pub fn of(cells_pass: bool, region_rejected: usize) -> JointVerdict {
+        match (cells_pass, region_rejected) {
+            (false, _) => JointVerdict::CellsDiffer,
+            (true, 0) => JointVerdict::Equivalent,
+            (true, _) => JointVerdict::RegionDiffers,
+        }
+    }
+}
 
 /// Everything one comparison of two ensembles finds.
 pub struct EnsembleComparison {
@@ -106,6 +131,11 @@ impl EnsembleComparison {
         equivalent(&self.rows)
     }
 
+    /// The comparison's one verdict.
+    pub fn verdict(&self) -> JointVerdict {
+        JointVerdict::of(self.cells_pass(), self.joint.rejected.len())
+    }
+
     /// The region tests Holm rejects for the comparison as a whole ("field means|spread"),
     /// not any single test under the level: agreeing ensembles fail one of sixteen that way
     /// in about half the comparisons.
@@ -146,5 +176,18 @@ impl EnsembleComparison {
             .filter(|(r, p)| !r.passes() && !p.differs())
             .map(|(r, _)| r.name)
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::JointVerdict;
+
+    #[test]
+    fn the_cells_rule_licenses_and_a_region_difference_withdraws_the_licence() {
+        assert_eq!(JointVerdict::of(true, 0), JointVerdict::Equivalent);
+        assert_eq!(JointVerdict::of(true, 1), JointVerdict::RegionDiffers);
+        assert_eq!(JointVerdict::of(false, 0), JointVerdict::CellsDiffer);
+        assert_eq!(JointVerdict::of(false, 3), JointVerdict::CellsDiffer);
     }
 }

@@ -13,7 +13,7 @@ use crate::files;
 use grains::cg::{Accumulator, BlockKind};
 use grains::SceneSpec;
 use grains_study::ensemble_stats::equivalence::MIN_AGREEING;
-use grains_study::ensemble_stats::joint::{compare_ensembles, incomparable};
+use grains_study::ensemble_stats::joint::{compare_ensembles, incomparable, JointVerdict};
 use grains_study::ensemble_stats::multiple_tests::JointTest;
 use grains_study::ensemble_stats::region_means::{RegionComparison, REGION_LEVEL};
 use grains_study::ensemble_stats::splits::{self, SPLITS, SPLIT_LEVEL, SPLIT_SEED};
@@ -113,23 +113,24 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
             .as_bytes(),
     )?;
     report_region_means(&c.region, &c.joint, &c.tests, &a.out)?;
-    let cells_pass = c.cells_pass();
     let region_differs = c.region_differs();
     let untested = c.region_untested();
-    println!(
-        "equivalent: {} (every field needs at least {:.0}% of its cells inside their 95% bands: \
-         Welch's t for the means, F for the replicas' variances; BF, the Brown-Forsythe test, \
-         for comparison)",
-        if cells_pass { "yes" } else { "no" },
+    let rule = format!(
+        "every field needs at least {:.0}% of its cells inside their 95% bands: Welch's t for \
+         the means, F for the replicas' variances; BF, the Brown-Forsythe test, for comparison",
         MIN_AGREEING * 100.0
     );
-    if cells_pass && !region_differs.is_empty() {
-        println!(
-            "  the cells' rule passes, but the region tests {} differ for the comparison as a \
-             whole (Holm at {REGION_LEVEL}): the ensembles are not shown equivalent on the \
-             observable itself",
+    match c.verdict() {
+        JointVerdict::Equivalent => println!(
+            "equivalent: yes (the cells' rule holds: {rule}; no region test differs, Holm at \
+             {REGION_LEVEL})"
+        ),
+        JointVerdict::CellsDiffer => println!("equivalent: no (the cells' rule fails: {rule})"),
+        JointVerdict::RegionDiffers => println!(
+            "equivalent: no (the cells' rule holds, but the region tests {} differ for the \
+             comparison as a whole, Holm at {REGION_LEVEL}: the observable itself differs)",
             region_differs.join(", ")
-        );
+        ),
     }
     if !untested.is_empty() {
         println!(

@@ -18,16 +18,17 @@ use crate::figures::{
 use crate::files;
 use clap::Args;
 use grains::cg::averaging::{Averaging, AveragingPlan};
-use grains::cg::fields::{Fields, F};
+use grains::cg::fields::Fields;
 use grains::scene::{NumericsPreset, Setting};
 use grains::SceneSpec;
+use grains_study::plane_shear::bulk;
 use grains_study::rheology::{fit_mu_of_i, Point};
 use plotters::style::RGBColor;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct PlaneShearArgs {
-    /// Output directory (v{V}.csv per speed, plane-shear.csv, plane-shear-fit.json, charts).
+    /// Output directory (a row file per speed and settings, plane-shear.csv, plane-shear-fit.json, charts).
     #[arg(long)]
     out: PathBuf,
     /// Wall speeds V in √(g d) (default: I ≈ 1e-3 … 0.3 at P = 100 on the 19 d gap).
@@ -74,52 +75,25 @@ fn measure(spec: &SceneSpec, v: f64, a: &PlaneShearArgs) -> CliResult<[f64; 10]>
     avg.run(&mut world, steps)?;
     let density = spec.material.density;
     let fields = Fields::from_accumulator(&avg.acc, density);
-    let cells = fields.grid.cells();
-    let phi: Vec<f64> = (0..cells).map(|c| fields.get(c, F::Phi)).collect();
-    let top = phi.iter().cloned().fold(0.0, f64::max);
-    let occupied: Vec<usize> = (0..cells).filter(|&c| phi[c] > 0.5 * top).collect();
-    let (lo, hi) = match (occupied.first(), occupied.last()) {
-        (Some(&lo), Some(&hi)) if hi >= lo + 2 * TRIM => (lo + TRIM, hi - TRIM),
-        _ => {
-            return Err(CliError::BadInput(format!(
-                "V = {v}: no bulk 4 d clear of both walls"
-            )))
-        }
-    };
-    let mean = |f: F, err: bool| {
-        let s: f64 = (lo..=hi)
-            .map(|c| {
-                if err {
-                    fields.err(c, f)
-                } else {
-                    fields.get(c, f)
-                }
-            })
-            .sum();
-        s / (hi - lo + 1) as f64
-    };
-    let (sxy, syy, gd, phi) = (
-        mean(F::Sxy, false),
-        mean(F::Syy, false),
-        mean(F::GammaDot, false),
-        mean(F::Phi, false),
-    );
-    let (sxy_e, syy_e, gd_e, phi_e) = (
-        mean(F::Sxy, true),
-        mean(F::Syy, true),
-        mean(F::GammaDot, true),
-        mean(F::Phi, true),
-    );
-    let mu = -sxy / syy;
-    let mu_e = mu.abs() * (sxy_e / sxy).hypot(syy_e / syy);
-    let i = gd / (syy / density).sqrt();
-    let i_e = i * (gd_e / gd).hypot(0.5 * syy_e / syy);
+    let b =
+        bulk(&fields, density, TRIM).map_err(|e| CliError::BadInput(format!("V = {v}: {e}")))?;
     let pressure = spec
         .geometry
         .plane_shear()
         .map(|g| g.pressure)
         .unwrap_or(f64::NAN);
-    Ok([v, gd, i, i_e, mu, mu_e, phi, phi_e, syy, pressure])
+    Ok([
+        v,
+        b.gamma_dot,
+        b.inertial.0,
+        b.inertial.1,
+        b.mu.0,
+        b.mu.1,
+        b.phi.0,
+        b.phi.1,
+        b.sigma_yy,
+        pressure,
+    ])
 }
 
 fn row_text(r: &[f64; 10]) -> String {
@@ -144,7 +118,12 @@ pub fn run(a: &PlaneShearArgs) -> CliResult<()> {
     }
     let mut rows = Vec::new();
     for &v in &a.speeds {
-        let path = out.join(format!("v{v}.csv"));
+        // A finished speed is kept under the settings that made it (another settle, average,
+        // gap or shortest time is another run).
+        let path = out.join(format!(
+            "v{v}-settle{}-average{}-gap{}-min{}.csv",
+            a.settle_strain, a.average_strain, a.gap, a.min_time
+        ));
         let row = match read_row(&path) {
             Some(r) => r,
             None => {
