@@ -2,7 +2,7 @@
 //! fields while stepping with an observer of one's own, checkpoint and restore bit for bit, and
 //! print the coarse-grained velocity profile. Run: `cargo run --release --example library`.
 
-use grains::cg::averaging::{Averaging, AveragingPlan};
+use grains::cg::averaging::{Averaging, AveragingPlan, ATTACHMENT};
 use grains::cg::fields::{Fields, F};
 use grains::observe::{step_observed, Flow, Observer};
 use grains::scene::Setting;
@@ -55,22 +55,27 @@ fn main() -> Result<(), EngineError> {
     };
     let mut averaging = Averaging::new(&spec, &world, &plan)?;
     let mut fast = FastGrains {
-        limit: 10.0,
+        limit: 8.0,
         steps: 0,
     };
     let half = averaging.remaining_steps(&world) / 2;
     step_observed(&mut world, half, &mut [&mut averaging, &mut fast])?;
 
-    // A checkpoint holds everything the next step reads, the averaging included.
+    // A checkpoint holds everything the next step reads, the averaging included: both the
+    // world and its averaging come back from the bytes alone.
     let bytes = world
         .checkpoint(
             &spec,
             vec![Observer::<EngineError>::attachment(&averaging).unwrap()],
         )
         .encode();
-    let mut restored = World::restore(&Checkpoint::decode(&bytes)?)?;
+    let ck = Checkpoint::decode(&bytes)?;
+    let mut restored = World::restore(&ck)?;
+    let mut twin = Averaging::decode(
+        ck.attachment(ATTACHMENT)
+            .expect("the averaging rides along"),
+    )?;
     let rest = averaging.remaining_steps(&world);
-    let mut twin = averaging.clone();
     step_observed(&mut world, rest, &mut [&mut averaging, &mut fast])?;
     step_observed(&mut restored, rest, &mut [&mut twin])?;
     assert_eq!(
@@ -91,6 +96,7 @@ fn main() -> Result<(), EngineError> {
     // The coarse-grained profile: mean v_x and φ per row, errors from the time blocks.
     let fields = Fields::from_accumulator(&averaging.acc, spec.material.density);
     let grid = &fields.grid;
+    // The incline's grid is one column of bins across the layer (nx = 1).
     println!("  y/d     v_x (sqrt(g d))     phi");
     for row in 0..grid.ny {
         let cell = (row * grid.nx) as usize;
