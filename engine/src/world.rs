@@ -123,8 +123,9 @@ impl World {
         Ok(w)
     }
 
-    /// A world continuing exactly from a stored state.
-    pub fn from_state(config: WorldConfig, state: WorldState) -> Result<World, EngineError> {
+    /// A world continuing exactly from a stored state, unchecked: `World::restore` (a checkpoint)
+    /// and the branch of a replica validate the state against its spec first.
+    pub(crate) fn from_state(config: WorldConfig, state: WorldState) -> Result<World, EngineError> {
         if state.ref_pos.len() != state.particles.len() {
             return Err(EngineError::File(
                 "checkpoint state is inconsistent: reference positions do not match particles"
