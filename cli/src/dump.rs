@@ -25,6 +25,15 @@ pub enum DumpFormat {
 }
 
 impl DumpFormat {
+    /// The option's value naming this format (`--dump-format NAME`).
+    pub fn name(self) -> &'static str {
+        match self {
+            DumpFormat::Vtp => "vtp",
+            DumpFormat::Xyz => "xyz",
+            DumpFormat::Lammps => "lammps",
+        }
+    }
+
     fn extension(self) -> &'static str {
         match self {
             DumpFormat::Vtp => "vtp",
@@ -59,7 +68,8 @@ impl Dumper {
         if self.stride == 0 || !world.step_number().is_multiple_of(self.stride) {
             return Ok(());
         }
-        files::create_dir(&self.dir)?;
+        let (parent, name) = (self.dir.parent().unwrap_or(Path::new(".")), "dump");
+        files::create_subdir(parent, name)?;
         let text = match self.format {
             DumpFormat::Vtp => vtp(world),
             DumpFormat::Xyz => xyz(world),

@@ -241,3 +241,186 @@ pub fn parse_particles_csv(path: &Path, text: &str) -> CliResult<Vec<ParticleRow
     }
     Ok(rows)
 }
+
+/// Creates `parent/name`, a folder the program owns inside an output directory (dump/,
+/// frames/, replicas/), refusing one that is a link: nothing is written through a link
+/// planted there into a folder outside the output directory.
+pub fn create_subdir(parent: &Path, name: &str) -> CliResult<PathBuf> {
+    let dir = parent.join(name);
+    if let Ok(m) = std::fs::symlink_metadata(&dir) {
+        if m.file_type().is_symlink() {
+            return Err(CliError::BadInput(format!(
+                "{} is a link: refused (a run writes nothing through links); remove it",
+                dir.display()
+            )));
+        }
+    }
+    create_dir(&dir)?;
+    Ok(dir)
+}
+
+/// The name of this machine (as the kernel knows it; "unknown" if it cannot be read).
+fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .ok()
+        .map(|h| h.trim().to_string())
+        .filter(|h| !h.is_empty())
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The start time of process `pid` in clock ticks since boot (field 22 of /proc/PID/stat), if
+/// it runs: with the PID it names one process, even after its PID is reused.
+fn process_start(pid: u32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) may hold spaces and parentheses: fields after its last ')'.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    rest.split_whitespace().nth(19)?.parse().ok()
+}
+
+/// Who holds a writer lock: what its file says.
+#[derive(Clone, Debug, PartialEq)]
+struct Holder {
+    host: String,
+    pid: u32,
+    /// The process's start in ticks since boot (0: unknown).
+    start: u64,
+    /// Wall-clock start, seconds since the Unix epoch.
+    since: u64,
+}
+
+impl Holder {
+    fn me() -> Holder {
+        let pid = std::process::id();
+        Holder {
+            host: host_name(),
+            pid,
+            start: process_start(pid).unwrap_or(0),
+            since: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs()),
+        }
+    }
+
+    fn text(&self) -> String {
+        format!(
+            "host {}\npid {}\nprocess_start {}\nstarted_unix {}\n",
+            self.host, self.pid, self.start, self.since
+        )
+    }
+
+    fn parse(text: &str) -> Option<Holder> {
+        let field = |key: &str| {
+            text.lines()
+                .find_map(|l| l.strip_prefix(key)?.strip_prefix(' '))
+                .map(str::trim)
+        };
+        Some(Holder {
+            host: field("host")?.to_string(),
+            pid: field("pid")?.parse().ok()?,
+            start: field("process_start")?.parse().ok()?,
+            since: field("started_unix")?.parse().ok()?,
+        })
+    }
+
+    /// Whether the holder is known to have ended: a process of this host that no longer runs
+    /// (or whose PID now names a process started at another time).
+    fn is_dead_here(&self) -> bool {
+        self.host == host_name()
+            && match process_start(self.pid) {
+                None => !Path::new(&format!("/proc/{}", self.pid)).exists(),
+                Some(s) => self.start != 0 && s != self.start,
+            }
+    }
+}
+
+/// The one writer of an output folder (or of one ensemble shard in it): held while the
+/// command runs, released (its file removed) when dropped — at the end, on an error and on
+/// SIGINT/SIGTERM, which end a run by returning. A lock left by a killed process of this host
+/// is taken over; one of another host (a shared filesystem) is refused with how to clear it.
+#[derive(Debug)]
+pub struct WriterLock {
+    path: PathBuf,
+    text: String,
+}
+
+impl WriterLock {
+    /// Takes `dir/name` (creating `dir`), or refuses (exit 2) naming the holder.
+    pub fn take(dir: &Path, name: &str) -> CliResult<WriterLock> {
+        if dir.to_str().is_none() {
+            return Err(CliError::BadInput(format!(
+                "invalid --out = {}: allowed a UTF-8 path (manifests and printed commands name it)",
+                dir.display()
+            )));
+        }
+        create_dir(dir)?;
+        let path = dir.join(name);
+        let me = Holder::me();
+        let text = me.text();
+        for _ in 0..8 {
+            // Written whole under a temporary name, then linked to the lock's name: the link
+            // is atomic and fails if the name exists (also on NFS), so a reader never sees a
+            // half-written lock and two writers never both succeed.
+            let tmp = dir.join(format!(".{name}.{}{TEMPORARY}", me.pid));
+            std::fs::write(&tmp, &text).map_err(|e| io_failure(&tmp, e))?;
+            let linked = std::fs::hard_link(&tmp, &path);
+            let _ = std::fs::remove_file(&tmp);
+            match linked {
+                Ok(()) => return Ok(WriterLock { path, text }),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                Err(e) => return Err(io_failure(&path, e)),
+            }
+            let held = match std::fs::read_to_string(&path) {
+                Ok(t) => t,
+                // Released meanwhile: try again.
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(e) => return Err(io_failure(&path, e)),
+            };
+            let Some(holder) = Holder::parse(&held) else {
+                return Err(CliError::BadInput(format!(
+                    "{} is not a lock of this program: remove it if no run writes into {}",
+                    path.display(),
+                    dir.display()
+                )));
+            };
+            if holder.is_dead_here() {
+                // Its process ended without releasing it (killed): taken over.
+                remove_if_present(&path)?;
+                continue;
+            }
+            let what = if holder.host == me.host {
+                "this host".to_string()
+            } else {
+                format!(
+                    "host {} (another machine; if no run of it writes here any more, remove {})",
+                    holder.host,
+                    path.display()
+                )
+            };
+            return Err(CliError::BadInput(format!(
+                "{} is being written by PID {} on {what}, started at {} (Unix seconds): \
+                 one writer per output folder; wait for it, or use another --out",
+                dir.display(),
+                holder.pid,
+                holder.since
+            )));
+        }
+        Err(CliError::Failure(format!(
+            "{}: could not take the lock (others kept taking it)",
+            path.display()
+        )))
+    }
+}
+
+impl Drop for WriterLock {
+    fn drop(&mut self) {
+        // Only our own lock: a lock taken over by another writer is theirs.
+        if std::fs::read_to_string(&self.path).is_ok_and(|t| t == self.text) {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// The writer lock of a run's output folder.
+pub const LOCK: &str = "grains.lock";

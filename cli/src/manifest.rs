@@ -43,6 +43,15 @@ pub fn provenance_line() -> String {
     )
 }
 
+/// The command line, each argument as text (bytes that are not UTF-8 shown as U+FFFD: an
+/// argument need not be UTF-8, and reading it must not end the run).
+pub fn command_line() -> String {
+    std::env::args_os()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Scene statistics of the current state plus the run's bookkeeping.
 pub fn run_manifest(
     spec: &SceneSpec,
@@ -57,7 +66,7 @@ pub fn run_manifest(
     let time_run = steps_run as f64 * world.dt();
     let discharged = world.discharged() - start_discharged;
     let mut m = json!({
-        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "command": command_line(),
         "status": status,
         "scene": spec.kind().name(),
         "spec": serde_json::to_value(spec).expect("spec serialises"),

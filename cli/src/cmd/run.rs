@@ -63,6 +63,10 @@ pub struct RunArgs {
     pub duration: Duration,
     #[command(flatten)]
     pub output: OutputArgs,
+    /// Remove a previous run's outputs in --out (state.ckpt, manifest.json, cg.acc,
+    /// series.csv, dump/, frames/) before starting; without it such a folder is refused.
+    #[arg(long)]
+    pub overwrite: bool,
     #[command(flatten)]
     pub threads: ThreadsArg,
     #[command(flatten)]
@@ -239,6 +243,149 @@ fn steady_reference(
     }
 }
 
+/// What a run writes besides its state, carried in its checkpoints (the steps between series
+/// rows, frames and dumps; the frames' scale, the dump format): a resumed run writes the same
+/// files as the uninterrupted one, and giving it other settings is refused, naming them.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OutputSettings {
+    pub series_stride: u64,
+    pub frame_stride: u64,
+    pub frame_speed_max: Option<f64>,
+    pub dump_stride: u64,
+    pub dump_format: Option<String>,
+}
+
+/// The checkpoint attachment of `OutputSettings` (JSON).
+pub const OUTPUT_SETTINGS: &str = "grains-cli.outputs";
+
+impl OutputSettings {
+    fn of(output: &OutputArgs, dt: f64) -> CliResult<OutputSettings> {
+        Ok(OutputSettings {
+            series_stride: series_stride(output.series_every, dt, "--series-every")?,
+            frame_stride: series_stride(output.frames, dt, "--frames")?,
+            frame_speed_max: output.frame_speed_max,
+            dump_stride: series_stride(output.dump, dt, "--dump")?,
+            dump_format: output.dump.map(|_| output.dump_format.name().to_string()),
+        })
+    }
+
+    fn any(&self) -> bool {
+        self.series_stride > 0 || self.frame_stride > 0 || self.dump_stride > 0
+    }
+
+    /// The stored settings a resumed run's options must match: those not given are taken from
+    /// the checkpoint; one given otherwise is refused, naming both.
+    fn continue_with(stored: &OutputSettings, output: &mut OutputArgs, dt: f64) -> CliResult<()> {
+        let given = OutputSettings::of(output, dt)?;
+        let time = |stride: u64| stride as f64 * dt;
+        let refuse = |flag: &str, given: String, stored: String| {
+            CliError::BadInput(format!(
+                "{flag} {given} differs from the checkpoint's run ({stored}): resume with                  its settings (as the interrupted run printed), or start a new run"
+            ))
+        };
+        let strides = [
+            ("--series-every", given.series_stride, stored.series_stride),
+            ("--frames", given.frame_stride, stored.frame_stride),
+            ("--dump", given.dump_stride, stored.dump_stride),
+        ];
+        for (flag, g, s) in strides {
+            if g != 0 && g != s {
+                let had = if s == 0 {
+                    format!("no {flag}")
+                } else {
+                    format!("{flag} {:?}, every {s} steps", time(s))
+                };
+                return Err(refuse(flag, format!("{:?} (every {g} steps)", time(g)), had));
+            }
+        }
+        if given.frame_speed_max.is_some() && given.frame_speed_max != stored.frame_speed_max {
+            return Err(refuse(
+                "--frame-speed-max",
+                format!("{:?}", given.frame_speed_max.unwrap_or(0.0)),
+                format!("--frame-speed-max {:?}", stored.frame_speed_max),
+            ));
+        }
+        if given.dump_stride != 0 && given.dump_format != stored.dump_format {
+            return Err(refuse(
+                "--dump-format",
+                output.dump_format.name().into(),
+                format!("--dump-format {}", stored.dump_format.as_deref().unwrap_or("none")),
+            ));
+        }
+        if stored.series_stride > 0 {
+            output.series_every = Some(time(stored.series_stride));
+        }
+        if stored.frame_stride > 0 {
+            output.frames = Some(time(stored.frame_stride));
+            output.frame_speed_max = stored.frame_speed_max;
+        }
+        if stored.dump_stride > 0 {
+            output.dump = Some(time(stored.dump_stride));
+            output.dump_format = match stored.dump_format.as_deref() {
+                Some("xyz") => dump::DumpFormat::Xyz,
+                Some("lammps") => dump::DumpFormat::Lammps,
+                _ => dump::DumpFormat::Vtp,
+            };
+        }
+        Ok(())
+    }
+}
+
+/// Carries the run's `OutputSettings` in its checkpoints.
+struct SettingsAttachment(Vec<u8>);
+
+impl grains::observe::Observer<CliError> for SettingsAttachment {
+    fn after_step(&mut self, _world: &World) -> CliResult<runner::observers::Flow> {
+        Ok(runner::observers::Flow::Continue)
+    }
+
+    fn attachment(&self) -> Option<(String, Vec<u8>)> {
+        Some((OUTPUT_SETTINGS.to_string(), self.0.clone()))
+    }
+}
+
+impl runner::observers::Output for SettingsAttachment {}
+
+/// What a run leaves in its folder: a new run into a folder holding them would mix its files
+/// with the old ones.
+const RUN_OUTPUTS: [&str; 6] = [
+    "state.ckpt",
+    "manifest.json",
+    "cg.acc",
+    "series.csv",
+    "dump",
+    "frames",
+];
+
+/// Refuses a folder holding a previous run's outputs, or (with `--overwrite`) removes them.
+fn clear_previous(out: &std::path::Path, overwrite: bool) -> CliResult<()> {
+    let present: Vec<&str> = RUN_OUTPUTS
+        .into_iter()
+        .filter(|name| std::fs::symlink_metadata(out.join(name)).is_ok())
+        .collect();
+    if present.is_empty() {
+        return Ok(());
+    }
+    if !overwrite {
+        return Err(CliError::BadInput(format!(
+            "{} holds a previous run's outputs ({}): use another --out, add --overwrite to              remove them, or continue it with `grains resume`",
+            out.display(),
+            present.join(", ")
+        )));
+    }
+    for name in present {
+        let path = out.join(name);
+        let is_dir = std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir());
+        let removed = if is_dir {
+            std::fs::remove_dir_all(&path)
+        } else {
+            std::fs::remove_file(&path)
+        };
+        removed.map_err(|e| crate::error::io_failure(&path, e))?;
+    }
+    Ok(())
+}
+
 /// Steps between records of an `--every`-style option (0 = none).
 pub fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> {
     match every {
@@ -251,8 +398,10 @@ pub fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> 
 }
 
 /// The shared tail of `run` and `resume`: how many steps (the given duration, or to the end of
-/// averaging), the step loop with its files, and the `digest` line.
-pub fn execute(
+/// averaging), the step loop with its files, and the `digest` line. `lock`: the output
+/// folder's, held until the run ends.
+#[allow(clippy::too_many_arguments)]
+fn execute(
     spec: &SceneSpec,
     mut world: World,
     averaging: Option<Averaging>,
@@ -260,7 +409,9 @@ pub fn execute(
     reference_restored: Option<Reference>,
     duration: &Duration,
     output: OutputArgs,
+    lock: files::WriterLock,
 ) -> CliResult<()> {
+    let settings = OutputSettings::of(&output, world.dt())?;
     let steps = match (
         &averaging,
         duration.steps.is_none() && duration.time.is_none(),
@@ -291,13 +442,21 @@ pub fn execute(
         out: output.out,
         checkpoint_every: output.checkpoint_every,
     };
-    runner::run(spec, &mut world, &plan, averaging)?;
+    let mut attach = SettingsAttachment(serde_json::to_vec(&settings).expect("json"));
+    let mut extra: Vec<&mut dyn runner::observers::Output> = Vec::new();
+    if settings.any() {
+        extra.push(&mut attach);
+    }
+    runner::drive(spec, &mut world, &plan, averaging, &mut extra)?;
+    drop(lock);
     println!("digest {}", world.digest());
     Ok(())
 }
 
 pub fn run(a: RunArgs) -> CliResult<()> {
     let spec = load_spec(&a.scene, a.numerics.numerics.as_deref(), &a.set, a.seed)?;
+    let lock = files::WriterLock::take(&a.output.out, files::LOCK)?;
+    clear_previous(&a.output.out, a.overwrite)?;
     let (spec, world) = match &a.init {
         Some(path) => {
             let text = std::fs::read_to_string(path)
@@ -324,10 +483,11 @@ pub fn run(a: RunArgs) -> CliResult<()> {
         Some(p) => Some(Averaging::new(&spec, &world, &p)?),
         None => None,
     };
-    execute(&spec, world, averaging, None, None, &a.duration, a.output)
+    execute(&spec, world, averaging, None, None, &a.duration, a.output, lock)
 }
 
-pub fn resume(a: ResumeArgs) -> CliResult<()> {
+pub fn resume(mut a: ResumeArgs) -> CliResult<()> {
+    let lock = files::WriterLock::take(&a.output.out, files::LOCK)?;
     let ck = files::read_checkpoint(&a.checkpoint)?;
     let world = World::restore(&ck)?;
     let averaging = match (ck.attachment(ATTACHMENT), a.output.averaging.plan()) {
@@ -345,10 +505,32 @@ pub fn resume(a: ResumeArgs) -> CliResult<()> {
         .attachment(grains::cg::steady::ATTACHMENT)
         .map(SteadyDetector::decode)
         .transpose()?;
+    if let (Some(d), Some(c)) = (&restored, a.output.steady.criterion()) {
+        if !d.follows(&c, world.dt()) {
+            return Err(CliError::BadInput(format!(
+                "--steady-window {:?} --steady-windows {} --steady-tolerance {:?} differ from                  the checkpoint's steady detector (--steady-window {:?} --steady-windows {}                  --steady-tolerance {:?}): resume with its settings to continue its windows",
+                c.window,
+                c.windows,
+                c.tolerance,
+                d.window_steps as f64 * world.dt(),
+                d.windows,
+                d.tolerance
+            )));
+        }
+    }
     let reference = ck
         .attachment(grains::cg::bracket::ATTACHMENT)
         .map(Reference::decode)
         .transpose()?;
+    if let Some(bytes) = ck.attachment(OUTPUT_SETTINGS) {
+        let stored: OutputSettings = serde_json::from_slice(bytes).map_err(|e| {
+            CliError::BadInput(format!(
+                "{}: its output settings cannot be read ({e})",
+                a.checkpoint.display()
+            ))
+        })?;
+        OutputSettings::continue_with(&stored, &mut a.output, world.dt())?;
+    }
     execute(
         &ck.spec,
         world,
@@ -357,5 +539,6 @@ pub fn resume(a: ResumeArgs) -> CliResult<()> {
         reference,
         &a.duration,
         a.output,
+        lock,
     )
 }

@@ -252,7 +252,7 @@ pub fn drive(
             flush(&observers)?;
             let resume = observers
                 .iter()
-                .map(|o| o.resume_flag())
+                .map(|o| o.resume_flag(world.dt()))
                 .collect::<String>();
             return Err(ctx.interrupted(signal, world, last_good.1.clone(), done, &resume)?);
         }
@@ -334,9 +334,10 @@ impl Context<'_> {
         let how = match &self.plan.rerun_hint {
             Some(h) => h.clone(),
             None => format!(
-                "continue with `grains resume {} --steps {}{resume_flag} --out DIR`",
+                "continue with `grains resume {} --steps {}{resume_flag} --out {}`",
                 self.ckpt.display(),
                 self.plan.steps - done,
+                self.plan.out.display(),
             ),
         };
         Ok(CliError::Interrupted {

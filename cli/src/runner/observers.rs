@@ -31,9 +31,10 @@ pub trait Output: Observer<CliError> {
     fn outcome(&self, _checkpoint: &Path) -> CliResult<()> {
         Ok(())
     }
-    /// Added to the command that continues an interrupted run (`--until-steady`).
-    fn resume_flag(&self) -> &'static str {
-        ""
+    /// Added to the command that continues an interrupted run: the options that make the
+    /// continuation the uninterrupted run's (`--until-steady` with its windows, the strides).
+    fn resume_flag(&self, _dt: f64) -> String {
+        String::new()
     }
 }
 
@@ -231,8 +232,21 @@ impl Output for SteadyWatch {
         }
     }
 
-    fn resume_flag(&self) -> &'static str {
-        " --until-steady"
+    fn resume_flag(&self, dt: f64) -> String {
+        let w = &self.detector;
+        let mut flags = format!(
+            " --until-steady --steady-window {:?} --steady-windows {} --steady-tolerance {:?}",
+            w.window_steps as f64 * dt,
+            w.windows,
+            w.tolerance
+        );
+        if let Some(r) = &self.reference {
+            flags += &format!(
+                " --steady-reference {:?} --steady-reference-error {:?}",
+                r.speed, r.error
+            );
+        }
+        flags
     }
 }
 
@@ -266,7 +280,9 @@ fn series_row(world: &World) -> String {
     )
 }
 
-/// DIR/series.csv: one row every `stride` steps, the starting state first.
+/// DIR/series.csv: one row every `stride` steps, the starting state first. A resumed run
+/// continues the series already in DIR (its rows up to the resumed step), so the file is the
+/// uninterrupted run's.
 pub struct Series {
     stride: u64,
     text: String,
@@ -275,13 +291,36 @@ pub struct Series {
 
 impl Series {
     pub fn new(out: &Path, stride: u64, world: &World) -> Series {
-        let text = format!("{SERIES_HEADER}\n{}", series_row(world));
-        Series {
-            stride,
-            text,
-            path: out.join("series.csv"),
-        }
+        let path = out.join("series.csv");
+        let text = earlier_rows(&path, world.step_number())
+            .unwrap_or_else(|| format!("{SERIES_HEADER}\n{}", series_row(world)));
+        Series { stride, text, path }
     }
+}
+
+/// The header and rows up to `step` of the series at `path`, if it has a row at or before
+/// `step` (a run resumed at `step` continues it).
+fn earlier_rows(path: &Path, step: u64) -> Option<String> {
+    if step == 0 {
+        return None;
+    }
+    let old = std::fs::read_to_string(path).ok()?;
+    let mut lines = old.lines();
+    if lines.next()? != SERIES_HEADER {
+        return None;
+    }
+    let mut text = format!("{SERIES_HEADER}\n");
+    let mut kept = 0;
+    for line in lines {
+        let row_step: u64 = line.split(',').next()?.parse().ok()?;
+        if row_step > step {
+            break;
+        }
+        text.push_str(line);
+        text.push('\n');
+        kept += 1;
+    }
+    (kept > 0).then_some(text)
 }
 
 impl Observer<CliError> for Series {
@@ -296,6 +335,10 @@ impl Observer<CliError> for Series {
 impl Output for Series {
     fn flush(&self) -> CliResult<()> {
         files::write_atomic(&self.path, self.text.as_bytes())
+    }
+
+    fn resume_flag(&self, dt: f64) -> String {
+        format!(" --series-every {:?}", self.stride as f64 * dt)
     }
 }
 
@@ -316,7 +359,15 @@ impl Observer<CliError> for Frames<'_> {
     }
 }
 
-impl Output for Frames<'_> {}
+impl Output for Frames<'_> {
+    fn resume_flag(&self, dt: f64) -> String {
+        let mut flags = format!(" --frames {:?}", self.stride as f64 * dt);
+        if let Some(s) = self.speed_max {
+            flags += &format!(" --frame-speed-max {s:?}");
+        }
+        flags
+    }
+}
 
 /// The per-particle dump series (`--dump`).
 pub struct Dump<'a>(pub &'a Dumper);
@@ -328,7 +379,15 @@ impl Observer<CliError> for Dump<'_> {
     }
 }
 
-impl Output for Dump<'_> {}
+impl Output for Dump<'_> {
+    fn resume_flag(&self, dt: f64) -> String {
+        format!(
+            " --dump {:?} --dump-format {}",
+            self.0.stride as f64 * dt,
+            self.0.format.name()
+        )
+    }
+}
 
 /// One animation frame: the snapshot figure of the current state, named by its step so that
 /// a resumed run continues the numbering, drawn in the series' view (DIR/frames/view.json,
@@ -340,8 +399,7 @@ fn write_frame(
     speed_max: Option<f64>,
 ) -> CliResult<()> {
     use crate::figures::snapshot::{Snapshot, View};
-    let frames = dir.join("frames");
-    files::create_dir(&frames)?;
+    let frames = files::create_subdir(dir, "frames")?;
     let view_path = frames.join("view.json");
     let kept: Option<View> = std::fs::read(&view_path)
         .ok()

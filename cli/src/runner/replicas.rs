@@ -191,8 +191,13 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
             "invalid --replicas = 0: allowed an integer >= 1".into(),
         ));
     }
-    let dir = plan.out.join("replicas");
-    files::create_dir(&dir)?;
+    // One writer per shard: a second invocation of this shard is refused before it touches
+    // anything (its settings check, the stale files below are the holder's to clear).
+    let _lock = files::WriterLock::take(
+        &plan.out,
+        &format!("shard-{}-of-{}.lock", plan.shard.index, plan.shard.count),
+    )?;
+    let dir = files::create_subdir(&plan.out, "replicas")?;
     let identity = replica_header(
         &plan.spec,
         plan.replicas,
@@ -201,11 +206,12 @@ pub fn run(plan: &EnsemblePlan) -> CliResult<()> {
     )?;
     let digest = identity.spec_digest.clone();
     let range = plan.shard.replicas(plan.replicas);
-    // Only this shard's replicas: shards sharing the folder never touch each other's files.
+    check_identity(&dir, &range, &identity, plan.stale)?;
+    // Only this shard's replicas: shards sharing the folder never touch each other's files;
+    // and only by the shard's lock holder, after the settings check.
     files::remove_stale_temporaries(&dir, |name| {
         replica_index(name).is_some_and(|k| range.contains(&k))
     })?;
-    check_identity(&dir, &range, &identity, plan.stale)?;
     if range.is_empty() {
         // More shards than replicas: this one has nothing to run and no part to write.
         eprintln!(
@@ -370,7 +376,7 @@ fn report_shard(
     let paper_replicas = grains_study::reproduce::plan::paper_replicas(plan.spec.kind())
         .map_or(f64::NAN, |r| r as f64);
     let manifest = serde_json::json!({
-        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "command": crate::manifest::command_line(),
         "scene": plan.spec.kind().name(),
         "spec": serde_json::to_value(&plan.spec).expect("spec serialises"),
         "ensemble_seed": plan.spec.seed,
@@ -623,7 +629,7 @@ pub fn merge(parts: &[PathBuf], out: &Path, allow_missing: bool) -> CliResult<()
         })
         .collect();
     let manifest = serde_json::json!({
-        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "command": crate::manifest::command_line(),
         "merged": out.file_name().map(|n| n.to_string_lossy().to_string()),
         "accumulator_blake3": blake3::hash(&merged.encode()).to_hex().to_string(),
         "parts": parts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),

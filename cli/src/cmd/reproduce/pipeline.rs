@@ -40,6 +40,11 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         return make_steady(plan, &steady_dir);
     }
     let shard = shard_of(plan)?;
+    // The stored verdicts are read (and refused if unusable) before hours of runs, not after.
+    let stored = match &plan.check {
+        Some(path) => Some(load_check(path, plan.profile)?),
+        None => None,
+    };
     if plan.from_rest && plan.profile == Profile::Quick {
         return Err(CliError::BadInput(
             "invalid --from-rest with --profile quick: the quick profile is one run per case \
@@ -57,7 +62,13 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     if plan.plan_only {
         return Ok(());
     }
-    files::create_dir(&plan.out)?;
+    // One writer per reproduction folder, or per shard of it (shards on other hosts share it);
+    // its cases' folders are its own.
+    let lock_name = match &plan.shard {
+        Some(_) => format!("reproduce-shard-{}-of-{}.lock", shard.index, shard.count),
+        None => files::LOCK.to_string(),
+    };
+    let _lock = files::WriterLock::take(&plan.out, &lock_name)?;
     let start = Instant::now();
     let runs = run_cases(plan, &all, shard, &steady_dir)?;
     let run_seconds = start.elapsed().as_secs_f64();
@@ -65,7 +76,18 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         return Ok(());
     };
     let (study, numerics_manifest) = analyse(plan, &all, &runs)?;
-    report(plan, &runs, study, &numerics_manifest, run_seconds)
+    if let Some(signal) = crate::interrupt::received() {
+        // A signal during the analysis: the runs are kept; the report is not written.
+        return Err(CliError::Interrupted {
+            signal,
+            message: format!(
+                "interrupted by {} during the analysis: every run is kept in {}; rerun the                  same command to analyse and report",
+                crate::interrupt::name(signal),
+                plan.out.display()
+            ),
+        });
+    }
+    report(plan, &runs, study, &numerics_manifest, run_seconds, stored)
 }
 
 /// `--make-steady`: the quick profile's steady checkpoints (those of the cases `--only` names).
@@ -190,6 +212,7 @@ fn report(
     findings: Findings,
     numerics_manifest: &paper_numerics::Manifest,
     run_seconds: f64,
+    stored: Option<StoredVerdicts>,
 ) -> CliResult<()> {
     let Findings {
         filters: opts,
@@ -231,38 +254,64 @@ fn report(
         println!("{:<18} {:<14} {}", c.id, c.verdict.word(), c.evidence);
     }
     println!("report {}", plan.out.join("report.md").display());
-    match &plan.check {
-        Some(expected) => check_verdicts(&verdicts, expected),
+    match &stored {
+        Some(s) => check_verdicts(&verdicts, s),
         None => Ok(()),
     }
+}
+
+/// A stored fits.json's verdicts (`--check`): (claim id, verdict) pairs and the file's path.
+struct StoredVerdicts {
+    path: PathBuf,
+    claims: Vec<(String, String)>,
+}
+
+/// Reads `--check`'s fits.json, refusing (exit 2) a missing or unreadable file, one of another
+/// profile, and one with no verdicts (a check of nothing passes nothing).
+fn load_check(path: &std::path::Path, profile: Profile) -> CliResult<StoredVerdicts> {
+    let bad = |m: String| CliError::BadInput(format!("--check {}: {m}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let stored: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not a fits.json ({e})")))?;
+    let Some(list) = stored["claims"].as_array() else {
+        return Err(bad("no \"claims\" list (not a fits.json)".into()));
+    };
+    match stored["profile"].as_str() {
+        Some(p) if p == profile.name() => {}
+        Some(p) => {
+            return Err(bad(format!(
+                "its verdicts are of profile {p}, this run is of profile {}",
+                profile.name()
+            )))
+        }
+        None => return Err(bad("no \"profile\" (not a fits.json)".into())),
+    }
+    if list.is_empty() {
+        return Err(bad("no stored verdicts (an empty \"claims\" list)".into()));
+    }
+    let claims = list
+        .iter()
+        .enumerate()
+        .map(|(k, c)| match (c["id"].as_str(), c["verdict"].as_str()) {
+            (Some(id), Some(v)) if !id.is_empty() => Ok((id.to_string(), v.to_string())),
+            _ => Err(bad(format!("claim {k} has no \"id\" and \"verdict\""))),
+        })
+        .collect::<CliResult<_>>()?;
+    Ok(StoredVerdicts {
+        path: path.to_path_buf(),
+        claims,
+    })
 }
 
 /// Compares the verdicts with a stored fits.json: every claim there must have the same verdict
 /// here (claims new in this build are listed but do not fail the check).
 fn check_verdicts(
     verdicts: &[grains_study::reproduce::claims::Claim],
-    expected: &std::path::Path,
+    stored: &StoredVerdicts,
 ) -> CliResult<()> {
-    let text = std::fs::read_to_string(expected)
-        .map_err(|e| CliError::BadInput(format!("--check {}: {e}", expected.display())))?;
-    let stored: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-        CliError::BadInput(format!(
-            "--check {}: not a fits.json ({e})",
-            expected.display()
-        ))
-    })?;
-    let Some(claims) = stored["claims"].as_array() else {
-        return Err(CliError::BadInput(format!(
-            "--check {}: no \"claims\" list (not a fits.json)",
-            expected.display()
-        )));
-    };
+    let (claims, expected) = (&stored.claims, &stored.path);
     let mut changed = Vec::new();
-    for c in claims {
-        let (id, was) = (
-            c["id"].as_str().unwrap_or(""),
-            c["verdict"].as_str().unwrap_or(""),
-        );
+    for (id, was) in claims {
         match verdicts.iter().find(|v| v.id == id) {
             Some(v) if v.verdict.word() == was => {}
             Some(v) => changed.push(format!("{id}: {was} -> {}", v.verdict.word())),

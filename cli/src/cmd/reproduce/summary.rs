@@ -112,7 +112,7 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
     files::write_atomic(&s.out.join("fits.json"), text.as_bytes())?;
 
     let manifest = json!({
-        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "command": crate::manifest::command_line(),
         "profile": s.profile.name(),
         "provenance": crate::manifest::provenance(),
         "threads": rayon::current_num_threads(),
@@ -402,7 +402,7 @@ fn figures_and_command(s: &Summary, b: &mut Vec<Block>) {
     b.push(Block::Heading("Reproducing this report".into()));
     b.push(Block::Code(format!(
         "{}\n# fields per case: fields/NAME/fields.csv and fields.vti; runs: cases/NAME/",
-        std::env::args().collect::<Vec<_>>().join(" ")
+        crate::manifest::command_line()
     )));
 }
 
