@@ -110,6 +110,17 @@ pub fn create_dir(dir: &Path) -> CliResult<()> {
     std::fs::create_dir_all(dir).map_err(|e| io_failure(dir, e))
 }
 
+/// An output file's path (`--out FILE`): a directory there is bad input (exit 2).
+pub fn file_out(path: &Path) -> CliResult<()> {
+    if path.is_dir() {
+        return Err(CliError::BadInput(format!(
+            "invalid --out = {}: it is a directory, allowed a file name",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 /// An accumulator part, refused as bad input (naming the file) if unreadable or not one.
 pub fn read_accumulator(path: &Path) -> CliResult<grains::cg::Accumulator> {
     let bytes =
@@ -175,6 +186,8 @@ pub fn parse_particles_csv(path: &Path, text: &str) -> CliResult<Vec<ParticleRow
             })
             .collect()
     };
+    // A byte-order mark (spreadsheets write one) is not part of the first column's name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text.lines().enumerate();
     let header = match lines.next() {
         Some((_, h)) => split(h),
@@ -221,7 +234,12 @@ pub fn parse_particles_csv(path: &Path, text: &str) -> CliResult<Vec<ParticleRow
         };
         let id = field(0)
             .parse::<u32>()
-            .map_err(|_| bad(line, format!("id = `{}` is not an integer >= 0", field(0))))?;
+            .map_err(|_| {
+                bad(
+                    line,
+                    format!("id = `{}` is not an integer in 0..={}", field(0), u32::MAX),
+                )
+            })?;
         let fixed = match field(7) {
             "0" => false,
             "1" => true,

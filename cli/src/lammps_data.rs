@@ -48,7 +48,19 @@ pub fn parse(
         x_box,
         atoms,
         velocities,
+        types,
     } = read_sections(path, text, fixed_types, density)?;
+    if let Some(t) = fixed_types.iter().find(|t| !types.contains(t)) {
+        return Err(CliError::BadInput(format!(
+            "invalid --init-fixed-type = {t}: {} has no atom of type {t} (its types: {})",
+            path.display(),
+            types
+                .iter()
+                .map(u32::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
     check_box_and_count(path, count, x_box, atoms.len(), period)?;
     attach_velocities(path, atoms, velocities)
 }
@@ -81,7 +93,7 @@ impl DataLine<'_> {
 
     fn id(&self, s: &str) -> CliResult<u32> {
         s.parse::<u32>()
-            .map_err(|_| self.bad(format!("atom id `{s}` is not an integer >= 0")))
+            .map_err(|_| self.bad(format!("atom id `{s}` is not an integer in 0..={}", u32::MAX)))
     }
 }
 
@@ -92,6 +104,8 @@ struct Sections {
     atoms: Vec<ParticleRow>,
     /// By atom id: (line, velocity, ω).
     velocities: BTreeMap<u32, (usize, DVec2, f64)>,
+    /// The atom types of the Atoms section.
+    types: std::collections::BTreeSet<u32>,
 }
 
 /// Reads the file line by line: the header, then the Atoms, Velocities and Masses sections
@@ -113,6 +127,7 @@ fn read_sections(
         x_box: None,
         atoms: Vec::new(),
         velocities: BTreeMap::new(),
+        types: Default::default(),
     };
     let mut section = "";
     for &(line, l) in &lines {
@@ -134,12 +149,21 @@ fn read_sections(
         };
         match section {
             "" => header_line(&row, &mut s.count, &mut s.x_box)?,
-            "Atoms" => s.atoms.push(atom_row(&row, s.x_box, fixed_types, density)?),
+            "Atoms" => {
+                s.atoms.push(atom_row(&row, s.x_box, fixed_types, density)?);
+                if let Some(t) = row.f.get(1).and_then(|t| t.parse::<u32>().ok()) {
+                    s.types.insert(t);
+                }
+            }
             // Masses come from the diameters and densities in atom style sphere.
             "Masses" => {}
             _ => {
                 let (id, v) = velocity_row(&row)?;
-                s.velocities.insert(id, v);
+                if let Some((first, _, _)) = s.velocities.insert(id, v) {
+                    return Err(row.bad(format!(
+                        "atom id {id} has a second Velocities row (the first is at line {first})"
+                    )));
+                }
             }
         }
     }

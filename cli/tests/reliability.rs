@@ -320,10 +320,13 @@ fn planted_links_are_replaced_never_followed() {
             "400",
             "--frames",
             "0.05",
+            "--overwrite",
             "--out",
             s(&run),
         ])
     };
+    // A new run into a folder holding outputs (here the planted links) needs --overwrite,
+    // which removes the links themselves, never what they point to.
     ok(&run_box());
     let frames: Vec<PathBuf> = std::fs::read_dir(run.join("frames"))
         .unwrap()

@@ -75,7 +75,17 @@ pub fn run(a: BenchArgs) -> CliResult<()> {
         }
     };
     if a.tile > 1 {
-        world = world.tiled(&spec, a.tile)?.1;
+        world = world
+            .tiled(&spec, a.tile)
+            .map_err(|_| {
+                crate::error::CliError::BadInput(format!(
+                    "invalid --tile = {} with the {} scene: tiling copies a periodic cell side \
+                     by side, and this scene is not periodic",
+                    a.tile,
+                    spec.kind().name()
+                ))
+            })?
+            .1;
     }
     let plan = BenchPlan {
         warmup_time: a.warmup_time.unwrap_or(default_warmup),

@@ -41,11 +41,13 @@ pub fn digest(a: DigestArgs) -> CliResult<()> {
 }
 
 pub fn render(a: RenderArgs) -> CliResult<()> {
+    files::file_out(&a.out)?;
     let ck = files::read_checkpoint(&a.checkpoint)?;
     particles::render(ck.spec.kind(), &World::restore(&ck)?, &a.color, &a.out)
 }
 
 pub fn export(a: ExportArgs) -> CliResult<()> {
+    files::file_out(&a.out)?;
     let ck = files::read_checkpoint(&a.checkpoint)?;
     let world = World::restore(&ck)?;
     files::write_atomic(&a.out, files::particles_csv(&world).as_bytes())

@@ -16,13 +16,13 @@ pub struct FieldsArgs {
     #[arg(long)]
     pub paper_filters: bool,
     /// Keep only cells at least this far from a boundary (d).
-    #[arg(long)]
+    #[arg(value_parser = crate::args::non_negative, long)]
     pub boundary_distance: Option<f64>,
     /// Keep only cells at least this far below the free surface (d).
-    #[arg(long)]
+    #[arg(value_parser = crate::args::non_negative, long)]
     pub surface_distance: Option<f64>,
     /// Keep only cells whose relative errors of mu, phi, I, f are at most this.
-    #[arg(long)]
+    #[arg(value_parser = crate::args::positive, long)]
     pub max_relative_error: Option<f64>,
 }
 

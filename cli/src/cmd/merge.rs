@@ -19,5 +19,6 @@ pub struct MergeArgs {
 }
 
 pub fn run(a: MergeArgs) -> CliResult<()> {
+    crate::files::file_out(&a.out)?;
     replicas::merge(&a.parts, &a.out, a.allow_missing)
 }

@@ -55,6 +55,10 @@ pub fn load_spec(
 ) -> CliResult<SceneSpec> {
     let mut spec = if SceneKind::ALL.iter().any(|k| k.name() == scene) {
         SceneSpec::builtin(scene)?
+    } else if (scene.ends_with(".toml") || scene.contains('/')) && !Path::new(scene).exists() {
+        return Err(CliError::BadInput(format!(
+            "scene {scene}: no such file (a scene is box | incline | intruder | silo or a TOML file)"
+        )));
     } else if Path::new(scene).is_file() {
         let text = std::fs::read_to_string(scene)
             .map_err(|e| CliError::BadInput(format!("{scene}: {e}")))?;

@@ -280,7 +280,8 @@ impl OutputSettings {
         let time = |stride: u64| stride as f64 * dt;
         let refuse = |flag: &str, given: String, stored: String| {
             CliError::BadInput(format!(
-                "{flag} {given} differs from the checkpoint's run ({stored}): resume with                  its settings (as the interrupted run printed), or start a new run"
+                "{flag} {given} differs from the checkpoint's run ({stored}): resume with \
+                 its settings (as the interrupted run printed), or start a new run"
             ))
         };
         let strides = [
@@ -368,7 +369,8 @@ fn clear_previous(out: &std::path::Path, overwrite: bool) -> CliResult<()> {
     }
     if !overwrite {
         return Err(CliError::BadInput(format!(
-            "{} holds a previous run's outputs ({}): use another --out, add --overwrite to              remove them, or continue it with `grains resume`",
+            "{} holds a previous run's outputs ({}): use another --out, add --overwrite to \
+             remove them, or continue it with `grains resume`",
             out.display(),
             present.join(", ")
         )));
@@ -461,7 +463,15 @@ pub fn run(a: RunArgs) -> CliResult<()> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
-            let rows = if crate::lammps_data::is_lammps_data(&text) {
+            let lammps = crate::lammps_data::is_lammps_data(&text);
+            if !lammps && !a.init_fixed_type.is_empty() {
+                return Err(CliError::BadInput(format!(
+                    "invalid --init-fixed-type with {}: it applies to a LAMMPS data file; a CSV \
+                     file says which grains are fixed in its `fixed` column",
+                    path.display()
+                )));
+            }
+            let rows = if lammps {
                 crate::lammps_data::parse(
                     path,
                     &text,
@@ -508,7 +518,9 @@ pub fn resume(mut a: ResumeArgs) -> CliResult<()> {
     if let (Some(d), Some(c)) = (&restored, a.output.steady.criterion()) {
         if !d.follows(&c, world.dt()) {
             return Err(CliError::BadInput(format!(
-                "--steady-window {:?} --steady-windows {} --steady-tolerance {:?} differ from                  the checkpoint's steady detector (--steady-window {:?} --steady-windows {}                  --steady-tolerance {:?}): resume with its settings to continue its windows",
+                "--steady-window {:?} --steady-windows {} --steady-tolerance {:?} differ from \
+                 the checkpoint's steady detector (--steady-window {:?} --steady-windows {} \
+                 --steady-tolerance {:?}): resume with its settings to continue its windows",
                 c.window,
                 c.windows,
                 c.tolerance,

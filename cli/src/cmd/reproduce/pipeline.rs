@@ -81,7 +81,8 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         return Err(CliError::Interrupted {
             signal,
             message: format!(
-                "interrupted by {} during the analysis: every run is kept in {}; rerun the                  same command to analyse and report",
+                "interrupted by {} during the analysis: every run is kept in {}; rerun the \
+                 same command to analyse and report",
                 crate::interrupt::name(signal),
                 plan.out.display()
             ),

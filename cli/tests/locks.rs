@@ -1,0 +1,411 @@
+//! One writer per output folder, and a continuation that is the uninterrupted run: writer locks
+//! (run, resume, ensemble shards), a refused rerun that leaves the running one alone, a used
+//! folder, planted directory links, the printed `grains resume` line followed as printed, and
+//! `reproduce --check`'s file read before any run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn grains(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_grains"))
+        .args(args)
+        .output()
+        .expect("grains runs")
+}
+
+fn start(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_grains"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("grains starts")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("grains-lock-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn err(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "failed ({:?}): {}", o.status.code(), err(o));
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+/// Exit 2 with one line on stderr, no panic; returns the line.
+fn refused(o: &Output) -> String {
+    let e = err(o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+/// `grains` with `args`, timed: refused in under 5 s.
+fn refused_quickly(args: &[&str]) -> String {
+    let t = Instant::now();
+    let o = grains(args);
+    let line = refused(&o);
+    assert!(t.elapsed() < Duration::from_secs(5), "took {:?}", t.elapsed());
+    line
+}
+
+fn wait_for(path: &Path) {
+    let t = Instant::now();
+    while !path.exists() {
+        assert!(t.elapsed().as_secs() < 120, "no {}", path.display());
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn ensemble_args(out: &Path, average: &str) -> Vec<String> {
+    [
+        "ensemble",
+        "--threads",
+        "1",
+        "--numerics",
+        "soft",
+        "--scene",
+        "box",
+        "--set",
+        "n=300",
+        "--replicas",
+        "2",
+        "--settle",
+        "0.5",
+        "--average",
+        average,
+        "--checkpoint-every",
+        "0",
+        "--out",
+        s(out),
+    ]
+    .iter()
+    .map(|x| x.to_string())
+    .collect()
+}
+
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(|x| x.as_str()).collect()
+}
+
+/// Item 3: twenty refused reruns (other settings) against a running ensemble leave it alone:
+/// it completes with the bytes of an ensemble run alone.
+#[test]
+fn refused_reruns_against_a_running_ensemble_leave_it_to_complete_with_the_same_bytes() {
+    let d = tmp("ensemble-refusals");
+    let alone = d.join("alone");
+    ok(&grains(&strs(&ensemble_args(&alone, "12"))));
+    let busy = d.join("busy");
+    let running = start(&strs(&ensemble_args(&busy, "12")));
+    wait_for(&busy.join("replicas").join("r000000.ckpt"));
+    for _ in 0..20 {
+        let line = refused_quickly(&strs(&ensemble_args(&busy, "9")));
+        assert!(line.contains("being written by PID"), "{line}");
+    }
+    let o = running.wait_with_output().unwrap();
+    ok(&o);
+    assert_eq!(
+        std::fs::read(busy.join("part-1-of-1.acc")).unwrap(),
+        std::fs::read(alone.join("part-1-of-1.acc")).unwrap()
+    );
+    // Released at the end: the same command runs again (everything finished: nothing to do).
+    ok(&grains(&strs(&ensemble_args(&busy, "12"))));
+    assert!(!busy.join("shard-1-of-1.lock").exists());
+}
+
+fn run_args(out: &Path, seed: &str, extra: &[&str]) -> Vec<String> {
+    let mut v: Vec<String> = [
+        "run",
+        "--threads",
+        "1",
+        "--numerics",
+        "soft",
+        "--scene",
+        "box",
+        "--set",
+        "n=200",
+        "--seed",
+        seed,
+        "--time",
+        "1.5",
+        "--checkpoint-every",
+        "0",
+        "--out",
+        s(out),
+    ]
+    .iter()
+    .map(|x| x.to_string())
+    .collect();
+    v.extend(extra.iter().map(|x| x.to_string()));
+    v
+}
+
+/// Item 8: two runs started together into one folder: one writes, the other is refused; a
+/// new run into a used folder is refused, or clears it with --overwrite.
+#[test]
+fn a_second_writer_and_a_used_folder_are_refused() {
+    let d = tmp("two-writers");
+    for k in 0..3 {
+        let out = d.join(format!("both-{k}"));
+        let a = start(&strs(&run_args(&out, "1", &["--series-every", "0.1"])));
+        let b = start(&strs(&run_args(&out, "2", &["--series-every", "0.1"])));
+        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+        let codes = [a.status.code(), b.status.code()];
+        assert!(
+            codes.contains(&Some(0)) && codes.contains(&Some(2)),
+            "{codes:?}: {} / {}",
+            err(&a),
+            err(&b)
+        );
+        let loser = if a.status.code() == Some(2) { &a } else { &b };
+        refused(loser);
+        // What is in the folder is the winner's alone.
+        let winner = if a.status.code() == Some(0) { &a } else { &b };
+        let digest = String::from_utf8_lossy(&winner.stdout)
+            .lines()
+            .last()
+            .unwrap()
+            .to_string();
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
+                .unwrap();
+        let state = ok(&grains(&["digest", s(&out.join("state.ckpt"))]));
+        assert_eq!(state.trim(), digest.trim_start_matches("digest "));
+        assert_eq!(manifest["digest"].as_str().unwrap(), state.trim());
+        assert!(!out.join("grains.lock").exists());
+    }
+    // A used folder: refused naming what it holds; --overwrite clears it.
+    let used = d.join("both-0");
+    let line = refused_quickly(&strs(&run_args(&used, "3", &["--average", "0.5"])));
+    assert!(line.contains("series.csv") && line.contains("--overwrite"), "{line}");
+    ok(&grains(&strs(&run_args(&used, "3", &["--overwrite"]))));
+    assert!(!used.join("series.csv").exists());
+    assert!(used.join("state.ckpt").exists());
+}
+
+/// This host's name as the lock records it.
+fn host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+/// A lock left by a killed process of this host is taken over; one of another host is
+/// refused, naming it and how to clear it.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_dead_holders_lock_is_taken_over_and_another_hosts_is_named() {
+    let d = tmp("stale-lock");
+    let mut gone = Command::new("true").spawn().unwrap();
+    let pid = gone.id();
+    gone.wait().unwrap();
+    let out = d.join("dead");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(
+        out.join("grains.lock"),
+        format!("host {}\npid {pid}\nprocess_start 1\nstarted_unix 1\n", host()),
+    )
+    .unwrap();
+    ok(&grains(&strs(&run_args(&out, "1", &[]))));
+    assert!(!out.join("grains.lock").exists());
+    let other = d.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(
+        other.join("grains.lock"),
+        "host node-elsewhere-17\npid 4242\nprocess_start 7\nstarted_unix 1700000000\n",
+    )
+    .unwrap();
+    let line = refused_quickly(&strs(&run_args(&other, "1", &[])));
+    assert!(
+        line.contains("node-elsewhere-17") && line.contains("remove"),
+        "{line}"
+    );
+    assert!(!other.join("state.ckpt").exists());
+}
+
+/// Item 4: after SIGTERM, the printed `grains resume …` line, followed as printed (into the
+/// same DIR), ends as the uninterrupted run: its digest and its series.csv. Other steady or
+/// series settings on resume are refused, naming them.
+#[cfg(unix)]
+#[test]
+fn the_printed_continuation_followed_reproduces_the_uninterrupted_digest_and_series() {
+    let d = tmp("continuation");
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "run",
+            "--threads",
+            "1",
+            "--numerics",
+            "soft",
+            "--scene",
+            "incline",
+            "--steps",
+            "120000",
+            "--until-steady",
+            "--steady-window",
+            "2",
+            "--steady-tolerance",
+            "0.3",
+            "--series-every",
+            "0.5",
+            "--checkpoint-every",
+            "0",
+            "--out",
+            s(out),
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect()
+    };
+    let straight = d.join("straight");
+    let o = grains(&strs(&args(&straight)));
+    let code = o.status.code();
+    let digest_of = |dir: &Path| ok(&grains(&["digest", s(&dir.join("state.ckpt"))]));
+    let cut = d.join("cut");
+    let child = start(&strs(&args(&cut)));
+    wait_for(&cut.join("state.ckpt"));
+    let k = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(143), "{}", err(&o));
+    let e = err(&o);
+    let line = e
+        .split('`')
+        .nth(1)
+        .unwrap_or_else(|| panic!("no continuation: {e}"));
+    let words: Vec<&str> = line.split_whitespace().collect();
+    assert_eq!(words[0], "grains", "{line}");
+    // Other settings than the checkpoint's: refused, naming them.
+    let ckpt = cut.join("state.ckpt");
+    let other = refused_quickly(&[
+        "resume",
+        s(&ckpt),
+        "--steps",
+        "10",
+        "--until-steady",
+        "--out",
+        s(&d.join("other")),
+    ]);
+    assert!(other.contains("--steady-window"), "{other}");
+    let other = refused_quickly(&[
+        "resume",
+        s(&ckpt),
+        "--steps",
+        "10",
+        "--series-every",
+        "0.3",
+        "--out",
+        s(&d.join("other")),
+    ]);
+    assert!(other.contains("--series-every"), "{other}");
+    let followed = grains(&words[1..]);
+    assert_eq!(followed.status.code(), code, "{}", err(&followed));
+    assert_eq!(digest_of(&cut), digest_of(&straight));
+    assert_eq!(
+        std::fs::read_to_string(cut.join("series.csv")).unwrap(),
+        std::fs::read_to_string(straight.join("series.csv")).unwrap()
+    );
+}
+
+/// Item 5: a link planted at DIR/dump, DIR/frames or DIR/replicas is refused; nothing is
+/// written into the folder it points to.
+#[cfg(unix)]
+#[test]
+fn planted_directory_links_are_refused_and_nothing_is_written_outside() {
+    let d = tmp("dir-links");
+    let outside = d.join("outside");
+    std::fs::create_dir_all(&outside).unwrap();
+    for (name, extra) in [
+        ("dump", vec!["--dump", "0.5"]),
+        ("frames", vec!["--frames", "0.5"]),
+    ] {
+        let out = d.join(format!("run-{name}"));
+        std::fs::create_dir_all(&out).unwrap();
+        std::os::unix::fs::symlink(&outside, out.join(name)).unwrap();
+        let line = refused_quickly(&strs(&run_args(&out, "1", &extra)));
+        assert!(line.contains("is a link"), "{line}");
+    }
+    let out = d.join("ensemble");
+    std::fs::create_dir_all(&out).unwrap();
+    std::os::unix::fs::symlink(&outside, out.join("replicas")).unwrap();
+    let line = refused_quickly(&strs(&ensemble_args(&out, "0.5")));
+    assert!(line.contains("is a link"), "{line}");
+    assert_eq!(std::fs::read_dir(&outside).unwrap().count(), 0);
+}
+
+/// Item 11: a --out that is not UTF-8 is refused (exit 2, one line), no panic.
+#[cfg(unix)]
+#[test]
+fn a_non_utf8_out_is_refused_without_a_panic() {
+    use std::os::unix::ffi::OsStrExt;
+    let d = tmp("non-utf8");
+    let out = d.join(std::ffi::OsStr::from_bytes(b"bad-\xff-name"));
+    let o = Command::new(env!("CARGO_BIN_EXE_grains"))
+        .args([
+            "run",
+            "--numerics",
+            "soft",
+            "--scene",
+            "box",
+            "--set",
+            "n=50",
+            "--steps",
+            "10",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let line = refused(&o);
+    assert!(line.contains("UTF-8"), "{line}");
+}
+
+/// Item 9: `reproduce --check` refuses, before any run, a missing or garbage file, one with no
+/// stored verdicts and one of another profile.
+#[test]
+fn reproduce_check_refuses_an_unusable_file_before_running() {
+    let d = tmp("check");
+    let out = d.join("out");
+    let check = |file: &Path| {
+        refused_quickly(&[
+            "reproduce",
+            "--profile",
+            "tiny",
+            "--out",
+            s(&out),
+            "--check",
+            s(file),
+        ])
+    };
+    let line = check(&d.join("missing.json"));
+    assert!(line.contains("missing.json"), "{line}");
+    let garbage = d.join("garbage.json");
+    std::fs::write(&garbage, "not json at all").unwrap();
+    assert!(check(&garbage).contains("not a fits.json"));
+    let empty = d.join("empty.json");
+    std::fs::write(&empty, r#"{"profile": "tiny", "claims": []}"#).unwrap();
+    assert!(check(&empty).contains("no stored verdicts"));
+    let other = d.join("other.json");
+    std::fs::write(
+        &other,
+        r#"{"profile": "paper", "claims": [{"id": "x", "verdict": "pass"}]}"#,
+    )
+    .unwrap();
+    assert!(check(&other).contains("profile paper"));
+    assert!(!out.join("cases").exists());
+}
