@@ -17,6 +17,7 @@ Command line: `python3 grains_io.py FILE` prints a summary of the file.
 import csv
 import struct
 import sys
+import warnings
 
 try:  # optional: arrays instead of lists
     import numpy as _np
@@ -155,7 +156,7 @@ def read_checkpoint(path):
     out["attachments"] = dict(r.seq(lambda: (r.string(), r.byte_vec())))
     if r.at != body_start + body_len or len(data) != r.at + 32:
         raise ValueError("%s: body length mismatch (corrupt or a newer layout)" % path)
-    _check_seal(path, data)
+    out["seal_checked"] = _check_seal(path, data)
     out.update({"format_version": version, "engine_version": engine, "spec_toml": spec_toml})
     return out
 
@@ -202,23 +203,33 @@ def read_accumulator(path):
              "steady": r.option(r.boolean)}
         sums = r.seq(r.f64)
         k = len(SUMS)
+        cells = header["grid"]["nx"] * header["grid"]["ny"]
+        if len(sums) != k * cells:
+            raise ValueError("%s: block %d holds %d sums, its grid (%d cells x %d sums) %d"
+                             % (path, b["index"], len(sums), cells, k, k * cells))
         b["sums"] = {name: _array(sums[i::k], "f8") for i, name in enumerate(SUMS)}
         return b
 
     blocks = r.seq(block)
     if r.at != 20 + body_len or len(data) != r.at + 32:
         raise ValueError("%s: body length mismatch (corrupt or a newer layout)" % path)
-    _check_seal(path, data)
-    return {"format_version": version, "header": header, "blocks": blocks}
+    seal = _check_seal(path, data)
+    return {"format_version": version, "header": header, "blocks": blocks, "seal_checked": seal}
 
 
 def read_fields(path):
     """fields.csv (written by `grains fields` and `grains reproduce`): column name -> array, any
     column order."""
     with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+        reader = csv.DictReader(f)
+        rows = list(reader)
     if not rows:
         return {}
+    for k, r in enumerate(rows):
+        # A short row has None for its missing columns; a long one, extra values under None.
+        if None in r or any(v is None for v in r.values()):
+            raise ValueError("%s:%d: expected %d fields (a truncated or malformed row)"
+                             % (path, k + 2, len(reader.fieldnames)))
     out = {}
     for name in rows[0]:
         try:
@@ -229,19 +240,31 @@ def read_fields(path):
 
 
 def _check_seal(path, data):
+    """Checks the file's blake3 seal; True if checked. Without the optional `blake3` package
+    it cannot be, and a warning says so: a corrupt file then reads as wrong numbers."""
     try:
         import blake3  # optional
     except ImportError:
-        return
+        warnings.warn("%s: blake3 seal NOT checked (pip install blake3): a corrupt file reads "
+                      "as wrong numbers" % path, stacklevel=3)
+        return False
     if blake3.blake3(data[:-32]).digest() != data[-32:]:
         raise ValueError("%s: blake3 seal does not match (corrupt file)" % path)
+    return True
 
 
 def _main(argv):
     if len(argv) != 2:
         print("usage: python3 grains_io.py FILE.ckpt|FILE.acc|fields.csv", file=sys.stderr)
         return 2
-    path = argv[1]
+    try:
+        return _show(argv[1])
+    except (OSError, ValueError, UnicodeDecodeError) as e:
+        print("error: %s" % e, file=sys.stderr)
+        return 2
+
+
+def _show(path):
     head = open(path, "rb").read(8)
     if head == CHECKPOINT_MAGIC:
         ck = read_checkpoint(path)

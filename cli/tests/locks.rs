@@ -337,7 +337,23 @@ fn planted_directory_links_are_refused_and_nothing_is_written_outside() {
         let out = d.join(format!("run-{name}"));
         std::fs::create_dir_all(&out).unwrap();
         std::os::unix::fs::symlink(&outside, out.join(name)).unwrap();
-        let line = refused_quickly(&strs(&run_args(&out, "1", &extra)));
+        // A new run: the link is a previous output (refused); --overwrite removes the link.
+        refused_quickly(&strs(&run_args(&out, "1", &extra)));
+        let mut over = extra.clone();
+        over.push("--overwrite");
+        ok(&grains(&strs(&run_args(&out, "1", &over))));
+        assert!(std::fs::symlink_metadata(out.join(name)).unwrap().is_dir());
+        // Resuming into the folder with a link planted there: refused.
+        std::fs::remove_dir_all(out.join(name)).unwrap();
+        std::os::unix::fs::symlink(&outside, out.join(name)).unwrap();
+        let line = refused_quickly(&[
+            "resume",
+            s(&out.join("state.ckpt")),
+            "--time",
+            "1",
+            "--out",
+            s(&out),
+        ]);
         assert!(line.contains("is a link"), "{line}");
     }
     let out = d.join("ensemble");

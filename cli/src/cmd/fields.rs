@@ -26,6 +26,27 @@ pub struct FieldsArgs {
     pub max_relative_error: Option<f64>,
 }
 
+/// Whether the accumulator's blocks hold fewer samples than its averaging window asks for (a
+/// run that ended before its window did): the fields are then of a partial average.
+fn partial_warning(acc: &grains::cg::Accumulator) -> Option<String> {
+    let h = &acc.header;
+    let window = (h.average_time / h.sample_every).floor() as u64;
+    let (have, want) = match h.kind {
+        grains::cg::BlockKind::TimeBlock => (acc.blocks.iter().map(|b| b.samples).sum(), window),
+        grains::cg::BlockKind::Replica { .. } => (
+            acc.blocks.iter().map(|b| b.samples).min().unwrap_or(0),
+            window,
+        ),
+    };
+    (have + 1 < want).then(|| {
+        format!(
+            "{have} samples of the about {want} its averaging window asks for (the run ended \
+             before its window did; resume its state.ckpt to complete it): these fields are of \
+             a partial average"
+        )
+    })
+}
+
 pub fn run(a: FieldsArgs) -> CliResult<()> {
     let acc = crate::files::read_accumulator(&a.acc)?;
     let base = if a.paper_filters {
@@ -38,6 +59,9 @@ pub fn run(a: FieldsArgs) -> CliResult<()> {
         surface_distance: a.surface_distance.or(base.surface_distance),
         max_relative_error: a.max_relative_error.or(base.max_relative_error),
     };
+    if let Some(w) = partial_warning(&acc) {
+        eprintln!("warning: {}: {w}", a.acc.display());
+    }
     let f = crate::fields_out::write(&acc, &opts, &a.out)?;
     println!(
         "fields {} cells, {} samples in {} blocks -> {}",

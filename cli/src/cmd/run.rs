@@ -414,6 +414,13 @@ fn execute(
     lock: files::WriterLock,
 ) -> CliResult<()> {
     let settings = OutputSettings::of(&output, world.dt())?;
+    // The folders the run writes into are checked (no links) before it steps.
+    if settings.dump_stride > 0 {
+        files::create_subdir(&output.out, "dump")?;
+    }
+    if settings.frame_stride > 0 {
+        files::create_subdir(&output.out, "frames")?;
+    }
     let steps = match (
         &averaging,
         duration.steps.is_none() && duration.time.is_none(),

@@ -64,6 +64,15 @@ impl Output for AveragingObserver {
         let a = &self.averaging;
         files::write_atomic(&self.path, &a.acc.encode())?;
         let samples: u64 = a.acc.blocks.iter().map(|b| b.samples).sum();
+        if world.step_number() < a.end_step && !self.stop_when_done {
+            eprintln!(
+                "warning: the run ended at step {} before its averaging window (to step {}): {} \
+                 is a partial average; resume the state to complete it",
+                world.step_number(),
+                a.end_step,
+                self.path.display()
+            );
+        }
         manifest["cg"] = json!({
             "file": self.file,
             "samples": samples,
