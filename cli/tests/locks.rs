@@ -425,3 +425,127 @@ fn reproduce_check_refuses_an_unusable_file_before_running() {
     assert!(check(&other).contains("profile paper"));
     assert!(!out.join("cases").exists());
 }
+
+/// Item 13: the small refusals, each exit 2 with one line within 5 s.
+#[test]
+fn small_bad_inputs_are_refused_in_one_line() {
+    let d = tmp("small");
+    let run = d.join("run");
+    ok(&grains(&strs(&run_args(&run, "1", &["--average", "0.5"]))));
+    let ckpt = run.join("state.ckpt");
+    // --out a directory: export, merge, render as run and fields.
+    let line = refused_quickly(&["export", s(&ckpt), "--out", s(&d)]);
+    assert!(line.contains("directory"), "{line}");
+    let line = refused_quickly(&["merge", s(&run.join("cg.acc")), "--out", s(&d)]);
+    assert!(line.contains("directory"), "{line}");
+    refused_quickly(&[
+        "fields",
+        s(&run.join("cg.acc")),
+        "--out",
+        s(&d.join("f")),
+        "--boundary-distance",
+        "nan",
+    ]);
+    // A CSV init: --init-fixed-type refused; a byte-order mark read; a too large id named.
+    let csv = d.join("p.csv");
+    ok(&grains(&["export", s(&ckpt), "--out", s(&csv)]));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let start = |init: &Path, extra: &[&str]| {
+        let mut a = vec![
+            "run",
+            "--numerics",
+            "soft",
+            "--scene",
+            "box",
+            "--init",
+            s(init),
+            "--steps",
+            "5",
+        ];
+        a.extend(extra);
+        grains(&a)
+    };
+    let line = refused(&start(
+        &csv,
+        &["--init-fixed-type", "1", "--out", s(&d.join("a"))],
+    ));
+    assert!(line.contains("--init-fixed-type"), "{line}");
+    let bom = d.join("bom.csv");
+    std::fs::write(&bom, format!("\u{feff}{text}")).unwrap();
+    ok(&start(&bom, &["--out", s(&d.join("b"))]));
+    let big = d.join("big.csv");
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let rest = lines[1].split_once(',').unwrap().1.to_string();
+    lines[1] = format!("4294967296,{rest}");
+    std::fs::write(&big, lines.join("\n")).unwrap();
+    let line = refused(&start(&big, &["--out", s(&d.join("c"))]));
+    assert!(line.contains("0..=4294967295"), "{line}");
+    // Huge numbers in exponent form, not 300 digits.
+    let line = refused_quickly(&[
+        "run",
+        "--scene",
+        "box",
+        "--set",
+        "dt=1e300",
+        "--steps",
+        "1",
+        "--out",
+        s(&d.join("e")),
+    ]);
+    assert!(line.contains("1e300") && line.len() < 400, "{line}");
+    // bench --tile on the silo; a missing scene file.
+    let line = refused_quickly(&["bench", "--scene", "silo", "--tile", "2", "--steps", "1"]);
+    assert!(line.contains("--tile") && !line.contains("length"), "{line}");
+    let line = refused_quickly(&["scene", "show", "/nonexistent.toml"]);
+    assert!(line.contains("no such file"), "{line}");
+    // A partial average is named by fields.
+    let part = d.join("part");
+    let o = grains(&strs(&run_args(&part, "1", &["--average", "5"])));
+    ok(&o);
+    assert!(err(&o).contains("partial average"), "{}", err(&o));
+    let f = grains(&["fields", s(&part.join("cg.acc")), "--out", s(&d.join("pf"))]);
+    ok(&f);
+    assert!(err(&f).contains("partial average"), "{}", err(&f));
+}
+
+/// Item 13: duplicate LAMMPS Velocities rows and a fixed type no atom has are refused.
+#[test]
+fn lammps_duplicates_and_absent_fixed_types_are_refused() {
+    let d = tmp("lammps");
+    let data = |velocities: &str| {
+        format!(
+            "LAMMPS data\n\n2 atoms\n1 atom types\n0 20 xlo xhi\n0 20 ylo yhi\n-0.5 0.5 zlo zhi\n\n\
+             Atoms # sphere\n\n1 1 1.0 1.0 5 5 0\n2 1 1.0 1.0 8 5 0\n\nVelocities\n\n{velocities}"
+        )
+    };
+    let file = d.join("dup.data");
+    std::fs::write(&file, data("1 0 0 0 0 0 0\n1 1 0 0 0 0 0\n")).unwrap();
+    let args = |f: &Path, extra: &[&str]| {
+        let mut a: Vec<String> = [
+            "run",
+            "--numerics",
+            "soft",
+            "--scene",
+            "box",
+            "--set",
+            "length=20",
+            "--init",
+            s(f),
+            "--steps",
+            "5",
+            "--out",
+            s(&d.join("o")),
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        a.extend(extra.iter().map(|x| x.to_string()));
+        a
+    };
+    let line = refused_quickly(&strs(&args(&file, &[])));
+    assert!(line.contains("second Velocities row"), "{line}");
+    let file = d.join("ok.data");
+    std::fs::write(&file, data("1 0 0 0 0 0 0\n2 1 0 0 0 0 0\n")).unwrap();
+    let line = refused_quickly(&strs(&args(&file, &["--init-fixed-type", "7"])));
+    assert!(line.contains("no atom of type 7"), "{line}");
+}

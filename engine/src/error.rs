@@ -35,9 +35,16 @@ pub enum EngineError {
 impl EngineError {
     /// An `Input` error: `field` had `value`, `allowed` says what it may be.
     pub fn input(field: &str, value: impl fmt::Display, allowed: &str) -> Self {
+        let mut value = value.to_string();
+        // A huge or tiny number written out in full (1e300 has 301 digits): in exponent form.
+        if value.len() > 24 {
+            if let Ok(x) = value.parse::<f64>() {
+                value = format!("{x:e}");
+            }
+        }
         EngineError::Input {
             field: field.to_string(),
-            value: value.to_string(),
+            value,
             allowed: allowed.to_string(),
         }
     }

@@ -69,6 +69,15 @@ impl SceneSpec {
                     d.pos.y, domain.y_low, domain.y_high
                 )));
             }
+            // The silo's side walls bound x: a grain beyond them is not wrapped back in.
+            if self.kind() == crate::scene::SceneKind::Silo
+                && !(0.0..=domain.length).contains(&d.pos.x)
+            {
+                return Err(at(format!(
+                    "x = {} outside the silo's walls 0 <= x <= {}",
+                    d.pos.x, domain.length
+                )));
+            }
             for (k, w) in domain.walls.iter().enumerate() {
                 let dist = [-domain.length, 0.0, domain.length]
                     .iter()
