@@ -515,7 +515,7 @@ fn lammps_duplicates_and_absent_fixed_types_are_refused() {
     let data = |velocities: &str| {
         format!(
             "LAMMPS data\n\n2 atoms\n1 atom types\n0 20 xlo xhi\n0 20 ylo yhi\n-0.5 0.5 zlo zhi\n\n\
-             Atoms # sphere\n\n1 1 1.0 1.0 5 5 0\n2 1 1.0 1.0 8 5 0\n\nVelocities\n\n{velocities}"
+             Atoms # sphere\n\n1 1 1.0 1.2732395447351628 5 5 0\n2 1 1.0 1.2732395447351628 8 5 0\n\nVelocities\n\n{velocities}"
         )
     };
     let file = d.join("dup.data");
