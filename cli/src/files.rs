@@ -232,14 +232,12 @@ pub fn parse_particles_csv(path: &Path, text: &str) -> CliResult<Vec<ParticleRow
                 )
             })
         };
-        let id = field(0)
-            .parse::<u32>()
-            .map_err(|_| {
-                bad(
-                    line,
-                    format!("id = `{}` is not an integer in 0..={}", field(0), u32::MAX),
-                )
-            })?;
+        let id = field(0).parse::<u32>().map_err(|_| {
+            bad(
+                line,
+                format!("id = `{}` is not an integer in 0..={}", field(0), u32::MAX),
+            )
+        })?;
         let fixed = match field(7) {
             "0" => false,
             "1" => true,

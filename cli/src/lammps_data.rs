@@ -92,8 +92,12 @@ impl DataLine<'_> {
     }
 
     fn id(&self, s: &str) -> CliResult<u32> {
-        s.parse::<u32>()
-            .map_err(|_| self.bad(format!("atom id `{s}` is not an integer in 0..={}", u32::MAX)))
+        s.parse::<u32>().map_err(|_| {
+            self.bad(format!(
+                "atom id `{s}` is not an integer in 0..={}",
+                u32::MAX
+            ))
+        })
     }
 }
 

@@ -39,7 +39,12 @@ fn err(o: &Output) -> String {
 }
 
 fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "failed ({:?}): {}", o.status.code(), err(o));
+    assert!(
+        o.status.success(),
+        "failed ({:?}): {}",
+        o.status.code(),
+        err(o)
+    );
     String::from_utf8(o.stdout.clone()).unwrap()
 }
 
@@ -57,7 +62,11 @@ fn refused_quickly(args: &[&str]) -> String {
     let t = Instant::now();
     let o = grains(args);
     let line = refused(&o);
-    assert!(t.elapsed() < Duration::from_secs(5), "took {:?}", t.elapsed());
+    assert!(
+        t.elapsed() < Duration::from_secs(5),
+        "took {:?}",
+        t.elapsed()
+    );
     line
 }
 
@@ -189,7 +198,10 @@ fn a_second_writer_and_a_used_folder_are_refused() {
     // A used folder: refused naming what it holds; --overwrite clears it.
     let used = d.join("both-0");
     let line = refused_quickly(&strs(&run_args(&used, "3", &["--average", "0.5"])));
-    assert!(line.contains("series.csv") && line.contains("--overwrite"), "{line}");
+    assert!(
+        line.contains("series.csv") && line.contains("--overwrite"),
+        "{line}"
+    );
     ok(&grains(&strs(&run_args(&used, "3", &["--overwrite"]))));
     assert!(!used.join("series.csv").exists());
     assert!(used.join("state.ckpt").exists());
@@ -215,7 +227,10 @@ fn a_dead_holders_lock_is_taken_over_and_another_hosts_is_named() {
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(
         out.join("grains.lock"),
-        format!("host {}\npid {pid}\nprocess_start 1\nstarted_unix 1\n", host()),
+        format!(
+            "host {}\npid {pid}\nprocess_start 1\nstarted_unix 1\n",
+            host()
+        ),
     )
     .unwrap();
     ok(&grains(&strs(&run_args(&out, "1", &[]))));
@@ -495,7 +510,10 @@ fn small_bad_inputs_are_refused_in_one_line() {
     assert!(line.contains("1e300") && line.len() < 400, "{line}");
     // bench --tile on the silo; a missing scene file.
     let line = refused_quickly(&["bench", "--scene", "silo", "--tile", "2", "--steps", "1"]);
-    assert!(line.contains("--tile") && !line.contains("length"), "{line}");
+    assert!(
+        line.contains("--tile") && !line.contains("length"),
+        "{line}"
+    );
     let line = refused_quickly(&["scene", "show", "/nonexistent.toml"]);
     assert!(line.contains("no such file"), "{line}");
     // A partial average is named by fields.

@@ -296,7 +296,11 @@ impl OutputSettings {
                 } else {
                     format!("{flag} {:?}, every {s} steps", time(s))
                 };
-                return Err(refuse(flag, format!("{:?} (every {g} steps)", time(g)), had));
+                return Err(refuse(
+                    flag,
+                    format!("{:?} (every {g} steps)", time(g)),
+                    had,
+                ));
             }
         }
         if given.frame_speed_max.is_some() && given.frame_speed_max != stored.frame_speed_max {
@@ -310,7 +314,10 @@ impl OutputSettings {
             return Err(refuse(
                 "--dump-format",
                 output.dump_format.name().into(),
-                format!("--dump-format {}", stored.dump_format.as_deref().unwrap_or("none")),
+                format!(
+                    "--dump-format {}",
+                    stored.dump_format.as_deref().unwrap_or("none")
+                ),
             ));
         }
         if stored.series_stride > 0 {
@@ -500,7 +507,16 @@ pub fn run(a: RunArgs) -> CliResult<()> {
         Some(p) => Some(Averaging::new(&spec, &world, &p)?),
         None => None,
     };
-    execute(&spec, world, averaging, None, None, &a.duration, a.output, lock)
+    execute(
+        &spec,
+        world,
+        averaging,
+        None,
+        None,
+        &a.duration,
+        a.output,
+        lock,
+    )
 }
 
 pub fn resume(mut a: ResumeArgs) -> CliResult<()> {
