@@ -50,6 +50,8 @@ fn run_equals_run_plus_resume_for_one_and_two_threads() {
             "box",
             "--steps",
             "20000",
+            // The second pass reruns into the first's folder.
+            "--overwrite",
             "--out",
             s(&full),
         ]);
@@ -61,6 +63,8 @@ fn run_equals_run_plus_resume_for_one_and_two_threads() {
             "box",
             "--steps",
             "10000",
+            // The second pass reruns into the first's folder.
+            "--overwrite",
             "--out",
             s(&half),
         ]);
