@@ -567,3 +567,48 @@ fn lammps_duplicates_and_absent_fixed_types_are_refused() {
     let line = refused_quickly(&strs(&args(&file, &["--init-fixed-type", "7"])));
     assert!(line.contains("no atom of type 7"), "{line}");
 }
+
+/// Item 10: the Python reader says when it could not check a file's seal (a flipped bit then
+/// reads as a wrong number), and refuses a truncated fields.csv in one line (exit 2).
+#[test]
+fn the_python_reader_names_an_unchecked_seal_and_refuses_a_truncated_fields_file() {
+    let reader = Path::new(env!("CARGO_MANIFEST_DIR")).join("../python/grains_io.py");
+    let python = |args: &[&str]| Command::new("python3").arg(&reader).args(args).output();
+    if python(&[]).is_err() {
+        eprintln!("no python3: skipped");
+        return;
+    }
+    let d = tmp("python");
+    let run = d.join("run");
+    ok(&grains(&strs(&run_args(&run, "1", &["--average", "0.5"]))));
+    let ckpt = run.join("state.ckpt");
+    let mut bytes = std::fs::read(&ckpt).unwrap();
+    // Inside the last attachment (read as raw bytes), just before the 32-byte seal.
+    let at = bytes.len() - 40;
+    bytes[at] ^= 1;
+    let flipped = d.join("flipped.ckpt");
+    std::fs::write(&flipped, &bytes).unwrap();
+    let o = python(&[s(&flipped)]).unwrap();
+    let e = err(&o);
+    // With blake3 installed the flip is refused; without, a warning says the seal was not checked.
+    assert!(
+        (o.status.code() == Some(2) && e.contains("seal does not match"))
+            || e.contains("seal NOT checked"),
+        "{:?}: {e}",
+        o.status.code()
+    );
+    ok(&grains(&[
+        "fields",
+        s(&run.join("cg.acc")),
+        "--out",
+        s(&d.join("f")),
+    ]));
+    let text = std::fs::read_to_string(d.join("f/fields.csv")).unwrap();
+    let cut = d.join("cut.csv");
+    let header = text.find('\n').unwrap();
+    std::fs::write(&cut, &text[..header + (text.len() - header) / 2]).unwrap();
+    let o = python(&[s(&cut)]).unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert_eq!(err(&o).trim().lines().count(), 1, "{}", err(&o));
+    assert!(err(&o).contains("truncated"), "{}", err(&o));
+}
