@@ -25,7 +25,7 @@ except ImportError:  # pragma: no cover - exercised where numpy is missing
     _np = None
 
 CHECKPOINT_MAGIC = b"GRAINSCK"
-CHECKPOINT_VERSIONS = (2,)
+CHECKPOINT_VERSIONS = (2, 3)  # 3: a state with a moving wall (plane shear)
 ACCUMULATOR_MAGIC = b"GRAINSCG"
 ACCUMULATOR_VERSIONS = (3, 4, 5)
 
@@ -94,8 +94,9 @@ class _Bincode:
         return (self.f64(), self.f64())
 
 
-def _state(r):
-    """WorldState (engine/src/world.rs) and Particles (engine/src/particles.rs)."""
+def _state(r, version=2):
+    """WorldState (engine/src/world.rs) and Particles (engine/src/particles.rs); format 3 adds
+    the moving wall (engine/src/wall_drive.rs: y, v_y, x, moved) after `discharged`."""
     step = r.uint()
     bodies = r.seq(lambda: (r.vec2(), r.vec2(), r.f64(), r.f64(), r.f64(), r.f64()))
     loads = r.seq(lambda: (r.vec2(), r.f64()))
@@ -108,6 +109,10 @@ def _state(r):
     stream = r.uint()
     word_pos = r.uint()
     discharged = r.uint()
+    wall = None
+    if version >= 3:
+        wall = r.option(lambda: dict(zip(("y", "vy", "x", "moved"),
+                                         (r.f64(), r.f64(), r.f64(), r.vec2()))))
     n = len(bodies)
     particles = {
         "id": _array(ids, "u4"),
@@ -133,6 +138,7 @@ def _state(r):
         "neighbor_rebuilds": rebuilds,
         "rng": {"key": key, "stream": stream, "word_pos": word_pos},
         "discharged": discharged,
+        "wall": wall,
     }
 
 
@@ -152,7 +158,7 @@ def read_checkpoint(path):
     spec_toml = r.take(struct.unpack("<I", r.take(4))[0]).decode()
     body_len = struct.unpack("<Q", r.take(8))[0]
     body_start = r.at
-    out = _state(r)
+    out = _state(r, version)
     out["attachments"] = dict(r.seq(lambda: (r.string(), r.byte_vec())))
     if r.at != body_start + body_len or len(data) != r.at + 32:
         raise ValueError("%s: body length mismatch (corrupt or a newer layout)" % path)

@@ -562,3 +562,59 @@ fn study_plane_shear_writes_a_row_per_speed_and_resumes() {
         csv
     );
 }
+
+/// python/grains_io.py reads a plane-shear checkpoint (format 3: the state carries the moving
+/// wall) to the numbers `grains export` writes, and finds the wall moved and moving.
+#[test]
+fn the_python_reader_reads_a_plane_shear_checkpoint_with_its_wall() {
+    let d = tmp("python-shear");
+    let run = d.join("run");
+    ok(grains(&[
+        "run",
+        "--scene",
+        "plane-shear",
+        "--numerics",
+        "fast",
+        "--set",
+        "n=120",
+        "--set",
+        "length=10",
+        "--steps",
+        "300",
+        "--out",
+        s(&run),
+    ]));
+    let csv = d.join("export.csv");
+    ok(grains(&[
+        "export",
+        s(&run.join("state.ckpt")),
+        "--out",
+        s(&csv),
+    ]));
+    let script = "import csv, sys\n\
+        sys.path.insert(0, sys.argv[1])\n\
+        import grains_io as g\n\
+        ck = g.read_checkpoint(sys.argv[2])\n\
+        assert ck['format_version'] == 3, ck['format_version']\n\
+        p = ck['particles']\n\
+        rows = list(csv.DictReader(open(sys.argv[3])))\n\
+        assert len(rows) == len(p['x'])\n\
+        for k, r in enumerate(rows):\n\
+        \x20   for c in ('x', 'y', 'vx', 'vy'):\n\
+        \x20       assert float(r[c]) == float(p[c][k]), (k, c)\n\
+        w = ck['wall']\n\
+        assert w is not None and w['x'] > 0.0, w\n\
+        print('wall', w['x'], w['y'])\n";
+    let Some(o) = python(&[
+        "-c",
+        script,
+        s(&repo().join("python")),
+        s(&run.join("state.ckpt")),
+        s(&csv),
+    ]) else {
+        eprintln!("python3 not found: the plane-shear reader check is skipped");
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("wall "));
+}
