@@ -444,3 +444,57 @@ fn a_resealed_checkpoint_is_validated_like_an_init_file() {
         );
     }
 }
+
+/// Every file shipped in golden/ passes the content validators that every read now runs
+/// (checkpoints: the state against its spec and each engine attachment; accumulators: header
+/// and blocks), so tightening them refused nothing the project ships.
+#[test]
+fn every_shipped_golden_file_passes_the_content_validators() {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden"),
+        &mut files,
+    );
+    let (mut checkpoints, mut accumulators) = (0, 0);
+    for f in files {
+        let bytes = std::fs::read(&f).unwrap();
+        match f.extension().and_then(|e| e.to_str()) {
+            Some("ckpt") => {
+                let ck = grains::Checkpoint::decode(&bytes)
+                    .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                grains::World::restore(&ck).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                if let Some(a) = ck.attachment(grains::cg::averaging::ATTACHMENT) {
+                    let avg = grains::cg::Averaging::decode(a)
+                        .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                    avg.validate_for(&ck.spec).unwrap();
+                }
+                if let Some(a) = ck.attachment(grains::cg::steady::ATTACHMENT) {
+                    grains::cg::steady::SteadyDetector::decode(a)
+                        .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                }
+                if let Some(a) = ck.attachment(grains::cg::bracket::ATTACHMENT) {
+                    grains::cg::bracket::Reference::decode(a)
+                        .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                }
+                checkpoints += 1;
+            }
+            Some("acc") => {
+                grains::cg::Accumulator::decode(&bytes)
+                    .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                accumulators += 1;
+            }
+            _ => {}
+        }
+    }
+    assert!(checkpoints >= 16 && accumulators >= 6, "{checkpoints} {accumulators}");
+}

@@ -229,6 +229,9 @@ impl Checkpoint {
         if p.loads.len() != n || p.ids.len() != n || p.mass.len() != n || p.n_mobile > n {
             return Err(corrupt("particle arrays have inconsistent lengths"));
         }
+        // The checksum proves only that the bytes are the ones written, not that a run wrote
+        // them: the state must be one of a world of its spec (every reader, `digest` too).
+        crate::state_check::validate_state(&spec, &body.state, "checkpoint")?;
         Ok(Checkpoint {
             engine_version,
             spec,

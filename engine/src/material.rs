@@ -55,13 +55,24 @@ impl Default for Material {
     }
 }
 
+/// The softest normal stiffness accepted, in m g / d: a grain's own weight then overlaps it by
+/// 1 d (any softer and grains sink into each other; the paper's is 1e6).
+pub const MIN_KN: f64 = 1.0;
+/// The stiffest accepted, in m g / d (t_c ~ 3e-6 sqrt(d/g): a run of one time unit is then
+/// some 1e7 steps).
+pub const MAX_KN: f64 = 1.0e12;
+
 impl Material {
     /// Checks every parameter is in its allowed range (the error names the first that is not).
     pub fn validate(&self) -> Result<(), EngineError> {
         let bad =
             |field: &str, value: f64, allowed: &str| Err(EngineError::input(field, value, allowed));
-        if !(self.kn.is_finite() && self.kn > 0.0) {
-            return bad("kn", self.kn, "a finite stiffness > 0");
+        if !(self.kn.is_finite() && (MIN_KN..=MAX_KN).contains(&self.kn)) {
+            return bad(
+                "kn",
+                self.kn,
+                &format!("a stiffness {MIN_KN:e} <= kn <= {MAX_KN:e} m g / d"),
+            );
         }
         if !(self.restitution > 0.0 && self.restitution <= 1.0) {
             return bad("restitution", self.restitution, "0 < e <= 1");

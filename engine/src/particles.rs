@@ -10,6 +10,13 @@ use serde::{Deserialize, Serialize};
 pub const MIN_RADIUS: f64 = 0.05;
 /// Largest radius a grain may have, in d.
 pub const MAX_RADIUS: f64 = 10.0;
+/// Largest speed a disk may have, in sqrt(g d): far above any flow (a steady layer's surface
+/// moves at ~50, a free fall of 1e6 d reaches ~1400); faster is a broken file, not physics.
+pub const MAX_SPEED: f64 = 1.0e4;
+/// Largest angular velocity a disk may have, in sqrt(g/d) (MAX_SPEED on the smallest radius).
+pub const MAX_OMEGA: f64 = MAX_SPEED / MIN_RADIUS;
+/// Largest coordinate a disk may have, in d.
+pub const MAX_COORDINATE: f64 = 1.0e9;
 
 /// What is wrong with one disk's geometry and motion, if anything.
 pub fn disk_problem(pos: DVec2, vel: DVec2, omega: f64, radius: f64) -> Option<String> {
@@ -20,6 +27,23 @@ pub fn disk_problem(pos: DVec2, vel: DVec2, omega: f64, radius: f64) -> Option<S
     }
     if !(pos.is_finite() && vel.is_finite() && omega.is_finite()) {
         return Some("position, velocity and omega must be finite numbers".into());
+    }
+    if !(vel.length() <= MAX_SPEED) {
+        return Some(format!(
+            "speed {} outside the allowed |v| <= {MAX_SPEED:e} sqrt(g d)",
+            vel.length()
+        ));
+    }
+    if !(omega.abs() <= MAX_OMEGA) {
+        return Some(format!(
+            "omega {omega} outside the allowed |omega| <= {MAX_OMEGA:e} sqrt(g/d)"
+        ));
+    }
+    if !(pos.x.abs() <= MAX_COORDINATE && pos.y.abs() <= MAX_COORDINATE) {
+        return Some(format!(
+            "position ({}, {}) outside the allowed |x|, |y| <= {MAX_COORDINATE:e} d",
+            pos.x, pos.y
+        ));
     }
     None
 }

@@ -89,6 +89,13 @@ pub fn validate_state(
         if !state.ref_pos[k].is_finite() {
             return Err(at("reference position must be finite".into()));
         }
+        let load = &p.loads[k];
+        if !(load.force.is_finite() && load.torque.is_finite()) {
+            return Err(at(format!(
+                "load ({}, {}; torque {}) must be finite numbers",
+                load.force.x, load.force.y, load.torque
+            )));
+        }
         if b.pos.y < domain.y_low || b.pos.y > domain.y_high {
             return Err(at(format!(
                 "y = {} outside the domain {} <= y <= {}",
@@ -128,6 +135,86 @@ pub fn validate_state(
                     1.0 / mass,
                     1.0 / inertia
                 )));
+            }
+        }
+    }
+    if spec.geometry.incline().is_some() && p.n_mobile == n {
+        return Err(bad(format!(
+            "the scene is a {} on a bumpy base of fixed disks, the state holds no fixed disk",
+            spec.kind().name()
+        )));
+    }
+    check_contacts(spec, state, &domain, &bad)?;
+    Ok(())
+}
+
+/// Refuses disks that overlap each other (not two fixed ones) or a wall by more than twice
+/// the run's fault threshold `max_overlap` (a step faults past it; the stored positions may
+/// have moved on a little since the force pass): grains placed inside each other.
+fn check_contacts(
+    spec: &SceneSpec,
+    state: &WorldState,
+    domain: &crate::domain::Domain,
+    bad: &dyn Fn(String) -> EngineError,
+) -> Result<(), EngineError> {
+    let p = &state.particles;
+    let limit = 2.0 * spec.numerics.max_overlap;
+    let length = domain.length;
+    let name = |k: usize| format!("disk {k} (id {})", p.ids[k]);
+    for (k, b) in p.bodies[..p.n_mobile].iter().enumerate() {
+        for (j, w) in domain.walls.iter().enumerate() {
+            let dist = [-length, 0.0, length]
+                .iter()
+                .map(|s| w.normal_and_distance(b.pos + DVec2::new(*s, 0.0)).1)
+                .fold(f64::INFINITY, f64::min);
+            if b.radius - dist > limit {
+                return Err(bad(format!(
+                    "{} overlaps wall {j} by {:.4} d: allowed at most 2 max_overlap = {limit} d",
+                    name(k),
+                    b.radius - dist
+                )));
+            }
+        }
+    }
+    // Pairs, by a cell grid of side 2 r_max (x periodic over the domain's length).
+    let r_max = p.bodies.iter().fold(0.0f64, |m, b| m.max(b.radius));
+    let cell = (2.0 * r_max).max(1e-9);
+    let nx = ((length / cell) as i64).clamp(1, 1 << 40);
+    let key = |q: DVec2| {
+        let x = q.x - libm::floor(q.x / length) * length;
+        (
+            ((x / cell) as i64).clamp(0, nx - 1),
+            libm::floor(q.y / cell) as i64,
+        )
+    };
+    let mut cells: std::collections::BTreeMap<(i64, i64), Vec<usize>> = Default::default();
+    for (k, b) in p.bodies.iter().enumerate() {
+        cells.entry(key(b.pos)).or_default().push(k);
+    }
+    let mobile = p.n_mobile;
+    for (k, b) in p.bodies.iter().enumerate() {
+        let (cx, cy) = key(b.pos);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let c = ((cx + dx).rem_euclid(nx), cy + dy);
+                for &m in cells.get(&c).map(|v| v.as_slice()).unwrap_or(&[]) {
+                    if m <= k || (k >= mobile && m >= mobile) {
+                        continue;
+                    }
+                    let o = &p.bodies[m];
+                    let mut ddx = b.pos.x - o.pos.x;
+                    ddx -= length * libm::round(ddx / length);
+                    let dist = DVec2::new(ddx, b.pos.y - o.pos.y).length();
+                    let overlap = b.radius + o.radius - dist;
+                    if overlap > limit {
+                        return Err(bad(format!(
+                            "{} overlaps {} by {overlap:.4} d: allowed at most 2 max_overlap = \
+                             {limit} d",
+                            name(k),
+                            name(m)
+                        )));
+                    }
+                }
             }
         }
     }

@@ -240,7 +240,127 @@ pub struct Accumulator {
     pub blocks: Vec<Block>,
 }
 
+/// The most replicas an ensemble may have (`--replicas`, a stored part's total): each is a
+/// run, a file name checked on start and a block of sums.
+pub const MAX_REPLICAS: u64 = 100_000;
+/// The most time blocks a single run may have (`--time-blocks`, a stored header's).
+pub const MAX_TIME_BLOCKS: u64 = 100_000;
+/// The most snapshots an accumulator may hold in all its blocks: counts stay exact in f64.
+pub const MAX_SAMPLES: u64 = 1 << 53;
+
+impl Header {
+    /// Refuses a header that no run writes: a grid out of its ranges (`CgGrid::validate`), a
+    /// replica total outside 1..=`MAX_REPLICAS`, time blocks outside 1..=`MAX_TIME_BLOCKS`,
+    /// times that are not finite (settle and average >= 0, sample_every > 0), a spec digest
+    /// that is not the digest of the spec text, a steady criterion or reference out of range.
+    pub fn validate(&self, what: &str) -> Result<(), EngineError> {
+        let field = |f: &str| format!("{what} {f}");
+        self.grid.validate(what)?;
+        if let BlockKind::Replica { total } = self.kind {
+            if !(1..=MAX_REPLICAS).contains(&total) {
+                return Err(EngineError::input(
+                    &field("replica total"),
+                    total,
+                    &format!("1..={MAX_REPLICAS}"),
+                ));
+            }
+        }
+        if !(1..=MAX_TIME_BLOCKS).contains(&self.time_blocks) {
+            return Err(EngineError::input(
+                &field("time_blocks"),
+                self.time_blocks,
+                &format!("1..={MAX_TIME_BLOCKS}"),
+            ));
+        }
+        for (name, t, positive) in [
+            ("settle_time", self.settle_time, false),
+            ("average_time", self.average_time, true),
+            ("sample_every", self.sample_every, true),
+        ] {
+            if !(t.is_finite() && (t > 0.0 || (!positive && t == 0.0))) {
+                let allowed = if positive {
+                    "a finite time > 0"
+                } else {
+                    "a finite time >= 0"
+                };
+                return Err(EngineError::input(&field(name), t, allowed));
+            }
+        }
+        if spec_digest(&self.spec_toml) != self.spec_digest {
+            return Err(EngineError::input(
+                &field("spec_digest"),
+                self.spec_digest.get(..12).unwrap_or(&self.spec_digest),
+                "the blake3 of the header's spec text",
+            ));
+        }
+        if let Some(c) = &self.steady {
+            c.validate()?;
+        }
+        if let Some(r) = &self.steady_reference {
+            r.validate()?;
+        }
+        if let Some(b) = &self.branch {
+            if !(b.mother_time.is_finite() && b.mother_time >= 0.0 && b.kick.is_finite()) {
+                return Err(EngineError::input(
+                    &field("branch"),
+                    format!("t = {}, kick {}", b.mother_time, b.kick),
+                    "a finite mother time >= 0 and a finite kick",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Block {
+    /// Refuses a block that no run of `header` writes: an index past the replica total (or
+    /// the time blocks), no samples, more than `MAX_SAMPLES`, sums of another size than the
+    /// grid's or not finite, a start of averaging that is not a finite time >= 0.
+    pub fn validate(&self, header: &Header, what: &str) -> Result<(), EngineError> {
+        let field = |f: &str| format!("{what} block {} {f}", self.index);
+        let (bound, of) = match header.kind {
+            BlockKind::Replica { total } => (total, "the replica total"),
+            BlockKind::TimeBlock => (header.time_blocks, "the time blocks"),
+        };
+        if self.index >= bound {
+            return Err(EngineError::input(
+                &format!("{what} block index"),
+                self.index,
+                &format!("below {of} ({bound})"),
+            ));
+        }
+        if !(1..=MAX_SAMPLES).contains(&self.samples) {
+            return Err(EngineError::input(
+                &field("samples"),
+                self.samples,
+                "1 <= samples <= 2^53",
+            ));
+        }
+        if !(self.settled_at.is_finite() && self.settled_at >= 0.0) {
+            return Err(EngineError::input(
+                &field("settled_at"),
+                self.settled_at,
+                "a finite time >= 0",
+            ));
+        }
+        let want = header.grid.cells() * SUMS;
+        if self.sums.len() != want {
+            return Err(EngineError::input(
+                &field("sums"),
+                format!("{} values", self.sums.len()),
+                &format!("{want} (21 per cell of its grid)"),
+            ));
+        }
+        if let Some(k) = self.sums.iter().position(|x| !x.is_finite()) {
+            return Err(EngineError::input(
+                &field(&format!("sum {k}")),
+                self.sums[k],
+                "a finite number",
+            ));
+        }
+        Ok(())
+    }
+
     /// An empty block (no samples, zero sums) on `grid`.
     pub fn new(index: u64, grid: &CgGrid, settled_at: f64, steady: Option<bool>) -> Block {
         Block {
@@ -406,11 +526,45 @@ impl Accumulator {
         if used != end - 20 {
             return err("is corrupt: trailing bytes in the body");
         }
+        acc.header.validate("accumulator")?;
         let cells = acc.header.grid.cells();
         if acc.blocks.iter().any(|b| b.sums.len() != cells * SUMS) {
             return err("is corrupt: block size does not match its grid");
         }
+        acc.validate("accumulator")?;
         Ok(acc)
+    }
+
+    /// Refuses an accumulator that no run writes, whatever its checksum says (anyone can
+    /// reseal a file): the header's ranges (`Header::validate`) and every block's
+    /// (`Block::validate`: index within the ensemble or the time blocks, at least one sample,
+    /// finite sums of the grid's size), blocks in strictly increasing index order and at most
+    /// `MAX_SAMPLES` snapshots in all (so no count derived from them wraps). Run by `decode`
+    /// on every read; `what` names the source in the one-line message.
+    pub fn validate(&self, what: &str) -> Result<(), EngineError> {
+        self.header.validate(what)?;
+        let mut total: u64 = 0;
+        let mut last: Option<u64> = None;
+        for b in &self.blocks {
+            b.validate(&self.header, what)?;
+            if last.is_some_and(|l| l >= b.index) {
+                return Err(EngineError::input(
+                    &format!("{what} block index"),
+                    b.index,
+                    "blocks in strictly increasing index order (no duplicates)",
+                ));
+            }
+            last = Some(b.index);
+            total = total.saturating_add(b.samples);
+        }
+        if total > MAX_SAMPLES {
+            return Err(EngineError::input(
+                &format!("{what} samples in all blocks"),
+                total,
+                "at most 2^53",
+            ));
+        }
+        Ok(())
     }
 
     /// Merges parts of one ensemble. Refuses different ensembles and overlapping replicas;

@@ -244,11 +244,74 @@ impl Averaging {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
     }
 
-    /// Reads the bytes `encode` writes.
+    /// Reads the bytes `encode` writes, and refuses a state no run writes (`validate`).
     pub fn decode(bytes: &[u8]) -> Result<Averaging, EngineError> {
-        bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+        let a: Averaging = bincode::serde::decode_from_slice(bytes, bincode::config::standard())
             .map(|(a, _)| a)
-            .map_err(|e| EngineError::File(format!("checkpoint averaging state is corrupt: {e}")))
+            .map_err(|e| {
+                EngineError::File(format!("checkpoint averaging state is corrupt: {e}"))
+            })?;
+        a.validate()?;
+        Ok(a)
+    }
+
+    /// Refuses an averaging state that no run writes (a resealed checkpoint's `cg`
+    /// attachment): its accumulator out of range (`Accumulator::validate`), a stride of 0, a
+    /// window whose end is not its start plus its length or lies past `MAX_STEP`, a replica
+    /// index past the ensemble, time blocks other than the header's, a detector out of range.
+    pub fn validate(&self) -> Result<(), EngineError> {
+        let what = "checkpoint averaging";
+        self.acc.validate(what)?;
+        let field = |f: &str| format!("{what} {f}");
+        if self.stride == 0 || self.stride > crate::state_check::MAX_STEP {
+            return Err(EngineError::input(
+                &field("stride"),
+                self.stride,
+                "1 <= stride <= 2^53 steps",
+            ));
+        }
+        if self.end_step > crate::state_check::MAX_STEP
+            || self.end_step.checked_sub(self.first_step) != Some(self.average_steps)
+            || self.average_steps < self.stride
+        {
+            return Err(EngineError::input(
+                &field("window"),
+                format!(
+                    "steps {}..{} of length {}",
+                    self.first_step, self.end_step, self.average_steps
+                ),
+                "end = start + length <= 2^53, length >= the stride",
+            ));
+        }
+        match (self.replica, self.acc.header.kind) {
+            (Some(k), BlockKind::Replica { total }) if k < total => {}
+            (None, BlockKind::TimeBlock) if self.time_blocks == self.acc.header.time_blocks => {}
+            (k, kind) => {
+                return Err(EngineError::input(
+                    &field("blocks"),
+                    format!("replica {k:?} of {kind:?}, {} time blocks", self.time_blocks),
+                    "a replica index below the ensemble's total, or the header's time blocks",
+                ))
+            }
+        }
+        if let Some(d) = &self.detector {
+            d.validate()?;
+        }
+        Ok(())
+    }
+
+    /// Refuses an averaging state that is not one of a run of `spec`: a grid over another
+    /// period than the scene's.
+    pub fn validate_for(&self, spec: &SceneSpec) -> Result<(), EngineError> {
+        let period = spec.geometry.period();
+        if self.acc.header.grid.period != period {
+            return Err(EngineError::input(
+                "checkpoint averaging grid period",
+                self.acc.header.grid.period,
+                &format!("the scene's period, {period} d"),
+            ));
+        }
+        Ok(())
     }
 }
 

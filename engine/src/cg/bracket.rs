@@ -170,10 +170,15 @@ impl Reference {
     }
 
     /// Reads the bytes `encode` writes.
+    /// A reference out of range (`validate`) is refused, whatever its checksum says.
     pub fn decode(bytes: &[u8]) -> Result<Reference, EngineError> {
-        bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+        let r: Reference = bincode::serde::decode_from_slice(bytes, bincode::config::standard())
             .map(|(r, _)| r)
-            .map_err(|e| EngineError::File(format!("checkpoint steady reference is corrupt: {e}")))
+            .map_err(|e| {
+                EngineError::File(format!("checkpoint steady reference is corrupt: {e}"))
+            })?;
+        r.validate()?;
+        Ok(r)
     }
 }
 

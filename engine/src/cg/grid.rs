@@ -6,6 +6,16 @@ use crate::error::EngineError;
 use crate::scene::SceneSpec;
 use serde::{Deserialize, Serialize};
 
+/// The smallest cell side a stored grid may have, in d (`for_scene` makes cells of about the
+/// kernel width, 0.5 to 5 d): a grain then touches a few cells per snapshot, never millions.
+pub const MIN_CELL: f64 = 0.25;
+/// The largest cell side a stored grid may have, in d.
+pub const MAX_CELL: f64 = 1.0e4;
+/// The longest period (and the farthest grid bottom) a stored grid may have, in d.
+pub const MAX_PERIOD: f64 = 1.0e7;
+/// The most cells a stored grid may have (a block is 21 sums per cell: 176 MB at this bound).
+pub const MAX_CELLS: usize = 1 << 20;
+
 /// The coarse-graining grid: `nx × ny` cells from height `y0` up, periodic in x. Lengths in d.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CgGrid {
@@ -53,9 +63,54 @@ impl CgGrid {
         self.period / self.nx as f64
     }
 
-    /// Number of cells, nx · ny.
+    /// Number of cells, nx · ny (in usize: no u32 product to wrap).
     pub fn cells(&self) -> usize {
-        (self.nx * self.ny) as usize
+        self.nx as usize * self.ny as usize
+    }
+
+    /// Refuses a grid no scene gives (a stored one: an accumulator's header, a checkpoint's
+    /// averaging state, whose checksum proves only that the bytes are the ones written): a
+    /// period that is not finite and > 0, a cell width or height below `MIN_CELL` d or above
+    /// `MAX_CELL` d, a bottom that is not finite, no cells or more than `MAX_CELLS`. Each
+    /// refusal names the field and its allowed range (`what` prefixes it: the file).
+    pub fn validate(&self, what: &str) -> Result<(), EngineError> {
+        let field = |f: &str| format!("{what} grid {f}");
+        if !(self.period.is_finite() && self.period > 0.0 && self.period <= MAX_PERIOD) {
+            return Err(EngineError::input(
+                &field("period"),
+                self.period,
+                &format!("0 < period <= {MAX_PERIOD:e} d"),
+            ));
+        }
+        if !(self.dy.is_finite() && (MIN_CELL..=MAX_CELL).contains(&self.dy)) {
+            return Err(EngineError::input(
+                &field("dy"),
+                self.dy,
+                &format!("{MIN_CELL} <= dy <= {MAX_CELL} d"),
+            ));
+        }
+        if !(self.y0.is_finite() && self.y0.abs() <= MAX_PERIOD) {
+            return Err(EngineError::input(
+                &field("y0"),
+                self.y0,
+                &format!("a finite height, |y0| <= {MAX_PERIOD:e} d"),
+            ));
+        }
+        if self.nx == 0 || self.ny == 0 || self.cells() > MAX_CELLS {
+            return Err(EngineError::input(
+                &field("nx × ny"),
+                format!("{} × {}", self.nx, self.ny),
+                &format!("nx, ny >= 1 and nx · ny <= {MAX_CELLS} cells"),
+            ));
+        }
+        if !(MIN_CELL..=MAX_CELL).contains(&self.dx()) {
+            return Err(EngineError::input(
+                &field("cell width period / nx"),
+                self.dx(),
+                &format!("{MIN_CELL} <= period / nx <= {MAX_CELL} d"),
+            ));
+        }
+        Ok(())
     }
 
     /// Area of one cell, in d².

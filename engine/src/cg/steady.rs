@@ -158,13 +158,84 @@ impl SteadyDetector {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
     }
 
-    /// Reads the bytes `encode` writes.
+    /// Reads the bytes `encode` writes, and refuses a detector no run writes (`validate`).
     pub fn decode(bytes: &[u8]) -> Result<SteadyDetector, EngineError> {
-        bincode::serde::decode_from_slice(bytes, bincode::config::standard())
-            .map(|(d, _)| d)
-            .map_err(|e| {
-                EngineError::File(format!("checkpoint steady-state detector is corrupt: {e}"))
-            })
+        let d: SteadyDetector =
+            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+                .map(|(d, _)| d)
+                .map_err(|e| {
+                    EngineError::File(format!("checkpoint steady-state detector is corrupt: {e}"))
+                })?;
+        d.validate()?;
+        Ok(d)
+    }
+
+    /// Refuses a detector no run writes (a resealed checkpoint's): a window or stride of 0
+    /// steps, fewer than 2 windows, a tolerance outside (0, 1), steps out of order (start <=
+    /// earliest, start <= deadline <= 2^53), sums or means that are not finite, more window
+    /// means than it keeps.
+    pub fn validate(&self) -> Result<(), EngineError> {
+        let field = |f: &str| format!("checkpoint steady detector {f}");
+        let max = crate::state_check::MAX_STEP;
+        if self.window_steps == 0 || self.window_steps > max || self.sample_stride == 0 {
+            return Err(EngineError::input(
+                &field("window/stride"),
+                format!("{} / {} steps", self.window_steps, self.sample_stride),
+                "1 <= steps <= 2^53",
+            ));
+        }
+        if !(2..=1_000_000).contains(&self.windows) {
+            return Err(EngineError::input(
+                &field("windows"),
+                self.windows,
+                "2..=1000000",
+            ));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(EngineError::input(
+                &field("tolerance"),
+                self.tolerance,
+                "in (0, 1)",
+            ));
+        }
+        if !(self.start_step <= self.earliest_step
+            && self.start_step <= self.deadline_step
+            && self.deadline_step <= max
+            && self.earliest_step <= max)
+        {
+            return Err(EngineError::input(
+                &field("steps"),
+                format!(
+                    "start {}, earliest {}, deadline {}",
+                    self.start_step, self.earliest_step, self.deadline_step
+                ),
+                "start <= earliest, start <= deadline, all <= 2^53",
+            ));
+        }
+        let keep = self.windows as usize;
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !(self.window_sum.is_finite()
+            && self.speed_sum.is_finite()
+            && self.window_samples <= max
+            && self.history.len() <= keep
+            && self.speed_history.len() <= keep
+            && finite(&self.history)
+            && finite(&self.speed_history))
+        {
+            return Err(EngineError::input(
+                &field("sums"),
+                format!(
+                    "{} and {} over {} samples, {} and {} window means",
+                    self.window_sum,
+                    self.speed_sum,
+                    self.window_samples,
+                    self.history.len(),
+                    self.speed_history.len()
+                ),
+                &format!("finite sums and means, at most {keep} means kept"),
+            ));
+        }
+        Ok(())
     }
 
     /// Whether the window that closed at `step`, the step of the world the detector last saw

@@ -229,6 +229,23 @@ impl SceneSpec {
                 ));
             }
         }
+        // A file that gives the intruder's radius but not its height leaves it resting on
+        // the base (the default's rule, radius + BASE_TOP), as `--set intruder_radius` does.
+        if kind == "intruder" {
+            if let Some(i) = table.get_mut("intruder").and_then(|i| i.as_table_mut()) {
+                let radius = i.get("radius").and_then(|r| match r {
+                    toml::Value::Float(f) => Some(*f),
+                    toml::Value::Integer(k) => Some(*k as f64),
+                    _ => None,
+                });
+                if let (Some(r), false) = (radius, i.contains_key("height")) {
+                    i.insert(
+                        "height".into(),
+                        toml::Value::Float(r + incline::BASE_TOP),
+                    );
+                }
+            }
+        }
         merge_into(&mut merged, std::mem::take(&mut table));
         let spec: SceneSpec = merged.try_into().map_err(|e: toml::de::Error| {
             EngineError::Scene(format!("scene TOML: {}", e.message()))

@@ -174,7 +174,7 @@ parameters! {
     DtGuard(bool) "dt_guard" "true | false (false only to measure stability limits)",
         |s| Some(&mut s.numerics.dt_guard);
     /// Normal stiffness (m g / d).
-    Kn(f64) "kn" "normal stiffness > 0 (m g / d)", |s| Some(&mut s.material.kn);
+    Kn(f64) "kn" "normal stiffness 1 <= kn <= 1e12 (m g / d)", |s| Some(&mut s.material.kn);
     /// Normal restitution of every pair.
     Restitution(f64) "restitution" "0 < e <= 1", |s| Some(&mut s.material.restitution);
     /// Coulomb friction coefficient μ_p.
@@ -208,7 +208,8 @@ parameters! {
         "incline/intruder: integer >= 0, the seed the bumpy base is drawn from (default: the scene's seed)",
         |s| s.geometry.incline_mut().map(|g| &mut g.base_seed);
     /// Intruder radius in d.
-    IntruderRadius(f64) "intruder_radius" "intruder: radius in d",
+    IntruderRadius(f64) "intruder_radius"
+        "intruder: radius in d (a height left resting on the base, radius + 0.8, follows it)",
         |s| s.geometry.intruder_mut().map(|i| &mut i.radius);
     /// Height of the intruder's centre above y = 0, in d.
     IntruderHeight(f64) "intruder_height"
@@ -271,6 +272,16 @@ impl SceneSpec {
                 setting.key()
             ))
         })?;
+        // An intruder left resting on the base (its default height, radius + BASE_TOP) stays
+        // resting when its radius changes; a height set otherwise is kept.
+        if let (Setting::IntruderRadius(r), Some(i)) = (setting, self.geometry.intruder()) {
+            let top = super::incline::BASE_TOP;
+            if i.height == i.radius + top {
+                if let Some(j) = next.geometry.intruder_mut() {
+                    j.height = r + top;
+                }
+            }
+        }
         next.validate()?;
         *self = next;
         Ok(())
