@@ -25,8 +25,46 @@ pub fn count(s: &str) -> Result<u64, String> {
     }
 }
 
-/// The largest ensemble: a billion replicas (each is a file name checked on start).
-pub const MAX_REPLICAS: u64 = 1_000_000_000;
+/// The largest ensemble: 100 000 replicas (each is a run, a file name checked on start and a
+/// block of sums; the engine refuses a stored part of more).
+pub const MAX_REPLICAS: u64 = grains::cg::accumulator::MAX_REPLICAS;
+
+/// The most steps one run may take or reach: 2^53 (simulated time stays exact in f64; the
+/// engine refuses a state beyond it).
+pub const MAX_STEPS: u64 = grains::state_check::MAX_STEP;
+
+/// The most worker threads: 1024 (more than any node has cores; each thread has its stack).
+pub const MAX_THREADS: usize = 1024;
+
+/// The most time blocks of a single run (the engine refuses a stored header of more).
+pub const MAX_TIME_BLOCKS: u64 = grains::cg::accumulator::MAX_TIME_BLOCKS;
+
+/// The most files `--frames` or `--dump` may write in one run without `--force`.
+pub const MAX_OUTPUT_FILES: u64 = 10_000;
+
+/// A step count in 1..=MAX_STEPS.
+pub fn steps(s: &str) -> Result<u64, String> {
+    match s.parse::<u64>() {
+        Ok(n) if (1..=MAX_STEPS).contains(&n) => Ok(n),
+        _ => Err(format!("{s} is not allowed: an integer in 1..=2^53 ({MAX_STEPS})")),
+    }
+}
+
+/// A thread count in 1..=MAX_THREADS.
+pub fn threads(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
+        _ => Err(format!("{s} is not allowed: an integer in 1..={MAX_THREADS}")),
+    }
+}
+
+/// A time-block count in 1..=MAX_TIME_BLOCKS.
+pub fn time_blocks(s: &str) -> Result<u64, String> {
+    match s.parse::<u64>() {
+        Ok(n) if (1..=MAX_TIME_BLOCKS).contains(&n) => Ok(n),
+        _ => Err(format!("{s} is not allowed: an integer in 1..={MAX_TIME_BLOCKS}")),
+    }
+}
 
 /// An integer in 1..=MAX_REPLICAS.
 pub fn replicas(s: &str) -> Result<u64, String> {
@@ -59,5 +97,9 @@ mod tests {
         assert!(count("0").unwrap_err().contains(">= 1"));
         assert!(replicas("99999999999").unwrap_err().contains("1..="));
         assert!(tile("0").is_err() && tile("3").is_ok());
+        assert!(steps("18446744073709551615").unwrap_err().contains("2^53"));
+        assert!(steps("9007199254740992").is_ok() && steps("9007199254740993").is_err());
+        assert!(threads("3000").unwrap_err().contains("1..=1024"));
+        assert!(replicas("1000000000").is_err() && replicas("100000").is_ok());
     }
 }

@@ -109,7 +109,13 @@ fn main() {
         }
         pool = pool.num_threads(t);
     }
-    let pool = pool.build().expect("thread pool starts");
+    let pool = match pool.build() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: the worker threads do not start ({e}): give fewer with --threads");
+            std::process::exit(1);
+        }
+    };
     let result = pool.install(|| dispatch(cli.command));
     match result {
         Err(e @ CliError::Interrupted { .. }) => {

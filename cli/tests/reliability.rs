@@ -498,3 +498,347 @@ fn every_shipped_golden_file_passes_the_content_validators() {
     }
     assert!(checkpoints >= 16 && accumulators >= 6, "{checkpoints} {accumulators}");
 }
+
+/// `args` must be refused as bad input: exit 2, one line on stderr, within 5 s (no hang, no
+/// abort, no panic). Returns the line.
+fn refused(args: &[&str], what: &str) -> String {
+    let t = std::time::Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_grains"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if t.elapsed().as_secs_f64() > 5.0 {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what}: still running after 5 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{what}: {err}");
+    assert!(!err.contains("panicked"), "{what}: {err}");
+    err
+}
+
+/// A small averaging run's checkpoint (with its `cg` attachment) and accumulator.
+fn averaging_run(d: &Path) -> (grains::Checkpoint, grains::cg::Accumulator) {
+    let run = d.join("avg");
+    ok(&grains(&[
+        "run",
+        "--numerics",
+        "soft",
+        "--scene",
+        "box",
+        "--set",
+        "n=50",
+        "--settle",
+        "0.01",
+        "--average",
+        "1",
+        "--sample-every",
+        "0.01",
+        "--time-blocks",
+        "2",
+        "--steps",
+        "200",
+        "--out",
+        s(&run),
+    ]));
+    let ck = grains::Checkpoint::decode(&std::fs::read(run.join("state.ckpt")).unwrap()).unwrap();
+    let acc =
+        grains::cg::Accumulator::decode(&std::fs::read(run.join("cg.acc")).unwrap()).unwrap();
+    assert!(!acc.blocks.is_empty());
+    (ck, acc)
+}
+
+/// Issue item 1: a checkpoint whose averaging attachment was changed and resealed (grid
+/// period 0, dy 0, y0 NaN, a 4e9 × 4e9 grid, a block's sums cut short) is refused by `resume`
+/// with one line (it looped forever, aborted on a 333 GB allocation, or wrote a cg.acc that
+/// `fields` refuses).
+#[test]
+fn a_resealed_averaging_attachment_is_refused_by_resume() {
+    use grains::cg::averaging::{Averaging, ATTACHMENT};
+    let d = tmp("reseal-cg");
+    let (good, _) = averaging_run(&d);
+    let avg = Averaging::decode(good.attachment(ATTACHMENT).unwrap()).unwrap();
+    type Break = fn(&mut Averaging);
+    let breaks: [(&str, Break); 6] = [
+        ("period 0", |a| a.acc.header.grid.period = 0.0),
+        ("dy 0", |a| a.acc.header.grid.dy = 0.0),
+        ("y0 NaN", |a| a.acc.header.grid.y0 = f64::NAN),
+        ("nx = ny = 4e9", |a| {
+            a.acc.header.grid.nx = 4_000_000_000;
+            a.acc.header.grid.ny = 4_000_000_000;
+        }),
+        ("short sums", |a| {
+            a.acc.blocks[0].sums.truncate(21);
+        }),
+        ("stride 0", |a| a.stride = 0),
+    ];
+    let bad = d.join("bad.ckpt");
+    for (what, f) in breaks {
+        let mut a = avg.clone();
+        f(&mut a);
+        let mut ck = good.clone();
+        for (name, bytes) in ck.body.attachments.iter_mut() {
+            if name == ATTACHMENT {
+                *bytes = a.encode();
+            }
+        }
+        std::fs::write(&bad, ck.encode()).unwrap();
+        let err = refused(
+            &["resume", s(&bad), "--steps", "3000", "--out", s(&d.join("x"))],
+            what,
+        );
+        assert!(err.contains("allowed"), "{what}: {err}");
+    }
+}
+
+/// Issue item 2: accumulators whose content no run writes are refused by `fields` and
+/// `merge` (negative dy, period 0, dy 0, NaN sums, 0 samples, a block past the blocks there
+/// are, counts near u64::MAX, a huge grid without blocks, a replica total of 2^64 − 1).
+#[test]
+fn accumulators_out_of_range_are_refused_by_fields_and_merge() {
+    use grains::cg::{Accumulator, BlockKind};
+    let d = tmp("reseal-acc");
+    let (_, good) = averaging_run(&d);
+    type Break = fn(&mut Accumulator);
+    let breaks: [(&str, Break); 10] = [
+        ("negative dy", |a| a.header.grid.dy = -1.0),
+        ("period 0", |a| a.header.grid.period = 0.0),
+        ("dy 0", |a| a.header.grid.dy = 0.0),
+        ("NaN sum", |a| a.blocks[0].sums[3] = f64::NAN),
+        ("0 samples", |a| a.blocks[0].samples = 0),
+        ("index past the time blocks", |a| a.blocks[0].index = 7),
+        ("samples near u64::MAX", |a| {
+            a.blocks[0].samples = u64::MAX - 1;
+        }),
+        ("huge grid, no blocks", |a| {
+            a.header.grid.nx = 4_000_000_000;
+            a.header.grid.ny = 4_000_000_000;
+            a.blocks.clear();
+        }),
+        ("replica total 2^64 - 1", |a| {
+            a.header.kind = BlockKind::Replica { total: u64::MAX };
+            a.header.time_blocks = 1;
+            a.blocks.truncate(1);
+            a.blocks[0].index = 0;
+        }),
+        ("replica index past the total", |a| {
+            a.header.kind = BlockKind::Replica { total: 3 };
+            a.header.time_blocks = 1;
+            a.blocks.truncate(1);
+            a.blocks[0].index = 5;
+        }),
+    ];
+    let bad = d.join("bad.acc");
+    for (what, f) in breaks {
+        let mut a = good.clone();
+        f(&mut a);
+        std::fs::write(&bad, a.encode()).unwrap();
+        let err = refused(&["fields", s(&bad), "--out", s(&d.join("f"))], what);
+        assert!(err.contains("allowed"), "{what}: {err}");
+        let err = refused(&["merge", s(&bad), "--out", s(&d.join("m.acc"))], what);
+        assert!(err.contains("allowed"), "{what}: {err}");
+    }
+}
+
+fn small_run(d: &Path, name: &str, scene: &str) -> grains::Checkpoint {
+    let run = d.join(name);
+    ok(&grains(&[
+        "run",
+        "--numerics",
+        "soft",
+        "--scene",
+        scene,
+        "--set",
+        "n=100",
+        "--steps",
+        "10",
+        "--out",
+        s(&run),
+    ]));
+    grains::Checkpoint::decode(&std::fs::read(run.join("state.ckpt")).unwrap()).unwrap()
+}
+
+/// Issue item 6: resealed checkpoints with bad content (NaN loads, grains overlapping by
+/// 1.05 d, an incline without its base, ω or v = 1e300, a box state under a silo spec, a
+/// step 5 short of 2^53 asked to run 3000 more, a spec with kn = 1e-300) are refused by
+/// `resume` and by `digest`, one line each, before anything runs.
+#[test]
+fn resealed_checkpoints_with_bad_content_are_refused_before_running() {
+    let d = tmp("reseal-content");
+    let boxed = small_run(&d, "box", "box");
+    let incline = small_run(&d, "incline", "incline");
+    type Break = fn(&mut grains::Checkpoint);
+    let breaks: [(&str, bool, Break); 7] = [
+        ("NaN load", false, |c| {
+            c.body.state.particles.loads[4].force.x = f64::NAN
+        }),
+        ("overlap 1.05 d", false, |c| {
+            let p = &mut c.body.state.particles;
+            let (a, b) = (p.bodies[0], p.bodies[1]);
+            p.bodies[1].pos = a.pos + glam::DVec2::new(a.radius + b.radius - 1.05, 0.0);
+        }),
+        ("incline without base", true, |c| {
+            let p = &mut c.body.state.particles;
+            let n = p.n_mobile;
+            p.bodies.truncate(n);
+            p.loads.truncate(n);
+            p.ids.truncate(n);
+            p.mass.truncate(n);
+            c.body.state.ref_pos.truncate(n);
+        }),
+        ("omega 1e300", false, |c| {
+            c.body.state.particles.bodies[2].omega = 1e300
+        }),
+        ("v 1e300", false, |c| {
+            c.body.state.particles.bodies[2].vel.x = 1e300
+        }),
+        ("box state under a silo spec", false, |c| {
+            let mut silo = grains::SceneSpec::builtin("silo").unwrap();
+            silo.n = c.spec.n;
+            silo.numerics = c.spec.numerics.clone();
+            silo.material = c.spec.material.clone();
+            c.spec = silo;
+        }),
+        ("kn 1e-300", false, |c| c.spec.material.kn = 1e-300),
+    ];
+    let bad = d.join("bad.ckpt");
+    for (what, on_incline, f) in breaks {
+        let mut ck = if on_incline {
+            incline.clone()
+        } else {
+            boxed.clone()
+        };
+        f(&mut ck);
+        std::fs::write(&bad, ck.encode()).unwrap();
+        let out = d.join("x");
+        let err = refused(&["resume", s(&bad), "--steps", "3000", "--out", s(&out)], what);
+        assert!(
+            !out.join("state.ckpt").exists(),
+            "{what}: no 'last good state' written: {err}"
+        );
+        refused(&["digest", s(&bad)], what);
+    }
+    // A run from step 2^53 − 5 would write a checkpoint past the bound: refused up front.
+    let mut ck = boxed.clone();
+    ck.body.state.step = (1u64 << 53) - 5;
+    std::fs::write(&bad, ck.encode()).unwrap();
+    let err = refused(
+        &["resume", s(&bad), "--steps", "3000", "--out", s(&d.join("y"))],
+        "step 2^53 - 5",
+    );
+    assert!(err.contains("2^53"), "{err}");
+    ok(&grains(&["resume", s(&bad), "--steps", "5", "--out", s(&d.join("z"))]));
+}
+
+/// Issue item 7: runs with no end in sight and unbounded resources are refused at parse time
+/// (or before the first step), naming the range.
+#[test]
+fn resource_limits_are_refused_with_their_range() {
+    let d = tmp("limits");
+    let o = s(&d);
+    let base = ["--numerics", "soft", "--scene", "box", "--set", "n=50"];
+    let cases: [(&[&str], &str); 7] = [
+        (&["--time", "1e300"], "2^53"),
+        (&["--steps", "18446744073709551615"], "2^53"),
+        (&["--set", "dt=1e-320", "--time", "1"], "2^53"),
+        (&["--steps", "10", "--threads", "3000"], "1..=1024"),
+        (&["--time", "1", "--dump", "1e-9"], "--force"),
+        (&["--time", "1000", "--frames", "0.01"], "at most 10000"),
+        (&["--time", "1000", "--dump", "0.001"], "at most 10000"),
+    ];
+    for (extra, needle) in cases {
+        let mut args = vec!["run"];
+        args.extend(base);
+        args.extend(extra);
+        args.extend(["--out", o]);
+        let err = refused(&args, &extra.join(" "));
+        assert!(err.contains(needle), "{extra:?}: {err}");
+    }
+    let err = refused(
+        &[
+            "ensemble",
+            "--numerics",
+            "soft",
+            "--scene",
+            "box",
+            "--set",
+            "n=50",
+            "--replicas",
+            "1000000000",
+            "--settle",
+            "0.1",
+            "--average",
+            "0.1",
+            "--out",
+            o,
+        ],
+        "replicas",
+    );
+    assert!(err.contains("1..=100000"), "{err}");
+    // --force lets a deliberate fine dump through.
+    ok(&grains(&[
+        "run",
+        "--numerics",
+        "soft",
+        "--scene",
+        "box",
+        "--set",
+        "n=50",
+        "--steps",
+        "3",
+        "--dump",
+        "1e-9",
+        "--force",
+        "--out",
+        s(&d.join("forced")),
+    ]));
+}
+
+/// Issue item 12: the intruder's default height rests on the base whatever its radius; a
+/// height given is kept; the built-in intruder is unchanged (radius 5, height 5.8).
+#[test]
+fn the_intruders_default_height_follows_its_radius() {
+    let show = |set: &[&str]| {
+        let mut args = vec!["scene", "show", "intruder"];
+        for kv in set {
+            args.extend(["--set", kv]);
+        }
+        ok(&grains(&args))
+    };
+    let height = |toml: &str| -> f64 {
+        let spec = grains::SceneSpec::from_toml(toml).unwrap();
+        spec.geometry.intruder().unwrap().height
+    };
+    assert_eq!(height(&show(&[])), 5.8);
+    assert_eq!(height(&show(&["intruder_radius=8"])), 8.8);
+    assert_eq!(height(&show(&["intruder_radius=3"])), 3.8);
+    assert_eq!(
+        height(&show(&["intruder_height=9", "intruder_radius=3"])),
+        9.0
+    );
+    assert_eq!(
+        height(&show(&["intruder_radius=3", "intruder_height=9"])),
+        9.0
+    );
+    // A file that gives the radius and no height rests on the base too.
+    let spec = grains::SceneSpec::from_toml(
+        "version = 3\nkind = \"intruder\"\n[intruder]\nradius = 8.0\nx = 12.5\n",
+    )
+    .unwrap();
+    assert_eq!(spec.geometry.intruder().unwrap().height, 8.8);
+    assert_eq!(
+        grains::SceneSpec::builtin("intruder").unwrap(),
+        grains::SceneSpec::from_toml(&show(&[])).unwrap()
+    );
+}

@@ -36,6 +36,8 @@ pub struct ExportArgs {
 
 pub fn digest(a: DigestArgs) -> CliResult<()> {
     let ck = files::read_checkpoint(&a.checkpoint)?;
+    // The digest of a state that could run: its spec and state validated as a resume would.
+    World::restore(&ck)?;
     println!("{}", grains::digest::state_digest(&ck.body.state));
     Ok(())
 }

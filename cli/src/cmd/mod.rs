@@ -24,8 +24,8 @@ use std::path::Path;
 /// `--threads`, on the commands that compute.
 #[derive(Args, Clone, Copy)]
 pub struct ThreadsArg {
-    /// Worker threads (default: all cores). Never changes a bit of the results.
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 (default: all cores). Never changes a bit of the results.
+    #[arg(long, value_parser = crate::args::threads)]
     pub threads: Option<usize>,
 }
 

@@ -14,8 +14,8 @@ use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct Duration {
-    /// Number of steps to run.
-    #[arg(long, conflicts_with = "time")]
+    /// Number of steps to run (1 to 2^53).
+    #[arg(value_parser = args::steps, long, conflicts_with = "time")]
     pub steps: Option<u64>,
     /// Simulated time to run (rounded to whole steps).
     #[arg(long)]
@@ -26,7 +26,17 @@ impl Duration {
     pub fn steps(&self, dt: f64) -> CliResult<u64> {
         match (self.steps, self.time) {
             (Some(s), None) => Ok(s),
-            (None, Some(t)) if t.is_finite() && t >= 0.0 => Ok(libm_round(t / dt)),
+            (None, Some(t)) if t.is_finite() && t >= 0.0 => {
+                let steps = t / dt;
+                if !(steps <= args::MAX_STEPS as f64) {
+                    return Err(CliError::BadInput(format!(
+                        "invalid --time = {t:e}: allowed at most 2^53 steps of dt = {dt:e} ({:e} \
+                         steps asked)",
+                        steps
+                    )));
+                }
+                Ok(libm_round(steps))
+            }
             (None, Some(t)) => Err(CliError::BadInput(format!(
                 "invalid --time = {t}: allowed a finite time >= 0"
             ))),
@@ -99,6 +109,10 @@ pub struct OutputArgs {
     /// (extended XYZ, OVITO) | lammps (LAMMPS dump text, OVITO).
     #[arg(long, value_enum, default_value = "vtp", requires = "dump")]
     pub dump_format: dump::DumpFormat,
+    /// Write more than 10 000 frames or dumps in one run (refused without it: a --frames or
+    /// --dump interval near dt writes a file every step).
+    #[arg(long)]
+    pub force: bool,
     /// Averaging (for `resume`: only if the checkpoint carries none).
     #[command(flatten)]
     pub averaging: AveragingArgs,
@@ -193,7 +207,7 @@ pub struct AveragingArgs {
     #[arg(value_parser = args::positive, long, default_value_t = 1.0)]
     pub cg_width: f64,
     /// Time blocks for the error estimate of a single run.
-    #[arg(value_parser = args::count, long, default_value_t = 10)]
+    #[arg(value_parser = args::time_blocks, long, default_value_t = 10)]
     pub time_blocks: u64,
 }
 
@@ -250,6 +264,43 @@ pub fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> 
     }
 }
 
+/// Refuses a run past the step bound (2^53, from the world's step) and, without `--force`,
+/// one whose `--frames` or `--dump` would write more than `MAX_OUTPUT_FILES` files.
+fn check_limits(world: &World, steps: u64, output: &OutputArgs) -> CliResult<()> {
+    let from = world.step_number();
+    if from.checked_add(steps).is_none_or(|end| end > args::MAX_STEPS) {
+        return Err(CliError::BadInput(format!(
+            "invalid steps = {steps} from step {from}: allowed a run ending at step 2^53 ({}) \
+             or before",
+            args::MAX_STEPS
+        )));
+    }
+    let dt = world.dt();
+    for (flag, every) in [("--frames", output.frames), ("--dump", output.dump)] {
+        let stride = series_stride(every, dt, flag)?;
+        if stride == 0 || output.force {
+            continue;
+        }
+        let t = every.unwrap_or_default();
+        if t < 0.5 * dt {
+            return Err(CliError::BadInput(format!(
+                "invalid {flag} = {t:e}: shorter than one step (dt = {dt:e}), a file every step; \
+                 allowed an interval >= dt / 2, or give --force"
+            )));
+        }
+        let files = steps / stride;
+        if files > args::MAX_OUTPUT_FILES {
+            return Err(CliError::BadInput(format!(
+                "invalid {flag} = {}: {files} files over {steps} steps (one every {stride} steps \
+                 of dt = {dt:e}); allowed at most {} without --force",
+                every.unwrap_or_default(),
+                args::MAX_OUTPUT_FILES
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The shared tail of `run` and `resume`: how many steps (the given duration, or to the end of
 /// averaging), the step loop with its files, and the `digest` line.
 pub fn execute(
@@ -268,6 +319,7 @@ pub fn execute(
         (Some(avg), true) => avg.remaining_steps(&world),
         _ => duration.steps(world.dt())?,
     };
+    check_limits(&world, steps, &output)?;
     let plan = runner::RunPlan {
         steps,
         files: runner::RunFiles::default(),
@@ -331,7 +383,12 @@ pub fn resume(a: ResumeArgs) -> CliResult<()> {
     let ck = files::read_checkpoint(&a.checkpoint)?;
     let world = World::restore(&ck)?;
     let averaging = match (ck.attachment(ATTACHMENT), a.output.averaging.plan()) {
-        (Some(bytes), None) => Some(Averaging::decode(bytes)?),
+        (Some(bytes), None) => {
+            let avg = Averaging::decode(bytes)
+                .map_err(|e| CliError::BadInput(format!("{}: {e}", a.checkpoint.display())))?;
+            avg.validate_for(&ck.spec)?;
+            Some(avg)
+        }
         (None, Some(p)) => Some(Averaging::new(&ck.spec, &world, &p)?),
         (None, None) => None,
         (Some(_), Some(_)) => {

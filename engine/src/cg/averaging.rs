@@ -135,6 +135,15 @@ impl Averaging {
             if !(t.is_finite() && t >= 0.0) {
                 return Err(EngineError::input(field, t, "a finite time >= 0"));
             }
+            // Each of settle, average and the stride at most 2^53 / 4 steps: their sums with
+            // the world's step stay below 2^53 (and never wrap).
+            if !(t / dt <= (crate::state_check::MAX_STEP / 4) as f64) {
+                return Err(EngineError::input(
+                    field,
+                    t,
+                    &format!("at most 2^51 steps of dt = {dt:e}"),
+                ));
+            }
             Ok(libm::round(t / dt) as u64)
         };
         let settle = steps(plan.settle_time, "settle")?;
