@@ -46,7 +46,9 @@ pub const MAX_OUTPUT_FILES: u64 = 10_000;
 pub fn steps(s: &str) -> Result<u64, String> {
     match s.parse::<u64>() {
         Ok(n) if (1..=MAX_STEPS).contains(&n) => Ok(n),
-        _ => Err(format!("{s} is not allowed: an integer in 1..=2^53 ({MAX_STEPS})")),
+        _ => Err(format!(
+            "{s} is not allowed: an integer in 1..=2^53 ({MAX_STEPS})"
+        )),
     }
 }
 
@@ -54,7 +56,9 @@ pub fn steps(s: &str) -> Result<u64, String> {
 pub fn threads(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
-        _ => Err(format!("{s} is not allowed: an integer in 1..={MAX_THREADS}")),
+        _ => Err(format!(
+            "{s} is not allowed: an integer in 1..={MAX_THREADS}"
+        )),
     }
 }
 
@@ -62,7 +66,9 @@ pub fn threads(s: &str) -> Result<usize, String> {
 pub fn time_blocks(s: &str) -> Result<u64, String> {
     match s.parse::<u64>() {
         Ok(n) if (1..=MAX_TIME_BLOCKS).contains(&n) => Ok(n),
-        _ => Err(format!("{s} is not allowed: an integer in 1..={MAX_TIME_BLOCKS}")),
+        _ => Err(format!(
+            "{s} is not allowed: an integer in 1..={MAX_TIME_BLOCKS}"
+        )),
     }
 }
 

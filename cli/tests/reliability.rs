@@ -496,7 +496,10 @@ fn every_shipped_golden_file_passes_the_content_validators() {
             _ => {}
         }
     }
-    assert!(checkpoints >= 16 && accumulators >= 6, "{checkpoints} {accumulators}");
+    assert!(
+        checkpoints >= 16 && accumulators >= 6,
+        "{checkpoints} {accumulators}"
+    );
 }
 
 /// `args` must be refused as bad input: exit 2, one line on stderr, within 5 s (no hang, no
@@ -553,8 +556,7 @@ fn averaging_run(d: &Path) -> (grains::Checkpoint, grains::cg::Accumulator) {
         s(&run),
     ]));
     let ck = grains::Checkpoint::decode(&std::fs::read(run.join("state.ckpt")).unwrap()).unwrap();
-    let acc =
-        grains::cg::Accumulator::decode(&std::fs::read(run.join("cg.acc")).unwrap()).unwrap();
+    let acc = grains::cg::Accumulator::decode(&std::fs::read(run.join("cg.acc")).unwrap()).unwrap();
     assert!(!acc.blocks.is_empty());
     (ck, acc)
 }
@@ -595,7 +597,14 @@ fn a_resealed_averaging_attachment_is_refused_by_resume() {
         }
         std::fs::write(&bad, ck.encode()).unwrap();
         let err = refused(
-            &["resume", s(&bad), "--steps", "3000", "--out", s(&d.join("x"))],
+            &[
+                "resume",
+                s(&bad),
+                "--steps",
+                "3000",
+                "--out",
+                s(&d.join("x")),
+            ],
             what,
         );
         assert!(err.contains("allowed"), "{what}: {err}");
@@ -651,9 +660,9 @@ fn accumulators_out_of_range_are_refused_by_fields_and_merge() {
     }
 }
 
-fn small_run(d: &Path, name: &str, scene: &str) -> grains::Checkpoint {
+fn small_run(d: &Path, name: &str, scene: &str, extra: &[&str]) -> grains::Checkpoint {
     let run = d.join(name);
-    ok(&grains(&[
+    let mut args = vec![
         "run",
         "--numerics",
         "soft",
@@ -665,7 +674,9 @@ fn small_run(d: &Path, name: &str, scene: &str) -> grains::Checkpoint {
         "10",
         "--out",
         s(&run),
-    ]));
+    ];
+    args.extend(extra);
+    ok(&grains(&args));
     grains::Checkpoint::decode(&std::fs::read(run.join("state.ckpt")).unwrap()).unwrap()
 }
 
@@ -676,9 +687,11 @@ fn small_run(d: &Path, name: &str, scene: &str) -> grains::Checkpoint {
 #[test]
 fn resealed_checkpoints_with_bad_content_are_refused_before_running() {
     let d = tmp("reseal-content");
-    let boxed = small_run(&d, "box", "box");
-    let incline = small_run(&d, "incline", "incline");
+    let boxed = small_run(&d, "box", "box", &[]);
+    let incline = small_run(&d, "incline", "incline", &[]);
+    let wide = small_run(&d, "wide", "box", &["--set", "length=100"]);
     type Break = fn(&mut grains::Checkpoint);
+    // (what, on the 100 d box, the change)
     let breaks: [(&str, bool, Break); 7] = [
         ("NaN load", false, |c| {
             c.body.state.particles.loads[4].force.x = f64::NAN
@@ -688,7 +701,7 @@ fn resealed_checkpoints_with_bad_content_are_refused_before_running() {
             let (a, b) = (p.bodies[0], p.bodies[1]);
             p.bodies[1].pos = a.pos + glam::DVec2::new(a.radius + b.radius - 1.05, 0.0);
         }),
-        ("incline without base", true, |c| {
+        ("incline without base", false, |c| {
             let p = &mut c.body.state.particles;
             let n = p.n_mobile;
             p.bodies.truncate(n);
@@ -703,7 +716,8 @@ fn resealed_checkpoints_with_bad_content_are_refused_before_running() {
         ("v 1e300", false, |c| {
             c.body.state.particles.bodies[2].vel.x = 1e300
         }),
-        ("box state under a silo spec", false, |c| {
+        // A box wider (100 d) than the silo's period (60 d): grains outside it.
+        ("box state under a silo spec", true, |c| {
             let mut silo = grains::SceneSpec::builtin("silo").unwrap();
             silo.n = c.spec.n;
             silo.numerics = c.spec.numerics.clone();
@@ -713,16 +727,29 @@ fn resealed_checkpoints_with_bad_content_are_refused_before_running() {
         ("kn 1e-300", false, |c| c.spec.material.kn = 1e-300),
     ];
     let bad = d.join("bad.ckpt");
-    for (what, on_incline, f) in breaks {
-        let mut ck = if on_incline {
-            incline.clone()
-        } else {
-            boxed.clone()
+    for (what, on_wide_box, f) in breaks {
+        let mut ck = match (on_wide_box, what) {
+            (_, "incline without base") => incline.clone(),
+            (true, _) => wide.clone(),
+            _ => boxed.clone(),
         };
         f(&mut ck);
         std::fs::write(&bad, ck.encode()).unwrap();
         let out = d.join("x");
-        let err = refused(&["resume", s(&bad), "--steps", "3000", "--out", s(&out)], what);
+        let err = refused(
+            &["resume", s(&bad), "--steps", "3000", "--out", s(&out)],
+            what,
+        );
+        let named = match what {
+            "NaN load" => "load",
+            "overlap 1.05 d" => "overlaps",
+            "incline without base" => "no fixed disk",
+            "omega 1e300" => "omega",
+            "v 1e300" => "speed",
+            "box state under a silo spec" => "outside the scene's period",
+            _ => "kn",
+        };
+        assert!(err.contains(named), "{what}: {err}");
         assert!(
             !out.join("state.ckpt").exists(),
             "{what}: no 'last good state' written: {err}"
@@ -734,11 +761,25 @@ fn resealed_checkpoints_with_bad_content_are_refused_before_running() {
     ck.body.state.step = (1u64 << 53) - 5;
     std::fs::write(&bad, ck.encode()).unwrap();
     let err = refused(
-        &["resume", s(&bad), "--steps", "3000", "--out", s(&d.join("y"))],
+        &[
+            "resume",
+            s(&bad),
+            "--steps",
+            "3000",
+            "--out",
+            s(&d.join("y")),
+        ],
         "step 2^53 - 5",
     );
     assert!(err.contains("2^53"), "{err}");
-    ok(&grains(&["resume", s(&bad), "--steps", "5", "--out", s(&d.join("z"))]));
+    ok(&grains(&[
+        "resume",
+        s(&bad),
+        "--steps",
+        "5",
+        "--out",
+        s(&d.join("z")),
+    ]));
 }
 
 /// Issue item 7: runs with no end in sight and unbounded resources are refused at parse time

@@ -215,10 +215,9 @@ impl Checkpoint {
             EngineError::File(format!("checkpoint holds an invalid scene spec: {e}"))
         })?;
         let decoded = if version == FORMAT_WITHOUT_WALL {
-            bincode::serde::decode_from_slice::<BodyV2, _>(body_bytes, config())
-                .map(|(b, used)| (Body::from(b), used))
+            decode_bounded::<BodyV2>(body_bytes).map(|(b, used)| (Body::from(b), used))
         } else {
-            bincode::serde::decode_from_slice::<Body, _>(body_bytes, config())
+            decode_bounded::<Body>(body_bytes)
         };
         let (body, used) = decoded.map_err(|e| corrupt(&format!("state does not decode ({e})")))?;
         if used != body_bytes.len() {
@@ -238,6 +237,27 @@ impl Checkpoint {
             body,
         })
     }
+}
+
+/// Decodes a bincode value (standard config) from `bytes`, refusing any container whose
+/// claimed length would take more than 8 bytes of memory per byte of input (no element is
+/// encoded in less than one byte nor takes more than 8 in memory but a disk's 64-byte body,
+/// encoded in 64): a resealed file's length field of 2^62 is an error, not an allocation that
+/// aborts. The limit is a type parameter of bincode's config, so it is chosen by size class.
+pub fn decode_bounded<T: serde::de::DeserializeOwned>(
+    bytes: &[u8],
+) -> Result<(T, usize), bincode::error::DecodeError> {
+    let s = bincode::config::standard();
+    let n = bytes.len();
+    macro_rules! within {
+        ($($bits:literal),*) => {
+            $( if n <= (1usize << $bits) {
+                return bincode::serde::decode_from_slice(bytes, s.with_limit::<{ 1usize << ($bits + 3) }>());
+            } )*
+        };
+    }
+    within!(12, 16, 20, 24, 28, 32, 36, 40);
+    bincode::serde::decode_from_slice(bytes, s)
 }
 
 fn truncated() -> EngineError {

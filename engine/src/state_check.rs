@@ -14,6 +14,9 @@ use glam::DVec2;
 /// step counter cannot wrap within any run.
 pub const MAX_STEP: u64 = 1 << 53;
 
+/// How far outside [0, length) a mobile disk's x may lie, in d (twice the largest skin).
+pub const X_MARGIN: f64 = 2.0;
+
 /// Refuses a state that no run of `spec` could have produced: arrays of different lengths, a
 /// grain count other than the spec's, duplicate ids, a bad disk, masses that do not match the
 /// radii and density, a moving fixed disk, a disk outside the domain, non-finite reference
@@ -94,6 +97,16 @@ pub fn validate_state(
             return Err(at(format!(
                 "load ({}, {}; torque {}) must be finite numbers",
                 load.force.x, load.force.y, load.torque
+            )));
+        }
+        // Positions are wrapped into [0, length) at every neighbour rebuild and move less
+        // than the skin (<= 1 d) between two: a disk farther out is not of this scene's period.
+        if !p.is_fixed(k) && (b.pos.x < -X_MARGIN || b.pos.x > domain.length + X_MARGIN) {
+            return Err(at(format!(
+                "x = {} outside the scene's period: allowed -{X_MARGIN} <= x <= length + \
+                 {X_MARGIN} = {} d",
+                b.pos.x,
+                domain.length + X_MARGIN
             )));
         }
         if b.pos.y < domain.y_low || b.pos.y > domain.y_high {

@@ -11,6 +11,8 @@ use crate::args;
 use crate::error::{CliError, CliResult};
 use clap::Args;
 use grains::cg::averaging::AveragingPlan;
+use grains::cg::bracket::Reference;
+use grains::cg::steady::{SteadyCriterion, SteadyDetector};
 use grains::cg::{Accumulator, Averaging};
 use grains::rng::Rng;
 use grains::scene::Setting;
@@ -21,7 +23,9 @@ use std::time::{Duration, Instant};
 #[derive(Args)]
 pub struct FuzzArgs {
     /// checkpoint | checkpoint-resealed (mutants get a fresh checksum, so the decoding and
-    /// validation behind it are fuzzed) | accumulator | scene.
+    /// validation behind it are fuzzed) | attachments-resealed (a checkpoint's averaging,
+    /// steady-detector and steady-reference attachments mutated, the checkpoint resealed) |
+    /// accumulator | accumulator-resealed (mutants get a fresh length and checksum) | scene.
     #[arg(long)]
     target: String,
     /// Wall seconds to fuzz for.
@@ -59,20 +63,32 @@ fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
             let bytes = w.checkpoint(&spec, Vec::new()).encode();
             vec![bytes[..bytes.len() - 32].to_vec()]
         }
-        "accumulator" => {
-            let plan = AveragingPlan {
-                settle_time: 0.0,
-                average_time: 0.01,
-                sample_every: 0.002,
-                cg_width: 1.0,
-                time_blocks: 2,
-                steady: None,
-                steady_reference: None,
+        "accumulator" => vec![averaged(&spec, &mut w, None)?.acc.encode()],
+        // The part without its checksum: every mutant gets a fresh length field and checksum.
+        "accumulator-resealed" => {
+            let bytes = averaged(&spec, &mut w, None)?.acc.encode();
+            vec![bytes[..bytes.len() - 32].to_vec()]
+        }
+        // One seed per attachment, tagged by its first byte (`ATTACHMENTS`): the averaging
+        // state (with its steady detector still deciding), a detector, a reference.
+        "attachments-resealed" => {
+            let criterion = SteadyCriterion {
+                window: 0.01,
+                windows: 2,
+                tolerance: 0.5,
+                max_settle: 1.0,
             };
-            let mut a = Averaging::new(&spec, &w, &plan)?;
-            let left = a.remaining_steps(&w);
-            a.run(&mut w, left)?;
-            vec![a.acc.encode()]
+            let avg = averaged(&spec, &mut w, Some(criterion))?;
+            let detector = SteadyDetector::new(&criterion, w.dt(), w.step_number(), 0, 1)?;
+            let reference = Reference {
+                speed: 1.0,
+                error: 0.1,
+            };
+            [avg.encode(), detector.encode(), reference.encode()]
+                .into_iter()
+                .enumerate()
+                .map(|(k, b)| [vec![k as u8], b].concat())
+                .collect()
         }
         "scene" => SceneKind::ALL
             .iter()
@@ -80,10 +96,92 @@ fn seeds(target: &str) -> CliResult<Vec<Vec<u8>>> {
             .collect::<Result<_, _>>()?,
         other => {
             return Err(CliError::BadInput(format!(
-                "invalid --target = {other}: allowed checkpoint | checkpoint-resealed | accumulator | scene"
+                "invalid --target = {other}: allowed checkpoint | checkpoint-resealed | \
+                 attachments-resealed | accumulator | accumulator-resealed | scene"
             )))
         }
     })
+}
+
+/// A short averaging run of `w` (time blocks; with `steady`, stopped while the detector is
+/// still deciding, so the state carries one).
+fn averaged(
+    spec: &SceneSpec,
+    w: &mut grains::World,
+    steady: Option<SteadyCriterion>,
+) -> CliResult<Averaging> {
+    let plan = AveragingPlan {
+        settle_time: 0.0,
+        average_time: 0.01,
+        sample_every: 0.002,
+        cg_width: 1.0,
+        time_blocks: 2,
+        steady,
+        steady_reference: None,
+    };
+    let mut a = Averaging::new(spec, w, &plan)?;
+    let left = match steady {
+        Some(_) => 3,
+        None => a.remaining_steps(w),
+    };
+    a.run(w, left)?;
+    Ok(a)
+}
+
+/// The attachments the `attachments-resealed` target mutates, by the tag in a seed's first
+/// byte.
+const ATTACHMENTS: [&str; 3] = [
+    grains::cg::averaging::ATTACHMENT,
+    grains::cg::steady::ATTACHMENT,
+    grains::cg::bracket::ATTACHMENT,
+];
+
+/// An accumulator part's bytes without their checksum, with a fresh length field and
+/// checksum (as anyone can rewrite both).
+fn reseal_accumulator(bytes: &[u8]) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    if b.len() >= 20 {
+        let len = (b.len() - 20) as u64;
+        b[12..20].copy_from_slice(&len.to_le_bytes());
+    }
+    reseal(&b)
+}
+
+/// The checkpoint of a small box world with one mutated attachment (tag byte, then its
+/// bytes), resealed, read back as `resume` reads it and stepped a few steps.
+fn attachment_resealed(base: &Checkpoint, input: &[u8]) -> bool {
+    let Some((&tag, bytes)) = input.split_first() else {
+        return false;
+    };
+    let name = ATTACHMENTS[tag as usize % ATTACHMENTS.len()];
+    let mut ck = base.clone();
+    ck.body.attachments = vec![(name.to_string(), bytes.to_vec())];
+    let Ok(ck) = Checkpoint::decode(&ck.encode()) else {
+        return false;
+    };
+    let Ok(mut w) = grains::World::restore(&ck) else {
+        return false;
+    };
+    let bytes = ck.attachment(name).unwrap_or_default();
+    match tag as usize % ATTACHMENTS.len() {
+        0 => Averaging::decode(bytes)
+            .and_then(|a| a.validate_for(&ck.spec).map(|_| a))
+            .is_ok_and(|mut a| {
+                let _ = a.run(&mut w, 5);
+                let _ = grains::cg::fields::Fields::from_accumulator(&a.acc, 1.0);
+                true
+            }),
+        1 => SteadyDetector::decode(bytes).is_ok_and(|mut d| {
+            for _ in 0..5 {
+                if w.step().is_err() {
+                    break;
+                }
+                let _ = d.observe(&w);
+            }
+            true
+        }),
+        _ => Reference::decode(bytes).is_ok(),
+    }
 }
 
 fn mutate(rng: &mut Rng, seed: &[u8], pool: &[Vec<u8>], text: bool) -> Vec<u8> {
@@ -153,7 +251,7 @@ fn reseal(bytes: &[u8]) -> Vec<u8> {
     out
 }
 
-fn decode(target: &str, bytes: &[u8]) -> bool {
+fn decode(target: &str, bytes: &[u8], base: Option<&Checkpoint>) -> bool {
     match target {
         // Restored, the state must also step (a fault is an answer; a panic is not).
         "checkpoint-resealed" => Checkpoint::decode(&reseal(bytes))
@@ -166,6 +264,14 @@ fn decode(target: &str, bytes: &[u8]) -> bool {
             .and_then(|ck| grains::World::restore(&ck))
             .is_ok(),
         "accumulator" => Accumulator::decode(bytes).is_ok(),
+        // Read back, the part must also give fields and merge (a refusal is an answer).
+        "accumulator-resealed" => Accumulator::decode(&reseal_accumulator(bytes)).is_ok_and(|a| {
+            let _ = grains::cg::fields::Fields::from_accumulator(&a, 1.0);
+            let _ = a.missing();
+            let _ = Accumulator::merge(vec![a.clone(), a]);
+            true
+        }),
+        "attachments-resealed" => base.is_some_and(|b| attachment_resealed(b, bytes)),
         // Parse and validate; build (the preparation) only for small scenes, so that a valid
         // but huge scene (n = 10 million) does not turn the fuzz run into a benchmark.
         _ => std::str::from_utf8(bytes).ok().is_some_and(|t| {
@@ -177,6 +283,17 @@ fn decode(target: &str, bytes: &[u8]) -> bool {
 pub fn run(a: FuzzArgs) -> CliResult<()> {
     let (target, seconds, seed) = (a.target.as_str(), a.seconds, a.seed);
     let pool = seeds(target)?;
+    // The checkpoint the attachments ride in: the world they were made on.
+    let carrier = match target {
+        "attachments-resealed" => {
+            let mut spec = SceneSpec::builtin("box")?;
+            spec.apply(Setting::N(30))?;
+            let mut w = spec.build()?;
+            w.run(50)?;
+            Some(w.checkpoint(&spec, Vec::new()))
+        }
+        _ => None,
+    };
     let mut rng = Rng::new(seed, 99);
     let mut stats = Stats::default();
     let start = Instant::now();
@@ -185,7 +302,9 @@ pub fn run(a: FuzzArgs) -> CliResult<()> {
         let base = &pool[(rng.next_u64() % pool.len() as u64) as usize];
         let input = mutate(&mut rng, base, &pool, target == "scene");
         let t = Instant::now();
-        let outcome = catch_unwind(AssertUnwindSafe(|| decode(target, &input)));
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            decode(target, &input, carrier.as_ref())
+        }));
         stats.inputs += 1;
         if t.elapsed() > Duration::from_secs(1) {
             stats.slow += 1;

@@ -268,7 +268,10 @@ pub fn series_stride(every: Option<f64>, dt: f64, flag: &str) -> CliResult<u64> 
 /// one whose `--frames` or `--dump` would write more than `MAX_OUTPUT_FILES` files.
 fn check_limits(world: &World, steps: u64, output: &OutputArgs) -> CliResult<()> {
     let from = world.step_number();
-    if from.checked_add(steps).is_none_or(|end| end > args::MAX_STEPS) {
+    if from
+        .checked_add(steps)
+        .is_none_or(|end| end > args::MAX_STEPS)
+    {
         return Err(CliError::BadInput(format!(
             "invalid steps = {steps} from step {from}: allowed a run ending at step 2^53 ({}) \
              or before",

@@ -509,19 +509,18 @@ impl Accumulator {
             EngineError::File(format!("accumulator file is corrupt: {e}"))
         };
         let body = &bytes[20..end];
-        let standard = bincode::config::standard();
         let (acc, used): (Accumulator, usize) = match version {
             3 => {
                 let (v3, used): (legacy::AccumulatorV3<BlockKind, Block>, usize) =
-                    bincode::serde::decode_from_slice(body, standard).map_err(corrupt)?;
+                    crate::checkpoint::decode_bounded(body).map_err(corrupt)?;
                 (Accumulator::from_v3(v3), used)
             }
             4 => {
                 let (v4, used): (legacy::AccumulatorV4<BlockKind, Block, BranchOrigin>, usize) =
-                    bincode::serde::decode_from_slice(body, standard).map_err(corrupt)?;
+                    crate::checkpoint::decode_bounded(body).map_err(corrupt)?;
                 (Accumulator::from_v4(v4), used)
             }
-            _ => bincode::serde::decode_from_slice(body, standard).map_err(corrupt)?,
+            _ => crate::checkpoint::decode_bounded(body).map_err(corrupt)?,
         };
         if used != end - 20 {
             return err("is corrupt: trailing bytes in the body");

@@ -255,7 +255,7 @@ impl Averaging {
 
     /// Reads the bytes `encode` writes, and refuses a state no run writes (`validate`).
     pub fn decode(bytes: &[u8]) -> Result<Averaging, EngineError> {
-        let a: Averaging = bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+        let a: Averaging = crate::checkpoint::decode_bounded(bytes)
             .map(|(a, _)| a)
             .map_err(|e| {
                 EngineError::File(format!("checkpoint averaging state is corrupt: {e}"))
@@ -298,7 +298,10 @@ impl Averaging {
             (k, kind) => {
                 return Err(EngineError::input(
                     &field("blocks"),
-                    format!("replica {k:?} of {kind:?}, {} time blocks", self.time_blocks),
+                    format!(
+                        "replica {k:?} of {kind:?}, {} time blocks",
+                        self.time_blocks
+                    ),
                     "a replica index below the ensemble's total, or the header's time blocks",
                 ))
             }

@@ -172,7 +172,7 @@ impl Reference {
     /// Reads the bytes `encode` writes.
     /// A reference out of range (`validate`) is refused, whatever its checksum says.
     pub fn decode(bytes: &[u8]) -> Result<Reference, EngineError> {
-        let r: Reference = bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+        let r: Reference = crate::checkpoint::decode_bounded(bytes)
             .map(|(r, _)| r)
             .map_err(|e| {
                 EngineError::File(format!("checkpoint steady reference is corrupt: {e}"))

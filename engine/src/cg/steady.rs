@@ -160,12 +160,11 @@ impl SteadyDetector {
 
     /// Reads the bytes `encode` writes, and refuses a detector no run writes (`validate`).
     pub fn decode(bytes: &[u8]) -> Result<SteadyDetector, EngineError> {
-        let d: SteadyDetector =
-            bincode::serde::decode_from_slice(bytes, bincode::config::standard())
-                .map(|(d, _)| d)
-                .map_err(|e| {
-                    EngineError::File(format!("checkpoint steady-state detector is corrupt: {e}"))
-                })?;
+        let d: SteadyDetector = crate::checkpoint::decode_bounded(bytes)
+            .map(|(d, _)| d)
+            .map_err(|e| {
+                EngineError::File(format!("checkpoint steady-state detector is corrupt: {e}"))
+            })?;
         d.validate()?;
         Ok(d)
     }

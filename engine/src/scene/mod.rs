@@ -239,10 +239,7 @@ impl SceneSpec {
                     _ => None,
                 });
                 if let (Some(r), false) = (radius, i.contains_key("height")) {
-                    i.insert(
-                        "height".into(),
-                        toml::Value::Float(r + incline::BASE_TOP),
-                    );
+                    i.insert("height".into(), toml::Value::Float(r + incline::BASE_TOP));
                 }
             }
         }
