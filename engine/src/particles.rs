@@ -28,13 +28,13 @@ pub fn disk_problem(pos: DVec2, vel: DVec2, omega: f64, radius: f64) -> Option<S
     if !(pos.is_finite() && vel.is_finite() && omega.is_finite()) {
         return Some("position, velocity and omega must be finite numbers".into());
     }
-    if !(vel.length() <= MAX_SPEED) {
+    if vel.length() > MAX_SPEED {
         return Some(format!(
             "speed {} outside the allowed |v| <= {MAX_SPEED:e} sqrt(g d)",
             vel.length()
         ));
     }
-    if !(omega.abs() <= MAX_OMEGA) {
+    if omega.abs() > MAX_OMEGA {
         return Some(format!(
             "omega {omega} outside the allowed |omega| <= {MAX_OMEGA:e} sqrt(g/d)"
         ));

@@ -28,7 +28,7 @@ impl Duration {
             (Some(s), None) => Ok(s),
             (None, Some(t)) if t.is_finite() && t >= 0.0 => {
                 let steps = t / dt;
-                if !(steps <= args::MAX_STEPS as f64) {
+                if steps.is_nan() || steps > args::MAX_STEPS as f64 {
                     return Err(CliError::BadInput(format!(
                         "invalid --time = {t:e}: allowed at most 2^53 steps of dt = {dt:e} ({:e} \
                          steps asked)",

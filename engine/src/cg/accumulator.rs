@@ -698,6 +698,7 @@ mod tests {
                 .map(|&(k, v)| {
                     let mut b = Block::new(k, &grid, 0.0, None);
                     b.sums[0] = v;
+                    b.samples = 1;
                     b
                 })
                 .collect(),

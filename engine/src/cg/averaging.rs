@@ -137,7 +137,7 @@ impl Averaging {
             }
             // Each of settle, average and the stride at most 2^53 / 4 steps: their sums with
             // the world's step stay below 2^53 (and never wrap).
-            if !(t / dt <= (crate::state_check::MAX_STEP / 4) as f64) {
+            if t / dt > (crate::state_check::MAX_STEP / 4) as f64 {
                 return Err(EngineError::input(
                     field,
                     t,
