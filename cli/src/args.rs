@@ -42,12 +42,12 @@ pub const MAX_TIME_BLOCKS: u64 = grains::cg::accumulator::MAX_TIME_BLOCKS;
 /// The most files `--frames` or `--dump` may write in one run without `--force`.
 pub const MAX_OUTPUT_FILES: u64 = 10_000;
 
-/// A step count in 1..=MAX_STEPS.
+/// A step count in 0..=MAX_STEPS (0: the state as it is, e.g. an `--init` file's world).
 pub fn steps(s: &str) -> Result<u64, String> {
     match s.parse::<u64>() {
-        Ok(n) if (1..=MAX_STEPS).contains(&n) => Ok(n),
+        Ok(n) if n <= MAX_STEPS => Ok(n),
         _ => Err(format!(
-            "{s} is not allowed: an integer in 1..=2^53 ({MAX_STEPS})"
+            "{s} is not allowed: an integer in 0..=2^53 ({MAX_STEPS})"
         )),
     }
 }

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct Duration {
-    /// Number of steps to run (1 to 2^53).
+    /// Number of steps to run (0 to 2^53).
     #[arg(value_parser = args::steps, long, conflicts_with = "time")]
     pub steps: Option<u64>,
     /// Simulated time to run (rounded to whole steps).
