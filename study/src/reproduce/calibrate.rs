@@ -247,7 +247,8 @@ impl CalibrationRun {
     }
 
     pub fn decode(bytes: &[u8]) -> Result<CalibrationRun, EngineError> {
-        bincode::serde::decode_from_slice(bytes, bincode::config::standard())
+        // Bounded by the input's size: a resealed length field is an error, not an abort.
+        grains::checkpoint::decode_bounded(bytes)
             .map(|(r, _)| r)
             .map_err(|e| EngineError::File(format!("calibration record is corrupt: {e}")))
     }

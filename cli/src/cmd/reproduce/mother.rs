@@ -45,8 +45,11 @@ impl Made {
         serde_json::to_vec(self).expect("encodes")
     }
 
+    /// None for a record no run writes (a criterion out of its ranges): the mother is made anew.
     fn decode(bytes: &[u8]) -> Option<Made> {
-        serde_json::from_slice(bytes).ok()
+        serde_json::from_slice::<Made>(bytes)
+            .ok()
+            .filter(|m| m.criterion.validate().is_ok())
     }
 }
 

@@ -82,6 +82,11 @@ pub fn run_from_above(
                 .chunks_exact(8)
                 .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
                 .collect();
+            // Speeds no run samples (a resealed file's): start the run over.
+            samples
+                .iter()
+                .all(|x| x.is_finite() && (0.0..=grains::particles::MAX_SPEED).contains(x))
+                .then_some(())?;
             let w = World::restore(&ck).ok()?;
             (w.step_number() <= total && samples.len() as u64 == w.step_number() / stride)
                 .then_some((w, samples))
