@@ -2,7 +2,10 @@
 //! decoder, the accumulator-part decoder and the scene TOML parser — from seeds made in-process
 //! (a real checkpoint, a real part, every built-in scene's TOML), and the checkpoint again with
 //! every mutant resealed (a fresh checksum) so the decoding and validation behind the checksum
-//! are fuzzed too. Mutations: bit flips, random
+//! are fuzzed too. Resealed the same way: accumulator parts (`accumulator-resealed`, with a fresh
+//! length field too) and a checkpoint's averaging, steady-detector and steady-reference
+//! attachments (`attachments-resealed`), each read back as its command reads it and used (fields
+//! and a merge of the part; a few observed steps of the attachment). Mutations: bit flips, random
 //! bytes, random 8-byte words (to hit length fields), truncations, splices; for TOML also value
 //! and line edits. Counts inputs, rejections and acceptances; any panic or an input taking over
 //! a second fails the run.
