@@ -475,13 +475,6 @@ fn execute(
     lock: files::WriterLock,
 ) -> CliResult<()> {
     let settings = OutputSettings::of(&output, world.dt())?;
-    // The folders the run writes into are checked (no links) before it steps.
-    if settings.dump_stride > 0 {
-        files::create_subdir(&output.out, "dump")?;
-    }
-    if settings.frame_stride > 0 {
-        files::create_subdir(&output.out, "frames")?;
-    }
     let steps = match (
         &averaging,
         duration.steps.is_none() && duration.time.is_none(),
@@ -489,7 +482,15 @@ fn execute(
         (Some(avg), true) => avg.remaining_steps(&world),
         _ => duration.steps(world.dt())?,
     };
+    // A run refused for its size writes nothing: the limits before any folder.
     check_limits(&world, steps, &output)?;
+    // The folders the run writes into are checked (no links) before it steps.
+    if settings.dump_stride > 0 {
+        files::create_subdir(&output.out, "dump")?;
+    }
+    if settings.frame_stride > 0 {
+        files::create_subdir(&output.out, "frames")?;
+    }
     let plan = runner::RunPlan {
         steps,
         files: runner::RunFiles::default(),
