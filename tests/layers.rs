@@ -212,47 +212,36 @@ fn layer_violations(edges: &BTreeSet<(String, String)>, layers: &[&[&str]]) -> V
     bad
 }
 
-#[test]
-fn the_engine_imports_only_down_its_layers() {
-    let edges = top_level_edges("engine/src");
+/// A crate's imports go only down its `layers`, and every top-level module file of it is in
+/// the table (those importing nothing too).
+fn check_layers(dir: &str, layers: &[&[&str]], min_edges: usize) {
+    let edges = top_level_edges(dir);
     assert!(
-        edges.len() > 40,
-        "the scanner found almost no imports: it is broken"
+        edges.len() >= min_edges,
+        "{dir}: the scanner found almost no imports: it is broken"
     );
-    let bad = layer_violations(&edges, ENGINE_LAYERS);
-    assert!(bad.is_empty(), "engine layers: {bad:#?}");
-    // Every module file of the engine is in the table, including those importing nothing.
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("engine/src");
+    let bad = layer_violations(&edges, layers);
+    assert!(bad.is_empty(), "{dir} layers: {bad:#?}");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
     for entry in std::fs::read_dir(&src).unwrap() {
         let name = entry
             .unwrap()
             .file_name()
             .to_string_lossy()
             .replace(".rs", "");
-        let listed = ENGINE_LAYERS.iter().any(|l| l.contains(&name.as_str()));
-        assert!(listed || name == "lib", "engine/src/{name} is in no layer");
+        let listed = layers.iter().any(|l| l.contains(&name.as_str()));
+        assert!(listed || name == "lib", "{dir}/{name} is in no layer");
     }
 }
 
 #[test]
+fn the_engine_imports_only_down_its_layers() {
+    check_layers("engine/src", ENGINE_LAYERS, 41);
+}
+
+#[test]
 fn the_study_imports_only_down_its_layers() {
-    let edges = top_level_edges("study/src");
-    assert!(
-        !edges.is_empty(),
-        "the scanner found no imports: it is broken"
-    );
-    let bad = layer_violations(&edges, STUDY_LAYERS);
-    assert!(bad.is_empty(), "study layers: {bad:#?}");
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("study/src");
-    for entry in std::fs::read_dir(&src).unwrap() {
-        let name = entry
-            .unwrap()
-            .file_name()
-            .to_string_lossy()
-            .replace(".rs", "");
-        let listed = STUDY_LAYERS.iter().any(|l| l.contains(&name.as_str()));
-        assert!(listed || name == "lib", "study/src/{name} is in no layer");
-    }
+    check_layers("study/src", STUDY_LAYERS, 1);
 }
 
 /// `ROOT_REEXPORTS` is what engine/src/lib.rs re-exports, so a path through the root is an

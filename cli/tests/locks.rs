@@ -3,16 +3,11 @@
 //! folder, planted directory links, the printed `grains resume` line followed as printed, and
 //! `reproduce --check`'s file read before any run.
 
+mod common;
+use common::{err, grains, ok, s};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn grains(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_grains"))
-        .args(args)
-        .output()
-        .expect("grains runs")
-}
 
 fn start(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_grains"))
@@ -24,50 +19,17 @@ fn start(args: &[&str]) -> Child {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("grains-lock-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmp("lock", name)
 }
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn err(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "failed ({:?}): {}",
-        o.status.code(),
-        err(o)
-    );
-    String::from_utf8(o.stdout.clone()).unwrap()
-}
-
-/// Exit 2 with one line on stderr, no panic; returns the line.
+/// A finished command refused as bad input; returns the line.
 fn refused(o: &Output) -> String {
-    let e = err(o);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert_eq!(e.trim().lines().count(), 1, "{e}");
-    assert!(!e.contains("panicked"), "{e}");
-    e
+    common::refused_output(o, "")
 }
 
-/// `grains` with `args`, timed: refused in under 5 s.
+/// `grains` with `args`: refused within 5 s.
 fn refused_quickly(args: &[&str]) -> String {
-    let t = Instant::now();
-    let o = grains(args);
-    let line = refused(&o);
-    assert!(
-        t.elapsed() < Duration::from_secs(5),
-        "took {:?}",
-        t.elapsed()
-    );
-    line
+    common::refused(args, &args.join(" "))
 }
 
 fn wait_for(path: &Path) {

@@ -1,35 +1,13 @@
 //! Nothing silently wrong, nothing lost: run identity, concurrent shards in one folder, signals,
 //! planted links, resealed checkpoints.
 
+mod common;
+use common::{grains, ok, refused, s};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
-fn grains(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_grains"))
-        .args(args)
-        .output()
-        .expect("grains runs")
-}
-
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("grains-rel-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "failed ({:?}): {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout.clone()).unwrap()
+    common::tmp("rel", name)
 }
 
 fn last_digest(o: &Output) -> String {
@@ -503,35 +481,6 @@ fn every_shipped_golden_file_passes_the_content_validators() {
         checkpoints >= 16 && accumulators >= 6,
         "{checkpoints} {accumulators}"
     );
-}
-
-/// `args` must be refused as bad input: exit 2, one line on stderr, within 5 s (no hang, no
-/// abort, no panic). Returns the line.
-fn refused(args: &[&str], what: &str) -> String {
-    let t = std::time::Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_grains"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        if t.elapsed().as_secs_f64() > 5.0 {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what}: still running after 5 s");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert_eq!(o.status.code(), Some(2), "{what}: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "{what}: {err}");
-    assert!(!err.contains("panicked"), "{what}: {err}");
-    err
 }
 
 /// A small averaging run's checkpoint (with its `cg` attachment) and accumulator.
