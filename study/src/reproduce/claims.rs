@@ -594,45 +594,87 @@ pub fn kernel_width(widths: &[WidthComparison]) -> Claim {
 }
 
 fn mu_not_psi(cases: &[CaseResult], fits: &[GeometryFits]) -> Claim {
-    // Residual of μ about its own geometry's μ(I) fit against ψ, silo and intruder cells.
-    let mut xy = Vec::new();
-    let mut raw = Vec::new();
-    for c in cases
-        .iter()
-        .filter(|c| c.case.geometry != SceneKind::Incline)
-    {
-        let Some(Ok(fit)) = fits
+    let groups = [SceneKind::Intruder, SceneKind::Silo].map(|g| (g, points_of(cases, g)));
+    psi_independence(&psi_samples(&groups, fits))
+}
+
+/// The verdict reads μ itself against ψ over every silo and intruder cell; the residual about a
+/// geometry's μ(I) fit is evidence beside it, so a failed fit drops that geometry from the
+/// residual only (named in the evidence), never from the verdict.
+pub fn psi_samples(groups: &[(SceneKind, Vec<&CellPoint>)], fits: &[GeometryFits]) -> PsiSamples {
+    let mut samples = PsiSamples::default();
+    for (g, points) in groups {
+        let cells: Vec<&CellPoint> = points
             .iter()
-            .find(|f| f.name == c.case.geometry.name())
-            .map(|f| &f.mu)
-        else {
-            continue;
-        };
-        for p in &c.points {
-            if p.psi.is_finite() {
-                xy.push((p.psi, p.mu.value - fit.value_at(p.inertial.value)));
-                raw.push((p.psi, p.mu.value));
-            }
+            .copied()
+            .filter(|p| p.psi.is_finite())
+            .collect();
+        samples.counts.push((g.name(), cells.len()));
+        match fits.iter().find(|f| f.name == g.name()).map(|f| &f.mu) {
+            Some(Ok(fit)) => samples.residual.extend(
+                cells
+                    .iter()
+                    .map(|p| (p.psi, p.mu.value - fit.value_at(p.inertial.value))),
+            ),
+            _ if !cells.is_empty() => samples.without_fit.push(g.name()),
+            _ => {}
         }
+        samples
+            .raw
+            .extend(cells.iter().map(|p| (p.psi, p.mu.value)));
     }
-    psi_independence(&xy, &raw)
+    samples
+}
+
+/// The cells the μ–ψ claim reads: (ψ, μ) of every silo and intruder cell with a defined ψ,
+/// (ψ, μ − μ(I)) of those whose geometry has a μ(I) fit, cells per geometry, and the
+/// geometries left out of the residual for want of a fit.
+#[derive(Clone, Debug, Default)]
+pub struct PsiSamples {
+    pub raw: Vec<(f64, f64)>,
+    pub residual: Vec<(f64, f64)>,
+    pub counts: Vec<(&'static str, usize)>,
+    pub without_fit: Vec<&'static str>,
 }
 
 /// |r| of ψ with the μ(I) residual below `PSI_CORRELATION` beyond 2σ agrees, above it beyond
 /// 2σ disagrees; σ of r = (1 − r²)/sqrt(n − 1).
 pub const PSI_CORRELATION: f64 = 0.3;
 
-pub fn psi_independence(residuals: &[(f64, f64)], raw: &[(f64, f64)]) -> Claim {
+pub fn psi_independence(samples: &PsiSamples) -> Claim {
     // The paper's statement is about the inset of its Fig. 3a: μ itself against ψ.
-    let (r_res, r) = (pearson(residuals), pearson(raw));
-    let n = raw.len();
+    let (r_res, r) = (pearson(&samples.residual), pearson(&samples.raw));
+    let n = samples.raw.len();
     let sigma = r.map(|r| (1.0 - r * r) / ((n as f64 - 1.0).max(1.0)).sqrt());
-    let evidence = match (r, r_res, sigma) {
-        (Some(r), Some(rr), Some(s)) => format!(
-            "Pearson r(ψ, μ) = {r:.3} ± {s:.3} over {n} silo and intruder cells (of ψ with the \
-             residual about μ(I): {rr:.3})"
+    let counts: Vec<String> = samples
+        .counts
+        .iter()
+        .map(|(g, k)| format!("{g} {k}"))
+        .collect();
+    let residual = match r_res {
+        Some(rr) => format!(
+            "of ψ with the residual about μ(I): {rr:.3} over {} cells",
+            samples.residual.len()
         ),
-        _ => format!("only {n} silo/intruder cells with a defined ψ and a μ(I) fit"),
+        None => "no residual about μ(I)".to_string(),
+    };
+    let dropped = if samples.without_fit.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; {} left out of the residual only (no μ(I) fit)",
+            samples.without_fit.join(", ")
+        )
+    };
+    let evidence = match (r, sigma) {
+        (Some(r), Some(s)) => format!(
+            "Pearson r(ψ, μ) = {r:.3} ± {s:.3} over {n} cells ({}; {residual}{dropped})",
+            counts.join(", ")
+        ),
+        _ => format!(
+            "only {n} silo/intruder cells with a defined ψ ({})",
+            counts.join(", ")
+        ),
     };
     Claim {
         id: "mu_not_psi",
@@ -967,13 +1009,69 @@ mod tests {
                 })
                 .collect()
         };
-        let flat = line(0.0, 400);
-        assert_eq!(psi_independence(&flat, &flat).verdict, Verdict::Agrees);
-        let steep = line(1.0, 400);
-        assert_eq!(psi_independence(&steep, &steep).verdict, Verdict::Disagrees);
-        let few = line(0.05, 12);
-        assert_eq!(psi_independence(&few, &few).verdict, Verdict::Undecided);
-        assert_eq!(psi_independence(&[], &[]).verdict, Verdict::Undecided);
+        let both = |xy: Vec<(f64, f64)>| PsiSamples {
+            raw: xy.clone(),
+            residual: xy,
+            ..PsiSamples::default()
+        };
+        let v = |xy: Vec<(f64, f64)>| psi_independence(&both(xy)).verdict;
+        assert_eq!(v(line(0.0, 400)), Verdict::Agrees);
+        assert_eq!(v(line(1.0, 400)), Verdict::Disagrees);
+        assert_eq!(v(line(0.05, 12)), Verdict::Undecided);
+        assert_eq!(v(Vec::new()), Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_mu_not_psi_keeps_a_geometry_whose_mu_of_i_fit_failed() {
+        // The intruder's μ rises with ψ, the silo's is flat. With the intruder's fit failed, its
+        // cells must still enter the verdict (the old claim dropped them and agreed).
+        let with_psi = |slope: f64| -> Vec<CellPoint> {
+            let mut v = cells(300, mu_law(0.0), phi_law(1.0), f_law(1.0));
+            for (k, p) in v.iter_mut().enumerate() {
+                p.psi = (k % 21) as f64 / 10.0 - 1.0;
+                p.mu.value = 0.3 + slope * p.psi;
+            }
+            v
+        };
+        let (intruder, silo) = (with_psi(0.2), with_psi(0.0));
+        let groups = [
+            (SceneKind::Intruder, refs(&intruder)),
+            (SceneKind::Silo, refs(&silo)),
+        ];
+        let fit = FitResult {
+            model: "mu(I)".into(),
+            names: vec!["mu_s".into(), "mu_m".into(), "I0".into()],
+            values: vec![0.3, 0.3, 0.1],
+            errors: vec![0.01; 3],
+            chi2_reduced: 1.0,
+            points: 300,
+        };
+        let fits = |intruder: Result<FitResult, String>| {
+            [("intruder", intruder), ("silo", Ok(fit.clone()))].map(|(name, mu)| GeometryFits {
+                name: name.into(),
+                points: 300,
+                mu,
+                phi: Err("not fitted".into()),
+                jackknife: None,
+            })
+        };
+        let failed = psi_independence(&psi_samples(&groups, &fits(Err("no fit".into()))));
+        assert_eq!(failed.verdict, Verdict::Disagrees, "{}", failed.evidence);
+        assert!(
+            failed.evidence.contains("over 600 cells"),
+            "{}",
+            failed.evidence
+        );
+        assert!(
+            failed
+                .evidence
+                .contains("intruder left out of the residual only"),
+            "{}",
+            failed.evidence
+        );
+        let fitted = psi_samples(&groups, &fits(Ok(fit.clone())));
+        assert_eq!((fitted.raw.len(), fitted.residual.len()), (600, 600));
+        assert!(fitted.without_fit.is_empty());
     }
 
     fn incline(theta: f64, steady: usize, kept: usize, ratio: f64) -> InclineCase {
