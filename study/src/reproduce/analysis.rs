@@ -457,6 +457,12 @@ pub fn fit_mu_law(points: Vec<Point>) -> Result<FitResult, grains::EngineError> 
 /// determined (the intruder's pooled I₀ in the report).
 pub const UNDETERMINED_RELATIVE_ERROR: f64 = 0.5;
 
+/// A fitted parameter is determined by the data when its error is below
+/// `UNDETERMINED_RELATIVE_ERROR` of its value: the one rule of the fits, the claims and the report.
+pub fn determined(value: f64, error: f64) -> bool {
+    value != 0.0 && (error / value).abs() < UNDETERMINED_RELATIVE_ERROR
+}
+
 /// Relative tolerance of the incline's momentum-balance test (plus twice the measured error).
 pub const MOMENTUM_TOLERANCE: f64 = 0.03;
 

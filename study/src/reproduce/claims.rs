@@ -5,7 +5,9 @@
 //! Each criterion is a pure function of a few inputs, tested on data built to agree, to
 //! disagree and to be undecidable (`tests` below and in `claims_flow`).
 
-use super::analysis::{CaseResult, CellPoint, GeometryFits, WidthComparison};
+use super::analysis::{
+    determined, CaseResult, CellPoint, GeometryFits, WidthComparison, UNDETERMINED_RELATIVE_ERROR,
+};
 use super::claims_flow as flow;
 use super::collapse::{against, describe, log_spread, smaller, Comparison, Spread, MIN_BINS};
 pub use super::verdict::{Claim, Verdict};
@@ -198,10 +200,10 @@ fn mu_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
     for (g, f) in GEOMETRIES.iter().zip(fits) {
         match f.map(|f| (&f.mu, f.jackknife.as_ref().map(|j| &j.mu_errors))) {
             Some((Ok(r), jack)) => {
-                // A parameter whose error (the jackknife's where measured) exceeds its value is
-                // not determined by the data: the law then describes nothing in particular.
+                // A parameter whose error (the jackknife's where measured) reaches half its value
+                // is not determined by the data: the law then describes nothing in particular.
                 let errors = jack.unwrap_or(&r.errors);
-                let determined = r.values.iter().zip(errors).all(|(v, e)| e < &v.abs());
+                let determined = r.values.iter().zip(errors).all(|(v, e)| determined(*v, *e));
                 parts.push(format!(
                     "{}: χ²_red = {:.2} over {} cells{}",
                     g.name(),
@@ -210,7 +212,7 @@ fn mu_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
                     if determined {
                         ""
                     } else {
-                        ", a parameter undetermined (error above its value)"
+                        ", a parameter undetermined (error at least half its value)"
                     }
                 ));
                 if r.chi2_reduced > 5.0 {
@@ -226,10 +228,12 @@ fn mu_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
     Claim {
         id: "mu_of_i",
         claim: "μ(I) (Jop et al.) describes each data set quite well",
-        criterion: "each geometry's weighted fit has χ²_red ≤ 5 and every parameter determined \
-                    (its jackknife error, or formal error, below its value); χ²_red > 5 \
-                    anywhere disagrees"
-            .into(),
+        criterion: format!(
+            "each geometry's weighted fit has χ²_red ≤ 5 and every parameter determined (its \
+             jackknife error, or formal error, below {:.0} % of its value, the fits' own rule); \
+             χ²_red > 5 anywhere disagrees",
+            100.0 * UNDETERMINED_RELATIVE_ERROR
+        ),
         verdict: if bad > 0 {
             Verdict::Disagrees
         } else if ok == 3 {
@@ -1157,6 +1161,14 @@ mod tests {
         assert_eq!(of(&fits([1.0, 2.0, 1.5])), Verdict::Agrees);
         assert_eq!(of(&fits([1.0, 20.0, 1.5])), Verdict::Disagrees);
         assert_eq!(of(&fits([1.0, 2.0, 1.5])[..2]), Verdict::Undecided);
+        // The silo's I₀ = 0.32 ± 0.20 of the quick reproduction: 62 % relative error is not
+        // determined by the fits' rule (the old claim's "error below its value" passed it).
+        let mut loose = fits([1.0, 2.0, 1.5]);
+        if let Ok(r) = &mut loose[2].mu {
+            r.values[2] = 0.32;
+            r.errors[2] = 0.20;
+        }
+        assert_eq!(of(&loose), Verdict::Undecided);
     }
 
     #[test]

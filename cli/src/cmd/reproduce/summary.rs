@@ -550,7 +550,7 @@ fn intruder_blocks(
                 r.values[2],
                 j.mu_errors[2],
                 100.0 * rel,
-                if rel < grains_study::reproduce::analysis::UNDETERMINED_RELATIVE_ERROR {
+                if grains_study::reproduce::analysis::determined(r.values[2], j.mu_errors[2]) {
                     String::new()
                 } else {
                     format!(
