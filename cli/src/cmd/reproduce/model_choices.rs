@@ -20,6 +20,49 @@ pub fn shipped_scan() -> Option<CalibrationScan> {
     serde_json::from_str(SHIPPED_SCAN).ok()
 }
 
+/// The full study under the soft numerics (7 angles to 2500 time units, docs/calibration/full/):
+/// the only scan with a μ(I) fit at more than one γ_t, so the row shows how far μ_s moves.
+const SHIPPED_FULL_SCAN: &str = include_str!("../../../../docs/calibration/full/calibrate.json");
+
+pub fn shipped_full_scan() -> Option<CalibrationScan> {
+    serde_json::from_str(SHIPPED_FULL_SCAN).ok()
+}
+
+/// μ_s of each scanned γ_t that has an incline fit ("γ_t 100: 0.232 ± 0.004"), and the settings
+/// without one: a range over a single fit would read as a measured insensitivity.
+fn fitted_mu_s(scan: &CalibrationScan) -> String {
+    let mut settings: Vec<_> = scan.settings.iter().collect();
+    settings.sort_by(|a, b| a.gamma_t.total_cmp(&b.gamma_t));
+    let fitted: Vec<String> = settings
+        .iter()
+        .filter_map(|x| {
+            let f = x.fit.as_ref()?;
+            Some(format!(
+                "γ_t {}: {:.3} ± {:.3}",
+                x.gamma_t, f.values[0], f.errors[0]
+            ))
+        })
+        .collect();
+    let unfitted: Vec<String> = settings
+        .iter()
+        .filter(|x| x.fit.is_none())
+        .map(|x| x.gamma_t.to_string())
+        .collect();
+    let fitted = if fitted.is_empty() {
+        "no setting with a fit".to_string()
+    } else {
+        fitted.join(", ")
+    };
+    if unfitted.is_empty() {
+        fitted
+    } else {
+        format!(
+            "{fitted} (no fit at γ_t {}: not steady at every scanned angle)",
+            unfitted.join(", ")
+        )
+    }
+}
+
 /// The intruder height scan behind the default placement (`grains study intruder-placement`,
 /// docs/intruder-placement.md).
 const SHIPPED_PLACEMENT: &str = include_str!("../../../../docs/intruder-placement/placement.json");
@@ -70,7 +113,7 @@ fn range(values: impl Iterator<Item = f64>, digits: usize) -> String {
     format!("{lo:.digits$} – {hi:.digits$}")
 }
 
-fn friction_row(scan: Option<&CalibrationScan>) -> Vec<String> {
+fn friction_row(scan: Option<&CalibrationScan>, full: Option<&CalibrationScan>) -> Vec<String> {
     let (how, effect) = match scan {
         Some(s) => {
             let steady: Vec<String> = s
@@ -81,13 +124,17 @@ fn friction_row(scan: Option<&CalibrationScan>) -> Vec<String> {
                     format!("{}: {n}/{} steady", x.gamma_t, x.angles.len())
                 })
                 .collect();
-            let mu_s = range(
-                s.settings
-                    .iter()
-                    .filter_map(|x| x.fit.as_ref().map(|f| f.values[0])),
-                3,
-            );
             let phi = range(s.settings.iter().filter_map(|x| x.phi), 3);
+            let soft = full.map_or(String::new(), |f| {
+                format!(
+                    "; under the {} numerics (docs/calibration/full, {} angles to {} t) incline \
+                     μ_s per γ_t: {}",
+                    f.numerics,
+                    f.settings.first().map_or(0, |x| x.angles.len()),
+                    f.plan.max_time,
+                    fitted_mu_s(f)
+                )
+            });
             (
                 format!(
                     "`grains study calibrate` ({} numerics, runs up to {} t): scanned γ_t = {} \
@@ -102,7 +149,11 @@ fn friction_row(scan: Option<&CalibrationScan>) -> Vec<String> {
                     steady.join("; "),
                     s.chosen_reason.clone().unwrap_or_default()
                 ),
-                format!("incline μ_s {mu_s}, bulk φ {phi} over the scanned settings with a fit"),
+                format!(
+                    "incline μ_s per γ_t under these numerics: {}; bulk φ {phi} over the scanned \
+                     settings{soft}",
+                    fitted_mu_s(s)
+                ),
             )
         }
         None => (
@@ -147,11 +198,11 @@ fn window_check(fits: &[GeometryFits]) -> String {
 }
 
 pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
-    let scan = shipped_scan();
+    let (scan, full) = (shipped_scan(), shipped_full_scan());
     let i = &grains::scene::IntruderGeometry::default();
     let silo_width = if profile == Profile::Quick { 2 } else { 1 };
     let rows = vec![
-        friction_row(scan.as_ref()),
+        friction_row(scan.as_ref(), full.as_ref()),
         vec![
             "bumpy base".into(),
             "randomly placed immovable particles of size d".into(),
@@ -354,9 +405,31 @@ mod tests {
             shipped_scan().unwrap().chosen_gamma_t,
             Some(DEFAULT_GAMMA_T)
         );
+        assert!(
+            shipped_full_scan().is_some(),
+            "docs/calibration/full/calibrate.json"
+        );
         let p = shipped_placement().expect("docs/intruder-placement/placement.json");
         assert_eq!(p.choice.height, Some(5.8));
         assert_eq!(p.heights.len(), 7);
+    }
+
+    /// The friction row gives μ_s per fitted γ_t and names the settings without a fit: the fast
+    /// scan has one fit (a "0.232–0.232" range would read as no sensitivity), the soft scan
+    /// three (0.202, 0.234, 0.258 at γ_t = 30, 100, 300).
+    #[test]
+    fn the_friction_row_gives_mu_s_per_fitted_gamma_t() {
+        let row = friction_row(shipped_scan().as_ref(), shipped_full_scan().as_ref());
+        let effect = &row[4];
+        assert!(effect.contains("γ_t 100: 0.232 ± 0.002"), "{effect}");
+        assert!(
+            effect.contains("no fit at γ_t 3, 30, 300, 1000"),
+            "{effect}"
+        );
+        for soft in ["γ_t 30: 0.202", "γ_t 100: 0.234", "γ_t 300: 0.258"] {
+            assert!(effect.contains(soft), "{soft} in {effect}");
+        }
+        assert!(!effect.contains("0.232 – 0.232"), "{effect}");
     }
 
     /// The preparation row states each layer's gap to its run from above, and names a case
