@@ -7,6 +7,7 @@ use crate::rheology::linear::{fit_linear, LinearFit};
 use crate::rheology::{fit_mu_of_i, fit_phi_of_i, FitResult, Point};
 use grains::cg::fields::{Fields, F};
 use grains::cg::filters::{keep_mask, surface_heights, FilterOptions, BASE_TOP};
+use grains::cg::grid::CgGrid;
 use grains::cg::Accumulator;
 use grains::scene::{Geometry, SceneKind, SceneSpec, SiloGeometry};
 use grains::validation::flow::{bulk, Estimate};
@@ -506,7 +507,10 @@ pub struct WidthComparison {
 
 /// Widths the paper says leave the results unchanged (w = 1–5 d): each case's fields again on
 /// grids 2, 3 and 5 times wider than its own (exact coarsening of its sums, `cg::coarsen`), up
-/// to 5 d, with the same filters; bulk μ, φ, I and f of the kept cells against the case's own.
+/// to 5 d. Each width is compared over one fixed area, so that only the kernel changes: the
+/// wide cells whose whole footprint is kept at the case's own width (`common_region`), against
+/// the case's own cells inside those footprints. Bulk μ, φ, I, f and the fluctuation velocity u
+/// (which a wider cell raises by the mean flow's variation across it) are compared.
 pub fn width_comparisons(
     case: &Case,
     acc: &Accumulator,
@@ -528,29 +532,57 @@ pub fn width_comparisons(
         let Some(coarse) = grains::cg::coarsen::coarsen(acc, k) else {
             continue;
         };
-        let Ok(r) = analyse_case(case, &coarse, filters) else {
+        let Ok(wide) = analyse_case(case, &coarse, filters) else {
             continue;
         };
-        if r.points.is_empty() {
+        let (wide_cells, own_cells) = common_region(&acc.header.grid, k, &base.keep);
+        if !wide_cells.iter().any(|&c| c) {
             continue;
         }
-        for (quantity, value, reference) in [
-            ("mu", r.mu, base.mu),
-            ("phi", r.phi, base.phi),
-            ("I", r.inertial, base.inertial),
-            ("f", r.fluidity, base.fluidity),
+        for (quantity, f) in [
+            ("mu", F::Mu),
+            ("phi", F::Phi),
+            ("I", F::Inertial),
+            ("f", F::Fluidity),
+            ("u", F::U),
         ] {
             out.push(WidthComparison {
                 case: case.name.clone(),
                 quantity,
                 width,
-                value,
+                value: bulk(&wide.fields, &wide_cells, f),
                 base_width: w0,
-                reference,
+                reference: bulk(&base.fields, &own_cells, f),
             });
         }
     }
     out
+}
+
+/// The area a kernel-width comparison averages over: the cells of the grid `k` times wider
+/// (`cg::coarsen::coarse_grid`) whose every fine cell is in `keep`, and the fine cells they
+/// cover. Masks on the coarse and the fine grid, cell-major.
+pub fn common_region(fine: &CgGrid, k: u32, keep: &[bool]) -> (Vec<bool>, Vec<bool>) {
+    let Some(coarse) = grains::cg::coarsen::coarse_grid(fine, k) else {
+        return (Vec::new(), vec![false; keep.len()]);
+    };
+    let kx = fine.nx / coarse.nx;
+    let fine_of = |cx: u32, cy: u32| {
+        (cy * k..(cy + 1) * k).flat_map(move |iy| {
+            (cx * kx..(cx + 1) * kx).map(move |ix| (iy * fine.nx + ix) as usize)
+        })
+    };
+    let mut wide = vec![false; coarse.cells()];
+    let mut own = vec![false; keep.len()];
+    for cy in 0..coarse.ny {
+        for cx in 0..coarse.nx {
+            if fine_of(cx, cy).all(|c| keep[c]) {
+                wide[(cy * coarse.nx + cx) as usize] = true;
+                fine_of(cx, cy).for_each(|c| own[c] = true);
+            }
+        }
+    }
+    (wide, own)
 }
 
 /// Parameter errors of the μ(I) and φ(I) fits of `cases` (one geometry, or all pooled) from a
@@ -772,5 +804,69 @@ mod tests {
         let none = analyse_case(&case, &acc(vec![transient]), &opts).unwrap();
         assert_eq!(none.steady_blocks, 0);
         assert!(none.points.is_empty() && !none.keep.iter().any(|&k| k));
+    }
+
+    /// A wide cell enters the comparison only when its whole footprint is kept, and brings
+    /// exactly that footprint with it.
+    #[test]
+    fn the_width_comparison_area_is_whole_footprints_of_kept_cells() {
+        let fine = CgGrid {
+            period: 4.0,
+            nx: 4,
+            y0: 0.0,
+            ny: 4,
+            dy: 1.0,
+        };
+        // Rows 0–1 fully kept, row 2 kept but for one cell, row 3 not kept.
+        let mut keep = vec![true; 16];
+        keep[9] = false;
+        keep[12..].iter_mut().for_each(|k| *k = false);
+        let (wide, own) = common_region(&fine, 2, &keep);
+        assert_eq!(wide, vec![true, true, false, false]);
+        let expected: Vec<bool> = (0..16).map(|c| c < 8).collect();
+        assert_eq!(own, expected);
+        // Too wide for the grid: nothing to compare.
+        let (wide, own) = common_region(&fine, 5, &keep);
+        assert!(wide.is_empty() && !own.iter().any(|&c| c));
+    }
+
+    /// Over one fixed area the area fraction is additive, so φ at every wider kernel equals
+    /// the case's own to round-off; the old comparison (bulk over each width's own kept cells)
+    /// mixed a change of area into the change of kernel.
+    #[test]
+    fn the_kernel_width_comparison_holds_the_area_fixed() {
+        let case = cases(Profile::Tiny)
+            .into_iter()
+            .find(|c| c.geometry == SceneKind::Incline)
+            .unwrap();
+        let spec = case.spec(Profile::Tiny).unwrap();
+        let mut world = spec.build().unwrap();
+        let plan = AveragingPlan {
+            settle_time: 0.0,
+            average_time: 1.0,
+            sample_every: 0.1,
+            cg_width: 1.0,
+            time_blocks: 1,
+            steady: None,
+            steady_reference: None,
+        };
+        let header = Averaging::new(&spec, &world, &plan).unwrap().acc.header;
+        let blocks = (0..3)
+            .map(|k| {
+                world.run(1000).unwrap();
+                let mut b = Block::new(k, &header.grid, 0.0, Some(true));
+                b.sample(&world, &header.grid);
+                b
+            })
+            .collect();
+        let acc = Accumulator { header, blocks };
+        let widths = width_comparisons(&case, &acc, &FilterOptions::default());
+        let phi: Vec<&WidthComparison> = widths.iter().filter(|c| c.quantity == "phi").collect();
+        assert!(!phi.is_empty(), "no width compared");
+        for c in &phi {
+            let rel = (c.value.value - c.reference.value).abs() / c.reference.value;
+            assert!(rel < 1e-12, "φ at w = {}: {rel:e}", c.width);
+        }
+        assert!(widths.iter().any(|c| c.quantity == "u"));
     }
 }

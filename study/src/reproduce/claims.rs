@@ -543,37 +543,60 @@ pub const WIDTH_TOLERANCE: f64 = 0.03;
 /// comparison of a wider kernel's bulk value with the case's own within `WIDTH_TOLERANCE`
 /// (relative) + 2σ; at least 95 % of them agrees, under 80 % disagrees (with ~100 comparisons
 /// a few fall outside by chance).
-pub fn kernel_width(widths: &[WidthComparison]) -> Claim {
+pub fn kernel_width(all: &[WidthComparison]) -> Claim {
     let pass = |c: &WidthComparison| {
         let sigma = (c.value.error * c.value.error + c.reference.error * c.reference.error).sqrt();
         (c.value.value - c.reference.value).abs()
             <= WIDTH_TOLERANCE * c.reference.value.abs() + 2.0 * sigma
     };
+    let rel = |c: &WidthComparison| ((c.value.value - c.reference.value) / c.reference.value).abs();
+    // The paper's claim names μ, φ, I and f; u is shown beside them (f = 1/(μT) carries it).
+    let (widths, u): (Vec<&WidthComparison>, Vec<&WidthComparison>) =
+        all.iter().partition(|c| c.quantity != "u");
     let ok = widths.iter().filter(|c| pass(c)).count();
     let fraction = ok as f64 / widths.len().max(1) as f64;
-    let mut worst: Vec<&WidthComparison> = widths.iter().filter(|c| !pass(c)).collect();
-    worst.sort_by(|a, b| {
-        let rel =
-            |c: &WidthComparison| ((c.value.value - c.reference.value) / c.reference.value).abs();
-        rel(b).total_cmp(&rel(a))
-    });
-    let listed: Vec<String> = worst
+    let mut worst: Vec<&WidthComparison> = widths.iter().copied().filter(|c| !pass(c)).collect();
+    worst.sort_by(|a, b| rel(b).total_cmp(&rel(a)));
+    let describe = |c: &&WidthComparison| {
+        format!(
+            "{} {} at w = {} d: {:.4} vs {:.4} at {} d",
+            c.case, c.quantity, c.width, c.value.value, c.reference.value, c.base_width
+        )
+    };
+    let listed: Vec<String> = worst.iter().take(4).map(describe).collect();
+    let u_moved = u.iter().copied().max_by(|a, b| rel(a).total_cmp(&rel(b)));
+    // A case whose own cells are wider than 1 d cannot be coarsened down to w = 1 d.
+    let mut coarse_cases: Vec<String> = all
         .iter()
-        .take(4)
-        .map(|c| {
-            format!(
-                "{} {} at w = {} d: {:.4} vs {:.4} at {} d",
-                c.case, c.quantity, c.width, c.value.value, c.reference.value, c.base_width
-            )
-        })
+        .filter(|c| c.base_width > 1.0 + 1e-9)
+        .map(|c| format!("{} ({} d cells)", c.case, c.base_width))
         .collect();
+    coarse_cases.dedup();
+    let mut notes = Vec::new();
+    if !listed.is_empty() {
+        notes.push(format!("largest departures: {}", listed.join("; ")));
+    }
+    if let Some(c) = u_moved {
+        notes.push(format!(
+            "u (not in the verdict) moves most in {}: {:+.1} %",
+            c.case,
+            100.0 * (c.value.value - c.reference.value) / c.reference.value
+        ));
+    }
+    if !coarse_cases.is_empty() {
+        notes.push(format!(
+            "w below the own cells untested for {}",
+            coarse_cases.join(", ")
+        ));
+    }
     Claim {
         id: "kernel_width",
         claim: "μ, φ, I and f do not change for kernel widths w = 1–5 d",
         criterion: format!(
             "each case's bulk μ, φ, I, f at w = 2, 3, 5 times its own width (up to 5 d; exact \
-             coarsening of its sums) within {:.0}% + 2σ of its own; ≥ 95% of the comparisons \
-             agrees, < 80% disagrees",
+             coarsening of its sums), averaged over one fixed area (the wide cells whose whole \
+             footprint is kept at the own width, against the own cells inside them), within \
+             {:.0}% + 2σ of its own; ≥ 95% of the comparisons agrees, < 80% disagrees",
             100.0 * WIDTH_TOLERANCE
         ),
         verdict: if widths.is_empty() {
@@ -588,10 +611,10 @@ pub fn kernel_width(widths: &[WidthComparison]) -> Claim {
         evidence: format!(
             "{ok} of {} comparisons within tolerance{}",
             widths.len(),
-            if listed.is_empty() {
+            if notes.is_empty() {
                 String::new()
             } else {
-                format!("; largest departures: {}", listed.join("; "))
+                format!("; {}", notes.join("; "))
             }
         ),
     }
@@ -1192,6 +1215,20 @@ mod tests {
             .collect();
         assert_eq!(kernel_width(&few_off).verdict, Verdict::Undecided);
         assert_eq!(kernel_width(&[]).verdict, Verdict::Undecided);
+        // u is shown, not judged: a moved u beside agreeing μ leaves the verdict.
+        let mut with_u = same.clone();
+        with_u.extend((0..40).map(|_| WidthComparison {
+            quantity: "u",
+            ..cmp(0.36)
+        }));
+        let claim = kernel_width(&with_u);
+        assert_eq!(claim.verdict, Verdict::Agrees);
+        assert!(claim.evidence.contains("40 of 40"), "{}", claim.evidence);
+        assert!(
+            claim.evidence.contains("u (not in the verdict)"),
+            "{}",
+            claim.evidence
+        );
     }
 
     #[test]
