@@ -8,8 +8,9 @@
 use super::analysis::{
     determined, CaseResult, CellPoint, GeometryFits, WidthComparison, UNDETERMINED_RELATIVE_ERROR,
 };
+use super::claims_collapse::{self as collapses, Collapses};
 use super::claims_flow as flow;
-use super::collapse::{against, describe, log_spread, smaller, Comparison, Spread, MIN_BINS};
+use super::collapse::{against, Comparison, MIN_BINS};
 pub use super::verdict::{Claim, Verdict};
 use grains::scene::SceneKind;
 use grains::validation::flow::Estimate;
@@ -42,39 +43,29 @@ fn pearson(xy: &[(f64, f64)]) -> Option<f64> {
     r.is_finite().then_some(r)
 }
 
-/// Every claim, in the report's order.
+/// Every claim, in the report's order; `held_out[k]` holds every case analysed again without
+/// block k (the collapse statistic's jackknife).
 pub fn check(
     cases: &[CaseResult],
+    held_out: &[Vec<CaseResult>],
     fits: &[GeometryFits],
     widths: &[WidthComparison],
 ) -> Vec<Claim> {
     let groups: Vec<Vec<&CellPoint>> = GEOMETRIES.iter().map(|g| points_of(cases, *g)).collect();
     let fit_of = |g: SceneKind| fits.iter().find(|f| f.name == g.name());
-    let spread = |x: fn(&CellPoint) -> f64, y: fn(&CellPoint) -> f64, log_x: bool| {
-        log_spread(&groups, x, y, log_x)
-    };
-    let mu_i = spread(|p| p.inertial.value, |p| p.mu.value, true);
-    let phi_i = spread(|p| p.inertial.value, |p| p.phi.value, true);
-    let f_phi = spread(|p| p.phi.value, |p| p.fluidity.value, false);
-    let f_i = spread(|p| p.inertial.value, |p| p.fluidity.value, true);
-    let silos: Vec<Vec<&CellPoint>> = cases
-        .iter()
-        .filter(|c| c.case.geometry == SceneKind::Silo && c.steady_blocks > 0)
-        .map(|c| c.points.iter().collect())
-        .collect();
-    let silo_mu = log_spread(&silos, |p| p.inertial.value, |p| p.mu.value, true);
+    let c = Collapses::of(cases, held_out);
     let [incline, intruder, silo] = [0, 1, 2].map(|k| groups[k].as_slice());
     vec![
         steady_window(&incline_cases(cases)),
         mu_of_i_per_geometry(&GEOMETRIES.map(fit_of)),
         curves_differ(incline, silo),
         intruder_between(incline, intruder, silo),
-        silo_collapse(silo_mu),
+        collapses::silo_collapse(&c),
         mu_not_psi(cases, fits),
-        phi_collapses(phi_i),
-        f_of_phi_collapses(f_phi),
-        f_of_i_better_than_phi(f_i, f_phi),
-        f_better_than_mu(f_phi, f_i, mu_i),
+        collapses::phi_collapses(&c),
+        collapses::f_of_phi_collapses(&c),
+        collapses::f_of_i_better_than_phi(&c),
+        collapses::f_better_than_mu(&c),
         flow::extensional(
             "intruder_extensional",
             "the flow just above the intruder is extensional (ψ ≈ 1)",
@@ -245,12 +236,12 @@ fn mu_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
     }
 }
 
-/// Relative spread (in ln units) under which data "collapse onto one curve", per quantity.
-pub const PHI_COLLAPSE: f64 = 0.01;
-pub const F_COLLAPSE: f64 = 0.10;
-pub const SILO_MU_COLLAPSE: f64 = 0.05;
 /// A difference of μ between geometries too small to call the curves different.
 pub const MU_DIFFERENCE: f64 = 0.01;
+/// Bins of the shared I range in which two geometries' μ curves are compared.
+const PAIRED_BINS: usize = 10;
+/// Cells a geometry needs in a bin before its mean μ there counts.
+const PAIRED_MIN_CELLS: usize = 3;
 
 /// (mean μ, error) of two groups in one shared bin of I.
 type BinPair = ((f64, f64), (f64, f64));
@@ -271,7 +262,7 @@ fn paired_bins(a: &[&CellPoint], b: &[&CellPoint]) -> Vec<BinPair> {
         return Vec::new();
     }
     let (llo, lhi) = (libm::log(lo), libm::log(hi));
-    let bins = super::collapse::BINS;
+    let bins = PAIRED_BINS;
     let width = (lhi - llo) / bins as f64;
     let mean = |g: &[&CellPoint], a: f64, z: f64, last: bool| -> Option<(f64, f64)> {
         let v: Vec<f64> = g
@@ -283,7 +274,7 @@ fn paired_bins(a: &[&CellPoint], b: &[&CellPoint]) -> Vec<BinPair> {
             .map(|p| p.mu.value)
             .filter(|m| m.is_finite())
             .collect();
-        if v.len() < super::collapse::MIN_POINTS {
+        if v.len() < PAIRED_MIN_CELLS {
             return None;
         }
         Some(grains::stats::mean_and_standard_error(&v))
@@ -408,130 +399,6 @@ pub fn intruder_between(
             "d_inc = {d_inc:+.4} ± {e_inc:.4} ({} bins), d_silo = {d_silo:+.4} ± {e_silo:.4} ({} bins)",
             a.len(),
             b.len()
-        ),
-    }
-}
-
-/// A collapse of one quantity: the spread below `tolerance` beyond 2σ agrees, above it beyond
-/// 2σ disagrees (and fewer than `MIN_BINS` shared bins cannot decide).
-fn collapse(
-    id: &'static str,
-    claim: &'static str,
-    what: &str,
-    spread: Option<Spread>,
-    tolerance: f64,
-) -> Claim {
-    let verdict = match spread.filter(|s| s.bins >= MIN_BINS) {
-        Some(s) => match against(s.value, s.error, tolerance) {
-            Comparison::Below => Verdict::Agrees,
-            Comparison::Above => Verdict::Disagrees,
-            Comparison::Undecided => Verdict::Undecided,
-        },
-        None => Verdict::Undecided,
-    };
-    Claim {
-        id,
-        claim,
-        criterion: format!(
-            "between-group spread of ln({what}) at equal abscissa, mean over ≥ {MIN_BINS} shared \
-             bins, below {:.0}% beyond 2σ",
-            100.0 * tolerance
-        ),
-        verdict,
-        evidence: format!("spread {}", describe(spread)),
-    }
-}
-
-pub fn phi_collapses(phi_i: Option<Spread>) -> Claim {
-    collapse(
-        "phi_collapses",
-        "φ(I) collapses onto one curve for all geometries",
-        "φ) vs I (",
-        phi_i,
-        PHI_COLLAPSE,
-    )
-}
-
-pub fn f_of_phi_collapses(f_phi: Option<Spread>) -> Claim {
-    collapse(
-        "f_of_phi_collapses",
-        "f = 1/(μT) against φ collapses reasonably well for all geometries",
-        "f) vs φ (",
-        f_phi,
-        F_COLLAPSE,
-    )
-}
-
-pub fn silo_collapse(silo_mu: Option<Spread>) -> Claim {
-    collapse(
-        "silo_collapse",
-        "the silo's μ(I) collapses across orifice sizes",
-        "μ) vs I across D_o (",
-        silo_mu,
-        SILO_MU_COLLAPSE,
-    )
-}
-
-/// "A is a better collapse than B": A's spread smaller than B's beyond their combined 2σ.
-fn better(
-    id: &'static str,
-    claim: &'static str,
-    names: (&str, &str),
-    a: Option<Spread>,
-    b: Option<Spread>,
-) -> Claim {
-    Claim {
-        id,
-        claim,
-        criterion: format!(
-            "between-geometry spread of ln {} smaller than that of ln {} beyond their combined 2σ \
-             (each over ≥ {MIN_BINS} shared bins; larger beyond 2σ disagrees)",
-            names.0, names.1
-        ),
-        verdict: match smaller(a, b) {
-            Comparison::Below => Verdict::Agrees,
-            Comparison::Above => Verdict::Disagrees,
-            Comparison::Undecided => Verdict::Undecided,
-        },
-        evidence: format!("{}: {}; {}: {}", names.0, describe(a), names.1, describe(b)),
-    }
-}
-
-pub fn f_of_i_better_than_phi(f_i: Option<Spread>, f_phi: Option<Spread>) -> Claim {
-    better(
-        "f_of_i_better",
-        "the collapse of f against I appears better than against φ",
-        ("f vs I", "f vs φ"),
-        f_i,
-        f_phi,
-    )
-}
-
-/// The conclusion's "the scaled granular fluidity yields a better collapse" names neither φ nor
-/// I: it agrees if f against either collapses better than μ(I), disagrees if f against both
-/// collapses worse, beyond the combined 2σ.
-pub fn f_better_than_mu(f_phi: Option<Spread>, f_i: Option<Spread>, mu_i: Option<Spread>) -> Claim {
-    let (a, b) = (smaller(f_phi, mu_i), smaller(f_i, mu_i));
-    Claim {
-        id: "f_better_than_mu",
-        claim: "the scaled granular fluidity yields a better collapse than μ(I) (conclusion)",
-        criterion: format!(
-            "between-geometry spread of ln f against φ or against I smaller than that of ln μ \
-             against I beyond their combined 2σ (each over ≥ {MIN_BINS} shared bins); f worse \
-             against both beyond 2σ disagrees"
-        ),
-        verdict: if a == Comparison::Below || b == Comparison::Below {
-            Verdict::Agrees
-        } else if a == Comparison::Above && b == Comparison::Above {
-            Verdict::Disagrees
-        } else {
-            Verdict::Undecided
-        },
-        evidence: format!(
-            "f vs φ: {}; f vs I: {}; μ vs I: {}",
-            describe(f_phi),
-            describe(f_i),
-            describe(mu_i)
         ),
     }
 }
@@ -918,110 +785,6 @@ mod tests {
             "on one curve is not between"
         );
         assert_eq!(v(&mid[..4]), Verdict::Undecided);
-    }
-
-    fn spread_of(groups: &[Vec<CellPoint>], y: fn(&CellPoint) -> f64) -> Option<Spread> {
-        let g: Vec<Vec<&CellPoint>> = groups.iter().map(|v| refs(v)).collect();
-        log_spread(&g, |p| p.inertial.value, y, true)
-    }
-
-    #[test]
-    fn claim_phi_collapse_and_its_failure() {
-        let a = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
-        let b = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
-        let c = cells(60, mu_law(0.0), phi_law(1.05), f_law(1.0));
-        let phi = |p: &CellPoint| p.phi.value;
-        let together = spread_of(&[a.clone(), b], phi);
-        assert_eq!(phi_collapses(together).verdict, Verdict::Agrees);
-        let apart = spread_of(&[a.clone(), c], phi);
-        assert_eq!(phi_collapses(apart).verdict, Verdict::Disagrees);
-        // One group alone has no shared bin.
-        assert_eq!(
-            phi_collapses(spread_of(&[a], phi)).verdict,
-            Verdict::Undecided
-        );
-        // A spread near the threshold within its error cannot decide.
-        let near = Some(Spread {
-            value: PHI_COLLAPSE,
-            error: 0.01,
-            bins: 5,
-        });
-        assert_eq!(phi_collapses(near).verdict, Verdict::Undecided);
-    }
-
-    #[test]
-    fn claim_a_better_collapse_is_smaller_beyond_the_combined_error() {
-        let s = |value: f64, error: f64| {
-            Some(Spread {
-                value,
-                error,
-                bins: 6,
-            })
-        };
-        let better = |phi: Option<Spread>, i: Option<Spread>, mu: Option<Spread>| {
-            f_better_than_mu(phi, i, mu).verdict
-        };
-        assert_eq!(
-            better(s(0.02, 0.005), s(0.3, 0.01), s(0.10, 0.01)),
-            Verdict::Agrees
-        );
-        assert_eq!(
-            better(s(0.3, 0.01), s(0.02, 0.005), s(0.10, 0.01)),
-            Verdict::Agrees
-        );
-        assert_eq!(
-            better(s(0.15, 0.01), s(0.16, 0.01), s(0.05, 0.01)),
-            Verdict::Disagrees
-        );
-        assert_eq!(
-            better(s(0.15, 0.01), s(0.09, 0.02), s(0.10, 0.005)),
-            Verdict::Undecided
-        );
-        assert_eq!(
-            f_of_i_better_than_phi(s(0.02, 0.005), s(0.10, 0.01)).verdict,
-            Verdict::Agrees
-        );
-        assert_eq!(
-            f_of_i_better_than_phi(s(0.15, 0.01), s(0.05, 0.01)).verdict,
-            Verdict::Disagrees
-        );
-        assert_eq!(
-            f_of_i_better_than_phi(s(0.05, 0.02), s(0.06, 0.02)).verdict,
-            Verdict::Undecided
-        );
-        let few = Some(Spread {
-            value: 0.01,
-            error: 0.001,
-            bins: 2,
-        });
-        assert_eq!(
-            f_of_i_better_than_phi(few, s(0.5, 0.01)).verdict,
-            Verdict::Undecided
-        );
-    }
-
-    #[test]
-    fn claim_fluidity_and_silo_collapses_use_their_own_thresholds() {
-        let a = cells(60, mu_law(0.0), phi_law(1.0), f_law(1.0));
-        let b = cells(60, mu_law(0.005), phi_law(1.0), f_law(1.04));
-        let c = cells(60, mu_law(0.10), phi_law(1.0), f_law(1.5));
-        let f = |p: &CellPoint| p.fluidity.value;
-        let mu = |p: &CellPoint| p.mu.value;
-        let ab = [a.clone(), b];
-        let ac = [a, c];
-        assert_eq!(
-            f_of_phi_collapses(spread_of(&ab, f)).verdict,
-            Verdict::Agrees
-        );
-        assert_eq!(
-            f_of_phi_collapses(spread_of(&ac, f)).verdict,
-            Verdict::Disagrees
-        );
-        assert_eq!(silo_collapse(spread_of(&ab, mu)).verdict, Verdict::Agrees);
-        assert_eq!(
-            silo_collapse(spread_of(&ac, mu)).verdict,
-            Verdict::Disagrees
-        );
     }
 
     #[test]

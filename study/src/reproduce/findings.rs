@@ -77,6 +77,30 @@ pub fn analyse_input(
     Ok(result)
 }
 
+/// Every case analysed again without block k, for each k below the fewest blocks of any case
+/// (the delete-one-block samples of the collapse statistic); empty with fewer than 3 blocks or
+/// when a sample cannot be analysed.
+fn held_out(inputs: &[CaseInput], filters: &FilterOptions) -> Vec<Vec<CaseResult>> {
+    let blocks = inputs.iter().map(|i| i.acc.blocks.len()).min().unwrap_or(0);
+    if blocks < 3 {
+        return Vec::new();
+    }
+    let sample = |k: usize| -> Result<Vec<CaseResult>, EngineError> {
+        inputs
+            .iter()
+            .map(|i| {
+                let mut acc = i.acc.clone();
+                acc.blocks.remove(k);
+                analyse_input(&CaseInput { acc: &acc, ..*i }, filters)
+            })
+            .collect()
+    };
+    (0..blocks)
+        .map(sample)
+        .collect::<Result<_, _>>()
+        .unwrap_or_default()
+}
+
 /// The whole analysis of a profile's finished cases; `paper_numerics` holds, by case name, the
 /// same cases averaged under the paper's numerics (the quick profile's comparison).
 pub fn analyse(
@@ -117,7 +141,8 @@ pub fn analyse(
         .iter()
         .flat_map(|i| width_comparisons(i.case, i.acc, &filters))
         .collect();
-    let claims = claims::check(&results, &fits, &widths);
+    let held_out = held_out(inputs, &filters);
+    let claims = claims::check(&results, &held_out, &fits, &widths);
     let triples: Vec<(&Case, &Accumulator, &Accumulator)> = inputs
         .iter()
         .filter_map(|i| {

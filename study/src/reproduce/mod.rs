@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod calibrate;
 pub mod claims;
+pub mod claims_collapse;
 pub mod claims_flow;
 pub mod collapse;
 pub mod findings;
