@@ -82,6 +82,19 @@ pub fn replicas(s: &str) -> Result<u64, String> {
     }
 }
 
+/// The longest interval between progress lines off a terminal: one day.
+pub const MAX_LOG_EVERY: u64 = 86_400;
+
+/// Seconds between progress lines in a batch log, in 1..=MAX_LOG_EVERY.
+pub fn log_every(s: &str) -> Result<u64, String> {
+    match s.parse::<u64>() {
+        Ok(n) if (1..=MAX_LOG_EVERY).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "{s} is not allowed: an integer number of seconds in 1..={MAX_LOG_EVERY}"
+        )),
+    }
+}
+
 /// A tile factor in 1..=1000 (copies per axis).
 pub fn tile(s: &str) -> Result<u32, String> {
     match s.parse::<u32>() {
@@ -107,5 +120,8 @@ mod tests {
         assert!(steps("9007199254740992").is_ok() && steps("9007199254740993").is_err());
         assert!(threads("3000").unwrap_err().contains("1..=1024"));
         assert!(replicas("1000000000").is_err() && replicas("100000").is_ok());
+        assert!(log_every("0").unwrap_err().contains("1..=86400"));
+        assert!(log_every("86401").is_err() && log_every("1.5").is_err());
+        assert!(log_every("1").is_ok() && log_every("86400").is_ok());
     }
 }

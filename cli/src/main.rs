@@ -54,6 +54,32 @@ enum Command {
     /// placement, numerics and ensemble comparisons, decorrelation times, plane shear.
     Study(cmd::study::StudyArgs),
     /// Fit mu(I) and phi(I) to the kept cells of fields files.
+    ///
+    /// The laws (the paper's Eqs. 2 and 3), with I the inertial number, mu = |tau|/P and phi
+    /// the solid fraction of each cell:
+    ///
+    ///   mu(I)  = mu_s + (mu_m - mu_s) / (1 + I0/I)   Jop, Forterre & Pouliquen, Nature 441, 727 (2006)
+    ///   phi(I) = phi_m - b I^n                       Hatano, Phys. Rev. E 75, 060301 (2007)
+    ///
+    /// Cells: the rows of each fields.csv with keep = 1 (past the filters of `grains fields`),
+    /// all files pooled; a cell without an error takes the median error of the others, one
+    /// with I <= 0 is dropped; each law needs at least 4 cells.
+    ///
+    /// Method: weighted Levenberg-Marquardt on the effective variance
+    /// sigma^2 = sigma_y^2 + (dy/dI)^2 sigma_I^2 (a first fit gives the slope dy/dI). Errors
+    /// are the formal ones scaled by sqrt(chi2_red); they count the cells as independent,
+    /// which neighbouring cells of one run are not (`grains reproduce` adds jackknife errors
+    /// over time blocks or replicas). A law whose parameter ends undetermined (error >= |value|)
+    /// or outside its range (mu_s, mu_m in (0, 5), I0 in (0, 100); phi_m in (0, 1), b in
+    /// (0, 100), n in (0.05, 10)) is reported as not fitted, with the reason.
+    ///
+    /// Output: one line per law on stdout, `mu(I): mu_s = V ± E, mu_m = ..., I0 = ...
+    /// (chi2_red X, N points)`, and --out FILE.json: "sources", "note", and "mu_of_i" and
+    /// "phi_of_i", each {model, names, values, errors, chi2_reduced, points} or {error}.
+    /// Exit 0: both laws fitted; 2: too few cells (nothing written); 1: a law not fitted
+    /// (after the JSON is written). The silo's Beverloo fit and the incline's Bagnold
+    /// profiles are in `grains reproduce`'s fits.json, not here.
+    #[command(verbatim_doc_comment)]
     Fit(cmd::fit::FitArgs),
     /// Timed steps on a flowing state; last line `particle-steps/s <number>`.
     Bench(cmd::bench::BenchArgs),
@@ -102,6 +128,9 @@ fn main() {
     interrupt::install();
     interrupt::end_on_closed_output();
     figures::register_font();
+    if let Some(seconds) = cli.command.log_every() {
+        runner::set_log_every(seconds);
+    }
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = cli.command.threads() {
         if t == 0 {
@@ -142,6 +171,17 @@ impl Command {
             Command::Bench(a) => a.threads.threads,
             Command::Audit(a) => a.threads.threads,
             Command::Study(a) => a.threads,
+            _ => None,
+        }
+    }
+
+    /// The `--log-every` of the commands that print a run's progress.
+    fn log_every(&self) -> Option<u64> {
+        match self {
+            Command::Run(a) => Some(a.log_every.log_every),
+            Command::Resume(a) => Some(a.log_every.log_every),
+            Command::Ensemble(a) => Some(a.log_every.log_every),
+            Command::Reproduce(a) => Some(a.log_every.log_every),
             _ => None,
         }
     }

@@ -1,7 +1,7 @@
 //! `grains ensemble`: replicas of one scene, resumable and shardable (the driver is
 //! `runner::replicas`).
 
-use super::{load_spec, NumericsArg, ThreadsArg};
+use super::{load_spec, LogEveryArg, NumericsArg, ThreadsArg};
 use crate::args;
 use crate::error::CliResult;
 use clap::Args;
@@ -70,6 +70,8 @@ pub struct EnsembleArgs {
     pub restart: bool,
     #[command(flatten)]
     pub threads: ThreadsArg,
+    #[command(flatten)]
+    pub log_every: LogEveryArg,
     #[command(flatten)]
     pub numerics: NumericsArg,
 }

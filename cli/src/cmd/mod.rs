@@ -29,6 +29,15 @@ pub struct ThreadsArg {
     pub threads: Option<usize>,
 }
 
+/// `--log-every`, on the commands that print a run's progress.
+#[derive(Args)]
+pub struct LogEveryArg {
+    /// Seconds between progress lines when standard error is not a terminal (a batch log;
+    /// a terminal gets a bar instead), 1 to 86400.
+    #[arg(long, value_name = "SECONDS", value_parser = crate::args::log_every, default_value_t = 60)]
+    pub log_every: u64,
+}
+
 /// `--numerics`, on the commands that build a scene.
 #[derive(Args)]
 pub struct NumericsArg {

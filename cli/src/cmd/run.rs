@@ -1,7 +1,7 @@
 //! `grains run` and `grains resume`: a scene (or a checkpoint) through the run driver, with the
 //! output options both share (checkpoints, series, frames, dumps, averaging, steady stop).
 
-use super::{load_spec, NumericsArg, ThreadsArg};
+use super::{load_spec, LogEveryArg, NumericsArg, ThreadsArg};
 use crate::error::{CliError, CliResult};
 use crate::{args, dump, files, runner};
 use clap::Args;
@@ -79,6 +79,8 @@ pub struct RunArgs {
     pub overwrite: bool,
     #[command(flatten)]
     pub threads: ThreadsArg,
+    #[command(flatten)]
+    pub log_every: LogEveryArg,
     #[command(flatten)]
     pub numerics: NumericsArg,
 }
@@ -239,6 +241,8 @@ pub struct ResumeArgs {
     pub output: OutputArgs,
     #[command(flatten)]
     pub threads: ThreadsArg,
+    #[command(flatten)]
+    pub log_every: LogEveryArg,
 }
 
 /// The reference a run compares with: the command's, or the one its checkpoint carries (a

@@ -22,7 +22,7 @@ use observers::{
     SteadyWatch,
 };
 use progress::Progress;
-pub use progress::{eta, LOG_EVERY};
+pub use progress::{eta, log_every, set_log_every};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -1,12 +1,13 @@
-//! A run's progress: a bar on a terminal, a labelled line every `LOG_EVERY` seconds in a batch
-//! log (which run, how fast, when it ends).
+//! A run's progress: a bar on a terminal, a labelled line every `--log-every` seconds in a
+//! batch log (which run, how fast, when it ends).
 
 use grains::World;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-/// A progress bar on a terminal; otherwise a labelled line every `LOG_EVERY` seconds with the
+/// A progress bar on a terminal; otherwise a labelled line every `log_every()` seconds with the
 /// rate and the time left (what a batch log needs: which run, how fast, when it ends).
 pub struct Progress {
     bar: Option<ProgressBar>,
@@ -20,8 +21,20 @@ pub struct Progress {
     shown: bool,
 }
 
-/// Seconds between progress lines off a terminal.
-pub const LOG_EVERY: u64 = 60;
+/// Seconds between progress lines off a terminal: `--log-every`, one setting of the process
+/// (set once by `main` before anything runs, like the thread pool), read by every run and
+/// ensemble shard it starts. Presentation only: it never reaches a state.
+static LOG_EVERY: AtomicU64 = AtomicU64::new(60);
+
+/// Sets the seconds between progress lines off a terminal (`--log-every`, 1 to 86400).
+pub fn set_log_every(seconds: u64) {
+    LOG_EVERY.store(seconds.max(1), Ordering::Relaxed);
+}
+
+/// The seconds between progress lines off a terminal.
+pub fn log_every() -> u64 {
+    LOG_EVERY.load(Ordering::Relaxed)
+}
 
 /// "1h05m", "4m10s", "12s".
 pub fn eta(seconds: f64) -> String {
@@ -73,7 +86,7 @@ impl Progress {
         if let Some(b) = &self.bar {
             b.set_position(done);
             b.set_message(msg);
-        } else if self.shown && self.last_log.get().elapsed().as_secs() >= LOG_EVERY {
+        } else if self.shown && self.last_log.get().elapsed().as_secs() >= log_every() {
             self.last_log.set(Instant::now());
             let left = self.total.saturating_sub(done) as f64 / rate;
             eprintln!(

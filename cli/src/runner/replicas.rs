@@ -443,12 +443,12 @@ struct Totals {
     /// Replicas to run in this invocation, and finished so far (for the log lines).
     pending: std::sync::atomic::AtomicU64,
     finished: std::sync::atomic::AtomicU64,
-    /// The last LOG_EVERY slot a line was printed for.
+    /// The last `--log-every` slot a line was printed for.
     logged: std::sync::atomic::AtomicU64,
 }
 
 impl Totals {
-    /// Off a terminal: adds this chunk's work and, every `LOG_EVERY` seconds (whichever
+    /// Off a terminal: adds this chunk's work and, every `--log-every` seconds (whichever
     /// replica gets there first), prints one line for the shard: replicas done, simulated
     /// time, rate and the time left (from the simulated time still to run).
     fn log_line(&self, plan: &EnsemblePlan, steps: u64, world: &World, since: Instant) {
@@ -461,7 +461,7 @@ impl Totals {
             .particle_steps
             .fetch_add(steps * world.particles().n_mobile as u64, Relaxed) as f64;
         let secs = since.elapsed().as_secs();
-        let slot = secs / crate::runner::LOG_EVERY;
+        let slot = secs / crate::runner::log_every();
         if slot == 0 || self.logged.fetch_max(slot, Relaxed) >= slot {
             return;
         }

@@ -18,7 +18,7 @@ mod summary;
 
 pub use pipeline::filter_words;
 
-use super::ThreadsArg;
+use super::{LogEveryArg, ThreadsArg};
 use crate::args;
 use crate::error::CliResult;
 use clap::Args;
@@ -68,6 +68,8 @@ pub struct ReproduceArgs {
     pub check: Option<PathBuf>,
     #[command(flatten)]
     pub threads: ThreadsArg,
+    #[command(flatten)]
+    pub log_every: LogEveryArg,
 }
 
 pub fn run(a: ReproduceArgs) -> CliResult<()> {
