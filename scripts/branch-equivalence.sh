@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Branched against prepared replicas (docs/performance.md, "Branched replicas"): for a case, two
+# Branched against prepared replicas (docs/history.md, "Branched replicas"): for a case, two
 # ensembles under the quick profile's numerics (--numerics fast), the same averaging, 8 replicas
 # each (REPLICAS to change it):
 #   prepared: each replica from its own loose preparation, settling as the paper profile's
@@ -8,7 +8,7 @@
 #   branched: every replica from the case's shipped quick steady state (its mother,
 #             golden/steady/quick/CASE.ckpt) with kicked velocities, run BRANCH before averaging;
 # then `grains study equivalence` on the two. With START=flowing (incline or intruder, SPEED=U
-# required: the case's speed from docs/performance.md, "Flowing starts") the first ensemble is instead
+# required: the case's speed from docs/history.md, "Flowing starts") the first ensemble is instead
 #   flowing: every replica from its own preparation given the Bagnold profile of surface speed
 #            U (--set start_speed=U), settling at least 300 and then until steady, at most 1000
 #            (the paper profile's flowing starts);
@@ -16,12 +16,12 @@
 # incline and intruder only) the prepared replicas are steady only once their mean speed also
 # agrees with V (--steady-reference; e.g. the quick manifest's bracket speed and error, one
 # seed's run from above), into OUT/CASE-prepared-ref: the test that showed one reference per
-# case selects replicas instead of certifying them (docs/performance.md). The comparison goes to
+# case selects replicas instead of certifying them (docs/history.md, "One reference per case is not enough"). The comparison goes to
 # OUT/CASE-FIRST-vs-PREPARED (FIRST: branched or flowing; PREPARED: prepared or prepared-ref).
 # With BASE_SEED=S (incline and intruder) every prepared replica stands on seed S's bumpy base
 # (--set base_seed=S; the shipped quick states are seed 1's, so S=1 puts them on the branched
 # replicas' base), into OUT/CASE-prepared-baseS: the test that made the paper profile's layers
-# branch (docs/performance.md, "One base per case").
+# branch (docs/history.md, "One base per case").
 # Resumable (rerun the same command); each ensemble
 # runs its replicas on THREADS threads (default 1: the two ensembles run one after the other).
 # Usage: scripts/branch-equivalence.sh GRAINS_BINARY OUT_DIR CASE

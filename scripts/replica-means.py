@@ -2,7 +2,7 @@
 """Per-replica bulk mean v_x of ensemble parts: for each PART.acc, every block's mass-weighted
 v_x over the cells whose centre lies in Y0 <= y <= Y1 (default 6-48 d, the layers' rheology
 region), then their mean, standard deviation and standard error, and when each settled.
-What docs/performance.md's "One reference per case is not enough" quotes.
+What docs/history.md's "One reference per case is not enough" quotes.
     python3 scripts/replica-means.py [--y0 6 --y1 48] PART.acc [PART.acc ...]"""
 import argparse
 import os

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The flowing-start speeds of the paper's layer cases (docs/performance.md, "Flowing starts"): for every incline and intruder case, the surface speed fitted to the case's
+# The flowing-start speeds of the paper's layer cases (docs/history.md, "Flowing starts"): for every incline and intruder case, the surface speed fitted to the case's
 # shipped quick steady state, a run of the case under the fast numerics started flowing at 1.1
 # times that speed for 600 time units (series every time unit in OUT/CASE/series.csv), and the
 # speed fitted to its end state. Prints `CASE start_speed U steady_at T ...` per case (T: when the

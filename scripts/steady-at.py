@@ -7,7 +7,7 @@ time units from the first row; at each window end after the minimum settle, stea
 both the kinetic energy and the mean speed |<v>|, the last K window means lie within TOL
 (relative) of their mean and the first and last differ by less than TOL. The engine samples
 every step's stride instead of every row, so the window means differ slightly; this is how
-docs/performance.md's "steady at" columns of the flowing starts were computed.
+docs/history.md's "steady at" columns of the flowing starts were computed.
 
 Usage: scripts/steady-at.py SERIES.csv [MIN_SETTLE] [WINDOW] [WINDOWS] [TOLERANCE]
 Prints `steady_at T mean_speed V` (or `not_steady_by T mean_speed V`).

@@ -36,7 +36,7 @@ pub struct EnsembleArgs {
     pub settle: f64,
     /// Branch every replica from this steady checkpoint of the same case instead of preparing
     /// it: replica k is the mother's state with each grain's velocity kicked from its own seed
-    /// (docs/performance.md, "Branched replicas").
+    /// (docs/history.md, "Branched replicas").
     #[arg(long, value_name = "MOTHER.ckpt", requires = "branch_time")]
     pub start_from: Option<PathBuf>,
     /// With --start-from: simulated time each branched replica runs before averaging (set it

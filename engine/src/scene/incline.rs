@@ -16,7 +16,7 @@
 //! `start_speed` = U gives every grain of the lattice, on top of its random velocity, the
 //! Bagnold profile U (1 − (1 − s)^{3/2}) at its fractional height s in the lattice (0 at the
 //! lowest row, 1 at the highest): the layer then starts near its steady flow instead of at rest
-//! (a "flowing start"; docs/performance.md). Each seed still gives its own configuration, but
+//! (a "flowing start"; docs/history.md, "Flowing starts"). Each seed still gives its own configuration, but
 //! every replica of an ensemble started so shares the start speed, and a layer's speed relaxes
 //! slowly: 8 flowing replicas at 14.5° averaged 7 % faster than 8 prepared at rest and
 //! scattered about half as much, so the paper profile does not start its ensembles so.

@@ -102,7 +102,7 @@ pub const COMPARED: [F; 8] = [
 /// its ψ = (|D'| − |Ω|)/(|D'| + |Ω|) ≈ (∂v_y/∂y / 2 ∂v_x/∂y)² is zero by symmetry up to the square
 /// of its noise (≈ 1e-7 at 14.5°): nothing physical to compare, and values so skewed that the F
 /// test of their spread fails 24–43 % of the cells in every layer comparison made, and 28 % of
-/// equal synthetic ensembles of a squared noise (docs/performance.md).
+/// equal synthetic ensembles of a squared noise (docs/history.md, "ψ is left out of a layer's comparison").
 pub fn compared(grid: &grains::cg::CgGrid) -> Vec<F> {
     COMPARED
         .into_iter()

@@ -5,7 +5,7 @@
 //! were independent, but a replica that runs fast runs fast in every bulk cell, so a bulk
 //! difference of 1.5σ between two ensembles moves all those cells together and can fail a
 //! field although both ensembles come from one protocol (measured: two halves of 16 prepared
-//! intruder replicas, v_x means 0.867; docs/performance.md). Were the two ensembles samples of
+//! intruder replicas, v_x means 0.867; docs/history.md, "Calibrated by random splits"). Were the two ensembles samples of
 //! one distribution, their replicas would be exchangeable: every split of the pooled replicas
 //! into groups of the same sizes would be as likely as the observed one. The fraction of splits
 //! whose field agrees no better than the observed pair is then a p-value that carries the

@@ -96,7 +96,7 @@ pub enum Start {
 
 /// The paper profile's branch time per scene, where an ensemble branched from a mother state
 /// was shown to give the same means and errors as one from separate preparations on the
-/// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md): three
+/// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md, "Replicas"): three
 /// times the slowest decorrelation time measured there. A scene not listed starts every
 /// replica from its own preparation.
 pub const BRANCH_TIMES: [(SceneKind, f64); 1] = [
@@ -296,7 +296,7 @@ pub const REFERENCE_SPAN: usize = 300;
 pub const REFERENCE_BLOCKS: usize = 6;
 
 /// Start speeds from above: 1.1 × the Bagnold surface speed fitted to each case's state made
-/// from rest under the window criterion alone (`grains study start-speed`, docs/performance.md,
+/// from rest under the window criterion alone (`grains study start-speed`, docs/history.md,
 /// "Flowing starts"), so each case's flow approaches its steady speed from above.
 pub const REFERENCE_START_SPEEDS: [(&str, f64); 10] = [
     ("incline-13.5", 3.97),
@@ -447,7 +447,7 @@ pub const INTRUDER_CERTIFIED_FROM_REST: [(f64, f64); 3] =
 
 /// A paper-profile intruder replica settles at least this multiple of its case's certified
 /// time from rest before the window criterion may stop it, and at most 1000 more. Measured at
-/// 18° on one base (docs/performance.md, "The intruder from rest"): replicas the criterion
+/// 18° on one base (docs/history.md, "The intruder from rest"): replicas the criterion
 /// alone stopped at 750–1050 sat 3.8 % below the same replicas settled 2500 in bulk v_x;
 /// settled at least 1500 (1.5 × 1000) they are equivalent to those.
 pub const INTRUDER_SETTLE_FACTOR: f64 = 1.5;
@@ -512,7 +512,7 @@ fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> Averaging
             max_settle,
         }),
         // The window criterion alone: one reference per case would select the replicas
-        // whose bases are like its seed's (docs/performance.md).
+        // whose bases are like its seed's (docs/history.md, "One reference per case is not enough").
         steady_reference: None,
     }
 }

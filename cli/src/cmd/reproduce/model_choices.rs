@@ -195,7 +195,7 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             "by hand; the speed test added because energy alone passed a creeping layer".into(),
             "not scanned; alone it cannot see a relaxation slower than its windows (a layer \
              from rest passed it 5–9 % short of its steady speed), so the quick layer states \
-             are certified from both sides as well (the preparation row; docs/performance.md, \
+             are certified from both sides as well (the preparation row; docs/history.md, \
              \"Certified from both sides\"); under the paper profile the branched layers' \
              mothers are certified against a run from above on their shared base, and its \
              13.5° replicas and the silo's replicas have the window criterion only"

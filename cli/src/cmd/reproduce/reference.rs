@@ -10,7 +10,7 @@
 //!
 //! Valid for a case whose runs share one bumpy base (`base_seed`): replicas on their own bases
 //! have their own steady speeds, so one run from above is no reference for them
-//! (docs/performance.md, "One reference per case is not enough").
+//! (docs/history.md, "One reference per case is not enough").
 
 use crate::error::{CliError, CliResult};
 use crate::files;

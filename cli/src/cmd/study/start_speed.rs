@@ -1,6 +1,6 @@
 //! `grains study start-speed`: the surface speed of the Bagnold profile that fits a layer's
 //! state (`grains::scene::fitted_start_speed`), i.e. the `start_speed` that starts a run of the
-//! case near that state's flow (the speeds of docs/performance.md, "Flowing starts").
+//! case near that state's flow (the speeds of docs/history.md, "Flowing starts").
 
 use crate::error::{CliError, CliResult};
 use crate::files;
