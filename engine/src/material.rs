@@ -12,9 +12,9 @@
 //!   is a little higher (0.9020 for nominal 0.9; Schwager & Pöschel 2007).
 //! - Tangential (scene format 2): no spring (the paper's k_t = 0); a dashpot `c_t = γ_t m_eff`
 //!   capped by Coulomb `μ_p |F_n|`, γ_t an absolute rate in sqrt(g/d). It does not depend on k_n
-//!   or dt, so the `fast` and `paper` numerics share one friction law (format 1 had
-//!   `c_t = 20 c_n ∝ sqrt(k_n)`: the fast profile's friction was 3.2x weaker than the paper
-//!   profile's). The law is a regularised Coulomb friction: a contact slides at the cap once its
+//!   or dt, so the `fast` and `paper` numerics share one friction law (a law
+//!   `c_t ∝ c_n ∝ sqrt(k_n)` would make the friction of softer or faster numerics weaker: 3.2x
+//!   at k_n = 1e5 against 1e6; docs/history.md has scene format 1's). The law is a regularised Coulomb friction: a contact slides at the cap once its
 //!   slip speed exceeds `μ_p |F_n| / c_t`. For disks (I = m r²/2) the slip velocity of any pair
 //!   relaxes under the dashpot at exactly `λ = 3 γ_t` (1/m_slip = 1/m_i + 1/m_j + r_i²/I_i +
 //!   r_j²/I_j = 3/m_eff; grain–wall: 3/m), whatever the sizes. γ_t is chosen by

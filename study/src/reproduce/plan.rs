@@ -96,8 +96,8 @@ pub enum Start {
 
 /// The paper profile's branch time per scene, where an ensemble branched from a mother state
 /// was shown to give the same means and errors as one from separate preparations on the
-/// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md, "Replicas"): three
-/// times the slowest decorrelation time measured there. A scene not listed starts every
+/// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md, "Replicas"):
+/// three times the slowest decorrelation time measured there. A scene not listed starts every
 /// replica from its own preparation.
 pub const BRANCH_TIMES: [(SceneKind, f64); 1] = [
     // 3 × τ_int(v_x) = 3 × 39.4 (measured at 13.5°); 8 branched against 8 prepared on seed 1's
@@ -552,7 +552,8 @@ mod tests {
         assert_eq!(layer.mother_criterion(Profile::Paper), None);
         assert_eq!(layer.settle_range(), (300.0, 2500.0));
         assert_eq!(layer.simulated_time(Profile::Paper), (10_000.0, 54_000.0));
-        // The silo no longer branches (its licence withdrawn): 200 replicas of 30 to 300 + 100.
+        // The silo does not branch (its branches fail the equivalence test): 200 replicas of 30
+        // to 300 + 100.
         let silo = paper.iter().find(|c| c.name == "silo-10").unwrap();
         assert_eq!(silo.start, Start::Scratch);
         assert_eq!(silo.settle_range(), (30.0, 300.0));
