@@ -96,8 +96,8 @@ pub enum Start {
 
 /// The paper profile's branch time per scene, where an ensemble branched from a mother state
 /// was shown to give the same means and errors as one from separate preparations on the
-/// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md): three
-/// times the slowest decorrelation time measured there. A scene not listed starts every
+/// scene's slowest-decorrelating case (`grains study equivalence`, docs/performance.md, "Replicas"):
+/// three times the slowest decorrelation time measured there. A scene not listed starts every
 /// replica from its own preparation.
 pub const BRANCH_TIMES: [(SceneKind, f64); 1] = [
     // 3 × τ_int(v_x) = 3 × 39.4 (measured at 13.5°); 8 branched against 8 prepared on seed 1's
@@ -296,7 +296,7 @@ pub const REFERENCE_SPAN: usize = 300;
 pub const REFERENCE_BLOCKS: usize = 6;
 
 /// Start speeds from above: 1.1 × the Bagnold surface speed fitted to each case's state made
-/// from rest under the window criterion alone (`grains study start-speed`, docs/performance.md,
+/// from rest under the window criterion alone (`grains study start-speed`, docs/history.md,
 /// "Flowing starts"), so each case's flow approaches its steady speed from above.
 pub const REFERENCE_START_SPEEDS: [(&str, f64); 10] = [
     ("incline-13.5", 3.97),
@@ -447,7 +447,7 @@ pub const INTRUDER_CERTIFIED_FROM_REST: [(f64, f64); 3] =
 
 /// A paper-profile intruder replica settles at least this multiple of its case's certified
 /// time from rest before the window criterion may stop it, and at most 1000 more. Measured at
-/// 18° on one base (docs/performance.md, "The intruder from rest"): replicas the criterion
+/// 18° on one base (docs/history.md, "The intruder from rest"): replicas the criterion
 /// alone stopped at 750–1050 sat 3.8 % below the same replicas settled 2500 in bulk v_x;
 /// settled at least 1500 (1.5 × 1000) they are equivalent to those.
 pub const INTRUDER_SETTLE_FACTOR: f64 = 1.5;
@@ -512,7 +512,7 @@ fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> Averaging
             max_settle,
         }),
         // The window criterion alone: one reference per case would select the replicas
-        // whose bases are like its seed's (docs/performance.md).
+        // whose bases are like its seed's (docs/history.md, "One reference per case is not enough").
         steady_reference: None,
     }
 }
@@ -552,7 +552,8 @@ mod tests {
         assert_eq!(layer.mother_criterion(Profile::Paper), None);
         assert_eq!(layer.settle_range(), (300.0, 2500.0));
         assert_eq!(layer.simulated_time(Profile::Paper), (10_000.0, 54_000.0));
-        // The silo no longer branches (its licence withdrawn): 200 replicas of 30 to 300 + 100.
+        // The silo does not branch (its branches fail the equivalence test): 200 replicas of 30
+        // to 300 + 100.
         let silo = paper.iter().find(|c| c.name == "silo-10").unwrap();
         assert_eq!(silo.start, Start::Scratch);
         assert_eq!(silo.settle_range(), (30.0, 300.0));
