@@ -2,28 +2,26 @@
 """Per-replica bulk mean v_x of ensemble parts: for each PART.acc, every block's mass-weighted
 v_x over the cells whose centre lies in Y0 <= y <= Y1 (default 6-48 d, the layers' rheology
 region), then their mean, standard deviation and standard error, and when each settled.
-What docs/performance.md's "One reference per case is not enough" quotes.
+What docs/performance.md's "One reference per case is not enough" quotes. Needs the grains
+Python package (`pip install ./python`, docs/python.md).
     python3 scripts/replica-means.py [--y0 6 --y1 48] PART.acc [PART.acc ...]"""
 import argparse
-import os
 import statistics
-import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
-import grains_io  # noqa: E402
+import grains
 
 
 def replica_vx(path, y0, y1):
-    acc = grains_io.read_accumulator(path)
-    grid = acc["header"]["grid"]
-    nx, ny, dy, base = grid["nx"], grid["ny"], grid["dy"], grid["y0"]
+    acc = grains.read_accumulator(path)
+    grid = acc.header.grid
+    nx, ny, dy, base = grid.nx, grid.ny, grid.dy, grid.y0
     rows = [iy for iy in range(ny) if y0 <= base + (iy + 0.5) * dy <= y1]
     out = []
-    for b in acc["blocks"]:
-        mass, mom = b["sums"]["Mass"], b["sums"]["MomX"]
+    for b in acc.blocks:
+        mass, mom = b.sums["Mass"], b.sums["MomX"]
         cells = [iy * nx + ix for iy in rows for ix in range(nx)]
-        out.append((b["index"], sum(mom[c] for c in cells) / sum(mass[c] for c in cells),
-                    b["settled_at"], b["steady"]))
+        out.append((b.index, sum(mom[c] for c in cells) / sum(mass[c] for c in cells),
+                    b.settled_at, b.steady))
     return out
 
 

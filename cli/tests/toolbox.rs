@@ -1,7 +1,8 @@
 //! What other tools read: the per-particle dump series (VTP + PVD, extended XYZ, LAMMPS dump),
-//! animation frames of one size, and the Python reader (python/grains_io.py) against the CLI's
-//! own export. The Python tests need `python3` (the standard library only); where it is
-//! missing they say so and pass, since the Rust side is tested by the plain parsers here.
+//! animation frames of one size, fields.vti decoded by Python's standard library. The Python
+//! checks need `python3`; where it is missing they say so and pass, since the Rust side is
+//! tested by the plain parsers here. The Python package's readers are tested by its own suite
+//! (python/tests/, run in CI).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -31,13 +32,6 @@ fn tmp(name: &str) -> PathBuf {
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
 }
 
 fn sorted_files(dir: &Path, ext: &str) -> Vec<PathBuf> {
@@ -288,59 +282,6 @@ fn python(args: &[&str]) -> Option<Output> {
     Command::new("python3").args(args).output().ok()
 }
 
-/// python/grains_io.py reads a checkpoint to exactly the numbers `grains export` writes, and
-/// an accumulator to the grid and block count the run's manifest reports.
-#[test]
-fn the_python_reader_round_trips_a_checkpoint_and_an_accumulator() {
-    let d = tmp("python");
-    let run = d.join("run");
-    small_incline(
-        &run,
-        "400",
-        &[&averaging("0.05")[..], &["--time-blocks", "2"]].concat(),
-    );
-    let csv = d.join("export.csv");
-    ok(grains(&[
-        "export",
-        s(&run.join("state.ckpt")),
-        "--out",
-        s(&csv),
-    ]));
-    let script = "import csv, json, sys\n\
-        sys.path.insert(0, sys.argv[1])\n\
-        import grains_io as g\n\
-        ck = g.read_checkpoint(sys.argv[2])\n\
-        p = ck['particles']\n\
-        rows = list(csv.DictReader(open(sys.argv[3])))\n\
-        assert len(rows) == len(p['x']), (len(rows), len(p['x']))\n\
-        for k, r in enumerate(rows):\n\
-        \x20   for c in ('x', 'vx', 'vy', 'y', 'omega', 'radius'):\n\
-        \x20       assert float(r[c]) == float(p[c][k]), (k, c, r[c], p[c][k])\n\
-        \x20   assert int(r['id']) == int(p['id'][k]) and int(r['fixed']) == int(p['fixed'][k])\n\
-        acc = g.read_accumulator(sys.argv[4])\n\
-        grid = acc['header']['grid']\n\
-        print(json.dumps({'step': ck['step'], 'blocks': len(acc['blocks']), 'cells': grid['nx'] * grid['ny'],\n\
-        \x20   'sums': len(acc['blocks'][0]['sums']['Mass'])}))\n";
-    let Some(o) = python(&[
-        "-c",
-        script,
-        s(&repo().join("python")),
-        s(&run.join("state.ckpt")),
-        s(&csv),
-        s(&run.join("cg.acc")),
-    ]) else {
-        eprintln!("python3 is not installed: Python reader check skipped");
-        return;
-    };
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let got: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(run.join("manifest.json")).unwrap()).unwrap();
-    assert_eq!(got["step"], m["steps"]);
-    assert_eq!(got["blocks"], m["cg"]["blocks"]);
-    assert_eq!(got["cells"], got["sums"]);
-}
-
 /// fields.vti: velocity a 3-vector and stress a 3×3 tensor equal to the scalar columns of
 /// fields.csv, NaN kept as NaN (binary arrays: VTK's ASCII parser stops at "nan"), decoded
 /// with Python's standard library; and VTK's own reader reads every array where it is installed.
@@ -561,60 +502,4 @@ fn study_plane_shear_writes_a_row_per_speed_and_resumes() {
         std::fs::read_to_string(d.join("plane-shear.csv")).unwrap(),
         csv
     );
-}
-
-/// python/grains_io.py reads a plane-shear checkpoint (format 3: the state carries the moving
-/// wall) to the numbers `grains export` writes, and finds the wall moved and moving.
-#[test]
-fn the_python_reader_reads_a_plane_shear_checkpoint_with_its_wall() {
-    let d = tmp("python-shear");
-    let run = d.join("run");
-    ok(grains(&[
-        "run",
-        "--scene",
-        "plane-shear",
-        "--numerics",
-        "fast",
-        "--set",
-        "n=120",
-        "--set",
-        "length=10",
-        "--steps",
-        "300",
-        "--out",
-        s(&run),
-    ]));
-    let csv = d.join("export.csv");
-    ok(grains(&[
-        "export",
-        s(&run.join("state.ckpt")),
-        "--out",
-        s(&csv),
-    ]));
-    let script = "import csv, sys\n\
-        sys.path.insert(0, sys.argv[1])\n\
-        import grains_io as g\n\
-        ck = g.read_checkpoint(sys.argv[2])\n\
-        assert ck['format_version'] == 3, ck['format_version']\n\
-        p = ck['particles']\n\
-        rows = list(csv.DictReader(open(sys.argv[3])))\n\
-        assert len(rows) == len(p['x'])\n\
-        for k, r in enumerate(rows):\n\
-        \x20   for c in ('x', 'y', 'vx', 'vy'):\n\
-        \x20       assert float(r[c]) == float(p[c][k]), (k, c)\n\
-        w = ck['wall']\n\
-        assert w is not None and w['x'] > 0.0, w\n\
-        print('wall', w['x'], w['y'])\n";
-    let Some(o) = python(&[
-        "-c",
-        script,
-        s(&repo().join("python")),
-        s(&run.join("state.ckpt")),
-        s(&csv),
-    ]) else {
-        eprintln!("python3 not found: the plane-shear reader check is skipped");
-        return;
-    };
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stdout).starts_with("wall "));
 }
