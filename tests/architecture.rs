@@ -1,4 +1,5 @@
-//! ARCHITECTURE.md lists every source file of the three crates, and only files that exist.
+//! ARCHITECTURE.md lists every source file of the four crates (the Python binding's too), and
+//! only files that exist.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -26,7 +27,7 @@ fn architecture_md_lists_every_source_file_and_no_other() {
     let list = &text[text.find("## Every source file").expect("the file list")..];
     let mut missing = Vec::new();
     let mut stale = Vec::new();
-    for crate_dir in ["engine/src", "study/src", "cli/src"] {
+    for crate_dir in ["engine/src", "study/src", "cli/src", "python/src"] {
         let root = repo.join(crate_dir);
         let mut files = BTreeSet::new();
         rust_files(&root, &root, &mut files);

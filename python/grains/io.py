@@ -143,7 +143,7 @@ class Wall:
 
 @dataclass(frozen=True)
 class RngState:
-    """The world's random stream (ChaCha8: key, stream, word position)."""
+    """The world's random stream (ChaCha12: key, stream, word position)."""
 
     key: bytes
     stream: int

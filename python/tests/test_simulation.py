@@ -178,3 +178,28 @@ def test_stepping_releases_the_gil():
     # With the GIL held the loop could not run until step() returned: a handful of ticks.
     assert ticks > 1000, ticks
     assert sim.step_number == 4000
+
+
+def test_a_scene_file_numerics_and_keys_are_the_clis(cli, tmp_path):
+    toml = cli("scene", "show", "intruder", "--numerics", "fast", "--set", "intruder_radius=2",
+               "--set", "n=120")
+    path = tmp_path / "intruder.toml"
+    path.write_text(toml)
+    scene = grains.Scene.builtin("intruder")
+    scene.numerics("fast")
+    scene.set("intruder_radius", 2)
+    scene.set("n", 120)
+    assert grains.Scene.load(path) == scene and grains.Scene.from_toml(toml) == scene
+    assert scene.get("intruder_height") == "2.8"  # left resting on the base: radius + 0.8
+    with pytest.raises(grains.InputError, match="paper | fast | soft"):
+        scene.numerics("quick")
+    keys = dict(grains.Scene.keys())
+    listed = cli("scene", "show", "intruder", "--keys")
+    assert all(key in listed for key in keys if scene.get(key) is not None)
+    assert "theta" in keys and "orifice" in keys and set(grains.Scene.builtins()) >= {"silo"}
+    sim = grains.Simulation(scene)
+    sim.step(40)
+    ran = cli("run", "--scene", path, "--steps", 40, "--out", tmp_path / "run")
+    assert printed_digest(ran) == sim.digest()
+    with pytest.raises(grains.InputError, match="no-such.toml"):
+        grains.Scene.load(tmp_path / "no-such.toml")
