@@ -5,7 +5,8 @@
 use crate::error::{io, to_py, InputError};
 use crate::scene::Scene;
 use grains::cg::averaging::{Averaging, AveragingPlan, ATTACHMENT};
-use grains::{Checkpoint, SceneSpec, World};
+use grains::state_check::MAX_STEP;
+use grains::{Checkpoint, EngineError, SceneSpec, World};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -124,6 +125,15 @@ impl Simulation {
     /// fault FaultError is raised and the state is the one found faulty.
     #[pyo3(signature = (n = 1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+        // The step bound every checkpoint keeps (a state past it is refused on restore).
+        let from = self.world.step_number();
+        if from.checked_add(n).is_none_or(|end| end > MAX_STEP) {
+            return Err(to_py(EngineError::input(
+                "steps",
+                n,
+                &format!("a run ending at step 2^53 ({MAX_STEP}) or before (now at step {from})"),
+            )));
+        }
         let world = &mut self.world;
         let averaging = self.averaging.as_mut();
         py.detach(move || match averaging {

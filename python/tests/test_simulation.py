@@ -91,6 +91,10 @@ def test_a_bad_key_or_value_raises_the_engines_message_and_changes_nothing(cli, 
     assert refused.returncode == 2 and message in refused.stderr
     with pytest.raises(grains.InputError, match=r"restitution.*0 < e <= 1"):
         scene.set("restitution", 1.5)
+    with pytest.raises(grains.InputError, match=r"invalid steps = 9007199254740993.*2\^53"):
+        grains.Simulation(scene).step(2**53 + 1)
+    with pytest.raises(OverflowError):
+        grains.Simulation(scene).step(-1)
     with pytest.raises(grains.InputError, match="has no parameter theta"):
         scene.set("theta", 10.0)
     with pytest.raises(grains.InputError, match="invalid n"):
@@ -203,3 +207,16 @@ def test_a_scene_file_numerics_and_keys_are_the_clis(cli, tmp_path):
     assert printed_digest(ran) == sim.digest()
     with pytest.raises(grains.InputError, match="no-such.toml"):
         grains.Scene.load(tmp_path / "no-such.toml")
+
+
+def test_a_fault_raises_fault_error_with_the_clis_message(cli, tmp_path):
+    # dt twice the collision time, past the guard: grains overlap beyond max_overlap.
+    scene = small_box()
+    scene.set("dt_guard", False)
+    scene.set("dt_over_tc", 2.0)
+    sim = grains.Simulation(scene)
+    with pytest.raises(grains.FaultError, match="run stopped at step") as fault:
+        sim.step(5000)
+    refused = cli("run", "--scene", "box", "--set", "n=60", "--set", "dt_guard=false", "--set",
+                  "dt_over_tc=2", "--steps", 5000, "--out", tmp_path / "run", ok=False)
+    assert refused.returncode != 0 and str(fault.value) in refused.stderr, refused.stderr
