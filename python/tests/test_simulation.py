@@ -220,3 +220,10 @@ def test_a_fault_raises_fault_error_with_the_clis_message(cli, tmp_path):
     refused = cli("run", "--scene", "box", "--set", "n=60", "--set", "dt_guard=false", "--set",
                   "dt_over_tc=2", "--steps", 5000, "--out", tmp_path / "run", ok=False)
     assert refused.returncode != 0 and str(fault.value) in refused.stderr, refused.stderr
+
+
+def test_docs_python_md_shows_the_example_the_digest_test_runs():
+    docs = (REPO / "docs" / "python.md").read_text()
+    shown = docs.split("```python\n", 1)[1].split("```", 1)[0]
+    example = (REPO / "python" / "examples" / "silo_digest.py").read_text()
+    assert example.endswith(shown) and len(shown.splitlines()) == 15
