@@ -11,7 +11,7 @@ const README_MAX_LINES: usize = 150;
 
 /// Pages linked from README.md that other branches are writing. Only these may be missing, and
 /// each must be taken off this list once it lands (the test says so): the list goes then.
-const STILL_BEING_WRITTEN: [&str; 2] = ["docs/fields.md", "docs/python.md"];
+const STILL_BEING_WRITTEN: [&str; 1] = ["docs/fields.md"];
 
 fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
