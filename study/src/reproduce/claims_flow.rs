@@ -19,7 +19,7 @@ pub const EXIT_HALF_WIDTH: f64 = 1.5;
 pub const EXIT_HEIGHT: f64 = 5.0;
 /// A cell is stagnant below this fraction of the fastest cell's speed.
 pub const STAGNANT_FRACTION: f64 = 0.01;
-/// Cells with ψ below zero by 2σ that make "regions of ψ < 0".
+/// Cells with ψ below zero by 3σ that make "regions of ψ < 0".
 pub const MIN_ROTATIONAL_CELLS: usize = 3;
 /// |mean asymmetry| below which the stress is symmetric.
 pub const SYMMETRY_TOLERANCE: f64 = 0.01;
@@ -75,24 +75,32 @@ pub fn extensional(
     }
 }
 
-/// "Regions with ψ < 0": at least `MIN_ROTATIONAL_CELLS` cells below 0 by 2σ agree; none
-/// below 0 at all, with every cell measured to ±0.1, disagrees.
+/// One-sided tail probability of a normal variable beyond 3σ: the share of cells a 3σ test
+/// calls negative when every ψ is ≥ 0.
+pub const THREE_SIGMA_TAIL: f64 = 0.00135;
+
+/// "Regions with ψ < 0": cells below 0 by 3σ, at least `MIN_ROTATIONAL_CELLS` of them and more
+/// than chance gives (N · `THREE_SIGMA_TAIL` expected false positives, plus 3 Poisson σ),
+/// agree; none below 0 at all, with every cell measured to ±0.1, disagrees.
 pub fn rotational_regions(cells: &[(f64, f64)]) -> Claim {
     let finite: Vec<&(f64, f64)> = cells
         .iter()
         .filter(|(v, e)| v.is_finite() && e.is_finite())
         .collect();
-    let significant = finite.iter().filter(|(v, e)| v + 2.0 * e < 0.0).count();
+    let significant = finite.iter().filter(|(v, e)| v + 3.0 * e < 0.0).count();
     let negative = finite.iter().filter(|(v, _)| *v < 0.0).count();
     let precise = finite.iter().all(|(_, e)| *e <= 0.1);
+    let expected = THREE_SIGMA_TAIL * finite.len() as f64;
+    let chance = expected + 3.0 * expected.sqrt();
     Claim {
         id: "silo_rotational",
         claim: "the silo has regions with ψ < 0 (more rotational than shear)",
         criterion: format!(
-            "at least {MIN_ROTATIONAL_CELLS} cells of silo D_o = 20 d with ψ below 0 by 2σ; \
-             disagrees if no cell has ψ < 0 and every ψ error is ≤ 0.1"
+            "cells of silo D_o = 20 d with ψ below 0 by 3σ: at least {MIN_ROTATIONAL_CELLS} and \
+             more than chance (N · {THREE_SIGMA_TAIL} + 3 Poisson σ) agrees; disagrees if no cell \
+             has ψ < 0 and every ψ error is ≤ 0.1"
         ),
-        verdict: if significant >= MIN_ROTATIONAL_CELLS {
+        verdict: if significant >= MIN_ROTATIONAL_CELLS && significant as f64 > chance {
             Verdict::Agrees
         } else if negative == 0 && precise && !finite.is_empty() {
             Verdict::Disagrees
@@ -100,7 +108,8 @@ pub fn rotational_regions(cells: &[(f64, f64)]) -> Claim {
             Verdict::Undecided
         },
         evidence: format!(
-            "{significant} of {} cells below 0 by 2σ, {negative} with ψ < 0",
+            "{significant} of {} cells below 0 by 3σ (chance: {expected:.1}, bound {chance:.1}), \
+             {negative} with ψ < 0",
             finite.len()
         ),
     }
@@ -353,6 +362,16 @@ mod tests {
         assert_eq!(rotational_regions(&c).verdict, Verdict::Agrees);
         let vague = cells(-0.05, 0.2, 10);
         assert_eq!(rotational_regions(&vague).verdict, Verdict::Undecided);
+        // Over 3000 cells, 5 below 0 by 3σ is what chance gives (4.1 expected): undecided.
+        let mut many = cells(0.3, 0.05, 3000);
+        many.extend(cells(-0.2, 0.05, 5));
+        assert_eq!(rotational_regions(&many).verdict, Verdict::Undecided);
+        many.extend(cells(-0.2, 0.05, 20));
+        assert_eq!(rotational_regions(&many).verdict, Verdict::Agrees);
+        // 2σ is not enough any more: −0.15 ± 0.06 is 2.5σ below 0.
+        let mut two_sigma = cells(0.3, 0.02, 20);
+        two_sigma.extend(cells(-0.15, 0.06, 4));
+        assert_eq!(rotational_regions(&two_sigma).verdict, Verdict::Undecided);
     }
 
     #[test]
