@@ -115,24 +115,60 @@ pub fn rotational_regions(cells: &[(f64, f64)]) -> Claim {
     }
 }
 
-/// "No stagnant regions": of the cells inside the material, the fraction slower than
-/// `STAGNANT_FRACTION` of the fastest; below 1 % agrees, above 5 % disagrees.
-pub fn no_stagnant(speeds: &[f64]) -> Claim {
-    let max = speeds.iter().copied().fold(0.0, f64::max);
-    let slow = speeds
+/// A silo cell inside the material: its case, centre, speed |V| and the speed's error (from
+/// the errors of V_x and V_y, √(σx² + σy²): an upper bound that stays finite at rest).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpeedCell {
+    pub case: String,
+    pub x: f64,
+    pub y: f64,
+    pub speed: f64,
+    pub error: f64,
+}
+
+/// "No stagnant regions": a cell is stagnant when even |V| + 2σ stays below
+/// `STAGNANT_FRACTION` of its own case's speed scale — the case's fastest cell (the orifice
+/// jet), so each D_o is judged by its own flow; under 1 % of the cells agrees, over 5 %
+/// disagrees. The evidence says where the stagnant cells are.
+pub fn no_stagnant(cells: &[SpeedCell]) -> Claim {
+    let mut scales: Vec<(&str, f64)> = Vec::new();
+    for c in cells {
+        match scales.iter_mut().find(|s| s.0 == c.case) {
+            Some(s) => s.1 = s.1.max(c.speed),
+            None => scales.push((&c.case, c.speed)),
+        }
+    }
+    let scale = |case: &str| scales.iter().find(|s| s.0 == case).map_or(0.0, |s| s.1);
+    let stagnant: Vec<&SpeedCell> = cells
         .iter()
-        .filter(|s| **s < STAGNANT_FRACTION * max)
-        .count();
-    let fraction = slow as f64 / speeds.len().max(1) as f64;
+        .filter(|c| c.speed + 2.0 * c.error < STAGNANT_FRACTION * scale(&c.case))
+        .collect();
+    let fraction = stagnant.len() as f64 / cells.len().max(1) as f64;
+    let mut by_case: Vec<String> = scales
+        .iter()
+        .filter_map(|(case, _)| {
+            let here: Vec<&&SpeedCell> = stagnant.iter().filter(|c| c.case == *case).collect();
+            (!here.is_empty()).then(|| {
+                let ys: Vec<f64> = here.iter().map(|c| c.y).collect();
+                let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                format!("{case} {} at y = {lo:.1}–{hi:.1} d", here.len())
+            })
+        })
+        .collect();
+    if by_case.is_empty() {
+        by_case.push("none".into());
+    }
     Claim {
         id: "silo_no_stagnant",
         claim: "no stagnant regions in the silo (smooth base)",
         criterion: format!(
             "cells of every silo inside the material (φ ≥ half the column's largest, above the \
-             base) slower than {}% of the fastest: under 1% agrees, over 5% disagrees",
+             base) whose |V| + 2σ is below {}% of their own case's fastest cell: under 1% of the \
+             cells agrees, over 5% disagrees",
             100.0 * STAGNANT_FRACTION
         ),
-        verdict: if speeds.is_empty() {
+        verdict: if cells.is_empty() {
             Verdict::Undecided
         } else if fraction < 0.01 {
             Verdict::Agrees
@@ -142,10 +178,11 @@ pub fn no_stagnant(speeds: &[f64]) -> Claim {
             Verdict::Undecided
         },
         evidence: format!(
-            "{slow} of {} cells ({:.1}%) slower than {:.3}, 1% of the fastest ({max:.3})",
-            speeds.len(),
+            "{} of {} cells ({:.1}%) stagnant; by case: {}",
+            stagnant.len(),
+            cells.len(),
             100.0 * fraction,
-            STAGNANT_FRACTION * max
+            by_case.join(", ")
         ),
     }
 }
@@ -294,9 +331,8 @@ pub fn silo_all(cases: &[CaseResult]) -> Vec<(f64, f64)> {
         .unwrap_or_default()
 }
 
-/// Speeds of the silo cells inside the material: above the base, φ at least half the
-/// column's largest.
-pub fn silo_speeds(cases: &[CaseResult]) -> Vec<f64> {
+/// The silo cells inside the material: above the base, φ at least half the column's largest.
+pub fn silo_speeds(cases: &[CaseResult]) -> Vec<SpeedCell> {
     let mut out = Vec::new();
     for c in cases.iter().filter(|c| c.case.geometry == SceneKind::Silo) {
         let g = &c.fields.grid;
@@ -306,11 +342,18 @@ pub fn silo_speeds(cases: &[CaseResult]) -> Vec<f64> {
             .filter(|v| v.is_finite())
             .fold(0.0, f64::max);
         for k in 0..g.cells() {
-            let (_, y) = g.center((k % nx) as u32, (k / nx) as u32);
+            let (x, y) = g.center((k % nx) as u32, (k / nx) as u32);
             let phi = c.fields.get(k, F::Phi);
             if y > 0.0 && phi.is_finite() && phi >= 0.5 * phi_max {
                 let (vx, vy) = (c.fields.get(k, F::Vx), c.fields.get(k, F::Vy));
-                out.push((vx * vx + vy * vy).sqrt());
+                let (ex, ey) = (c.fields.err(k, F::Vx), c.fields.err(k, F::Vy));
+                out.push(SpeedCell {
+                    case: c.case.name.clone(),
+                    x,
+                    y,
+                    speed: (vx * vx + vy * vy).sqrt(),
+                    error: (ex * ex + ey * ey).sqrt(),
+                });
             }
         }
     }
@@ -375,15 +418,38 @@ mod tests {
     }
 
     #[test]
-    fn claim_no_stagnant_counts_cells_slower_than_one_percent_of_the_fastest() {
-        let flowing: Vec<f64> = (1..=200).map(|k| k as f64 * 0.1).collect();
+    fn claim_no_stagnant_counts_cells_slower_than_one_percent_of_their_case() {
+        let cell = |case: &str, speed: f64, error: f64| SpeedCell {
+            case: case.into(),
+            x: 0.0,
+            y: 1.0,
+            speed,
+            error,
+        };
+        let flowing: Vec<SpeedCell> = (1..=200)
+            .map(|k| cell("a", 1.0 + k as f64 * 0.1, 0.01))
+            .collect();
         assert_eq!(no_stagnant(&flowing).verdict, Verdict::Agrees);
         let mut dead = flowing.clone();
-        dead.extend(std::iter::repeat_n(0.001, 30));
-        assert_eq!(no_stagnant(&dead).verdict, Verdict::Disagrees);
-        let mut some = flowing;
-        some.extend(std::iter::repeat_n(0.001, 5));
+        dead.extend(std::iter::repeat_n(cell("a", 0.001, 0.001), 30));
+        let claim = no_stagnant(&dead);
+        assert_eq!(claim.verdict, Verdict::Disagrees);
+        assert!(
+            claim.evidence.contains("a 30 at y = 1.0–1.0 d"),
+            "{}",
+            claim.evidence
+        );
+        let mut some = flowing.clone();
+        some.extend(std::iter::repeat_n(cell("a", 0.001, 0.001), 5));
         assert_eq!(no_stagnant(&some).verdict, Verdict::Undecided);
+        // Slow but not known to be slow (at rest within 2σ of 1 % of the jet): not stagnant.
+        let mut unsure = flowing.clone();
+        unsure.extend(std::iter::repeat_n(cell("a", 0.001, 0.2), 30));
+        assert_eq!(no_stagnant(&unsure).verdict, Verdict::Agrees);
+        // Each case by its own scale: a slow case's cells are not stagnant against a fast one's.
+        let mut two = flowing;
+        two.extend((1..=200).map(|k| cell("slow", 0.01 + k as f64 * 0.001, 0.0001)));
+        assert_eq!(no_stagnant(&two).verdict, Verdict::Agrees);
     }
 
     #[test]
