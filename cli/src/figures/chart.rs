@@ -1,19 +1,45 @@
 //! Scatter charts with error bars, fitted curves, a legend, an optional inset and a text box:
-//! Figs. 3 and 4, the Beverloo and Bagnold charts. A log x axis is drawn as log10 of the data
+//! Figs. 3 and 4, the Beverloo and Bagnold charts. A log axis is drawn as log10 of the data
 //! with the tick labels written back in data units.
+//!
+//! `Chart::layout` decides every pixel first (`layout::Layout`): the plotting areas, where the
+//! inset goes (a corner it leaves every point, error bar and curve visible in, with the axes
+//! lengthened if that is what it takes, else beside the chart), the legend strip (outside the
+//! axes), each point's pixel and whether it lies beyond the axes (drawn as a triangle on the
+//! edge and counted in the legend and the caption). The drawing follows the layout and checks
+//! that plotters put the axes where the layout says.
 
+use super::layout::{self, clear_corner, Axes, Rect, TickedAxis};
 use super::{e, Figure};
-use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-/// A chart context with f64 axes (log10 of the data on a log axis).
-type XyChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// A chart context with f64 axes (log10 of the data on a log axis) and chosen ticks.
+type XyChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<TickedAxis, TickedAxis>>;
+
+/// A point's shape: one per geometry in the reproduction's charts, so that they read in grey.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Marker {
+    #[default]
+    Circle,
+    Square,
+    Diamond,
+}
+
+/// A curve's line.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Dash {
+    #[default]
+    Solid,
+    Dashed,
+    Dotted,
+}
 
 #[derive(Clone)]
 pub struct Series {
     pub label: String,
     pub color: RGBColor,
+    pub marker: Marker,
     /// (x, y, y error; NaN for none)
     pub points: Vec<(f64, f64, f64)>,
     pub size: u32,
@@ -24,7 +50,7 @@ pub struct Curve {
     pub label: String,
     pub color: RGBColor,
     pub points: Vec<(f64, f64)>,
-    pub dashed: bool,
+    pub dash: Dash,
 }
 
 #[derive(Clone, Default)]
@@ -35,21 +61,14 @@ pub struct Panel {
     pub log_x: bool,
     /// A log y axis (drawn as log10 like x).
     pub log_y: bool,
+    /// A fixed x range in data units (a bounded quantity such as ψ); None: fitted to the data.
+    pub x_range: Option<(f64, f64)>,
     pub series: Vec<Series>,
     pub curves: Vec<Curve>,
     /// Lines of a text box (fit parameters).
     pub notes: Vec<String>,
+    /// The series and curves are listed in the legend strip right of the chart.
     pub legend: bool,
-    pub legend_at: Corner,
-}
-
-#[derive(Clone, Copy, Default, PartialEq, Eq)]
-pub enum Corner {
-    #[default]
-    UpperRight,
-    LowerRight,
-    LowerLeft,
-    UpperLeft,
 }
 
 pub struct Chart {
@@ -57,9 +76,118 @@ pub struct Chart {
     pub inset: Option<Panel>,
     /// Printed under the title of the main panel (the profile).
     pub caption: String,
-    /// The inset in the upper right (default upper left).
-    pub inset_right: bool,
 }
+
+/// Where the inset went.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InsetAt {
+    /// In this corner of the main axes.
+    Inside(layout::Corner),
+    /// Right of the legend strip: no corner could be cleared without squeezing the data.
+    Beside,
+}
+
+/// A data point as drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placed {
+    /// Index of its series in the panel.
+    pub series: usize,
+    /// Its pixel (on the axes' edge when beyond them).
+    pub at: (i32, i32),
+    /// Inside the axes (else drawn as a triangle on the edge).
+    pub inside: bool,
+    /// Pixel rows of its error bar's ends (cut at the axes).
+    pub bar: Option<(i32, i32)>,
+}
+
+/// One panel as drawn.
+#[derive(Clone, Debug)]
+pub struct PanelLayout {
+    /// The whole panel: header, tick labels, axes.
+    pub area: Rect,
+    pub header: Vec<(String, u32)>,
+    /// The area under the header, where plotters builds the chart.
+    pub chart: Rect,
+    pub axes: Axes,
+    pub x_ticks: Vec<(f64, String)>,
+    pub y_ticks: Vec<(f64, String)>,
+    pub points: Vec<Placed>,
+    /// Points that no axis can show (non-finite, or ≤ 0 on a log axis).
+    pub undrawable: usize,
+    pub font: u32,
+}
+
+impl PanelLayout {
+    /// Points beyond the axes (drawn on their edge).
+    pub fn beyond(&self) -> usize {
+        self.points.iter().filter(|p| !p.inside).count()
+    }
+}
+
+/// A chart as drawn: every rectangle and point in pixels.
+#[derive(Clone, Debug)]
+pub struct Layout {
+    pub size: (u32, u32),
+    pub main: PanelLayout,
+    pub inset: Option<(InsetAt, PanelLayout)>,
+    /// The legend strip (outside the axes).
+    pub legend: Option<Rect>,
+    pub notes: Rect,
+}
+
+impl Layout {
+    /// What the caption says of the points the axes do not show, with their counts (empty
+    /// when every point is inside).
+    pub fn outside_note(&self) -> String {
+        let mut parts = Vec::new();
+        let panels = std::iter::once(("", &self.main))
+            .chain(self.inset.iter().map(|(_, p)| ("the inset's ", p)));
+        for (whose, p) in panels {
+            let total = p.points.len() + p.undrawable;
+            if p.beyond() > 0 {
+                parts.push(format!(
+                    "{} of {total} points lie beyond {whose}axes and are drawn as triangles on the edge",
+                    p.beyond()
+                ));
+            }
+            if p.undrawable > 0 {
+                parts.push(format!(
+                    "{} of {total} points of {whose}axes cannot be shown (not finite, or ≤ 0 on a log axis)",
+                    p.undrawable
+                ));
+            }
+        }
+        if parts.is_empty() {
+            String::new()
+        } else {
+            format!("{}.", capitalise(&parts.join("; ")))
+        }
+    }
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
+/// The main panel's size (the legend strip, the notes and an inset beside come on top).
+const MAIN_W: u32 = 1000;
+const MAIN_H: u32 = 720;
+/// Width of the legend strip right of the main panel (the legend never covers data).
+const LEGEND_W: u32 = 250;
+const INSET_W: u32 = 360;
+const INSET_H: u32 = 260;
+/// Inset's distance from the axes' edges, in pixels.
+const INSET_GAP: i32 = 6;
+/// The most the main axes may be lengthened (in all, a fraction of the range) to clear a
+/// corner for the inset; more and the inset goes beside the chart.
+const MAX_STRETCH: f64 = 0.3;
+const MAIN_FONT: u32 = 15;
+const INSET_FONT: u32 = 12;
+/// plotters' margin around each chart.
+const MARGIN: u32 = 10;
 
 impl Panel {
     fn tx(&self, x: f64) -> f64 {
@@ -113,7 +241,11 @@ impl Panel {
                 (lo - pad, hi + pad)
             }
         };
-        (span(&xs), span(&ys))
+        let x = match self.x_range {
+            Some((a, b)) => (self.tx(a), self.tx(b)),
+            None => span(&xs),
+        };
+        (x, span(&ys))
     }
 
     /// Height of the text strip under the axes that holds the notes.
@@ -125,226 +257,136 @@ impl Panel {
         }
     }
 
-    fn draw_notes<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        font: u32,
-    ) -> Result<(), String> {
-        for (k, text) in self.notes.iter().enumerate() {
-            area.draw(&Text::new(
-                text.clone(),
-                ((font * 4) as i32, 4 + k as i32 * (font + 5) as i32),
-                ("sans-serif", font).into_font().color(&BLACK),
-            ))
-            .map_err(e)?;
-        }
-        Ok(())
+    /// The header lines and the plotting rectangle of this panel on `area`.
+    fn frame(&self, area: Rect, caption: &str, font: u32) -> (Vec<(String, u32)>, Rect, Rect) {
+        let header = layout::header_lines(&self.title, caption, area.width() - 2 * MARGIN, font);
+        let chart = area.inner(layout::header_height(&header), 0, 0, 0);
+        let plot = chart.inner(MARGIN, MARGIN + font * 3, MARGIN + font * 5, MARGIN);
+        (header, chart, plot)
     }
 
-    /// Draws the panel on `area`: axes and mesh, each series and curve, and the legend when it
-    /// goes inside the axes.
-    fn draw<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        caption: &str,
-        font: u32,
-        legend_inside: bool,
-    ) -> Result<(), String> {
-        let (x_range, y_range) = self.ranges();
-        let mut chart = self.axes(area, caption, font, x_range, y_range)?;
+    /// The axes fitted to the data on `plot`.
+    fn data_axes(&self, plot: Rect) -> Axes {
+        let (x, y) = self.ranges();
+        Axes { plot, x, y }
+    }
+
+    /// Each point on `axes`: its pixel, inside or on the edge, its error bar; and how many
+    /// cannot be shown at all.
+    fn place(&self, axes: &Axes) -> (Vec<Placed>, usize) {
+        let mut placed = Vec::new();
+        let mut undrawable = 0;
+        for (k, s) in self.series.iter().enumerate() {
+            for &(x, y, err) in &s.points {
+                if !self.drawable(x, y) {
+                    undrawable += 1;
+                    continue;
+                }
+                let t = (self.tx(x), self.ty(y));
+                let inside = axes.inside(t);
+                let bar = (inside && err.is_finite() && err > 0.0).then(|| {
+                    // A log axis clips the lower end.
+                    let lo = if self.log_y {
+                        (y - err).max(y * 1e-3)
+                    } else {
+                        y - err
+                    };
+                    let row = |v: f64| axes.pixel(axes.clamp((t.0, self.ty(v)))).1;
+                    (row(y + err), row(lo))
+                });
+                placed.push(Placed {
+                    series: k,
+                    at: axes.pixel(axes.clamp(t)),
+                    inside,
+                    bar,
+                });
+            }
+        }
+        (placed, undrawable)
+    }
+
+    /// Where this panel draws on `axes`, in unit coordinates (`Axes::unit`): the points
+    /// (those beyond on the edge), their error bars and the curves, sampled finely enough
+    /// that a box between samples would be smaller than a point.
+    fn occupied(&self, axes: &Axes) -> Vec<(f64, f64)> {
+        let mut out = Vec::new();
+        let mut segment = |a: (f64, f64), b: (f64, f64)| {
+            for k in 0..=SAMPLES {
+                let f = k as f64 / SAMPLES as f64;
+                let p = (a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f);
+                if axes.inside(p) {
+                    out.push(axes.unit(p));
+                }
+            }
+        };
         for s in &self.series {
-            self.draw_points(&mut chart, s, x_range, y_range)?;
+            for &(x, y, err) in &s.points {
+                if !self.drawable(x, y) {
+                    continue;
+                }
+                let t = axes.clamp((self.tx(x), self.ty(y)));
+                segment(t, t);
+                if err.is_finite() && err > 0.0 {
+                    let lo = if self.log_y {
+                        (y - err).max(y * 1e-3)
+                    } else {
+                        y - err
+                    };
+                    segment(
+                        axes.clamp((t.0, self.ty(lo))),
+                        axes.clamp((t.0, self.ty(y + err))),
+                    );
+                }
+            }
         }
         for c in &self.curves {
-            self.draw_curve(&mut chart, c)?;
+            let pts: Vec<(f64, f64)> = c
+                .points
+                .iter()
+                .filter(|(x, y)| self.drawable(*x, *y))
+                .map(|&(x, y)| (self.tx(x), self.ty(y)))
+                .collect();
+            for w in pts.windows(2) {
+                segment(w[0], w[1]);
+            }
         }
-        if self.legend && legend_inside {
-            self.draw_inner_legend(&mut chart, font)?;
-        }
-        Ok(())
+        out
     }
 
-    /// The chart on `area` with its title (and the caption, shrunk to fit), axes and mesh; a
-    /// log axis's ticks are labelled in data units.
-    fn axes<'a, DB: DrawingBackend>(
+    fn panel_layout(
         &self,
-        area: &'a DrawingArea<DB, Shift>,
+        area: Rect,
         caption: &str,
         font: u32,
-        (x0, x1): (f64, f64),
-        (y0, y1): (f64, f64),
-    ) -> Result<XyChart<'a, DB>, String> {
-        let title = if caption.is_empty() {
-            self.title.clone()
-        } else {
-            format!("{} — {caption}", self.title)
-        };
-        // Long titles (the profile caption) shrink to fit the width.
-        let size = super::fit_font(&title, area.dim_in_pixel().0, font + 2);
-        let mut chart = ChartBuilder::on(area)
-            .caption(title, ("sans-serif", size))
-            .margin(10)
-            .x_label_area_size(font * 3)
-            .y_label_area_size(font * 5)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(e)?;
-        let (log_x, log_y) = (self.log_x, self.log_y);
-        let fmt_x = move |v: &f64| {
-            if log_x {
-                log_tick(*v, x1 - x0)
-            } else {
-                tick(*v)
-            }
-        };
-        let fmt_y = move |v: &f64| {
-            if log_y {
-                log_tick(*v, y1 - y0)
-            } else {
-                tick(*v)
-            }
-        };
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE)
-            .x_desc(self.x_label.as_str())
-            .y_desc(self.y_label.as_str())
-            .x_label_formatter(&fmt_x)
-            .y_label_formatter(&fmt_y)
-            .label_style(("sans-serif", font))
-            .axis_desc_style(("sans-serif", font + 1))
-            .draw()
-            .map_err(e)?;
-        Ok(chart)
-    }
-
-    /// One series: the points beyond the axes' ranges as triangles on their edge, then the
-    /// error bars, then the markers (with the series' legend entry).
-    fn draw_points<DB: DrawingBackend>(
-        &self,
-        chart: &mut XyChart<'_, DB>,
-        s: &Series,
-        (x0, x1): (f64, f64),
-        (y0, y1): (f64, f64),
-    ) -> Result<(), String> {
-        // Points beyond the robust range are drawn on its edge as triangles.
-        let clamp = |x: f64, y: f64| -> ((f64, f64), bool) {
-            let (cx, cy) = (x.clamp(x0, x1), y.clamp(y0, y1));
-            ((cx, cy), cx != x || cy != y)
-        };
-        let log_y = self.log_y;
-        let color = s.color;
-        let pts: Vec<(f64, f64, f64)> = s
-            .points
-            .iter()
-            .filter(|(x, y, _)| self.drawable(*x, *y))
-            .map(|&(x, y, err)| (self.tx(x), y, err))
-            .collect();
-        let (pts, outside): (Vec<_>, Vec<_>) = pts
-            .into_iter()
-            .partition(|&(x, y, _)| !clamp(x, self.ty(y)).1);
-        chart
-            .draw_series(
-                outside.into_iter().map(|(x, y, _)| {
-                    TriangleMarker::new(clamp(x, self.ty(y)).0, 5, color.filled())
-                }),
-            )
-            .map_err(e)?;
-        // Error bars in data units, mapped onto the axis (a log axis clips the lower end).
-        chart
-            .draw_series(
-                pts.iter()
-                    .filter(|p| p.2.is_finite() && p.2 > 0.0)
-                    .map(|&(x, y, err)| {
-                        let lo = if log_y {
-                            (y - err).max(y * 1e-3)
-                        } else {
-                            y - err
-                        };
-                        ErrorBar::new_vertical(
-                            x,
-                            self.ty(lo).max(y0),
-                            self.ty(y),
-                            self.ty(y + err).min(y1),
-                            color.mix(0.5),
-                            3,
-                        )
-                    }),
-            )
-            .map_err(e)?;
-        let pts: Vec<(f64, f64, f64)> = pts
-            .into_iter()
-            .map(|(x, y, err)| (x, self.ty(y), err))
-            .collect();
-        let size = s.size;
-        let drawn = chart
-            .draw_series(
-                pts.iter()
-                    .map(|&(x, y, _)| Circle::new((x, y), size, color.filled())),
-            )
-            .map_err(e)?;
-        if !s.label.is_empty() {
-            drawn
-                .label(s.label.as_str())
-                .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
+        axes: Option<Axes>,
+    ) -> PanelLayout {
+        let (header, chart, plot) = self.frame(area, caption, font);
+        let axes = axes.unwrap_or_else(|| self.data_axes(plot));
+        let (points, undrawable) = self.place(&axes);
+        PanelLayout {
+            area,
+            header,
+            chart,
+            x_ticks: layout::ticks(axes.x, self.log_x, plot.width(), font, true),
+            y_ticks: layout::ticks(axes.y, self.log_y, plot.height(), font, false),
+            axes,
+            points,
+            undrawable,
+            font,
         }
-        Ok(())
     }
 
-    /// One curve, solid or dashed, with its legend entry.
-    fn draw_curve<DB: DrawingBackend>(
-        &self,
-        chart: &mut XyChart<'_, DB>,
-        c: &Curve,
-    ) -> Result<(), String> {
-        let color = c.color;
-        let pts: Vec<(f64, f64)> = c
-            .points
-            .iter()
-            .filter(|(x, y)| self.drawable(*x, *y))
-            .map(|&(x, y)| (self.tx(x), self.ty(y)))
-            .collect();
-        let style = color.stroke_width(2);
-        let drawn = if c.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                .map_err(e)?
-        } else {
-            chart.draw_series(LineSeries::new(pts, style)).map_err(e)?
-        };
-        if !c.label.is_empty() {
-            drawn.label(c.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
-        }
-        Ok(())
-    }
-
-    /// The legend inside the axes, in the panel's corner.
-    fn draw_inner_legend<'a, DB: DrawingBackend + 'a>(
-        &self,
-        chart: &mut XyChart<'a, DB>,
-        font: u32,
-    ) -> Result<(), String> {
-        chart
-            .configure_series_labels()
-            .position(match self.legend_at {
-                Corner::UpperRight => SeriesLabelPosition::UpperRight,
-                Corner::LowerRight => SeriesLabelPosition::LowerRight,
-                Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
-                Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
-            })
-            .label_font(("sans-serif", font))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
-        Ok(())
+    fn largest_marker(&self) -> u32 {
+        self.series.iter().map(|s| s.size + 1).max().unwrap_or(0)
     }
 }
 
+/// Samples per segment of a curve or error bar when finding where a panel draws.
+const SAMPLES: usize = 40;
+
 /// The values inside Tukey's far-out fences (3 interquartile ranges beyond the quartiles) when
 /// there are enough to judge (20 or more): a few outlying cells do not set the axes; they are
-/// drawn on the edge as triangles.
+/// drawn on the edge as triangles (and counted).
 fn robust(v: &[f64]) -> Vec<f64> {
     if v.len() < 20 {
         return v.to_vec();
@@ -362,60 +404,285 @@ fn robust(v: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Width of the legend strip right of the main panel (the legend never covers data).
-const LEGEND_W: u32 = 250;
-
-impl Panel {
-    /// The legend's rows: (label, colour, a marker or a line, dashed).
-    fn legend_rows(&self) -> Vec<(String, RGBColor, bool, bool)> {
-        let series = self
-            .series
-            .iter()
-            .filter(|s| !s.label.is_empty())
-            .map(|s| (s.label.clone(), s.color, true, false));
-        let curves = self
-            .curves
-            .iter()
-            .filter(|c| !c.label.is_empty())
-            .map(|c| (c.label.clone(), c.color, false, c.dashed));
-        series.chain(curves).collect()
+impl Chart {
+    /// Every pixel of the chart, decided before drawing.
+    pub fn layout(&self) -> Layout {
+        let main_area = Rect::new(0, 0, MAIN_W, MAIN_H);
+        let (_, _, plot) = self.main.frame(main_area, &self.caption, MAIN_FONT);
+        let data = self.main.data_axes(plot);
+        let mut axes = data;
+        let legend_w = if self.main.legend { LEGEND_W } else { 0 };
+        let mut width = MAIN_W + legend_w;
+        let inset = self.inset.as_ref().map(|inset| {
+            let pad = INSET_GAP as u32 + self.main.largest_marker() + 2;
+            let bw = (INSET_W + pad) as f64 / plot.width() as f64;
+            let bh = (INSET_H + pad) as f64 / plot.height() as f64;
+            let mut at = InsetAt::Beside;
+            let mut grown = 1.0;
+            // Lengthening an axis can bring points that were beyond it into view; look again
+            // until a corner is clear as it stands.
+            for _ in 0..4 {
+                match clear_corner(&self.main.occupied(&axes), bw, bh) {
+                    Some(s) if s.amount == 0.0 => {
+                        at = InsetAt::Inside(s.corner);
+                        break;
+                    }
+                    Some(s) if grown * (1.0 + s.amount) <= 1.0 + MAX_STRETCH => {
+                        grown *= 1.0 + s.amount;
+                        axes = s.apply(&axes);
+                    }
+                    _ => break,
+                }
+            }
+            let rect = match at {
+                InsetAt::Inside(corner) => corner.place(&plot, INSET_W, INSET_H, INSET_GAP),
+                InsetAt::Beside => {
+                    axes = data;
+                    let r = Rect::new(width as i32 + 10, 40, INSET_W, INSET_H);
+                    width += INSET_W + 20;
+                    r
+                }
+            };
+            (at, inset.panel_layout(rect, "", INSET_FONT, None))
+        });
+        let main = self
+            .main
+            .panel_layout(main_area, &self.caption, MAIN_FONT, Some(axes));
+        let notes_h = self.main.notes_height(MAIN_FONT);
+        Layout {
+            size: (width, MAIN_H + notes_h),
+            main,
+            inset,
+            legend: self
+                .main
+                .legend
+                .then(|| Rect::new(MAIN_W as i32, 0, LEGEND_W, MAIN_H)),
+            notes: Rect::new(0, MAIN_H as i32, MAIN_W, notes_h),
+        }
     }
 
-    fn draw_legend<DB: DrawingBackend>(
+    /// The legend strip's rows: the main panel's series and curves, the inset's, and the
+    /// triangles of points beyond the axes with their count.
+    fn legend_rows(&self, l: &Layout) -> Vec<Row> {
+        let mut rows = panel_rows(&self.main);
+        if let Some((inset, pl)) = self.inset.as_ref().zip(l.inset.as_ref().map(|i| &i.1)) {
+            let own = panel_rows(inset);
+            if inset.legend && !own.is_empty() {
+                rows.push(Row::Heading(inset.title.clone()));
+                rows.extend(own);
+            }
+            if pl.beyond() > 0 {
+                rows.push(Row::Beyond(format!(
+                    "{} beyond the inset's axes",
+                    pl.beyond()
+                )));
+            }
+        }
+        if l.main.beyond() > 0 {
+            rows.push(Row::Beyond(format!(
+                "{} beyond the axes (on the edge)",
+                l.main.beyond()
+            )));
+        }
+        rows
+    }
+}
+
+/// A row of the legend.
+enum Row {
+    Marker(Marker, RGBColor, String),
+    Line(Dash, RGBColor, String),
+    Heading(String),
+    /// Triangles: points drawn on the edge.
+    Beyond(String),
+}
+
+fn panel_rows(p: &Panel) -> Vec<Row> {
+    let series = p
+        .series
+        .iter()
+        .filter(|s| !s.label.is_empty())
+        .map(|s| Row::Marker(s.marker, s.color, s.label.clone()));
+    let curves = p
+        .curves
+        .iter()
+        .filter(|c| !c.label.is_empty())
+        .map(|c| Row::Line(c.dash, c.color, c.label.clone()));
+    series.chain(curves).collect()
+}
+
+/// Draws a marker of `size` px centred on pixel `at`.
+fn draw_marker<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    marker: Marker,
+    (x, y): (i32, i32),
+    size: u32,
+    color: RGBColor,
+) -> Result<(), String> {
+    let s = size as i32;
+    match marker {
+        Marker::Circle => root.draw(&Circle::new((x, y), size, color.filled())),
+        Marker::Square => root.draw(&Rectangle::new(
+            [(x - s, y - s), (x + s, y + s)],
+            color.filled(),
+        )),
+        Marker::Diamond => {
+            let s = s + 1;
+            root.draw(&Polygon::new(
+                vec![(x, y - s), (x + s, y), (x, y + s), (x - s, y)],
+                color.filled(),
+            ))
+        }
+    }
+    .map_err(e)
+}
+
+/// A horizontal legend sample of `dash` from x to x + 22 at row y.
+fn draw_dash<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    dash: Dash,
+    (x, y): (i32, i32),
+    color: RGBColor,
+) -> Result<(), String> {
+    let pieces: &[(i32, i32)] = match dash {
+        Dash::Solid => &[(0, 22)],
+        Dash::Dashed => &[(0, 8), (13, 21)],
+        Dash::Dotted => &[(0, 2), (6, 8), (12, 14), (18, 20)],
+    };
+    for &(a, b) in pieces {
+        root.draw(&PathElement::new(
+            vec![(x + a, y), (x + b, y)],
+            color.stroke_width(2),
+        ))
+        .map_err(e)?;
+    }
+    Ok(())
+}
+
+impl Panel {
+    /// Draws the panel as `pl` lays it out: header, axes and mesh at the chosen ticks, the
+    /// curves, then error bars and markers at their pixels and the triangles on the edge.
+    fn draw<DB: DrawingBackend>(
         &self,
-        area: &DrawingArea<DB, Shift>,
+        root: &DrawingArea<DB, Shift>,
+        pl: &PanelLayout,
+    ) -> Result<(), String> {
+        let font = pl.font;
+        super::draw_header(root, &pl.header, (pl.area.x0, pl.area.y0), pl.area.width())?;
+        let c = pl.chart;
+        let area = root.clone().shrink((c.x0, c.y0), (c.width(), c.height()));
+        let ax = &pl.axes;
+        let xs: Vec<f64> = pl.x_ticks.iter().map(|t| t.0).collect();
+        let ys: Vec<f64> = pl.y_ticks.iter().map(|t| t.0).collect();
+        let mut chart: XyChart<'_, DB> = ChartBuilder::on(&area)
+            .margin(MARGIN)
+            .x_label_area_size(font * 3)
+            .y_label_area_size(font * 5)
+            .build_cartesian_2d(
+                TickedAxis {
+                    range: ax.x,
+                    ticks: xs,
+                },
+                TickedAxis {
+                    range: ax.y,
+                    ticks: ys,
+                },
+            )
+            .map_err(e)?;
+        let (px, py) = chart.plotting_area().get_pixel_range();
+        let p = ax.plot;
+        if (px.start, py.start, px.end, py.end) != (p.x0, p.y0, p.x1, p.y1) {
+            return Err(format!(
+                "the chart's axes are at {px:?} × {py:?}, its layout says {p:?}"
+            ));
+        }
+        let label = |ticks: &[(f64, String)], v: f64| {
+            ticks
+                .iter()
+                .find(|t| (t.0 - v).abs() <= 1e-9 * (1.0 + v.abs()))
+                .map(|t| t.1.clone())
+                .unwrap_or_default()
+        };
+        let fmt_x = |v: &f64| label(&pl.x_ticks, *v);
+        let fmt_y = |v: &f64| label(&pl.y_ticks, *v);
+        chart
+            .configure_mesh()
+            .bold_line_style(RGBColor(215, 215, 215))
+            .x_desc(self.x_label.as_str())
+            .y_desc(self.y_label.as_str())
+            .x_label_formatter(&fmt_x)
+            .y_label_formatter(&fmt_y)
+            .label_style(("sans-serif", font))
+            .axis_desc_style(("sans-serif", font + 1))
+            .draw()
+            .map_err(e)?;
+        for c in &self.curves {
+            self.draw_curve(&mut chart, c)?;
+        }
+        for p in &pl.points {
+            let s = &self.series[p.series];
+            if !p.inside {
+                root.draw(&TriangleMarker::new(p.at, 5, s.color.filled()))
+                    .map_err(e)?;
+                continue;
+            }
+            if let Some((top, bottom)) = p.bar {
+                let x = p.at.0;
+                let thin = s.color.mix(0.55).stroke_width(1);
+                for path in [
+                    vec![(x, top), (x, bottom)],
+                    vec![(x - 3, top), (x + 3, top)],
+                    vec![(x - 3, bottom), (x + 3, bottom)],
+                ] {
+                    root.draw(&PathElement::new(path, thin)).map_err(e)?;
+                }
+            }
+        }
+        for p in pl.points.iter().filter(|p| p.inside) {
+            let s = &self.series[p.series];
+            draw_marker(root, s.marker, p.at, s.size, s.color)?;
+        }
+        Ok(())
+    }
+
+    /// One curve, solid, dashed or dotted.
+    fn draw_curve<DB: DrawingBackend>(
+        &self,
+        chart: &mut XyChart<'_, DB>,
+        c: &Curve,
+    ) -> Result<(), String> {
+        let pts: Vec<(f64, f64)> = c
+            .points
+            .iter()
+            .filter(|(x, y)| self.drawable(*x, *y))
+            .map(|&(x, y)| (self.tx(x), self.ty(y)))
+            .collect();
+        let style = c.color.stroke_width(2);
+        match c.dash {
+            Dash::Solid => chart.draw_series(LineSeries::new(pts, style)).map(|_| ()),
+            Dash::Dashed => chart
+                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                .map(|_| ()),
+            Dash::Dotted => chart
+                .draw_series(DashedLineSeries::new(pts, 2, 4, style))
+                .map(|_| ()),
+        }
+        .map_err(e)
+    }
+
+    fn draw_notes<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        at: Rect,
         font: u32,
     ) -> Result<(), String> {
-        let rows = self.legend_rows();
-        let (_, h) = area.dim_in_pixel();
-        // Shrink the rows (down to 11 px) before any falls off the strip.
-        let font = (font as i32)
-            .min(((h as i32 - 60) / rows.len().max(1) as i32) - 4)
-            .max(11) as u32;
-        let step = font as i32 + 5;
-        for (k, (label, color, marker, dashed)) in rows.iter().enumerate() {
-            let y = 50 + k as i32 * step;
-            if *marker {
-                area.draw(&Circle::new((14, y), 4, color.filled()))
-                    .map_err(e)?;
-            } else if *dashed {
-                for x in [4, 16] {
-                    area.draw(&PathElement::new(
-                        vec![(x, y), (x + 8, y)],
-                        color.stroke_width(2),
-                    ))
-                    .map_err(e)?;
-                }
-            } else {
-                area.draw(&PathElement::new(
-                    vec![(4, y), (26, y)],
-                    color.stroke_width(2),
-                ))
-                .map_err(e)?;
-            }
-            area.draw(&Text::new(
-                label.clone(),
-                (32, y - font as i32 / 2),
+        for (k, text) in self.notes.iter().enumerate() {
+            root.draw(&Text::new(
+                text.clone(),
+                (
+                    at.x0 + (font * 4) as i32,
+                    at.y0 + 4 + k as i32 * (font + 5) as i32,
+                ),
                 ("sans-serif", font).into_font().color(&BLACK),
             ))
             .map_err(e)?;
@@ -424,76 +691,76 @@ impl Panel {
     }
 }
 
-/// The label of a tick at log10 position `v` on an axis spanning `span` decades: over a decade
-/// or more, only 1, 2 and 5 × 10^k are labelled (a tick at 10^-1.5 stays unlabelled rather
-/// than reading 0.0316); within one decade every tick is.
-pub fn log_tick(v: f64, span: f64) -> String {
-    let frac = v - v.floor();
-    let near = |x: f64| (frac - x).abs() < 2e-3;
-    if span < 1.0 || near(0.0) || near(1.0) || near(2f64.log10()) || near(5f64.log10()) {
-        tick(10f64.powf(v))
-    } else {
-        String::new()
-    }
-}
-
-/// A tick label without spurious decimals: three significant digits, trailing zeros cut
-/// ("10", "0.25", "1.5e-4").
-pub fn tick(v: f64) -> String {
-    // A tick a rounding error away from zero (−2.2e-16) is zero.
-    if v.abs() < 1e-12 || !v.is_finite() {
-        return if v.is_finite() {
-            "0".into()
-        } else {
-            String::new()
+fn draw_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    at: Rect,
+    rows: &[Row],
+    font: u32,
+) -> Result<(), String> {
+    // Shrink the rows (down to 11 px) before any falls off the strip.
+    let font = (font as i32)
+        .min(((at.height() as i32 - 60) / rows.len().max(1) as i32) - 4)
+        .max(11) as u32;
+    let step = font as i32 + 5;
+    for (k, row) in rows.iter().enumerate() {
+        let y = at.y0 + 50 + k as i32 * step;
+        let x = at.x0 + 4;
+        let text = match row {
+            Row::Marker(m, color, label) => {
+                draw_marker(root, *m, (x + 10, y), 4, *color)?;
+                label
+            }
+            Row::Line(dash, color, label) => {
+                draw_dash(root, *dash, (x, y), *color)?;
+                label
+            }
+            Row::Beyond(label) => {
+                root.draw(&TriangleMarker::new((x + 10, y), 5, BLACK.filled()))
+                    .map_err(e)?;
+                label
+            }
+            Row::Heading(label) => label,
         };
+        let indent = if matches!(row, Row::Heading(_)) {
+            0
+        } else {
+            28
+        };
+        root.draw(&Text::new(
+            text.clone(),
+            (x + indent, y - font as i32 / 2),
+            ("sans-serif", font).into_font().color(&BLACK),
+        ))
+        .map_err(e)?;
     }
-    let magnitude = v.abs().log10().floor();
-    if !(-3.0..5.0).contains(&magnitude) {
-        let text = format!("{v:.2e}");
-        let (m, ex) = text.split_once('e').unwrap_or((&text, "0"));
-        let m = m.trim_end_matches('0').trim_end_matches('.');
-        return format!("{m}e{ex}");
-    }
-    let decimals = (2.0 - magnitude).max(0.0) as usize;
-    let text = format!("{v:.decimals$}");
-    if text.contains('.') {
-        text.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        text
-    }
+    Ok(())
 }
 
 impl Figure for Chart {
     fn size(&self) -> (u32, u32) {
-        let legend = if self.main.legend { LEGEND_W } else { 0 };
-        (1000 + legend, 720 + self.main.notes_height(15))
+        self.layout().size
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let l = self.layout();
         root.fill(&WHITE).map_err(e)?;
-        let (w, h) = root.dim_in_pixel();
-        let (left, legend) = if self.main.legend {
-            root.split_horizontally(w - LEGEND_W)
-        } else {
-            root.split_horizontally(w)
-        };
-        let (plot, notes) = left.split_vertically(h - self.main.notes_height(15));
-        self.main.draw(&plot, &self.caption, 15, false)?;
-        self.main.draw_notes(&notes, 15)?;
-        if self.main.legend {
-            self.main.draw_legend(&legend, 14)?;
+        self.main.draw(root, &l.main)?;
+        self.main.draw_notes(root, l.notes, MAIN_FONT)?;
+        if let Some(((_, pl), inset)) = l.inset.as_ref().zip(self.inset.as_ref()) {
+            let r = pl.area;
+            root.clone()
+                .shrink((r.x0, r.y0), (r.width(), r.height()))
+                .fill(&WHITE)
+                .map_err(e)?;
+            root.draw(&Rectangle::new(
+                [(r.x0, r.y0), (r.x1 - 1, r.y1 - 1)],
+                RGBColor(150, 150, 150).stroke_width(1),
+            ))
+            .map_err(e)?;
+            inset.draw(root, pl)?;
         }
-        if let Some(inset) = &self.inset {
-            // Upper-left corner, inside the main axes.
-            let x = if self.inset_right {
-                1000 - 360 - 25
-            } else {
-                95
-            };
-            let area = root.clone().shrink((x, 45), (360, 260));
-            area.fill(&WHITE.mix(0.95)).map_err(e)?;
-            inset.draw(&area, "", 12, true)?;
+        if let Some(at) = l.legend {
+            draw_legend(root, at, &self.legend_rows(&l), 14)?;
         }
         Ok(())
     }
@@ -501,29 +768,154 @@ impl Figure for Chart {
 
 #[cfg(test)]
 mod tests {
-    use super::tick;
+    use super::*;
 
-    #[test]
-    fn tick_labels_carry_no_spurious_decimals() {
-        assert_eq!(tick(10.0), "10");
-        assert_eq!(tick(0.25), "0.25");
-        assert_eq!(tick(0.016), "0.016");
-        assert_eq!(tick(2.5), "2.5");
-        assert_eq!(tick(123.456), "123");
-        assert_eq!(tick(0.0), "0");
-        assert_eq!(tick(-2.22e-16), "0");
-        assert_eq!(tick(-0.5), "-0.5");
-        assert_eq!(tick(1.5e-4), "1.5e-4");
-        assert_eq!(tick(2.0e6), "2e6");
+    fn cloud(n: usize, seed: u64, x: (f64, f64), y: (f64, f64)) -> Vec<(f64, f64, f64)> {
+        // A small LCG: the same synthetic cloud every run.
+        let mut s = seed;
+        let mut next = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|_| (x.0 + (x.1 - x.0) * next(), y.0 + (y.1 - y.0) * next(), 0.02))
+            .collect()
+    }
+
+    fn series(points: Vec<(f64, f64, f64)>) -> Series {
+        Series {
+            label: "cells".into(),
+            color: RGBColor(60, 60, 160),
+            marker: Marker::Circle,
+            points,
+            size: 3,
+        }
+    }
+
+    fn chart(main: Vec<(f64, f64, f64)>, log_x: bool) -> Chart {
+        Chart {
+            main: Panel {
+                title: "main".into(),
+                log_x,
+                series: vec![series(main)],
+                legend: true,
+                ..Panel::default()
+            },
+            inset: Some(Panel {
+                title: "inset".into(),
+                series: vec![series(cloud(50, 9, (0.0, 1.0), (0.0, 1.0)))],
+                ..Panel::default()
+            }),
+            caption: "synthetic".into(),
+        }
+    }
+
+    /// No main-panel point's marker touches the inset or the legend strip, and the legend
+    /// strip lies outside the axes.
+    fn assert_nothing_covered(c: &Chart) -> Layout {
+        let l = c.layout();
+        let plot = l.main.axes.plot;
+        let legend = l.legend.expect("a legend strip");
+        assert!(
+            !legend.intersects(&plot),
+            "the legend strip overlaps the axes"
+        );
+        let (_, inset) = l.inset.as_ref().expect("an inset");
+        for p in &l.main.points {
+            let r = 4;
+            let marker = Rect::new(p.at.0 - r, p.at.1 - r, 2 * r as u32, 2 * r as u32);
+            assert!(
+                !marker.intersects(&inset.area),
+                "{p:?} under the inset {:?}",
+                inset.area
+            );
+            assert!(!marker.intersects(&legend), "{p:?} under the legend");
+            if let Some((top, bottom)) = p.bar {
+                let bar = Rect::new(p.at.0, top, 1, (bottom - top + 1) as u32);
+                assert!(!bar.intersects(&inset.area), "{p:?}'s bar under the inset");
+            }
+        }
+        l
     }
 
     #[test]
-    fn log_ticks_label_only_one_two_and_five_over_a_decade() {
-        use super::log_tick;
-        assert_eq!(log_tick(-2.0, 3.0), "0.01");
-        assert_eq!(log_tick(-2.0 + 2f64.log10(), 3.0), "0.02");
-        assert_eq!(log_tick(-1.0 + 5f64.log10(), 3.0), "0.5");
-        assert_eq!(log_tick(-1.5, 3.0), "");
-        assert_eq!(log_tick(-1.5, 0.6), "0.0316");
+    fn an_inset_goes_to_the_empty_corner() {
+        // Data along a rising band (Fig. 4's f against φ): the upper left is empty.
+        let pts: Vec<(f64, f64, f64)> = cloud(600, 1, (0.0, 1.0), (0.0, 0.3))
+            .into_iter()
+            .map(|(x, y, e)| (0.75 + 0.1 * x, 0.2 + 2.0 * x + y, e))
+            .collect();
+        let l = assert_nothing_covered(&chart(pts, false));
+        assert!(matches!(l.inset.unwrap().0, InsetAt::Inside(_)));
+    }
+
+    #[test]
+    fn an_inset_over_data_makes_room_or_moves_beside() {
+        // Data filling the axes but for a thin top strip: the axes lengthen a little.
+        let pts = cloud(800, 2, (0.77, 0.84), (0.0, 1.8));
+        let mut with_outlier = pts.clone();
+        with_outlier.push((0.78, 2.4, 0.1));
+        let l = assert_nothing_covered(&chart(with_outlier, false));
+        assert!(matches!(l.inset.as_ref().unwrap().0, InsetAt::Inside(_)));
+        // Data filling everything: the inset goes beside, the figure widens.
+        let l = assert_nothing_covered(&chart(cloud(3000, 3, (0.01, 1.0), (0.0, 1.0)), true));
+        assert_eq!(l.inset.as_ref().unwrap().0, InsetAt::Beside);
+        assert_eq!(l.size.0, MAIN_W + LEGEND_W + INSET_W + 20);
+    }
+
+    #[test]
+    fn every_point_is_inside_the_axes_or_counted_in_the_caption() {
+        let mut pts = cloud(300, 4, (0.05, 0.5), (0.2, 0.6));
+        // Far outliers the robust range leaves out, a NaN and one I ≤ 0 on the log axis.
+        pts.extend([
+            (0.1, 40.0, 0.1),
+            (0.2, -30.0, 0.1),
+            (f64::NAN, 0.3, 0.0),
+            (0.0, 0.4, 0.0),
+        ]);
+        let c = chart(pts.clone(), true);
+        let l = c.layout();
+        let plot = l.main.axes.plot;
+        for p in &l.main.points {
+            if p.inside {
+                assert!(plot.contains(p.at), "{p:?} outside {plot:?}");
+            } else {
+                // On the edge, where the triangle is drawn.
+                assert!(p.at.1 == plot.y0 || p.at.1 == plot.y1 - 1, "{p:?}");
+            }
+        }
+        assert_eq!(l.main.beyond(), 2);
+        assert_eq!(l.main.undrawable, 2);
+        let inside = l.main.points.iter().filter(|p| p.inside).count();
+        assert_eq!(inside + l.main.beyond() + l.main.undrawable, pts.len());
+        let note = l.outside_note();
+        let total = pts.len();
+        assert!(
+            note.contains(&format!("2 of {total} points lie beyond axes"))
+                && note.contains(&format!("2 of {total} points of axes cannot be shown")),
+            "{note}"
+        );
+        let rows = c.legend_rows(&l);
+        assert!(rows
+            .iter()
+            .any(|r| matches!(r, Row::Beyond(t) if t.starts_with("2 beyond"))));
+        // Every point inside: nothing to say.
+        let l = chart(cloud(30, 5, (0.1, 0.9), (0.1, 0.9)), false).layout();
+        assert_eq!((l.main.beyond(), l.main.undrawable), (0, 0));
+        assert_eq!(l.outside_note(), "");
+    }
+
+    #[test]
+    fn the_drawing_puts_the_axes_where_the_layout_says() {
+        // `Panel::draw` refuses to draw when plotters' plotting area differs from the layout.
+        let c = chart(cloud(200, 6, (0.77, 0.84), (0.0, 2.0)), false);
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, c.size()).into_drawing_area();
+            c.draw(&root).unwrap();
+        }
+        assert!(svg.contains("synthetic"));
     }
 }

@@ -22,30 +22,51 @@ pub struct FieldMap {
     pub circles: Vec<(f64, f64, f64)>,
     /// Rows shown: y in [y_lo, y_hi].
     pub y_window: (f64, f64),
+    /// Said under the title after the key (how the streamlines end).
+    pub note: String,
 }
 
 /// The fill of a cell without data (masked or NaN): no colour of the ramps.
 pub const NO_DATA: RGBColor = RGBColor(205, 205, 205);
 
-impl Figure for FieldMap {
-    fn size(&self) -> (u32, u32) {
+/// Width of the colour bar strip.
+const BAR: u32 = 130;
+
+impl FieldMap {
+    /// The map's size without its header.
+    fn body(&self) -> (u32, u32) {
         let (w, h) = (self.grid.period, self.y_window.1 - self.y_window.0);
         let scale = (820.0 / w).min(820.0 / h);
-        ((w * scale) as u32 + 220, (h * scale) as u32 + 110)
+        ((w * scale) as u32 + 220, (h * scale) as u32 + 80)
+    }
+
+    /// The title at 17 px; under it the profile, the key and the note at 13 px, wrapped.
+    fn header(&self) -> Vec<(String, u32)> {
+        let mut sub = format!(
+            "{}. Light grey: no data; black dot: beyond the colour range.",
+            self.caption
+        );
+        if !self.note.is_empty() {
+            sub = format!("{sub} {}", self.note);
+        }
+        super::layout::header_lines(&self.title, &sub, self.body().0 - BAR - 20, 15)
+    }
+}
+
+impl Figure for FieldMap {
+    fn size(&self) -> (u32, u32) {
+        let (w, h) = self.body();
+        (w, h + super::layout::header_height(&self.header()))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(e)?;
         let (w, _) = root.dim_in_pixel();
-        let (left, bar) = root.split_horizontally(w - 130);
+        let top = super::draw_header(root, &self.header(), (10, 0), w - BAR - 20)?;
+        let (_, body) = root.split_vertically(top);
+        let (left, bar) = body.split_horizontally(w - BAR);
         let g = &self.grid;
-        let title = format!(
-            "{} — {} (light grey: no data; dot: beyond the colour range)",
-            self.title, self.caption
-        );
-        let size = super::fit_font(&title, left.dim_in_pixel().0, 15);
         let mut chart = ChartBuilder::on(&left)
-            .caption(title, ("sans-serif", size))
             .margin(10)
             .x_label_area_size(40)
             .y_label_area_size(50)
@@ -56,8 +77,8 @@ impl Figure for FieldMap {
             .disable_mesh()
             .x_desc("x / d")
             .y_desc("y / d")
-            .x_label_formatter(&|v| super::chart::tick(*v))
-            .y_label_formatter(&|v| super::chart::tick(*v))
+            .x_label_formatter(&|v| super::layout::tick(*v))
+            .y_label_formatter(&|v| super::layout::tick(*v))
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(e)?;

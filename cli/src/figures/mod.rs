@@ -3,6 +3,7 @@
 //! in the binary, so a fresh machine without fonts draws the same labels.
 
 pub mod chart;
+pub mod layout;
 pub mod map;
 pub mod particles;
 pub mod snapshot;
@@ -46,10 +47,36 @@ pub fn register_font() {
     });
 }
 
-/// A font size at most `max` at which `text` fits in `width` pixels (about 0.53 em a glyph).
+/// A font size at most `max` at which `text` fits in `width` pixels (about 0.53 em a glyph):
+/// a one-line title whose height must not change (animation frames share one size).
 pub fn fit_font(text: &str, width: u32, max: u32) -> u32 {
     max.min((1.9 * width as f64 / text.chars().count().max(1) as f64) as u32)
         .max(8)
+}
+
+/// Draws header lines (`layout::header_lines`) centred on `width` pixels from the top left
+/// (`x`, `y`); returns the height used.
+pub fn draw_header<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    lines: &[(String, u32)],
+    (x, y): (i32, i32),
+    width: u32,
+) -> Result<u32, String> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let mut row = y + 4;
+    for (line, size) in lines {
+        root.draw(&Text::new(
+            line.clone(),
+            (x + width as i32 / 2, row),
+            ("sans-serif", *size)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Top)),
+        ))
+        .map_err(e)?;
+        row += *size as i32 + 5;
+    }
+    Ok(layout::header_height(lines))
 }
 
 /// Writes the figure to `path` (.svg or .png): drawn in memory, then written with
@@ -126,7 +153,7 @@ pub fn colour_bar<DB: DrawingBackend>(
         .disable_mesh()
         .disable_x_axis()
         .y_desc(label)
-        .y_label_formatter(&|v| chart::tick(*v))
+        .y_label_formatter(&|v| layout::tick(*v))
         .label_style(("sans-serif", 12))
         .draw()
         .map_err(e)?;

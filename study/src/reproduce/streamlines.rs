@@ -1,9 +1,63 @@
 //! Streamlines of a coarse-grained velocity field: bilinear interpolation between cell
-//! centres (periodic in x), midpoint (RK2) steps of fixed length along the unit direction,
-//! stopping where the field is undefined, the flow stagnates or the line leaves the grid.
+//! centres (periodic in x), midpoint (RK2) steps of fixed length along the unit direction.
+//! A line ends only for a reason it reports (`End`): the edge of the material (a cell without
+//! grains: a wall, a body, the free surface), the grid's edge, a stagnation point, one full
+//! crossing of the periodic domain (it would retrace itself), or its step budget.
 
 use grains::cg::CgGrid;
 use grains::scene::Geometry;
+
+/// Why a streamline ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum End {
+    /// A neighbouring cell holds no grains: a wall, a fixed body or the free surface.
+    Material,
+    /// The band of cell centres ends: the floor or the top of the grid.
+    GridEdge,
+    /// The speed fell below the stagnation threshold.
+    Stagnation,
+    /// It went once across the periodic domain: further on it would retrace itself.
+    Period,
+    /// Its step budget ran out (a line circling in a closed loop).
+    Budget,
+}
+
+impl End {
+    pub fn describe(self) -> &'static str {
+        match self {
+            End::Material => {
+                "at the edge of the material (a wall, the intruder or the free surface)"
+            }
+            End::GridEdge => "at the edge of the grid",
+            End::Stagnation => "at a stagnation point (speed under 2% of the median)",
+            End::Period => "after one crossing of the periodic domain",
+            End::Budget => "at the step budget",
+        }
+    }
+}
+
+/// How a set of streamlines ends, for a caption: "Streamlines end: 7 after one crossing of the
+/// periodic domain, 2 at the edge of the material (…)."
+pub fn describe_ends(ends: &[End]) -> String {
+    let mut kinds: Vec<End> = ends.to_vec();
+    kinds.sort();
+    kinds.dedup();
+    let parts: Vec<String> = kinds
+        .iter()
+        .map(|k| {
+            format!(
+                "{} {}",
+                ends.iter().filter(|e| *e == k).count(),
+                k.describe()
+            )
+        })
+        .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!("Streamlines end: {}.", parts.join(", "))
+    }
+}
 
 pub struct VelocityGrid<'a> {
     pub grid: &'a CgGrid,
@@ -12,9 +66,9 @@ pub struct VelocityGrid<'a> {
 }
 
 impl VelocityGrid<'_> {
-    /// Velocity at (x, y), or None where a neighbouring cell is undefined or y is outside
-    /// the band of cell centres.
-    pub fn at(&self, x: f64, y: f64) -> Option<(f64, f64)> {
+    /// Velocity at (x, y); or why there is none: y outside the band of cell centres
+    /// (`GridEdge`), a neighbouring cell without a value (`Material`).
+    pub fn at(&self, x: f64, y: f64) -> Result<(f64, f64), End> {
         let g = self.grid;
         let (nx, ny) = (g.nx as i64, g.ny as i64);
         let fx = x / g.dx() - 0.5;
@@ -23,7 +77,7 @@ impl VelocityGrid<'_> {
         let (u, v) = (fx - ix, fy - iy);
         let (ix, iy) = (ix as i64, iy as i64);
         if iy < 0 || iy + 1 >= ny {
-            return None;
+            return Err(End::GridEdge);
         }
         let idx = |i: i64, j: i64| (j * nx + i.rem_euclid(nx)) as usize;
         let mut out = (0.0, 0.0);
@@ -35,38 +89,56 @@ impl VelocityGrid<'_> {
         ] {
             let (a, b) = (self.vx[idx(i, j)], self.vy[idx(i, j)]);
             if !(a.is_finite() && b.is_finite()) {
-                return None;
+                return Err(End::Material);
             }
             out.0 += w * a;
             out.1 += w * b;
         }
-        Some(out)
+        Ok(out)
     }
 
-    /// The streamline from `seed`, at most `max_steps` steps of length `h` (in d).
+    /// The streamline from `seed` in steps of length `h` (in d), at most `max_steps`, and
+    /// why it ends. It ends after one crossing of the periodic domain: its x has moved a
+    /// period from the seed.
     pub fn trace(
         &self,
         seed: (f64, f64),
         h: f64,
         max_steps: usize,
         min_speed: f64,
-    ) -> Vec<(f64, f64)> {
+    ) -> (Vec<(f64, f64)>, End) {
         let mut line = vec![seed];
         let (mut x, mut y) = seed;
-        let dir = |p: (f64, f64)| -> Option<(f64, f64)> {
+        let dir = |p: (f64, f64)| -> Result<(f64, f64), End> {
             let (a, b) = self.at(p.0, p.1)?;
             let s = libm::sqrt(a * a + b * b);
-            (s > min_speed).then(|| (a / s, b / s))
+            if s > min_speed {
+                Ok((a / s, b / s))
+            } else {
+                Err(End::Stagnation)
+            }
         };
+        let period = self.grid.period;
         for _ in 0..max_steps {
-            let Some(d1) = dir((x, y)) else { break };
-            let mid = (x + 0.5 * h * d1.0, y + 0.5 * h * d1.1);
-            let Some(d2) = dir(mid) else { break };
-            x += h * d2.0;
-            y += h * d2.1;
+            let step = dir((x, y)).and_then(|d1| {
+                let mid = (x + 0.5 * h * d1.0, y + 0.5 * h * d1.1);
+                dir(mid)
+            });
+            let d2 = match step {
+                Ok(d) => d,
+                Err(end) => return (line, end),
+            };
+            let next = (x + h * d2.0, y + h * d2.1);
+            if (next.0 - seed.0).abs() >= period {
+                // Stop on the seed's column, one period on.
+                let f = (period - (x - seed.0).abs()) / (next.0 - x).abs();
+                line.push((x + f * (next.0 - x), y + f * (next.1 - y)));
+                return (line, End::Period);
+            }
+            (x, y) = next;
             line.push((x, y));
         }
-        line
+        (line, End::Budget)
     }
 }
 
@@ -98,14 +170,15 @@ pub fn seeds(geometry: &Geometry, grid: &CgGrid) -> ((f64, f64), Vec<(f64, f64)>
     }
 }
 
-/// Streamlines of (vx, vy) from each seed, in steps of 0.25 d; lines end where the flow
-/// stagnates: below 2 % of the median speed.
+/// Streamlines of (vx, vy) from each seed, in steps of 0.25 d, each with why it ends; a
+/// stagnation point is a speed below 2 % of the median; the budget is twice the domain's
+/// width plus height in length (a line that goes round a closed loop).
 pub fn trace_all(
     grid: &CgGrid,
     vx: &[f64],
     vy: &[f64],
     seeds: &[(f64, f64)],
-) -> Vec<Vec<(f64, f64)>> {
+) -> Vec<(Vec<(f64, f64)>, End)> {
     let field = VelocityGrid { grid, vx, vy };
     let mut speeds: Vec<f64> = vx
         .iter()
@@ -115,9 +188,11 @@ pub fn trace_all(
         .collect();
     speeds.sort_by(f64::total_cmp);
     let stagnant = 0.02 * speeds.get(speeds.len() / 2).copied().unwrap_or(0.0);
+    let height = grid.ny as f64 * grid.dy;
+    let budget = (2.0 * (grid.period + height) / 0.25) as usize;
     seeds
         .iter()
-        .map(|s| field.trace(*s, 0.25, 2 * (grid.period as usize + 80) * 4, stagnant))
+        .map(|s| field.trace(*s, 0.25, budget, stagnant))
         .collect()
 }
 
@@ -141,12 +216,79 @@ mod tests {
             vx: &vx,
             vy: &vy,
         };
-        let line = field.trace((0.3, 4.2), 0.25, 40, 1e-6);
-        assert_eq!(line.len(), 41);
+        let (line, end) = field.trace((0.3, 4.2), 0.25, 30, 1e-6);
+        assert_eq!((line.len(), end), (31, End::Budget));
         assert!(line.iter().all(|p| (p.1 - 4.2).abs() < 1e-12));
+        assert!((line[30].0 - 7.8).abs() < 1e-9);
+        // With budget to spare it goes once across the period and stops on its column.
+        let (line, end) = field.trace((0.3, 4.2), 0.25, 1000, 1e-6);
+        assert_eq!(end, End::Period);
         assert!(
-            (line[40].0 - 10.3).abs() < 1e-9,
-            "ten d along x, across the periodic edge"
+            (line.last().unwrap().0 - 10.3).abs() < 1e-9,
+            "ten d along x, across the periodic edge: {:?}",
+            line.last()
+        );
+    }
+
+    fn grid() -> CgGrid {
+        CgGrid {
+            period: 10.0,
+            nx: 10,
+            y0: 0.0,
+            ny: 10,
+            dy: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_line_says_where_it_ends() {
+        let g = grid();
+        // Flow straight down onto a row without grains (a wall at y = 3).
+        let mut vx = vec![0.0; 100];
+        let mut vy = vec![-1.0; 100];
+        for c in 20..30 {
+            vx[c] = f64::NAN;
+            vy[c] = f64::NAN;
+        }
+        let field = VelocityGrid {
+            grid: &g,
+            vx: &vx,
+            vy: &vy,
+        };
+        let (line, end) = field.trace((5.0, 8.0), 0.25, 1000, 1e-6);
+        assert_eq!(end, End::Material);
+        let last = line.last().unwrap().1;
+        assert!(
+            last >= 3.5 && last < 4.0,
+            "stops within a cell of the wall: {last}"
+        );
+        // Flow up and out of the grid.
+        let up = vec![1.0; 100];
+        let zero = vec![0.0; 100];
+        let field = VelocityGrid {
+            grid: &g,
+            vx: &zero,
+            vy: &up,
+        };
+        let (line, end) = field.trace((5.0, 2.0), 0.25, 1000, 1e-6);
+        assert_eq!(end, End::GridEdge);
+        assert!(line.last().unwrap().1 > 9.0);
+        // A speed falling linearly to zero at x = 8: a stagnation point.
+        let vx: Vec<f64> = (0..100)
+            .map(|c| (8.0 - (c % 10) as f64 - 0.5).max(0.0) / 8.0)
+            .collect();
+        let field = VelocityGrid {
+            grid: &g,
+            vx: &vx,
+            vy: &zero,
+        };
+        let (line, end) = field.trace((1.0, 5.0), 0.25, 1000, 0.02);
+        assert_eq!(end, End::Stagnation);
+        assert!(line.last().unwrap().0 > 7.0);
+        assert_eq!(
+            describe_ends(&[End::Period, End::Material, End::Period]),
+            "Streamlines end: 1 at the edge of the material (a wall, the intruder or the free \
+             surface), 2 after one crossing of the periodic domain."
         );
     }
 }

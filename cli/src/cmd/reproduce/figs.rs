@@ -3,7 +3,7 @@
 //! ε and α, and the two charts beyond the paper (Beverloo, Bagnold profiles).
 
 use crate::error::CliResult;
-use crate::figures::chart::{Chart, Corner, Curve, Panel, Series};
+use crate::figures::chart::{Chart, Curve, Dash, Marker, Panel, Series};
 use crate::figures::map::FieldMap;
 use crate::figures::snapshot::Snapshot;
 use crate::figures::{diverging, ramp, save};
@@ -36,38 +36,49 @@ pub struct Inputs<'a> {
     pub filters: FilterOptions,
 }
 
-/// Colour of a case: a family per geometry, darker for larger θ or D_o.
-fn case_color(cases: &[CaseResult], k: usize) -> RGBColor {
+/// How a case's points look: the geometry's marker, and a colour of the viridis-like ramp
+/// spread over that geometry's cases (dark for the smallest θ or D_o, light for the largest):
+/// one scheme that reads in grey and for colour-blind readers, the shape telling the
+/// geometries apart.
+fn case_style(cases: &[CaseResult], k: usize) -> (RGBColor, Marker) {
     let g = cases[k].case.geometry;
     let same: Vec<usize> = (0..cases.len())
         .filter(|&j| cases[j].case.geometry == g)
         .collect();
     let rank = same.iter().position(|&j| j == k).unwrap_or(0) as f64;
+    // Up to 0.85: the ramp's last yellow is too pale on white.
     let t = if same.len() > 1 {
-        rank / (same.len() - 1) as f64
+        0.85 * rank / (same.len() - 1) as f64
     } else {
-        1.0
+        // A lone case per geometry (the tiny profile): a shade of its own each.
+        match g {
+            SceneKind::Incline => 0.1,
+            SceneKind::Intruder => 0.45,
+            _ => 0.75,
+        }
     };
-    let (light, dark) = match g {
-        SceneKind::Incline => ((150.0, 190.0, 240.0), (10.0, 40.0, 140.0)),
-        SceneKind::Intruder => ((150.0, 220.0, 150.0), (10.0, 110.0, 30.0)),
-        _ => ((250.0, 190.0, 120.0), (170.0, 20.0, 20.0)),
-    };
-    let mix = |a: f64, b: f64| (a + (b - a) * t) as u8;
-    RGBColor(
-        mix(light.0, dark.0),
-        mix(light.1, dark.1),
-        mix(light.2, dark.2),
-    )
+    (ramp(t), geometry_marker(g))
 }
 
-fn geometry_color(g: SceneKind) -> RGBColor {
+fn geometry_marker(g: SceneKind) -> Marker {
     match g {
-        SceneKind::Incline => RGBColor(10, 40, 140),
-        SceneKind::Intruder => RGBColor(10, 110, 30),
-        _ => RGBColor(170, 20, 20),
+        SceneKind::Incline => Marker::Circle,
+        SceneKind::Intruder => Marker::Square,
+        _ => Marker::Diamond,
     }
 }
+
+/// A geometry's fit line: black, its own dash (the band around it in grey, the same dash).
+fn geometry_dash(g: SceneKind) -> Dash {
+    match g {
+        SceneKind::Incline => Dash::Dashed,
+        SceneKind::Intruder => Dash::Dotted,
+        _ => Dash::Solid,
+    }
+}
+
+const FIT: RGBColor = RGBColor(0, 0, 0);
+const BAND: RGBColor = RGBColor(150, 150, 150);
 
 /// The case to show for a geometry: the preferred parameter, else the largest one.
 fn pick(cases: &[CaseResult], g: SceneKind, preferred: f64) -> Option<usize> {
@@ -93,9 +104,11 @@ fn series_of(
                 cases[k].case.geometry.name(),
                 cases[k].case.label()
             );
+            let (color, marker) = case_style(cases, k);
             Series {
                 label,
-                color: case_color(cases, k),
+                color,
+                marker,
                 points: cases[k]
                     .points
                     .iter()
@@ -104,7 +117,7 @@ fn series_of(
                         (x(p), v, err)
                     })
                     .collect(),
-                size: 2,
+                size: 3,
             }
         })
         .collect()
@@ -119,12 +132,6 @@ fn i_range(cases: &[CaseResult], g: SceneKind) -> Option<(f64, f64)> {
         .filter(|i| i.is_finite() && *i > 0.0)
         .fold((f64::INFINITY, 0.0f64), |(a, b), i| (a.min(i), b.max(i)));
     (lo.is_finite() && hi > lo).then_some((lo, hi))
-}
-
-/// Halfway to white: a band drawn beside its curve.
-fn lighter(c: RGBColor) -> RGBColor {
-    let half = |v: u8| ((v as u16 + 255) / 2) as u8;
-    RGBColor(half(c.0), half(c.1), half(c.2))
 }
 
 /// The fitted law over `range` (log-spaced).
@@ -175,20 +182,20 @@ fn fit_curves(inputs: &Inputs, mu: bool) -> (Vec<Curve>, Vec<String>) {
                         } else {
                             String::new()
                         },
-                        color: lighter(geometry_color(g)),
+                        color: BAND,
                         points: line
                             .iter()
                             .map(|&(i, y)| (i, y + sign * Jackknife::band(r, samples, i)))
                             .collect(),
-                        dashed: true,
+                        dash: geometry_dash(g),
                     });
                 }
             }
             curves.push(Curve {
                 label: format!("{} fit", f.name),
-                color: geometry_color(g),
+                color: FIT,
                 points: line,
-                dashed: g == SceneKind::Incline,
+                dash: geometry_dash(g),
             });
         }
     }
@@ -202,6 +209,27 @@ fn push(out: &mut Vec<FigureFile>, name: &str, caption: String, files: Vec<PathB
         caption,
         files,
     });
+}
+
+/// Saves a chart as `name` and records it: `text`, then what its layout says of the points
+/// beyond its axes (with their count), then the profile's caption.
+fn push_chart(
+    dir: &Path,
+    out: &mut Vec<FigureFile>,
+    name: &str,
+    fig: &Chart,
+    text: String,
+    profile: &str,
+) -> CliResult<()> {
+    let beyond = fig.layout().outside_note();
+    let caption = [text, beyond, profile.to_string()]
+        .into_iter()
+        .filter(|t| !t.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let files = save(fig, &dir.join(name))?;
+    push(out, name, caption, files);
+    Ok(())
 }
 
 pub fn make_all(dir: &Path, inputs: &Inputs) -> CliResult<Vec<FigureFile>> {
@@ -282,7 +310,10 @@ fn case_maps(
     let grid = c.fields.grid.clone();
     let (vx, vy) = (flowing(c, F::Vx), flowing(c, F::Vy));
     let (y_window, seeds) = streamlines::seeds(&c.spec.geometry, &grid);
-    let streamlines = streamlines::trace_all(&grid, &vx, &vy, &seeds);
+    let traced = streamlines::trace_all(&grid, &vx, &vy, &seeds);
+    let ends: Vec<streamlines::End> = traced.iter().map(|t| t.1).collect();
+    let ends = streamlines::describe_ends(&ends);
+    let streamlines: Vec<Vec<(f64, f64)>> = traced.into_iter().map(|t| t.0).collect();
     let circles: Vec<(f64, f64, f64)> = c
         .spec
         .geometry
@@ -298,8 +329,13 @@ fn case_maps(
     ];
     for (fig, bar, values, range, colormap, lines, text) in maps {
         let name = format!("{fig}{tag}-{}", c.case.name);
+        let note = if lines.is_empty() {
+            String::new()
+        } else {
+            ends.clone()
+        };
         let map = FieldMap {
-            title: format!("{} {}", c.case.name, bar),
+            title: format!("{}: {}", c.case.name, bar),
             caption: caption.to_string(),
             grid: grid.clone(),
             values,
@@ -309,12 +345,22 @@ fn case_maps(
             streamlines: lines,
             circles: circles.clone(),
             y_window,
+            note: note.clone(),
         };
         let files = save(&map, &dir.join(&name))?;
+        let note = if note.is_empty() {
+            note
+        } else {
+            format!(" {note}")
+        };
         push(
             out,
             &name,
-            format!("{text}; {} ({}). {caption}", c.case.name, c.case.label()),
+            format!(
+                "{text}; {} ({}).{note} {caption}",
+                c.case.name,
+                c.case.label()
+            ),
             files,
         );
     }
@@ -353,7 +399,6 @@ fn in_region(c: &CaseResult, region: &[bool], f: F) -> Vec<f64> {
 fn fig3a(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    // Fig. 3a: μ vs I with fits, inset μ vs ψ.
     let (curves, notes) = fit_curves(inputs, true);
     let mu_psi: Vec<CaseResult> = cases
         .iter()
@@ -366,32 +411,31 @@ fn fig3a(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()
             x_label: "inertial number I (log scale)".into(),
             y_label: "μ = |τ|/P".into(),
             log_x: true,
-            log_y: false,
             series: series_of(cases, |p| p.inertial.value, |p| (p.mu.value, p.mu.error)),
             curves,
             notes,
             legend: true,
-            legend_at: Corner::LowerRight,
+            ..Panel::default()
         },
         inset: Some(Panel {
             title: "inset: μ vs ψ".into(),
             x_label: "ψ".into(),
             y_label: "μ".into(),
+            // ψ is bounded: the whole range, so the silo's extensional exit (ψ → 1) shows.
+            x_range: Some((-1.05, 1.05)),
             series: series_of(&mu_psi, |p| p.psi, |p| (p.mu.value, f64::NAN)),
             ..Panel::default()
         }),
         caption: caption.clone(),
-        inset_right: false,
     };
-    push(out, "fig3a-mu-I", format!("Fig. 3a: μ against I in the kept cells of every case ({}), with the μ(I) fit per geometry; inset: μ against ψ (silo and intruder). {caption}", super::filter_words(&inputs.filters)), save(&fig, &dir.join("fig3a-mu-I"))?);
-    Ok(())
+    let text = format!("Fig. 3a: μ against I in the kept cells of every case ({}), error bars ±1σ over blocks, with the μ(I) fit per geometry (black; its jackknife ±1σ band grey); marker shape: geometry, shade: θ or D_o; inset: μ against ψ over ψ ∈ [−1, 1] (silo and intruder).", super::filter_words(&inputs.filters));
+    push_chart(dir, out, "fig3a-mu-I", &fig, text, &caption)
 }
 
 /// Fig. 3b: φ against I with the fits.
 fn fig3b(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    // Fig. 3b: φ vs I with fits.
     let (curves, notes) = fit_curves(inputs, false);
     let fig = Chart {
         main: Panel {
@@ -399,31 +443,23 @@ fn fig3b(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()
             x_label: "inertial number I (log scale)".into(),
             y_label: "solid fraction φ".into(),
             log_x: true,
-            log_y: false,
             series: series_of(cases, |p| p.inertial.value, |p| (p.phi.value, p.phi.error)),
             curves,
             notes,
             legend: true,
-            legend_at: Corner::UpperRight,
+            ..Panel::default()
         },
         inset: None,
         caption: caption.clone(),
-        inset_right: false,
     };
-    push(
-        out,
-        "fig3b-phi-I",
-        format!("Fig. 3b: φ against I with the φ(I) = φ_m − b Iⁿ fit per geometry. {caption}"),
-        save(&fig, &dir.join("fig3b-phi-I"))?,
-    );
-    Ok(())
+    let text = "Fig. 3b: φ against I, error bars ±1σ over blocks, with the φ(I) = φ_m − b Iⁿ fit per geometry (black; its jackknife ±1σ band grey).".to_string();
+    push_chart(dir, out, "fig3b-phi-I", &fig, text, &caption)
 }
 
 /// Fig. 4: the fluidity against φ; inset against I.
 fn fig4(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    // Fig. 4: f vs φ, inset f vs I.
     let fig = Chart {
         main: Panel {
             title: "Fig. 4: f = 1/(μT) vs φ".into(),
@@ -435,7 +471,6 @@ fn fig4(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
                 |p| (p.fluidity.value, p.fluidity.error),
             ),
             legend: true,
-            legend_at: Corner::LowerLeft,
             ..Panel::default()
         },
         inset: Some(Panel {
@@ -443,7 +478,6 @@ fn fig4(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
             x_label: "I (log)".into(),
             y_label: "f".into(),
             log_x: true,
-            log_y: false,
             series: series_of(
                 cases,
                 |p| p.inertial.value,
@@ -452,142 +486,159 @@ fn fig4(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()>
             ..Panel::default()
         }),
         caption: caption.clone(),
-        inset_right: false,
     };
-    push(
-        out,
-        "fig4-fluidity",
-        format!(
-            "Fig. 4: scaled granular fluidity f = 1/(μT) against φ; inset: against I. {caption}"
-        ),
-        save(&fig, &dir.join("fig4-fluidity"))?,
-    );
-    Ok(())
+    let text = "Fig. 4: scaled granular fluidity f = 1/(μT) against φ, error bars ±1σ over blocks; inset: against I.".to_string();
+    push_chart(dir, out, "fig4-fluidity", &fig, text, &caption)
 }
 
-/// Beyond the paper: the silo discharge rate with Beverloo's law.
+/// Beyond the paper: the silo discharge rate with Beverloo's law; inset: the residuals from
+/// the law, where the ±1σ error bars (too small to see beside rates of tens to hundreds)
+/// can be read.
 fn beverloo(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
-    let cases = inputs.cases;
-    // Beyond the paper: Beverloo.
-    let silo: Vec<&CaseResult> = cases
+    let silo: Vec<&CaseResult> = inputs
+        .cases
         .iter()
         .filter(|c| c.case.geometry == SceneKind::Silo)
         .collect();
-    if silo.iter().any(|c| c.discharge.is_some()) {
-        let points: Vec<(f64, f64, f64)> = silo
-            .iter()
-            .filter_map(|c| c.discharge.map(|w| (c.case.parameter, w.value, w.error)))
-            .collect();
-        let mut curves = Vec::new();
-        let mut notes = Vec::new();
-        if let Some(b) = inputs.beverloo {
-            let (lo, hi) = points.iter().fold((f64::INFINITY, 0.0f64), |(a, z), p| {
-                (a.min(p.0), z.max(p.0))
-            });
-            curves.push(Curve {
-                label: "Beverloo C (D_o − k d)^(3/2)".into(),
-                color: RGBColor(0, 0, 0),
-                points: (0..=40)
-                    .map(|j| {
-                        let d = lo + (hi - lo) * j as f64 / 40.0;
-                        (d, b.rate(d))
-                    })
-                    .collect(),
-                dashed: true,
-            });
-            notes.push(format!(
-                "k = {:.2} ± {:.2} d, C = {:.3} ± {:.3} grains/(√(d/g) d^1.5), χ²_red {:.2}",
-                b.k.value, b.k.error, b.c.value, b.c.error, b.chi2_reduced
-            ));
-        }
-        let fig = Chart {
-            main: Panel {
-                title: "Silo discharge rate vs orifice".into(),
-                x_label: "orifice D_o / d".into(),
-                y_label: "discharge rate (grains per √(d/g))".into(),
-                series: vec![Series {
-                    label: "mass flux through the bulk".into(),
-                    color: RGBColor(170, 20, 20),
-                    points,
-                    size: 5,
-                }],
-                curves,
-                notes,
-                legend: true,
-                legend_at: Corner::LowerRight,
-                ..Panel::default()
-            },
-            inset: None,
-            caption: caption.clone(),
-            inset_right: false,
-        };
-        push(out, "beverloo", format!("Beyond the paper: silo discharge rate (the steady mass flux through horizontal lines of the bulk, in grains per √(d/g)) against D_o with Beverloo's law. {caption}"), save(&fig, &dir.join("beverloo"))?);
+    if !silo.iter().any(|c| c.discharge.is_some()) {
+        return Ok(());
     }
-    Ok(())
+    let points: Vec<(f64, f64, f64)> = silo
+        .iter()
+        .filter_map(|c| c.discharge.map(|w| (c.case.parameter, w.value, w.error)))
+        .collect();
+    let color = ramp(0.45);
+    let rates = |points: Vec<(f64, f64, f64)>, label: &str| Series {
+        label: label.into(),
+        color,
+        marker: Marker::Diamond,
+        points,
+        size: 5,
+    };
+    let mut curves = Vec::new();
+    let mut notes = Vec::new();
+    let mut inset = None;
+    if let Some(b) = inputs.beverloo {
+        let (lo, hi) = points.iter().fold((f64::INFINITY, 0.0f64), |(a, z), p| {
+            (a.min(p.0), z.max(p.0))
+        });
+        curves.push(Curve {
+            label: "Beverloo C (D_o − k d)^(3/2)".into(),
+            color: FIT,
+            points: (0..=40)
+                .map(|j| {
+                    let d = lo + (hi - lo) * j as f64 / 40.0;
+                    (d, b.rate(d))
+                })
+                .collect(),
+            dash: Dash::Dashed,
+        });
+        notes.push(format!(
+            "k = {:.2} ± {:.2} d, C = {:.3} ± {:.3} grains/(√(d/g) d^1.5), χ²_red {:.2}",
+            b.k.value, b.k.error, b.c.value, b.c.error, b.chi2_reduced
+        ));
+        let residuals = points
+            .iter()
+            .map(|&(d, w, err)| (d, w - b.rate(d), err))
+            .collect();
+        inset = Some(Panel {
+            title: "inset: rate − Beverloo, ±1σ".into(),
+            x_label: "D_o / d".into(),
+            y_label: "residual".into(),
+            series: vec![rates(residuals, "")],
+            curves: vec![Curve {
+                label: String::new(),
+                color: FIT,
+                points: vec![(lo, 0.0), (hi, 0.0)],
+                dash: Dash::Dashed,
+            }],
+            ..Panel::default()
+        });
+    }
+    let fig = Chart {
+        main: Panel {
+            title: "Silo discharge rate vs orifice".into(),
+            x_label: "orifice D_o / d".into(),
+            y_label: "discharge rate (grains per √(d/g))".into(),
+            series: vec![rates(points.clone(), "mass flux through the bulk, ±1σ")],
+            curves,
+            notes,
+            legend: true,
+            ..Panel::default()
+        },
+        inset,
+        caption: caption.clone(),
+    };
+    let errors = points
+        .iter()
+        .map(|p| format!("{:.2}", p.2))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let text = format!("Beyond the paper: silo discharge rate (the steady mass flux through horizontal lines of the bulk, in grains per √(d/g)) against D_o with Beverloo's law. Error bars ±1σ (the median of the lines' flux errors: {errors}), smaller than the markers in the main panel; the inset shows the residuals from the law with them.");
+    push_chart(dir, out, "beverloo", &fig, text, &caption)
 }
 
 /// Beyond the paper: incline velocity profiles with Bagnold fits.
 fn incline_profiles(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult<()> {
     let caption = inputs.profile.caption().to_string();
     let cases = inputs.cases;
-    // Beyond the paper: incline velocity profiles with Bagnold fits.
     let incline: Vec<usize> = (0..cases.len())
         .filter(|&k| cases[k].case.geometry == SceneKind::Incline)
         .collect();
-    if !incline.is_empty() {
-        let mut series = Vec::new();
-        let mut curves = Vec::new();
-        let mut notes = Vec::new();
-        for &k in &incline {
-            let c = &cases[k];
-            let Some(p) = &c.profile else { continue };
-            let color = case_color(cases, k);
-            series.push(Series {
-                label: c.case.label(),
+    if incline.is_empty() {
+        return Ok(());
+    }
+    let mut series = Vec::new();
+    let mut curves = Vec::new();
+    let mut notes = Vec::new();
+    for &k in &incline {
+        let c = &cases[k];
+        let Some(p) = &c.profile else { continue };
+        let (color, marker) = case_style(cases, k);
+        series.push(Series {
+            label: c.case.label(),
+            color,
+            marker,
+            points: p
+                .y
+                .iter()
+                .zip(&p.vx)
+                .map(|(y, v)| (*v, *y, f64::NAN))
+                .collect(),
+            size: 3,
+        });
+        if let Some(fit) = &p.fit {
+            curves.push(Curve {
+                label: format!("{} Bagnold fit", c.case.label()),
                 color,
                 points: p
                     .y
                     .iter()
-                    .zip(&p.vx)
-                    .map(|(y, v)| (*v, *y, f64::NAN))
+                    .filter_map(|y| p.fitted_at(*y).map(|v| (v, *y)))
                     .collect(),
-                size: 2,
+                dash: Dash::Dashed,
             });
-            if let Some(fit) = &p.fit {
-                curves.push(Curve {
-                    label: String::new(),
-                    color,
-                    points: p
-                        .y
-                        .iter()
-                        .filter_map(|y| p.fitted_at(*y).map(|v| (v, *y)))
-                        .collect(),
-                    dashed: true,
-                });
-                notes.push(format!(
-                    "{}°: v_base = {:.2}, A = {:.4}, ⟨v⟩/v_surface = {:.3}",
-                    c.case.parameter, fit.values[0], fit.values[1], p.mean_over_surface
-                ));
-            }
+            notes.push(format!(
+                "{}°: v_base = {:.2}, A = {:.4}, ⟨v⟩/v_surface = {:.3}",
+                c.case.parameter, fit.values[0], fit.values[1], p.mean_over_surface
+            ));
         }
-        let fig = Chart {
-            main: Panel {
-                title: "Incline velocity profiles".into(),
-                x_label: "v_x / √(gd)".into(),
-                y_label: "height y / d".into(),
-                series,
-                curves,
-                notes,
-                legend: true,
-                legend_at: Corner::UpperLeft,
-                ..Panel::default()
-            },
-            inset: None,
-            caption: caption.clone(),
-            inset_right: false,
-        };
-        push(out, "incline-profiles", format!("Beyond the paper: incline velocity profiles v_x(y) with Bagnold fits v_b + A (H^{{3/2}} − (H − y)^{{3/2}}) (dashed; Bagnold without slip has ⟨v⟩/v_surface = 3/5). {caption}"), save(&fig, &dir.join("incline-profiles"))?);
     }
-    Ok(())
+    let fig = Chart {
+        main: Panel {
+            title: "Incline velocity profiles".into(),
+            x_label: "v_x / √(gd)".into(),
+            y_label: "height y / d".into(),
+            series,
+            curves,
+            notes,
+            legend: true,
+            ..Panel::default()
+        },
+        inset: None,
+        caption: caption.clone(),
+    };
+    let text = "Beyond the paper: incline velocity profiles v_x(y) (points, shade: θ) with Bagnold fits v_b + A (H^{3/2} − (H − y)^{3/2}) (dashed, the shade of their θ; Bagnold without slip has ⟨v⟩/v_surface = 3/5).".to_string();
+    push_chart(dir, out, "incline-profiles", &fig, text, &caption)
 }

@@ -5,7 +5,7 @@
 use crate::error::{CliError, CliResult};
 use crate::figures::{
     self,
-    chart::{Chart, Corner, Curve, Panel, Series},
+    chart::{Chart, Curve, Dash, Marker, Panel, Series},
 };
 use crate::files;
 use clap::Args;
@@ -266,6 +266,7 @@ fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, base: &Path) ->
             series.push(Series {
                 label: format!("{} k_n = {kn:e}", scheme.name()),
                 color,
+                marker: Marker::Circle,
                 points: line.iter().map(|&(x, y)| (x, y, f64::NAN)).collect(),
                 size: 4,
             });
@@ -273,7 +274,7 @@ fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, base: &Path) ->
                 label: String::new(),
                 color,
                 points: line,
-                dashed: false,
+                dash: Dash::Solid,
             });
         }
     }
@@ -284,12 +285,13 @@ fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, base: &Path) ->
         label: "Pareto front".into(),
         color: RGBColor(0, 0, 0),
         points: front,
-        dashed: true,
+        dash: Dash::Dashed,
     });
     if let Some(d) = pts.iter().find(|p| p.0 == DEFAULT) {
         series.push(Series {
             label: "default (VV, k_n 1e6, t_c/50)".into(),
             color: RGBColor(0, 0, 0),
+            marker: Marker::Circle,
             points: vec![(d.1, d.2, f64::NAN)],
             size: 8,
         });
@@ -303,15 +305,14 @@ fn accuracy_chart(outcomes: &[Outcome], reference: &FlowMetrics, base: &Path) ->
             y_label: "relative error of the bulk flow velocity".into(),
             log_x: true,
             log_y: true,
+            x_range: None,
             series,
             curves,
             notes: Vec::new(),
             legend: true,
-            legend_at: Corner::UpperRight,
         },
         inset: None,
         caption: String::new(),
-        inset_right: false,
     };
     figures::save(&chart, base)?;
     Ok(())

@@ -6,7 +6,7 @@
 //! analysis reads only the records (`grains study calibrate --analyse-only` re-applies it).
 
 use crate::error::{CliError, CliResult};
-use crate::figures::chart::{Chart, Corner, Curve, Panel, Series};
+use crate::figures::chart::{Chart, Curve, Dash, Marker, Panel, Series};
 use crate::figures::{self, ramp};
 use crate::files;
 use crate::runner::observers::{Flow, Observer, Output};
@@ -538,9 +538,11 @@ fn chart(summaries: &[SettingSummary], done: &[Done], numerics: &str) -> Chart {
         y_label: "mu_s (fit over steady angles)".into(),
         log_x: true,
         log_y: false,
+        x_range: None,
         series: vec![Series {
             label: "mu_s".into(),
             color: RGBColor(200, 40, 40),
+            marker: Marker::Circle,
             points: mu_s,
             size: 5,
         }],
@@ -550,7 +552,7 @@ fn chart(summaries: &[SettingSummary], done: &[Done], numerics: &str) -> Chart {
                 label: format!("tan {t}°"),
                 color: RGBColor(90, 90, 90),
                 points: vec![(lo, tan(t)), (hi, tan(t))],
-                dashed: true,
+                dash: Dash::Dashed,
             })
             .collect(),
         notes: summaries
@@ -569,7 +571,6 @@ fn chart(summaries: &[SettingSummary], done: &[Done], numerics: &str) -> Chart {
             })
             .collect(),
         legend: true,
-        legend_at: Corner::UpperLeft,
     };
     let mut angles: Vec<f64> = done.iter().map(|d| d.job.theta).collect();
     angles.sort_by(f64::total_cmp);
@@ -581,12 +582,14 @@ fn chart(summaries: &[SettingSummary], done: &[Done], numerics: &str) -> Chart {
         y_label: "<v_x>".into(),
         log_x: true,
         log_y: false,
+        x_range: None,
         series: angles
             .iter()
             .enumerate()
             .map(|(k, &t)| Series {
                 label: format!("{t}°"),
                 color: ramp(k as f64 / n),
+                marker: Marker::Circle,
                 points: done
                     .iter()
                     .filter(|d| d.job.theta == t)
@@ -603,12 +606,10 @@ fn chart(summaries: &[SettingSummary], done: &[Done], numerics: &str) -> Chart {
         curves: Vec::new(),
         notes: Vec::new(),
         legend: true,
-        legend_at: Corner::UpperRight,
     };
     Chart {
         main,
         inset: Some(inset),
         caption: format!("incline N = 1500, L = 25 d, numerics {numerics}"),
-        inset_right: true,
     }
 }

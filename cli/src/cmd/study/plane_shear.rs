@@ -13,7 +13,7 @@
 use crate::error::{CliError, CliResult};
 use crate::figures::{
     self,
-    chart::{Chart, Corner, Curve, Panel, Series},
+    chart::{Chart, Curve, Dash, Marker, Panel, Series},
 };
 use crate::files;
 use clap::Args;
@@ -178,7 +178,7 @@ pub fn run(a: &PlaneShearArgs) -> CliResult<()> {
                     (x, f.value_at(x))
                 })
                 .collect(),
-            dashed: false,
+            dash: Dash::Solid,
         });
         let json = serde_json::to_string_pretty(f).expect("json");
         files::write_atomic(&out.join("plane-shear-fit.json"), json.as_bytes())?;
@@ -196,16 +196,19 @@ pub fn run(a: &PlaneShearArgs) -> CliResult<()> {
             y_label: "mu = -sigma_xy / sigma_yy".into(),
             log_x: true,
             log_y: false,
+            x_range: None,
             series: vec![
                 Series {
                     label: "plane shear".into(),
                     color: RGBColor(40, 80, 200),
+                    marker: Marker::Circle,
                     points: rows.iter().map(|r| (r[2], r[4], r[5])).collect(),
                     size: 6,
                 },
                 Series {
                     label: "incline (quick, per angle)".into(),
                     color: RGBColor(30, 150, 90),
+                    marker: Marker::Circle,
                     points: incline.points,
                     size: 5,
                 },
@@ -213,11 +216,9 @@ pub fn run(a: &PlaneShearArgs) -> CliResult<()> {
             curves,
             notes,
             legend: true,
-            legend_at: Corner::UpperLeft,
         },
         inset: None,
         caption: String::new(),
-        inset_right: false,
     };
     figures::save(&chart, &out.join("plane-shear"))?;
     Ok(())
@@ -279,7 +280,7 @@ fn shipped_incline() -> CliResult<ShippedIncline> {
                 (x, mu_s + (mu_m - mu_s) / (1.0 + i0 / x))
             })
             .collect(),
-        dashed: true,
+        dash: Dash::Dashed,
     };
     let note =
         format!("incline (golden quick fits.json): mu_s {mu_s:.4}, mu_m {mu_m:.4}, I0 {i0:.4}");

@@ -4,7 +4,7 @@
 use crate::error::CliResult;
 use crate::figures::{
     self,
-    chart::{Chart, Corner, Panel, Series},
+    chart::{Chart, Marker, Panel, Series},
 };
 use crate::files;
 use clap::Args;
@@ -61,6 +61,7 @@ pub fn run(a: StabilityArgs) -> CliResult<()> {
     .map(|(scenario, label, color)| Series {
         label: label.into(),
         color,
+        marker: Marker::Circle,
         points: cases
             .iter()
             .zip(&limits)
@@ -77,6 +78,7 @@ pub fn run(a: StabilityArgs) -> CliResult<()> {
             y_label: "largest stable dt / t_c".into(),
             log_x: false,
             log_y: false,
+            x_range: None,
             series,
             curves: Vec::new(),
             notes: Scheme::ALL
@@ -84,11 +86,9 @@ pub fn run(a: StabilityArgs) -> CliResult<()> {
                 .map(|&s| format!("{} = {}", x_of(s), s.name()))
                 .collect(),
             legend: true,
-            legend_at: Corner::UpperRight,
         },
         inset: None,
         caption: String::new(),
-        inset_right: false,
     };
     figures::save(&chart, &out.join("stability"))?;
     Ok(())
