@@ -853,12 +853,16 @@ mod tests {
 
     #[test]
     fn an_inset_over_data_makes_room_or_moves_beside() {
-        // Data filling the axes but for a thin top strip: the axes lengthen a little.
-        let pts = cloud(800, 2, (0.77, 0.84), (0.0, 1.8));
-        let mut with_outlier = pts.clone();
-        with_outlier.push((0.78, 2.4, 0.1));
-        let l = assert_nothing_covered(&chart(with_outlier, false));
-        assert!(matches!(l.inset.as_ref().unwrap().0, InsetAt::Inside(_)));
+        // Fig. 4's case: one high point on the left sets the range; the empty upper right is
+        // a little short of the inset's height, and the axes lengthen by what it lacks.
+        let mut pts = cloud(800, 2, (0.77, 0.84), (0.0, 1.4));
+        pts.push((0.78, 2.4, 0.1));
+        let c = chart(pts, false);
+        let l = assert_nothing_covered(&c);
+        assert_eq!(l.inset.as_ref().unwrap().0, InsetAt::Inside(layout::Corner::UpperRight));
+        let data = c.main.ranges().1;
+        let grown = (l.main.axes.y.1 - l.main.axes.y.0) / (data.1 - data.0) - 1.0;
+        assert!(grown > 0.0 && grown <= MAX_STRETCH, "{grown}");
         // Data filling everything: the inset goes beside, the figure widens.
         let l = assert_nothing_covered(&chart(cloud(3000, 3, (0.01, 1.0), (0.0, 1.0)), true));
         assert_eq!(l.inset.as_ref().unwrap().0, InsetAt::Beside);

@@ -481,16 +481,27 @@ mod tests {
     }
 
     #[test]
-    fn the_pixel_map_is_plotters_own() {
-        use plotters::prelude::*;
+    fn the_pixel_map_is_where_plotters_draws() {
+        use plotters::prelude::{ChartBuilder, IntoDrawingArea, SVGBackend};
         let mut svg = String::new();
         let root = SVGBackend::with_string(&mut svg, (400, 300)).into_drawing_area();
         let area = root.margin(10, 20, 30, 40);
         let chart = ChartBuilder::on(&area)
             .x_label_area_size(33)
             .y_label_area_size(47)
-            .build_cartesian_2d(-1.0..3.0, 0.5..0.9)
+            .build_cartesian_2d(
+                TickedAxis {
+                    range: (-1.0, 3.0),
+                    ticks: vec![0.0, 1.0],
+                },
+                TickedAxis {
+                    range: (0.5, 0.9),
+                    ticks: vec![0.6],
+                },
+            )
             .unwrap();
+        let (px, py) = chart.plotting_area().get_pixel_range();
+        assert_eq!((px.start, py.start, px.end, py.end), (77, 10, 360, 247));
         let axes = Axes {
             plot: Rect {
                 x0: 30 + 47,
