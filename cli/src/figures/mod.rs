@@ -142,21 +142,25 @@ pub fn colour_bar<DB: DrawingBackend>(
     label: &str,
     colormap: &dyn Fn(f64) -> RGBColor,
 ) -> Result<(), String> {
+    let (_, h) = area.dim_in_pixel();
+    let ticks = layout::ticks((lo, hi), false, h.saturating_sub(120), 12, false);
     let mut cb = ChartBuilder::on(area)
         .margin_top(60)
         .margin_bottom(60)
         .margin_right(10)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .build_cartesian_2d(
+            layout::TickedAxis {
+                range: (0.0, 1.0),
+                ticks: Vec::new(),
+            },
+            layout::TickedAxis {
+                range: (lo, hi),
+                ticks: ticks.iter().map(|t| t.0).collect(),
+            },
+        )
         .map_err(e)?;
-    cb.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_desc(label)
-        .y_label_formatter(&|v| layout::tick(*v))
-        .label_style(("sans-serif", 12))
-        .draw()
-        .map_err(e)?;
+    // The bar first: its fill must not cover the tick labels beside it.
     let steps = 100;
     cb.draw_series((0..steps).map(|k| {
         let (a, b) = (
@@ -169,6 +173,14 @@ pub fn colour_bar<DB: DrawingBackend>(
         )
     }))
     .map_err(e)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(label)
+        .y_label_formatter(&|v| layout::tick(*v))
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(e)?;
     Ok(())
 }
 
