@@ -116,8 +116,27 @@ fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
         FIGURES.len(),
         "every figure inline in the html"
     );
-    // Fit plumbing: every geometry and the pooled data, both laws, a value or a stated error.
     let fits: serde_json::Value = serde_json::from_str(&read(&dir.join("fits.json"))).unwrap();
+    // Fig. 4 draws every kept cell once in each panel: a caption that counts the points
+    // beyond the axes counts them out of all of them.
+    let cells: u64 = fits["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["kept_cells"].as_u64().unwrap())
+        .sum();
+    let fig4 = report
+        .split("*Fig. 4:")
+        .nth(1)
+        .and_then(|t| t.split('*').next())
+        .expect("Fig. 4's caption");
+    assert!(
+        fig4.contains(&format!(
+            " of {cells} points lie beyond the axes and are drawn as triangles on the edge"
+        )),
+        "{fig4}"
+    );
+    // Fit plumbing: every geometry and the pooled data, both laws, a value or a stated error.
     // Every case states its time blocks' trend; the tiny profile's 2 blocks are too few to
     // test one (null), as an ensemble's replicas are (not in time order).
     for c in fits["cases"].as_array().unwrap() {

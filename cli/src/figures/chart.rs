@@ -140,19 +140,19 @@ impl Layout {
     /// when every point is inside).
     pub fn outside_note(&self) -> String {
         let mut parts = Vec::new();
-        let panels = std::iter::once(("", &self.main))
-            .chain(self.inset.iter().map(|(_, p)| ("the inset's ", p)));
-        for (whose, p) in panels {
+        let panels = std::iter::once(("the axes", &self.main))
+            .chain(self.inset.iter().map(|(_, p)| ("the inset's axes", p)));
+        for (axes, p) in panels {
             let total = p.points.len() + p.undrawable;
             if p.beyond() > 0 {
                 parts.push(format!(
-                    "{} of {total} points lie beyond {whose}axes and are drawn as triangles on the edge",
+                    "{} of {total} points lie beyond {axes} and are drawn as triangles on the edge",
                     p.beyond()
                 ));
             }
             if p.undrawable > 0 {
                 parts.push(format!(
-                    "{} of {total} points of {whose}axes cannot be shown (not finite, or ≤ 0 on a log axis)",
+                    "{} of {total} points cannot be shown on {axes} (not finite, or ≤ 0 on a log axis)",
                     p.undrawable
                 ));
             }
@@ -859,7 +859,10 @@ mod tests {
         pts.push((0.78, 2.4, 0.1));
         let c = chart(pts, false);
         let l = assert_nothing_covered(&c);
-        assert_eq!(l.inset.as_ref().unwrap().0, InsetAt::Inside(layout::Corner::UpperRight));
+        assert_eq!(
+            l.inset.as_ref().unwrap().0,
+            InsetAt::Inside(layout::Corner::UpperRight)
+        );
         let data = c.main.ranges().1;
         let grown = (l.main.axes.y.1 - l.main.axes.y.0) / (data.1 - data.0) - 1.0;
         assert!(grown > 0.0 && grown <= MAX_STRETCH, "{grown}");
@@ -897,8 +900,8 @@ mod tests {
         let note = l.outside_note();
         let total = pts.len();
         assert!(
-            note.contains(&format!("2 of {total} points lie beyond axes"))
-                && note.contains(&format!("2 of {total} points of axes cannot be shown")),
+            note.contains(&format!("2 of {total} points lie beyond the axes"))
+                && note.contains(&format!("2 of {total} points cannot be shown on the axes")),
             "{note}"
         );
         let rows = c.legend_rows(&l);
