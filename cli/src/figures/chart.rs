@@ -271,6 +271,25 @@ impl Panel {
         Axes { plot, x, y }
     }
 
+    /// The ends of the error bar y ± err in axis units (a log axis clips the lower end).
+    fn bar_ends(&self, y: f64, err: f64) -> (f64, f64) {
+        let lo = if self.log_y {
+            (y - err).max(y * 1e-3)
+        } else {
+            y - err
+        };
+        (self.ty(lo), self.ty(y + err))
+    }
+
+    /// A curve's drawable points in axis units.
+    fn curve_points(&self, c: &Curve) -> Vec<(f64, f64)> {
+        c.points
+            .iter()
+            .filter(|(x, y)| self.drawable(*x, *y))
+            .map(|&(x, y)| (self.tx(x), self.ty(y)))
+            .collect()
+    }
+
     /// Each point on `axes`: its pixel, inside or on the edge, its error bar; and how many
     /// cannot be shown at all.
     fn place(&self, axes: &Axes) -> (Vec<Placed>, usize) {
@@ -285,14 +304,9 @@ impl Panel {
                 let t = (self.tx(x), self.ty(y));
                 let inside = axes.inside(t);
                 let bar = (inside && err.is_finite() && err > 0.0).then(|| {
-                    // A log axis clips the lower end.
-                    let lo = if self.log_y {
-                        (y - err).max(y * 1e-3)
-                    } else {
-                        y - err
-                    };
-                    let row = |v: f64| axes.pixel(axes.clamp((t.0, self.ty(v)))).1;
-                    (row(y + err), row(lo))
+                    let (lo, hi) = self.bar_ends(y, err);
+                    let row = |v: f64| axes.pixel(axes.clamp((t.0, v))).1;
+                    (row(hi), row(lo))
                 });
                 placed.push(Placed {
                     series: k,
@@ -327,26 +341,13 @@ impl Panel {
                 let t = axes.clamp((self.tx(x), self.ty(y)));
                 segment(t, t);
                 if err.is_finite() && err > 0.0 {
-                    let lo = if self.log_y {
-                        (y - err).max(y * 1e-3)
-                    } else {
-                        y - err
-                    };
-                    segment(
-                        axes.clamp((t.0, self.ty(lo))),
-                        axes.clamp((t.0, self.ty(y + err))),
-                    );
+                    let (lo, hi) = self.bar_ends(y, err);
+                    segment(axes.clamp((t.0, lo)), axes.clamp((t.0, hi)));
                 }
             }
         }
         for c in &self.curves {
-            let pts: Vec<(f64, f64)> = c
-                .points
-                .iter()
-                .filter(|(x, y)| self.drawable(*x, *y))
-                .map(|&(x, y)| (self.tx(x), self.ty(y)))
-                .collect();
-            for w in pts.windows(2) {
+            for w in self.curve_points(c).windows(2) {
                 segment(w[0], w[1]);
             }
         }
@@ -651,12 +652,7 @@ impl Panel {
         chart: &mut XyChart<'_, DB>,
         c: &Curve,
     ) -> Result<(), String> {
-        let pts: Vec<(f64, f64)> = c
-            .points
-            .iter()
-            .filter(|(x, y)| self.drawable(*x, *y))
-            .map(|&(x, y)| (self.tx(x), self.ty(y)))
-            .collect();
+        let pts = self.curve_points(c);
         let style = c.color.stroke_width(2);
         match c.dash {
             Dash::Solid => chart.draw_series(LineSeries::new(pts, style)).map(|_| ()),
