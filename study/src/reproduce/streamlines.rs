@@ -259,7 +259,7 @@ mod tests {
         assert_eq!(end, End::Material);
         let last = line.last().unwrap().1;
         assert!(
-            last >= 3.5 && last < 4.0,
+            (3.5..4.0).contains(&last),
             "stops within a cell of the wall: {last}"
         );
         // Flow up and out of the grid.
