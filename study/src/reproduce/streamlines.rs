@@ -1,8 +1,10 @@
 //! Streamlines of a coarse-grained velocity field: bilinear interpolation between cell
-//! centres (periodic in x), midpoint (RK2) steps of fixed length along the unit direction.
-//! A line ends only for a reason it reports (`End`): the edge of the material (a cell without
-//! grains: a wall, a body, the free surface), the grid's edge, a stagnation point, one full
-//! crossing of the periodic domain (it would retrace itself), or its step budget.
+//! centres (periodic in x) over the neighbours that have a value, midpoint (RK2) steps of
+//! fixed length along the unit direction. A line ends only for a reason it reports (`End`):
+//! the edge of the material (most of the interpolation weight on cells without grains: a
+//! wall, a body, the free surface), the grid's edge, a stagnation point (a velocity zero
+//! within 2σ of its block error), one full crossing of the periodic domain (it would retrace
+//! itself), or its step budget.
 
 use grains::cg::CgGrid;
 use grains::scene::Geometry;
@@ -14,7 +16,7 @@ pub enum End {
     Material,
     /// The band of cell centres ends: the floor or the top of the grid.
     GridEdge,
-    /// The speed fell below the stagnation threshold.
+    /// The velocity is zero within 2σ of its error.
     Stagnation,
     /// It went once across the periodic domain: further on it would retrace itself.
     Period,
@@ -29,7 +31,7 @@ impl End {
                 "at the edge of the material (a wall, the intruder or the free surface)"
             }
             End::GridEdge => "at the edge of the grid",
-            End::Stagnation => "at a stagnation point (speed under 2% of the median)",
+            End::Stagnation => "at a stagnation point (velocity zero within 2σ)",
             End::Period => "after one crossing of the periodic domain",
             End::Budget => "at the step budget",
         }
@@ -63,12 +65,26 @@ pub struct VelocityGrid<'a> {
     pub grid: &'a CgGrid,
     pub vx: &'a [f64],
     pub vy: &'a [f64],
+    /// The block errors of vx and vy (NaN where unmeasured: counted as 0).
+    pub vx_err: &'a [f64],
+    pub vy_err: &'a [f64],
+}
+
+/// A velocity and its error, interpolated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    pub vx: f64,
+    pub vy: f64,
+    /// |(σ_vx, σ_vy)|.
+    pub error: f64,
 }
 
 impl VelocityGrid<'_> {
-    /// Velocity at (x, y); or why there is none: y outside the band of cell centres
-    /// (`GridEdge`), a neighbouring cell without a value (`Material`).
-    pub fn at(&self, x: f64, y: f64) -> Result<(f64, f64), End> {
+    /// Velocity at (x, y), interpolated over the neighbouring cells that hold a value (their
+    /// weights renormalised); or why there is none: y outside the band of cell centres
+    /// (`GridEdge`), half or more of the weight on cells without a value (`Material`: the
+    /// line has reached the edge of the cells with grains).
+    pub fn at(&self, x: f64, y: f64) -> Result<Sample, End> {
         let g = self.grid;
         let (nx, ny) = (g.nx as i64, g.ny as i64);
         let fx = x / g.dx() - 0.5;
@@ -80,40 +96,47 @@ impl VelocityGrid<'_> {
             return Err(End::GridEdge);
         }
         let idx = |i: i64, j: i64| (j * nx + i.rem_euclid(nx)) as usize;
-        let mut out = (0.0, 0.0);
+        let (mut weight, mut vx, mut vy, mut ex, mut ey) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for (i, j, w) in [
             (ix, iy, (1.0 - u) * (1.0 - v)),
             (ix + 1, iy, u * (1.0 - v)),
             (ix, iy + 1, (1.0 - u) * v),
             (ix + 1, iy + 1, u * v),
         ] {
-            let (a, b) = (self.vx[idx(i, j)], self.vy[idx(i, j)]);
+            let c = idx(i, j);
+            let (a, b) = (self.vx[c], self.vy[c]);
             if !(a.is_finite() && b.is_finite()) {
-                return Err(End::Material);
+                continue;
             }
-            out.0 += w * a;
-            out.1 += w * b;
+            let err = |e: f64| if e.is_finite() { e } else { 0.0 };
+            weight += w;
+            vx += w * a;
+            vy += w * b;
+            ex += w * err(self.vx_err[c]);
+            ey += w * err(self.vy_err[c]);
         }
-        Ok(out)
+        if weight < 0.5 {
+            return Err(End::Material);
+        }
+        Ok(Sample {
+            vx: vx / weight,
+            vy: vy / weight,
+            error: libm::hypot(ex, ey) / weight,
+        })
     }
 
     /// The streamline from `seed` in steps of length `h` (in d), at most `max_steps`, and
-    /// why it ends. It ends after one crossing of the periodic domain: its x has moved a
+    /// why it ends. It ends at a stagnation point, where the speed is at most twice its
+    /// error (or zero), and after one crossing of the periodic domain: its x has moved a
     /// period from the seed.
-    pub fn trace(
-        &self,
-        seed: (f64, f64),
-        h: f64,
-        max_steps: usize,
-        min_speed: f64,
-    ) -> (Vec<(f64, f64)>, End) {
+    pub fn trace(&self, seed: (f64, f64), h: f64, max_steps: usize) -> (Vec<(f64, f64)>, End) {
         let mut line = vec![seed];
         let (mut x, mut y) = seed;
         let dir = |p: (f64, f64)| -> Result<(f64, f64), End> {
-            let (a, b) = self.at(p.0, p.1)?;
-            let s = libm::sqrt(a * a + b * b);
-            if s > min_speed {
-                Ok((a / s, b / s))
+            let v = self.at(p.0, p.1)?;
+            let s = libm::hypot(v.vx, v.vy);
+            if s > 2.0 * v.error && s > 0.0 {
+                Ok((v.vx / s, v.vy / s))
             } else {
                 Err(End::Stagnation)
             }
@@ -170,29 +193,15 @@ pub fn seeds(geometry: &Geometry, grid: &CgGrid) -> ((f64, f64), Vec<(f64, f64)>
     }
 }
 
-/// Streamlines of (vx, vy) from each seed, in steps of 0.25 d, each with why it ends; a
-/// stagnation point is a speed below 2 % of the median; the budget is twice the domain's
-/// width plus height in length (a line that goes round a closed loop).
-pub fn trace_all(
-    grid: &CgGrid,
-    vx: &[f64],
-    vy: &[f64],
-    seeds: &[(f64, f64)],
-) -> Vec<(Vec<(f64, f64)>, End)> {
-    let field = VelocityGrid { grid, vx, vy };
-    let mut speeds: Vec<f64> = vx
-        .iter()
-        .zip(vy)
-        .map(|(a, b)| libm::hypot(*a, *b))
-        .filter(|s| s.is_finite())
-        .collect();
-    speeds.sort_by(f64::total_cmp);
-    let stagnant = 0.02 * speeds.get(speeds.len() / 2).copied().unwrap_or(0.0);
-    let height = grid.ny as f64 * grid.dy;
-    let budget = (2.0 * (grid.period + height) / 0.25) as usize;
+/// Streamlines of `field` from each seed, in steps of 0.25 d, each with why it ends; the
+/// budget is twice the domain's width plus height in length (a line that goes round a closed
+/// loop).
+pub fn trace_all(field: &VelocityGrid, seeds: &[(f64, f64)]) -> Vec<(Vec<(f64, f64)>, End)> {
+    let g = field.grid;
+    let budget = (2.0 * (g.period + g.ny as f64 * g.dy) / 0.25) as usize;
     seeds
         .iter()
-        .map(|s| field.trace(*s, 0.25, budget, stagnant))
+        .map(|s| field.trace(*s, 0.25, budget))
         .collect()
 }
 
@@ -215,13 +224,15 @@ mod tests {
             grid: &grid,
             vx: &vx,
             vy: &vy,
+            vx_err: &vy,
+            vy_err: &vy,
         };
-        let (line, end) = field.trace((0.3, 4.2), 0.25, 30, 1e-6);
+        let (line, end) = field.trace((0.3, 4.2), 0.25, 30);
         assert_eq!((line.len(), end), (31, End::Budget));
         assert!(line.iter().all(|p| (p.1 - 4.2).abs() < 1e-12));
         assert!((line[30].0 - 7.8).abs() < 1e-9);
         // With budget to spare it goes once across the period and stops on its column.
-        let (line, end) = field.trace((0.3, 4.2), 0.25, 1000, 1e-6);
+        let (line, end) = field.trace((0.3, 4.2), 0.25, 1000);
         assert_eq!(end, End::Period);
         assert!(
             (line.last().unwrap().0 - 10.3).abs() < 1e-9,
@@ -243,10 +254,11 @@ mod tests {
     #[test]
     fn a_line_says_where_it_ends() {
         let g = grid();
-        // Flow straight down onto a row without grains (a wall at y = 3).
+        let zero = vec![0.0; 100];
+        // Flow straight down onto a row without grains (a wall filling y < 3).
         let mut vx = vec![0.0; 100];
         let mut vy = vec![-1.0; 100];
-        for c in 20..30 {
+        for c in 0..30 {
             vx[c] = f64::NAN;
             vy[c] = f64::NAN;
         }
@@ -254,37 +266,45 @@ mod tests {
             grid: &g,
             vx: &vx,
             vy: &vy,
+            vx_err: &zero,
+            vy_err: &zero,
         };
-        let (line, end) = field.trace((5.0, 8.0), 0.25, 1000, 1e-6);
+        let (line, end) = field.trace((5.0, 8.0), 0.25, 1000);
         assert_eq!(end, End::Material);
         let last = line.last().unwrap().1;
         assert!(
-            (3.5..4.0).contains(&last),
-            "stops within a cell of the wall: {last}"
+            (3.0..3.25).contains(&last),
+            "stops at the wall's face, within a step: {last}"
         );
         // Flow up and out of the grid.
         let up = vec![1.0; 100];
-        let zero = vec![0.0; 100];
         let field = VelocityGrid {
             grid: &g,
             vx: &zero,
             vy: &up,
+            vx_err: &zero,
+            vy_err: &zero,
         };
-        let (line, end) = field.trace((5.0, 2.0), 0.25, 1000, 1e-6);
+        let (line, end) = field.trace((5.0, 2.0), 0.25, 1000);
         assert_eq!(end, End::GridEdge);
         assert!(line.last().unwrap().1 > 9.0);
-        // A speed falling linearly to zero at x = 8: a stagnation point.
+        // A speed falling to zero at x = 8.5 (0.0625 at 7.5) with an error of 0.01: the line
+        // stops where the speed is 2σ = 0.02, at x = 8.5 − 0.32, within half a step.
         let vx: Vec<f64> = (0..100)
             .map(|c| (8.0 - (c % 10) as f64 - 0.5).max(0.0) / 8.0)
             .collect();
+        let err = vec![0.01; 100];
         let field = VelocityGrid {
             grid: &g,
             vx: &vx,
             vy: &zero,
+            vx_err: &err,
+            vy_err: &zero,
         };
-        let (line, end) = field.trace((1.0, 5.0), 0.25, 1000, 0.02);
+        let (line, end) = field.trace((1.0, 5.0), 0.25, 1000);
         assert_eq!(end, End::Stagnation);
-        assert!(line.last().unwrap().0 > 7.0);
+        let last = line.last().unwrap().0;
+        assert!((8.18 - 0.125..8.18 + 0.125).contains(&last), "{last}");
         assert_eq!(
             describe_ends(&[End::Period, End::Material, End::Period]),
             "Streamlines end: 1 at the edge of the material (a wall, the intruder or the free \
