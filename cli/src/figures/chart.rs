@@ -130,7 +130,7 @@ pub struct Layout {
     pub size: (u32, u32),
     pub main: PanelLayout,
     pub inset: Option<(InsetAt, PanelLayout)>,
-    /// The legend strip (outside the axes).
+    /// The legend's rows (right of the axes).
     pub legend: Option<Rect>,
     pub notes: Rect,
 }
@@ -439,9 +439,17 @@ impl Chart {
                 InsetAt::Inside(corner) => corner.place(&plot, INSET_W, INSET_H, INSET_GAP),
                 InsetAt::Beside => {
                     axes = data;
-                    let r = Rect::new(width as i32 + 10, 40, INSET_W, INSET_H);
-                    width += INSET_W + 20;
-                    r
+                    // Under the legend when its rows leave room (the strip widened to the
+                    // inset), else right of it.
+                    let below = legend_height(self.legend_rows_estimate(inset), LEGEND_FONT) + 10;
+                    if self.main.legend && below + INSET_H + 10 <= MAIN_H {
+                        width = MAIN_W + INSET_W + 20;
+                        Rect::new(MAIN_W as i32 + 10, below as i32, INSET_W, INSET_H)
+                    } else {
+                        let r = Rect::new(width as i32 + 10, 40, INSET_W, INSET_H);
+                        width += INSET_W + 20;
+                        r
+                    }
                 }
             };
             (at, inset.panel_layout(rect, "", INSET_FONT, None))
@@ -454,12 +462,26 @@ impl Chart {
             size: (width, MAIN_H + notes_h),
             main,
             inset,
-            legend: self
-                .main
-                .legend
-                .then(|| Rect::new(MAIN_W as i32, 0, LEGEND_W, MAIN_H)),
+            legend: self.main.legend.then(|| {
+                let rows = match &self.inset {
+                    Some(inset) => self.legend_rows_estimate(inset),
+                    None => panel_rows(&self.main).len() + 2,
+                };
+                Rect::new(
+                    MAIN_W as i32,
+                    0,
+                    LEGEND_W,
+                    legend_height(rows, LEGEND_FONT).min(MAIN_H),
+                )
+            }),
             notes: Rect::new(0, MAIN_H as i32, MAIN_W, notes_h),
         }
+    }
+
+    /// The most rows the legend can have with `inset` (two for points beyond the axes).
+    fn legend_rows_estimate(&self, inset: &Panel) -> usize {
+        let own = panel_rows(inset).len();
+        panel_rows(&self.main).len() + if inset.legend && own > 0 { own + 1 } else { 0 } + 2
     }
 
     /// The legend strip's rows: the main panel's series and curves, the inset's, and the
@@ -687,19 +709,33 @@ impl Panel {
     }
 }
 
+/// The legend's font for `rows` rows: `font`, shrunk (down to 11 px) before any row falls
+/// off the strip.
+fn legend_font(rows: usize, font: u32) -> u32 {
+    (font as i32)
+        .min(((MAIN_H as i32 - 60) / rows.max(1) as i32) - 4)
+        .max(11) as u32
+}
+
+/// Height of the legend's rows from the strip's top.
+fn legend_height(rows: usize, font: u32) -> u32 {
+    LEGEND_TOP + rows as u32 * (legend_font(rows, font) + 5)
+}
+
+/// The first legend row's centre below the strip's top.
+const LEGEND_TOP: u32 = 50;
+const LEGEND_FONT: u32 = 14;
+
 fn draw_legend<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     at: Rect,
     rows: &[Row],
     font: u32,
 ) -> Result<(), String> {
-    // Shrink the rows (down to 11 px) before any falls off the strip.
-    let font = (font as i32)
-        .min(((at.height() as i32 - 60) / rows.len().max(1) as i32) - 4)
-        .max(11) as u32;
+    let font = legend_font(rows.len(), font);
     let step = font as i32 + 5;
     for (k, row) in rows.iter().enumerate() {
-        let y = at.y0 + 50 + k as i32 * step;
+        let y = at.y0 + LEGEND_TOP as i32 + k as i32 * step;
         let x = at.x0 + 4;
         let text = match row {
             Row::Marker(m, color, label) => {
@@ -756,7 +792,7 @@ impl Figure for Chart {
             inset.draw(root, pl)?;
         }
         if let Some(at) = l.legend {
-            draw_legend(root, at, &self.legend_rows(&l), 14)?;
+            draw_legend(root, at, &self.legend_rows(&l), LEGEND_FONT)?;
         }
         Ok(())
     }
@@ -862,10 +898,14 @@ mod tests {
         let data = c.main.ranges().1;
         let grown = (l.main.axes.y.1 - l.main.axes.y.0) / (data.1 - data.0) - 1.0;
         assert!(grown > 0.0 && grown <= MAX_STRETCH, "{grown}");
-        // Data filling everything: the inset goes beside, the figure widens.
+        // Data filling everything: the inset goes beside, under the legend's few rows, and
+        // the figure widens to hold it.
         let l = assert_nothing_covered(&chart(cloud(3000, 3, (0.01, 1.0), (0.0, 1.0)), true));
-        assert_eq!(l.inset.as_ref().unwrap().0, InsetAt::Beside);
-        assert_eq!(l.size.0, MAIN_W + LEGEND_W + INSET_W + 20);
+        let (at, inset) = l.inset.as_ref().unwrap();
+        assert_eq!(*at, InsetAt::Beside);
+        assert!(!inset.area.intersects(&l.main.axes.plot));
+        assert!(!inset.area.intersects(&l.legend.unwrap()));
+        assert_eq!(l.size.0, MAIN_W + INSET_W + 20);
     }
 
     #[test]
