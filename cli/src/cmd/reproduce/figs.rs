@@ -586,12 +586,37 @@ fn beverloo(dir: &Path, inputs: &Inputs, out: &mut Vec<FigureFile>) -> CliResult
         inset,
         caption: caption.clone(),
     };
-    let errors = points
+    let errors: Vec<String> = points
         .iter()
+        .filter(|p| p.2.is_finite())
         .map(|p| format!("{:.2}", p.2))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let text = format!("Beyond the paper: silo discharge rate (the steady mass flux through horizontal lines of the bulk, in grains per √(d/g)) against D_o with Beverloo's law. Error bars ±1σ (the median of the lines' flux errors: {errors}), smaller than the markers in the main panel; the inset shows the residuals from the law with them.");
+        .collect();
+    let bars = if errors.is_empty() {
+        "No rate has an error (a single block).".to_string()
+    } else {
+        // Whether the drawn bars are shorter than the markers (diameter 10 px).
+        let hidden = fig
+            .layout()
+            .main
+            .points
+            .iter()
+            .all(|p| p.bar.is_none_or(|(top, bottom)| bottom - top < 10));
+        format!(
+            "Error bars ±1σ (the median of the lines' flux errors: {}){}{}.",
+            errors.join(", "),
+            if hidden {
+                ", shorter than the markers in the main panel"
+            } else {
+                ""
+            },
+            if fig.inset.is_some() {
+                "; the inset shows the residuals from the law with them"
+            } else {
+                ""
+            }
+        )
+    };
+    let text = format!("Beyond the paper: silo discharge rate (the steady mass flux through horizontal lines of the bulk, in grains per √(d/g)) against D_o with Beverloo's law. {bars}");
     push_chart(dir, out, "beverloo", &fig, text, &caption)
 }
 
