@@ -214,10 +214,19 @@ impl Panel {
     fn ranges(&self) -> ((f64, f64), (f64, f64)) {
         let mut xs = Vec::new();
         let mut ys = Vec::new();
+        // A few measurements (not a cloud of cells) keep their error bars inside the axes.
+        let bar_ends = |s: &Series| {
+            let few = s.points.len() < FEW;
+            s.points
+                .iter()
+                .filter(move |p| few && p.2.is_finite() && p.2 > 0.0)
+                .flat_map(|&(x, y, err)| [(x, y - err), (x, y + err)])
+                .collect::<Vec<_>>()
+        };
         let points = self
             .series
             .iter()
-            .flat_map(|s| s.points.iter().map(|&(x, y, _)| (x, y)))
+            .flat_map(|s| s.points.iter().map(|&(x, y, _)| (x, y)).chain(bar_ends(s)))
             .chain(self.curves.iter().flat_map(|c| c.points.iter().copied()));
         for (x, y) in points {
             if self.drawable(x, y) {
@@ -381,6 +390,9 @@ impl Panel {
         self.series.iter().map(|s| s.size + 1).max().unwrap_or(0)
     }
 }
+
+/// A series with fewer points is a handful of measurements: its error bars set the range.
+const FEW: usize = 20;
 
 /// Samples per segment of a curve or error bar when finding where a panel draws.
 const SAMPLES: usize = 40;
