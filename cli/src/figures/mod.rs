@@ -3,6 +3,7 @@
 //! in the binary, so a fresh machine without fonts draws the same labels.
 
 pub mod chart;
+pub mod layout;
 pub mod map;
 pub mod particles;
 pub mod snapshot;
@@ -46,10 +47,36 @@ pub fn register_font() {
     });
 }
 
-/// A font size at most `max` at which `text` fits in `width` pixels (about 0.53 em a glyph).
+/// A font size at most `max` at which `text` fits in `width` pixels (about 0.53 em a glyph):
+/// a one-line title whose height must not change (animation frames share one size).
 pub fn fit_font(text: &str, width: u32, max: u32) -> u32 {
     max.min((1.9 * width as f64 / text.chars().count().max(1) as f64) as u32)
         .max(8)
+}
+
+/// Draws header lines (`layout::header_lines`) centred on `width` pixels from the top left
+/// (`x`, `y`); returns the height used.
+pub fn draw_header<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    lines: &[(String, u32)],
+    (x, y): (i32, i32),
+    width: u32,
+) -> Result<u32, String> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let mut row = y + 4;
+    for (line, size) in lines {
+        root.draw(&Text::new(
+            line.clone(),
+            (x + width as i32 / 2, row),
+            ("sans-serif", *size)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Top)),
+        ))
+        .map_err(e)?;
+        row += *size as i32 + 5;
+    }
+    Ok(layout::header_height(lines))
 }
 
 /// Writes the figure to `path` (.svg or .png): drawn in memory, then written with
@@ -115,21 +142,25 @@ pub fn colour_bar<DB: DrawingBackend>(
     label: &str,
     colormap: &dyn Fn(f64) -> RGBColor,
 ) -> Result<(), String> {
+    let (_, h) = area.dim_in_pixel();
+    let ticks = layout::ticks((lo, hi), false, h.saturating_sub(120), 12, false);
     let mut cb = ChartBuilder::on(area)
         .margin_top(60)
         .margin_bottom(60)
         .margin_right(10)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .build_cartesian_2d(
+            layout::TickedAxis {
+                range: (0.0, 1.0),
+                ticks: Vec::new(),
+            },
+            layout::TickedAxis {
+                range: (lo, hi),
+                ticks: ticks.iter().map(|t| t.0).collect(),
+            },
+        )
         .map_err(e)?;
-    cb.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_desc(label)
-        .y_label_formatter(&|v| chart::tick(*v))
-        .label_style(("sans-serif", 12))
-        .draw()
-        .map_err(e)?;
+    // The bar first: its fill must not cover the tick labels beside it.
     let steps = 100;
     cb.draw_series((0..steps).map(|k| {
         let (a, b) = (
@@ -142,6 +173,14 @@ pub fn colour_bar<DB: DrawingBackend>(
         )
     }))
     .map_err(e)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(label)
+        .y_label_formatter(&|v| layout::tick(*v))
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(e)?;
     Ok(())
 }
 
