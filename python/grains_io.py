@@ -115,7 +115,9 @@ def _state(r, version=2):
                                          (r.f64(), r.f64(), r.f64(), r.vec2()))))
     n = len(bodies)
     particles = {
-        "id": _array(ids, "u4"),
+        # Ids as every file grains writes counts them (from 1, as LAMMPS and OVITO do); the
+        # state stores them from 0.
+        "id": _array([i + 1 for i in ids], "u4"),
         "x": _array([b[0][0] for b in bodies], "f8"),
         "y": _array([b[0][1] for b in bodies], "f8"),
         "vx": _array([b[1][0] for b in bodies], "f8"),

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # grains vs LAMMPS (gran/hooke) on the same flowing states, one core, measured back to back:
 # the shipped quick steady states of the incline (17.5°), the intruder (19.5°) and the silo
-# (D_o = 20 d), each exported and turned into its LAMMPS twin by make_input.py (same grains,
+# (D_o = 20 d), each exported as a LAMMPS data file with its input script from make_input.py (same grains,
 # contact law and walls; what differs is said there). Prints per round both rates, and one
 # line per scene `SCENE median ratio X` (grains/LAMMPS particle-steps per second).
 #   [ROUNDS=3] bench/lammps/compare.sh [STEPS] [STATE.ckpt ...]
@@ -27,8 +27,8 @@ for state in "${states[@]}"; do
     d="$work/$name"
     mkdir -p "$d"
     "$g" resume --threads 1 "$state" --steps 0 --out "$d/flow" >/dev/null
-    "$g" export "$d/flow/state.ckpt" --out "$d/flow.csv"
-    python3 "$here/make_input.py" "$d/flow/manifest.json" "$d/flow.csv" "$d/flow.data" "$d/in.lammps"
+    "$g" export "$d/flow/state.ckpt" --format lammps-data --out "$d/flow.data"
+    python3 "$here/make_input.py" "$d/flow/manifest.json" "$d/flow.data" "$d/in.lammps"
     dt=$(python3 -c "import json;print(json.load(open('$d/flow/manifest.json'))['dt'])")
     n=$(python3 -c "import json;print(json.load(open('$d/flow/manifest.json'))['n_mobile'])")
     # Alternating pairs (LAMMPS then grains), so that a drift of the machine's speed within the

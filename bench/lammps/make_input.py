@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""The LAMMPS twin of a grains state, for the side-by-side benchmark: a data file (atom_style
-sphere, 2D; type 1 = mobile grains, type 2 = fixed base disks) from a `grains export` CSV, and an
-input script from the run's manifest.json (its scene spec: the contact law and the geometry).
+"""The LAMMPS twin of a grains state, for the side-by-side benchmark: an input script from the
+run's manifest.json (its scene spec: the contact law and the geometry) for the data file of
+`grains export --format lammps-data` (atom_style sphere, 2D; type 1 = mobile grains, type 2 =
+fixed base disks; the density as read_data takes it, so each grain has its grains mass).
 
 The contact law is LAMMPS's no-history spring-dashpot (pair gran/hooke, kt = 0), grains' law:
 k_n from the spec, gamma_n = c_n / m_eff for the restitution of two grains of mean size (LAMMPS
@@ -13,42 +14,30 @@ fix wall/gran/region of the same law:
   silo      the base is two blocks either side of the orifice, periodic in x as in grains;
             LAMMPS has no reinsertion, so grains leaving through the orifice keep falling
             (over a benchmark's few time units a few percent of them; the floor is far below).
-usage: make_input.py manifest.json particles.csv out.data out.in"""
-import csv
+The box is widened in y to 300 d below and 200 d above the grains (change_box), as grains
+leaving the silo keep falling.
+usage: make_input.py manifest.json state.data out.in"""
 import json
 import math
 import sys
 
-manifest_path, csv_path, data_path, input_path = sys.argv[1:5]
+manifest_path, data_path, input_path = sys.argv[1:4]
 manifest = json.load(open(manifest_path))
 spec = manifest["spec"]
 kind = spec["kind"]
 mat = spec["material"]
-rows = list(csv.DictReader(open(csv_path)))
-if kind in ("incline", "intruder"):
-    length = spec["incline"]["length"]
-elif kind == "silo":
-    length = spec["silo"]["width"]
-else:
+if kind not in ("incline", "intruder", "silo"):
     sys.exit(f"make_input.py: scene kind {kind} has no LAMMPS twin here (incline, intruder, silo)")
 
-ys = [float(r["y"]) for r in rows]
+# The y of every atom: the Atoms section's rows, `id type diameter density x y z ix iy iz`.
+ys, section = [], None
+for line in open(data_path):
+    words = line.split("#")[0].split()
+    if len(words) == 1:
+        section = words[0]
+    elif section == "Atoms" and len(words) == 10:
+        ys.append(float(words[5]))
 density = mat["density"]
-with open(data_path, "w") as f:
-    f.write("grains export\n\n%d atoms\n2 atom types\n\n" % len(rows))
-    f.write("0 %.17g xlo xhi\n%.17g %.17g ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n"
-            % (length, min(ys) - 300.0, max(ys) + 200.0))
-    for k, r in enumerate(rows):
-        rad = float(r["radius"])
-        # LAMMPS "sphere" data files take a 3D density; choose it so mass = density * pi r^2.
-        mass = density * math.pi * rad * rad
-        rho3 = mass / (4.0 / 3.0 * math.pi * rad ** 3)
-        x = float(r["x"]) % length
-        kind_id = 2 if r["fixed"] == "1" else 1
-        f.write("%d %d %.17g %.17g %.17g %.17g 0\n" % (k + 1, kind_id, 2 * rad, rho3, x, float(r["y"])))
-    f.write("\nVelocities\n\n")
-    for k, r in enumerate(rows):
-        f.write("%d %s %s 0 0 0 %s\n" % (k + 1, r["vx"], r["vy"], r["omega"]))
 
 # Damping ratio of restitution e, and gamma_n for two disks of diameter d (mass density * pi/4).
 e = mat["restitution"]
@@ -84,6 +73,7 @@ atom_style      sphere
 boundary        p f p
 comm_modify     vel yes
 read_data       ${{DATA}}
+change_box      all y final {ylo:.17g} {yhi:.17g} units box
 group           mobile type 1
 group           base type 2
 pair_style      gran/hooke {law}
@@ -100,5 +90,6 @@ timestep        ${{DT}}
 thermo          1000000
 thermo_modify   lost ignore
 run             ${{STEPS}}
-""".format(kind=kind, law=law, gx=gravity[0], gy=gravity[1], walls="\n".join(walls))
+""".format(kind=kind, law=law, gx=gravity[0], gy=gravity[1], walls="\n".join(walls),
+           ylo=min(ys) - 300.0, yhi=max(ys) + 200.0)
 open(input_path, "w").write(script)

@@ -22,6 +22,31 @@ pub fn encode(bytes: &[u8]) -> String {
     out
 }
 
+/// The bytes of standard base64 `text` (padding and whitespace ignored): the tests' reader of
+/// what `encode` writes.
+#[cfg(test)]
+pub fn decode(text: &str) -> Vec<u8> {
+    let mut out = Vec::with_capacity(text.len() / 4 * 3);
+    let (mut acc, mut bits) = (0u32, 0);
+    for c in text
+        .bytes()
+        .filter(|c| !c.is_ascii_whitespace() && *c != b'=')
+    {
+        let v = ALPHABET
+            .iter()
+            .position(|&a| a == c)
+            .expect("a base64 character") as u32;
+        acc = (acc << 6) | v;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+            acc &= (1 << bits) - 1;
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     /// RFC 4648's test vectors.
@@ -37,6 +62,7 @@ mod tests {
             ("foobar", "Zm9vYmFy"),
         ] {
             assert_eq!(super::encode(plain.as_bytes()), coded);
+            assert_eq!(super::decode(coded), plain.as_bytes());
         }
     }
 }

@@ -156,7 +156,7 @@ pub fn particles_csv(world: &World) -> String {
         let b = &p.bodies[k];
         s.push_str(&format!(
             "{},{:?},{:?},{:?},{:?},{:?},{:?},{}\n",
-            p.ids[k],
+            u64::from(p.ids[k]) + 1,
             b.pos.x,
             b.pos.y,
             b.vel.x,
@@ -235,7 +235,7 @@ pub fn parse_particles_csv(path: &Path, text: &str) -> CliResult<Vec<ParticleRow
         let id = field(0).parse::<u32>().map_err(|_| {
             bad(
                 line,
-                format!("id = `{}` is not an integer in 0..={}", field(0), u32::MAX),
+                format!("id = `{}` is not an integer in 1..={}", field(0), u32::MAX),
             )
         })?;
         let fixed = match field(7) {

@@ -1,18 +1,109 @@
-//! `--init FILE` from a LAMMPS data file (`read_data` format, atom style sphere), so packings made
-//! with LAMMPS start a grains run. Read: the `N atoms` count and the `xlo xhi` box from the
-//! header, the `Atoms` section (`id type diameter density x y z`, optionally three image flags)
-//! and, if present, `Velocities` (`id vx vy vz wx wy wz`; ω = wz). Grains of the types named by
-//! `--init-fixed-type` are fixed. Every row is checked (2D: z = 0 and vz = 0; the density equal
-//! to the scene's areal density; the box as wide as the scene's period); the rows then go
-//! through the same validation as a CSV init file. A `Masses` section is skipped (atom style
-//! sphere takes masses from diameter and density); any other section is refused.
+//! LAMMPS data files (`read_data` format, atom style sphere): `--init FILE` reads one, so packings
+//! made with LAMMPS start a grains run, and `grains export --format lammps-data` writes one, so
+//! a grains state starts a LAMMPS run.
+//!
+//! Read: the `N atoms` count and the `xlo xhi` box from the header, the `Atoms` section (`id
+//! type diameter density x y z`, optionally three image flags) and, if present, `Velocities`
+//! (`id vx vy vz wx wy wz`; ω = wz). Grains of the types named by `--init-fixed-type` are
+//! fixed. Every row is checked (2D: z = 0 and vz = 0; the density giving the scene's areal
+//! density in one of the two conventions below, the same for every row; the box as wide as the
+//! scene's period); the rows then go through the same validation as a CSV init file. A
+//! `Masses` section is skipped (atom style sphere takes masses from diameter and density); any
+//! other section is refused.
+//!
+//! The density column, in either of LAMMPS's conventions (the file's rows say which):
+//! - sphere: what `read_data` takes and `write_data` writes, also in 2D: mass = density ·
+//!   (4/3) π r³, so the areal density is density · 4r/3 (a `set … density/disc` run's data file
+//!   holds these values);
+//! - disc: the areal density itself, the value given to `set … density/disc` (mass = density ·
+//!   π r²).
+//!
+//! Written: ids from 1, type 1 mobile and 2 fixed, x wrapped into [0, length), image flags 0,
+//! the density in the sphere convention (so `read_data` gives each grain its grains mass with
+//! no `set` command), the box x in [0, length) and y the scene's escape bounds.
 
 use crate::error::{CliError, CliResult};
 use glam::DVec2;
 use grains::particles::Disk;
 use grains::scene::init::ParticleRow;
+use grains::World;
 use std::collections::BTreeMap;
+use std::f64::consts::PI;
+use std::fmt::Write as _;
 use std::path::Path;
+
+/// How a data file's density column gives a grain's mass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Density {
+    /// `read_data`'s and `write_data`'s: mass = density · (4/3) π r³.
+    Sphere,
+    /// `set … density/disc`'s: mass = density · π r².
+    Disc,
+}
+
+impl Density {
+    /// The areal density (mass / π r²) of a grain of radius `r` with `density` in the column.
+    fn areal(self, density: f64, r: f64) -> f64 {
+        match self {
+            Density::Sphere => density * 4.0 * r / 3.0,
+            Density::Disc => density,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Density::Sphere => {
+                "read_data's convention (mass = density (4/3) pi r^3, what write_data writes)"
+            }
+            Density::Disc => "set density/disc's convention (mass = density pi r^2)",
+        }
+    }
+}
+
+/// A LAMMPS data file of `world` (atom style sphere, 2D): what `parse` reads back to the same
+/// rows and `read_data` reads with each grain's mass.
+pub fn write(spec: &grains::scene::SceneSpec, world: &World) -> String {
+    let p = world.particles();
+    let domain = world.domain();
+    let mut s = String::with_capacity(p.len() * 160);
+    let _ = write!(
+        s,
+        "LAMMPS data file written by grains export ({} scene, atom style sphere, 2D: z = 0; \
+         type 1 mobile, 2 fixed; density as read_data takes it)\n\n{} atoms\n2 atom types\n\n\
+         0 {:?} xlo xhi\n{:?} {:?} ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n",
+        spec.kind().name(),
+        p.len(),
+        domain.length,
+        domain.y_low,
+        domain.y_high
+    );
+    for k in 0..p.len() {
+        let b = &p.bodies[k];
+        let _ = writeln!(
+            s,
+            "{} {} {:?} {:?} {:?} {:?} 0 0 0 0",
+            u64::from(p.ids[k]) + 1,
+            1 + u8::from(p.is_fixed(k)),
+            2.0 * b.radius,
+            p.mass[k] / (4.0 / 3.0 * PI * b.radius * b.radius * b.radius),
+            domain.wrap_x(b.pos.x),
+            b.pos.y
+        );
+    }
+    s.push_str("\nVelocities\n\n");
+    for k in 0..p.len() {
+        let b = &p.bodies[k];
+        let _ = writeln!(
+            s,
+            "{} {:?} {:?} 0 0 0 {:?}",
+            u64::from(p.ids[k]) + 1,
+            b.vel.x,
+            b.vel.y,
+            b.omega
+        );
+    }
+    s
+}
 
 /// Whether `text` looks like a LAMMPS data file: a header line `N atoms` before any section.
 pub fn is_lammps_data(text: &str) -> bool {
@@ -49,6 +140,7 @@ pub fn parse(
         atoms,
         velocities,
         types,
+        ..
     } = read_sections(path, text, fixed_types, density)?;
     if let Some(t) = fixed_types.iter().find(|t| !types.contains(t)) {
         return Err(CliError::BadInput(format!(
@@ -92,9 +184,9 @@ impl DataLine<'_> {
     }
 
     fn id(&self, s: &str) -> CliResult<u32> {
-        s.parse::<u32>().map_err(|_| {
+        s.parse::<u32>().ok().filter(|&id| id > 0).ok_or_else(|| {
             self.bad(format!(
-                "atom id `{s}` is not an integer in 0..={}",
+                "atom id `{s}` is not an integer in 1..={} (LAMMPS counts atoms from 1)",
                 u32::MAX
             ))
         })
@@ -110,6 +202,8 @@ struct Sections {
     velocities: BTreeMap<u32, (usize, DVec2, f64)>,
     /// The atom types of the Atoms section.
     types: std::collections::BTreeSet<u32>,
+    /// The density conventions every Atoms row so far agrees with.
+    conventions: Vec<Density>,
 }
 
 /// Reads the file line by line: the header, then the Atoms, Velocities and Masses sections
@@ -132,6 +226,7 @@ fn read_sections(
         atoms: Vec::new(),
         velocities: BTreeMap::new(),
         types: Default::default(),
+        conventions: vec![Density::Sphere, Density::Disc],
     };
     let mut section = "";
     for &(line, l) in &lines {
@@ -154,7 +249,13 @@ fn read_sections(
         match section {
             "" => header_line(&row, &mut s.count, &mut s.x_box)?,
             "Atoms" => {
-                s.atoms.push(atom_row(&row, s.x_box, fixed_types, density)?);
+                s.atoms.push(atom_row(
+                    &row,
+                    s.x_box,
+                    fixed_types,
+                    density,
+                    &mut s.conventions,
+                )?);
                 if let Some(t) = row.f.get(1).and_then(|t| t.parse::<u32>().ok()) {
                     s.types.insert(t);
                 }
@@ -194,12 +295,14 @@ fn header_line(
 }
 
 /// A row of the Atoms section (`id type diameter density x y z`, optionally 3 image flags),
-/// checked against the scene's density and 2D; x is taken from the box's left edge.
+/// checked against the scene's density (in the `conventions` the rows so far agree with, which
+/// it narrows) and 2D; x is taken from the box's left edge.
 fn atom_row(
     row: &DataLine,
     x_box: Option<(f64, f64)>,
     fixed_types: &[u32],
     density: f64,
+    conventions: &mut Vec<Density>,
 ) -> CliResult<ParticleRow> {
     let f = &row.f;
     if f.len() != 7 && f.len() != 10 {
@@ -209,9 +312,8 @@ fn atom_row(
         .parse::<u32>()
         .map_err(|_| row.bad(format!("type `{}` is not an integer", f[1])))?;
     let rho = row.num(3, "density")?;
-    if (rho - density).abs() > 1e-9 * density {
-        return Err(row.bad(format!("density = {rho} differs from the scene's areal density {density} (set --set density={rho} if the grains are meant to be that dense)")));
-    }
+    let radius = 0.5 * row.num(2, "diameter")?;
+    check_density(row, rho, radius, density, conventions)?;
     if row.num(6, "z")? != 0.0 {
         return Err(row.bad("z must be 0 (a 2D packing)".into()));
     }
@@ -223,10 +325,45 @@ fn atom_row(
             pos: DVec2::new(row.num(4, "x")? - xlo, row.num(5, "y")?),
             vel: DVec2::ZERO,
             omega: 0.0,
-            radius: 0.5 * row.num(2, "diameter")?,
+            radius,
         },
         fixed: fixed_types.contains(&ty),
     })
+}
+
+/// Narrows `conventions` to those in which the row's density column `rho` gives the scene's
+/// areal density `density`; none left is an error naming what each convention makes of it.
+fn check_density(
+    row: &DataLine,
+    rho: f64,
+    radius: f64,
+    density: f64,
+    conventions: &mut Vec<Density>,
+) -> CliResult<()> {
+    let before = conventions.clone();
+    conventions.retain(|c| (c.areal(rho, radius) - density).abs() <= 1e-9 * density);
+    if !conventions.is_empty() {
+        return Ok(());
+    }
+    let readings = before
+        .iter()
+        .map(|c| {
+            let a = c.areal(rho, radius);
+            format!("in {} it is {a} (scene file: density = {a})", c.name())
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    let earlier = if before.len() == 1 {
+        " (the rows before follow this convention)"
+    } else {
+        ""
+    };
+    Err(row.bad(format!(
+        "density = {rho} (diameter {}) does not give the scene's areal density \
+         {density}{earlier}: {readings}; to run the file as written, put that density under \
+         [material] in a scene file (grains scene show NAME > s.toml, then --scene s.toml)",
+        2.0 * radius
+    )))
 }
 
 /// A row of the Velocities section (`id vx vy vz wx wy wz`; 2D: vz = 0, ω = wz): the atom id

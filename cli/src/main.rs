@@ -61,7 +61,8 @@ enum Command {
     Render(cmd::checkpoint::RenderArgs),
     /// The paper's study end to end: runs, fields, fits, figures and report.md/html in DIR.
     Reproduce(cmd::reproduce::ReproduceArgs),
-    /// Write a checkpoint's particles as CSV (id,x,y,vx,vy,omega,radius,fixed).
+    /// Write a checkpoint's particles: CSV (id,x,y,vx,vy,omega,radius,fixed), a LAMMPS data
+    /// file, extended XYZ or VTP.
     Export(cmd::checkpoint::ExportArgs),
 }
 

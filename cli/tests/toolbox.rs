@@ -618,3 +618,76 @@ fn the_python_reader_reads_a_plane_shear_checkpoint_with_its_wall() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("wall "));
 }
+
+/// `grains export --format vtp` in each encoding reads back in VTK's own reader (ParaView's) to
+/// exactly the exported CSV's values (x wrapped into the period, ids from 1), and in OVITO's
+/// (binary and ascii: OVITO 3.17 reads no compressed arrays) to the same positions, radii and
+/// ids, as its standard properties. Each reader is checked where its Python wheel is installed
+/// (`pip install vtk`, `pip install ovito`), and said to be skipped where it is not.
+#[test]
+fn vtp_exports_read_back_in_vtk_and_ovito_to_the_exported_values() {
+    let d = tmp("vtp-readers");
+    let run = d.join("run");
+    small_incline(&run, "300", &[]);
+    let ckpt = run.join("state.ckpt");
+    let csv = d.join("state.csv");
+    ok(grains(&["export", s(&ckpt), "--out", s(&csv)]));
+    let vtk = "import csv, sys, vtk\n\
+        rows = list(csv.DictReader(open(sys.argv[1])))\n\
+        r = vtk.vtkXMLPolyDataReader(); r.SetFileName(sys.argv[2]); r.Update(); o = r.GetOutput()\n\
+        pd = o.GetPointData()\n\
+        assert o.GetNumberOfPoints() == len(rows) == o.GetNumberOfVerts(), o.GetNumberOfPoints()\n\
+        L = float(sys.argv[3])\n\
+        for k, row in enumerate(rows):\n\
+        \x20   x, y, z = o.GetPoint(k)\n\
+        \x20   assert x == float(row['x']) % L and y == float(row['y']) and z == 0, (k, x, row)\n\
+        \x20   assert pd.GetArray('velocity').GetTuple3(k) == (float(row['vx']), float(row['vy']), 0.0)\n\
+        \x20   assert pd.GetArray('radius').GetValue(k) == float(row['radius'])\n\
+        \x20   assert pd.GetArray('omega').GetValue(k) == float(row['omega'])\n\
+        \x20   assert pd.GetArray('id').GetValue(k) == int(row['id']) and pd.GetArray('type').GetValue(k) == 1 + int(row['fixed'])\n\
+        print(len(rows))\n";
+    let ovito = "import csv, sys\n\
+        from ovito.io import import_file\n\
+        rows = list(csv.DictReader(open(sys.argv[1])))\n\
+        p = import_file(sys.argv[2]).compute(0).particles\n\
+        L = float(sys.argv[3])\n\
+        assert p.count == len(rows), p.count\n\
+        for k, row in enumerate(rows):\n\
+        \x20   assert tuple(p.positions[k]) == (float(row['x']) % L, float(row['y']), 0.0), k\n\
+        \x20   assert abs(p['Radius'][k] - float(row['radius'])) < 1e-6 and p['Particle Identifier'][k] == int(row['id'])\n\
+        print(len(rows))\n";
+    for encoding in ["binary", "zlib", "ascii"] {
+        let vtp = d.join(format!("state-{encoding}.vtp"));
+        ok(grains(&[
+            "export",
+            s(&ckpt),
+            "--format",
+            "vtp",
+            "--vtp-encoding",
+            encoding,
+            "--out",
+            s(&vtp),
+        ]));
+        let n = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+        let mut readers = vec![("VTK", vtk)];
+        if encoding != "zlib" {
+            readers.push(("OVITO", ovito));
+        }
+        for (name, script) in readers {
+            let module = if name == "VTK" { "vtk" } else { "ovito" };
+            let present =
+                python(&["-c", &format!("import {module}")]).is_some_and(|o| o.status.success());
+            if !present {
+                eprintln!("skipped: {name}'s Python wheel is not installed ({encoding} VTP)");
+                continue;
+            }
+            let o = python(&["-c", script, s(&csv), s(&vtp), "10"]).unwrap();
+            assert!(
+                o.status.success(),
+                "{name} on {encoding}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), n.to_string());
+        }
+    }
+}

@@ -29,9 +29,26 @@ pub struct RenderArgs {
 pub struct ExportArgs {
     /// The checkpoint to export.
     checkpoint: PathBuf,
-    /// Output CSV file (readable by `grains run --init`).
+    /// Output file.
     #[arg(long)]
     out: PathBuf,
+    /// csv (`id,x,y,vx,vy,omega,radius,fixed`; `run --init` reads it) | lammps-data (a LAMMPS
+    /// data file, atom style sphere: LAMMPS's `read_data` and `run --init` read it) | xyz
+    /// (extended XYZ) | vtp (VTK XML PolyData: ParaView, OVITO). Ids count from 1 in each.
+    #[arg(long, value_enum, default_value = "csv")]
+    format: ExportFormat,
+    /// Encoding of a vtp export's arrays: binary | zlib | ascii (as for `run --dump`).
+    #[arg(long, value_enum, default_value = "binary")]
+    vtp_encoding: crate::dump::VtpEncoding,
+}
+
+/// What `grains export` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    Csv,
+    LammpsData,
+    Xyz,
+    Vtp,
 }
 
 pub fn digest(a: DigestArgs) -> CliResult<()> {
@@ -52,5 +69,11 @@ pub fn export(a: ExportArgs) -> CliResult<()> {
     files::file_out(&a.out)?;
     let ck = files::read_checkpoint(&a.checkpoint)?;
     let world = World::restore(&ck)?;
-    files::write_atomic(&a.out, files::particles_csv(&world).as_bytes())
+    let text = match a.format {
+        ExportFormat::Csv => files::particles_csv(&world),
+        ExportFormat::LammpsData => crate::lammps_data::write(&ck.spec, &world),
+        ExportFormat::Xyz => crate::dump::xyz(&world),
+        ExportFormat::Vtp => crate::dump::vtp(&world, a.vtp_encoding),
+    };
+    files::write_atomic(&a.out, text.as_bytes())
 }

@@ -61,8 +61,9 @@ pub struct RunArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Start from a particle file instead of the scene's preparation: the CSV of `grains
-    /// export` (id,x,y,vx,vy,omega,radius,fixed), or a LAMMPS data file (atom style sphere:
-    /// `id type diameter density x y z`, optional Velocities section).
+    /// export` (id,x,y,vx,vy,omega,radius,fixed; ids from 1), or a LAMMPS data file (atom
+    /// style sphere: `id type diameter density x y z`, optional Velocities section; the density
+    /// as read_data takes it or as given to `set density/disc`, whichever the rows follow).
     #[arg(long)]
     pub init: Option<PathBuf>,
     /// With a LAMMPS data file for --init: the atom types whose grains are fixed (repeatable;
@@ -113,6 +114,10 @@ pub struct OutputArgs {
     /// (extended XYZ, OVITO) | lammps (LAMMPS dump text, OVITO).
     #[arg(long, value_enum, default_value = "vtp", requires = "dump")]
     pub dump_format: dump::DumpFormat,
+    /// Encoding of the --dump VTP arrays: binary (base64 of the exact bits; ParaView and OVITO
+    /// read it) | zlib (compressed; ParaView only) | ascii (text). Default: binary.
+    #[arg(long, value_enum, requires = "dump")]
+    pub vtp_encoding: Option<dump::VtpEncoding>,
     /// Write more than 10 000 frames or dumps in one run (refused without it: a --frames or
     /// --dump interval near dt writes a file every step).
     #[arg(long)]
@@ -267,6 +272,15 @@ pub struct OutputSettings {
     pub frame_speed_max: Option<f64>,
     pub dump_stride: u64,
     pub dump_format: Option<String>,
+    /// The VTP dumps' encoding (absent in the checkpoints of runs that wrote ASCII only).
+    pub vtp_encoding: Option<String>,
+}
+
+impl OutputArgs {
+    /// The VTP dumps' encoding: as given, else binary.
+    pub fn vtp_encoding(&self) -> dump::VtpEncoding {
+        self.vtp_encoding.unwrap_or(dump::VtpEncoding::Binary)
+    }
 }
 
 /// The checkpoint attachment of `OutputSettings` (JSON).
@@ -280,6 +294,10 @@ impl OutputSettings {
             frame_speed_max: output.frame_speed_max,
             dump_stride: series_stride(output.dump, dt, "--dump")?,
             dump_format: output.dump.map(|_| output.dump_format.name().to_string()),
+            vtp_encoding: match (output.dump, output.dump_format) {
+                (Some(_), dump::DumpFormat::Vtp) => Some(output.vtp_encoding().name().to_string()),
+                _ => None,
+            },
         })
     }
 
@@ -334,6 +352,19 @@ impl OutputSettings {
                 ),
             ));
         }
+        let vtp = output.dump_format == dump::DumpFormat::Vtp;
+        let stored_encoding = stored.vtp_encoding.as_deref().unwrap_or("ascii");
+        if vtp
+            && output
+                .vtp_encoding
+                .is_some_and(|e| e.name() != stored_encoding)
+        {
+            return Err(refuse(
+                "--vtp-encoding",
+                output.vtp_encoding().name().into(),
+                format!("--vtp-encoding {stored_encoding}"),
+            ));
+        }
         if stored.series_stride > 0 {
             output.series_every = Some(time(stored.series_stride));
         }
@@ -348,6 +379,8 @@ impl OutputSettings {
                 Some("lammps") => dump::DumpFormat::Lammps,
                 _ => dump::DumpFormat::Vtp,
             };
+            output.vtp_encoding =
+                <dump::VtpEncoding as clap::ValueEnum>::from_str(stored_encoding, false).ok();
         }
         Ok(())
     }
@@ -503,6 +536,7 @@ fn execute(
                 &output.out,
                 series_stride(output.dump, world.dt(), "--dump")?,
                 output.dump_format,
+                output.vtp_encoding(),
             )),
             None => None,
         },

@@ -390,8 +390,14 @@ impl Observer<CliError> for Dump<'_> {
 
 impl Output for Dump<'_> {
     fn resume_flag(&self, dt: f64) -> String {
+        let encoding = match self.0.format {
+            crate::dump::DumpFormat::Vtp => {
+                format!(" --vtp-encoding {}", self.0.vtp_encoding.name())
+            }
+            _ => String::new(),
+        };
         format!(
-            " --dump {:?} --dump-format {}",
+            " --dump {:?} --dump-format {}{encoding}",
             self.0.stride as f64 * dt,
             self.0.format.name()
         )

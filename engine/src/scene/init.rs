@@ -18,7 +18,8 @@ pub const INIT_OVERLAP_TOLERANCE: f64 = 0.01;
 pub struct ParticleRow {
     /// Line number in the file (for error messages).
     pub line: usize,
-    /// The disk's id in the file (unique).
+    /// The disk's id as files count it (unique, from 1, as LAMMPS and OVITO count atoms): the
+    /// engine's id + 1.
     pub id: u32,
     /// The disk: position and radius in d, velocity in √(g d), angular velocity in √(g/d).
     pub disk: Disk,
@@ -56,6 +57,13 @@ impl SceneSpec {
             let at = |m: String| {
                 EngineError::Scene(format!("init file line {} (id {}): {m}", r.line, r.id))
             };
+            if r.id == 0 {
+                return Err(at(
+                    "id 0: ids count from 1 (as in LAMMPS); a file written by a grains export \
+                     that counted from 0 needs 1 added to every id"
+                        .into(),
+                ));
+            }
             if !seen.insert(r.id) {
                 return Err(at("duplicate id".into()));
             }
@@ -95,11 +103,11 @@ impl SceneSpec {
         let mobile_disks: Vec<Disk> = mobile.iter().map(|r| r.disk).collect();
         check_overlaps(rows, &mobile_disks, &fixed, domain.length)?;
         let mut world = spec.world_from_disks(&mobile_disks, &fixed, Rng::new(spec.seed, 0))?;
-        // Keep the file's ids (mobile first, then fixed, in file order).
+        // Keep the file's ids (mobile first, then fixed, in file order), counted from 0 inside.
         let ids: Vec<u32> = mobile
             .iter()
-            .map(|r| r.id)
-            .chain(rows.iter().filter(|r| r.fixed).map(|r| r.id))
+            .map(|r| r.id - 1)
+            .chain(rows.iter().filter(|r| r.fixed).map(|r| r.id - 1))
             .collect();
         if ids.len() == world.particles.len() {
             world.particles.ids = ids;
@@ -182,7 +190,7 @@ impl World {
                 let b = &p.bodies[k];
                 ParticleRow {
                     line: k + 2,
-                    id: p.ids[k],
+                    id: p.ids[k] + 1,
                     disk: Disk {
                         pos: DVec2::new(self.domain.wrap_x(b.pos.x), b.pos.y),
                         vel: b.vel,

@@ -4,11 +4,15 @@
 //! collection ParaView opens as one time series) is rewritten after every dump (the files found
 //! at the first dump, then each new one), so it is complete after a kill too. Every file is written atomically.
 //!
-//! Columns, in every format: id, radius, position (x wrapped into the periodic cell, z = 0),
-//! velocity (z = 0), ω, fixed (1 for a fixed grain), speed |v|. Floats are written with Rust's
-//! shortest round-trip formatting: a reader gets the state's exact f64 values.
+//! Columns, in every format: id (counted from 1, as LAMMPS and OVITO count atoms), radius,
+//! position (x wrapped into the periodic cell, z = 0), velocity (z = 0), ω, fixed (1 for a
+//! fixed grain), speed |v|. Text floats are written with Rust's shortest round-trip formatting
+//! and binary VTP arrays hold the f64 bits: a reader gets the state's exact values.
 
-use crate::error::{io_failure, CliResult};
+mod vtp;
+pub use vtp::{vtp, VtpEncoding};
+
+use crate::error::CliResult;
 use crate::files;
 use grains::World;
 use std::fmt::Write;
@@ -47,6 +51,7 @@ impl DumpFormat {
 pub struct Dumper {
     pub stride: u64,
     pub format: DumpFormat,
+    pub vtp_encoding: VtpEncoding,
     dir: PathBuf,
     /// The steps of the VTP files in `dir` (read from the directory at the first dump, so a
     /// resumed run's collection keeps the earlier frames; appended after).
@@ -54,10 +59,11 @@ pub struct Dumper {
 }
 
 impl Dumper {
-    pub fn new(out: &Path, stride: u64, format: DumpFormat) -> Dumper {
+    pub fn new(out: &Path, stride: u64, format: DumpFormat, vtp_encoding: VtpEncoding) -> Dumper {
         Dumper {
             stride,
             format,
+            vtp_encoding,
             dir: out.join("dump"),
             vtp_steps: std::sync::Mutex::new(None),
         }
@@ -71,7 +77,7 @@ impl Dumper {
         let (parent, name) = (self.dir.parent().unwrap_or(Path::new(".")), "dump");
         files::create_subdir(parent, name)?;
         let text = match self.format {
-            DumpFormat::Vtp => vtp(world),
+            DumpFormat::Vtp => vtp(world, self.vtp_encoding),
             DumpFormat::Xyz => xyz(world),
             DumpFormat::Lammps => lammps(world),
         };
@@ -82,7 +88,7 @@ impl Dumper {
         if self.format == DumpFormat::Vtp {
             let mut known = self.vtp_steps.lock().expect("not poisoned");
             if known.is_none() {
-                *known = Some(vtp_steps_in(&self.dir)?);
+                *known = Some(vtp::steps_in(&self.dir)?);
             }
             let steps = known.as_mut().expect("just read");
             if let Err(at) = steps.binary_search(&world.step_number()) {
@@ -90,7 +96,7 @@ impl Dumper {
             }
             files::write_atomic(
                 &self.dir.join("particles.pvd"),
-                pvd(steps, world.dt()).as_bytes(),
+                vtp::pvd(steps, world.dt()).as_bytes(),
             )?;
         }
         Ok(())
@@ -103,7 +109,8 @@ pub fn file_name(step: u64, format: DumpFormat) -> String {
 
 /// One particle's row, in the columns every format writes.
 struct Row {
-    id: u32,
+    /// The grain's id as files count it: the engine's id + 1.
+    id: u64,
     radius: f64,
     x: f64,
     y: f64,
@@ -119,7 +126,7 @@ fn rows(world: &World) -> impl Iterator<Item = Row> + '_ {
     (0..p.len()).map(move |k| {
         let b = &p.bodies[k];
         Row {
-            id: p.ids[k],
+            id: u64::from(p.ids[k]) + 1,
             radius: b.radius,
             x: world.domain().wrap_x(b.pos.x),
             y: b.pos.y,
@@ -132,96 +139,9 @@ fn rows(world: &World) -> impl Iterator<Item = Row> + '_ {
     })
 }
 
-/// One VTK XML PolyData file: every grain a vertex, its data as point arrays (velocity a
-/// 3-component vector, so glyphs and stream tracers use it as is).
-fn vtp(world: &World) -> String {
-    let n = world.particles().len();
-    let mut s = String::with_capacity(n * 200);
-    let _ = write!(
-        s,
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" \
-         byte_order=\"LittleEndian\">\n<PolyData>\n<FieldData>\n<DataArray type=\"Float64\" \
-         Name=\"TIME\" NumberOfTuples=\"1\" format=\"ascii\">{:?}</DataArray>\n</FieldData>\n\
-         <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\">\n<Points>\n<DataArray \
-         type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
-        world.time()
-    );
-    for r in rows(world) {
-        let _ = writeln!(s, "{:?} {:?} 0", r.x, r.y);
-    }
-    s.push_str("</DataArray>\n</Points>\n<PointData Scalars=\"speed\" Vectors=\"velocity\">\n");
-    let array = |s: &mut String, ty: &str, name: &str, comps: u32, f: &dyn Fn(&Row) -> String| {
-        let _ = writeln!(
-            s,
-            "<DataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{comps}\" \
-             format=\"ascii\">"
-        );
-        for r in rows(world) {
-            s.push_str(&f(&r));
-            s.push('\n');
-        }
-        s.push_str("</DataArray>\n");
-    };
-    array(&mut s, "Int64", "id", 1, &|r| r.id.to_string());
-    array(&mut s, "Float64", "radius", 1, &|r| {
-        format!("{:?}", r.radius)
-    });
-    array(&mut s, "Float64", "velocity", 3, &|r| {
-        format!("{:?} {:?} 0", r.vx, r.vy)
-    });
-    array(&mut s, "Float64", "omega", 1, &|r| format!("{:?}", r.omega));
-    array(&mut s, "UInt8", "fixed", 1, &|r| r.fixed.to_string());
-    array(&mut s, "Float64", "speed", 1, &|r| format!("{:?}", r.speed));
-    s.push_str("</PointData>\n<Verts>\n");
-    s.push_str("<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
-    for k in 0..n {
-        let _ = writeln!(s, "{k}");
-    }
-    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
-    for k in 1..=n {
-        let _ = writeln!(s, "{k}");
-    }
-    s.push_str("</DataArray>\n</Verts>\n</Piece>\n</PolyData>\n</VTKFile>\n");
-    s
-}
-
-/// The steps of the `particles-STEP.vtp` files in `dir`, sorted.
-fn vtp_steps_in(dir: &Path) -> CliResult<Vec<u64>> {
-    let mut steps: Vec<u64> = std::fs::read_dir(dir)
-        .map_err(|e| io_failure(dir, e))?
-        .filter_map(|entry| {
-            let name = entry.ok()?.file_name().into_string().ok()?;
-            name.strip_prefix("particles-")?
-                .strip_suffix(".vtp")?
-                .parse()
-                .ok()
-        })
-        .collect();
-    steps.sort_unstable();
-    Ok(steps)
-}
-
-/// The ParaView collection of the VTP files at `steps` (sorted), each at its simulated time
-/// (step × dt: the timestep is fixed for a run and its resumptions).
-fn pvd(steps: &[u64], dt: f64) -> String {
-    let mut s = String::from(
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
-    );
-    for &step in steps {
-        let _ = writeln!(
-            s,
-            "<DataSet timestep=\"{:?}\" part=\"0\" file=\"{}\"/>",
-            step as f64 * dt,
-            file_name(step, DumpFormat::Vtp)
-        );
-    }
-    s.push_str("</Collection>\n</VTKFile>\n");
-    s
-}
-
 /// Extended XYZ: the particle count, a comment line with the cell (periodic in x only) and
 /// the column list, then one line per grain.
-fn xyz(world: &World) -> String {
+pub fn xyz(world: &World) -> String {
     let n = world.particles().len();
     let (_, y_hi) = world.particles().y_extent();
     let mut s = String::with_capacity(n * 160);
@@ -255,18 +175,19 @@ fn xyz(world: &World) -> String {
     s
 }
 
-/// LAMMPS dump text (`dump custom` layout): x periodic (pp), y and z fixed (ff, a unit slab).
-fn lammps(world: &World) -> String {
+/// LAMMPS dump text (`dump custom` layout, its items in the order LAMMPS writes them: TIME
+/// before TIMESTEP, so `read_dump` reads it): x periodic (pp), y and z fixed (ff, a unit slab).
+pub fn lammps(world: &World) -> String {
     let n = world.particles().len();
     let (y_lo, y_hi) = world.particles().y_extent();
     let mut s = String::with_capacity(n * 160);
     let _ = write!(
         s,
-        "ITEM: TIMESTEP\n{}\nITEM: TIME\n{:?}\nITEM: NUMBER OF ATOMS\n{n}\n\
+        "ITEM: TIME\n{:?}\nITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}\n\
          ITEM: BOX BOUNDS pp ff ff\n0 {:?}\n{:?} {:?}\n-0.5 0.5\n\
          ITEM: ATOMS id type radius x y z vx vy vz omegaz fixed speed\n",
-        world.step_number(),
         world.time(),
+        world.step_number(),
         world.domain().length,
         y_lo,
         y_hi
