@@ -92,6 +92,11 @@ fn assert_same(
     }
 }
 
+/// A flowing state (the shipped steady incline at 17.5°: every grain moving and spinning).
+fn flowing() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/steady/quick/incline-17.5.ckpt")
+}
+
 /// A short incline run (n = 100, L = 10 d) into `out`, with `extra` flags.
 fn small_run(out: &Path, extra: &[&str]) {
     let args = [
@@ -120,10 +125,20 @@ fn lammps_read_dump_reads_a_grains_dump_to_the_same_values() {
         return;
     };
     let d = tmp("lammps-roundtrip", "read-dump");
-    small_run(
-        &d.join("run"),
-        &["--dump", "0.01", "--dump-format", "lammps"],
-    );
+    // Two steps of the flowing state, dumped at each.
+    ok(&grains(&[
+        "resume",
+        s(&flowing()),
+        "--steps",
+        "2",
+        "--dump",
+        "1e-9",
+        "--force",
+        "--dump-format",
+        "lammps",
+        "--out",
+        s(&d.join("run")),
+    ]));
     let dump = std::fs::read_dir(d.join("run/dump"))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -159,8 +174,7 @@ fn lammps_read_data_reads_an_exported_data_file_to_the_same_values() {
         return;
     };
     let d = tmp("lammps-roundtrip", "read-data");
-    small_run(&d.join("run"), &[]);
-    let ckpt = d.join("run/state.ckpt");
+    let ckpt = flowing();
     let data = d.join("state.data");
     ok(&grains(&[
         "export",
@@ -214,7 +228,10 @@ fn lammps_read_data_reads_an_exported_data_file_to_the_same_values() {
             )
         })
         .collect();
-    assert!(want.len() > 100, "100 grains and the base's disks");
+    assert!(
+        want.values().filter(|r| r["omegaz"] != 0.0).count() > want.len() / 2,
+        "a state of spinning grains"
+    );
     assert_same(
         &want,
         &got,

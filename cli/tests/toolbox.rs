@@ -627,11 +627,29 @@ fn the_python_reader_reads_a_plane_shear_checkpoint_with_its_wall() {
 #[test]
 fn vtp_exports_read_back_in_vtk_and_ovito_to_the_exported_values() {
     let d = tmp("vtp-readers");
-    let run = d.join("run");
-    small_incline(&run, "300", &[]);
-    let ckpt = run.join("state.ckpt");
+    // A flowing state: every grain moving and spinning.
+    let ckpt = repo().join("golden/steady/quick/incline-17.5.ckpt");
     let csv = d.join("state.csv");
     ok(grains(&["export", s(&ckpt), "--out", s(&csv)]));
+    // The period, from the extended XYZ export's cell (`Lattice="L 0 0 …`).
+    let xyz = d.join("state.xyz");
+    ok(grains(&[
+        "export",
+        s(&ckpt),
+        "--format",
+        "xyz",
+        "--out",
+        s(&xyz),
+    ]));
+    let length = std::fs::read_to_string(&xyz)
+        .unwrap()
+        .lines()
+        .nth(1)
+        .unwrap()["Lattice=\"".len()..]
+        .split(' ')
+        .next()
+        .unwrap()
+        .to_string();
     let vtk = "import csv, sys, vtk\n\
         rows = list(csv.DictReader(open(sys.argv[1])))\n\
         r = vtk.vtkXMLPolyDataReader(); r.SetFileName(sys.argv[2]); r.Update(); o = r.GetOutput()\n\
@@ -645,6 +663,7 @@ fn vtp_exports_read_back_in_vtk_and_ovito_to_the_exported_values() {
         \x20   assert pd.GetArray('radius').GetValue(k) == float(row['radius'])\n\
         \x20   assert pd.GetArray('omega').GetValue(k) == float(row['omega'])\n\
         \x20   assert pd.GetArray('id').GetValue(k) == int(row['id']) and pd.GetArray('type').GetValue(k) == 1 + int(row['fixed'])\n\
+        assert sum(float(r['omega']) != 0 for r in rows) > len(rows) // 2\n\
         print(len(rows))\n";
     let ovito = "import csv, sys\n\
         from ovito.io import import_file\n\
@@ -681,7 +700,7 @@ fn vtp_exports_read_back_in_vtk_and_ovito_to_the_exported_values() {
                 eprintln!("skipped: {name}'s Python wheel is not installed ({encoding} VTP)");
                 continue;
             }
-            let o = python(&["-c", script, s(&csv), s(&vtp), "10"]).unwrap();
+            let o = python(&["-c", script, s(&csv), s(&vtp), &length]).unwrap();
             assert!(
                 o.status.success(),
                 "{name} on {encoding}: {}",

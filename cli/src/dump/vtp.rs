@@ -318,21 +318,20 @@ mod tests {
             .collect()
     }
 
-    fn world(n: u32) -> World {
-        let mut spec = grains::scene::SceneSpec::builtin("incline").unwrap();
-        spec.n = n;
-        let mut w = spec.build().unwrap();
-        // A few steps, so that velocities and spins are not all zero.
-        for _ in 0..20 {
-            w.step().unwrap();
-        }
-        w
+    /// The shipped steady incline at 17.5° (1520 grains, every one moving and spinning), tiled
+    /// `copies` times in x.
+    fn flowing(copies: u32) -> World {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../golden/steady/quick/incline-17.5.ckpt");
+        let ck = crate::files::read_checkpoint(&path).unwrap();
+        let w = World::restore(&ck).unwrap();
+        w.tiled(&ck.spec, copies).unwrap().1
     }
 
     /// Binary and zlib arrays decode to exactly the f64 bits and integers of the state.
     #[test]
     fn binary_and_zlib_arrays_decode_to_the_exact_values_written() {
-        let w = world(300);
+        let w = flowing(1);
         let p = w.particles();
         for encoding in [VtpEncoding::Binary, VtpEncoding::Zlib] {
             let arrays = decoded_arrays(&vtp(&w, encoding));
@@ -356,7 +355,7 @@ mod tests {
                 assert_eq!(ty, 1 + i32::from(p.is_fixed(k)));
             }
             assert_eq!(f64s(get("TIME")), vec![w.time()]);
-            assert!(velocity.iter().any(|v| *v != 0.0), "a moving state");
+            assert!(omega.iter().filter(|w| **w != 0.0).count() > p.len() / 2);
         }
     }
 
@@ -376,11 +375,11 @@ mod tests {
         assert_eq!(decoded_arrays(&text)[0].1, raw);
     }
 
-    /// The sizes of one frame of 3000 grains in each encoding (printed: `--nocapture`): binary
-    /// is smaller than text, zlib smaller than binary.
+    /// The sizes of one frame of a flowing 3040 grains in each encoding (printed:
+    /// `--nocapture`): binary is smaller than text, zlib smaller than binary.
     #[test]
-    fn a_frame_of_3000_grains_is_smaller_in_binary_and_smaller_still_in_zlib() {
-        let w = world(3000);
+    fn a_frame_of_3040_grains_is_smaller_in_binary_and_smaller_still_in_zlib() {
+        let w = flowing(2);
         let size = |e| vtp(&w, e).len();
         let (ascii, binary, zlib) = (
             size(VtpEncoding::Ascii),
