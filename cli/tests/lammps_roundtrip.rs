@@ -32,6 +32,27 @@ fn lmp() -> Option<PathBuf> {
         .find(|exe| runs(exe))
 }
 
+/// `lmp()`, or None after saying on stderr that the test is skipped.
+fn lmp_or_skip() -> Option<PathBuf> {
+    let exe = lmp();
+    if exe.is_none() {
+        eprintln!("skipped: lmp not found (pip install lammps mpich)");
+    }
+    exe
+}
+
+/// `grains export CKPT --format FORMAT --out OUT`, which must succeed.
+fn export(ckpt: &Path, format: &str, out: &Path) {
+    ok(&grains(&[
+        "export",
+        s(ckpt),
+        "--format",
+        format,
+        "--out",
+        s(out),
+    ]));
+}
+
 /// Runs a LAMMPS input script (`script`, with `vars` as `-var NAME VALUE`) in `dir`.
 fn run_lammps(exe: &Path, dir: &Path, script: &str, vars: &[(&str, &str)]) {
     let input = dir.join("in.lammps");
@@ -120,8 +141,7 @@ const LAMMPS_2D: &str = "units lj\ndimension 2\natom_style sphere\nboundary p f 
 /// same positions, velocities and types.
 #[test]
 fn lammps_read_dump_reads_a_grains_dump_to_the_same_values() {
-    let Some(exe) = lmp() else {
-        eprintln!("skipped: lmp not found (pip install lammps mpich)");
+    let Some(exe) = lmp_or_skip() else {
         return;
     };
     let d = tmp("lammps-roundtrip", "read-dump");
@@ -169,31 +189,16 @@ fn lammps_read_dump_reads_a_grains_dump_to_the_same_values() {
 /// and radii, and gives each grain its grains mass (areal density × π r²) with no `set`.
 #[test]
 fn lammps_read_data_reads_an_exported_data_file_to_the_same_values() {
-    let Some(exe) = lmp() else {
-        eprintln!("skipped: lmp not found (pip install lammps mpich)");
+    let Some(exe) = lmp_or_skip() else {
         return;
     };
     let d = tmp("lammps-roundtrip", "read-data");
     let ckpt = flowing();
     let data = d.join("state.data");
-    ok(&grains(&[
-        "export",
-        s(&ckpt),
-        "--format",
-        "lammps-data",
-        "--out",
-        s(&data),
-    ]));
-    // The same state as a LAMMPS dump of grains' own (x wrapped as in the data file).
+    export(&ckpt, "lammps-data", &data);
+    // The same state as grains' extended XYZ (x wrapped as in the data file).
     let xyz = d.join("state.xyz");
-    ok(&grains(&[
-        "export",
-        s(&ckpt),
-        "--format",
-        "xyz",
-        "--out",
-        s(&xyz),
-    ]));
+    export(&ckpt, "xyz", &xyz);
     let script = format!(
         "{LAMMPS_2D}read_data ${{DATA}}\nwrite_dump all custom back.txt id type x y vx vy \
          omegaz radius mass modify format float %.17g sort id\n"
@@ -249,15 +254,8 @@ fn an_exported_data_file_starts_the_same_run_as_the_csv_in_either_density_conven
     small_run(&d.join("run"), &[]);
     let ckpt = d.join("run/state.ckpt");
     let (csv, data) = (d.join("state.csv"), d.join("state.data"));
-    ok(&grains(&["export", s(&ckpt), "--out", s(&csv)]));
-    ok(&grains(&[
-        "export",
-        s(&ckpt),
-        "--format",
-        "lammps-data",
-        "--out",
-        s(&data),
-    ]));
+    export(&ckpt, "csv", &csv);
+    export(&ckpt, "lammps-data", &data);
     let start = |init: &Path, out: &str, scene: &str| {
         let args = [
             "run",

@@ -107,6 +107,53 @@ fn an_xyz_series_parses_and_a_resumed_run_continues_it() {
     }
 }
 
+/// A resumed VTP series keeps its encoding: resumed without --vtp-encoding it writes the same
+/// zlib files as the uninterrupted run, byte for byte; another encoding is refused (exit 2),
+/// naming the run's.
+#[test]
+fn a_resumed_vtp_series_keeps_its_encoding() {
+    let d = tmp("vtp-resume");
+    let base = ["run", "--scene", "box", "--set", "n=120", "--seed", "3"];
+    let dump = ["--dump", "0.05", "--vtp-encoding", "zlib"];
+    let whole = d.join("whole");
+    ok(grains(
+        &[&base[..], &dump, &["--time", "0.2", "--out", s(&whole)]].concat(),
+    ));
+    let part = d.join("part");
+    ok(grains(
+        &[&base[..], &dump, &["--time", "0.1", "--out", s(&part)]].concat(),
+    ));
+    let ck = part.join("state.ckpt");
+    let resume = |extra: &[&str]| {
+        grains(
+            &[
+                &["resume", s(&ck), "--time", "0.1", "--out", s(&part)][..],
+                extra,
+            ]
+            .concat(),
+        )
+    };
+    let refused = resume(&["--dump", "0.05", "--vtp-encoding", "binary"]);
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("--vtp-encoding zlib"), "{err}");
+    ok(resume(&[]));
+    let (a, b) = (
+        sorted_files(&whole.join("dump"), "vtp"),
+        sorted_files(&part.join("dump"), "vtp"),
+    );
+    assert!(a.len() >= 3, "{} frames", a.len());
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        let text = std::fs::read_to_string(x).unwrap();
+        assert!(
+            text.contains("compressor=\"vtkZLibDataCompressor\""),
+            "{x:?}"
+        );
+        assert_eq!(text, std::fs::read_to_string(y).unwrap(), "{x:?}");
+    }
+}
+
 /// 200 VTP frames of the silo, each with every grain, and a PVD listing exactly them in step
 /// order; the LAMMPS dump carries the same count in its header. Where VTK's Python wheel is
 /// installed (`pip install vtk`), its reader must read the same count from every frame.

@@ -51,35 +51,24 @@ trait VtkScalar: Copy {
     fn push_le(self, bytes: &mut Vec<u8>);
 }
 
-impl VtkScalar for f64 {
-    const TYPE: &'static str = "Float64";
-    fn push_text(self, s: &mut String) {
-        let _ = write!(s, "{self:?}");
-    }
-    fn push_le(self, bytes: &mut Vec<u8>) {
-        bytes.extend_from_slice(&self.to_le_bytes());
-    }
+/// `VtkScalar` for a number type, written as VTK type `$vtk` (text: its Rust `Debug` form,
+/// the shortest that reads back to the same value).
+macro_rules! vtk_scalar {
+    ($t:ty, $vtk:literal) => {
+        impl VtkScalar for $t {
+            const TYPE: &'static str = $vtk;
+            fn push_text(self, s: &mut String) {
+                let _ = write!(s, "{self:?}");
+            }
+            fn push_le(self, bytes: &mut Vec<u8>) {
+                bytes.extend_from_slice(&self.to_le_bytes());
+            }
+        }
+    };
 }
-
-impl VtkScalar for i64 {
-    const TYPE: &'static str = "Int64";
-    fn push_text(self, s: &mut String) {
-        let _ = write!(s, "{self}");
-    }
-    fn push_le(self, bytes: &mut Vec<u8>) {
-        bytes.extend_from_slice(&self.to_le_bytes());
-    }
-}
-
-impl VtkScalar for i32 {
-    const TYPE: &'static str = "Int32";
-    fn push_text(self, s: &mut String) {
-        let _ = write!(s, "{self}");
-    }
-    fn push_le(self, bytes: &mut Vec<u8>) {
-        bytes.extend_from_slice(&self.to_le_bytes());
-    }
-}
+vtk_scalar!(f64, "Float64");
+vtk_scalar!(i64, "Int64");
+vtk_scalar!(i32, "Int32");
 
 /// Appends one `<DataArray>`: `shape` is its `NumberOfComponents="…"` (or, for field data,
 /// `NumberOfTuples="…"`), `width` the values per line of the ASCII form.
