@@ -232,12 +232,22 @@ pub fn parse_particles_csv(path: &Path, text: &str) -> CliResult<Vec<ParticleRow
                 )
             })
         };
-        let id = field(0).parse::<u32>().map_err(|_| {
-            bad(
-                line,
-                format!("id = `{}` is not an integer in 1..={}", field(0), u32::MAX),
-            )
-        })?;
+        // Ids count from 1 (as LAMMPS's and OVITO's do); a 0 is most likely an old export's.
+        let id = field(0)
+            .parse::<u32>()
+            .ok()
+            .filter(|&id| id > 0)
+            .ok_or_else(|| {
+                bad(
+                    line,
+                    format!(
+                        "id = `{}` is not an integer in 1..={} (ids count from 1: a file of \
+                         an export that counted from 0 needs 1 added to every id)",
+                        field(0),
+                        u32::MAX
+                    ),
+                )
+            })?;
         let fixed = match field(7) {
             "0" => false,
             "1" => true,

@@ -277,6 +277,19 @@ fn an_exported_data_file_starts_the_same_run_as_the_csv_in_either_density_conven
     };
     let digest = |o: std::process::Output| ok(&o).lines().last().unwrap().to_string();
     let from_csv = digest(start(&csv, "a", "incline"));
+    // A CSV counting from 0 (an export made before ids counted from 1) is refused, saying so.
+    let zero = d.join("zero.csv");
+    let csv_text = std::fs::read_to_string(&csv).unwrap();
+    let first_row = csv_text.lines().nth(1).unwrap();
+    let zero_row = format!("0,{}", first_row.split_once(',').unwrap().1);
+    std::fs::write(&zero, csv_text.replacen(first_row, &zero_row, 1)).unwrap();
+    let o = start(&zero, "z", "incline");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(
+        err.contains("zero.csv:2: id = `0`") && err.contains("count from 1"),
+        "{err}"
+    );
     assert_eq!(digest(start(&data, "b", "incline")), from_csv);
     // The density column as `set density/disc` takes it: the areal density, 4/π.
     let text = std::fs::read_to_string(&data).unwrap();

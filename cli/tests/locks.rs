@@ -456,7 +456,7 @@ fn small_bad_inputs_are_refused_in_one_line() {
     lines[1] = format!("4294967296,{rest}");
     std::fs::write(&big, lines.join("\n")).unwrap();
     let line = refused(&start(&big, &["--out", s(&d.join("c"))]));
-    assert!(line.contains("0..=4294967295"), "{line}");
+    assert!(line.contains("1..=4294967295"), "{line}");
     // Huge numbers in exponent form, not 300 digits.
     let line = refused_quickly(&[
         "run",
