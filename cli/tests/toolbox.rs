@@ -50,22 +50,27 @@ fn sorted_files(dir: &Path, ext: &str) -> Vec<PathBuf> {
     v
 }
 
+/// A box run (n = 120) of 0.2 time units in DIR/whole and one of 0.1 in DIR/part, both with
+/// the `dump` flags: the uninterrupted run and the start of the one a test resumes.
+fn whole_and_half(d: &Path, dump: &[&str]) -> (PathBuf, PathBuf) {
+    let base = ["run", "--scene", "box", "--set", "n=120", "--seed", "3"];
+    let (whole, part) = (d.join("whole"), d.join("part"));
+    for (out, time) in [(&whole, "0.2"), (&part, "0.1")] {
+        ok(grains(
+            &[&base[..], dump, &["--time", time, "--out", s(out)]].concat(),
+        ));
+    }
+    (whole, part)
+}
+
 /// The extended XYZ series parses with a plain reader: every frame has the count line, a
 /// comment naming the columns, and that many rows of 12 fields; a run resumed into the same
 /// directory continues the numbering, and its frames equal those of the uninterrupted run.
 #[test]
 fn an_xyz_series_parses_and_a_resumed_run_continues_it() {
     let d = tmp("xyz");
-    let base = ["run", "--scene", "box", "--set", "n=120", "--seed", "3"];
     let dump = ["--dump", "0.01", "--dump-format", "xyz"];
-    let whole = d.join("whole");
-    ok(grains(
-        &[&base[..], &dump, &["--time", "0.2", "--out", s(&whole)]].concat(),
-    ));
-    let part = d.join("part");
-    ok(grains(
-        &[&base[..], &dump, &["--time", "0.1", "--out", s(&part)]].concat(),
-    ));
+    let (whole, part) = whole_and_half(&d, &dump);
     let ck = part.join("state.ckpt");
     ok(grains(
         &[
@@ -113,16 +118,7 @@ fn an_xyz_series_parses_and_a_resumed_run_continues_it() {
 #[test]
 fn a_resumed_vtp_series_keeps_its_encoding() {
     let d = tmp("vtp-resume");
-    let base = ["run", "--scene", "box", "--set", "n=120", "--seed", "3"];
-    let dump = ["--dump", "0.05", "--vtp-encoding", "zlib"];
-    let whole = d.join("whole");
-    ok(grains(
-        &[&base[..], &dump, &["--time", "0.2", "--out", s(&whole)]].concat(),
-    ));
-    let part = d.join("part");
-    ok(grains(
-        &[&base[..], &dump, &["--time", "0.1", "--out", s(&part)]].concat(),
-    ));
+    let (whole, part) = whole_and_half(&d, &["--dump", "0.05", "--vtp-encoding", "zlib"]);
     let ck = part.join("state.ckpt");
     let resume = |extra: &[&str]| {
         grains(
