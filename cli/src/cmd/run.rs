@@ -110,7 +110,7 @@ pub struct OutputArgs {
     /// DIR/dump/particles-STEP.EXT every this much simulated time (for ParaView or OVITO).
     #[arg(value_parser = args::positive, long)]
     pub dump: Option<f64>,
-    /// Format of --dump: vtp (ParaView; with DIR/dump/particles.pvd, the time series) | xyz
+    /// Format of --dump: vtp (ParaView, OVITO; with DIR/dump/particles.pvd, the time series) | xyz
     /// (extended XYZ, OVITO) | lammps (LAMMPS dump text, OVITO).
     #[arg(long, value_enum, default_value = "vtp", requires = "dump")]
     pub dump_format: dump::DumpFormat,

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum DumpFormat {
-    /// VTK XML PolyData, one .vtp per dump plus particles.pvd (ParaView).
+    /// VTK XML PolyData, one .vtp per dump plus particles.pvd (ParaView, OVITO).
     Vtp,
     /// Extended XYZ (OVITO, ASE).
     Xyz,
