@@ -44,22 +44,27 @@ fn sorted_files(dir: &Path, ext: &str) -> Vec<PathBuf> {
     v
 }
 
+/// A box run (n = 120) of 0.2 time units in DIR/whole and one of 0.1 in DIR/part, both with
+/// the `dump` flags: the uninterrupted run and the start of the one a test resumes.
+fn whole_and_half(d: &Path, dump: &[&str]) -> (PathBuf, PathBuf) {
+    let base = ["run", "--scene", "box", "--set", "n=120", "--seed", "3"];
+    let (whole, part) = (d.join("whole"), d.join("part"));
+    for (out, time) in [(&whole, "0.2"), (&part, "0.1")] {
+        ok(grains(
+            &[&base[..], dump, &["--time", time, "--out", s(out)]].concat(),
+        ));
+    }
+    (whole, part)
+}
+
 /// The extended XYZ series parses with a plain reader: every frame has the count line, a
 /// comment naming the columns, and that many rows of 12 fields; a run resumed into the same
 /// directory continues the numbering, and its frames equal those of the uninterrupted run.
 #[test]
 fn an_xyz_series_parses_and_a_resumed_run_continues_it() {
     let d = tmp("xyz");
-    let base = ["run", "--scene", "box", "--set", "n=120", "--seed", "3"];
     let dump = ["--dump", "0.01", "--dump-format", "xyz"];
-    let whole = d.join("whole");
-    ok(grains(
-        &[&base[..], &dump, &["--time", "0.2", "--out", s(&whole)]].concat(),
-    ));
-    let part = d.join("part");
-    ok(grains(
-        &[&base[..], &dump, &["--time", "0.1", "--out", s(&part)]].concat(),
-    ));
+    let (whole, part) = whole_and_half(&d, &dump);
     let ck = part.join("state.ckpt");
     ok(grains(
         &[
@@ -98,6 +103,44 @@ fn an_xyz_series_parses_and_a_resumed_run_continues_it() {
             let (vx, vy): (f64, f64) = (f[4].parse().unwrap(), f[5].parse().unwrap());
             assert!((speed - vx.hypot(vy)).abs() <= 1e-12 * (1.0 + speed));
         }
+    }
+}
+
+/// A resumed VTP series keeps its encoding: resumed without --vtp-encoding it writes the same
+/// zlib files as the uninterrupted run, byte for byte; another encoding is refused (exit 2),
+/// naming the run's.
+#[test]
+fn a_resumed_vtp_series_keeps_its_encoding() {
+    let d = tmp("vtp-resume");
+    let (whole, part) = whole_and_half(&d, &["--dump", "0.05", "--vtp-encoding", "zlib"]);
+    let ck = part.join("state.ckpt");
+    let resume = |extra: &[&str]| {
+        grains(
+            &[
+                &["resume", s(&ck), "--time", "0.1", "--out", s(&part)][..],
+                extra,
+            ]
+            .concat(),
+        )
+    };
+    let refused = resume(&["--dump", "0.05", "--vtp-encoding", "binary"]);
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("--vtp-encoding zlib"), "{err}");
+    ok(resume(&[]));
+    let (a, b) = (
+        sorted_files(&whole.join("dump"), "vtp"),
+        sorted_files(&part.join("dump"), "vtp"),
+    );
+    assert!(a.len() >= 3, "{} frames", a.len());
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        let text = std::fs::read_to_string(x).unwrap();
+        assert!(
+            text.contains("compressor=\"vtkZLibDataCompressor\""),
+            "{x:?}"
+        );
+        assert_eq!(text, std::fs::read_to_string(y).unwrap(), "{x:?}");
     }
 }
 
@@ -502,4 +545,96 @@ fn study_plane_shear_writes_a_row_per_speed_and_resumes() {
         std::fs::read_to_string(d.join("plane-shear.csv")).unwrap(),
         csv
     );
+}
+
+/// `grains export --format vtp` in each encoding reads back in VTK's own reader (ParaView's) to
+/// exactly the exported CSV's values (x wrapped into the period, ids from 1), and in OVITO's
+/// (binary and ascii: OVITO 3.17 reads no compressed arrays) to the same positions, radii and
+/// ids, as its standard properties. Each reader is checked where its Python wheel is installed
+/// (`pip install vtk`, `pip install ovito`), and said to be skipped where it is not.
+#[test]
+fn vtp_exports_read_back_in_vtk_and_ovito_to_the_exported_values() {
+    let d = tmp("vtp-readers");
+    // A flowing state: every grain moving and spinning.
+    let ckpt = repo().join("golden/steady/quick/incline-17.5.ckpt");
+    let csv = d.join("state.csv");
+    ok(grains(&["export", s(&ckpt), "--out", s(&csv)]));
+    // The period, from the extended XYZ export's cell (`Lattice="L 0 0 …`).
+    let xyz = d.join("state.xyz");
+    ok(grains(&[
+        "export",
+        s(&ckpt),
+        "--format",
+        "xyz",
+        "--out",
+        s(&xyz),
+    ]));
+    let length = std::fs::read_to_string(&xyz)
+        .unwrap()
+        .lines()
+        .nth(1)
+        .unwrap()["Lattice=\"".len()..]
+        .split(' ')
+        .next()
+        .unwrap()
+        .to_string();
+    let vtk = "import csv, sys, vtk\n\
+        rows = list(csv.DictReader(open(sys.argv[1])))\n\
+        r = vtk.vtkXMLPolyDataReader(); r.SetFileName(sys.argv[2]); r.Update(); o = r.GetOutput()\n\
+        pd = o.GetPointData()\n\
+        assert o.GetNumberOfPoints() == len(rows) == o.GetNumberOfVerts(), o.GetNumberOfPoints()\n\
+        L = float(sys.argv[3])\n\
+        for k, row in enumerate(rows):\n\
+        \x20   x, y, z = o.GetPoint(k)\n\
+        \x20   assert x == float(row['x']) % L and y == float(row['y']) and z == 0, (k, x, row)\n\
+        \x20   assert pd.GetArray('velocity').GetTuple3(k) == (float(row['vx']), float(row['vy']), 0.0)\n\
+        \x20   assert pd.GetArray('radius').GetValue(k) == float(row['radius'])\n\
+        \x20   assert pd.GetArray('omega').GetValue(k) == float(row['omega'])\n\
+        \x20   assert pd.GetArray('id').GetValue(k) == int(row['id']) and pd.GetArray('type').GetValue(k) == 1 + int(row['fixed'])\n\
+        assert sum(float(r['omega']) != 0 for r in rows) > len(rows) // 2\n\
+        print(len(rows))\n";
+    let ovito = "import csv, sys\n\
+        from ovito.io import import_file\n\
+        rows = list(csv.DictReader(open(sys.argv[1])))\n\
+        p = import_file(sys.argv[2]).compute(0).particles\n\
+        L = float(sys.argv[3])\n\
+        assert p.count == len(rows), p.count\n\
+        for k, row in enumerate(rows):\n\
+        \x20   assert tuple(p.positions[k]) == (float(row['x']) % L, float(row['y']), 0.0), k\n\
+        \x20   assert abs(p['Radius'][k] - float(row['radius'])) < 1e-6 and p['Particle Identifier'][k] == int(row['id'])\n\
+        print(len(rows))\n";
+    for encoding in ["binary", "zlib", "ascii"] {
+        let vtp = d.join(format!("state-{encoding}.vtp"));
+        ok(grains(&[
+            "export",
+            s(&ckpt),
+            "--format",
+            "vtp",
+            "--vtp-encoding",
+            encoding,
+            "--out",
+            s(&vtp),
+        ]));
+        let n = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+        let mut readers = vec![("VTK", vtk)];
+        if encoding != "zlib" {
+            readers.push(("OVITO", ovito));
+        }
+        for (name, script) in readers {
+            let module = if name == "VTK" { "vtk" } else { "ovito" };
+            let present =
+                python(&["-c", &format!("import {module}")]).is_some_and(|o| o.status.success());
+            if !present {
+                eprintln!("skipped: {name}'s Python wheel is not installed ({encoding} VTP)");
+                continue;
+            }
+            let o = python(&["-c", script, s(&csv), s(&vtp), &length]).unwrap();
+            assert!(
+                o.status.success(),
+                "{name} on {encoding}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), n.to_string());
+        }
+    }
 }
