@@ -236,33 +236,60 @@ pub fn shear_ranges(incline: &[f64], silo: &[f64]) -> Claim {
     }
 }
 
-/// "The stress tensor is symmetric": per geometry, |mean (σxy − σyx)/P| below
-/// `SYMMETRY_TOLERANCE` beyond 2σ agrees; above it beyond 2σ (in any geometry) disagrees.
+/// Share of a geometry's cells that must be symmetric (|a| + 2σ below the tolerance) for the
+/// stress to count as symmetric there, and the share of asymmetric cells (|a| − 2σ above it)
+/// that disagrees.
+pub const SYMMETRIC_SHARE: f64 = 0.9;
+pub const ASYMMETRIC_SHARE: f64 = 0.2;
+
+/// "The stress tensor is symmetric", cell by cell (a mean over cells would let signs cancel):
+/// a kept cell is symmetric when |(σxy − σyx)/P| + 2σ < `SYMMETRY_TOLERANCE`, asymmetric when
+/// |…| − 2σ exceeds it. At least `SYMMETRIC_SHARE` symmetric cells in every geometry agrees;
+/// more than `ASYMMETRIC_SHARE` asymmetric cells in any geometry disagrees.
 pub fn symmetric_stress(per_geometry: &[(&str, Vec<(f64, f64)>)]) -> Claim {
     let mut parts = Vec::new();
-    let (mut below, mut above) = (0, 0);
+    let (mut symmetric_everywhere, mut asymmetric_somewhere) = (!per_geometry.is_empty(), false);
     for (name, cells) in per_geometry {
-        match mean_of(cells) {
-            Some((m, e, n)) => {
-                parts.push(format!("{name}: {m:+.4} ± {e:.4} ({n} cells)"));
-                match against(m.abs(), e, SYMMETRY_TOLERANCE) {
-                    Comparison::Below => below += 1,
-                    Comparison::Above => above += 1,
-                    Comparison::Undecided => {}
-                }
-            }
-            None => parts.push(format!("{name}: no cells")),
+        let finite: Vec<&(f64, f64)> = cells
+            .iter()
+            .filter(|(v, e)| v.is_finite() && e.is_finite())
+            .collect();
+        if finite.is_empty() {
+            parts.push(format!("{name}: no cells"));
+            symmetric_everywhere = false;
+            continue;
         }
+        let n = finite.len() as f64;
+        let symmetric = finite
+            .iter()
+            .filter(|(v, e)| v.abs() + 2.0 * e < SYMMETRY_TOLERANCE)
+            .count();
+        let asymmetric = finite
+            .iter()
+            .filter(|(v, e)| v.abs() - 2.0 * e > SYMMETRY_TOLERANCE)
+            .count();
+        let largest = finite.iter().map(|(v, _)| v.abs()).fold(0.0, f64::max);
+        parts.push(format!(
+            "{name}: {symmetric} symmetric, {asymmetric} asymmetric of {} cells (largest |a| \
+             {largest:.4})",
+            finite.len()
+        ));
+        symmetric_everywhere &= symmetric as f64 >= SYMMETRIC_SHARE * n;
+        asymmetric_somewhere |= asymmetric as f64 > ASYMMETRIC_SHARE * n;
     }
     Claim {
         id: "stress_symmetric",
         claim: "the stress tensor is symmetric (no Cosserat effects)",
         criterion: format!(
-            "per geometry, |mean (σxy − σyx)/P| over kept cells below {SYMMETRY_TOLERANCE} beyond 2σ"
+            "cell by cell over the kept cells, a = (σxy − σyx)/P: symmetric where |a| + 2σ < \
+             {SYMMETRY_TOLERANCE}, asymmetric where |a| − 2σ > {SYMMETRY_TOLERANCE}; ≥ {:.0}% \
+             symmetric in every geometry agrees, > {:.0}% asymmetric in any disagrees",
+            100.0 * SYMMETRIC_SHARE,
+            100.0 * ASYMMETRIC_SHARE
         ),
-        verdict: if above > 0 {
+        verdict: if asymmetric_somewhere {
             Verdict::Disagrees
-        } else if below == per_geometry.len() && below > 0 {
+        } else if symmetric_everywhere {
             Verdict::Agrees
         } else {
             Verdict::Undecided
@@ -477,5 +504,10 @@ mod tests {
         assert_eq!(symmetric_stress(&skew).verdict, Verdict::Disagrees);
         let vague = vec![("a", cells(0.008, 0.01, 10))];
         assert_eq!(symmetric_stress(&vague).verdict, Verdict::Undecided);
+        // Opposite signs cancel in a mean, not cell by cell.
+        let mut signed = cells(0.05, 0.002, 10);
+        signed.extend(cells(-0.05, 0.002, 10));
+        let cancelling = vec![("a", signed)];
+        assert_eq!(symmetric_stress(&cancelling).verdict, Verdict::Disagrees);
     }
 }
