@@ -190,7 +190,8 @@ def _state(r: _Bincode, version: int) -> dict:
         wall = r.option(lambda: Wall(r.f64(), r.f64(), r.f64(), r.vec2()))
     f8 = np.float64
     particles = Particles(
-        id=np.asarray(ids, dtype=np.uint32),
+        # From 1, as in every file grains writes (a checkpoint stores them from 0).
+        id=np.asarray(ids, dtype=np.uint32) + 1,
         x=np.array([b[0][0] for b in bodies], dtype=f8),
         y=np.array([b[0][1] for b in bodies], dtype=f8),
         vx=np.array([b[1][0] for b in bodies], dtype=f8),

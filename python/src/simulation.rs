@@ -205,10 +205,10 @@ impl Simulation {
         self.column(py, |k| b[k].radius)
     }
 
-    /// Stable particle ids, (N,).
+    /// Stable particle ids from 1, as in every file grains writes, (N,).
     fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
         let ids = &self.world.particles().ids;
-        self.column(py, |k| ids[k])
+        self.column(py, |k| ids[k] + 1)
     }
 
     /// Whether each particle is fixed (the rows from `n_mobile` on), (N,).
