@@ -49,6 +49,8 @@ fn main() -> Result<(), EngineError> {
         average_time: 20.0,
         sample_every: 0.5,
         cg_width: 1.0,
+        kernel: grains::cg::kernel::KernelShape::Box,
+        spacing: None,
         time_blocks: 4,
         steady: None,
         steady_reference: None,

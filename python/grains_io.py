@@ -227,7 +227,8 @@ def read_fields(path):
     """fields.csv (written by `grains fields` and `grains reproduce`): column name -> array, any
     column order."""
     with open(path, newline="") as f:
-        reader = csv.DictReader(f)
+        # Fields of a kernel other than the default begin with `# kernel=... spacing=...`.
+        reader = csv.DictReader(line for line in f if not line.startswith("#"))
         rows = list(reader)
     if not rows:
         return {}

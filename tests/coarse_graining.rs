@@ -17,6 +17,7 @@ fn header(spec: &SceneSpec, grid: CgGrid) -> Header {
         spec_digest: spec_digest(&toml),
         spec_toml: toml,
         ensemble_seed: spec.seed,
+        kernel: grains::cg::kernel::Kernel::box_of(grid.dy),
         grid,
         kind: BlockKind::TimeBlock,
         settle_time: 0.0,

@@ -109,3 +109,10 @@ mod tests {
         assert!(replicas("1000000000").is_err() && replicas("100000").is_ok());
     }
 }
+
+/// A coarse-graining kernel's name: box, gaussian or lucy.
+pub fn kernel(s: &str) -> Result<grains::cg::kernel::KernelShape, String> {
+    grains::cg::kernel::KernelShape::parse(s).map_err(|_| {
+        format!("{s} is not allowed: a kernel name, box, gaussian or lucy")
+    })
+}

@@ -1,11 +1,15 @@
 //! `grains fields`: an accumulator to fields.csv (one row per cell, every field with its error)
 //! and fields.vti (VTK XML ImageData with the same fields as cell data, for ParaView, plus
-//! velocity as a vector and stress as a tensor).
+//! velocity as a vector and stress as a tensor). Fields of any kernel but the box at spacing
+//! = w say which: a first line `# kernel=NAME cg_width=W spacing=S` in the CSV, a FieldData
+//! block in the VTI (the default's files are as they always were, so existing readers and
+//! digests hold).
 
 use crate::error::CliResult;
 use crate::files;
 use grains::cg::fields::{Fields, F, FIELD_NAMES, NF};
 use grains::cg::filters::{keep_mask, FilterOptions};
+use grains::cg::kernel::Kernel;
 use grains::cg::Accumulator;
 use grains::SceneSpec;
 use std::fmt::Write;
@@ -17,20 +21,42 @@ pub fn write(acc: &Accumulator, opts: &FilterOptions, out: &Path) -> CliResult<F
     let spec = SceneSpec::from_toml(&acc.header.spec_toml)?;
     let fields = Fields::from_accumulator(acc, spec.material.density);
     let keep = keep_mask(&fields, &spec, opts);
-    write_fields(&fields, &keep, out)?;
+    write_fields(&fields, &keep, &acc.header.kernel, out)?;
     Ok(fields)
 }
 
 /// Fields and a keep mask as they are (a reproduction writes what its analysis used: the
 /// steady blocks' fields and the cells it kept).
-pub fn write_fields(fields: &Fields, keep: &[bool], out: &Path) -> CliResult<()> {
+pub fn write_fields(fields: &Fields, keep: &[bool], kernel: &Kernel, out: &Path) -> CliResult<()> {
+    let note = kernel_note(kernel, fields.grid.dy);
     files::create_dir(out)?;
-    files::write_atomic(&out.join("fields.csv"), csv(fields, keep).as_bytes())?;
-    files::write_atomic(&out.join("fields.vti"), vti(fields, keep).as_bytes())
+    files::write_atomic(
+        &out.join("fields.csv"),
+        csv(fields, keep, note.as_deref()).as_bytes(),
+    )?;
+    files::write_atomic(
+        &out.join("fields.vti"),
+        vti(fields, keep, note.as_deref()).as_bytes(),
+    )
 }
 
-fn csv(f: &Fields, keep: &[bool]) -> String {
-    let mut s = String::from("x,y,samples,keep");
+/// `kernel=NAME cg_width=W spacing=S`, for any kernel but the box at spacing = w (None).
+pub fn kernel_note(kernel: &Kernel, spacing: f64) -> Option<String> {
+    (*kernel != Kernel::box_of(spacing)).then(|| {
+        format!(
+            "kernel={} cg_width={:?} spacing={spacing:?}",
+            kernel.shape.name(),
+            kernel.width
+        )
+    })
+}
+
+fn csv(f: &Fields, keep: &[bool], note: Option<&str>) -> String {
+    let mut s = match note {
+        Some(note) => format!("# {note}\n"),
+        None => String::new(),
+    };
+    s.push_str("x,y,samples,keep");
     for name in FIELD_NAMES {
         let _ = write!(s, ",{name},{name}_err");
     }
@@ -47,7 +73,7 @@ fn csv(f: &Fields, keep: &[bool]) -> String {
     s
 }
 
-fn vti(f: &Fields, keep: &[bool]) -> String {
+fn vti(f: &Fields, keep: &[bool], note: Option<&str>) -> String {
     let g = &f.grid;
     let mut s = String::new();
     let _ = writeln!(s, r#"<?xml version="1.0"?>"#);
@@ -64,6 +90,13 @@ fn vti(f: &Fields, keep: &[bool]) -> String {
         g.dx(),
         g.dy
     );
+    if let Some(note) = note {
+        let _ = writeln!(
+            s,
+            r#"<FieldData><Array type="String" Name="coarse_graining" NumberOfTuples="1" format="ascii">{}</Array></FieldData>"#,
+            note.bytes().map(|b| b.to_string()).collect::<Vec<_>>().join(" ") + " 0"
+        );
+    }
     let _ = writeln!(s, r#"<Piece Extent="0 {} 0 {} 0 0"><CellData>"#, g.nx, g.ny);
     // Binary (base64) arrays: VTK's ASCII parser stops at a "nan" token, and masked or
     // error-less cells are NaN. Each array is a UInt32 byte count, then little-endian f64s.

@@ -27,6 +27,8 @@
 //!     average_time: 0.05,
 //!     sample_every: 0.01,
 //!     cg_width: 1.0,
+//!     kernel: grains::cg::kernel::KernelShape::Box,
+//!     spacing: None,
 //!     time_blocks: 1,
 //!     steady: None,
 //!     steady_reference: None,

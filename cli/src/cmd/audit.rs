@@ -111,6 +111,8 @@ pub fn run(a: AuditArgs) -> CliResult<()> {
             average_time: 0.3,
             sample_every: 0.02,
             cg_width: 1.0,
+            kernel: grains::cg::kernel::KernelShape::Box,
+            spacing: None,
             time_blocks: 4,
             steady: None,
             steady_reference: None,

@@ -61,9 +61,8 @@ pub struct EnsembleArgs {
     /// Simulated time between snapshots.
     #[arg(value_parser = args::positive, long, default_value_t = 0.1)]
     pub sample_every: f64,
-    /// Coarse-graining (box kernel) width w in d.
-    #[arg(value_parser = args::positive, long, default_value_t = 1.0)]
-    pub cg_width: f64,
+    #[command(flatten)]
+    pub kernel: super::run::KernelArgs,
     /// Discard this shard's replicas made with other settings and start them over (without
     /// it, such replicas are refused, naming the setting that differs).
     #[arg(long)]
@@ -106,7 +105,9 @@ pub fn run(a: EnsembleArgs) -> CliResult<()> {
             settle_time: a.branch_time.unwrap_or(a.settle),
             average_time: a.average,
             sample_every: a.sample_every,
-            cg_width: a.cg_width,
+            cg_width: a.kernel.cg_width,
+            kernel: a.kernel.kernel,
+            spacing: a.kernel.spacing,
             time_blocks: 1,
             steady,
             steady_reference: a.reference.reference(),

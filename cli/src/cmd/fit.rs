@@ -21,7 +21,8 @@ pub struct FitArgs {
 fn read_points(path: &Path) -> CliResult<Vec<[f64; 6]>> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
-    let mut lines = text.lines();
+    // A fields.csv of a kernel other than the default begins with `# kernel=…`.
+    let mut lines = text.lines().skip_while(|l| l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let col = |name: &str| {
         header.iter().position(|h| *h == name).ok_or_else(|| {

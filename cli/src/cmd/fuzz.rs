@@ -118,6 +118,8 @@ fn averaged(
         average_time: 0.01,
         sample_every: 0.002,
         cg_width: 1.0,
+        kernel: grains::cg::kernel::KernelShape::Box,
+        spacing: None,
         time_blocks: 2,
         steady,
         steady_reference: None,

@@ -196,6 +196,23 @@ impl SteadyArgs {
     }
 }
 
+/// The coarse-graining kernel and grid of an averaging run (`grains run`, `grains ensemble`).
+#[derive(Args)]
+pub struct KernelArgs {
+    /// Coarse-graining kernel width w in d, 0.5 to 5: the box's side, the Gaussian's standard
+    /// deviation (cut at 3 w), the Lucy polynomial's standard deviation per coordinate (support
+    /// 3.35 w in 2D, 3.24 w on a layer's 1D grid). See docs/fields.md.
+    #[arg(value_parser = args::positive, long, default_value_t = 1.0)]
+    pub cg_width: f64,
+    /// Coarse-graining kernel: box | gaussian | lucy.
+    #[arg(value_parser = args::kernel, long, default_value = "box")]
+    pub kernel: grains::cg::kernel::KernelShape,
+    /// Grid spacing in d, 0.25 to w (default w; with the box, w / k for a whole k). The silo
+    /// takes only the box at spacing = w.
+    #[arg(value_parser = args::positive, long)]
+    pub spacing: Option<f64>,
+}
+
 #[derive(Args)]
 pub struct AveragingArgs {
     /// Simulated time to run before coarse-grained averaging starts.
@@ -207,9 +224,8 @@ pub struct AveragingArgs {
     /// Simulated time between snapshots.
     #[arg(value_parser = args::positive, long, default_value_t = 0.1)]
     pub sample_every: f64,
-    /// Coarse-graining (box kernel) width w in d.
-    #[arg(value_parser = args::positive, long, default_value_t = 1.0)]
-    pub cg_width: f64,
+    #[command(flatten)]
+    pub kernel: KernelArgs,
     /// Time blocks for the error estimate of a single run.
     #[arg(value_parser = args::time_blocks, long, default_value_t = 10)]
     pub time_blocks: u64,
@@ -221,7 +237,9 @@ impl AveragingArgs {
             settle_time: self.settle.unwrap_or(0.0),
             average_time: average,
             sample_every: self.sample_every,
-            cg_width: self.cg_width,
+            cg_width: self.kernel.cg_width,
+            kernel: self.kernel.kernel,
+            spacing: self.kernel.spacing,
             time_blocks: self.time_blocks,
             steady: None,
             steady_reference: None,

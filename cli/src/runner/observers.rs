@@ -81,7 +81,9 @@ impl Output for AveragingObserver {
             "settle_time": a.acc.header.settle_time,
             "average_time": a.acc.header.average_time,
             "sample_every": a.acc.header.sample_every,
-            "cg_width": a.acc.header.grid.dy,
+            "cg_width": a.acc.header.kernel.width,
+            "cg_kernel": a.acc.header.kernel.shape.name(),
+            "cg_spacing": a.acc.header.grid.dy,
         });
         Ok(())
     }

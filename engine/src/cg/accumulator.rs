@@ -3,15 +3,20 @@
 //! from the spread between blocks. Merging concatenates blocks in replica order — no float is
 //! added during a merge — so the merged bytes are the same for any shard layout or order.
 //!
-//! Per cell and snapshot, each mobile grain i contributes with weight `w_ic` = (area of i inside
-//! the cell) / (area of i) (exact box-kernel geometry), and each contact with the fraction of
-//! its branch vector inside the cell; see `Sum` for the list. Dividing by the cell area and the
-//! snapshot count gives densities; `fields` turns the sums into the continuum fields.
+//! Per cell (grid node) and snapshot, each mobile grain i contributes with a weight `w_ic`, and
+//! each contact with a weight of its branch vector; see `Sum` for the list. With the box kernel
+//! at spacing = w (the default) `w_ic` = (area of i inside the cell) / (area of i) (exact
+//! geometry) and a contact's weight is the fraction of its branch inside the cell; with any
+//! other kernel or spacing `w_ic` = φ(r_c − r_i) × cell area and a contact's weight is
+//! ∫₀¹ φ(r_c − r_j − t r_ij) dt × cell area (`spread`, `kernel`). Dividing by the cell area and
+//! the snapshot count gives densities; `fields` turns the sums into the continuum fields.
 
 use super::bracket::Reference;
 use super::geometry::{disk_rect_area, split_segment};
 use super::grid::CgGrid;
+use super::kernel::{Kernel, KernelShape};
 use super::legacy;
+use super::spread;
 use super::steady::SteadyCriterion;
 use crate::branch::BranchOrigin;
 use crate::error::EngineError;
@@ -126,6 +131,8 @@ pub struct Header {
     /// Replicas branched from a mother state (`settle_time` is then the branch time); None:
     /// each from its own preparation.
     pub branch: Option<BranchOrigin>,
+    /// The coarse-graining kernel (its width w; the spacing is the grid's row height `dy`).
+    pub kernel: Kernel,
 }
 
 impl Header {
@@ -166,7 +173,17 @@ impl Header {
             asked.ensemble_seed.to_string(),
         );
         differ(
+            "kernel",
+            self.kernel.shape.name().to_string(),
+            asked.kernel.shape.name().to_string(),
+        );
+        differ(
             "cg-width",
+            format!("{}", self.kernel.width),
+            format!("{}", asked.kernel.width),
+        );
+        differ(
+            "spacing",
             format!("{}", self.grid.dy),
             format!("{}", asked.grid.dy),
         );
@@ -256,6 +273,7 @@ impl Header {
     pub fn validate(&self, what: &str) -> Result<(), EngineError> {
         let field = |f: &str| format!("{what} {f}");
         self.grid.validate(what)?;
+        spread::validate_spacing(&self.kernel, self.grid.dy, &format!("{what} "))?;
         if let BlockKind::Replica { total } = self.kind {
             if !(1..=MAX_REPLICAS).contains(&total) {
                 return Err(EngineError::input(
@@ -372,8 +390,19 @@ impl Block {
         }
     }
 
-    /// Adds one snapshot of `world`.
+    /// Adds one snapshot of `world` with the box kernel of the grid's cells (today's default:
+    /// the box at spacing = w).
     pub fn sample(&mut self, world: &World, grid: &CgGrid) {
+        self.sample_with(world, grid, &Kernel::box_of(grid.dy));
+    }
+
+    /// Adds one snapshot of `world` coarse-grained with `kernel` on `grid`: the box whose window
+    /// is the grid's cell by the exact areas and branch fractions below, any other kernel or
+    /// spacing by `spread`.
+    pub fn sample_with(&mut self, world: &World, grid: &CgGrid, kernel: &Kernel) {
+        if kernel.shape != KernelShape::Box || kernel.width != grid.dy {
+            return spread::sample(self, world, grid, kernel);
+        }
         self.samples += 1;
         let nx = grid.nx as i64;
         let (dx, dy) = (grid.dx(), grid.dy);
@@ -398,25 +427,7 @@ impl Block {
                     let (rx, ry) = (x - (cx0 + 0.5 * dx), y - (cy0 + 0.5 * dy));
                     let cell = (iy * nx + ix.rem_euclid(nx)) as usize;
                     let s = &mut self.sums[cell * SUMS..(cell + 1) * SUMS];
-                    let mw = m * w;
-                    let (vx, vy) = (b.vel.x, b.vel.y);
-                    s[Sum::Area as usize] += area;
-                    s[Sum::Number as usize] += w;
-                    s[Sum::Mass as usize] += mw;
-                    s[Sum::MomX as usize] += mw * vx;
-                    s[Sum::MomY as usize] += mw * vy;
-                    s[Sum::VvXX as usize] += mw * vx * vx;
-                    s[Sum::VvXY as usize] += mw * vx * vy;
-                    s[Sum::VvYY as usize] += mw * vy * vy;
-                    s[Sum::VrXX as usize] += mw * vx * rx;
-                    s[Sum::VrXY as usize] += mw * vx * ry;
-                    s[Sum::VrYX as usize] += mw * vy * rx;
-                    s[Sum::VrYY as usize] += mw * vy * ry;
-                    s[Sum::RX as usize] += mw * rx;
-                    s[Sum::RY as usize] += mw * ry;
-                    s[Sum::RrXX as usize] += mw * rx * rx;
-                    s[Sum::RrXY as usize] += mw * rx * ry;
-                    s[Sum::RrYY as usize] += mw * ry * ry;
+                    add_point(s, m * w, area, (b.vel.x, b.vel.y), w, (rx, ry));
                 }
             }
         }
@@ -428,8 +439,8 @@ impl Block {
             &world.domain,
             &world.law,
             |c| {
-                let (rx, ry) = (c.to.x - c.from.x, c.to.y - c.from.y);
-                let (fx, fy) = (c.force.x, c.force.y);
+                let branch = (c.to.x - c.from.x, c.to.y - c.from.y);
+                let force = (c.force.x, c.force.y);
                 split_segment(
                     (c.from.x, c.from.y),
                     (c.to.x, c.to.y),
@@ -438,10 +449,7 @@ impl Block {
                         if let Some((ix, iy)) = grid.cell_of(mid.0, mid.1) {
                             let cell = (iy * grid.nx + ix) as usize;
                             let s = &mut sums[cell * SUMS..(cell + 1) * SUMS];
-                            s[Sum::FrXX as usize] += fx * rx * frac;
-                            s[Sum::FrXY as usize] += fx * ry * frac;
-                            s[Sum::FrYX as usize] += fy * rx * frac;
-                            s[Sum::FrYY as usize] += fy * ry * frac;
+                            add_contact(s, force, branch, frac);
                         }
                     },
                 );
@@ -450,15 +458,50 @@ impl Block {
     }
 }
 
-const MAGIC: &[u8; 8] = b"GRAINSCG";
+/// Adds a grain's share to a cell's sums: `mw` = m × its weight `w` there, `area` its area
+/// share (φ's area fraction), `v` its velocity, `r` its offset from the cell centre.
+pub(super) fn add_point(s: &mut [f64], mw: f64, area: f64, v: (f64, f64), w: f64, r: (f64, f64)) {
+    let ((vx, vy), (rx, ry)) = (v, r);
+    s[Sum::Area as usize] += area;
+    s[Sum::Number as usize] += w;
+    s[Sum::Mass as usize] += mw;
+    s[Sum::MomX as usize] += mw * vx;
+    s[Sum::MomY as usize] += mw * vy;
+    s[Sum::VvXX as usize] += mw * vx * vx;
+    s[Sum::VvXY as usize] += mw * vx * vy;
+    s[Sum::VvYY as usize] += mw * vy * vy;
+    s[Sum::VrXX as usize] += mw * vx * rx;
+    s[Sum::VrXY as usize] += mw * vx * ry;
+    s[Sum::VrYX as usize] += mw * vy * rx;
+    s[Sum::VrYY as usize] += mw * vy * ry;
+    s[Sum::RX as usize] += mw * rx;
+    s[Sum::RY as usize] += mw * ry;
+    s[Sum::RrXX as usize] += mw * rx * rx;
+    s[Sum::RrXY as usize] += mw * rx * ry;
+    s[Sum::RrYY as usize] += mw * ry * ry;
+}
+
+/// Adds a contact's share to a cell's sums: force `f`, branch vector `r`, weight `frac` (the
+/// box's fraction of the branch in the cell; a smooth kernel's line integral × cell area).
+pub(super) fn add_contact(s: &mut [f64], f: (f64, f64), r: (f64, f64), frac: f64) {
+    let ((fx, fy), (rx, ry)) = (f, r);
+    s[Sum::FrXX as usize] += fx * rx * frac;
+    s[Sum::FrXY as usize] += fx * ry * frac;
+    s[Sum::FrYX as usize] += fy * rx * frac;
+    s[Sum::FrYY as usize] += fy * ry * frac;
+}
+
+/// The first bytes of every accumulator file.
+pub const MAGIC: &[u8; 8] = b"GRAINSCG";
 /// 2: blocks record when averaging began and whether the flow was steady.
 /// 3: headers carry the spec identity of scene format 2 (friction law `gamma_t`), the time-block
 /// count and the steady criterion (every setting that changes a part's bytes).
 /// 4: headers say whether the replicas were branched from a mother state (`branch`).
 /// 5: headers carry the steady reference the runs were settled against (`steady_reference`).
-/// Versions 3 and 4 are still read (as replicas from their own preparations, and as runs
-/// settled by the window criterion alone: the only kinds there were).
-const VERSION: u32 = 5;
+/// 6: headers carry the kernel (shape and width w); the grid's row height is the spacing.
+/// Versions 3 to 5 are still read (as replicas from their own preparations, as runs settled by
+/// the window criterion alone, and as the box kernel at spacing = w: the only kinds there were).
+pub const VERSION: u32 = 6;
 
 impl Accumulator {
     /// Bytes of an accumulator part: magic, version, bincode body, blake3 of the preceding bytes.
@@ -519,6 +562,11 @@ impl Accumulator {
                 let (v4, used): (legacy::AccumulatorV4<BlockKind, Block, BranchOrigin>, usize) =
                     crate::checkpoint::decode_bounded(body).map_err(corrupt)?;
                 (Accumulator::from_v4(v4), used)
+            }
+            5 => {
+                let (v5, used): (legacy::AccumulatorV5<BlockKind, Block, BranchOrigin, Reference>, usize) =
+                    crate::checkpoint::decode_bounded(body).map_err(corrupt)?;
+                (Accumulator::from_v5(v5), used)
             }
             _ => crate::checkpoint::decode_bounded(body).map_err(corrupt)?,
         };
@@ -640,23 +688,42 @@ impl Accumulator {
 
     /// A format-4 part: settled by the window criterion alone (no steady reference).
     fn from_v4(v4: legacy::AccumulatorV4<BlockKind, Block, BranchOrigin>) -> Accumulator {
-        let (h, branch) = (v4.header.v3, v4.header.branch);
+        Accumulator::from_v5(legacy::AccumulatorV5 {
+            header: legacy::HeaderV5 {
+                v3: v4.header.v3,
+                steady_reference: None,
+                branch: v4.header.branch,
+            },
+            blocks: v4.blocks,
+        })
+    }
+
+    /// A format-5 part: the box kernel at spacing = w (its grid's row height).
+    fn from_v5(
+        v5: legacy::AccumulatorV5<BlockKind, Block, BranchOrigin, Reference>,
+    ) -> Accumulator {
+        let (h, steady_reference, branch) = (
+            v5.header.v3,
+            v5.header.steady_reference,
+            v5.header.branch,
+        );
         Accumulator {
             header: Header {
                 spec_digest: h.spec_digest,
                 spec_toml: h.spec_toml,
                 ensemble_seed: h.ensemble_seed,
-                grid: h.grid,
                 kind: h.kind,
                 settle_time: h.settle_time,
                 average_time: h.average_time,
                 sample_every: h.sample_every,
                 time_blocks: h.time_blocks,
                 steady: h.steady,
-                steady_reference: None,
+                steady_reference,
                 branch,
+                kernel: Kernel::box_of(h.grid.dy),
+                grid: h.grid,
             },
-            blocks: v4.blocks,
+            blocks: v5.blocks,
         }
     }
 }
@@ -692,6 +759,7 @@ mod tests {
                 steady: None,
                 steady_reference: None,
                 branch: None,
+                kernel: Kernel::box_of(1.0),
             },
             blocks: indices
                 .iter()

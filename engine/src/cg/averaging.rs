@@ -5,6 +5,7 @@
 use super::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
 use super::bracket::Reference;
 use super::grid::CgGrid;
+use super::kernel::{Kernel, KernelShape};
 use super::steady::{Detection, SteadyCriterion, SteadyDetector};
 use crate::error::EngineError;
 use crate::scene::SceneSpec;
@@ -48,8 +49,12 @@ pub struct AveragingPlan {
     pub average_time: f64,
     /// Time between snapshots, in sqrt(d/g) (rounded to whole steps, at least one).
     pub sample_every: f64,
-    /// Coarse-graining kernel width w (the cell height), in d.
+    /// Coarse-graining kernel width w, in d (what it means per kernel: `kernel`).
     pub cg_width: f64,
+    /// The kernel's shape.
+    pub kernel: KernelShape,
+    /// The grid's spacing, in d (None: w, the box kernel's cells).
+    pub spacing: Option<f64>,
     /// Time blocks of a single run (≥ 1): the error comes from their spread.
     pub time_blocks: u64,
     /// Detect steady flow after `settle_time` (then a minimum) instead of a fixed settle.
@@ -69,7 +74,11 @@ impl AveragingPlan {
         spec: &crate::scene::SceneSpec,
         ensemble: Option<(&str, u64, u64)>,
     ) -> Result<Header, EngineError> {
-        let grid = CgGrid::for_scene(spec, self.cg_width)?;
+        let kernel = Kernel {
+            shape: self.kernel,
+            width: self.cg_width,
+        };
+        let grid = kernel_grid(spec, &kernel, self.spacing)?;
         let (spec_toml, ensemble_seed, kind) = match ensemble {
             Some((toml, seed, total)) => (toml.to_string(), seed, BlockKind::Replica { total }),
             None => (spec.identity_toml(), spec.seed, BlockKind::TimeBlock),
@@ -91,8 +100,32 @@ impl AveragingPlan {
             steady: self.steady,
             steady_reference: self.steady.and(self.steady_reference),
             branch: None,
+            kernel,
         })
     }
+}
+
+/// The grid of `spec` for `kernel` at `spacing` (None: w), refusing what the kernel cannot use
+/// (`spread::validate_spacing`) and, in the silo, anything but the box at spacing = w: a
+/// wider window or a smooth kernel near a side wall would reach through it, across the x
+/// period, to the grains beyond the other wall.
+pub fn kernel_grid(
+    spec: &SceneSpec,
+    kernel: &Kernel,
+    spacing: Option<f64>,
+) -> Result<CgGrid, EngineError> {
+    kernel.validate("")?;
+    let s = spacing.unwrap_or(kernel.width);
+    super::spread::validate_spacing(kernel, s, "")?;
+    let cells_only = kernel.shape == KernelShape::Box && s == kernel.width;
+    if matches!(spec.geometry, crate::scene::Geometry::Silo(_)) && !cells_only {
+        return Err(EngineError::input(
+            "kernel",
+            format!("{} at spacing {s}", kernel.shape.name()),
+            "box at spacing = w in the silo (a wider reach crosses its side walls)",
+        ));
+    }
+    CgGrid::for_scene(spec, s)
 }
 
 impl Averaging {
@@ -225,7 +258,7 @@ impl Averaging {
             Some(k) => k,
             None => (s - self.first_step) * self.time_blocks / (self.end_step - self.first_step),
         };
-        let grid = self.acc.header.grid.clone();
+        let (grid, kernel) = (self.acc.header.grid.clone(), self.acc.header.kernel);
         if self.acc.blocks.last().is_none_or(|b| b.index != index) {
             let settled_at = self.first_step as f64 * world.dt();
             self.acc
@@ -236,7 +269,7 @@ impl Averaging {
             .blocks
             .last_mut()
             .expect("just pushed")
-            .sample(world, &grid);
+            .sample_with(world, &grid, &kernel);
     }
 
     /// Steps the world `steps` times, sampling on schedule.
@@ -346,6 +379,8 @@ mod tests {
             average_time: 0.5,
             sample_every: 0.1,
             cg_width: 1.0,
+            kernel: KernelShape::Box,
+            spacing: None,
             time_blocks: 1,
             steady: Some(SteadyCriterion {
                 window: 0.25,

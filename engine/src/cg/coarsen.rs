@@ -7,6 +7,7 @@
 
 use super::accumulator::{Accumulator, Block, Sum, SUMS};
 use super::grid::CgGrid;
+use super::kernel::Kernel;
 
 /// The grid of cells `k` times wider (`k` in x too when the grid has several columns), or None
 /// where `k` does not divide the columns or leaves fewer than one row.
@@ -24,9 +25,14 @@ pub fn coarse_grid(grid: &CgGrid, k: u32) -> Option<CgGrid> {
     })
 }
 
-/// The accumulator on the grid `k` times wider (rows above the last whole coarse row dropped).
+/// The accumulator on the grid `k` times wider (rows above the last whole coarse row dropped),
+/// or None where the sums are not the box kernel's at spacing = w (a smooth kernel's or a finer
+/// grid's sums do not add up to a wider kernel's).
 pub fn coarsen(acc: &Accumulator, k: u32) -> Option<Accumulator> {
     let fine = &acc.header.grid;
+    if acc.header.kernel != Kernel::box_of(fine.dy) {
+        return None;
+    }
     let coarse = coarse_grid(fine, k)?;
     let kx = fine.nx / coarse.nx;
     let blocks = acc
@@ -66,6 +72,7 @@ pub fn coarsen(acc: &Accumulator, k: u32) -> Option<Accumulator> {
         })
         .collect();
     let mut header = acc.header.clone();
+    header.kernel = Kernel::box_of(coarse.dy);
     header.grid = coarse;
     Some(Accumulator { header, blocks })
 }

@@ -13,6 +13,7 @@
 
 use super::accumulator::{Accumulator, Block, Sum, SUMS};
 use super::grid::CgGrid;
+use super::kernel::Kernel;
 
 /// Names of the fields, in output order (CSV columns, each followed by `_err`).
 pub const FIELD_NAMES: [&str; 21] = [
@@ -129,7 +130,7 @@ impl Fields {
         };
         let blocks: Vec<&Block> = acc.blocks.iter().collect();
         let own: Vec<&[f64]> = per_block.iter().map(Vec::as_slice).collect();
-        Fields::from_blocks(&acc.header.grid, &blocks, &own, density)
+        Fields::from_blocks(&acc.header.grid, &acc.header.kernel, &blocks, &own, density)
     }
 
     /// Fields of `blocks` on `grid`, given each block's own fields (`per_block`, in the same
@@ -137,6 +138,7 @@ impl Fields {
     /// that derive every block once and group them many ways (`grains_study::ensemble_stats::splits`).
     pub fn from_blocks(
         grid: &CgGrid,
+        kernel: &Kernel,
         blocks: &[&Block],
         per_block: &[&[f64]],
         density: f64,
@@ -150,7 +152,7 @@ impl Fields {
                 *t += s;
             }
         }
-        let value = derive(grid, &total, samples, density);
+        let value = derive(grid, kernel, &total, samples, density);
         let nb = blocks.len();
         let mut error = vec![f64::NAN; cells * NF];
         let mut finite_blocks = vec![if nb == 1 { 1 } else { 0 }; cells * NF];
@@ -184,7 +186,7 @@ impl Fields {
     pub fn per_block(acc: &Accumulator, density: f64) -> Vec<Vec<f64>> {
         acc.blocks
             .iter()
-            .map(|b| derive(&acc.header.grid, &b.sums, b.samples, density))
+            .map(|b| derive(&acc.header.grid, &acc.header.kernel, &b.sums, b.samples, density))
             .collect()
     }
 }
@@ -229,7 +231,7 @@ fn gradient(grid: &CgGrid, vel: &[(f64, f64)], ix: usize, iy: usize) -> [[f64; 2
     [[ddx_x, ddy_x], [ddx_y, ddy_y]]
 }
 
-fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
+fn derive(grid: &CgGrid, kernel: &Kernel, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
     let cells = grid.cells();
     let mut out = vec![f64::NAN; cells * NF];
     if samples == 0 {
@@ -237,7 +239,7 @@ fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
     }
     let norm = 1.0 / (samples as f64 * grid.cell_area());
     let s = |c: usize, k: Sum| sums[c * SUMS + k as usize];
-    let (vel, grads) = cell_velocities(grid, sums);
+    let (vel, grads) = cell_velocities(grid, sums, *kernel == Kernel::box_of(grid.dy));
     let floor = psi_floor(grid, &grads);
     for c in 0..cells {
         let o = &mut out[c * NF..(c + 1) * NF];
@@ -347,8 +349,16 @@ type Gradient = [[f64; 2]; 2];
 /// mean of a cell sits at its mass centroid, not its centre, so V_c = P/M − G (Σ m w δr)/M,
 /// with G from central differences of V_c. Fixed-point sweeps until nothing changes (a linear
 /// field is then reproduced exactly); capped, since a noisy field near an edge may converge
-/// slowly.
-fn cell_velocities(grid: &CgGrid, sums: &[f64]) -> (Vec<(f64, f64)>, Vec<Gradient>) {
+/// slowly. The box's cells (`box_cells`: the box kernel at spacing = w) hold their centroids
+/// within half a cell; with any other kernel or spacing a node's centroid may lie several
+/// spacings off (near a free surface, a wall), where the sweep would diverge, so only nodes
+/// whose offset o keeps it a contraction, 2 (|o_x|/dx + |o_y|/dy) <= 1, are corrected, the
+/// others keep V_c = P/M (MercuryCG's estimate).
+fn cell_velocities(
+    grid: &CgGrid,
+    sums: &[f64],
+    box_cells: bool,
+) -> (Vec<(f64, f64)>, Vec<Gradient>) {
     let cells = grid.cells();
     let (nx, ny) = (grid.nx as usize, grid.ny as usize);
     let s = |c: usize, k: Sum| sums[c * SUMS + k as usize];
@@ -362,6 +372,11 @@ fn cell_velocities(grid: &CgGrid, sums: &[f64]) -> (Vec<(f64, f64)>, Vec<Gradien
             }
         })
         .collect();
+    let (dx, dy) = (grid.dx(), grid.dy);
+    let contracts = |m: f64, c: usize| {
+        let ox = if nx == 1 { 0.0 } else { s(c, Sum::RX).abs() / m / dx };
+        box_cells || 2.0 * (ox + s(c, Sum::RY).abs() / m / dy) <= 1.0
+    };
     let mut vel = mean.clone();
     let mut grads = vec![[[f64::NAN; 2]; 2]; cells];
     for _sweep in 0..200 {
@@ -374,7 +389,7 @@ fn cell_velocities(grid: &CgGrid, sums: &[f64]) -> (Vec<(f64, f64)>, Vec<Gradien
         for c in 0..cells {
             let m = s(c, Sum::Mass);
             let g = grads[c];
-            if m > 0.0 && g.iter().flatten().all(|x| x.is_finite()) {
+            if m > 0.0 && g.iter().flatten().all(|x| x.is_finite()) && contracts(m, c) {
                 let (cx, cy) = (s(c, Sum::RX) / m, s(c, Sum::RY) / m);
                 let next = (
                     mean[c].0 - g[0][0] * cx - g[0][1] * cy,
@@ -462,7 +477,13 @@ mod tests {
         };
         let mut block = Block::new(0, &grid, 0.0, None);
         block.sample(&world, &grid);
-        let values = derive(&grid, &block.sums, 1, spec.material.density);
+        let values = derive(
+            &grid,
+            &Kernel::box_of(grid.dy),
+            &block.sums,
+            1,
+            spec.material.density,
+        );
         (grid, values)
     }
 

@@ -101,6 +101,30 @@ pub fn split_segment(
     }
 }
 
+/// The fraction of the segment a→b inside the rectangle [x0, x1] × [y0, y1] (bounds may be
+/// infinite), by clipping its parameter range against each slab (Liang–Barsky).
+pub fn segment_rect_fraction(
+    a: (f64, f64),
+    b: (f64, f64),
+    x: (f64, f64),
+    y: (f64, f64),
+) -> f64 {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q, (lo, hi)) in [(a.0, b.0, x), (a.1, b.1, y)] {
+        let d = q - p;
+        if d == 0.0 {
+            if p < lo || p > hi {
+                return 0.0;
+            }
+            continue;
+        }
+        let (s, e) = ((lo - p) / d, (hi - p) / d);
+        t0 = t0.max(s.min(e));
+        t1 = t1.min(s.max(e));
+    }
+    (t1 - t0).max(0.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -140,5 +164,18 @@ mod tests {
         }
         // Crossings at x = 1, 2 and y = 1: four pieces.
         assert_eq!(pieces.len(), 4);
+        // The pieces in each cell are the segment's clipped fractions.
+        for (cx, cy) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (2.0, 1.0), (0.0, 1.0)] {
+            let split: f64 = pieces
+                .iter()
+                .filter(|(m, _)| m.0.floor() == cx && m.1.floor() == cy)
+                .map(|p| p.1)
+                .sum();
+            let clipped =
+                segment_rect_fraction((0.2, 0.1), (2.7, 1.4), (cx, cx + 1.0), (cy, cy + 1.0));
+            assert!((split - clipped).abs() < 1e-14, "cell ({cx}, {cy}): {split} vs {clipped}");
+        }
+        let slab = segment_rect_fraction((0.0, 0.0), (0.0, 2.0), (f64::NEG_INFINITY, f64::INFINITY), (0.5, 1.0));
+        assert!((slab - 0.25).abs() < 1e-15);
     }
 }

@@ -1,6 +1,6 @@
-//! The coarse-graining grid: cells of size w (Heaviside box kernel of width w on a grid of the
-//! same spacing), periodic in x over the scene's period; a single column for the incline (1D
-//! bins in y), 2D cells otherwise.
+//! The coarse-graining grid: nodes at the centres of cells of side s (the spacing; by default
+//! the kernel width w, where the box kernel's windows are the cells), periodic in x over the
+//! scene's period; a single column for the layers (1D bins in y), 2D cells otherwise.
 
 use crate::error::EngineError;
 use crate::scene::SceneSpec;
@@ -27,15 +27,21 @@ pub struct CgGrid {
     pub y0: f64,
     /// Number of rows.
     pub ny: u32,
-    /// Cell height (= kernel width w); the cell width is period / nx.
+    /// Cell height, the spacing s (by default the kernel width w); the cell width is period / nx.
     pub dy: f64,
 }
 
 impl CgGrid {
-    /// The default grid of a scene for kernel width `w` (in d, 0.5 to 5).
+    /// The default grid of a scene at spacing `w` (in d, `MIN_CELL` to 5): rows of height w,
+    /// columns of the period over the nearest whole number of w (one column for a layer).
+    /// (`averaging::kernel_grid` checks the spacing against a kernel.)
     pub fn for_scene(spec: &SceneSpec, w: f64) -> Result<CgGrid, EngineError> {
-        if !(w.is_finite() && (0.5..=5.0).contains(&w)) {
-            return Err(EngineError::input("cg_width", w, "0.5 <= w <= 5 d"));
+        if !(w.is_finite() && (MIN_CELL..=5.0).contains(&w)) {
+            return Err(EngineError::input(
+                "spacing",
+                w,
+                &format!("{MIN_CELL} <= spacing <= 5 d"),
+            ));
         }
         let area = spec.n as f64
             * std::f64::consts::FRAC_PI_4

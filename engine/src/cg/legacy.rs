@@ -1,6 +1,7 @@
-//! Accumulator parts of format versions 3 and 4, read by this build. Version 3's header is
+//! Accumulator parts of format versions 3 to 5, read by this build. Version 3's header is
 //! version 4's without `branch` (every replica then came from its own preparation); version
-//! 4's is version 5's without `steady_reference` (no run was then compared with a reference).
+//! 4's is version 5's without `steady_reference` (no run was then compared with a reference);
+//! version 5's is version 6's without `kernel` (every part was the box at spacing = w).
 //! Kept so that parts averaged before (the fixtures `golden/formats/accumulator-v3.acc` and
 //! `accumulator-v4.acc`, the shipped paper-numerics parts, a user's ensemble parts) stay
 //! readable and mergeable with new ones of the same run identity.
@@ -43,5 +44,20 @@ pub(super) struct HeaderV4<Kind, Branch> {
 #[derive(Deserialize)]
 pub(super) struct AccumulatorV4<Kind, Block, Branch> {
     pub header: HeaderV4<Kind, Branch>,
+    pub blocks: Vec<Block>,
+}
+
+/// The version 5 header: version 3's fields, the steady reference, then the branch origin
+/// (the order version 5 wrote them in).
+#[derive(Deserialize)]
+pub(super) struct HeaderV5<Kind, Branch, Reference> {
+    pub v3: HeaderV3<Kind>,
+    pub steady_reference: Option<Reference>,
+    pub branch: Option<Branch>,
+}
+
+#[derive(Deserialize)]
+pub(super) struct AccumulatorV5<Kind, Block, Branch, Reference> {
+    pub header: HeaderV5<Kind, Branch, Reference>,
     pub blocks: Vec<Block>,
 }

@@ -15,6 +15,8 @@
 //!     average_time: 0.05,
 //!     sample_every: 0.01,
 //!     cg_width: 1.0,
+//!     kernel: grains::cg::kernel::KernelShape::Box,
+//!     spacing: None,
 //!     time_blocks: 2,
 //!     steady: None,
 //!     steady_reference: None,
@@ -46,7 +48,9 @@ pub mod fields;
 pub mod filters;
 pub mod geometry;
 pub mod grid;
+pub mod kernel;
 mod legacy;
+pub mod spread;
 pub mod steady;
 
 pub use accumulator::{Accumulator, Block, BlockKind, Header};

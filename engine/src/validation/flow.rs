@@ -68,6 +68,8 @@ pub fn incline_metrics(
         average_time: average,
         sample_every,
         cg_width: 1.0,
+        kernel: crate::cg::kernel::KernelShape::Box,
+        spacing: None,
         time_blocks: 5,
         steady: None,
         steady_reference: None,

@@ -155,6 +155,7 @@ impl CalibrationRun {
                     spec_digest: spec_digest(&spec_toml),
                     spec_toml,
                     ensemble_seed: spec.seed,
+                    kernel: grains::cg::kernel::Kernel::box_of(grid.dy),
                     grid,
                     kind: BlockKind::TimeBlock,
                     settle_time: 0.0,

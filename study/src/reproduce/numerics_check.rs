@@ -235,6 +235,8 @@ mod tests {
             average_time: 2.0,
             sample_every: 0.05,
             cg_width: 2.0,
+            kernel: grains::cg::kernel::KernelShape::Box,
+            spacing: None,
             time_blocks: 4,
             steady: None,
             steady_reference: None,

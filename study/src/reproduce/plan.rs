@@ -504,6 +504,8 @@ fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> Averaging
         average_time: average,
         sample_every: 0.1,
         cg_width,
+        kernel: grains::cg::kernel::KernelShape::Box,
+        spacing: None,
         time_blocks: blocks,
         steady: Some(SteadyCriterion {
             window,

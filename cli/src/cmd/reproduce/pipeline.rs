@@ -195,11 +195,13 @@ fn analyse(
         Default::default()
     };
     let study = findings::analyse(plan.profile, &inputs, &paper)?;
-    // What the analysis used: the steady blocks' fields and the cells it kept.
+    // What the analysis used: the steady blocks' fields and the cells it kept (the study's
+    // averaging is the box kernel at spacing = w).
     for r in &study.results {
         crate::fields_out::write_fields(
             &r.fields,
             &r.keep,
+            &grains::cg::kernel::Kernel::box_of(r.fields.grid.dy),
             &plan.out.join("fields").join(&r.case.name),
         )?;
     }

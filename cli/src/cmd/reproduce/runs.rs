@@ -88,8 +88,13 @@ fn finished_acc(path: &Path, spec_toml: &str, case: &Case) -> Option<Accumulator
 /// Whether an accumulator header was made by this spec and averaging plan.
 fn same_settings(h: &grains::cg::Header, spec_toml: &str, case: &Case) -> bool {
     let plan = &case.averaging;
-    let grid = grains::SceneSpec::from_toml(spec_toml)
-        .and_then(|spec| grains::cg::CgGrid::for_scene(&spec, plan.cg_width));
+    let kernel = grains::cg::kernel::Kernel {
+        shape: plan.kernel,
+        width: plan.cg_width,
+    };
+    let grid = grains::SceneSpec::from_toml(spec_toml).and_then(|spec| {
+        grains::cg::averaging::kernel_grid(&spec, &kernel, plan.spacing)
+    });
     // By identity, not text: a header written under an older scene format of the same values
     // (format 2 → 3 changed a default, not a value a full spec holds) is the same run.
     let same_spec = match (
@@ -103,6 +108,7 @@ fn same_settings(h: &grains::cg::Header, spec_toml: &str, case: &Case) -> bool {
     // other way round), nor are parts settled otherwise.
     same_spec
         && grid.is_ok_and(|g| g == h.grid)
+        && h.kernel == kernel
         && h.average_time == plan.average_time
         && h.sample_every == plan.sample_every
         && h.settle_time == plan.settle_time

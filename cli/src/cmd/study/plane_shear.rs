@@ -65,6 +65,8 @@ fn measure(spec: &SceneSpec, v: f64, a: &PlaneShearArgs) -> CliResult<[f64; 10]>
         average_time: (a.average_strain * strain_time).max(2.0 * a.min_time),
         sample_every: 0.005 * strain_time,
         cg_width: 1.0,
+        kernel: grains::cg::kernel::KernelShape::Box,
+        spacing: None,
         time_blocks: 10,
         steady: None,
         steady_reference: None,
