@@ -7,6 +7,7 @@ use common::*;
 use glam::DVec2;
 use grains::cg::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header, Sum, SUMS};
 use grains::cg::fields::{Fields, F};
+use grains::cg::kernel::{Kernel, KernelShape};
 use grains::cg::CgGrid;
 use grains::particles::Disk;
 use grains::SceneSpec;
@@ -62,12 +63,21 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
     assert!(ke < 1e-4 * wh, "pile not settled: KE {ke}");
     let grid = CgGrid::for_scene(&spec, 1.0).unwrap();
     let mut block = Block::new(0, &grid, 0.0, None);
+    // The other kernels on nodes 0.5 d apart (on this layer's single column, 1D in y).
+    let fine = CgGrid::for_scene(&spec, 0.5).unwrap();
+    let mut others: Vec<(Kernel, Block)> = [KernelShape::Box, KernelShape::Gaussian, KernelShape::Lucy]
+        .into_iter()
+        .map(|shape| (Kernel { shape, width: 1.0 }, Block::new(0, &fine, 0.0, None)))
+        .collect();
     let mut direct = 0.0;
     let mut weight_height = 0.0;
     let snapshots = 20;
     for _ in 0..snapshots {
         w.run((0.05 / w.dt()) as u64).unwrap();
         block.sample(&w, &grid);
+        for (kernel, b) in &mut others {
+            b.sample_with(&w, &fine, kernel);
+        }
         grains::forces::visit_contacts(
             &w.particles().bodies,
             w.particles().n_mobile,
@@ -126,6 +136,43 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
             f.get(c, F::Sxy).abs() < 0.03 * above,
             "a pile at rest has no shear stress"
         );
+    }
+    // Every kernel: σ_yy is the weight above within 0.1 % (the bar: 1 %; measured
+    // within 0.032 %, these bits) in the bulk, 3.5 to 10 d up (clear of
+    // the base by more than the smooth kernels' reach, 3.2 d in 1D; the pile is 20 d high).
+    // At a node the weight above is the kernel's: static balance ∂σ_yy/∂y = −ρ g with ρ the
+    // kernel's density makes σ_yy(y) = Σ_i m_i g Φ(y_i − y) / L, Φ the kernel's mass on the
+    // far side of y (on nodes 0.5 d apart the grains' layers, 0.87 d apart, would otherwise
+    // show as ±1.3 % steps of the bare weight above).
+    for (kernel, b) in others {
+        let far_side = |offset: f64| match kernel.shape {
+            KernelShape::Box => (offset / kernel.width + 0.5).clamp(0.0, 1.0),
+            _ => 100.0 * kernel.line_integral_1d(-offset, 100.0),
+        };
+        let mut h = header(&spec, fine.clone());
+        h.kernel = kernel;
+        let acc = Accumulator {
+            header: h,
+            blocks: vec![b],
+        };
+        let f = Fields::from_accumulator(&acc, spec.material.density);
+        for iy in 7..20u32 {
+            let y = fine.center(0, iy).1;
+            let above: f64 = (0..w.particles().n_mobile)
+                .map(|k| w.particles().mass[k] * far_side(w.particles().bodies[k].pos.y - y))
+                .sum::<f64>()
+                / fine.period;
+            let syy = f.get(iy as usize, F::Syy);
+            eprintln!(
+                "{:?} y = {y}: sigma_yy {syy:.4} vs weight above {above:.4} ({:+.3} %)",
+                kernel.shape,
+                100.0 * (syy / above - 1.0)
+            );
+            assert!(
+                (syy - above).abs() < 1e-3 * above,
+                "{kernel:?} y = {y}: sigma_yy {syy} vs weight above {above}"
+            );
+        }
     }
 }
 

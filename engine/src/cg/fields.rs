@@ -487,6 +487,115 @@ mod tests {
         (grid, values)
     }
 
+    /// The kernels the tests run: the box at spacing = w (today's cells), the box of w = 2 on a
+    /// grid twice finer, the Gaussian and the Lucy polynomial of w = 1 on 0.5 d nodes.
+    fn kernels() -> [(Kernel, f64); 4] {
+        use crate::cg::kernel::KernelShape::{Gaussian, Lucy};
+        [
+            (Kernel::box_of(2.0), 2.0),
+            (Kernel::box_of(2.0), 1.0),
+            (Kernel { shape: Gaussian, width: 1.0 }, 0.5),
+            (Kernel { shape: Lucy, width: 1.0 }, 0.5),
+        ]
+    }
+
+    /// One snapshot of `disks` (in a 40 d periodic strip) on nodes of `spacing` over 40 × 20 d,
+    /// coarse-grained with `kernel`: the grid and the block.
+    fn snapshot(disks: &[Disk], kernel: &Kernel, spacing: f64) -> (CgGrid, Block) {
+        let spec = SceneSpec::builtin("box").unwrap();
+        let world = crate::validation::strip_world(&spec, disks, Vec::new(), DVec2::ZERO).unwrap();
+        let grid = CgGrid {
+            period: 40.0,
+            nx: (40.0 / spacing) as u32,
+            y0: 0.0,
+            ny: (20.0 / spacing) as u32,
+            dy: spacing,
+        };
+        let mut block = Block::new(0, &grid, 0.0, None);
+        block.sample_with(&world, &grid, kernel);
+        (grid, block)
+    }
+
+    /// A linear velocity field v = a + B r on a lattice is recovered at every node of the bulk
+    /// (farther than the kernel's reach and two spacings from the lattice's edges) to
+    /// round-off, by every kernel: the kernel-weighted mean sits at the weighted centroid,
+    /// which the gradient correction moves back to the node.
+    #[test]
+    fn every_kernel_recovers_a_linear_velocity_field_in_the_bulk() {
+        let (a, b) = ([0.2, -0.1], [[0.3, 0.7], [-0.2, 0.1]]);
+        let disks: Vec<Disk> = (0..40 * 20)
+            .map(|k| {
+                let pos = DVec2::new((k % 40) as f64 + 0.5, (k / 40) as f64 + 0.5);
+                let v = |i: usize| a[i] + b[i][0] * pos.x + b[i][1] * pos.y;
+                Disk {
+                    vel: DVec2::new(v(0), v(1)),
+                    ..Disk::at_rest(pos, 0.4)
+                }
+            })
+            .collect();
+        for (kernel, spacing) in kernels() {
+            let (grid, block) = snapshot(&disks, &kernel, spacing);
+            let v = derive(&grid, &kernel, &block.sums, 1, 1.0);
+            let margin = kernel.cutoff(crate::cg::kernel::Dim::Two) + 2.0 * spacing + 0.5;
+            let mut checked = 0;
+            for iy in 0..grid.ny {
+                for ix in 0..grid.nx {
+                    let (x, y) = grid.center(ix, iy);
+                    if x < margin || x > 40.0 - margin || y < margin || y > 20.0 - margin {
+                        continue;
+                    }
+                    let c = (iy * grid.nx + ix) as usize;
+                    for (i, f) in [F::Vx, F::Vy].into_iter().enumerate() {
+                        let exact = a[i] + b[i][0] * x + b[i][1] * y;
+                        let got = v[c * NF + f as usize];
+                        assert!(
+                            (got - exact).abs() < 1e-12,
+                            "{kernel:?} at {spacing}: V{i}({x}, {y}) = {got}, exact {exact}"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+            assert!(checked >= 50, "{kernel:?}: {checked} bulk nodes");
+        }
+    }
+
+    /// Mass is conserved: over a periodic strip, Σ_c ρ_c × cell area = the grains' mass, for
+    /// grains anywhere (here on a sheared, jittered lattice well inside the rows). The box's
+    /// windows tile the plane k² times, so it holds to round-off. For the smooth kernels
+    /// ∫ ρ dA = M exactly (each φ integrates to 1: `kernel`'s tests), and the node sum is the
+    /// grid's quadrature of that integral: its error falls with the spacing, slowly for the
+    /// Gaussian, whose cut at 3 w is a step of e^{−4.5} in φ (these bits: Lucy 5.3e-6 at
+    /// w / 2 and 2.2e-7 at w / 4, Gaussian 4.3e-4 and 1.1e-4).
+    #[test]
+    fn every_kernel_conserves_mass_over_a_periodic_strip() {
+        let disks: Vec<Disk> = (0..40 * 8)
+            .map(|k| {
+                let (i, j) = ((k % 40) as f64, (k / 40) as f64);
+                let jitter = 0.05 * libm::sin(1.7 * i + 2.3 * j);
+                let pos = DVec2::new(i + 0.37 * j + jitter, 6.0 + j + 0.5 * jitter);
+                Disk::at_rest(pos, 0.35 + 0.1 * libm::cos(i))
+            })
+            .collect();
+        let spec = SceneSpec::builtin("box").unwrap();
+        let world =
+            crate::validation::strip_world(&spec, &disks, Vec::new(), DVec2::ZERO).unwrap();
+        let mass: f64 = world.particles.mass[..world.particles.n_mobile].iter().sum();
+        let bounds = [1e-14, 1e-14, 5e-4, 1e-5, 1.5e-4, 3e-7];
+        let cases = kernels()
+            .into_iter()
+            .chain([(kernels()[2].0, 0.25), (kernels()[3].0, 0.25)]);
+        for ((kernel, spacing), bound) in cases.zip(bounds) {
+            let (grid, block) = snapshot(&disks, &kernel, spacing);
+            let v = derive(&grid, &kernel, &block.sums, 1, 1.0);
+            let total: f64 = (0..grid.cells())
+                .map(|c| v[c * NF + F::Rho as usize] * grid.cell_area())
+                .sum();
+            let rel = (total / mass - 1.0).abs();
+            assert!(rel < bound, "{kernel:?} at {spacing}: mass off by {rel:.1e}");
+        }
+    }
+
     /// Cells whose x neighbours are not across the period (the linear field is not periodic)
     /// and whose y neighbours hold grains.
     fn interior(grid: &CgGrid) -> impl Iterator<Item = usize> + '_ {

@@ -378,12 +378,15 @@ mod tests {
                 parts += span * k.line_integral_2d(start, (span * d.0, span * d.1));
             }
             assert!((parts - whole).abs() < 1e-12 * whole, "{shape:?}: {parts} vs {whole}");
-            // And both are the integral itself (here by 4000 Gauss–Legendre pieces; the
-            // Lucy polynomial's r³ term makes the fine rule converge slowly near the centre).
-            let fine = gauss_legendre(0.0, 1.0, 4000, |t| {
-                k.density_2d(a.0 + t * d.0, a.1 + t * d.1)
-            });
-            assert!((fine - whole).abs() < 1e-10 * whole, "{shape:?}: {fine} vs {whole}");
+            // And the Lucy polynomial's closed form is the integral itself (here by 4000
+            // Gauss–Legendre pieces over the whole segment: the Lucy polynomial is continuous
+            // at its cutoff, so they converge; the Gaussian's closed form is checked above).
+            if shape == KernelShape::Lucy {
+                let fine = gauss_legendre(0.0, 1.0, 4000, |t| {
+                    k.density_2d(a.0 + t * d.0, a.1 + t * d.1)
+                });
+                assert!((fine - whole).abs() < 1e-10 * whole, "{fine} vs {whole}");
+            }
             let whole_1d = k.line_integral_1d(-3.0, 6.0);
             assert!((whole_1d * 6.0 - 1.0).abs() < 1e-13, "∫ φ dy = 1: {whole_1d}");
         }
