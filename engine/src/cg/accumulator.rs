@@ -852,6 +852,29 @@ mod tests {
         assert!(Accumulator::merge(vec![referenced, part(&[(1, 1.0)])]).is_err());
     }
 
+    /// A part of format 5 (before kernels) reads as the box at spacing = w and re-encodes as
+    /// version 6 to the same accumulator; parts of another kernel, width or spacing are not
+    /// merged with it, and the refusal names what differs.
+    #[test]
+    fn version_5_parts_are_the_box_at_spacing_w_and_other_kernels_are_not_merged() {
+        let v5 = fixture(5);
+        assert_eq!(v5.header.kernel, Kernel::box_of(v5.header.grid.dy));
+        assert_eq!(Accumulator::decode(&v5.encode()).unwrap(), v5);
+        let mut lucy = part(&[(1, 1.0)]);
+        lucy.header.kernel.shape = KernelShape::Lucy;
+        assert_eq!(Accumulator::decode(&lucy.encode()).unwrap(), lucy);
+        let e = Accumulator::merge(vec![part(&[(0, 1.0)]), lucy]).unwrap_err().to_string();
+        assert!(e.contains("kernel: lucy there, box asked"), "{e}");
+        let mut wider = part(&[(1, 1.0)]);
+        wider.header.kernel.width = 2.0;
+        let d = wider.header.differences(&part(&[(0, 1.0)]).header);
+        assert_eq!(d, ["cg-width: 2 there, 1 asked"]);
+        // A stored spacing the kernel cannot use is refused on reading.
+        wider.header.grid.dy = 0.75;
+        let e = Accumulator::decode(&wider.encode()).unwrap_err().to_string();
+        assert!(e.contains("spacing") && e.contains("whole k"), "{e}");
+    }
+
     #[test]
     fn a_refusal_for_another_scene_names_the_spec_lines_that_differ() {
         let with_spec = |toml: &str| {

@@ -406,6 +406,46 @@ mod tests {
         avg
     }
 
+    /// The kernel travels in the averaging state: a Lucy average on a finer grid restored
+    /// from a checkpoint mid-average ends with the bits of one that never stopped.
+    #[test]
+    fn the_kernel_travels_in_the_checkpoint() {
+        let mut spec = SceneSpec::builtin("box").unwrap();
+        spec.n = 60;
+        let plan = AveragingPlan {
+            settle_time: 0.0,
+            average_time: 0.2,
+            sample_every: 0.02,
+            cg_width: 1.0,
+            kernel: KernelShape::Lucy,
+            spacing: Some(0.5),
+            time_blocks: 2,
+            steady: None,
+            steady_reference: None,
+        };
+        let run = |restart_at: Option<u64>| {
+            let mut w = spec.build().unwrap();
+            let mut avg = Averaging::new(&spec, &w, &plan).unwrap();
+            if let Some(at) = restart_at {
+                avg.run(&mut w, at).unwrap();
+                let bytes = w
+                    .checkpoint(&spec, vec![(ATTACHMENT.into(), avg.encode())])
+                    .encode();
+                let ck = Checkpoint::decode(&bytes).unwrap();
+                w = World::restore(&ck).unwrap();
+                avg = Averaging::decode(ck.attachment(ATTACHMENT).unwrap()).unwrap();
+            }
+            let left = avg.remaining_steps(&w);
+            avg.run(&mut w, left).unwrap();
+            avg
+        };
+        let straight = run(None);
+        assert_eq!(straight.acc.header.kernel.shape, KernelShape::Lucy);
+        assert_eq!(straight.acc.header.grid.dy, 0.5);
+        let resumed = run(Some(straight.end_step / 2));
+        assert_eq!(resumed.acc.encode(), straight.acc.encode());
+    }
+
     /// The reference travels in the averaging state: a run restored mid-settle holds back and
     /// gives up exactly as one that never stopped, where the criterion alone passed it.
     #[test]
