@@ -65,10 +65,16 @@ fn settled_pile_satisfies_the_virial_identity_and_hydrostatics() {
     let mut block = Block::new(0, &grid, 0.0, None);
     // The other kernels on nodes 0.5 d apart (on this layer's single column, 1D in y).
     let fine = CgGrid::for_scene(&spec, 0.5).unwrap();
-    let mut others: Vec<(Kernel, Block)> = [KernelShape::Box, KernelShape::Gaussian, KernelShape::Lucy]
-        .into_iter()
-        .map(|shape| (Kernel { shape, width: 1.0 }, Block::new(0, &fine, 0.0, None)))
-        .collect();
+    let mut others: Vec<(Kernel, Block)> =
+        [KernelShape::Box, KernelShape::Gaussian, KernelShape::Lucy]
+            .into_iter()
+            .map(|shape| {
+                (
+                    Kernel { shape, width: 1.0 },
+                    Block::new(0, &fine, 0.0, None),
+                )
+            })
+            .collect();
     let mut direct = 0.0;
     let mut weight_height = 0.0;
     let snapshots = 20;

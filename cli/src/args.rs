@@ -112,7 +112,6 @@ mod tests {
 
 /// A coarse-graining kernel's name: box, gaussian or lucy.
 pub fn kernel(s: &str) -> Result<grains::cg::kernel::KernelShape, String> {
-    grains::cg::kernel::KernelShape::parse(s).map_err(|_| {
-        format!("{s} is not allowed: a kernel name, box, gaussian or lucy")
-    })
+    grains::cg::kernel::KernelShape::parse(s)
+        .map_err(|_| format!("{s} is not allowed: a kernel name, box, gaussian or lucy"))
 }

@@ -94,7 +94,11 @@ fn vti(f: &Fields, keep: &[bool], note: Option<&str>) -> String {
         let _ = writeln!(
             s,
             r#"<FieldData><Array type="String" Name="coarse_graining" NumberOfTuples="1" format="ascii">{}</Array></FieldData>"#,
-            note.bytes().map(|b| b.to_string()).collect::<Vec<_>>().join(" ") + " 0"
+            note.bytes()
+                .map(|b| b.to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
+                + " 0"
         );
     }
     let _ = writeln!(s, r#"<Piece Extent="0 {} 0 {} 0 0"><CellData>"#, g.nx, g.ny);

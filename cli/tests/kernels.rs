@@ -16,7 +16,9 @@ fn golden(file: &str) -> PathBuf {
 }
 
 fn digest(p: &Path) -> String {
-    blake3::hash(&std::fs::read(p).unwrap()).to_hex().to_string()
+    blake3::hash(&std::fs::read(p).unwrap())
+        .to_hex()
+        .to_string()
 }
 
 /// blake3 of fields.csv and fields.vti of `grains fields` on each fixture, as the build before
@@ -74,9 +76,15 @@ fn accumulators_before_kernels_read_as_the_box_and_give_the_same_fields_bytes() 
             ],
             "another kernel than the sums'",
         );
-        assert!(e.contains("--kernel lucy asked") && e.contains("box"), "{e}");
+        assert!(
+            e.contains("--kernel lucy asked") && e.contains("box"),
+            "{e}"
+        );
     }
-    let got: Vec<(&str, &str, &str)> = got.iter().map(|(f, c, v)| (*f, c.as_str(), v.as_str())).collect();
+    let got: Vec<(&str, &str, &str)> = got
+        .iter()
+        .map(|(f, c, v)| (*f, c.as_str(), v.as_str()))
+        .collect();
     assert_eq!(got, BEFORE_KERNELS);
 }
 
@@ -86,19 +94,45 @@ fn accumulators_before_kernels_read_as_the_box_and_give_the_same_fields_bytes() 
 #[test]
 fn runs_record_their_kernel_and_fields_of_a_checkpoint_use_the_asked_one() {
     let d = tmp("kernels", "runs");
-    for (kernel, spacing) in [("box", "1"), ("box", "0.5"), ("gaussian", "0.5"), ("lucy", "0.25")] {
+    for (kernel, spacing) in [
+        ("box", "1"),
+        ("box", "0.5"),
+        ("gaussian", "0.5"),
+        ("lucy", "0.25"),
+    ] {
         let run = d.join(format!("{kernel}-{spacing}"));
         ok(&grains(&[
-            "run", "--threads", "1", "--scene", "box", "--set", "n=60", "--time", "0.5",
-            "--average", "0.3", "--time-blocks", "2", "--kernel", kernel, "--spacing", spacing,
-            "--out", s(&run),
+            "run",
+            "--threads",
+            "1",
+            "--scene",
+            "box",
+            "--set",
+            "n=60",
+            "--time",
+            "0.5",
+            "--average",
+            "0.3",
+            "--time-blocks",
+            "2",
+            "--kernel",
+            kernel,
+            "--spacing",
+            spacing,
+            "--out",
+            s(&run),
         ]));
-        let acc = grains::cg::Accumulator::decode(&std::fs::read(run.join("cg.acc")).unwrap())
-            .unwrap();
+        let acc =
+            grains::cg::Accumulator::decode(&std::fs::read(run.join("cg.acc")).unwrap()).unwrap();
         assert_eq!(acc.header.kernel.shape.name(), kernel);
         assert_eq!(acc.header.grid.dy, spacing.parse::<f64>().unwrap());
         let fields = run.join("fields");
-        ok(&grains(&["fields", s(&run.join("cg.acc")), "--out", s(&fields)]));
+        ok(&grains(&[
+            "fields",
+            s(&run.join("cg.acc")),
+            "--out",
+            s(&fields),
+        ]));
         let csv = std::fs::read_to_string(fields.join("fields.csv")).unwrap();
         let vti = std::fs::read_to_string(fields.join("fields.vti")).unwrap();
         let default = kernel == "box" && spacing == "1";
@@ -140,7 +174,16 @@ fn bad_kernel_settings_are_refused_in_one_line_naming_the_option() {
     let d = tmp("kernels", "refusals");
     let run = d.join("r");
     ok(&grains(&[
-        "run", "--threads", "1", "--scene", "box", "--set", "n=40", "--steps", "10", "--out",
+        "run",
+        "--threads",
+        "1",
+        "--scene",
+        "box",
+        "--set",
+        "n=40",
+        "--steps",
+        "10",
+        "--out",
         s(&run),
     ]));
     let ckpt = run.join("state.ckpt");
@@ -155,7 +198,10 @@ fn bad_kernel_settings_are_refused_in_one_line_naming_the_option() {
         (&["--spacing=-1"][..], "is not allowed"),
         (&["--kernel", "cubic"][..], "box, gaussian or lucy"),
         (&["--kernel", "gaussian", "--spacing", "2"][..], "spacing"),
-        (&["--kernel", "lucy", "--spacing", "0.1"][..], "0.25 <= spacing <= w"),
+        (
+            &["--kernel", "lucy", "--spacing", "0.1"][..],
+            "0.25 <= spacing <= w",
+        ),
         (&["--kernel", "box", "--spacing", "0.4"][..], "whole k"),
         (&["--kernel", "gaussian", "--cg-width", "9"][..], "cg_width"),
     ] {
@@ -165,8 +211,17 @@ fn bad_kernel_settings_are_refused_in_one_line_naming_the_option() {
     // The silo's side walls: only the box at spacing = w.
     let e = refused(
         &[
-            "run", "--scene", "silo", "--steps", "10", "--average", "1", "--kernel", "gaussian",
-            "--out", s(&d.join("silo")),
+            "run",
+            "--scene",
+            "silo",
+            "--steps",
+            "10",
+            "--average",
+            "1",
+            "--kernel",
+            "gaussian",
+            "--out",
+            s(&d.join("silo")),
         ],
         "a smooth kernel in the silo",
     );

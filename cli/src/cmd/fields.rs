@@ -65,15 +65,27 @@ fn partial_warning(acc: &grains::cg::Accumulator) -> Option<String> {
 /// The accumulator `path` holds, refusing asked kernel settings it was not made with; or the
 /// one snapshot of the checkpoint `path` coarse-grained with the asked kernel.
 fn accumulator(a: &FieldsArgs, path: &Path) -> CliResult<Accumulator> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| CliError::BadInput(format!("{}: {e}", path.display())))?;
     if bytes.starts_with(grains::cg::accumulator::MAGIC) {
         let acc = crate::files::read_accumulator(path)?;
         let h = &acc.header;
         let held = [
-            ("--kernel", a.kernel.map(|k| k.name().to_string()), h.kernel.shape.name().to_string()),
-            ("--cg-width", a.cg_width.map(|w| w.to_string()), h.kernel.width.to_string()),
-            ("--spacing", a.spacing.map(|s| s.to_string()), h.grid.dy.to_string()),
+            (
+                "--kernel",
+                a.kernel.map(|k| k.name().to_string()),
+                h.kernel.shape.name().to_string(),
+            ),
+            (
+                "--cg-width",
+                a.cg_width.map(|w| w.to_string()),
+                h.kernel.width.to_string(),
+            ),
+            (
+                "--spacing",
+                a.spacing.map(|s| s.to_string()),
+                h.grid.dy.to_string(),
+            ),
         ];
         for (option, asked, there) in held {
             if let Some(asked) = asked.filter(|asked| *asked != there) {

@@ -564,8 +564,10 @@ impl Accumulator {
                 (Accumulator::from_v4(v4), used)
             }
             5 => {
-                let (v5, used): (legacy::AccumulatorV5<BlockKind, Block, BranchOrigin, Reference>, usize) =
-                    crate::checkpoint::decode_bounded(body).map_err(corrupt)?;
+                let (v5, used): (
+                    legacy::AccumulatorV5<BlockKind, Block, BranchOrigin, Reference>,
+                    usize,
+                ) = crate::checkpoint::decode_bounded(body).map_err(corrupt)?;
                 (Accumulator::from_v5(v5), used)
             }
             _ => crate::checkpoint::decode_bounded(body).map_err(corrupt)?,
@@ -702,11 +704,8 @@ impl Accumulator {
     fn from_v5(
         v5: legacy::AccumulatorV5<BlockKind, Block, BranchOrigin, Reference>,
     ) -> Accumulator {
-        let (h, steady_reference, branch) = (
-            v5.header.v3,
-            v5.header.steady_reference,
-            v5.header.branch,
-        );
+        let (h, steady_reference, branch) =
+            (v5.header.v3, v5.header.steady_reference, v5.header.branch);
         Accumulator {
             header: Header {
                 spec_digest: h.spec_digest,
@@ -863,7 +862,9 @@ mod tests {
         let mut lucy = part(&[(1, 1.0)]);
         lucy.header.kernel.shape = KernelShape::Lucy;
         assert_eq!(Accumulator::decode(&lucy.encode()).unwrap(), lucy);
-        let e = Accumulator::merge(vec![part(&[(0, 1.0)]), lucy]).unwrap_err().to_string();
+        let e = Accumulator::merge(vec![part(&[(0, 1.0)]), lucy])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("kernel: lucy there, box asked"), "{e}");
         let mut wider = part(&[(1, 1.0)]);
         wider.header.kernel.width = 2.0;
@@ -871,7 +872,9 @@ mod tests {
         assert_eq!(d, ["cg-width: 2 there, 1 asked"]);
         // A stored spacing the kernel cannot use is refused on reading.
         wider.header.grid.dy = 0.75;
-        let e = Accumulator::decode(&wider.encode()).unwrap_err().to_string();
+        let e = Accumulator::decode(&wider.encode())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("spacing") && e.contains("whole k"), "{e}");
     }
 

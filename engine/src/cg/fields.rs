@@ -186,7 +186,15 @@ impl Fields {
     pub fn per_block(acc: &Accumulator, density: f64) -> Vec<Vec<f64>> {
         acc.blocks
             .iter()
-            .map(|b| derive(&acc.header.grid, &acc.header.kernel, &b.sums, b.samples, density))
+            .map(|b| {
+                derive(
+                    &acc.header.grid,
+                    &acc.header.kernel,
+                    &b.sums,
+                    b.samples,
+                    density,
+                )
+            })
             .collect()
     }
 }
@@ -374,7 +382,11 @@ fn cell_velocities(
         .collect();
     let (dx, dy) = (grid.dx(), grid.dy);
     let contracts = |m: f64, c: usize| {
-        let ox = if nx == 1 { 0.0 } else { s(c, Sum::RX).abs() / m / dx };
+        let ox = if nx == 1 {
+            0.0
+        } else {
+            s(c, Sum::RX).abs() / m / dx
+        };
         box_cells || 2.0 * (ox + s(c, Sum::RY).abs() / m / dy) <= 1.0
     };
     let mut vel = mean.clone();
@@ -494,8 +506,20 @@ mod tests {
         [
             (Kernel::box_of(2.0), 2.0),
             (Kernel::box_of(2.0), 1.0),
-            (Kernel { shape: Gaussian, width: 1.0 }, 0.5),
-            (Kernel { shape: Lucy, width: 1.0 }, 0.5),
+            (
+                Kernel {
+                    shape: Gaussian,
+                    width: 1.0,
+                },
+                0.5,
+            ),
+            (
+                Kernel {
+                    shape: Lucy,
+                    width: 1.0,
+                },
+                0.5,
+            ),
         ]
     }
 
@@ -578,9 +602,10 @@ mod tests {
             })
             .collect();
         let spec = SceneSpec::builtin("box").unwrap();
-        let world =
-            crate::validation::strip_world(&spec, &disks, Vec::new(), DVec2::ZERO).unwrap();
-        let mass: f64 = world.particles.mass[..world.particles.n_mobile].iter().sum();
+        let world = crate::validation::strip_world(&spec, &disks, Vec::new(), DVec2::ZERO).unwrap();
+        let mass: f64 = world.particles.mass[..world.particles.n_mobile]
+            .iter()
+            .sum();
         let bounds = [1e-14, 1e-14, 5e-4, 1e-5, 1.5e-4, 3e-7];
         let cases = kernels()
             .into_iter()
@@ -592,7 +617,10 @@ mod tests {
                 .map(|c| v[c * NF + F::Rho as usize] * grid.cell_area())
                 .sum();
             let rel = (total / mass - 1.0).abs();
-            assert!(rel < bound, "{kernel:?} at {spacing}: mass off by {rel:.1e}");
+            assert!(
+                rel < bound,
+                "{kernel:?} at {spacing}: mass off by {rel:.1e}"
+            );
         }
     }
 

@@ -103,12 +103,7 @@ pub fn split_segment(
 
 /// The fraction of the segment a→b inside the rectangle [x0, x1] × [y0, y1] (bounds may be
 /// infinite), by clipping its parameter range against each slab (Liang–Barsky).
-pub fn segment_rect_fraction(
-    a: (f64, f64),
-    b: (f64, f64),
-    x: (f64, f64),
-    y: (f64, f64),
-) -> f64 {
+pub fn segment_rect_fraction(a: (f64, f64), b: (f64, f64), x: (f64, f64), y: (f64, f64)) -> f64 {
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for (p, q, (lo, hi)) in [(a.0, b.0, x), (a.1, b.1, y)] {
         let d = q - p;
@@ -173,9 +168,17 @@ mod tests {
                 .sum();
             let clipped =
                 segment_rect_fraction((0.2, 0.1), (2.7, 1.4), (cx, cx + 1.0), (cy, cy + 1.0));
-            assert!((split - clipped).abs() < 1e-14, "cell ({cx}, {cy}): {split} vs {clipped}");
+            assert!(
+                (split - clipped).abs() < 1e-14,
+                "cell ({cx}, {cy}): {split} vs {clipped}"
+            );
         }
-        let slab = segment_rect_fraction((0.0, 0.0), (0.0, 2.0), (f64::NEG_INFINITY, f64::INFINITY), (0.5, 1.0));
+        let slab = segment_rect_fraction(
+            (0.0, 0.0),
+            (0.0, 2.0),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (0.5, 1.0),
+        );
         assert!((slab - 0.25).abs() < 1e-15);
     }
 }

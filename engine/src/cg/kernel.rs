@@ -303,13 +303,18 @@ mod tests {
                 let k = kernel(shape, width);
                 let c2 = k.cutoff(Dim::Two);
                 let mass_2d = gauss_legendre(0.0, c2, 64, |r| 2.0 * PI * r * k.density_2d(r, 0.0));
-                let var_2d =
-                    gauss_legendre(0.0, c2, 64, |r| PI * r * r * r * k.density_2d(r, 0.0));
+                let var_2d = gauss_legendre(0.0, c2, 64, |r| PI * r * r * r * k.density_2d(r, 0.0));
                 let c1 = k.cutoff(Dim::One);
                 let mass_1d = gauss_legendre(-c1, c1, 64, |y| k.density_1d(y));
                 let var_1d = gauss_legendre(-c1, c1, 64, |y| y * y * k.density_1d(y));
-                assert!((mass_2d - 1.0).abs() < 1e-13, "{shape:?} w {width}: {mass_2d}");
-                assert!((mass_1d - 1.0).abs() < 1e-13, "{shape:?} w {width}: {mass_1d}");
+                assert!(
+                    (mass_2d - 1.0).abs() < 1e-13,
+                    "{shape:?} w {width}: {mass_2d}"
+                );
+                assert!(
+                    (mass_1d - 1.0).abs() < 1e-13,
+                    "{shape:?} w {width}: {mass_1d}"
+                );
                 if shape == KernelShape::Lucy {
                     assert!((var_2d / (width * width) - 1.0).abs() < 1e-13, "{var_2d}");
                     assert!((var_1d / (width * width) - 1.0).abs() < 1e-13, "{var_1d}");
@@ -377,7 +382,10 @@ mod tests {
                 let span = w[1] - w[0];
                 parts += span * k.line_integral_2d(start, (span * d.0, span * d.1));
             }
-            assert!((parts - whole).abs() < 1e-12 * whole, "{shape:?}: {parts} vs {whole}");
+            assert!(
+                (parts - whole).abs() < 1e-12 * whole,
+                "{shape:?}: {parts} vs {whole}"
+            );
             // And the Lucy polynomial's closed form is the integral itself (here by 4000
             // Gauss–Legendre pieces over the whole segment: the Lucy polynomial is continuous
             // at its cutoff, so they converge; the Gaussian's closed form is checked above).
@@ -388,7 +396,10 @@ mod tests {
                 assert!((fine - whole).abs() < 1e-10 * whole, "{fine} vs {whole}");
             }
             let whole_1d = k.line_integral_1d(-3.0, 6.0);
-            assert!((whole_1d * 6.0 - 1.0).abs() < 1e-13, "∫ φ dy = 1: {whole_1d}");
+            assert!(
+                (whole_1d * 6.0 - 1.0).abs() < 1e-13,
+                "∫ φ dy = 1: {whole_1d}"
+            );
         }
     }
 
@@ -398,7 +409,10 @@ mod tests {
             assert_eq!(KernelShape::parse(k.name()).unwrap(), k);
         }
         let e = KernelShape::parse("epanechnikov").unwrap_err().to_string();
-        assert!(e.contains("kernel") && e.contains("box, gaussian or lucy"), "{e}");
+        assert!(
+            e.contains("kernel") && e.contains("box, gaussian or lucy"),
+            "{e}"
+        );
         assert!(Kernel::box_of(0.2).validate("").is_err());
     }
 }

@@ -1,5 +1,6 @@
-//! Coarse-graining: box-kernel accumulation of particle data on a grid, and the continuum
-//! fields derived from the accumulated sums (with errors from the spread between blocks).
+//! Coarse-graining: kernel-weighted accumulation of particle data on a grid (box, Gaussian,
+//! Lucy; `kernel`), and the continuum fields derived from the accumulated sums (with errors
+//! from the spread between blocks).
 //!
 //! ```
 //! use grains::cg::averaging::{Averaging, AveragingPlan};

@@ -36,7 +36,11 @@ pub fn validate_spacing(kernel: &Kernel, s: f64, what: &str) -> Result<(), Engin
             return Err(EngineError::input(
                 &format!("{what}spacing"),
                 s,
-                &format!("w / k for a whole k with the box kernel (w = {w} d: {w}, {}, {}, …)", w / 2.0, w / 3.0),
+                &format!(
+                    "w / k for a whole k with the box kernel (w = {w} d: {w}, {}, {}, …)",
+                    w / 2.0,
+                    w / 3.0
+                ),
             ));
         }
     }
@@ -153,8 +157,7 @@ pub(super) fn sample(block: &mut Block, world: &World, grid: &CgGrid, kernel: &K
                         } else {
                             (cx - half.0, cx + half.0)
                         };
-                        segment_rect_fraction(a, e, (x0, x1), (cy - half.1, cy + half.1))
-                            / overlap
+                        segment_rect_fraction(a, e, (x0, x1), (cy - half.1, cy + half.1)) / overlap
                     } else if one_d {
                         kernel.line_integral_1d(a.1 - cy, branch.1) * cell_measure
                     } else {

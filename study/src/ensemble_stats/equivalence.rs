@@ -36,7 +36,13 @@ impl Ensemble {
         let blocks: Vec<&Block> = acc.blocks.iter().collect();
         let own: Vec<&[f64]> = replicas.iter().map(Vec::as_slice).collect();
         Ensemble {
-            fields: Fields::from_blocks(&acc.header.grid, &acc.header.kernel, &blocks, &own, density),
+            fields: Fields::from_blocks(
+                &acc.header.grid,
+                &acc.header.kernel,
+                &blocks,
+                &own,
+                density,
+            ),
             replicas,
         }
     }

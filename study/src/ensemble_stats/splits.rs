@@ -169,7 +169,13 @@ pub fn accumulator_split<'a>(
             let blocks: Vec<&Block> = idx.iter().map(|&i| pooled[i]).collect();
             let values: Vec<&[f64]> = idx.iter().map(|&i| own[i].as_slice()).collect();
             Ensemble {
-                fields: Fields::from_blocks(&a.header.grid, &a.header.kernel, &blocks, &values, density),
+                fields: Fields::from_blocks(
+                    &a.header.grid,
+                    &a.header.kernel,
+                    &blocks,
+                    &values,
+                    density,
+                ),
                 replicas: idx.iter().map(|&i| own[i].clone()).collect(),
             }
         };

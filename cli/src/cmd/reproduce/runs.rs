@@ -92,9 +92,8 @@ fn same_settings(h: &grains::cg::Header, spec_toml: &str, case: &Case) -> bool {
         shape: plan.kernel,
         width: plan.cg_width,
     };
-    let grid = grains::SceneSpec::from_toml(spec_toml).and_then(|spec| {
-        grains::cg::averaging::kernel_grid(&spec, &kernel, plan.spacing)
-    });
+    let grid = grains::SceneSpec::from_toml(spec_toml)
+        .and_then(|spec| grains::cg::averaging::kernel_grid(&spec, &kernel, plan.spacing));
     // By identity, not text: a header written under an older scene format of the same values
     // (format 2 → 3 changed a default, not a value a full spec holds) is the same run.
     let same_spec = match (
