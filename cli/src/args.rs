@@ -90,6 +90,12 @@ pub fn tile(s: &str) -> Result<u32, String> {
     }
 }
 
+/// A coarse-graining kernel's name: box, gaussian or lucy.
+pub fn kernel(s: &str) -> Result<grains::cg::kernel::KernelShape, String> {
+    grains::cg::kernel::KernelShape::parse(s)
+        .map_err(|_| format!("{s} is not allowed: a kernel name, box, gaussian or lucy"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -108,10 +114,4 @@ mod tests {
         assert!(threads("3000").unwrap_err().contains("1..=1024"));
         assert!(replicas("1000000000").is_err() && replicas("100000").is_ok());
     }
-}
-
-/// A coarse-graining kernel's name: box, gaussian or lucy.
-pub fn kernel(s: &str) -> Result<grains::cg::kernel::KernelShape, String> {
-    grains::cg::kernel::KernelShape::parse(s)
-        .map_err(|_| format!("{s} is not allowed: a kernel name, box, gaussian or lucy"))
 }
