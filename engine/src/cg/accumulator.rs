@@ -432,30 +432,36 @@ impl Block {
             }
         }
         let sums = &mut self.sums;
-        visit_contacts(
-            &p.bodies,
-            p.n_mobile,
-            &world.nlist,
-            &world.domain,
-            &world.law,
-            |c| {
-                let branch = (c.to.x - c.from.x, c.to.y - c.from.y);
-                let force = (c.force.x, c.force.y);
-                split_segment(
-                    (c.from.x, c.from.y),
-                    (c.to.x, c.to.y),
-                    (0.0, dx, grid.y0, dy),
-                    |mid, frac| {
-                        if let Some((ix, iy)) = grid.cell_of(mid.0, mid.1) {
-                            let cell = (iy * grid.nx + ix) as usize;
-                            let s = &mut sums[cell * SUMS..(cell + 1) * SUMS];
-                            add_contact(s, force, branch, frac);
-                        }
-                    },
-                );
-            },
-        );
+        each_contact(world, |c| {
+            let branch = (c.to.x - c.from.x, c.to.y - c.from.y);
+            let force = (c.force.x, c.force.y);
+            split_segment(
+                (c.from.x, c.from.y),
+                (c.to.x, c.to.y),
+                (0.0, dx, grid.y0, dy),
+                |mid, frac| {
+                    if let Some((ix, iy)) = grid.cell_of(mid.0, mid.1) {
+                        let cell = (iy * grid.nx + ix) as usize;
+                        let s = &mut sums[cell * SUMS..(cell + 1) * SUMS];
+                        add_contact(s, force, branch, frac);
+                    }
+                },
+            );
+        });
     }
+}
+
+/// Calls `f` for every active contact of the snapshot `world` (pair order, then walls).
+pub(super) fn each_contact(world: &World, f: impl FnMut(crate::forces::ContactRecord)) {
+    let p = &world.particles;
+    visit_contacts(
+        &p.bodies,
+        p.n_mobile,
+        &world.nlist,
+        &world.domain,
+        &world.law,
+        f,
+    );
 }
 
 /// Adds a grain's share to a cell's sums: `mw` = m × its weight `w` there, `area` its area

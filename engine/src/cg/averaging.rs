@@ -390,12 +390,18 @@ mod tests {
             }),
             steady_reference: reference,
         };
+        averaged(&spec, &plan, restart_at)
+    }
+
+    /// `plan` run on `spec` to its end, optionally checkpointed with its averaging state and
+    /// restored at step `restart_at`.
+    fn averaged(spec: &SceneSpec, plan: &AveragingPlan, restart_at: Option<u64>) -> Averaging {
         let mut w = spec.build().unwrap();
-        let mut avg = Averaging::new(&spec, &w, &plan).unwrap();
+        let mut avg = Averaging::new(spec, &w, plan).unwrap();
         if let Some(at) = restart_at {
             avg.run(&mut w, at).unwrap();
             let bytes = w
-                .checkpoint(&spec, vec![(ATTACHMENT.into(), avg.encode())])
+                .checkpoint(spec, vec![(ATTACHMENT.into(), avg.encode())])
                 .encode();
             let ck = Checkpoint::decode(&bytes).unwrap();
             w = World::restore(&ck).unwrap();
@@ -423,26 +429,10 @@ mod tests {
             steady: None,
             steady_reference: None,
         };
-        let run = |restart_at: Option<u64>| {
-            let mut w = spec.build().unwrap();
-            let mut avg = Averaging::new(&spec, &w, &plan).unwrap();
-            if let Some(at) = restart_at {
-                avg.run(&mut w, at).unwrap();
-                let bytes = w
-                    .checkpoint(&spec, vec![(ATTACHMENT.into(), avg.encode())])
-                    .encode();
-                let ck = Checkpoint::decode(&bytes).unwrap();
-                w = World::restore(&ck).unwrap();
-                avg = Averaging::decode(ck.attachment(ATTACHMENT).unwrap()).unwrap();
-            }
-            let left = avg.remaining_steps(&w);
-            avg.run(&mut w, left).unwrap();
-            avg
-        };
-        let straight = run(None);
+        let straight = averaged(&spec, &plan, None);
         assert_eq!(straight.acc.header.kernel.shape, KernelShape::Lucy);
         assert_eq!(straight.acc.header.grid.dy, 0.5);
-        let resumed = run(Some(straight.end_step / 2));
+        let resumed = averaged(&spec, &plan, Some(straight.end_step / 2));
         assert_eq!(resumed.acc.encode(), straight.acc.encode());
     }
 

@@ -8,12 +8,11 @@
 //! window spans the period. x is periodic over the grid's period; nodes outside the rows get
 //! nothing (the grid covers the grains with 5 d to spare).
 
-use super::accumulator::{add_contact, add_point, Block, SUMS};
+use super::accumulator::{add_contact, add_point, each_contact, Block, SUMS};
 use super::geometry::{disk_rect_area, segment_rect_fraction};
 use super::grid::{CgGrid, MIN_CELL};
 use super::kernel::{Dim, Kernel, KernelShape};
 use crate::error::EngineError;
-use crate::forces::visit_contacts;
 use crate::world::World;
 
 /// Refuses a spacing `s` (the grid's row height) that `kernel` cannot use: outside
@@ -134,41 +133,34 @@ pub(super) fn sample(block: &mut Block, world: &World, grid: &CgGrid, kernel: &K
             }
         });
     }
-    visit_contacts(
-        &p.bodies,
-        p.n_mobile,
-        &world.nlist,
-        &world.domain,
-        &world.law,
-        |ct| {
-            let (a, e) = ((ct.from.x, ct.from.y), (ct.to.x, ct.to.y));
-            let branch = (e.0 - a.0, e.1 - a.1);
-            let force = (ct.force.x, ct.force.y);
-            let reach = if is_box { half } else { (c, c) };
-            nodes(
-                grid,
-                (a.0.min(e.0), a.0.max(e.0)),
-                (a.1.min(e.1), a.1.max(e.1)),
-                reach,
-                |cell, cx, cy| {
-                    let w = if is_box {
-                        let (x0, x1) = if one_d {
-                            (f64::NEG_INFINITY, f64::INFINITY)
-                        } else {
-                            (cx - half.0, cx + half.0)
-                        };
-                        segment_rect_fraction(a, e, (x0, x1), (cy - half.1, cy + half.1)) / overlap
-                    } else if one_d {
-                        kernel.line_integral_1d(a.1 - cy, branch.1) * cell_measure
+    each_contact(world, |ct| {
+        let (a, e) = ((ct.from.x, ct.from.y), (ct.to.x, ct.to.y));
+        let branch = (e.0 - a.0, e.1 - a.1);
+        let force = (ct.force.x, ct.force.y);
+        let reach = if is_box { half } else { (c, c) };
+        nodes(
+            grid,
+            (a.0.min(e.0), a.0.max(e.0)),
+            (a.1.min(e.1), a.1.max(e.1)),
+            reach,
+            |cell, cx, cy| {
+                let w = if is_box {
+                    let (x0, x1) = if one_d {
+                        (f64::NEG_INFINITY, f64::INFINITY)
                     } else {
-                        kernel.line_integral_2d((a.0 - cx, a.1 - cy), branch) * cell_measure
+                        (cx - half.0, cx + half.0)
                     };
-                    if w > 0.0 {
-                        let s = &mut sums[cell * SUMS..(cell + 1) * SUMS];
-                        add_contact(s, force, branch, w);
-                    }
-                },
-            );
-        },
-    );
+                    segment_rect_fraction(a, e, (x0, x1), (cy - half.1, cy + half.1)) / overlap
+                } else if one_d {
+                    kernel.line_integral_1d(a.1 - cy, branch.1) * cell_measure
+                } else {
+                    kernel.line_integral_2d((a.0 - cx, a.1 - cy), branch) * cell_measure
+                };
+                if w > 0.0 {
+                    let s = &mut sums[cell * SUMS..(cell + 1) * SUMS];
+                    add_contact(s, force, branch, w);
+                }
+            },
+        );
+    });
 }
