@@ -27,7 +27,9 @@ except ImportError:  # pragma: no cover - exercised where numpy is missing
 CHECKPOINT_MAGIC = b"GRAINSCK"
 CHECKPOINT_VERSIONS = (2, 3)  # 3: a state with a moving wall (plane shear)
 ACCUMULATOR_MAGIC = b"GRAINSCG"
-ACCUMULATOR_VERSIONS = (3, 4, 5)
+ACCUMULATOR_VERSIONS = (3, 4, 5, 6)
+# Format 6's kernel shapes, by their index.
+KERNELS = ("box", "gaussian", "lucy")
 
 # The per-cell sums of an accumulator block, in their order (engine/src/cg/accumulator.rs, Sum).
 SUMS = (
@@ -203,6 +205,9 @@ def read_accumulator(path):
     header["branch"] = (r.option(lambda: {"mother_digest": r.string(), "mother_time": r.f64(),
                                           "kick": r.f64()})
                         if version >= 4 else None)
+    # Format 6: the kernel and its width w (before it, the box at spacing = w, the grid's dy).
+    header["kernel"] = ({"shape": KERNELS[r.uint()], "width": r.f64()} if version >= 6
+                        else {"shape": "box", "width": header["grid"]["dy"]})
 
     def block():
         b = {"index": r.uint(), "samples": r.uint(), "settled_at": r.f64(),
