@@ -227,3 +227,28 @@ fn bad_kernel_settings_are_refused_in_one_line_naming_the_option() {
     );
     assert!(e.contains("kernel") && e.contains("silo"), "{e}");
 }
+
+/// A checkpoint written mid-average by the build before kernels (its averaging state holds a
+/// format-5 header: `grains run --threads 1 --scene box --set n=60 --time 0.3 --settle 0.1
+/// --average 0.5 --sample-every 0.05 --time-blocks 2`) resumes as the box at spacing = w, to
+/// the state digest that build reached from it (d948aeed…, `grains resume … --time 0.4`).
+#[test]
+fn a_checkpoint_averaging_before_kernels_resumes_as_the_box() {
+    let d = tmp("kernels", "old-checkpoint");
+    let out = d.join("resumed");
+    let text = ok(&grains(&[
+        "resume",
+        s(&golden("averaging-before-kernels.ckpt")),
+        "--time",
+        "0.4",
+        "--out",
+        s(&out),
+    ]));
+    assert!(
+        text.contains("d948aeedc8ce8be16c89a1f334b3a1a145b82c6e631de5631ccc9764a2536816"),
+        "{text}"
+    );
+    let acc = grains::cg::Accumulator::decode(&std::fs::read(out.join("cg.acc")).unwrap()).unwrap();
+    assert_eq!(acc.header.kernel, grains::cg::kernel::Kernel::box_of(1.0));
+    assert_eq!(acc.blocks.iter().map(|b| b.samples).sum::<u64>(), 10);
+}

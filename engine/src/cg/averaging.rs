@@ -6,7 +6,9 @@ use super::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
 use super::bracket::Reference;
 use super::grid::CgGrid;
 use super::kernel::{Kernel, KernelShape};
+use super::legacy;
 use super::steady::{Detection, SteadyCriterion, SteadyDetector};
+use crate::branch::BranchOrigin;
 use crate::error::EngineError;
 use crate::scene::SceneSpec;
 use crate::world::World;
@@ -286,13 +288,41 @@ impl Averaging {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
     }
 
-    /// Reads the bytes `encode` writes, and refuses a state no run writes (`validate`).
+    /// Reads the bytes `encode` writes, or those of a build before kernels (its accumulator
+    /// header without the kernel: the box at spacing = w), and refuses a state no run writes
+    /// (`validate`). Both layouts must use every byte, so neither is taken for the other.
     pub fn decode(bytes: &[u8]) -> Result<Averaging, EngineError> {
-        let a: Averaging = crate::checkpoint::decode_bounded(bytes)
-            .map(|(a, _)| a)
-            .map_err(|e| {
-                EngineError::File(format!("checkpoint averaging state is corrupt: {e}"))
-            })?;
+        let whole = |used: usize| used == bytes.len();
+        let a = match crate::checkpoint::decode_bounded::<Averaging>(bytes) {
+            Ok((a, used)) if whole(used) => a,
+            current => {
+                type V5 = legacy::AccumulatorV5<BlockKind, Block, BranchOrigin, Reference>;
+                match crate::checkpoint::decode_bounded::<legacy::AveragingV5<SteadyDetector, V5>>(
+                    bytes,
+                ) {
+                    Ok((v, used)) if whole(used) => Averaging {
+                        first_step: v.first_step,
+                        end_step: v.end_step,
+                        stride: v.stride,
+                        time_blocks: v.time_blocks,
+                        replica: v.replica,
+                        average_steps: v.average_steps,
+                        detector: v.detector,
+                        steady: v.steady,
+                        acc: Accumulator::from_v5(v.acc),
+                    },
+                    _ => {
+                        let why = match current {
+                            Err(e) => e.to_string(),
+                            Ok(_) => "trailing bytes".into(),
+                        };
+                        return Err(EngineError::File(format!(
+                            "checkpoint averaging state is corrupt: {why}"
+                        )));
+                    }
+                }
+            }
+        };
         a.validate()?;
         Ok(a)
     }

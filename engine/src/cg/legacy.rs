@@ -61,3 +61,18 @@ pub(super) struct AccumulatorV5<Kind, Block, Branch, Reference> {
     pub header: HeaderV5<Kind, Branch, Reference>,
     pub blocks: Vec<Block>,
 }
+
+/// A checkpoint's averaging state (attachment `cg`) as builds before accumulator format 6
+/// wrote it: `Averaging` field for field, its accumulator of format 5.
+#[derive(Deserialize)]
+pub(super) struct AveragingV5<Detector, Acc> {
+    pub first_step: u64,
+    pub end_step: u64,
+    pub stride: u64,
+    pub time_blocks: u64,
+    pub replica: Option<u64>,
+    pub average_steps: u64,
+    pub detector: Option<Detector>,
+    pub steady: Option<bool>,
+    pub acc: Acc,
+}

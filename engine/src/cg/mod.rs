@@ -53,6 +53,7 @@ pub mod kernel;
 mod legacy;
 pub mod spread;
 pub mod steady;
+pub mod sums;
 
 pub use accumulator::{Accumulator, Block, BlockKind, Header};
 pub use averaging::Averaging;

@@ -8,10 +8,10 @@
 //! window spans the period. x is periodic over the grid's period; nodes outside the rows get
 //! nothing (the grid covers the grains with 5 d to spare).
 
-use super::accumulator::{add_contact, add_point, each_contact, Block, SUMS};
 use super::geometry::{disk_rect_area, segment_rect_fraction};
 use super::grid::{CgGrid, MIN_CELL};
 use super::kernel::{Dim, Kernel, KernelShape};
+use super::sums::{add_contact, add_point, each_contact, SUMS};
 use crate::error::EngineError;
 use crate::world::World;
 
@@ -87,9 +87,9 @@ fn box_window(grid: &CgGrid, kernel: &Kernel) -> ((f64, f64), f64) {
     }
 }
 
-/// Adds one snapshot of `world` to `block` with `kernel` on `grid` (see the module docs).
-pub(super) fn sample(block: &mut Block, world: &World, grid: &CgGrid, kernel: &Kernel) {
-    block.samples += 1;
+/// Adds one snapshot of `world` to a block's `sums` with `kernel` on `grid` (see the module
+/// docs).
+pub(super) fn sample(sums: &mut [f64], world: &World, grid: &CgGrid, kernel: &Kernel) {
     let one_d = grid.nx == 1;
     let dim = if one_d { Dim::One } else { Dim::Two };
     let cell_measure = if one_d { grid.dy } else { grid.dx() * grid.dy };
@@ -97,7 +97,6 @@ pub(super) fn sample(block: &mut Block, world: &World, grid: &CgGrid, kernel: &K
     let (half, overlap) = box_window(grid, kernel);
     let c = kernel.cutoff(dim);
     let p = &world.particles;
-    let sums = &mut block.sums;
     for (k, b) in p.bodies[..p.n_mobile].iter().enumerate() {
         let (x, y, r) = (b.pos.x, b.pos.y, b.radius);
         let m = p.mass[k];
