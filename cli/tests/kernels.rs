@@ -250,5 +250,6 @@ fn a_checkpoint_averaging_before_kernels_resumes_as_the_box() {
     );
     let acc = grains::cg::Accumulator::decode(&std::fs::read(out.join("cg.acc")).unwrap()).unwrap();
     assert_eq!(acc.header.kernel, grains::cg::kernel::Kernel::box_of(1.0));
-    assert_eq!(acc.blocks.iter().map(|b| b.samples).sum::<u64>(), 10);
+    // Snapshots at 0.1, 0.15, …, 0.6: the samples that build's own resume holds too.
+    assert_eq!(acc.blocks.iter().map(|b| b.samples).sum::<u64>(), 11);
 }
