@@ -103,6 +103,12 @@ pub fn tile(s: &str) -> Result<u32, String> {
     }
 }
 
+/// A coarse-graining kernel's name: box, gaussian or lucy.
+pub fn kernel(s: &str) -> Result<grains::cg::kernel::KernelShape, String> {
+    grains::cg::kernel::KernelShape::parse(s)
+        .map_err(|_| format!("{s} is not allowed: a kernel name, box, gaussian or lucy"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

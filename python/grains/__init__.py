@@ -28,6 +28,7 @@ from grains.io import (
     Dump,
     Fields,
     Grid,
+    Kernel,
     Particles,
     RngState,
     SteadyCriterion,
@@ -43,6 +44,6 @@ from grains.io import (
 __all__ = [
     "FIELD_NAMES", "SUMS", "FaultError", "GrainsError", "InputError", "Scene", "Simulation",
     "__version__", "Accumulator", "AccumulatorHeader", "Block", "Branch", "Checkpoint", "Dump",
-    "Fields", "Grid", "Particles", "RngState", "SteadyCriterion", "SteadyReference", "Wall",
+    "Fields", "Grid", "Kernel", "Particles", "RngState", "SteadyCriterion", "SteadyReference", "Wall",
     "read_accumulator", "read_checkpoint", "read_dump", "read_dumps", "read_fields",
 ]

@@ -70,6 +70,8 @@ class Simulation:
         sample_every: float = 0.1,
         cg_width: float = 1.0,
         time_blocks: int = 10,
+        kernel: str = "box",
+        spacing: Optional[float] = None,
     ) -> None: ...
     @property
     def averaging_steps_left(self) -> Optional[int]: ...

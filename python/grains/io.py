@@ -38,7 +38,9 @@ T = TypeVar("T")
 CHECKPOINT_MAGIC = b"GRAINSCK"
 CHECKPOINT_VERSIONS = (2, 3)  # 3: a state with a moving wall (plane shear)
 ACCUMULATOR_MAGIC = b"GRAINSCG"
-ACCUMULATOR_VERSIONS = (3, 4, 5)
+ACCUMULATOR_VERSIONS = (3, 4, 5, 6)
+# Format 6's coarse-graining kernel shapes, by their index (docs/fields.md).
+KERNELS = ("box", "gaussian", "lucy")
 
 # The per-cell sums of an accumulator block, in their order (engine/src/cg/accumulator.rs, Sum).
 SUMS = (
@@ -296,6 +298,15 @@ class Branch:
 
 
 @dataclass(frozen=True)
+class Kernel:
+    """The coarse-graining kernel an accumulator's sums were made with: its shape ("box",
+    "gaussian", "lucy") and width w in d (the grid's spacing is `Grid.dy`)."""
+
+    shape: str
+    width: float
+
+
+@dataclass(frozen=True)
 class AccumulatorHeader:
     """Who made an accumulator: the run's identity and its averaging settings. `kind` is
     "time_block" (one run, `time_blocks` blocks) or "replica" (`replicas` in the ensemble)."""
@@ -313,6 +324,7 @@ class AccumulatorHeader:
     steady: Optional[SteadyCriterion]
     steady_reference: Optional[SteadyReference]
     branch: Optional[Branch]
+    kernel: Kernel
 
 
 @dataclass(frozen=True)
@@ -358,12 +370,14 @@ def read_accumulator(path: PathLike) -> Accumulator:
                         if version >= 5 else None)
     # Format 4: replicas branched from a mother state.
     branch = (r.option(lambda: Branch(r.string(), r.f64(), r.f64())) if version >= 4 else None)
+    # Format 6: the kernel and its width (before it, the box at spacing = w = the grid's dy).
+    kernel = (Kernel(KERNELS[r.uint()], r.f64()) if version >= 6 else Kernel("box", grid.dy))
     header = AccumulatorHeader(
         spec_digest=spec_digest, spec_toml=spec_toml, ensemble_seed=ensemble_seed, grid=grid,
         kind="time_block" if replicas is None else "replica", replicas=replicas,
         settle_time=settle_time, average_time=average_time, sample_every=sample_every,
         time_blocks=time_blocks, steady=steady, steady_reference=steady_reference,
-        branch=branch)
+        branch=branch, kernel=kernel)
 
     def block() -> Block:
         index, samples, settled_at = r.uint(), r.uint(), r.f64()
@@ -409,7 +423,8 @@ def read_fields(path: PathLike) -> Fields:
     """fields.csv (written by `grains fields` and `grains reproduce`), any column order; a
     truncated or malformed row is refused (ValueError naming its line)."""
     with open(path, newline="") as f:
-        reader = csv.DictReader(f)
+        # Fields of a kernel other than the default begin with `# kernel=… spacing=…`.
+        reader = csv.DictReader(line for line in f if not line.startswith("#"))
         rows = list(reader)
         names = list(reader.fieldnames or [])
     for k, row in enumerate(rows):

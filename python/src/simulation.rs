@@ -235,8 +235,10 @@ impl Simulation {
 
     /// Starts the engine's averaging at the current step (`grains run --settle --average`):
     /// `settle` then `average` units of simulated time, a snapshot every `sample_every`, on
-    /// cells of height `cg_width` d, errors from `time_blocks` time blocks.
-    #[pyo3(signature = (average, settle = 0.0, sample_every = 0.1, cg_width = 1.0, time_blocks = 10))]
+    /// a kernel of width `cg_width` d (`kernel`: "box", "gaussian" or "lucy"; nodes `spacing`
+    /// apart, default the width: `--kernel`, `--spacing`), errors from `time_blocks` time blocks.
+    #[pyo3(signature = (average, settle = 0.0, sample_every = 0.1, cg_width = 1.0, time_blocks = 10, kernel = "box", spacing = None))]
+    #[allow(clippy::too_many_arguments)]
     fn start_averaging(
         &mut self,
         average: f64,
@@ -244,6 +246,8 @@ impl Simulation {
         sample_every: f64,
         cg_width: f64,
         time_blocks: u64,
+        kernel: &str,
+        spacing: Option<f64>,
     ) -> PyResult<()> {
         if self.averaging.is_some() {
             return Err(InputError::new_err(
@@ -255,6 +259,8 @@ impl Simulation {
             average_time: average,
             sample_every,
             cg_width,
+            kernel: grains::cg::kernel::KernelShape::parse(kernel).map_err(to_py)?,
+            spacing,
             time_blocks,
             steady: None,
             steady_reference: None,

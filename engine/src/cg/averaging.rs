@@ -5,7 +5,10 @@
 use super::accumulator::{spec_digest, Accumulator, Block, BlockKind, Header};
 use super::bracket::Reference;
 use super::grid::CgGrid;
+use super::kernel::{Kernel, KernelShape};
+use super::legacy;
 use super::steady::{Detection, SteadyCriterion, SteadyDetector};
+use crate::branch::BranchOrigin;
 use crate::error::EngineError;
 use crate::scene::SceneSpec;
 use crate::world::World;
@@ -48,8 +51,12 @@ pub struct AveragingPlan {
     pub average_time: f64,
     /// Time between snapshots, in sqrt(d/g) (rounded to whole steps, at least one).
     pub sample_every: f64,
-    /// Coarse-graining kernel width w (the cell height), in d.
+    /// Coarse-graining kernel width w, in d (what it means per kernel: `kernel`).
     pub cg_width: f64,
+    /// The kernel's shape.
+    pub kernel: KernelShape,
+    /// The grid's spacing, in d (None: w, the box kernel's cells).
+    pub spacing: Option<f64>,
     /// Time blocks of a single run (≥ 1): the error comes from their spread.
     pub time_blocks: u64,
     /// Detect steady flow after `settle_time` (then a minimum) instead of a fixed settle.
@@ -69,7 +76,11 @@ impl AveragingPlan {
         spec: &crate::scene::SceneSpec,
         ensemble: Option<(&str, u64, u64)>,
     ) -> Result<Header, EngineError> {
-        let grid = CgGrid::for_scene(spec, self.cg_width)?;
+        let kernel = Kernel {
+            shape: self.kernel,
+            width: self.cg_width,
+        };
+        let grid = kernel_grid(spec, &kernel, self.spacing)?;
         let (spec_toml, ensemble_seed, kind) = match ensemble {
             Some((toml, seed, total)) => (toml.to_string(), seed, BlockKind::Replica { total }),
             None => (spec.identity_toml(), spec.seed, BlockKind::TimeBlock),
@@ -91,8 +102,32 @@ impl AveragingPlan {
             steady: self.steady,
             steady_reference: self.steady.and(self.steady_reference),
             branch: None,
+            kernel,
         })
     }
+}
+
+/// The grid of `spec` for `kernel` at `spacing` (None: w), refusing what the kernel cannot use
+/// (`spread::validate_spacing`) and, in the silo, anything but the box at spacing = w: a
+/// wider window or a smooth kernel near a side wall would reach through it, across the x
+/// period, to the grains beyond the other wall.
+pub fn kernel_grid(
+    spec: &SceneSpec,
+    kernel: &Kernel,
+    spacing: Option<f64>,
+) -> Result<CgGrid, EngineError> {
+    kernel.validate("")?;
+    let s = spacing.unwrap_or(kernel.width);
+    super::spread::validate_spacing(kernel, s, "")?;
+    let cells_only = kernel.shape == KernelShape::Box && s == kernel.width;
+    if matches!(spec.geometry, crate::scene::Geometry::Silo(_)) && !cells_only {
+        return Err(EngineError::input(
+            "kernel",
+            format!("{} at spacing {s}", kernel.shape.name()),
+            "box at spacing = w in the silo (a wider reach crosses its side walls)",
+        ));
+    }
+    CgGrid::for_scene(spec, s)
 }
 
 impl Averaging {
@@ -225,7 +260,7 @@ impl Averaging {
             Some(k) => k,
             None => (s - self.first_step) * self.time_blocks / (self.end_step - self.first_step),
         };
-        let grid = self.acc.header.grid.clone();
+        let (grid, kernel) = (self.acc.header.grid.clone(), self.acc.header.kernel);
         if self.acc.blocks.last().is_none_or(|b| b.index != index) {
             let settled_at = self.first_step as f64 * world.dt();
             self.acc
@@ -236,7 +271,7 @@ impl Averaging {
             .blocks
             .last_mut()
             .expect("just pushed")
-            .sample(world, &grid);
+            .sample_with(world, &grid, &kernel);
     }
 
     /// Steps the world `steps` times, sampling on schedule.
@@ -253,13 +288,41 @@ impl Averaging {
         bincode::serde::encode_to_vec(self, bincode::config::standard()).expect("encodes")
     }
 
-    /// Reads the bytes `encode` writes, and refuses a state no run writes (`validate`).
+    /// Reads the bytes `encode` writes, or those of a build before kernels (its accumulator
+    /// header without the kernel: the box at spacing = w), and refuses a state no run writes
+    /// (`validate`). Both layouts must use every byte, so neither is taken for the other.
     pub fn decode(bytes: &[u8]) -> Result<Averaging, EngineError> {
-        let a: Averaging = crate::checkpoint::decode_bounded(bytes)
-            .map(|(a, _)| a)
-            .map_err(|e| {
-                EngineError::File(format!("checkpoint averaging state is corrupt: {e}"))
-            })?;
+        let whole = |used: usize| used == bytes.len();
+        let a = match crate::checkpoint::decode_bounded::<Averaging>(bytes) {
+            Ok((a, used)) if whole(used) => a,
+            current => {
+                type V5 = legacy::AccumulatorV5<BlockKind, Block, BranchOrigin, Reference>;
+                match crate::checkpoint::decode_bounded::<legacy::AveragingV5<SteadyDetector, V5>>(
+                    bytes,
+                ) {
+                    Ok((v, used)) if whole(used) => Averaging {
+                        first_step: v.first_step,
+                        end_step: v.end_step,
+                        stride: v.stride,
+                        time_blocks: v.time_blocks,
+                        replica: v.replica,
+                        average_steps: v.average_steps,
+                        detector: v.detector,
+                        steady: v.steady,
+                        acc: Accumulator::from_v5(v.acc),
+                    },
+                    _ => {
+                        let why = match current {
+                            Err(e) => e.to_string(),
+                            Ok(_) => "trailing bytes".into(),
+                        };
+                        return Err(EngineError::File(format!(
+                            "checkpoint averaging state is corrupt: {why}"
+                        )));
+                    }
+                }
+            }
+        };
         a.validate()?;
         Ok(a)
     }
@@ -346,6 +409,8 @@ mod tests {
             average_time: 0.5,
             sample_every: 0.1,
             cg_width: 1.0,
+            kernel: KernelShape::Box,
+            spacing: None,
             time_blocks: 1,
             steady: Some(SteadyCriterion {
                 window: 0.25,
@@ -355,12 +420,18 @@ mod tests {
             }),
             steady_reference: reference,
         };
+        averaged(&spec, &plan, restart_at)
+    }
+
+    /// `plan` run on `spec` to its end, optionally checkpointed with its averaging state and
+    /// restored at step `restart_at`.
+    fn averaged(spec: &SceneSpec, plan: &AveragingPlan, restart_at: Option<u64>) -> Averaging {
         let mut w = spec.build().unwrap();
-        let mut avg = Averaging::new(&spec, &w, &plan).unwrap();
+        let mut avg = Averaging::new(spec, &w, plan).unwrap();
         if let Some(at) = restart_at {
             avg.run(&mut w, at).unwrap();
             let bytes = w
-                .checkpoint(&spec, vec![(ATTACHMENT.into(), avg.encode())])
+                .checkpoint(spec, vec![(ATTACHMENT.into(), avg.encode())])
                 .encode();
             let ck = Checkpoint::decode(&bytes).unwrap();
             w = World::restore(&ck).unwrap();
@@ -369,6 +440,30 @@ mod tests {
         let left = avg.remaining_steps(&w);
         avg.run(&mut w, left).unwrap();
         avg
+    }
+
+    /// The kernel travels in the averaging state: a Lucy average on a finer grid restored
+    /// from a checkpoint mid-average ends with the bits of one that never stopped.
+    #[test]
+    fn the_kernel_travels_in_the_checkpoint() {
+        let mut spec = SceneSpec::builtin("box").unwrap();
+        spec.n = 60;
+        let plan = AveragingPlan {
+            settle_time: 0.0,
+            average_time: 0.2,
+            sample_every: 0.02,
+            cg_width: 1.0,
+            kernel: KernelShape::Lucy,
+            spacing: Some(0.5),
+            time_blocks: 2,
+            steady: None,
+            steady_reference: None,
+        };
+        let straight = averaged(&spec, &plan, None);
+        assert_eq!(straight.acc.header.kernel.shape, KernelShape::Lucy);
+        assert_eq!(straight.acc.header.grid.dy, 0.5);
+        let resumed = averaged(&spec, &plan, Some(straight.end_step / 2));
+        assert_eq!(resumed.acc.encode(), straight.acc.encode());
     }
 
     /// The reference travels in the averaging state: a run restored mid-settle holds back and

@@ -13,6 +13,7 @@
 
 use super::accumulator::{Accumulator, Block, Sum, SUMS};
 use super::grid::CgGrid;
+use super::kernel::Kernel;
 
 /// Names of the fields, in output order (CSV columns, each followed by `_err`).
 pub const FIELD_NAMES: [&str; 21] = [
@@ -129,7 +130,7 @@ impl Fields {
         };
         let blocks: Vec<&Block> = acc.blocks.iter().collect();
         let own: Vec<&[f64]> = per_block.iter().map(Vec::as_slice).collect();
-        Fields::from_blocks(&acc.header.grid, &blocks, &own, density)
+        Fields::from_blocks(&acc.header.grid, &acc.header.kernel, &blocks, &own, density)
     }
 
     /// Fields of `blocks` on `grid`, given each block's own fields (`per_block`, in the same
@@ -137,6 +138,7 @@ impl Fields {
     /// that derive every block once and group them many ways (`grains_study::ensemble_stats::splits`).
     pub fn from_blocks(
         grid: &CgGrid,
+        kernel: &Kernel,
         blocks: &[&Block],
         per_block: &[&[f64]],
         density: f64,
@@ -150,7 +152,7 @@ impl Fields {
                 *t += s;
             }
         }
-        let value = derive(grid, &total, samples, density);
+        let value = derive(grid, kernel, &total, samples, density);
         let nb = blocks.len();
         let mut error = vec![f64::NAN; cells * NF];
         let mut finite_blocks = vec![if nb == 1 { 1 } else { 0 }; cells * NF];
@@ -184,7 +186,15 @@ impl Fields {
     pub fn per_block(acc: &Accumulator, density: f64) -> Vec<Vec<f64>> {
         acc.blocks
             .iter()
-            .map(|b| derive(&acc.header.grid, &b.sums, b.samples, density))
+            .map(|b| {
+                derive(
+                    &acc.header.grid,
+                    &acc.header.kernel,
+                    &b.sums,
+                    b.samples,
+                    density,
+                )
+            })
             .collect()
     }
 }
@@ -229,7 +239,7 @@ fn gradient(grid: &CgGrid, vel: &[(f64, f64)], ix: usize, iy: usize) -> [[f64; 2
     [[ddx_x, ddy_x], [ddx_y, ddy_y]]
 }
 
-fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
+fn derive(grid: &CgGrid, kernel: &Kernel, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
     let cells = grid.cells();
     let mut out = vec![f64::NAN; cells * NF];
     if samples == 0 {
@@ -237,7 +247,7 @@ fn derive(grid: &CgGrid, sums: &[f64], samples: u64, density: f64) -> Vec<f64> {
     }
     let norm = 1.0 / (samples as f64 * grid.cell_area());
     let s = |c: usize, k: Sum| sums[c * SUMS + k as usize];
-    let (vel, grads) = cell_velocities(grid, sums);
+    let (vel, grads) = cell_velocities(grid, sums, *kernel == Kernel::box_of(grid.dy));
     let floor = psi_floor(grid, &grads);
     for c in 0..cells {
         let o = &mut out[c * NF..(c + 1) * NF];
@@ -347,8 +357,16 @@ type Gradient = [[f64; 2]; 2];
 /// mean of a cell sits at its mass centroid, not its centre, so V_c = P/M − G (Σ m w δr)/M,
 /// with G from central differences of V_c. Fixed-point sweeps until nothing changes (a linear
 /// field is then reproduced exactly); capped, since a noisy field near an edge may converge
-/// slowly.
-fn cell_velocities(grid: &CgGrid, sums: &[f64]) -> (Vec<(f64, f64)>, Vec<Gradient>) {
+/// slowly. The box's cells (`box_cells`: the box kernel at spacing = w) hold their centroids
+/// within half a cell; with any other kernel or spacing a node's centroid may lie several
+/// spacings off (near a free surface, a wall), where the sweep would diverge, so only nodes
+/// whose offset o keeps it a contraction, 2 (|o_x|/dx + |o_y|/dy) <= 1, are corrected, the
+/// others keep V_c = P/M (MercuryCG's estimate).
+fn cell_velocities(
+    grid: &CgGrid,
+    sums: &[f64],
+    box_cells: bool,
+) -> (Vec<(f64, f64)>, Vec<Gradient>) {
     let cells = grid.cells();
     let (nx, ny) = (grid.nx as usize, grid.ny as usize);
     let s = |c: usize, k: Sum| sums[c * SUMS + k as usize];
@@ -362,6 +380,15 @@ fn cell_velocities(grid: &CgGrid, sums: &[f64]) -> (Vec<(f64, f64)>, Vec<Gradien
             }
         })
         .collect();
+    let (dx, dy) = (grid.dx(), grid.dy);
+    let contracts = |m: f64, c: usize| {
+        let ox = if nx == 1 {
+            0.0
+        } else {
+            s(c, Sum::RX).abs() / m / dx
+        };
+        box_cells || 2.0 * (ox + s(c, Sum::RY).abs() / m / dy) <= 1.0
+    };
     let mut vel = mean.clone();
     let mut grads = vec![[[f64::NAN; 2]; 2]; cells];
     for _sweep in 0..200 {
@@ -374,7 +401,7 @@ fn cell_velocities(grid: &CgGrid, sums: &[f64]) -> (Vec<(f64, f64)>, Vec<Gradien
         for c in 0..cells {
             let m = s(c, Sum::Mass);
             let g = grads[c];
-            if m > 0.0 && g.iter().flatten().all(|x| x.is_finite()) {
+            if m > 0.0 && g.iter().flatten().all(|x| x.is_finite()) && contracts(m, c) {
                 let (cx, cy) = (s(c, Sum::RX) / m, s(c, Sum::RY) / m);
                 let next = (
                     mean[c].0 - g[0][0] * cx - g[0][1] * cy,
@@ -462,8 +489,139 @@ mod tests {
         };
         let mut block = Block::new(0, &grid, 0.0, None);
         block.sample(&world, &grid);
-        let values = derive(&grid, &block.sums, 1, spec.material.density);
+        let values = derive(
+            &grid,
+            &Kernel::box_of(grid.dy),
+            &block.sums,
+            1,
+            spec.material.density,
+        );
         (grid, values)
+    }
+
+    /// The kernels the tests run: the box at spacing = w (today's cells), the box of w = 2 on a
+    /// grid twice finer, the Gaussian and the Lucy polynomial of w = 1 on 0.5 d nodes.
+    fn kernels() -> [(Kernel, f64); 4] {
+        use crate::cg::kernel::KernelShape::{Gaussian, Lucy};
+        [
+            (Kernel::box_of(2.0), 2.0),
+            (Kernel::box_of(2.0), 1.0),
+            (
+                Kernel {
+                    shape: Gaussian,
+                    width: 1.0,
+                },
+                0.5,
+            ),
+            (
+                Kernel {
+                    shape: Lucy,
+                    width: 1.0,
+                },
+                0.5,
+            ),
+        ]
+    }
+
+    /// One snapshot of `disks` (in a 40 d periodic strip) on nodes of `spacing` over 40 × 20 d,
+    /// coarse-grained with `kernel`: the grid and the block.
+    fn snapshot(disks: &[Disk], kernel: &Kernel, spacing: f64) -> (CgGrid, Block) {
+        let spec = SceneSpec::builtin("box").unwrap();
+        let world = crate::validation::strip_world(&spec, disks, Vec::new(), DVec2::ZERO).unwrap();
+        let grid = CgGrid {
+            period: 40.0,
+            nx: (40.0 / spacing) as u32,
+            y0: 0.0,
+            ny: (20.0 / spacing) as u32,
+            dy: spacing,
+        };
+        let mut block = Block::new(0, &grid, 0.0, None);
+        block.sample_with(&world, &grid, kernel);
+        (grid, block)
+    }
+
+    /// A linear velocity field v = a + B r on a lattice is recovered at every node of the bulk
+    /// (farther than the kernel's reach and two spacings from the lattice's edges) to
+    /// round-off, by every kernel: the kernel-weighted mean sits at the weighted centroid,
+    /// which the gradient correction moves back to the node.
+    #[test]
+    fn every_kernel_recovers_a_linear_velocity_field_in_the_bulk() {
+        let (a, b) = ([0.2, -0.1], [[0.3, 0.7], [-0.2, 0.1]]);
+        let disks: Vec<Disk> = (0..40 * 20)
+            .map(|k| {
+                let pos = DVec2::new((k % 40) as f64 + 0.5, (k / 40) as f64 + 0.5);
+                let v = |i: usize| a[i] + b[i][0] * pos.x + b[i][1] * pos.y;
+                Disk {
+                    vel: DVec2::new(v(0), v(1)),
+                    ..Disk::at_rest(pos, 0.4)
+                }
+            })
+            .collect();
+        for (kernel, spacing) in kernels() {
+            let (grid, block) = snapshot(&disks, &kernel, spacing);
+            let v = derive(&grid, &kernel, &block.sums, 1, 1.0);
+            let margin = kernel.cutoff(crate::cg::kernel::Dim::Two) + 2.0 * spacing + 0.5;
+            let mut checked = 0;
+            for iy in 0..grid.ny {
+                for ix in 0..grid.nx {
+                    let (x, y) = grid.center(ix, iy);
+                    if x < margin || x > 40.0 - margin || y < margin || y > 20.0 - margin {
+                        continue;
+                    }
+                    let c = (iy * grid.nx + ix) as usize;
+                    for (i, f) in [F::Vx, F::Vy].into_iter().enumerate() {
+                        let exact = a[i] + b[i][0] * x + b[i][1] * y;
+                        let got = v[c * NF + f as usize];
+                        assert!(
+                            (got - exact).abs() < 1e-12,
+                            "{kernel:?} at {spacing}: V{i}({x}, {y}) = {got}, exact {exact}"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+            assert!(checked >= 50, "{kernel:?}: {checked} bulk nodes");
+        }
+    }
+
+    /// Mass is conserved: over a periodic strip, Σ_c ρ_c × cell area = the grains' mass, for
+    /// grains anywhere (here on a sheared, jittered lattice well inside the rows). The box's
+    /// windows tile the plane k² times, so it holds to round-off. For the smooth kernels
+    /// ∫ ρ dA = M exactly (each φ integrates to 1: `kernel`'s tests), and the node sum is the
+    /// grid's quadrature of that integral: its error falls with the spacing, slowly for the
+    /// Gaussian, whose cut at 3 w is a step of e^{−4.5} in φ (these bits: Lucy 5.3e-6 at
+    /// w / 2 and 2.2e-7 at w / 4, Gaussian 4.3e-4 and 1.1e-4).
+    #[test]
+    fn every_kernel_conserves_mass_over_a_periodic_strip() {
+        let disks: Vec<Disk> = (0..40 * 8)
+            .map(|k| {
+                let (i, j) = ((k % 40) as f64, (k / 40) as f64);
+                let jitter = 0.05 * libm::sin(1.7 * i + 2.3 * j);
+                let pos = DVec2::new(i + 0.37 * j + jitter, 6.0 + j + 0.5 * jitter);
+                Disk::at_rest(pos, 0.35 + 0.1 * libm::cos(i))
+            })
+            .collect();
+        let spec = SceneSpec::builtin("box").unwrap();
+        let world = crate::validation::strip_world(&spec, &disks, Vec::new(), DVec2::ZERO).unwrap();
+        let mass: f64 = world.particles.mass[..world.particles.n_mobile]
+            .iter()
+            .sum();
+        let bounds = [1e-14, 1e-14, 5e-4, 1e-5, 1.5e-4, 3e-7];
+        let cases = kernels()
+            .into_iter()
+            .chain([(kernels()[2].0, 0.25), (kernels()[3].0, 0.25)]);
+        for ((kernel, spacing), bound) in cases.zip(bounds) {
+            let (grid, block) = snapshot(&disks, &kernel, spacing);
+            let v = derive(&grid, &kernel, &block.sums, 1, 1.0);
+            let total: f64 = (0..grid.cells())
+                .map(|c| v[c * NF + F::Rho as usize] * grid.cell_area())
+                .sum();
+            let rel = (total / mass - 1.0).abs();
+            assert!(
+                rel < bound,
+                "{kernel:?} at {spacing}: mass off by {rel:.1e}"
+            );
+        }
     }
 
     /// Cells whose x neighbours are not across the period (the linear field is not periodic)

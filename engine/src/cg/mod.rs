@@ -1,5 +1,6 @@
-//! Coarse-graining: box-kernel accumulation of particle data on a grid, and the continuum
-//! fields derived from the accumulated sums (with errors from the spread between blocks).
+//! Coarse-graining: kernel-weighted accumulation of particle data on a grid (box, Gaussian,
+//! Lucy; `kernel`), and the continuum fields derived from the accumulated sums (with errors
+//! from the spread between blocks).
 //!
 //! ```
 //! use grains::cg::averaging::{Averaging, AveragingPlan};
@@ -15,6 +16,8 @@
 //!     average_time: 0.05,
 //!     sample_every: 0.01,
 //!     cg_width: 1.0,
+//!     kernel: grains::cg::kernel::KernelShape::Box,
+//!     spacing: None,
 //!     time_blocks: 2,
 //!     steady: None,
 //!     steady_reference: None,
@@ -46,8 +49,11 @@ pub mod fields;
 pub mod filters;
 pub mod geometry;
 pub mod grid;
+pub mod kernel;
 mod legacy;
+pub mod spread;
 pub mod steady;
+pub mod sums;
 
 pub use accumulator::{Accumulator, Block, BlockKind, Header};
 pub use averaging::Averaging;
