@@ -20,12 +20,14 @@ Command line: `python -m grains FILE` prints a summary of the file (exit 2 on a 
 
 from __future__ import annotations
 
+import base64
 import csv
 import os
 import re
 import struct
 import sys
 import xml.etree.ElementTree as ET
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional, TypeVar, Union
@@ -509,10 +511,45 @@ def _read_lammps(path: Path) -> Dump:
     return _dump(step, time, cols)
 
 
+# VTK's DataArray types, as struct codes (little-endian).
+_VTK_TYPES = {"Float64": "d", "Float32": "f", "Int64": "q", "Int32": "i", "UInt64": "Q",
+              "UInt32": "I", "Int8": "b", "UInt8": "B"}
+
+
+def _vtp_values(array: ET.Element, zlib_compressed: bool) -> list:
+    """A DataArray's values: ascii text, or base64 binary with a UInt64 byte count
+    (`--vtp-encoding binary`), or VTK's zlib blocks (`--vtp-encoding zlib`)."""
+    text = (array.text or "").strip()
+    if array.get("format", "ascii") == "ascii":
+        return text.split()
+    code = _VTK_TYPES[array.get("type", "Float64")]
+    if zlib_compressed:
+        # Header: blocks, block size, last block's size, each block's compressed size (UInt64).
+        blocks = struct.unpack("<Q", base64.b64decode(text[:12])[:8])[0]
+        header_len = -(-8 * (3 + blocks) // 3) * 4
+        words = struct.unpack("<%dQ" % (3 + blocks),
+                              base64.b64decode(text[:header_len])[:8 * (3 + blocks)])
+        data = base64.b64decode(text[header_len:])
+        raw, at = b"", 0
+        for size in words[3:]:
+            raw += zlib.decompress(data[at:at + size])
+            at += size
+    else:
+        data = base64.b64decode(text)
+        size = struct.unpack("<Q", data[:8])[0]
+        raw = data[8:8 + size]
+    width = struct.calcsize("<" + code)
+    return list(struct.unpack("<%d%s" % (len(raw) // width, code), raw))
+
+
 def _read_vtp(path: Path) -> Dump:
     root = ET.parse(path).getroot()
-    arrays = {a.get("Name"): (a.text or "").split() for a in root.iter("DataArray")}
-    points = [float(v) for v in (root.find(".//Points/DataArray").text or "").split()]
+    zlib_compressed = root.get("compressor") == "vtkZLibDataCompressor"
+    arrays = {a.get("Name"): _vtp_values(a, zlib_compressed) for a in root.iter("DataArray")}
+    points_array = root.find(".//Points/DataArray")
+    if points_array is None:
+        raise ValueError("%s: a VTP dump without a Points array" % path)
+    points = [float(v) for v in _vtp_values(points_array, zlib_compressed)]
     velocity = [float(v) for v in arrays["velocity"]]
     match = re.search(r"particles-(\d+)\.vtp$", path.name)
     if match is None:

@@ -57,14 +57,16 @@ def test_a_plane_shear_checkpoint_reads_with_its_wall(cli, tmp_path):
     assert ck.wall is not None and ck.wall.x > 0.0, ck.wall
 
 
-@pytest.mark.parametrize("fmt", ["vtp", "xyz", "lammps"])
+@pytest.mark.parametrize("fmt", ["vtp", "vtp-zlib", "vtp-ascii", "xyz", "lammps"])
 def test_dumps_read_to_the_state_of_their_step(cli, tmp_path, fmt):
     run = tmp_path / "run"
     scene = grains.Scene.builtin("box")
     dt = grains.Simulation(scene).dt
+    fmt, _, encoding = fmt.partition("-")
+    extra = ("--vtp-encoding", encoding) if encoding else ()
     # One dump every 100 steps, 300 steps: the last dump is the final state.
     cli("run", "--scene", "box", "--steps", 300, "--dump", 100 * dt, "--dump-format", fmt,
-        "--out", run)
+        *extra, "--out", run)
     dumps = grains.read_dumps(run / "dump")
     assert [d.step for d in dumps] == [0, 100, 200, 300][-len(dumps):] and len(dumps) >= 3
     last = dumps[-1]
