@@ -848,6 +848,8 @@ mod tests {
             average_time: 1.0,
             sample_every: 0.1,
             cg_width: 1.0,
+            kernel: grains::cg::kernel::KernelShape::Box,
+            spacing: None,
             time_blocks: 1,
             steady: None,
             steady_reference: None,

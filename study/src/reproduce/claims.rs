@@ -99,7 +99,7 @@ pub fn check(
         ),
         isochoric_coaxial(cases),
         bulk_incline(&incline_cases(cases)),
-        kernel_width(widths),
+        kernel_width(widths, &uncompared(cases, widths)),
     ]
 }
 
@@ -403,6 +403,17 @@ pub fn intruder_between(
     }
 }
 
+/// The cases with kept cells and no comparison: no wider grid within 5 d divides their columns,
+/// or no wider cell lies wholly inside their kept cells. Named in the kernel-width evidence,
+/// never dropped silently.
+fn uncompared(cases: &[CaseResult], widths: &[WidthComparison]) -> Vec<String> {
+    cases
+        .iter()
+        .filter(|c| !c.points.is_empty() && !widths.iter().any(|w| w.case == c.case.name))
+        .map(|c| c.case.name.clone())
+        .collect()
+}
+
 /// Relative difference of a bulk quantity between kernel widths allowed on top of 2σ.
 pub const WIDTH_TOLERANCE: f64 = 0.03;
 
@@ -410,7 +421,7 @@ pub const WIDTH_TOLERANCE: f64 = 0.03;
 /// comparison of a wider kernel's bulk value with the case's own within `WIDTH_TOLERANCE`
 /// (relative) + 2σ; at least 95 % of them agrees, under 80 % disagrees (with ~100 comparisons
 /// a few fall outside by chance).
-pub fn kernel_width(all: &[WidthComparison]) -> Claim {
+pub fn kernel_width(all: &[WidthComparison], uncompared: &[String]) -> Claim {
     let pass = |c: &WidthComparison| {
         let sigma = (c.value.error * c.value.error + c.reference.error * c.reference.error).sqrt();
         (c.value.value - c.reference.value).abs()
@@ -454,6 +465,13 @@ pub fn kernel_width(all: &[WidthComparison]) -> Claim {
         notes.push(format!(
             "w below the own cells untested for {}",
             coarse_cases.join(", ")
+        ));
+    }
+    if !uncompared.is_empty() {
+        notes.push(format!(
+            "not compared (no wider grid within 5 d divides the columns, or no wider cell lies \
+             wholly in the kept cells): {}",
+            uncompared.join(", ")
         ));
     }
     Claim {
@@ -968,23 +986,28 @@ mod tests {
             reference: est(0.30, 0.001),
         };
         let same: Vec<_> = (0..40).map(|_| cmp(0.301)).collect();
-        assert_eq!(kernel_width(&same).verdict, Verdict::Agrees);
+        assert_eq!(kernel_width(&same, &[]).verdict, Verdict::Agrees);
         let moved: Vec<_> = (0..40)
             .map(|k| cmp(if k < 20 { 0.301 } else { 0.36 }))
             .collect();
-        assert_eq!(kernel_width(&moved).verdict, Verdict::Disagrees);
+        assert_eq!(kernel_width(&moved, &[]).verdict, Verdict::Disagrees);
         let few_off: Vec<_> = (0..40)
             .map(|k| cmp(if k < 36 { 0.301 } else { 0.36 }))
             .collect();
-        assert_eq!(kernel_width(&few_off).verdict, Verdict::Undecided);
-        assert_eq!(kernel_width(&[]).verdict, Verdict::Undecided);
+        assert_eq!(kernel_width(&few_off, &[]).verdict, Verdict::Undecided);
+        assert_eq!(kernel_width(&[], &[]).verdict, Verdict::Undecided);
         // u is shown, not judged: a moved u beside agreeing μ leaves the verdict.
         let mut with_u = same.clone();
         with_u.extend((0..40).map(|_| WidthComparison {
             quantity: "u",
             ..cmp(0.36)
         }));
-        let claim = kernel_width(&with_u);
+        let claim = kernel_width(&with_u, &["silo-10".to_string()]);
+        assert!(
+            claim.evidence.contains("kept cells): silo-10"),
+            "{}",
+            claim.evidence
+        );
         assert_eq!(claim.verdict, Verdict::Agrees);
         assert!(claim.evidence.contains("40 of 40"), "{}", claim.evidence);
         assert!(
