@@ -9,10 +9,6 @@ use std::path::{Path, PathBuf};
 /// of the commands and where to read on; everything else lives in docs/.
 const README_MAX_LINES: usize = 150;
 
-/// Pages linked from README.md that other branches are writing. Only these may be missing, and
-/// each must be taken off this list once it lands (the test says so): the list goes then.
-const STILL_BEING_WRITTEN: [&str; 1] = ["docs/fields.md"];
-
 fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
@@ -115,18 +111,12 @@ fn every_relative_link_of_the_docs_leads_to_a_file() {
             }
             let file = target.split('#').next().unwrap();
             let resolved = normalised(&page.parent().unwrap().join(file));
-            if !(resolved.exists() || STILL_BEING_WRITTEN.contains(&relative(&resolved).as_str())) {
+            if !resolved.exists() {
                 broken.push(format!("{}: {target}", relative(&page)));
             }
         }
     }
     assert!(broken.is_empty(), "links to missing files: {broken:#?}");
-    for pending in STILL_BEING_WRITTEN {
-        assert!(
-            !repo().join(pending).exists(),
-            "{pending} exists now: take it off STILL_BEING_WRITTEN in tests/docs.rs"
-        );
-    }
 }
 
 #[test]
