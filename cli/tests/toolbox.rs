@@ -34,6 +34,14 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// The repository root (the shipped states the readers are checked on).
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
 fn sorted_files(dir: &Path, ext: &str) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
