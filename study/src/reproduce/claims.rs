@@ -66,15 +66,8 @@ pub fn check(
         collapses::f_of_phi_collapses(&c),
         collapses::f_of_i_better_than_phi(&c),
         collapses::f_better_than_mu(&c),
-        flow::extensional(
-            "intruder_extensional",
-            "the flow just above the intruder is extensional (ψ ≈ 1)",
-            &format!(
-                "the cells of intruder 19.5° within {} d above its surface (upper half)",
-                flow::INTRUDER_BAND
-            ),
-            &flow::intruder_band(cases),
-        ),
+        flow::extensional_above_intruder(&flow::figure_sectors(cases)),
+        flow::shear_elsewhere(&flow::intruder_kept_psi(cases)),
         flow::extensional(
             "silo_exit_extensional",
             "the silo flow is extensional (ψ ≈ 1) near the exit along the centreline",

@@ -319,12 +319,6 @@ fn psi_cells(c: &CaseResult, inside: impl Fn(f64, f64) -> bool) -> Vec<(f64, f64
         .collect()
 }
 
-pub fn intruder_band(cases: &[CaseResult]) -> Vec<(f64, f64)> {
-    figure_case(cases, SceneKind::Intruder, "intruder-19.5")
-        .map(intruder_band_of)
-        .unwrap_or_default()
-}
-
 /// (ψ, error) of the cells of an intruder case whose centre lies above the intruder's centre
 /// and within `INTRUDER_BAND` of its surface (the ψ map, unfiltered: the paper's 5 d boundary
 /// filter removes this band from the μ(I) data, not from its Fig. 2 map).
@@ -337,6 +331,165 @@ pub fn intruder_band_of(c: &CaseResult) -> Vec<(f64, f64)> {
         let d = ((x - xc) * (x - xc) + (y - yc) * (y - yc)).sqrt();
         y > yc && d >= r && d <= r + INTRUDER_BAND
     })
+}
+
+/// The sectors of the band above the intruder, by the polar angle of a cell centre about the
+/// intruder's centre in degrees (0° downstream, along the flow +x; 90° straight above).
+pub const SECTORS: [(&str, f64, f64); 3] = [
+    ("upstream", 120.0, 180.0),
+    ("top", 60.0, 120.0),
+    ("downstream", 0.0, 60.0),
+];
+
+/// ψ in one sector of the band above the intruder: the mean (error: the mean cell error) and
+/// the cells with the lowest and the highest ψ, each with its error.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sector {
+    pub name: &'static str,
+    pub cells: usize,
+    pub mean: f64,
+    pub error: f64,
+    pub lowest: (f64, f64),
+    pub highest: (f64, f64),
+}
+
+/// The band above the intruder (`intruder_band_of`'s cells) split into `SECTORS`.
+pub fn intruder_sectors(c: &CaseResult) -> Vec<Sector> {
+    let Some(i) = c.spec.geometry.intruder() else {
+        return Vec::new();
+    };
+    let (xc, yc, r) = (i.x, i.height, i.radius);
+    SECTORS
+        .iter()
+        .filter_map(|&(name, from, to)| {
+            let cells = psi_cells(c, |x, y| {
+                let d = ((x - xc) * (x - xc) + (y - yc) * (y - yc)).sqrt();
+                let angle = libm::atan2(y - yc, x - xc).to_degrees();
+                y > yc && d >= r && d <= r + INTRUDER_BAND && angle >= from && angle < to
+            });
+            let finite: Vec<(f64, f64)> = cells
+                .into_iter()
+                .filter(|(v, e)| v.is_finite() && e.is_finite())
+                .collect();
+            let (mean, error, n) = mean_of(&finite)?;
+            let by = |better: fn(f64, f64) -> bool| {
+                finite
+                    .iter()
+                    .copied()
+                    .reduce(|a, b| if better(b.0, a.0) { b } else { a })
+                    .unwrap_or((f64::NAN, f64::NAN))
+            };
+            Some(Sector {
+                name,
+                cells: n,
+                mean,
+                error,
+                lowest: by(|a, b| a < b),
+                highest: by(|a, b| a > b),
+            })
+        })
+        .collect()
+}
+
+/// The intruder case of the paper's figures' sectors (`intruder_sectors`).
+pub fn figure_sectors(cases: &[CaseResult]) -> Vec<Sector> {
+    figure_case(cases, SceneKind::Intruder, "intruder-19.5")
+        .map(intruder_sectors)
+        .unwrap_or_default()
+}
+
+/// "The flow just above the intruder is extensional (ψ ≈ 1)": decided on the top sector's mean
+/// ψ (above `EXTENSIONAL_PSI` beyond 2σ agrees, below beyond 2σ disagrees); the evidence gives
+/// every sector with its extremes, so opposite-sign sectors cannot hide in one band mean.
+pub fn extensional_above_intruder(sectors: &[Sector]) -> Claim {
+    let criterion = format!(
+        "mean ψ of the cells straight above the intruder (polar angle 60–120° about its centre, \
+         within {INTRUDER_BAND} d of its surface) above {EXTENSIONAL_PSI} beyond 2σ; upstream \
+         (120–180°) and downstream (0–60°) sectors shown beside"
+    );
+    let words: Vec<String> = sectors
+        .iter()
+        .map(|s| {
+            format!(
+                "{}: {:+.3} ± {:.3} over {} cells (lowest {:+.2} ± {:.2}, highest {:+.2} ± {:.2})",
+                s.name, s.mean, s.error, s.cells, s.lowest.0, s.lowest.1, s.highest.0, s.highest.1
+            )
+        })
+        .collect();
+    let top = sectors.iter().find(|s| s.name == "top");
+    Claim {
+        id: "intruder_extensional",
+        claim: "the flow just above the intruder is extensional (ψ ≈ 1)",
+        criterion,
+        verdict: match top.map(|t| against(t.mean, t.error, EXTENSIONAL_PSI)) {
+            Some(Comparison::Above) => Verdict::Agrees,
+            Some(Comparison::Below) => Verdict::Disagrees,
+            _ => Verdict::Undecided,
+        },
+        evidence: if words.is_empty() {
+            "no cell above the intruder with a defined ψ".into()
+        } else {
+            words.join("; ")
+        },
+    }
+}
+
+/// |ψ| a cell may have and still count as simple shear ("ψ ≈ 0").
+pub const SHEAR_PSI: f64 = 0.2;
+/// Share of the cells that "most of the flow" needs, and the share under which it fails.
+pub const MOST: f64 = 0.8;
+pub const FEW: f64 = 0.5;
+
+/// (ψ, error) of the kept cells of the paper's intruder case (the rheology region: the paper's
+/// filters keep 5 d away from the intruder, the base and the surface).
+pub fn intruder_kept_psi(cases: &[CaseResult]) -> Vec<(f64, f64)> {
+    let Some(c) = figure_case(cases, SceneKind::Intruder, "intruder-19.5") else {
+        return Vec::new();
+    };
+    (0..c.fields.grid.cells())
+        .filter(|&k| c.keep.get(k).copied().unwrap_or(false))
+        .map(|k| (c.fields.get(k, F::Psi), c.fields.err(k, F::Psi)))
+        .collect()
+}
+
+/// "ψ ≈ 0 in most of the intruder flow": the share of kept cells whose |ψ| is within
+/// `SHEAR_PSI` of 0 within 2σ (|ψ| − 2σ ≤ `SHEAR_PSI`); at least `MOST` agrees, under `FEW`
+/// disagrees. The cells with |ψ| beyond it by 2σ are counted in the evidence.
+pub fn shear_elsewhere(cells: &[(f64, f64)]) -> Claim {
+    let finite: Vec<&(f64, f64)> = cells
+        .iter()
+        .filter(|(v, e)| v.is_finite() && e.is_finite())
+        .collect();
+    let near = finite
+        .iter()
+        .filter(|(v, e)| v.abs() - 2.0 * e <= SHEAR_PSI)
+        .count();
+    let share = near as f64 / finite.len().max(1) as f64;
+    let mean_abs = finite.iter().map(|(v, _)| v.abs()).sum::<f64>() / finite.len().max(1) as f64;
+    Claim {
+        id: "intruder_shear_elsewhere",
+        claim: "away from the intruder the flow is close to simple shear (ψ ≈ 0 in most of it)",
+        criterion: format!(
+            "kept cells of intruder 19.5° (≥ 5 d from the intruder, base and surface) with |ψ| \
+             within {SHEAR_PSI} of 0 within 2σ: at least {:.0}% agrees, under {:.0}% disagrees",
+            100.0 * MOST,
+            100.0 * FEW
+        ),
+        verdict: if finite.is_empty() {
+            Verdict::Undecided
+        } else if share >= MOST {
+            Verdict::Agrees
+        } else if share < FEW {
+            Verdict::Disagrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: format!(
+            "{near} of {} kept cells ({:.0}%) within |ψ| ≤ {SHEAR_PSI} + 2σ; mean |ψ| {mean_abs:.3}",
+            finite.len(),
+            100.0 * share
+        ),
+    }
 }
 
 pub fn silo_exit(cases: &[CaseResult]) -> Vec<(f64, f64)> {
@@ -422,6 +575,60 @@ mod tests {
         assert_eq!(v(&cells(-0.2, 0.05, 8)), Verdict::Disagrees);
         assert_eq!(v(&cells(0.55, 0.2, 8)), Verdict::Undecided);
         assert_eq!(v(&[]), Verdict::Undecided);
+    }
+
+    fn sector(name: &'static str, mean: f64, error: f64) -> Sector {
+        Sector {
+            name,
+            cells: 10,
+            mean,
+            error,
+            lowest: (mean - 0.1, error),
+            highest: (mean + 0.1, error),
+        }
+    }
+
+    #[test]
+    fn claim_extensional_above_the_intruder_reads_the_top_sector() {
+        let v = |top: f64| {
+            extensional_above_intruder(&[
+                sector("upstream", 0.9, 0.02),
+                sector("top", top, 0.02),
+                sector("downstream", 0.9, 0.02),
+            ])
+        };
+        // Extensional flanks do not make an extensional top (a band mean would agree here).
+        let claim = v(-0.17);
+        assert_eq!(claim.verdict, Verdict::Disagrees);
+        assert!(
+            claim.evidence.contains("top: -0.170 ± 0.020"),
+            "{}",
+            claim.evidence
+        );
+        assert_eq!(v(0.8).verdict, Verdict::Agrees);
+        assert_eq!(v(0.5).verdict, Verdict::Undecided);
+        assert_eq!(extensional_above_intruder(&[]).verdict, Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_shear_elsewhere_counts_cells_near_simple_shear() {
+        assert_eq!(
+            shear_elsewhere(&cells(0.05, 0.02, 100)).verdict,
+            Verdict::Agrees
+        );
+        assert_eq!(
+            shear_elsewhere(&cells(0.6, 0.05, 100)).verdict,
+            Verdict::Disagrees
+        );
+        let mut mixed = cells(0.05, 0.02, 60);
+        mixed.extend(cells(0.6, 0.05, 40));
+        assert_eq!(shear_elsewhere(&mixed).verdict, Verdict::Undecided);
+        // Far from 0 but not known to be (large errors): counts as near.
+        assert_eq!(
+            shear_elsewhere(&cells(0.5, 0.2, 100)).verdict,
+            Verdict::Agrees
+        );
+        assert_eq!(shear_elsewhere(&[]).verdict, Verdict::Undecided);
     }
 
     #[test]
