@@ -600,22 +600,94 @@ pub fn psi_independence(samples: &PsiSamples) -> Claim {
     }
 }
 
+/// Height of the intruder's figure region (the paper's Figs. 2b, S1b, S2b: base to 20 d).
+pub const INTRUDER_FIGURE_TOP: f64 = 20.0;
+/// Distance from the intruder's surface within which an exception counts as "at the intruder".
+pub const NEAR_INTRUDER: f64 = 5.0;
+
 fn isochoric_coaxial(cases: &[CaseResult]) -> Claim {
+    let mut notes = Vec::new();
     let per_case: Vec<(String, Vec<f64>, Vec<f64>)> = ["silo-20", "intruder-19.5"]
         .iter()
         .filter_map(|name| cases.iter().find(|c| c.case.name == *name))
         .map(|c| {
-            let finite = |f: fn(&CellPoint) -> f64| -> Vec<f64> {
-                c.points.iter().map(f).filter(|v| v.is_finite()).collect()
+            let (eps, alpha) = match c.spec.geometry.intruder() {
+                // The intruder over the region its figures show, where the paper places the
+                // exceptions (the kept cells leave out 5 d around it).
+                Some(i) => {
+                    let cells = intruder_figure_cells(c, i);
+                    let off: Vec<&FigureCell> = cells
+                        .iter()
+                        .filter(|v| v.eps.abs() >= 0.05 || v.alpha >= 5.0)
+                        .collect();
+                    let near = off.iter().filter(|v| v.gap <= NEAR_INTRUDER).count();
+                    let low = off
+                        .iter()
+                        .filter(|v| v.gap > NEAR_INTRUDER && v.y <= LOW_LAYER)
+                        .count();
+                    notes.push(format!(
+                        "{}: of its {} cells with |ε| ≥ 5% or α ≥ 5°, {near} lie within \
+                         {NEAR_INTRUDER} d of the intruder, {low} more in the lowest {LOW_LAYER} d, \
+                         {} elsewhere",
+                        c.case.name,
+                        off.len(),
+                        off.len() - near - low
+                    ));
+                    (
+                        cells.iter().map(|v| v.eps).collect(),
+                        cells.iter().map(|v| v.alpha).collect(),
+                    )
+                }
+                None => {
+                    let finite = |f: fn(&CellPoint) -> f64| -> Vec<f64> {
+                        c.points.iter().map(f).filter(|v| v.is_finite()).collect()
+                    };
+                    (finite(|p| p.dilation), finite(|p| p.alpha_deg))
+                }
             };
-            (
-                c.case.name.clone(),
-                finite(|p| p.dilation),
-                finite(|p| p.alpha_deg),
-            )
+            (c.case.name.clone(), eps, alpha)
         })
         .collect();
-    isochoric_coaxial_of(&per_case)
+    let mut claim = isochoric_coaxial_of(&per_case);
+    if !notes.is_empty() {
+        claim.evidence = format!("{}; {}", claim.evidence, notes.join("; "));
+    }
+    claim
+}
+
+/// The layer above the base in which exceptions are located separately (the intruder layer's
+/// lowest cells barely move in the quick configuration).
+pub const LOW_LAYER: f64 = 5.5;
+
+/// A cell of an intruder's figure region: its distance from the intruder's surface, its
+/// height, ε and α.
+struct FigureCell {
+    gap: f64,
+    y: f64,
+    eps: f64,
+    alpha: f64,
+}
+
+/// The cells of an intruder case from the base to `INTRUDER_FIGURE_TOP` that hold material, lie
+/// outside the intruder and have both ε and α.
+fn intruder_figure_cells(c: &CaseResult, i: &grains::scene::IntruderGeometry) -> Vec<FigureCell> {
+    use grains::cg::fields::F;
+    let g = &c.fields.grid;
+    let nx = g.nx as usize;
+    (0..g.cells())
+        .filter_map(|k| {
+            let (x, y) = g.center((k % nx) as u32, (k / nx) as u32);
+            let gap = ((x - i.x) * (x - i.x) + (y - i.height) * (y - i.height)).sqrt() - i.radius;
+            let (eps, alpha) = (c.fields.get(k, F::Dilation), c.fields.get(k, F::AlphaDeg));
+            (y > 0.0
+                && y <= INTRUDER_FIGURE_TOP
+                && gap >= 0.0
+                && c.fields.get(k, F::Rho) > 0.0
+                && eps.is_finite()
+                && alpha.is_finite())
+            .then_some(FigureCell { gap, y, eps, alpha })
+        })
+        .collect()
 }
 
 /// ε = div v / γ̇ and α (the angle between the principal axes of σ and D) small "except in
@@ -632,7 +704,7 @@ pub fn isochoric_coaxial_of(per_case: &[(String, Vec<f64>, Vec<f64>)]) -> Claim 
         let fe = eps.iter().filter(|e| e.abs() < 0.05).count() as f64 / eps.len() as f64;
         let fa = alpha.iter().filter(|a| **a < 5.0).count() as f64 / alpha.len() as f64;
         parts.push(format!(
-            "{name}: |ε| < 5% in {:.0}% of {} kept cells, α < 5° in {:.0}%",
+            "{name}: |ε| < 5% in {:.0}% of {} cells, α < 5° in {:.0}%",
             100.0 * fe,
             eps.len(),
             100.0 * fa
@@ -644,7 +716,9 @@ pub fn isochoric_coaxial_of(per_case: &[(String, Vec<f64>, Vec<f64>)]) -> Claim 
         claim:
             "ε < 5% except in small regions, α mostly below 5° (silo D_o = 20 d, intruder 19.5°)",
         criterion: format!(
-            "in both cases at least {:.0}% of the kept cells have |ε| < 0.05, and as many α < 5°",
+            "in both cases at least {:.0}% of the cells have |ε| < 0.05, and as many α < 5° \
+             (silo: the kept cells; intruder: every cell with material from the base to \
+             {INTRUDER_FIGURE_TOP} d outside the intruder, the region of the paper's figures)",
             100.0 * MOST_OF_THE_DOMAIN
         ),
         verdict: if fractions.len() < 2 {
