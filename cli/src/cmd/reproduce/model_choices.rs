@@ -274,7 +274,93 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             rows,
         },
         Block::Para(window_check(fits)),
+        Block::Para(gamma_t_reading(profile)),
+        Block::Table {
+            head: [
+                "γ_t (√(g/d))",
+                "numerics",
+                "steady angles",
+                "not steady",
+                "incline μ_s",
+                "μ_m",
+                "I₀",
+                "steady window (13.5–19.5°)",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: gamma_t_rows(&[scan.as_ref(), full.as_ref()]),
+        },
     ]
+}
+
+/// The a-priori reading of γ_t: the normal dashpot's rate γ_n = 2ζ √(k_n/m_eff) of two mean
+/// grains (d) at the profile's numerics, beside the default.
+fn gamma_t_reading(profile: Profile) -> String {
+    let spec = grains_study::reproduce::cases(profile)
+        .into_iter()
+        .find(|c| c.geometry == SceneKind::Incline)
+        .and_then(|c| c.spec(profile).ok());
+    let Some(spec) = spec else {
+        return "γ_t: no incline case in this profile.".into();
+    };
+    let m = &spec.material;
+    let mean_mass = m.density * std::f64::consts::PI * 0.25;
+    let m_eff = 0.5 * mean_mass;
+    let gamma_n = m.normal_damping(m_eff) / m_eff;
+    format!(
+        "γ_t reads a priori as the normal dashpot's rate: γ_n = 2ζ√(k_n/m_eff) = {gamma_n:.1} √(g/d) \
+         for two grains of the mean size d at e = {} and k_n = {:.0e} (this profile's numerics), \
+         so γ_t = {DEFAULT_GAMMA_T} is within {:.0} % of γ_n. The table gives the shipped \
+         calibration scans at the other γ_t (the default unchanged): which angles are steady \
+         and the incline μ(I) fit where two or more are.",
+        m.restitution,
+        m.kn,
+        100.0 * (DEFAULT_GAMMA_T - gamma_n).abs() / gamma_n
+    )
+}
+
+/// One row per scanned γ_t of each shipped calibration scan.
+fn gamma_t_rows(scans: &[Option<&CalibrationScan>]) -> Vec<Vec<String>> {
+    let mut rows = Vec::new();
+    for scan in scans.iter().flatten() {
+        let mut settings: Vec<_> = scan.settings.iter().collect();
+        settings.sort_by(|a, b| a.gamma_t.total_cmp(&b.gamma_t));
+        for x in settings {
+            let list = |steady: bool| -> String {
+                let a: Vec<String> = x
+                    .angles
+                    .iter()
+                    .filter(|a| a.1 == steady)
+                    .map(|a| format!("{}°", a.0))
+                    .collect();
+                if a.is_empty() {
+                    "—".into()
+                } else {
+                    a.join(", ")
+                }
+            };
+            let value = |k: usize| {
+                x.fit.as_ref().map_or("no fit".to_string(), |f| {
+                    format!("{:.3} ± {:.3}", f.values[k], f.errors[k])
+                })
+            };
+            rows.push(vec![
+                x.gamma_t.to_string(),
+                format!("{} (to {} t)", scan.numerics, scan.plan.max_time),
+                list(true),
+                list(false),
+                value(0),
+                value(1),
+                value(2),
+                if x.window_steady() {
+                    "holds".into()
+                } else {
+                    "fails".into()
+                },
+            ]);
+        }
+    }
+    rows
 }
 
 /// How the quick profile's shipped states were made, with each layer's certification from
@@ -430,6 +516,23 @@ mod tests {
             assert!(effect.contains(soft), "{soft} in {effect}");
         }
         assert!(!effect.contains("0.232 – 0.232"), "{effect}");
+    }
+
+    /// The γ_t table has a row per setting of both shipped scans, with its steady angles, and
+    /// the a-priori reading names γ_n.
+    #[test]
+    fn the_gamma_t_table_covers_both_scans() {
+        let rows = gamma_t_rows(&[shipped_scan().as_ref(), shipped_full_scan().as_ref()]);
+        assert_eq!(rows.len(), 5 + 3);
+        let soft_300 = rows
+            .iter()
+            .find(|r| r[0] == "300" && r[1].starts_with("soft"))
+            .unwrap();
+        assert_eq!(soft_300[3], "13.5°");
+        assert_eq!(soft_300[7], "fails");
+        assert!(soft_300[4].starts_with("0.258"), "{soft_300:?}");
+        let words = gamma_t_reading(Profile::Quick);
+        assert!(words.contains("γ_n = 2ζ√(k_n/m_eff) = "), "{words}");
     }
 
     /// The preparation row states each layer's gap to its run from above, and names a case
