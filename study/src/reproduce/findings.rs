@@ -7,7 +7,7 @@ use super::analysis::{
     analyse_case, fit_beverloo, fit_points, jackknife_errors, width_comparisons, Beverloo,
     CaseResult, GeometryFits, WidthComparison,
 };
-use super::claims::{self, Claim};
+use super::claims::{self, Claim, Verdict};
 use super::numerics_check::{compare_all, NumericsComparison};
 use super::plan::{Case, Profile};
 use grains::cg::filters::FilterOptions;
@@ -39,6 +39,63 @@ pub struct Findings {
     /// The intruder of the paper's figures (19.5°) measured as the placement scan measures
     /// each height: ψ above it, stagnant area, span of I.
     pub intruder: Option<crate::reproduce::placement::Placement>,
+    /// Every verdict again under other analysis choices (`robustness`).
+    pub robustness: Vec<Alternative>,
+}
+
+/// The verdicts of every claim under one alternative analysis choice.
+#[derive(Clone, Debug)]
+pub struct Alternative {
+    /// What differs from the main analysis.
+    pub name: String,
+    /// (claim id, verdict), in the claims' order.
+    pub verdicts: Vec<(&'static str, Verdict)>,
+}
+
+/// The claims again with the profile's error cap halved and doubled (the filter that most
+/// changes which cells are kept). The fits there carry formal errors only (no jackknife), so a
+/// verdict that needs the jackknife's errors may differ for that reason alone.
+fn robustness(inputs: &[CaseInput], filters: &FilterOptions) -> Vec<Alternative> {
+    let Some(cap) = filters.max_relative_error else {
+        return Vec::new();
+    };
+    [0.5, 2.0]
+        .iter()
+        .filter_map(|&factor| {
+            let alternative = FilterOptions {
+                max_relative_error: Some(cap * factor),
+                ..*filters
+            };
+            let results: Vec<CaseResult> = inputs
+                .iter()
+                .map(|i| analyse_input(i, &alternative))
+                .collect::<Result<_, _>>()
+                .ok()?;
+            let fits: Vec<GeometryFits> = claims::GEOMETRIES
+                .iter()
+                .map(|g| {
+                    let points: Vec<_> = results
+                        .iter()
+                        .filter(|r| r.case.geometry == *g && r.steady_blocks > 0)
+                        .flat_map(|r| r.points.iter())
+                        .collect();
+                    fit_points(g.name(), &points)
+                })
+                .collect();
+            let widths: Vec<WidthComparison> = inputs
+                .iter()
+                .flat_map(|i| width_comparisons(i.case, i.acc, &alternative))
+                .collect();
+            let verdicts = claims::check(&results, &held_out(inputs, &alternative), &fits, &widths)
+                .iter()
+                .map(|c| (c.id, c.verdict))
+                .collect();
+            Some(Alternative {
+                name: format!("relative errors ≤ {:.1} %", 100.0 * cap * factor),
+                verdicts,
+            })
+        })
+        .collect()
 }
 
 impl Profile {
@@ -165,7 +222,9 @@ pub fn analyse(
             )
             .ok()
         });
+    let robustness = robustness(inputs, &filters);
     Ok(Findings {
+        robustness,
         intruder,
         numerics,
         filters,

@@ -227,6 +227,7 @@ fn report(
         claims: verdicts,
         numerics,
         intruder,
+        robustness,
     } = findings;
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
@@ -253,6 +254,7 @@ fn report(
         numerics: numerics.as_ref(),
         intruder: intruder.as_ref(),
         numerics_manifest,
+        robustness: &robustness,
     })?;
     for c in &verdicts {
         println!("{:<18} {:<14} {}", c.id, c.verdict.word(), c.evidence);

@@ -29,6 +29,7 @@ pub struct Summary<'a> {
     pub numerics: Option<&'a NumericsComparison>,
     pub numerics_manifest: &'a super::paper_numerics::Manifest,
     pub intruder: Option<&'a grains_study::reproduce::placement::Placement>,
+    pub robustness: &'a [grains_study::reproduce::findings::Alternative],
 }
 
 fn est(e: Estimate) -> Value {
@@ -168,6 +169,7 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
     if let Some(caution) = drift_caution(s.results) {
         b.push(Block::Para(caution));
     }
+    b.extend(robustness_blocks(s.claims, s.robustness));
     if let Some(n) = s.numerics.filter(|n| !n.joint.rejected.is_empty()) {
         b.push(Block::Para(format!(
             "CAUTION: these verdicts come from the quick profile's numerics, and they do not \
@@ -594,5 +596,46 @@ fn intruder_blocks(
             p.inertial_min,
             p.inertial_max
         )),
+    ]
+}
+
+/// Each verdict beside its verdicts under the alternative analysis choices, and whether it is
+/// stable or turns with a choice.
+fn robustness_blocks(
+    claims: &[Claim],
+    alternatives: &[grains_study::reproduce::findings::Alternative],
+) -> Vec<Block> {
+    if alternatives.is_empty() {
+        return Vec::new();
+    }
+    let mut head = vec!["claim".to_string(), "verdict".to_string()];
+    head.extend(alternatives.iter().map(|a| a.name.clone()));
+    head.push("under every choice".into());
+    let rows = claims
+        .iter()
+        .map(|c| {
+            let others: Vec<Option<&str>> = alternatives
+                .iter()
+                .map(|a| a.verdicts.iter().find(|v| v.0 == c.id).map(|v| v.1.word()))
+                .collect();
+            let stable = others.iter().all(|o| *o == Some(c.verdict.word()));
+            let mut row = vec![c.id.to_string(), c.verdict.word().to_string()];
+            row.extend(others.iter().map(|o| o.unwrap_or("—").to_string()));
+            row.push(if stable { "stable" } else { "turns" }.into());
+            row
+        })
+        .collect();
+    vec![
+        Block::Heading("Robustness: the verdicts under other analysis choices".into()),
+        Block::Para(
+            "Each verdict again with the cells' relative-error cap halved and doubled (the fits \
+             there carry formal errors, no jackknife). The collapse claims are re-decided under \
+             six alternative bin rules inside their own criterion (their evidence gives the \
+             verdicts); the kernel width is a claim of its own; the numerics are compared side \
+             by side in the section \"Quick against paper numerics\"; the friction law's γ_t \
+             in the Model choices."
+                .into(),
+        ),
+        Block::Table { head, rows },
     ]
 }
