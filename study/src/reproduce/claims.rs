@@ -26,21 +26,7 @@ fn points_of(cases: &[CaseResult], g: SceneKind) -> Vec<&CellPoint> {
 }
 
 fn pearson(xy: &[(f64, f64)]) -> Option<f64> {
-    if xy.len() < 5 {
-        return None;
-    }
-    let n = xy.len() as f64;
-    let (mx, my) = xy
-        .iter()
-        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
-    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
-    for (x, y) in xy {
-        sxy += (x - mx) * (y - my);
-        sxx += (x - mx) * (x - mx);
-        syy += (y - my) * (y - my);
-    }
-    let r = sxy / (sxx * syy).sqrt();
-    r.is_finite().then_some(r)
+    flow::correlation(xy).map(|(r, _)| r)
 }
 
 /// Every claim, in the report's order; `held_out[k]` holds every case analysed again without
@@ -58,6 +44,7 @@ pub fn check(
     vec![
         steady_window(&incline_cases(cases)),
         mu_of_i_per_geometry(&GEOMETRIES.map(fit_of)),
+        phi_of_i_per_geometry(&GEOMETRIES.map(fit_of)),
         curves_differ(incline, silo),
         intruder_between(incline, intruder, silo),
         collapses::silo_collapse(&c),
@@ -79,6 +66,8 @@ pub fn check(
             &flow::silo_exit(cases),
         ),
         flow::rotational_regions(&flow::silo_all(cases)),
+        flow::psi_falls_from_centreline(&flow::silo_psi_by_offset(cases)),
+        flow::psi_spans(&flow::psi_maps(cases)),
         flow::no_stagnant(&flow::silo_speeds(cases)),
         flow::shear_ranges(
             &flow::gamma_dots(cases, SceneKind::Incline),
@@ -177,12 +166,48 @@ pub fn steady_window(inclines: &[InclineCase]) -> Claim {
     }
 }
 
+/// Which of a geometry's two fits a fit-quality claim reads.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Law {
+    Mu,
+    Phi,
+}
+
 fn mu_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
+    fit_quality(
+        fits,
+        Law::Mu,
+        "mu_of_i",
+        "μ(I) (Jop et al.) describes each data set quite well",
+    )
+}
+
+fn phi_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
+    fit_quality(
+        fits,
+        Law::Phi,
+        "phi_of_i_fits",
+        "φ(I) fits the data of each geometry very well",
+    )
+}
+
+/// A law "describes each data set": each geometry's weighted fit has χ²_red ≤ 5 and every
+/// parameter determined (the jackknife's errors where measured); χ²_red > 5 anywhere disagrees.
+fn fit_quality(
+    fits: &[Option<&GeometryFits>; 3],
+    law: Law,
+    id: &'static str,
+    claim: &'static str,
+) -> Claim {
     let mut ok = 0;
     let mut bad = 0;
     let mut parts = Vec::new();
     for (g, f) in GEOMETRIES.iter().zip(fits) {
-        match f.map(|f| (&f.mu, f.jackknife.as_ref().map(|j| &j.mu_errors))) {
+        let picked = f.map(|f| match law {
+            Law::Mu => (&f.mu, f.jackknife.as_ref().map(|j| &j.mu_errors)),
+            Law::Phi => (&f.phi, f.jackknife.as_ref().map(|j| &j.phi_errors)),
+        });
+        match picked {
             Some((Ok(r), jack)) => {
                 // A parameter whose error (the jackknife's where measured) reaches half its value
                 // is not determined by the data: the law then describes nothing in particular.
@@ -210,8 +235,8 @@ fn mu_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
         }
     }
     Claim {
-        id: "mu_of_i",
-        claim: "μ(I) (Jop et al.) describes each data set quite well",
+        id,
+        claim,
         criterion: format!(
             "each geometry's weighted fit has χ²_red ≤ 5 and every parameter determined (its \
              jackknife error, or formal error, below {:.0} % of its value, the fits' own rule); \
@@ -1040,6 +1065,33 @@ mod tests {
             r.errors[2] = 0.20;
         }
         assert_eq!(of(&loose), Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_phi_of_i_reads_the_phi_fits() {
+        let mut f = fits([1.0, 2.0, 1.5]);
+        for g in &mut f {
+            g.phi = g.mu.clone();
+        }
+        let of = |f: &[GeometryFits]| {
+            let by = |k: usize| f.get(k);
+            phi_of_i_per_geometry(&[by(0), by(1), by(2)]).verdict
+        };
+        assert_eq!(of(&f), Verdict::Agrees);
+        if let Ok(r) = &mut f[1].phi {
+            r.chi2_reduced = 12.0;
+        }
+        assert_eq!(of(&f), Verdict::Disagrees);
+        // The μ fits stay good: the claim reads φ's.
+        assert_eq!(
+            mu_of_i_per_geometry(&[f.first(), f.get(1), f.get(2)]).verdict,
+            Verdict::Agrees
+        );
+        f[2].phi = Err("no fit".into());
+        if let Ok(r) = &mut f[1].phi {
+            r.chi2_reduced = 1.0;
+        }
+        assert_eq!(of(&f), Verdict::Undecided);
     }
 
     #[test]

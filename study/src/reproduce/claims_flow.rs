@@ -492,6 +492,129 @@ pub fn shear_elsewhere(cells: &[(f64, f64)]) -> Claim {
     }
 }
 
+/// (|x − centreline|, |ψ|) of the ψ map cells of silo D_o = 20 d, above the base.
+pub fn silo_psi_by_offset(cases: &[CaseResult]) -> Vec<(f64, f64)> {
+    let Some(c) = figure_case(cases, SceneKind::Silo, "silo-20") else {
+        return Vec::new();
+    };
+    let Some(s) = c.spec.geometry.silo() else {
+        return Vec::new();
+    };
+    let centre = 0.5 * s.width;
+    let g = &c.fields.grid;
+    let nx = g.nx as usize;
+    (0..g.cells())
+        .filter_map(|k| {
+            let (x, y) = g.center((k % nx) as u32, (k / nx) as u32);
+            let psi = c.fields.get(k, F::Psi);
+            (y > 0.0 && c.fields.get(k, F::Rho) > 0.0 && psi.is_finite())
+                .then(|| ((x - centre).abs(), psi.abs()))
+        })
+        .collect()
+}
+
+/// Pearson's r of the pairs and its error (1 − r²)/√(n − 1); None with fewer than 5 pairs.
+pub fn correlation(xy: &[(f64, f64)]) -> Option<(f64, f64)> {
+    if xy.len() < 5 {
+        return None;
+    }
+    let n = xy.len() as f64;
+    let (mx, my) = xy
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (x, y) in xy {
+        sxy += (x - mx) * (y - my);
+        sxx += (x - mx) * (x - mx);
+        syy += (y - my) * (y - my);
+    }
+    let r = sxy / (sxx * syy).sqrt();
+    r.is_finite().then(|| (r, (1.0 - r * r) / (n - 1.0).sqrt()))
+}
+
+/// "|ψ| decreases away from the silo's centreline": Pearson r of |ψ| with the distance from the
+/// centreline over the ψ map of silo D_o = 20 d below zero beyond 2σ agrees, above zero beyond
+/// 2σ disagrees.
+pub fn psi_falls_from_centreline(pairs: &[(f64, f64)]) -> Claim {
+    let c = correlation(pairs);
+    Claim {
+        id: "silo_psi_centreline",
+        claim: "in the silo |ψ| decreases with distance from the centreline",
+        criterion: "Pearson r of |ψ| with |x − centreline| over the cells of silo D_o = 20 d: \
+                    below 0 beyond 2σ agrees, above 0 beyond 2σ disagrees (σ = (1 − r²)/√(n − 1))"
+            .into(),
+        verdict: match c.map(|(r, e)| against(r, e, 0.0)) {
+            Some(Comparison::Below) => Verdict::Agrees,
+            Some(Comparison::Above) => Verdict::Disagrees,
+            _ => Verdict::Undecided,
+        },
+        evidence: match c {
+            Some((r, e)) => format!("r = {r:.3} ± {e:.3} over {} cells", pairs.len()),
+            None => format!("only {} cells with a defined ψ", pairs.len()),
+        },
+    }
+}
+
+/// (ψ, error) of every cell of the ψ maps of the paper's figures (silo D_o = 20 d and intruder
+/// 19.5°), inside the material.
+pub fn psi_maps(cases: &[CaseResult]) -> Vec<(f64, f64)> {
+    let mut out = silo_all(cases);
+    if let Some(c) = figure_case(cases, SceneKind::Intruder, "intruder-19.5") {
+        out.extend(psi_cells(c, |_, y| y > 0.0));
+    }
+    out
+}
+
+/// How far beyond simple shear ψ must reach to count as "rotational" or "extensional" in the
+/// claim that ψ spans both (±1 exactly is pure rotation and pure extension, which a cell average
+/// of a real flow does not reach).
+pub const PSI_REACH: f64 = 0.5;
+
+/// "ψ spans from pure rotation to pure extension": at least `MIN_ROTATIONAL_CELLS` cells below
+/// −`PSI_REACH` beyond 2σ and as many above +`PSI_REACH` (a single cell is no region) agrees;
+/// no cell able to reach one of them within 2σ disagrees.
+pub fn psi_spans(cells: &[(f64, f64)]) -> Claim {
+    let finite: Vec<&(f64, f64)> = cells
+        .iter()
+        .filter(|(v, e)| v.is_finite() && e.is_finite())
+        .collect();
+    let rotational = finite
+        .iter()
+        .filter(|(v, e)| v + 2.0 * e < -PSI_REACH)
+        .count();
+    let extensional = finite
+        .iter()
+        .filter(|(v, e)| v - 2.0 * e > PSI_REACH)
+        .count();
+    let could_rotate = finite.iter().any(|(v, e)| v - 2.0 * e < -PSI_REACH);
+    let could_extend = finite.iter().any(|(v, e)| v + 2.0 * e > PSI_REACH);
+    let lowest = finite.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
+    let highest = finite.iter().map(|c| c.0).fold(f64::NEG_INFINITY, f64::max);
+    Claim {
+        id: "psi_spans",
+        claim: "ψ spans the flow types from rotational to extensional",
+        criterion: format!(
+            "over the ψ maps of silo D_o = 20 d and intruder 19.5°: at least \
+             {MIN_ROTATIONAL_CELLS} cells below −{PSI_REACH} and as many above +{PSI_REACH}, each \
+             beyond 2σ, agrees; no cell that reaches one of them within 2σ disagrees"
+        ),
+        verdict: if finite.is_empty() {
+            Verdict::Undecided
+        } else if rotational >= MIN_ROTATIONAL_CELLS && extensional >= MIN_ROTATIONAL_CELLS {
+            Verdict::Agrees
+        } else if !could_rotate || !could_extend {
+            Verdict::Disagrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: format!(
+            "{} cells: ψ from {lowest:.2} to {highest:.2}; {rotational} below −{PSI_REACH} and \
+             {extensional} above +{PSI_REACH} beyond 2σ",
+            finite.len()
+        ),
+    }
+}
+
 pub fn silo_exit(cases: &[CaseResult]) -> Vec<(f64, f64)> {
     let Some(c) = figure_case(cases, SceneKind::Silo, "silo-20") else {
         return Vec::new();
@@ -608,6 +731,48 @@ mod tests {
         assert_eq!(v(0.8).verdict, Verdict::Agrees);
         assert_eq!(v(0.5).verdict, Verdict::Undecided);
         assert_eq!(extensional_above_intruder(&[]).verdict, Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_psi_falls_from_the_centreline_by_the_sign_of_r() {
+        let line = |slope: f64| -> Vec<(f64, f64)> {
+            (0..200)
+                .map(|k| {
+                    let x = k as f64 * 0.1;
+                    let noise = (((k * 7919) % 101) as f64 / 101.0 - 0.5) * 0.1;
+                    (x, (0.5 + slope * x + noise).abs())
+                })
+                .collect()
+        };
+        assert_eq!(
+            psi_falls_from_centreline(&line(-0.02)).verdict,
+            Verdict::Agrees
+        );
+        assert_eq!(
+            psi_falls_from_centreline(&line(0.02)).verdict,
+            Verdict::Disagrees
+        );
+        assert_eq!(
+            psi_falls_from_centreline(&line(0.0)[..6]).verdict,
+            Verdict::Undecided
+        );
+        assert_eq!(psi_falls_from_centreline(&[]).verdict, Verdict::Undecided);
+    }
+
+    #[test]
+    fn claim_psi_spans_needs_both_ends_beyond_their_error() {
+        let mut both = cells(0.0, 0.05, 50);
+        both.extend(cells(-0.8, 0.05, 3));
+        both.extend(cells(0.9, 0.05, 3));
+        assert_eq!(psi_spans(&both).verdict, Verdict::Agrees);
+        let mut one = cells(0.0, 0.05, 50);
+        one.extend(cells(0.9, 0.05, 3));
+        assert_eq!(psi_spans(&one).verdict, Verdict::Disagrees);
+        let mut vague = cells(0.0, 0.05, 50);
+        vague.extend(cells(-0.5, 0.2, 3));
+        vague.extend(cells(0.9, 0.05, 3));
+        assert_eq!(psi_spans(&vague).verdict, Verdict::Undecided);
+        assert_eq!(psi_spans(&[]).verdict, Verdict::Undecided);
     }
 
     #[test]
