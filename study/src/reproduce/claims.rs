@@ -51,6 +51,7 @@ pub fn check(
         mu_not_psi(cases, fits),
         collapses::phi_collapses(&c),
         collapses::f_of_phi_collapses(&c),
+        collapses::f_of_phi_shape(&groups.iter().flatten().copied().collect::<Vec<_>>()),
         collapses::f_of_i_better_than_phi(&c),
         collapses::f_better_than_mu(&c),
         flow::extensional_above_intruder(&flow::figure_sectors(cases)),

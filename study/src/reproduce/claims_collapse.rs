@@ -6,7 +6,8 @@
 
 use super::analysis::{CaseResult, CellPoint};
 use super::collapse::{
-    below_bar, collapse, describe, tighter, Axes, Collapse, Comparison, ALTERNATIVE_RULES, RULE,
+    against, below_bar, collapse, describe, tighter, Axes, Collapse, Comparison, ALTERNATIVE_RULES,
+    RULE,
 };
 use super::verdict::{Claim, Verdict};
 use grains::scene::SceneKind;
@@ -368,6 +369,87 @@ pub fn f_better_than_mu(c: &Collapses) -> Claim {
     }
 }
 
+/// The slope df/dφ of a straight line through the cells with φ in [lo, hi) (weighted by f's
+/// errors; its error scaled by √χ²_red, a lower bound: neighbouring cells are correlated).
+fn slope(cells: &[&CellPoint], lo: f64, hi: f64) -> Option<(f64, f64, usize)> {
+    let rows: Vec<([f64; 2], f64, f64)> = cells
+        .iter()
+        .filter(|p| p.phi.value >= lo && p.phi.value < hi && p.fluidity.value.is_finite())
+        .map(|p| {
+            let sigma = if p.fluidity.error > 0.0 {
+                p.fluidity.error
+            } else {
+                1.0
+            };
+            ([1.0, p.phi.value], p.fluidity.value, sigma)
+        })
+        .collect();
+    let fit = crate::rheology::linear::fit_linear(&rows).ok()?;
+    Some((fit.values[1], fit.errors[1], rows.len()))
+}
+
+/// "f(φ) is nearly constant at low φ and falls nearly linearly at high φ": over every geometry's
+/// kept cells, split at the median φ, the high half's slope df/dφ below 0 beyond 2σ and the
+/// low half's |slope| under half of it beyond 2σ of their difference agrees; a high half that
+/// does not fall (slope above 0 beyond 2σ), or a low half steeper than half the high half's
+/// slope beyond 2σ (not nearly constant), disagrees.
+pub fn f_of_phi_shape(cells: &[&CellPoint]) -> Claim {
+    let mut phis: Vec<f64> = cells
+        .iter()
+        .map(|p| p.phi.value)
+        .filter(|v| v.is_finite())
+        .collect();
+    phis.sort_by(f64::total_cmp);
+    let criterion = "over the kept cells of every geometry split at the median φ: the high \
+                     half's df/dφ below 0 beyond 2σ and the low half's |df/dφ| under half of \
+                     it beyond 2σ agrees; a high half that does not fall, or a low half steeper \
+                     than half of it, beyond 2σ disagrees (errors of the fits, correlated cells: \
+                     lower bounds)"
+        .to_string();
+    let claim = "f(φ) is nearly constant at low φ and decreases nearly linearly at high φ";
+    let halves = (phis.len() >= 10).then(|| {
+        let (lo, mid, hi) = (phis[0], phis[phis.len() / 2], phis[phis.len() - 1] + 1e-12);
+        (slope(cells, lo, mid), slope(cells, mid, hi))
+    });
+    let Some((Some(low), Some(high))) = halves else {
+        return Claim {
+            id: "f_of_phi_shape",
+            claim,
+            criterion,
+            verdict: Verdict::Undecided,
+            evidence: format!("{} cells: too few for two slopes", phis.len()),
+        };
+    };
+    let falls = against(high.0, high.1, 0.0);
+    let flatter = against(
+        low.0.abs() - 0.5 * high.0.abs(),
+        (low.1 * low.1 + 0.25 * high.1 * high.1).sqrt(),
+        0.0,
+    );
+    Claim {
+        id: "f_of_phi_shape",
+        claim,
+        criterion,
+        verdict: if falls == Comparison::Below && flatter == Comparison::Below {
+            Verdict::Agrees
+        } else if falls == Comparison::Above || flatter == Comparison::Above {
+            Verdict::Disagrees
+        } else {
+            Verdict::Undecided
+        },
+        evidence: format!(
+            "df/dφ = {:+.1} ± {:.1} over {} cells below φ = {:.3}, {:+.1} ± {:.1} over {} above",
+            low.0,
+            low.1,
+            low.2,
+            phis[phis.len() / 2],
+            high.0,
+            high.1,
+            high.2
+        ),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -510,6 +592,52 @@ mod tests {
             f_of_i_better_than_phi(&c(0.05, 0.051)).verdict,
             Verdict::Undecided
         );
+    }
+
+    #[test]
+    fn the_shape_of_f_of_phi_needs_a_flat_low_half_and_a_falling_high_half() {
+        let cells = |f: fn(f64) -> f64| -> Vec<CellPoint> {
+            (0..200)
+                .map(|k| {
+                    let phi = 0.77 + 0.06 * k as f64 / 199.0;
+                    let jitter = 0.01 * (((k * 7919) % 101) as f64 / 101.0 - 0.5);
+                    let e = |value: f64, error: f64| grains::validation::flow::Estimate {
+                        value,
+                        error,
+                    };
+                    CellPoint {
+                        x: 0.0,
+                        y: 0.0,
+                        inertial: e(0.1, 0.001),
+                        mu: e(0.3, 0.003),
+                        phi: e(phi, 0.001),
+                        fluidity: e(f(phi) + jitter, 0.01),
+                        psi: 0.0,
+                        dilation: 0.0,
+                        alpha_deg: 0.0,
+                        gamma_dot: 0.1,
+                        asymmetry: e(0.0, 0.001),
+                    }
+                })
+                .collect()
+        };
+        let v = |c: &[CellPoint]| f_of_phi_shape(&c.iter().collect::<Vec<_>>()).verdict;
+        // Flat, then falling (the paper's shape).
+        let knee = cells(|phi| {
+            if phi < 0.8 {
+                1.8
+            } else {
+                1.8 - 40.0 * (phi - 0.8)
+            }
+        });
+        assert_eq!(v(&knee), Verdict::Agrees);
+        // Rising at high φ.
+        let rising = cells(|phi| 1.0 + 20.0 * (phi - 0.77));
+        assert_eq!(v(&rising), Verdict::Disagrees);
+        // One straight falling line: the low half as steep as the high.
+        let straight = cells(|phi| 3.0 - 30.0 * (phi - 0.77));
+        assert_eq!(v(&straight), Verdict::Disagrees);
+        assert_eq!(v(&knee[..5]), Verdict::Undecided);
     }
 
     #[test]
