@@ -747,16 +747,14 @@ mod tests {
         );
     }
 
-    /// A block that did not meet the steady criterion is not averaged: the case's fields are
-    /// those of its steady blocks alone, and a case with no steady block keeps no cell.
-    #[test]
-    fn a_non_steady_block_is_not_averaged() {
+    /// The tiny profile's incline case, its built world and a one-block averaging header.
+    fn tiny_incline() -> (Case, World, grains::cg::Header) {
         let case = cases(Profile::Tiny)
             .into_iter()
             .find(|c| c.geometry == SceneKind::Incline)
             .unwrap();
         let spec = case.spec(Profile::Tiny).unwrap();
-        let mut world = spec.build().unwrap();
+        let world = spec.build().unwrap();
         let plan = AveragingPlan {
             settle_time: 0.0,
             average_time: 1.0,
@@ -769,6 +767,14 @@ mod tests {
             steady_reference: None,
         };
         let header = Averaging::new(&spec, &world, &plan).unwrap().acc.header;
+        (case, world, header)
+    }
+
+    /// A block that did not meet the steady criterion is not averaged: the case's fields are
+    /// those of its steady blocks alone, and a case with no steady block keeps no cell.
+    #[test]
+    fn a_non_steady_block_is_not_averaged() {
+        let (case, mut world, header) = tiny_incline();
         let grid = header.grid.clone();
         let block = |index: u64, steady: bool, world: &mut World| {
             world.run(2000).unwrap();
@@ -837,24 +843,7 @@ mod tests {
     /// mixed a change of area into the change of kernel.
     #[test]
     fn the_kernel_width_comparison_holds_the_area_fixed() {
-        let case = cases(Profile::Tiny)
-            .into_iter()
-            .find(|c| c.geometry == SceneKind::Incline)
-            .unwrap();
-        let spec = case.spec(Profile::Tiny).unwrap();
-        let mut world = spec.build().unwrap();
-        let plan = AveragingPlan {
-            settle_time: 0.0,
-            average_time: 1.0,
-            sample_every: 0.1,
-            cg_width: 1.0,
-            kernel: grains::cg::kernel::KernelShape::Box,
-            spacing: None,
-            time_blocks: 1,
-            steady: None,
-            steady_reference: None,
-        };
-        let header = Averaging::new(&spec, &world, &plan).unwrap().acc.header;
+        let (case, mut world, header) = tiny_incline();
         let blocks = (0..3)
             .map(|k| {
                 world.run(1000).unwrap();
