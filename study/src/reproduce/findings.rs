@@ -113,7 +113,7 @@ impl Profile {
                 surface_distance: Some(2.0),
                 max_relative_error: None,
             },
-            Profile::Paper => FilterOptions::PAPER,
+            Profile::Paper | Profile::Ensemble => FilterOptions::PAPER,
         }
     }
 }

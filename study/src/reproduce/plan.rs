@@ -8,6 +8,10 @@
 //!   `BRANCH_LAYERS_FROM`), one mother run per case settles from rest until steady (a layer's
 //!   also until it agrees with a run from above on its base) and every replica branches from
 //!   it (`grains::branch`); elsewhere every replica from its own loose preparation.
+//! - `ensemble`: the paper profile's protocol — the same cases, bases, branching, settle
+//!   rules, averaging and filters — on the fast numerics of the quick profile (k_n = 1e6,
+//!   t_c/10), with replica counts per geometry as options (`ReplicaCounts`, `--replicas`),
+//!   by default the paper's.
 //! - `quick`: the fast numerics (k_n = 1e6, t_c/10; docs/numerics-comparison.md), one long run per case
 //!   from a steady checkpoint that ships in `golden/steady/quick/` (made by
 //!   `grains reproduce --profile quick --make-steady`), errors from time blocks, 2 d cells for
@@ -25,6 +29,7 @@ pub enum Profile {
     Tiny,
     Quick,
     Paper,
+    Ensemble,
 }
 
 impl Profile {
@@ -33,10 +38,11 @@ impl Profile {
             "tiny" => Ok(Profile::Tiny),
             "quick" => Ok(Profile::Quick),
             "paper" => Ok(Profile::Paper),
+            "ensemble" => Ok(Profile::Ensemble),
             other => Err(EngineError::input(
                 "--profile",
                 other,
-                "quick | paper (tiny: the pipeline test)",
+                "quick | paper | ensemble (tiny: the pipeline test)",
             )),
         }
     }
@@ -46,6 +52,7 @@ impl Profile {
             Profile::Tiny => "tiny",
             Profile::Quick => "quick",
             Profile::Paper => "paper",
+            Profile::Ensemble => "ensemble",
         }
     }
 
@@ -53,17 +60,25 @@ impl Profile {
     pub fn numerics(self) -> NumericsPreset {
         match self {
             Profile::Paper => NumericsPreset::Paper,
-            Profile::Quick => NumericsPreset::Fast,
+            Profile::Quick | Profile::Ensemble => NumericsPreset::Fast,
             // The tiny pipeline test keeps the cheaper soft numerics: its numbers mean nothing,
             // and its snapshots and CI time stay as they were.
             Profile::Tiny => NumericsPreset::Soft,
         }
     }
 
+    /// Whether the profile runs the paper's protocol (an ensemble per case on one base per
+    /// layer case, branched where licensed, settled by the paper profile's rules): the paper
+    /// profile, and the ensemble profile on the fast numerics.
+    pub fn paper_protocol(self) -> bool {
+        matches!(self, Profile::Paper | Profile::Ensemble)
+    }
+
     /// A short tag for narrow figures.
     pub fn tag(self) -> &'static str {
         match self {
             Profile::Paper => "paper profile",
+            Profile::Ensemble => "ENSEMBLE profile",
             Profile::Quick => "QUICK profile",
             Profile::Tiny => "TINY test profile",
         }
@@ -73,6 +88,10 @@ impl Profile {
     pub fn caption(self) -> &'static str {
         match self {
             Profile::Paper => "paper profile (k_n = 1e6, dt = t_c/50, the paper's replica counts)",
+            Profile::Ensemble => {
+                "ENSEMBLE profile (k_n = 1e6, dt = t_c/10, the paper profile's replicas, settling \
+                 and filters; replica counts per case in the report)"
+            }
             Profile::Quick => {
                 "QUICK profile (k_n = 1e6, dt = t_c/10, one time-blocked run per case, 2 d silo \
                  cells, relative errors up to 5%)"
@@ -123,8 +142,12 @@ pub fn branch_time(profile: Profile, geometry: SceneKind, parameter: f64) -> Opt
     match profile {
         Profile::Quick => None,
         Profile::Tiny => (geometry == SceneKind::Silo).then_some(0.5),
-        Profile::Paper if geometry == SceneKind::Incline && parameter < BRANCH_LAYERS_FROM => None,
-        Profile::Paper => BRANCH_TIMES
+        Profile::Paper | Profile::Ensemble
+            if geometry == SceneKind::Incline && parameter < BRANCH_LAYERS_FROM =>
+        {
+            None
+        }
+        Profile::Paper | Profile::Ensemble => BRANCH_TIMES
             .iter()
             .find(|(g, _)| *g == geometry)
             .map(|&(_, t)| t),
@@ -184,7 +207,7 @@ impl Case {
     /// steady (the mother and the run share one base, so its speed is theirs); None for other
     /// cases and profiles.
     pub fn mother_reference_plan(&self, profile: Profile) -> Option<ReferencePlan> {
-        (self.start == Start::Branched && profile == Profile::Paper)
+        (self.start == Start::Branched && profile.paper_protocol())
             .then(|| self.steady_state_reference_plan())
             .flatten()
     }
@@ -320,8 +343,14 @@ fn fmt(x: f64) -> String {
     format!("{x}")
 }
 
-/// The cases of a profile, in report order (incline, intruder, silo).
+/// The cases of a profile at its own replica counts (`ReplicaCounts::of`), in report order
+/// (incline, intruder, silo).
 pub fn cases(profile: Profile) -> Vec<Case> {
+    cases_with(profile, ReplicaCounts::of(profile))
+}
+
+/// The cases of a profile with `counts` replicas per case of each geometry.
+pub fn cases_with(profile: Profile, counts: ReplicaCounts) -> Vec<Case> {
     let mut out = Vec::new();
     // Each geometry, its case parameters and the setting each parameter is.
     type ParameterSetting = fn(f64) -> Setting;
@@ -349,7 +378,7 @@ pub fn cases(profile: Profile) -> Vec<Case> {
                 Vec::new()
             };
             sets.push(setting(p));
-            if profile == Profile::Paper && geometry != SceneKind::Silo {
+            if profile.paper_protocol() && geometry != SceneKind::Silo {
                 sets.push(Setting::BaseSeed(Some(PAPER_BASE_SEED)));
             }
             let branch = branch_time(profile, geometry, p);
@@ -358,7 +387,7 @@ pub fn cases(profile: Profile) -> Vec<Case> {
                 geometry,
                 parameter: p,
                 sets,
-                replicas: replicas(profile, geometry),
+                replicas: counts.of_geometry(geometry),
                 start: match (profile, branch) {
                     (Profile::Quick, _) => Start::Steady,
                     (_, Some(_)) => Start::Branched,
@@ -425,11 +454,86 @@ pub fn paper_replicas(geometry: SceneKind) -> Option<u64> {
     }
 }
 
-fn replicas(profile: Profile, geometry: SceneKind) -> u64 {
-    match profile {
-        Profile::Quick => 1,
-        Profile::Tiny => 2,
-        Profile::Paper => paper_replicas(geometry).unwrap_or(1),
+/// Replicas per case of each geometry: the profile's own, or `--replicas` (ensemble and
+/// tiny profiles).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReplicaCounts {
+    pub incline: u64,
+    pub intruder: u64,
+    pub silo: u64,
+}
+
+/// `--replicas` accepts at least 2 per case (the errors are the spread between replicas) and
+/// at most this multiple of the paper's count.
+pub const MAX_REPLICAS_FACTOR: u64 = 10;
+
+impl ReplicaCounts {
+    /// The paper's 20 incline, 100 intruder and 200 silo runs per case.
+    pub const PAPER: ReplicaCounts = ReplicaCounts {
+        incline: 20,
+        intruder: 100,
+        silo: 200,
+    };
+
+    /// A profile's own counts: the paper's (paper, ensemble), one run (quick), two (tiny).
+    pub fn of(profile: Profile) -> ReplicaCounts {
+        let all = |n| ReplicaCounts {
+            incline: n,
+            intruder: n,
+            silo: n,
+        };
+        match profile {
+            Profile::Paper | Profile::Ensemble => ReplicaCounts::PAPER,
+            Profile::Quick => all(1),
+            Profile::Tiny => all(2),
+        }
+    }
+
+    pub fn of_geometry(&self, geometry: SceneKind) -> u64 {
+        match geometry {
+            SceneKind::Intruder => self.intruder,
+            SceneKind::Silo => self.silo,
+            _ => self.incline,
+        }
+    }
+
+    /// The counts `--replicas incline=N,intruder=N,silo=N` gives over `self` (a key left out
+    /// keeps its count); each in 2 ..= MAX_REPLICAS_FACTOR × the paper's.
+    pub fn with_options(self, text: &str) -> Result<ReplicaCounts, EngineError> {
+        let allowed = "KEY=N[,KEY=N...] with KEY one of incline, intruder, silo";
+        let mut out = self;
+        for item in text.split(',') {
+            let item = item.trim();
+            let Some((key, value)) = item.split_once('=') else {
+                return Err(EngineError::input("--replicas", item, allowed));
+            };
+            let (key, geometry, slot) = match key.trim() {
+                "incline" => ("incline", SceneKind::Incline, &mut out.incline),
+                "intruder" => ("intruder", SceneKind::Intruder, &mut out.intruder),
+                "silo" => ("silo", SceneKind::Silo, &mut out.silo),
+                other => return Err(EngineError::input("--replicas", other, allowed)),
+            };
+            let most = MAX_REPLICAS_FACTOR * paper_replicas(geometry).unwrap_or(1);
+            let range = format!("an integer from 2 to {most}");
+            let field = format!("--replicas {key}");
+            let n: u64 = value
+                .trim()
+                .parse()
+                .map_err(|_| EngineError::input(&field, value.trim(), &range))?;
+            if !(2..=most).contains(&n) {
+                return Err(EngineError::input(&field, n, &range));
+            }
+            *slot = n;
+        }
+        Ok(out)
+    }
+
+    /// `incline=20,intruder=100,silo=200`: the option that gives these counts.
+    pub fn option_text(&self) -> String {
+        format!(
+            "incline={},intruder={},silo={}",
+            self.incline, self.intruder, self.silo
+        )
     }
 }
 
@@ -451,6 +555,12 @@ pub const INTRUDER_CERTIFIED_FROM_REST: [(f64, f64); 3] =
 /// alone stopped at 750–1050 sat 3.8 % below the same replicas settled 2500 in bulk v_x;
 /// settled at least 1500 (1.5 × 1000) they are equivalent to those.
 pub const INTRUDER_SETTLE_FACTOR: f64 = 1.5;
+
+/// The longest a prepared incline replica of the paper and ensemble profiles settles before
+/// it averages anyway (and counts as not steady): 13.5° is the one case that prepares its
+/// layers (`BRANCH_LAYERS_FROM`), and its flow wanders by ±15–20 % over hundreds of time
+/// units, so a longer limit gives the criterion more windows to pass.
+pub const LAYER_MAX_SETTLE: f64 = 2500.0;
 
 /// The paper profile's steady window (time units) for the layers and the intruder.
 const PAPER_WINDOW: f64 = 50.0;
@@ -483,12 +593,15 @@ fn averaging(profile: Profile, geometry: SceneKind, parameter: f64) -> Averaging
         Profile::Quick if silo => (0.0, 10.0, 3, 0.05, 100.0, 250.0, 10),
         Profile::Quick if slow => (0.0, 20.0, 3, 0.05, 200.0, SLOW_LAYER_AVERAGE, 10),
         Profile::Quick => (0.0, 20.0, 3, 0.05, 200.0, 500.0, 10),
-        Profile::Paper if silo => (20.0, 10.0, 3, 0.03, 300.0, 100.0, 1),
-        Profile::Paper if geometry == SceneKind::Intruder => {
+        // The ensemble profile settles and averages as the paper profile does.
+        Profile::Paper | Profile::Ensemble if silo => (20.0, 10.0, 3, 0.03, 300.0, 100.0, 1),
+        Profile::Paper | Profile::Ensemble if geometry == SceneKind::Intruder => {
             let (min, max) = intruder_settle(parameter);
             (min, PAPER_WINDOW, 3, 0.03, max, 200.0, 1)
         }
-        Profile::Paper => (300.0, PAPER_WINDOW, 3, 0.03, 2500.0, 200.0, 1),
+        Profile::Paper | Profile::Ensemble => {
+            (300.0, PAPER_WINDOW, 3, 0.03, LAYER_MAX_SETTLE, 200.0, 1)
+        }
         Profile::Tiny => (1.0, 0.5, 2, 0.9, 3.0, 2.0, 1),
     };
     // The paper's kernel width is w = d (its results do not change for w in 1..5 d). The quick
@@ -530,7 +643,12 @@ mod tests {
 
     #[test]
     fn every_case_builds_a_valid_spec() {
-        for profile in [Profile::Tiny, Profile::Quick, Profile::Paper] {
+        for profile in [
+            Profile::Tiny,
+            Profile::Quick,
+            Profile::Paper,
+            Profile::Ensemble,
+        ] {
             for case in cases(profile) {
                 case.spec(profile)
                     .unwrap_or_else(|e| panic!("{} {}: {e}", profile.name(), case.name));
@@ -633,5 +751,165 @@ mod tests {
                         .base_seed
                         .is_none()));
         }
+    }
+
+    /// The ensemble profile is the paper profile's protocol case by case — the same starts,
+    /// bases, settle ranges, mothers, averaging and simulated times — on the fast numerics.
+    #[test]
+    fn the_ensemble_profile_is_the_paper_protocol_on_the_fast_numerics() {
+        let (paper, ensemble) = (cases(Profile::Paper), cases(Profile::Ensemble));
+        assert_eq!(ensemble.len(), 15);
+        for (p, e) in paper.iter().zip(&ensemble) {
+            assert_eq!(p.name, e.name);
+            assert_eq!(p.replicas, e.replicas, "{}", e.name);
+            assert_eq!(p.start, e.start, "{}", e.name);
+            // (AveragingPlan has no PartialEq: every field, through Debug)
+            assert_eq!(
+                format!("{:?}", p.averaging),
+                format!("{:?}", e.averaging),
+                "{}",
+                e.name
+            );
+            assert_eq!(p.settle_range(), e.settle_range(), "{}", e.name);
+            assert_eq!(
+                p.mother_time(Profile::Paper),
+                e.mother_time(Profile::Ensemble),
+                "{}",
+                e.name
+            );
+            assert_eq!(
+                p.simulated_time(Profile::Paper),
+                e.simulated_time(Profile::Ensemble),
+                "{}",
+                e.name
+            );
+            let (ps, es) = (
+                p.spec(Profile::Paper).unwrap(),
+                e.spec(Profile::Ensemble).unwrap(),
+            );
+            assert_eq!((ps.material.kn, es.material.kn), (1e6, 1e6));
+            let dt = |s: &SceneSpec| s.build().unwrap().dt();
+            assert!(
+                (dt(&es) / dt(&ps) - 5.0).abs() < 1e-9,
+                "t_c/10 against t_c/50"
+            );
+            if e.geometry != SceneKind::Silo {
+                assert_eq!(
+                    es.geometry.incline().unwrap().base_seed,
+                    Some(PAPER_BASE_SEED)
+                );
+            }
+        }
+        let find = |name: &str| ensemble.iter().find(|c| c.name == name).unwrap();
+        // The paper's counts; 13.5° prepared (300 to LAYER_MAX_SETTLE), the faster layers
+        // branched after their mother (from above 1200, then 150 to 5000 from rest).
+        assert_eq!(
+            [find("incline-13.5"), find("intruder-18"), find("silo-30")].map(|c| c.replicas),
+            [20, 100, 200]
+        );
+        assert_eq!(find("incline-13.5").settle_range(), (300.0, 2500.0));
+        assert_eq!(
+            find("incline-13.5").simulated_time(Profile::Ensemble),
+            (10_000.0, 54_000.0)
+        );
+        assert_eq!(find("incline-16.5").start, Start::Branched);
+        assert_eq!(
+            find("incline-16.5").simulated_time(Profile::Ensemble),
+            (7750.0, 12_600.0)
+        );
+        assert_eq!(find("intruder-19.5").settle_range(), (2500.0, 3500.0));
+        assert_eq!(
+            find("intruder-19.5").simulated_time(Profile::Ensemble),
+            (270_000.0, 370_000.0)
+        );
+        assert_eq!(
+            find("silo-10").simulated_time(Profile::Ensemble),
+            (26_000.0, 80_000.0)
+        );
+        assert_eq!(
+            format!("{:?}", Profile::Ensemble.filters()),
+            format!("{:?}", Profile::Paper.filters())
+        );
+        // --from-rest prepares the branched layers as the paper profile's.
+        let rest = from_rest(ensemble.clone(), Profile::Ensemble);
+        let layer = rest.iter().find(|c| c.name == "incline-14.5").unwrap();
+        assert_eq!(layer.start, Start::Scratch);
+        assert_eq!(layer.mother_criterion(Profile::Ensemble), None);
+        assert_eq!(
+            layer.simulated_time(Profile::Ensemble),
+            (10_000.0, 54_000.0)
+        );
+    }
+
+    /// Fewer replicas scale every replica's part of a case and leave its mother alone.
+    #[test]
+    fn replica_counts_scale_the_replicas_and_not_the_mother() {
+        let counts = ReplicaCounts::PAPER
+            .with_options("incline=20,intruder=8,silo=16")
+            .unwrap();
+        assert_eq!(counts.option_text(), "incline=20,intruder=8,silo=16");
+        let reduced = cases_with(Profile::Ensemble, counts);
+        let find = |name: &str| reduced.iter().find(|c| c.name == name).unwrap();
+        assert_eq!(find("intruder-18").replicas, 8);
+        // 8 × (1500 + 200) to 8 × (2500 + 200).
+        assert_eq!(
+            find("intruder-18").simulated_time(Profile::Ensemble),
+            (13_600.0, 21_600.0)
+        );
+        // 16 × (30 + 100) to 16 × (300 + 100).
+        assert_eq!(
+            find("silo-25").simulated_time(Profile::Ensemble),
+            (2080.0, 6400.0)
+        );
+        // The mother once, as at the paper's count.
+        assert_eq!(
+            find("incline-19.5").simulated_time(Profile::Ensemble),
+            (7750.0, 12_600.0)
+        );
+        // A key left out keeps its count.
+        let only_silo = ReplicaCounts::PAPER.with_options("silo=8").unwrap();
+        assert_eq!(
+            (only_silo.incline, only_silo.intruder, only_silo.silo),
+            (20, 100, 8)
+        );
+    }
+
+    #[test]
+    fn replica_counts_out_of_range_or_malformed_are_refused_naming_the_key_and_range() {
+        let refused = |text: &str| {
+            ReplicaCounts::PAPER
+                .with_options(text)
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            refused("silo=1"),
+            "invalid --replicas silo = 1: allowed an integer from 2 to 2000"
+        );
+        assert_eq!(
+            refused("incline=201"),
+            "invalid --replicas incline = 201: allowed an integer from 2 to 200"
+        );
+        assert_eq!(
+            refused("intruder=many"),
+            "invalid --replicas intruder = many: allowed an integer from 2 to 1000"
+        );
+        assert_eq!(
+            refused("intruder=-3"),
+            "invalid --replicas intruder = -3: allowed an integer from 2 to 1000"
+        );
+        for bad in ["box=4", "silo", ""] {
+            assert!(
+                refused(bad).starts_with("invalid --replicas = ")
+                    && refused(bad).contains("KEY one of incline, intruder, silo"),
+                "{bad}: {}",
+                refused(bad)
+            );
+        }
+        // The upper ends themselves are accepted.
+        let most = ReplicaCounts::PAPER
+            .with_options("incline=200,intruder=1000,silo=2000")
+            .unwrap();
+        assert_eq!((most.incline, most.intruder, most.silo), (200, 1000, 2000));
     }
 }

@@ -1,4 +1,4 @@
-//! `grains reproduce --profile quick|paper [--out DIR] [--shard i/n]`: the paper's study end to
+//! `grains reproduce --profile quick|paper|ensemble [--out DIR] [--shard i/n]`: the paper's study end to
 //! end — the cases' runs (resumable; shardable for the ensemble profiles), their fields, the
 //! fits, the figures, and a report that checks each of the paper's claims against the data.
 //! Layout of DIR: cases/NAME/ (runs), fields/NAME/fields.{csv,vti}, figures/*.{svg,png},
@@ -28,9 +28,20 @@ use std::path::PathBuf;
 pub struct ReproduceArgs {
     /// quick (default: one time-blocked run per case from the shipped steady states, about 22
     /// minutes on 2 cores with the build) | paper (the paper's numerics and replica counts; prints its cost
-    /// first) | tiny (small scenes for the pipeline's tests; meaningless numbers).
-    #[arg(long, default_value = "quick", value_name = "quick|paper|tiny")]
+    /// first) | ensemble (the paper profile's protocol on the quick profile's fast numerics,
+    /// replica counts from --replicas) | tiny (small scenes for the pipeline's tests;
+    /// meaningless numbers).
+    #[arg(
+        long,
+        default_value = "quick",
+        value_name = "quick|paper|ensemble|tiny"
+    )]
     pub profile: String,
+    /// Replicas per case of each geometry (ensemble and tiny profiles), e.g.
+    /// `incline=20,intruder=8,silo=16`; a key left out keeps the profile's count (ensemble:
+    /// the paper's 20, 100, 200). Each from 2 to 10 times the paper's count.
+    #[arg(long, value_name = "incline=N,intruder=N,silo=N")]
+    pub replicas: Option<String>,
     /// Output directory (cases/, fields/, figures/, fits.json, report.md/html).
     #[arg(long, default_value = "runs/reproduce")]
     pub out: PathBuf,
@@ -75,6 +86,7 @@ pub struct ReproduceArgs {
 pub fn run(a: ReproduceArgs) -> CliResult<()> {
     pipeline::run(&pipeline::ReproducePlan {
         profile: grains_study::reproduce::Profile::parse(&a.profile)?,
+        replicas: a.replicas,
         out: a.out,
         shard: a.shard,
         make_steady: a.make_steady,

@@ -438,7 +438,7 @@ fn preparation_words(profile: Profile) -> String {
         }
     };
     let mut words = Vec::new();
-    if profile == Profile::Paper {
+    if profile.paper_protocol() {
         words.push(format!(
             "every run of a layer case on one bumpy base (base_seed = {PAPER_BASE_SEED}), \
              varying only its grains"

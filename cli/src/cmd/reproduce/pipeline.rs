@@ -6,12 +6,15 @@ use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::ensemble::Shard;
 use grains_study::reproduce::findings::{self, CaseInput, Findings};
+use grains_study::reproduce::plan::{cases_with, ReplicaCounts};
 use grains_study::reproduce::{cases, Case, Profile, Start};
 use std::path::PathBuf;
 use std::time::Instant;
 
 pub struct ReproducePlan {
     pub profile: Profile,
+    /// `--replicas` as given (ensemble and tiny profiles).
+    pub replicas: Option<String>,
     pub out: PathBuf,
     pub shard: Option<String>,
     pub make_steady: bool,
@@ -48,14 +51,16 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     if plan.from_rest && plan.profile == Profile::Quick {
         return Err(CliError::BadInput(
             "invalid --from-rest with --profile quick: the quick profile is one run per case \
-             from a shipped steady state; --from-rest applies to the ensembles of the paper profile"
+             from a shipped steady state; --from-rest applies to the ensembles of the paper \
+             and ensemble profiles"
                 .into(),
         ));
     }
+    let counts = replica_counts(plan)?;
     let all = if plan.from_rest {
-        grains_study::reproduce::plan::from_rest(cases(plan.profile), plan.profile)
+        grains_study::reproduce::plan::from_rest(cases_with(plan.profile, counts), plan.profile)
     } else {
-        cases(plan.profile)
+        cases_with(plan.profile, counts)
     };
     println!("reproduce: {}", plan.profile.caption());
     cost::print_plan(&all, plan.profile, &steady_dir)?;
@@ -111,6 +116,21 @@ fn make_steady(plan: &ReproducePlan, steady_dir: &std::path::Path) -> CliResult<
     steady_set::make(&quick, steady_dir, plan.only.is_some())
 }
 
+/// The replicas per case: the profile's, or `--replicas` over them (ensemble and tiny
+/// profiles only: the paper profile is the paper's counts, the quick one a run per case).
+fn replica_counts(plan: &ReproducePlan) -> CliResult<ReplicaCounts> {
+    let own = ReplicaCounts::of(plan.profile);
+    match (&plan.replicas, plan.profile) {
+        (None, _) => Ok(own),
+        (Some(text), Profile::Ensemble | Profile::Tiny) => Ok(own.with_options(text)?),
+        (Some(text), p) => Err(CliError::BadInput(format!(
+            "invalid --replicas = {text} with --profile {}: replica counts are options of \
+             --profile ensemble (the paper's protocol on the fast numerics)",
+            p.name()
+        ))),
+    }
+}
+
 /// The shard `--shard` names (the whole study without it); the quick profile refuses one.
 fn shard_of(plan: &ReproducePlan) -> CliResult<Shard> {
     Ok(match &plan.shard {
@@ -118,7 +138,7 @@ fn shard_of(plan: &ReproducePlan) -> CliResult<Shard> {
         Some(s) if plan.profile == Profile::Quick => {
             return Err(CliError::BadInput(format!(
                 "invalid --shard = {s} with --profile quick: the quick profile is one run per \
-                 case from a shipped steady state; shard the paper profile"
+                 case from a shipped steady state; shard the paper or ensemble profile"
             )))
         }
         Some(s) => Shard::parse(s)?,
