@@ -299,10 +299,21 @@ fn host_name() -> String {
 /// The start time of process `pid` in clock ticks since boot (field 22 of /proc/PID/stat), if
 /// it runs: with the PID it names one process, even after its PID is reused.
 fn process_start(pid: u32) -> Option<u64> {
+    proc_stat_field(pid, 19)?.parse().ok()
+}
+
+/// Whether process `pid` has ended but is not yet reaped (state Z or X, field 3): a killed
+/// run whose parent died with it waits for init, which reaps late (seconds) in some VMs.
+fn is_unreaped(pid: u32) -> bool {
+    matches!(proc_stat_field(pid, 0).as_deref(), Some("Z" | "X"))
+}
+
+/// Field `k` after the command name of /proc/PID/stat (0: the state, 19: the start time).
+fn proc_stat_field(pid: u32, k: usize) -> Option<String> {
     let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
     // The command name (field 2) may hold spaces and parentheses: fields after its last ')'.
     let rest = &stat[stat.rfind(')')? + 1..];
-    rest.split_whitespace().nth(19)?.parse().ok()
+    rest.split_whitespace().nth(k).map(String::from)
 }
 
 /// Who holds a writer lock: what its file says.
@@ -350,14 +361,15 @@ impl Holder {
         })
     }
 
-    /// Whether the holder is known to have ended: a process of this host that no longer runs
-    /// (or whose PID now names a process started at another time).
+    /// Whether the holder is known to have ended: a process of this host that no longer runs,
+    /// has ended unreaped, or whose PID now names a process started at another time.
     fn is_dead_here(&self) -> bool {
         self.host == host_name()
-            && match process_start(self.pid) {
-                None => !Path::new(&format!("/proc/{}", self.pid)).exists(),
-                Some(s) => self.start != 0 && s != self.start,
-            }
+            && (is_unreaped(self.pid)
+                || match process_start(self.pid) {
+                    None => !Path::new(&format!("/proc/{}", self.pid)).exists(),
+                    Some(s) => self.start != 0 && s != self.start,
+                })
     }
 }
 

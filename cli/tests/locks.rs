@@ -197,6 +197,34 @@ fn a_dead_holders_lock_is_taken_over_and_another_hosts_is_named() {
     .unwrap();
     ok(&grains(&strs(&run_args(&out, "1", &[]))));
     assert!(!out.join("grains.lock").exists());
+    // A killed holder not yet reaped (a zombie: this test has not waited for it) is dead too,
+    // named by its own start time.
+    let mut zombie = Command::new("true").spawn().unwrap();
+    let pid = zombie.id();
+    let stat = |pid: u32| std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    let fields = |s: String| -> Vec<String> {
+        s[s.rfind(')').unwrap() + 1..]
+            .split_whitespace()
+            .map(String::from)
+            .collect()
+    };
+    while fields(stat(pid))[0] != "Z" {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let start = fields(stat(pid))[19].clone();
+    let unreaped = d.join("unreaped");
+    std::fs::create_dir_all(&unreaped).unwrap();
+    std::fs::write(
+        unreaped.join("grains.lock"),
+        format!(
+            "host {}\npid {pid}\nprocess_start {start}\nstarted_unix 1\n",
+            host()
+        ),
+    )
+    .unwrap();
+    ok(&grains(&strs(&run_args(&unreaped, "1", &[]))));
+    assert!(!unreaped.join("grains.lock").exists());
+    zombie.wait().unwrap();
     let other = d.join("other");
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(
