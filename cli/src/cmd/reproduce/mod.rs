@@ -52,9 +52,11 @@ pub struct ReproduceArgs {
     /// Make the quick profile's steady checkpoints (in --steady-dir) instead of reproducing.
     #[arg(long)]
     pub make_steady: bool,
-    /// With --make-steady: only the cases whose name starts with this (e.g. `intruder`); the
-    /// other entries of the directory's manifest are kept.
-    #[arg(long, requires = "make_steady")]
+    /// Only the cases whose name starts with this (e.g. `intruder`, `silo-10`). With
+    /// --make-steady: the other entries of the directory's manifest are kept. Otherwise only
+    /// those cases run (or this shard of them) and nothing is analysed: with --shard K/R of a
+    /// case of R replicas it rebuilds replica K-1 alone (cases/NAME/replicas/rK-1.acc).
+    #[arg(long)]
     pub only: Option<String>,
     /// Directory of the quick profile's steady checkpoints (default: golden/steady/quick of
     /// the checkout this binary was built from).

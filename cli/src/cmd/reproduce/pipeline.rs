@@ -62,6 +62,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     } else {
         cases_with(plan.profile, counts)
     };
+    let all = only_cases(all, plan)?;
     println!("reproduce: {}", plan.profile.caption());
     cost::print_plan(&all, plan.profile, &steady_dir)?;
     if plan.plan_only {
@@ -77,6 +78,11 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     let start = Instant::now();
     let runs = run_cases(plan, &all, shard, &steady_dir)?;
     let run_seconds = start.elapsed().as_secs_f64();
+    if plan.only.is_some() {
+        // Some cases only: a study of them alone is no reproduction.
+        println!("runs of the cases --only names done; nothing analysed (run without --only)");
+        return Ok(());
+    }
     let Some(runs) = all_finished(&all, runs, shard) else {
         return Ok(());
     };
@@ -114,6 +120,31 @@ fn make_steady(plan: &ReproducePlan, steady_dir: &std::path::Path) -> CliResult<
         )));
     }
     steady_set::make(&quick, steady_dir, plan.only.is_some())
+}
+
+/// The cases `--only` names (all without it); one that names none is refused.
+fn only_cases(all: Vec<Case>, plan: &ReproducePlan) -> CliResult<Vec<Case>> {
+    let Some(prefix) = &plan.only else {
+        return Ok(all);
+    };
+    if plan.analyse_only {
+        return Err(CliError::BadInput(
+            "invalid --only with --analyse-only: the analysis reads every case".into(),
+        ));
+    }
+    let names: Vec<String> = all.iter().map(|c| c.name.clone()).collect();
+    let these: Vec<Case> = all
+        .into_iter()
+        .filter(|c| c.name.starts_with(prefix.as_str()))
+        .collect();
+    if these.is_empty() {
+        return Err(CliError::BadInput(format!(
+            "invalid --only = {prefix}: allowed the start of a case name of --profile {} ({})",
+            plan.profile.name(),
+            names.join(", ")
+        )));
+    }
+    Ok(these)
 }
 
 /// The replicas per case: the profile's, or `--replicas` over them (ensemble and tiny
