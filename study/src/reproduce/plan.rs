@@ -346,11 +346,12 @@ fn fmt(x: f64) -> String {
 /// The cases of a profile at its own replica counts (`ReplicaCounts::of`), in report order
 /// (incline, intruder, silo).
 pub fn cases(profile: Profile) -> Vec<Case> {
-    cases_with(profile, ReplicaCounts::of(profile))
+    cases_with(profile, ReplicaCounts::of(profile), AverageTimes::default())
 }
 
-/// The cases of a profile with `counts` replicas per case of each geometry.
-pub fn cases_with(profile: Profile, counts: ReplicaCounts) -> Vec<Case> {
+/// The cases of a profile with `counts` replicas per case of each geometry, each averaging
+/// for `average`'s time where it gives one for its geometry.
+pub fn cases_with(profile: Profile, counts: ReplicaCounts, average: AverageTimes) -> Vec<Case> {
     let mut out = Vec::new();
     // Each geometry, its case parameters and the setting each parameter is.
     type ParameterSetting = fn(f64) -> Setting;
@@ -382,6 +383,11 @@ pub fn cases_with(profile: Profile, counts: ReplicaCounts) -> Vec<Case> {
                 sets.push(Setting::BaseSeed(Some(PAPER_BASE_SEED)));
             }
             let branch = branch_time(profile, geometry, p);
+            let own = averaging(profile, geometry, p);
+            let plan = AveragingPlan {
+                average_time: average.of_geometry(geometry).unwrap_or(own.average_time),
+                ..own
+            };
             out.push(Case {
                 name: format!("{}-{}", geometry.name(), fmt(p)),
                 geometry,
@@ -398,9 +404,9 @@ pub fn cases_with(profile: Profile, counts: ReplicaCounts) -> Vec<Case> {
                     Some(t) => AveragingPlan {
                         settle_time: t,
                         steady: None,
-                        ..averaging(profile, geometry, p)
+                        ..plan
                     },
-                    None => averaging(profile, geometry, p),
+                    None => plan,
                 },
             });
         }
@@ -416,7 +422,10 @@ pub fn from_rest(cases: Vec<Case>, profile: Profile) -> Vec<Case> {
         .map(|c| match c.start {
             Start::Branched => Case {
                 start: Start::Scratch,
-                averaging: averaging(profile, c.geometry, c.parameter),
+                averaging: AveragingPlan {
+                    average_time: c.averaging.average_time,
+                    ..averaging(profile, c.geometry, c.parameter)
+                },
                 ..c
             },
             _ => c,
@@ -454,22 +463,112 @@ pub fn paper_replicas(geometry: SceneKind) -> Option<u64> {
     }
 }
 
+/// One value per geometry of the paper's cases (incline, intruder, silo).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PerGeometry<T> {
+    pub incline: T,
+    pub intruder: T,
+    pub silo: T,
+}
+
+impl<T: Copy> PerGeometry<T> {
+    pub fn of_geometry(&self, geometry: SceneKind) -> T {
+        match geometry {
+            SceneKind::Intruder => self.intruder,
+            SceneKind::Silo => self.silo,
+            _ => self.incline,
+        }
+    }
+
+    fn set(&mut self, geometry: SceneKind, value: T) {
+        match geometry {
+            SceneKind::Intruder => self.intruder = value,
+            SceneKind::Silo => self.silo = value,
+            _ => self.incline = value,
+        }
+    }
+}
+
 /// Replicas per case of each geometry: the profile's own, or `--replicas` (ensemble and
 /// tiny profiles).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ReplicaCounts {
-    pub incline: u64,
-    pub intruder: u64,
-    pub silo: u64,
+pub type ReplicaCounts = PerGeometry<u64>;
+
+/// The items of a per-geometry option (`KEY=VALUE,...`, KEY one of incline, intruder, silo):
+/// each geometry, the item's field name for errors (`--replicas silo`) and its value text.
+fn per_geometry_items<'a>(
+    option: &str,
+    text: &'a str,
+) -> Result<Vec<(SceneKind, String, &'a str)>, EngineError> {
+    let allowed = "KEY=VALUE[,KEY=VALUE...] with KEY one of incline, intruder, silo";
+    text.split(',')
+        .map(|item| {
+            let item = item.trim();
+            let Some((key, value)) = item.split_once('=') else {
+                return Err(EngineError::input(option, item, allowed));
+            };
+            let geometry = match key.trim() {
+                "incline" => SceneKind::Incline,
+                "intruder" => SceneKind::Intruder,
+                "silo" => SceneKind::Silo,
+                other => return Err(EngineError::input(option, other, allowed)),
+            };
+            Ok((
+                geometry,
+                format!("{option} {}", geometry.name()),
+                value.trim(),
+            ))
+        })
+        .collect()
+}
+
+/// The averaging time of every case of a geometry, where `--average` gives one (the profile's
+/// own elsewhere): e.g. the intruder's 1000 time units instead of 200, five times the samples
+/// of each replica for the cost of its settling once.
+pub type AverageTimes = PerGeometry<Option<f64>>;
+
+/// `--average` accepts from this many time units…
+pub const MIN_AVERAGE: f64 = 1.0;
+/// …to this many.
+pub const MAX_AVERAGE: f64 = 10_000.0;
+
+impl PerGeometry<Option<f64>> {
+    /// `--average incline=T,intruder=T,silo=T` (a key left out keeps the profile's own).
+    pub fn parse(text: &str) -> Result<AverageTimes, EngineError> {
+        let mut out = AverageTimes::default();
+        for (geometry, field, value) in per_geometry_items("--average", text)? {
+            let range = format!("a number of time units from {MIN_AVERAGE} to {MAX_AVERAGE}");
+            let t: f64 = value
+                .parse()
+                .map_err(|_| EngineError::input(&field, value, &range))?;
+            if !(MIN_AVERAGE..=MAX_AVERAGE).contains(&t) {
+                return Err(EngineError::input(&field, t, &range));
+            }
+            out.set(geometry, Some(t));
+        }
+        Ok(out)
+    }
+
+    /// `intruder=1000`: the option that gives these times (empty: none given).
+    pub fn option_text(&self) -> String {
+        [
+            ("incline", self.incline),
+            ("intruder", self.intruder),
+            ("silo", self.silo),
+        ]
+        .iter()
+        .filter_map(|(k, t)| t.map(|t| format!("{k}={t}")))
+        .collect::<Vec<_>>()
+        .join(",")
+    }
 }
 
 /// `--replicas` accepts at least 2 per case (the errors are the spread between replicas) and
 /// at most this multiple of the paper's count.
 pub const MAX_REPLICAS_FACTOR: u64 = 10;
 
-impl ReplicaCounts {
+impl PerGeometry<u64> {
     /// The paper's 20 incline, 100 intruder and 200 silo runs per case.
-    pub const PAPER: ReplicaCounts = ReplicaCounts {
+    pub const PAPER: ReplicaCounts = PerGeometry {
         incline: 20,
         intruder: 100,
         silo: 200,
@@ -477,7 +576,7 @@ impl ReplicaCounts {
 
     /// A profile's own counts: the paper's (paper, ensemble), one run (quick), two (tiny).
     pub fn of(profile: Profile) -> ReplicaCounts {
-        let all = |n| ReplicaCounts {
+        let all = |n| PerGeometry {
             incline: n,
             intruder: n,
             silo: n,
@@ -489,41 +588,20 @@ impl ReplicaCounts {
         }
     }
 
-    pub fn of_geometry(&self, geometry: SceneKind) -> u64 {
-        match geometry {
-            SceneKind::Intruder => self.intruder,
-            SceneKind::Silo => self.silo,
-            _ => self.incline,
-        }
-    }
-
     /// The counts `--replicas incline=N,intruder=N,silo=N` gives over `self` (a key left out
     /// keeps its count); each in 2 ..= MAX_REPLICAS_FACTOR × the paper's.
     pub fn with_options(self, text: &str) -> Result<ReplicaCounts, EngineError> {
-        let allowed = "KEY=N[,KEY=N...] with KEY one of incline, intruder, silo";
         let mut out = self;
-        for item in text.split(',') {
-            let item = item.trim();
-            let Some((key, value)) = item.split_once('=') else {
-                return Err(EngineError::input("--replicas", item, allowed));
-            };
-            let (key, geometry, slot) = match key.trim() {
-                "incline" => ("incline", SceneKind::Incline, &mut out.incline),
-                "intruder" => ("intruder", SceneKind::Intruder, &mut out.intruder),
-                "silo" => ("silo", SceneKind::Silo, &mut out.silo),
-                other => return Err(EngineError::input("--replicas", other, allowed)),
-            };
+        for (geometry, field, value) in per_geometry_items("--replicas", text)? {
             let most = MAX_REPLICAS_FACTOR * paper_replicas(geometry).unwrap_or(1);
             let range = format!("an integer from 2 to {most}");
-            let field = format!("--replicas {key}");
             let n: u64 = value
-                .trim()
                 .parse()
-                .map_err(|_| EngineError::input(&field, value.trim(), &range))?;
+                .map_err(|_| EngineError::input(&field, value, &range))?;
             if !(2..=most).contains(&n) {
                 return Err(EngineError::input(&field, n, &range));
             }
-            *slot = n;
+            out.set(geometry, n);
         }
         Ok(out)
     }
@@ -848,7 +926,7 @@ mod tests {
             .with_options("incline=20,intruder=8,silo=16")
             .unwrap();
         assert_eq!(counts.option_text(), "incline=20,intruder=8,silo=16");
-        let reduced = cases_with(Profile::Ensemble, counts);
+        let reduced = cases_with(Profile::Ensemble, counts, AverageTimes::default());
         let find = |name: &str| reduced.iter().find(|c| c.name == name).unwrap();
         assert_eq!(find("intruder-18").replicas, 8);
         // 8 × (1500 + 200) to 8 × (2500 + 200).
@@ -866,6 +944,42 @@ mod tests {
             find("incline-19.5").simulated_time(Profile::Ensemble),
             (7750.0, 12_600.0)
         );
+        // The intruder averaging 1000 instead of 200: 800 more per replica, no other case.
+        let longer = AverageTimes::parse("intruder=1000").unwrap();
+        assert_eq!(longer.option_text(), "intruder=1000");
+        let long = cases_with(Profile::Ensemble, counts, longer);
+        let find_long = |name: &str| long.iter().find(|c| c.name == name).unwrap();
+        assert_eq!(
+            find_long("intruder-18").simulated_time(Profile::Ensemble),
+            (20_000.0, 28_000.0)
+        );
+        assert_eq!(find_long("intruder-18").averaging.average_time, 1000.0);
+        for name in ["incline-13.5", "incline-19.5", "silo-25"] {
+            assert_eq!(
+                find_long(name).simulated_time(Profile::Ensemble),
+                find(name).simulated_time(Profile::Ensemble),
+                "{name}"
+            );
+        }
+        // --from-rest keeps the averaging time it was given.
+        let rest = from_rest(
+            cases_with(
+                Profile::Ensemble,
+                counts,
+                AverageTimes::parse("incline=400").unwrap(),
+            ),
+            Profile::Ensemble,
+        );
+        let layer = rest.iter().find(|c| c.name == "incline-14.5").unwrap();
+        assert_eq!(layer.averaging.average_time, 400.0);
+        assert_eq!(
+            AverageTimes::parse("silo=0.5").unwrap_err().to_string(),
+            "invalid --average silo = 0.5: allowed a number of time units from 1 to 10000"
+        );
+        assert!(AverageTimes::parse("walls=5")
+            .unwrap_err()
+            .to_string()
+            .starts_with("invalid --average = walls: allowed KEY=VALUE"));
         // A key left out keeps its count.
         let only_silo = ReplicaCounts::PAPER.with_options("silo=8").unwrap();
         assert_eq!(
@@ -901,7 +1015,7 @@ mod tests {
         for bad in ["box=4", "silo", ""] {
             assert!(
                 refused(bad).starts_with("invalid --replicas = ")
-                    && refused(bad).contains("KEY one of incline, intruder, silo"),
+                    && refused(bad).contains("with KEY one of incline, intruder, silo"),
                 "{bad}: {}",
                 refused(bad)
             );

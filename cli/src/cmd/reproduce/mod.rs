@@ -42,6 +42,11 @@ pub struct ReproduceArgs {
     /// the paper's 20, 100, 200). Each from 2 to 10 times the paper's count.
     #[arg(long, value_name = "incline=N,intruder=N,silo=N")]
     pub replicas: Option<String>,
+    /// Averaging time of every case of a geometry (ensemble and tiny profiles), e.g.
+    /// `intruder=1000` (the paper profile's: incline and intruder 200, silo 100); from 1 to
+    /// 10000 time units.
+    #[arg(long, value_name = "incline=T,intruder=T,silo=T")]
+    pub average: Option<String>,
     /// Output directory (cases/, fields/, figures/, fits.json, report.md/html).
     #[arg(long, default_value = "runs/reproduce")]
     pub out: PathBuf,
@@ -89,6 +94,7 @@ pub fn run(a: ReproduceArgs) -> CliResult<()> {
     pipeline::run(&pipeline::ReproducePlan {
         profile: grains_study::reproduce::Profile::parse(&a.profile)?,
         replicas: a.replicas,
+        average: a.average,
         out: a.out,
         shard: a.shard,
         make_steady: a.make_steady,

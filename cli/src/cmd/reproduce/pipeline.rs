@@ -6,7 +6,7 @@ use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::ensemble::Shard;
 use grains_study::reproduce::findings::{self, CaseInput, Findings};
-use grains_study::reproduce::plan::{cases_with, ReplicaCounts};
+use grains_study::reproduce::plan::{cases_with, AverageTimes, ReplicaCounts};
 use grains_study::reproduce::{cases, Case, Profile, Start};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -15,6 +15,8 @@ pub struct ReproducePlan {
     pub profile: Profile,
     /// `--replicas` as given (ensemble and tiny profiles).
     pub replicas: Option<String>,
+    /// `--average` as given (ensemble and tiny profiles).
+    pub average: Option<String>,
     pub out: PathBuf,
     pub shard: Option<String>,
     pub make_steady: bool,
@@ -56,11 +58,12 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
                 .into(),
         ));
     }
-    let counts = replica_counts(plan)?;
+    let (counts, average) = case_options(plan)?;
+    let all = cases_with(plan.profile, counts, average);
     let all = if plan.from_rest {
-        grains_study::reproduce::plan::from_rest(cases_with(plan.profile, counts), plan.profile)
+        grains_study::reproduce::plan::from_rest(all, plan.profile)
     } else {
-        cases_with(plan.profile, counts)
+        all
     };
     let all = only_cases(all, plan)?;
     println!("reproduce: {}", plan.profile.caption());
@@ -147,19 +150,30 @@ fn only_cases(all: Vec<Case>, plan: &ReproducePlan) -> CliResult<Vec<Case>> {
     Ok(these)
 }
 
-/// The replicas per case: the profile's, or `--replicas` over them (ensemble and tiny
-/// profiles only: the paper profile is the paper's counts, the quick one a run per case).
-fn replica_counts(plan: &ReproducePlan) -> CliResult<ReplicaCounts> {
-    let own = ReplicaCounts::of(plan.profile);
-    match (&plan.replicas, plan.profile) {
-        (None, _) => Ok(own),
-        (Some(text), Profile::Ensemble | Profile::Tiny) => Ok(own.with_options(text)?),
-        (Some(text), p) => Err(CliError::BadInput(format!(
-            "invalid --replicas = {text} with --profile {}: replica counts are options of \
-             --profile ensemble (the paper's protocol on the fast numerics)",
-            p.name()
-        ))),
+/// The replicas per case and the averaging times: the profile's, or `--replicas` and
+/// `--average` over them (ensemble and tiny profiles only: the paper profile is the paper's
+/// protocol as it stands, the quick one a run per case).
+fn case_options(plan: &ReproducePlan) -> CliResult<(ReplicaCounts, AverageTimes)> {
+    let adjustable = matches!(plan.profile, Profile::Ensemble | Profile::Tiny);
+    for (option, given) in [("--replicas", &plan.replicas), ("--average", &plan.average)] {
+        if let (Some(text), false) = (given, adjustable) {
+            return Err(CliError::BadInput(format!(
+                "invalid {option} = {text} with --profile {}: {option} is an option of \
+                 --profile ensemble (the paper's protocol on the fast numerics)",
+                plan.profile.name()
+            )));
+        }
     }
+    let own = ReplicaCounts::of(plan.profile);
+    let counts = match &plan.replicas {
+        Some(text) => own.with_options(text)?,
+        None => own,
+    };
+    let average = match &plan.average {
+        Some(text) => AverageTimes::parse(text)?,
+        None => AverageTimes::default(),
+    };
+    Ok((counts, average))
 }
 
 /// The shard `--shard` names (the whole study without it); the quick profile refuses one.
