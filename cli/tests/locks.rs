@@ -431,6 +431,87 @@ fn reproduce_check_refuses_an_unusable_file_before_running() {
     assert!(!out.join("cases").exists());
 }
 
+/// `reproduce --replicas`/`--average`/`--only`/`--ship`: out of range, malformed, or given to
+/// a profile they are no option of, each refused in one line naming the option (and the key
+/// and range) before anything runs; in range, the plan carries the counts.
+#[test]
+fn reproduce_ensemble_options_are_refused_in_one_line_or_planned() {
+    let d = tmp("ensemble-options");
+    let out = d.join("out");
+    let refused = |profile: &str, extra: &[&str]| {
+        let mut args = vec!["reproduce", "--profile", profile, "--out", s(&out)];
+        args.extend_from_slice(extra);
+        refused_quickly(&args)
+    };
+    for (profile, extra, words) in [
+        (
+            "ensemble",
+            &["--replicas", "silo=1"][..],
+            "invalid --replicas silo = 1: allowed an integer from 2 to 2000",
+        ),
+        (
+            "ensemble",
+            &["--replicas", "incline=20,intruder=eight"],
+            "invalid --replicas intruder = eight: allowed an integer from 2 to 1000",
+        ),
+        (
+            "ensemble",
+            &["--replicas", "walls=3"],
+            "invalid --replicas = walls: allowed KEY=VALUE",
+        ),
+        (
+            "ensemble",
+            &["--average", "intruder=20000"],
+            "invalid --average intruder = 20000: allowed a number of time units from 1 to 10000",
+        ),
+        (
+            "paper",
+            &["--replicas", "silo=8"],
+            "is an option of --profile ensemble",
+        ),
+        (
+            "quick",
+            &["--average", "silo=8"],
+            "is an option of --profile ensemble",
+        ),
+        (
+            "ensemble",
+            &["--only", "silo-11"],
+            "invalid --only = silo-11",
+        ),
+        ("quick", &["--ship", "elsewhere"], "invalid --ship"),
+    ] {
+        let line = refused(profile, extra);
+        assert!(line.contains(words), "{profile} {extra:?}: {line}");
+    }
+    assert!(!out.join("cases").exists(), "nothing ran");
+    // In range: the plan has 20, 8 and 16 replicas per case and the intruder averages 1000.
+    let plan = ok(&grains(&[
+        "reproduce",
+        "--profile",
+        "ensemble",
+        "--replicas",
+        "intruder=8,silo=16",
+        "--average",
+        "intruder=1000",
+        "--plan-only",
+        "--out",
+        s(&out),
+    ]));
+    let row = |case: &str| -> Vec<String> {
+        plan.lines()
+            .find(|l| l.starts_with(&format!("{case} ")))
+            .unwrap_or_else(|| panic!("{case}: {plan}"))
+            .split_whitespace()
+            .map(String::from)
+            .collect()
+    };
+    assert_eq!(row("incline-13.5")[1..4], ["20", "300-2500", "200"]);
+    assert_eq!(row("intruder-19")[1..4], ["8", "1950-2950", "1000"]);
+    assert_eq!(row("silo-30")[1..4], ["16", "30-300", "100"]);
+    assert!(!out.join("cases").exists(), "--plan-only runs nothing");
+}
+
 /// Item 13: the small refusals, each exit 2 with one line within 5 s.
 #[test]
 fn small_bad_inputs_are_refused_in_one_line() {

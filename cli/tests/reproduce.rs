@@ -345,3 +345,68 @@ fn sharded_tiny_profile_merges_to_the_same_fits_as_one_run_even_with_an_empty_sh
     let _ = std::fs::remove_dir_all(&whole);
     let _ = std::fs::remove_dir_all(&sharded);
 }
+
+fn shipped_ensemble() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/ensemble")
+}
+
+/// The shipped ensemble's one replica that CI rebuilds: its manifest's `rebuild` command, run
+/// as recorded (OUT a fresh folder), makes that replica's block with the bytes of the shipped
+/// part's block (under the part's header), and every shipped part has its manifest's digest.
+/// While golden/ensemble holds the tiny profile's stand-in (`stand_in = true`) this rebuilds a
+/// tiny replica in seconds; the ensemble profile's parts, once shipped, go through the same test.
+#[test]
+fn one_shipped_ensemble_replica_rebuilds_to_the_shipped_bytes() {
+    let manifest: toml::Table =
+        toml::from_str(&read(&shipped_ensemble().join("manifest.toml"))).unwrap();
+    for p in manifest["part"].as_array().unwrap() {
+        let bytes = std::fs::read(shipped_ensemble().join(p["file"].as_str().unwrap())).unwrap();
+        assert_eq!(
+            blake3::hash(&bytes).to_hex().to_string(),
+            p["blake3"].as_str().unwrap(),
+            "{p}"
+        );
+    }
+    let rebuild = &manifest["rebuild"];
+    let (case, k) = (
+        rebuild["case"].as_str().unwrap(),
+        rebuild["replica"].as_integer().unwrap() as u64,
+    );
+    let dir = tmp("rebuild");
+    let command = rebuild["command"].as_str().unwrap();
+    let words: Vec<&str> = command
+        .split_whitespace()
+        .map(|w| if w == "OUT" { s(&dir) } else { w })
+        .collect();
+    assert_eq!(words[0], "grains", "{command}");
+    let out = ok(grains(&words[1..]));
+    assert!(out.contains("nothing analysed"), "{out}");
+    let rebuilt = std::fs::read(
+        dir.join("cases")
+            .join(case)
+            .join("replicas")
+            .join(format!("r{k:06}.acc")),
+    )
+    .unwrap();
+    let part = Accumulator::decode(
+        &std::fs::read(shipped_ensemble().join(format!("{case}.acc"))).unwrap(),
+    )
+    .unwrap();
+    let block = part.blocks.iter().find(|b| b.index == k).unwrap().clone();
+    let shipped_block = Accumulator {
+        header: part.header.clone(),
+        blocks: vec![block],
+    };
+    assert!(
+        rebuilt == shipped_block.encode(),
+        "replica {k} of {case} rebuilt by `{command}` differs from the shipped block"
+    );
+    // Only that replica ran.
+    let ran: Vec<_> = std::fs::read_dir(dir.join("cases").join(case).join("replicas"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".acc"))
+        .collect();
+    assert_eq!(ran, [format!("r{k:06}.acc")]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

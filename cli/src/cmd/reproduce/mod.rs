@@ -5,6 +5,7 @@
 //! fits.json, manifest.json, report.md, report.html.
 
 pub mod cost;
+pub mod ensemble_set;
 pub mod figs;
 mod model_choices;
 mod mother;
@@ -57,9 +58,9 @@ pub struct ReproduceArgs {
     /// Make the quick profile's steady checkpoints (in --steady-dir) instead of reproducing.
     #[arg(long)]
     pub make_steady: bool,
-    /// Only the cases whose name starts with this (e.g. `intruder`, `silo-10`). With
-    /// --make-steady: the other entries of the directory's manifest are kept. Otherwise only
-    /// those cases run (or this shard of them) and nothing is analysed: with --shard K/R of a
+    /// Only the case of this name, or else the cases whose name starts with it (e.g.
+    /// `intruder`, `silo-10`). With --make-steady: the other entries of the directory's
+    /// manifest are kept. Otherwise only those cases run (or this shard of them) and nothing is analysed: with --shard K/R of a
     /// case of R replicas it rebuilds replica K-1 alone (cases/NAME/replicas/rK-1.acc).
     #[arg(long)]
     pub only: Option<String>,
@@ -67,6 +68,11 @@ pub struct ReproduceArgs {
     /// the checkout this binary was built from).
     #[arg(long)]
     pub steady_dir: Option<PathBuf>,
+    /// Once every case has finished: also write each case's merged part and a manifest of
+    /// their blake3 digests and commands to this directory (golden/ensemble: the ensemble
+    /// `reproduce --profile quick` verifies).
+    #[arg(long, value_name = "DIR")]
+    pub ship: Option<PathBuf>,
     /// Analyse the finished runs in DIR again (fields, fits, figures, report) without running.
     #[arg(long)]
     pub analyse_only: bool,
@@ -101,6 +107,7 @@ pub fn run(a: ReproduceArgs) -> CliResult<()> {
         only: a.only,
         steady_dir: a.steady_dir,
         analyse_only: a.analyse_only,
+        ship: a.ship,
         plan_only: a.plan_only,
         from_rest: a.from_rest,
         checkpoint_every: a.checkpoint_every,

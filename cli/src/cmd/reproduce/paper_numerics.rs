@@ -47,17 +47,7 @@ pub fn load() -> CliResult<(Manifest, Vec<(String, Accumulator)>)> {
     let dir = default_dir();
     let mut out = Vec::new();
     for e in &manifest.accumulator {
-        let path = dir.join(&e.file);
-        let bytes = std::fs::read(&path)
-            .map_err(|err| CliError::Failure(format!("{}: {err}", path.display())))?;
-        let digest = blake3::hash(&bytes).to_hex().to_string();
-        if digest != e.blake3 {
-            return Err(CliError::Failure(format!(
-                "{}: blake3 {digest} is not the shipped {} (restore it with git checkout)",
-                path.display(),
-                e.blake3
-            )));
-        }
+        let bytes = super::ensemble_set::read_verified(&dir.join(&e.file), &e.blake3)?;
         out.push((e.case.clone(), Accumulator::decode(&bytes)?));
     }
     Ok((manifest, out))

@@ -25,6 +25,8 @@ pub struct ReproducePlan {
     pub steady_dir: Option<PathBuf>,
     /// Only analyse what is in DIR (no runs).
     pub analyse_only: bool,
+    /// Where to write the finished cases' merged parts and their manifest (`--ship`).
+    pub ship: Option<PathBuf>,
     /// Print the plan and its measured cost, then stop.
     pub plan_only: bool,
     /// Every replica from its own preparation (no mother runs).
@@ -66,7 +68,17 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         all
     };
     let all = only_cases(all, plan)?;
+    if plan.ship.is_some() && (plan.profile == Profile::Quick || plan.only.is_some()) {
+        return Err(CliError::BadInput(
+            "invalid --ship with --profile quick or --only: it ships every case of an ensemble"
+                .into(),
+        ));
+    }
     println!("reproduce: {}", plan.profile.caption());
+    if plan.profile == Profile::Quick {
+        // The shipped ensemble is read verified, never rerun: a bad file fails here.
+        super::ensemble_set::verify_for_quick()?;
+    }
     cost::print_plan(&all, plan.profile, &steady_dir)?;
     if plan.plan_only {
         return Ok(());
@@ -89,6 +101,15 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     let Some(runs) = all_finished(&all, runs, shard) else {
         return Ok(());
     };
+    if let Some(dest) = &plan.ship {
+        let made = super::ensemble_set::Made {
+            profile: plan.profile,
+            replicas: counts,
+            average,
+            cases: &all,
+        };
+        super::ensemble_set::ship(&made, &runs, dest)?;
+    }
     let (study, numerics_manifest) = analyse(plan, &all, &runs)?;
     if let Some(signal) = crate::interrupt::received() {
         // A signal during the analysis: the runs are kept; the report is not written.
@@ -136,9 +157,14 @@ fn only_cases(all: Vec<Case>, plan: &ReproducePlan) -> CliResult<Vec<Case>> {
         ));
     }
     let names: Vec<String> = all.iter().map(|c| c.name.clone()).collect();
+    // A whole case name is that case alone (intruder-19 is not also intruder-19.5).
+    let exact = names.iter().any(|n| n == prefix);
     let these: Vec<Case> = all
         .into_iter()
-        .filter(|c| c.name.starts_with(prefix.as_str()))
+        .filter(|c| match exact {
+            true => c.name == *prefix,
+            false => c.name.starts_with(prefix.as_str()),
+        })
         .collect();
     if these.is_empty() {
         return Err(CliError::BadInput(format!(

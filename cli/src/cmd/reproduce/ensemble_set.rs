@@ -1,0 +1,260 @@
+//! The shipped ensemble (golden/ensemble/): each case's merged part (every replica, one block
+//! each) of an ensemble-profile reproduction, written by `grains reproduce --profile ensemble
+//! --replicas … --out OUT --ship golden/ensemble` once every case of OUT has finished, with a
+//! manifest of blake3 digests and the commands that make them. Read verified, never rerun:
+//! a file whose digest is not the compiled-in manifest's is refused. The manifest names one
+//! replica (the cheapest prepared one) whose block CI rebuilds from its recorded command and
+//! compares with the shipped bytes (cli/tests/reproduce.rs).
+
+use super::runs::CaseRun;
+use crate::error::{CliError, CliResult};
+use crate::files;
+use grains::cg::Accumulator;
+use grains_study::reproduce::plan::{AverageTimes, ReplicaCounts};
+use grains_study::reproduce::{Case, Profile, Start};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The shipped manifest, compiled in.
+const SHIPPED: &str = include_str!("../../../../golden/ensemble/manifest.toml");
+
+pub const MANIFEST: &str = "manifest.toml";
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Manifest {
+    /// True while the files are a stand-in of another profile (the tiny one's), shipped so
+    /// the verification and the rebuild test run before the real ensemble exists.
+    pub stand_in: bool,
+    pub profile: String,
+    /// `--replicas` and `--average` of the runs (`--average` empty: the profile's own).
+    pub replicas: String,
+    pub average: String,
+    /// The command that makes the runs, and the one that writes these files from them.
+    pub command: String,
+    pub ship: String,
+    pub rebuild: Rebuild,
+    pub part: Vec<Part>,
+}
+
+/// The one replica CI rebuilds: replica `replica` of `case`, alone (`--only CASE --shard
+/// K/R`), in OUT/cases/CASE/replicas/rNNNNNN.acc, which must equal that replica's block of the
+/// shipped part (with the part's header).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Rebuild {
+    pub case: String,
+    pub replica: u64,
+    pub command: String,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Part {
+    pub case: String,
+    pub file: String,
+    pub blake3: String,
+    pub bytes: u64,
+    pub replicas: u64,
+    /// Replicas that met the steady criterion before averaging (the others averaged anyway
+    /// and count as not steady: never replaced by another seed).
+    pub steady_replicas: u64,
+}
+
+/// Where the shipped files live in a checkout.
+pub fn default_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/ensemble")
+}
+
+pub fn shipped() -> CliResult<Manifest> {
+    toml::from_str(SHIPPED).map_err(|e| {
+        CliError::Failure(format!(
+            "the compiled-in golden/ensemble manifest is corrupt: {e}"
+        ))
+    })
+}
+
+/// The bytes of `path`, if their blake3 is `expected` (else refused, naming both).
+pub fn read_verified(path: &Path, expected: &str) -> CliResult<Vec<u8>> {
+    let bytes =
+        std::fs::read(path).map_err(|e| CliError::Failure(format!("{}: {e}", path.display())))?;
+    let digest = blake3::hash(&bytes).to_hex().to_string();
+    if digest != expected {
+        return Err(CliError::Failure(format!(
+            "{}: blake3 {digest} is not the shipped {expected} (restore it with git checkout)",
+            path.display()
+        )));
+    }
+    Ok(bytes)
+}
+
+/// Every shipped part, by case, each checked against its digest and its replica count.
+pub fn load() -> CliResult<(Manifest, Vec<(String, Accumulator)>)> {
+    let manifest = shipped()?;
+    let dir = default_dir();
+    let mut out = Vec::new();
+    for p in &manifest.part {
+        let path = dir.join(&p.file);
+        let acc = Accumulator::decode(&read_verified(&path, &p.blake3)?)?;
+        if acc.blocks.len() as u64 != p.replicas || !acc.missing().is_empty() {
+            return Err(CliError::Failure(format!(
+                "{}: {} replica blocks of {} in the manifest (incomplete part)",
+                path.display(),
+                acc.blocks.len(),
+                p.replicas
+            )));
+        }
+        out.push((p.case.clone(), acc));
+    }
+    Ok((manifest, out))
+}
+
+/// What the ensemble was run with: the profile and its options.
+pub struct Made<'a> {
+    pub profile: Profile,
+    pub replicas: ReplicaCounts,
+    pub average: AverageTimes,
+    pub cases: &'a [Case],
+}
+
+impl Made<'_> {
+    /// `grains reproduce --profile P --replicas … [--average …] --out OUT` and `extra`.
+    fn command(&self, extra: &str) -> String {
+        let average = self.average.option_text();
+        let average = if average.is_empty() {
+            String::new()
+        } else {
+            format!(" --average {average}")
+        };
+        format!(
+            "grains reproduce --profile {} --replicas {}{average} --out OUT{extra}",
+            self.profile.name(),
+            self.replicas.option_text()
+        )
+    }
+}
+
+/// `--ship DEST`: every case's merged part as DEST/CASE.acc and DEST/manifest.toml.
+pub fn ship(made: &Made, runs: &[CaseRun], dest: &Path) -> CliResult<()> {
+    files::create_dir(dest)?;
+    let mut parts = Vec::new();
+    for (case, run) in made.cases.iter().zip(runs) {
+        let bytes = run.acc.encode();
+        let file = format!("{}.acc", case.name);
+        files::write_atomic(&dest.join(&file), &bytes)?;
+        parts.push(Part {
+            case: case.name.clone(),
+            file,
+            blake3: blake3::hash(&bytes).to_hex().to_string(),
+            bytes: bytes.len() as u64,
+            replicas: run.acc.blocks.len() as u64,
+            steady_replicas: run
+                .acc
+                .blocks
+                .iter()
+                .filter(|b| b.steady != Some(false))
+                .count() as u64,
+        });
+    }
+    let (case, replica) = cheapest_prepared(made, runs)?;
+    let manifest = Manifest {
+        stand_in: made.profile != Profile::Ensemble,
+        profile: made.profile.name().into(),
+        replicas: made.replicas.option_text(),
+        average: made.average.option_text(),
+        command: made.command(""),
+        ship: made.command(&format!(" --ship {}", dest.display())),
+        rebuild: Rebuild {
+            command: made.command(&format!(
+                " --only {} --shard {}/{}",
+                case.name,
+                replica + 1,
+                case.replicas
+            )),
+            case: case.name.clone(),
+            replica,
+        },
+        part: parts,
+    };
+    let text = toml::to_string(&manifest)
+        .map_err(|e| CliError::Failure(format!("the ensemble manifest: {e}")))?;
+    let note = if manifest.stand_in {
+        "# STAND-IN: these parts are the tiny profile's (meaningless numbers), shipped so that the\n\
+         # verification and the rebuild test run; the ensemble profile's parts replace them.\n"
+    } else {
+        ""
+    };
+    files::write_atomic(
+        &dest.join(MANIFEST),
+        format!(
+            "# The shipped ensemble (docs/reproduce.md, \"The ensemble profile\"): each case's \
+             merged part,\n# made by `command`, written here by `ship`; CI rebuilds `rebuild`.\n\
+             {note}\n{text}"
+        )
+        .as_bytes(),
+    )?;
+    let total: u64 = manifest.part.iter().map(|p| p.bytes).sum();
+    println!(
+        "shipped {} parts ({:.1} MB) and {} in {}",
+        manifest.part.len(),
+        total as f64 / 1e6,
+        MANIFEST,
+        dest.display()
+    );
+    Ok(())
+}
+
+/// The prepared replica (no mother run before it) with the fewest particle-steps: the one a
+/// rebuild test can afford.
+fn cheapest_prepared<'a>(made: &Made<'a>, runs: &[CaseRun]) -> CliResult<(&'a Case, u64)> {
+    let mut best: Option<(f64, &Case, u64)> = None;
+    for (case, run) in made.cases.iter().zip(runs) {
+        if case.start != Start::Scratch {
+            continue;
+        }
+        let spec = case.spec(made.profile)?;
+        let dt = spec.build()?.dt();
+        for b in &run.acc.blocks {
+            let cost = spec.n as f64 * (b.settled_at + case.averaging.average_time) / dt;
+            if best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, case, b.index));
+            }
+        }
+    }
+    best.map(|(_, c, k)| (c, k)).ok_or_else(|| {
+        CliError::Failure("--ship: no case prepares its replicas, none to rebuild".into())
+    })
+}
+
+/// The quick profile's check of the shipped ensemble before it runs: every part verified,
+/// or refused (a stand-in is verified and said to be one).
+pub fn verify_for_quick() -> CliResult<()> {
+    let (manifest, parts) = load()?;
+    let what = if manifest.stand_in {
+        format!(
+            "a {} stand-in: the ensemble profile's parts are not shipped yet",
+            manifest.profile
+        )
+    } else {
+        format!(
+            "--profile {} --replicas {}",
+            manifest.profile, manifest.replicas
+        )
+    };
+    eprintln!(
+        "golden/ensemble: {} parts verified by blake3, never rerun ({what})",
+        parts.len()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every shipped part is the file its compiled-in manifest names, whole.
+    #[test]
+    fn the_shipped_parts_match_their_manifest() {
+        let (manifest, parts) = super::load().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(parts.len(), manifest.part.len());
+        assert!(manifest
+            .part
+            .iter()
+            .any(|p| p.case == manifest.rebuild.case));
+    }
+}
