@@ -187,14 +187,17 @@ fn a_dead_holders_lock_is_taken_over_and_another_hosts_is_named() {
     gone.wait().unwrap();
     let out = d.join("dead");
     std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(
-        out.join("grains.lock"),
-        format!(
-            "host {}\npid {pid}\nprocess_start 1\nstarted_unix 1\n",
-            host()
-        ),
-    )
-    .unwrap();
+    let lock_of = |dir: &Path, pid: u32, start: &str| {
+        std::fs::write(
+            dir.join("grains.lock"),
+            format!(
+                "host {}\npid {pid}\nprocess_start {start}\nstarted_unix 1\n",
+                host()
+            ),
+        )
+        .unwrap()
+    };
+    lock_of(&out, pid, "1");
     ok(&grains(&strs(&run_args(&out, "1", &[]))));
     assert!(!out.join("grains.lock").exists());
     // A killed holder not yet reaped (a zombie: this test has not waited for it) is dead too,
@@ -214,14 +217,7 @@ fn a_dead_holders_lock_is_taken_over_and_another_hosts_is_named() {
     let start = fields(stat(pid))[19].clone();
     let unreaped = d.join("unreaped");
     std::fs::create_dir_all(&unreaped).unwrap();
-    std::fs::write(
-        unreaped.join("grains.lock"),
-        format!(
-            "host {}\npid {pid}\nprocess_start {start}\nstarted_unix 1\n",
-            host()
-        ),
-    )
-    .unwrap();
+    lock_of(&unreaped, pid, &start);
     ok(&grains(&strs(&run_args(&unreaped, "1", &[]))));
     assert!(!unreaped.join("grains.lock").exists());
     zombie.wait().unwrap();

@@ -60,15 +60,24 @@ pub struct Part {
 
 /// Where the shipped files live in a checkout.
 pub fn default_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/ensemble")
+    golden_dir("ensemble")
 }
 
 pub fn shipped() -> CliResult<Manifest> {
-    toml::from_str(SHIPPED).map_err(|e| {
-        CliError::Failure(format!(
-            "the compiled-in golden/ensemble manifest is corrupt: {e}"
-        ))
-    })
+    compiled_manifest(SHIPPED, "golden/ensemble")
+}
+
+/// `golden/NAME` of the checkout this binary was built from.
+pub fn golden_dir(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../golden")
+        .join(name)
+}
+
+/// A manifest compiled into the binary (`include_str!`), parsed; `what` names it in the error.
+pub fn compiled_manifest<T: serde::de::DeserializeOwned>(text: &str, what: &str) -> CliResult<T> {
+    toml::from_str(text)
+        .map_err(|e| CliError::Failure(format!("the compiled-in {what} manifest is corrupt: {e}")))
 }
 
 /// The bytes of `path`, if their blake3 is `expected` (else refused, naming both).

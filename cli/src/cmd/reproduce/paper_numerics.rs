@@ -2,10 +2,10 @@
 //! scripts/paper-numerics.sh): the quick reproduction compares its cases with them
 //! (`grains_study::reproduce::numerics_check`) without rerunning them.
 
-use crate::error::{CliError, CliResult};
+use crate::error::CliResult;
 use grains::cg::Accumulator;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 const SHIPPED: &str = include_str!("../../../../golden/paper-numerics/manifest.toml");
 
@@ -30,15 +30,11 @@ pub struct Entry {
 }
 
 pub fn default_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/paper-numerics")
+    super::ensemble_set::golden_dir("paper-numerics")
 }
 
 pub fn shipped() -> CliResult<Manifest> {
-    toml::from_str(SHIPPED).map_err(|e| {
-        CliError::Failure(format!(
-            "the compiled-in paper-numerics manifest is corrupt: {e}"
-        ))
-    })
+    super::ensemble_set::compiled_manifest(SHIPPED, "paper-numerics")
 }
 
 /// Every shipped accumulator, by case name, each checked against its digest.
