@@ -187,16 +187,40 @@ fn a_dead_holders_lock_is_taken_over_and_another_hosts_is_named() {
     gone.wait().unwrap();
     let out = d.join("dead");
     std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(
-        out.join("grains.lock"),
-        format!(
-            "host {}\npid {pid}\nprocess_start 1\nstarted_unix 1\n",
-            host()
-        ),
-    )
-    .unwrap();
+    let lock_of = |dir: &Path, pid: u32, start: &str| {
+        std::fs::write(
+            dir.join("grains.lock"),
+            format!(
+                "host {}\npid {pid}\nprocess_start {start}\nstarted_unix 1\n",
+                host()
+            ),
+        )
+        .unwrap()
+    };
+    lock_of(&out, pid, "1");
     ok(&grains(&strs(&run_args(&out, "1", &[]))));
     assert!(!out.join("grains.lock").exists());
+    // A killed holder not yet reaped (a zombie: this test has not waited for it) is dead too,
+    // named by its own start time.
+    let mut zombie = Command::new("true").spawn().unwrap();
+    let pid = zombie.id();
+    let stat = |pid: u32| std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    let fields = |s: String| -> Vec<String> {
+        s[s.rfind(')').unwrap() + 1..]
+            .split_whitespace()
+            .map(String::from)
+            .collect()
+    };
+    while fields(stat(pid))[0] != "Z" {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let start = fields(stat(pid))[19].clone();
+    let unreaped = d.join("unreaped");
+    std::fs::create_dir_all(&unreaped).unwrap();
+    lock_of(&unreaped, pid, &start);
+    ok(&grains(&strs(&run_args(&unreaped, "1", &[]))));
+    assert!(!unreaped.join("grains.lock").exists());
+    zombie.wait().unwrap();
     let other = d.join("other");
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(
@@ -401,6 +425,87 @@ fn reproduce_check_refuses_an_unusable_file_before_running() {
     .unwrap();
     assert!(check(&other).contains("profile paper"));
     assert!(!out.join("cases").exists());
+}
+
+/// `reproduce --replicas`/`--average`/`--only`/`--ship`: out of range, malformed, or given to
+/// a profile they are no option of, each refused in one line naming the option (and the key
+/// and range) before anything runs; in range, the plan carries the counts.
+#[test]
+fn reproduce_ensemble_options_are_refused_in_one_line_or_planned() {
+    let d = tmp("ensemble-options");
+    let out = d.join("out");
+    let refused = |profile: &str, extra: &[&str]| {
+        let mut args = vec!["reproduce", "--profile", profile, "--out", s(&out)];
+        args.extend_from_slice(extra);
+        refused_quickly(&args)
+    };
+    for (profile, extra, words) in [
+        (
+            "ensemble",
+            &["--replicas", "silo=1"][..],
+            "invalid --replicas silo = 1: allowed an integer from 2 to 2000",
+        ),
+        (
+            "ensemble",
+            &["--replicas", "incline=20,intruder=eight"],
+            "invalid --replicas intruder = eight: allowed an integer from 2 to 1000",
+        ),
+        (
+            "ensemble",
+            &["--replicas", "walls=3"],
+            "invalid --replicas = walls: allowed KEY=VALUE",
+        ),
+        (
+            "ensemble",
+            &["--average", "intruder=20000"],
+            "invalid --average intruder = 20000: allowed a number of time units from 1 to 10000",
+        ),
+        (
+            "paper",
+            &["--replicas", "silo=8"],
+            "is an option of --profile ensemble",
+        ),
+        (
+            "quick",
+            &["--average", "silo=8"],
+            "is an option of --profile ensemble",
+        ),
+        (
+            "ensemble",
+            &["--only", "silo-11"],
+            "invalid --only = silo-11",
+        ),
+        ("quick", &["--ship", "elsewhere"], "invalid --ship"),
+    ] {
+        let line = refused(profile, extra);
+        assert!(line.contains(words), "{profile} {extra:?}: {line}");
+    }
+    assert!(!out.join("cases").exists(), "nothing ran");
+    // In range: the plan has 20, 8 and 16 replicas per case and the intruder averages 1000.
+    let plan = ok(&grains(&[
+        "reproduce",
+        "--profile",
+        "ensemble",
+        "--replicas",
+        "intruder=8,silo=16",
+        "--average",
+        "intruder=1000",
+        "--plan-only",
+        "--out",
+        s(&out),
+    ]));
+    let row = |case: &str| -> Vec<String> {
+        plan.lines()
+            .find(|l| l.starts_with(&format!("{case} ")))
+            .unwrap_or_else(|| panic!("{case}: {plan}"))
+            .split_whitespace()
+            .map(String::from)
+            .collect()
+    };
+    assert_eq!(row("incline-13.5")[1..4], ["20", "300-2500", "200"]);
+    assert_eq!(row("intruder-19")[1..4], ["8", "1950-2950", "1000"]);
+    assert_eq!(row("silo-30")[1..4], ["16", "30-300", "100"]);
+    assert!(!out.join("cases").exists(), "--plan-only runs nothing");
 }
 
 /// Item 13: the small refusals, each exit 2 with one line within 5 s.

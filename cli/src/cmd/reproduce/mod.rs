@@ -1,10 +1,11 @@
-//! `grains reproduce --profile quick|paper [--out DIR] [--shard i/n]`: the paper's study end to
+//! `grains reproduce --profile quick|paper|ensemble [--out DIR] [--shard i/n]`: the paper's study end to
 //! end — the cases' runs (resumable; shardable for the ensemble profiles), their fields, the
 //! fits, the figures, and a report that checks each of the paper's claims against the data.
 //! Layout of DIR: cases/NAME/ (runs), fields/NAME/fields.{csv,vti}, figures/*.{svg,png},
 //! fits.json, manifest.json, report.md, report.html.
 
 pub mod cost;
+pub mod ensemble_set;
 pub mod figs;
 mod model_choices;
 mod mother;
@@ -28,9 +29,25 @@ use std::path::PathBuf;
 pub struct ReproduceArgs {
     /// quick (default: one time-blocked run per case from the shipped steady states, about 22
     /// minutes on 2 cores with the build) | paper (the paper's numerics and replica counts; prints its cost
-    /// first) | tiny (small scenes for the pipeline's tests; meaningless numbers).
-    #[arg(long, default_value = "quick", value_name = "quick|paper|tiny")]
+    /// first) | ensemble (the paper profile's protocol on the quick profile's fast numerics,
+    /// replica counts from --replicas) | tiny (small scenes for the pipeline's tests;
+    /// meaningless numbers).
+    #[arg(
+        long,
+        default_value = "quick",
+        value_name = "quick|paper|ensemble|tiny"
+    )]
     pub profile: String,
+    /// Replicas per case of each geometry (ensemble and tiny profiles), e.g.
+    /// `incline=20,intruder=8,silo=16`; a key left out keeps the profile's count (ensemble:
+    /// the paper's 20, 100, 200). Each from 2 to 10 times the paper's count.
+    #[arg(long, value_name = "incline=N,intruder=N,silo=N")]
+    pub replicas: Option<String>,
+    /// Averaging time of every case of a geometry (ensemble and tiny profiles), e.g.
+    /// `intruder=1000` (the paper profile's: incline and intruder 200, silo 100); from 1 to
+    /// 10000 time units.
+    #[arg(long, value_name = "incline=T,intruder=T,silo=T")]
+    pub average: Option<String>,
     /// Output directory (cases/, fields/, figures/, fits.json, report.md/html).
     #[arg(long, default_value = "runs/reproduce")]
     pub out: PathBuf,
@@ -41,14 +58,21 @@ pub struct ReproduceArgs {
     /// Make the quick profile's steady checkpoints (in --steady-dir) instead of reproducing.
     #[arg(long)]
     pub make_steady: bool,
-    /// With --make-steady: only the cases whose name starts with this (e.g. `intruder`); the
-    /// other entries of the directory's manifest are kept.
-    #[arg(long, requires = "make_steady")]
+    /// Only the case of this name, or else the cases whose name starts with it (e.g.
+    /// `intruder`, `silo-10`). With --make-steady: the other entries of the directory's
+    /// manifest are kept. Otherwise only those cases run (or this shard of them) and nothing is analysed: with --shard K/R of a
+    /// case of R replicas it rebuilds replica K-1 alone (cases/NAME/replicas/rK-1.acc).
+    #[arg(long)]
     pub only: Option<String>,
     /// Directory of the quick profile's steady checkpoints (default: golden/steady/quick of
     /// the checkout this binary was built from).
     #[arg(long)]
     pub steady_dir: Option<PathBuf>,
+    /// Once every case has finished: also write each case's merged part and a manifest of
+    /// their blake3 digests and commands to this directory (golden/ensemble: the ensemble
+    /// `reproduce --profile quick` verifies).
+    #[arg(long, value_name = "DIR")]
+    pub ship: Option<PathBuf>,
     /// Analyse the finished runs in DIR again (fields, fits, figures, report) without running.
     #[arg(long)]
     pub analyse_only: bool,
@@ -75,12 +99,15 @@ pub struct ReproduceArgs {
 pub fn run(a: ReproduceArgs) -> CliResult<()> {
     pipeline::run(&pipeline::ReproducePlan {
         profile: grains_study::reproduce::Profile::parse(&a.profile)?,
+        replicas: a.replicas,
+        average: a.average,
         out: a.out,
         shard: a.shard,
         make_steady: a.make_steady,
         only: a.only,
         steady_dir: a.steady_dir,
         analyse_only: a.analyse_only,
+        ship: a.ship,
         plan_only: a.plan_only,
         from_rest: a.from_rest,
         checkpoint_every: a.checkpoint_every,

@@ -2,10 +2,10 @@
 //! scripts/paper-numerics.sh): the quick reproduction compares its cases with them
 //! (`grains_study::reproduce::numerics_check`) without rerunning them.
 
-use crate::error::{CliError, CliResult};
+use crate::error::CliResult;
 use grains::cg::Accumulator;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 const SHIPPED: &str = include_str!("../../../../golden/paper-numerics/manifest.toml");
 
@@ -30,15 +30,11 @@ pub struct Entry {
 }
 
 pub fn default_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../golden/paper-numerics")
+    super::ensemble_set::golden_dir("paper-numerics")
 }
 
 pub fn shipped() -> CliResult<Manifest> {
-    toml::from_str(SHIPPED).map_err(|e| {
-        CliError::Failure(format!(
-            "the compiled-in paper-numerics manifest is corrupt: {e}"
-        ))
-    })
+    super::ensemble_set::compiled_manifest(SHIPPED, "paper-numerics")
 }
 
 /// Every shipped accumulator, by case name, each checked against its digest.
@@ -47,17 +43,7 @@ pub fn load() -> CliResult<(Manifest, Vec<(String, Accumulator)>)> {
     let dir = default_dir();
     let mut out = Vec::new();
     for e in &manifest.accumulator {
-        let path = dir.join(&e.file);
-        let bytes = std::fs::read(&path)
-            .map_err(|err| CliError::Failure(format!("{}: {err}", path.display())))?;
-        let digest = blake3::hash(&bytes).to_hex().to_string();
-        if digest != e.blake3 {
-            return Err(CliError::Failure(format!(
-                "{}: blake3 {digest} is not the shipped {} (restore it with git checkout)",
-                path.display(),
-                e.blake3
-            )));
-        }
+        let bytes = super::ensemble_set::read_verified(&dir.join(&e.file), &e.blake3)?;
         out.push((e.case.clone(), Accumulator::decode(&bytes)?));
     }
     Ok((manifest, out))

@@ -6,12 +6,17 @@ use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::ensemble::Shard;
 use grains_study::reproduce::findings::{self, CaseInput, Findings};
+use grains_study::reproduce::plan::{cases_with, AverageTimes, ReplicaCounts};
 use grains_study::reproduce::{cases, Case, Profile, Start};
 use std::path::PathBuf;
 use std::time::Instant;
 
 pub struct ReproducePlan {
     pub profile: Profile,
+    /// `--replicas` as given (ensemble and tiny profiles).
+    pub replicas: Option<String>,
+    /// `--average` as given (ensemble and tiny profiles).
+    pub average: Option<String>,
     pub out: PathBuf,
     pub shard: Option<String>,
     pub make_steady: bool,
@@ -20,6 +25,8 @@ pub struct ReproducePlan {
     pub steady_dir: Option<PathBuf>,
     /// Only analyse what is in DIR (no runs).
     pub analyse_only: bool,
+    /// Where to write the finished cases' merged parts and their manifest (`--ship`).
+    pub ship: Option<PathBuf>,
     /// Print the plan and its measured cost, then stop.
     pub plan_only: bool,
     /// Every replica from its own preparation (no mother runs).
@@ -48,16 +55,30 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     if plan.from_rest && plan.profile == Profile::Quick {
         return Err(CliError::BadInput(
             "invalid --from-rest with --profile quick: the quick profile is one run per case \
-             from a shipped steady state; --from-rest applies to the ensembles of the paper profile"
+             from a shipped steady state; --from-rest applies to the ensembles of the paper \
+             and ensemble profiles"
                 .into(),
         ));
     }
+    let (counts, average) = case_options(plan)?;
+    let all = cases_with(plan.profile, counts, average);
     let all = if plan.from_rest {
-        grains_study::reproduce::plan::from_rest(cases(plan.profile), plan.profile)
+        grains_study::reproduce::plan::from_rest(all, plan.profile)
     } else {
-        cases(plan.profile)
+        all
     };
+    let all = only_cases(all, plan)?;
+    if plan.ship.is_some() && (plan.profile == Profile::Quick || plan.only.is_some()) {
+        return Err(CliError::BadInput(
+            "invalid --ship with --profile quick or --only: it ships every case of an ensemble"
+                .into(),
+        ));
+    }
     println!("reproduce: {}", plan.profile.caption());
+    if plan.profile == Profile::Quick {
+        // The shipped ensemble is read verified, never rerun: a bad file fails here.
+        super::ensemble_set::verify_for_quick()?;
+    }
     cost::print_plan(&all, plan.profile, &steady_dir)?;
     if plan.plan_only {
         return Ok(());
@@ -72,9 +93,23 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     let start = Instant::now();
     let runs = run_cases(plan, &all, shard, &steady_dir)?;
     let run_seconds = start.elapsed().as_secs_f64();
+    if plan.only.is_some() {
+        // Some cases only: a study of them alone is no reproduction.
+        println!("runs of the cases --only names done; nothing analysed (run without --only)");
+        return Ok(());
+    }
     let Some(runs) = all_finished(&all, runs, shard) else {
         return Ok(());
     };
+    if let Some(dest) = &plan.ship {
+        let made = super::ensemble_set::Made {
+            profile: plan.profile,
+            replicas: counts,
+            average,
+            cases: &all,
+        };
+        super::ensemble_set::ship(&made, &runs, dest)?;
+    }
     let (study, numerics_manifest) = analyse(plan, &all, &runs)?;
     if let Some(signal) = crate::interrupt::received() {
         // A signal during the analysis: the runs are kept; the report is not written.
@@ -111,6 +146,62 @@ fn make_steady(plan: &ReproducePlan, steady_dir: &std::path::Path) -> CliResult<
     steady_set::make(&quick, steady_dir, plan.only.is_some())
 }
 
+/// The cases `--only` names (all without it); one that names none is refused.
+fn only_cases(all: Vec<Case>, plan: &ReproducePlan) -> CliResult<Vec<Case>> {
+    let Some(prefix) = &plan.only else {
+        return Ok(all);
+    };
+    if plan.analyse_only {
+        return Err(CliError::BadInput(
+            "invalid --only with --analyse-only: the analysis reads every case".into(),
+        ));
+    }
+    let names: Vec<String> = all.iter().map(|c| c.name.clone()).collect();
+    // A whole case name is that case alone (intruder-19 is not also intruder-19.5).
+    let exact = names.iter().any(|n| n == prefix);
+    let these: Vec<Case> = all
+        .into_iter()
+        .filter(|c| match exact {
+            true => c.name == *prefix,
+            false => c.name.starts_with(prefix.as_str()),
+        })
+        .collect();
+    if these.is_empty() {
+        return Err(CliError::BadInput(format!(
+            "invalid --only = {prefix}: allowed the start of a case name of --profile {} ({})",
+            plan.profile.name(),
+            names.join(", ")
+        )));
+    }
+    Ok(these)
+}
+
+/// The replicas per case and the averaging times: the profile's, or `--replicas` and
+/// `--average` over them (ensemble and tiny profiles only: the paper profile is the paper's
+/// protocol as it stands, the quick one a run per case).
+fn case_options(plan: &ReproducePlan) -> CliResult<(ReplicaCounts, AverageTimes)> {
+    let adjustable = matches!(plan.profile, Profile::Ensemble | Profile::Tiny);
+    for (option, given) in [("--replicas", &plan.replicas), ("--average", &plan.average)] {
+        if let (Some(text), false) = (given, adjustable) {
+            return Err(CliError::BadInput(format!(
+                "invalid {option} = {text} with --profile {}: {option} is an option of \
+                 --profile ensemble (the paper's protocol on the fast numerics)",
+                plan.profile.name()
+            )));
+        }
+    }
+    let own = ReplicaCounts::of(plan.profile);
+    let counts = match &plan.replicas {
+        Some(text) => own.with_options(text)?,
+        None => own,
+    };
+    let average = match &plan.average {
+        Some(text) => AverageTimes::parse(text)?,
+        None => AverageTimes::default(),
+    };
+    Ok((counts, average))
+}
+
 /// The shard `--shard` names (the whole study without it); the quick profile refuses one.
 fn shard_of(plan: &ReproducePlan) -> CliResult<Shard> {
     Ok(match &plan.shard {
@@ -118,7 +209,7 @@ fn shard_of(plan: &ReproducePlan) -> CliResult<Shard> {
         Some(s) if plan.profile == Profile::Quick => {
             return Err(CliError::BadInput(format!(
                 "invalid --shard = {s} with --profile quick: the quick profile is one run per \
-                 case from a shipped steady state; shard the paper profile"
+                 case from a shipped steady state; shard the paper or ensemble profile"
             )))
         }
         Some(s) => Shard::parse(s)?,
