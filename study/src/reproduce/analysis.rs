@@ -68,6 +68,9 @@ pub struct CaseResult {
     /// that drifts is averaged over no one state, and its errors from the blocks' spread
     /// understate its uncertainty. Said in the report, not an exclusion.
     pub drift: Option<crate::ensemble_stats::drift::Drift>,
+    /// What the blocks are (correlated time blocks of one run, or replicas): what every error
+    /// of this case is the spread of.
+    pub errors: crate::ensemble_stats::fluctuation_split::BlockSource,
 }
 
 /// Analyses one case: its fields from the steady blocks, the kept cells, bulk values, the
@@ -112,6 +115,7 @@ pub fn analyse_case(
         stress_ratio: ratio,
         exclusion,
         drift: crate::ensemble_stats::drift::time_block_drift(acc),
+        errors: crate::ensemble_stats::fluctuation_split::BlockSource::of(acc),
         blocks: acc.blocks.len(),
         steady_blocks,
         discharge,

@@ -10,7 +10,8 @@ use super::analysis::{
 use super::claims::{self, Claim, Verdict};
 use super::numerics_check::{compare_all, NumericsComparison};
 use super::plan::{Case, Profile};
-use grains::cg::filters::FilterOptions;
+use crate::ensemble_stats::fluctuation_split::{fluctuation_split, FluctuationSplit};
+use grains::cg::filters::{rheology_region, FilterOptions};
 use grains::cg::Accumulator;
 use grains::error::EngineError;
 use grains::scene::SceneKind;
@@ -41,6 +42,9 @@ pub struct Findings {
     pub intruder: Option<crate::reproduce::placement::Placement>,
     /// Every verdict again under other analysis choices (`robustness`).
     pub robustness: Vec<Alternative>,
+    /// Per case (in `results`' order), the within/between split of u² and T on its rheology
+    /// region: how much of the fluctuations is slow wandering of the flow as a whole.
+    pub splits: Vec<FluctuationSplit>,
 }
 
 /// The verdicts of every claim under one alternative analysis choice.
@@ -165,7 +169,15 @@ pub fn analyse(
     inputs: &[CaseInput],
     paper_numerics: &[(String, Accumulator)],
 ) -> Result<Findings, EngineError> {
-    let filters = profile.filters();
+    analyse_with(profile.filters(), inputs, paper_numerics)
+}
+
+/// `analyse` under the given filters (an ensemble's may be the paper's: `ensemble_verdicts`).
+pub fn analyse_with(
+    filters: FilterOptions,
+    inputs: &[CaseInput],
+    paper_numerics: &[(String, Accumulator)],
+) -> Result<Findings, EngineError> {
     let results: Vec<CaseResult> = inputs
         .iter()
         .map(|i| analyse_input(i, &filters))
@@ -223,7 +235,16 @@ pub fn analyse(
             .ok()
         });
     let robustness = robustness(inputs, &filters);
+    let splits = inputs
+        .iter()
+        .zip(&results)
+        .map(|(i, r)| {
+            let region = rheology_region(&r.fields, &r.spec);
+            fluctuation_split(i.acc, r.spec.material.density, &region)
+        })
+        .collect();
     Ok(Findings {
+        splits,
         robustness,
         intruder,
         numerics,

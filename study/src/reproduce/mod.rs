@@ -7,6 +7,7 @@ pub mod claims;
 pub mod claims_collapse;
 pub mod claims_flow;
 pub mod collapse;
+pub mod ensemble_verdicts;
 pub mod findings;
 pub mod numerics_check;
 pub mod placement;
