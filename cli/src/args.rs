@@ -17,6 +17,16 @@ pub fn positive(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A relative margin in (0, 1) (`study equivalence --margin`: 0.02 is 2 %).
+pub fn relative_margin(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x > 0.0 && x < 1.0 => Ok(x),
+        _ => Err(format!(
+            "{s} is not allowed: a fraction in (0, 1), e.g. 0.02 for 2 %"
+        )),
+    }
+}
+
 /// An integer >= 1 (steps, tiles, time blocks).
 pub fn count(s: &str) -> Result<u64, String> {
     match s.parse::<u64>() {

@@ -726,6 +726,33 @@ fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another
         "{region}"
     );
     assert!(String::from_utf8_lossy(&o.stdout).contains("region means"));
+    // v_x, μ and φ tested within the margin (2 % by default), with the design's MDD.
+    let margins = std::fs::read_to_string(d.join("eq/margins.csv")).unwrap();
+    let names: Vec<&str> = margins
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').next())
+        .collect();
+    assert_eq!(names, ["phi", "vx", "mu"], "{margins}");
+    assert!(margins.starts_with("field,relative_margin,difference,low,high,verdict,"));
+    assert!(margins
+        .lines()
+        .skip(1)
+        .all(|l| l.split(',').nth(1) == Some("0.02")));
+    let o = grains(&[
+        "study",
+        "equivalence",
+        "--a",
+        s(&one),
+        "--b",
+        s(&prepared),
+        "--out",
+        s(&d.join("eq")),
+        "--margin",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("a fraction in (0, 1)"));
     assert_bad_input(
         &grains(&[
             "study",

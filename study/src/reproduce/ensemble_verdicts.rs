@@ -58,7 +58,7 @@ pub fn ensemble_filters(profile: FilterOptions, results: &[CaseResult]) -> (Filt
         .collect();
     let short: Vec<String> = medians
         .iter()
-        .filter(|(_, m)| !(*m <= cap))
+        .filter(|(_, m)| m.is_nan() || *m > cap)
         .map(|(name, m)| format!("{name} {:.1} %", 100.0 * m))
         .collect();
     if !results.is_empty() && short.is_empty() {

@@ -5,6 +5,7 @@
 //! fits.json, manifest.json, report.md, report.html.
 
 pub mod cost;
+mod ensemble_blocks;
 pub mod figs;
 mod model_choices;
 mod mother;

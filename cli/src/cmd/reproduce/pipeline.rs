@@ -228,6 +228,7 @@ fn report(
         numerics,
         intruder,
         robustness,
+        splits,
     } = findings;
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
@@ -255,6 +256,10 @@ fn report(
         intruder: intruder.as_ref(),
         numerics_manifest,
         robustness: &robustness,
+        splits: &splits,
+        // The shipped ensemble's verdicts go here once one is shipped and verified
+        // (`grains_study::reproduce::ensemble_verdicts::analyse_ensemble`).
+        ensemble: None,
     })?;
     for c in &verdicts {
         println!("{:<18} {:<14} {}", c.id, c.verdict.word(), c.evidence);

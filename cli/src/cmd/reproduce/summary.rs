@@ -30,6 +30,10 @@ pub struct Summary<'a> {
     pub numerics_manifest: &'a super::paper_numerics::Manifest,
     pub intruder: Option<&'a grains_study::reproduce::placement::Placement>,
     pub robustness: &'a [grains_study::reproduce::findings::Alternative],
+    /// Per case, the within/between split of u² and T.
+    pub splits: &'a [grains_study::ensemble_stats::fluctuation_split::FluctuationSplit],
+    /// A shipped replica ensemble's verdicts (None: none shipped).
+    pub ensemble: Option<&'a super::ensemble_blocks::EnsembleVerdicts<'a>>,
 }
 
 fn est(e: Estimate) -> Value {
@@ -146,6 +150,7 @@ fn blocks(s: &Summary) -> Vec<Block> {
         verdicts,
         fitted_laws,
         per_case,
+        errors_and_ensemble,
         silo_discharge,
         incline_profiles,
         figures_and_command,
@@ -312,6 +317,16 @@ fn per_case(s: &Summary, b: &mut Vec<Block>) {
     if let Some(n) = s.numerics {
         b.extend(numerics_blocks(n, s.numerics_manifest));
     }
+}
+
+/// Where each case's errors come from, the u² split, and the verdicts of a shipped ensemble.
+fn errors_and_ensemble(s: &Summary, b: &mut Vec<Block>) {
+    b.extend(super::ensemble_blocks::fluctuation_blocks(
+        s.results, s.splits,
+    ));
+    b.extend(super::ensemble_blocks::verdict_pair_blocks(
+        s.claims, s.ensemble,
+    ));
 }
 
 /// The silo discharge rate and its Beverloo fit (beyond the paper).

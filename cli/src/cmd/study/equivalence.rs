@@ -8,12 +8,14 @@
 //! one value per replica: grains_study::ensemble_stats::region_means), and prints a line per field and the
 //! verdict; exits 0 either way (a "not equivalent" is a result).
 
+use crate::args;
 use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::cg::{Accumulator, BlockKind};
 use grains::SceneSpec;
 use grains_study::ensemble_stats::equivalence::MIN_AGREEING;
 use grains_study::ensemble_stats::joint::{compare_ensembles, incomparable, JointVerdict};
+use grains_study::ensemble_stats::margins::{self, MarginTest};
 use grains_study::ensemble_stats::multiple_tests::JointTest;
 use grains_study::ensemble_stats::region_means::{RegionComparison, REGION_LEVEL};
 use grains_study::ensemble_stats::splits::{self, SPLITS, SPLIT_LEVEL, SPLIT_SEED};
@@ -29,9 +31,13 @@ pub struct EquivalenceArgs {
     #[arg(long)]
     pub b: PathBuf,
     /// Output directory (equivalence.csv per field, splits.json for the whole comparison,
-    /// region.csv the region means).
+    /// region.csv the region means, margins.csv the equivalence within the margin).
     #[arg(long)]
     pub out: PathBuf,
+    /// The margin within which the region means of v_x, μ and φ must agree to be called
+    /// equivalent, relative to --b's (the reference): two one-sided tests at 5 %.
+    #[arg(value_parser = args::relative_margin, long, default_value_t = margins::DEFAULT_MARGIN)]
+    pub margin: f64,
 }
 
 fn load(path: &Path) -> CliResult<(Accumulator, SceneSpec)> {
@@ -113,6 +119,11 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
             .as_bytes(),
     )?;
     report_region_means(&c.region, &c.joint, &c.tests, &a.out)?;
+    report_margins(
+        &margins::margin_tests(&c.region, c.replicas, a.margin),
+        &c.region,
+        &a.out,
+    )?;
     let region_differs = c.region_differs();
     let untested = c.region_untested();
     let rule = format!(
@@ -174,6 +185,75 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
         );
     }
     Ok(())
+}
+
+/// Prints and writes (DIR/margins.csv) the equivalence of v_x, μ and φ within the margin
+/// (TOST: the 90 % interval of the difference inside ±margin) and the design's minimum
+/// detectable difference (two-sided 5 %, power 0.8) at these replica counts and at twice them.
+fn report_margins(tests: &[MarginTest], rows: &[RegionComparison], out: &Path) -> CliResult<()> {
+    println!(
+        "within a margin (relative to b; the 90% interval of a - b inside ±margin, two one-sided \
+         tests at {}; minimum detectable difference of the design at two-sided {} and power {}):",
+        margins::ALPHA,
+        margins::ALPHA,
+        margins::POWER
+    );
+    println!("field      margin   a-b (90% interval), relative to b          verdict                      MDD here  MDD at 2n  n per side for the margin");
+    let mut csv = String::from(
+        "field,relative_margin,difference,low,high,verdict,replicas_a,replicas_b,\
+         detectable_relative,detectable_relative_doubled,replicas_for_margin\n",
+    );
+    for t in tests {
+        let b = rows
+            .iter()
+            .find(|r| r.name == t.name)
+            .expect("a region row");
+        let rel = |x: f64| 100.0 * x / b.mean_b.abs();
+        let sd = |e: f64, n: usize| e * (n as f64).sqrt();
+        let need = margins::replicas_to_detect(
+            sd(b.error_a, t.replicas.0),
+            sd(b.error_b, t.replicas.1),
+            t.margin,
+            10_000,
+        );
+        println!(
+            "{:<10} {:>5.1}%   {:+.2}% ({:+.2}%, {:+.2}%)                   {:<28} {:>7.2}%  {:>8.2}%  {}",
+            t.name,
+            100.0 * t.relative_margin,
+            rel(t.difference),
+            rel(t.low),
+            rel(t.high),
+            t.verdict.word(),
+            100.0 * t.detectable,
+            100.0 * t.detectable_doubled,
+            need.map_or("over 10000".to_string(), |n| n.to_string())
+        );
+        writeln!(
+            csv,
+            "{},{},{:e},{:e},{:e},{},{},{},{:.6},{:.6},{}",
+            t.name,
+            t.relative_margin,
+            t.difference,
+            t.low,
+            t.high,
+            t.verdict.word(),
+            t.replicas.0,
+            t.replicas.1,
+            t.detectable,
+            t.detectable_doubled,
+            need.map_or(String::new(), |n| n.to_string())
+        )
+        .expect("string");
+    }
+    println!(
+        "  equivalent within the margin in every one (intersection-union test, no correction): {}",
+        if margins::all_equivalent(tests) {
+            "yes"
+        } else {
+            "no"
+        }
+    );
+    files::write_atomic(&out.join("margins.csv"), csv.as_bytes())
 }
 
 /// Prints and writes (DIR/region.csv) each field's region mean in the two ensembles: the
