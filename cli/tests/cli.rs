@@ -701,16 +701,22 @@ fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another
         d.join("one/part-1-of-1.acc"),
         d.join("prepared/part-1-of-1.acc"),
     );
-    let o = grains(&[
-        "study",
-        "equivalence",
-        "--a",
-        s(&one),
-        "--b",
-        s(&prepared),
-        "--out",
-        s(&d.join("eq")),
-    ]);
+    let eq_out = d.join("eq");
+    let equivalence = |b: &Path, extra: &[&str]| {
+        let mut full = vec![
+            "study",
+            "equivalence",
+            "--a",
+            s(&one),
+            "--b",
+            s(b),
+            "--out",
+            s(&eq_out),
+        ];
+        full.extend(extra);
+        grains(&full)
+    };
+    let o = equivalence(&prepared, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("equivalent: "));
     let csv = std::fs::read_to_string(d.join("eq/equivalence.csv")).unwrap();
@@ -739,33 +745,10 @@ fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another
         .lines()
         .skip(1)
         .all(|l| l.split(',').nth(1) == Some("0.02")));
-    let o = grains(&[
-        "study",
-        "equivalence",
-        "--a",
-        s(&one),
-        "--b",
-        s(&prepared),
-        "--out",
-        s(&d.join("eq")),
-        "--margin",
-        "2",
-    ]);
+    let o = equivalence(&prepared, &["--margin", "2"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("a fraction in (0, 1)"));
-    assert_bad_input(
-        &grains(&[
-            "study",
-            "equivalence",
-            "--a",
-            s(&one),
-            "--b",
-            s(&one),
-            "--out",
-            s(&d.join("eq")),
-        ]),
-        "the same ensemble",
-    );
+    assert_bad_input(&equivalence(&one, &[]), "the same ensemble");
     // A mother of another case is refused before anything runs.
     let o = grains(&[
         "ensemble",

@@ -116,6 +116,24 @@ fn tiny_profile_writes_every_output_and_the_report_follows_the_data() {
         FIGURES.len(),
         "every figure inline in the html"
     );
+    // Every case says where its errors come from (the tiny profile: 2 replicas each) and its
+    // between-replica share of u²; with no ensemble shipped the verdict table says so.
+    let errors = report
+        .split("## Where the errors come from")
+        .nth(1)
+        .and_then(|t| t.split("\n## ").next())
+        .expect("the errors section");
+    for case in ["incline-19.5", "intruder-19.5", "silo-8"] {
+        let row = errors
+            .lines()
+            .find(|l| l.starts_with(&format!("| {case} |")))
+            .unwrap_or_else(|| panic!("{case} not in the split table: {errors}"));
+        assert!(row.contains("| 2 replicas of "), "{row}");
+    }
+    assert!(
+        report.contains("No ensemble shipped"),
+        "the verdict table's absence said"
+    );
     let fits: serde_json::Value = serde_json::from_str(&read(&dir.join("fits.json"))).unwrap();
     // Fig. 4 draws every kept cell once in each panel: a caption that counts the points
     // beyond the axes counts them out of all of them.

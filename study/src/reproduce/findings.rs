@@ -10,9 +10,11 @@ use super::analysis::{
 use super::claims::{self, Claim, Verdict};
 use super::numerics_check::{compare_all, NumericsComparison};
 use super::plan::{Case, Profile};
-use crate::ensemble_stats::fluctuation_split::{fluctuation_split, FluctuationSplit};
+use crate::ensemble_stats::fluctuation_split::{
+    fluctuation_split, merge_adjacent, FluctuationSplit,
+};
 use grains::cg::filters::{rheology_region, FilterOptions};
-use grains::cg::Accumulator;
+use grains::cg::{Accumulator, BlockKind};
 use grains::error::EngineError;
 use grains::scene::SceneKind;
 use grains::validation::flow::Estimate;
@@ -172,12 +174,38 @@ pub fn analyse(
     analyse_with(profile.filters(), inputs, paper_numerics)
 }
 
+/// A run stored in finer time blocks than its case's plan (`plan::with_block_length`) merged
+/// back into the plan's blocks; None where it holds the plan's (or is an ensemble).
+fn in_plan_blocks(input: &CaseInput) -> Option<Accumulator> {
+    let (stored, planned) = (
+        input.acc.header.time_blocks,
+        input.case.averaging.time_blocks,
+    );
+    (input.acc.header.kind == BlockKind::TimeBlock
+        && stored > planned
+        && stored.is_multiple_of(planned))
+    .then(|| merge_adjacent(input.acc, (stored / planned) as usize))
+}
+
 /// `analyse` under the given filters (an ensemble's may be the paper's: `ensemble_verdicts`).
+/// Runs stored in finer time blocks than their case's plan are analysed in the plan's blocks
+/// (the same verdicts as runs made so, to the rounding of the sums' order), and only the
+/// u² split reads the finer blocks.
 pub fn analyse_with(
     filters: FilterOptions,
-    inputs: &[CaseInput],
+    fine: &[CaseInput],
     paper_numerics: &[(String, Accumulator)],
 ) -> Result<Findings, EngineError> {
+    let merged: Vec<Option<Accumulator>> = fine.iter().map(in_plan_blocks).collect();
+    let inputs: Vec<CaseInput> = fine
+        .iter()
+        .zip(&merged)
+        .map(|(i, m)| CaseInput {
+            acc: m.as_ref().unwrap_or(i.acc),
+            ..*i
+        })
+        .collect();
+    let inputs = &inputs[..];
     let results: Vec<CaseResult> = inputs
         .iter()
         .map(|i| analyse_input(i, &filters))
@@ -235,7 +263,7 @@ pub fn analyse_with(
             .ok()
         });
     let robustness = robustness(inputs, &filters);
-    let splits = inputs
+    let splits = fine
         .iter()
         .zip(&results)
         .map(|(i, r)| {
@@ -255,4 +283,76 @@ pub fn analyse_with(
         widths,
         claims,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reproduce::plan::{cases, with_block_length};
+    use grains::cg::accumulator::{spec_digest, Block, Header};
+    use grains::cg::grid::CgGrid;
+    use grains::cg::kernel::Kernel;
+
+    fn stored(kind: BlockKind, blocks: u64) -> Accumulator {
+        let grid = CgGrid {
+            period: 1.0,
+            nx: 1,
+            y0: 0.0,
+            ny: 1,
+            dy: 1.0,
+        };
+        Accumulator {
+            header: Header {
+                spec_digest: spec_digest("x"),
+                spec_toml: "x".into(),
+                ensemble_seed: 1,
+                grid: grid.clone(),
+                kind,
+                settle_time: 0.0,
+                average_time: 500.0,
+                sample_every: 0.1,
+                time_blocks: blocks,
+                steady: None,
+                steady_reference: None,
+                branch: None,
+                kernel: Kernel::box_of(1.0),
+            },
+            blocks: (0..blocks)
+                .map(|k| {
+                    let mut b = Block::new(k, &grid, 0.0, Some(true));
+                    b.samples = 100;
+                    b.sums[0] = k as f64;
+                    b
+                })
+                .collect(),
+        }
+    }
+
+    /// A run stored in blocks of 5 (`--block-time 5`) is read by the verdicts in its plan's
+    /// 10 blocks of 50, each the sum of ten; a run in the plan's blocks and an ensemble are
+    /// read as stored.
+    #[test]
+    fn finer_stored_blocks_are_merged_back_into_the_plans() {
+        let planned = cases(Profile::Quick);
+        let case = planned.iter().find(|c| c.name == "incline-17.5").unwrap();
+        assert_eq!(case.averaging.time_blocks, 10);
+        let fine = stored(BlockKind::TimeBlock, 100);
+        let input = |acc| CaseInput {
+            case,
+            acc,
+            start_steady: None,
+        };
+        let merged = in_plan_blocks(&input(&fine)).unwrap();
+        assert_eq!((merged.blocks.len(), merged.header.time_blocks), (10, 10));
+        assert_eq!(merged.blocks[1].samples, 1000);
+        assert_eq!(merged.blocks[1].sums[0], (10..20).sum::<u64>() as f64);
+        let as_planned = stored(BlockKind::TimeBlock, 10);
+        assert_eq!(in_plan_blocks(&input(&as_planned)), None);
+        let ensemble = stored(BlockKind::Replica { total: 100 }, 100);
+        assert_eq!(in_plan_blocks(&input(&ensemble)), None);
+        // The plan the runs were made under says 100 blocks: what they store.
+        let fine_plan = with_block_length(planned.clone(), 5.0).unwrap();
+        let fine_case = fine_plan.iter().find(|c| c.name == "incline-17.5").unwrap();
+        assert_eq!(fine_case.averaging.time_blocks, fine.header.time_blocks);
+    }
 }

@@ -395,6 +395,60 @@ pub fn from_rest(cases: Vec<Case>, profile: Profile) -> Vec<Case> {
         .collect()
 }
 
+/// `cases` with their single runs' averages stored in time blocks of `length` time units
+/// instead of the profile's (`reproduce --block-time`: finer blocks for the within/between
+/// split of u², `ensemble_stats::fluctuation_split`; the analysis merges them back into the
+/// profile's blocks for the verdicts, `findings::analyse`). Refused for a profile whose cases
+/// are ensembles (their replicas are the blocks), and where `length` does not divide a case's
+/// profile block into a whole number of blocks.
+pub fn with_block_length(cases: Vec<Case>, length: f64) -> Result<Vec<Case>, EngineError> {
+    cases
+        .into_iter()
+        .map(|c| {
+            let a = &c.averaging;
+            if c.replicas > 1 {
+                return Err(EngineError::input(
+                    "--block-time",
+                    length,
+                    &format!(
+                        "only for single runs: {} is an ensemble of {} replicas (its replicas are \
+                         its blocks)",
+                        c.name, c.replicas
+                    ),
+                ));
+            }
+            let profile_block = a.average_time / a.time_blocks as f64;
+            let per = profile_block / length;
+            let whole = libm::round(per);
+            let blocks = whole * a.time_blocks as f64;
+            if !(length > 0.0 && whole >= 1.0 && (per - whole).abs() <= 1e-9 * per)
+                || blocks > MAX_BLOCK_SPLIT as f64
+            {
+                return Err(EngineError::input(
+                    "--block-time",
+                    length,
+                    &format!(
+                        "a time that divides every case's block into at most {MAX_BLOCK_SPLIT} \
+                         blocks in all: {} stores blocks of {profile_block}",
+                        c.name
+                    ),
+                ));
+            }
+            Ok(Case {
+                averaging: AveragingPlan {
+                    time_blocks: blocks as u64,
+                    ..c.averaging
+                },
+                ..c
+            })
+        })
+        .collect()
+}
+
+/// The most time blocks `with_block_length` gives a case (the 2000-unit layers in blocks of
+/// 10 are 200).
+pub const MAX_BLOCK_SPLIT: u64 = 10_000;
+
 /// Small versions of the scenes for the tiny profile.
 fn tiny_scene(geometry: SceneKind) -> Vec<Setting> {
     match geometry {
@@ -527,6 +581,46 @@ pub fn steady_file(case: &Case) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Blocks of 5 split every quick case's block whole (the layers' 50, the slow layers'
+    /// 200, the silo's 25), so the split at 10, 50 and 200 reads every case; 10 and 50 do not
+    /// split the silo's 25, 7 splits none, and an ensemble profile's replicas are its blocks.
+    #[test]
+    fn a_block_length_splits_the_single_runs_blocks_only_into_whole_blocks() {
+        let fine = with_block_length(cases(Profile::Quick), 5.0).unwrap();
+        let blocks = |name: &str| {
+            fine.iter()
+                .find(|c| c.name == name)
+                .unwrap()
+                .averaging
+                .time_blocks
+        };
+        assert_eq!(
+            [
+                blocks("incline-13.5"),
+                blocks("incline-17.5"),
+                blocks("silo-10")
+            ],
+            [400, 100, 50]
+        );
+        for (c, f) in cases(Profile::Quick).iter().zip(&fine) {
+            assert_eq!(c.averaging.average_time, f.averaging.average_time);
+        }
+        for length in [10.0, 50.0] {
+            let e = with_block_length(cases(Profile::Quick), length)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("--block-time") && e.contains("silo-10 stores blocks of 25"),
+                "{e}"
+            );
+        }
+        assert!(with_block_length(cases(Profile::Quick), 7.0).is_err());
+        let e = with_block_length(cases(Profile::Paper), 5.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("only for single runs"), "{e}");
+    }
 
     #[test]
     fn every_case_builds_a_valid_spec() {

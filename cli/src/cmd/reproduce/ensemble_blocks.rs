@@ -77,7 +77,7 @@ pub fn fluctuation_blocks(results: &[CaseResult], splits: &[FluctuationSplit]) -
              within part each group's fluctuations about its own mean field (T within: over the \
              pooled γ̇); the number of groups in brackets; \"—\" where L is no whole multiple of \
              the stored blocks or the run holds fewer than two groups of L (finer blocks: \
-             `grains run --time-blocks N`). A between share s \
+             `grains reproduce --block-time 5`, in a new folder). A between share s \
              of u² raises T by 1/√(1 − s) and so lowers f = 1/(μT) by √(1 − s) against grain-\
              scale agitation alone.",
             results.len(),

@@ -63,6 +63,13 @@ pub struct ReproduceArgs {
     /// Wall seconds between a running case's checkpoints.
     #[arg(value_parser = args::non_negative, long, default_value_t = 60.0)]
     pub checkpoint_every: f64,
+    /// Store each single run's average in time blocks of this many time units instead of the
+    /// profile's (quick: 50; 200 below 15°; 25 for the silo), e.g. 5: the report's u² split at
+    /// 10, 50 and 200 time units for every case (10 does not divide the silo's 25). The verdicts are still computed on the profile's blocks (merged
+    /// from these; the same to the rounding of the sums). Runs of other blocks in --out are
+    /// made again: use a new folder.
+    #[arg(value_parser = args::positive, long)]
+    pub block_time: Option<f64>,
     /// Compare the verdicts with those of a stored fits.json (e.g. golden/expected/quick/fits.json)
     /// and exit 1 naming every claim whose verdict changed (for a lab's CI).
     #[arg(long)]
@@ -86,5 +93,6 @@ pub fn run(a: ReproduceArgs) -> CliResult<()> {
         from_rest: a.from_rest,
         checkpoint_every: a.checkpoint_every,
         check: a.check,
+        block_time: a.block_time,
     })
 }

@@ -27,6 +27,8 @@ pub struct ReproducePlan {
     pub checkpoint_every: f64,
     /// A stored fits.json whose verdicts this run must reproduce.
     pub check: Option<PathBuf>,
+    /// Time units per stored time block of every single run (None: the profile's).
+    pub block_time: Option<f64>,
 }
 
 /// The whole pipeline: the quick profile's steady states (with `make_steady`), or the plan,
@@ -57,6 +59,13 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     } else {
         cases(plan.profile)
     };
+    // The runs store their blocks as --block-time asks; the analysis reads them in the
+    // profile's blocks (`findings::analyse`).
+    let planned = all.clone();
+    let all = match plan.block_time {
+        Some(length) => grains_study::reproduce::plan::with_block_length(all, length)?,
+        None => all,
+    };
     println!("reproduce: {}", plan.profile.caption());
     cost::print_plan(&all, plan.profile, &steady_dir)?;
     if plan.plan_only {
@@ -75,7 +84,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
     let Some(runs) = all_finished(&all, runs, shard) else {
         return Ok(());
     };
-    let (study, numerics_manifest) = analyse(plan, &all, &runs)?;
+    let (study, numerics_manifest) = analyse(plan, &planned, &runs)?;
     if let Some(signal) = crate::interrupt::received() {
         // A signal during the analysis: the runs are kept; the report is not written.
         return Err(CliError::Interrupted {

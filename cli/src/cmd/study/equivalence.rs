@@ -198,7 +198,9 @@ fn report_margins(tests: &[MarginTest], rows: &[RegionComparison], out: &Path) -
         margins::ALPHA,
         margins::POWER
     );
-    println!("field      margin   a-b (90% interval), relative to b          verdict                      MDD here  MDD at 2n  n per side for the margin");
+    println!(
+        "field      margin  a-b relative to b (90% interval)  verdict                     MDD here  MDD at 2n  n per side for the margin"
+    );
     let mut csv = String::from(
         "field,relative_margin,difference,low,high,verdict,replicas_a,replicas_b,\
          detectable_relative,detectable_relative_doubled,replicas_for_margin\n",
@@ -208,6 +210,24 @@ fn report_margins(tests: &[MarginTest], rows: &[RegionComparison], out: &Path) -
             .iter()
             .find(|r| r.name == t.name)
             .expect("a region row");
+        if !(t.difference.is_finite() && t.detectable.is_finite()) {
+            println!(
+                "{:<10} untested: no region cell every replica of both resolves, or under 2 \
+                 replicas (cannot decide)",
+                t.name
+            );
+            writeln!(
+                csv,
+                "{},{},,,,{},{},{},,,",
+                t.name,
+                t.relative_margin,
+                t.verdict.word(),
+                t.replicas.0,
+                t.replicas.1
+            )
+            .expect("string");
+            continue;
+        }
         let rel = |x: f64| 100.0 * x / b.mean_b.abs();
         let sd = |e: f64, n: usize| e * (n as f64).sqrt();
         let need = margins::replicas_to_detect(
@@ -217,12 +237,15 @@ fn report_margins(tests: &[MarginTest], rows: &[RegionComparison], out: &Path) -
             10_000,
         );
         println!(
-            "{:<10} {:>5.1}%   {:+.2}% ({:+.2}%, {:+.2}%)                   {:<28} {:>7.2}%  {:>8.2}%  {}",
+            "{:<10} {:>5.1}%  {:<32}  {:<26} {:>7.2}%  {:>8.2}%  {}",
             t.name,
             100.0 * t.relative_margin,
-            rel(t.difference),
-            rel(t.low),
-            rel(t.high),
+            format!(
+                "{:+.2}% ({:+.2}%, {:+.2}%)",
+                rel(t.difference),
+                rel(t.low),
+                rel(t.high)
+            ),
             t.verdict.word(),
             100.0 * t.detectable,
             100.0 * t.detectable_doubled,
