@@ -219,7 +219,7 @@ pub fn fluctuation_split(acc: &Accumulator, density: f64, region: &[bool]) -> Fl
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use grains::cg::accumulator::{spec_digest, Header, Sum, SUMS};
     use grains::cg::grid::CgGrid;
@@ -234,7 +234,7 @@ mod tests {
     /// velocity V_x = 0.5 y + w_k (a sheared layer wandering by w_k as a whole) and whose
     /// grains scatter about it with variance `SIGMA2`: the sums one unit mass per snapshot
     /// gives. Each block is `length` time units.
-    fn wandering(wander: &[f64], length: f64, kind: BlockKind) -> Accumulator {
+    pub(crate) fn wandering(wander: &[f64], length: f64, kind: BlockKind) -> Accumulator {
         let grid = CgGrid {
             period: 1.0,
             nx: 1,

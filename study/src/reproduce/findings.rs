@@ -288,44 +288,14 @@ pub fn analyse_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ensemble_stats::fluctuation_split::tests::wandering;
     use crate::reproduce::plan::{cases, with_block_length};
-    use grains::cg::accumulator::{spec_digest, Block, Header};
-    use grains::cg::grid::CgGrid;
-    use grains::cg::kernel::Kernel;
+    use grains::cg::accumulator::{Block, Sum};
 
+    /// `blocks` blocks of 5 time units whose layer wanders by k / 100 in block k.
     fn stored(kind: BlockKind, blocks: u64) -> Accumulator {
-        let grid = CgGrid {
-            period: 1.0,
-            nx: 1,
-            y0: 0.0,
-            ny: 1,
-            dy: 1.0,
-        };
-        Accumulator {
-            header: Header {
-                spec_digest: spec_digest("x"),
-                spec_toml: "x".into(),
-                ensemble_seed: 1,
-                grid: grid.clone(),
-                kind,
-                settle_time: 0.0,
-                average_time: 500.0,
-                sample_every: 0.1,
-                time_blocks: blocks,
-                steady: None,
-                steady_reference: None,
-                branch: None,
-                kernel: Kernel::box_of(1.0),
-            },
-            blocks: (0..blocks)
-                .map(|k| {
-                    let mut b = Block::new(k, &grid, 0.0, Some(true));
-                    b.samples = 100;
-                    b.sums[0] = k as f64;
-                    b
-                })
-                .collect(),
-        }
+        let wander: Vec<f64> = (0..blocks).map(|k| k as f64 / 100.0).collect();
+        wandering(&wander, 5.0, kind)
     }
 
     /// A run stored in blocks of 5 (`--block-time 5`) is read by the verdicts in its plan's
@@ -344,8 +314,14 @@ mod tests {
         };
         let merged = in_plan_blocks(&input(&fine)).unwrap();
         assert_eq!((merged.blocks.len(), merged.header.time_blocks), (10, 10));
-        assert_eq!(merged.blocks[1].samples, 1000);
-        assert_eq!(merged.blocks[1].sums[0], (10..20).sum::<u64>() as f64);
+        let group = &fine.blocks[10..20];
+        assert_eq!(
+            merged.blocks[1].samples,
+            group.iter().map(|b| b.samples).sum::<u64>()
+        );
+        let momentum = |b: &Block| b.sums[Sum::MomX as usize];
+        let summed = group.iter().map(momentum).fold(0.0, |a, m| a + m);
+        assert_eq!(momentum(&merged.blocks[1]), summed);
         let as_planned = stored(BlockKind::TimeBlock, 10);
         assert_eq!(in_plan_blocks(&input(&as_planned)), None);
         let ensemble = stored(BlockKind::Replica { total: 100 }, 100);
