@@ -10,8 +10,11 @@ use super::analysis::{
 use super::claims::{self, Claim, Verdict};
 use super::numerics_check::{compare_all, NumericsComparison};
 use super::plan::{Case, Profile};
-use grains::cg::filters::FilterOptions;
-use grains::cg::Accumulator;
+use crate::ensemble_stats::fluctuation_split::{
+    fluctuation_split, merge_adjacent, FluctuationSplit,
+};
+use grains::cg::filters::{rheology_region, FilterOptions};
+use grains::cg::{Accumulator, BlockKind};
 use grains::error::EngineError;
 use grains::scene::SceneKind;
 use grains::validation::flow::Estimate;
@@ -41,6 +44,9 @@ pub struct Findings {
     pub intruder: Option<crate::reproduce::placement::Placement>,
     /// Every verdict again under other analysis choices (`robustness`).
     pub robustness: Vec<Alternative>,
+    /// Per case (in `results`' order), the within/between split of u² and T on its rheology
+    /// region: how much of the fluctuations is slow wandering of the flow as a whole.
+    pub splits: Vec<FluctuationSplit>,
 }
 
 /// The verdicts of every claim under one alternative analysis choice.
@@ -165,7 +171,41 @@ pub fn analyse(
     inputs: &[CaseInput],
     paper_numerics: &[(String, Accumulator)],
 ) -> Result<Findings, EngineError> {
-    let filters = profile.filters();
+    analyse_with(profile.filters(), inputs, paper_numerics)
+}
+
+/// A run stored in finer time blocks than its case's plan (`plan::with_block_length`) merged
+/// back into the plan's blocks; None where it holds the plan's (or is an ensemble).
+fn in_plan_blocks(input: &CaseInput) -> Option<Accumulator> {
+    let (stored, planned) = (
+        input.acc.header.time_blocks,
+        input.case.averaging.time_blocks,
+    );
+    (input.acc.header.kind == BlockKind::TimeBlock
+        && stored > planned
+        && stored.is_multiple_of(planned))
+    .then(|| merge_adjacent(input.acc, (stored / planned) as usize))
+}
+
+/// `analyse` under the given filters (an ensemble's may be the paper's: `ensemble_verdicts`).
+/// Runs stored in finer time blocks than their case's plan are analysed in the plan's blocks
+/// (the same verdicts as runs made so, to the rounding of the sums' order), and only the
+/// u² split reads the finer blocks.
+pub fn analyse_with(
+    filters: FilterOptions,
+    fine: &[CaseInput],
+    paper_numerics: &[(String, Accumulator)],
+) -> Result<Findings, EngineError> {
+    let merged: Vec<Option<Accumulator>> = fine.iter().map(in_plan_blocks).collect();
+    let inputs: Vec<CaseInput> = fine
+        .iter()
+        .zip(&merged)
+        .map(|(i, m)| CaseInput {
+            acc: m.as_ref().unwrap_or(i.acc),
+            ..*i
+        })
+        .collect();
+    let inputs = &inputs[..];
     let results: Vec<CaseResult> = inputs
         .iter()
         .map(|i| analyse_input(i, &filters))
@@ -223,7 +263,16 @@ pub fn analyse(
             .ok()
         });
     let robustness = robustness(inputs, &filters);
+    let splits = fine
+        .iter()
+        .zip(&results)
+        .map(|(i, r)| {
+            let region = rheology_region(&r.fields, &r.spec);
+            fluctuation_split(i.acc, r.spec.material.density, &region)
+        })
+        .collect();
     Ok(Findings {
+        splits,
         robustness,
         intruder,
         numerics,
@@ -234,4 +283,52 @@ pub fn analyse(
         widths,
         claims,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ensemble_stats::fluctuation_split::tests::wandering;
+    use crate::reproduce::plan::{cases, with_block_length};
+    use grains::cg::accumulator::{Block, Sum};
+
+    /// `blocks` blocks of 5 time units whose layer wanders by k / 100 in block k.
+    fn stored(kind: BlockKind, blocks: u64) -> Accumulator {
+        let wander: Vec<f64> = (0..blocks).map(|k| k as f64 / 100.0).collect();
+        wandering(&wander, 5.0, kind)
+    }
+
+    /// A run stored in blocks of 5 (`--block-time 5`) is read by the verdicts in its plan's
+    /// 10 blocks of 50, each the sum of ten; a run in the plan's blocks and an ensemble are
+    /// read as stored.
+    #[test]
+    fn finer_stored_blocks_are_merged_back_into_the_plans() {
+        let planned = cases(Profile::Quick);
+        let case = planned.iter().find(|c| c.name == "incline-17.5").unwrap();
+        assert_eq!(case.averaging.time_blocks, 10);
+        let fine = stored(BlockKind::TimeBlock, 100);
+        let input = |acc| CaseInput {
+            case,
+            acc,
+            start_steady: None,
+        };
+        let merged = in_plan_blocks(&input(&fine)).unwrap();
+        assert_eq!((merged.blocks.len(), merged.header.time_blocks), (10, 10));
+        let group = &fine.blocks[10..20];
+        assert_eq!(
+            merged.blocks[1].samples,
+            group.iter().map(|b| b.samples).sum::<u64>()
+        );
+        let momentum = |b: &Block| b.sums[Sum::MomX as usize];
+        let summed = group.iter().map(momentum).fold(0.0, |a, m| a + m);
+        assert_eq!(momentum(&merged.blocks[1]), summed);
+        let as_planned = stored(BlockKind::TimeBlock, 10);
+        assert_eq!(in_plan_blocks(&input(&as_planned)), None);
+        let ensemble = stored(BlockKind::Replica { total: 100 }, 100);
+        assert_eq!(in_plan_blocks(&input(&ensemble)), None);
+        // The plan the runs were made under says 100 blocks: what they store.
+        let fine_plan = with_block_length(planned.clone(), 5.0).unwrap();
+        let fine_case = fine_plan.iter().find(|c| c.name == "incline-17.5").unwrap();
+        assert_eq!(fine_case.averaging.time_blocks, fine.header.time_blocks);
+    }
 }

@@ -10,7 +10,9 @@ use super::runs::CaseRun;
 use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::cg::Accumulator;
-use grains_study::reproduce::plan::{AverageTimes, ReplicaCounts};
+use grains_study::reproduce::ensemble_verdicts::analyse_ensemble;
+use grains_study::reproduce::findings::{CaseInput, Findings};
+use grains_study::reproduce::plan::{cases_with, AverageTimes, ReplicaCounts};
 use grains_study::reproduce::{Case, Profile, Start};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -113,6 +115,51 @@ pub fn load() -> CliResult<(Manifest, Vec<(String, Accumulator)>)> {
         out.push((p.case.clone(), acc));
     }
     Ok((manifest, out))
+}
+
+/// The shipped ensemble analysed as the quick report shows it beside the single runs: its
+/// findings, why its filters are what they are, and where it came from. None while only the
+/// stand-in is shipped (its tiny scenes are no ensemble of the quick profile's cases).
+pub fn findings() -> CliResult<Option<(Findings, String, String)>> {
+    if shipped()?.stand_in {
+        return Ok(None);
+    }
+    let (manifest, parts) = load()?;
+    let profile = Profile::parse(&manifest.profile)?;
+    let mut counts = ReplicaCounts::of(profile);
+    if !manifest.replicas.is_empty() {
+        counts = counts.with_options(&manifest.replicas)?;
+    }
+    let average = if manifest.average.is_empty() {
+        AverageTimes::default()
+    } else {
+        AverageTimes::parse(&manifest.average)?
+    };
+    let cases = cases_with(profile, counts, average);
+    let mut inputs = Vec::new();
+    for case in &cases {
+        let Some((_, acc)) = parts.iter().find(|(name, _)| *name == case.name) else {
+            return Err(CliError::Failure(format!(
+                "{}: no part for case {} of the {} profile",
+                default_dir().join(MANIFEST).display(),
+                case.name,
+                profile.name()
+            )));
+        };
+        inputs.push(CaseInput {
+            case,
+            acc,
+            start_steady: None,
+        });
+    }
+    let (findings, why) = analyse_ensemble(profile.filters(), &inputs)?;
+    let replicas: u64 = manifest.part.iter().map(|p| p.replicas).sum();
+    let source = format!(
+        "golden/ensemble ({} cases, {replicas} replicas, `{}`)",
+        manifest.part.len(),
+        manifest.command
+    );
+    Ok(Some((findings, why, source)))
 }
 
 /// What the ensemble was run with: the profile and its options.

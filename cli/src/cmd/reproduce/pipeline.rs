@@ -34,6 +34,8 @@ pub struct ReproducePlan {
     pub checkpoint_every: f64,
     /// A stored fits.json whose verdicts this run must reproduce.
     pub check: Option<PathBuf>,
+    /// Time units per stored time block of every single run (None: the profile's).
+    pub block_time: Option<f64>,
 }
 
 /// The whole pipeline: the quick profile's steady states (with `make_steady`), or the plan,
@@ -74,6 +76,13 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
                 .into(),
         ));
     }
+    // The runs store their blocks as --block-time asks; the analysis reads them in the
+    // profile's blocks (`findings::analyse`).
+    let planned = all.clone();
+    let all = match plan.block_time {
+        Some(length) => grains_study::reproduce::plan::with_block_length(all, length)?,
+        None => all,
+    };
     println!("reproduce: {}", plan.profile.caption());
     if plan.profile == Profile::Quick {
         // The shipped ensemble is read verified, never rerun: a bad file fails here.
@@ -110,7 +119,7 @@ pub fn run(plan: &ReproducePlan) -> CliResult<()> {
         };
         super::ensemble_set::ship(&made, &runs, dest)?;
     }
-    let (study, numerics_manifest) = analyse(plan, &all, &runs)?;
+    let (study, numerics_manifest) = analyse(plan, &planned, &runs)?;
     if let Some(signal) = crate::interrupt::received() {
         // A signal during the analysis: the runs are kept; the report is not written.
         return Err(CliError::Interrupted {
@@ -319,7 +328,23 @@ fn report(
         numerics,
         intruder,
         robustness,
+        splits,
     } = findings;
+    // The quick report sets a shipped replica ensemble's verdicts beside its own (verified,
+    // never rerun; none while only the stand-in is shipped).
+    let ensemble = if plan.profile == Profile::Quick {
+        super::ensemble_set::findings()?
+    } else {
+        None
+    };
+    let ensemble_verdicts =
+        ensemble
+            .as_ref()
+            .map(|(f, why, source)| super::ensemble_blocks::EnsembleVerdicts {
+                claims: &f.claims,
+                filters: why,
+                source,
+            });
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
         &plan.out.join("figures"),
@@ -346,6 +371,8 @@ fn report(
         intruder: intruder.as_ref(),
         numerics_manifest,
         robustness: &robustness,
+        splits: &splits,
+        ensemble: ensemble_verdicts.as_ref(),
     })?;
     for c in &verdicts {
         println!("{:<18} {:<14} {}", c.id, c.verdict.word(), c.evidence);
