@@ -16,6 +16,7 @@ fix wall/gran/region of the same law:
             (over a benchmark's few time units a few percent of them; the floor is far below).
 The box is widened in y to 300 d below and 200 d above the grains (change_box), as grains
 leaving the silo keep falling.
+The Verlet skin is the variable SKIN (0.2 d unless `-var SKIN S` is given; compare.sh scans it).
 usage: make_input.py manifest.json state.data out.in"""
 import json
 import math
@@ -78,7 +79,8 @@ group           mobile type 1
 group           base type 2
 pair_style      gran/hooke {law}
 pair_coeff      * *
-neighbor        0.2 bin
+variable        SKIN index 0.2
+neighbor        ${{SKIN}} bin
 neigh_modify    delay 0 every 1 check yes exclude type 2 2
 # Disk moment of inertia (m r^2 / 2) with the disc option.
 fix             integrate mobile nve/sphere disc
