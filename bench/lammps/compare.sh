@@ -4,9 +4,10 @@
 # the silo (D_o = 20 d), each exported as a LAMMPS data file with its input script from
 # make_input.py (same grains, contact law and walls; what differs is said there).
 #   [ROUNDS=3] [LAMMPS_SKINS="0.1 0.2 ..."] [GRAINS_SKINS="0.3 0.4 ..."] [SCAN_STEPS=N]
-#       bench/lammps/compare.sh [STEPS] [STATE.ckpt ...]
+#       [GRAINS=BINARY] bench/lammps/compare.sh [STEPS] [STATE.ckpt ...]
+# (GRAINS: a grains binary to measure instead of building this tree's release binary.)
 # Each code runs at its own best Verlet skin, per state: first a scan (every skin of the list
-# once per round, ROUNDS alternating rounds of SCAN_STEPS steps, default STEPS / 4), the skin of
+# once per round, ROUNDS alternating rounds of SCAN_STEPS steps, default STEPS / 2), the skin of
 # the highest median rate kept; a one-element list fixes the skin. Then ROUNDS alternating pairs
 # (LAMMPS then grains) of STEPS steps at those skins. Rates are particle-steps per CPU second of
 # the timed loop where the machine is shared: LAMMPS's loop rate times 100 / its "% CPU use",
@@ -25,14 +26,18 @@ states=("$@")
 if [ ${#states[@]} -eq 0 ]; then
     states=("$root/golden/steady/quick/incline-17.5.ckpt" "$root/golden/steady/quick/intruder-19.5.ckpt" "$root/golden/steady/quick/silo-20.ckpt")
 fi
-cargo build --release -p grains-cli --manifest-path "$root/Cargo.toml" >/dev/null 2>&1
-g="$root/target/release/grains"
+if [ -n "${GRAINS:-}" ]; then
+    g=$GRAINS
+else
+    cargo build --release -p grains-cli --manifest-path "$root/Cargo.toml" >/dev/null 2>&1
+    g="$root/target/release/grains"
+fi
 work=$(mktemp -d -t grains-lammps.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 rounds=${ROUNDS:-3}
-lammps_skins=${LAMMPS_SKINS:-"0.1 0.15 0.2 0.3 0.4 0.6"}
-grains_skins=${GRAINS_SKINS:-"0.3 0.4 0.5 0.6 0.8"}
-scan_steps=${SCAN_STEPS:-$((steps / 4))}
+lammps_skins=${LAMMPS_SKINS:-"0.2 0.3 0.4 0.6 0.8 1.0"}
+grains_skins=${GRAINS_SKINS:-"0.4 0.5 0.6 0.8"}
+scan_steps=${SCAN_STEPS:-$((steps / 2))}
 
 # `lammps DIR SKIN STEPS`: "cpu_rate wall_rate" in particle-steps/s.
 lammps() {
