@@ -135,6 +135,15 @@ pub const BRANCH_LAYERS_FROM: f64 = 14.5;
 /// the builtin scene), so a mother's branches and prepared replicas share it.
 pub const PAPER_BASE_SEED: u64 = 1;
 
+/// The Verlet skin of the ensemble profile's layers (incline, intruder), in d. At the fast
+/// numerics a layer rebuilds its list every 20–26 steps at the default 0.4 d; 0.6 d was the
+/// fastest of 0.2–1.0 d on the quick states of incline and intruder 19.5° (1.30x and 1.15x the
+/// default by medians of alternating rounds; the silo is flat, so it keeps 0.4 d:
+/// docs/performance.md, "The Verlet skin"). The skin is in the spec identity (positions wrap
+/// at a rebuild), so it is a setting of the profile's cases, not of the fast preset, whose
+/// shipped quick states were made at 0.4 d.
+pub const ENSEMBLE_LAYER_SKIN: f64 = 0.6;
+
 /// The branch time of a case of `geometry` at `parameter` (θ or D_o) under `profile`, if its
 /// replicas branch. The tiny profile branches its silo only (half a time unit), so the
 /// pipeline test runs the branched path: mother run, branched replicas, shards.
@@ -381,6 +390,9 @@ pub fn cases_with(profile: Profile, counts: ReplicaCounts, average: AverageTimes
             sets.push(setting(p));
             if profile.paper_protocol() && geometry != SceneKind::Silo {
                 sets.push(Setting::BaseSeed(Some(PAPER_BASE_SEED)));
+            }
+            if profile == Profile::Ensemble && geometry != SceneKind::Silo {
+                sets.push(Setting::Skin(ENSEMBLE_LAYER_SKIN));
             }
             let branch = branch_time(profile, geometry, p);
             let own = averaging(profile, geometry, p);
@@ -926,7 +938,8 @@ mod tests {
     }
 
     /// The ensemble profile is the paper profile's protocol case by case — the same starts,
-    /// bases, settle ranges, mothers, averaging and simulated times — on the fast numerics.
+    /// bases, settle ranges, mothers, averaging and simulated times — on the fast numerics
+    /// (its layers at the skin measured fastest there).
     #[test]
     fn the_ensemble_profile_is_the_paper_protocol_on_the_fast_numerics() {
         let (paper, ensemble) = (cases(Profile::Paper), cases(Profile::Ensemble));
@@ -971,6 +984,13 @@ mod tests {
                     Some(PAPER_BASE_SEED)
                 );
             }
+            // A speed choice of the layers only: the skin (which changes no physics).
+            let skin = if e.geometry == SceneKind::Silo {
+                ps.numerics.skin
+            } else {
+                ENSEMBLE_LAYER_SKIN
+            };
+            assert_eq!(es.numerics.skin, skin, "{}", e.name);
         }
         let find = |name: &str| ensemble.iter().find(|c| c.name == name).unwrap();
         // The paper's counts; 13.5° prepared (300 to LAYER_MAX_SETTLE), the faster layers
