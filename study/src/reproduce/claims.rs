@@ -10,6 +10,7 @@ use super::analysis::{
 };
 use super::claims_collapse::{self as collapses, Collapses};
 use super::claims_flow as flow;
+use super::claims_streamlines as lines;
 use super::collapse::{against, Comparison, MIN_BINS};
 pub use super::verdict::{Claim, Verdict};
 use grains::scene::SceneKind;
@@ -41,6 +42,7 @@ pub fn check(
     let fit_of = |g: SceneKind| fits.iter().find(|f| f.name == g.name());
     let c = Collapses::of(cases, held_out);
     let [incline, intruder, silo] = [0, 1, 2].map(|k| groups[k].as_slice());
+    let streamlines = lines::measure(cases, held_out);
     vec![
         steady_window(&incline_cases(cases)),
         mu_of_i_per_geometry(&GEOMETRIES.map(fit_of)),
@@ -52,10 +54,13 @@ pub fn check(
         collapses::phi_collapses(&c),
         collapses::f_of_phi_collapses(&c),
         collapses::f_of_phi_shape(&groups.iter().flatten().copied().collect::<Vec<_>>()),
+        collapses::small_orifice_departure(&c),
         collapses::f_of_i_better_than_phi(&c),
         collapses::f_better_than_mu(&c),
         flow::extensional_above_intruder(&flow::figure_sectors(cases)),
         flow::shear_elsewhere(&flow::intruder_kept_psi(cases)),
+        lines::straight_near_surface(streamlines.as_ref()),
+        lines::compressed_above_intruder(streamlines.as_ref()),
         flow::extensional(
             "silo_exit_extensional",
             "the silo flow is extensional (ψ ≈ 1) near the exit along the centreline",
@@ -85,6 +90,26 @@ pub fn check(
         kernel_width(widths, &uncompared(cases, widths)),
     ]
 }
+
+/// The paper's statements that get no criterion, each with the reason it cannot be tested
+/// honestly here: the paper compares with published data without quoting a number, and a
+/// criterion needs the reference values.
+pub const UNTESTED: [(&str, &str); 2] = [
+    (
+        "the range of f in the 2D flows is close to Zhang & Kamrin's for 3D flows (Phys. Rev. \
+         Lett. 118, 058001 (2017))",
+        "the paper quotes no value of their range, only that it is close; a bar would have to be \
+         read off their figure, which is not a value either paper states",
+    ),
+    (
+        "the incline data follow previously reported results (Forterre & Pouliquen, Annu. Rev. \
+         Fluid Mech. 40, 1 (2008); Jop, C. R. Physique 16, 62 (2015); for 2D disks da Cruz et \
+         al., Phys. Rev. E 72, 021309 (2005), cited among the paper's general references)",
+        "the paper quotes none of their μ(I) or φ(I) parameters, so there is no stated number to \
+         compare the incline fit with; its fitted values are in 'Fitted laws' for a reader who \
+         has them",
+    ),
+];
 
 /// Kept cells a steady incline angle needs to count as fully developed here.
 pub const MIN_KEPT_CELLS: usize = 10;

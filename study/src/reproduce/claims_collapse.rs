@@ -7,7 +7,7 @@
 use super::analysis::{CaseResult, CellPoint};
 use super::collapse::{
     against, below_bar, collapse, describe, tighter, Axes, Collapse, Comparison, ALTERNATIVE_RULES,
-    RULE,
+    MIN_BINS, RULE,
 };
 use super::verdict::{Claim, Verdict};
 use grains::scene::SceneKind;
@@ -22,6 +22,11 @@ pub const F_COLLAPSE: f64 = 0.10;
 /// The silo's μ across D_o: 5 % — μ moves about 70 % (in ln) over the silo's I range; a
 /// twentieth of that is the scatter the paper shows as collapsed in its Fig. 3a.
 pub const SILO_MU_COLLAPSE: f64 = 0.05;
+/// The smallest departure of a group from the common f(φ) that the paper's Fig. 4 shows as
+/// "seen": 2 %, a fifth of the 10 % within which f still "collapses reasonably well".
+pub const DEPARTURE_SEEN: f64 = 0.02;
+/// The paper's "smaller orifice sizes": the two smallest of its five, D_o = 10 and 15 d.
+pub const SMALL_ORIFICES: [&str; 2] = ["silo-10", "silo-15"];
 
 /// One collapse under the main rule and each alternative.
 #[derive(Clone, Debug)]
@@ -39,6 +44,11 @@ pub struct Collapses {
     pub f_i: RuledCollapse,
     /// μ(I) across the silo's orifice sizes.
     pub silo_mu: RuledCollapse,
+    /// f(φ) below the median φ of every kept cell: the small orifices against all other cells.
+    pub small_orifices: RuledCollapse,
+    /// That median φ, and the small orifices' cells below it.
+    pub low_phi: f64,
+    pub small_low_cells: usize,
     /// The group names of the geometry collapses and of the silo's.
     pub geometry_names: Vec<String>,
     pub silo_names: Vec<String>,
@@ -70,6 +80,29 @@ fn by_name<'a>(cases: &'a [CaseResult], names: &[String]) -> Vec<Vec<&'a CellPoi
         .collect()
 }
 
+/// The median φ of the steady kept cells (NaN without any).
+fn median_phi(cases: &[CaseResult]) -> f64 {
+    let mut phis: Vec<f64> = steady_points(cases, |_| true)
+        .iter()
+        .map(|p| p.phi.value)
+        .filter(|v| v.is_finite())
+        .collect();
+    phis.sort_by(f64::total_cmp);
+    phis.get(phis.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// The small orifices' cells below `phi` and every other case's cells below it.
+fn small_and_rest(cases: &[CaseResult], phi: f64) -> Vec<Vec<&CellPoint>> {
+    let small = |c: &CaseResult| SMALL_ORIFICES.contains(&c.case.name.as_str());
+    [
+        steady_points(cases, small),
+        steady_points(cases, |c| !small(c)),
+    ]
+    .into_iter()
+    .map(|g| g.into_iter().filter(|p| p.phi.value < phi).collect())
+    .collect()
+}
+
 fn ruled(groups: &[Vec<&CellPoint>], held: &[Vec<Vec<&CellPoint>>], axes: Axes) -> RuledCollapse {
     RuledCollapse {
         main: collapse(groups, held, axes, RULE),
@@ -97,18 +130,24 @@ impl Collapses {
         let axes =
             |x: fn(&CellPoint) -> f64, y: fn(&CellPoint) -> f64, log_x: bool| Axes { x, y, log_x };
         let mu_i = axes(|p| p.inertial.value, |p| p.mu.value, true);
+        let f_phi = axes(|p| p.phi.value, |p| p.fluidity.value, false);
+        let low_phi = median_phi(cases);
+        let small = small_and_rest(cases, low_phi);
+        let held_small: Vec<Vec<Vec<&CellPoint>>> = held_out
+            .iter()
+            .map(|h| small_and_rest(h, low_phi))
+            .collect();
         Collapses {
+            small_orifices: ruled(&small, &held_small, f_phi),
+            low_phi,
+            small_low_cells: small[0].len(),
             mu_i: ruled(&groups, &held, mu_i),
             phi_i: ruled(
                 &groups,
                 &held,
                 axes(|p| p.inertial.value, |p| p.phi.value, true),
             ),
-            f_phi: ruled(
-                &groups,
-                &held,
-                axes(|p| p.phi.value, |p| p.fluidity.value, false),
-            ),
+            f_phi: ruled(&groups, &held, f_phi),
             f_i: ruled(
                 &groups,
                 &held,
@@ -293,6 +332,66 @@ pub fn silo_collapse(c: &Collapses) -> Claim {
         SILO_MU_COLLAPSE,
         &c.silo_names,
     )
+}
+
+/// A departure "seen" and "minor": X above `DEPARTURE_SEEN` beyond 2σ and below `F_COLLAPSE`
+/// beyond 2σ agrees; X below `DEPARTURE_SEEN` beyond 2σ (none to see) or above `F_COLLAPSE`
+/// beyond 2σ (not minor) disagrees.
+fn minor_departure(c: Option<&Collapse>) -> Verdict {
+    let Some(c) = c.filter(|c| c.bins >= MIN_BINS) else {
+        return Verdict::Undecided;
+    };
+    let seen = against(c.excess, c.error, DEPARTURE_SEEN);
+    let minor = against(c.excess, c.error, F_COLLAPSE);
+    if seen == Comparison::Above && minor == Comparison::Below {
+        Verdict::Agrees
+    } else if seen == Comparison::Below || minor == Comparison::Above {
+        Verdict::Disagrees
+    } else {
+        Verdict::Undecided
+    }
+}
+
+/// "A minor departure is seen for smaller orifice sizes at low φ" (the paper's Fig. 4): below
+/// the median φ of every kept cell, the collapse of the small orifices' f(φ) against every
+/// other cell's.
+pub fn small_orifice_departure(c: &Collapses) -> Claim {
+    let r = &c.small_orifices;
+    let main = minor_departure(r.main.as_ref());
+    let alternatives: Vec<Verdict> = r
+        .alternatives
+        .iter()
+        .map(|a| minor_departure(a.as_ref()))
+        .collect();
+    let verdict = surviving(main, &alternatives);
+    let all: Vec<Option<&Collapse>> = r.alternatives.iter().map(|a| a.as_ref()).collect();
+    let names = [SMALL_ORIFICES.join(" and "), "every other case".to_string()];
+    Claim {
+        id: "small_orifice_departure",
+        claim: "f(φ) of the smaller orifices departs slightly from the others' at low φ",
+        criterion: format!(
+            "ln f against φ below the median φ of every kept cell, {} against every other case: \
+         {}, above {:.0} % beyond 2σ (a departure to see) and below {:.0} % beyond 2σ (minor) \
+         agrees; below {:.0} % or above {:.0} % beyond 2σ disagrees (≥ {MIN_BINS} shared \
+         bins); a verdict an alternative bin rule reverses is undecided",
+            SMALL_ORIFICES.join(" and "),
+            rule_words(),
+            100.0 * DEPARTURE_SEEN,
+            100.0 * F_COLLAPSE,
+            100.0 * DEPARTURE_SEEN,
+            100.0 * F_COLLAPSE
+        ),
+        verdict,
+        evidence: format!(
+            "{} cells of {} below φ = {:.3}; {}{}; {}",
+            c.small_low_cells,
+            SMALL_ORIFICES.join(" and "),
+            c.low_phi,
+            describe(r.main.as_ref()),
+            absent_groups(r.main.as_ref(), &names),
+            rule_range(&all, &alternatives)
+        ),
+    }
 }
 
 pub fn f_of_i_better_than_phi(c: &Collapses) -> Claim {
@@ -528,6 +627,51 @@ mod tests {
         assert_eq!(v(none), Verdict::Undecided);
     }
 
+    /// Collapses a test does not read.
+    fn unused() -> Collapses {
+        let zero = || ruled(0.0, 0.001, 0.0, 0.0);
+        Collapses {
+            mu_i: zero(),
+            phi_i: zero(),
+            f_phi: zero(),
+            f_i: zero(),
+            silo_mu: zero(),
+            small_orifices: zero(),
+            low_phi: 0.8,
+            small_low_cells: 0,
+            geometry_names: names(),
+            silo_names: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_small_orifice_departure_is_seen_and_minor() {
+        let v = |x: f64, error: f64, alternative: f64| {
+            small_orifice_departure(&Collapses {
+                small_orifices: ruled(x, error, 0.1, alternative),
+                ..unused()
+            })
+            .verdict
+        };
+        assert_eq!(v(0.05, 0.005, 0.05), Verdict::Agrees);
+        // None to see (on the others' curve within 2 %), or more than minor.
+        assert_eq!(v(0.005, 0.004, 0.005), Verdict::Disagrees);
+        assert_eq!(v(0.25, 0.02, 0.25), Verdict::Disagrees);
+        // Within 2σ of the 2 % bar.
+        assert_eq!(v(0.025, 0.005, 0.025), Verdict::Undecided);
+        // An alternative rule finds none: reversed, undecided.
+        assert_eq!(v(0.05, 0.005, 0.005), Verdict::Undecided);
+        let none = RuledCollapse {
+            main: None,
+            alternatives: vec![None; ALTERNATIVE_RULES.len()],
+        };
+        let claim = small_orifice_departure(&Collapses {
+            small_orifices: none,
+            ..unused()
+        });
+        assert_eq!(claim.verdict, Verdict::Undecided);
+    }
+
     #[test]
     fn f_better_than_mu_needs_both_the_excess_and_the_unexplained_fraction() {
         let collapses = |f_phi: RuledCollapse, f_i: RuledCollapse, mu_i: RuledCollapse| Collapses {
@@ -536,8 +680,7 @@ mod tests {
             f_phi,
             f_i,
             silo_mu: ruled(0.0, 0.001, 0.0, 0.0),
-            geometry_names: names(),
-            silo_names: Vec::new(),
+            ..unused()
         };
         let v = |c: Collapses| f_better_than_mu(&c).verdict;
         // f tighter in X and in U against φ: agrees.
@@ -577,8 +720,7 @@ mod tests {
             f_phi: ruled(f_phi, 0.005, 0.1, f_phi),
             f_i: ruled(f_i, 0.005, 0.1, f_i),
             silo_mu: ruled(0.0, 0.001, 0.0, 0.0),
-            geometry_names: names(),
-            silo_names: Vec::new(),
+            ..unused()
         };
         assert_eq!(
             f_of_i_better_than_phi(&c(0.02, 0.1)).verdict,

@@ -353,6 +353,30 @@ pub struct Sector {
     pub highest: (f64, f64),
 }
 
+/// The mean ψ of `cells` (error: the mean cell error) and its lowest and highest cells.
+pub fn sector_of(name: &'static str, cells: Vec<(f64, f64)>) -> Option<Sector> {
+    let finite: Vec<(f64, f64)> = cells
+        .into_iter()
+        .filter(|(v, e)| v.is_finite() && e.is_finite())
+        .collect();
+    let (mean, error, n) = mean_of(&finite)?;
+    let by = |better: fn(f64, f64) -> bool| {
+        finite
+            .iter()
+            .copied()
+            .reduce(|a, b| if better(b.0, a.0) { b } else { a })
+            .unwrap_or((f64::NAN, f64::NAN))
+    };
+    Some(Sector {
+        name,
+        cells: n,
+        mean,
+        error,
+        lowest: by(|a, b| a < b),
+        highest: by(|a, b| a > b),
+    })
+}
+
 /// The band above the intruder (`intruder_band_of`'s cells) split into `SECTORS`.
 pub fn intruder_sectors(c: &CaseResult) -> Vec<Sector> {
     let Some(i) = c.spec.geometry.intruder() else {
@@ -367,26 +391,7 @@ pub fn intruder_sectors(c: &CaseResult) -> Vec<Sector> {
                 let angle = libm::atan2(y - yc, x - xc).to_degrees();
                 y > yc && d >= r && d <= r + INTRUDER_BAND && angle >= from && angle < to
             });
-            let finite: Vec<(f64, f64)> = cells
-                .into_iter()
-                .filter(|(v, e)| v.is_finite() && e.is_finite())
-                .collect();
-            let (mean, error, n) = mean_of(&finite)?;
-            let by = |better: fn(f64, f64) -> bool| {
-                finite
-                    .iter()
-                    .copied()
-                    .reduce(|a, b| if better(b.0, a.0) { b } else { a })
-                    .unwrap_or((f64::NAN, f64::NAN))
-            };
-            Some(Sector {
-                name,
-                cells: n,
-                mean,
-                error,
-                lowest: by(|a, b| a < b),
-                highest: by(|a, b| a > b),
-            })
+            sector_of(name, cells)
         })
         .collect()
 }

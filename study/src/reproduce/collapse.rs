@@ -288,7 +288,7 @@ fn weighted_polynomial(xy: &[(f64, f64)], w: &[f64], degree: usize) -> Option<Ve
 }
 
 /// The jackknife standard error of `samples` (one per left-out block), or NaN with fewer than 2.
-fn jackknife_error(samples: &[f64]) -> f64 {
+pub fn jackknife_error(samples: &[f64]) -> f64 {
     let b = samples.len() as f64;
     if samples.len() < 2 {
         return f64::NAN;

@@ -6,6 +6,7 @@ pub mod calibrate;
 pub mod claims;
 pub mod claims_collapse;
 pub mod claims_flow;
+pub mod claims_streamlines;
 pub mod collapse;
 pub mod findings;
 pub mod numerics_check;

@@ -6,6 +6,7 @@
 //! within 2σ of its block error), one full crossing of the periodic domain (it would retrace
 //! itself), or its step budget.
 
+use grains::cg::fields::{Fields, F};
 use grains::cg::CgGrid;
 use grains::scene::Geometry;
 
@@ -58,6 +59,53 @@ pub fn describe_ends(ends: &[End]) -> String {
         String::new()
     } else {
         format!("Streamlines end: {}.", parts.join(", "))
+    }
+}
+
+/// `value` of each cell with grains, NaN elsewhere (the maps and the streamlines show only
+/// where there is material).
+pub fn with_mass(fields: &Fields, value: impl Fn(usize) -> f64) -> Vec<f64> {
+    (0..fields.grid.cells())
+        .map(|i| {
+            if fields.get(i, F::Rho) > 0.0 {
+                value(i)
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
+
+/// A case's mean velocity and its block errors in the cells with grains (NaN elsewhere: a line
+/// that reaches them has reached the edge of the material).
+pub struct Velocity {
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+    pub vx_err: Vec<f64>,
+    pub vy_err: Vec<f64>,
+}
+
+impl Velocity {
+    pub fn of(fields: &Fields) -> Velocity {
+        let of = |f: F| with_mass(fields, |i| fields.get(i, f));
+        let err = |f: F| with_mass(fields, |i| fields.err(i, f));
+        Velocity {
+            vx: of(F::Vx),
+            vy: of(F::Vy),
+            vx_err: err(F::Vx),
+            vy_err: err(F::Vy),
+        }
+    }
+
+    /// The field to trace on `grid` (the grid the velocity was measured on).
+    pub fn on<'a>(&'a self, grid: &'a CgGrid) -> VelocityGrid<'a> {
+        VelocityGrid {
+            grid,
+            vx: &self.vx,
+            vy: &self.vy,
+            vx_err: &self.vx_err,
+            vy_err: &self.vy_err,
+        }
     }
 }
 

@@ -308,17 +308,9 @@ fn case_maps(
     out: &mut Vec<FigureFile>,
 ) -> CliResult<()> {
     let grid = c.fields.grid.clone();
-    let (vx, vy) = (flowing(c, F::Vx), flowing(c, F::Vy));
     let (y_window, seeds) = streamlines::seeds(&c.spec.geometry, &grid);
-    let (vx_err, vy_err) = (flowing_err(c, F::Vx), flowing_err(c, F::Vy));
-    let field = streamlines::VelocityGrid {
-        grid: &grid,
-        vx: &vx,
-        vy: &vy,
-        vx_err: &vx_err,
-        vy_err: &vy_err,
-    };
-    let traced = streamlines::trace_all(&field, &seeds);
+    let velocity = streamlines::Velocity::of(&c.fields);
+    let traced = streamlines::trace_all(&velocity.on(&grid), &seeds);
     let ends: Vec<streamlines::End> = traced.iter().map(|t| t.1).collect();
     let ends = streamlines::describe_ends(&ends);
     let streamlines: Vec<Vec<(f64, f64)>> = traced.into_iter().map(|t| t.0).collect();
@@ -377,24 +369,7 @@ fn case_maps(
 
 /// Field `f` per cell where there is mass (NaN elsewhere).
 fn flowing(c: &CaseResult, f: F) -> Vec<f64> {
-    with_mass(c, |i| c.fields.get(i, f))
-}
-
-/// The block error of field `f` per cell where there is mass (NaN elsewhere).
-fn flowing_err(c: &CaseResult, f: F) -> Vec<f64> {
-    with_mass(c, |i| c.fields.err(i, f))
-}
-
-fn with_mass(c: &CaseResult, value: impl Fn(usize) -> f64) -> Vec<f64> {
-    (0..c.fields.grid.cells())
-        .map(|i| {
-            if c.fields.get(i, F::Rho) > 0.0 {
-                value(i)
-            } else {
-                f64::NAN
-            }
-        })
-        .collect()
+    streamlines::with_mass(&c.fields, |i| c.fields.get(i, f))
 }
 
 /// Field `f` per cell of `region` (NaN elsewhere).

@@ -7,7 +7,7 @@
 use super::report::Block;
 use grains::material::DEFAULT_GAMMA_T;
 use grains::SceneKind;
-use grains_study::reproduce::analysis::GeometryFits;
+use grains_study::reproduce::analysis::{CaseResult, GeometryFits};
 use grains_study::reproduce::calibrate::CalibrationScan;
 use grains_study::reproduce::placement::PlacementScan;
 use grains_study::reproduce::plan::PAPER_BASE_SEED;
@@ -289,6 +289,71 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             .map(String::from)
             .to_vec(),
             rows: gamma_t_rows(&[scan.as_ref(), full.as_ref()]),
+        },
+    ]
+}
+
+/// ψ around the intruder of the paper's figures (19.5°), the flow the placement row chose for:
+/// the sectors of the band above it and the kept cells away from it (the rest of the flow).
+pub fn intruder_sector_blocks(results: &[CaseResult]) -> Vec<Block> {
+    use grains_study::reproduce::claims_flow::{
+        figure_sectors, intruder_kept_psi, sector_of, INTRUDER_BAND, SHEAR_PSI,
+    };
+    let mut sectors = figure_sectors(results);
+    let kept = intruder_kept_psi(results);
+    let near_shear = kept
+        .iter()
+        .filter(|(v, e)| v.is_finite() && e.is_finite() && v.abs() - 2.0 * e <= SHEAR_PSI)
+        .count();
+    sectors.extend(sector_of("rest", kept));
+    if sectors.is_empty() {
+        return Vec::new();
+    }
+    let pm = |(v, e): (f64, f64)| format!("{v:+.3} ± {e:.3}");
+    let region = |name: &str| match name {
+        "upstream" => {
+            format!("upstream: 120–180° about its centre, within {INTRUDER_BAND} d of its surface")
+        }
+        "top" => format!("top: 60–120°, within {INTRUDER_BAND} d"),
+        "downstream" => format!("downstream: 0–60°, within {INTRUDER_BAND} d"),
+        _ => "the rest: kept cells (≥ 5 d from the intruder, base and surface)".into(),
+    };
+    let rows = sectors
+        .iter()
+        .map(|s| {
+            vec![
+                region(s.name),
+                s.cells.to_string(),
+                pm((s.mean, s.error)),
+                pm(s.lowest),
+                pm(s.highest),
+                if s.name == "rest" {
+                    format!("{near_shear} of {} within |ψ| ≤ {SHEAR_PSI} + 2σ", s.cells)
+                } else {
+                    "—".into()
+                },
+            ]
+        })
+        .collect();
+    vec![
+        Block::Para(
+            "ψ around the intruder (θ = 19.5°, the paper's Fig. 2b; the ψ map unfiltered in the \
+             sectors, the kept cells in the rest; errors: mean cell error for the means, each \
+             cell's own for the extremes):"
+                .into(),
+        ),
+        Block::Table {
+            head: [
+                "region",
+                "cells",
+                "mean ψ",
+                "lowest ψ",
+                "highest ψ",
+                "ψ ≈ 0",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows,
         },
     ]
 }

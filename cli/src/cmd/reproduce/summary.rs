@@ -9,7 +9,7 @@ use crate::files;
 use grains::validation::flow::Estimate;
 use grains::SceneKind;
 use grains_study::reproduce::analysis::{Beverloo, CaseResult, GeometryFits};
-use grains_study::reproduce::claims::Claim;
+use grains_study::reproduce::claims::{self, Claim};
 use grains_study::reproduce::numerics_check::NumericsComparison;
 use grains_study::reproduce::Profile;
 use grains_study::rheology::FitResult;
@@ -108,6 +108,7 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "id": c.id, "claim": c.claim, "criterion": c.criterion,
             "verdict": c.verdict.word(), "evidence": c.evidence,
         })).collect::<Vec<_>>(),
+        "untested": claims::UNTESTED.iter().map(|(claim, why)| json!({"claim": claim, "why": why})).collect::<Vec<_>>(),
     });
     let text = serde_json::to_string_pretty(&fits).expect("json") + "\n";
     files::write_atomic(&s.out.join("fits.json"), text.as_bytes())?;
@@ -166,6 +167,15 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
             rows: s.claims.iter().map(|c| vec![c.claim.to_string(), c.verdict.word().to_string(), c.criterion.clone(), c.evidence.clone()]).collect(),
         },
     ]);
+    b.push(Block::Para(format!(
+        "Not tested ({} statements of the paper): {}.",
+        claims::UNTESTED.len(),
+        claims::UNTESTED
+            .iter()
+            .map(|(claim, why)| format!("\"{claim}\": {why}"))
+            .collect::<Vec<_>>()
+            .join("; ")
+    )));
     if let Some(caution) = drift_caution(s.results) {
         b.push(Block::Para(caution));
     }
@@ -179,6 +189,7 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
         )));
     }
     b.extend(super::model_choices::blocks(s.profile, s.fits));
+    b.extend(super::model_choices::intruder_sector_blocks(s.results));
 }
 
 /// The caution under the verdicts when single runs drift over their average (`study::drift`):
