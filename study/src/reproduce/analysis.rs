@@ -68,6 +68,11 @@ pub struct CaseResult {
     /// that drifts is averaged over no one state, and its errors from the blocks' spread
     /// understate its uncertainty. Said in the report, not an exclusion.
     pub drift: Option<crate::ensemble_stats::drift::Drift>,
+    /// Cells the other filters keep that lie within the boundary distance of a stagnant cell
+    /// (`stagnant`), and so are left out.
+    pub beside_stagnant: usize,
+    /// The case's stagnant cells (`stagnant`; counted where the boundary filter is on).
+    pub stagnant_cells: usize,
 }
 
 /// Analyses one case: its fields from the steady blocks, the kept cells, bulk values, the
@@ -79,11 +84,23 @@ pub fn analyse_case(
 ) -> Result<CaseResult, grains::EngineError> {
     let spec = SceneSpec::from_toml(&acc.header.spec_toml)?;
     let (fields, steady_blocks) = steady_fields(acc, &spec);
-    let keep = if steady_blocks == 0 {
+    let mut keep = if steady_blocks == 0 {
         vec![false; fields.grid.cells()]
     } else {
         keep_mask(&fields, &spec, filters)
     };
+    // A stagnant zone bounds the flow as a wall does: the boundary distance applies to it too.
+    let (mut beside_stagnant, mut stagnant_cells) = (0, 0);
+    if let Some(distance) = filters.boundary_distance {
+        let (near, still) = super::stagnant::near_stagnant(&fields, &spec, distance);
+        stagnant_cells = still;
+        for (k, n) in keep.iter_mut().zip(near) {
+            if *k && n {
+                *k = false;
+                beside_stagnant += 1;
+            }
+        }
+    }
     let points = kept_points(&fields, &keep);
     let ratio = stress_ratio(&fields, &keep);
     let profile = (case.geometry == SceneKind::Incline).then(|| incline_profile(&fields));
@@ -120,6 +137,8 @@ pub fn analyse_case(
         fields,
         keep,
         points,
+        beside_stagnant,
+        stagnant_cells,
     })
 }
 

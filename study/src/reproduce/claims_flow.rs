@@ -17,8 +17,7 @@ pub const INTRUDER_BAND: f64 = 3.0;
 /// Half-width of the silo's exit centreline strip and its height above the base, in d.
 pub const EXIT_HALF_WIDTH: f64 = 1.5;
 pub const EXIT_HEIGHT: f64 = 5.0;
-/// A cell is stagnant below this fraction of the fastest cell's speed.
-pub const STAGNANT_FRACTION: f64 = 0.01;
+pub use super::stagnant::STAGNANT_FRACTION;
 /// Cells with ψ below zero by 3σ that make "regions of ψ < 0".
 pub const MIN_ROTATIONAL_CELLS: usize = 3;
 /// |mean asymmetry| below which the stress is symmetric.
@@ -141,7 +140,7 @@ pub fn no_stagnant(cells: &[SpeedCell]) -> Claim {
     let scale = |case: &str| scales.iter().find(|s| s.0 == case).map_or(0.0, |s| s.1);
     let stagnant: Vec<&SpeedCell> = cells
         .iter()
-        .filter(|c| c.speed + 2.0 * c.error < STAGNANT_FRACTION * scale(&c.case))
+        .filter(|c| super::stagnant::at_rest(c.speed, c.error, scale(&c.case)))
         .collect();
     let fraction = stagnant.len() as f64 / cells.len().max(1) as f64;
     let mut by_case: Vec<String> = scales
@@ -641,31 +640,21 @@ pub fn silo_all(cases: &[CaseResult]) -> Vec<(f64, f64)> {
 
 /// The silo cells inside the material: above the base, φ at least half the column's largest.
 pub fn silo_speeds(cases: &[CaseResult]) -> Vec<SpeedCell> {
-    let mut out = Vec::new();
-    for c in cases.iter().filter(|c| c.case.geometry == SceneKind::Silo) {
-        let g = &c.fields.grid;
-        let nx = g.nx as usize;
-        let phi_max = (0..g.cells())
-            .map(|k| c.fields.get(k, F::Phi))
-            .filter(|v| v.is_finite())
-            .fold(0.0, f64::max);
-        for k in 0..g.cells() {
-            let (x, y) = g.center((k % nx) as u32, (k / nx) as u32);
-            let phi = c.fields.get(k, F::Phi);
-            if y > 0.0 && phi.is_finite() && phi >= 0.5 * phi_max {
-                let (vx, vy) = (c.fields.get(k, F::Vx), c.fields.get(k, F::Vy));
-                let (ex, ey) = (c.fields.err(k, F::Vx), c.fields.err(k, F::Vy));
-                out.push(SpeedCell {
+    cases
+        .iter()
+        .filter(|c| c.case.geometry == SceneKind::Silo)
+        .flat_map(|c| {
+            super::stagnant::speed_cells(&c.fields, &c.spec)
+                .into_iter()
+                .map(|s| SpeedCell {
                     case: c.case.name.clone(),
-                    x,
-                    y,
-                    speed: (vx * vx + vy * vy).sqrt(),
-                    error: (ex * ex + ey * ey).sqrt(),
-                });
-            }
-        }
-    }
-    out
+                    x: s.x,
+                    y: s.y,
+                    speed: s.speed,
+                    error: s.error,
+                })
+        })
+        .collect()
 }
 
 pub fn gamma_dots(cases: &[CaseResult], g: SceneKind) -> Vec<f64> {

@@ -12,6 +12,7 @@ pub mod findings;
 pub mod numerics_check;
 pub mod placement;
 pub mod plan;
+pub mod stagnant;
 pub mod streamlines;
 pub mod verdict;
 

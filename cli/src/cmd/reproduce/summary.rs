@@ -461,11 +461,56 @@ fn exclusions(results: &[CaseResult], filters: &grains::cg::filters::FilterOptio
         percent(MOMENTUM_TOLERANCE),
         super::filter_words(filters)
     );
+    let head = format!("{head} {}", beside_stagnant_words(results, filters));
     if parts.is_empty() {
         format!("{head} Every case's blocks met the steady criterion.")
     } else {
         format!("{head} Dropped: {}.", parts.join("; "))
     }
+}
+
+/// How many cells the stagnant-zone filter leaves out, per geometry and case.
+fn beside_stagnant_words(
+    results: &[CaseResult],
+    filters: &grains::cg::filters::FilterOptions,
+) -> String {
+    use grains_study::reproduce::stagnant::STAGNANT_FRACTION;
+    let Some(distance) = filters.boundary_distance else {
+        return String::new();
+    };
+    let per_geometry: Vec<String> = [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo]
+        .iter()
+        .map(|g| {
+            let of: Vec<&CaseResult> = results.iter().filter(|r| r.case.geometry == *g).collect();
+            let cases: Vec<String> = of
+                .iter()
+                .filter(|r| r.stagnant_cells > 0)
+                .map(|r| {
+                    format!(
+                        "{}: {} stagnant, {} left out",
+                        r.case.name, r.stagnant_cells, r.beside_stagnant
+                    )
+                })
+                .collect();
+            format!(
+                "{} {} cells{}",
+                g.name(),
+                of.iter().map(|r| r.beside_stagnant).sum::<usize>(),
+                if cases.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", cases.join(", "))
+                }
+            )
+        })
+        .collect();
+    format!(
+        "A stagnant zone bounds the flow as a wall does, so the boundary distance applies to it \
+         too: cells within {distance} d of a stagnant cell (inside the material, |V| + 2σ below \
+         {}% of its case's fastest cell) are left out — {}.",
+        100.0 * STAGNANT_FRACTION,
+        per_geometry.join("; ")
+    )
 }
 
 /// The quick-against-paper-numerics section: one row per case and quantity, the joint test.
