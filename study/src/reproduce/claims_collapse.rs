@@ -160,6 +160,38 @@ impl Collapses {
     }
 }
 
+impl Collapses {
+    /// The same collapses decided under alternative rule `k` alone (`ALTERNATIVE_RULES[k]` as
+    /// the main rule, no further alternatives): the robustness table's bin-rule columns.
+    pub fn under_rule(&self, k: usize) -> Collapses {
+        let one = |r: &RuledCollapse| RuledCollapse {
+            main: r.alternatives.get(k).cloned().flatten(),
+            alternatives: Vec::new(),
+        };
+        Collapses {
+            mu_i: one(&self.mu_i),
+            phi_i: one(&self.phi_i),
+            f_phi: one(&self.f_phi),
+            f_i: one(&self.f_i),
+            silo_mu: one(&self.silo_mu),
+            small_orifices: one(&self.small_orifices),
+            ..self.clone()
+        }
+    }
+}
+
+/// Every claim the collapse statistic decides, in the report's order.
+pub fn collapse_claims(c: &Collapses) -> Vec<Claim> {
+    vec![
+        silo_collapse(c),
+        phi_collapses(c),
+        f_of_phi_collapses(c),
+        small_orifice_departure(c),
+        f_of_i_better_than_phi(c),
+        f_better_than_mu(c),
+    ]
+}
+
 fn verdict_of(c: Comparison) -> Verdict {
     match c {
         Comparison::Below => Verdict::Agrees,

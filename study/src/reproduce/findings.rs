@@ -52,50 +52,160 @@ pub struct Alternative {
     pub verdicts: Vec<(&'static str, Verdict)>,
 }
 
-/// The claims again with the profile's error cap halved and doubled (the filter that most
-/// changes which cells are kept). The fits there carry formal errors only (no jackknife), so a
-/// verdict that needs the jackknife's errors may differ for that reason alone.
-fn robustness(inputs: &[CaseInput], filters: &FilterOptions) -> Vec<Alternative> {
-    let Some(cap) = filters.max_relative_error else {
-        return Vec::new();
-    };
-    [0.5, 2.0]
+/// Every claim's verdict on `inputs` under `filters` (fits with formal errors: no jackknife).
+fn verdicts_of(
+    inputs: &[CaseInput],
+    filters: &FilterOptions,
+) -> Option<Vec<(&'static str, Verdict)>> {
+    let results: Vec<CaseResult> = inputs
         .iter()
-        .filter_map(|&factor| {
+        .map(|i| analyse_input(i, filters))
+        .collect::<Result<_, _>>()
+        .ok()?;
+    let fits: Vec<GeometryFits> = claims::GEOMETRIES
+        .iter()
+        .map(|g| {
+            let points: Vec<_> = results
+                .iter()
+                .filter(|r| r.case.geometry == *g && r.steady_blocks > 0)
+                .flat_map(|r| r.points.iter())
+                .collect();
+            fit_points(g.name(), &points)
+        })
+        .collect();
+    let widths: Vec<WidthComparison> = inputs
+        .iter()
+        .flat_map(|i| width_comparisons(i.case, i.acc, filters))
+        .collect();
+    Some(
+        claims::check(&results, &held_out(inputs, filters), &fits, &widths)
+            .iter()
+            .map(|c| (c.id, c.verdict))
+            .collect(),
+    )
+}
+
+/// The claims that read only the paper's figure cases, silo D_o = 20 d and intruder 19.5°,
+/// both of which the quick profile also has under the paper's numerics.
+pub const FIGURE_CASE_CLAIMS: [&str; 9] = [
+    "intruder_extensional",
+    "intruder_shear_elsewhere",
+    "streamlines_straight_surface",
+    "streamlines_compressed",
+    "silo_exit_extensional",
+    "silo_rotational",
+    "silo_psi_centreline",
+    "psi_spans",
+    "isochoric_coaxial",
+];
+
+/// The smallest factor k ≥ 2 that coarsens a case's sums exactly within 5 d.
+fn wider(acc: &Accumulator) -> Option<(u32, Accumulator)> {
+    (2u32..=5)
+        .filter(|k| acc.header.grid.dy * *k as f64 <= 5.0 + 1e-9)
+        .find_map(|k| grains::cg::coarsen::coarsen(acc, k).map(|a| (k, a)))
+}
+
+/// A collapse rule in words, by how it differs from the main rule.
+fn rule_name(r: &super::collapse::CollapseRule) -> String {
+    use super::collapse::RULE;
+    if r.bins != RULE.bins {
+        format!("{} bins", r.bins)
+    } else if r.min_cells != RULE.min_cells {
+        format!("≥ {} cells a bin", r.min_cells)
+    } else {
+        format!("degree {}", r.degree)
+    }
+}
+
+/// The claims again under other analysis choices: the profile's error cap halved and doubled
+/// (the filter that most changes which cells are kept); the kernel width (every case at the
+/// smallest exact coarsening within 5 d); the paper's numerics for the claims that read only
+/// the figure cases; and each alternative bin rule alone for the collapse claims. A claim an
+/// alternative does not bear on is absent from it. The fits there carry formal errors only (no
+/// jackknife), so a verdict that needs the jackknife's errors may differ for that reason alone.
+fn robustness(
+    inputs: &[CaseInput],
+    filters: &FilterOptions,
+    results: &[CaseResult],
+    held: &[Vec<CaseResult>],
+    paper_numerics: &[(String, Accumulator)],
+) -> Vec<Alternative> {
+    let mut out = Vec::new();
+    if let Some(cap) = filters.max_relative_error {
+        for factor in [0.5, 2.0] {
             let alternative = FilterOptions {
                 max_relative_error: Some(cap * factor),
                 ..*filters
             };
-            let results: Vec<CaseResult> = inputs
-                .iter()
-                .map(|i| analyse_input(i, &alternative))
-                .collect::<Result<_, _>>()
-                .ok()?;
-            let fits: Vec<GeometryFits> = claims::GEOMETRIES
-                .iter()
-                .map(|g| {
-                    let points: Vec<_> = results
-                        .iter()
-                        .filter(|r| r.case.geometry == *g && r.steady_blocks > 0)
-                        .flat_map(|r| r.points.iter())
-                        .collect();
-                    fit_points(g.name(), &points)
-                })
-                .collect();
-            let widths: Vec<WidthComparison> = inputs
-                .iter()
-                .flat_map(|i| width_comparisons(i.case, i.acc, &alternative))
-                .collect();
-            let verdicts = claims::check(&results, &held_out(inputs, &alternative), &fits, &widths)
+            if let Some(verdicts) = verdicts_of(inputs, &alternative) {
+                out.push(Alternative {
+                    name: format!("relative errors ≤ {:.1} %", 100.0 * cap * factor),
+                    verdicts,
+                });
+            }
+        }
+    }
+    let coarse: Vec<(u32, Accumulator)> = inputs.iter().filter_map(|i| wider(i.acc)).collect();
+    if coarse.len() == inputs.len() {
+        let wide: Vec<CaseInput> = inputs
+            .iter()
+            .zip(&coarse)
+            .map(|(i, (_, acc))| CaseInput { acc, ..*i })
+            .collect();
+        let mut widths: Vec<String> = inputs
+            .iter()
+            .zip(&coarse)
+            .map(|(i, (k, _))| {
+                format!(
+                    "{} {} d",
+                    i.case.geometry.name(),
+                    i.acc.header.grid.dy * *k as f64
+                )
+            })
+            .collect();
+        widths.dedup();
+        if let Some(verdicts) = verdicts_of(&wide, filters) {
+            out.push(Alternative {
+                name: format!("kernel width w: {}", widths.join(", ")),
+                verdicts,
+            });
+        }
+    }
+    let swapped: Vec<CaseInput> = inputs
+        .iter()
+        .map(
+            |i| match paper_numerics.iter().find(|(n, _)| *n == i.case.name) {
+                Some((_, acc)) => CaseInput { acc, ..*i },
+                None => CaseInput { ..*i },
+            },
+        )
+        .collect();
+    let figure_cases_swapped = ["silo-20", "intruder-19.5"]
+        .iter()
+        .all(|n| paper_numerics.iter().any(|(p, _)| p == n));
+    if figure_cases_swapped {
+        if let Some(verdicts) = verdicts_of(&swapped, filters) {
+            out.push(Alternative {
+                name: "paper numerics (t_c/50; the figure cases' claims)".into(),
+                verdicts: verdicts
+                    .into_iter()
+                    .filter(|(id, _)| FIGURE_CASE_CLAIMS.contains(id))
+                    .collect(),
+            });
+        }
+    }
+    let c = super::claims_collapse::Collapses::of(results, held);
+    for (k, rule) in super::collapse::ALTERNATIVE_RULES.iter().enumerate() {
+        out.push(Alternative {
+            name: format!("collapse rule: {}", rule_name(rule)),
+            verdicts: super::claims_collapse::collapse_claims(&c.under_rule(k))
                 .iter()
                 .map(|c| (c.id, c.verdict))
-                .collect();
-            Some(Alternative {
-                name: format!("relative errors ≤ {:.1} %", 100.0 * cap * factor),
-                verdicts,
-            })
-        })
-        .collect()
+                .collect(),
+        });
+    }
+    out
 }
 
 impl Profile {
@@ -222,7 +332,7 @@ pub fn analyse(
             )
             .ok()
         });
-    let robustness = robustness(inputs, &filters);
+    let robustness = robustness(inputs, &filters, &results, &held_out, paper_numerics);
     Ok(Findings {
         robustness,
         intruder,

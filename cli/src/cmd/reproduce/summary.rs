@@ -674,7 +674,8 @@ fn robustness_blocks(
                 .iter()
                 .map(|a| a.verdicts.iter().find(|v| v.0 == c.id).map(|v| v.1.word()))
                 .collect();
-            let stable = others.iter().all(|o| *o == Some(c.verdict.word()));
+            // An alternative that does not bear on a claim ("—") neither holds nor turns it.
+            let stable = others.iter().flatten().all(|o| *o == c.verdict.word());
             let mut row = vec![c.id.to_string(), c.verdict.word().to_string()];
             row.extend(others.iter().map(|o| o.unwrap_or("—").to_string()));
             row.push(if stable { "stable" } else { "turns" }.into());
@@ -684,12 +685,22 @@ fn robustness_blocks(
     vec![
         Block::Heading("Robustness: the verdicts under other analysis choices".into()),
         Block::Para(
-            "Each verdict again with the cells' relative-error cap halved and doubled (the fits \
-             there carry formal errors, no jackknife). The collapse claims are re-decided under \
-             six alternative bin rules inside their own criterion (their evidence gives the \
-             verdicts); the kernel width is a claim of its own; the numerics are compared side \
-             by side in the section \"Quick against paper numerics\"; the friction law's γ_t \
-             in the Model choices."
+            "Each verdict again under the alternatives the quick runs allow, the fits there with \
+             formal errors (no jackknife): the cells' relative-error cap halved and doubled; the \
+             kernel width, every case at the smallest exact coarsening of its sums within 5 d \
+             (the incline's one column 2 d, the intruder's 25 columns only 5 d, the silo's 2 d \
+             cells 4 d); the paper's numerics (k_n = 1e6, t_c/50), for the claims that read \
+             only the figure cases silo D_o = 20 d and intruder 19.5°, whose paper-numerics runs \
+             are shipped (golden/paper-numerics; the other claims would mix numerics: —); and \
+             each of the six alternative bin rules alone, for the claims the collapse statistic \
+             decides (— elsewhere). Not a column: the T definition (u with both velocity \
+             components, or per component u/√2) multiplies every f by one constant, which no \
+             criterion reads (each compares ln f across groups, or ratios of slopes), so no \
+             verdict can turn with it; fluctuations about the cell's mean velocity instead of \
+             the locally linear one would need the fields recomputed in the engine; γ_t: the \
+             calibration scans' other γ_t have no fields, only per-angle bulk values, so their \
+             incline-only verdicts are in the Model choices. A verdict is stable when every \
+             alternative that bears on it gives the same."
                 .into(),
         ),
         Block::Table { head, rows },
