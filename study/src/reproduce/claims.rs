@@ -217,6 +217,28 @@ fn phi_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
     )
 }
 
+/// The χ²_red above which a law does not describe its data.
+pub const MAX_CHI2_RED: f64 = 5.0;
+
+/// One fit against the fit-quality rule: χ²_red above `MAX_CHI2_RED` disagrees; otherwise every
+/// parameter determined by `errors` (the jackknife's where measured) agrees, and a parameter
+/// whose error reaches half its value — the law then describes nothing in particular — leaves
+/// it undecided.
+pub fn law_quality(r: &crate::rheology::FitResult, errors: &[f64]) -> Verdict {
+    if r.chi2_reduced > MAX_CHI2_RED {
+        Verdict::Disagrees
+    } else if all_determined(r, errors) {
+        Verdict::Agrees
+    } else {
+        Verdict::Undecided
+    }
+}
+
+/// Whether every parameter of `r` is determined by `errors` (error below half its value).
+fn all_determined(r: &crate::rheology::FitResult, errors: &[f64]) -> bool {
+    r.values.iter().zip(errors).all(|(v, e)| determined(*v, *e))
+}
+
 /// A law "describes each data set": each geometry's weighted fit has χ²_red ≤ 5 and every
 /// parameter determined (the jackknife's errors where measured); χ²_red > 5 anywhere disagrees.
 fn fit_quality(
@@ -235,10 +257,8 @@ fn fit_quality(
         });
         match picked {
             Some((Ok(r), jack)) => {
-                // A parameter whose error (the jackknife's where measured) reaches half its value
-                // is not determined by the data: the law then describes nothing in particular.
                 let errors = jack.unwrap_or(&r.errors);
-                let determined = r.values.iter().zip(errors).all(|(v, e)| determined(*v, *e));
+                let (quality, determined) = (law_quality(r, errors), all_determined(r, errors));
                 parts.push(format!(
                     "{}: χ²_red = {:.2} over {} cells{}",
                     g.name(),
@@ -250,10 +270,10 @@ fn fit_quality(
                         ", a parameter undetermined (error at least half its value)"
                     }
                 ));
-                if r.chi2_reduced > 5.0 {
-                    bad += 1;
-                } else if determined {
-                    ok += 1;
+                match quality {
+                    Verdict::Disagrees => bad += 1,
+                    Verdict::Agrees => ok += 1,
+                    _ => {}
                 }
             }
             Some((Err(e), _)) => parts.push(format!("{}: no fit ({e})", g.name())),

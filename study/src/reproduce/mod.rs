@@ -9,6 +9,7 @@ pub mod claims_flow;
 pub mod claims_streamlines;
 pub mod collapse;
 pub mod findings;
+pub mod gamma_t;
 pub mod numerics_check;
 pub mod placement;
 pub mod plan;

@@ -285,10 +285,15 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
                 "μ_m",
                 "I₀",
                 "steady window (13.5–19.5°)",
+                "momentum balance (steady angles)",
+                "μ(I) describes the incline",
             ]
             .map(String::from)
             .to_vec(),
-            rows: gamma_t_rows(&[scan.as_ref(), full.as_ref()]),
+            rows: gamma_t_rows(&[
+                (scan.as_ref(), SHIPPED_SCAN_RUNS),
+                (full.as_ref(), SHIPPED_FULL_SCAN_RUNS),
+            ]),
         },
     ]
 }
@@ -376,8 +381,15 @@ fn gamma_t_reading(profile: Profile) -> String {
         "γ_t reads a priori as the normal dashpot's rate: γ_n = 2ζ√(k_n/m_eff) = {gamma_n:.1} √(g/d) \
          for two grains of the mean size d at e = {} and k_n = {:.0e} (this profile's numerics), \
          so γ_t = {DEFAULT_GAMMA_T} is within {:.0} % of γ_n. The table gives the shipped \
-         calibration scans at the other γ_t (the default unchanged): which angles are steady \
-         and the incline μ(I) fit where two or more are.",
+         calibration scans at the other γ_t (the default unchanged): which angles are steady, \
+         the incline μ(I) fit where two or more are (the scans fit only where every angle is, \
+         and the soft scan's 300 over 14.5–19.5°), and the incline-only claims decided at each \
+         γ_t by the report's own criteria from the scans' per-angle bulk values: the steady \
+         window ('calibrated': it holds, as at the γ_t it chose), the momentum balance over \
+         the angles that are steady (every one within 3 % + 2σ of tan θ, but the scans' short \
+         averages, 3–6 windows of 50 t, leave 2σ above the criterion's 5 % of tan θ at some \
+         angle of every γ_t, so it cannot decide), and μ(I) describing the incline (the \
+         fit-quality rule on the scan's fit, formal errors).",
         m.restitution,
         m.kn,
         100.0 * (DEFAULT_GAMMA_T - gamma_n).abs() / gamma_n
@@ -385,9 +397,18 @@ fn gamma_t_reading(profile: Profile) -> String {
 }
 
 /// One row per scanned γ_t of each shipped calibration scan.
-fn gamma_t_rows(scans: &[Option<&CalibrationScan>]) -> Vec<Vec<String>> {
+/// The runs of the two shipped scans (per angle: steadiness, kept bands, μ, −σxy/σyy), for
+/// the incline-only verdicts at each γ_t.
+const SHIPPED_SCAN_RUNS: &str =
+    include_str!("../../../../docs/calibration/fast/calibrate-runs.csv");
+const SHIPPED_FULL_SCAN_RUNS: &str =
+    include_str!("../../../../docs/calibration/full/calibrate-runs.csv");
+
+fn gamma_t_rows(scans: &[(Option<&CalibrationScan>, &str)]) -> Vec<Vec<String>> {
+    use grains_study::reproduce::gamma_t::{parse_runs, verdicts_at};
     let mut rows = Vec::new();
-    for scan in scans.iter().flatten() {
+    for (scan, runs) in scans.iter().filter_map(|(s, r)| s.map(|s| (s, r))) {
+        let runs = parse_runs(runs).unwrap_or_default();
         let mut settings: Vec<_> = scan.settings.iter().collect();
         settings.sort_by(|a, b| a.gamma_t.total_cmp(&b.gamma_t));
         for x in settings {
@@ -417,12 +438,15 @@ fn gamma_t_rows(scans: &[Option<&CalibrationScan>]) -> Vec<Vec<String>> {
                 value(0),
                 value(1),
                 value(2),
-                if x.window_steady() {
-                    "holds".into()
-                } else {
-                    "fails".into()
-                },
             ]);
+            let v = verdicts_at(x.gamma_t, &runs, x.fit.as_ref());
+            let row = rows.last_mut().expect("pushed above");
+            row.push(v.steady_window.verdict.word().into());
+            row.push(
+                v.bulk_incline
+                    .map_or("no steady angle".into(), |c| c.verdict.word().to_string()),
+            );
+            row.push(v.mu_of_i.map_or("no fit".into(), |m| m.word().to_string()));
         }
     }
     rows
@@ -587,15 +611,25 @@ mod tests {
     /// the a-priori reading names γ_n.
     #[test]
     fn the_gamma_t_table_covers_both_scans() {
-        let rows = gamma_t_rows(&[shipped_scan().as_ref(), shipped_full_scan().as_ref()]);
+        let rows = gamma_t_rows(&[
+            (shipped_scan().as_ref(), SHIPPED_SCAN_RUNS),
+            (shipped_full_scan().as_ref(), SHIPPED_FULL_SCAN_RUNS),
+        ]);
         assert_eq!(rows.len(), 5 + 3);
-        let soft_300 = rows
-            .iter()
-            .find(|r| r[0] == "300" && r[1].starts_with("soft"))
-            .unwrap();
+        let row = |g: &str, numerics: &str| {
+            rows.iter()
+                .find(|r| r[0] == g && r[1].starts_with(numerics))
+                .unwrap()
+        };
+        let soft_300 = row("300", "soft");
         assert_eq!(soft_300[3], "13.5°");
-        assert_eq!(soft_300[7], "fails");
         assert!(soft_300[4].starts_with("0.258"), "{soft_300:?}");
+        // The incline-only verdicts: the window fails at 300 and is the calibration at 100.
+        assert_eq!(soft_300[7], "disagrees");
+        assert_eq!(row("100", "soft")[7], "calibrated");
+        assert_eq!(row("100", "fast")[7], "calibrated");
+        assert_eq!(row("300", "fast")[9], "no fit");
+        assert!(rows.iter().all(|r| r.len() == 10), "{rows:?}");
         let words = gamma_t_reading(Profile::Quick);
         assert!(words.contains("γ_n = 2ζ√(k_n/m_eff) = "), "{words}");
     }
