@@ -132,8 +132,8 @@ mod tests {
         assert_eq!(still, 1);
         let at = |ix: usize, iy: usize| near[iy * 10 + ix];
         assert!(at(0, 5) && at(1, 5) && at(0, 6) && at(1, 6));
-        // 1.5 d across the periodic edge (column 9 → x = 9.5, 1 d from 0.5).
-        assert!(at(9, 5) && at(8, 5));
+        // Across the periodic edge: column 9 (x = 9.5) is 1 d from 0.5, column 8 exactly 2 d.
+        assert!(at(9, 5) && at(9, 6) && !at(8, 5));
         // Exactly 2 d away is not within 2 d; 3 d is not.
         assert!(!at(2, 5) && !at(0, 7) && !at(3, 5));
         // A flow without a still cell leaves everything.
