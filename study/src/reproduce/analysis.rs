@@ -71,6 +71,11 @@ pub struct CaseResult {
     /// What the blocks are (correlated time blocks of one run, or replicas): what every error
     /// of this case is the spread of.
     pub errors: crate::ensemble_stats::fluctuation_split::BlockSource,
+    /// Cells the other filters keep that lie within the boundary distance of a stagnant cell
+    /// (`stagnant`), and so are left out.
+    pub beside_stagnant: usize,
+    /// The case's stagnant cells (`stagnant`; counted where the boundary filter is on).
+    pub stagnant_cells: usize,
 }
 
 /// Analyses one case: its fields from the steady blocks, the kept cells, bulk values, the
@@ -82,11 +87,23 @@ pub fn analyse_case(
 ) -> Result<CaseResult, grains::EngineError> {
     let spec = SceneSpec::from_toml(&acc.header.spec_toml)?;
     let (fields, steady_blocks) = steady_fields(acc, &spec);
-    let keep = if steady_blocks == 0 {
+    let mut keep = if steady_blocks == 0 {
         vec![false; fields.grid.cells()]
     } else {
         keep_mask(&fields, &spec, filters)
     };
+    // A stagnant zone bounds the flow as a wall does: the boundary distance applies to it too.
+    let (mut beside_stagnant, mut stagnant_cells) = (0, 0);
+    if let Some(distance) = filters.boundary_distance {
+        let (near, still) = super::stagnant::near_stagnant(&fields, &spec, distance);
+        stagnant_cells = still;
+        for (k, n) in keep.iter_mut().zip(near) {
+            if *k && n {
+                *k = false;
+                beside_stagnant += 1;
+            }
+        }
+    }
     let points = kept_points(&fields, &keep);
     let ratio = stress_ratio(&fields, &keep);
     let profile = (case.geometry == SceneKind::Incline).then(|| incline_profile(&fields));
@@ -124,6 +141,8 @@ pub fn analyse_case(
         fields,
         keep,
         points,
+        beside_stagnant,
+        stagnant_cells,
     })
 }
 

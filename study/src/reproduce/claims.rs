@@ -10,6 +10,7 @@ use super::analysis::{
 };
 use super::claims_collapse::{self as collapses, Collapses};
 use super::claims_flow as flow;
+use super::claims_streamlines as lines;
 use super::collapse::{against, Comparison, MIN_BINS};
 pub use super::verdict::{Claim, Verdict};
 use grains::scene::SceneKind;
@@ -41,6 +42,7 @@ pub fn check(
     let fit_of = |g: SceneKind| fits.iter().find(|f| f.name == g.name());
     let c = Collapses::of(cases, held_out);
     let [incline, intruder, silo] = [0, 1, 2].map(|k| groups[k].as_slice());
+    let streamlines = lines::measure(cases, held_out);
     vec![
         steady_window(&incline_cases(cases)),
         mu_of_i_per_geometry(&GEOMETRIES.map(fit_of)),
@@ -52,10 +54,13 @@ pub fn check(
         collapses::phi_collapses(&c),
         collapses::f_of_phi_collapses(&c),
         collapses::f_of_phi_shape(&groups.iter().flatten().copied().collect::<Vec<_>>()),
+        collapses::small_orifice_departure(&c),
         collapses::f_of_i_better_than_phi(&c),
         collapses::f_better_than_mu(&c),
         flow::extensional_above_intruder(&flow::figure_sectors(cases)),
         flow::shear_elsewhere(&flow::intruder_kept_psi(cases)),
+        lines::straight_near_surface(streamlines.as_ref()),
+        lines::compressed_above_intruder(streamlines.as_ref()),
         flow::extensional(
             "silo_exit_extensional",
             "the silo flow is extensional (ψ ≈ 1) near the exit along the centreline",
@@ -85,6 +90,26 @@ pub fn check(
         kernel_width(widths, &uncompared(cases, widths)),
     ]
 }
+
+/// The paper's statements that get no criterion, each with the reason it cannot be tested
+/// honestly here: the paper compares with published data without quoting a number, and a
+/// criterion needs the reference values.
+pub const UNTESTED: [(&str, &str); 2] = [
+    (
+        "the range of f in the 2D flows is close to Zhang & Kamrin's for 3D flows (Phys. Rev. \
+         Lett. 118, 058001 (2017))",
+        "the paper quotes no value of their range, only that it is close; a bar would have to be \
+         read off their figure, which is not a value either paper states",
+    ),
+    (
+        "the incline data follow previously reported results (Forterre & Pouliquen, Annu. Rev. \
+         Fluid Mech. 40, 1 (2008); Jop, C. R. Physique 16, 62 (2015); for 2D disks da Cruz et \
+         al., Phys. Rev. E 72, 021309 (2005), cited among the paper's general references)",
+        "the paper quotes none of their μ(I) or φ(I) parameters, so there is no stated number to \
+         compare the incline fit with; its fitted values are in 'Fitted laws' for a reader who \
+         has them",
+    ),
+];
 
 /// Kept cells a steady incline angle needs to count as fully developed here.
 pub const MIN_KEPT_CELLS: usize = 10;
@@ -192,6 +217,28 @@ fn phi_of_i_per_geometry(fits: &[Option<&GeometryFits>; 3]) -> Claim {
     )
 }
 
+/// The χ²_red above which a law does not describe its data.
+pub const MAX_CHI2_RED: f64 = 5.0;
+
+/// One fit against the fit-quality rule: χ²_red above `MAX_CHI2_RED` disagrees; otherwise every
+/// parameter determined by `errors` (the jackknife's where measured) agrees, and a parameter
+/// whose error reaches half its value — the law then describes nothing in particular — leaves
+/// it undecided.
+pub fn law_quality(r: &crate::rheology::FitResult, errors: &[f64]) -> Verdict {
+    if r.chi2_reduced > MAX_CHI2_RED {
+        Verdict::Disagrees
+    } else if all_determined(r, errors) {
+        Verdict::Agrees
+    } else {
+        Verdict::Undecided
+    }
+}
+
+/// Whether every parameter of `r` is determined by `errors` (error below half its value).
+fn all_determined(r: &crate::rheology::FitResult, errors: &[f64]) -> bool {
+    r.values.iter().zip(errors).all(|(v, e)| determined(*v, *e))
+}
+
 /// A law "describes each data set": each geometry's weighted fit has χ²_red ≤ 5 and every
 /// parameter determined (the jackknife's errors where measured); χ²_red > 5 anywhere disagrees.
 fn fit_quality(
@@ -210,10 +257,8 @@ fn fit_quality(
         });
         match picked {
             Some((Ok(r), jack)) => {
-                // A parameter whose error (the jackknife's where measured) reaches half its value
-                // is not determined by the data: the law then describes nothing in particular.
                 let errors = jack.unwrap_or(&r.errors);
-                let determined = r.values.iter().zip(errors).all(|(v, e)| determined(*v, *e));
+                let (quality, determined) = (law_quality(r, errors), all_determined(r, errors));
                 parts.push(format!(
                     "{}: χ²_red = {:.2} over {} cells{}",
                     g.name(),
@@ -225,10 +270,10 @@ fn fit_quality(
                         ", a parameter undetermined (error at least half its value)"
                     }
                 ));
-                if r.chi2_reduced > 5.0 {
-                    bad += 1;
-                } else if determined {
-                    ok += 1;
+                match quality {
+                    Verdict::Disagrees => bad += 1,
+                    Verdict::Agrees => ok += 1,
+                    _ => {}
                 }
             }
             Some((Err(e), _)) => parts.push(format!("{}: no fit ({e})", g.name())),

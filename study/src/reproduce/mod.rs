@@ -6,12 +6,15 @@ pub mod calibrate;
 pub mod claims;
 pub mod claims_collapse;
 pub mod claims_flow;
+pub mod claims_streamlines;
 pub mod collapse;
 pub mod ensemble_verdicts;
 pub mod findings;
+pub mod gamma_t;
 pub mod numerics_check;
 pub mod placement;
 pub mod plan;
+pub mod stagnant;
 pub mod streamlines;
 pub mod verdict;
 

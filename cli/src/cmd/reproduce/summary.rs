@@ -9,7 +9,7 @@ use crate::files;
 use grains::validation::flow::Estimate;
 use grains::SceneKind;
 use grains_study::reproduce::analysis::{Beverloo, CaseResult, GeometryFits};
-use grains_study::reproduce::claims::Claim;
+use grains_study::reproduce::claims::{self, Claim};
 use grains_study::reproduce::numerics_check::NumericsComparison;
 use grains_study::reproduce::Profile;
 use grains_study::rheology::FitResult;
@@ -112,6 +112,7 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "id": c.id, "claim": c.claim, "criterion": c.criterion,
             "verdict": c.verdict.word(), "evidence": c.evidence,
         })).collect::<Vec<_>>(),
+        "untested": claims::UNTESTED.iter().map(|(claim, why)| json!({"claim": claim, "why": why})).collect::<Vec<_>>(),
     });
     let text = serde_json::to_string_pretty(&fits).expect("json") + "\n";
     files::write_atomic(&s.out.join("fits.json"), text.as_bytes())?;
@@ -171,6 +172,15 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
             rows: s.claims.iter().map(|c| vec![c.claim.to_string(), c.verdict.word().to_string(), c.criterion.clone(), c.evidence.clone()]).collect(),
         },
     ]);
+    b.push(Block::Para(format!(
+        "Not tested ({} statements of the paper): {}.",
+        claims::UNTESTED.len(),
+        claims::UNTESTED
+            .iter()
+            .map(|(claim, why)| format!("\"{claim}\": {why}"))
+            .collect::<Vec<_>>()
+            .join("; ")
+    )));
     if let Some(caution) = drift_caution(s.results) {
         b.push(Block::Para(caution));
     }
@@ -184,6 +194,7 @@ fn verdicts(s: &Summary, b: &mut Vec<Block>) {
         )));
     }
     b.extend(super::model_choices::blocks(s.profile, s.fits));
+    b.extend(super::model_choices::intruder_sector_blocks(s.results));
 }
 
 /// The caution under the verdicts when single runs drift over their average (`study::drift`):
@@ -465,11 +476,56 @@ fn exclusions(results: &[CaseResult], filters: &grains::cg::filters::FilterOptio
         percent(MOMENTUM_TOLERANCE),
         super::filter_words(filters)
     );
+    let head = format!("{head} {}", beside_stagnant_words(results, filters));
     if parts.is_empty() {
         format!("{head} Every case's blocks met the steady criterion.")
     } else {
         format!("{head} Dropped: {}.", parts.join("; "))
     }
+}
+
+/// How many cells the stagnant-zone filter leaves out, per geometry and case.
+fn beside_stagnant_words(
+    results: &[CaseResult],
+    filters: &grains::cg::filters::FilterOptions,
+) -> String {
+    use grains_study::reproduce::stagnant::STAGNANT_FRACTION;
+    let Some(distance) = filters.boundary_distance else {
+        return String::new();
+    };
+    let per_geometry: Vec<String> = [SceneKind::Incline, SceneKind::Intruder, SceneKind::Silo]
+        .iter()
+        .map(|g| {
+            let of: Vec<&CaseResult> = results.iter().filter(|r| r.case.geometry == *g).collect();
+            let cases: Vec<String> = of
+                .iter()
+                .filter(|r| r.stagnant_cells > 0)
+                .map(|r| {
+                    format!(
+                        "{}: {} stagnant, {} left out",
+                        r.case.name, r.stagnant_cells, r.beside_stagnant
+                    )
+                })
+                .collect();
+            format!(
+                "{} {} cells{}",
+                g.name(),
+                of.iter().map(|r| r.beside_stagnant).sum::<usize>(),
+                if cases.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", cases.join(", "))
+                }
+            )
+        })
+        .collect();
+    format!(
+        "A stagnant zone bounds the flow as a wall does, so the boundary distance applies to it \
+         too: cells within {distance} d of a stagnant cell (inside the material, |V| + 2σ below \
+         {}% of its case's fastest cell) are left out — {}.",
+        100.0 * STAGNANT_FRACTION,
+        per_geometry.join("; ")
+    )
 }
 
 /// The quick-against-paper-numerics section: one row per case and quantity, the joint test.
@@ -633,7 +689,8 @@ fn robustness_blocks(
                 .iter()
                 .map(|a| a.verdicts.iter().find(|v| v.0 == c.id).map(|v| v.1.word()))
                 .collect();
-            let stable = others.iter().all(|o| *o == Some(c.verdict.word()));
+            // An alternative that does not bear on a claim ("—") neither holds nor turns it.
+            let stable = others.iter().flatten().all(|o| *o == c.verdict.word());
             let mut row = vec![c.id.to_string(), c.verdict.word().to_string()];
             row.extend(others.iter().map(|o| o.unwrap_or("—").to_string()));
             row.push(if stable { "stable" } else { "turns" }.into());
@@ -643,12 +700,22 @@ fn robustness_blocks(
     vec![
         Block::Heading("Robustness: the verdicts under other analysis choices".into()),
         Block::Para(
-            "Each verdict again with the cells' relative-error cap halved and doubled (the fits \
-             there carry formal errors, no jackknife). The collapse claims are re-decided under \
-             six alternative bin rules inside their own criterion (their evidence gives the \
-             verdicts); the kernel width is a claim of its own; the numerics are compared side \
-             by side in the section \"Quick against paper numerics\"; the friction law's γ_t \
-             in the Model choices."
+            "Each verdict again under the alternatives the quick runs allow, the fits there with \
+             formal errors (no jackknife): the cells' relative-error cap halved and doubled; the \
+             kernel width, every case at the smallest exact coarsening of its sums within 5 d \
+             (the incline's one column 2 d, the intruder's 25 columns only 5 d, the silo's 2 d \
+             cells 4 d); the paper's numerics (k_n = 1e6, t_c/50), for the claims that read \
+             only the figure cases silo D_o = 20 d and intruder 19.5°, whose paper-numerics runs \
+             are shipped (golden/paper-numerics; the other claims would mix numerics: —); and \
+             each of the six alternative bin rules alone, for the claims the collapse statistic \
+             decides (— elsewhere). Not a column: the T definition (u with both velocity \
+             components, or per component u/√2) multiplies every f by one constant, which no \
+             criterion reads (each compares ln f across groups, or ratios of slopes), so no \
+             verdict can turn with it; fluctuations about the cell's mean velocity instead of \
+             the locally linear one would need the fields recomputed in the engine; γ_t: the \
+             calibration scans' other γ_t have no fields, only per-angle bulk values, so their \
+             incline-only verdicts are in the Model choices. A verdict is stable when every \
+             alternative that bears on it gives the same."
                 .into(),
         ),
         Block::Table { head, rows },
