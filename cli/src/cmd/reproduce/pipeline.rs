@@ -338,13 +338,13 @@ fn report(
         None
     };
     let ensemble_verdicts =
-        ensemble
-            .as_ref()
-            .map(|(f, why, source)| super::ensemble_blocks::EnsembleVerdicts {
+        ensemble.as_ref().map(
+            |(f, why, source)| super::ensemble_blocks::EnsembleVerdicts {
                 claims: &f.claims,
                 filters: why,
                 source,
-            });
+            },
+        );
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
         &plan.out.join("figures"),
