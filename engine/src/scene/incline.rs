@@ -214,6 +214,13 @@ pub fn domain(
     }
 }
 
+/// The scene's bumpy base: drawn from stream 1 of `base_seed` where it is set, else of the
+/// scene's seed (the one rule for a prepared layer and for an init file that omits the base).
+pub fn scene_base(spec: &SceneSpec, g: &InclineGeometry) -> Vec<Disk> {
+    base_disks(g, &mut Rng::new(g.base_seed.unwrap_or(spec.seed), 1))
+}
+
+/// The base rule (module docs) drawn from `rng`.
 pub fn base_disks(g: &InclineGeometry, rng: &mut Rng) -> Vec<Disk> {
     let length = g.length;
     let m = libm::round(length / BASE_MEAN_SPACING).max(3.0) as usize;
@@ -245,7 +252,7 @@ pub fn prepare(
     intruder: Option<&IntruderGeometry>,
     rng: &mut Rng,
 ) -> Result<(Vec<Disk>, Vec<Disk>), EngineError> {
-    let base = base_disks(g, &mut Rng::new(g.base_seed.unwrap_or(spec.seed), 1));
+    let base = scene_base(spec, g);
     let obstacle = intruder.cloned();
     let clear_of_intruder = move |p: DVec2, r: f64| {
         obstacle
@@ -369,6 +376,9 @@ mod tests {
             let (grains, base) = parts(&spec);
             assert_eq!(base, base_1, "seed {seed}");
             assert_ne!(grains, grains_1, "seed {seed}");
+            // An init file that omits the base gets the same one (`fixed_disks`).
+            let omitted: Vec<DVec2> = spec.fixed_disks().iter().map(|d| d.pos).collect();
+            assert_eq!(omitted, base.iter().map(|b| b.pos).collect::<Vec<_>>());
             assert!(spec.to_toml().contains("base_seed = 1"));
             assert_eq!(SceneSpec::from_toml(&spec.to_toml()).unwrap(), spec);
             // Without it, the seed lays its own base.

@@ -469,7 +469,7 @@ impl SceneSpec {
             return s.wall_disks_of(self);
         }
         match self.geometry.incline() {
-            Some(g) => incline::base_disks(g, &mut Rng::new(self.seed, 1)),
+            Some(g) => incline::scene_base(self, g),
             None => Vec::new(),
         }
     }
