@@ -19,6 +19,8 @@ pub struct ContactLaw {
     pub kn: f64,
     /// Coulomb friction coefficient μ_p.
     pub friction: f64,
+    /// Coulomb friction coefficient of grain–wall contacts μ_w (μ_p unless the material sets it).
+    pub wall_friction: f64,
     /// 2 ζ sqrt(k_n): c_n per sqrt(m_eff).
     pub normal_damping_per_root_mass: f64,
     /// γ_t: c_t per m_eff.
@@ -33,6 +35,7 @@ impl ContactLaw {
         ContactLaw {
             kn: m.kn,
             friction: m.friction,
+            wall_friction: m.wall_friction.unwrap_or(m.friction),
             normal_damping_per_root_mass: m.normal_damping_per_root_mass(),
             gamma_t: m.gamma_t,
             clamp_attractive: m.clamp_attractive,
@@ -91,13 +94,18 @@ pub fn wall_force(
     if dist >= b.radius {
         return None;
     }
+    // The wall's own friction; the same value as μ_p unless the material sets μ_w.
+    let wall_law = ContactLaw {
+        friction: law.wall_friction,
+        ..*law
+    };
     Some(contact_response(
         n,
         b.radius - dist,
         b.vel,
         b.radius * b.omega,
         root_mass,
-        law,
+        &wall_law,
     ))
 }
 

@@ -40,6 +40,11 @@ pub struct Material {
     pub clamp_attractive: bool,
     /// Areal density of the grains: the mass of a disk of diameter d = 1 is `density · π/4`.
     pub density: f64,
+    /// Coulomb friction μ_w of grain–wall contacts (rigid walls: the intruder's circle, the
+    /// silo's walls); absent (the default, left out of the file and so of every digest), μ_p.
+    /// Fixed disks (the base, an intruder ring) meet grains with μ_p.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_friction: Option<f64>,
 }
 
 impl Default for Material {
@@ -51,6 +56,7 @@ impl Default for Material {
             gamma_t: DEFAULT_GAMMA_T,
             clamp_attractive: false,
             density: 4.0 / std::f64::consts::PI,
+            wall_friction: None,
         }
     }
 }
@@ -79,6 +85,11 @@ impl Material {
         }
         if !(self.friction.is_finite() && self.friction >= 0.0) {
             return bad("friction", self.friction, "a finite mu_p >= 0");
+        }
+        if let Some(w) = self.wall_friction {
+            if !(w.is_finite() && w >= 0.0) {
+                return bad("wall_friction", w, "a finite mu_w >= 0 (absent: mu_p)");
+            }
         }
         if !(self.gamma_t.is_finite() && self.gamma_t >= 0.0) {
             return bad(

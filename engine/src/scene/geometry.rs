@@ -70,6 +70,14 @@ impl Geometry {
         }
     }
 
+    /// The incline and the intruder of an intruder scene.
+    pub fn intruder_scene(&self) -> Option<(&InclineGeometry, &IntruderGeometry)> {
+        match self {
+            Geometry::Intruder(g, i) => Some((g, i)),
+            _ => None,
+        }
+    }
+
     /// The silo of a silo scene.
     pub fn silo(&self) -> Option<&SiloGeometry> {
         match self {
@@ -143,7 +151,8 @@ impl Geometry {
     pub fn base_line(&self) -> f64 {
         match self {
             Geometry::Box(_) | Geometry::Silo(_) => 0.0,
-            Geometry::Incline(_) | Geometry::Intruder(..) | Geometry::PlaneShear(_) => BASE_TOP,
+            Geometry::Incline(g) | Geometry::Intruder(g, _) => g.base_top(),
+            Geometry::PlaneShear(_) => BASE_TOP,
         }
     }
 

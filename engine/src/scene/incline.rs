@@ -4,9 +4,19 @@
 //! depend on the grains): m =
 //! round(length / 1.25) fixed disks of diameter d; centre spacings drawn uniform in [1.05, 1.45] d
 //! and rescaled to sum to the period, redrawn until every rescaled spacing lies in [1.0, 1.5] d;
-//! heights uniform in [0, 0.3] d. So base disks never overlap, and every gap between neighbours
-//! (< sqrt(1.5² + 0.3²) − 1 = 0.53 d) is narrower than the smallest grain (0.9 d): nothing slips
-//! through, and the random heights and spacings leave no regular pockets.
+//! heights uniform in [0, j] d, j = `base_jitter` (0.3 by default). So base disks never
+//! overlap, and every gap between neighbours (< sqrt(1.5² + j²) − 1: 0.53 d at the default,
+//! 0.80 d at the largest j accepted, `MAX_BASE_JITTER` = 1) is narrower than the smallest grain
+//! (0.9 d): nothing slips through, and the random heights and spacings leave no regular pockets.
+//! j = 0 lays the disks on one line, still bumpy by their spacing.
+//!
+//! The intruder's surface (`IntruderSurface`): a smooth circular wall of the intruder's radius
+//! R (the default), or a ring of fixed disks of diameter d like the base's, their centres
+//! evenly spaced on the circle of radius R − d/2 (so their outer envelope has radius R), as
+//! many as make the centre spacing nearest the base's mean 1.25 d: k = round(2π (R − 1/2) /
+//! 1.25). For R = 5 that is 23 disks 1.23 d apart, a gap of 0.23 d between neighbours: no grain
+//! enters. The ring's disks are fixed disks as the base's are, so a grain meets them through
+//! the grain–grain law (the paper's "same values for grain-wall interactions").
 //!
 //! Preparation: a loose lattice above the base (skipping the intruder), released under the
 //! tilted gravity at t = 0; the layer collapses and starts to flow (no separate settling phase).
@@ -31,11 +41,15 @@ use serde::{Deserialize, Serialize};
 
 const BASE_RADIUS: f64 = 0.5;
 const BASE_MEAN_SPACING: f64 = 1.25;
-const BASE_HEIGHT_JITTER: f64 = 0.3;
-/// The highest point of any base disk.
-pub const BASE_TOP: f64 = BASE_HEIGHT_JITTER + BASE_RADIUS;
-/// Height above which the loose lattice of mobile grains starts.
-const LAYER_START: f64 = BASE_HEIGHT_JITTER + 2.0 * BASE_RADIUS + 0.2;
+/// The base disks' default height spread `base_jitter`, in d.
+pub const DEFAULT_BASE_JITTER: f64 = 0.3;
+/// The largest `base_jitter` accepted: the widest gap between base neighbours is then
+/// sqrt(1.5² + 1²) − 1 = 0.80 d, still narrower than the smallest grain (0.9 d).
+pub const MAX_BASE_JITTER: f64 = 1.0;
+/// The highest point of any base disk at the default jitter.
+pub const BASE_TOP: f64 = DEFAULT_BASE_JITTER + BASE_RADIUS;
+/// The centre spacing the intruder's ring of fixed disks comes nearest to (the base's mean).
+const RING_SPACING: f64 = BASE_MEAN_SPACING;
 
 /// The incline's parameters (`[incline]`; the intruder scene has them too).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -55,10 +69,25 @@ pub struct InclineGeometry {
     /// initial configuration" per run (docs/scenes.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base_seed: Option<u64>,
+    /// The base disks' centre heights are drawn uniform in [0, base_jitter] d: the base's
+    /// roughness. The default (0.3) is left out of the file and so of every digest.
+    #[serde(
+        default = "default_base_jitter",
+        skip_serializing_if = "is_default_jitter"
+    )]
+    pub base_jitter: f64,
 }
 
 fn at_rest(speed: &f64) -> bool {
     *speed == 0.0
+}
+
+fn default_base_jitter() -> f64 {
+    DEFAULT_BASE_JITTER
+}
+
+fn is_default_jitter(j: &f64) -> bool {
+    *j == DEFAULT_BASE_JITTER
 }
 
 /// The largest `start_speed` accepted: far above any steady layer of the paper's angles (a
@@ -79,20 +108,60 @@ impl Default for InclineGeometry {
             length: 25.0,
             start_speed: 0.0,
             base_seed: None,
+            base_jitter: DEFAULT_BASE_JITTER,
         }
     }
 }
 
-/// The intruder: a fixed disk (a rigid circular wall) above the base.
+/// What the intruder's surface is made of.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IntruderSurface {
+    /// A smooth circular wall of the intruder's radius (grain–wall contacts).
+    #[default]
+    Wall,
+    /// A ring of fixed disks of diameter d whose outer envelope is the intruder's radius
+    /// (grain–grain contacts with fixed disks, as the base's).
+    Ring,
+}
+
+impl IntruderSurface {
+    /// The name a scene file and `--set intruder_surface` use.
+    pub fn name(self) -> &'static str {
+        match self {
+            IntruderSurface::Wall => "wall",
+            IntruderSurface::Ring => "ring",
+        }
+    }
+
+    /// The surface a name means (None for another name).
+    pub fn parse(text: &str) -> Option<IntruderSurface> {
+        match text {
+            "wall" => Some(IntruderSurface::Wall),
+            "ring" => Some(IntruderSurface::Ring),
+            _ => None,
+        }
+    }
+}
+
+fn is_wall(s: &IntruderSurface) -> bool {
+    *s == IntruderSurface::Wall
+}
+
+/// The intruder: a fixed obstacle above the base, a rigid circular wall or a ring of fixed
+/// disks.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IntruderGeometry {
     /// Radius of the intruder, in d.
     pub radius: f64,
-    /// Height of the centre above y = 0 (the base disks' centres lie in [0, 0.3] d).
+    /// Height of the centre above y = 0 (the base disks' centres lie in [0, base_jitter] d).
     pub height: f64,
     /// x of the centre.
     pub x: f64,
+    /// Its surface; the default (a smooth wall) is left out of the file and so of every digest.
+    #[serde(default, skip_serializing_if = "is_wall")]
+    pub surface: IntruderSurface,
 }
 
 impl Default for IntruderGeometry {
@@ -104,12 +173,24 @@ impl Default for IntruderGeometry {
             radius: 5.0,
             height: 5.0 + BASE_TOP,
             x: 12.5,
+            surface: IntruderSurface::Wall,
         }
     }
 }
 
 impl InclineGeometry {
-    /// Checks the ranges (0 ≤ θ < 90°, the period against the interaction range, start_speed).
+    /// The highest point of any base disk (`BASE_TOP` at the default jitter).
+    pub fn base_top(&self) -> f64 {
+        self.base_jitter + BASE_RADIUS
+    }
+
+    /// Height above which the loose lattice of mobile grains starts.
+    fn layer_start(&self) -> f64 {
+        self.base_jitter + 2.0 * BASE_RADIUS + 0.2
+    }
+
+    /// Checks the ranges (0 ≤ θ < 90°, the period against the interaction range, start_speed,
+    /// base_jitter).
     pub fn validate(&self, spec: &SceneSpec) -> Result<(), EngineError> {
         if !(self.theta.is_finite() && (0.0..90.0).contains(&self.theta)) {
             return Err(EngineError::input(
@@ -133,16 +214,46 @@ impl InclineGeometry {
                 &format!("0 <= start_speed <= {MAX_START_SPEED} (in sqrt(g d); 0 = from rest)"),
             ));
         }
+        if !(self.base_jitter.is_finite() && (0.0..=MAX_BASE_JITTER).contains(&self.base_jitter)) {
+            return Err(EngineError::input(
+                "base_jitter",
+                self.base_jitter,
+                &format!(
+                    "0 <= base_jitter <= {MAX_BASE_JITTER} d (wider gaps between base disks \
+                     would let a grain through)"
+                ),
+            ));
+        }
         Ok(())
     }
 }
 
 impl IntruderGeometry {
     /// The lowest centre height: the intruder rests on the highest possible base disk (no
-    /// grain passes below it). Heights up to `radius + 0.8 + 1.1` leave a gap narrower than the
-    /// largest grain; the placement scan (docs/intruder-placement.md) covers the whole range.
-    pub fn lowest_height(&self) -> f64 {
-        self.radius + BASE_TOP
+    /// grain passes below it). Heights up to `radius + base_top + 1.1` leave a gap narrower
+    /// than the largest grain; the placement scan (docs/intruder-placement.md) covers the
+    /// whole range.
+    pub fn lowest_height(&self, incline: &InclineGeometry) -> f64 {
+        self.radius + incline.base_top()
+    }
+
+    /// The ring's fixed disks (none for a wall): diameter d, centres evenly spaced on the
+    /// circle of radius R − 1/2 starting at angle 0, x wrapped into the period.
+    pub fn ring_disks(&self, length: f64) -> Vec<Disk> {
+        if self.surface != IntruderSurface::Ring {
+            return Vec::new();
+        }
+        let centre_radius = self.radius - BASE_RADIUS;
+        let circumference = 2.0 * std::f64::consts::PI * centre_radius;
+        let k = libm::round(circumference / RING_SPACING).max(3.0) as usize;
+        (0..k)
+            .map(|j| {
+                let angle = 2.0 * std::f64::consts::PI * j as f64 / k as f64;
+                let x = (self.x + centre_radius * libm::cos(angle)).rem_euclid(length);
+                let y = self.height + centre_radius * libm::sin(angle);
+                Disk::at_rest(DVec2::new(x, y), BASE_RADIUS)
+            })
+            .collect()
     }
 
     /// Checks the intruder's radius, height (from resting on the base up to inside the layer)
@@ -161,18 +272,19 @@ impl IntruderGeometry {
                 ),
             ));
         }
-        let lowest = self.lowest_height();
+        let lowest = self.lowest_height(incline);
         // The intruder must lie inside the settled layer (a loose lattice of the same grains
         // stands taller than the flowing layer, so this bound is generous, never too tight).
         let highest =
-            packing::lattice_top(spec, incline.length, LAYER_START, spec.n as usize) - self.radius;
+            packing::lattice_top(spec, incline.length, incline.layer_start(), spec.n as usize)
+                - self.radius;
         if !(self.height.is_finite() && self.height >= lowest && self.height <= highest) {
             return Err(EngineError::input(
                 "intruder_height",
                 self.height,
                 &format!(
-                    "radius + 0.8 = {lowest} <= height <= {highest:.1} d (on the base's highest \
-                     disk up to inside the layer of n grains)"
+                    "radius + base_jitter + 0.5 = {lowest} <= height <= {highest:.1} d (on the \
+                     base's highest disk up to inside the layer of n grains)"
                 ),
             ));
         }
@@ -190,7 +302,7 @@ impl IntruderGeometry {
 fn layer_top(spec: &SceneSpec, g: &InclineGeometry, intruder: Option<&IntruderGeometry>) -> f64 {
     // Room for the lattice plus the rows skipped around an intruder.
     let extra = intruder.map_or(0.0, |i| 2.0 * i.radius + 2.0);
-    packing::lattice_top(spec, g.length, LAYER_START, spec.n as usize) + extra
+    packing::lattice_top(spec, g.length, g.layer_start(), spec.n as usize) + extra
 }
 
 pub fn domain(
@@ -200,6 +312,7 @@ pub fn domain(
 ) -> Domain {
     let walls = intruder
         .iter()
+        .filter(|i| i.surface == IntruderSurface::Wall)
         .map(|i| Wall::Circle {
             center: DVec2::new(i.x, i.height),
             radius: i.radius,
@@ -229,10 +342,7 @@ pub fn base_disks(g: &InclineGeometry, rng: &mut Rng) -> Vec<Disk> {
     spacings
         .iter()
         .map(|s| {
-            let d = Disk::at_rest(
-                DVec2::new(x, rng.range(0.0, BASE_HEIGHT_JITTER)),
-                BASE_RADIUS,
-            );
+            let d = Disk::at_rest(DVec2::new(x, rng.range(0.0, g.base_jitter)), BASE_RADIUS);
             x += s;
             d
         })
@@ -245,7 +355,10 @@ pub fn prepare(
     intruder: Option<&IntruderGeometry>,
     rng: &mut Rng,
 ) -> Result<(Vec<Disk>, Vec<Disk>), EngineError> {
-    let base = base_disks(g, &mut Rng::new(g.base_seed.unwrap_or(spec.seed), 1));
+    let mut base = base_disks(g, &mut Rng::new(g.base_seed.unwrap_or(spec.seed), 1));
+    if let Some(i) = intruder {
+        base.extend(i.ring_disks(g.length));
+    }
     let obstacle = intruder.cloned();
     let clear_of_intruder = move |p: DVec2, r: f64| {
         obstacle
@@ -256,7 +369,7 @@ pub fn prepare(
         spec,
         rng,
         g.length,
-        LAYER_START,
+        g.layer_start(),
         layer_top(spec, g, intruder) + 1.0,
         clear_of_intruder,
     )?;
@@ -453,5 +566,159 @@ mod tests {
         let mut silo = SceneSpec::builtin("silo").unwrap();
         let e = silo.set("start_speed", "10").unwrap_err().to_string();
         assert!(e.contains("has no parameter start_speed"), "{e}");
+    }
+
+    fn intruder_spec(settings: &[(&str, &str)]) -> SceneSpec {
+        let mut spec = SceneSpec::builtin("intruder").unwrap();
+        for (k, v) in settings {
+            spec.set(k, v).unwrap();
+        }
+        spec
+    }
+
+    #[test]
+    fn the_ring_is_fixed_disks_of_diameter_d_enveloped_by_the_intruders_radius_clear_of_every_grain(
+    ) {
+        let spec = intruder_spec(&[("intruder_surface", "ring")]);
+        let (g, i) = spec.geometry.intruder_scene().unwrap();
+        let ring = i.ring_disks(g.length);
+        // k = round(2π · 4.5 / 1.25) = 23, centres 2 · 4.5 · sin(π/23) = 1.227 d apart.
+        assert_eq!(ring.len(), 23);
+        let centre = DVec2::new(i.x, i.height);
+        for (j, d) in ring.iter().enumerate() {
+            assert_eq!(d.radius, 0.5);
+            // The outer envelope: every disk's far edge lies on the circle of radius R.
+            assert!(((d.pos - centre).length() + d.radius - i.radius).abs() < 1e-12);
+            let next = ring[(j + 1) % ring.len()].pos;
+            let gap = (next - d.pos).length() - 1.0;
+            assert!((gap - (9.0 * (std::f64::consts::PI / 23.0).sin() - 1.0)).abs() < 1e-12);
+            // Neighbours do not overlap and no grain (≥ 0.9 d) fits between them.
+            assert!(gap > 0.0 && gap < 0.9, "{gap}");
+        }
+        let state = spec.build().unwrap().state();
+        let p = &state.particles;
+        // The ring's disks are fixed, after the base's; no rigid wall is left.
+        assert_eq!(&p.bodies[p.bodies.len() - 23..].len(), &23);
+        for (b, d) in p.bodies[p.bodies.len() - 23..].iter().zip(&ring) {
+            assert_eq!((b.pos, b.radius, b.inv_mass), (d.pos, d.radius, 0.0));
+        }
+        assert!(spec.domain().walls.is_empty());
+        // No mobile grain overlaps a ring disk (or sits inside the ring) at preparation.
+        for m in &p.bodies[..p.n_mobile] {
+            assert!((m.pos - centre).length() > i.radius + m.radius);
+            for d in &ring {
+                assert!((m.pos - d.pos).length() > m.radius + d.radius);
+            }
+        }
+        // The wall leaves the file and digest as they were; the ring is written and read back.
+        let wall = intruder_spec(&[]);
+        assert!(!wall.to_toml().contains("surface"));
+        assert!(spec.to_toml().contains("surface = \"ring\""));
+        assert_eq!(SceneSpec::from_toml(&spec.to_toml()).unwrap(), spec);
+        assert!(!spec.same_identity(&wall));
+        assert!(wall
+            .geometry
+            .intruder()
+            .unwrap()
+            .ring_disks(25.0)
+            .is_empty());
+        let e = intruder_spec(&[])
+            .set("intruder_surface", "rough")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("intruder_surface") && e.contains("ring"), "{e}");
+    }
+
+    #[test]
+    fn the_base_keeps_its_gaps_closed_at_every_accepted_jitter_and_refuses_a_wider_one_by_name() {
+        for j in [0.0, 0.1, 0.3, 0.6, MAX_BASE_JITTER] {
+            let g = InclineGeometry {
+                base_jitter: j,
+                length: 56.0,
+                ..InclineGeometry::default()
+            };
+            for seed in 0..20 {
+                let disks = base_disks(&g, &mut Rng::new(seed, 1));
+                let mut low = f64::INFINITY;
+                let mut high = f64::NEG_INFINITY;
+                for (k, d) in disks.iter().enumerate() {
+                    low = low.min(d.pos.y);
+                    high = high.max(d.pos.y);
+                    let next = &disks[(k + 1) % disks.len()];
+                    let mut dx = next.pos.x - d.pos.x;
+                    if dx <= 0.0 {
+                        dx += g.length;
+                    }
+                    assert!((1.0 - 1e-12..=1.5 + 1e-12).contains(&dx), "spacing {dx}");
+                    let gap = libm::hypot(dx, next.pos.y - d.pos.y) - 1.0;
+                    // No overlap, and narrower than the smallest grain (0.9 d).
+                    assert!(gap >= -1e-12 && gap < 0.9, "j {j}: gap {gap}");
+                }
+                assert!(low >= 0.0 && high <= j, "j {j}: heights {low}..{high}");
+                assert!(g.base_top() == j + 0.5);
+            }
+        }
+        // The default's heights are the same draws as before the parameter existed.
+        assert_eq!(InclineGeometry::default().base_top(), BASE_TOP);
+        for bad in ["-0.1", "1.01", "NaN"] {
+            let e = intruder_spec(&[])
+                .set("base_jitter", bad)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("base_jitter") && e.contains("<= 1"),
+                "{bad}: {e}"
+            );
+        }
+        // A resting intruder follows the base's top; the default leaves the file as it was.
+        let rough = intruder_spec(&[("base_jitter", "0.6")]);
+        let i = rough.geometry.intruder().unwrap();
+        assert_eq!(i.height, 5.0 + 0.6 + 0.5);
+        assert!(rough.to_toml().contains("base_jitter = 0.6"));
+        assert_eq!(SceneSpec::from_toml(&rough.to_toml()).unwrap(), rough);
+        assert!(!intruder_spec(&[]).to_toml().contains("base_jitter"));
+        let partial = "version = 3\nkind = \"intruder\"\n[incline]\nbase_jitter = 0.1\n";
+        let read = SceneSpec::from_toml(partial).unwrap();
+        assert_eq!(read.geometry.intruder().unwrap().height, 5.0 + 0.1 + 0.5);
+        // A raised intruder keeps its height.
+        let raised = intruder_spec(&[("intruder_height", "7.5"), ("base_jitter", "0.1")]);
+        assert_eq!(raised.geometry.intruder().unwrap().height, 7.5);
+    }
+
+    #[test]
+    fn a_frictionless_wall_slides_freely_and_an_unset_one_keeps_mu_p() {
+        use crate::contact::{wall_force, ContactLaw};
+        use crate::material::Material;
+        let b = Body {
+            pos: DVec2::new(0.0, 0.45),
+            vel: DVec2::new(1.0, -0.1),
+            omega: 0.0,
+            radius: 0.5,
+            inv_mass: 1.0,
+            inv_inertia: 8.0,
+        };
+        let force =
+            |m: &Material| wall_force(&b, DVec2::Y, 0.45, 1.0, &ContactLaw::new(m)).unwrap();
+        let plain = Material::default();
+        let same = Material {
+            wall_friction: Some(plain.friction),
+            ..Material::default()
+        };
+        let smooth = Material {
+            wall_friction: Some(0.0),
+            ..Material::default()
+        };
+        assert_ne!(force(&plain).force.x, 0.0);
+        assert_eq!(force(&same), force(&plain));
+        assert_eq!(force(&smooth).force.x, 0.0);
+        assert_eq!(force(&smooth).force.y, force(&plain).force.y);
+        let spec = intruder_spec(&[("wall_friction", "0")]);
+        assert!(spec.to_toml().contains("wall_friction = 0"));
+        assert!(!intruder_spec(&[]).to_toml().contains("wall_friction"));
+        let e = intruder_spec(&[])
+            .set("wall_friction", "-1")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("wall_friction"), "{e}");
     }
 }

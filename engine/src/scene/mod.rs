@@ -25,7 +25,9 @@ pub use crate::numerics::{NumericsPreset, NumericsSpec};
 pub use boxed::BoxGeometry;
 pub use geometry::Geometry;
 use geometry::SceneFile;
-pub use incline::{bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, BASE_TOP};
+pub use incline::{
+    bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, IntruderSurface, BASE_TOP,
+};
 pub use plane_shear::PlaneShearGeometry;
 pub use settings::{Setting, PARAMETERS};
 pub use silo::SiloGeometry;
@@ -235,18 +237,31 @@ impl SceneSpec {
                 ));
             }
         }
-        // A file that gives the intruder's radius but not its height leaves it resting on
-        // the base (the default's rule, radius + BASE_TOP), as `--set intruder_radius` does.
+        // A file that gives the intruder's radius or the base's jitter but not the height
+        // leaves the intruder resting on the base (the default's rule, radius + the base's
+        // top), as `--set intruder_radius` and `--set base_jitter` do.
         if kind == "intruder" {
+            let number = |v: &toml::Value| match v {
+                toml::Value::Float(f) => Some(*f),
+                toml::Value::Integer(k) => Some(*k as f64),
+                _ => None,
+            };
+            let jitter = table
+                .get("incline")
+                .and_then(|g| g.get("base_jitter"))
+                .and_then(number);
             if let Some(i) = table.get_mut("intruder").and_then(|i| i.as_table_mut()) {
-                let radius = i.get("radius").and_then(|r| match r {
-                    toml::Value::Float(f) => Some(*f),
-                    toml::Value::Integer(k) => Some(*k as f64),
-                    _ => None,
-                });
-                if let (Some(r), false) = (radius, i.contains_key("height")) {
-                    i.insert("height".into(), toml::Value::Float(r + incline::BASE_TOP));
+                let radius = i.get("radius").and_then(number);
+                if (radius.is_some() || jitter.is_some()) && !i.contains_key("height") {
+                    let top = jitter.map_or(incline::BASE_TOP, |j| j + 0.5);
+                    let r = radius.unwrap_or(IntruderGeometry::default().radius);
+                    i.insert("height".into(), toml::Value::Float(r + top));
                 }
+            } else if let Some(j) = jitter {
+                let mut i = toml::Table::new();
+                let r = IntruderGeometry::default().radius;
+                i.insert("height".into(), toml::Value::Float(r + j + 0.5));
+                table.insert("intruder".into(), toml::Value::Table(i));
             }
         }
         merge_into(&mut merged, std::mem::take(&mut table));
@@ -468,10 +483,14 @@ impl SceneSpec {
         if let Some(s) = self.geometry.plane_shear() {
             return s.wall_disks_of(self);
         }
-        match self.geometry.incline() {
+        let mut disks = match self.geometry.incline() {
             Some(g) => incline::base_disks(g, &mut Rng::new(self.seed, 1)),
             None => Vec::new(),
+        };
+        if let Some((g, i)) = self.geometry.intruder_scene() {
+            disks.extend(i.ring_disks(g.length));
         }
+        disks
     }
 
     /// Draws a diameter-distributed radius from the rng.

@@ -65,9 +65,19 @@ impl Value for Scheme {
     }
 }
 
-/// An optional value (`base_seed`): `--set` always gives one; unset, it shows as absent.
-impl Value for Option<u64> {
-    fn parse(text: &str) -> Option<Option<u64>> {
+impl Value for super::IntruderSurface {
+    fn parse(text: &str) -> Option<super::IntruderSurface> {
+        super::IntruderSurface::parse(text)
+    }
+    fn show(&self) -> Option<String> {
+        Some(self.name().to_string())
+    }
+}
+
+/// An optional value (`base_seed`, `wall_friction`): `--set` always gives one; unset, it
+/// shows as absent.
+impl<T: std::str::FromStr + ToString + Copy> Value for Option<T> {
+    fn parse(text: &str) -> Option<Option<T>> {
         text.parse().ok().map(Some)
     }
     fn show(&self) -> Option<String> {
@@ -181,6 +191,10 @@ parameters! {
     Restitution(f64) "restitution" "0 < e <= 1", |s| Some(&mut s.material.restitution);
     /// Coulomb friction coefficient μ_p.
     Friction(f64) "friction" "mu_p >= 0", |s| Some(&mut s.material.friction);
+    /// Coulomb friction of grain–wall contacts μ_w (unset: μ_p).
+    WallFriction(Option<f64>) "wall_friction"
+        "mu_w >= 0 of grain-wall contacts (the intruder's wall, the silo's walls; default: mu_p)",
+        |s| Some(&mut s.material.wall_friction);
     /// Tangential dashpot rate γ_t in sqrt(g/d).
     GammaT(f64) "gamma_t"
         "tangential dashpot rate >= 0 in sqrt(g/d), c_t = gamma_t m_eff (3 gamma_t dt <= 1)",
@@ -209,17 +223,25 @@ parameters! {
     BaseSeed(Option<u64>) "base_seed"
         "incline/intruder: integer >= 0, the seed the bumpy base is drawn from (default: the scene's seed)",
         |s| s.geometry.incline_mut().map(|g| &mut g.base_seed);
+    /// Height spread of the base disks' centres, in d.
+    BaseJitter(f64) "base_jitter"
+        "incline/intruder: the base disks' centre heights spread uniform in [0, j], 0 <= j <= 1 d (default 0.3; a resting intruder follows the base's top)",
+        |s| s.geometry.incline_mut().map(|g| &mut g.base_jitter);
     /// Intruder radius in d.
     IntruderRadius(f64) "intruder_radius"
         "intruder: radius in d, 0.5 <= R <= (length - 4) / 2 (a height left resting on the base, radius + 0.8, follows it)",
         |s| s.geometry.intruder_mut().map(|i| &mut i.radius);
     /// Height of the intruder's centre above y = 0, in d.
     IntruderHeight(f64) "intruder_height"
-        "intruder: height of the centre above y = 0, in d (the base's top is at 0.8 d; resting on it: radius + 0.8)",
+        "intruder: height of the centre above y = 0, in d (the base's top is at base_jitter + 0.5 = 0.8 d by default; resting on it: radius + 0.8)",
         |s| s.geometry.intruder_mut().map(|i| &mut i.height);
     /// x of the intruder's centre, in d.
     IntruderX(f64) "intruder_x" "intruder: x of the centre, in d",
         |s| s.geometry.intruder_mut().map(|i| &mut i.x);
+    /// The intruder's surface.
+    IntruderSurface(super::IntruderSurface) "intruder_surface"
+        "intruder: wall (a smooth circular wall, default) | ring (fixed disks of diameter d, centres on radius R - 0.5, spacing nearest 1.25 d)",
+        |s| s.geometry.intruder_mut().map(|i| &mut i.surface);
     /// Orifice width D_o in d.
     Orifice(f64) "orifice" "silo: D_o in d, 6 < D_o < width - 2 cutoff (the base needs length on each side)",
         |s| s.geometry.silo_mut().map(|g| &mut g.orifice);
@@ -274,13 +296,19 @@ impl SceneSpec {
                 setting.key()
             ))
         })?;
-        // An intruder left resting on the base (its default height, radius + BASE_TOP) stays
-        // resting when its radius changes; a height set otherwise is kept.
-        if let (Setting::IntruderRadius(r), Some(i)) = (setting, self.geometry.intruder()) {
-            let top = super::incline::BASE_TOP;
-            if i.height == i.radius + top {
-                if let Some(j) = next.geometry.intruder_mut() {
-                    j.height = r + top;
+        // An intruder left resting on the base (its default height, radius + the base's top)
+        // stays resting when its radius or the base's jitter changes; a height set otherwise
+        // is kept.
+        if matches!(setting, Setting::IntruderRadius(_) | Setting::BaseJitter(_)) {
+            if let (Some((g, i)), Some((next_g, _))) = (
+                self.geometry.intruder_scene(),
+                next.geometry.intruder_scene(),
+            ) {
+                if i.height == i.lowest_height(g) {
+                    let resting = next_g.clone();
+                    if let Some(j) = next.geometry.intruder_mut() {
+                        j.height = j.lowest_height(&resting);
+                    }
                 }
             }
         }
