@@ -6,7 +6,7 @@
 //! stagnant area, and what the μ(I) fit of the kept cells can determine (the span of I and
 //! the jackknife error of I0). `choose` picks the default height from them by a stated rule.
 
-use crate::reproduce::analysis::{analyse_case, fit_points, jackknife_errors};
+use crate::reproduce::analysis::{analyse_case, fit_points, jackknife_errors, CaseResult};
 use crate::reproduce::claims_flow::{
     intruder_band_of, mean_of, EXTENSIONAL_PSI, INTRUDER_BAND, STAGNANT_FRACTION,
 };
@@ -79,47 +79,9 @@ pub fn measure(
         .cloned()
         .ok_or_else(|| EngineError::Scene("the placement scan needs intruder runs".into()))?;
     let g = &r.fields.grid;
-    let nx = g.nx as usize;
-    let surface = surface_heights(&r.fields);
-    let column_max: Vec<f64> = (0..nx)
-        .map(|ix| {
-            (0..g.ny as usize)
-                .map(|k| r.fields.get(k * nx + ix, F::Phi))
-                .filter(|v| v.is_finite())
-                .fold(0.0, f64::max)
-        })
-        .collect();
-    let inside: Vec<usize> = (0..g.cells())
-        .filter(|&c| {
-            let (ix, iy) = (c % nx, c / nx);
-            let (x, y) = g.center(ix as u32, iy as u32);
-            let (dx, dy) = (x - intruder.x, y - intruder.height);
-            let column_max = column_max[ix];
-            let phi = r.fields.get(c, F::Phi);
-            y > BASE_TOP
-                && y <= surface[ix]
-                && dx * dx + dy * dy > intruder.radius * intruder.radius
-                && phi.is_finite()
-                && phi >= 0.5 * column_max
-        })
-        .collect();
+    let inside = material_cells(&r);
     let speed = |c: usize| libm::hypot(r.fields.get(c, F::Vx), r.fields.get(c, F::Vy));
-    // The surface speed: the median over columns of the speed of the column's surface cell
-    // (robust to a fast, nearly empty cell, which the fastest cell need not be).
-    let mut surface_speeds: Vec<f64> = (0..nx)
-        .filter_map(|ix| {
-            let iy = (0..g.ny)
-                .rev()
-                .find(|&iy| g.center(ix as u32, iy).1 <= surface[ix])?;
-            Some(speed(iy as usize * nx + ix))
-        })
-        .filter(|v| v.is_finite())
-        .collect();
-    surface_speeds.sort_by(f64::total_cmp);
-    let surface_speed = surface_speeds
-        .get(surface_speeds.len() / 2)
-        .copied()
-        .unwrap_or(f64::NAN);
+    let surface_speed = surface_speed(&r);
     let stagnant = inside
         .iter()
         .filter(|&&c| speed(c) < STAGNANT_FRACTION * surface_speed)
@@ -262,6 +224,303 @@ pub struct PlacementScan {
     pub choice: Choice,
 }
 
+/// The cells inside the material of an incline or intruder case: above the base's top, below
+/// the column's free surface, φ at least half the column's largest, outside the intruder.
+fn material_cells(r: &CaseResult) -> Vec<usize> {
+    let g = &r.fields.grid;
+    let nx = g.nx as usize;
+    let base_top = r.spec.geometry.incline().map_or(BASE_TOP, |i| i.base_top());
+    let intruder = r.spec.geometry.intruder();
+    let surface = surface_heights(&r.fields);
+    let column_max: Vec<f64> = (0..nx)
+        .map(|ix| {
+            (0..g.ny as usize)
+                .map(|k| r.fields.get(k * nx + ix, F::Phi))
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    (0..g.cells())
+        .filter(|&c| {
+            let (ix, iy) = (c % nx, c / nx);
+            let (x, y) = g.center(ix as u32, iy as u32);
+            let outside = intruder.is_none_or(|i| libm::hypot(x - i.x, y - i.height) > i.radius);
+            let phi = r.fields.get(c, F::Phi);
+            y > base_top
+                && y <= surface[ix]
+                && outside
+                && phi.is_finite()
+                && phi >= 0.5 * column_max[ix]
+        })
+        .collect()
+}
+
+/// The case's speed scale: the median over columns of the speed of the column's surface cell
+/// (robust to a fast, nearly empty cell, which the fastest cell need not be).
+pub fn surface_speed(r: &CaseResult) -> f64 {
+    let g = &r.fields.grid;
+    let nx = g.nx as usize;
+    let surface = surface_heights(&r.fields);
+    let speed = |c: usize| libm::hypot(r.fields.get(c, F::Vx), r.fields.get(c, F::Vy));
+    let mut speeds: Vec<f64> = (0..nx)
+        .filter_map(|ix| {
+            let iy = (0..g.ny)
+                .rev()
+                .find(|&iy| g.center(ix as u32, iy).1 <= surface[ix])?;
+            Some(speed(iy as usize * nx + ix))
+        })
+        .filter(|v| v.is_finite())
+        .collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.get(speeds.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// The area (d²) of the stagnant cells: cells inside the material (`material_cells`) whose
+/// speed |V| + 2σ (σ = √(σx² + σy²) from the time blocks) stays below `STAGNANT_FRACTION` of the
+/// case's own speed scale, its surface speed (`surface_speed`).
+pub fn stagnant_area(r: &CaseResult) -> f64 {
+    let scale = surface_speed(r);
+    let f = &r.fields;
+    let stagnant = material_cells(r)
+        .into_iter()
+        .filter(|&c| {
+            let speed = libm::hypot(f.get(c, F::Vx), f.get(c, F::Vy));
+            let error = libm::hypot(f.err(c, F::Vx), f.err(c, F::Vy));
+            speed + 2.0 * error < STAGNANT_FRACTION * scale
+        })
+        .count();
+    stagnant as f64 * f.grid.cell_area()
+}
+
+/// How thick the bottom layer is, in d above the base's top.
+pub const BOTTOM_LAYER: f64 = 2.0;
+
+/// The bottom layer's speed: the mean over the rows of cells whose centre lies within
+/// `BOTTOM_LAYER` above the base's top (`InclineGeometry::base_top`) of each row's mean v_x
+/// over its cells that hold grains (ρ > 0) and lie outside the intruder — the row means over
+/// the whole period, as the plain layer's one column is. NaN where no such cell exists.
+pub fn bottom_layer_speed(c: &CaseResult) -> f64 {
+    let Some(g) = c.spec.geometry.incline() else {
+        return f64::NAN;
+    };
+    let top = g.base_top();
+    let intruder = c.spec.geometry.intruder();
+    let grid = &c.fields.grid;
+    let nx = grid.nx as usize;
+    let mut rows = Vec::new();
+    for iy in 0..grid.ny {
+        let y = grid.center(0, iy).1;
+        if !(y > top && y <= top + BOTTOM_LAYER) {
+            continue;
+        }
+        let speeds: Vec<f64> = (0..nx)
+            .filter_map(|ix| {
+                let (x, y) = grid.center(ix as u32, iy);
+                let outside =
+                    intruder.is_none_or(|i| libm::hypot(x - i.x, y - i.height) > i.radius);
+                let cell = iy as usize * nx + ix;
+                let vx = c.fields.get(cell, F::Vx);
+                (outside && c.fields.get(cell, F::Rho) > 0.0 && vx.is_finite()).then_some(vx)
+            })
+            .collect();
+        if !speeds.is_empty() {
+            rows.push(speeds.iter().sum::<f64>() / speeds.len() as f64);
+        }
+    }
+    if rows.is_empty() {
+        return f64::NAN;
+    }
+    rows.iter().sum::<f64>() / rows.len() as f64
+}
+
+/// One seed's run of one configuration, as the rule reads it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedRun {
+    pub seed: u64,
+    /// Whether the settling met the steady criterion before averaging.
+    pub steady: bool,
+    /// `bottom_layer_speed`, in √(g d).
+    pub bottom_speed: f64,
+    /// Area (d²) of the stagnant cells (`stagnant_cells`).
+    pub stagnant_area: f64,
+}
+
+/// A value over a configuration's seeds: their mean, and half the difference of two seeds (the
+/// standard error of the mean of two); with one seed, no error (NaN: the rule then ties on the
+/// value alone and the table says so).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OverSeeds {
+    pub mean: f64,
+    pub error: f64,
+}
+
+/// The mean of `values` and their standard error (sd / √n; half the difference for two).
+pub fn over_seeds(values: &[f64]) -> OverSeeds {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let error = if values.len() < 2 {
+        f64::NAN
+    } else {
+        let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
+        (var / n).sqrt()
+    };
+    OverSeeds { mean, error }
+}
+
+/// One configuration of the intruder scan: its name, whether it is today's default, and its
+/// seeds' runs (in the scan's declared order, which is the rule's last tie-break).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Configuration {
+    pub name: String,
+    pub is_default: bool,
+    pub seeds: Vec<SeedRun>,
+}
+
+impl Configuration {
+    /// The bottom layer's speed over the seeds.
+    pub fn bottom_speed(&self) -> OverSeeds {
+        over_seeds(
+            &self
+                .seeds
+                .iter()
+                .map(|s| s.bottom_speed)
+                .collect::<Vec<_>>(),
+        )
+    }
+
+    /// The stagnant area over the seeds.
+    pub fn stagnant_area(&self) -> OverSeeds {
+        over_seeds(
+            &self
+                .seeds
+                .iter()
+                .map(|s| s.stagnant_area)
+                .collect::<Vec<_>>(),
+        )
+    }
+
+    /// |1 − u_b / u_plain|, the bottom layer's departure from the plain layer's at the same
+    /// angle, and its error (the seeds' error of u_b over u_plain; u_plain's own is far smaller:
+    /// one column averaged over the whole period).
+    pub fn departure(&self, plain_bottom: f64) -> OverSeeds {
+        let u = self.bottom_speed();
+        OverSeeds {
+            mean: (1.0 - u.mean / plain_bottom).abs(),
+            error: u.error / plain_bottom.abs(),
+        }
+    }
+}
+
+/// The configuration the rule chooses, and why.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConfigChoice {
+    pub name: Option<String>,
+    pub reason: String,
+}
+
+/// Whether `b` lies within 2σ of `a` (σ from both errors; a NaN error counts as 0).
+fn within_two_sigma(a: OverSeeds, b: OverSeeds, floor: f64) -> bool {
+    let e = |x: f64| if x.is_finite() { x } else { 0.0 };
+    (a.mean - b.mean).abs() <= (2.0 * e(a.error).hypot(e(b.error))).max(floor)
+}
+
+/// The rule (fixed before the scan, docs/intruder-placement.md, "The rule"): the intruder flow
+/// should be "a small deviation from a shear flow", so
+/// 1. the pool: configurations every seed of which met the steady criterion (none: all);
+/// 2. the least departure of the bottom layer's speed from the plain layer's at the same angle,
+///    |1 − u_b / u_plain| (seeds combined by `over_seeds`); every configuration within 2σ of
+///    that least (σ from both errors) ties with it;
+/// 3. among those, the least stagnant area; within 2σ or one cell's area (`cell_area`) of it
+///    ties;
+/// 4. among those, today's default if it is one, else the first in the scan's declared order.
+///
+/// ψ above the intruder is the claim under test and does not enter.
+pub fn choose_configuration(
+    configs: &[Configuration],
+    plain_bottom: f64,
+    cell_area: f64,
+) -> ConfigChoice {
+    if !(plain_bottom.is_finite() && plain_bottom != 0.0) {
+        return ConfigChoice {
+            name: None,
+            reason: format!("the plain layer's bottom speed ({plain_bottom}) is no scale"),
+        };
+    }
+    let measured: Vec<&Configuration> = configs
+        .iter()
+        .filter(|c| !c.seeds.is_empty() && c.bottom_speed().mean.is_finite())
+        .collect();
+    let steady: Vec<&Configuration> = measured
+        .iter()
+        .copied()
+        .filter(|c| c.seeds.iter().all(|s| s.steady))
+        .collect();
+    let (pool, all_steady) = if steady.is_empty() {
+        (measured, false)
+    } else {
+        (steady, true)
+    };
+    let least = |pool: &[&Configuration], key: &dyn Fn(&Configuration) -> OverSeeds| {
+        pool.iter()
+            .map(|c| key(c))
+            .min_by(|a, b| a.mean.total_cmp(&b.mean))
+    };
+    let departure = |c: &Configuration| c.departure(plain_bottom);
+    let Some(best) = least(&pool, &departure) else {
+        return ConfigChoice {
+            name: None,
+            reason: "no configuration was measured".into(),
+        };
+    };
+    let near: Vec<&Configuration> = pool
+        .iter()
+        .copied()
+        .filter(|c| within_two_sigma(best, departure(c), 0.0))
+        .collect();
+    let stagnant = |c: &Configuration| c.stagnant_area();
+    let fewest = least(&near, &stagnant).expect("the best is near itself");
+    let tied: Vec<&Configuration> = near
+        .iter()
+        .copied()
+        .filter(|c| within_two_sigma(fewest, stagnant(c), cell_area))
+        .collect();
+    let chosen = tied
+        .iter()
+        .find(|c| c.is_default)
+        .or(tied.first())
+        .expect("the least stagnant is tied with itself");
+    let d = departure(chosen);
+    ConfigChoice {
+        name: Some(chosen.name.clone()),
+        reason: format!(
+            "{} of {} configurations {}; {} within 2σ of the least bottom-layer departure \
+             |1 − u_b/u_plain| ({:.2}); of those {} within 2σ (or one cell) of the least \
+             stagnant area ({:.0} d²); {}: departure {:.2} ± {:.2}, stagnant {:.0} d²",
+            pool.len(),
+            configs.len(),
+            if all_steady {
+                "steady in every seed"
+            } else {
+                "measured (none steady in every seed)"
+            },
+            near.len(),
+            best.mean,
+            tied.len(),
+            fewest.mean,
+            if chosen.is_default && tied.len() > 1 {
+                "today's default among them"
+            } else if tied.len() > 1 {
+                "the first of them in the scan's order"
+            } else {
+                "that one"
+            },
+            d.mean,
+            d.error,
+            chosen.stagnant_area().mean,
+        ),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -312,5 +571,107 @@ mod tests {
     fn extensional_needs_two_sigma_above_one_half() {
         assert!(at(7.0, 0.65, 0.0, 0.0).extensional_above());
         assert!(!at(7.0, 0.55, 0.0, 0.0).extensional_above());
+    }
+
+    fn config(name: &str, default: bool, runs: &[(f64, f64)]) -> Configuration {
+        Configuration {
+            name: name.into(),
+            is_default: default,
+            seeds: runs
+                .iter()
+                .enumerate()
+                .map(|(k, &(u, a))| SeedRun {
+                    seed: k as u64 + 1,
+                    steady: true,
+                    bottom_speed: u,
+                    stagnant_area: a,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn two_seeds_give_their_mean_and_half_their_difference() {
+        let two = over_seeds(&[1.0, 2.0]);
+        assert_eq!((two.mean, two.error), (1.5, 0.5));
+        let one = over_seeds(&[3.0]);
+        assert_eq!(one.mean, 3.0);
+        assert!(one.error.is_nan());
+    }
+
+    #[test]
+    fn the_rule_takes_the_bottom_layer_nearest_the_plain_layers_then_the_least_stagnant() {
+        let plain = 2.75;
+        // The default's bottom is dead; a raised ring slips at 80 % of the plain layer's, a
+        // wall on a smoother base at 95 %: the smoother base wins on the departure alone.
+        let scan = [
+            config("wall 5.8", true, &[(0.01, 110.0), (0.02, 120.0)]),
+            config("ring 7.5", false, &[(2.1, 10.0), (2.3, 12.0)]),
+            config("wall 7.5 j0.1", false, &[(2.6, 30.0), (2.62, 32.0)]),
+        ];
+        let c = choose_configuration(&scan, plain, 1.0);
+        assert_eq!(c.name.as_deref(), Some("wall 7.5 j0.1"), "{}", c.reason);
+        // A bottom faster than the plain layer's departs as much as one as much slower.
+        let fast = config("fast", false, &[(3.3, 0.0), (3.3, 0.0)]);
+        let slow = config("slow", false, &[(2.2, 0.0), (2.2, 0.0)]);
+        assert_eq!(fast.departure(plain).mean, slow.departure(plain).mean);
+    }
+
+    #[test]
+    fn departures_within_two_sigma_tie_and_the_stagnant_area_then_decides() {
+        let plain = 2.0;
+        // 0.90 ± 0.10 and 0.80 ± 0.05 (in u_b): departures 0.55 ± 0.05 and 0.60 ± 0.025 tie.
+        let scan = [
+            config("a", false, &[(0.8, 50.0), (1.0, 50.0)]),
+            config("b", false, &[(0.75, 20.0), (0.85, 22.0)]),
+            config("c", false, &[(0.1, 0.0), (0.1, 0.0)]),
+        ];
+        let c = choose_configuration(&scan, plain, 1.0);
+        assert_eq!(c.name.as_deref(), Some("b"), "{}", c.reason);
+        // With errors too small to tie, the least departure wins whatever its stagnant area.
+        let sharp = [
+            config("a", false, &[(0.9, 50.0), (0.9, 50.0)]),
+            config("b", false, &[(0.8, 20.0), (0.8, 22.0)]),
+        ];
+        assert_eq!(
+            choose_configuration(&sharp, plain, 1.0).name.as_deref(),
+            Some("a")
+        );
+    }
+
+    #[test]
+    fn a_full_tie_keeps_todays_default_else_the_first_declared() {
+        let scan = [
+            config("first", false, &[(1.0, 10.0), (1.2, 10.5)]),
+            config("default", true, &[(1.1, 10.2), (1.1, 10.4)]),
+        ];
+        let c = choose_configuration(&scan, 2.0, 1.0);
+        assert_eq!(c.name.as_deref(), Some("default"), "{}", c.reason);
+        assert!(c.reason.contains("today's default"), "{}", c.reason);
+        let no_default = [
+            config("first", false, &[(1.0, 10.0), (1.2, 10.5)]),
+            config("second", false, &[(1.1, 10.2), (1.1, 10.4)]),
+        ];
+        assert_eq!(
+            choose_configuration(&no_default, 2.0, 1.0).name.as_deref(),
+            Some("first")
+        );
+    }
+
+    #[test]
+    fn an_unsteady_seed_leaves_the_pool_unless_no_configuration_is_steady() {
+        let mut near = config("near", false, &[(1.95, 0.0), (1.95, 0.0)]);
+        near.seeds[1].steady = false;
+        let far = config("far", false, &[(1.0, 0.0), (1.0, 0.0)]);
+        let c = choose_configuration(&[near.clone(), far], 2.0, 1.0);
+        assert_eq!(c.name.as_deref(), Some("far"), "{}", c.reason);
+        let alone = choose_configuration(&[near], 2.0, 1.0);
+        assert_eq!(alone.name.as_deref(), Some("near"));
+        assert!(alone.reason.contains("none steady"), "{}", alone.reason);
+        assert_eq!(choose_configuration(&[], 2.0, 1.0).name, None);
+        assert_eq!(
+            choose_configuration(&[config("x", true, &[(1.0, 0.0)])], f64::NAN, 1.0).name,
+            None
+        );
     }
 }
