@@ -521,6 +521,70 @@ pub fn choose_configuration(
     }
 }
 
+/// ψ of one sector of the band above the intruder (`claims_flow::SECTORS`) in one run: mean,
+/// mean cell error, cells.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SectorPsi {
+    pub name: String,
+    pub mean: f64,
+    pub error: f64,
+    pub cells: usize,
+}
+
+/// What one seed's run of a configuration shows: the rule's inputs (`run`) and, beside them,
+/// what the rule does not read: ψ per sector above the intruder, kept cells, the span of I.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConfigRun {
+    pub run: SeedRun,
+    pub theta: f64,
+    pub surface_speed: f64,
+    pub sectors: Vec<SectorPsi>,
+    pub kept: usize,
+    pub inertial_min: f64,
+    pub inertial_max: f64,
+    /// Why the run keeps no cell, if it does not.
+    pub exclusion: Option<String>,
+}
+
+/// Measures one seed's averaged run of a configuration.
+pub fn measure_config_run(
+    case: &Case,
+    acc: &Accumulator,
+    filters: &FilterOptions,
+    seed: u64,
+    steady: bool,
+) -> Result<ConfigRun, EngineError> {
+    let r = analyse_case(case, acc, filters)?;
+    let theta =
+        r.spec.geometry.incline().map(|g| g.theta).ok_or_else(|| {
+            EngineError::Scene("the configuration scan needs intruder runs".into())
+        })?;
+    let inertial = r.points.iter().map(|p| p.inertial.value);
+    Ok(ConfigRun {
+        run: SeedRun {
+            seed,
+            steady,
+            bottom_speed: bottom_layer_speed(&r),
+            stagnant_area: stagnant_area(&r),
+        },
+        theta,
+        surface_speed: surface_speed(&r),
+        sectors: crate::reproduce::claims_flow::intruder_sectors(&r)
+            .into_iter()
+            .map(|s| SectorPsi {
+                name: s.name.into(),
+                mean: s.mean,
+                error: s.error,
+                cells: s.cells,
+            })
+            .collect(),
+        kept: r.points.len(),
+        inertial_min: inertial.clone().fold(f64::INFINITY, f64::min),
+        inertial_max: inertial.fold(f64::NEG_INFINITY, f64::max),
+        exclusion: r.exclusion,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,6 +4,7 @@
 
 pub mod accuracy;
 pub mod calibrate;
+pub mod config_scan;
 pub mod decorrelation;
 pub mod equivalence;
 pub mod numerics;
@@ -34,6 +35,11 @@ enum StudyKind {
     /// intruder, stagnant area, span of I and the mu(I) fit's I0 per height, and the default
     /// height by the stated rule; placement.json/csv/md in --out.
     IntruderPlacement(placement::PlacementArgs),
+    /// Analyse an intruder configuration scan (scripts/intruder-config-scan.sh): the bottom
+    /// layer's speed against the plain layer's, the stagnant area, psi per sector above the
+    /// intruder, kept cells and I span per configuration and seed, and the configuration by
+    /// the rule fixed before the scan; configurations.json/csv/md in --out.
+    IntruderConfig(config_scan::ConfigScanArgs),
     /// Compare two accumulators of one quick-plan case averaged alike under two numerics (the
     /// report's quick-against-paper table and Holm's test, for any pair).
     NumericsCompare(numerics::NumericsArgs),
@@ -63,6 +69,7 @@ pub fn run(a: StudyArgs) -> CliResult<()> {
         StudyKind::Stability(a) => stability::run(a),
         StudyKind::Calibrate(a) => calibrate::run(&a),
         StudyKind::IntruderPlacement(a) => placement::run(&a),
+        StudyKind::IntruderConfig(a) => config_scan::run(&a),
         StudyKind::NumericsCompare(a) => numerics::run(&a),
         StudyKind::Decorrelation(a) => decorrelation::run(&a),
         StudyKind::Equivalence(a) => equivalence::run(&a),
