@@ -591,7 +591,7 @@ mod tests {
             assert!(((d.pos - centre).length() + d.radius - i.radius).abs() < 1e-12);
             let next = ring[(j + 1) % ring.len()].pos;
             let gap = (next - d.pos).length() - 1.0;
-            assert!((gap - (9.0 * (std::f64::consts::PI / 23.0).sin() - 1.0)).abs() < 1e-12);
+            assert!((gap - (9.0 * libm::sin(std::f64::consts::PI / 23.0) - 1.0)).abs() < 1e-12);
             // Neighbours do not overlap and no grain (≥ 0.9 d) fits between them.
             assert!(gap > 0.0 && gap < 0.9, "{gap}");
         }
@@ -652,7 +652,7 @@ mod tests {
                     assert!((1.0 - 1e-12..=1.5 + 1e-12).contains(&dx), "spacing {dx}");
                     let gap = libm::hypot(dx, next.pos.y - d.pos.y) - 1.0;
                     // No overlap, and narrower than the smallest grain (0.9 d).
-                    assert!(gap >= -1e-12 && gap < 0.9, "j {j}: gap {gap}");
+                    assert!((-1e-12..0.9).contains(&gap), "j {j}: gap {gap}");
                 }
                 assert!(low >= 0.0 && high <= j, "j {j}: heights {low}..{high}");
                 assert!(g.base_top() == j + 0.5);

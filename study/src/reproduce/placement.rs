@@ -421,7 +421,7 @@ pub struct ConfigChoice {
 /// Whether `b` lies within 2σ of `a` (σ from both errors; a NaN error counts as 0).
 fn within_two_sigma(a: OverSeeds, b: OverSeeds, floor: f64) -> bool {
     let e = |x: f64| if x.is_finite() { x } else { 0.0 };
-    (a.mean - b.mean).abs() <= (2.0 * e(a.error).hypot(e(b.error))).max(floor)
+    (a.mean - b.mean).abs() <= (2.0 * libm::hypot(e(a.error), e(b.error))).max(floor)
 }
 
 /// The rule (fixed before the scan, docs/intruder-placement.md, "The rule"): the intruder flow
