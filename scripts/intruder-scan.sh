@@ -16,18 +16,6 @@ mkdir -p "$out"
 for h in "${heights[@]}"; do
   dir="$out/h$h"
   if [ -f "$dir/avg/cg.acc" ]; then echo "h = $h: finished before"; continue; fi
-  if [ ! -f "$dir/settle/steady" ]; then
-    echo "h = $h: settling"
-    status=0
-    "$bin" run --threads 1 --numerics soft --scene intruder --set theta=19.5 \
-      --set "intruder_height=$h" --until-steady --steady-window 50 --steady-windows 3 \
-      --steady-tolerance 0.03 --time 2500 --series-every 1 --out "$dir/settle" || status=$?
-    # exit 1 without a fault: not steady by t = 2500 (averaged anyway, marked so); a fault stops.
-    if [ $status -eq 0 ]; then echo yes > "$dir/settle/steady"
-    elif [ $status -eq 1 ] && ! grep -q '"status": "fault"' "$dir/settle/manifest.json"; then echo no > "$dir/settle/steady"
-    else exit $status; fi
-  fi
-  echo "h = $h: averaging"
-  "$bin" resume --threads 1 "$dir/settle/state.ckpt" --average 500 --time-blocks 10 \
-    --cg-width 1 --out "$dir/avg"
+  echo "h = $h: settling and averaging"
+  "$(dirname "$0")/intruder-run.sh" "$bin" soft "$dir" --set theta=19.5 --set "intruder_height=$h"
 done
