@@ -743,6 +743,11 @@ fn a_branched_ensemble_is_the_same_bytes_on_any_shard_layout_and_refuses_another
     assert!(margins.starts_with("field,relative_margin,difference,low,high,verdict,"));
     assert!(margins
         .lines()
+        .next()
+        .unwrap()
+        .ends_with(",replicas_for_margin,replicas_for_equivalence"));
+    assert!(margins
+        .lines()
         .skip(1)
         .all(|l| l.split(',').nth(1) == Some("0.02")));
     let o = equivalence(&prepared, &["--margin", "2"]);

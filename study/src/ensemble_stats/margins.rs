@@ -124,6 +124,27 @@ pub fn replicas_to_detect(sd_a: f64, sd_b: f64, target: f64, max: usize) -> Opti
     (2..=max).find(|&n| minimum_detectable_difference((sd_a, n), (sd_b, n), ALPHA, POWER) <= target)
 }
 
+/// The fewest replicas per side (n against n, up to `max`) with which the equivalence test
+/// concludes "equivalent" with probability `POWER` when the two truly agree: the 90 %
+/// interval's half width plus the spread of the estimate inside the margin,
+/// (t_{1−α} + t_{(1+power)/2}) × SE ≤ margin. This, not `replicas_to_detect` (which sizes a
+/// test for a difference), is the size of a design meant to show equivalence: at the MDD an
+/// equivalence test passes only about three times in four even when nothing differs.
+pub fn replicas_to_show_equivalence(
+    sd_a: f64,
+    sd_b: f64,
+    margin: f64,
+    max: usize,
+) -> Option<usize> {
+    (2..=max).find(|&n| {
+        let nf = n as f64;
+        let (ea, eb) = (sd_a / libm::sqrt(nf), sd_b / libm::sqrt(nf));
+        let se = libm::sqrt(ea * ea + eb * eb);
+        let dof = welch_dof(ea, n, eb, n);
+        (t_quantile(1.0 - ALPHA, dof) + t_quantile(0.5 * (1.0 + POWER), dof)) * se <= margin
+    })
+}
+
 /// The equivalence test of a region comparison within `relative_margin` of b's mean (b: the
 /// reference, e.g. the paper's numerics), with the design's detection limits.
 pub fn margin_test(
@@ -312,5 +333,35 @@ mod tests {
         let n = replicas_to_detect(1.0, 1.0, 0.5, 500).unwrap();
         assert!((60..70).contains(&n), "{n}");
         assert_eq!(replicas_to_detect(1.0, 1.0, 0.01, 50), None);
+    }
+
+    /// A design sized by `replicas_to_show_equivalence` concludes "equivalent" in about 80 %
+    /// of draws when the two ensembles truly agree (2000 draws), more than one sized by the
+    /// MDD alone, which passes about three times in four.
+    #[test]
+    fn an_equivalence_design_shows_equivalence_at_the_stated_power() {
+        let margin = 1.0;
+        let n = replicas_to_show_equivalence(1.0, 1.0, margin, 500).unwrap();
+        let by_mdd = replicas_to_detect(1.0, 1.0, margin, 500).unwrap();
+        assert!(n > by_mdd, "{n} against {by_mdd}");
+        let mut rng = Rng::new(36, 0);
+        let mut passes = |n: usize| {
+            let draws = 2000;
+            (0..draws)
+                .filter(|_| {
+                    let a: Vec<f64> = (0..n).map(|_| normal(&mut rng)).collect();
+                    let b: Vec<f64> = (0..n).map(|_| normal(&mut rng)).collect();
+                    let (ma, ea) = grains::stats::mean_and_standard_error(&a);
+                    let (mb, eb) = grains::stats::mean_and_standard_error(&b);
+                    let se = libm::sqrt(ea * ea + eb * eb);
+                    let half = t_quantile(1.0 - ALPHA, welch_dof(ea, n, eb, n)) * se;
+                    (ma - mb).abs() + half < margin
+                })
+                .count() as f64
+                / draws as f64
+        };
+        let power = passes(n);
+        assert!((0.77..0.85).contains(&power), "power {power} at n = {n}");
+        assert!(passes(by_mdd) < power, "the MDD's design passes less often");
     }
 }

@@ -199,11 +199,12 @@ fn report_margins(tests: &[MarginTest], rows: &[RegionComparison], out: &Path) -
         margins::POWER
     );
     println!(
-        "field      margin  a-b relative to b (90% interval)  verdict                     MDD here  MDD at 2n  n per side for the margin"
+        "field      margin  a-b relative to b (90% interval)  verdict                     MDD here  MDD at 2n  n to detect the margin  n to show equivalence"
     );
     let mut csv = String::from(
         "field,relative_margin,difference,low,high,verdict,replicas_a,replicas_b,\
-         detectable_relative,detectable_relative_doubled,replicas_for_margin\n",
+         detectable_relative,detectable_relative_doubled,replicas_for_margin,\
+         replicas_for_equivalence\n",
     );
     for t in tests {
         let b = rows
@@ -218,7 +219,7 @@ fn report_margins(tests: &[MarginTest], rows: &[RegionComparison], out: &Path) -
             );
             writeln!(
                 csv,
-                "{},{},,,,{},{},{},,,",
+                "{},{},,,,{},{},{},,,,",
                 t.name,
                 t.relative_margin,
                 t.verdict.word(),
@@ -236,8 +237,15 @@ fn report_margins(tests: &[MarginTest], rows: &[RegionComparison], out: &Path) -
             t.margin,
             10_000,
         );
+        let show = margins::replicas_to_show_equivalence(
+            sd(b.error_a, t.replicas.0),
+            sd(b.error_b, t.replicas.1),
+            t.margin,
+            10_000,
+        );
+        let count = |n: Option<usize>| n.map_or("over 10000".to_string(), |n| n.to_string());
         println!(
-            "{:<10} {:>5.1}%  {:<32}  {:<26} {:>7.2}%  {:>8.2}%  {}",
+            "{:<10} {:>5.1}%  {:<32}  {:<26} {:>7.2}%  {:>8.2}%  {:<22}  {}",
             t.name,
             100.0 * t.relative_margin,
             format!(
@@ -249,11 +257,12 @@ fn report_margins(tests: &[MarginTest], rows: &[RegionComparison], out: &Path) -
             t.verdict.word(),
             100.0 * t.detectable,
             100.0 * t.detectable_doubled,
-            need.map_or("over 10000".to_string(), |n| n.to_string())
+            count(need),
+            count(show)
         );
         writeln!(
             csv,
-            "{},{},{:e},{:e},{:e},{},{},{},{:.6},{:.6},{}",
+            "{},{},{:e},{:e},{:e},{},{},{},{:.6},{:.6},{},{}",
             t.name,
             t.relative_margin,
             t.difference,
@@ -264,7 +273,8 @@ fn report_margins(tests: &[MarginTest], rows: &[RegionComparison], out: &Path) -
             t.replicas.1,
             t.detectable,
             t.detectable_doubled,
-            need.map_or(String::new(), |n| n.to_string())
+            need.map_or(String::new(), |n| n.to_string()),
+            show.map_or(String::new(), |n| n.to_string())
         )
         .expect("string");
     }
