@@ -13,6 +13,11 @@
 //! is 0. For an ensemble the groups are its replicas: the between share is how far the
 //! replicas' own mean fields lie apart.
 //!
+//! The between term also holds each group mean's own sampling noise (about u²/N_eff of the
+//! group), so the share is an upper bound on the slow wandering: largest for short groups and
+//! slow cells, and nonzero even for a flow that does not wander. Only the blocks the verdicts
+//! use (steady ones) should be passed.
+//!
 //! Groups are whole runs of adjacent stored blocks; a length that is not a whole multiple of
 //! the stored block is not computed (a finer split needs finer stored blocks: `--time-blocks`),
 //! and blocks past the last whole group are left out of that length's split (its totals are

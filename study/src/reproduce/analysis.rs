@@ -150,13 +150,23 @@ pub fn analyse_case(
 /// are averaged (a block of a fixed settle time, `steady: None`, counts as steady). With
 /// none, the fields still come from every block (for the maps), but no cell is kept.
 fn steady_fields(acc: &Accumulator, spec: &SceneSpec) -> (Fields, usize) {
+    let (used, steady_blocks) = steady_blocks(acc);
+    (
+        Fields::from_accumulator(&used, spec.material.density),
+        steady_blocks,
+    )
+}
+
+/// The blocks the verdicts use: those that met the steady criterion (all of them when none
+/// did, so that a case the analysis excludes still has fields to show), and how many met it.
+pub fn steady_blocks(acc: &Accumulator) -> (Accumulator, usize) {
     let steady: Vec<_> = acc
         .blocks
         .iter()
         .filter(|b| b.steady.unwrap_or(true))
         .cloned()
         .collect();
-    let steady_blocks = steady.len();
+    let count = steady.len();
     let used = Accumulator {
         header: acc.header.clone(),
         blocks: if steady.is_empty() {
@@ -165,10 +175,7 @@ fn steady_fields(acc: &Accumulator, spec: &SceneSpec) -> (Fields, usize) {
             steady
         },
     };
-    (
-        Fields::from_accumulator(&used, spec.material.density),
-        steady_blocks,
-    )
+    (used, count)
 }
 
 /// The kept cells with finite I and μ, as points for the fits and the figures.
@@ -751,6 +758,31 @@ mod tests {
     use grains::cg::accumulator::Block;
     use grains::cg::averaging::{Averaging, AveragingPlan};
     use grains::world::World;
+
+    /// The blocks the verdicts use are the steady ones, and so are those the u² split reads:
+    /// a replica that never became steady (here flowing 5 √(g d) faster than the others) is
+    /// left out, and the between-replica share is the steady replicas' alone; with no steady
+    /// replica every block is kept.
+    #[test]
+    fn only_steady_blocks_are_used_and_the_split_ignores_a_transient_replica() {
+        use crate::ensemble_stats::fluctuation_split::{fluctuation_split, tests::wandering};
+        use grains::cg::accumulator::BlockKind;
+        let kind = BlockKind::Replica { total: 4 };
+        let steady_only = wandering(&[0.1, -0.1, 0.1], 200.0, kind);
+        let mut with_transient = wandering(&[0.1, -0.1, 0.1, 5.0], 200.0, kind);
+        with_transient.blocks[3].steady = Some(false);
+        let (used, count) = steady_blocks(&with_transient);
+        assert_eq!((used.blocks.len(), count), (3, 3));
+        let region = [true; 8];
+        let share = |acc: &Accumulator| fluctuation_split(acc, 1.0, &region).replicas.unwrap();
+        assert_eq!(share(&used).u2_between, share(&steady_only).u2_between);
+        let (all, kept) = (share(&with_transient).u2_between, share(&used).u2_between);
+        assert!(all > 0.9 && kept < 0.2, "{all} against {kept}");
+        for b in &mut with_transient.blocks {
+            b.steady = Some(false);
+        }
+        assert_eq!(steady_blocks(&with_transient), (with_transient.clone(), 0));
+    }
 
     #[test]
     fn an_incline_out_of_momentum_balance_is_excluded() {

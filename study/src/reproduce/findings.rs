@@ -377,8 +377,11 @@ pub fn analyse_with(
         .iter()
         .zip(&results)
         .map(|(i, r)| {
+            // On the blocks the verdicts use: a replica that never became steady would count
+            // its transient as slow wandering.
             let region = rheology_region(&r.fields, &r.spec);
-            fluctuation_split(i.acc, r.spec.material.density, &region)
+            let (steady, _) = crate::reproduce::analysis::steady_blocks(i.acc);
+            fluctuation_split(&steady, r.spec.material.density, &region)
         })
         .collect();
     Ok(Findings {

@@ -77,9 +77,12 @@ pub fn fluctuation_blocks(results: &[CaseResult], splits: &[FluctuationSplit]) -
              within part each group's fluctuations about its own mean field (T within: over the \
              pooled γ̇); the number of groups in brackets; \"—\" where L is no whole multiple of \
              the stored blocks or the run holds fewer than two groups of L (finer blocks: \
-             `grains reproduce --block-time 5`, in a new folder). A between share s \
-             of u² raises T by 1/√(1 − s) and so lowers f = 1/(μT) by √(1 − s) against grain-\
-             scale agitation alone.",
+             `grains reproduce --block-time 5`, in a new folder). Only the steady blocks (those \
+             the verdicts use) are split. The share is an upper bound on the wandering: the \
+             between part also holds each group mean's own sampling noise (about u²/N_eff of \
+             the group), largest for short groups and slow cells. Were all of a share s \
+             wandering, it would raise T by 1/√(1 − s) and lower f = 1/(μT) by √(1 − s) \
+             against grain-scale agitation alone.",
             results.len(),
             results.len() - correlated
         )),
