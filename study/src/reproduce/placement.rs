@@ -521,6 +521,151 @@ pub fn choose_configuration(
     }
 }
 
+/// One configuration of a scan as `grains study intruder-config` writes it
+/// (docs/intruder-placement/configurations.json): its scene settings over the default, whether
+/// the rule reads it (the design's angle, period and μ_w) and whether it was the default when
+/// the scan ran, the plain layer's bottom speed at its angle, and its seeds' runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MeasuredConfig {
+    pub name: String,
+    pub settings: String,
+    pub in_design: bool,
+    pub is_default: bool,
+    pub plain_bottom: f64,
+    pub runs: Vec<ConfigRun>,
+}
+
+impl MeasuredConfig {
+    /// The seeds' rule inputs, as the rule reads them.
+    pub fn configuration(&self) -> Configuration {
+        Configuration {
+            name: self.name.clone(),
+            is_default: self.is_default,
+            seeds: self.runs.iter().map(|r| r.run.clone()).collect(),
+        }
+    }
+
+    /// The settings as (key, value) pairs ("base_jitter=0 intruder_surface=ring").
+    pub fn setting_pairs(&self) -> Vec<(&str, &str)> {
+        self.settings
+            .split_whitespace()
+            .filter_map(|kv| kv.split_once('='))
+            .collect()
+    }
+}
+
+/// The configuration scan as shipped in docs/intruder-placement/configurations.json.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConfigScan {
+    pub bottom_layer: String,
+    pub stagnant: String,
+    pub seeds: String,
+    pub configurations: Vec<MeasuredConfig>,
+    pub choice: ConfigChoice,
+}
+
+/// The columns of `configuration_rows`.
+pub const CONFIGURATION_COLUMNS: [&str; 13] = [
+    "configuration",
+    "settings",
+    "θ",
+    "seeds (steady)",
+    "u_b (√(g d))",
+    "u_b / u_plain",
+    "stagnant (d²)",
+    "ψ top",
+    "ψ upstream",
+    "ψ downstream",
+    "kept cells",
+    "I span",
+    "rule",
+];
+
+fn pm(v: OverSeeds, digits: usize) -> String {
+    if v.error.is_finite() {
+        format!("{:.digits$} ± {:.digits$}", v.mean, v.error)
+    } else {
+        format!("{:.digits$}", v.mean)
+    }
+}
+
+/// ψ of a sector over the seeds: the mean of the seeds' means with the seeds' error, or with
+/// the cells' mean error for one seed.
+fn sector_over_seeds(runs: &[ConfigRun], name: &str) -> Option<OverSeeds> {
+    let seeds: Vec<_> = runs
+        .iter()
+        .filter_map(|r| r.sectors.iter().find(|s| s.name == name))
+        .collect();
+    if seeds.is_empty() {
+        return None;
+    }
+    let v = over_seeds(&seeds.iter().map(|s| s.mean).collect::<Vec<_>>());
+    Some(if seeds.len() == 1 {
+        OverSeeds {
+            error: seeds[0].error,
+            ..v
+        }
+    } else {
+        v
+    })
+}
+
+/// One row per configuration (`CONFIGURATION_COLUMNS`): the rule's inputs over the seeds
+/// beside what it does not read; "(default)" marks the configuration that was the default
+/// when the scan ran; the last column says whether the rule read it and which it chose.
+pub fn configuration_rows(scan: &ConfigScan) -> Vec<Vec<String>> {
+    scan.configurations
+        .iter()
+        .map(|m| {
+            let c = m.configuration();
+            let u = c.bottom_speed();
+            let rel = OverSeeds {
+                mean: u.mean / m.plain_bottom,
+                error: u.error / m.plain_bottom,
+            };
+            let sector =
+                |name: &str| sector_over_seeds(&m.runs, name).map_or("—".into(), |v| pm(v, 2));
+            let kept = over_seeds(&m.runs.iter().map(|r| r.kept as f64).collect::<Vec<_>>());
+            let (lo, hi) = m
+                .runs
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
+                    (l.min(r.inertial_min), h.max(r.inertial_max))
+                });
+            let steady = m.runs.iter().filter(|r| r.run.steady).count();
+            vec![
+                format!("{}{}", m.name, if m.is_default { " (default)" } else { "" }),
+                if m.settings.is_empty() {
+                    "—".into()
+                } else {
+                    m.settings.clone()
+                },
+                m.runs.first().map_or("—".into(), |r| r.theta.to_string()),
+                format!("{} ({steady})", m.runs.len()),
+                pm(u, 2),
+                pm(rel, 2),
+                pm(c.stagnant_area(), 0),
+                sector("top"),
+                sector("upstream"),
+                sector("downstream"),
+                format!("{:.0}", kept.mean),
+                if lo.is_finite() {
+                    format!("{lo:.3}–{hi:.3}")
+                } else {
+                    "—".into()
+                },
+                if !m.in_design {
+                    "check".into()
+                } else if scan.choice.name.as_deref() == Some(m.name.as_str()) {
+                    "chosen".into()
+                } else {
+                    "design".into()
+                },
+            ]
+        })
+        .collect()
+}
+
 /// ψ of one sector of the band above the intruder (`claims_flow::SECTORS`) in one run: mean,
 /// mean cell error, cells.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -9,7 +9,9 @@ use grains::material::DEFAULT_GAMMA_T;
 use grains::SceneKind;
 use grains_study::reproduce::analysis::{CaseResult, GeometryFits};
 use grains_study::reproduce::calibrate::CalibrationScan;
-use grains_study::reproduce::placement::PlacementScan;
+use grains_study::reproduce::placement::{
+    configuration_rows, ConfigScan, PlacementScan, CONFIGURATION_COLUMNS,
+};
 use grains_study::reproduce::plan::PAPER_BASE_SEED;
 use grains_study::reproduce::{Profile, Start};
 
@@ -99,6 +101,71 @@ fn placement_row(height: f64, x: f64, scan: Option<&PlacementScan>) -> Vec<Strin
         format!("centre {height} d above the base line (resting on the base), x = {x} d"),
         how,
         effect,
+    ]
+}
+
+/// The intruder configuration scan behind the intruder's surface, gap and base (`grains study
+/// intruder-config`, docs/intruder-placement.md, "The configuration scan").
+const SHIPPED_CONFIGURATIONS: &str =
+    include_str!("../../../../docs/intruder-placement/configurations.json");
+
+pub fn shipped_configurations() -> Option<ConfigScan> {
+    serde_json::from_str(SHIPPED_CONFIGURATIONS).ok()
+}
+
+/// Whether this build's built-in intruder is the configuration `name` of the scan: the
+/// built-in scene with the configuration's settings applied has the built-in's identity.
+fn default_carries(scan: &ConfigScan, name: &str) -> Option<bool> {
+    let chosen = scan.configurations.iter().find(|c| c.name == name)?;
+    let builtin = grains::SceneSpec::builtin("intruder").ok()?;
+    let mut spec = builtin.clone();
+    for (key, value) in chosen.setting_pairs() {
+        spec.set(key, value).ok()?;
+    }
+    Some(spec.same_identity(&builtin))
+}
+
+/// The configuration scan: the rule fixed before it, its table, the choice and whether this
+/// build's default intruder carries it.
+fn configuration_blocks(scan: Option<&ConfigScan>) -> Vec<Block> {
+    let Some(scan) = scan else {
+        return vec![Block::Para(
+            "Intruder configuration scan: missing from this build.".into(),
+        )];
+    };
+    let chosen = scan.choice.name.as_deref();
+    let carried = match chosen.and_then(|n| default_carries(scan, n)) {
+        Some(true) => "this build's default intruder is that configuration".to_string(),
+        Some(false) => "this build's default intruder is NOT that configuration (the scene \
+                        default changes in a scene-format step)"
+            .to_string(),
+        None => "whether the default carries it cannot be told (no chosen configuration, or \
+                 its settings are not scene keys)"
+            .to_string(),
+    };
+    vec![
+        Block::Para(
+            "The intruder's configuration (its surface, the gap under it, the base's \
+             roughness), chosen by a rule fixed before the scan (`grains study \
+             intruder-config`, 19.5°, 2 seeds per configuration of the design): among the \
+             configurations steady in every seed, the bottom layer's speed nearest the plain \
+             layer's at the same angle (|1 − u_b/u_plain|, ties within 2σ), then the least \
+             stagnant area (ties within 2σ or one cell), then today's default; ψ above the \
+             intruder is the claim under test and does not choose. 'check' rows (18°, μ_w = 0) \
+             are sensitivity checks the rule does not read."
+                .into(),
+        ),
+        Block::Table {
+            head: CONFIGURATION_COLUMNS.map(String::from).to_vec(),
+            rows: configuration_rows(scan),
+        },
+        Block::Para(format!(
+            "Chosen: {} ({}); {carried}. Bottom layer: {}; stagnant: {}.",
+            chosen.unwrap_or("none"),
+            scan.choice.reason,
+            scan.bottom_layer,
+            scan.stagnant
+        )),
     ]
 }
 
@@ -253,7 +320,7 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
                 .into(),
         ],
     ];
-    vec![
+    let mut blocks = vec![
         Block::Heading("Model choices the paper leaves open".into()),
         Block::Para(
             "Each setting the paper does not state, the value these runs use, how it was chosen, \
@@ -273,6 +340,9 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             .to_vec(),
             rows,
         },
+    ];
+    blocks.extend(configuration_blocks(shipped_configurations().as_ref()));
+    blocks.extend([
         Block::Para(window_check(fits)),
         Block::Para(gamma_t_reading(profile)),
         Block::Table {
@@ -295,7 +365,8 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
                 (full.as_ref(), SHIPPED_FULL_SCAN_RUNS),
             ]),
         },
-    ]
+    ]);
+    blocks
 }
 
 /// ψ around the intruder of the paper's figures (19.5°), the flow the placement row chose for:
@@ -587,6 +658,33 @@ mod tests {
         let p = shipped_placement().expect("docs/intruder-placement/placement.json");
         assert_eq!(p.choice.height, Some(5.8));
         assert_eq!(p.heights.len(), 7);
+    }
+
+    /// The configuration scan's section names the rule's choice, has a row per configuration
+    /// with its bottom-layer speed, and says whether this build's default carries the choice.
+    #[test]
+    fn the_configuration_section_names_the_chosen_configuration() {
+        let scan = shipped_configurations().expect("docs/intruder-placement/configurations.json");
+        assert_eq!(scan.choice.name.as_deref(), Some("wall-5.8-j0"));
+        let blocks = configuration_blocks(Some(&scan));
+        let Block::Table { head, rows } = &blocks[1] else {
+            panic!("the second block is the table")
+        };
+        assert_eq!(head.len(), CONFIGURATION_COLUMNS.len());
+        assert_eq!(rows.len(), scan.configurations.len());
+        let chosen = rows.iter().find(|r| r[0] == "wall-5.8-j0").unwrap();
+        assert_eq!(chosen[12], "chosen");
+        assert_eq!(chosen[6], "104 ± 0", "{chosen:?}");
+        let Block::Para(words) = &blocks[2] else {
+            panic!("the third block says the choice")
+        };
+        assert!(words.starts_with("Chosen: wall-5.8-j0 ("), "{words}");
+        assert!(words.contains("NOT that configuration"), "{words}");
+        assert_eq!(default_carries(&scan, "wall-5.8"), Some(true));
+        assert!(matches!(
+            &configuration_blocks(None)[0],
+            Block::Para(p) if p.contains("missing")
+        ));
     }
 
     /// The friction row gives μ_s per fitted γ_t and names the settings without a fit: the fast

@@ -14,12 +14,11 @@ use grains::cg::Accumulator;
 use grains::{SceneKind, SceneSpec};
 use grains_study::reproduce::analysis::analyse_case;
 use grains_study::reproduce::placement::{
-    bottom_layer_speed, choose_configuration, measure_config_run, over_seeds, ConfigChoice,
-    ConfigRun, Configuration, OverSeeds, BOTTOM_LAYER,
+    bottom_layer_speed, choose_configuration, configuration_rows, measure_config_run, ConfigScan,
+    Configuration, MeasuredConfig, BOTTOM_LAYER, CONFIGURATION_COLUMNS,
 };
 use grains_study::reproduce::plan::Case;
 use grains_study::reproduce::{cases, Profile};
-use serde::Serialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -35,26 +34,6 @@ pub struct ConfigScanArgs {
     /// Output directory for configurations.json, configurations.csv and configurations.md.
     #[arg(long)]
     pub out: PathBuf,
-}
-
-/// One configuration's measured seeds, its settings and whether the rule reads it.
-#[derive(Serialize)]
-struct Measured {
-    name: String,
-    settings: String,
-    in_design: bool,
-    is_default: bool,
-    plain_bottom: f64,
-    runs: Vec<ConfigRun>,
-}
-
-#[derive(Serialize)]
-struct ConfigScan {
-    bottom_layer: String,
-    stagnant: String,
-    seeds: String,
-    configurations: Vec<Measured>,
-    choice: ConfigChoice,
 }
 
 fn read_acc(path: &Path) -> CliResult<Accumulator> {
@@ -165,93 +144,17 @@ fn in_design(spec: &SceneSpec) -> bool {
         && spec.material.wall_friction.is_none()
 }
 
-fn pm(v: OverSeeds, digits: usize) -> String {
-    if v.error.is_finite() {
-        format!("{:.digits$} ± {:.digits$}", v.mean, v.error)
-    } else {
-        format!("{:.digits$}", v.mean)
-    }
-}
-
-/// ψ of a sector over the seeds: the mean of the seeds' means with the seeds' error, or with
-/// the cells' mean error for one seed.
-fn sector_over_seeds(runs: &[ConfigRun], name: &str) -> Option<OverSeeds> {
-    let seeds: Vec<_> = runs
-        .iter()
-        .filter_map(|r| r.sectors.iter().find(|s| s.name == name))
-        .collect();
-    if seeds.is_empty() {
-        return None;
-    }
-    let v = over_seeds(&seeds.iter().map(|s| s.mean).collect::<Vec<_>>());
-    Some(if seeds.len() == 1 {
-        OverSeeds {
-            error: seeds[0].error,
-            ..v
-        }
-    } else {
-        v
-    })
-}
-
+/// The scan's table as markdown.
 fn table(scan: &ConfigScan) -> String {
-    let mut md = String::from(
-        "| configuration | settings | θ | seeds (steady) | u_b (√(g d)) | u_b / u_plain | \
-         stagnant (d²) | ψ top | ψ upstream | ψ downstream | kept cells | I span | rule |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    for m in &scan.configurations {
-        let c = Configuration {
-            name: m.name.clone(),
-            is_default: m.is_default,
-            seeds: m.runs.iter().map(|r| r.run.clone()).collect(),
-        };
-        let u = c.bottom_speed();
-        let rel = OverSeeds {
-            mean: u.mean / m.plain_bottom,
-            error: u.error / m.plain_bottom,
-        };
-        let sector =
-            |name: &str| sector_over_seeds(&m.runs, name).map_or("—".into(), |v| pm(v, 2));
-        let kept = over_seeds(&m.runs.iter().map(|r| r.kept as f64).collect::<Vec<_>>());
-        let (lo, hi) = m
-            .runs
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
-                (l.min(r.inertial_min), h.max(r.inertial_max))
-            });
-        let steady = m.runs.iter().filter(|r| r.run.steady).count();
-        let _ =
-            writeln!(
-            md,
-            "| {}{} | {} | {} | {} ({steady}) | {} | {} | {} | {} | {} | {} | {:.0} | {} | {} |",
-            m.name,
-            if m.is_default { " (default)" } else { "" },
-            if m.settings.is_empty() { "—" } else { &m.settings },
-            m.runs[0].theta,
-            m.runs.len(),
-            pm(u, 2),
-            pm(rel, 2),
-            pm(c.stagnant_area(), 0),
-            sector("top"),
-            sector("upstream"),
-            sector("downstream"),
-            kept.mean,
-            if lo.is_finite() {
-                format!("{lo:.3}–{hi:.3}")
-            } else {
-                "—".into()
-            },
-            if m.in_design {
-                if scan.choice.name.as_deref() == Some(m.name.as_str()) {
-                    "**chosen**"
-                } else {
-                    "design"
-                }
-            } else {
-                "check"
-            },
-        );
+    let row = |cells: &[String]| format!("| {} |\n", cells.join(" | "));
+    let head: Vec<String> = CONFIGURATION_COLUMNS
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    let mut md = row(&head);
+    md += &row(&vec!["---".to_string(); head.len()]);
+    for r in configuration_rows(scan) {
+        md += &row(&r);
     }
     md
 }
@@ -302,7 +205,7 @@ pub fn run(a: &ConfigScanArgs) -> CliResult<()> {
                 .unwrap_or_default()
                 .trim()
                 .to_string();
-        configurations.push(Measured {
+        configurations.push(MeasuredConfig {
             name,
             settings,
             in_design: in_design(&spec),
@@ -321,11 +224,7 @@ pub fn run(a: &ConfigScanArgs) -> CliResult<()> {
     let design: Vec<Configuration> = configurations
         .iter()
         .filter(|m| m.in_design)
-        .map(|m| Configuration {
-            name: m.name.clone(),
-            is_default: m.is_default,
-            seeds: m.runs.iter().map(|r| r.run.clone()).collect(),
-        })
+        .map(MeasuredConfig::configuration)
         .collect();
     let plain_19 = plain
         .iter()
