@@ -78,7 +78,15 @@ pub fn pair_force(
     let n = DVec2::new(dx * inv_r, dy * inv_r);
     let vrel = bi.vel - bj.vel;
     let rolling = bi.radius * bi.omega + bj.radius * bj.omega;
-    Some(contact_response(n, rsum - r, vrel, rolling, root_mass, law))
+    Some(contact_response(
+        n,
+        rsum - r,
+        vrel,
+        rolling,
+        root_mass,
+        law,
+        law.friction,
+    ))
 }
 
 /// Force on a body from a wall whose surface normal at the contact is `n` (pointing to the body)
@@ -94,23 +102,21 @@ pub fn wall_force(
     if dist >= b.radius {
         return None;
     }
-    // The wall's own friction; the same value as μ_p unless the material sets μ_w.
-    let wall_law = ContactLaw {
-        friction: law.wall_friction,
-        ..*law
-    };
+    // The wall's own friction: μ_p unless the material sets μ_w.
     Some(contact_response(
         n,
         b.radius - dist,
         b.vel,
         b.radius * b.omega,
         root_mass,
-        &wall_law,
+        law,
+        law.wall_friction,
     ))
 }
 
 /// The force law proper, given the unit normal `n` (from j to i), the overlap, the relative
-/// velocity of i's centre w.r.t. j's, and `rolling = r_i ω_i + r_j ω_j`.
+/// velocity of i's centre w.r.t. j's, `rolling = r_i ω_i + r_j ω_j`, and the Coulomb
+/// coefficient of this contact (μ_p between grains, μ_w against a wall).
 #[inline(always)]
 fn contact_response(
     n: DVec2,
@@ -119,6 +125,7 @@ fn contact_response(
     rolling: f64,
     root_mass: f64,
     law: &ContactLaw,
+    friction: f64,
 ) -> ContactForce {
     let vn = vrel.x * n.x + vrel.y * n.y;
     let cn = law.normal_damping_per_root_mass * root_mass;
@@ -128,7 +135,7 @@ fn contact_response(
     }
     // Tangent t = n rotated by +90°; contact-point sliding velocity of i relative to j along t.
     let vt = (vrel.y * n.x - vrel.x * n.y) - rolling;
-    let cap = law.friction * fn_.abs();
+    let cap = friction * fn_.abs();
     // Coulomb cap written as plain compares (one minsd/maxsd each; NaN is caught as a fault).
     let ct = law.gamma_t * (root_mass * root_mass);
     let ft_dashpot = -ct * vt;
