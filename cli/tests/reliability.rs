@@ -799,7 +799,7 @@ fn resource_limits_are_refused_with_their_range() {
 }
 
 /// Issue item 12: the intruder's default height rests on the base whatever its radius; a
-/// height given is kept; the built-in intruder is unchanged (radius 5, height 5.8).
+/// height given is kept; the built-in intruder rests on its flat base (radius 5, height 5.5).
 #[test]
 fn the_intruders_default_height_follows_its_radius() {
     let show = |set: &[&str]| {
@@ -813,9 +813,9 @@ fn the_intruders_default_height_follows_its_radius() {
         let spec = grains::SceneSpec::from_toml(toml).unwrap();
         spec.geometry.intruder().unwrap().height
     };
-    assert_eq!(height(&show(&[])), 5.8);
-    assert_eq!(height(&show(&["intruder_radius=8"])), 8.8);
-    assert_eq!(height(&show(&["intruder_radius=3"])), 3.8);
+    assert_eq!(height(&show(&[])), 5.5);
+    assert_eq!(height(&show(&["intruder_radius=8"])), 8.5);
+    assert_eq!(height(&show(&["intruder_radius=3"])), 3.5);
     assert_eq!(
         height(&show(&["intruder_height=9", "intruder_radius=3"])),
         9.0
@@ -826,10 +826,10 @@ fn the_intruders_default_height_follows_its_radius() {
     );
     // A file that gives the radius and no height rests on the base too.
     let spec = grains::SceneSpec::from_toml(
-        "version = 3\nkind = \"intruder\"\n[intruder]\nradius = 8.0\nx = 12.5\n",
+        "version = 4\nkind = \"intruder\"\n[intruder]\nradius = 8.0\nx = 12.5\n",
     )
     .unwrap();
-    assert_eq!(spec.geometry.intruder().unwrap().height, 8.8);
+    assert_eq!(spec.geometry.intruder().unwrap().height, 8.5);
     assert_eq!(
         grains::SceneSpec::builtin("intruder").unwrap(),
         grains::SceneSpec::from_toml(&show(&[])).unwrap()

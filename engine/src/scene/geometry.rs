@@ -5,7 +5,7 @@
 
 use super::{
     BoxGeometry, InclineGeometry, IntruderGeometry, PlaneShearGeometry, SceneKind, SiloGeometry,
-    BASE_TOP,
+    BASE_TOP, INTRUDER_BASE_JITTER,
 };
 use crate::error::EngineError;
 use glam::DVec2;
@@ -34,6 +34,7 @@ impl Geometry {
             SceneKind::Intruder => Geometry::Intruder(
                 InclineGeometry {
                     theta: 19.5,
+                    base_jitter: INTRUDER_BASE_JITTER,
                     ..InclineGeometry::default()
                 },
                 IntruderGeometry::default(),

@@ -4,7 +4,8 @@
 //! depend on the grains): m =
 //! round(length / 1.25) fixed disks of diameter d; centre spacings drawn uniform in [1.05, 1.45] d
 //! and rescaled to sum to the period, redrawn until every rescaled spacing lies in [1.0, 1.5] d;
-//! heights uniform in [0, j] d, j = `base_jitter` (0.3 by default). So base disks never
+//! heights uniform in [0, j] d, j = `base_jitter` (0.3 by default, 0 for the intruder scene:
+//! `INTRUDER_BASE_JITTER`). So base disks never
 //! overlap, and every gap between neighbours (< sqrt(1.5² + j²) − 1: 0.53 d at the default,
 //! 0.80 d at the largest j accepted, `MAX_BASE_JITTER` = 1) is narrower than the smallest grain
 //! (0.9 d): nothing slips through, and the random heights and spacings leave no regular pockets.
@@ -48,6 +49,11 @@ pub const DEFAULT_BASE_JITTER: f64 = 0.3;
 pub const MAX_BASE_JITTER: f64 = 1.0;
 /// The highest point of any base disk at the default jitter.
 pub const BASE_TOP: f64 = DEFAULT_BASE_JITTER + BASE_RADIUS;
+/// The intruder scene's default `base_jitter`: a flat base (the disks' centres on one line),
+/// the configuration the intruder scan's rule chose (docs/intruder-placement.md).
+pub const INTRUDER_BASE_JITTER: f64 = 0.0;
+/// The highest point of the intruder scene's default base.
+pub const INTRUDER_BASE_TOP: f64 = INTRUDER_BASE_JITTER + BASE_RADIUS;
 /// The centre spacing the intruder's ring of fixed disks comes nearest to (the base's mean).
 const RING_SPACING: f64 = BASE_MEAN_SPACING;
 
@@ -70,7 +76,9 @@ pub struct InclineGeometry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base_seed: Option<u64>,
     /// The base disks' centre heights are drawn uniform in [0, base_jitter] d: the base's
-    /// roughness. The default (0.3) is left out of the file and so of every digest.
+    /// roughness. 0.3 (`DEFAULT_BASE_JITTER`, the incline's default) is left out of the file
+    /// and so of every digest; the intruder scene's default is `INTRUDER_BASE_JITTER`, and its
+    /// file states a 0.3 (`SceneSpec::to_toml`).
     #[serde(
         default = "default_base_jitter",
         skip_serializing_if = "is_default_jitter"
@@ -166,12 +174,12 @@ pub struct IntruderGeometry {
 
 impl Default for IntruderGeometry {
     fn default() -> Self {
-        // Resting on the base: of the heights scanned (5.8–15 d at 19.5°), the one with the
-        // least stagnant area; none makes the flow just above it extensional
-        // (docs/intruder-placement.md).
+        // Resting on the intruder scene's flat base: of the heights scanned (5.8–15 d at
+        // 19.5°), resting had the least stagnant area, and of the configurations scanned the
+        // flat base (`INTRUDER_BASE_JITTER`) the least (docs/intruder-placement.md).
         IntruderGeometry {
             radius: 5.0,
-            height: 5.0 + BASE_TOP,
+            height: 5.0 + INTRUDER_BASE_TOP,
             x: 12.5,
             surface: IntruderSurface::Wall,
         }
@@ -686,7 +694,19 @@ mod tests {
         assert_eq!(i.height, 5.0 + 0.6 + 0.5);
         assert!(rough.to_toml().contains("base_jitter = 0.6"));
         assert_eq!(SceneSpec::from_toml(&rough.to_toml()).unwrap(), rough);
-        assert!(!intruder_spec(&[]).to_toml().contains("base_jitter"));
+        // The plain incline's default (0.3) is left out of its file, so of its digests; the
+        // intruder scene's default base is flat, its intruder resting on it.
+        let incline = SceneSpec::builtin("incline").unwrap();
+        assert!(!incline.to_toml().contains("base_jitter"));
+        let flat = intruder_spec(&[]);
+        let (g, i) = flat.geometry.intruder_scene().unwrap();
+        assert_eq!((g.base_jitter, i.height), (0.0, 5.5));
+        assert_eq!(g.base_top(), INTRUDER_BASE_TOP);
+        // An intruder on the old base (0.3, the incline's default) states it in its file.
+        let old = intruder_spec(&[("base_jitter", "0.3")]);
+        assert_eq!(old.geometry.intruder().unwrap().height, 5.8);
+        assert!(old.to_toml().contains("base_jitter = 0.3"));
+        assert_eq!(SceneSpec::from_toml(&old.to_toml()).unwrap(), old);
         let partial = "version = 3\nkind = \"intruder\"\n[incline]\nbase_jitter = 0.1\n";
         let read = SceneSpec::from_toml(partial).unwrap();
         assert_eq!(read.geometry.intruder().unwrap().height, 5.0 + 0.1 + 0.5);

@@ -26,7 +26,8 @@ pub use boxed::BoxGeometry;
 pub use geometry::Geometry;
 use geometry::SceneFile;
 pub use incline::{
-    bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, IntruderSurface, BASE_TOP,
+    bagnold_shape, fitted_start_speed, InclineGeometry, IntruderGeometry, IntruderSurface,
+    BASE_TOP, DEFAULT_BASE_JITTER, INTRUDER_BASE_JITTER, INTRUDER_BASE_TOP,
 };
 pub use plane_shear::PlaneShearGeometry;
 pub use settings::{Setting, PARAMETERS};
@@ -100,8 +101,14 @@ impl SceneKind {
 /// built-in defaults of their kind. 3: the intruder's default height moved from 8 d to resting
 /// on the base (`radius + BASE_TOP` = 5.8 d, chosen by the placement scan:
 /// docs/intruder-placement.md); a format-2 file is read as it was meant (migrated) unless it
-/// is an intruder scene that left the height to the default, which is refused.
-pub const SCENE_FORMAT: u32 = 3;
+/// is an intruder scene that left the height to the default, which is refused. 4: the intruder
+/// scene's default base became flat (`base_jitter` 0.3 → 0, `INTRUDER_BASE_JITTER`; the
+/// plain incline keeps 0.3) and its resting intruder followed it (5.8 → 5.5 d), chosen by
+/// the configuration scan (docs/intruder-placement.md); an older intruder file that leaves
+/// `base_jitter` to the default is refused, naming the line that keeps its old base; a
+/// complete older file (every required key written; a jitter of 0.3 was left out as the
+/// default) means the 0.3 it was written with.
+pub const SCENE_FORMAT: u32 = 4;
 
 /// A full scene: which geometry, its parameters, the grains, the material and the numerics.
 /// Read and written as `SceneFile` (the flat TOML layout); a spec always has its kind's tables.
@@ -207,8 +214,19 @@ impl SceneSpec {
         // A complete file of this format parses directly (this keeps u64 seeds above i64::MAX,
         // which replica seeds are and which a TOML table of i64 integers cannot hold).
         if let Ok(mut spec) = toml::from_str::<SceneSpec>(text) {
-            // A complete format-2 file states the intruder's height: it means what it meant.
-            if spec.version == SCENE_FORMAT || spec.version == 2 {
+            // A complete format-2 or -3 file states the intruder's height and (left out) means
+            // the base jitter of its format, 0.3, which is the key's serde default: it means
+            // what it meant. A complete file of this format that leaves the jitter out means
+            // its kind's default.
+            if (2..=SCENE_FORMAT).contains(&spec.version) {
+                if spec.version == SCENE_FORMAT && !states_base_jitter(text) {
+                    let builtin = SceneSpec::builtin(spec.kind().name())?;
+                    if let (Some(g), Some(d)) =
+                        (spec.geometry.incline_mut(), builtin.geometry.incline())
+                    {
+                        g.base_jitter = d.base_jitter;
+                    }
+                }
                 spec.version = SCENE_FORMAT;
                 spec.validate()?;
                 return Ok(spec);
@@ -253,7 +271,7 @@ impl SceneSpec {
             if let Some(i) = table.get_mut("intruder").and_then(|i| i.as_table_mut()) {
                 let radius = i.get("radius").and_then(number);
                 if (radius.is_some() || jitter.is_some()) && !i.contains_key("height") {
-                    let top = jitter.map_or(incline::BASE_TOP, |j| j + 0.5);
+                    let top = jitter.map_or(INTRUDER_BASE_TOP, |j| j + 0.5);
                     let r = radius.unwrap_or(IntruderGeometry::default().radius);
                     i.insert("height".into(), toml::Value::Float(r + top));
                 }
@@ -274,7 +292,18 @@ impl SceneSpec {
 
     /// The spec as a scene-file TOML (the flat `SceneFile` layout, every value written).
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a scene spec always serialises")
+        let text = toml::to_string(self).expect("a scene spec always serialises");
+        // The file leaves out a base jitter of 0.3 (the plain incline's default, so the
+        // incline's digests keep their bits); an intruder scene's default is another, so its
+        // file states a 0.3 jitter.
+        match self.geometry.intruder_scene() {
+            Some((g, _)) if g.base_jitter == DEFAULT_BASE_JITTER => text.replacen(
+                "[incline]\n",
+                &format!("[incline]\nbase_jitter = {DEFAULT_BASE_JITTER:?}\n"),
+                1,
+            ),
+            _ => text,
+        }
     }
 
     /// The spec with every setting that cannot change a bit of a run reset to its default:
@@ -513,20 +542,32 @@ fn check_version(table: &toml::Table) -> Result<(), EngineError> {
              without it predates format 2 and its friction law; {show})"
         ))),
         Some(toml::Value::Integer(v)) if *v == SCENE_FORMAT as i64 => Ok(()),
-        // Format 3 changed one default: the intruder's height. A format-2 file means the same
-        // under format 3 unless it left that height to the default.
-        Some(toml::Value::Integer(2)) => {
+        // Formats 3 and 4 changed the intruder scene's defaults: its height (8 d in format 2,
+        // resting on the base from format 3) and its base jitter (0.3 until format 4). An
+        // older intruder file means the same now unless it left one of those to the default.
+        Some(toml::Value::Integer(v @ (2 | 3))) => {
             let intruder = table.get("kind").and_then(|k| k.as_str()) == Some("intruder");
-            let height_given = table
-                .get("intruder")
-                .and_then(|i| i.as_table())
-                .is_some_and(|i| i.contains_key("height"));
-            if intruder && !height_given {
+            let given = |t: &str, key: &str| {
+                table
+                    .get(t)
+                    .and_then(|i| i.as_table())
+                    .is_some_and(|i| i.contains_key(key))
+            };
+            let mut lines = Vec::new();
+            if *v == 2 && !given("intruder", "height") {
+                lines.push("`height = 8.0` under [intruder]");
+            }
+            if !given("incline", "base_jitter") {
+                lines.push("`base_jitter = 0.3` under [incline]");
+            }
+            if intruder && !lines.is_empty() {
                 Err(EngineError::Scene(format!(
-                    "scene TOML: version = 2 leaves the intruder's height to the default, which \
-                     scene format {SCENE_FORMAT} moved from 8 d to resting on the base (5.8 d, \
-                     docs/intruder-placement.md): add `height = 8.0` under [intruder] to keep the \
-                     old placement, or set `version = {SCENE_FORMAT}` to take the new one"
+                    "scene TOML: version = {v} leaves the intruder scene's base (and its height) \
+                     to the defaults, which scene format {SCENE_FORMAT} moved to a flat base \
+                     (base_jitter 0) with the intruder resting on it (5.5 d; format 2: 8 d above \
+                     a 0.3 base, format 3: 5.8 d; docs/intruder-placement.md): add {} to keep \
+                     the old configuration, or set `version = {SCENE_FORMAT}` to take the new one",
+                    lines.join(" and ")
                 )))
             } else {
                 Ok(())
@@ -540,10 +581,24 @@ fn check_version(table: &toml::Table) -> Result<(), EngineError> {
             )))
         }
         Some(v) => Err(EngineError::Scene(format!(
-            "scene TOML: version = {v} is not a scene format this build reads (2 and \
+            "scene TOML: version = {v} is not a scene format this build reads (2 to \
              {SCENE_FORMAT}); upgrade grains or {show}"
         ))),
     }
+}
+
+/// Whether a scene file's text sets `[incline] base_jitter` (read past every other key, so a
+/// replica's u64 seed above i64::MAX does not stop it).
+fn states_base_jitter(text: &str) -> bool {
+    #[derive(Deserialize)]
+    struct Incline {
+        base_jitter: Option<toml::Value>,
+    }
+    #[derive(Deserialize)]
+    struct File {
+        incline: Option<Incline>,
+    }
+    toml::from_str::<File>(text).is_ok_and(|f| f.incline.is_some_and(|i| i.base_jitter.is_some()))
 }
 
 /// Overlays `user` on `base`: tables merge key by key, any other value replaces.
@@ -607,7 +662,7 @@ mod tests {
         assert!(missing.contains("missing `version`"), "{missing}");
         let old = scene_error("version = 1\nkind = \"box\"\n");
         assert!(old.contains("older") && old.contains("gamma_t"), "{old}");
-        let newer = scene_error("version = 4\nkind = \"box\"\n");
+        let newer = scene_error("version = 5\nkind = \"box\"\n");
         assert!(newer.contains("upgrade grains"), "{newer}");
         let law =
             scene_error("version = 3\nkind = \"box\"\n[material]\ntangential_damping = 20.0\n");
@@ -616,28 +671,78 @@ mod tests {
         assert!(unknown.contains("number"), "{unknown}");
     }
 
-    /// Format 3 moved one default (the intruder's height): a format-2 file that relied on it
-    /// is refused, naming the change; every other format-2 file means what it meant.
+    /// Formats 3 and 4 moved the intruder scene's defaults (its height, then its base): an
+    /// older intruder file that relied on one is refused, naming the lines that keep its old
+    /// configuration; every other older file means what it meant.
     #[test]
-    fn a_format_2_file_is_migrated_unless_it_relied_on_a_moved_default() {
-        let relied = scene_error("version = 2\nkind = \"intruder\"\n");
+    fn an_older_file_is_migrated_unless_it_relied_on_a_moved_default() {
+        let two = scene_error("version = 2\nkind = \"intruder\"\n");
         assert!(
-            relied.contains("height = 8.0") && relied.contains("5.8"),
-            "{relied}"
+            two.contains("`height = 8.0` under [intruder] and `base_jitter = 0.3` under [incline]"),
+            "{two}"
         );
-        let kept =
-            SceneSpec::from_toml("version = 2\nkind = \"intruder\"\n[intruder]\nheight = 8.0\n")
-                .unwrap();
-        assert_eq!(kept.geometry.intruder().unwrap().height, 8.0);
-        assert_eq!(kept.version, SCENE_FORMAT);
-        let incline = SceneSpec::from_toml("version = 2\nkind = \"incline\"\n").unwrap();
-        assert_eq!(incline, SceneSpec::builtin("incline").unwrap());
+        assert!(!two.contains('\n'), "{two}");
+        let three = scene_error("version = 3\nkind = \"intruder\"\n");
+        assert!(
+            three.contains("add `base_jitter = 0.3` under [incline] to keep")
+                && !three.contains("height = 8.0"),
+            "{three}"
+        );
+        let raised = scene_error("version = 3\nkind = \"intruder\"\n[intruder]\nheight = 7.0\n");
+        assert!(raised.contains("base_jitter = 0.3"), "{raised}");
+        let geometry = |text: &str| {
+            let s = SceneSpec::from_toml(text).unwrap();
+            assert_eq!(s.version, SCENE_FORMAT);
+            let (g, i) = s.geometry.intruder_scene().unwrap();
+            (g.base_jitter, i.height)
+        };
+        let old_base = "[incline]\nbase_jitter = 0.3\n";
+        assert_eq!(
+            geometry(&format!("version = 3\nkind = \"intruder\"\n{old_base}")),
+            (0.3, 5.8)
+        );
+        assert_eq!(
+            geometry(&format!(
+                "version = 2\nkind = \"intruder\"\n{old_base}[intruder]\nheight = 8.0\n"
+            )),
+            (0.3, 8.0)
+        );
+        for kind in ["incline", "silo"] {
+            for v in [2, 3] {
+                let text = format!("version = {v}\nkind = \"{kind}\"\n");
+                assert_eq!(
+                    SceneSpec::from_toml(&text).unwrap(),
+                    SceneSpec::builtin(kind).unwrap()
+                );
+            }
+        }
+        // A complete format-2 or -3 file left a 0.3 jitter out as its default: it means 0.3.
         let mut full = SceneSpec::builtin("intruder").unwrap();
+        full.set("base_jitter", "0.3").unwrap();
         full.set("intruder_height", "8").unwrap();
-        let old_text = full.to_toml().replace("version = 3", "version = 2");
-        let read = SceneSpec::from_toml(&old_text).unwrap();
-        assert_eq!(read, full);
-        assert!(read.same_identity(&SceneSpec { version: 2, ..full }));
+        let current = full.to_toml();
+        assert!(current.contains("base_jitter = 0.3"), "{current}");
+        for v in [2, 3] {
+            let old_text = current.replace("base_jitter = 0.3\n", "").replace(
+                &format!("version = {SCENE_FORMAT}"),
+                &format!("version = {v}"),
+            );
+            let read = SceneSpec::from_toml(&old_text).unwrap();
+            assert_eq!(read, full, "format {v}");
+            assert!(read.same_identity(&SceneSpec {
+                version: v,
+                ..full.clone()
+            }));
+        }
+        // A complete file of this format that leaves the jitter out means its kind's default.
+        let flat = SceneSpec::builtin("intruder").unwrap();
+        let text = flat.to_toml().replace("base_jitter = 0.0\n", "");
+        assert!(!text.contains("base_jitter"), "{text}");
+        assert_eq!(SceneSpec::from_toml(&text).unwrap(), flat);
+        // A replica's u64 seed above i64::MAX does not hide the stated jitter.
+        let mut replica = full.clone();
+        replica.seed = u64::MAX - 7;
+        assert_eq!(SceneSpec::from_toml(&replica.to_toml()).unwrap(), replica);
     }
 
     #[test]

@@ -225,15 +225,15 @@ parameters! {
         |s| s.geometry.incline_mut().map(|g| &mut g.base_seed);
     /// Height spread of the base disks' centres, in d.
     BaseJitter(f64) "base_jitter"
-        "incline/intruder: the base disks' centre heights spread uniform in [0, j], 0 <= j <= 1 d (default 0.3; a resting intruder follows the base's top)",
+        "incline/intruder: the base disks' centre heights spread uniform in [0, j], 0 <= j <= 1 d (default 0.3, the intruder scene 0; a resting intruder follows the base's top)",
         |s| s.geometry.incline_mut().map(|g| &mut g.base_jitter);
     /// Intruder radius in d.
     IntruderRadius(f64) "intruder_radius"
-        "intruder: radius in d, 0.5 <= R <= (length - 4) / 2 (a height left resting on the base, radius + 0.8, follows it)",
+        "intruder: radius in d, 0.5 <= R <= (length - 4) / 2 (a height left resting on the base, radius + base_jitter + 0.5, follows it)",
         |s| s.geometry.intruder_mut().map(|i| &mut i.radius);
     /// Height of the intruder's centre above y = 0, in d.
     IntruderHeight(f64) "intruder_height"
-        "intruder: height of the centre above y = 0, in d (the base's top is at base_jitter + 0.5 = 0.8 d by default; resting on it: radius + 0.8)",
+        "intruder: height of the centre above y = 0, in d (the base's top is at base_jitter + 0.5, 0.5 d by default; resting on it: radius + 0.5)",
         |s| s.geometry.intruder_mut().map(|i| &mut i.height);
     /// x of the intruder's centre, in d.
     IntruderX(f64) "intruder_x" "intruder: x of the centre, in d",

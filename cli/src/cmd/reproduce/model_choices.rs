@@ -113,13 +113,19 @@ pub fn shipped_configurations() -> Option<ConfigScan> {
     serde_json::from_str(SHIPPED_CONFIGURATIONS).ok()
 }
 
-/// Whether this build's built-in intruder is the configuration `name` of the scan: the
-/// built-in scene with the configuration's settings applied has the built-in's identity.
+/// The settings that make this build's built-in intruder the default the scan ran with
+/// (scene format 3's: the 0.3 base, the intruder resting on it); a configuration's settings
+/// are over that default.
+const SCAN_DEFAULT: [(&str, &str); 1] = [("base_jitter", "0.3")];
+
+/// Whether this build's built-in intruder is the configuration `name` of the scan: the scan's
+/// default (`SCAN_DEFAULT`) with the configuration's settings applied has the built-in's
+/// identity.
 fn default_carries(scan: &ConfigScan, name: &str) -> Option<bool> {
     let chosen = scan.configurations.iter().find(|c| c.name == name)?;
     let builtin = grains::SceneSpec::builtin("intruder").ok()?;
     let mut spec = builtin.clone();
-    for (key, value) in chosen.setting_pairs() {
+    for (key, value) in SCAN_DEFAULT.into_iter().chain(chosen.setting_pairs()) {
         spec.set(key, value).ok()?;
     }
     Some(spec.same_identity(&builtin))
@@ -679,8 +685,13 @@ mod tests {
             panic!("the third block says the choice")
         };
         assert!(words.starts_with("Chosen: wall-5.8-j0 ("), "{words}");
-        assert!(words.contains("NOT that configuration"), "{words}");
-        assert_eq!(default_carries(&scan, "wall-5.8"), Some(true));
+        assert!(
+            words.contains("this build's default intruder is that configuration"),
+            "{words}"
+        );
+        assert_eq!(default_carries(&scan, "wall-5.8-j0"), Some(true));
+        assert_eq!(default_carries(&scan, "wall-5.8"), Some(false));
+        assert_eq!(default_carries(&scan, "ring-5.8"), Some(false));
         assert!(matches!(
             &configuration_blocks(None)[0],
             Block::Para(p) if p.contains("missing")
