@@ -110,6 +110,12 @@ impl SceneKind {
 /// default) means the 0.3 it was written with.
 pub const SCENE_FORMAT: u32 = 4;
 
+/// The format number an identity TOML (`SceneSpec::identity_toml`, what accumulator headers and
+/// ensemble digests hash) states. A complete file reads the same under every format from 2 on
+/// (`to_toml` writes every value a format step moved: an intruder's base jitter always), so this
+/// stays 3 across later format steps and a scene they did not change keeps its digests.
+pub const IDENTITY_FORMAT: u32 = 3;
+
 /// A full scene: which geometry, its parameters, the grains, the material and the numerics.
 /// Read and written as `SceneFile` (the flat TOML layout); a spec always has its kind's tables.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -314,9 +320,10 @@ impl SceneSpec {
     pub fn identity(&self) -> SceneSpec {
         let d = NumericsSpec::default();
         let mut s = self.clone();
-        // A spec read from a format-2 checkpoint holds every value: its format number changes
-        // no bit (it only says how a partial file was filled in).
-        s.version = SCENE_FORMAT;
+        // A complete spec holds every value: its format number changes no bit (it only says
+        // how a partial file was filled in), so the identity states one fixed format and the
+        // digests of scenes a format step did not touch keep their bits.
+        s.version = IDENTITY_FORMAT;
         s.numerics.parallel_threshold = d.parallel_threshold;
         s.numerics.parallel_min_threads = d.parallel_min_threads;
         s.numerics.dt_guard = d.dt_guard;
@@ -767,6 +774,29 @@ mod tests {
             !a.same_identity(&c),
             "the skin changes the pair order, so the bits"
         );
+    }
+
+    /// A format step that moved only the intruder's defaults leaves every other scene's identity
+    /// TOML (what accumulator headers and ensemble digests hash) as format 3 wrote it, and every
+    /// identity TOML reads back as the spec it came from.
+    #[test]
+    fn the_identity_states_its_fixed_format_and_reads_back_as_itself() {
+        assert!(IDENTITY_FORMAT < SCENE_FORMAT);
+        for kind in SceneKind::ALL {
+            let spec = SceneSpec::builtin(kind.name()).unwrap();
+            let text = spec.identity_toml();
+            assert!(text.starts_with("version = 3\n"), "{text}");
+            let read = SceneSpec::from_toml(&text).unwrap();
+            assert!(read.same_identity(&spec), "{}", kind.name());
+            assert_eq!(read.identity_toml(), text);
+        }
+        let mut old_base = SceneSpec::builtin("intruder").unwrap();
+        old_base.set("base_jitter", "0.3").unwrap();
+        let text = old_base.identity_toml();
+        assert!(text.contains("base_jitter = 0.3"), "{text}");
+        assert!(SceneSpec::from_toml(&text)
+            .unwrap()
+            .same_identity(&old_base));
     }
 
     #[test]
