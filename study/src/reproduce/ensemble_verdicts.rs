@@ -6,13 +6,14 @@
 //! errors are the spread between independent replicas, the paper's. Its verdicts are the ones
 //! to trust where the two differ.
 //!
-//! The filters: an ensemble whose replicas reach the paper's 1.5 % relative errors (in every
-//! case, the median over its rheology region of the largest relative error of μ, φ, I and f)
-//! is filtered as the paper filters; one that does not keeps the profile's cap, and says so.
+//! The filters: the ensemble is analysed twice, once with the single runs' own filters (so a
+//! changed verdict there has one cause, the replicas) and once with the paper's (its 1.5 % cap on
+//! the relative errors of μ, φ, I and f), with the cells each keeps per case: where the cap
+//! leaves too few cells, its column says so through its own verdicts, and no gate decides which
+//! column counts.
 
-use super::analysis::CaseResult;
 use super::claims::Claim;
-use super::findings::{analyse_input, analyse_with, CaseInput, Findings};
+use super::findings::{analyse_with, CaseInput, Findings};
 use super::verdict::Verdict;
 use grains::cg::fields::{Fields, F};
 use grains::cg::filters::{rheology_region, FilterOptions};
@@ -41,62 +42,51 @@ pub fn median_relative_error(fields: &Fields, spec: &SceneSpec) -> f64 {
     worst[worst.len() / 2]
 }
 
-/// The filters an ensemble is analysed with, and why: the paper's where every case's median
-/// relative error reaches the paper's cap, else `profile` (the single runs' filters).
-pub fn ensemble_filters(profile: FilterOptions, results: &[CaseResult]) -> (FilterOptions, String) {
-    let cap = FilterOptions::PAPER
-        .max_relative_error
-        .expect("the paper caps errors");
-    let medians: Vec<(&str, f64)> = results
-        .iter()
-        .map(|r| {
-            (
-                r.case.name.as_str(),
-                median_relative_error(&r.fields, &r.spec),
-            )
-        })
-        .collect();
-    let short: Vec<String> = medians
-        .iter()
-        .filter(|(_, m)| m.is_nan() || *m > cap)
-        .map(|(name, m)| format!("{name} {:.1} %", 100.0 * m))
-        .collect();
-    if !results.is_empty() && short.is_empty() {
-        let why = format!(
-            "the paper's filters (relative errors ≤ {:.1} %): every case's median relative \
-             error reaches it",
-            100.0 * cap
-        );
-        return (FilterOptions::PAPER, why);
-    }
-    let why = format!(
-        "the single runs' filters (relative errors ≤ {}): median relative errors above the \
-         paper's {:.1} % in {}",
-        profile
-            .max_relative_error
-            .map_or("uncapped".to_string(), |c| format!("{:.1} %", 100.0 * c)),
-        100.0 * cap,
-        if short.is_empty() {
-            "every case (none analysed)".to_string()
-        } else {
-            short.join(", ")
-        }
-    );
-    (profile, why)
+/// An ensemble analysed under the single runs' filters and under the paper's.
+pub struct EnsembleFindings {
+    /// Under the single runs' filters: what the replicas alone change.
+    pub same_filters: Findings,
+    /// Under the paper's filters (`FilterOptions::PAPER`, its 1.5 % cap).
+    pub paper_filters: Findings,
+    /// Per case (the profile's order): its name, the median relative error over its rheology
+    /// region (`median_relative_error`) and the cells kept under each of the two filters.
+    pub cases: Vec<EnsembleCase>,
 }
 
-/// The analysis of an ensemble of the profile's cases (`inputs`: their replica accumulators),
-/// under `ensemble_filters`, with the reason for its filters.
+/// One case of an analysed ensemble.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnsembleCase {
+    pub name: String,
+    pub median_relative_error: f64,
+    pub kept_same_filters: usize,
+    pub kept_paper_filters: usize,
+}
+
+/// The analysis of an ensemble of the profile's cases (`inputs`: their replica accumulators)
+/// under `single_run_filters` (those the single runs beside it were analysed with) and under
+/// the paper's.
 pub fn analyse_ensemble(
-    profile_filters: FilterOptions,
+    single_run_filters: FilterOptions,
     inputs: &[CaseInput],
-) -> Result<(Findings, String), EngineError> {
-    let first: Vec<CaseResult> = inputs
+) -> Result<EnsembleFindings, EngineError> {
+    let same_filters = analyse_with(single_run_filters, inputs, &[])?;
+    let paper_filters = analyse_with(FilterOptions::PAPER, inputs, &[])?;
+    let cases = same_filters
+        .results
         .iter()
-        .map(|i| analyse_input(i, &profile_filters))
-        .collect::<Result<_, _>>()?;
-    let (filters, why) = ensemble_filters(profile_filters, &first);
-    Ok((analyse_with(filters, inputs, &[])?, why))
+        .zip(&paper_filters.results)
+        .map(|(a, b)| EnsembleCase {
+            name: a.case.name.clone(),
+            median_relative_error: median_relative_error(&a.fields, &a.spec),
+            kept_same_filters: a.points.len(),
+            kept_paper_filters: b.points.len(),
+        })
+        .collect();
+    Ok(EnsembleFindings {
+        same_filters,
+        paper_filters,
+        cases,
+    })
 }
 
 /// One claim's two verdicts.
@@ -106,22 +96,42 @@ pub struct VerdictPair {
     pub claim: &'static str,
     pub single: Verdict,
     pub single_evidence: String,
-    /// None: no ensemble shipped, or the ensemble's analysis has no such claim.
+    /// The ensemble's verdict under the single runs' filters; None: no ensemble shipped, or
+    /// its analysis has no such claim.
     pub ensemble: Option<(Verdict, String)>,
+    /// The ensemble's verdict under the paper's filters (None as for `ensemble`).
+    pub ensemble_paper_filters: Option<(Verdict, String)>,
 }
 
 impl VerdictPair {
-    /// Whether the ensemble's verdict differs from the single runs'.
+    /// Whether the ensemble's verdict under the single runs' filters differs from theirs: a
+    /// change the replicas alone make.
     pub fn changed(&self) -> bool {
         self.ensemble
             .as_ref()
             .is_some_and(|(v, _)| *v != self.single)
     }
+
+    /// Whether the paper's filters turn the ensemble's verdict: a change the filter makes.
+    pub fn changed_by_filters(&self) -> bool {
+        match (&self.ensemble, &self.ensemble_paper_filters) {
+            (Some((a, _)), Some((b, _))) => a != b,
+            _ => false,
+        }
+    }
 }
 
-/// Every single-run claim with the ensemble's verdict on the same claim (by id), in the
-/// single runs' order.
-pub fn pair_verdicts(single: &[Claim], ensemble: Option<&[Claim]>) -> Vec<VerdictPair> {
+/// Every single-run claim with the ensemble's verdicts on the same claim (by id) under the
+/// single runs' filters (`same`) and the paper's (`paper`), in the single runs' order.
+pub fn pair_verdicts(
+    single: &[Claim],
+    same: Option<&[Claim]>,
+    paper: Option<&[Claim]>,
+) -> Vec<VerdictPair> {
+    let find = |set: Option<&[Claim]>, id: &str| {
+        set.and_then(|e| e.iter().find(|o| o.id == id))
+            .map(|o| (o.verdict, o.evidence.clone()))
+    };
     single
         .iter()
         .map(|c| VerdictPair {
@@ -129,9 +139,8 @@ pub fn pair_verdicts(single: &[Claim], ensemble: Option<&[Claim]>) -> Vec<Verdic
             claim: c.claim,
             single: c.verdict,
             single_evidence: c.evidence.clone(),
-            ensemble: ensemble
-                .and_then(|e| e.iter().find(|o| o.id == c.id))
-                .map(|o| (o.verdict, o.evidence.clone())),
+            ensemble: find(same, c.id),
+            ensemble_paper_filters: find(paper, c.id),
         })
         .collect()
 }
@@ -163,19 +172,26 @@ mod tests {
             claim("silo", Verdict::Disagrees, "5σ"),
             claim("collapse", Verdict::Agrees, "3.1σ"),
         ];
-        let pairs = pair_verdicts(&single, Some(&ensemble));
+        let capped = [
+            claim("silo", Verdict::Undecided, "too few cells"),
+            claim("collapse", Verdict::Agrees, "2.5σ"),
+        ];
+        let pairs = pair_verdicts(&single, Some(&ensemble), Some(&capped));
         assert_eq!(pairs.len(), 3);
         assert_eq!(pairs[0].ensemble, None, "no such claim in the ensemble");
-        assert!(!pairs[0].changed());
+        assert!(!pairs[0].changed() && !pairs[0].changed_by_filters());
         assert_eq!(
             pairs[1].ensemble,
             Some((Verdict::Agrees, "3.1σ".to_string()))
         );
-        assert!(pairs[1].changed());
-        assert!(!pairs[2].changed());
+        assert!(pairs[1].changed() && !pairs[1].changed_by_filters());
+        assert!(!pairs[2].changed(), "the replicas keep it");
+        assert!(pairs[2].changed_by_filters(), "the paper's cap turns it");
         assert_eq!(pairs[2].single_evidence, "3σ");
-        let none = pair_verdicts(&single, None);
-        assert!(none.iter().all(|p| p.ensemble.is_none() && !p.changed()));
+        let none = pair_verdicts(&single, None, None);
+        assert!(none
+            .iter()
+            .all(|p| p.ensemble.is_none() && !p.changed() && !p.changed_by_filters()));
     }
 
     /// A box of `ny` 1 d rows, 30 d wide, full of grains, with every μ, φ, I and f at relative

@@ -24,8 +24,12 @@ pub const SHEAR_PSI: f64 = 0.25;
 /// What one height of the scan shows.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Placement {
-    /// Centre height above y = 0 (the base disks' centres lie in [0, 0.3] d), in d.
+    /// Centre height above y = 0, in d.
     pub height: f64,
+    /// The top of the run's base (`InclineGeometry::base_top`): the gap under the intruder is
+    /// `height − R − base_top`. A file without it was measured on the 0.3 d base (top 0.8 d).
+    #[serde(default = "scan_base_top")]
+    pub base_top: f64,
     /// Whether the run met the steady criterion before averaging.
     pub steady: bool,
     /// Mean ψ over the band (upper half, within `INTRUDER_BAND` of the surface), its error
@@ -62,6 +66,11 @@ impl Placement {
     pub fn i0_relative_error(&self) -> Option<f64> {
         self.i0.map(|(v, e)| (e / v).abs())
     }
+}
+
+/// The base the height scan's shipped runs stood on (jitter 0.3: top 0.8 d).
+fn scan_base_top() -> f64 {
+    BASE_TOP
 }
 
 /// Measures one height's averaged run (`steady`: whether its settling met the criterion).
@@ -123,8 +132,10 @@ pub fn measure(
         )),
         _ => None,
     };
+    let base_top = r.spec.geometry.incline().map_or(BASE_TOP, |i| i.base_top());
     Ok(Placement {
         height: intruder.height,
+        base_top,
         steady,
         psi_above: mean_of(&intruder_band_of(&r)),
         psi_median_kept: psi.get(psi.len() / 2).copied().unwrap_or(f64::NAN),
@@ -737,6 +748,7 @@ mod tests {
     fn at(height: f64, psi: f64, stagnant: f64, shear: f64) -> Placement {
         Placement {
             height,
+            base_top: BASE_TOP,
             steady: true,
             psi_above: Some((psi, 0.05, 20)),
             psi_median_kept: 0.0,

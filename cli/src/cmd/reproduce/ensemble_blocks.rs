@@ -3,19 +3,14 @@
 //! every claim's single-run verdict beside a shipped ensemble's
 //! (`grains_study::reproduce::ensemble_verdicts`).
 
+use super::ensemble_set::ShippedEnsemble;
 use super::report::Block;
+use grains::cg::filters::FilterOptions;
 use grains_study::ensemble_stats::fluctuation_split::{FluctuationSplit, Share, SPLIT_LENGTHS};
 use grains_study::reproduce::analysis::CaseResult;
 use grains_study::reproduce::claims::Claim;
-use grains_study::reproduce::ensemble_verdicts::pair_verdicts;
-
-/// A shipped ensemble's verdicts and why it was filtered as it was.
-pub struct EnsembleVerdicts<'a> {
-    pub claims: &'a [Claim],
-    pub filters: &'a str,
-    /// Where it came from (a path or manifest line).
-    pub source: &'a str,
-}
+use grains_study::reproduce::ensemble_verdicts::{pair_verdicts, VerdictPair};
+use grains_study::reproduce::verdict::Verdict;
 
 fn percent(s: Option<Share>, t: bool) -> String {
     s.map_or("—".into(), |s| {
@@ -90,9 +85,10 @@ pub fn fluctuation_blocks(results: &[CaseResult], splits: &[FluctuationSplit]) -
     ]
 }
 
-/// Every claim's single-run verdict beside the shipped ensemble's, with the numbers of each;
-/// a paragraph saying none is shipped when there is none.
-pub fn verdict_pair_blocks(single: &[Claim], ensemble: Option<&EnsembleVerdicts>) -> Vec<Block> {
+/// Every claim's single-run verdict beside the shipped ensemble's under the same filters and
+/// under the paper's, with the numbers of each, after a table of the ensemble's cases; a
+/// paragraph saying none is shipped when there is none.
+pub fn verdict_pair_blocks(single: &[Claim], ensemble: Option<&ShippedEnsemble>) -> Vec<Block> {
     let mut b = vec![Block::Heading(
         "Single runs against the replica ensemble".into(),
     )];
@@ -104,21 +100,83 @@ pub fn verdict_pair_blocks(single: &[Claim], ensemble: Option<&EnsembleVerdicts>
         ));
         return b;
     };
-    let pairs = pair_verdicts(single, Some(e.claims));
-    let changed: Vec<&str> = pairs.iter().filter(|p| p.changed()).map(|p| p.id).collect();
+    let f = &e.findings;
+    let cap = FilterOptions::PAPER
+        .max_relative_error
+        .expect("the paper caps errors");
     b.push(Block::Para(format!(
         "The same claims checked on the replica ensemble {} (errors from the spread between \
-         independent replicas), analysed with {}. {} of {} verdicts change{}.",
+         independent replicas), twice: with the single runs' filters (relative errors ≤ {}), so \
+         that a verdict the ensemble turns there is turned by the replicas alone, and with the \
+         paper's (≤ {:.1} %), which the paper applies to its replica averages. Per case: its \
+         replicas (steady: met the criterion by the maximum settle; the others are kept, never \
+         replaced), the median over its rheology region of the largest relative error of μ, φ, \
+         I and f, and the cells each filter keeps.",
         e.source,
-        e.filters,
-        changed.len(),
-        pairs.len(),
-        if changed.is_empty() {
-            String::new()
-        } else {
-            format!(": {}", changed.join(", "))
-        }
+        f.same_filters
+            .filters
+            .max_relative_error
+            .map_or("uncapped".to_string(), |c| format!("{:.1} %", 100.0 * c)),
+        100.0 * cap,
     )));
+    b.push(Block::Table {
+        head: [
+            "case",
+            "replicas",
+            "steady",
+            "median relative error",
+            "kept, single runs' filters",
+            "kept, paper's filters",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: f
+            .cases
+            .iter()
+            .map(|c| {
+                let (n, steady) = e
+                    .replicas
+                    .iter()
+                    .find(|(name, _, _)| *name == c.name)
+                    .map_or(("—".into(), "—".into()), |(_, n, s)| {
+                        (n.to_string(), s.to_string())
+                    });
+                vec![
+                    c.name.clone(),
+                    n,
+                    steady,
+                    format!("{:.2} %", 100.0 * c.median_relative_error),
+                    c.kept_same_filters.to_string(),
+                    c.kept_paper_filters.to_string(),
+                ]
+            })
+            .collect(),
+    });
+    let pairs = pair_verdicts(
+        single,
+        Some(&f.same_filters.claims),
+        Some(&f.paper_filters.claims),
+    );
+    let ids = |pick: &dyn Fn(&VerdictPair) -> bool| -> String {
+        let v: Vec<&str> = pairs.iter().filter(|p| pick(p)).map(|p| p.id).collect();
+        if v.is_empty() {
+            "0".into()
+        } else {
+            format!("{} ({})", v.len(), v.join(", "))
+        }
+    };
+    b.push(Block::Para(format!(
+        "Of {} verdicts, the replicas turn {}; the paper's filters then turn {}.",
+        pairs.len(),
+        ids(&|p| p.changed()),
+        ids(&|p| p.changed_by_filters()),
+    )));
+    let verdict = |v: &Option<(Verdict, String)>| {
+        v.as_ref().map_or(
+            ("—".to_string(), "not checked on the ensemble".to_string()),
+            |(v, ev)| (v.word().to_string(), ev.clone()),
+        )
+    };
     b.push(Block::Table {
         head: [
             "claim",
@@ -126,22 +184,24 @@ pub fn verdict_pair_blocks(single: &[Claim], ensemble: Option<&EnsembleVerdicts>
             "single-run evidence",
             "ensemble",
             "ensemble evidence",
+            "ensemble, paper's filters",
+            "evidence, paper's filters",
         ]
         .map(String::from)
         .to_vec(),
         rows: pairs
             .iter()
             .map(|p| {
-                let (v, ev) = p.ensemble.as_ref().map_or(
-                    ("—".to_string(), "not checked on the ensemble".to_string()),
-                    |(v, ev)| (v.word().to_string(), ev.clone()),
-                );
+                let (v, ev) = verdict(&p.ensemble);
+                let (vp, evp) = verdict(&p.ensemble_paper_filters);
                 vec![
                     p.claim.to_string(),
                     p.single.word().to_string(),
                     p.single_evidence.clone(),
                     v,
                     ev,
+                    vp,
+                    evp,
                 ]
             })
             .collect(),

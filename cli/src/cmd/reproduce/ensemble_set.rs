@@ -9,9 +9,10 @@
 use super::runs::CaseRun;
 use crate::error::{CliError, CliResult};
 use crate::files;
+use grains::cg::filters::FilterOptions;
 use grains::cg::Accumulator;
-use grains_study::reproduce::ensemble_verdicts::analyse_ensemble;
-use grains_study::reproduce::findings::{CaseInput, Findings};
+use grains_study::reproduce::ensemble_verdicts::{analyse_ensemble, EnsembleFindings};
+use grains_study::reproduce::findings::CaseInput;
 use grains_study::reproduce::plan::{cases_with, AverageTimes, ReplicaCounts};
 use grains_study::reproduce::{Case, Profile, Start};
 use serde::{Deserialize, Serialize};
@@ -117,10 +118,20 @@ pub fn load() -> CliResult<(Manifest, Vec<(String, Accumulator)>)> {
     Ok((manifest, out))
 }
 
-/// The shipped ensemble analysed as the quick report shows it beside the single runs: its
-/// findings, why its filters are what they are, and where it came from. None while only the
-/// stand-in is shipped (its tiny scenes are no ensemble of the quick profile's cases).
-pub fn findings() -> CliResult<Option<(Findings, String, String)>> {
+/// The shipped ensemble as the quick report shows it beside the single runs.
+pub struct ShippedEnsemble {
+    /// Its analysis under the single runs' filters and under the paper's.
+    pub findings: EnsembleFindings,
+    /// Per case: replicas and how many met the steady criterion (the manifest's).
+    pub replicas: Vec<(String, u64, u64)>,
+    /// Where it came from (the manifest's command).
+    pub source: String,
+}
+
+/// The shipped ensemble analysed as the quick report shows it beside the single runs (analysed
+/// with `single_run_filters`). None while only the stand-in is shipped (its tiny scenes are no
+/// ensemble of the quick profile's cases).
+pub fn findings(single_run_filters: FilterOptions) -> CliResult<Option<ShippedEnsemble>> {
     if shipped()?.stand_in {
         return Ok(None);
     }
@@ -152,14 +163,23 @@ pub fn findings() -> CliResult<Option<(Findings, String, String)>> {
             start_steady: None,
         });
     }
-    let (findings, why) = analyse_ensemble(profile.filters(), &inputs)?;
-    let replicas: u64 = manifest.part.iter().map(|p| p.replicas).sum();
+    let findings = analyse_ensemble(single_run_filters, &inputs)?;
+    let total: u64 = manifest.part.iter().map(|p| p.replicas).sum();
     let source = format!(
-        "golden/ensemble ({} cases, {replicas} replicas, `{}`)",
+        "golden/ensemble ({} cases, {total} replicas, `{}`)",
         manifest.part.len(),
         manifest.command
     );
-    Ok(Some((findings, why, source)))
+    let replicas = manifest
+        .part
+        .iter()
+        .map(|p| (p.case.clone(), p.replicas, p.steady_replicas))
+        .collect();
+    Ok(Some(ShippedEnsemble {
+        findings,
+        replicas,
+        source,
+    }))
 }
 
 /// What the ensemble was run with: the profile and its options.

@@ -333,18 +333,10 @@ fn report(
     // The quick report sets a shipped replica ensemble's verdicts beside its own (verified,
     // never rerun; none while only the stand-in is shipped).
     let ensemble = if plan.profile == Profile::Quick {
-        super::ensemble_set::findings()?
+        super::ensemble_set::findings(opts)?
     } else {
         None
     };
-    let ensemble_verdicts =
-        ensemble.as_ref().map(
-            |(f, why, source)| super::ensemble_blocks::EnsembleVerdicts {
-                claims: &f.claims,
-                filters: why,
-                source,
-            },
-        );
     let snapshots: Vec<Option<PathBuf>> = runs.iter().map(|r| r.snapshot.clone()).collect();
     let figures = figs::make_all(
         &plan.out.join("figures"),
@@ -372,7 +364,7 @@ fn report(
         numerics_manifest,
         robustness: &robustness,
         splits: &splits,
-        ensemble: ensemble_verdicts.as_ref(),
+        ensemble: ensemble.as_ref(),
     })?;
     for c in &verdicts {
         println!("{:<18} {:<14} {}", c.id, c.verdict.word(), c.evidence);

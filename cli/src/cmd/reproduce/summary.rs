@@ -33,7 +33,7 @@ pub struct Summary<'a> {
     /// Per case, the within/between split of u² and T.
     pub splits: &'a [grains_study::ensemble_stats::fluctuation_split::FluctuationSplit],
     /// A shipped replica ensemble's verdicts (None: none shipped).
-    pub ensemble: Option<&'a super::ensemble_blocks::EnsembleVerdicts<'a>>,
+    pub ensemble: Option<&'a super::ensemble_set::ShippedEnsemble>,
 }
 
 fn est(e: Estimate) -> Value {

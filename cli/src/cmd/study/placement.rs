@@ -58,7 +58,7 @@ pub fn table(scan: &PlacementScan) -> String {
          |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for p in &scan.heights {
-        let gap = (p.height - 5.0 - grains::scene::BASE_TOP).max(0.0);
+        let gap = (p.height - 5.0 - p.base_top).max(0.0);
         let _ = writeln!(
             md,
             "| {} | {:.1} | {} | {} | {:.2} | {:.0} % | {:.0} | {} | {:.3}–{:.3} | {} |",
