@@ -39,8 +39,9 @@ pub struct Placement {
     pub psi_median_kept: f64,
     /// Fraction of the kept cells with |ψ| ≤ `SHEAR_PSI`.
     pub shear_fraction: f64,
-    /// Area (d²) of the cells inside the material slower than `STAGNANT_FRACTION` of the
-    /// surface speed.
+    /// Area (d²) of the stagnant cells (`stagnant_area`: |V| + 2σ below `STAGNANT_FRACTION`
+    /// of the surface speed; the shipped height scan's file says it was measured with |V|
+    /// alone, its `PlacementScan::stagnant`).
     pub stagnant_area: f64,
     /// Kept cells (the quick profile's filters) and the span of I over them.
     pub kept: usize,
@@ -87,14 +88,6 @@ pub fn measure(
         .intruder()
         .cloned()
         .ok_or_else(|| EngineError::Scene("the placement scan needs intruder runs".into()))?;
-    let g = &r.fields.grid;
-    let inside = material_cells(&r);
-    let speed = |c: usize| libm::hypot(r.fields.get(c, F::Vx), r.fields.get(c, F::Vy));
-    let surface_speed = surface_speed(&r);
-    let stagnant = inside
-        .iter()
-        .filter(|&&c| speed(c) < STAGNANT_FRACTION * surface_speed)
-        .count();
     let mut psi: Vec<f64> = r
         .points
         .iter()
@@ -140,7 +133,7 @@ pub fn measure(
         psi_above: mean_of(&intruder_band_of(&r)),
         psi_median_kept: psi.get(psi.len() / 2).copied().unwrap_or(f64::NAN),
         shear_fraction: shear as f64 / psi.len().max(1) as f64,
-        stagnant_area: stagnant as f64 * g.cell_area(),
+        stagnant_area: stagnant_area(&r),
         kept: r.points.len(),
         inertial_min: inertial.clone().fold(f64::INFINITY, f64::min),
         inertial_max: inertial.fold(f64::NEG_INFINITY, f64::max),

@@ -658,8 +658,8 @@ fn intruder_blocks(
         Block::Para(format!(
             "Centre {} d above the base line (the placement of the Model choices). ψ in the band \
              above it (cells above its centre within {INTRUDER_BAND} d of its surface, the ψ map \
-             unfiltered): {psi}. Stagnant area (cells inside the material slower than {}% of the \
-             surface speed): {:.0} d². Kept cells: {}, I = {:.3}–{:.3}; {fit}.",
+             unfiltered): {psi}. Stagnant area (cells inside the material whose speed |V| + 2σ \
+             stays below {}% of the surface speed): {:.0} d². Kept cells: {}, I = {:.3}–{:.3}; {fit}.",
             p.height,
             100.0 * STAGNANT_FRACTION,
             p.stagnant_area,

@@ -124,7 +124,7 @@ pub fn run(a: &PlacementArgs) -> CliResult<()> {
         ),
         stagnant: format!(
             "cells inside the material (above the base, below the free surface, φ ≥ half the \
-             column's largest, outside the intruder) slower than {}% of the surface speed (median over columns of the surface cell's speed); 'close \
+             column's largest, outside the intruder) whose speed |V| + 2σ stays below {}% of the surface speed (median over columns of the surface cell's speed); 'close \
              to shear': |ψ| ≤ {SHEAR_PSI}",
             100.0 * STAGNANT_FRACTION
         ),
