@@ -136,6 +136,16 @@ pub fn findings(single_run_filters: FilterOptions) -> CliResult<Option<ShippedEn
         return Ok(None);
     }
     let (manifest, parts) = load()?;
+    analyse(&manifest, &parts, single_run_filters).map(Some)
+}
+
+/// The parts of `manifest` (its profile's cases, each with its part) analysed beside single
+/// runs of `single_run_filters`.
+fn analyse(
+    manifest: &Manifest,
+    parts: &[(String, Accumulator)],
+    single_run_filters: FilterOptions,
+) -> CliResult<ShippedEnsemble> {
     let profile = Profile::parse(&manifest.profile)?;
     let mut counts = ReplicaCounts::of(profile);
     if !manifest.replicas.is_empty() {
@@ -175,11 +185,11 @@ pub fn findings(single_run_filters: FilterOptions) -> CliResult<Option<ShippedEn
         .iter()
         .map(|p| (p.case.clone(), p.replicas, p.steady_replicas))
         .collect();
-    Ok(Some(ShippedEnsemble {
+    Ok(ShippedEnsemble {
         findings,
         replicas,
         source,
-    }))
+    })
 }
 
 /// What the ensemble was run with: the profile and its options.
@@ -332,5 +342,52 @@ mod tests {
             .part
             .iter()
             .any(|p| p.case == manifest.rebuild.case));
+    }
+
+    /// The stand-in analysed as a real ensemble is (its own tiny cases): every case with the
+    /// manifest's replicas, both filters' cells, and the paper's 1.5 % cap keeping no more
+    /// cells than the single runs' looser filters would.
+    #[test]
+    fn a_shipped_ensemble_is_analysed_under_both_filters_with_its_replicas() {
+        use grains_study::reproduce::Profile;
+        let (manifest, parts) = super::load().unwrap_or_else(|e| panic!("{e}"));
+        let quick = Profile::Quick.filters();
+        let e = super::analyse(&manifest, &parts, quick).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            e.findings.same_filters.filters.max_relative_error,
+            quick.max_relative_error
+        );
+        assert_eq!(e.findings.cases.len(), manifest.part.len());
+        for (c, p) in e.findings.cases.iter().zip(&manifest.part) {
+            assert_eq!(c.name, p.case);
+            assert!(c.kept_paper_filters <= c.kept_same_filters, "{c:?}");
+        }
+        assert_eq!(e.replicas.len(), manifest.part.len());
+        assert!(e.replicas.iter().all(|(_, n, s)| *n >= 2 && s <= n));
+        assert_eq!(
+            e.findings.same_filters.claims.len(),
+            e.findings.paper_filters.claims.len()
+        );
+        // Set beside itself under the same filters, the replicas turn nothing; every claim
+        // gets a row with both ensemble columns.
+        use super::super::report::Block;
+        let single = &e.findings.same_filters.claims;
+        let blocks = super::super::ensemble_blocks::verdict_pair_blocks(single, Some(&e));
+        let turned = blocks.iter().any(|b| {
+            matches!(b, Block::Para(p) if p.starts_with(&format!(
+                "Of {} verdicts, the replicas turn 0;", single.len())))
+        });
+        assert!(turned, "the count of turned verdicts");
+        let tables: Vec<usize> = blocks
+            .iter()
+            .filter_map(|b| match b {
+                Block::Table { head, rows } => {
+                    assert!(rows.iter().all(|r| r.len() == head.len()));
+                    Some(rows.len())
+                }
+                _ => None,
+            })
+            .collect();
+        assert_eq!(tables, vec![manifest.part.len(), single.len()]);
     }
 }
