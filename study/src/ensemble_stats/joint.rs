@@ -56,19 +56,33 @@ pub struct EnsembleComparison {
 
 /// Why `a` and `b` cannot be compared as two ensembles of one case averaged alike, if they
 /// cannot. How the replicas start (at rest, flowing, branched; on their own bases or one
-/// shared) is what such a comparison tests, so those settings may differ.
+/// shared) is what such a comparison tests, so those settings may differ; with
+/// `numerics_may_differ`, so may the numerics (step, scheme, skin: the numerics validation
+/// compares one case's ensembles under two numerics profiles).
 pub fn incomparable(
     a: (&Accumulator, &SceneSpec),
     b: (&Accumulator, &SceneSpec),
+    numerics_may_differ: bool,
 ) -> Option<String> {
     let ((acc_a, spec_a), (acc_b, spec_b)) = (a, b);
     let (ha, hb) = (&acc_a.header, &acc_b.header);
+    let mut spec_b = spec_b.clone();
+    if numerics_may_differ {
+        spec_b.numerics = spec_a.numerics.clone();
+    }
     if !spec_a
         .at_rest()
         .on_own_base()
         .same_case(&spec_b.at_rest().on_own_base())
     {
-        return Some("their scene specs differ (seed, start speed and base seed aside)".into());
+        return Some(format!(
+            "their scene specs differ (seed, start speed and base seed aside{})",
+            if numerics_may_differ {
+                ", and the numerics"
+            } else {
+                ""
+            }
+        ));
     }
     if ha.grid != hb.grid {
         return Some("their coarse-graining grids differ".into());

@@ -19,8 +19,19 @@ use super::distributions::{t_two_sided_coverage, welch_dof};
 use super::region_means::RegionComparison;
 use grains::cg::fields::F;
 
-/// The fields the margins are stated on: bulk v_x, μ and φ.
+/// The fields the margins are stated on: the bulk flow velocity, μ and φ.
 pub const MARGIN_FIELDS: [F; 3] = [F::Vx, F::Mu, F::Phi];
+
+/// The velocity component a scene flows along, whose region mean the margin is stated on:
+/// v_y for the silo (its v_x averages to zero by symmetry, so a relative margin on it means
+/// nothing), v_x for the layers and the intruder.
+pub fn flow_component(spec: &grains::SceneSpec) -> F {
+    if spec.kind() == grains::scene::SceneKind::Silo {
+        F::Vy
+    } else {
+        F::Vx
+    }
+}
 
 /// The relative margin accepted by default: 2 % of the reference ensemble's region mean.
 pub const DEFAULT_MARGIN: f64 = 0.02;
@@ -195,15 +206,18 @@ pub fn margin_test(
     }
 }
 
-/// The margin tests of the `MARGIN_FIELDS` among `rows`.
+/// The margin tests of the `MARGIN_FIELDS` among `rows`, the flow velocity taken along `flow`
+/// (`flow_component`).
 pub fn margin_tests(
     rows: &[RegionComparison],
     replicas: (usize, usize),
     relative_margin: f64,
+    flow: F,
 ) -> Vec<MarginTest> {
     let names: Vec<&str> = MARGIN_FIELDS
         .iter()
-        .map(|&f| grains::cg::fields::FIELD_NAMES[f as usize])
+        .map(|&f| if matches!(f, F::Vx) { flow } else { f })
+        .map(|f| grains::cg::fields::FIELD_NAMES[f as usize])
         .collect();
     rows.iter()
         .filter(|r| names.contains(&r.name))
@@ -252,13 +266,26 @@ mod tests {
             &ensemble_of_values(1, &refs(&b)),
             &[true],
         );
-        let tests = margin_tests(&rows, (8, 8), DEFAULT_MARGIN);
+        let tests = margin_tests(&rows, (8, 8), DEFAULT_MARGIN, F::Vx);
         assert_eq!(
             tests.iter().map(|t| t.name).collect::<Vec<_>>(),
             ["phi", "vx", "mu"],
             "the margin fields, in the region rows' order"
         );
+        let silo = margin_tests(&rows, (8, 8), DEFAULT_MARGIN, F::Vy);
+        assert_eq!(
+            silo.iter().map(|t| t.name).collect::<Vec<_>>(),
+            ["phi", "vy", "mu"],
+            "a silo's margin is on its discharge velocity"
+        );
         tests[0].clone()
+    }
+
+    #[test]
+    fn the_silo_flows_along_y_and_the_layers_along_x() {
+        let flow = |kind: &str| flow_component(&grains::SceneSpec::builtin(kind).unwrap());
+        assert!(matches!(flow("silo"), F::Vy));
+        assert!(matches!(flow("incline"), F::Vx) && matches!(flow("intruder"), F::Vx));
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Statistics of replica ensembles and time blocks: equivalence of two ensembles (cell by
 //! cell, region means, random splits), trends of a run's time blocks, decorrelation times,
-//! and the distributions and multiple-test corrections they use.
+//! settle times, and the distributions and multiple-test corrections they use.
 
 pub mod decorrelation;
 pub mod distributions;
@@ -11,4 +11,5 @@ pub mod joint;
 pub mod margins;
 pub mod multiple_tests;
 pub mod region_means;
+pub mod settle_times;
 pub mod splits;

@@ -18,6 +18,7 @@ use grains_study::ensemble_stats::joint::{compare_ensembles, incomparable, Joint
 use grains_study::ensemble_stats::margins::{self, MarginTest};
 use grains_study::ensemble_stats::multiple_tests::JointTest;
 use grains_study::ensemble_stats::region_means::{RegionComparison, REGION_LEVEL};
+use grains_study::ensemble_stats::settle_times;
 use grains_study::ensemble_stats::splits::{self, SPLITS, SPLIT_LEVEL, SPLIT_SEED};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -38,6 +39,10 @@ pub struct EquivalenceArgs {
     /// equivalent, relative to --b's (the reference): two one-sided tests at 5 %.
     #[arg(value_parser = args::relative_margin, long, default_value_t = margins::DEFAULT_MARGIN)]
     pub margin: f64,
+    /// The two may differ in their numerics (step, scheme, skin) as well: the numerics
+    /// validation (one case's ensembles under the fast and the paper numerics).
+    #[arg(long)]
+    pub numerics_differ: bool,
 }
 
 fn load(path: &Path) -> CliResult<(Accumulator, SceneSpec)> {
@@ -55,7 +60,7 @@ fn load(path: &Path) -> CliResult<(Accumulator, SceneSpec)> {
 
 pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
     let ((acc_a, spec_a), (acc_b, spec_b)) = (load(&a.a)?, load(&a.b)?);
-    if let Some(why) = incomparable((&acc_a, &spec_a), (&acc_b, &spec_b)) {
+    if let Some(why) = incomparable((&acc_a, &spec_a), (&acc_b, &spec_b), a.numerics_differ) {
         return Err(CliError::BadInput(format!(
             "--a and --b are not two ensembles of one case averaged alike: {why}"
         )));
@@ -120,10 +125,16 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
     )?;
     report_region_means(&c.region, &c.joint, &c.tests, &a.out)?;
     report_margins(
-        &margins::margin_tests(&c.region, c.replicas, a.margin),
+        &margins::margin_tests(
+            &c.region,
+            c.replicas,
+            a.margin,
+            margins::flow_component(&spec_a),
+        ),
         &c.region,
         &a.out,
     )?;
+    report_settle_times(&acc_a, &acc_b, &a.out)?;
     let region_differs = c.region_differs();
     let untested = c.region_untested();
     let rule = format!(
@@ -185,6 +196,38 @@ pub fn run(a: &EquivalenceArgs) -> CliResult<()> {
         );
     }
     Ok(())
+}
+
+/// Prints and writes (DIR/settle.csv) the two ensembles' settle times and their Welch test.
+fn report_settle_times(a: &Accumulator, b: &Accumulator, out: &Path) -> CliResult<()> {
+    let Some(c) = settle_times::compare(a, b) else {
+        return Ok(());
+    };
+    let mut csv = String::from("ensemble,replicas,steady,mean,error,median,min,max\n");
+    println!(
+        "settle times (each replica's start of averaging; a replica not steady by the maximum \
+         counts at the maximum, so its side's mean is understated):"
+    );
+    for (name, s) in [("a", &c.a), ("b", &c.b)] {
+        println!(
+            "  {name}: {} replicas ({} steady), mean {:.1} ± {:.1}, median {:.1}, range {:.1}–{:.1}",
+            s.replicas, s.steady, s.mean, s.error, s.median, s.min, s.max
+        );
+        writeln!(
+            csv,
+            "{name},{},{},{},{},{},{},{}",
+            s.replicas, s.steady, s.mean, s.error, s.median, s.min, s.max
+        )
+        .expect("string");
+    }
+    println!(
+        "  a - b = {:+.1} ± {:.1} ({:+.1} %), Welch p = {:.3}",
+        c.difference,
+        c.error,
+        100.0 * c.difference / c.b.mean,
+        c.p
+    );
+    files::write_atomic(&out.join("settle.csv"), csv.as_bytes())
 }
 
 /// Prints and writes (DIR/margins.csv) the equivalence of v_x, μ and φ within the margin
