@@ -2,9 +2,10 @@
 //! base line, φ at least half the case's largest) is stagnant when even |V| + 2σ stays below
 //! `STAGNANT_FRACTION` of its case's speed scale, the case's fastest such cell (the surface of
 //! a layer, the orifice jet of a silo). A stagnant zone bounds the flowing material as a wall
-//! does, so the cells within the paper's boundary distance of one are left out of the
-//! rheology data as the paper leaves out those within it of a wall (its boundary filter in
-//! spirit: the same 5 d, no new number).
+//! does, so the cells whose centre lies within the paper's boundary distance of one (of its
+//! square, as the boundary filter measures from a wall's surface) are left out of the rheology
+//! data as the paper leaves out those within it of a wall (its boundary filter in spirit: the
+//! same 5 d, no new number).
 
 use grains::cg::fields::{Fields, F};
 use grains::scene::SceneSpec;
@@ -65,8 +66,9 @@ pub fn at_rest(speed: f64, error: f64, scale: f64) -> bool {
     speed + 2.0 * error < STAGNANT_FRACTION * scale
 }
 
-/// Per cell of `fields`, whether it lies within `distance` (centre to centre, periodic in x) of
-/// a stagnant cell of the case; and how many cells are stagnant.
+/// Per cell of `fields`, whether its centre lies within `distance` of a stagnant cell of the
+/// case (of the cell's square, not its centre: as the boundary filter measures from a wall's
+/// surface; periodic in x); and how many cells are stagnant.
 pub fn near_stagnant(fields: &Fields, spec: &SceneSpec, distance: f64) -> (Vec<bool>, usize) {
     let g = &fields.grid;
     let nx = g.nx as usize;
@@ -76,13 +78,15 @@ pub fn near_stagnant(fields: &Fields, spec: &SceneSpec, distance: f64) -> (Vec<b
         .iter()
         .filter(|c| at_rest(c.speed, c.error, scale))
         .collect();
+    let (half_w, half_h) = (0.5 * g.dx(), 0.5 * g.dy);
     let near = (0..g.cells())
         .map(|k| {
             let (x, y) = g.center((k % nx) as u32, (k / nx) as u32);
             still.iter().any(|s| {
                 let dx = (x - s.x).abs();
-                let dx = dx.min(g.period - dx);
-                dx * dx + (y - s.y) * (y - s.y) < distance * distance
+                let dx = (dx.min(g.period - dx) - half_w).max(0.0);
+                let dy = ((y - s.y).abs() - half_h).max(0.0);
+                dx * dx + dy * dy < distance * distance
             })
         })
         .collect();
@@ -128,16 +132,22 @@ mod tests {
         let spec = SceneSpec::builtin("silo").unwrap();
         // One still cell at column 0, row 5 (centre (0.5, 5.5)).
         let f = field(&[50]);
-        let (near, still) = near_stagnant(&f, &spec, 2.0);
+        // Its square spans x in [0, 1], y in [5, 6]: distances are from its edges, so at
+        // 1.8 d a cell whose centre is 2 d from the still cell's centre (1.5 d from its edge)
+        // is near it, as a cell 1.5 d from a wall is within 1.8 d of the wall.
+        let (near, still) = near_stagnant(&f, &spec, 1.8);
         assert_eq!(still, 1);
         let at = |ix: usize, iy: usize| near[iy * 10 + ix];
-        assert!(at(0, 5) && at(1, 5) && at(0, 6) && at(1, 6));
-        // Across the periodic edge: column 9 (x = 9.5) is 1 d from 0.5, column 8 exactly 2 d.
-        assert!(at(9, 5) && at(9, 6) && !at(8, 5));
-        // Exactly 2 d away is not within 2 d; 3 d is not.
-        assert!(!at(2, 5) && !at(0, 7) && !at(3, 5));
+        assert!(at(0, 5) && at(1, 5) && at(0, 6) && at(1, 6) && at(1, 4));
+        assert!(at(2, 5) && at(0, 7) && at(0, 3), "1.5 d from an edge");
+        // Across the periodic edge: column 8 (x = 8.5) is 1.5 d from the square's edge at
+        // x = 0 (10), column 7 (7.5) 2.5 d.
+        assert!(at(9, 5) && at(8, 5) && !at(7, 5));
+        // 2.5 d from an edge is not within 1.8 d; nor is the diagonal (2.5, 7.5), 1.5 √2 ≈
+        // 2.12 d from the corner (1, 6).
+        assert!(!at(3, 5) && !at(0, 8) && !at(2, 7));
         // A flow without a still cell leaves everything.
-        let (near, still) = near_stagnant(&field(&[]), &spec, 2.0);
+        let (near, still) = near_stagnant(&field(&[]), &spec, 1.8);
         assert_eq!(still, 0);
         assert!(near.iter().all(|n| !n));
     }

@@ -521,7 +521,7 @@ fn beside_stagnant_words(
         .collect();
     format!(
         "A stagnant zone bounds the flow as a wall does, so the boundary distance applies to it \
-         too: cells within {distance} d of a stagnant cell (inside the material, |V| + 2σ below \
+         too: cells whose centre lies within {distance} d of a stagnant cell's square (inside the material, |V| + 2σ below \
          {}% of its case's fastest cell) are left out — {}.",
         100.0 * STAGNANT_FRACTION,
         per_geometry.join("; ")
