@@ -157,7 +157,7 @@ fn configuration_blocks(scan: Option<&ConfigScan>) -> Vec<Block> {
              configurations steady in every seed, the bottom layer's speed nearest the plain \
              layer's at the same angle (|1 − u_b/u_plain|, ties within 2σ), then the least \
              stagnant area (ties within 2σ or one cell), then today's default; ψ above the \
-             intruder is the claim under test and does not choose. 'check' rows (18°, μ_w = 0) \
+             intruder is the claim under test and does not choose. 'check' rows (18°, μ_w = 0, a 50 d period) \
              are sensitivity checks the rule does not read."
                 .into(),
         ),
@@ -678,7 +678,11 @@ mod tests {
         };
         assert_eq!(head.len(), CONFIGURATION_COLUMNS.len());
         assert_eq!(rows.len(), scan.configurations.len());
-        let chosen = rows.iter().find(|r| r[0] == "wall-5.8-j0").unwrap();
+        // The scan was made again with this build: its default is the chosen configuration.
+        let chosen = rows
+            .iter()
+            .find(|r| r[0] == "wall-5.8-j0 (default)")
+            .unwrap();
         assert_eq!(chosen[12], "chosen");
         assert_eq!(chosen[6], "104 ± 0", "{chosen:?}");
         let Block::Para(words) = &blocks[2] else {
