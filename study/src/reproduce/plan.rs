@@ -691,7 +691,7 @@ pub const SLOW_LAYER_AVERAGE: f64 = 2000.0;
 /// How long the shipped quick intruder states took from rest to agree with their runs from
 /// above (golden/steady/quick/manifest.toml, `steady_at`; same k_n as the paper profile), by θ.
 pub const INTRUDER_CERTIFIED_FROM_REST: [(f64, f64); 3] =
-    [(18.0, 1000.0), (19.0, 1300.0), (19.5, 1650.0)];
+    [(18.0, 1100.0), (19.0, 1850.0), (19.5, 1500.0)];
 
 /// A paper-profile intruder replica settles at least this multiple of its case's certified
 /// time from rest before the window criterion may stop it, and at most 1000 more. Measured at

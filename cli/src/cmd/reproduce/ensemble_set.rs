@@ -389,5 +389,19 @@ mod tests {
             })
             .collect();
         assert_eq!(tables, vec![manifest.part.len(), single.len()]);
+        // fits.json carries the same: each case's replicas, each claim's three verdicts.
+        let json = super::super::summary::ensemble_json(single, &e);
+        let cases = json["cases"].as_array().unwrap();
+        assert_eq!(cases.len(), manifest.part.len());
+        assert_eq!(cases[0]["replicas"], manifest.part[0].replicas);
+        let claims = json["claims"].as_array().unwrap();
+        assert_eq!(claims.len(), single.len());
+        for c in claims {
+            assert_eq!(
+                c["single_runs"],
+                c["ensemble_single_run_filters"]["verdict"]
+            );
+            assert!(c["ensemble_paper_filters"]["verdict"].is_string(), "{c}");
+        }
     }
 }

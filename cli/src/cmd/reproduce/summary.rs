@@ -113,6 +113,7 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "verdict": c.verdict.word(), "evidence": c.evidence,
         })).collect::<Vec<_>>(),
         "untested": claims::UNTESTED.iter().map(|(claim, why)| json!({"claim": claim, "why": why})).collect::<Vec<_>>(),
+        "ensemble": s.ensemble.map(|e| ensemble_json(s.claims, e)),
     });
     let text = serde_json::to_string_pretty(&fits).expect("json") + "\n";
     files::write_atomic(&s.out.join("fits.json"), text.as_bytes())?;
@@ -328,6 +329,39 @@ fn per_case(s: &Summary, b: &mut Vec<Block>) {
     if let Some(n) = s.numerics {
         b.extend(numerics_blocks(n, s.numerics_manifest));
     }
+}
+
+/// A shipped ensemble in fits.json: where it came from, its cases (replicas, steady, median
+/// relative error, kept cells under each filter) and every claim's three verdicts.
+pub(super) fn ensemble_json(
+    single: &[Claim],
+    e: &super::ensemble_set::ShippedEnsemble,
+) -> serde_json::Value {
+    use grains_study::reproduce::ensemble_verdicts::pair_verdicts;
+    let f = &e.findings;
+    let verdict = |v: &Option<(grains_study::reproduce::verdict::Verdict, String)>| {
+        v.as_ref()
+            .map(|(v, ev)| json!({"verdict": v.word(), "evidence": ev}))
+    };
+    json!({
+        "source": e.source,
+        "cases": f.cases.iter().map(|c| {
+            let (replicas, steady) = e.replicas.iter().find(|(n, _, _)| *n == c.name)
+                .map_or((None, None), |(_, n, s)| (Some(*n), Some(*s)));
+            json!({
+                "case": c.name, "replicas": replicas, "steady_replicas": steady,
+                "median_relative_error": c.median_relative_error,
+                "kept_cells_single_run_filters": c.kept_same_filters,
+                "kept_cells_paper_filters": c.kept_paper_filters,
+            })
+        }).collect::<Vec<_>>(),
+        "claims": pair_verdicts(single, Some(&f.same_filters.claims), Some(&f.paper_filters.claims))
+            .iter().map(|p| json!({
+                "id": p.id, "single_runs": p.single.word(),
+                "ensemble_single_run_filters": verdict(&p.ensemble),
+                "ensemble_paper_filters": verdict(&p.ensemble_paper_filters),
+            })).collect::<Vec<_>>(),
+    })
 }
 
 /// Where each case's errors come from, the u² split, and the verdicts of a shipped ensemble.
