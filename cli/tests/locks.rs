@@ -503,7 +503,7 @@ fn reproduce_ensemble_options_are_refused_in_one_line_or_planned() {
             .collect()
     };
     assert_eq!(row("incline-13.5")[1..4], ["20", "300-2500", "200"]);
-    assert_eq!(row("intruder-19")[1..4], ["8", "1950-2950", "1000"]);
+    assert_eq!(row("intruder-19")[1..4], ["8", "2800-3800", "1000"]);
     assert_eq!(row("silo-30")[1..4], ["16", "30-300", "100"]);
     assert!(!out.join("cases").exists(), "--plan-only runs nothing");
 }

@@ -897,9 +897,9 @@ mod tests {
         // An intruder replica settles 1.5 times its case's certified time from rest (up to
         // whole windows of 50) before the criterion may stop it, and at most 1000 more.
         for (name, range) in [
-            ("intruder-18", (1500.0, 2500.0)),
-            ("intruder-19", (1950.0, 2950.0)),
-            ("intruder-19.5", (2500.0, 3500.0)),
+            ("intruder-18", (1650.0, 2650.0)),
+            ("intruder-19", (2800.0, 3800.0)),
+            ("intruder-19.5", (2250.0, 3250.0)),
         ] {
             assert_eq!(find(name).settle_range(), range, "{name}");
         }
@@ -1009,10 +1009,10 @@ mod tests {
             find("incline-16.5").simulated_time(Profile::Ensemble),
             (7750.0, 12_600.0)
         );
-        assert_eq!(find("intruder-19.5").settle_range(), (2500.0, 3500.0));
+        assert_eq!(find("intruder-19.5").settle_range(), (2250.0, 3250.0));
         assert_eq!(
             find("intruder-19.5").simulated_time(Profile::Ensemble),
-            (270_000.0, 370_000.0)
+            (245_000.0, 345_000.0)
         );
         assert_eq!(
             find("silo-10").simulated_time(Profile::Ensemble),
@@ -1043,10 +1043,10 @@ mod tests {
         let reduced = cases_with(Profile::Ensemble, counts, AverageTimes::default());
         let find = |name: &str| reduced.iter().find(|c| c.name == name).unwrap();
         assert_eq!(find("intruder-18").replicas, 8);
-        // 8 × (1500 + 200) to 8 × (2500 + 200).
+        // 8 × (1650 + 200) to 8 × (2650 + 200).
         assert_eq!(
             find("intruder-18").simulated_time(Profile::Ensemble),
-            (13_600.0, 21_600.0)
+            (14_800.0, 22_800.0)
         );
         // 16 × (30 + 100) to 16 × (300 + 100).
         assert_eq!(
@@ -1065,7 +1065,7 @@ mod tests {
         let find_long = |name: &str| long.iter().find(|c| c.name == name).unwrap();
         assert_eq!(
             find_long("intruder-18").simulated_time(Profile::Ensemble),
-            (20_000.0, 28_000.0)
+            (21_200.0, 29_200.0)
         );
         assert_eq!(find_long("intruder-18").averaging.average_time, 1000.0);
         for name in ["incline-13.5", "incline-19.5", "silo-25"] {
