@@ -88,8 +88,9 @@ fn placement_row(height: f64, x: f64, scan: Option<&PlacementScan>) -> Vec<Strin
                 ),
                 format!(
                     "mean ψ in the band above it {psi} at every height (the paper: ψ ≈ 1); \
-                     stagnant area {stagnant} d², growing with height (the gap below fills \
-                     with stagnant grains)"
+                     stagnant area {stagnant} d² (|V| below 1 %), growing with height (the gap \
+                     below fills with stagnant grains). The scan ran on the 0.3 d base (resting: \
+                     5.8 d); on the flat base the configuration scan chose, resting is 5.5 d"
                 ),
             )
         }
@@ -98,7 +99,7 @@ fn placement_row(height: f64, x: f64, scan: Option<&PlacementScan>) -> Vec<Strin
     vec![
         "intruder placement".into(),
         "radius 5 d (height not stated)".into(),
-        format!("centre {height} d above the base line (resting on the base), x = {x} d"),
+        format!("centre {height} d above y = 0 (resting on the flat base), x = {x} d"),
         how,
         effect,
     ]
@@ -153,7 +154,8 @@ fn configuration_blocks(scan: Option<&ConfigScan>) -> Vec<Block> {
         Block::Para(
             "The intruder's configuration (its surface, the gap under it, the base's \
              roughness), chosen by a rule fixed before the scan (`grains study \
-             intruder-config`, 19.5°, 2 seeds per configuration of the design): among the \
+             intruder-config`, 19.5°, 2 seeds per configuration of the design where time \
+             allowed, else 1: the seeds column): among the \
              configurations steady in every seed, the bottom layer's speed nearest the plain \
              layer's at the same angle (|1 − u_b/u_plain|, ties within 2σ), then the least \
              stagnant area (ties within 2σ or one cell), then today's default; ψ above the \
@@ -280,10 +282,15 @@ pub fn blocks(profile: Profile, fits: &[GeometryFits]) -> Vec<Block> {
             "bumpy base".into(),
             "randomly placed immovable particles of size d".into(),
             "round(L/1.25) fixed disks of d, spacings U[1.05, 1.45] d rescaled to the period \
-             (each within [1.0, 1.5] d), heights U[0, 0.3] d"
+             (each within [1.0, 1.5] d), heights U[0, 0.3] d (the incline); the intruder \
+             scene's base is flat (heights 0)"
                 .into(),
-            "by hand: no gap a grain fits through, no regular pockets".into(),
-            "not scanned".into(),
+            "by hand: no gap a grain fits through, no regular pockets; the intruder's by the \
+             configuration scan below (base_jitter 0 against 0.3)"
+                .into(),
+            "the incline's not scanned; the intruder's: the least stagnant area of the \
+             configuration scan (below)"
+                .into(),
         ],
         placement_row(i.height, i.x, shipped_placement().as_ref()),
         vec![
