@@ -115,6 +115,8 @@ pub const SCENE_FORMAT: u32 = 4;
 /// (`to_toml` writes every value a format step moved: an intruder's base jitter always), so this
 /// stays 3 across later format steps and a scene they did not change keeps its digests.
 pub const IDENTITY_FORMAT: u32 = 3;
+// An identity never states a format this build cannot read.
+const _: () = assert!(IDENTITY_FORMAT <= SCENE_FORMAT);
 
 /// A full scene: which geometry, its parameters, the grains, the material and the numerics.
 /// Read and written as `SceneFile` (the flat TOML layout); a spec always has its kind's tables.
@@ -781,7 +783,6 @@ mod tests {
     /// identity TOML reads back as the spec it came from.
     #[test]
     fn the_identity_states_its_fixed_format_and_reads_back_as_itself() {
-        assert!(IDENTITY_FORMAT < SCENE_FORMAT);
         for kind in SceneKind::ALL {
             let spec = SceneSpec::builtin(kind.name()).unwrap();
             let text = spec.identity_toml();
