@@ -226,9 +226,8 @@ pub fn fluctuation_split(acc: &Accumulator, density: f64, region: &[bool]) -> Fl
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use grains::cg::accumulator::{spec_digest, Header, Sum, SUMS};
+    use grains::cg::accumulator::{Sum, SUMS};
     use grains::cg::grid::CgGrid;
-    use grains::cg::kernel::Kernel;
 
     const ROWS: u32 = 8;
     const SAMPLES: u64 = 100;
@@ -272,25 +271,18 @@ pub(crate) mod tests {
             BlockKind::TimeBlock => wander.len() as u64,
             BlockKind::Replica { .. } => 1,
         };
+        let average_time = match kind {
+            BlockKind::TimeBlock => average_time,
+            BlockKind::Replica { .. } => length,
+        };
         Accumulator {
-            header: Header {
-                spec_digest: spec_digest("x"),
-                spec_toml: "x".into(),
-                ensemble_seed: 1,
+            header: super::super::test_header(
                 grid,
                 kind,
-                settle_time: 0.0,
-                average_time: match kind {
-                    BlockKind::TimeBlock => average_time,
-                    BlockKind::Replica { .. } => length,
-                },
-                sample_every: length / SAMPLES as f64,
+                average_time,
+                length / SAMPLES as f64,
                 time_blocks,
-                steady: None,
-                steady_reference: None,
-                branch: None,
-                kernel: Kernel::box_of(1.0),
-            },
+            ),
             blocks,
         }
     }

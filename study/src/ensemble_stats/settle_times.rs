@@ -93,10 +93,8 @@ pub fn compare(a: &Accumulator, b: &Accumulator) -> Option<SettleComparison> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use grains::cg::accumulator::spec_digest;
-    use grains::cg::accumulator::{Block, BlockKind, Header};
+    use grains::cg::accumulator::{Block, BlockKind};
     use grains::cg::grid::CgGrid;
-    use grains::cg::kernel::Kernel;
 
     fn ensemble(times: &[(f64, bool)]) -> Accumulator {
         let grid = CgGrid {
@@ -111,24 +109,11 @@ mod tests {
             .enumerate()
             .map(|(k, &(t, steady))| Block::new(k as u64, &grid, t, Some(steady)))
             .collect();
+        let kind = BlockKind::Replica {
+            total: times.len() as u64,
+        };
         Accumulator {
-            header: Header {
-                spec_digest: spec_digest("x"),
-                spec_toml: "x".into(),
-                ensemble_seed: 1,
-                grid,
-                kind: BlockKind::Replica {
-                    total: times.len() as u64,
-                },
-                settle_time: 0.0,
-                average_time: 1.0,
-                sample_every: 1.0,
-                time_blocks: 1,
-                steady: None,
-                steady_reference: None,
-                branch: None,
-                kernel: Kernel::box_of(1.0),
-            },
+            header: super::super::test_header(grid, kind, 1.0, 1.0, 1),
             blocks,
         }
     }
