@@ -194,7 +194,7 @@ def test_a_scene_file_numerics_and_keys_are_the_clis(cli, tmp_path):
     scene.set("intruder_radius", 2)
     scene.set("n", 120)
     assert grains.Scene.load(path) == scene and grains.Scene.from_toml(toml) == scene
-    assert scene.get("intruder_height") == "2.8"  # left resting on the base: radius + 0.8
+    assert scene.get("intruder_height") == "2.5"  # left resting on the flat base: radius + 0.5
     with pytest.raises(grains.InputError, match="paper | fast | soft"):
         scene.numerics("quick")
     keys = dict(grains.Scene.keys())
