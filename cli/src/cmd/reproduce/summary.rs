@@ -113,6 +113,7 @@ pub fn write_all(s: &Summary) -> CliResult<()> {
             "verdict": c.verdict.word(), "evidence": c.evidence,
         })).collect::<Vec<_>>(),
         "untested": claims::UNTESTED.iter().map(|(claim, why)| json!({"claim": claim, "why": why})).collect::<Vec<_>>(),
+        "robustness": robustness_json(s.claims, s.robustness),
         "ensemble": s.ensemble.map(|e| ensemble_json(s.claims, e)),
     });
     let text = serde_json::to_string_pretty(&fits).expect("json") + "\n";
@@ -706,6 +707,36 @@ fn intruder_blocks(
 
 /// Each verdict beside its verdicts under the alternative analysis choices, and whether it is
 /// stable or turns with a choice.
+/// A claim's verdict under each alternative (None: the alternative does not bear on it) and
+/// whether it is stable: every alternative that bears on it gives the same verdict (one that
+/// does not bear on it neither holds nor turns it).
+fn under_alternatives<'a>(
+    c: &Claim,
+    alternatives: &'a [grains_study::reproduce::findings::Alternative],
+) -> (Vec<Option<&'a str>>, bool) {
+    let others: Vec<Option<&str>> = alternatives
+        .iter()
+        .map(|a| a.verdicts.iter().find(|v| v.0 == c.id).map(|v| v.1.word()))
+        .collect();
+    let stable = others.iter().flatten().all(|o| *o == c.verdict.word());
+    (others, stable)
+}
+
+/// The robustness table in fits.json: the alternatives' names, and per claim its verdict
+/// under each (null where one does not bear on it) and whether it is stable.
+fn robustness_json(
+    claims: &[Claim],
+    alternatives: &[grains_study::reproduce::findings::Alternative],
+) -> serde_json::Value {
+    json!({
+        "alternatives": alternatives.iter().map(|a| a.name.clone()).collect::<Vec<_>>(),
+        "claims": claims.iter().map(|c| {
+            let (others, stable) = under_alternatives(c, alternatives);
+            json!({"id": c.id, "verdict": c.verdict.word(), "under": others, "stable": stable})
+        }).collect::<Vec<_>>(),
+    })
+}
+
 fn robustness_blocks(
     claims: &[Claim],
     alternatives: &[grains_study::reproduce::findings::Alternative],
@@ -719,12 +750,7 @@ fn robustness_blocks(
     let rows = claims
         .iter()
         .map(|c| {
-            let others: Vec<Option<&str>> = alternatives
-                .iter()
-                .map(|a| a.verdicts.iter().find(|v| v.0 == c.id).map(|v| v.1.word()))
-                .collect();
-            // An alternative that does not bear on a claim ("—") neither holds nor turns it.
-            let stable = others.iter().flatten().all(|o| *o == c.verdict.word());
+            let (others, stable) = under_alternatives(c, alternatives);
             let mut row = vec![c.id.to_string(), c.verdict.word().to_string()];
             row.extend(others.iter().map(|o| o.unwrap_or("—").to_string()));
             row.push(if stable { "stable" } else { "turns" }.into());
@@ -754,4 +780,44 @@ fn robustness_blocks(
         ),
         Block::Table { head, rows },
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use grains_study::reproduce::findings::Alternative;
+    use grains_study::reproduce::verdict::Verdict;
+
+    fn claim(id: &'static str, verdict: Verdict) -> Claim {
+        Claim {
+            id,
+            claim: "a claim",
+            criterion: String::new(),
+            verdict,
+            evidence: String::new(),
+        }
+    }
+
+    /// A claim is stable when every alternative that bears on it agrees with its verdict;
+    /// one that does not bear on it (null) neither holds nor turns it.
+    #[test]
+    fn fits_json_robustness_says_which_verdicts_turn() {
+        let claims = [claim("a", Verdict::Agrees), claim("b", Verdict::Disagrees)];
+        let alternatives = [
+            Alternative {
+                name: "cap ×2".into(),
+                verdicts: vec![("a", Verdict::Agrees), ("b", Verdict::Undecided)],
+            },
+            Alternative {
+                name: "5 bins".into(),
+                verdicts: vec![("a", Verdict::Agrees)],
+            },
+        ];
+        let json = robustness_json(&claims, &alternatives);
+        assert_eq!(json["alternatives"], json!(["cap ×2", "5 bins"]));
+        assert_eq!(json["claims"][0]["under"], json!(["agrees", "agrees"]));
+        assert_eq!(json["claims"][0]["stable"], true);
+        assert_eq!(json["claims"][1]["under"], json!(["cannot decide", null]));
+        assert_eq!(json["claims"][1]["stable"], false);
+    }
 }
