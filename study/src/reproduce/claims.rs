@@ -710,6 +710,9 @@ fn isochoric_coaxial(cases: &[CaseResult]) -> Claim {
                     )
                 }
                 None => {
+                    if let Some(note) = silo_exceptions(c) {
+                        notes.push(note);
+                    }
                     let finite = |f: fn(&CellPoint) -> f64| -> Vec<f64> {
                         c.points.iter().map(f).filter(|v| v.is_finite()).collect()
                     };
@@ -724,6 +727,39 @@ fn isochoric_coaxial(cases: &[CaseResult]) -> Claim {
         claim.evidence = format!("{}; {}", claim.evidence, notes.join("; "));
     }
     claim
+}
+
+/// Where a silo's kept cells with |ε| ≥ 5 % or α ≥ 5° lie: how many, their heights above the
+/// base and their distances from the centre line over the orifice (x = W/2). None for a case
+/// that is no silo.
+fn silo_exceptions(c: &CaseResult) -> Option<String> {
+    let centre = 0.5 * c.spec.geometry.silo()?.width;
+    let off: Vec<&CellPoint> = c
+        .points
+        .iter()
+        .filter(|p| p.dilation.abs() >= 0.05 || p.alpha_deg >= 5.0)
+        .collect();
+    if off.is_empty() {
+        return Some(format!(
+            "{}: no kept cell with |ε| ≥ 5% or α ≥ 5°",
+            c.case.name
+        ));
+    }
+    let span = |f: &dyn Fn(&CellPoint) -> f64| {
+        off.iter()
+            .map(|p| f(p))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            })
+    };
+    let (y0, y1) = span(&|p| p.y);
+    let (x0, x1) = span(&|p| (p.x - centre).abs());
+    Some(format!(
+        "{}: its {} kept cells with |ε| ≥ 5% or α ≥ 5° lie at y = {y0:.1}–{y1:.1} d, \
+         {x0:.1}–{x1:.1} d from the centre line",
+        c.case.name,
+        off.len()
+    ))
 }
 
 /// The layer above the base in which exceptions are located separately (the intruder layer's
