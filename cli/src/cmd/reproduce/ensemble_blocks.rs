@@ -9,7 +9,7 @@ use grains::cg::filters::FilterOptions;
 use grains_study::ensemble_stats::fluctuation_split::{FluctuationSplit, Share, SPLIT_LENGTHS};
 use grains_study::reproduce::analysis::CaseResult;
 use grains_study::reproduce::claims::Claim;
-use grains_study::reproduce::ensemble_verdicts::{pair_verdicts, VerdictPair};
+use grains_study::reproduce::ensemble_verdicts::VerdictPair;
 use grains_study::reproduce::verdict::Verdict;
 
 fn percent(s: Option<Share>, t: bool) -> String {
@@ -135,10 +135,8 @@ pub fn verdict_pair_blocks(single: &[Claim], ensemble: Option<&ShippedEnsemble>)
             .iter()
             .map(|c| {
                 let (n, steady) = e
-                    .replicas
-                    .iter()
-                    .find(|(name, _, _)| *name == c.name)
-                    .map_or(("—".into(), "—".into()), |(_, n, s)| {
+                    .replicas_of(&c.name)
+                    .map_or(("—".into(), "—".into()), |(n, s)| {
                         (n.to_string(), s.to_string())
                     });
                 vec![
@@ -152,11 +150,7 @@ pub fn verdict_pair_blocks(single: &[Claim], ensemble: Option<&ShippedEnsemble>)
             })
             .collect(),
     });
-    let pairs = pair_verdicts(
-        single,
-        Some(&f.same_filters.claims),
-        Some(&f.paper_filters.claims),
-    );
+    let pairs = e.verdict_pairs(single);
     let ids = |pick: &dyn Fn(&VerdictPair) -> bool| -> String {
         let v: Vec<&str> = pairs.iter().filter(|p| pick(p)).map(|p| p.id).collect();
         if v.is_empty() {

@@ -11,7 +11,10 @@ use crate::error::{CliError, CliResult};
 use crate::files;
 use grains::cg::filters::FilterOptions;
 use grains::cg::Accumulator;
-use grains_study::reproduce::ensemble_verdicts::{analyse_ensemble, EnsembleFindings};
+use grains_study::reproduce::claims::Claim;
+use grains_study::reproduce::ensemble_verdicts::{
+    analyse_ensemble, pair_verdicts, EnsembleFindings, VerdictPair,
+};
 use grains_study::reproduce::findings::CaseInput;
 use grains_study::reproduce::plan::{cases_with, AverageTimes, ReplicaCounts};
 use grains_study::reproduce::{Case, Profile, Start};
@@ -126,6 +129,26 @@ pub struct ShippedEnsemble {
     pub replicas: Vec<(String, u64, u64)>,
     /// Where it came from (the manifest's command).
     pub source: String,
+}
+
+impl ShippedEnsemble {
+    /// A case's replicas and how many met the steady criterion (None: no part for it).
+    pub fn replicas_of(&self, case: &str) -> Option<(u64, u64)> {
+        self.replicas
+            .iter()
+            .find(|(name, _, _)| name == case)
+            .map(|&(_, n, steady)| (n, steady))
+    }
+
+    /// Every single-run claim with the ensemble's verdicts under both filters.
+    pub fn verdict_pairs(&self, single: &[Claim]) -> Vec<VerdictPair> {
+        let f = &self.findings;
+        pair_verdicts(
+            single,
+            Some(&f.same_filters.claims),
+            Some(&f.paper_filters.claims),
+        )
+    }
 }
 
 /// The shipped ensemble analysed as the quick report shows it beside the single runs (analysed

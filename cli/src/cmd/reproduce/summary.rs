@@ -338,7 +338,6 @@ pub(super) fn ensemble_json(
     single: &[Claim],
     e: &super::ensemble_set::ShippedEnsemble,
 ) -> serde_json::Value {
-    use grains_study::reproduce::ensemble_verdicts::pair_verdicts;
     let f = &e.findings;
     let verdict = |v: &Option<(grains_study::reproduce::verdict::Verdict, String)>| {
         v.as_ref()
@@ -347,8 +346,7 @@ pub(super) fn ensemble_json(
     json!({
         "source": e.source,
         "cases": f.cases.iter().map(|c| {
-            let (replicas, steady) = e.replicas.iter().find(|(n, _, _)| *n == c.name)
-                .map_or((None, None), |(_, n, s)| (Some(*n), Some(*s)));
+            let (replicas, steady) = e.replicas_of(&c.name).unzip();
             json!({
                 "case": c.name, "replicas": replicas, "steady_replicas": steady,
                 "median_relative_error": c.median_relative_error,
@@ -356,8 +354,7 @@ pub(super) fn ensemble_json(
                 "kept_cells_paper_filters": c.kept_paper_filters,
             })
         }).collect::<Vec<_>>(),
-        "claims": pair_verdicts(single, Some(&f.same_filters.claims), Some(&f.paper_filters.claims))
-            .iter().map(|p| json!({
+        "claims": e.verdict_pairs(single).iter().map(|p| json!({
                 "id": p.id, "single_runs": p.single.word(),
                 "ensemble_single_run_filters": verdict(&p.ensemble),
                 "ensemble_paper_filters": verdict(&p.ensemble_paper_filters),
