@@ -13,7 +13,7 @@
 //! column counts.
 
 use super::claims::Claim;
-use super::findings::{analyse_with, CaseInput, Findings};
+use super::findings::{analyse_verdicts, CaseInput, Verdicts};
 use super::verdict::Verdict;
 use grains::cg::fields::{Fields, F};
 use grains::cg::filters::{rheology_region, FilterOptions};
@@ -45,9 +45,9 @@ pub fn median_relative_error(fields: &Fields, spec: &SceneSpec) -> f64 {
 /// An ensemble analysed under the single runs' filters and under the paper's.
 pub struct EnsembleFindings {
     /// Under the single runs' filters: what the replicas alone change.
-    pub same_filters: Findings,
+    pub same_filters: Verdicts,
     /// Under the paper's filters (`FilterOptions::PAPER`, its 1.5 % cap).
-    pub paper_filters: Findings,
+    pub paper_filters: Verdicts,
     /// Per case (the profile's order): its name, the median relative error over its rheology
     /// region (`median_relative_error`) and the cells kept under each of the two filters.
     pub cases: Vec<EnsembleCase>,
@@ -69,8 +69,10 @@ pub fn analyse_ensemble(
     single_run_filters: FilterOptions,
     inputs: &[CaseInput],
 ) -> Result<EnsembleFindings, EngineError> {
-    let same_filters = analyse_with(single_run_filters, inputs, &[])?;
-    let paper_filters = analyse_with(FilterOptions::PAPER, inputs, &[])?;
+    // The verdicts alone: the report shows no robustness table, u² split or numerics
+    // comparison of the ensemble.
+    let same_filters = analyse_verdicts(single_run_filters, inputs)?;
+    let paper_filters = analyse_verdicts(FilterOptions::PAPER, inputs)?;
     let cases = same_filters
         .results
         .iter()

@@ -306,50 +306,17 @@ pub fn analyse_with(
     fine: &[CaseInput],
     paper_numerics: &[(String, Accumulator)],
 ) -> Result<Findings, EngineError> {
-    let merged: Vec<Option<Accumulator>> = fine.iter().map(in_plan_blocks).collect();
-    let inputs: Vec<CaseInput> = fine
-        .iter()
-        .zip(&merged)
-        .map(|(i, m)| CaseInput {
-            acc: m.as_ref().unwrap_or(i.acc),
-            ..*i
-        })
-        .collect();
-    let inputs = &inputs[..];
-    let results: Vec<CaseResult> = inputs
-        .iter()
-        .map(|i| analyse_input(i, &filters))
-        .collect::<Result<_, _>>()?;
-    let mut fits = Vec::new();
-    for g in claims::GEOMETRIES {
-        let points: Vec<_> = results
-            .iter()
-            .filter(|r| r.case.geometry == g && r.steady_blocks > 0)
-            .flat_map(|r| r.points.iter())
-            .collect();
-        let mut f = fit_points(g.name(), &points);
-        let of_g: Vec<(&Case, &Accumulator)> = inputs
-            .iter()
-            .filter(|i| i.case.geometry == g)
-            .map(|i| (i.case, i.acc))
-            .collect();
-        f.jackknife = jackknife_errors(g.name(), &of_g, &filters);
-        fits.push(f);
-    }
-    let pooled: Vec<_> = results.iter().flat_map(|r| r.points.iter()).collect();
-    fits.push(fit_points("all", &pooled));
-    let silo: Vec<(f64, Estimate)> = results
-        .iter()
-        .filter(|r| r.case.geometry == SceneKind::Silo)
-        .filter_map(|r| r.discharge.map(|w| (r.case.parameter, w)))
-        .collect();
-    let beverloo = fit_beverloo(&silo);
-    let widths: Vec<WidthComparison> = inputs
-        .iter()
-        .flat_map(|i| width_comparisons(i.case, i.acc, &filters))
-        .collect();
-    let held_out = held_out(inputs, &filters);
-    let claims = claims::check(&results, &held_out, &fits, &widths);
+    let merged = plan_blocks(fine);
+    let inputs = &in_plan(fine, &merged)[..];
+    let Verdicts {
+        filters,
+        results,
+        fits,
+        beverloo,
+        widths,
+        held_out,
+        claims,
+    } = verdicts_with(filters, inputs)?;
     let triples: Vec<(&Case, &Accumulator, &Accumulator)> = inputs
         .iter()
         .filter_map(|i| {
@@ -394,6 +361,93 @@ pub fn analyse_with(
         fits,
         beverloo,
         widths,
+        claims,
+    })
+}
+
+/// The claims' verdicts alone (no numerics comparison, robustness, intruder row or u² split):
+/// `analyse_with`'s first half, which a shipped ensemble's columns need.
+pub fn analyse_verdicts(
+    filters: FilterOptions,
+    fine: &[CaseInput],
+) -> Result<Verdicts, EngineError> {
+    let merged = plan_blocks(fine);
+    verdicts_with(filters, &in_plan(fine, &merged))
+}
+
+/// Each input's blocks merged into its plan's, where stored finer (`in_plan_blocks`).
+fn plan_blocks(fine: &[CaseInput]) -> Vec<Option<Accumulator>> {
+    fine.iter().map(in_plan_blocks).collect()
+}
+
+/// The inputs read in their plan's blocks (`merged` from `plan_blocks`).
+fn in_plan<'a>(fine: &[CaseInput<'a>], merged: &'a [Option<Accumulator>]) -> Vec<CaseInput<'a>> {
+    fine.iter()
+        .zip(merged)
+        .map(|(i, m)| CaseInput {
+            acc: m.as_ref().unwrap_or(i.acc),
+            ..*i
+        })
+        .collect()
+}
+
+/// The analysis every verdict rests on: each case's fields and kept cells, the fits (with
+/// jackknife errors), the Beverloo fit, the kernel-width comparisons, the delete-one-block
+/// results and the claims.
+pub struct Verdicts {
+    pub filters: FilterOptions,
+    pub results: Vec<CaseResult>,
+    /// One per geometry (incline, intruder, silo), then all data pooled.
+    pub fits: Vec<GeometryFits>,
+    pub beverloo: Option<Beverloo>,
+    pub widths: Vec<WidthComparison>,
+    /// Every case analysed again with each block left out in turn.
+    pub held_out: Vec<Vec<CaseResult>>,
+    pub claims: Vec<Claim>,
+}
+
+fn verdicts_with(filters: FilterOptions, inputs: &[CaseInput]) -> Result<Verdicts, EngineError> {
+    let results: Vec<CaseResult> = inputs
+        .iter()
+        .map(|i| analyse_input(i, &filters))
+        .collect::<Result<_, _>>()?;
+    let mut fits = Vec::new();
+    for g in claims::GEOMETRIES {
+        let points: Vec<_> = results
+            .iter()
+            .filter(|r| r.case.geometry == g && r.steady_blocks > 0)
+            .flat_map(|r| r.points.iter())
+            .collect();
+        let mut f = fit_points(g.name(), &points);
+        let of_g: Vec<(&Case, &Accumulator)> = inputs
+            .iter()
+            .filter(|i| i.case.geometry == g)
+            .map(|i| (i.case, i.acc))
+            .collect();
+        f.jackknife = jackknife_errors(g.name(), &of_g, &filters);
+        fits.push(f);
+    }
+    let pooled: Vec<_> = results.iter().flat_map(|r| r.points.iter()).collect();
+    fits.push(fit_points("all", &pooled));
+    let silo: Vec<(f64, Estimate)> = results
+        .iter()
+        .filter(|r| r.case.geometry == SceneKind::Silo)
+        .filter_map(|r| r.discharge.map(|w| (r.case.parameter, w)))
+        .collect();
+    let beverloo = fit_beverloo(&silo);
+    let widths: Vec<WidthComparison> = inputs
+        .iter()
+        .flat_map(|i| width_comparisons(i.case, i.acc, &filters))
+        .collect();
+    let held_out = held_out(inputs, &filters);
+    let claims = claims::check(&results, &held_out, &fits, &widths);
+    Ok(Verdicts {
+        filters,
+        results,
+        fits,
+        beverloo,
+        widths,
+        held_out,
         claims,
     })
 }
